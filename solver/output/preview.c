@@ -434,6 +434,44 @@ static int must_merge(const struct view *v, size_t n)
     return n > PV_MAX_SHAPES || (double)n > v->dw * v->dh / (PV_MERGE_PX * PV_MERGE_PX);
 }
 
+/* The merged-square grid over the drawing area: gx x gy squares of PV_MERGE_PX pixels. */
+static void merge_grid(const struct view *v, size_t *gx, size_t *gy)
+{
+    *gx = (size_t)ceil(v->dw / PV_MERGE_PX);
+    *gy = (size_t)ceil(v->dh / PV_MERGE_PX);
+    if (*gx < 1)
+        *gx = 1;
+    if (*gy < 1)
+        *gy = 1;
+}
+
+/* Index of the merged square that holds the model point (x, y), clamped to the grid. */
+static size_t merge_bin(const struct view *v, size_t gx, size_t gy, double x, double y)
+{
+    double fx = (vx(v, x) - v->ox) / PV_MERGE_PX;
+    double fy = (vy(v, y) - v->oy) / PV_MERGE_PX;
+    size_t ix = fx <= 0.0 ? 0 : (size_t)fx, iy = fy <= 0.0 ? 0 : (size_t)fy;
+    if (ix >= gx)
+        ix = gx - 1;
+    if (iy >= gy)
+        iy = gy - 1;
+    return iy * gx + ix;
+}
+
+/* One merged square, at column ix and row iy. */
+static void merge_rect(struct sbuf *b, const struct view *v, size_t ix, size_t iy)
+{
+    sb_puts(b, "<rect x=\"");
+    sb_px(b, v->ox + (double)ix * PV_MERGE_PX);
+    sb_puts(b, "\" y=\"");
+    sb_px(b, v->oy + (double)iy * PV_MERGE_PX);
+    sb_puts(b, "\" width=\"");
+    sb_px(b, PV_MERGE_PX);
+    sb_puts(b, "\" height=\"");
+    sb_px(b, PV_MERGE_PX);
+    sb_puts(b, "\"/>\n");
+}
+
 /* ---- membrane state map ---------------------------------------------------------------------- */
 
 static const char *const STATE_NAME[3] = {"taut", "wrinkled", "slack"};
@@ -657,27 +695,16 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
         }
     } else {
         /* squares of PV_MERGE_PX pixels, each the colour of the state with most area in it */
-        gx = (size_t)ceil(v.dw / PV_MERGE_PX);
-        gy = (size_t)ceil(v.dh / PV_MERGE_PX);
-        if (gx < 1)
-            gx = 1;
-        if (gy < 1)
-            gy = 1;
+        merge_grid(&v, &gx, &gy);
         bin_area = vl_calloc(gx * gy * 4, sizeof *bin_area);
         if (bin_area == NULL)
             FAIL(err, VL_ENOMEM, "membrane preview: no memory for a %zu x %zu grid", gx, gy);
         for (size_t m = 0; m < nc; m++) {
             if (!g[m].ok)
                 continue;
-            double fx = (vx(&v, g[m].cx) - v.ox) / PV_MERGE_PX;
-            double fy = (vy(&v, g[m].cy) - v.oy) / PV_MERGE_PX;
-            size_t ix = fx <= 0.0 ? 0 : (size_t)fx, iy = fy <= 0.0 ? 0 : (size_t)fy;
-            if (ix >= gx)
-                ix = gx - 1;
-            if (iy >= gy)
-                iy = gy - 1;
+            size_t k = merge_bin(&v, gx, gy, g[m].cx, g[m].cy);
             /* cells of no area still count a little so that they are drawn */
-            bin_area[4 * (iy * gx + ix) + (size_t)state_slot(p->state[m])] += g[m].area + 1e-300;
+            bin_area[4 * k + (size_t)state_slot(p->state[m])] += g[m].area + 1e-300;
         }
         for (int sl = 0; sl < 4; sl++) {
             sb_printf(&b, "<g id=\"merged-%s\" fill=\"%s\" stroke=\"none\" "
@@ -693,15 +720,7 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
                     }
                     if (best != sl || !(a[best] > 0.0))
                         continue;
-                    sb_puts(&b, "<rect x=\"");
-                    sb_px(&b, v.ox + (double)ix * PV_MERGE_PX);
-                    sb_puts(&b, "\" y=\"");
-                    sb_px(&b, v.oy + (double)iy * PV_MERGE_PX);
-                    sb_puts(&b, "\" width=\"");
-                    sb_px(&b, PV_MERGE_PX);
-                    sb_puts(&b, "\" height=\"");
-                    sb_px(&b, PV_MERGE_PX);
-                    sb_puts(&b, "\"/>\n");
+                    merge_rect(&b, &v, ix, iy);
                 }
             }
             sb_puts(&b, "</g>\n");
@@ -1024,12 +1043,7 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
         }
     } else {
         /* squares of PV_MERGE_PX pixels showing the largest value in them (a crack stays seen) */
-        gx = (size_t)ceil(v.dw / PV_MERGE_PX);
-        gy = (size_t)ceil(v.dh / PV_MERGE_PX);
-        if (gx < 1)
-            gx = 1;
-        if (gy < 1)
-            gy = 1;
+        merge_grid(&v, &gx, &gy);
         bin = vl_malloc_array(gx * gy, sizeof *bin);
         if (bin == NULL)
             FAIL(err, VL_ENOMEM, "damage preview: no memory for a %zu x %zu grid", gx, gy);
@@ -1038,14 +1052,8 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
         for (size_t i = 0; i < n; i++) {
             if (level[i] < 0)
                 continue;
-            double fx = (vx(&v, p->x[3 * i]) - v.ox) / PV_MERGE_PX;
-            double fy = (vy(&v, p->x[3 * i + 1]) - v.oy) / PV_MERGE_PX;
-            size_t ix = fx <= 0.0 ? 0 : (size_t)fx, iy = fy <= 0.0 ? 0 : (size_t)fy;
-            if (ix >= gx)
-                ix = gx - 1;
-            if (iy >= gy)
-                iy = gy - 1;
-            bin[iy * gx + ix] = fmax(bin[iy * gx + ix], (double)level[i]);
+            size_t k = merge_bin(&v, gx, gy, p->x[3 * i], p->x[3 * i + 1]);
+            bin[k] = fmax(bin[k], (double)level[i]);
         }
         /* crisp edges: anti-aliased squares that meet at fractional pixels leave light seams */
         sb_puts(&b, "<g shape-rendering=\"crispEdges\">\n");
@@ -1060,15 +1068,7 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
                     sb_printf(&b, "<g fill=\"%s\">\n", hex);
                     opened = 1;
                 }
-                sb_puts(&b, "<rect x=\"");
-                sb_px(&b, v.ox + (double)(k % gx) * PV_MERGE_PX);
-                sb_puts(&b, "\" y=\"");
-                sb_px(&b, v.oy + (double)(k / gx) * PV_MERGE_PX);
-                sb_puts(&b, "\" width=\"");
-                sb_px(&b, PV_MERGE_PX);
-                sb_puts(&b, "\" height=\"");
-                sb_px(&b, PV_MERGE_PX);
-                sb_puts(&b, "\"/>\n");
+                merge_rect(&b, &v, k % gx, k / gx);
             }
             if (opened)
                 sb_puts(&b, "</g>\n");
