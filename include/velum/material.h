@@ -74,4 +74,15 @@ double vl_mat_slack_stretch(const struct vl_mat_plan *plan, double theta);
 void vl_mat_eval(const struct vl_mat_plan *plan, const double f1[3], const double f2[3],
                  double theta, double *wcache, struct vl_mat_eval *out);
 
+/* The force loop's evaluation: the same relaxed energy W, Piola resultant P1, P2, state and
+ * principal stretches lam as vl_mat_eval (equal to rounding), without the outputs only reports
+ * need (tension and width are 0). stiffness and s_max are computed only when bound != 0
+ * (otherwise stiffness = modulus_h and s_max = 0): DR needs them only on steps that update its
+ * masses. Taut cells of a single neo-Hookean, entropic or SVK layer take a closed form in
+ * C = F^T F (physics.md 1.3: S = k lt (I - lt^6 J^-4 adj C) for neo-Hookean, S = h (2 mu E +
+ * lambda tr E I) for SVK) with no principal-direction solve; every other case (wrinkled, slack,
+ * near a state boundary, near collapse, other laws, laminates) calls vl_mat_eval. */
+void vl_mat_eval_force(const struct vl_mat_plan *plan, const double f1[3], const double f2[3],
+                       double theta, double *wcache, int bound, struct vl_mat_eval *out);
+
 #endif

@@ -82,6 +82,14 @@ double vl_mem_internal_forces(const struct vl_mem_grid *g, const struct vl_mat_p
                               const double *theta_q, const double *x, double *f, double *wcache,
                               double *kq, double *kg, struct vl_mem_stats *stats);
 
+/* Internal forces and the follower pressure p (0: none) in one pass over the cells, the same as
+ * vl_mem_internal_forces followed by vl_mem_pressure_forces (equal to rounding: one gather of
+ * the summed corner forces). kq and kg both NULL skips the stiffness bounds (vl_mat_eval_force
+ * with bound 0): DR asks for them only on steps that update its masses. */
+double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan,
+                     const double *theta_q, const double *x, double pressure, double *f,
+                     double *wcache, double *kq, double *kg, struct vl_mem_stats *stats);
+
 /* Follower pressure p per current area: adds p * (area vector) shared over each sub-triangle's
  * vertices (the gradient of p times the enclosed volume). Returns nothing; f accumulated. */
 void vl_mem_pressure_forces(const struct vl_mem_grid *g, double p, const double *x, double *f);

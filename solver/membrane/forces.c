@@ -32,15 +32,46 @@ static void gather(const struct vl_mem_grid *g, double *f)
     }
 }
 
-double vl_mem_internal_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan,
-                              const double *theta_q, const double *x, double *f, double *wcache,
-                              double *kq, double *kg, struct vl_mem_stats *stats)
+/* Follower pressure p on the sub-triangles of cell c (nodes n): adds p times each
+ * sub-triangle's area vector, a third to each vertex, the centroid's third shared by the four
+ * corners, to the corner forces fc. */
+static inline void cell_pressure(const double *x, const int32_t *n, double p, double fc[12])
+{
+    const double *xk[4] = {x + 3 * (size_t)n[0], x + 3 * (size_t)n[1], x + 3 * (size_t)n[2],
+                           x + 3 * (size_t)n[3]};
+    double xc[3];
+    for (int d = 0; d < 3; d++)
+        xc[d] = 0.25 * (xk[0][d] + xk[1][d] + xk[2][d] + xk[3][d]);
+    const double ps = p / 6.0; /* p/3 of the half cross product */
+    double cs[3] = {0, 0, 0};  /* the centroid's thirds, shared by the corners at the end */
+    for (int q = 0; q < VL_MEM_QP; q++) {
+        const double *xa = xk[q], *xb = xk[(q + 1) % 4];
+        double u[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
+        double v[3] = {xc[0] - xa[0], xc[1] - xa[1], xc[2] - xa[2]};
+        double sh[3] = {ps * (u[1] * v[2] - u[2] * v[1]), ps * (u[2] * v[0] - u[0] * v[2]),
+                        ps * (u[0] * v[1] - u[1] * v[0])};
+        for (int d = 0; d < 3; d++) {
+            fc[3 * q + d] += sh[d];
+            fc[3 * ((q + 1) % 4) + d] += sh[d];
+            cs[d] += sh[d];
+        }
+    }
+    for (int k = 0; k < 4; k++) {
+        for (int d = 0; d < 3; d++)
+            fc[3 * k + d] += 0.25 * cs[d];
+    }
+}
+
+double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan,
+                     const double *theta_q, const double *x, double pressure, double *f,
+                     double *wcache, double *kq, double *kg, struct vl_mem_stats *stats)
 {
     long n_taut = 0, n_wrinkled = 0, n_slack = 0;
     double max_stretch = 0, min_j = INFINITY;
     double *cf = g->cell_force, *ce = g->cell_energy;
     const long nc = (long)g->n_cells;
     const double theta0 = plan->m.layers[0].reference_temperature;
+    const int bound = kq != NULL || kg != NULL;
 #pragma omp parallel for schedule(static) reduction(+ : n_taut, n_wrinkled, n_slack) \
     reduction(max : max_stretch) reduction(min : min_j)
     for (long cl = 0; cl < nc; cl++) {
@@ -60,7 +91,8 @@ double vl_mem_internal_forces(const struct vl_mem_grid *g, const struct vl_mat_p
                 }
             }
             struct vl_mat_eval e;
-            vl_mat_eval(plan, f1, f2, theta_q ? theta_q[iq] : theta0, wcache ? wcache + iq : NULL, &e);
+            vl_mat_eval_force(plan, f1, f2, theta_q ? theta_q[iq] : theta0,
+                              wcache ? wcache + iq : NULL, bound, &e);
             double A = g->qp_area[iq];
             energy += A * e.W;
             /* f_k -= A (P e1 g_k1 + P e2 g_k2) */
@@ -81,6 +113,8 @@ double vl_mem_internal_forces(const struct vl_mem_grid *g, const struct vl_mat_p
             if (e.state == VL_TAUT && e.lam[0] * e.lam[1] < min_j)
                 min_j = e.lam[0] * e.lam[1];
         }
+        if (pressure != 0)
+            cell_pressure(x, n, pressure, fc);
         for (int k = 0; k < 12; k++)
             cf[12 * c + (size_t)k] = fc[k];
         ce[c] = energy;
@@ -99,6 +133,13 @@ double vl_mem_internal_forces(const struct vl_mem_grid *g, const struct vl_mat_p
     return energy;
 }
 
+double vl_mem_internal_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan,
+                              const double *theta_q, const double *x, double *f, double *wcache,
+                              double *kq, double *kg, struct vl_mem_stats *stats)
+{
+    return vl_mem_forces(g, plan, theta_q, x, 0.0, f, wcache, kq, kg, stats);
+}
+
 void vl_mem_pressure_forces(const struct vl_mem_grid *g, double p, const double *x, double *f)
 {
     double *cf = g->cell_force;
@@ -106,28 +147,8 @@ void vl_mem_pressure_forces(const struct vl_mem_grid *g, double p, const double 
 #pragma omp parallel for schedule(static)
     for (long cl = 0; cl < nc; cl++) {
         size_t c = (size_t)cl;
-        const int32_t *n = g->cells + 4 * c;
         double fc[12] = {0};
-        double xc[3] = {0, 0, 0};
-        for (int k = 0; k < 4; k++) {
-            for (int d = 0; d < 3; d++)
-                xc[d] += 0.25 * x[3 * (size_t)n[k] + (size_t)d];
-        }
-        for (int q = 0; q < VL_MEM_QP; q++) {
-            const double *xa = x + 3 * (size_t)n[q];
-            const double *xb = x + 3 * (size_t)n[(q + 1) % 4];
-            double u[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
-            double v[3] = {xc[0] - xa[0], xc[1] - xa[1], xc[2] - xa[2]};
-            double av[3] = {0.5 * (u[1] * v[2] - u[2] * v[1]), 0.5 * (u[2] * v[0] - u[0] * v[2]),
-                            0.5 * (u[0] * v[1] - u[1] * v[0])};
-            for (int d = 0; d < 3; d++) {
-                double share = p * av[d] / 3.0;
-                fc[3 * q + d] += share;
-                fc[3 * ((q + 1) % 4) + d] += share;
-                for (int k = 0; k < 4; k++)
-                    fc[3 * k + d] += 0.25 * share;
-            }
-        }
+        cell_pressure(x, g->cells + 4 * c, p, fc);
         for (int k = 0; k < 12; k++)
             cf[12 * c + (size_t)k] = fc[k];
     }

@@ -216,16 +216,16 @@ static void build_dead_loads(struct mem *M)
     }
 }
 
-/* Residual r = f_int + f_ext at x; zeroes prescribed rows; returns the residual norms. */
-static void residual(struct mem *M)
+/* Residual r = f_int + f_ext at x; zeroes prescribed rows; returns the residual norms. With
+ * bound set it also refreshes the stiffness bounds kq (and kg) that update_masses reads; only
+ * the evaluation just before a mass update needs them, so the other steps skip their cost. */
+static void residual(struct mem *M, int bound)
 {
     memset(M->r, 0, sizeof(double) * 3 * M->N);
-    M->strain_energy = vl_mem_internal_forces(&M->g, &M->plan, M->theta_q, M->x, M->r, M->wcache,
-                                              M->kq, M->kg, &M->stats);
     double fapp = 0;
     const double p = pressure_now(M);
-    if (p != 0)
-        vl_mem_pressure_forces(&M->g, p, M->x, M->r);
+    M->strain_energy = vl_mem_forces(&M->g, &M->plan, M->theta_q, M->x, p, M->r, M->wcache,
+                                     bound ? M->kq : NULL, bound ? M->kg : NULL, &M->stats);
     /* dead loads: each ramp group at its own multiplier */
     double mult[VL_MAX_LOADS];
     const size_t n3 = 3 * M->N;
@@ -536,10 +536,11 @@ static enum dr_status dr_solve(struct mem *M)
     const struct vl_scene *s = M->s;
     const int kinetic = s->solver.damping == VL_DAMP_KINETIC;
     const size_t n3 = 3 * M->N;
+    const long mass_every = M->mn != NULL ? MASS_UPDATE_DIRECTIONAL : MASS_UPDATE;
     memset(M->v, 0, sizeof(double) * n3);
     apply_bcs(M, M->t);
     set_temperature(M, M->t);
-    residual(M);
+    residual(M, 1);
     update_masses(M, 1);
     M->min_residual = M->residual;
     double ke_prev = 0, peak_prev = INFINITY, c_visc = 0;
@@ -653,7 +654,7 @@ static enum dr_status dr_solve(struct mem *M)
             ke_prev = 0;
             restart = 1;
             memset(M->v, 0, sizeof(double) * n3);
-            residual(M);
+            residual(M, 0);
             M->steps++;
             M->run->steps_total++;
             local++;
@@ -665,7 +666,7 @@ static enum dr_status dr_solve(struct mem *M)
         for (size_t k = 0; k < n3; k++)
             M->x[k] += M->v[k];
         apply_bcs(M, M->t);
-        residual(M);
+        residual(M, (local + 1) % mass_every == 0);
         if (M->residual < M->min_residual)
             M->min_residual = M->residual;
         M->steps++;
@@ -680,8 +681,8 @@ static enum dr_status dr_solve(struct mem *M)
                      "wrinkled?)", M->min_residual, STALL_FACTOR, STALL_WINDOW, M->t);
             return DR_NOT_CONVERGED;
         }
-        if (local % (M->mn != NULL ? MASS_UPDATE_DIRECTIONAL : MASS_UPDATE) == 0)
-            update_masses(M, 0);
+        if (local % mass_every == 0)
+            update_masses(M, 0); /* the residual just evaluated refreshed the bounds */
         maybe_sample(M);
         if ((M->steps & 255) == 0) {
             /* one step counter over every level (monotone); coarse levels of the grid
