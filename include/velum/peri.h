@@ -73,6 +73,7 @@ struct vl_peri_plan {
     double *X;         /* n x 2 reference coordinates; owned */
     double *area;      /* n nodal areas; owned */
     double *mass;      /* n: density * thickness * area; owned */
+    double mass_uniform; /* the node mass when every node has the same one (lattices), else 0 */
     double spacing, horizon, thickness, density, young;
     /* bonds (directed CSR: every bond is stored from both ends, force on the owner only) */
     size_t nb;         /* directed bonds */
@@ -122,6 +123,10 @@ struct vl_peri_state {
     double imp_x[3], imp_v[3], imp_f[3]; /* impactor centre, velocity, force on it */
     double external_work, dissipated; /* accumulated, joules */
     double contact_energy;            /* penalty energy of the last force evaluation */
+    double kinetic;   /* kinetic energy after the last vl_peri_step (vl_peri_kinetic_energy's sum,
+                         made in the second half kick); set by vl_peri_state_new */
+    int work_current; /* 1 while work's position copy is the one vl_peri_step's drift just wrote
+                         (the force kernel then skips the copy); only vl_peri_step sets it */
 };
 
 /* Builds the plan of a peridynamic scene (lattice, bonds, law, loads, boundaries). On success
@@ -172,6 +177,10 @@ double vl_peri_beta(double len, double horizon, double spacing);
 int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
                       struct vl_peri_state **out, struct vl_error *err);
 void vl_peri_state_free(struct vl_peri_state *st); /* NULL allowed */
+
+/* Bytes of the state's external-force record and step displacement (6 n doubles), allocated only
+ * when loads or prescribed edges do work; 0 otherwise. */
+size_t vl_peri_state_scratch_bytes(const struct vl_peri_plan *p, const struct vl_peri_state *st);
 
 /* Evaluates every force at the state's positions and time (bonds through p->kernel, loads,
  * contact), advancing the bond history by dt (0 = none). Returns the energy dissipated. */

@@ -60,6 +60,7 @@ double vl_peri_sls_update(double d, double s_old, double s_new, double dt, doubl
 struct coef {
     double hh, c, s0, c_inf, c_1, f_y0, H, alpha, theta0;
     double E, G; /* SLS step: d_new = E d + G (s_new - s_old) (physics.md 5.3) */
+    double brk2; /* elastic blocks: a lane whose |eta|^2 / |xi|^2 exceeds this may break */
 };
 
 /* Forces and history of node i's bonds (any family); sets f_i and returns its dissipation. */
@@ -202,6 +203,8 @@ struct vl_peri_fast {
     double *il;        /* K: 1 / |xi| */
     double *w;         /* K: h^2 A_i A_j beta (the node loop's w) */
     double *wc;        /* K: w c (elastic force c s w / |eta|) */
+    double *wcil;      /* K: w c / |xi| (elastic force w c (1/|xi| - 1/|eta|) eta) */
+    double *il2;       /* K: 1 / |xi|^2 (fracture test on |eta|^2) */
     double *half;      /* K: 0.5 w |xi| (energy share of one directed bond, force loop) */
     double *ew;        /* K: 0.5 A_j beta |xi| (the node loop's energy weight) */
     uint8_t *blk;      /* n: 0, or 1 + lane_lo where a block's new nodes begin (see range) */
@@ -224,7 +227,11 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
     })
 #define vzero() ((v8d){0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0})
 #define vzero_l() ((v8l){0, 0, 0, 0, 0, 0, 0, 0})
-#define vset1(x) (vzero() + (x))
+#define vset1(x)                                                                                \
+    __extension__({                                                                             \
+        const double s1_ = (x);                                                                 \
+        (v8d){s1_, s1_, s1_, s1_, s1_, s1_, s1_, s1_};                                          \
+    })
 #define vsel(m, a, b) ((v8d)((((v8l)(a)) & (m)) | (((v8l)(b)) & ~(m))))
 #define vabs(x) ((v8d)(((v8l)(x)) & (vzero_l() + INT64_MAX)))
 
@@ -251,12 +258,22 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         (ir_) = y_;                                                                             \
         (r_) = (x) * y_;                                                                        \
     } while (0)
+#define VRSQRT_INV(x)                                                                           \
+    __extension__({                                                                             \
+        const v8d x_ = (x);                                                                     \
+        v8d y_ = (v8d)_mm512_rsqrt14_pd((__m512d)x_);                                           \
+        const v8d h_ = 0.5 * x_;                                                                \
+        y_ = y_ * VFNMA(h_ * y_, y_, vset1(1.5));                                               \
+        y_ = y_ * VFNMA(h_ * y_, y_, vset1(1.5));                                               \
+        y_;                                                                                     \
+    })
 #include "bonds_simd.h"
 #undef VFMA
 #undef VFMS
 #undef VFNMA
 #undef VMAX
 #undef VRSQRT
+#undef VRSQRT_INV
 #undef VSQRT
 #undef ISA
 #pragma GCC pop_options
@@ -283,12 +300,14 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         (r_) = VSQRT(x);                                                                        \
         (ir_) = 1.0 / (r_);                                                                     \
     } while (0)
+#define VRSQRT_INV(x) (1.0 / VSQRT(x))
 #include "bonds_simd.h"
 #undef VFMA
 #undef VFMS
 #undef VFNMA
 #undef VMAX
 #undef VRSQRT
+#undef VRSQRT_INV
 #undef VSQRT
 #undef ISA
 #pragma GCC pop_options
@@ -317,6 +336,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         (r_) = VSQRT(x);                                                                        \
         (ir_) = 1.0 / (r_);                                                                     \
     } while (0)
+#define VRSQRT_INV(x) (1.0 / VSQRT(x))
 #define VFMA(a, b, c) ((a) * (b) + (c))
 #define VFMS(a, b, c) ((a) * (b) - (c))
 #define VFNMA(a, b, c) ((c) - (a) * (b))
@@ -328,6 +348,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #undef VFNMA
 #undef VMAX
 #undef VRSQRT
+#undef VRSQRT_INV
 #undef VSQRT
 #undef ISA
 
@@ -353,6 +374,8 @@ void vl_peri_fast_free(struct vl_peri_fast *fs)
     free(fs->il);
     free(fs->w);
     free(fs->wc);
+    free(fs->wcil);
+    free(fs->il2);
     free(fs->half);
     free(fs->ew);
     free(fs->blk);
@@ -407,10 +430,13 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
     fs->il = vl_malloc_array(K, sizeof *fs->il);
     fs->w = vl_malloc_array(K, sizeof *fs->w);
     fs->wc = vl_malloc_array(K, sizeof *fs->wc);
+    fs->wcil = vl_malloc_array(K, sizeof *fs->wcil);
+    fs->il2 = vl_malloc_array(K, sizeof *fs->il2);
     fs->half = vl_malloc_array(K, sizeof *fs->half);
     fs->ew = vl_malloc_array(K, sizeof *fs->ew);
     fs->blk = vl_calloc(p->n, 1);
-    if (fs->delta == NULL || fs->il == NULL || fs->w == NULL || fs->wc == NULL || fs->half == NULL ||
+    if (fs->delta == NULL || fs->il == NULL || fs->w == NULL || fs->wc == NULL || fs->wcil == NULL ||
+        fs->il2 == NULL || fs->half == NULL ||
         fs->ew == NULL || fs->blk == NULL)
         goto nomem;
     const double hh = p->thickness * p->thickness;
@@ -422,6 +448,8 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
         /* the node loop's expressions, in its order (bitwise the same weights) */
         fs->w[k] = hh * p->area[r] * p->area[j] * (double)p->beta[q];
         fs->wc[k] = fs->w[k] * p->c;
+        fs->wcil[k] = fs->wc[k] * fs->il[k];
+        fs->il2[k] = fs->il[k] * fs->il[k];
         fs->half[k] = 0.5 * fs->w[k] / p->inv_len[q];
         fs->ew[k] = 0.5 * p->area[j] * (double)p->beta[q] / p->inv_len[q];
     }
@@ -454,7 +482,7 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
             i = e;
         }
     }
-    fs->bytes = p->n + K * (sizeof *fs->delta + 5 * sizeof(double));
+    fs->bytes = p->n + K * (sizeof *fs->delta + 7 * sizeof(double));
     fs->isa = isa_level();
     free(reg);
     (void)nreg;
@@ -479,6 +507,10 @@ static void fill_coef(const struct vl_peri_plan *p, double dt, int law, struct c
     cf->H = p->H;
     cf->alpha = p->alpha;
     cf->theta0 = p->theta0;
+    /* (1 + s0)^2 less 1e-14 relative: the block test on |eta|^2 / |xi|^2 (rounded twice, and
+     * |eta|^2 with fused multiply-adds) then never misses a bond that the node loop's s > s0
+     * breaks; the lanes it flags go to the node loop, which decides */
+    cf->brk2 = (1.0 + p->s0) * (1.0 + p->s0) * (1.0 - 1e-14);
     /* SLS step coefficients (physics.md 5.3): d_new = E d + G (s_new - s_old) */
     cf->E = 1.0;
     cf->G = 1.0;
@@ -511,7 +543,8 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
     fn = table_base[energy][therm][law][frac];
 #endif
     double *part = st->work + 3 * n;
-    const int copy = p->fast != NULL;
+    /* the copy: unless vl_peri_step's drift has just written it (force kernels only) */
+    const int copy = p->fast != NULL && !(energy == 0 && st->work_current);
     double *restrict X = st->work;
     double *restrict Y = st->work + n;
     double *restrict Z = st->work + 2 * n;

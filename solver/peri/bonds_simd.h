@@ -42,14 +42,26 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         const v8d ey = vload(Y + i0 + d) - yi;
         const v8d ez = vload(Z + i0 + d) - zi;
         const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
+        if (law == LAW_ELASTIC && !therm) {
+            /* force w c s eta / |eta| = w c (1/|xi| - 1/|eta|) eta: one fused step from
+             * 1/|eta|; a breaking bond (|eta|^2/|xi|^2 near (1 + s0)^2 in some lane) sends the
+             * block to the node loop below, so only the largest ratio is tracked here */
+            const v8d ir = VRSQRT_INV(r2);
+            if (frac)
+                smax = VMAX(smax, r2 * fs->il2[k]);
+            const v8d g = VFNMA(vset1(fs->wc[k]), ir, vset1(fs->wcil[k]));
+            fx = VFMA(g, ex, fx);
+            fy = VFMA(g, ey, fy);
+            fz = VFMA(g, ez, fz);
+            continue;
+        }
         v8d r, ir;
         VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
         v8d s = VFMS(r, vset1(il), vset1(1.0));
         if (therm)
             s -= cf->alpha * (0.5 * (ti + vload(theta + i0 + d)) - cf->theta0);
         if (law == LAW_ELASTIC) {
-            /* force c s w / r; a breaking bond (s > s0 in some lane) sends the block to the
-             * node loop below, so the stretch is only tracked here */
+            /* thermal: force c s w / r, the stretch tracked as above */
             if (frac)
                 smax = VMAX(smax, s);
             const v8d g = fs->wc[k] * s * ir;
@@ -126,8 +138,9 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         /* a bond of a new lane breaks: nothing was written, so the node loop redoes the new
          * lanes and does the breaking (rare: once per bond and run) */
         int any = 0;
+        const double lim = therm ? cf->s0 : cf->brk2;
         for (int l = lane_lo; l < VB; l++)
-            any |= smax[l] > cf->s0;
+            any |= smax[l] > lim;
         if (any) {
             for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++)
                 sum += node_force(p, st, cf, i, frac, law, therm);

@@ -218,6 +218,11 @@ static void add_contact(const struct vl_peri_plan *p, struct vl_peri_state *st)
     st->contact_energy = en;
 }
 
+size_t vl_peri_state_scratch_bytes(const struct vl_peri_plan *p, const struct vl_peri_state *st)
+{
+    return ((const struct vl_peri_state_ext *)st)->fe != NULL ? 6 * p->n * sizeof(double) : 0;
+}
+
 double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
 {
     double *fe = fe_of(st);
@@ -315,45 +320,105 @@ static void imp_ext(const struct vl_peri_plan *p, double t, double out[3])
     }
 }
 
+/* The drift of nodes [lo, hi): v += (dt/2m) f (damping: v *= keep first), dy = dt v, y += dy;
+ * prescribed nodes take their motion. Writes the kernels' structure-of-arrays copy of the new
+ * positions (soa) and dy (NULL: not kept) on the way; returns the damping work. `h0` is dt/2m
+ * when every node has the same mass (0: per node). */
+static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                    double t_new, double h0, size_t lo, size_t hi, double *restrict dy,
+                    double *restrict soa)
+{
+    double *restrict y = st->y;
+    double *restrict v = st->v;
+    const double *restrict f = st->f;
+    const double zeta = p->damping;
+    const double keep = 1.0 - 0.5 * zeta * dt; /* damping -zeta m v: explicit in the first half */
+    const size_t n = p->n;
+    double damp_work = 0.0;
+    for (size_t i = lo; i < hi; i++) {
+        if (p->n_bcs > 0 && p->bc_of[i] >= 0) {
+            double yb[3], vb[3];
+            bc_motion(p, &p->bcs[p->bc_of[i]], i, t_new, yb, vb);
+            for (int c = 0; c < 3; c++) {
+                if (dy != NULL)
+                    dy[3 * i + c] = yb[c] - y[3 * i + c];
+                y[3 * i + c] = yb[c];
+                v[3 * i + c] = vb[c];
+            }
+        } else {
+            const double h = h0 > 0.0 ? h0 : 0.5 * dt / p->mass[i];
+            for (int c = 0; c < 3; c++) {
+                double vc = zeta > 0.0 ? keep * v[3 * i + c] + h * f[3 * i + c]
+                                       : v[3 * i + c] + h * f[3 * i + c];
+                double d = dt * vc;
+                v[3 * i + c] = vc;
+                y[3 * i + c] += d;
+                if (dy != NULL)
+                    dy[3 * i + c] = d;
+                if (zeta > 0.0)
+                    damp_work += zeta * p->mass[i] * vc * d;
+            }
+        }
+        if (soa != NULL) {
+            soa[i] = y[3 * i];
+            soa[n + i] = y[3 * i + 1];
+            soa[2 * n + i] = y[3 * i + 2];
+        }
+    }
+    return damp_work;
+}
+
+/* The second half kick of nodes [lo, hi); returns their kinetic energy (the sum of
+ * vl_peri_kinetic_energy, same expression and order). */
+static double kick(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt, double h0,
+                   size_t lo, size_t hi)
+{
+    double *restrict v = st->v;
+    const double *restrict f = st->f;
+    const double zeta = p->damping;
+    const double mu = p->mass_uniform; /* the same number as mass[i], without reading it */
+    double ec = 0.0;
+    for (size_t i = lo; i < hi; i++) {
+        if (!(p->n_bcs > 0 && p->bc_of[i] >= 0)) {
+            const double h = h0 > 0.0 ? h0 : 0.5 * dt / p->mass[i];
+            for (int c = 0; c < 3; c++) {
+                double vc = v[3 * i + c] + h * f[3 * i + c];
+                v[3 * i + c] = zeta > 0.0 ? vc / (1.0 + 0.5 * zeta * dt) : vc;
+            }
+        }
+        const double *vi = &v[3 * i];
+        ec += 0.5 * (mu > 0.0 ? mu : p->mass[i]) * (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]);
+    }
+    return ec;
+}
+
+static double impactor_kinetic(const struct vl_peri_plan *p, const struct vl_peri_state *st)
+{
+    if (!(p->features & VL_PERI_IMPACTOR))
+        return 0.0;
+    const double *v = st->imp_v;
+    return 0.5 * p->imp.mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
 void vl_peri_step(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
 {
     const size_t n = p->n;
-    double *y = st->y;
-    double *v = st->v;
-    double *f = st->f;
-    /* f holds the displacement increment during the drift (reused below) */
-    double *dy = ((struct vl_peri_state_ext *)st)->fe + 3 * n;
+    /* the step's displacement, kept only where external work is integrated */
+    double *dy = has_external(p) ? ((struct vl_peri_state_ext *)st)->fe + 3 * n : NULL;
+    /* the bond kernels read positions from their structure-of-arrays copy: the drift writes it */
+    double *soa = p->fast != NULL ? st->work : NULL;
     const double t_new = st->t + dt;
-    const double zeta = p->damping;
-    const double keep = 1.0 - 0.5 * zeta * dt; /* damping -zeta m v: explicit in the first half */
+    const double h0 = p->mass_uniform > 0.0 ? 0.5 * dt / p->mass_uniform : 0.0;
     const size_t nch = n_chunks(n);
     double *part = st->work + 3 * n;
 #pragma omp parallel for schedule(static) num_threads(p->threads)
     for (size_t ch = 0; ch < nch; ch++) {
         const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
-        double damp_work = 0.0;
-        for (size_t i = ch * VL_PERI_CHUNK; i < hi; i++) {
-            if (p->n_bcs > 0 && p->bc_of[i] >= 0) {
-                double yb[3], vb[3];
-                bc_motion(p, &p->bcs[p->bc_of[i]], i, t_new, yb, vb);
-                for (int c = 0; c < 3; c++) {
-                    dy[3 * i + c] = yb[c] - y[3 * i + c];
-                    y[3 * i + c] = yb[c];
-                    v[3 * i + c] = vb[c];
-                }
-                continue;
-            }
-            double h = 0.5 * dt / p->mass[i];
-            for (int c = 0; c < 3; c++) {
-                v[3 * i + c] = keep * v[3 * i + c] + h * f[3 * i + c];
-                dy[3 * i + c] = dt * v[3 * i + c];
-                y[3 * i + c] += dy[3 * i + c];
-                damp_work += zeta * p->mass[i] * v[3 * i + c] * dy[3 * i + c];
-            }
-        }
-        part[ch] = damp_work;
+        part[ch] = drift(p, st, dt, t_new, h0, ch * VL_PERI_CHUNK, hi, dy, soa);
     }
-    st->dissipated += sum_chunks(part, nch);
+    if (p->damping > 0.0)
+        st->dissipated += sum_chunks(part, nch);
+    st->work_current = soa != NULL;
     double dimp[3] = {0.0, 0.0, 0.0};
     double fi_old[3], fi_new[3];
     imp_ext(p, st->t, fi_old);
@@ -367,21 +432,20 @@ void vl_peri_step(const struct vl_peri_plan *p, struct vl_peri_state *st, double
     double w = 0.5 * ext_dot(p, st, dy, dimp, fi_old);
     st->t = t_new;
     st->dissipated += vl_peri_forces(p, st, dt);
+    st->work_current = 0;
     imp_ext(p, st->t, fi_new);
     w += 0.5 * ext_dot(p, st, dy, dimp, fi_new);
     st->external_work += w;
 #pragma omp parallel for schedule(static) num_threads(p->threads)
-    for (size_t i = 0; i < n; i++) {
-        if (p->n_bcs > 0 && p->bc_of[i] >= 0)
-            continue;
-        double h = 0.5 * dt / p->mass[i];
-        for (int c = 0; c < 3; c++)
-            v[3 * i + c] = (v[3 * i + c] + h * f[3 * i + c]) / (1.0 + 0.5 * zeta * dt);
+    for (size_t ch = 0; ch < nch; ch++) {
+        const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
+        part[ch] = kick(p, st, dt, h0, ch * VL_PERI_CHUNK, hi);
     }
     if (p->features & VL_PERI_IMPACTOR) {
         for (int c = 0; c < 3; c++)
             st->imp_v[c] += 0.5 * dt * st->imp_f[c] / p->imp.mass;
     }
+    st->kinetic = sum_chunks(part, nch) + impactor_kinetic(p, st);
 }
 
 double vl_peri_kinetic_energy(const struct vl_peri_plan *p, const struct vl_peri_state *st)
@@ -399,12 +463,7 @@ double vl_peri_kinetic_energy(const struct vl_peri_plan *p, const struct vl_peri
         }
         part[ch] = ec;
     }
-    double e = sum_chunks(part, nch);
-    if (p->features & VL_PERI_IMPACTOR) {
-        const double *v = st->imp_v;
-        e += 0.5 * p->imp.mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    }
-    return e;
+    return sum_chunks(part, nch) + impactor_kinetic(p, st);
 }
 
 int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
@@ -420,9 +479,12 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
     st->y = vl_malloc_array(3 * p->n, sizeof *st->y);
     st->v = vl_calloc(3 * p->n, sizeof *st->v);
     st->f = vl_calloc(3 * p->n, sizeof *st->f);
-    x->fe = vl_calloc(6 * p->n, sizeof *x->fe); /* fe, then the step's displacement */
+    /* fe, then the step's displacement: only where something external does work */
+    if (has_external(p))
+        x->fe = vl_calloc(6 * p->n, sizeof *x->fe);
     st->work = vl_calloc(3 * p->n + (p->n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK, sizeof *st->work);
-    if (st->y == NULL || st->v == NULL || st->f == NULL || x->fe == NULL || st->work == NULL)
+    if (st->y == NULL || st->v == NULL || st->f == NULL || (has_external(p) && x->fe == NULL) ||
+        st->work == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", p->n);
     if (p->features & VL_PERI_FRACTURE) {
         st->alive = vl_malloc_array(p->nb, 1);
@@ -482,6 +544,7 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
     }
     st->t = 0.0;
     st->dissipated += vl_peri_forces(p, st, 0.0);
+    st->kinetic = vl_peri_kinetic_energy(p, st);
     *out = st;
     st = NULL;
 cleanup:

@@ -282,6 +282,11 @@ static int make_nodes(struct vl_peri_plan *p, struct vl_error *err)
         p->area[k] = dx * dx;
         p->mass[k] = p->density * p->thickness * p->area[k];
     }
+    p->mass_uniform = p->mass[0];
+    for (size_t k = 1; k < n; k++) {
+        if (p->mass[k] != p->mass[0])
+            p->mass_uniform = 0.0;
+    }
     return VL_OK;
 }
 

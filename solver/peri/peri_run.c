@@ -700,8 +700,9 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
     ARR("velocity", st->v, 3 * n, sizeof *st->v);
     ARR("force", st->f, 3 * n, sizeof *st->f);
     /* dynamics.c keeps the external force and the step's displacement (6 n doubles) with it */
-    json_object_set_new(a, "external_force_and_step",
-                        json_integer((json_int_t)(6 * n * sizeof(double))));
+    if (vl_peri_state_scratch_bytes(p, st) > 0)
+        json_object_set_new(a, "external_force_and_step",
+                            json_integer((json_int_t)vl_peri_state_scratch_bytes(p, st)));
     ARR("bond_alive", st->alive, nb, sizeof *st->alive);
     ARR("viscous_history", st->d, nb, sizeof *st->d);
     ARR("previous_stretch", st->s_prev, nb, sizeof *st->s_prev);
@@ -873,7 +874,7 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         vl_peri_step(p, st, dt);
         step++;
         vl_peri_griffith_step(&gr, st, step);
-        ke = vl_peri_kinetic_energy(p, st);
+        ke = st->kinetic; /* vl_peri_kinetic_energy, summed by the step's second half kick */
         double in = fabs(e0) + fabs(st->external_work);
         if (!isfinite(ke) || !isfinite(st->external_work)) {
             term = T_DIVERGED;
