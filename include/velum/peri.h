@@ -119,7 +119,7 @@ struct vl_peri_state {
                           VL_PERI_CHUNK nodes; owned */
     uint8_t *alive;    /* nb (fracture only) */
     double *d, *s_prev;   /* nb each (viscoelastic only): d = s - s_b, stretch of the last step */
-    double *s_p, *kappa;  /* nb each (plastic only) */
+    double *s_p, *kappa;  /* nb each (plastic only); history order: vl_peri_history_map */
     double imp_x[3], imp_v[3], imp_f[3]; /* impactor centre, velocity, force on it */
     double external_work, dissipated; /* accumulated, joules */
     double contact_energy;            /* penalty energy of the last force evaluation */
@@ -153,6 +153,12 @@ vl_peri_kernel vl_peri_kernel_select(unsigned features, const char **name);
 int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out);
 void vl_peri_fast_free(struct vl_peri_fast *fs); /* NULL allowed */
 size_t vl_peri_fast_bytes(const struct vl_peri_fast *fs); /* its memory (0 for NULL) */
+
+/* Where node i's per-bond history lives (st->d, s_prev, s_p, kappa): its k-th bond (k from 0, in
+ * the order of its CSR family off[i] .. off[i+1]) at base + stride k. Nodes of no regular block
+ * have their CSR range (base off[i], stride 1). The new nodes of a block share the block's CSR
+ * range, block-ordered so that bond k of all of them is contiguous: stride = their count. */
+void vl_peri_history_map(const struct vl_peri_plan *p, size_t i, size_t *base, size_t *stride);
 
 /* Stable time step of velocity Verlet for this plan (physics.md 5.5):
  * min over nodes of sqrt(2 m_i / (K_i + k_contact)), K_i = h^2 A_i c sum_j A_j beta_ij / |xi_ij|,

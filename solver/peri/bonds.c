@@ -63,10 +63,11 @@ struct coef {
     double brk2; /* elastic blocks: a lane whose |eta|^2 / |xi|^2 exceeds this may break */
 };
 
-/* Forces and history of node i's bonds (any family); sets f_i and returns its dissipation. */
+/* Forces and history of node i's bonds (any family); sets f_i and returns its dissipation. The
+ * history of its k-th bond (k from 0) is at hb + hs k (vl_peri_history_map). */
 ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_state *st,
-                                const struct coef *cf, size_t i, const int frac, const int law,
-                                const int therm)
+                                const struct coef *cf, size_t i, size_t hb, size_t hs,
+                                const int frac, const int law, const int therm)
 {
     const int32_t *restrict nbr = p->nbr;
     const double *restrict inv_len = p->inv_len;
@@ -88,9 +89,11 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
     double fy = 0.0;
     double fz = 0.0;
     double di = 0.0;
-    for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
+    const size_t k0 = p->off[i];
+    for (size_t k = k0; k < p->off[i + 1]; k++) {
         if (frac && !alive[k])
             continue;
+        const size_t h = hb + hs * (k - k0); /* history index */
         const size_t j = (size_t)nbr[k];
         const double ex = y[3 * j] - yx;
         const double ey = y[3 * j + 1] - yy;
@@ -111,29 +114,29 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
             }
             fs = c * s;
         } else if (law == LAW_VISCO) {
-            const double d_old = dd[k];
-            const double d_new = cf->E * d_old + cf->G * (s - s_prev[k]);
+            const double d_old = dd[h];
+            const double d_new = cf->E * d_old + cf->G * (s - s_prev[h]);
             if (frac && s > cf->s0) {
                 alive[k] = 0;
                 di += half * 0.5 * (cf->c_inf * s * s + cf->c_1 * d_new * d_new);
                 continue;
             }
             /* viscous dissipation c_1 d ds_b, d at the step midpoint */
-            const double dsb = (s - d_new) - (s_prev[k] - d_old);
+            const double dsb = (s - d_new) - (s_prev[h] - d_old);
             di += half * cf->c_1 * 0.5 * (d_old + d_new) * dsb;
-            dd[k] = d_new;
-            s_prev[k] = s;
+            dd[h] = d_new;
+            s_prev[h] = s;
             fs = cf->c_inf * s + cf->c_1 * d_new;
         } else {
             if (frac && s > cf->s0) {
                 alive[k] = 0;
-                const double e = s - s_p[k];
+                const double e = s - s_p[h];
                 di += half * 0.5 * c * e * e;
                 continue;
             }
-            const double k_old = kappa[k];
-            fs = plastic_map(s, c, cf->f_y0, cf->H, &s_p[k], &kappa[k]);
-            di += half * fabs(fs) * (kappa[k] - k_old);
+            const double k_old = kappa[h];
+            fs = plastic_map(s, c, cf->f_y0, cf->H, &s_p[h], &kappa[h]);
+            di += half * fabs(fs) * (kappa[h] - k_old);
         }
         const double g = w * fs / r;
         fx += g * ex;
@@ -148,14 +151,16 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
 
 /* Stored energy of node i's bonds: hh A_i sum_j 0.5 A_j beta |xi| psi. */
 ALWAYS_INLINE double node_energy(const struct vl_peri_plan *p, const struct vl_peri_state *st,
-                                 const struct coef *cf, size_t i, const int frac, const int law,
-                                 const int therm)
+                                 const struct coef *cf, size_t i, size_t hb, size_t hs,
+                                 const int frac, const int law, const int therm)
 {
     const double *yi = &st->y[3 * i];
     double ei = 0.0;
-    for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
+    const size_t k0 = p->off[i];
+    for (size_t k = k0; k < p->off[i + 1]; k++) {
         if (frac && !st->alive[k])
             continue;
+        const size_t h = hb + hs * (k - k0); /* history index */
         const size_t j = (size_t)p->nbr[k];
         const double ex = st->y[3 * j] - yi[0];
         const double ey = st->y[3 * j + 1] - yi[1];
@@ -167,9 +172,9 @@ ALWAYS_INLINE double node_energy(const struct vl_peri_plan *p, const struct vl_p
         if (law == LAW_ELASTIC) {
             psi = 0.5 * cf->c * s * s;
         } else if (law == LAW_VISCO) {
-            psi = 0.5 * (cf->c_inf * s * s + cf->c_1 * st->d[k] * st->d[k]);
+            psi = 0.5 * (cf->c_inf * s * s + cf->c_1 * st->d[h] * st->d[h]);
         } else {
-            double el = s - st->s_p[k];
+            double el = s - st->s_p[h];
             psi = 0.5 * cf->c * el * el;
         }
         ei += 0.5 * p->area[j] * (double)p->beta[k] / p->inv_len[k] * psi;
@@ -225,6 +230,11 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         memcpy(&v_, (a), sizeof v_);                                                            \
         v_;                                                                                     \
     })
+#define vstore(a, v)                                                                            \
+    do {                                                                                        \
+        const v8d vs_ = (v);                                                                    \
+        memcpy((a), &vs_, sizeof vs_);                                                          \
+    } while (0)
 #define vzero() ((v8d){0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0})
 #define vzero_l() ((v8l){0, 0, 0, 0, 0, 0, 0, 0})
 #define vset1(x)                                                                                \
@@ -494,6 +504,26 @@ nomem:
     return VL_ENOMEM;
 }
 
+void vl_peri_history_map(const struct vl_peri_plan *p, size_t i, size_t *base, size_t *stride)
+{
+    *base = p->off[i];
+    *stride = 1;
+    if (p->fast == NULL)
+        return;
+    const uint8_t *blk = p->fast->blk;
+    /* the nearest block start at or before i: i is one of its new nodes, or of no block's */
+    for (size_t a = i + 1; a-- > 0 && a + VB > i;) {
+        if (blk[a] == 0)
+            continue;
+        const size_t i0 = a - (size_t)(blk[a] - 1);
+        if (i < i0 + VB) {
+            *base = p->off[a] + (i - a);
+            *stride = i0 + VB - a;
+        }
+        return;
+    }
+}
+
 /* ---------------------------------------------------------------- kernels */
 
 static void fill_coef(const struct vl_peri_plan *p, double dt, int law, struct coef *cf)
@@ -658,11 +688,13 @@ void vl_peri_plastic_field(const struct vl_peri_plan *p, const struct vl_peri_st
     for (size_t i = 0; i < p->n; i++) {
         double all = 0.0;
         double sum = 0.0;
+        size_t hb, hs;
+        vl_peri_history_map(p, i, &hb, &hs);
         for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
             double w = (double)p->beta[k];
             all += w;
             if (st->s_p != NULL)
-                sum += w * st->s_p[k];
+                sum += w * st->s_p[hb + hs * (k - p->off[i])];
         }
         out[i] = all > 0.0 ? sum / all : 0.0;
     }

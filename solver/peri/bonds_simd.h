@@ -22,6 +22,14 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     const double *Z = st->work + 2 * n;
     const double *theta = p->theta;
     const size_t b0 = p->off[i0]; /* bond k of lane l is b0 + l K + k */
+    /* history (vl_peri_history_map): of the m = VB - lane_lo new lanes, block-ordered, bond k of
+     * lane l at hb + m k + l - lane_lo, so that bond k of every lane is one vector at hv + m k
+     * (lanes below lane_lo read and write back what is there: entries of this block's bond k-1,
+     * or of the block before for k = 0, unchanged) */
+    const size_t m = (size_t)(VB - lane_lo);
+    v8l newl = vzero_l();
+    for (int l = lane_lo; l < VB; l++)
+        newl[l] = -1;
     const v8d xi = vload(X + i0);
     const v8d yi = vload(Y + i0);
     const v8d zi = vload(Z + i0);
@@ -78,12 +86,18 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         v8d dnew = vzero();
         v8d spn = vzero();
         v8d kan = vzero();
+        const size_t hq = p->off[i0 + (size_t)lane_lo] + m * k - (size_t)lane_lo;
+        v8d h1, h2; /* the two history values of bond k in the lanes */
         if (law == LAW_VISCO) {
-            v8d dold, sprev;
-            for (int l = 0; l < VB; l++) {
-                dold[l] = st->d[b0 + (size_t)l * K + k];
-                sprev[l] = st->s_prev[b0 + (size_t)l * K + k];
-            }
+            h1 = vload(st->d + hq);
+            h2 = vload(st->s_prev + hq);
+        } else {
+            h1 = vload(st->s_p + hq);
+            h2 = vload(st->kappa + hq);
+        }
+        if (law == LAW_VISCO) {
+            const v8d dold = h1;
+            const v8d sprev = h2;
             dnew = cf->E * dold + cf->G * (s - sprev);
             const v8d dsb = (s - dnew) - (sprev - dold);
             dis = half * cf->c_1 * 0.5 * (dold + dnew) * dsb;
@@ -91,20 +105,25 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             if (frac)
                 dis = vsel(brk, half * 0.5 * (cf->c_inf * s * s + cf->c_1 * dnew * dnew), dis);
         } else {
-            v8d sp, ka;
-            for (int l = 0; l < VB; l++) {
-                sp[l] = st->s_p[b0 + (size_t)l * K + k];
-                ka[l] = st->kappa[b0 + (size_t)l * K + k];
-            }
+            const v8d sp = h1;
+            const v8d ka = h2;
             /* return mapping (physics.md 5.4), plastic_map() lane by lane */
             const v8d ftr = cf->c * (s - sp);
             const v8d phi = vabs(ftr) - (cf->f_y0 + cf->H * ka);
             const v8l yield = phi > 0.0;
-            const v8d dk = vsel(yield, phi / (cf->c + cf->H), vzero());
-            spn = vsel(yield, sp + vsel(ftr > 0.0, dk, -dk), sp);
-            kan = vsel(yield, ka + dk, ka);
-            fsv = vsel(yield, cf->c * (s - spn), ftr);
-            dis = vsel(yield, half * vabs(fsv) * (kan - ka), vzero());
+            int any_yield = 0;
+            for (int l = 0; l < VB; l++)
+                any_yield |= yield[l] != 0;
+            spn = sp;
+            kan = ka;
+            fsv = ftr;
+            if (any_yield) { /* the division only where some lane yields */
+                const v8d dk = vsel(yield, phi / (cf->c + cf->H), vzero());
+                spn = vsel(yield, sp + vsel(ftr > 0.0, dk, -dk), sp);
+                kan = vsel(yield, ka + dk, ka);
+                fsv = vsel(yield, cf->c * (s - spn), ftr);
+                dis = vsel(yield, half * vabs(fsv) * (kan - ka), vzero());
+            }
             if (frac) {
                 const v8d e = s - sp;
                 dis = vsel(brk, half * 0.5 * cf->c * e * e, dis);
@@ -118,19 +137,23 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         fz = VFMA(g, ez, fz);
         di += dis;
         /* history of the new lanes (not of a breaking bond), and the bonds that break */
-        for (int l = lane_lo; l < VB; l++) {
-            const size_t q = b0 + (size_t)l * K + k;
-            if (frac && brk[l]) {
-                st->alive[q] = 0;
-                continue;
+        v8l keep = newl;
+        if (frac) {
+            keep &= ~brk;
+            int any = 0;
+            for (int l = lane_lo; l < VB; l++)
+                any |= brk[l] != 0;
+            for (int l = lane_lo; any && l < VB; l++) {
+                if (brk[l])
+                    st->alive[b0 + (size_t)l * K + k] = 0;
             }
-            if (law == LAW_VISCO) {
-                st->d[q] = dnew[l];
-                st->s_prev[q] = s[l];
-            } else if (law == LAW_PLASTIC) {
-                st->s_p[q] = spn[l];
-                st->kappa[q] = kan[l];
-            }
+        }
+        if (law == LAW_VISCO) {
+            vstore(st->d + hq, vsel(keep, dnew, h1));
+            vstore(st->s_prev + hq, vsel(keep, s, h2));
+        } else {
+            vstore(st->s_p + hq, vsel(keep, spn, h1));
+            vstore(st->kappa + hq, vsel(keep, kan, h2));
         }
     }
     double sum = 0.0;
@@ -143,7 +166,8 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             any |= smax[l] > lim;
         if (any) {
             for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++)
-                sum += node_force(p, st, cf, i, frac, law, therm);
+                sum += node_force(p, st, cf, i, p->off[i0 + (size_t)lane_lo] + (i - i0) -
+                                  (size_t)lane_lo, m, frac, law, therm);
             return sum;
         }
     }
@@ -169,7 +193,6 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
     const double *Y = st->work + n;
     const double *Z = st->work + 2 * n;
     const double *theta = p->theta;
-    const size_t b0 = p->off[i0];
     const v8d xi = vload(X + i0);
     const v8d yi = vload(Y + i0);
     const v8d zi = vload(Z + i0);
@@ -189,14 +212,12 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
         if (law == LAW_ELASTIC) {
             psi = 0.5 * cf->c * s * s;
         } else if (law == LAW_VISCO) {
-            v8d dk;
-            for (int l = 0; l < VB; l++)
-                dk[l] = st->d[b0 + (size_t)l * K + k];
+            const v8d dk = vload(st->d + p->off[i0 + (size_t)lane_lo] +
+                                 (size_t)(VB - lane_lo) * k - (size_t)lane_lo);
             psi = 0.5 * (cf->c_inf * s * s + cf->c_1 * dk * dk);
         } else {
-            v8d sp;
-            for (int l = 0; l < VB; l++)
-                sp[l] = st->s_p[b0 + (size_t)l * K + k];
+            const v8d sp = vload(st->s_p + p->off[i0 + (size_t)lane_lo] +
+                                 (size_t)(VB - lane_lo) * k - (size_t)lane_lo);
             const v8d el = s - sp;
             psi = 0.5 * cf->c * el * el;
         }
@@ -234,20 +255,23 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
                 i = i0 + VB;
                 continue;
             }
-            /* a block with broken bonds: its new nodes go one by one */
+            /* a block with broken bonds: its new nodes go one by one (block-ordered history,
+             * vl_peri_history_map) */
+            const size_t m = (size_t)(VB - lane_lo);
             for (size_t q = i; q < i0 + VB; q++) {
+                const size_t hb = p->off[i] + (q - i);
                 if (energy)
-                    sum += node_energy(p, st, cf, q, frac, law, therm);
+                    sum += node_energy(p, st, cf, q, hb, m, frac, law, therm);
                 else
-                    sum += node_force(p, st, cf, q, frac, law, therm);
+                    sum += node_force(p, st, cf, q, hb, m, frac, law, therm);
             }
             i = i0 + VB;
             continue;
         }
         if (energy)
-            sum += node_energy(p, st, cf, i, frac, law, therm);
+            sum += node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
         else
-            sum += node_force(p, st, cf, i, frac, law, therm);
+            sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm);
         i++;
     }
     return sum;

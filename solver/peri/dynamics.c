@@ -519,6 +519,8 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
     if (p->features & VL_PERI_VISCO) {
         /* the sheet starts in its instantaneous (unrelaxed) response: s_b = 0, d = s */
         for (size_t i = 0; i < p->n; i++) {
+            size_t hb, hs;
+            vl_peri_history_map(p, i, &hb, &hs);
             for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
                 size_t j = (size_t)p->nbr[k];
                 double e2 = 0.0;
@@ -529,8 +531,8 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
                 double sk = sqrt(e2) * p->inv_len[k] - 1.0;
                 if (p->features & VL_PERI_THERMAL)
                     sk -= p->alpha * (0.5 * (p->theta[i] + p->theta[j]) - p->theta0);
-                st->d[k] = sk;
-                st->s_prev[k] = sk;
+                st->d[hb + hs * (k - p->off[i])] = sk;
+                st->s_prev[hb + hs * (k - p->off[i])] = sk;
             }
         }
     }

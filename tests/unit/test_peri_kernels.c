@@ -154,9 +154,82 @@ TEST(threads_give_the_same_result)
     free(s);
 }
 
+/* Block-ordered history (vl_peri_history_map): viscoelastic and plastic bonds run in the
+ * regular blocks with their history loaded and stored as vectors. The same scene with the blocks
+ * switched off (every node in the CSR node loop, history in CSR order) must give the same motion
+ * and, bond by bond through the map, the same history. The two differ by the blocks' round-off
+ * (1/|eta| from rsqrt and Newton steps, fused multiply-adds: about 1e-16 relative in |eta|, so
+ * about 1e-13 in a stretch of 1e-3), carried over 200 steps; 1e-9 of the largest value leaves
+ * room for that growth, while a history entry read from the wrong bond is wrong at order 1. */
+static void check_blocks_vs_nodes(struct vl_scene *s, const char *what)
+{
+    struct vl_peri_plan *pb = NULL, *pn = NULL;
+    struct vl_peri_state *sb = NULL, *sn = NULL;
+    struct vl_error err = {0};
+    EXPECT(vl_peri_plan_new(s, 1, &pb, &err) == VL_OK);
+    EXPECT(vl_peri_plan_new(s, 1, &pn, &err) == VL_OK);
+    EXPECT(pb->fast != NULL);
+    vl_peri_fast_free(pn->fast); /* the node loop everywhere */
+    pn->fast = NULL;
+    EXPECT(vl_peri_state_new(pb, s, &sb, &err) == VL_OK);
+    EXPECT(vl_peri_state_new(pn, s, &sn, &err) == VL_OK);
+    double dt = 0.8 * vl_peri_dt_stable(pb);
+    for (int k = 0; k < 200; k++) {
+        vl_peri_step(pb, sb, dt);
+        vl_peri_step(pn, sn, dt);
+    }
+    double ubig = 0.0, dy = 0.0;
+    for (size_t q = 0; q < 3 * pb->n; q++) {
+        ubig = fmax(ubig, fabs(sn->y[q] - (q % 3 < 2 ? pn->X[2 * (q / 3) + q % 3] : 0.0)));
+        dy = fmax(dy, fabs(sb->y[q] - sn->y[q]));
+    }
+    const double *hb1 = sb->d != NULL ? sb->d : sb->s_p;
+    const double *hb2 = sb->d != NULL ? sb->s_prev : sb->kappa;
+    const double *hn1 = sn->d != NULL ? sn->d : sn->s_p;
+    const double *hn2 = sn->d != NULL ? sn->s_prev : sn->kappa;
+    double hbig = 0.0, dh = 0.0;
+    for (size_t i = 0; i < pb->n; i++) {
+        size_t base, stride, nbase, nstride;
+        vl_peri_history_map(pb, i, &base, &stride);
+        vl_peri_history_map(pn, i, &nbase, &nstride);
+        EXPECT(nbase == pn->off[i] && nstride == 1);
+        for (size_t k = 0; k < pb->off[i + 1] - pb->off[i]; k++) {
+            size_t a = base + stride * k, b = nbase + k;
+            hbig = fmax(hbig, fmax(fabs(hn1[b]), fabs(hn2[b])));
+            dh = fmax(dh, fmax(fabs(hb1[a] - hn1[b]), fabs(hb2[a] - hn2[b])));
+        }
+    }
+    printf("  %s: blocks vs node loop, positions %.2e of the displacement, history %.2e of its "
+           "largest value (%.3g)\n", what, dy / ubig, dh / hbig, hbig);
+    EXPECT(ubig > 0.0 && hbig > 0.0);
+    EXPECT(dy <= 1e-9 * ubig);
+    EXPECT(dh <= 1e-9 * hbig);
+    vl_peri_state_free(sb);
+    vl_peri_state_free(sn);
+    vl_peri_plan_free(pb);
+    vl_peri_plan_free(pn);
+}
+
+TEST(block_history_matches_node_loop)
+{
+    struct vl_scene *s = scene_plate(0.02, 0.0005, 3.015);
+    s->initial.perturbation = 1.2e-3;
+    s->pmat.has_viscoelastic = 1;
+    s->pmat.relaxed_fraction = 0.4;
+    s->pmat.relaxation_time = 1e-6;
+    check_blocks_vs_nodes(s, "viscoelastic");
+    s->pmat.has_viscoelastic = 0;
+    s->pmat.has_plastic = 1;
+    s->pmat.yield_stretch = 1e-3;
+    s->pmat.hardening = 0.1;
+    check_blocks_vs_nodes(s, "plastic");
+    free(s);
+}
+
 int main(void)
 {
     RUN(fast_kernel_matches_reference_loop);
+    RUN(block_history_matches_node_loop);
     RUN(threads_give_the_same_result);
     UNIT_END();
 }
