@@ -75,6 +75,7 @@ struct mem {
     double coarse_work; /* ... and their cell-steps */
     int levels;         /* coarser levels used */
     int coarse;         /* 1 on a grid-sequencing level: no progress lines of its own */
+    struct coarse *child; /* grid sequencing: the next coarser level, kept over the load points */
     size_t n_samples;
     long next_sample;
     char why[512];
@@ -1105,8 +1106,12 @@ cleanup:
     return rc;
 }
 
+static void coarse_free(struct coarse *C);
+
 static void teardown(struct mem *M)
 {
+    coarse_free(M->child);
+    M->child = NULL;
     vl_mem_grid_free(&M->g);
     free(M->x);
     free(M->v);
@@ -1151,68 +1156,142 @@ static double dead_work(const struct mem *M, const double *x_from)
     return w;
 }
 
-/* Grid sequencing: relaxes the scene at load factor M->t on the nested grid with half the
- * cells (itself started from a coarser one while possible) and, when that converged, starts M
- * from its prolonged displacement. Coarse levels solve to a tolerance no tighter than
- * COARSE_TOL: their own discretisation error is far larger. Returns DR_CONVERGED when M->x was
- * set, another status when the coarse start failed (M->x then is untouched, except
- * DR_CANCELED, which the caller must honour). */
+/* Grid sequencing through every load point: a chain of nested coarse problems (half the cells
+ * each, down to about COARSE_MIN_CELLS) lives as long as the fine one and follows the same load
+ * factors. At each load point the coarsest level relaxes first from its own previous state; each
+ * finer level then starts from its previous state plus the prolonged increment of the level
+ * below (at the first load point: from the prolonged coarse displacement itself), so DR on the
+ * fine grid is left with the high-frequency part of the change, which it removes fast, instead
+ * of the smooth part, which it removes slowest. Coarse levels solve to a tolerance no tighter
+ * than COARSE_TOL: their own discretisation error is far larger. */
 #define COARSE_TOL 1e-7
 #define COARSE_MIN_CELLS 64
 
-static enum dr_status coarse_start(struct mem *M, int depth, struct vl_error *err)
+struct coarse {
+    struct vl_scene s; /* the fine scene with half the cells, no reference */
+    struct mem m;
+    double *xprev;  /* its state at the previous load point */
+    double *xstart; /* its start at this load point (from the level below), for the extrapolation */
+    int first;      /* no load point relaxed yet */
+};
+
+static void coarse_free(struct coarse *C)
 {
-    struct vl_scene cs = *M->s;
-    cs.geom.cells[0] /= 2;
-    cs.geom.cells[1] /= 2;
-    cs.reference = VL_REF_NONE;
-    cs.solver.tolerance = fmax(M->s->solver.tolerance, COARSE_TOL);
-    struct mem C;
-    memset(&C, 0, sizeof C);
-    C.s = &cs;
-    C.run = M->run;
-    C.coarse = 1;
-    enum dr_status st = DR_NOT_CONVERGED;
-    double *uf = NULL;
-    if (setup(&C, err) != VL_OK)
-        goto done;
-    C.t = M->t;
-    st = DR_CONVERGED;
-    if (depth < 8 && vl_mem_grid_can_coarsen(&cs.geom) &&
-        (long)cs.geom.cells[0] * cs.geom.cells[1] / 4 >= COARSE_MIN_CELLS) {
-        st = coarse_start(&C, depth + 1, err);
-        if (st == DR_CANCELED)
-            goto done;
+    if (C == NULL)
+        return;
+    teardown(&C->m);
+    free(C->xprev);
+    free(C->xstart);
+    free(C);
+}
+
+/* The level below M, built on first use; NULL when M cannot be coarsened further (or on
+ * allocation failure: sequencing is an acceleration, never required). */
+static struct coarse *coarse_level(struct mem *M, int depth, struct vl_error *err)
+{
+    if (M->child != NULL)
+        return M->child;
+    /* the fine grid always takes a coarse level when it can; coarse levels only while the
+     * next one keeps about COARSE_MIN_CELLS cells */
+    if (!vl_mem_grid_can_coarsen(&M->s->geom) ||
+        (depth > 0 && (depth > 8 || (long)M->s->geom.cells[0] * M->s->geom.cells[1] / 4 < COARSE_MIN_CELLS)))
+        return NULL;
+    struct coarse *C = vl_calloc(1, sizeof *C);
+    if (C == NULL)
+        return NULL;
+    C->s = *M->s;
+    C->s.geom.cells[0] /= 2;
+    C->s.geom.cells[1] /= 2;
+    C->s.reference = VL_REF_NONE;
+    C->s.solver.tolerance = fmax(M->s->solver.tolerance, COARSE_TOL);
+    C->m.s = &C->s;
+    C->m.run = M->run;
+    C->m.coarse = 1;
+    C->first = 1;
+    if (setup(&C->m, err) != VL_OK) {
+        coarse_free(C);
+        return NULL;
     }
-    st = dr_solve(&C);
-    M->coarse_steps += C.steps + C.coarse_steps;
-    M->coarse_work += (double)(C.steps) * (double)C.g.n_cells + C.coarse_work;
-    M->levels = depth + 1 > M->levels ? depth + 1 : M->levels;
-    if (C.levels > M->levels)
-        M->levels = C.levels;
-    if (st != DR_CONVERGED)
-        goto done;
-    uf = vl_malloc_array(3 * M->N, sizeof *uf);
-    if (uf == NULL) {
-        st = DR_NOT_CONVERGED;
-        goto done;
+    C->xprev = vl_malloc_array(3 * C->m.N, sizeof *C->xprev);
+    C->xstart = vl_malloc_array(3 * C->m.N, sizeof *C->xstart);
+    if (C->xprev == NULL || C->xstart == NULL) {
+        coarse_free(C);
+        return NULL;
     }
-    for (size_t i = 0; i < C.N; i++) {
-        C.x[3 * i] -= C.g.X[2 * i];
-        C.x[3 * i + 1] -= C.g.X[2 * i + 1];
+    M->child = C;
+    return C;
+}
+
+/* Relaxes M's coarse chain at M->t and moves M->x to its sequenced start. Returns DR_CONVERGED
+ * when M->x was set, DR_NOT_CONVERGED when M has no coarse level (M->x untouched), another
+ * status when a coarse level failed (M->x untouched, the chain dropped; DR_CANCELED must be
+ * honoured). */
+static enum dr_status coarse_start(struct mem *M, int depth, int first, struct vl_error *err)
+{
+    struct coarse *C = coarse_level(M, depth, err);
+    if (C == NULL)
+        return DR_NOT_CONVERGED;
+    struct mem *c = &C->m;
+    const size_t nc3 = 3 * c->N;
+    c->t = M->t;
+    memcpy(C->xprev, c->x, sizeof(double) * nc3);
+    long steps0 = c->steps, csteps0 = c->coarse_steps;
+    double cwork0 = c->coarse_work;
+    enum dr_status st = coarse_start(c, depth + 1, first, err);
+    if (st == DR_CANCELED)
+        return st;
+    int extrapolate = st == DR_CONVERGED;
+    if (extrapolate)
+        memcpy(C->xstart, c->x, sizeof(double) * nc3);
+    st = dr_solve(c);
+    M->coarse_steps += (c->steps - steps0) + (c->coarse_steps - csteps0);
+    M->coarse_work += (double)(c->steps - steps0) * (double)c->g.n_cells + (c->coarse_work - cwork0);
+    if (depth + 1 > M->levels)
+        M->levels = depth + 1;
+    if (c->levels > M->levels)
+        M->levels = c->levels;
+    if (st != DR_CONVERGED) {
+        coarse_free(C);
+        M->child = NULL;
+        return st;
     }
-    vl_mem_grid_prolong(&M->s->geom, &M->g, &C.g, C.x, uf);
+    double *du = vl_malloc_array(nc3, sizeof *du), *uf = vl_malloc_array(3 * M->N, sizeof *uf);
+    if (du == NULL || uf == NULL) {
+        free(du);
+        free(uf);
+        return DR_NOT_CONVERGED;
+    }
+    /* the displacement to prolong: at the first load point the coarse displacement, later its
+     * increment over the load step */
+    for (size_t i = 0; i < c->N; i++) {
+        for (int d = 0; d < 3; d++) {
+            size_t k = 3 * i + (size_t)d;
+            du[k] = c->x[k] - (first ? (d < 2 ? c->g.X[2 * i + (size_t)d] : 0) : C->xprev[k]);
+            /* nested iteration with extrapolation: on nested grids u_h - u_2h ~ (u_2h - u_4h) / 4
+             * (second order); this level started from u_4h prolonged, so adding a quarter of what
+             * its solve changed removes most of the smooth discretisation difference that DR is
+             * slowest to remove (the fine solve still converges to its own solution) */
+            if (extrapolate)
+                du[k] += 0.25 * (c->x[k] - C->xstart[k]);
+        }
+    }
+    vl_mem_grid_prolong(&M->s->geom, &M->g, &c->g, du, uf);
     for (size_t i = 0; i < M->N; i++) {
-        M->x[3 * i] = M->g.X[2 * i] + uf[3 * i];
-        M->x[3 * i + 1] = M->g.X[2 * i + 1] + uf[3 * i + 1];
-        M->x[3 * i + 2] = uf[3 * i + 2];
+        for (int d = 0; d < 3; d++) {
+            size_t k = 3 * i + (size_t)d;
+            M->x[k] = first ? (d < 2 ? M->g.X[2 * i + (size_t)d] : 0) + uf[k] : M->x[k] + uf[k];
+        }
     }
-    vl_log_printf(M->run->log, "grid sequencing: %d x %d relaxed in %ld steps", cs.geom.cells[0],
-                  cs.geom.cells[1], C.steps);
-done:
+    free(du);
     free(uf);
-    teardown(&C);
-    return st;
+    if (first)
+        vl_log_printf(M->run->log, "grid sequencing: %d x %d relaxed in %ld steps", C->s.geom.cells[0],
+                      C->s.geom.cells[1], c->steps);
+    else
+        vl_log_printf(M->run->log, "grid sequencing: %d x %d relaxed at load factor %g in %ld steps",
+                      C->s.geom.cells[0], C->s.geom.cells[1], c->t, c->steps - steps0);
+    C->first = 0;
+    return DR_CONVERGED;
 }
 
 int vl_mem_run(struct vl_run *r, struct vl_error *err)
@@ -1290,9 +1369,9 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
         M.t = sched[k];
         memcpy(xprev, M.x, sizeof(double) * 3 * M.N);
         memcpy(xstart, M.x, sizeof(double) * 3 * M.N);
-        if (k == 0 && s->solver.sequencing && vl_mem_grid_can_coarsen(&s->geom)) {
+        if (s->solver.sequencing && (k == 0 || M.child != NULL) && vl_mem_grid_can_coarsen(&s->geom)) {
             double ts = vl_wall_seconds();
-            enum dr_status cst = coarse_start(&M, 0, err);
+            enum dr_status cst = coarse_start(&M, 0, k == 0, err);
             t_solve += vl_wall_seconds() - ts;
             if (cst == DR_CANCELED) {
                 st = DR_CANCELED;
@@ -1300,8 +1379,11 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
             }
             if (cst == DR_CONVERGED)
                 memcpy(xstart, M.x, sizeof(double) * 3 * M.N);
-            else
+            else if (k == 0)
                 vl_log_printf(r->log, "grid sequencing did not converge on a coarse grid; starting from the flat sheet");
+            else
+                vl_log_printf(r->log, "grid sequencing did not converge on a coarse grid at load factor %g; "
+                              "starting from the last converged state, without sequencing from here on", M.t);
         }
         for (;;) {
             memcpy(M.x, xstart, sizeof(double) * 3 * M.N);
