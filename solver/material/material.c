@@ -680,29 +680,35 @@ void vl_mat_eval_force(const struct vl_mat_plan *plan, const double f1[3], const
                    f1[0] * f2[1] - f1[1] * f2[0]};
     double J2 = dot3(n, n);
     double d = C11 - C22;
-    double disc = sqrt(d * d + 4.0 * C12 * C12);
-    double L1 = 0.5 * (C11 + C22 + disc);
-    if (!isfinite(L1) || !isfinite(J2) || !(J2 > VL_MAT_FAST_MIN_RATIO * VL_MAT_FAST_MIN_RATIO * L1 * L1))
-        goto general; /* non-finite input, or l2 < 1e-3 l1 */
+    double tr = C11 + C22;
+    double D2 = d * d + 4.0 * C12 * C12; /* (L1 - L2)^2, L = l^2; L1 = (tr + sqrt D2) / 2 */
+    /* non-finite input, or l2 < 1e-3 l1 (J^2 = L1 L2 > 1e-6 tr^2 >= 1e-6 L1^2 is sufficient) */
+    if (!isfinite(tr) || !isfinite(D2) || !isfinite(J2) ||
+        !(J2 > VL_MAT_FAST_MIN_RATIO * VL_MAT_FAST_MIN_RATIO * tr * tr))
+        goto general;
     double lt = layer_lt(L, theta);
     double lt2 = lt * lt;
     if (plan->wrinkling) {
-        /* taut exactly when l1 > lt (not slack) and l2 >= w(l1) (1 - VL_MAT_WIDTH_RTOL), tested
-         * in squares with l2^2 = J^2 / L1; within VL_MAT_FAST_BAND of either boundary the general
-         * path decides */
-        if (!(L1 > lt2 * (1.0 + VL_MAT_FAST_BAND)))
+        /* taut exactly when l1 > lt (not slack) and l2 >= w(l1) (1 - VL_MAT_WIDTH_RTOL); within
+         * VL_MAT_FAST_BAND of either boundary the general path decides. Both tests are bounds
+         * on L1 = (tr + sqrt D2)/2, so they compare D2 with a square: no square root (and its
+         * latency) on the way to the state. */
+        double lo = 2.0 * lt2 * (1.0 + VL_MAT_FAST_BAND) - tr; /* L1 > lt^2 (1 + b) <=> sqrt D2 > lo */
+        if (lo >= 0.0 && !(D2 > lo * lo))
             goto general;
+        double hi;
         if (law == VL_LAW_SVK) {
-            double w2 = lt2 - L->poisson * (L1 - lt2);
-            if (w2 > 0.0 && !(J2 > w2 * L1 * (1.0 + VL_MAT_FAST_BAND)))
-                goto general;
+            /* l2^2 >= w^2 = lt^2 (1 + nu) - nu L1 with l2^2 = tr - L1:
+             * L1 < (tr - lt^2 (1 + nu)) / (1 - nu) */
+            double nu = L->poisson;
+            hi = 2.0 * (tr - lt2 * (1.0 + nu) * (1.0 + VL_MAT_FAST_BAND)) / (1.0 - nu) - tr;
         } else {
-            /* w^2 = lt^3 / l1: l2^2 >= w^2  <=>  J^2 >= lt^3 l1  <=>  J^4 >= lt^6 L1 (no square
-             * root on the way to the state) */
-            double lt3 = lt2 * lt;
-            if (!(J2 * J2 > lt3 * lt3 * L1 * (1.0 + VL_MAT_FAST_BAND)))
-                goto general;
+            /* w^2 = lt^3 / l1, l2^2 = J^2 / L1: l2^2 >= w^2 <=> J^4 >= lt^6 L1 */
+            double lt6 = lt2 * lt2 * lt2;
+            hi = 2.0 * J2 * J2 / (lt6 * (1.0 + VL_MAT_FAST_BAND)) - tr;
         }
+        if (!(hi > 0.0 && D2 < hi * hi))
+            goto general; /* wrinkled, at the width, or (SVK) no positive width: general */
     }
     double S11, S22, S12, W;
     if (law == VL_LAW_SVK) {
@@ -710,11 +716,11 @@ void vl_mat_eval_force(const struct vl_mat_plan *plan, const double f1[3], const
         double mu = L->young / (2.0 * (1.0 + L->poisson));
         double lam = L->young * L->poisson / (1.0 - L->poisson * L->poisson);
         double e11 = 0.5 * (C11 - lt2), e22 = 0.5 * (C22 - lt2), e12 = 0.5 * C12;
-        double tr = e11 + e22;
-        S11 = h * (2.0 * mu * e11 + lam * tr);
-        S22 = h * (2.0 * mu * e22 + lam * tr);
+        double tre = e11 + e22;
+        S11 = h * (2.0 * mu * e11 + lam * tre);
+        S22 = h * (2.0 * mu * e22 + lam * tre);
         S12 = h * 2.0 * mu * e12;
-        W = h * (mu * (e11 * e11 + e22 * e22 + 2.0 * e12 * e12) + 0.5 * lam * tr * tr);
+        W = h * (mu * (e11 * e11 + e22 * e22 + 2.0 * e12 * e12) + 0.5 * lam * tre * tre);
     } else {
         double mu = L->shear_modulus;
         if (law == VL_LAW_ENTROPIC)
@@ -735,7 +741,7 @@ void vl_mat_eval_force(const struct vl_mat_plan *plan, const double f1[3], const
     }
     out->W = W;
     out->state = VL_TAUT;
-    double l1 = sqrt(L1);
+    double l1 = sqrt(0.5 * (tr + sqrt(D2)));
     out->lam[0] = l1;
     out->lam[1] = sqrt(J2) / l1;
     if (out->lam[1] > l1)
