@@ -1,66 +1,103 @@
 #!/usr/bin/env python3
 """membrane_vs_fenics.py: velum's dynamic relaxation against the implicit finite-element peer
 (legacy FEniCS, Newton + MUMPS) on the two anchor problems of ../shared/anchors/fenics/, in one
-run on one machine: A, Hencky's clamped SVK disk under a dead load (q a/(E h) = 1e-4, nu = 0.3);
-B, the inflation of a clamped neo-Hookean disk to p a/(mu h) = 1.5 (3 load steps). Errors are
-the relative error of the centre deflection (A) or height (B) against the exact axisymmetric
-shooting references of ref_values.json; times are solve times (velum: report phases.solve;
-FEniCS: the scripts' t_solve / t_cum, minimum of --reps). Prints both work-precision tables and
-the ratio of wall times at equal error (log-log interpolation). Never fails on speed."""
-import json, math, os, subprocess, sys, tempfile
+run on one machine, one code at a time: A, Hencky's clamped SVK disk under a dead load
+(q a/(E h) = 1e-4, nu = 0.3; in velum `gravity` on the sheet's mass); B, the inflation of a
+clamped neo-Hookean disk to p a/(mu h) = 1.5. Both codes start from their usual first guess:
+velum from the flat sheet, FEniCS from the scripts' parabolic cap (Newton fails from flat).
+
+Errors are the relative error of the centre deflection (A) or height (B) against the exact
+axisymmetric shooting references of ref_values.json. Times are solve times: velum's report
+phases.solve (grid sequencing included), the median of BENCH_REPS runs (default 3; 1 for runs
+over 2 s); FEniCS the scripts' t_solve / t_cum, the minimum of their --reps (which favours
+FEniCS). Prints both work-precision tables, then for each error level from 1e-3 to 1e-5 the
+wall time each code needs to reach it (log-log interpolation along its table) and the ratio
+FEniCS / velum (issue 6 asks for >= 2 at every level), for plain DR and for DR with Richardson
+extrapolation over two nested grids (what a velum `study` over geometry.cells reports as
+study.extrapolated; its cost is both runs). Never fails on speed.
+
+Environment: BENCH_REPS (velum repeats), BENCH_FENICS_REPS (FEniCS repeats for the small
+meshes, default 3; meshes n >= 128 run once), BENCH_QUICK=1 (skip the largest grids of both
+codes), VELUM_BUILD, VELUM_ANCHORS."""
+import json, math, os, statistics, subprocess, sys, tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ANCHORS = os.environ.get("VELUM_ANCHORS", os.path.join(os.path.dirname(ROOT), "shared", "anchors", "fenics"))
 SOLVE = os.path.join(ROOT, os.environ.get("VELUM_BUILD", "build"), "bin", "velum-solve")
 REF = json.load(open(os.path.join(ANCHORS, "ref_values.json")))
-REPS = int(os.environ.get("BENCH_REPS", "1"))
+REPS = int(os.environ.get("BENCH_REPS", "3"))
+FREPS = int(os.environ.get("BENCH_FENICS_REPS", "3"))
+QUICK = os.environ.get("BENCH_QUICK", "") not in ("", "0")
+LEVELS = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5)
+# DR tolerance (relative residual): moves the centre value by about 1e-8 relative (measured:
+# 1e-8 and 1e-10 agree to 2e-8 on both problems at [32,128]), below every error in the tables
+# (the smallest, Richardson at [32,128], is ~2e-7)
+TOL = 1e-8
+
+
+def loadavg():
+    try:
+        return open("/proc/loadavg").read().split()[0]
+    except OSError:
+        return "?"
 
 
 def velum(spec, measure):
-    best = None
+    import h5py
+    import numpy as np
+    times = []
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "spec.json")
         json.dump(spec, open(path, "w"))
-        for _ in range(REPS):
-            out = os.path.join(tmp, "out")
-            subprocess.run([SOLVE, path, "--out", out, "--quiet"], check=True)
+        for k in range(REPS):
+            out = os.path.join(tmp, "out%d" % k)
+            subprocess.run([SOLVE, path, "--out", out, "--quiet", "--threads", "1"], check=True)
             rep = json.load(open(os.path.join(out, "report.json")))
-            import h5py, numpy as np
-            with h5py.File(os.path.join(out, "result.h5"), "r") as f:
-                X = f["/mesh/reference"][...]
-                x = f["/fields/position"][-1]
-            c = int(np.argmin(np.hypot(X[:, 0], X[:, 1])))
-            row = dict(dofs=rep["dof"], steps=rep["steps"], t=rep["phases"]["solve"], value=measure(x[c]))
-            if best is None or row["t"] < best["t"]:
-                best = row
-    return best
+            times.append(rep["phases"]["solve"])
+            if times[-1] > 2.0:
+                break  # long runs are not noisy in relative terms; one is enough
+        with h5py.File(os.path.join(out, "result.h5"), "r") as f:
+            X = f["/mesh/reference"][...]
+            x = f["/fields/position"][-1]
+    c = int(np.argmin(np.hypot(X[:, 0], X[:, 1])))
+    seq = rep.get("sequencing") or {}
+    return dict(dofs=rep["dof"], steps=rep["steps"], coarse=seq.get("coarse_steps", 0),
+                t=statistics.median(times), value=measure(x[c]))
 
 
 def disk(cells, material, loads, steps):
     return {"model": "membrane", "geometry": {"shape": "disk", "radius": 1.0, "cells": cells},
             "material": material, "loads": loads, "boundary": [{"edge": "outer", "type": "fixed"}],
-            "solver": {"tolerance": 1e-10, "max_steps": 2000000, "load_steps": steps},
+            "solver": {"tolerance": TOL, "max_steps": 2000000, "load_steps": steps},
             "output": {"fields": ["position"], "frames": 1}}
 
 
-def fenics(script, deg, ns):
+def fenics(script, deg, ns, reps):
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
                LD_LIBRARY_PATH="/usr/lib/x86_64-linux-gnu/openblas-pthread")
     with tempfile.TemporaryDirectory() as tmp:
         js = os.path.join(tmp, "out.json")
         p = subprocess.run(["/usr/bin/python3", os.path.join(ANCHORS, script), "--deg", str(deg), "--ns", ns,
-                            "--reps", str(max(REPS, 1)), "--json", js], env=env, capture_output=True, text=True)
+                            "--reps", str(max(reps, 1)), "--json", js], env=env, capture_output=True, text=True)
         if p.returncode != 0 or not os.path.exists(js):
             print("  (FEniCS %s could not run: %s)" % (script, p.stderr.strip()[-300:]))
             return []
         return json.load(open(js))
 
 
+def fenics_rows(script, deg, small, large):
+    rows = fenics(script, deg, small, FREPS)
+    if large and not QUICK:
+        rows += fenics(script, deg, large, 1)
+    return rows
+
+
 def time_to_reach(rows, err):
     """Wall time to reach a relative error along a work-precision polyline (points sorted by
     time): log-log interpolation between the last point above and the first point at or below
     err; when even the cheapest point is already below err, its time (an upper bound, flagged).
-    None when no point reaches err."""
+    A slower point that is no more accurate than a faster one is skipped (the envelope). None
+    when no point reaches err."""
     pts = sorted((r["t"], r["err"]) for r in rows if r["err"] > 0 and r["t"] > 0)
     prev = None
     for t, e in pts:
@@ -70,71 +107,105 @@ def time_to_reach(rows, err):
             t0, e0 = prev
             f = math.log(err / e0) / math.log(e / e0)
             return math.exp(math.log(t0) + f * (math.log(t) - math.log(t0))), False
-        prev = (t, e)
+        if prev is None or e < prev[1]:
+            prev = (t, e)
     return None, False
 
 
 def table(title, rows):
     print(title)
-    print("  %-18s %9s %8s %10s %11s" % ("run", "dofs", "steps", "solve s", "rel error"))
+    print("  %-24s %9s %7s %7s %10s %11s" % ("run", "dofs", "steps", "coarse", "solve s", "rel error"))
     for r in rows:
-        print("  %-18s %9s %8s %10.3f %11.2e" % (r["name"], r["dofs"], r.get("steps", "-"), r["t"], r["err"]))
+        print("  %-24s %9s %7s %7s %10.4f %11.2e" % (r["name"], r["dofs"], r.get("steps", "-"),
+                                                   r.get("coarse", "-"), r["t"], r["err"]))
 
 
-def compare(label, ours, theirs):
-    print("  %s: wall time to reach each error, and the ratio FEniCS / velum" % label)
-    for err in (1e-3, 3e-4, 1e-4, 3e-5, 1e-5):
+def compare(label, ours, theirs, peer="FEniCS P1"):
+    print("  %s against %s: wall time to reach each error, ratio %s / velum (target >= 2)" % (label, peer, peer))
+    print("    %-8s %12s %12s %9s  %s" % ("error", "velum s", "peer s", "ratio", "target"))
+    for err in LEVELS:
         (a, abound), (b, bbound) = time_to_reach(ours, err), time_to_reach(theirs, err)
         if a and b:
-            print("    error %.0e: velum %s%.3f s, FEniCS %s%.3f s, ratio %s%.2f"
-                  % (err, "<= " if abound else "", a, "<= " if bbound else "", b, ">= " if abound and not bbound else "", b / a))
+            r = b / a
+            exact = not abound and not bbound
+            lower = abound and not bbound
+            verdict = ("met" if r >= 2 else "NOT met") if (exact or (lower and r >= 2)) else "?"
+            print("    %-8.0e %12s %12s %9s  %s" % (err, ("<= " if abound else "") + "%.4f" % a,
+                                                  ("<= " if bbound else "") + "%.4f" % b,
+                                                  (">= " if lower else "") + "%.2f" % r, verdict))
         else:
-            print("    error %.0e: %s" % (err, "velum did not reach it" if not a else "FEniCS did not reach it"))
+            print("    %-8.0e %12s %12s %9s  %s" % (err, "%.4f" % a if a else "not reached",
+                                                  "%.4f" % b if b else "not reached", "-",
+                                                  "NOT met" if not a else "(peer did not reach it)"))
 
+
+def richardson(rows, ref):
+    """Richardson over consecutive nested grids (formal order 2, observed 1.98-2.01 in
+    tests/verification/test_mem_hencky.py): v = (4 v_h - v_2h) / 3; the cost is both runs'."""
+    out = []
+    for r0, r1 in zip(rows, rows[1:]):
+        v = (4 * r1["value"] - r0["value"]) / 3
+        out.append(dict(name="Richardson " + r1["name"].split(" ", 1)[1], dofs=r1["dofs"],
+                        steps=r0["steps"] + r1["steps"], coarse=r0["coarse"] + r1["coarse"],
+                        t=r0["t"] + r1["t"], err=abs(v - ref) / abs(ref)))
+    return out
+
+
+print("membrane vs FEniCS (issue 6): load average %s at the start; velum median of %d (1 over 2 s), "
+      "FEniCS minimum of %d (meshes n >= 128: 1); DR tolerance %g" % (loadavg(), REPS, FREPS, TOL))
+GRIDS = ([2, 8], [4, 16], [8, 32], [16, 64], [32, 128], [64, 256])
 
 # --- A: Hencky ---
 W0 = REF["A_q1e-04"]["w0"]
 svk = {"law": "saint_venant_kirchhoff", "young": 1.0, "poisson": 0.3, "thickness": 1.0, "density": 1.0}
 ours_a = []
-for c in ([4, 16], [8, 32], [16, 64], [32, 128], [64, 256]):
+for c in GRIDS[:5] if QUICK else GRIDS:
     r = velum(disk(c, svk, [{"type": "gravity", "value": [0, 0, -1e-4]}], 1), lambda x: -x[2])
     r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - W0) / W0)
     ours_a.append(r)
-# Richardson extrapolation over consecutive grids (formal order 2, observed 1.98-2.01 in
-# tests/verification/test_mem_hencky.py): w = (4 w_h - w_2h) / 3; the cost is both runs'
-rich_a = []
-for r0, r1 in zip(ours_a, ours_a[1:]):
-    w = (4 * r1["value"] - r0["value"]) / 3
-    rich_a.append(dict(name="Richardson " + r1["name"][6:], dofs=r1["dofs"], steps=r0["steps"] + r1["steps"],
-                       t=r0["t"] + r1["t"], err=abs(w - W0) / W0))
-fen_a = [dict(name="FEniCS P%d n=%d" % (d, row["n"]) if "n" in row else "FEniCS P%d" % d, dofs=row["dofs"],
-              t=row["t_solve"], err=row["err_exact"])
-         for d, ns in ((1, "4,8,16,32,64"), (2, "4,8,16")) for row in fenics("hencky_fenics.py", d, ns)]
+rich_a = richardson(ours_a, W0)
+fen_a = [dict(name="FEniCS P%d n=%d" % (d, row["n"]), dofs=row["dofs"], t=row["t_solve"], err=row["err_exact"])
+         for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", ""))
+         for row in fenics_rows("hencky_fenics.py", d, small, large)]
+print()
 table("A. Hencky disk, SVK, q a/(E h) = 1e-4 (error of the centre deflection, exact SVK reference)",
       ours_a + rich_a + fen_a)
-compare("velum DR", ours_a, [r for r in fen_a if "P1" in r["name"]])
-compare("velum DR + Richardson", rich_a, [r for r in fen_a if "P1" in r["name"]])
+p1a = [r for r in fen_a if "P1" in r["name"]]
+p2a = [r for r in fen_a if "P2" in r["name"]]
+compare("velum DR", ours_a, p1a)
+compare("velum DR + Richardson", rich_a, p1a)
+compare("velum DR + Richardson", rich_a, p2a, "FEniCS P2")
 
 # --- B: inflation ---
 H = REF["B_p1.5"]["H"]
 nh = {"law": "neo_hookean", "shear_modulus": 1.0, "thickness": 1.0, "density": 1.0}
-ours_b = []
-for c in ([4, 16], [8, 32], [16, 64], [32, 128]):
-    r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 3), lambda x: x[2])
+ours_b, ours_b3 = [], []
+for c in GRIDS[:5]:
+    # one load step: the inflation path has no limit point below p a/(mu h) = 1.5, and DR
+    # starts from the flat sheet at full pressure (Newton needs the three steps)
+    r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 1), lambda x: x[2])
     r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
     ours_b.append(r)
+for c in GRIDS[2:4] if QUICK else GRIDS[2:5]:
+    r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 3), lambda x: x[2])
+    r.update(name="velum 3 steps %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
+    ours_b3.append(r)
+rich_b = richardson(ours_b, H)
 fen_b = []
-for d, ns in ((1, "4,8,16,32"), (2, "4,8,16")):
-    for row in fenics("inflation_fenics.py", d, ns):
+for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", "")):
+    for row in fenics_rows("inflation_fenics.py", d, small, large):
         t = row["targets"].get("1.5") or row["targets"].get(1.5)
         if t:
-            fen_b.append(dict(name="FEniCS P%d n=%s" % (d, row.get("n", "?")), dofs=row["dofs"], t=t["t_cum"], err=t["err"]))
-rich_b = []
-for r0, r1 in zip(ours_b, ours_b[1:]):
-    v = (4 * r1["value"] - r0["value"]) / 3
-    rich_b.append(dict(name="Richardson " + r1["name"][6:], dofs=r1["dofs"], steps=r0["steps"] + r1["steps"],
-                       t=r0["t"] + r1["t"], err=abs(v - H) / H))
-table("B. inflation of a neo-Hookean disk to p a/(mu h) = 1.5, 3 load steps (error of the centre height)",
-      ours_b + rich_b + fen_b)
-compare("velum DR", ours_b, [r for r in fen_b if "P1" in r["name"]])
-compare("velum DR + Richardson", rich_b, [r for r in fen_b if "P1" in r["name"]])
+            fen_b.append(dict(name="FEniCS P%d n=%s" % (d, row.get("n", "?")), dofs=row["dofs"], t=t["t_cum"],
+                              err=t["err"]))
+print()
+table("B. inflation of a neo-Hookean disk to p a/(mu h) = 1.5 (error of the centre height); velum one load "
+      "step unless named, FEniCS three", ours_b + ours_b3 + rich_b + fen_b)
+p1b = [r for r in fen_b if "P1" in r["name"]]
+p2b = [r for r in fen_b if "P2" in r["name"]]
+compare("velum DR", ours_b, p1b)
+compare("velum DR, 3 load steps", ours_b3, p1b)
+compare("velum DR + Richardson", rich_b, p1b)
+compare("velum DR + Richardson", rich_b, p2b, "FEniCS P2")
+print()
+print("load average %s at the end" % loadavg())
