@@ -2,10 +2,10 @@
  *
  * A plan is built once from a scene: the lattice (nodes, nodal areas, masses), the bond families
  * in CSR form (structure of arrays: neighbour index, reciprocal reference length, partial-area
- * factor), the bond law and the one bond kernel that law needs (chosen once, a function pointer),
- * the loads, the boundary node sets and the impactor. A state holds what changes in time: node
- * positions and velocities, the per-bond history arrays the law needs (and only those), and the
- * impactor. The velum-solve entry points (vl_peri_run, vl_peri_validate) are declared in run.h.
+ * factor), the bond law and the one bond kernel that law needs (chosen once, a function
+ * pointer), the loads, the boundary node sets and the impactor. A state holds what changes in time: node positions and velocities, the per-bond
+ * history arrays the law needs (and only those), and the impactor. The velum-solve entry points
+ * (vl_peri_run, vl_peri_validate) are declared in run.h.
  *
  * Units are SI. Node forces are newtons; the node mass is rho h A. */
 #ifndef VELUM_PERI_H
@@ -128,6 +128,17 @@ struct vl_peri_state {
     int work_current; /* 1 while work's position copy is the one vl_peri_step's drift just wrote
                          (the force kernel then skips the copy); only vl_peri_step sets it */
 };
+
+/* 1 / |xi| and partial-area factor of directed bond k (read them through these: the storage of
+ * the per-bond reference data is the plan's business). */
+static inline double vl_peri_bond_inv_len(const struct vl_peri_plan *p, size_t k)
+{
+    return p->inv_len[k];
+}
+static inline double vl_peri_bond_beta(const struct vl_peri_plan *p, size_t k)
+{
+    return (double)p->beta[k];
+}
 
 /* Builds the plan of a peridynamic scene (lattice, bonds, law, loads, boundaries). On success
  * *out owns a new plan (free with vl_peri_plan_free). Fails with VL_ESPEC when the scene makes

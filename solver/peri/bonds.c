@@ -165,7 +165,8 @@ ALWAYS_INLINE double node_energy(const struct vl_peri_plan *p, const struct vl_p
         const double ex = st->y[3 * j] - yi[0];
         const double ey = st->y[3 * j + 1] - yi[1];
         const double ez = st->y[3 * j + 2] - yi[2];
-        double s = sqrt(ex * ex + ey * ey + ez * ez) * p->inv_len[k] - 1.0;
+        const double il = vl_peri_bond_inv_len(p, k);
+        double s = sqrt(ex * ex + ey * ey + ez * ez) * il - 1.0;
         if (therm)
             s -= cf->alpha * (0.5 * (p->theta[i] + p->theta[j]) - cf->theta0);
         double psi;
@@ -177,7 +178,7 @@ ALWAYS_INLINE double node_energy(const struct vl_peri_plan *p, const struct vl_p
             double el = s - st->s_p[h];
             psi = 0.5 * cf->c * el * el;
         }
-        ei += 0.5 * p->area[j] * (double)p->beta[k] / p->inv_len[k] * psi;
+        ei += 0.5 * p->area[j] * vl_peri_bond_beta(p, k) / il * psi;
     }
     return cf->hh * p->area[i] * ei;
 }
@@ -454,14 +455,16 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
         const size_t q = p->off[r] + k;
         const size_t j = (size_t)p->nbr[q];
         fs->delta[k] = (ptrdiff_t)j - (ptrdiff_t)r;
-        fs->il[k] = p->inv_len[q];
+        const double il = vl_peri_bond_inv_len(p, q);
+        const double be = vl_peri_bond_beta(p, q);
+        fs->il[k] = il;
         /* the node loop's expressions, in its order (bitwise the same weights) */
-        fs->w[k] = hh * p->area[r] * p->area[j] * (double)p->beta[q];
+        fs->w[k] = hh * p->area[r] * p->area[j] * be;
         fs->wc[k] = fs->w[k] * p->c;
         fs->wcil[k] = fs->wc[k] * fs->il[k];
         fs->il2[k] = fs->il[k] * fs->il[k];
-        fs->half[k] = 0.5 * fs->w[k] / p->inv_len[q];
-        fs->ew[k] = 0.5 * p->area[j] * (double)p->beta[q] / p->inv_len[q];
+        fs->half[k] = 0.5 * fs->w[k] / il;
+        fs->ew[k] = 0.5 * p->area[j] * be / il;
     }
     size_t nreg = 0;
 #pragma omp parallel for schedule(static) reduction(+ : nreg) num_threads(p->threads)
@@ -673,7 +676,7 @@ void vl_peri_damage(const struct vl_peri_plan *p, const struct vl_peri_state *st
         double all = 0.0;
         double intact = 0.0;
         for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
-            double w = p->area[p->nbr[k]] * (double)p->beta[k];
+            double w = p->area[p->nbr[k]] * vl_peri_bond_beta(p, k);
             all += w;
             if (st->alive == NULL || st->alive[k])
                 intact += w;
@@ -691,7 +694,7 @@ void vl_peri_plastic_field(const struct vl_peri_plan *p, const struct vl_peri_st
         size_t hb, hs;
         vl_peri_history_map(p, i, &hb, &hs);
         for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
-            double w = (double)p->beta[k];
+            double w = vl_peri_bond_beta(p, k);
             all += w;
             if (st->s_p != NULL)
                 sum += w * st->s_p[hb + hs * (k - p->off[i])];

@@ -142,7 +142,7 @@ static void add_pressure(const struct vl_peri_plan *p, struct vl_peri_state *st,
             if (frac && !st->alive[k])
                 continue;
             size_t j = (size_t)p->nbr[k];
-            double w = (double)p->beta[k] * p->area[j];
+            double w = vl_peri_bond_beta(p, k) * p->area[j];
             double xx = p->X[2 * j] - p->X[2 * i];
             double xy = p->X[2 * j + 1] - p->X[2 * i + 1];
             for (int c = 0; c < 3; c++) {
@@ -528,7 +528,7 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
                     double e = st->y[3 * j + c] - st->y[3 * i + c];
                     e2 += e * e;
                 }
-                double sk = sqrt(e2) * p->inv_len[k] - 1.0;
+                double sk = sqrt(e2) * vl_peri_bond_inv_len(p, k) - 1.0;
                 if (p->features & VL_PERI_THERMAL)
                     sk -= p->alpha * (0.5 * (p->theta[i] + p->theta[j]) - p->theta0);
                 st->d[hb + hs * (k - p->off[i])] = sk;

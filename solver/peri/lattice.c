@@ -310,8 +310,169 @@ static void sort_family(int32_t *nbr, double *il, float *be, size_t m)
     }
 }
 
-/* Bond families from a cell list of cell size = cutoff (O(N)): two passes, count then fill. */
-static int make_bonds(struct vl_peri_plan *p, const struct vl_scene *s, struct vl_error *err)
+/* The bond stencil: every lattice offset (di, dj) whose bond has a partial-area factor above 0,
+ * in (dj, di) order, and the length classes (one per distinct di^2 + dj^2, in increasing order).
+ * The length is spacing sqrt(di^2 + dj^2) from the integer offset, so it is the same number for
+ * every node (rounding included), which lets the kernels share one family among interior nodes. */
+struct stencil {
+    size_t m;          /* offsets */
+    long R;            /* largest |di|, |dj| considered */
+    int32_t *d;        /* m x 2: di, dj */
+    int32_t *cls;      /* m: length class */
+    int32_t *cls_of;   /* 2 R^2 + 1: class of di^2 + dj^2, or -1 */
+    double *il;        /* per class: 1 / |xi| */
+    float *be;         /* per class: partial-area factor */
+};
+
+/* Bond k gets the reference data of length class c. */
+static void set_class(struct vl_peri_plan *p, const struct stencil *sc, size_t k, size_t c)
+{
+    p->inv_len[k] = sc->il[c];
+    p->beta[k] = sc->be[c];
+}
+
+static void stencil_free(struct stencil *st)
+{
+    free(st->d);
+    free(st->cls);
+    free(st->cls_of);
+    free(st->il);
+    free(st->be);
+}
+
+static int make_stencil(struct vl_peri_plan *p, struct stencil *sc, struct vl_error *err)
+{
+    const long R = (long)ceil((p->horizon + 0.5 * p->spacing) / p->spacing) + 1;
+    const size_t side = (size_t)(2 * R + 1);
+    const size_t n2max = (size_t)(2 * R * R);
+    memset(sc, 0, sizeof *sc);
+    sc->R = R;
+    sc->d = vl_malloc_array(2 * side * side, sizeof *sc->d);
+    sc->cls = vl_malloc_array(side * side, sizeof *sc->cls);
+    sc->cls_of = vl_malloc_array(n2max + 1, sizeof *sc->cls_of);
+    if (sc->d == NULL || sc->cls == NULL || sc->cls_of == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory for the bond stencil");
+    for (size_t q = 0; q <= n2max; q++)
+        sc->cls_of[q] = -1;
+    for (long dj = -R; dj <= R; dj++) {
+        for (long di = -R; di <= R; di++) {
+            if (di == 0 && dj == 0)
+                continue;
+            double fi = (double)di, fj = (double)dj;
+            double len = p->spacing * sqrt(fi * fi + fj * fj);
+            if (vl_peri_beta(len, p->horizon, p->spacing) <= 0.0)
+                continue;
+            sc->d[2 * sc->m] = (int32_t)di;
+            sc->d[2 * sc->m + 1] = (int32_t)dj;
+            sc->cls_of[di * di + dj * dj] = -2; /* used */
+            sc->m++;
+        }
+    }
+    size_t nc = 0;
+    for (size_t q = 0; q <= n2max; q++) {
+        if (sc->cls_of[q] == -2)
+            sc->cls_of[q] = (int32_t)nc++;
+    }
+    sc->il = vl_malloc_array(nc > 0 ? nc : 1, sizeof *sc->il);
+    sc->be = vl_malloc_array(nc > 0 ? nc : 1, sizeof *sc->be);
+    if (sc->il == NULL || sc->be == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory for the bond classes");
+    for (size_t q = 0; q < sc->m; q++) {
+        double fi = (double)sc->d[2 * q], fj = (double)sc->d[2 * q + 1];
+        double len = p->spacing * sqrt(fi * fi + fj * fj);
+        size_t c = (size_t)sc->cls_of[sc->d[2 * q] * sc->d[2 * q] + sc->d[2 * q + 1] * sc->d[2 * q + 1]];
+        sc->cls[q] = (int32_t)c;
+        sc->il[c] = 1.0 / len;
+        sc->be[c] = (float)vl_peri_beta(len, p->horizon, p->spacing);
+    }
+    return VL_OK;
+}
+
+static int alloc_bonds(struct vl_peri_plan *p, size_t total, struct vl_error *err)
+{
+    p->nb = total;
+    p->nbr = vl_malloc_array(total > 0 ? total : 1, sizeof *p->nbr);
+    p->inv_len = vl_malloc_array(total > 0 ? total : 1, sizeof *p->inv_len);
+    p->beta = vl_malloc_array(total > 0 ? total : 1, sizeof *p->beta);
+    if (p->nbr == NULL || p->inv_len == NULL || p->beta == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory for %zu bonds", total);
+    return VL_OK;
+}
+
+/* Integer lattice coordinates of the nodes (from the lattice's lower left corner). */
+static void lattice_index(const struct vl_peri_plan *p, long *gi, long *gj, long *gw, long *gh)
+{
+    double xmin = HUGE_VAL, ymin = HUGE_VAL;
+    for (size_t i = 0; i < p->n; i++) {
+        xmin = fmin(xmin, p->X[2 * i]);
+        ymin = fmin(ymin, p->X[2 * i + 1]);
+    }
+    long w = 0, h = 0;
+    for (size_t i = 0; i < p->n; i++) {
+        gi[i] = lround((p->X[2 * i] - xmin) / p->spacing);
+        gj[i] = lround((p->X[2 * i + 1] - ymin) / p->spacing);
+        w = gi[i] + 1 > w ? gi[i] + 1 : w;
+        h = gj[i] + 1 > h ? gj[i] + 1 : h;
+    }
+    *gw = w;
+    *gh = h;
+}
+
+/* Bond families from the stencil and a map of the lattice (node index at each lattice point):
+ * O(N K) with no distance computed. Nodes are numbered row by row (make_nodes), so the stencil's
+ * (dj, di) order gives each family sorted by neighbour index. Two passes: count, then fill. */
+static int bonds_from_map(struct vl_peri_plan *p, const struct vl_scene *s,
+                          const struct stencil *sc, const long *gi, const long *gj, long gw,
+                          long gh, size_t *removed, struct vl_error *err)
+{
+    int rc = VL_OK;
+    int32_t *at = vl_malloc_array((size_t)gw * (size_t)gh, sizeof *at);
+    if (at == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory for the lattice map");
+    for (size_t q = 0; q < (size_t)gw * (size_t)gh; q++)
+        at[q] = -1;
+    for (size_t i = 0; i < p->n; i++)
+        at[(size_t)gj[i] * (size_t)gw + (size_t)gi[i]] = (int32_t)i;
+    const int notches = s->geom.n_notches > 0;
+    size_t cut = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        size_t total = 0;
+        cut = 0;
+        for (size_t i = 0; i < p->n; i++) {
+            const long a = gi[i], b = gj[i];
+            for (size_t q = 0; q < sc->m; q++) {
+                const long x = a + sc->d[2 * q], y = b + sc->d[2 * q + 1];
+                if (x < 0 || x >= gw || y < 0 || y >= gh)
+                    continue;
+                const int32_t j = at[(size_t)y * (size_t)gw + (size_t)x];
+                if (j < 0)
+                    continue;
+                if (notches && notched(s, &p->X[2 * i], &p->X[2 * (size_t)j])) {
+                    cut++;
+                    continue;
+                }
+                if (pass == 1) {
+                    p->nbr[total] = j;
+                    set_class(p, sc, total, (size_t)sc->cls[q]);
+                }
+                total++;
+            }
+            p->off[i + 1] = total;
+        }
+        if (pass == 0)
+            CHECK(alloc_bonds(p, total, err));
+    }
+    *removed = cut;
+cleanup:
+    free(at);
+    return rc;
+}
+
+/* Bond families from a cell list of cell size = cutoff, for lattices whose bounding box is much
+ * larger than the sheet (a thin annulus), where a lattice map would be mostly empty. */
+static int bonds_from_cells(struct vl_peri_plan *p, const struct vl_scene *s,
+                            const struct stencil *sc, const long *gi, const long *gj,
+                            size_t *removed, struct vl_error *err)
 {
     int rc = VL_OK;
     double cut = p->horizon + 0.5 * p->spacing;
@@ -330,8 +491,7 @@ static int make_bonds(struct vl_peri_plan *p, const struct vl_scene *s, struct v
         FAIL(err, VL_ENOMEM, "cell list too large");
     head = vl_malloc_array(cx * cy, sizeof *head);
     next = vl_malloc_array(p->n, sizeof *next);
-    p->off = vl_calloc(p->n + 1, sizeof *p->off);
-    if (head == NULL || next == NULL || p->off == NULL)
+    if (head == NULL || next == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for the cell list");
     for (size_t c = 0; c < cx * cy; c++)
         head[c] = -1;
@@ -345,10 +505,11 @@ static int make_bonds(struct vl_peri_plan *p, const struct vl_scene *s, struct v
         next[i] = head[b * cx + a];
         head[b * cx + a] = (int64_t)i;
     }
-    size_t removed = 0;
+    const long R = sc->R;
+    size_t nrem = 0;
     for (int pass = 0; pass < 2; pass++) {
         size_t total = 0;
-        removed = 0;
+        nrem = 0;
         for (size_t i = 0; i < p->n; i++) {
             const double *xi = &p->X[2 * i];
             size_t a = (size_t)floor((xi[0] - xmin) / cut);
@@ -363,24 +524,19 @@ static int make_bonds(struct vl_peri_plan *p, const struct vl_scene *s, struct v
                     for (int64_t j = head[bb * cx + aa]; j >= 0; j = next[j]) {
                         if ((size_t)j == i)
                             continue;
-                        const double *xj = &p->X[2 * j];
-                        /* nodes lie on one square lattice: the length from the integer
-                         * offset is the same number for every node (rounding included),
-                         * which lets the kernels share one family among interior nodes */
-                        double di = (double)lround((xj[0] - xi[0]) / p->spacing);
-                        double dj = (double)lround((xj[1] - xi[1]) / p->spacing);
-                        double len = p->spacing * sqrt(di * di + dj * dj);
-                        double be = vl_peri_beta(len, p->horizon, p->spacing);
-                        if (be <= 0.0)
+                        long di = gi[j] - gi[i], dj = gj[j] - gj[i];
+                        if (di < -R || di > R || dj < -R || dj > R)
                             continue;
-                        if (s->geom.n_notches > 0 && notched(s, xi, xj)) {
-                            removed++;
+                        int32_t c = sc->cls_of[di * di + dj * dj];
+                        if (c < 0)
+                            continue;
+                        if (s->geom.n_notches > 0 && notched(s, xi, &p->X[2 * j])) {
+                            nrem++;
                             continue;
                         }
                         if (pass == 1) {
                             p->nbr[total] = (int32_t)j;
-                            p->inv_len[total] = 1.0 / len;
-                            p->beta[total] = (float)be;
+                            set_class(p, sc, total, (size_t)c);
                         }
                         total++;
                     }
@@ -388,21 +544,44 @@ static int make_bonds(struct vl_peri_plan *p, const struct vl_scene *s, struct v
             }
             p->off[i + 1] = total;
             if (pass == 1)
-                sort_family(p->nbr + start, p->inv_len + start, p->beta + start, total - start);
+                sort_family(p->nbr + start, p->inv_len + start, p->beta + start,
+                            total - start);
         }
-        if (pass == 0) {
-            p->nb = total;
-            p->nbr = vl_malloc_array(total, sizeof *p->nbr);
-            p->inv_len = vl_malloc_array(total, sizeof *p->inv_len);
-            p->beta = vl_malloc_array(total, sizeof *p->beta);
-            if (p->nbr == NULL || p->inv_len == NULL || p->beta == NULL)
-                FAIL(err, VL_ENOMEM, "out of memory for %zu bonds", total);
-        }
+        if (pass == 0)
+            CHECK(alloc_bonds(p, total, err));
     }
-    p->removed_by_notches = removed;
+    *removed = nrem;
 cleanup:
     free(head);
     free(next);
+    return rc;
+}
+
+/* Bond families (directed CSR, each sorted by neighbour index) and their length classes. */
+static int make_bonds(struct vl_peri_plan *p, const struct vl_scene *s, struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct stencil sc;
+    long *gi = vl_malloc_array(p->n, sizeof *gi);
+    long *gj = vl_malloc_array(p->n, sizeof *gj);
+    p->off = vl_calloc(p->n + 1, sizeof *p->off);
+    CHECK(make_stencil(p, &sc, err));
+    if (gi == NULL || gj == NULL || p->off == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory for the bond families");
+    long gw, gh;
+    lattice_index(p, gi, gj, &gw, &gh);
+    size_t removed = 0;
+    /* the map costs 4 bytes per lattice point of the bounding box: used unless the box is
+     * much larger than the sheet */
+    if ((double)gw * (double)gh <= 4.0 * (double)p->n + 65536.0)
+        CHECK(bonds_from_map(p, s, &sc, gi, gj, gw, gh, &removed, err));
+    else
+        CHECK(bonds_from_cells(p, s, &sc, gi, gj, &removed, err));
+    p->removed_by_notches = removed;
+cleanup:
+    stencil_free(&sc);
+    free(gi);
+    free(gj);
     return rc;
 }
 
@@ -411,7 +590,7 @@ static double node_stiffness(const struct vl_peri_plan *p, size_t i)
 {
     double sum = 0.0;
     for (size_t k = p->off[i]; k < p->off[i + 1]; k++)
-        sum += p->area[p->nbr[k]] * (double)p->beta[k] * p->inv_len[k];
+        sum += p->area[p->nbr[k]] * vl_peri_bond_beta(p, k) * vl_peri_bond_inv_len(p, k);
     return p->thickness * p->thickness * p->area[i] * p->c * sum;
 }
 
@@ -551,7 +730,7 @@ static int make_shape(struct vl_peri_plan *p, struct vl_error *err)
             size_t j = (size_t)p->nbr[k];
             double ex = p->X[2 * j] - p->X[2 * i];
             double ey = p->X[2 * j + 1] - p->X[2 * i + 1];
-            double w = (double)p->beta[k] * p->area[j];
+            double w = vl_peri_bond_beta(p, k) * p->area[j];
             kxx += w * ex * ex;
             kxy += w * ex * ey;
             kyy += w * ey * ey;

@@ -26,8 +26,8 @@
 #define ENERGY_GROWTH_LIMIT 100.0 /* kinetic energy above this multiple of the energy put in */
 #define GROWTH_CHECK_FROM 10      /* the trapezoidal work lags the kinetic energy by a step */
 #define CHECK_WALL_EVERY 16      /* steps between clock reads (timeout, cancel, progress) */
-#define BOND_BYTES_ELASTIC 16.0
-#define VALIDATE_BUILD_MAX_NODES 50000.0 /* validation builds lattices up to this size */  /* nbr (4) + inv_len (8) + beta (4) */
+#define BOND_BYTES_ELASTIC 16.0 /* nbr (4) + inv_len (8) + beta (4) */
+#define VALIDATE_BUILD_MAX_NODES 50000.0 /* validation builds lattices up to this size */
 
 /* ---------------------------------------------------------------- validation */
 

@@ -41,8 +41,8 @@ static double ref_kernel(const struct vl_peri_plan *p, struct vl_peri_state *st,
             for (int c = 0; c < 3; c++)
                 e[c] = st->y[3 * j + c] - st->y[3 * i + c];
             double r = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-            double s = r * p->inv_len[k] - 1.0;
-            double w = hh * p->area[i] * p->area[j] * (double)p->beta[k];
+            double s = r * vl_peri_bond_inv_len(p, k) - 1.0;
+            double w = hh * p->area[i] * p->area[j] * vl_peri_bond_beta(p, k);
             for (int c = 0; c < 3; c++)
                 f[c] += w * p->c * s * e[c] / r;
         }

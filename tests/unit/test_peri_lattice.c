@@ -45,8 +45,8 @@ static void check_against_brute(const struct vl_peri_plan *p, const struct vl_sc
                 continue;
             total++;
             if (k >= p->off[i + 1] || (size_t)p->nbr[k] != j ||
-                fabs(p->inv_len[k] * len - 1.0) > 1e-12 ||
-                fabs(p->beta[k] - vl_peri_beta(len, p->horizon, p->spacing)) > 1e-6)
+                fabs(vl_peri_bond_inv_len(p, k) * len - 1.0) > 1e-12 ||
+                fabs(vl_peri_bond_beta(p, k) - vl_peri_beta(len, p->horizon, p->spacing)) > 1e-6)
                 bad++;
             else
                 k++;
@@ -128,6 +128,34 @@ TEST(disk_and_annulus_families)
     free(s);
 }
 
+/* A thin annulus: its lattice's bounding box is much larger than the sheet (here 160,000 lattice
+ * points for about 5,000 nodes), so the families come from the cell list instead of a lattice
+ * map; they must be the same exact families, sorted, with notches too. */
+TEST(thin_annulus_families_from_cells)
+{
+    struct vl_scene *s = scene_rect(0, 0, 0.0005, 3.015);
+    s->geom.shape = VL_SHAPE_ANNULUS;
+    s->geom.inner_radius = 0.098;
+    s->geom.outer_radius = 0.1;
+    struct vl_peri_plan *p = NULL;
+    struct vl_error err = {0};
+    EXPECT(vl_peri_plan_new(s, 1, &p, &err) == VL_OK);
+    EXPECT(p->n > 4000 && p->n < 6000);
+    check_against_brute(p, s);
+    vl_peri_plan_free(p);
+    s->geom.n_notches = 1;
+    s->geom.notches[0].from[0] = 0.097;
+    s->geom.notches[0].from[1] = 0.0002;
+    s->geom.notches[0].to[0] = 0.1005;
+    s->geom.notches[0].to[1] = 0.0002;
+    p = NULL;
+    EXPECT(vl_peri_plan_new(s, 1, &p, &err) == VL_OK);
+    EXPECT(p->removed_by_notches > 0);
+    check_against_brute(p, s);
+    vl_peri_plan_free(p);
+    free(s);
+}
+
 TEST(notches_remove_crossing_bonds)
 {
     struct vl_scene *s = scene_rect(0.03, 0.02, 0.001, 3.015);
@@ -195,6 +223,7 @@ int main(void)
 {
     RUN(rectangle_lattice);
     RUN(disk_and_annulus_families);
+    RUN(thin_annulus_families_from_cells);
     RUN(notches_remove_crossing_bonds);
     RUN(partial_area_factor);
     RUN(stable_step);
