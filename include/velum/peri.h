@@ -3,9 +3,10 @@
  * A plan is built once from a scene: the lattice (nodes, nodal areas, masses), the bond families
  * in CSR form (structure of arrays: neighbour index, reciprocal reference length, partial-area
  * factor), the bond law and the one bond kernel that law needs (chosen once, a function
- * pointer), the loads, the boundary node sets and the impactor. A state holds what changes in time: node positions and velocities, the per-bond
- * history arrays the law needs (and only those), and the impactor. The velum-solve entry points
- * (vl_peri_run, vl_peri_validate) are declared in run.h.
+ * pointer), the loads, the boundary node sets and the impactor. A state holds what changes in
+ * time: node positions and velocities, the per-bond history arrays the law needs (and only
+ * those), and the impactor. The velum-solve entry points (vl_peri_run, vl_peri_validate) are
+ * declared in run.h.
  *
  * Units are SI. Node forces are newtons; the node mass is rho h A. */
 #ifndef VELUM_PERI_H
