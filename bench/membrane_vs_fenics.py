@@ -29,10 +29,17 @@ REPS = int(os.environ.get("BENCH_REPS", "3"))
 FREPS = int(os.environ.get("BENCH_FENICS_REPS", "3"))
 QUICK = os.environ.get("BENCH_QUICK", "") not in ("", "0")
 LEVELS = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5)
-# DR tolerance (relative residual): moves the centre value by about 1e-8 relative (measured:
-# 1e-8 and 1e-10 agree to 2e-8 on both problems at [32,128]), below every error in the tables
-# (the smallest, Richardson at [32,128], is ~2e-7)
-TOL = 1e-8
+
+
+def tol(cells):
+    """DR tolerance (relative residual) matched to the discretisation error: 1e-6 up to 8 rings,
+    a decade tighter per halving of the cells (1e-7 at 16, 1e-8 at 32, 1e-9 at 64). Measured on
+    both problems at [32,128], the centre value moves with the tolerance about one to one (1e-5:
+    1.1e-5, 1e-6: 2.3e-6, 1e-7: 2e-7), and Richardson's error falls 10-14 times per halving
+    (observed order 3.5-3.8), so DR's share of a Richardson value, at most 5/3 of the shift, stays
+    under a tenth of its error at every grid (and far under plain DR's)."""
+    return 1e-6 * 10.0 ** -max(0.0, math.log2(cells[0] / 8.0))
+
 
 
 def loadavg():
@@ -61,14 +68,14 @@ def velum(spec, measure):
             x = f["/fields/position"][-1]
     c = int(np.argmin(np.hypot(X[:, 0], X[:, 1])))
     seq = rep.get("sequencing") or {}
-    return dict(dofs=rep["dof"], steps=rep["steps"], coarse=seq.get("coarse_steps", 0),
+    return dict(dofs=rep["dof"], tol=spec["solver"]["tolerance"], steps=rep["steps"], coarse=seq.get("coarse_steps", 0),
                 t=statistics.median(times), value=measure(x[c]))
 
 
 def disk(cells, material, loads, steps):
     return {"model": "membrane", "geometry": {"shape": "disk", "radius": 1.0, "cells": cells},
             "material": material, "loads": loads, "boundary": [{"edge": "outer", "type": "fixed"}],
-            "solver": {"tolerance": TOL, "max_steps": 2000000, "load_steps": steps},
+            "solver": {"tolerance": tol(cells), "max_steps": 2000000, "load_steps": steps},
             "output": {"fields": ["position"], "frames": 1}}
 
 
@@ -114,10 +121,10 @@ def time_to_reach(rows, err):
 
 def table(title, rows):
     print(title)
-    print("  %-24s %9s %7s %7s %10s %11s" % ("run", "dofs", "steps", "coarse", "solve s", "rel error"))
+    print("  %-24s %9s %8s %7s %7s %10s %11s" % ("run", "dofs", "DR tol", "steps", "coarse", "solve s", "rel error"))
     for r in rows:
-        print("  %-24s %9s %7s %7s %10.4f %11.2e" % (r["name"], r["dofs"], r.get("steps", "-"),
-                                                   r.get("coarse", "-"), r["t"], r["err"]))
+        print("  %-24s %9s %8s %7s %7s %10.4f %11.2e" % (r["name"], r["dofs"], "%.0e" % r["tol"] if "tol" in r else "-",
+                                                       r.get("steps", "-"), r.get("coarse", "-"), r["t"], r["err"]))
 
 
 def compare(label, ours, theirs, peer="FEniCS P1"):
@@ -152,7 +159,8 @@ def richardson(rows, ref):
 
 
 print("membrane vs FEniCS (issue 6): load average %s at the start; velum median of %d (1 over 2 s), "
-      "FEniCS minimum of %d (meshes n >= 128: 1); DR tolerance %g" % (loadavg(), REPS, FREPS, TOL))
+      "FEniCS minimum of %d (meshes n >= 128: 1); DR tolerance 1e-6 up to 8 rings, a decade less per "
+      "halving" % (loadavg(), REPS, FREPS))
 GRIDS = ([2, 8], [4, 16], [8, 32], [16, 64], [32, 128], [64, 256])
 
 # --- A: Hencky ---
