@@ -36,6 +36,30 @@ struct vl_peri_bend {
     uint32_t *opp;     /* fracture only: bond index of i->k (the partner's bond) */
     uint32_t *rev;     /* fracture only: bond index of m->n */
     uint32_t *farb;    /* fracture only: bond index of m->q */
+    struct vl_peri_bend_clamp *clamp; /* clamped edges (vl_peri_bend_clamp_new); NULL without */
+};
+
+/* Clamped edges (boundary type "clamped", docs/bending.md "Boundaries"). The clamp line lies
+ * `depth` inside the edge; the nodes between are held in place (as a fixed edge) and those
+ * within reach of a weighted pair are ghosts: in the pairs their out-of-plane position is the
+ * even image of the plate, w_g = sum_k c_gk w_k (the plate at the mirror point across the line,
+ * a fixed linear map built at plan time), and the z force a pair puts on a ghost goes back to
+ * the plate nodes through the transpose of that map, so the bending forces stay the gradient
+ * of the bending energy. The nodes within half a spacing of the line are held at w = 0 (the
+ * support). The pairs centred at a node count with the weight of the node's cell inside the
+ * plate (1 inside, 1/2 on the line, 0 beyond), so the plate holds half the energy of the plate
+ * and its mirror image together. */
+struct vl_peri_bend_clamp {
+    size_t ng;         /* ghost nodes */
+    int32_t *ghost_of; /* per node: its ghost index, or -1 */
+    int32_t *node;     /* per ghost: its node */
+    size_t *moff;      /* ng + 1: ghost g's map entries are moff[g] .. moff[g + 1] - 1 */
+    int32_t *msrc;     /* map entry: plate node k */
+    double *mc;        /* map entry: coefficient c_gk */
+    double *weight;    /* per node: weight of the pairs centred at it */
+    double *kstab;     /* per node: stable-step stiffness with the weights and the map */
+    double *gy;        /* ng x 3 scratch: the ghosts' positions in the pairs */
+    double *gf;        /* ng scratch: the z force of the pairs on each ghost */
 };
 
 /* Bending modulus of a peridynamic material: bending_modulus when given, else
@@ -52,6 +76,24 @@ void vl_peri_bend_lattice_sums(double m, double *m4, double *inv3);
 int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
                      struct vl_error *err);
 void vl_peri_bend_free(struct vl_peri_bend *b); /* NULL allowed */
+
+/* Builds the clamped edges of a plan whose boundary conditions are set (p->bc_of): the scene's
+ * boundary entries with `clamped` (held like fixed edges). Also holds the nodes that lie on a
+ * clamp line. Returns VL_OK at once without bending or without clamped edges. Fails with
+ * VL_ENOMEM, or VL_ESPEC when the plate is too small for the mirror images. The scratch arrays
+ * make the force and energy calls of one plan non-reentrant (one run uses one plan). */
+int vl_peri_bend_clamp_new(struct vl_peri_plan *p, const struct vl_scene *s,
+                           struct vl_error *err);
+
+/* Smallest depth a clamped edge needs (m): every pair with weight reaches ghosts only,
+ * horizon + (1/2 + 1/sqrt 2) spacing. */
+double vl_peri_bend_clamp_min_depth(double horizon, double spacing);
+
+/* Default depth of clamped edge bc of scene s: the smallest distance >= the minimum at which
+ * the lattice has a node row parallel to the edge (rectangles centre their rows, so the row
+ * distances are o + k dx; disks and annuli: k dx), so the clamp line falls on a node row of a
+ * straight edge. */
+double vl_peri_bend_clamp_default_depth(const struct vl_scene *s, const struct vl_bc *bc);
 
 /* Adds the bending forces to st->f (accumulates; call after the bond kernel set f). A node's
  * force is gathered from the pairs it belongs to (as centre or as an end), so the node loop

@@ -139,6 +139,9 @@ struct vl_bc {
     double depth;    /* peridynamic: nodes within depth of the edge; 0 = the edge row */
     double period;   /* velocity edges: 0 = constant velocity; > 0 = harmonic motion
                         u = v (T / 2 pi) sin(2 pi t / T), a cyclic stretch of period T */
+    int clamped;     /* "clamped" (peridynamic with bending): held like a fixed edge (type is
+                        VL_BC_FIXED); the clamp line lies `depth` inside the edge and the
+                        bending pairs see the plate's mirror image beyond it (docs/bending.md) */
 };
 
 struct vl_initial {

@@ -25,6 +25,9 @@
 #define NONE_IDX UINT32_MAX
 #define ENERGY_CHUNK 1024 /* nodes per partial sum of the energy */
 #define ENERGY_PARTS 256  /* partial sums per parallel sweep */
+#define HOLD_BAND 0.5     /* clamps hold w = 0 within this many spacings of the line */
+
+static void clamp_free(struct vl_peri_bend_clamp *c);
 
 double vl_peri_bend_modulus(const struct vl_peri_material *m)
 {
@@ -188,6 +191,7 @@ void vl_peri_bend_free(struct vl_peri_bend *b)
 {
     if (b == NULL)
         return;
+    clamp_free(b->clamp);
     free(b->farb);
     free(b->rev);
     free(b->opp);
@@ -289,6 +293,98 @@ static inline __attribute__((always_inline)) void bend_loop(const struct vl_peri
     }
 }
 
+/* The ghosts' positions in the pairs: held in plane, w the image of the plate. */
+static void clamp_ghosts(const struct vl_peri_bend_clamp *c, const double *y)
+{
+    for (size_t g = 0; g < c->ng; g++) {
+        const size_t n = (size_t)c->node[g];
+        double w = 0.0;
+        for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)
+            w += c->mc[e] * y[3 * (size_t)c->msrc[e] + 2];
+        c->gy[3 * g] = y[3 * n];
+        c->gy[3 * g + 1] = y[3 * n + 1];
+        c->gy[3 * g + 2] = w;
+    }
+}
+
+/* Position of node i in the pairs: its own, or its ghost's. */
+static inline const double *clamp_pos(const struct vl_peri_bend_clamp *c, const double *y,
+                                      size_t i)
+{
+    const int32_t g = c->ghost_of[i];
+    return g >= 0 ? &c->gy[3 * (size_t)g] : &y[3 * i];
+}
+
+/* The gather loop with clamped edges: every pair weighted by its centre's weight, ghosts at
+ * their image positions; a ghost's z force is kept in gf and passed to the plate nodes by the
+ * transpose of the map afterwards (serially, in ghost order: no thread dependence). */
+static inline __attribute__((always_inline)) void bend_loop_clamp(const struct vl_peri_plan *p,
+                                                                  struct vl_peri_state *st,
+                                                                  const int frac)
+{
+    const struct vl_peri_bend *b = p->bend;
+    const struct vl_peri_bend_clamp *c = b->clamp;
+    const double *y = st->y;
+    double *f = st->f;
+    const uint8_t *alive = st->alive;
+    const double *wt = c->weight;
+    clamp_ghosts(c, y);
+#pragma omp parallel for schedule(static) num_threads(p->threads)
+    for (size_t n = 0; n < p->n; n++) {
+        double fx = 0.0, fy = 0.0, fz = 0.0;
+        const double *yn = clamp_pos(c, y, n);
+        for (size_t k = p->off[n]; k < p->off[n + 1]; k++) {
+            const size_t m = (size_t)p->nbr[k];
+            const double *ym = clamp_pos(c, y, m);
+            const int32_t q = b->partner[k];
+            if (q >= 0 && wt[n] > 0.0 && (!frac || (alive[k] && alive[b->opp[k]]))) {
+                struct pair_geo g;
+                double ga[3], gb[3];
+                pair_geometry(ym, yn, clamp_pos(c, y, (size_t)q), &g);
+                grad_a(&g, ga);
+                grad_b(&g, gb);
+                const double kp = wt[n] * pair_k(p, n, m, (size_t)q, k);
+                fx += kp * (ga[0] + gb[0]);
+                fy += kp * (ga[1] + gb[1]);
+                fz += kp * (ga[2] + gb[2]);
+            }
+            const int32_t r = b->far[k];
+            if (r >= 0 && wt[m] > 0.0 && (!frac || (alive[b->rev[k]] && alive[b->farb[k]]))) {
+                struct pair_geo g;
+                double ga[3];
+                pair_geometry(yn, ym, clamp_pos(c, y, (size_t)r), &g);
+                grad_a(&g, ga);
+                const double kp = wt[m] * pair_k(p, m, n, (size_t)r, k);
+                fx -= kp * ga[0];
+                fy -= kp * ga[1];
+                fz -= kp * ga[2];
+            }
+        }
+        const int32_t gn = c->ghost_of[n];
+        if (gn >= 0) {
+            c->gf[gn] = fz; /* held in plane: only w is a degree of freedom (of the plate) */
+        } else {
+            f[3 * n] += fx;
+            f[3 * n + 1] += fy;
+            f[3 * n + 2] += fz;
+        }
+    }
+    for (size_t g = 0; g < c->ng; g++) {
+        for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)
+            f[3 * (size_t)c->msrc[e] + 2] += c->mc[e] * c->gf[g];
+    }
+}
+
+static void bend_clamp_plain(const struct vl_peri_plan *p, struct vl_peri_state *st)
+{
+    bend_loop_clamp(p, st, 0);
+}
+
+static void bend_clamp_fracture(const struct vl_peri_plan *p, struct vl_peri_state *st)
+{
+    bend_loop_clamp(p, st, 1);
+}
+
 static void bend_plain(const struct vl_peri_plan *p, struct vl_peri_state *st)
 {
     bend_loop(p, st, 0);
@@ -303,10 +399,16 @@ void vl_peri_bend_forces(const struct vl_peri_plan *p, struct vl_peri_state *st)
 {
     if (p->bend == NULL)
         return;
-    if (p->features & VL_PERI_FRACTURE)
+    if (p->bend->clamp != NULL) {
+        if (p->features & VL_PERI_FRACTURE)
+            bend_clamp_fracture(p, st);
+        else
+            bend_clamp_plain(p, st);
+    } else if (p->features & VL_PERI_FRACTURE) {
         bend_fracture(p, st);
-    else
+    } else {
         bend_plain(p, st);
+    }
 }
 
 double vl_peri_bend_energy(const struct vl_peri_plan *p, const struct vl_peri_state *st)
@@ -315,6 +417,9 @@ double vl_peri_bend_energy(const struct vl_peri_plan *p, const struct vl_peri_st
     if (b == NULL)
         return 0.0;
     const int frac = (p->features & VL_PERI_FRACTURE) != 0;
+    const struct vl_peri_bend_clamp *cl = b->clamp;
+    if (cl != NULL)
+        clamp_ghosts(cl, st->y);
     /* fixed chunks summed in order: the total does not depend on the thread count */
     const size_t nc = (p->n + ENERGY_CHUNK - 1) / ENERGY_CHUNK;
     double part[ENERGY_PARTS];
@@ -332,9 +437,17 @@ double vl_peri_bend_energy(const struct vl_peri_plan *p, const struct vl_peri_st
                         continue;
                     const size_t m = (size_t)p->nbr[k];
                     struct pair_geo g;
-                    pair_geometry(&st->y[3 * m], &st->y[3 * n], &st->y[3 * (size_t)q], &g);
+                    if (cl == NULL) {
+                        pair_geometry(&st->y[3 * m], &st->y[3 * n], &st->y[3 * (size_t)q], &g);
+                    } else {
+                        if (!(cl->weight[n] > 0.0))
+                            continue;
+                        pair_geometry(clamp_pos(cl, st->y, m), clamp_pos(cl, st->y, n),
+                                      clamp_pos(cl, st->y, (size_t)q), &g);
+                    }
                     const double d2 = g.d[0] * g.d[0] + g.d[1] * g.d[1] + g.d[2] * g.d[2];
-                    ec += 0.5 * pair_k(p, n, m, (size_t)q, k) * d2;
+                    const double wc = cl == NULL ? 1.0 : cl->weight[n];
+                    ec += 0.5 * wc * pair_k(p, n, m, (size_t)q, k) * d2;
                 }
             }
             part[c - c0] = ec;
@@ -350,6 +463,8 @@ double vl_peri_bend_node_stiffness(const struct vl_peri_plan *p, size_t i)
     const struct vl_peri_bend *b = p->bend;
     if (b == NULL)
         return 0.0;
+    if (b->clamp != NULL)
+        return b->clamp->kstab[i];
     double K = 0.0;
     for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
         const size_t m = (size_t)p->nbr[k];
@@ -394,4 +509,508 @@ void vl_peri_bend_roll(const struct vl_peri_plan *p, double kappa, double *y)
         yi[0] = xc + st / kappa - z * st;
         yi[2] = (1.0 - ct) / kappa + z * ct;
     }
+}
+
+/* ---- clamped edges (docs/bending.md, "Boundaries") ----
+ *
+ * A clamp line at distance `depth` inside a straight or circular edge. s(X) is the signed
+ * distance from the line into the plate, tau the coordinate along the line. A ghost g (a held
+ * node beyond the line, s < 0, within reach of a weighted pair) has its image P on the normal
+ * through g at s = -s(X_g): the mirror point across a straight line, the point at 2a - r on the
+ * same ray for a circle of radius a. Its out-of-plane position in the pairs is w(P):
+ *   - the plate node at P when there is one (straight edges, the axes of a disk);
+ *   - else a weighted least-squares fit over the free nodes near P in the basis
+ *     s^2, s^3, s^2 tau (tau = 0 at the foot of g), which spans the cubics with w = 0 and
+ *     dw/ds = 0 on a straight line, so the image is exact for them;
+ *   - 0 for the nodes within half a spacing of the line, on either side: they are held at
+ *     w = 0 and carry the clamp's reaction (the support of the mirrored plate). On a straight
+ *     edge whose line is a node row that row alone; on a circle the nearest ring of nodes,
+ *     whose distance from the line (< dx/2) moves the outer solution only by O(dx^2) because
+ *     the mirror keeps its slope zero there.
+ * Pairs centred at a node count with the plate fraction of the node's cell: 1 inside, 1/2 on
+ * a straight line through a node row, 0 beyond. Pairs centred at ghosts deeper than dx/sqrt2
+ * are the mirror images of pairs centred in the plate and do not count: the plate holds
+ * half the energy of the plate and its mirror image together (exactly so on a straight line
+ * through a node row, where the ghosts are the mirror nodes). */
+
+struct clamp_line {
+    int circle;  /* 0: straight (axis, c, sign), 1: circle (a, sign) */
+    int axis;    /* straight: 0 for x = c, 1 for y = c */
+    double c;    /* straight: the line's coordinate */
+    double a;    /* circle: radius */
+    double sign; /* +1: the plate lies at larger x / y (straight) or inside (circle) */
+};
+
+/* Signed distance of (x, y) from the line into the plate. */
+static double line_s(const struct clamp_line *L, double x, double y)
+{
+    if (L->circle)
+        return L->sign * (L->a - sqrt(x * x + y * y));
+    return L->sign * ((L->axis == 0 ? x : y) - L->c);
+}
+
+/* The plate fraction of the square cell of side dx centred at (x, y). */
+static double cell_fraction(const struct clamp_line *L, double x, double y, double dx)
+{
+    const double s = line_s(L, x, y);
+    if (s >= dx)
+        return 1.0;
+    if (s <= -dx)
+        return 0.0;
+    if (!L->circle)
+        return fmin(1.0, fmax(0.0, 0.5 + s / dx)); /* exact for a line along the rows */
+    /* columns across the cell: the part of each inside the circle, in closed form */
+    enum { COLS = 512 };
+    const double y0 = y - 0.5 * dx;
+    const double y1 = y + 0.5 * dx;
+    double in = 0.0;
+    for (int c = 0; c < COLS; c++) {
+        const double xc = x - 0.5 * dx + (c + 0.5) * dx / COLS;
+        const double h2 = L->a * L->a - xc * xc;
+        if (h2 <= 0.0)
+            continue;
+        const double h = sqrt(h2);
+        const double lo = fmax(y0, -h);
+        const double hi = fmin(y1, h);
+        if (hi > lo)
+            in += hi - lo;
+    }
+    in /= COLS * dx; /* fraction of the cell inside the circle */
+    return L->sign > 0.0 ? in : 1.0 - in;
+}
+
+/* The image of (x, y) across the line and the foot's position along it. */
+static void line_image(const struct clamp_line *L, double x, double y, double P[2])
+{
+    if (L->circle) {
+        const double r = sqrt(x * x + y * y);
+        const double f = (2.0 * L->a - r) / r;
+        P[0] = x * f;
+        P[1] = y * f;
+    } else if (L->axis == 0) {
+        P[0] = 2.0 * L->c - x;
+        P[1] = y;
+    } else {
+        P[0] = x;
+        P[1] = 2.0 * L->c - y;
+    }
+}
+
+/* Coordinate along the line of (x, y), measured from the foot of (xg, yg). */
+static double line_tau(const struct clamp_line *L, double x, double y, double xg, double yg)
+{
+    if (L->circle) {
+        double d = atan2(y, x) - atan2(yg, xg);
+        if (d > PI)
+            d -= 2.0 * PI;
+        if (d < -PI)
+            d += 2.0 * PI;
+        return L->a * d;
+    }
+    return L->axis == 0 ? y - yg : x - xg;
+}
+
+static int clamp_line_of(const struct vl_peri_plan *p, const struct vl_bc *bc,
+                         struct clamp_line *L)
+{
+    memset(L, 0, sizeof *L);
+    const double d = bc->depth;
+    if (p->shape == VL_SHAPE_RECTANGLE) {
+        switch (bc->edge) {
+        case VL_EDGE_LEFT:
+            *L = (struct clamp_line){0, 0, d, 0.0, 1.0};
+            return 0;
+        case VL_EDGE_RIGHT:
+            *L = (struct clamp_line){0, 0, p->size[0] - d, 0.0, -1.0};
+            return 0;
+        case VL_EDGE_BOTTOM:
+            *L = (struct clamp_line){0, 1, d, 0.0, 1.0};
+            return 0;
+        case VL_EDGE_TOP:
+            *L = (struct clamp_line){0, 1, p->size[1] - d, 0.0, -1.0};
+            return 0;
+        default:
+            return -1;
+        }
+    }
+    if (p->shape == VL_SHAPE_DISK && bc->edge == VL_EDGE_OUTER) {
+        *L = (struct clamp_line){1, 0, 0.0, p->size[0] - d, 1.0};
+        return L->a > 0.0 ? 0 : -1;
+    }
+    if (p->shape == VL_SHAPE_ANNULUS && bc->edge == VL_EDGE_OUTER) {
+        *L = (struct clamp_line){1, 0, 0.0, p->size[1] - d, 1.0};
+        return 0;
+    }
+    if (p->shape == VL_SHAPE_ANNULUS && bc->edge == VL_EDGE_INNER) {
+        *L = (struct clamp_line){1, 0, 0.0, p->size[0] + d, -1.0};
+        return 0;
+    }
+    return -1;
+}
+
+double vl_peri_bend_clamp_min_depth(double horizon, double spacing)
+{
+    /* a pair centred within dx / sqrt 2 of the line (weight > 0) reaches delta + dx / 2 */
+    return horizon + (0.5 + sqrt(0.5)) * spacing;
+}
+
+double vl_peri_bend_clamp_default_depth(const struct vl_scene *s, const struct vl_bc *bc)
+{
+    const double dx = s->geom.spacing;
+    const double dmin = vl_peri_bend_clamp_min_depth(s->pmat.horizon, dx);
+    double o = 0.0; /* distance of the first node row from the edge */
+    if (s->geom.shape == VL_SHAPE_RECTANGLE) {
+        /* lattice.c make_nodes: round(size / dx) rows centred in the size */
+        const double size =
+            (bc->edge == VL_EDGE_BOTTOM || bc->edge == VL_EDGE_TOP) ? s->geom.height : s->geom.width;
+        long nr = lround(size / dx);
+        if (nr < 1)
+            nr = 1;
+        o = 0.5 * (size - (double)nr * dx) + 0.5 * dx;
+    } else {
+        /* rows at whole multiples of dx from the centre */
+        if (bc->edge == VL_EDGE_INNER) {
+            const double R = s->geom.inner_radius;
+            o = ceil(R / dx - 1e-9) * dx - R;
+        } else {
+            const double R = s->geom.shape == VL_SHAPE_DISK ? s->geom.radius : s->geom.outer_radius;
+            o = R - floor(R / dx + 1e-9) * dx;
+        }
+    }
+    return o + ceil((dmin - o) / dx - 1e-9) * dx;
+}
+
+/* Solves the 3 x 3 symmetric positive system G z = r by Cholesky; -1 when G is (nearly)
+ * singular. */
+static int solve3(double G[3][3], const double r[3], double z[3])
+{
+    double Lm[3][3] = {{0}};
+    const double tr = G[0][0] + G[1][1] + G[2][2];
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j <= i; j++) {
+            double v = G[i][j];
+            for (int k = 0; k < j; k++)
+                v -= Lm[i][k] * Lm[j][k];
+            if (i == j) {
+                if (!(v > 1e-9 * tr))
+                    return -1;
+                Lm[i][i] = sqrt(v);
+            } else {
+                Lm[i][j] = v / Lm[j][j];
+            }
+        }
+    }
+    double u[3];
+    for (int i = 0; i < 3; i++) {
+        double v = r[i];
+        for (int k = 0; k < i; k++)
+            v -= Lm[i][k] * u[k];
+        u[i] = v / Lm[i][i];
+    }
+    for (int i = 2; i >= 0; i--) {
+        double v = u[i];
+        for (int k = i + 1; k < 3; k++)
+            v -= Lm[k][i] * z[k];
+        z[i] = v / Lm[i][i];
+    }
+    return 0;
+}
+
+/* Growable map entries. */
+struct map_buf {
+    size_t n, cap;
+    int32_t *src;
+    double *c;
+};
+
+static int map_push(struct map_buf *m, int32_t src, double c)
+{
+    if (m->n == m->cap) {
+        size_t cap = m->cap ? 2 * m->cap : 1024;
+        int32_t *s2 = realloc(m->src, cap * sizeof *s2);
+        if (s2 == NULL)
+            return -1;
+        m->src = s2;
+        double *c2 = realloc(m->c, cap * sizeof *c2);
+        if (c2 == NULL)
+            return -1;
+        m->c = c2;
+        m->cap = cap;
+    }
+    m->src[m->n] = src;
+    m->c[m->n] = c;
+    m->n++;
+    return 0;
+}
+
+/* The lattice cell map of the plan: integer coordinates of node i are (cell[i] % gx,
+ * cell[i] / gx) from (xmin, ymin). */
+struct cell_map {
+    long gx, gy;
+    double xmin, ymin;
+    int32_t *grid;
+};
+
+static int cell_map_new(const struct vl_peri_plan *p, struct cell_map *cm)
+{
+    const double dx = p->spacing;
+    double xmin = HUGE_VAL, ymin = HUGE_VAL, xmax = -HUGE_VAL, ymax = -HUGE_VAL;
+    for (size_t i = 0; i < p->n; i++) {
+        xmin = fmin(xmin, p->X[2 * i]);
+        xmax = fmax(xmax, p->X[2 * i]);
+        ymin = fmin(ymin, p->X[2 * i + 1]);
+        ymax = fmax(ymax, p->X[2 * i + 1]);
+    }
+    cm->gx = lround((xmax - xmin) / dx) + 1;
+    cm->gy = lround((ymax - ymin) / dx) + 1;
+    cm->xmin = xmin;
+    cm->ymin = ymin;
+    cm->grid = NULL;
+    if (cm->gx <= 0 || cm->gy <= 0 || (double)cm->gx * (double)cm->gy > 8.0 * (double)p->n + 1e6)
+        return -1;
+    cm->grid = vl_malloc_array((size_t)(cm->gx * cm->gy), sizeof *cm->grid);
+    if (cm->grid == NULL)
+        return -1;
+    for (long c = 0; c < cm->gx * cm->gy; c++)
+        cm->grid[c] = -1;
+    for (size_t i = 0; i < p->n; i++) {
+        long ci = lround((p->X[2 * i] - xmin) / dx);
+        long cj = lround((p->X[2 * i + 1] - ymin) / dx);
+        cm->grid[cj * cm->gx + ci] = (int32_t)i;
+    }
+    return 0;
+}
+
+/* The map of one ghost: entries pushed onto mb. Returns 0, or -1 when no fit exists. */
+static int ghost_map(const struct vl_peri_plan *p, const struct cell_map *cm,
+                     const struct clamp_line *L, size_t g, struct map_buf *mb, int *oom)
+{
+    const double dx = p->spacing;
+    const double xg = p->X[2 * g];
+    const double yg = p->X[2 * g + 1];
+    const double t = -line_s(L, xg, yg);
+    if (t <= HOLD_BAND * dx)
+        return 0; /* on the line: w = 0 */
+    double P[2];
+    line_image(L, xg, yg, P);
+    const long pi = lround((P[0] - cm->xmin) / dx);
+    const long pj = lround((P[1] - cm->ymin) / dx);
+    if (pi >= 0 && pi < cm->gx && pj >= 0 && pj < cm->gy) {
+        const int32_t k = cm->grid[pj * cm->gx + pi];
+        if (k >= 0 && p->bc_of[k] < 0 &&
+            hypot(p->X[2 * k] - P[0], p->X[2 * k + 1] - P[1]) < 1e-6 * dx) {
+            if (map_push(mb, k, 1.0) != 0)
+                *oom = 1;
+            return 0;
+        }
+    }
+    for (double rho = 2.0; rho <= 3.01; rho += 0.5) {
+        const long R = (long)ceil(rho) + 1;
+        double G[3][3] = {{0}};
+        int cnt = 0;
+        for (int pass = 0; pass < 2; pass++) {
+            double z[3] = {0, 0, 0};
+            if (pass == 1) {
+                const double bp[3] = {t * t / (dx * dx), t * t * t / (dx * dx * dx), 0.0};
+                if (cnt < 5 || solve3(G, bp, z) != 0)
+                    break;
+            }
+            for (long j = pj - R; j <= pj + R; j++) {
+                for (long i = pi - R; i <= pi + R; i++) {
+                    if (i < 0 || i >= cm->gx || j < 0 || j >= cm->gy)
+                        continue;
+                    const int32_t k = cm->grid[j * cm->gx + i];
+                    if (k < 0 || p->bc_of[k] >= 0)
+                        continue;
+                    const double xk = p->X[2 * (size_t)k];
+                    const double yk = p->X[2 * (size_t)k + 1];
+                    const double d2 = ((xk - P[0]) * (xk - P[0]) + (yk - P[1]) * (yk - P[1])) /
+                                      (dx * dx);
+                    if (d2 >= rho * rho)
+                        continue;
+                    const double om = (1.0 - d2 / (rho * rho)) * (1.0 - d2 / (rho * rho));
+                    const double s = line_s(L, xk, yk) / dx;
+                    const double tau = line_tau(L, xk, yk, xg, yg) / dx;
+                    const double b[3] = {s * s, s * s * s, s * s * tau};
+                    if (pass == 0) {
+                        for (int r = 0; r < 3; r++)
+                            for (int c = 0; c < 3; c++)
+                                G[r][c] += om * b[r] * b[c];
+                        cnt++;
+                    } else {
+                        const double cf = om * (b[0] * z[0] + b[1] * z[1] + b[2] * z[2]);
+                        if (map_push(mb, k, cf) != 0)
+                            *oom = 1;
+                    }
+                }
+            }
+            if (pass == 1)
+                return 0;
+        }
+    }
+    return -1;
+}
+
+static void clamp_free(struct vl_peri_bend_clamp *c)
+{
+    if (c == NULL)
+        return;
+    free(c->ghost_of);
+    free(c->node);
+    free(c->moff);
+    free(c->msrc);
+    free(c->mc);
+    free(c->weight);
+    free(c->kstab);
+    free(c->gy);
+    free(c->gf);
+    free(c);
+}
+
+int vl_peri_bend_clamp_new(struct vl_peri_plan *p, const struct vl_scene *s,
+                           struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct vl_peri_bend_clamp *c = NULL;
+    struct cell_map cm = {0, 0, 0.0, 0.0, NULL};
+    struct map_buf mb = {0, 0, NULL, NULL};
+    double *own = NULL;
+    uint8_t *touch = NULL;
+    struct clamp_line lines[VL_MAX_BCS];
+    int is_clamp[VL_MAX_BCS];
+    int any = 0;
+    memset(lines, 0, sizeof lines);
+    memset(is_clamp, 0, sizeof is_clamp);
+    if (p->bend == NULL)
+        return VL_OK;
+    const double dx = p->spacing;
+    for (int k = 0; k < p->n_bcs && k < s->n_bcs; k++) {
+        is_clamp[k] = s->bcs[k].clamped != 0;
+        if (!is_clamp[k])
+            continue;
+        any = 1;
+        if (clamp_line_of(p, &s->bcs[k], &lines[k]) != 0)
+            FAIL(err, VL_ESPEC, "boundary %d: a clamped edge is one straight or circular edge "
+                                "(left, right, bottom, top, outer, inner), not %s",
+                 k, vl_edge_name(s->bcs[k].edge));
+        const double dmin = vl_peri_bend_clamp_min_depth(p->horizon, dx);
+        if (s->bcs[k].depth < dmin * (1.0 - 1e-9))
+            FAIL(err, VL_ESPEC, "boundary %d: a clamped edge needs depth >= horizon + 1.21 "
+                                "spacing = %g m (got %g)", k, dmin, s->bcs[k].depth);
+    }
+    if (!any)
+        return VL_OK;
+    c = vl_calloc(1, sizeof *c);
+    if (c == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory");
+    c->ghost_of = vl_malloc_array(p->n, sizeof *c->ghost_of);
+    c->weight = vl_malloc_array(p->n, sizeof *c->weight);
+    c->kstab = vl_malloc_array(p->n, sizeof *c->kstab);
+    own = vl_malloc_array(p->n, sizeof *own);
+    touch = vl_calloc(p->n, 1);
+    if (c->ghost_of == NULL || c->weight == NULL || c->kstab == NULL || own == NULL ||
+        touch == NULL || cell_map_new(p, &cm) != 0)
+        FAIL(err, VL_ENOMEM, "out of memory for the clamped edges");
+
+    /* hold the nodes on a clamp line; the weights of the pairs; the ghosts */
+    const double reach = p->horizon + 1.25 * dx;
+    size_t ng = 0;
+    for (size_t i = 0; i < p->n; i++) {
+        const double x = p->X[2 * i];
+        const double y = p->X[2 * i + 1];
+        c->weight[i] = 1.0;
+        c->ghost_of[i] = -1;
+        for (int k = 0; k < p->n_bcs && k < s->n_bcs; k++) {
+            if (!is_clamp[k])
+                continue;
+            const double sk = line_s(&lines[k], x, y);
+            if (p->bc_of[i] < 0 && fabs(sk) <= HOLD_BAND * dx)
+                p->bc_of[i] = (int8_t)k;
+            c->weight[i] = fmin(c->weight[i], cell_fraction(&lines[k], x, y, dx));
+        }
+        const int k = p->bc_of[i];
+        if (k >= 0 && is_clamp[k]) {
+            const double sk = line_s(&lines[k], x, y);
+            if (sk <= HOLD_BAND * dx && -sk <= reach)
+                c->ghost_of[i] = (int32_t)ng++;
+        }
+    }
+    c->ng = ng;
+    c->node = vl_malloc_array(ng ? ng : 1, sizeof *c->node);
+    c->moff = vl_malloc_array(ng + 1, sizeof *c->moff);
+    c->gy = vl_malloc_array(3 * (ng ? ng : 1), sizeof *c->gy);
+    c->gf = vl_malloc_array(ng ? ng : 1, sizeof *c->gf);
+    if (c->node == NULL || c->moff == NULL || c->gy == NULL || c->gf == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory for %zu clamp ghosts", ng);
+    c->moff[0] = 0;
+    for (size_t i = 0; i < p->n; i++) {
+        const int32_t g = c->ghost_of[i];
+        if (g < 0)
+            continue;
+        int oom = 0;
+        c->node[g] = (int32_t)i;
+        if (ghost_map(p, &cm, &lines[p->bc_of[i]], i, &mb, &oom) != 0)
+            FAIL(err, VL_ESPEC, "clamped edge: no free plate nodes around the mirror image of "
+                                "the node at (%g, %g); the plate is too small or another "
+                                "condition covers it", p->X[2 * i], p->X[2 * i + 1]);
+        if (oom)
+            FAIL(err, VL_ENOMEM, "out of memory for the clamp map");
+        c->moff[g + 1] = mb.n;
+    }
+    c->msrc = mb.src;
+    c->mc = mb.c;
+    mb.src = NULL;
+    mb.c = NULL;
+
+    /* stable-step stiffness: each node's own weighted roles (as vl_peri_bend_node_stiffness),
+     * then a ghost's passed to its sources through the map (Gerschgorin of M^T H M: the row of
+     * a source gains |c| L_g K_g, L_g = sum |c| of the ghost; a row coupled to a ghost is
+     * scaled by the largest L) */
+    const struct vl_peri_bend *b = p->bend;
+    for (size_t i = 0; i < p->n; i++) {
+        double K = 0.0;
+        for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
+            const size_t m = (size_t)p->nbr[k];
+            const double il2 = p->inv_len[k] * p->inv_len[k];
+            const int32_t q = b->partner[k];
+            if (q >= 0 && c->weight[i] > 0.0) {
+                K += c->weight[i] * 4.0 * pair_k(p, i, m, (size_t)q, k) * il2;
+                if (c->ghost_of[m] >= 0 || c->ghost_of[q] >= 0)
+                    touch[i] = 1;
+            }
+            const int32_t r = b->far[k];
+            if (r >= 0 && c->weight[m] > 0.0) {
+                K += c->weight[m] * 2.0 * pair_k(p, m, i, (size_t)r, k) * il2;
+                if (c->ghost_of[m] >= 0 || c->ghost_of[r] >= 0)
+                    touch[i] = 1;
+            }
+        }
+        own[i] = K;
+    }
+    double Lmax = 1.0;
+    for (size_t g = 0; g < ng; g++) {
+        double Lg = 0.0;
+        for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)
+            Lg += fabs(c->mc[e]);
+        Lmax = fmax(Lmax, Lg);
+    }
+    for (size_t i = 0; i < p->n; i++)
+        c->kstab[i] = own[i] * (touch[i] ? Lmax : 1.0);
+    for (size_t g = 0; g < ng; g++) {
+        double Lg = 0.0;
+        for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)
+            Lg += fabs(c->mc[e]);
+        for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)
+            c->kstab[c->msrc[e]] += fabs(c->mc[e]) * Lg * own[c->node[g]];
+    }
+    p->bend->clamp = c;
+    c = NULL;
+cleanup:
+    free(touch);
+    free(own);
+    free(cm.grid);
+    free(mb.src);
+    free(mb.c);
+    clamp_free(c);
+    return rc;
 }

@@ -879,6 +879,7 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
         }
         p->n_bcs++;
     }
+    CHECK(vl_peri_bend_clamp_new(p, s, err)); /* clamped edges (bending.c); no-op without */
 
     /* initial condition data */
     p->init_stretch[0] = s->initial.stretch[0] > 0.0 ? s->initial.stretch[0] : 1.0;

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "jschema.h"
+#include "velum/peri_bending.h"
 #include "velum/run.h"
 #include "velum/thermal.h"
 
@@ -281,8 +282,11 @@ static void read_load(const json_t *l, struct vl_load *L)
 
 static void read_bc(const json_t *b, struct vl_bc *B)
 {
-    static const char *const types[] = {"fixed", "displace", "rotate", "stretch", "velocity"};
-    B->type = (enum vl_bc_type)lookup(str(b, "type"), types, 5);
+    static const char *const types[] = {"fixed", "displace", "rotate", "stretch", "velocity",
+                                        "clamped"};
+    int t = lookup(str(b, "type"), types, 6);
+    B->clamped = t == 5; /* a clamped edge is held as a fixed one (docs/bending.md) */
+    B->type = (enum vl_bc_type)(t == 5 ? VL_BC_FIXED : t);
     int e = lookup(str(b, "edge"), edge_names, VL_EDGE_COUNT);
     B->edge = e < 0 ? VL_EDGE_ALL : (enum vl_edge)e;
     vec(b, "value", B->value, json_array_size(json_object_get(b, "value")) >= 3 ? 3 : 2);
@@ -377,6 +381,14 @@ static void extract(struct vl_scene *s)
             break;
         read_bc(v, &s->bcs[i]);
         s->n_bcs = (int)i + 1;
+        /* a clamped edge without depth: the default (the first node row at least horizon +
+         * 1.21 spacing inside the edge), written into the normalized spec */
+        struct vl_bc *B = &s->bcs[i];
+        if (B->clamped && json_object_get(v, "depth") == NULL && s->geom.spacing > 0 &&
+            s->pmat.horizon > 0 && s->model == VL_MODEL_PERIDYNAMIC) {
+            B->depth = vl_peri_bend_clamp_default_depth(s, B);
+            json_object_set_new((json_t *)v, "depth", json_real(B->depth));
+        }
     }
     const json_t *ini = json_object_get(d, "initial");
     s->initial.stretch[0] = s->initial.stretch[1] = 1.0;
@@ -571,6 +583,50 @@ static void check_edges(const struct vl_scene *s, struct vl_problems *p)
             snprintf(ptr, sizeof ptr, "/loads/%d/edge", i);
             vl_problems_add(p, ptr, "edge %s is prescribed by /boundary/%d; a traction there does nothing",
                             vl_edge_name(L->edge), o);
+        }
+    }
+}
+
+/* Clamped edges (docs/bending.md, "Boundaries"): peridynamic sheets with bending, one straight
+ * or circular edge, a layer deeper than a horizon. */
+static void check_clamped(const struct vl_scene *s, struct vl_problems *p)
+{
+    for (int i = 0; i < s->n_bcs; i++) {
+        const struct vl_bc *B = &s->bcs[i];
+        if (!B->clamped)
+            continue;
+        char ptr[64];
+        snprintf(ptr, sizeof ptr, "/boundary/%d/type", i);
+        if (s->model != VL_MODEL_PERIDYNAMIC) {
+            vl_problems_add(p, ptr, "clamped edges are for peridynamic sheets with "
+                                    "material.bending; a membrane has no bending stiffness");
+            continue;
+        }
+        if (!s->pmat.bending) {
+            vl_problems_add(p, ptr, "a clamped edge needs material.bending: true (without "
+                                    "bending a clamp is a fixed edge)");
+            continue;
+        }
+        const enum vl_edge e = B->edge;
+        const int ok = s->geom.shape == VL_SHAPE_RECTANGLE
+                           ? (e == VL_EDGE_LEFT || e == VL_EDGE_RIGHT || e == VL_EDGE_BOTTOM ||
+                              e == VL_EDGE_TOP)
+                           : s->geom.shape == VL_SHAPE_DISK ? e == VL_EDGE_OUTER
+                                                            : (e == VL_EDGE_OUTER ||
+                                                               e == VL_EDGE_INNER);
+        if (!ok) {
+            snprintf(ptr, sizeof ptr, "/boundary/%d/edge", i);
+            vl_problems_add(p, ptr, "a clamped edge is one straight or circular edge (rectangle: "
+                                    "left, right, bottom, top; disk: outer; annulus: inner, "
+                                    "outer), not %s", vl_edge_name(e));
+            continue;
+        }
+        const double dmin = vl_peri_bend_clamp_min_depth(s->pmat.horizon, s->geom.spacing);
+        if (s->geom.spacing > 0 && B->depth < dmin * (1.0 - 1e-9)) {
+            snprintf(ptr, sizeof ptr, "/boundary/%d/depth", i);
+            vl_problems_add(p, ptr, "a clamped edge needs depth >= horizon + 1.21 spacing = %g m, "
+                                    "room for the mirror image of the plate (default %g m)",
+                            dmin, vl_peri_bend_clamp_default_depth(s, B));
         }
     }
 }
@@ -893,6 +949,7 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
     size_t n_struct = probs->n;
     static const char *const k_geometry[] = {"geometry", "model", NULL};
     static const char *const k_edges[] = {"boundary", "loads", "geometry", "model", NULL};
+    static const char *const k_clamp[] = {"boundary", "material", "geometry", "model", NULL};
     static const char *const k_temp[] = {"temperature", "material", "geometry", "model", NULL};
     static const char *const k_output[] = {"output", "material", "temperature", "model", NULL};
     static const char *const k_ref[] = {"reference", "material", "geometry", "loads", "boundary",
@@ -902,6 +959,8 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
         check_geometry(s, probs);
     if (sections_clean(probs, n_struct, k_edges))
         check_edges(s, probs);
+    if (sections_clean(probs, n_struct, k_clamp))
+        check_clamped(s, probs);
     if (sections_clean(probs, n_struct, k_temp))
         check_temperature(s, probs);
     if (sections_clean(probs, n_struct, k_output))
