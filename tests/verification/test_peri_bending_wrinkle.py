@@ -21,9 +21,9 @@ horizon factor 2.015) and the lattice does not set it: the bond-pair bending of 
 sinusoid at 10 dx is 0.82 of Kirchhoff's D, which moves lambda by (0.82)^(1/4) - 1 = -5%, less at
 longer waves. The thickest sheet is 10 times above its shear-buckling threshold
 (gamma_cr ~ 22 (h/H)^2 for a long clamped strip), the thinnest 160 times. The load is quasi-
-static: 160 shear-wave crossings of H with damping 0.5 c_s/H (the lowest wrinkle mode,
-omega ~ pi sqrt(E gamma/rho)/L, is then about critically damped); faster loading selects
-shorter wrinkles (at 80 crossings lambda = 10.0, 12.3, 15.0 dx, exponent 0.29). The kinetic
+static: 160 shear-wave crossings of H with damping 0.5 c_s/H (the lowest wrinkle mode at full
+shear, omega ~ pi sqrt(E gamma/rho)/L, then has a damping ratio of about 0.5); faster loading selects
+shorter wrinkles (at 80 crossings lambda = 9.8, 12.3, 15.6 dx, exponent 0.33). The kinetic
 energy at the end is checked against the bending energy.
 
 Measurement: w on the rows 0.3 H..0.7 H over the middle 60% of the width (48 spacings, more
@@ -35,29 +35,41 @@ Checks, with their reasons:
   * every sheet wrinkles: amplitude in the window above 100 x the seed, at least 8 zero
     crossings per row in the window (four wavelengths of the thickest sheet in the window, and
     the whole width holds 8.7 of them);
-  * the wrinkles lie along the tension, 45 degrees, within 5 degrees (the FFT peak's angular
-    step on this window is about 1 degree; the edges bend the field by a few degrees);
+  * the wrinkles lie along the tension, 45 degrees, within 5 degrees (the zero-padded FFT
+    places the peak to about a degree; measured 43.9-45.0);
   * lambda >= 10 dx for every sheet (the lattice bias is then 5% at most, see above);
   * the zero-crossing and FFT wavelengths agree within 10% (one dominant wavelength, not a graded
     or mixed pattern);
+  * the amplitude takes up the compression of the tension field: a wrinkle w = A sin(2 pi n/lambda)
+    shortens the sheet across it by (pi A/lambda)^2, which must equal the compressive strain
+    gamma/2 less the elastic -nu gamma/2, so A = (lambda/pi) sqrt((1 - nu) gamma/2) (Cerda and
+    Mahadevan's A ~ lambda sqrt(Delta)). A = sqrt(2) x rms of w in the window (rows less their
+    mean), within 20%: measured 1.05-1.11 of it; the lattice takes up less shortening per
+    amplitude at 10 dx (+4% on A), the residual compression of the wrinkled state and the
+    finite slopes (pi A/lambda ~ 0.09) move it by a few percent more;
   * kinetic energy below 1% of the bending energy (quasi-static end state);
   * the fitted exponent of lambda against h is 1/2 within 0.15: over the factor 4 in h, 0.15 on
     the slope is +-20% on the ratio of the end wavelengths, that is +-10% on each: the spread of
     one sheet's wavelength between loading histories (metastable wrinkle counts, whose jumps
-    Wong and Pellegrino part I also report: the thickest sheet at 80 crossings gives 15.0 dx from
-    the 1e-3 h seed and 16.5 dx from a seed of h). The remaining loading-rate bias lowers the
-    exponent (0.29 at 80 crossings, 0.42 at 160: docs/bending.md);
+    Wong and Pellegrino part I also report: the thickest sheet at 80 crossings gives 15.6 dx from
+    the 1e-3 h seed and 16.5 dx from a seed of h; the middle one gives 13.8 dx at 160 crossings
+    and 12.7 dx at 320). Measured: 0.33 at 80 crossings, 0.43 +- 0.04 at 160 (this test),
+    0.42 +- 0.18 at 320 (docs/bending.md);
   * the prefactor C = lambda / ((B/T)^(1/4) L^(1/2)) lies within 25% below and 10% above
     Cerda and Mahadevan's 2 sqrt(pi) (the lattice bias is -5% at most, metastable counts and the
-    loading rate shorten the waves by up to 20%, see docs/bending.md).
+    loading rate shorten the waves by up to 20%; measured 0.88-0.97 at 160 crossings, 0.81-1.07
+    at 320, see docs/bending.md).
 """
 import math, os, sys, tempfile
 import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bending_common import modulus, run
+from bending_common import NU, modulus, run
 
 E, RHO, DX, M = 3.5e9, 1420.0, 1e-3, 2.015
-NW, NH, GAMMA, CROSSINGS = 240, 30, 0.02, 160
+NW, NH, GAMMA = 240, 30, 0.02
+# loading time in shear-wave crossings of H; VELUM_WRINKLE_CROSSINGS=320 runs the slower, closer
+# to converged version (about 270 s of CPU instead of 135 s)
+CROSSINGS = float(os.environ.get("VELUM_WRINKLE_CROSSINGS", "160"))
 THICK = (0.075, 0.15, 0.3)      # h / dx
 C_CM = 2.0 * math.sqrt(math.pi)
 fails = []
@@ -103,8 +115,10 @@ def wavelength(Z):
     a = math.atan2(ky[j], kx[i])
     lam_x = float(np.median(lx)) if lx else float("nan")
     crest = 90.0 - math.degrees(abs(math.atan(math.tan(a))))   # crest angle from x, 0..90
+    rows = S - S.mean(axis=1, keepdims=True)
+    a_rms = math.sqrt(2.0 * float(np.mean(rows ** 2)))
     return (lam_x * abs(math.cos(a)), 2 * math.pi / math.hypot(kx[i], ky[j]), crest,
-            int(np.median(nc)), float(np.abs(S).max()) * DX)
+            int(np.median(nc)), float(np.abs(S).max()) * DX, a_rms)
 
 
 def sheared(tmp, hf):
@@ -123,7 +137,7 @@ def sheared(tmp, hf):
             "solver": {"end_time": T, "damping": 0.5 * cs / H, "threads": 1},
             "output": {"fields": ["displacement"], "frames": 1}}
     rep, X, u = run(spec, tmp, "h%g" % hf)
-    lam, lam_fft, crest, ncross, amp = wavelength(out_of_plane_grid(X, u) / DX)
+    lam, lam_fft, crest, ncross, amp, a_rms = wavelength(out_of_plane_grid(X, u) / DX)
     tag = "h = %g dx" % hf
     check(tag + " wrinkles", amp > 100 * seed and ncross >= 8,
           "amplitude %.2e m (seed %.1e), %d crossings per row" % (amp, seed, ncross))
@@ -132,6 +146,10 @@ def sheared(tmp, hf):
     check(tag + " wavelength resolved", lam >= 10.0, "lambda = %.2f dx (>= 10)" % lam)
     check(tag + " one wavelength", abs(lam_fft / lam - 1.0) <= 0.10,
           "zero crossings %.2f dx, FFT %.2f dx" % (lam, lam_fft))
+    a_tf = lam / math.pi * math.sqrt((1.0 - NU) * GAMMA / 2.0)
+    check(tag + " amplitude takes up the compression", abs(a_rms / a_tf - 1.0) <= 0.20,
+          "sqrt(2) rms %.3f dx, tension field (lambda/pi) sqrt((1 - nu) gamma/2) = %.3f dx"
+          % (a_rms, a_tf))
     eb, ek = rep["energy"]["bending"], rep["energy"]["kinetic"]
     check(tag + " quasi-static", ek < 1e-2 * eb,
           "kinetic %.2e J, bending %.2e J" % (ek, eb))
