@@ -781,18 +781,28 @@ static int cell_map_new(const struct vl_peri_plan *p, struct cell_map *cm)
     return 0;
 }
 
-/* The map of one ghost: entries pushed onto mb. Returns 0, or -1 when no fit exists. */
+/* The map of one ghost: entries pushed onto mb. L is the ghost's own clamp line, all[0..nall)
+ * every clamp line of the plan: the image is reflected across each line it lies beyond (a
+ * corner of two clamped edges: the image across both). Returns 0, or -1 when no fit exists. */
 static int ghost_map(const struct vl_peri_plan *p, const struct cell_map *cm,
-                     const struct clamp_line *L, size_t g, struct map_buf *mb, int *oom)
+                     const struct clamp_line *L, const struct clamp_line *const *all, int nall,
+                     size_t g, struct map_buf *mb, int *oom)
 {
     const double dx = p->spacing;
     const double xg = p->X[2 * g];
     const double yg = p->X[2 * g + 1];
-    const double t = -line_s(L, xg, yg);
-    if (t <= HOLD_BAND * dx)
-        return 0; /* on the line: w = 0 */
+    for (int l = 0; l < nall; l++) {
+        if (fabs(line_s(all[l], xg, yg)) <= HOLD_BAND * dx)
+            return 0; /* on a line: held at w = 0 */
+    }
     double P[2];
     line_image(L, xg, yg, P);
+    for (int l = 0; l < nall; l++) {
+        if (all[l] != L && line_s(all[l], P[0], P[1]) < 0.0)
+            line_image(all[l], P[0], P[1], P);
+    }
+    const double sP = line_s(L, P[0], P[1]) / dx;
+    const double tP = line_tau(L, P[0], P[1], xg, yg) / dx;
     const long pi = lround((P[0] - cm->xmin) / dx);
     const long pj = lround((P[1] - cm->ymin) / dx);
     if (pi >= 0 && pi < cm->gx && pj >= 0 && pj < cm->gy) {
@@ -811,7 +821,7 @@ static int ghost_map(const struct vl_peri_plan *p, const struct cell_map *cm,
         for (int pass = 0; pass < 2; pass++) {
             double z[3] = {0, 0, 0};
             if (pass == 1) {
-                const double bp[3] = {t * t / (dx * dx), t * t * t / (dx * dx * dx), 0.0};
+                const double bp[3] = {sP * sP, sP * sP * sP, sP * sP * tP};
                 if (cnt < 5 || solve3(G, bp, z) != 0)
                     break;
             }
@@ -943,13 +953,19 @@ int vl_peri_bend_clamp_new(struct vl_peri_plan *p, const struct vl_scene *s,
     if (c->node == NULL || c->moff == NULL || c->gy == NULL || c->gf == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for %zu clamp ghosts", ng);
     c->moff[0] = 0;
+    const struct clamp_line *all[VL_MAX_BCS];
+    int nall = 0;
+    for (int k = 0; k < p->n_bcs && k < s->n_bcs; k++) {
+        if (is_clamp[k])
+            all[nall++] = &lines[k];
+    }
     for (size_t i = 0; i < p->n; i++) {
         const int32_t g = c->ghost_of[i];
         if (g < 0)
             continue;
         int oom = 0;
         c->node[g] = (int32_t)i;
-        if (ghost_map(p, &cm, &lines[p->bc_of[i]], i, &mb, &oom) != 0)
+        if (ghost_map(p, &cm, &lines[p->bc_of[i]], all, nall, i, &mb, &oom) != 0)
             FAIL(err, VL_ESPEC, "clamped edge: no free plate nodes around the mirror image of "
                                 "the node at (%g, %g); the plate is too small or another "
                                 "condition covers it", p->X[2 * i], p->X[2 * i + 1]);
