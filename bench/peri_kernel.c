@@ -4,7 +4,7 @@
  *   cc -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -fopenmp -Iinclude $(pkg-config --cflags jansson hdf5) \
  *      bench/peri_kernel.c build/libvelum.a $(pkg-config --libs jansson hdf5) -fopenmp -lm -o peri_kernel
  * Usage: peri_kernel SPEC.json [threads] [reps]. Prints plan time per node, the force kernel's and a
- * whole step's (vl_peri_step) bonds per second. */
+ * whole step's (vl_peri_step, and vl_peri_step_deferred as velum-solve runs it) bonds per second. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,6 +27,10 @@ int main(int argc, char **argv) {
   /* one whole velocity-Verlet step (drift, forces, kick, kinetic energy) at dt 1e-7 s */
   double bests = 1e9;
   for (int r = 0; r < reps; r++) { double a = now(); vl_peri_step(p, st, 1e-7); double b = now(); if (b - a < bests) bests = b - a; }
-  printf("n %zu nb %zu kernel %s: plan %.3f s (%.0f ns/node), forces %.3f ms = %.3g bonds/s, energy %.3f ms, step %.3f ms = %.3g bonds/s\n", p->n, p->nb, p->kernel_name, t1-t0, 1e9*(t1-t0)/p->n, best*1e3, p->nb/best, beste*1e3, bests*1e3, p->nb/bests);
+  /* the run's step (velum-solve): the second half kick left to the next step's first pass */
+  double bestd = 1e9;
+  for (int r = 0; r < reps; r++) { double a = now(); vl_peri_step_deferred(p, st, 1e-7); double b = now(); if (r > 0 && b - a < bestd) bestd = b - a; }
+  vl_peri_sync(p, st);
+  printf("n %zu nb %zu kernel %s: plan %.3f s (%.0f ns/node), forces %.3f ms = %.3g bonds/s, energy %.3f ms, step %.3f ms = %.3g bonds/s, run step %.3f ms = %.3g bonds/s\n", p->n, p->nb, p->kernel_name, t1-t0, 1e9*(t1-t0)/p->n, best*1e3, p->nb/best, beste*1e3, bests*1e3, p->nb/bests, bestd*1e3, p->nb/bestd);
   return 0;
 }

@@ -116,8 +116,9 @@ struct vl_peri_state {
     size_t n, nb;
     double t;
     double *y, *v, *f; /* n x 3 each; owned */
-    double *work;      /* kernel scratch: positions as x[n], y[n], z[n], then one sum per chunk of
-                          VL_PERI_CHUNK nodes; owned */
+    double *work;      /* kernel scratch: positions as x[n], y[n], z[n], then two sums per chunk
+                          of VL_PERI_CHUNK nodes (every chunk's first, then every chunk's
+                          second); owned */
     uint8_t *alive;    /* nb (fracture only) */
     double *d, *s_prev;   /* nb each (viscoelastic only): d = s - s_b, stretch of the last step */
     double *s_p, *kappa;  /* nb each (plastic only); history order: vl_peri_history_map */
@@ -207,6 +208,14 @@ double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, do
 /* One velocity-Verlet step of size dt (physics.md 5.5), with prescribed edges, external work and
  * dissipation accounted. */
 void vl_peri_step(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt);
+
+/* The same step, leaving its second half kick (v += dt/2m f) pending: the next deferred step
+ * applies it in its first pass over the nodes (one pass less per step, bitwise the same
+ * velocities), vl_peri_sync applies it now. While a kick is pending, st->v (and the impactor's
+ * velocity) lag by that half kick: sync before reading them. Returns 1 when it applied a
+ * pending kick, and then st->kinetic is the kinetic energy at the end of the previous step. */
+int vl_peri_step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt);
+void vl_peri_sync(const struct vl_peri_plan *p, struct vl_peri_state *st); /* then st->kinetic */
 
 /* Energies of the current state (joules): kinetic (sheet + impactor) and stored (bond strain
  * energy + contact penalty). */

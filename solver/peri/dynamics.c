@@ -20,6 +20,8 @@
 struct vl_peri_state_ext {
     struct vl_peri_state st;
     double *fe; /* n x 3: external force of the last evaluation (see above) */
+    double pending_dt; /* > 0: the last step's second half kick (of this dt) is not applied yet
+                          (vl_peri_step_deferred); 0: v is the velocity at st->t */
 };
 
 static double *fe_of(struct vl_peri_state *st)
@@ -320,13 +322,100 @@ static void imp_ext(const struct vl_peri_plan *p, double t, double out[3])
     }
 }
 
-/* The drift of nodes [lo, hi): v += (dt/2m) f (damping: v *= keep first), dy = dt v, y += dy;
- * prescribed nodes take their motion. Writes the kernels' structure-of-arrays copy of the new
- * positions (soa) and dy (NULL: not kept) on the way; returns the damping work. `h0` is dt/2m
- * when every node has the same mass (0: per node). */
+/* Vectors of 8 doubles (GCC vector extension: whatever the instruction set, the same
+ * element-wise arithmetic, so the same bits as the scalar loops). */
+typedef double v8d __attribute__((vector_size(8 * sizeof(double))));
+#define V8_LOAD(a)                                                                              \
+    __extension__({                                                                             \
+        v8d v_;                                                                                 \
+        memcpy(&v_, (a), sizeof v_);                                                            \
+        v_;                                                                                     \
+    })
+#define V8_STORE(a, x)                                                                          \
+    do {                                                                                        \
+        const v8d s_ = (x);                                                                     \
+        memcpy((a), &s_, sizeof s_);                                                            \
+    } while (0)
+
+/* Does no node of [lo, hi) have a prescribed motion? */
+static int chunk_free(const struct vl_peri_plan *p, size_t lo, size_t hi)
+{
+    if (p->n_bcs == 0)
+        return 1;
+    for (size_t i = lo; i < hi; i++) {
+        if (p->bc_of[i] >= 0)
+            return 0;
+    }
+    return 1;
+}
+
+/* Kinetic energy of nodes [lo, hi), sum 0.5 m_i |v_i|^2. With one mass for every node
+ * (lattices) it is 0.5 m times the sum of the squared components, eight at a time in a fixed
+ * order: the same bits wherever it is computed (vl_peri_kinetic_energy, the kicks). */
+static double ke_range(const struct vl_peri_plan *p, const double *v, size_t lo, size_t hi)
+{
+    if (p->mass_uniform > 0.0) {
+        size_t q = 3 * lo;
+        const size_t e = 3 * hi;
+        v8d acc = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+        for (; q + 8 <= e; q += 8) {
+            const v8d x = V8_LOAD(v + q);
+            acc += x * x;
+        }
+        double sum = 0.0;
+        for (; q < e; q++)
+            sum += v[q] * v[q];
+        for (int l = 0; l < 8; l++)
+            sum += acc[l];
+        return 0.5 * p->mass_uniform * sum;
+    }
+    double ec = 0.0;
+    for (size_t i = lo; i < hi; i++) {
+        const double *vi = &v[3 * i];
+        ec += 0.5 * p->mass[i] * (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]);
+    }
+    return ec;
+}
+
+/* The second half kick of nodes [lo, hi) (v += (dt/2m) f, damped; prescribed nodes left alone);
+ * returns their kinetic energy after it (ke_range). `h0` is dt/2m when every node has the same
+ * mass (0: per node). */
+static double kick(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt, double h0,
+                   size_t lo, size_t hi)
+{
+    double *restrict v = st->v;
+    const double *restrict f = st->f;
+    const double zeta = p->damping;
+    if (zeta == 0.0 && h0 > 0.0 && chunk_free(p, lo, hi)) {
+        /* every component alike: v + h f, as below */
+        size_t q = 3 * lo;
+        const size_t e = 3 * hi;
+        for (; q + 8 <= e; q += 8)
+            V8_STORE(v + q, V8_LOAD(v + q) + h0 * V8_LOAD(f + q));
+        for (; q < e; q++)
+            v[q] = v[q] + h0 * f[q];
+        return ke_range(p, v, lo, hi);
+    }
+    for (size_t i = lo; i < hi; i++) {
+        if (!(p->n_bcs > 0 && p->bc_of[i] >= 0)) {
+            const double h = h0 > 0.0 ? h0 : 0.5 * dt / p->mass[i];
+            for (int c = 0; c < 3; c++) {
+                double vc = v[3 * i + c] + h * f[3 * i + c];
+                v[3 * i + c] = zeta > 0.0 ? vc / (1.0 + 0.5 * zeta * dt) : vc;
+            }
+        }
+    }
+    return ke_range(p, v, lo, hi);
+}
+
+/* The drift of nodes [lo, hi): first the previous step's pending second half kick when pend > 0
+ * (its kinetic energy to *ke, else 0), then v += (dt/2m) f (damping: v *= keep first),
+ * dy = dt v, y += dy; prescribed nodes take their motion. Writes the kernels' structure-of-
+ * arrays copy of the new positions (soa) and dy (NULL: not kept) on the way; returns the damping
+ * work. `h0` is dt/2m when every node has the same mass (0: per node). */
 static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
-                    double t_new, double h0, size_t lo, size_t hi, double *restrict dy,
-                    double *restrict soa)
+                    double t_new, double h0, double pend, size_t lo, size_t hi,
+                    double *restrict dy, double *restrict soa, double *ke)
 {
     double *restrict y = st->y;
     double *restrict v = st->v;
@@ -334,18 +423,42 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
     const double zeta = p->damping;
     const double keep = 1.0 - 0.5 * zeta * dt; /* damping -zeta m v: explicit in the first half */
     const size_t n = p->n;
+    const double mu = p->mass_uniform;
+    *ke = pend > 0.0 ? kick(p, st, pend, mu > 0.0 ? 0.5 * pend / mu : 0.0, lo, hi) : 0.0;
     double damp_work = 0.0;
-    for (size_t i = lo; i < hi; i++) {
-        if (p->n_bcs > 0 && p->bc_of[i] >= 0) {
-            double yb[3], vb[3];
-            bc_motion(p, &p->bcs[p->bc_of[i]], i, t_new, yb, vb);
-            for (int c = 0; c < 3; c++) {
-                if (dy != NULL)
-                    dy[3 * i + c] = yb[c] - y[3 * i + c];
-                y[3 * i + c] = yb[c];
-                v[3 * i + c] = vb[c];
+    if (zeta == 0.0 && h0 > 0.0 && chunk_free(p, lo, hi)) {
+        /* every component alike, the expressions of the loop below */
+        size_t q = 3 * lo;
+        const size_t e = 3 * hi;
+        for (; q + 8 <= e; q += 8) {
+            const v8d vc = V8_LOAD(v + q) + h0 * V8_LOAD(f + q);
+            const v8d d = dt * vc;
+            V8_STORE(v + q, vc);
+            V8_STORE(y + q, V8_LOAD(y + q) + d);
+            if (dy != NULL)
+                V8_STORE(dy + q, d);
+        }
+        for (; q < e; q++) {
+            const double vc = v[q] + h0 * f[q];
+            const double d = dt * vc;
+            v[q] = vc;
+            y[q] += d;
+            if (dy != NULL)
+                dy[q] = d;
+        }
+    } else {
+        for (size_t i = lo; i < hi; i++) {
+            if (p->n_bcs > 0 && p->bc_of[i] >= 0) {
+                double yb[3], vb[3];
+                bc_motion(p, &p->bcs[p->bc_of[i]], i, t_new, yb, vb);
+                for (int c = 0; c < 3; c++) {
+                    if (dy != NULL)
+                        dy[3 * i + c] = yb[c] - y[3 * i + c];
+                    y[3 * i + c] = yb[c];
+                    v[3 * i + c] = vb[c];
+                }
+                continue;
             }
-        } else {
             const double h = h0 > 0.0 ? h0 : 0.5 * dt / p->mass[i];
             for (int c = 0; c < 3; c++) {
                 double vc = zeta > 0.0 ? keep * v[3 * i + c] + h * f[3 * i + c]
@@ -359,37 +472,15 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
                     damp_work += zeta * p->mass[i] * vc * d;
             }
         }
-        if (soa != NULL) {
+    }
+    if (soa != NULL) {
+        for (size_t i = lo; i < hi; i++) {
             soa[i] = y[3 * i];
             soa[n + i] = y[3 * i + 1];
             soa[2 * n + i] = y[3 * i + 2];
         }
     }
     return damp_work;
-}
-
-/* The second half kick of nodes [lo, hi); returns their kinetic energy (the sum of
- * vl_peri_kinetic_energy, same expression and order). */
-static double kick(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt, double h0,
-                   size_t lo, size_t hi)
-{
-    double *restrict v = st->v;
-    const double *restrict f = st->f;
-    const double zeta = p->damping;
-    const double mu = p->mass_uniform; /* the same number as mass[i], without reading it */
-    double ec = 0.0;
-    for (size_t i = lo; i < hi; i++) {
-        if (!(p->n_bcs > 0 && p->bc_of[i] >= 0)) {
-            const double h = h0 > 0.0 ? h0 : 0.5 * dt / p->mass[i];
-            for (int c = 0; c < 3; c++) {
-                double vc = v[3 * i + c] + h * f[3 * i + c];
-                v[3 * i + c] = zeta > 0.0 ? vc / (1.0 + 0.5 * zeta * dt) : vc;
-            }
-        }
-        const double *vi = &v[3 * i];
-        ec += 0.5 * (mu > 0.0 ? mu : p->mass[i]) * (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]);
-    }
-    return ec;
 }
 
 static double impactor_kinetic(const struct vl_peri_plan *p, const struct vl_peri_state *st)
@@ -400,22 +491,31 @@ static double impactor_kinetic(const struct vl_peri_plan *p, const struct vl_per
     return 0.5 * p->imp.mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-void vl_peri_step(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
+int vl_peri_step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
 {
+    struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
     const size_t n = p->n;
     /* the step's displacement, kept only where external work is integrated */
-    double *dy = has_external(p) ? ((struct vl_peri_state_ext *)st)->fe + 3 * n : NULL;
+    double *dy = has_external(p) ? x->fe + 3 * n : NULL;
     /* the bond kernels read positions from their structure-of-arrays copy: the drift writes it */
     double *soa = p->fast != NULL ? st->work : NULL;
     const double t_new = st->t + dt;
     const double h0 = p->mass_uniform > 0.0 ? 0.5 * dt / p->mass_uniform : 0.0;
+    const double pend = x->pending_dt;
     const size_t nch = n_chunks(n);
     double *part = st->work + 3 * n;
+    if (pend > 0.0 && (p->features & VL_PERI_IMPACTOR)) {
+        for (int c = 0; c < 3; c++)
+            st->imp_v[c] += 0.5 * pend * st->imp_f[c] / p->imp.mass;
+    }
 #pragma omp parallel for schedule(static) num_threads(p->threads)
     for (size_t ch = 0; ch < nch; ch++) {
         const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
-        part[ch] = drift(p, st, dt, t_new, h0, ch * VL_PERI_CHUNK, hi, dy, soa);
+        part[ch] = drift(p, st, dt, t_new, h0, pend, ch * VL_PERI_CHUNK, hi, dy, soa,
+                         &part[nch + ch]);
     }
+    if (pend > 0.0)
+        st->kinetic = sum_chunks(part + nch, nch) + impactor_kinetic(p, st);
     if (p->damping > 0.0)
         st->dissipated += sum_chunks(part, nch);
     st->work_current = soa != NULL;
@@ -436,16 +536,37 @@ void vl_peri_step(const struct vl_peri_plan *p, struct vl_peri_state *st, double
     imp_ext(p, st->t, fi_new);
     w += 0.5 * ext_dot(p, st, dy, dimp, fi_new);
     st->external_work += w;
+    x->pending_dt = dt;
+    return pend > 0.0;
+}
+
+void vl_peri_sync(const struct vl_peri_plan *p, struct vl_peri_state *st)
+{
+    struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
+    const double dt = x->pending_dt;
+    if (!(dt > 0.0))
+        return;
+    const size_t n = p->n;
+    const double h0 = p->mass_uniform > 0.0 ? 0.5 * dt / p->mass_uniform : 0.0;
+    const size_t nch = n_chunks(n);
+    double *part = st->work + 3 * n;
 #pragma omp parallel for schedule(static) num_threads(p->threads)
     for (size_t ch = 0; ch < nch; ch++) {
         const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
-        part[ch] = kick(p, st, dt, h0, ch * VL_PERI_CHUNK, hi);
+        part[nch + ch] = kick(p, st, dt, h0, ch * VL_PERI_CHUNK, hi);
     }
     if (p->features & VL_PERI_IMPACTOR) {
         for (int c = 0; c < 3; c++)
             st->imp_v[c] += 0.5 * dt * st->imp_f[c] / p->imp.mass;
     }
-    st->kinetic = sum_chunks(part, nch) + impactor_kinetic(p, st);
+    st->kinetic = sum_chunks(part + nch, nch) + impactor_kinetic(p, st);
+    x->pending_dt = 0.0;
+}
+
+void vl_peri_step(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
+{
+    vl_peri_step_deferred(p, st, dt);
+    vl_peri_sync(p, st);
 }
 
 double vl_peri_kinetic_energy(const struct vl_peri_plan *p, const struct vl_peri_state *st)
@@ -456,12 +577,7 @@ double vl_peri_kinetic_energy(const struct vl_peri_plan *p, const struct vl_peri
 #pragma omp parallel for schedule(static) num_threads(p->threads)
     for (size_t ch = 0; ch < nch; ch++) {
         const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
-        double ec = 0.0;
-        for (size_t i = ch * VL_PERI_CHUNK; i < hi; i++) {
-            const double *v = &st->v[3 * i];
-            ec += 0.5 * p->mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        }
-        part[ch] = ec;
+        part[ch] = ke_range(p, st->v, ch * VL_PERI_CHUNK, hi);
     }
     return sum_chunks(part, nch) + impactor_kinetic(p, st);
 }
@@ -482,7 +598,7 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
     /* fe, then the step's displacement: only where something external does work */
     if (has_external(p))
         x->fe = vl_calloc(6 * p->n, sizeof *x->fe);
-    st->work = vl_calloc(3 * p->n + (p->n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK, sizeof *st->work);
+    st->work = vl_calloc(3 * p->n + 2 * n_chunks(p->n), sizeof *st->work);
     if (st->y == NULL || st->v == NULL || st->f == NULL || (has_external(p) && x->fe == NULL) ||
         st->work == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", p->n);

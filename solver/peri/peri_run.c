@@ -312,6 +312,24 @@ static int history_add(struct history *h, const struct vl_history_row *row)
     return VL_OK;
 }
 
+/* Divergence seen in the kinetic energy ke at `step` (time t, external work w): non-finite, or
+ * grown past ENERGY_GROWTH_LIMIT x the energy put in. Writes the reason to detail. */
+static int ke_diverged(double ke, double w, double e0, long step, double t, char *detail,
+                       size_t size)
+{
+    double in = fabs(e0) + fabs(w);
+    if (!isfinite(ke) || !isfinite(w)) {
+        snprintf(detail, size, "non-finite velocities at step %ld (t = %g s)", step, t);
+        return 1;
+    }
+    if (step >= GROWTH_CHECK_FROM && in > 0.0 && ke > ENERGY_GROWTH_LIMIT * in) {
+        snprintf(detail, size, "kinetic energy %.3g J grew past %g x the energy put in (%.3g J) "
+                 "at step %ld (t = %g s)", ke, ENERGY_GROWTH_LIMIT, in, step, t);
+        return 1;
+    }
+    return 0;
+}
+
 /* What the run writes, and the scratch it writes from. */
 struct outputs {
     unsigned fields;   /* fields actually written */
@@ -695,7 +713,7 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
                             json_integer((json_int_t)(tn * (sizeof(int32_t) + 3 * sizeof(double)))));
     /* position: y and the bond kernels' scratch (its structure-of-arrays copy, chunk sums) */
     ARR("position", st->y, 1,
-        (3 * n + (st->work != NULL ? 3 * n + (n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK : 0)) *
+        (3 * n + (st->work != NULL ? 3 * n + 2 * ((n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK) : 0)) *
             sizeof *st->y);
     ARR("velocity", st->v, 3 * n, sizeof *st->v);
     ARR("force", st->f, 3 * n, sizeof *st->f);
@@ -826,6 +844,13 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
                         : frame_step0;
         int frame_now = next_frame < o.frames && step == want;
         if (sample || frame_now) {
+            vl_peri_sync(p, st); /* the pending half kick: v at st->t */
+            ke = st->kinetic;
+            if (step > 0 && ke_diverged(ke, st->external_work, e0, step, st->t, detail,
+                                        sizeof detail)) {
+                term = T_DIVERGED;
+                break;
+            }
             se = vl_peri_strain_energy(p, st) + vl_peri_bend_energy(p, st);
             double in = e0 + st->external_work;
             double tot = ke + se + st->dissipated;
@@ -871,25 +896,22 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
             snprintf(msg, sizeof msg, "t = %.4g s, energy balance %.2e", st->t, bal);
             vl_run_progress(r, (double)step / (double)steps, step, msg, 0);
         }
-        vl_peri_step(p, st, dt);
+        /* the step's second half kick waits for the next step's first pass (or a sample's
+         * sync), which also sums the kinetic energy at this state: checked then */
+        const double w_now = st->external_work, t_now = st->t;
+        const int fresh = vl_peri_step_deferred(p, st, dt);
         step++;
         vl_peri_griffith_step(&gr, st, step);
-        ke = st->kinetic; /* vl_peri_kinetic_energy, summed by the step's second half kick */
-        double in = fabs(e0) + fabs(st->external_work);
-        if (!isfinite(ke) || !isfinite(st->external_work)) {
-            term = T_DIVERGED;
-            snprintf(detail, sizeof detail, "non-finite velocities at step %ld (t = %g s)", step,
-                     st->t);
-            break;
-        }
-        if (step >= GROWTH_CHECK_FROM && in > 0.0 && ke > ENERGY_GROWTH_LIMIT * in) {
-            term = T_DIVERGED;
-            snprintf(detail, sizeof detail, "kinetic energy %.3g J grew past %g x the energy put "
-                     "in (%.3g J) at step %ld (t = %g s)", ke, ENERGY_GROWTH_LIMIT, in, step,
-                     st->t);
-            break;
+        if (fresh) {
+            ke = st->kinetic; /* at step - 1 */
+            if (step - 1 > 0 && ke_diverged(ke, w_now, e0, step - 1, t_now, detail,
+                                            sizeof detail)) {
+                term = T_DIVERGED;
+                break;
+            }
         }
     }
+    vl_peri_sync(p, st);
     double t_solve = vl_wall_seconds();
 
     /* ---- output: remaining frames carry the last finite state */
