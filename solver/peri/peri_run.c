@@ -419,23 +419,19 @@ cleanup:
 }
 
 /* preview.svg: the damage map (fracture scenes) or the displacement magnitude, at the last
- * written state. */
+ * written state. Written after the last frame, so it draws in the run's scratch: the
+ * displacement in last_v (no longer needed), the damage in the kernels' work array (at least
+ * 3 n doubles), nothing allocated at the run's peak. */
 static int write_preview(struct vl_run *r, const struct vl_peri_plan *p,
-                         const struct vl_peri_state *st, const struct outputs *o,
-                         struct vl_error *err)
+                         struct vl_peri_state *st, struct outputs *o, struct vl_error *err)
 {
-    int rc = VL_OK;
-    double *damage = NULL, *u = NULL;
+    double *damage = NULL;
     const double *y = o->last_y;
     if (p->features & VL_PERI_FRACTURE) {
-        damage = vl_malloc_array(p->n, sizeof *damage);
-        if (damage == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory");
+        damage = st->work;
         vl_peri_damage(p, st, damage);
     }
-    u = vl_malloc_array(3 * p->n, sizeof *u);
-    if (u == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+    double *u = o->last_v;
     for (size_t i = 0; i < p->n; i++) {
         u[3 * i] = y[3 * i] - p->X[2 * i];
         u[3 * i + 1] = y[3 * i + 1] - p->X[2 * i + 1];
@@ -445,11 +441,7 @@ static int write_preview(struct vl_run *r, const struct vl_peri_plan *p,
                                          : (damage ? "peridynamic damage" : "peridynamic displacement");
     struct vl_preview_damage pv = {.title = name, .n_nodes = p->n, .x = y, .damage = damage,
                                    .u = u, .spacing = p->spacing};
-    CHECK(vl_preview_damage_write(r->out_dir, &pv, err));
-cleanup:
-    free(damage);
-    free(u);
-    return rc;
+    return vl_preview_damage_write(r->out_dir, &pv, err);
 }
 
 static int write_xdmf(struct vl_run *r, const struct vl_peri_plan *p, const struct outputs *o,
@@ -807,10 +799,16 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     o.fields = s->output.fields & have;
     o.frames = s->output.frames > 0 ? (size_t)s->output.frames : 1;
     o.times = vl_calloc(o.frames, sizeof *o.times);
-    o.buf = vl_malloc_array(3 * p->n, sizeof *o.buf);
+    /* the frame scratch: only for fields computed from the state (position and velocity are
+     * written straight from it) */
+    if (o.fields & (VL_FIELD_DISPLACEMENT | VL_FIELD_DAMAGE | VL_FIELD_PLASTIC_STRETCH))
+        o.buf = vl_malloc_array(3 * p->n, sizeof *o.buf);
     o.last_y = vl_malloc_array(3 * p->n, sizeof *o.last_y);
     o.last_v = vl_malloc_array(3 * p->n, sizeof *o.last_v);
-    if (o.times == NULL || o.buf == NULL || o.last_y == NULL || o.last_v == NULL)
+    if (o.times == NULL ||
+        ((o.fields & (VL_FIELD_DISPLACEMENT | VL_FIELD_DAMAGE | VL_FIELD_PLASTIC_STRETCH)) &&
+         o.buf == NULL) ||
+        o.last_y == NULL || o.last_v == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for output buffers");
     CHECK(open_result(r, p, &o, &h5, err));
     vl_log_printf(r->log, "peridynamic: %zu nodes, %zu directed bonds (%zu removed by notches), "
