@@ -627,6 +627,35 @@ static void check_clamped(const struct vl_scene *s, struct vl_problems *p)
             vl_problems_add(p, ptr, "a clamped edge needs depth >= horizon + 1.21 spacing = %g m, "
                                     "room for the mirror image of the plate (default %g m)",
                             dmin, vl_peri_bend_clamp_default_depth(s, B));
+            continue;
+        }
+        /* the plate inside the line must hold the mirror image of the layer */
+        double room = 0.0;
+        if (s->geom.shape == VL_SHAPE_RECTANGLE) {
+            const int across = e == VL_EDGE_LEFT || e == VL_EDGE_RIGHT;
+            const enum vl_edge opp = e == VL_EDGE_LEFT     ? VL_EDGE_RIGHT
+                                     : e == VL_EDGE_RIGHT  ? VL_EDGE_LEFT
+                                     : e == VL_EDGE_BOTTOM ? VL_EDGE_TOP
+                                                           : VL_EDGE_BOTTOM;
+            room = (across ? s->geom.width : s->geom.height) - B->depth;
+            for (int k = 0; k < s->n_bcs; k++) {
+                if (s->bcs[k].edge == opp && s->bcs[k].clamped)
+                    room -= s->bcs[k].depth;
+            }
+        } else if (s->geom.shape == VL_SHAPE_DISK) {
+            room = s->geom.radius - B->depth;
+        } else {
+            room = s->geom.outer_radius - s->geom.inner_radius;
+            for (int k = 0; k < s->n_bcs; k++) {
+                if (s->bcs[k].clamped)
+                    room -= s->bcs[k].depth;
+            }
+        }
+        if (room < B->depth) {
+            snprintf(ptr, sizeof ptr, "/boundary/%d/depth", i);
+            vl_problems_add(p, ptr, "the plate inside the clamp line is %g m across, less than the "
+                                    "clamp's depth %g m: no room for its mirror image",
+                            room, B->depth);
         }
     }
 }
