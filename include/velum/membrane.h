@@ -58,6 +58,11 @@ int vl_mem_grid_can_coarsen(const struct vl_geometry *g);
 void vl_mem_grid_prolong(const struct vl_geometry *fine, const struct vl_mem_grid *gf,
                          const struct vl_mem_grid *gc, const double *uc, double *uf);
 
+/* The same prolongation as weights: fine node i takes sum_k w[4i+k] uc[idx[4i+k]]. Its transpose
+ * restricts nodal forces to the coarse grid (multigrid cycles). */
+void vl_mem_grid_prolong_weights(const struct vl_geometry *fine, const struct vl_mem_grid *gf,
+                                 const struct vl_mem_grid *gc, int32_t *idx, double *w);
+
 /* Deformation gradient columns of sub-triangle q of cell c at positions x (n_nodes x 3). */
 void vl_mem_qp_F(const struct vl_mem_grid *g, size_t c, int q, const double *x, double f1[3],
                  double f2[3]);

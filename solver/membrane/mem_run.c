@@ -76,6 +76,9 @@ struct mem {
     int levels;         /* coarser levels used */
     int coarse;         /* 1 on a grid-sequencing level: no progress lines of its own */
     struct coarse *child; /* grid sequencing: the next coarser level, kept over the load points */
+    double *ftau;         /* multigrid (FAS) coarse levels: the fine-to-coarse defect force, added
+                             to the residual while non-NULL */
+    long corrections;     /* multigrid (FAS) coarse-grid corrections applied to this level */
     size_t n_samples;
     long next_sample;
     char why[512];
@@ -242,6 +245,8 @@ static void residual(struct mem *M, int bound)
             ri[d] += fd;
             if (fabs(fd) > fapp)
                 fapp = fabs(fd);
+            if (M->ftau != NULL)
+                ri[d] += M->ftau[3 * i + (size_t)d];
         }
         if (M->bc_of[i] >= 0) {
             for (int d = 0; d < 3; d++) {
@@ -532,6 +537,16 @@ static int all_finite(const double *a, size_t n, size_t *where)
     return 1;
 }
 
+/* Multigrid (FAS) corrections during a relaxation on a grid that has a coarse level (grid
+ * sequencing): every FAS_EVERY steps, when DR gained less than a decade over those steps; the
+ * coarse level relaxes to FAS_REDUCTION of its starting residual. Measured (fine steps plus the
+ * coarse levels' share): inflation [32,128] 1118 -> 467, Lame annulus [32,128] 2195 -> 1734,
+ * Hencky [16,64] 534 -> 567, [64,256] 1251 -> 1148; every 40 steps without the "did it pay"
+ * rule the wrinkled annulus took 7x more steps. */
+#define FAS_EVERY 30
+#define FAS_REDUCTION 0.1
+static int fas_cycle(struct mem *M);
+
 static enum dr_status dr_solve(struct mem *M)
 {
     const struct vl_scene *s = M->s;
@@ -546,7 +561,11 @@ static enum dr_status dr_solve(struct mem *M)
     M->min_residual = M->residual;
     double ke_prev = 0, peak_prev = INFINITY, c_visc = 0;
     int restart = 1, growth = 0;
-    long local = 0, improved_at = 0;
+    long local = 0, improved_at = 0, last_cycle = 0;
+    long fas_every = FAS_EVERY;
+    double win_start = INFINITY, pre_cycle = INFINITY; /* best residual at the window's start,
+                                                          and before the last correction */
+    int cycled = 0;
     double improved_min = M->residual;
     if (M->snap != NULL)
         memcpy(M->snap, M->x, sizeof(double) * n3);
@@ -684,6 +703,36 @@ static enum dr_status dr_solve(struct mem *M)
         }
         if (local % mass_every == 0)
             update_masses(M, 0); /* the residual just evaluated refreshed the bounds */
+        if (fas_every > 0 && M->child != NULL && local - last_cycle >= fas_every &&
+            M->residual >= s->solver.tolerance) {
+            /* every fas_every steps: a coarse-grid correction when DR gained less than a decade
+             * over the window (smooth error dominates); none from here on when the last one did
+             * not halve the best residual a window later */
+            int paid = !cycled || M->min_residual < 0.5 * pre_cycle;
+            int slow = M->min_residual > 0.1 * win_start;
+            last_cycle = local;
+            win_start = M->min_residual;
+            cycled = 0;
+            if (!paid) {
+                fas_every = 0;
+            } else if (slow) {
+                pre_cycle = M->min_residual;
+                if (fas_cycle(M) == 0) {
+                    M->corrections++;
+                    cycled = 1;
+                    restart = 1;
+                    ke_prev = 0;
+                    memset(M->v, 0, sizeof(double) * n3);
+                    residual(M, 1);
+                    update_masses(M, 0);
+                    if (M->residual < M->min_residual)
+                        M->min_residual = M->residual;
+                    maybe_sample(M);
+                    continue;
+                }
+                fas_every = 0; /* a coarse level failed: plain DR from here */
+            }
+        }
         maybe_sample(M);
         if ((M->steps & 255) == 0) {
             /* one step counter over every level (monotone); coarse levels of the grid
@@ -965,9 +1014,10 @@ static void fill_report(struct mem *M, double setup, double solve, double output
         json_object_set_new(e, "linf", isfinite(linf) ? json_real(linf) : json_null());
     }
     json_object_set_new(R, "history", history_json(M));
-    json_object_set_new(R, "sequencing", json_pack("{s:b, s:i, s:I, s:f}", "used", M->levels > 0,
+    json_object_set_new(R, "sequencing", json_pack("{s:b, s:i, s:I, s:I, s:f}", "used", M->levels > 0,
                                                    "levels", M->levels, "coarse_steps",
-                                                   (json_int_t)M->coarse_steps,
+                                                   (json_int_t)M->coarse_steps, "corrections",
+                                                   (json_int_t)M->corrections,
                                                    "coarse_work_fine_steps",
                                                    M->g.n_cells ? M->coarse_work / (double)M->g.n_cells : 0.0));
     /* the plan: which force terms and which arrays this scene needed */
@@ -1173,6 +1223,10 @@ struct coarse {
     double *xprev;  /* its state at the previous load point */
     double *xstart; /* its start at this load point (from the level below), for the extrapolation */
     int first;      /* no load point relaxed yet */
+    /* multigrid cycles: prolongation weights (4 coarse nodes per fine node), the fine node at
+     * each coarse node (injection), the defect force and a scratch copy of the coarse state */
+    int32_t *pidx, *inj;
+    double *pw, *tau, *xc0;
 };
 
 static void coarse_free(struct coarse *C)
@@ -1182,6 +1236,11 @@ static void coarse_free(struct coarse *C)
     teardown(&C->m);
     free(C->xprev);
     free(C->xstart);
+    free(C->pidx);
+    free(C->inj);
+    free(C->pw);
+    free(C->tau);
+    free(C->xc0);
     free(C);
 }
 
@@ -1214,12 +1273,96 @@ static struct coarse *coarse_level(struct mem *M, int depth, struct vl_error *er
     }
     C->xprev = vl_malloc_array(3 * C->m.N, sizeof *C->xprev);
     C->xstart = vl_malloc_array(3 * C->m.N, sizeof *C->xstart);
-    if (C->xprev == NULL || C->xstart == NULL) {
+    C->pidx = vl_malloc_array(4 * M->N, sizeof *C->pidx);
+    C->pw = vl_malloc_array(4 * M->N, sizeof *C->pw);
+    C->inj = vl_malloc_array(C->m.N, sizeof *C->inj);
+    C->tau = vl_malloc_array(3 * C->m.N, sizeof *C->tau);
+    C->xc0 = vl_malloc_array(3 * C->m.N, sizeof *C->xc0);
+    if (C->xprev == NULL || C->xstart == NULL || !C->pidx || !C->pw || !C->inj || !C->tau || !C->xc0) {
         coarse_free(C);
         return NULL;
     }
+    vl_mem_grid_prolong_weights(&M->s->geom, &M->g, &C->m.g, C->pidx, C->pw);
+    for (size_t j = 0; j < C->m.N; j++)
+        C->inj[j] = -1;
+    for (size_t i = 0; i < M->N; i++) {
+        for (int k = 0; k < 4; k++) {
+            if (C->pw[4 * i + (size_t)k] > 1 - 1e-9) /* a fine node on a coarse node */
+                C->inj[C->pidx[4 * i + (size_t)k]] = (int32_t)i;
+        }
+    }
+    for (size_t j = 0; j < C->m.N; j++) {
+        if (C->inj[j] < 0) { /* not nested after all: no cycles, sequencing only */
+            free(C->inj);
+            C->inj = NULL;
+            break;
+        }
+    }
     M->child = C;
     return C;
+}
+
+/* One full-approximation-scheme (FAS) coarse-grid correction of M's current state: inject the
+ * positions to the coarse grid, give it the defect force tau = R r_h(x_h) - r_2h(x_2h) (R the
+ * transpose of the prolongation), relax it there to a tenth of its starting residual (recursively
+ * with its own cycles) and add the prolonged change to M. DR removes smooth errors slowest; the
+ * coarse grid removes them at a quarter of the cost per step and half the steps. Returns 0 when
+ * M->x was corrected, -1 when the coarse level could not (M->x untouched). */
+static int fas_cycle(struct mem *M)
+{
+    struct coarse *C = M->child;
+    if (C == NULL || C->inj == NULL)
+        return -1;
+    struct mem *c = &C->m;
+    const size_t nc3 = 3 * c->N;
+    for (size_t j = 0; j < c->N; j++) {
+        for (int d = 0; d < 3; d++)
+            c->x[3 * j + (size_t)d] = M->x[3 * (size_t)C->inj[j] + (size_t)d];
+    }
+    memcpy(C->xc0, c->x, sizeof(double) * nc3);
+    c->t = M->t;
+    set_temperature(c, c->t);
+    c->ftau = NULL;
+    residual(c, 0);
+    for (size_t k = 0; k < nc3; k++)
+        C->tau[k] = -c->r[k];
+    for (size_t i = 0; i < M->N; i++) {
+        for (int k = 0; k < 4; k++) {
+            size_t j = (size_t)C->pidx[4 * i + (size_t)k];
+            double w = C->pw[4 * i + (size_t)k];
+            for (int d = 0; d < 3; d++)
+                C->tau[3 * j + (size_t)d] += w * M->r[3 * i + (size_t)d];
+        }
+    }
+    for (size_t j = 0; j < c->N; j++) {
+        if (c->bc_of[j] >= 0)
+            C->tau[3 * j] = C->tau[3 * j + 1] = C->tau[3 * j + 2] = 0;
+    }
+    c->ftau = C->tau;
+    residual(c, 0);
+    double keep = C->s.solver.tolerance;
+    C->s.solver.tolerance = fmax(FAS_REDUCTION * c->residual, keep);
+    long steps0 = c->steps, csteps0 = c->coarse_steps;
+    double cwork0 = c->coarse_work;
+    enum dr_status st = dr_solve(c);
+    C->s.solver.tolerance = keep;
+    c->ftau = NULL;
+    M->coarse_steps += (c->steps - steps0) + (c->coarse_steps - csteps0);
+    M->coarse_work += (double)(c->steps - steps0) * (double)c->g.n_cells + (c->coarse_work - cwork0);
+    if (st != DR_CONVERGED)
+        return -1;
+    for (size_t k = 0; k < nc3; k++)
+        C->xc0[k] = c->x[k] - C->xc0[k];
+    for (size_t i = 0; i < M->N; i++) {
+        for (int k = 0; k < 4; k++) {
+            size_t j = (size_t)C->pidx[4 * i + (size_t)k];
+            double w = C->pw[4 * i + (size_t)k];
+            for (int d = 0; d < 3; d++)
+                M->x[3 * i + (size_t)d] += w * C->xc0[3 * j + (size_t)d];
+        }
+    }
+    apply_bcs(M, M->t);
+    return 0;
 }
 
 /* Relaxes M's coarse chain at M->t and moves M->x to its sequenced start. Returns DR_CONVERGED

@@ -12,7 +12,8 @@ on with two threads, and in one load step from the flat sheet.
 - Two threads give the same bits in every frame (the gather runs in a fixed order).
 - The coarse levels relaxed at every load point: the three-step run spent more coarse steps than
   the one-step run (steps are deterministic), and its fine grid needed fewer steps than without
-  sequencing.
+  sequencing. The sequenced runs applied multigrid (FAS) coarse-grid corrections
+  (report.sequencing.corrections > 0), so the comparisons above cover them too.
 - The final centre height is within the grid's discretisation error of the exact axisymmetric
   (shooting) value 0.7190609 (bench/membrane_vs_fenics.py: 2.34e-3 at [16,64], second order;
   bound 3e-3)."""
@@ -62,6 +63,11 @@ if not any(failed(c, r) for r in runs):
             "only at the first" % (cs3, cs1))
     c.check(seq.steps < plain.steps, "sequencing took %d fine steps, not fewer than %d without"
             % (seq.steps, plain.steps))
+    # the answers above were compared with multigrid corrections in the sequenced runs
+    ncor = seq.report["sequencing"]["corrections"]
+    print("multigrid corrections on the fine grid: %d (unsequenced %d)" % (ncor, plain.report["sequencing"]["corrections"]))
+    c.check(ncor > 0, "no multigrid correction in the sequenced run: the comparison did not cover them")
+    c.check(plain.report["sequencing"]["corrections"] == 0, "corrections without a coarse level")
     centre = int(np.argmin(np.hypot(seq.X[:, 0], seq.X[:, 1])))
     err = abs(seq.x[centre, 2] - H_EXACT) / H_EXACT
     print("centre height %.7f, relative error %.2e against the shooting reference" % (seq.x[centre, 2], err))
