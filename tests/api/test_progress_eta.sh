@@ -34,9 +34,10 @@ cat >"$TMP/long.json" <<'EOF'
  "solver": {"method": "velocity_verlet", "end_time": 5.0e-1},
  "output": {"fields": ["displacement"], "frames": 1}}
 EOF
-# the same strip for shorter times for the velum-solve checks: ~5 s (two or more 3-s windows of
-# plain lines) and ~2.5 s (the terminal bar)
-sed 's/"end_time": 5.0e-1/"end_time": 2.4e-2/' "$TMP/long.json" >"$TMP/plain.json"
+# the same strip for shorter times for the velum-solve checks: 22 000 steps, 5-12 s (at least one
+# full 3-s window of plain lines even on a fast quiet machine: the kernels got 2x faster since
+# 2.4e-2 s was chosen, which left runs under 3 s that checked no window) and ~2.5 s (the bar)
+sed 's/"end_time": 5.0e-1/"end_time": 1.0e-1/' "$TMP/long.json" >"$TMP/plain.json"
 sed 's/"end_time": 5.0e-1/"end_time": 1.2e-2/' "$TMP/long.json" >"$TMP/short.json"
 
 # ---- 1. the job resource while the daemon runs the job ---------------------------------------
@@ -112,7 +113,7 @@ np=$(wc -l <"$TMP/plain.lines")
 end=$(sed -n 's/^\[ *\([0-9.]*\) s\] termination:.*/\1/p' "$TMP/plain.err")
 windows=$(awk -v e="${end:-0}" 'BEGIN { print int(e / 3) }')
 check "plain progress lines: $np for a run of ${end:-?} s (at least $windows full 3-s windows)" \
-    [ "$np" -ge 1 ] && [ "$np" -ge "$windows" ]
+    [ "$windows" -ge 1 ] && [ "$np" -ge 2 ] && [ "$np" -ge "$windows" ]
 # The windows count from the program's start, the log's clock from the log's opening a little
 # later, so the checks use gaps, which do not depend on that offset: two lines never share a
 # window, so any line and the one two after it are more than 3 s apart; a line is due in every
