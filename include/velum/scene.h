@@ -109,9 +109,11 @@ struct vl_temperature {
     double inner, outer; /* radial: temperatures at the inner and outer radius */
     double ambient, peak, center[2], width; /* gaussian; conduction: ambient = sink temperature */
     /* conduction (solved by velum/thermal.h): heat source per area (W/m^2), sunlight flux on the
-     * front face (W/m^2) and its absorptivity, emissivities of the two faces, the Newton
-     * tolerance (relative residual) and the edge conditions */
-    double source, solar_flux, absorptivity, emissivity_front, emissivity_back, tolerance;
+     * front face (W/m^2) at sun_angle (degrees from the normal) and its absorptivity,
+     * emissivities of the two faces, the Newton tolerance (relative residual) and the edge
+     * conditions */
+    double source, solar_flux, sun_angle, absorptivity, emissivity_front, emissivity_back,
+        tolerance;
     int n_edges;
     struct vl_temp_edge edges[VL_MAX_TEMP_EDGES];
 };

@@ -242,6 +242,7 @@ static void read_temperature(const json_t *t, struct vl_temperature *T)
         T->ambient = num(t, "ambient", 3.0);
         T->source = num(t, "source", 0);
         T->solar_flux = num(t, "solar_flux", 0);
+        T->sun_angle = num(t, "sun_angle", 0);
         T->absorptivity = num(t, "absorptivity", 0);
         T->emissivity_front = num(t, "emissivity_front", 0);
         T->emissivity_back = num(t, "emissivity_back", 0);

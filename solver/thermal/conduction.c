@@ -9,8 +9,8 @@
  *
  * K = sum_cells sum_q A_q kappa g_q g_q^T (the mechanics' effective gradients, so the centroid
  * value is the mean of the four corners), A_i the lumped nodal area, eps = eps_f + eps_b,
- * q = source + absorptivity x solar_flux and b_i the prescribed edge flux on the node's half
- * segments. R is the gradient of the convex energy
+ * q = source + absorptivity x solar_flux x cos(sun_angle) and b_i the prescribed edge flux on
+ * the node's half segments. R is the gradient of the convex energy
  *
  *     Pi(T) = 1/2 T^T K T + sum_i A_i [sigma eps (T_i^5 / 5 - T_amb^4 T_i) - q T_i] - b^T T,
  *
@@ -24,6 +24,17 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+/* Cosine of the sun's angle from the sheet's normal (degrees, 0..90 by the schema): exactly 1 at
+ * normal incidence and exactly 0 at grazing incidence, where cos(pi/2) would leave 6e-17. */
+static double sun_cos(double deg)
+{
+    if (deg <= 0.0)
+        return 1.0;
+    if (deg >= 90.0)
+        return 0.0;
+    return cos(deg * (3.14159265358979323846 / 180.0));
+}
 
 #define CG_RTOL 1e-11        /* relative residual of each Newton system (inexact Newton) */
 #define CG_MAX_ITER 20000L   /* conjugate-gradient iterations per Newton system */
@@ -116,7 +127,7 @@ static int tsys_build(struct tsys *S, const struct vl_scene *s, const struct vl_
     S->kappa = vl_thermal_conductance(s);
     S->es = VL_THERMAL_SIGMA * (T->emissivity_front + T->emissivity_back);
     S->tamb4 = pow(T->ambient, 4);
-    S->q = T->source + T->absorptivity * T->solar_flux;
+    S->q = T->source + T->absorptivity * T->solar_flux * sun_cos(T->sun_angle);
     S->fidx = vl_malloc_array(S->n, sizeof *S->fidx);
     S->fnode = vl_malloc_array(S->n, sizeof *S->fnode);
     S->Tfix = vl_calloc(S->n, sizeof *S->Tfix);

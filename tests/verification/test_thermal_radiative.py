@@ -17,7 +17,8 @@ scale):
   2. k = 200 W/(m K) (conducting) on an insulated disk: uniform, so conduction carries nothing.
   3. a laminate of two layers with conductivities (the sum k_i h_i is reported as the
      conductance) on an insulated annulus.
-  4. the peridynamic lattice of an insulated rectangle.
+  4. the peridynamic lattice of an insulated rectangle;
+  5. oblique sunlight (`sun_angle` 60 and 90 degrees) on the conducting disk: a S cos(theta).
 The solver starts Newton at the uniform equilibrium of the absorbed power, so cases 2-4 check
 the discrete balance (lumped nodal areas, both faces, the sink, the conductance sum) and case 1
 also the iteration (asserted at least 3 Newton steps; measured 6).
@@ -90,6 +91,21 @@ def main():
     dev = np.abs(r["T"] / T_EXACT - 1).max()
     print("peridynamic lattice: %d nodes, relative to the exact balance %.2e" % (len(r["T"]), dev))
     c.check(dev < 1e-9, "peridynamic: %.2e off the exact equilibrium" % dev)
+    # oblique sunlight: the absorbed flux is a S cos(theta) (Lambert's cosine law on the flat
+    # sheet), so at 60 degrees the sheet balances half the power and at 90 degrees (grazing) none,
+    # settling at the sink temperature
+    for ang in (60.0, 90.0):
+        t = dict(SUN, sun_angle=ang)
+        t["edges"] = []
+        spec = {"model": "membrane", "geometry": {"shape": "disk", "radius": 0.3, "cells": [4, 16]},
+                "material": dict(nh, conductivity=200.0), "temperature": t}
+        r = run_or_fail(c, solve, spec, "sun at %g degrees" % ang)
+        T = r.fields["temperature"]
+        cosang = 0.5 if ang == 60.0 else 0.0
+        want = (ABS * S * cosang / ((EF + EB) * SIGMA) + TA**4) ** 0.25
+        dev = np.abs(T / want - 1).max()
+        print("sun at %g degrees: T %.6f K, closed form %.6f K, relative %.2e" % (ang, T.max(), want, dev))
+        c.check(dev < 1e-9, "sun at %g degrees: %.2e off a S cos(theta) = sigma eps (T^4 - Ta^4)" % (ang, dev))
     c.check(math.isclose(T_EXACT / T_ISSUE - 1, (TA / T_ISSUE)**4 / 4, rel_tol=1e-3),
             "the sink changes T by %.3e, not (Ta/T)^4/4" % (T_EXACT / T_ISSUE - 1))
     c.done()
