@@ -245,6 +245,14 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
     })
 #define vsel(m, a, b) ((v8d)((((v8l)(a)) & (m)) | (((v8l)(b)) & ~(m))))
 #define vabs(x) ((v8d)(((v8l)(x)) & (vzero_l() + INT64_MAX)))
+#define vany_generic(m)                                                                         \
+    __extension__({                                                                             \
+        const v8l m_ = (m);                                                                     \
+        int a_ = 0;                                                                             \
+        for (int l_ = 0; l_ < VB; l_++)                                                         \
+            a_ |= m_[l_] != 0;                                                                  \
+        a_;                                                                                     \
+    })
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define VL_PERI_X86 1
@@ -253,6 +261,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #pragma GCC push_options
 #pragma GCC target("avx512f")
 #define ISA(name) name##_avx512
+/* is any lane of a mask set? (one vptestmq) */
+#define VANY(m) (_mm512_test_epi64_mask((__m512i)(m), (__m512i)(m)) != 0)
 #define VSQRT(x) ((v8d)_mm512_sqrt_pd((__m512d)(x)))
 #define VFMA(a, b, c) ((v8d)_mm512_fmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
 #define VFMS(a, b, c) ((v8d)_mm512_fmsub_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
@@ -285,6 +295,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #undef VMAX
 #undef VRSQRT
 #undef VRSQRT_INV
+#undef VANY
 #undef VSQRT
 #undef ISA
 #pragma GCC pop_options
@@ -296,6 +307,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VFNMA(a, b, c) ((c) - (a) * (b))
 #define VMAX(a, b) vsel((a) > (b), (a), (b))
 #define ISA(name) name##_avx2
+#define VANY(m) vany_generic(m)
 #define VSQRT(x)                                                                                \
     __extension__({                                                                             \
         v8d x_ = (x);                                                                           \
@@ -319,6 +331,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #undef VMAX
 #undef VRSQRT
 #undef VRSQRT_INV
+#undef VANY
 #undef VSQRT
 #undef ISA
 #pragma GCC pop_options
@@ -353,6 +366,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VFNMA(a, b, c) ((c) - (a) * (b))
 #define VMAX(a, b) vsel((a) > (b), (a), (b))
 #define ISA(name) name##_base
+#define VANY(m) vany_generic(m)
 #include "bonds_simd.h"
 #undef VFMA
 #undef VFMS
@@ -360,6 +374,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #undef VMAX
 #undef VRSQRT
 #undef VRSQRT_INV
+#undef VANY
 #undef VSQRT
 #undef ISA
 

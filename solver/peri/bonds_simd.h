@@ -111,9 +111,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             const v8d ftr = cf->c * (s - sp);
             const v8d phi = vabs(ftr) - (cf->f_y0 + cf->H * ka);
             const v8l yield = phi > 0.0;
-            int any_yield = 0;
-            for (int l = 0; l < VB; l++)
-                any_yield |= yield[l] != 0;
+            const int any_yield = VANY(yield);
             spn = sp;
             kan = ka;
             fsv = ftr;
@@ -140,9 +138,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         v8l keep = newl;
         if (frac) {
             keep &= ~brk;
-            int any = 0;
-            for (int l = lane_lo; l < VB; l++)
-                any |= brk[l] != 0;
+            const int any = VANY(brk & newl);
             for (int l = lane_lo; any && l < VB; l++) {
                 if (brk[l])
                     st->alive[b0 + (size_t)l * K + k] = 0;
