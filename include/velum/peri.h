@@ -159,9 +159,9 @@ size_t vl_peri_edge_mask(const struct vl_peri_plan *p, enum vl_edge edge, double
  * plastic, thermal); *name gets a static description. */
 vl_peri_kernel vl_peri_kernel_select(unsigned features, const char **name);
 
-/* The regular blocks of the bond kernels (bonds.c): nodes whose family is the lattice's interior
- * family shifted (same offsets, lengths and factors) run VB = 8 at a time in vector lanes without
- * reading their bond arrays. *out = NULL when the plan has none (fewer than 8 nodes, unequal
+/* The regular blocks of the bond kernels (bonds.c): runs of nodes whose families are one pattern
+ * shifted (same offsets, lengths and factors: the interior family, or the family of a lattice row
+ * cut by an edge) run VB = 8 at a time in vector lanes without reading their bond arrays. *out = NULL when the plan has none (fewer than 8 nodes, unequal
  * areas); fails only with VL_ENOMEM. Built by vl_peri_plan_new; vl_peri_plan_free frees it. */
 int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out);
 void vl_peri_fast_free(struct vl_peri_fast *fs); /* NULL allowed */

@@ -202,9 +202,10 @@ ALWAYS_INLINE int all_set(const uint8_t *a, size_t m)
 
 /* ---------------------------------------------------------------- regular blocks */
 
-/* Regular-lattice data of a plan: the pattern family and the block map. */
-struct vl_peri_fast {
-    size_t K;          /* bonds of the pattern family */
+/* One family pattern: bond k of a node i of the pattern joins i and i + delta[k], with the
+ * same reference data for every such node. */
+struct pattern {
+    size_t K;          /* bonds */
     ptrdiff_t *delta;  /* K: j - i */
     double *il;        /* K: 1 / |xi| */
     double *w;         /* K: h^2 A_i A_j beta (the node loop's w) */
@@ -213,7 +214,17 @@ struct vl_peri_fast {
     double *il2;       /* K: 1 / |xi|^2 (fracture test on |eta|^2) */
     double *half;      /* K: 0.5 w |xi| (energy share of one directed bond, force loop) */
     double *ew;        /* K: 0.5 A_j beta |xi| (the node loop's energy weight) */
+    size_t rep;        /* the node it was taken from */
+};
+
+#define MAX_PATTERNS 64 /* patterns per plan: the interior, and rows cut by an edge */
+
+/* Regular-lattice data of a plan: the family patterns and the block map. */
+struct vl_peri_fast {
+    int np;
+    struct pattern pat[MAX_PATTERNS];
     uint8_t *blk;      /* n: 0, or 1 + lane_lo where a block's new nodes begin (see range) */
+    uint8_t *pid;      /* n: the block's pattern, where blk is not 0 */
     size_t bytes;
     int isa;           /* 2 AVX-512, 1 AVX2, 0 baseline */
 };
@@ -392,19 +403,26 @@ static int isa_level(void)
     return 0;
 }
 
+static void pattern_free(struct pattern *pt)
+{
+    free(pt->delta);
+    free(pt->il);
+    free(pt->w);
+    free(pt->wc);
+    free(pt->wcil);
+    free(pt->il2);
+    free(pt->half);
+    free(pt->ew);
+}
+
 void vl_peri_fast_free(struct vl_peri_fast *fs)
 {
     if (fs == NULL)
         return;
-    free(fs->delta);
-    free(fs->il);
-    free(fs->w);
-    free(fs->wc);
-    free(fs->wcil);
-    free(fs->il2);
-    free(fs->half);
-    free(fs->ew);
+    for (int q = 0; q < fs->np; q++)
+        pattern_free(&fs->pat[q]);
     free(fs->blk);
+    free(fs->pid);
     free(fs);
 }
 
@@ -429,6 +447,43 @@ static int same_family(const struct vl_peri_plan *p, size_t r, size_t i)
     return 1;
 }
 
+/* The pattern of node r's family. */
+static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *pt)
+{
+    const size_t K = p->off[r + 1] - p->off[r];
+    memset(pt, 0, sizeof *pt);
+    pt->K = K;
+    pt->rep = r;
+    pt->delta = vl_malloc_array(K, sizeof *pt->delta);
+    pt->il = vl_malloc_array(K, sizeof *pt->il);
+    pt->w = vl_malloc_array(K, sizeof *pt->w);
+    pt->wc = vl_malloc_array(K, sizeof *pt->wc);
+    pt->wcil = vl_malloc_array(K, sizeof *pt->wcil);
+    pt->il2 = vl_malloc_array(K, sizeof *pt->il2);
+    pt->half = vl_malloc_array(K, sizeof *pt->half);
+    pt->ew = vl_malloc_array(K, sizeof *pt->ew);
+    if (pt->delta == NULL || pt->il == NULL || pt->w == NULL || pt->wc == NULL ||
+        pt->wcil == NULL || pt->il2 == NULL || pt->half == NULL || pt->ew == NULL)
+        return VL_ENOMEM;
+    const double hh = p->thickness * p->thickness;
+    for (size_t k = 0; k < K; k++) {
+        const size_t q = p->off[r] + k;
+        const size_t j = (size_t)p->nbr[q];
+        pt->delta[k] = (ptrdiff_t)j - (ptrdiff_t)r;
+        const double il = vl_peri_bond_inv_len(p, q);
+        const double be = vl_peri_bond_beta(p, q);
+        pt->il[k] = il;
+        /* the node loop's expressions, in its order (bitwise the same weights) */
+        pt->w[k] = hh * p->area[r] * p->area[j] * be;
+        pt->wc[k] = pt->w[k] * p->c;
+        pt->wcil[k] = pt->wc[k] * pt->il[k];
+        pt->il2[k] = pt->il[k] * pt->il[k];
+        pt->half[k] = 0.5 * pt->w[k] / il;
+        pt->ew[k] = 0.5 * p->area[j] * be / il;
+    }
+    return VL_OK;
+}
+
 int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
 {
     *out = NULL;
@@ -438,57 +493,47 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
         if (p->area[i] != p->area[0])
             return VL_OK; /* the block weights assume one nodal area */
     }
-    /* the pattern: the first node with the largest family (an interior node) */
-    size_t r = 0;
-    for (size_t i = 1; i < p->n; i++) {
-        if (p->off[i + 1] - p->off[i] > p->off[r + 1] - p->off[r])
-            r = i;
-    }
-    const size_t K = p->off[r + 1] - p->off[r];
-    if (K == 0)
-        return VL_OK;
     struct vl_peri_fast *fs = vl_calloc(1, sizeof *fs);
     uint8_t *reg = vl_calloc(p->n, 1);
     if (fs == NULL || reg == NULL)
         goto nomem;
-    fs->K = K;
-    fs->delta = vl_malloc_array(K, sizeof *fs->delta);
-    fs->il = vl_malloc_array(K, sizeof *fs->il);
-    fs->w = vl_malloc_array(K, sizeof *fs->w);
-    fs->wc = vl_malloc_array(K, sizeof *fs->wc);
-    fs->wcil = vl_malloc_array(K, sizeof *fs->wcil);
-    fs->il2 = vl_malloc_array(K, sizeof *fs->il2);
-    fs->half = vl_malloc_array(K, sizeof *fs->half);
-    fs->ew = vl_malloc_array(K, sizeof *fs->ew);
     fs->blk = vl_calloc(p->n, 1);
-    if (fs->delta == NULL || fs->il == NULL || fs->w == NULL || fs->wc == NULL || fs->wcil == NULL ||
-        fs->il2 == NULL || fs->half == NULL ||
-        fs->ew == NULL || fs->blk == NULL)
+    fs->pid = vl_calloc(p->n, 1);
+    if (fs->blk == NULL || fs->pid == NULL)
         goto nomem;
-    const double hh = p->thickness * p->thickness;
-    for (size_t k = 0; k < K; k++) {
-        const size_t q = p->off[r] + k;
-        const size_t j = (size_t)p->nbr[q];
-        fs->delta[k] = (ptrdiff_t)j - (ptrdiff_t)r;
-        const double il = vl_peri_bond_inv_len(p, q);
-        const double be = vl_peri_bond_beta(p, q);
-        fs->il[k] = il;
-        /* the node loop's expressions, in its order (bitwise the same weights) */
-        fs->w[k] = hh * p->area[r] * p->area[j] * be;
-        fs->wc[k] = fs->w[k] * p->c;
-        fs->wcil[k] = fs->wc[k] * fs->il[k];
-        fs->il2[k] = fs->il[k] * fs->il[k];
-        fs->half[k] = 0.5 * fs->w[k] / il;
-        fs->ew[k] = 0.5 * p->area[j] * be / il;
+    /* patterns: one per lattice row, taken from the row's middle node (the interior family in
+     * the interior rows, the cut family of the rows within a horizon of an edge), the same
+     * pattern shared by rows with the same family; reg[i] = 1 + the pattern of node i, or 0 */
+    size_t bytes = 2 * p->n;
+    for (size_t r0 = 0; r0 < p->n;) {
+        size_t r1 = r0 + 1;
+        while (r1 < p->n && p->X[2 * r1 + 1] == p->X[2 * r0 + 1])
+            r1++;
+        const size_t rep = r0 + (r1 - r0) / 2;
+        int q = -1;
+        for (int t = 0; t < fs->np && q < 0; t++) {
+            if (same_family(p, fs->pat[t].rep, rep))
+                q = t;
+        }
+        if (q < 0 && fs->np < MAX_PATTERNS && p->off[rep + 1] > p->off[rep] && r1 - r0 >= VB) {
+            q = fs->np;
+            if (pattern_new(p, rep, &fs->pat[q]) != VL_OK) {
+                fs->np++; /* freed with the rest */
+                goto nomem;
+            }
+            fs->np++;
+            bytes += fs->pat[q].K * (sizeof(ptrdiff_t) + 7 * sizeof(double));
+        }
+        if (q >= 0) {
+            const size_t rp = fs->pat[q].rep;
+#pragma omp parallel for schedule(static) num_threads(p->threads)
+            for (size_t i = r0; i < r1; i++)
+                reg[i] = (uint8_t)(same_family(p, rp, i) ? q + 1 : 0);
+        }
+        r0 = r1;
     }
-    size_t nreg = 0;
-#pragma omp parallel for schedule(static) reduction(+ : nreg) num_threads(p->threads)
-    for (size_t i = 0; i < p->n; i++) {
-        reg[i] = (uint8_t)same_family(p, r, i);
-        nreg += reg[i];
-    }
-    /* blocks: runs of regular nodes inside one chunk, VB at a time; a run's remainder is a
-     * block ending at the run's end whose first lanes belong to the block before */
+    /* blocks: runs of nodes of one pattern inside one chunk, VB at a time; a run's remainder is
+     * a block ending at the run's end whose first lanes belong to the block before */
     for (size_t c0 = 0; c0 < p->n; c0 += VL_PERI_CHUNK) {
         size_t c1 = c0 + VL_PERI_CHUNK < p->n ? c0 + VL_PERI_CHUNK : p->n;
         size_t i = c0;
@@ -498,22 +543,28 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
                 continue;
             }
             size_t e = i;
-            while (e < c1 && reg[e])
+            while (e < c1 && reg[e] == reg[i])
                 e++;
             size_t a = i;
             while (a + VB <= e) {
                 fs->blk[a] = 1;
+                fs->pid[a] = (uint8_t)(reg[i] - 1);
                 a += VB;
             }
-            if (a < e && e - i >= VB)
+            if (a < e && e - i >= VB) {
                 fs->blk[a] = (uint8_t)(1 + VB - (e - a));
+                fs->pid[a] = (uint8_t)(reg[i] - 1);
+            }
             i = e;
         }
     }
-    fs->bytes = p->n + K * (sizeof *fs->delta + 7 * sizeof(double));
+    fs->bytes = bytes;
     fs->isa = isa_level();
     free(reg);
-    (void)nreg;
+    if (fs->np == 0) {
+        vl_peri_fast_free(fs);
+        return VL_OK;
+    }
     *out = fs;
     return VL_OK;
 nomem:

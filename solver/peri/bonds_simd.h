@@ -2,7 +2,7 @@
  * instruction set (AVX-512, AVX2, the baseline) with ISA(name) and VSQRT(v) defined. Not a
  * public header and not compiled alone.
  *
- * A block is VB consecutive regular nodes [i0, i0 + VB): every one has the plan's pattern family
+ * A block is VB consecutive regular nodes [i0, i0 + VB): every one has the block's pattern family
  * (bond k joins i and i + delta[k], same reference length and partial-area factor), so the loop
  * runs over the pattern's bonds with the VB nodes in the lanes of a vector (physics.md 5.1-5.4,
  * the same expressions in the same order as the node loop of bonds.c, so a node gets bitwise the
@@ -11,10 +11,10 @@
 
 /* Forces and bond history of one block; returns the new lanes' dissipation, summed in node order. */
 ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_peri_state *st,
-                                      const struct coef *cf, size_t i0, int lane_lo,
-                                      const int frac, const int law, const int therm)
+                                      const struct coef *cf, const struct pattern *fs,
+                                      size_t i0, int lane_lo, const int frac, const int law,
+                                      const int therm)
 {
-    const struct vl_peri_fast *fs = p->fast;
     const size_t K = fs->K;
     const size_t n = p->n;
     const double *X = st->work;
@@ -180,9 +180,9 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
 /* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k. */
 ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
                                        const struct vl_peri_state *st, const struct coef *cf,
-                                       size_t i0, int lane_lo, const int law, const int therm)
+                                       const struct pattern *fs, size_t i0, int lane_lo,
+                                       const int law, const int therm)
 {
-    const struct vl_peri_fast *fs = p->fast;
     const size_t K = fs->K;
     const size_t n = p->n;
     const double *X = st->work;
@@ -232,11 +232,12 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
                                 const int frac, const int law, const int therm)
 {
     const uint8_t *blk = p->fast != NULL ? p->fast->blk : NULL;
-    const size_t K = p->fast != NULL ? p->fast->K : 0;
     double sum = 0.0;
     size_t i = lo;
     while (i < hi) {
         if (blk != NULL && blk[i] != 0) {
+            const struct pattern *pt = &p->fast->pat[p->fast->pid[i]];
+            const size_t K = pt->K;
             const int lane_lo = blk[i] - 1;
             const size_t i0 = i - (size_t)lane_lo;
             int intact = 1;
@@ -245,9 +246,9 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
                                  (size_t)(VB - lane_lo) * K);
             if (intact) {
                 if (energy)
-                    sum += ISA(block_energy)(p, st, cf, i0, lane_lo, law, therm);
+                    sum += ISA(block_energy)(p, st, cf, pt, i0, lane_lo, law, therm);
                 else
-                    sum += ISA(block_force)(p, st, cf, i0, lane_lo, frac, law, therm);
+                    sum += ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm);
                 i = i0 + VB;
                 continue;
             }
