@@ -545,7 +545,25 @@ static int all_finite(const double *a, size_t n, size_t *where)
  * rule the wrinkled annulus took 7x more steps. */
 #define FAS_EVERY 30
 #define FAS_REDUCTION 0.1
+/* On a smooth problem (every sub-triangle taut, dead loads only: smooth_taut) the total
+ * potential says whether a correction paid: the coarse level relaxes to
+ * FAS_REDUCTION_CONSERVATIVE of its starting residual, down to the fine level's own tolerance
+ * (not COARSE_TOL: with the defect force the coarse problem's solution is the restricted fine
+ * one, so solving it tightly is not wasted), and a correction that raises the potential by more
+ * than its rounding is undone and ends the cycles. The residual test (best residual halved a
+ * window later) misjudged every correction on Hencky's disk: the prolonged change raises the
+ * fine residual (high frequencies, which DR removes in a few dozen steps) while it removes most
+ * of the smooth error (the first one at [32,128]: residual 5.8e-3 -> 1.3e-2, error against the
+ * converged state 1.43e-6 -> 5.7e-7), and with COARSE_TOL as the floor the coarse level did
+ * nothing below a fine residual of about 1e-6 but still stopped DR's momentum. Measured on
+ * Hencky, tol 1e-10 (fine steps + the coarse levels' share in fine steps): [16,64] 529 + 132 ->
+ * 321 + 333, [32,128] 1055 + 143 -> 314 + 360, [64,256] 1297 + 259 -> 343 + 332. With wrinkled or
+ * slack cells (the relaxed energy's kinks: the Lame annulus took 1.3-1.4x more work this way)
+ * and under follower pressure the residual rule and FAS_REDUCTION stay. */
+#define FAS_REDUCTION_CONSERVATIVE 1e-3
+#define POTENTIAL_ROUNDING 1e-12
 static int fas_cycle(struct mem *M);
+static int smooth_taut(const struct mem *M);
 
 static enum dr_status dr_solve(struct mem *M)
 {
@@ -707,8 +725,9 @@ static enum dr_status dr_solve(struct mem *M)
             M->residual >= s->solver.tolerance) {
             /* every fas_every steps: a coarse-grid correction when DR gained less than a decade
              * over the window (smooth error dominates); none from here on when the last one did
-             * not halve the best residual a window later */
-            int paid = !cycled || M->min_residual < 0.5 * pre_cycle;
+             * not halve the best residual a window later (unless the problem is smooth_taut:
+             * then fas_cycle judges by the potential) */
+            int paid = !cycled || smooth_taut(M) || M->min_residual < 0.5 * pre_cycle;
             int slow = M->min_residual > 0.1 * win_start;
             last_cycle = local;
             win_start = M->min_residual;
@@ -717,20 +736,22 @@ static enum dr_status dr_solve(struct mem *M)
                 fas_every = 0;
             } else if (slow) {
                 pre_cycle = M->min_residual;
-                if (fas_cycle(M) == 0) {
+                int fc = fas_cycle(M);
+                if (fc == 0) {
                     M->corrections++;
                     cycled = 1;
                     restart = 1;
                     ke_prev = 0;
                     memset(M->v, 0, sizeof(double) * n3);
-                    residual(M, 1);
+                    /* fas_cycle evaluated the residual at the corrected state */
                     update_masses(M, 0);
                     if (M->residual < M->min_residual)
                         M->min_residual = M->residual;
                     maybe_sample(M);
                     continue;
                 }
-                fas_every = 0; /* a coarse level failed: plain DR from here */
+                fas_every = 0; /* a coarse level failed, or (fc == 1) the correction did not
+                                  lower the potential and was undone: plain DR from here */
             }
         }
         maybe_sample(M);
@@ -1227,6 +1248,7 @@ struct coarse {
      * each coarse node (injection), the defect force and a scratch copy of the coarse state */
     int32_t *pidx, *inj;
     double *pw, *tau, *xc0;
+    double *xf0; /* the fine state before a correction (undone when it does not pay) */
 };
 
 static void coarse_free(struct coarse *C)
@@ -1241,6 +1263,7 @@ static void coarse_free(struct coarse *C)
     free(C->pw);
     free(C->tau);
     free(C->xc0);
+    free(C->xf0);
     free(C);
 }
 
@@ -1278,7 +1301,9 @@ static struct coarse *coarse_level(struct mem *M, int depth, struct vl_error *er
     C->inj = vl_malloc_array(C->m.N, sizeof *C->inj);
     C->tau = vl_malloc_array(3 * C->m.N, sizeof *C->tau);
     C->xc0 = vl_malloc_array(3 * C->m.N, sizeof *C->xc0);
-    if (C->xprev == NULL || C->xstart == NULL || !C->pidx || !C->pw || !C->inj || !C->tau || !C->xc0) {
+    C->xf0 = vl_malloc_array(3 * M->N, sizeof *C->xf0);
+    if (C->xprev == NULL || C->xstart == NULL || !C->pidx || !C->pw || !C->inj || !C->tau || !C->xc0 ||
+        !C->xf0) {
         coarse_free(C);
         return NULL;
     }
@@ -1302,12 +1327,40 @@ static struct coarse *coarse_level(struct mem *M, int depth, struct vl_error *er
     return C;
 }
 
+/* Whether M's problem is smooth at its current state, so that the defect-corrected coarse
+ * problem of a FAS cycle approximates it well and its potential can be evaluated: every
+ * sub-triangle taut at the last residual (no kinks of the relaxed energy) and only dead loads
+ * (and, on a coarse level, the constant defect force), no follower pressure. */
+static int smooth_taut(const struct mem *M)
+{
+    for (int l = 0; l < M->s->n_loads; l++) {
+        if (M->s->loads[l].type == VL_LOAD_PRESSURE)
+            return 0;
+    }
+    return M->stats.states[1] == 0 && M->stats.states[2] == 0;
+}
+
+/* The change of M's total potential (strain energy minus the dead loads' and the defect
+ * force's work) from the state x_from, whose strain energy was w_from, to M->x, whose strain
+ * energy the last residual() left in M->strain_energy. */
+static double potential_change(const struct mem *M, const double *x_from, double w_from)
+{
+    double d = M->strain_energy - w_from - dead_work(M, x_from);
+    if (M->ftau != NULL) {
+        for (size_t k = 0; k < 3 * M->N; k++)
+            d -= M->ftau[k] * (M->x[k] - x_from[k]);
+    }
+    return d;
+}
+
 /* One full-approximation-scheme (FAS) coarse-grid correction of M's current state: inject the
  * positions to the coarse grid, give it the defect force tau = R r_h(x_h) - r_2h(x_2h) (R the
  * transpose of the prolongation), relax it there to a tenth of its starting residual (recursively
  * with its own cycles) and add the prolonged change to M. DR removes smooth errors slowest; the
  * coarse grid removes them at a quarter of the cost per step and half the steps. Returns 0 when
- * M->x was corrected, -1 when the coarse level could not (M->x untouched). */
+ * M->x was corrected (and its residual evaluated there), -1 when the coarse level could not
+ * (M->x untouched), 1 when the correction raised the potential under conservative loads and
+ * was undone (M->x and its residual as before). */
 static int fas_cycle(struct mem *M)
 {
     struct coarse *C = M->child;
@@ -1315,6 +1368,10 @@ static int fas_cycle(struct mem *M)
         return -1;
     struct mem *c = &C->m;
     const size_t nc3 = 3 * c->N;
+    const int cons = smooth_taut(M);
+    const double w0 = M->strain_energy; /* at M->x: the caller just evaluated its residual */
+    if (cons)
+        memcpy(C->xf0, M->x, sizeof(double) * 3 * M->N);
     for (size_t j = 0; j < c->N; j++) {
         for (int d = 0; d < 3; d++)
             c->x[3 * j + (size_t)d] = M->x[3 * (size_t)C->inj[j] + (size_t)d];
@@ -1341,7 +1398,10 @@ static int fas_cycle(struct mem *M)
     c->ftau = C->tau;
     residual(c, 0);
     double keep = C->s.solver.tolerance;
-    C->s.solver.tolerance = fmax(FAS_REDUCTION * c->residual, keep);
+    if (cons)
+        C->s.solver.tolerance = fmax(FAS_REDUCTION_CONSERVATIVE * c->residual, M->s->solver.tolerance);
+    else
+        C->s.solver.tolerance = fmax(FAS_REDUCTION * c->residual, keep);
     long steps0 = c->steps, csteps0 = c->coarse_steps;
     double cwork0 = c->coarse_work;
     enum dr_status st = dr_solve(c);
@@ -1362,6 +1422,15 @@ static int fas_cycle(struct mem *M)
         }
     }
     apply_bcs(M, M->t);
+    residual(M, 1);
+    /* undone when the potential rose by more than its rounding (the sum of the cell energies
+     * carries about 1e-16 of |W| per cell; near convergence the change is below it and says
+     * nothing, so the correction is kept) */
+    if (cons && !(potential_change(M, C->xf0, w0) <= POTENTIAL_ROUNDING * fabs(w0))) {
+        memcpy(M->x, C->xf0, sizeof(double) * 3 * M->N);
+        residual(M, 1);
+        return 1;
+    }
     return 0;
 }
 
