@@ -242,7 +242,7 @@ static inline double pair_k(const struct vl_peri_plan *p, size_t centre, size_t 
                             size_t bond)
 {
     return p->bend->C * p->area[centre] * 0.5 * (p->area[e1] + p->area[e2]) *
-           (double)p->beta[bond] * p->inv_len[bond];
+           vl_peri_bond_beta(p, bond) * vl_peri_bond_inv_len(p, bond);
 }
 
 /* The gather loop, specialised on fracture (constant argument). */
@@ -468,7 +468,8 @@ double vl_peri_bend_node_stiffness(const struct vl_peri_plan *p, size_t i)
     double K = 0.0;
     for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
         const size_t m = (size_t)p->nbr[k];
-        const double il2 = p->inv_len[k] * p->inv_len[k];
+        const double il = vl_peri_bond_inv_len(p, k);
+        const double il2 = il * il;
         if (b->partner[k] >= 0)
             K += 4.0 * pair_k(p, i, m, (size_t)b->partner[k], k) * il2;
         if (b->far[k] >= 0)
@@ -987,7 +988,8 @@ int vl_peri_bend_clamp_new(struct vl_peri_plan *p, const struct vl_scene *s,
         double K = 0.0;
         for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
             const size_t m = (size_t)p->nbr[k];
-            const double il2 = p->inv_len[k] * p->inv_len[k];
+            const double il = vl_peri_bond_inv_len(p, k);
+            const double il2 = il * il;
             const int32_t q = b->partner[k];
             if (q >= 0 && c->weight[i] > 0.0) {
                 K += c->weight[i] * 4.0 * pair_k(p, i, m, (size_t)q, k) * il2;
