@@ -1,12 +1,12 @@
 /* velum/peri.h: the bond-based peridynamic membrane (physics.md section 5; docs/peridynamics.md).
  *
  * A plan is built once from a scene: the lattice (nodes, nodal areas, masses), the bond families
- * in CSR form (structure of arrays: neighbour index, reciprocal reference length, partial-area
- * factor), the bond law and the one bond kernel that law needs (chosen once, a function
- * pointer), the loads, the boundary node sets and the impactor. A state holds what changes in
- * time: node positions and velocities, the per-bond history arrays the law needs (and only
- * those), and the impactor. The velum-solve entry points (vl_peri_run, vl_peri_validate) are
- * declared in run.h.
+ * in CSR form (structure of arrays: neighbour index and length class; the classes hold the
+ * reciprocal reference length and partial-area factor), the bond law and the one bond kernel
+ * that law needs (chosen once, a function pointer), the loads, the boundary node sets and the
+ * impactor. A state holds what changes in time: node positions and velocities, the per-bond
+ * history arrays the law needs (and only those), and the impactor. The velum-solve entry points
+ * (vl_peri_run, vl_peri_validate) are declared in run.h.
  *
  * Units are SI. Node forces are newtons; the node mass is rho h A. */
 #ifndef VELUM_PERI_H
@@ -80,8 +80,20 @@ struct vl_peri_plan {
     size_t nb;         /* directed bonds */
     size_t *off;       /* n + 1 offsets into the bond arrays; owned */
     int32_t *nbr;      /* nb neighbour node indices; owned */
-    double *inv_len;   /* nb: 1 / |xi| (reference length, stored as its reciprocal); owned */
-    float *beta;       /* nb partial-area factors in (0, 1]; owned */
+    /* Reference length and partial-area factor of a bond: every node lies on one square
+     * lattice, so both depend only on the bond's integer offset, through di^2 + dj^2. A bond
+     * stores the index of its length class (1 byte, 2 with more than 256 classes, which takes a
+     * horizon above about 20 spacings), the classes their 1/|xi| and beta. Read them with
+     * vl_peri_bond_inv_len and vl_peri_bond_beta. */
+    uint8_t *bond_class;     /* nb, when n_class <= 256 (else NULL); owned */
+    uint16_t *bond_class16;  /* nb, when n_class > 256 (else NULL); owned */
+    size_t n_class;
+    double *class_inv_len;   /* n_class: 1 / |xi|; owned */
+    float *class_beta;       /* n_class: partial-area factors in (0, 1]; owned */
+    /* the same per bond, materialised only for bond-pair bending (bending.c reads them), else
+     * NULL */
+    double *inv_len;   /* nb: 1 / |xi|; owned */
+    float *beta;       /* nb partial-area factors; owned */
     size_t removed_by_notches; /* directed bonds that notches removed (not stored) */
     /* bond law */
     unsigned features; /* enum vl_peri_feature */
@@ -131,15 +143,18 @@ struct vl_peri_state {
                          (the force kernel then skips the copy); only vl_peri_step sets it */
 };
 
-/* 1 / |xi| and partial-area factor of directed bond k (read them through these: the storage of
- * the per-bond reference data is the plan's business). */
+/* Length class, 1 / |xi| and partial-area factor of directed bond k. */
+static inline size_t vl_peri_bond_class(const struct vl_peri_plan *p, size_t k)
+{
+    return p->bond_class != NULL ? (size_t)p->bond_class[k] : (size_t)p->bond_class16[k];
+}
 static inline double vl_peri_bond_inv_len(const struct vl_peri_plan *p, size_t k)
 {
-    return p->inv_len[k];
+    return p->class_inv_len[vl_peri_bond_class(p, k)];
 }
 static inline double vl_peri_bond_beta(const struct vl_peri_plan *p, size_t k)
 {
-    return (double)p->beta[k];
+    return (double)p->class_beta[vl_peri_bond_class(p, k)];
 }
 
 /* Builds the plan of a peridynamic scene (lattice, bonds, law, loads, boundaries). On success

@@ -70,8 +70,8 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
                                 const int frac, const int law, const int therm)
 {
     const int32_t *restrict nbr = p->nbr;
-    const double *restrict inv_len = p->inv_len;
-    const float *restrict beta = p->beta;
+    const double *restrict cil = p->class_inv_len;
+    const float *restrict cbeta = p->class_beta;
     const double *restrict area = p->area;
     const double *restrict theta = p->theta;
     const double *restrict y = st->y;
@@ -99,12 +99,13 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
         const double ey = y[3 * j + 1] - yy;
         const double ez = y[3 * j + 2] - yz;
         const double r = sqrt(ex * ex + ey * ey + ez * ez);
-        double s = r * inv_len[k] - 1.0;
+        const size_t cl = vl_peri_bond_class(p, k);
+        double s = r * cil[cl] - 1.0;
         if (therm)
             s -= cf->alpha * (0.5 * (theta[i] + theta[j]) - cf->theta0);
-        const double w = wi * area[j] * (double)beta[k];
+        const double w = wi * area[j] * (double)cbeta[cl];
         /* half the pair energy belongs to this directed bond: 0.5 w |xi| psi */
-        const double half = 0.5 * w / inv_len[k];
+        const double half = 0.5 * w / cil[cl];
         double fs;
         if (law == LAW_ELASTIC) {
             if (frac && s > cf->s0) {
@@ -441,7 +442,7 @@ static int same_family(const struct vl_peri_plan *p, size_t r, size_t i)
     const size_t b = p->off[i];
     for (size_t k = 0; k < K; k++) {
         if ((int64_t)p->nbr[b + k] - (int64_t)i != (int64_t)p->nbr[a + k] - (int64_t)r ||
-            p->inv_len[b + k] != p->inv_len[a + k] || p->beta[b + k] != p->beta[a + k])
+            vl_peri_bond_class(p, b + k) != vl_peri_bond_class(p, a + k))
             return 0;
     }
     return 1;

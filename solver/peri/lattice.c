@@ -290,23 +290,29 @@ static int make_nodes(struct vl_peri_plan *p, struct vl_error *err)
     return VL_OK;
 }
 
-/* Insertion sort of one family by neighbour index (families are short). */
-static void sort_family(int32_t *nbr, double *il, float *be, size_t m)
+static void set_class(struct vl_peri_plan *p, size_t k, size_t c)
 {
+    if (p->bond_class != NULL)
+        p->bond_class[k] = (uint8_t)c;
+    else
+        p->bond_class16[k] = (uint16_t)c;
+}
+
+/* Insertion sort of one family by neighbour index (families are short); the classes follow. */
+static void sort_family(struct vl_peri_plan *p, size_t start, size_t m)
+{
+    int32_t *nbr = p->nbr + start;
     for (size_t a = 1; a < m; a++) {
         int32_t j = nbr[a];
-        double l = il[a];
-        float b = be[a];
+        size_t c = vl_peri_bond_class(p, start + a);
         size_t k = a;
         while (k > 0 && nbr[k - 1] > j) {
             nbr[k] = nbr[k - 1];
-            il[k] = il[k - 1];
-            be[k] = be[k - 1];
+            set_class(p, start + k, vl_peri_bond_class(p, start + k - 1));
             k--;
         }
         nbr[k] = j;
-        il[k] = l;
-        be[k] = b;
+        set_class(p, start + k, c);
     }
 }
 
@@ -320,24 +326,13 @@ struct stencil {
     int32_t *d;        /* m x 2: di, dj */
     int32_t *cls;      /* m: length class */
     int32_t *cls_of;   /* 2 R^2 + 1: class of di^2 + dj^2, or -1 */
-    double *il;        /* per class: 1 / |xi| */
-    float *be;         /* per class: partial-area factor */
 };
-
-/* Bond k gets the reference data of length class c. */
-static void set_class(struct vl_peri_plan *p, const struct stencil *sc, size_t k, size_t c)
-{
-    p->inv_len[k] = sc->il[c];
-    p->beta[k] = sc->be[c];
-}
 
 static void stencil_free(struct stencil *st)
 {
     free(st->d);
     free(st->cls);
     free(st->cls_of);
-    free(st->il);
-    free(st->be);
 }
 
 static int make_stencil(struct vl_peri_plan *p, struct stencil *sc, struct vl_error *err)
@@ -373,17 +368,20 @@ static int make_stencil(struct vl_peri_plan *p, struct stencil *sc, struct vl_er
         if (sc->cls_of[q] == -2)
             sc->cls_of[q] = (int32_t)nc++;
     }
-    sc->il = vl_malloc_array(nc > 0 ? nc : 1, sizeof *sc->il);
-    sc->be = vl_malloc_array(nc > 0 ? nc : 1, sizeof *sc->be);
-    if (sc->il == NULL || sc->be == NULL)
+    if (nc > 65536)
+        return VL_FAIL(err, VL_ESPEC, "%zu bond length classes (at most 65536)", nc);
+    p->n_class = nc;
+    p->class_inv_len = vl_malloc_array(nc > 0 ? nc : 1, sizeof *p->class_inv_len);
+    p->class_beta = vl_malloc_array(nc > 0 ? nc : 1, sizeof *p->class_beta);
+    if (p->class_inv_len == NULL || p->class_beta == NULL)
         return VL_FAIL(err, VL_ENOMEM, "out of memory for the bond classes");
     for (size_t q = 0; q < sc->m; q++) {
         double fi = (double)sc->d[2 * q], fj = (double)sc->d[2 * q + 1];
         double len = p->spacing * sqrt(fi * fi + fj * fj);
         size_t c = (size_t)sc->cls_of[sc->d[2 * q] * sc->d[2 * q] + sc->d[2 * q + 1] * sc->d[2 * q + 1]];
         sc->cls[q] = (int32_t)c;
-        sc->il[c] = 1.0 / len;
-        sc->be[c] = (float)vl_peri_beta(len, p->horizon, p->spacing);
+        p->class_inv_len[c] = 1.0 / len;
+        p->class_beta[c] = (float)vl_peri_beta(len, p->horizon, p->spacing);
     }
     return VL_OK;
 }
@@ -392,9 +390,11 @@ static int alloc_bonds(struct vl_peri_plan *p, size_t total, struct vl_error *er
 {
     p->nb = total;
     p->nbr = vl_malloc_array(total > 0 ? total : 1, sizeof *p->nbr);
-    p->inv_len = vl_malloc_array(total > 0 ? total : 1, sizeof *p->inv_len);
-    p->beta = vl_malloc_array(total > 0 ? total : 1, sizeof *p->beta);
-    if (p->nbr == NULL || p->inv_len == NULL || p->beta == NULL)
+    if (p->n_class <= 256)
+        p->bond_class = vl_malloc_array(total > 0 ? total : 1, sizeof *p->bond_class);
+    else
+        p->bond_class16 = vl_malloc_array(total > 0 ? total : 1, sizeof *p->bond_class16);
+    if (p->nbr == NULL || (p->bond_class == NULL && p->bond_class16 == NULL))
         return VL_FAIL(err, VL_ENOMEM, "out of memory for %zu bonds", total);
     return VL_OK;
 }
@@ -453,7 +453,7 @@ static int bonds_from_map(struct vl_peri_plan *p, const struct vl_scene *s,
                 }
                 if (pass == 1) {
                     p->nbr[total] = j;
-                    set_class(p, sc, total, (size_t)sc->cls[q]);
+                    set_class(p, total, (size_t)sc->cls[q]);
                 }
                 total++;
             }
@@ -536,7 +536,7 @@ static int bonds_from_cells(struct vl_peri_plan *p, const struct vl_scene *s,
                         }
                         if (pass == 1) {
                             p->nbr[total] = (int32_t)j;
-                            set_class(p, sc, total, (size_t)c);
+                            set_class(p, total, (size_t)c);
                         }
                         total++;
                     }
@@ -544,8 +544,7 @@ static int bonds_from_cells(struct vl_peri_plan *p, const struct vl_scene *s,
             }
             p->off[i + 1] = total;
             if (pass == 1)
-                sort_family(p->nbr + start, p->inv_len + start, p->beta + start,
-                            total - start);
+                sort_family(p, start, total - start);
         }
         if (pass == 0)
             CHECK(alloc_bonds(p, total, err));
@@ -583,6 +582,20 @@ cleanup:
     free(gi);
     free(gj);
     return rc;
+}
+
+/* 1/|xi| and beta per bond, for bond-pair bending (bending.c reads p->inv_len, p->beta). */
+static int materialise_bond_arrays(struct vl_peri_plan *p, struct vl_error *err)
+{
+    p->inv_len = vl_malloc_array(p->nb > 0 ? p->nb : 1, sizeof *p->inv_len);
+    p->beta = vl_malloc_array(p->nb > 0 ? p->nb : 1, sizeof *p->beta);
+    if (p->inv_len == NULL || p->beta == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory for %zu bonds", p->nb);
+    for (size_t k = 0; k < p->nb; k++) {
+        p->inv_len[k] = vl_peri_bond_inv_len(p, k);
+        p->beta[k] = p->class_beta[vl_peri_bond_class(p, k)];
+    }
+    return VL_OK;
 }
 
 /* Node bond stiffness K_i = h^2 A_i c sum_j A_j beta_ij / |xi_ij| (N/m). */
@@ -819,8 +832,10 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
             p->features |= VL_PERI_THERMAL;
     }
 
-    if (m->bending)
+    if (m->bending) {
+        CHECK(materialise_bond_arrays(p, err)); /* bending.c reads 1/|xi| and beta per bond */
         CHECK(vl_peri_bend_new(p, m, err)); /* after the fracture flag: pairs die with bonds */
+    }
 
     /* loads */
     for (int k = 0; k < s->n_loads; k++) {
@@ -918,6 +933,10 @@ void vl_peri_plan_free(struct vl_peri_plan *p)
     free(p->theta);
     free(p->beta);
     free(p->inv_len);
+    free(p->bond_class);
+    free(p->bond_class16);
+    free(p->class_inv_len);
+    free(p->class_beta);
     free(p->nbr);
     free(p->off);
     free(p->mass);

@@ -26,7 +26,7 @@
 #define ENERGY_GROWTH_LIMIT 100.0 /* kinetic energy above this multiple of the energy put in */
 #define GROWTH_CHECK_FROM 10      /* the trapezoidal work lags the kinetic energy by a step */
 #define CHECK_WALL_EVERY 16      /* steps between clock reads (timeout, cancel, progress) */
-#define BOND_BYTES_ELASTIC 16.0 /* nbr (4) + inv_len (8) + beta (4) */
+#define BOND_BYTES_ELASTIC 5.0 /* nbr (4) + length class (1) */
 #define VALIDATE_BUILD_MAX_NODES 50000.0 /* validation builds lattices up to this size */
 
 /* ---------------------------------------------------------------- validation */
@@ -82,8 +82,9 @@ static double bond_bytes(const struct vl_peri_material *m)
         b += 16.0;
     if (m->has_plastic)
         b += 16.0;
-    if (m->bending) /* partner and far nodes; fracture: three bond indices more */
-        b += (m->has_critical_stretch || m->has_fracture_energy) ? 20.0 : 8.0;
+    if (m->bending) /* 1/|xi| and beta per bond; partner and far nodes; fracture: three bond
+                       indices more */
+        b += 12.0 + ((m->has_critical_stretch || m->has_fracture_energy) ? 20.0 : 8.0);
     return b;
 }
 
@@ -692,8 +693,12 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
     /* bond_offsets: the CSR offsets and the kernels' block map and pattern family (p->fast) */
     ARR("bond_offsets", p->off, 1, (n + 1) * sizeof *p->off + vl_peri_fast_bytes(p->fast));
     ARR("bond_neighbour", p->nbr, nb, sizeof *p->nbr);
-    ARR("bond_inverse_length", p->inv_len, nb, sizeof *p->inv_len);
-    ARR("bond_partial_area", p->beta, nb, sizeof *p->beta);
+    ARR("bond_class", p->bond_class, nb, sizeof *p->bond_class);
+    ARR("bond_class", p->bond_class16, nb, sizeof *p->bond_class16);
+    ARR("bond_length_classes", p->class_inv_len, p->n_class,
+        sizeof *p->class_inv_len + sizeof *p->class_beta);
+    ARR("bond_inverse_length", p->inv_len, nb, sizeof *p->inv_len); /* bending only */
+    ARR("bond_partial_area", p->beta, nb, sizeof *p->beta); /* bending only */
     ARR("boundary_index", p->bc_of, n, sizeof *p->bc_of);
     ARR("temperature", p->theta, n, sizeof *p->theta);
     ARR("pressure_shape", p->Kinv, 3 * n, sizeof *p->Kinv);
