@@ -90,10 +90,6 @@ struct vl_peri_plan {
     size_t n_class;
     double *class_inv_len;   /* n_class: 1 / |xi|; owned */
     float *class_beta;       /* n_class: partial-area factors in (0, 1]; owned */
-    /* the same per bond, materialised only for bond-pair bending (bending.c reads them), else
-     * NULL */
-    double *inv_len;   /* nb: 1 / |xi|; owned */
-    float *beta;       /* nb partial-area factors; owned */
     size_t removed_by_notches; /* directed bonds that notches removed (not stored) */
     /* bond law */
     unsigned features; /* enum vl_peri_feature */

@@ -584,20 +584,6 @@ cleanup:
     return rc;
 }
 
-/* 1/|xi| and beta per bond, for bond-pair bending (bending.c reads p->inv_len, p->beta). */
-static int materialise_bond_arrays(struct vl_peri_plan *p, struct vl_error *err)
-{
-    p->inv_len = vl_malloc_array(p->nb > 0 ? p->nb : 1, sizeof *p->inv_len);
-    p->beta = vl_malloc_array(p->nb > 0 ? p->nb : 1, sizeof *p->beta);
-    if (p->inv_len == NULL || p->beta == NULL)
-        return VL_FAIL(err, VL_ENOMEM, "out of memory for %zu bonds", p->nb);
-    for (size_t k = 0; k < p->nb; k++) {
-        p->inv_len[k] = vl_peri_bond_inv_len(p, k);
-        p->beta[k] = p->class_beta[vl_peri_bond_class(p, k)];
-    }
-    return VL_OK;
-}
-
 /* Node bond stiffness K_i = h^2 A_i c sum_j A_j beta_ij / |xi_ij| (N/m). */
 static double node_stiffness(const struct vl_peri_plan *p, size_t i)
 {
@@ -833,7 +819,6 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
     }
 
     if (m->bending) {
-        CHECK(materialise_bond_arrays(p, err)); /* bending.c reads 1/|xi| and beta per bond */
         CHECK(vl_peri_bend_new(p, m, err)); /* after the fracture flag: pairs die with bonds */
     }
 
@@ -931,8 +916,6 @@ void vl_peri_plan_free(struct vl_peri_plan *p)
     free(p->bc_of);
     free(p->Kinv);
     free(p->theta);
-    free(p->beta);
-    free(p->inv_len);
     free(p->bond_class);
     free(p->bond_class16);
     free(p->class_inv_len);

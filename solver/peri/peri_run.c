@@ -697,8 +697,6 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
     ARR("bond_class", p->bond_class16, nb, sizeof *p->bond_class16);
     ARR("bond_length_classes", p->class_inv_len, p->n_class,
         sizeof *p->class_inv_len + sizeof *p->class_beta);
-    ARR("bond_inverse_length", p->inv_len, nb, sizeof *p->inv_len); /* bending only */
-    ARR("bond_partial_area", p->beta, nb, sizeof *p->beta); /* bending only */
     ARR("boundary_index", p->bc_of, n, sizeof *p->bc_of);
     ARR("temperature", p->theta, n, sizeof *p->theta);
     ARR("pressure_shape", p->Kinv, 3 * n, sizeof *p->Kinv);

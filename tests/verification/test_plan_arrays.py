@@ -61,7 +61,7 @@ MEM_BASE = {"position", "velocity", "residual", "mass", "gerschgorin_rows", "bou
 MEM_DATA = {"/mesh/reference", "/mesh/cells", "/time", "/fields/position", "/fields/displacement",
             "/fields/state", "/fields/tension", "/fields/stretch", "/history"}
 # bonds: neighbour index and length class per bond, 1/|xi| and beta per class (bond_length_classes);
-# bond_inverse_length and bond_partial_area per bond exist only with bending (bending.c reads them)
+# no per-bond length or partial area in any scene (bending reads them through the classes too)
 PERI_BASE = {"reference", "area", "mass", "bond_offsets", "bond_neighbour", "bond_class",
              "bond_length_classes", "boundary_index", "position", "velocity", "force",
              "external_force_and_step", "output_scratch", "last_finite_state"}
