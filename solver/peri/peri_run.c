@@ -727,6 +727,16 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
         ARR("bending_opposite_bond", p->bend->opp, nb, sizeof *p->bend->opp);
         ARR("bending_reverse_bond", p->bend->rev, nb, sizeof *p->bend->rev);
         ARR("bending_far_bond", p->bend->farb, nb, sizeof *p->bend->farb);
+        const struct vl_peri_bend_clamp *c = p->bend->clamp;
+        if (c != NULL) {
+            /* per node: ghost index, pair weight, stable-step stiffness; per ghost: its node,
+             * map offset, position and force scratch; per map entry: source node, coefficient */
+            size_t cb = n * (sizeof *c->ghost_of + sizeof *c->weight + sizeof *c->kstab) +
+                        c->ng * (sizeof *c->node + 4 * sizeof *c->gy) +
+                        (c->ng + 1) * sizeof *c->moff +
+                        c->moff[c->ng] * (sizeof *c->msrc + sizeof *c->mc);
+            ARR("bending_clamp", c->ghost_of, 1, cb);
+        }
     }
     ARR("output_scratch", o->buf, 3 * n, sizeof *o->buf);
     ARR("last_finite_state", o->last_y, 6 * n, sizeof *o->last_y);
