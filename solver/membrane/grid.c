@@ -390,78 +390,6 @@ static void bilinear(double xi, double eta, double N[4], double dN[4][2])
     dN[3][1] = 1 - xi;
 }
 
-static void interpolate(const struct vl_mem_grid *gc, size_t cell, const double X[2],
-                        const double *uc, double *out)
-{
-    const int32_t *n = gc->cells + 4 * cell;
-    double xi = 0.5, eta = 0.5, N[4], dN[4][2];
-    for (int it = 0; it < 20; it++) {
-        bilinear(xi, eta, N, dN);
-        double r0 = -X[0], r1 = -X[1], j00 = 0, j01 = 0, j10 = 0, j11 = 0;
-        for (int k = 0; k < 4; k++) {
-            const double *P = gc->X + 2 * (size_t)n[k];
-            r0 += N[k] * P[0];
-            r1 += N[k] * P[1];
-            j00 += dN[k][0] * P[0];
-            j01 += dN[k][1] * P[0];
-            j10 += dN[k][0] * P[1];
-            j11 += dN[k][1] * P[1];
-        }
-        double det = j00 * j11 - j01 * j10;
-        if (det == 0)
-            break;
-        double dxi = (j11 * r0 - j01 * r1) / det, deta = (-j10 * r0 + j00 * r1) / det;
-        xi -= dxi;
-        eta -= deta;
-        if (fabs(dxi) + fabs(deta) < 1e-15)
-            break;
-    }
-    bilinear(xi, eta, N, dN);
-    out[0] = out[1] = out[2] = 0;
-    for (int k = 0; k < 4; k++) {
-        for (int d = 0; d < 3; d++)
-            out[d] += N[k] * uc[3 * (size_t)n[k] + (size_t)d];
-    }
-}
-
-void vl_mem_grid_prolong(const struct vl_geometry *fine, const struct vl_mem_grid *gf,
-                         const struct vl_mem_grid *gc, const double *uc, double *uf)
-{
-    int n1 = fine->cells[0], n2 = fine->cells[1], n1c = n1 / 2, n2c = n2 / 2;
-    if (fine->shape == VL_SHAPE_RECTANGLE) {
-        for (int j = 0; j <= n2; j++) {
-            for (int i = 0; i <= n1; i++) {
-                size_t k = (size_t)j * (size_t)(n1 + 1) + (size_t)i;
-                interpolate(gc, block_cell(i, j, n1c, n2c, 0), gf->X + 2 * k, uc, uf + 3 * k);
-            }
-        }
-    } else if (fine->shape == VL_SHAPE_ANNULUS) {
-        for (int k = 0; k <= n1; k++) {
-            for (int p = 0; p < n2; p++) {
-                size_t i = (size_t)k * (size_t)n2 + (size_t)p;
-                interpolate(gc, block_cell(k, p, n1c, n2c, 1), gf->X + 2 * i, uc, uf + 3 * i);
-            }
-        }
-    } else {
-        int mf = n2 / 4, mc = mf / 2;
-        size_t core_cells = (size_t)mc * (size_t)mc;
-        for (int j = 0; j <= mf; j++) {
-            for (int i = 0; i <= mf; i++) {
-                size_t k = (size_t)j * (size_t)(mf + 1) + (size_t)i;
-                interpolate(gc, block_cell(i, j, mc, mc, 0), gf->X + 2 * k, uc, uf + 3 * k);
-            }
-        }
-        size_t coref = (size_t)(mf + 1) * (size_t)(mf + 1);
-        for (int k = 1; k <= n1; k++) {
-            for (int p = 0; p < n2; p++) {
-                size_t i = coref + (size_t)(k - 1) * (size_t)n2 + (size_t)p;
-                size_t cell = core_cells + block_cell(k, p, n1c, n2c, 1);
-                interpolate(gc, cell, gf->X + 2 * i, uc, uf + 3 * i);
-            }
-        }
-    }
-}
-
 /* Bilinear weights N of the reference point X in coarse cell `cell` (Newton on the cell's
  * bilinear map) and the cell's nodes. */
 static void weights(const struct vl_mem_grid *gc, size_t cell, const double X[2], int32_t idx[4],
@@ -497,22 +425,27 @@ static void weights(const struct vl_mem_grid *gc, size_t cell, const double X[2]
     }
 }
 
-void vl_mem_grid_prolong_weights(const struct vl_geometry *fine, const struct vl_mem_grid *gf,
-                                 const struct vl_mem_grid *gc, int32_t *idx, double *w)
+/* Visits every fine node k with the coarse cell that holds it (the nested-grid pairing of
+ * block_cell) and its reference point X. */
+typedef void (*fine_node_visit)(const struct vl_mem_grid *gc, size_t cell, const double X[2],
+                                size_t k, void *ctx);
+
+static void each_fine_node(const struct vl_geometry *fine, const struct vl_mem_grid *gf,
+                           const struct vl_mem_grid *gc, fine_node_visit visit, void *ctx)
 {
     int n1 = fine->cells[0], n2 = fine->cells[1], n1c = n1 / 2, n2c = n2 / 2;
     if (fine->shape == VL_SHAPE_RECTANGLE) {
         for (int j = 0; j <= n2; j++) {
             for (int i = 0; i <= n1; i++) {
                 size_t k = (size_t)j * (size_t)(n1 + 1) + (size_t)i;
-                weights(gc, block_cell(i, j, n1c, n2c, 0), gf->X + 2 * k, idx + 4 * k, w + 4 * k);
+                visit(gc, block_cell(i, j, n1c, n2c, 0), gf->X + 2 * k, k, ctx);
             }
         }
     } else if (fine->shape == VL_SHAPE_ANNULUS) {
         for (int k = 0; k <= n1; k++) {
             for (int p = 0; p < n2; p++) {
                 size_t i = (size_t)k * (size_t)n2 + (size_t)p;
-                weights(gc, block_cell(k, p, n1c, n2c, 1), gf->X + 2 * i, idx + 4 * i, w + 4 * i);
+                visit(gc, block_cell(k, p, n1c, n2c, 1), gf->X + 2 * i, i, ctx);
             }
         }
     } else {
@@ -521,16 +454,61 @@ void vl_mem_grid_prolong_weights(const struct vl_geometry *fine, const struct vl
         for (int j = 0; j <= mf; j++) {
             for (int i = 0; i <= mf; i++) {
                 size_t k = (size_t)j * (size_t)(mf + 1) + (size_t)i;
-                weights(gc, block_cell(i, j, mc, mc, 0), gf->X + 2 * k, idx + 4 * k, w + 4 * k);
+                visit(gc, block_cell(i, j, mc, mc, 0), gf->X + 2 * k, k, ctx);
             }
         }
         size_t coref = (size_t)(mf + 1) * (size_t)(mf + 1);
         for (int k = 1; k <= n1; k++) {
             for (int p = 0; p < n2; p++) {
                 size_t i = coref + (size_t)(k - 1) * (size_t)n2 + (size_t)p;
-                size_t cell = core_cells + block_cell(k, p, n1c, n2c, 1);
-                weights(gc, cell, gf->X + 2 * i, idx + 4 * i, w + 4 * i);
+                visit(gc, core_cells + block_cell(k, p, n1c, n2c, 1), gf->X + 2 * i, i, ctx);
             }
         }
     }
+}
+
+struct prolong_ctx {
+    const double *uc;
+    double *uf;
+};
+
+static void visit_interpolate(const struct vl_mem_grid *gc, size_t cell, const double X[2],
+                              size_t k, void *ctx)
+{
+    const struct prolong_ctx *c = ctx;
+    int32_t idx[4];
+    double w[4];
+    weights(gc, cell, X, idx, w);
+    double *out = c->uf + 3 * k;
+    out[0] = out[1] = out[2] = 0;
+    for (int m = 0; m < 4; m++) {
+        for (int d = 0; d < 3; d++)
+            out[d] += w[m] * c->uc[3 * (size_t)idx[m] + (size_t)d];
+    }
+}
+
+void vl_mem_grid_prolong(const struct vl_geometry *fine, const struct vl_mem_grid *gf,
+                         const struct vl_mem_grid *gc, const double *uc, double *uf)
+{
+    struct prolong_ctx c = {uc, uf};
+    each_fine_node(fine, gf, gc, visit_interpolate, &c);
+}
+
+struct weights_ctx {
+    int32_t *idx;
+    double *w;
+};
+
+static void visit_weights(const struct vl_mem_grid *gc, size_t cell, const double X[2], size_t k,
+                          void *ctx)
+{
+    const struct weights_ctx *c = ctx;
+    weights(gc, cell, X, c->idx + 4 * k, c->w + 4 * k);
+}
+
+void vl_mem_grid_prolong_weights(const struct vl_geometry *fine, const struct vl_mem_grid *gf,
+                                 const struct vl_mem_grid *gc, int32_t *idx, double *w)
+{
+    struct weights_ctx c = {idx, w};
+    each_fine_node(fine, gf, gc, visit_weights, &c);
 }
