@@ -300,16 +300,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         y_ = y_ * VFNMA(h_ * y_, y_, vset1(1.5));                                               \
         y_;                                                                                     \
     })
-#include "bonds_simd.h"
-#undef VFMA
-#undef VFMS
-#undef VFNMA
-#undef VMAX
-#undef VRSQRT
-#undef VRSQRT_INV
-#undef VANY
-#undef VSQRT
-#undef ISA
+#include "bonds_simd.h" /* undefines the parameters above */
 #pragma GCC pop_options
 
 #pragma GCC push_options
@@ -336,16 +327,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         (ir_) = 1.0 / (r_);                                                                     \
     } while (0)
 #define VRSQRT_INV(x) (1.0 / VSQRT(x))
-#include "bonds_simd.h"
-#undef VFMA
-#undef VFMS
-#undef VFNMA
-#undef VMAX
-#undef VRSQRT
-#undef VRSQRT_INV
-#undef VANY
-#undef VSQRT
-#undef ISA
+#include "bonds_simd.h" /* undefines the parameters above */
 #pragma GCC pop_options
 
 #define VSQRT(x)                                                                                \
@@ -379,16 +361,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VMAX(a, b) vsel((a) > (b), (a), (b))
 #define ISA(name) name##_base
 #define VANY(m) vany_generic(m)
-#include "bonds_simd.h"
-#undef VFMA
-#undef VFMS
-#undef VFNMA
-#undef VMAX
-#undef VRSQRT
-#undef VRSQRT_INV
-#undef VANY
-#undef VSQRT
-#undef ISA
+#include "bonds_simd.h" /* undefines the parameters above */
 
 /* The instruction set this machine runs (the same arithmetic in each: no fused multiply-add,
  * correctly rounded sqrt and division, so every choice gives bitwise the same result). */

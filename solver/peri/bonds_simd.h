@@ -1,6 +1,7 @@
 /* peri/bonds_simd.h: the regular-block bond loops of bonds.c, included by bonds.c once per
- * instruction set (AVX-512, AVX2, the baseline) with ISA(name) and VSQRT(v) defined. Not a
- * public header and not compiled alone.
+ * instruction set (AVX-512, AVX2, the baseline) with ISA(name), VANY, VSQRT, VRSQRT,
+ * VRSQRT_INV, VFMA, VFMS, VFNMA and VMAX defined; it undefines them at its end, so the next
+ * instantiation defines its own. Not a public header and not compiled alone.
  *
  * A block is VB consecutive regular nodes [i0, i0 + VB): every one has the block's pattern family
  * (bond k joins i and i + delta[k], same reference length and partial-area factor), so the loop
@@ -313,3 +314,13 @@ static const chunk_fn ISA(table)[2][2][3][2] = {
     {{{ISA(e_e), ISA(e_ef)}, {ISA(e_v), ISA(e_vf)}, {ISA(e_p), ISA(e_pf)}},
      {{ISA(e_et), ISA(e_eft)}, {ISA(e_vt), ISA(e_vft)}, {ISA(e_pt), ISA(e_pft)}}},
 };
+
+#undef VFMA
+#undef VFMS
+#undef VFNMA
+#undef VMAX
+#undef VRSQRT
+#undef VRSQRT_INV
+#undef VANY
+#undef VSQRT
+#undef ISA
