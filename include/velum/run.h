@@ -49,5 +49,11 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err);
  * extraction succeeded (cross-field checks, memory estimates, stable-step bounds). */
 void vl_mem_validate(const struct vl_scene *s, struct vl_problems *probs);
 void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs);
+/* Bytes the model's plan and state allocate for a run of s (the estimate each validator checks
+ * against its ceiling, and vl_scene_memory_estimate against a service's limit): membrane from the
+ * grid's nodes and cells, peridynamics from the lattice's nodes and bonds (INFINITY without a
+ * positive spacing and horizon). */
+double vl_mem_bytes_estimate(const struct vl_geometry *g);
+double vl_peri_bytes_estimate(const struct vl_scene *s);
 
 #endif

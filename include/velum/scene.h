@@ -224,6 +224,9 @@ int vl_scene_from_json(const json_t *doc, struct vl_scene **out, struct vl_probl
                        struct vl_error *err);
 void vl_scene_free(struct vl_scene *s);
 
+/* Reference area of the sheet's shape (m^2), notches not subtracted. */
+double vl_geometry_area(const struct vl_geometry *g);
+
 /* The embedded JSON Schema text (static storage, NUL-terminated). */
 const char *vl_scene_schema_text(void);
 

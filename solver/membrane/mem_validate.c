@@ -7,15 +7,8 @@
 
 #define MEM_BYTES_LIMIT (16.0 * 1024 * 1024 * 1024) /* a single membrane job's working set */
 
-void vl_mem_validate(const struct vl_scene *s, struct vl_problems *probs)
+double vl_mem_bytes_estimate(const struct vl_geometry *g)
 {
-    const struct vl_geometry *g = &s->geom;
-    if (g->shape == VL_SHAPE_DISK && g->cells[1] % 4 != 0)
-        vl_problems_add(probs, "/geometry/cells/1",
-                        "a disk's cells around must be a multiple of 4 (its O-grid has a square core)");
-    if (s->solver.tolerance < 1e-14)
-        vl_problems_add(probs, "/solver/tolerance",
-                        "%g is below what double precision can reach (1e-14)", s->solver.tolerance);
     double n1 = g->cells[0], n2 = g->cells[1];
     double nodes, cells;
     if (g->shape == VL_SHAPE_RECTANGLE) {
@@ -30,7 +23,19 @@ void vl_mem_validate(const struct vl_scene *s, struct vl_problems *probs)
     }
     /* per node: X, x, v, r, rprev, snapshot, dead loads, displacement frame, mass, rows;
      * per cell: 4 sub-triangles x (8 gradients + area + centroid 2 + theta 2 + cache + k) */
-    double bytes = nodes * 8.0 * (2 + 3 * 7 + 2) + cells * (16.0 + 8.0 * (1 + 4 * 16) + 40);
+    return nodes * 8.0 * (2 + 3 * 7 + 2) + cells * (16.0 + 8.0 * (1 + 4 * 16) + 40);
+}
+
+void vl_mem_validate(const struct vl_scene *s, struct vl_problems *probs)
+{
+    const struct vl_geometry *g = &s->geom;
+    if (g->shape == VL_SHAPE_DISK && g->cells[1] % 4 != 0)
+        vl_problems_add(probs, "/geometry/cells/1",
+                        "a disk's cells around must be a multiple of 4 (its O-grid has a square core)");
+    if (s->solver.tolerance < 1e-14)
+        vl_problems_add(probs, "/solver/tolerance",
+                        "%g is below what double precision can reach (1e-14)", s->solver.tolerance);
+    double bytes = vl_mem_bytes_estimate(g);
     if (bytes > MEM_BYTES_LIMIT)
         vl_problems_add(probs, "/geometry/cells", "needs about %.1f GiB of memory; the limit is %.0f GiB",
                         bytes / (1024.0 * 1024 * 1024), MEM_BYTES_LIMIT / (1024.0 * 1024 * 1024));

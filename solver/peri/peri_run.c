@@ -31,19 +31,6 @@
 
 /* ---------------------------------------------------------------- validation */
 
-static double shape_area(const struct vl_geometry *g)
-{
-    switch (g->shape) {
-    case VL_SHAPE_RECTANGLE:
-        return g->width * g->height;
-    case VL_SHAPE_DISK:
-        return PI * g->radius * g->radius;
-    case VL_SHAPE_ANNULUS:
-        return PI * (g->outer_radius * g->outer_radius - g->inner_radius * g->inner_radius);
-    }
-    return 0.0;
-}
-
 static int point_inside(const struct vl_geometry *g, double x, double y)
 {
     double r2 = x * x + y * y;
@@ -82,17 +69,17 @@ static double bond_bytes(const struct vl_peri_material *m)
         b += 16.0;
     if (m->has_plastic)
         b += 16.0;
-    if (m->bending) /* 1/|xi| and beta per bond; partner and far nodes; fracture: three bond
-                       indices more */
-        b += 12.0 + ((m->has_critical_stretch || m->has_fracture_energy) ? 20.0 : 8.0);
+    if (m->bending) /* partner and far nodes; fracture: three bond indices more */
+        b += (m->has_critical_stretch || m->has_fracture_energy) ? 20.0 : 8.0;
     return b;
 }
 
-/* Bytes per node: X 16, area 8, mass 8, off 8, bc 1, y v f 72, fe + dy 48, output frames
- * buffers about 32, plus temperature 8 and pressure shape 24 when present. */
+/* Bytes per node (report.plan.arrays of a plain elastic-brittle plate): X 16, area 8, mass 8,
+ * off 8, bc 1, y 48 (the state and the kernels' copy), v 24, f 24, fe + dy 48, output scratch
+ * 24 and last finite state 48, plus temperature 8 and pressure shape 24 when present. */
 static double node_bytes(const struct vl_scene *s)
 {
-    double b = 16 + 8 + 8 + 8 + 1 + 72 + 48 + 32;
+    double b = 16 + 8 + 8 + 8 + 1 + 48 + 24 + 24 + 48 + 24 + 48;
     if (s->temp.type != VL_TEMP_NONE)
         b += 8;
     for (int k = 0; k < s->n_loads; k++) {
@@ -102,6 +89,17 @@ static double node_bytes(const struct vl_scene *s)
         }
     }
     return b;
+}
+
+double vl_peri_bytes_estimate(const struct vl_scene *s)
+{
+    double dx = s->geom.spacing;
+    if (!(dx > 0.0) || !(s->pmat.horizon > 0.0))
+        return INFINITY;
+    long bonds = 0;
+    vl_peri_lattice_sums(s->pmat.horizon / dx, &bonds, NULL, NULL);
+    return vl_geometry_area(&s->geom) / (dx * dx) *
+           (node_bytes(s) + (double)bonds * bond_bytes(&s->pmat));
 }
 
 /* ---------------------------------------------------------------- wave_speed reference */
@@ -170,8 +168,7 @@ void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
     double dx = g->spacing;
     if (!(dx > 0.0) || !(m->horizon > 0.0))
         return; /* the schema reported it */
-    double area = shape_area(g);
-    double nodes = area / (dx * dx);
+    double nodes = vl_geometry_area(g) / (dx * dx);
     if (g->shape == VL_SHAPE_RECTANGLE && (g->width < dx || g->height < dx))
         vl_problems_add(probs, "/geometry/spacing",
                         "spacing %g m is larger than the rectangle (%g x %g m): no lattice", dx,
@@ -200,8 +197,8 @@ void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
         vl_problems_add(probs, hptr, "horizon / spacing = %g gives about %.3g bonds per node "
                         "(at most %ld)", hf, hf * hf * PI, (long)VL_PERI_MAX_BONDS_PER_NODE);
     } else {
-        vl_peri_lattice_sums(hf, &bonds, NULL, NULL);
-        double bytes = nodes * (node_bytes(s) + (double)bonds * bond_bytes(m));
+        vl_peri_lattice_sums(hf, &bonds, NULL, NULL); /* for the message */
+        double bytes = vl_peri_bytes_estimate(s);
         if (bytes > VL_PERI_MAX_BYTES)
             vl_problems_add(probs, "/geometry/spacing",
                             "the lattice needs about %.3g GiB (%.3g nodes, %ld bonds each); "

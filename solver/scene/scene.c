@@ -1082,3 +1082,17 @@ void vl_scene_free(struct vl_scene *s)
     json_decref(s->spec);
     free(s);
 }
+
+double vl_geometry_area(const struct vl_geometry *g)
+{
+    const double pi = 3.14159265358979323846;
+    switch (g->shape) {
+    case VL_SHAPE_RECTANGLE:
+        return g->width * g->height;
+    case VL_SHAPE_DISK:
+        return pi * g->radius * g->radius;
+    case VL_SHAPE_ANNULUS:
+        return pi * (g->outer_radius * g->outer_radius - g->inner_radius * g->inner_radius);
+    }
+    return 0.0;
+}
