@@ -133,6 +133,24 @@ static void check_threads(struct vl_scene *s, const char *what)
     vl_peri_plan_free(p2);
 }
 
+/* The history laws the kernel tests switch on (SLS: 40% relaxed, 1 us; plastic: yield at 1e-3
+ * with 10% hardening), the other one off. */
+static void set_viscoelastic(struct vl_scene *s)
+{
+    s->pmat.has_plastic = 0;
+    s->pmat.has_viscoelastic = 1;
+    s->pmat.relaxed_fraction = 0.4;
+    s->pmat.relaxation_time = 1e-6;
+}
+
+static void set_plastic(struct vl_scene *s)
+{
+    s->pmat.has_viscoelastic = 0;
+    s->pmat.has_plastic = 1;
+    s->pmat.yield_stretch = 1e-3;
+    s->pmat.hardening = 0.1;
+}
+
 TEST(threads_give_the_same_result)
 {
     struct vl_scene *s = scene_plate(0.02, 0.0005, 3.015);
@@ -142,14 +160,9 @@ TEST(threads_give_the_same_result)
     s->pmat.has_critical_stretch = 1;
     s->pmat.critical_stretch = 2e-3;
     check_threads(s, "elastic+fracture");
-    s->pmat.has_viscoelastic = 1;
-    s->pmat.relaxed_fraction = 0.4;
-    s->pmat.relaxation_time = 1e-6;
+    set_viscoelastic(s);
     check_threads(s, "viscoelastic+fracture");
-    s->pmat.has_viscoelastic = 0;
-    s->pmat.has_plastic = 1;
-    s->pmat.yield_stretch = 1e-3;
-    s->pmat.hardening = 0.1;
+    set_plastic(s);
     check_threads(s, "plastic+fracture");
     free(s);
 }
@@ -214,14 +227,9 @@ TEST(block_history_matches_node_loop)
 {
     struct vl_scene *s = scene_plate(0.02, 0.0005, 3.015);
     s->initial.perturbation = 1.2e-3;
-    s->pmat.has_viscoelastic = 1;
-    s->pmat.relaxed_fraction = 0.4;
-    s->pmat.relaxation_time = 1e-6;
+    set_viscoelastic(s);
     check_blocks_vs_nodes(s, "viscoelastic");
-    s->pmat.has_viscoelastic = 0;
-    s->pmat.has_plastic = 1;
-    s->pmat.yield_stretch = 1e-3;
-    s->pmat.hardening = 0.1;
+    set_plastic(s);
     check_blocks_vs_nodes(s, "plastic");
     free(s);
 }
