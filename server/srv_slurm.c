@@ -793,11 +793,9 @@ int srv_slurm_lookup(struct srv_slurm *s, const char *jobid, struct srv_slurm_in
     return rc;
 }
 
-int srv_slurm_cancel(struct srv_slurm *s, const char *jobid, char *msg, size_t cap)
+/* Runs scancel with argv: 0 on success, else -1 with its reason in msg. */
+static int scancel(struct srv_slurm *s, char **argv, char *msg, size_t cap)
 {
-    char idarg[SRV_SLURM_ID_MAX + 8];
-    snprintf(idarg, sizeof idarg, "%s", jobid);
-    char *argv[] = {s->path[C_SCANCEL], idarg, NULL};
     struct cmd_out o;
     msg[0] = '\0';
     if (run_cmd(s, argv, &o) != 0) {
@@ -811,6 +809,14 @@ int srv_slurm_cancel(struct srv_slurm *s, const char *jobid, char *msg, size_t c
     return rc;
 }
 
+int srv_slurm_cancel(struct srv_slurm *s, const char *jobid, char *msg, size_t cap)
+{
+    char idarg[SRV_SLURM_ID_MAX + 8];
+    snprintf(idarg, sizeof idarg, "%s", jobid);
+    char *argv[] = {s->path[C_SCANCEL], idarg, NULL};
+    return scancel(s, argv, msg, cap);
+}
+
 int srv_slurm_cancel_name(struct srv_slurm *s, const char *id, char *msg, size_t cap)
 {
     char name[SRV_ID_LEN + 32], user[64];
@@ -820,15 +826,5 @@ int srv_slurm_cancel_name(struct srv_slurm *s, const char *id, char *msg, size_t
     }
     snprintf(user, sizeof user, "--user=%s", s->uid);
     char *argv[] = {s->path[C_SCANCEL], name, user, NULL};
-    struct cmd_out o;
-    msg[0] = '\0';
-    if (run_cmd(s, argv, &o) != 0) {
-        snprintf(msg, cap, "scancel could not be started");
-        return -1;
-    }
-    int rc = cmd_ok(&o) ? 0 : -1;
-    if (rc != 0)
-        cmd_msg("scancel", &o, msg, cap);
-    cmd_free(&o);
-    return rc;
+    return scancel(s, argv, msg, cap);
 }
