@@ -531,6 +531,24 @@ static struct vl_scene *parse_spec(struct req *r, struct MHD_Connection *c, enum
 
 static void submit_committed(void *ctx);
 
+/* A submission whose Idempotency-Key names an existing job: the job again (202, a replay) when
+ * the body is the same, else 422 idempotency-key-reused. *j holds the job fetched, if any. */
+static enum MHD_Result answer_existing(struct req *r, struct MHD_Connection *c,
+                                       const char *existing, int conflict, struct srv_job **j)
+{
+    struct srv_app *app = r->h->app;
+    struct vl_error err = {0};
+    if (conflict)
+        return problem_x(r, c, 422, "idempotency-key-reused", "Idempotency-Key reused",
+                         json_pack("{s:s}", "job_id", existing),
+                         "this Idempotency-Key was used for another request body (job %s)",
+                         existing);
+    atomic_fetch_add(&app->m->replayed, 1);
+    if (srv_queue_get(app->q, existing, j, &err) != VL_OK)
+        return server_error(r, c, "job look-up", &err);
+    return send_job(r, c, 202, *j, 1, 1);
+}
+
 static enum MHD_Result h_submit(struct req *r, struct MHD_Connection *c)
 {
     struct srv_app *app = r->h->app;
@@ -616,18 +634,10 @@ done:
     vl_scene_free(sc);
     return ret;
 replay:
-    atomic_fetch_add(&app->m->replayed, 1);
-    if (srv_queue_get(app->q, existing, &j, &err) != VL_OK) {
-        ret = server_error(r, c, "job look-up", &err);
-        goto done;
-    }
-    ret = send_job(r, c, 202, j, 1, 1);
+    ret = answer_existing(r, c, existing, 0, &j);
     goto done;
 conflict:
-    ret = problem_x(r, c, 422, "idempotency-key-reused", "Idempotency-Key reused",
-                    json_pack("{s:s}", "job_id", existing),
-                    "this Idempotency-Key was used for another request body (job %s)",
-                    existing);
+    ret = answer_existing(r, c, existing, 1, &j);
     goto done;
 }
 
@@ -690,18 +700,10 @@ static enum MHD_Result h_submit_end(struct req *r, struct MHD_Connection *c)
     ret = send_job(r, c, 202, j, 1, 0);
     goto done;
 replay:
-    atomic_fetch_add(&app->m->replayed, 1);
-    if (srv_queue_get(app->q, existing, &j, &err) != VL_OK) {
-        ret = server_error(r, c, "job look-up", &err);
-        goto done;
-    }
-    ret = send_job(r, c, 202, j, 1, 1);
+    ret = answer_existing(r, c, existing, 0, &j);
     goto done;
 conflict:
-    ret = problem_x(r, c, 422, "idempotency-key-reused", "Idempotency-Key reused",
-                    json_pack("{s:s}", "job_id", existing),
-                    "this Idempotency-Key was used for another request body (job %s)",
-                    existing);
+    ret = answer_existing(r, c, existing, 1, &j);
 done:
     if (made_dir)
         srv_rmtree(r->dir);
