@@ -27,7 +27,7 @@
 /* Features of a plan (bit flags); the bond kernel is specialised on them. */
 enum vl_peri_feature {
     VL_PERI_FRACTURE = 1u << 0, /* per-bond alive flags, damage field */
-    VL_PERI_VISCO = 1u << 1,    /* standard linear solid bonds: per-bond d = s - s_b, s_prev */
+    VL_PERI_VISCO = 1u << 1,    /* standard linear solid bonds: per-bond d = s - s_b */
     VL_PERI_PLASTIC = 1u << 2,  /* return-mapping bonds: per-bond s_p, kappa */
     VL_PERI_THERMAL = 1u << 3,  /* per-node temperature, thermal bond stretch */
     VL_PERI_PRESSURE = 1u << 4, /* follower pressure (least-squares F per node) */
@@ -128,8 +128,15 @@ struct vl_peri_state {
                           of VL_PERI_CHUNK nodes (every chunk's first, then every chunk's
                           second); owned */
     uint8_t *alive;    /* nb (fracture only) */
-    double *d, *s_prev;   /* nb each (viscoelastic only): d = s - s_b, stretch of the last step */
+    double *d;            /* nb (viscoelastic only): d = s - s_b; history order: vl_peri_history_map */
+    double *y_prev;       /* viscoelastic only, the size of work: the positions (x[n], y[n], z[n])
+                             of the last force evaluation, from which the kernels recompute each
+                             bond's previous stretch; it trades places with work after each one */
     double *s_p, *kappa;  /* nb each (plastic only); history order: vl_peri_history_map */
+    uint64_t *yielded;    /* plastic with regular blocks: vl_peri_yield_words(plan) words; bit k % 64
+                             of word kw i + k / 64 is set once bond k of the block whose new nodes
+                             start at node i may have yielded (clear: its s_p and kappa are 0 and the block kernel
+                             reads none); else NULL */
     double imp_x[3], imp_v[3], imp_f[3]; /* impactor centre, velocity, force on it */
     double external_work, dissipated; /* accumulated, joules */
     double contact_energy;            /* penalty energy of the last force evaluation */
@@ -178,7 +185,12 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out);
 void vl_peri_fast_free(struct vl_peri_fast *fs); /* NULL allowed */
 size_t vl_peri_fast_bytes(const struct vl_peri_fast *fs); /* its memory (0 for NULL) */
 
-/* Where node i's per-bond history lives (st->d, s_prev, s_p, kappa): its k-th bond (k from 0, in
+/* Words of the plastic block kernels' yield summary (st->yielded): kw words of 64 bits per node,
+ * kw = ceil(the largest pattern's bonds / 64), used at each block's first new node; 0 when the
+ * plan has no regular blocks. */
+size_t vl_peri_yield_words(const struct vl_peri_plan *p);
+
+/* Where node i's per-bond history lives (st->d, s_p, kappa): its k-th bond (k from 0, in
  * the order of its CSR family off[i] .. off[i+1]) at base + stride k. Nodes of no regular block
  * have their CSR range (base off[i], stride 1). The new nodes of a block share the block's CSR
  * range, block-ordered so that bond k of all of them is contiguous: stride = their count. */

@@ -77,7 +77,7 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
     const double *restrict y = st->y;
     uint8_t *restrict alive = st->alive;
     double *restrict dd = st->d;
-    double *restrict s_prev = st->s_prev;
+    const double *restrict yp = st->y_prev; /* viscoelastic: x[n], y[n], z[n] of the last step */
     double *restrict s_p = st->s_p;
     double *restrict kappa = st->kappa;
     const double c = cf->c;
@@ -115,18 +115,24 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
             }
             fs = c * s;
         } else if (law == LAW_VISCO) {
+            /* the previous stretch, from the last step's positions as that step computed it */
+            const double px = yp[j] - yp[i];
+            const double py = yp[p->n + j] - yp[p->n + i];
+            const double pz = yp[2 * p->n + j] - yp[2 * p->n + i];
+            double s_prev = sqrt(px * px + py * py + pz * pz) * cil[cl] - 1.0;
+            if (therm)
+                s_prev -= cf->alpha * (0.5 * (theta[i] + theta[j]) - cf->theta0);
             const double d_old = dd[h];
-            const double d_new = cf->E * d_old + cf->G * (s - s_prev[h]);
+            const double d_new = cf->E * d_old + cf->G * (s - s_prev);
             if (frac && s > cf->s0) {
                 alive[k] = 0;
                 di += half * 0.5 * (cf->c_inf * s * s + cf->c_1 * d_new * d_new);
                 continue;
             }
             /* viscous dissipation c_1 d ds_b, d at the step midpoint */
-            const double dsb = (s - d_new) - (s_prev[h] - d_old);
+            const double dsb = (s - d_new) - (s_prev - d_old);
             di += half * cf->c_1 * 0.5 * (d_old + d_new) * dsb;
             dd[h] = d_new;
-            s_prev[h] = s;
             fs = cf->c_inf * s + cf->c_1 * d_new;
         } else {
             if (frac && s > cf->s0) {
@@ -226,6 +232,7 @@ struct vl_peri_fast {
     struct pattern pat[MAX_PATTERNS];
     uint8_t *blk;      /* n: 0, or 1 + lane_lo where a block's new nodes begin (see range) */
     uint8_t *pid;      /* n: the block's pattern, where blk is not 0 */
+    size_t kw;         /* words of a block's yield summary: 64 bonds a word (plastic) */
     size_t bytes;
     int isa;           /* 2 AVX-512, 1 AVX2, 0 baseline */
 };
@@ -532,6 +539,10 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
             i = e;
         }
     }
+    size_t kmax = 0;
+    for (int q = 0; q < fs->np; q++)
+        kmax = fs->pat[q].K > kmax ? fs->pat[q].K : kmax;
+    fs->kw = (kmax + 63) / 64;
     fs->bytes = bytes;
     fs->isa = isa_level();
     free(reg);
@@ -545,6 +556,11 @@ nomem:
     free(reg);
     vl_peri_fast_free(fs);
     return VL_ENOMEM;
+}
+
+size_t vl_peri_yield_words(const struct vl_peri_plan *p)
+{
+    return p->fast != NULL ? p->fast->kw * p->n : 0;
 }
 
 void vl_peri_history_map(const struct vl_peri_plan *p, size_t i, size_t *base, size_t *stride)
@@ -616,8 +632,10 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
     fn = table_base[energy][therm][law][frac];
 #endif
     double *part = st->work + 3 * n;
-    /* the copy: unless vl_peri_step's drift has just written it (force kernels only) */
-    const int copy = p->fast != NULL && !(energy == 0 && st->work_current);
+    /* the copy: unless vl_peri_step's drift has just written it (force kernels only); the
+     * viscoelastic node loop reads it too (it becomes the previous positions) */
+    const int copy =
+        (p->fast != NULL || (law == LAW_VISCO && !energy)) && !(energy == 0 && st->work_current);
     double *restrict X = st->work;
     double *restrict Y = st->work + n;
     double *restrict Z = st->work + 2 * n;
@@ -642,6 +660,14 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
     double sum = 0.0;
     for (size_t c = 0; c < nch; c++)
         sum += part[c];
+    if (law == LAW_VISCO && !energy) {
+        /* these positions are the next history step's previous ones: the two buffers trade
+         * places, and the next drift (or copy) writes the current positions into the other */
+        double *t = st->work;
+        st->work = st->y_prev;
+        st->y_prev = t;
+        st->work_current = 0;
+    }
     return sum;
 }
 

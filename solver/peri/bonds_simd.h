@@ -37,6 +37,22 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     v8d ti = vzero();
     if (therm)
         ti = vload(theta + i0);
+    /* viscoelastic: the positions of the last history step (st->y_prev, the same layout), from
+     * which the previous stretch is recomputed with this loop's own arithmetic (bitwise the
+     * stretch that step computed) */
+    const double *Xp = st->y_prev;
+    v8d xpi = vzero();
+    v8d ypi = vzero();
+    v8d zpi = vzero();
+    if (law == LAW_VISCO) {
+        xpi = vload(Xp + i0);
+        ypi = vload(Xp + n + i0);
+        zpi = vload(Xp + 2 * n + i0);
+    }
+    /* plastic: the block's yield summary, bit k for bond k (vl_peri_yield_words) */
+    uint64_t *yf = NULL;
+    if (law == LAW_PLASTIC)
+        yf = st->yielded + p->fast->kw * (i0 + (size_t)lane_lo);
     v8d fx = vzero();
     v8d fy = vzero();
     v8d fz = vzero();
@@ -67,8 +83,11 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         v8d r, ir;
         VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
         v8d s = VFMS(r, vset1(il), vset1(1.0));
-        if (therm)
-            s -= cf->alpha * (0.5 * (ti + vload(theta + i0 + d)) - cf->theta0);
+        v8d tt = vzero(); /* thermal stretch */
+        if (therm) {
+            tt = cf->alpha * (0.5 * (ti + vload(theta + i0 + d)) - cf->theta0);
+            s -= tt;
+        }
         if (law == LAW_ELASTIC) {
             /* thermal: force c s w / r, the stretch tracked as above */
             if (frac)
@@ -80,78 +99,87 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             continue;
         }
         v8l brk = vzero_l();
-        if (frac)
+        int any_brk = 0;
+        if (frac) {
             brk = s > cf->s0;
+            any_brk = VANY(brk);
+        }
         v8d fsv;
         v8d dis = vzero();
-        v8d dnew = vzero();
-        v8d spn = vzero();
-        v8d kan = vzero();
         const size_t hq = p->off[i0 + (size_t)lane_lo] + m * k - (size_t)lane_lo;
-        v8d h1, h2; /* the two history values of bond k in the lanes */
-        if (law == LAW_VISCO) {
-            h1 = vload(st->d + hq);
-            h2 = vload(st->s_prev + hq);
-        } else {
-            h1 = vload(st->s_p + hq);
-            h2 = vload(st->kappa + hq);
+        /* history of the new lanes (not of a breaking bond) is kept; bonds that break */
+        v8l keep = newl;
+        if (any_brk) {
+            keep &= ~brk;
+            for (int l = lane_lo; l < VB; l++) {
+                if (brk[l])
+                    st->alive[b0 + (size_t)l * K + k] = 0;
+            }
         }
         if (law == LAW_VISCO) {
-            const v8d dold = h1;
-            const v8d sprev = h2;
-            dnew = cf->E * dold + cf->G * (s - sprev);
+            const v8d px = vload(Xp + i0 + d) - xpi;
+            const v8d py = vload(Xp + n + i0 + d) - ypi;
+            const v8d pz = vload(Xp + 2 * n + i0 + d) - zpi;
+            const v8d r2p = VFMA(pz, pz, VFMA(py, py, px * px));
+            v8d rp, irp;
+            VRSQRT(r2p, rp, irp);
+            (void)irp;
+            v8d sprev = VFMS(rp, vset1(il), vset1(1.0));
+            if (therm)
+                sprev -= tt;
+            const v8d dold = vload(st->d + hq);
+            const v8d dnew = cf->E * dold + cf->G * (s - sprev);
             const v8d dsb = (s - dnew) - (sprev - dold);
             dis = half * cf->c_1 * 0.5 * (dold + dnew) * dsb;
             fsv = cf->c_inf * s + cf->c_1 * dnew;
-            if (frac)
+            if (any_brk)
                 dis = vsel(brk, half * 0.5 * (cf->c_inf * s * s + cf->c_1 * dnew * dnew), dis);
+            vstore(st->d + hq, vsel(keep, dnew, dold));
         } else {
-            const v8d sp = h1;
-            const v8d ka = h2;
-            /* return mapping (physics.md 5.4), plastic_map() lane by lane */
-            const v8d ftr = cf->c * (s - sp);
-            const v8d phi = vabs(ftr) - (cf->f_y0 + cf->H * ka);
-            const v8l yield = phi > 0.0;
-            const int any_yield = VANY(yield);
-            spn = sp;
-            kan = ka;
+            /* return mapping (physics.md 5.4), plastic_map() lane by lane. Bit k of the block's
+             * yield summary clear: no new lane's bond k has yielded, s_p = kappa = 0, and nothing
+             * is loaded. Since H kappa >= 0, no lane yields where |c (s - s_p)| <= f_y0: kappa is
+             * loaded only where one may, and the history stored only where one does. */
+            const uint64_t bit = (uint64_t)1 << (k & 63);
+            const int had = (yf[k >> 6] & bit) != 0;
+            v8d sp = vzero();
+            if (had)
+                sp = vload(st->s_p + hq);
+            v8d ftr = cf->c * (s - sp);
             fsv = ftr;
-            if (any_yield) { /* the division only where some lane yields */
-                const v8d dk = vsel(yield, phi / (cf->c + cf->H), vzero());
-                spn = vsel(yield, sp + vsel(ftr > 0.0, dk, -dk), sp);
-                kan = vsel(yield, ka + dk, ka);
-                fsv = vsel(yield, cf->c * (s - spn), ftr);
-                dis = vsel(yield, half * vabs(fsv) * (kan - ka), vzero());
+            if (VANY(vabs(ftr) > cf->f_y0)) {
+                /* the lanes below lane_lo are other bonds' entries: load them to write them back */
+                sp = vload(st->s_p + hq);
+                ftr = cf->c * (s - sp);
+                fsv = ftr;
+                const v8d ka = vload(st->kappa + hq);
+                const v8d phi = vabs(ftr) - (cf->f_y0 + cf->H * ka);
+                const v8l yield = phi > 0.0;
+                if (VANY(yield)) { /* the division only where some lane yields */
+                    const v8d dk = vsel(yield, phi / (cf->c + cf->H), vzero());
+                    const v8d spn = vsel(yield, sp + vsel(ftr > 0.0, dk, -dk), sp);
+                    const v8d kan = vsel(yield, ka + dk, ka);
+                    fsv = vsel(yield, cf->c * (s - spn), ftr);
+                    dis = vsel(yield, half * vabs(fsv) * (kan - ka), vzero());
+                    if (VANY(yield & keep)) {
+                        vstore(st->s_p + hq, vsel(keep, spn, sp));
+                        vstore(st->kappa + hq, vsel(keep, kan, ka));
+                        yf[k >> 6] |= bit;
+                    }
+                }
             }
-            if (frac) {
+            if (any_brk) {
                 const v8d e = s - sp;
                 dis = vsel(brk, half * 0.5 * cf->c * e * e, dis);
             }
         }
-        if (frac)
+        if (any_brk)
             fsv = vsel(brk, vzero(), fsv);
         const v8d g = w * fsv * ir;
         fx = VFMA(g, ex, fx);
         fy = VFMA(g, ey, fy);
         fz = VFMA(g, ez, fz);
         di += dis;
-        /* history of the new lanes (not of a breaking bond), and the bonds that break */
-        v8l keep = newl;
-        if (frac) {
-            keep &= ~brk;
-            const int any = VANY(brk & newl);
-            for (int l = lane_lo; any && l < VB; l++) {
-                if (brk[l])
-                    st->alive[b0 + (size_t)l * K + k] = 0;
-            }
-        }
-        if (law == LAW_VISCO) {
-            vstore(st->d + hq, vsel(keep, dnew, h1));
-            vstore(st->s_prev + hq, vsel(keep, s, h2));
-        } else {
-            vstore(st->s_p + hq, vsel(keep, spn, h1));
-            vstore(st->kappa + hq, vsel(keep, kan, h2));
-        }
     }
     double sum = 0.0;
     if (law == LAW_ELASTIC && frac) {

@@ -610,8 +610,8 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
     }
     if (p->features & VL_PERI_VISCO) {
         st->d = vl_malloc_array(p->nb, sizeof *st->d);
-        st->s_prev = vl_malloc_array(p->nb, sizeof *st->s_prev);
-        if (st->d == NULL || st->s_prev == NULL)
+        st->y_prev = vl_calloc(3 * p->n + 2 * n_chunks(p->n), sizeof *st->y_prev);
+        if (st->d == NULL || st->y_prev == NULL)
             FAIL(err, VL_ENOMEM, "out of memory for %zu bond histories", p->nb);
     }
     if (p->features & VL_PERI_PLASTIC) {
@@ -619,6 +619,12 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
         st->kappa = vl_calloc(p->nb, sizeof *st->kappa);
         if (st->s_p == NULL || st->kappa == NULL)
             FAIL(err, VL_ENOMEM, "out of memory for %zu bond histories", p->nb);
+        const size_t nw = vl_peri_yield_words(p);
+        if (nw > 0) {
+            st->yielded = vl_calloc(nw, sizeof *st->yielded); /* nothing has yielded */
+            if (st->yielded == NULL)
+                FAIL(err, VL_ENOMEM, "out of memory for %zu yield flags", nw);
+        }
     }
     /* initial configuration: affine prestretch, perturbation, velocity; then the edges */
     for (size_t i = 0; i < p->n; i++) {
@@ -633,7 +639,12 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
     if (s->initial.curvature != 0.0)
         vl_peri_bend_roll(p, s->initial.curvature, st->y); /* a sheet rolled to a cylinder */
     if (p->features & VL_PERI_VISCO) {
-        /* the sheet starts in its instantaneous (unrelaxed) response: s_b = 0, d = s */
+        /* the sheet starts in its instantaneous (unrelaxed) response: s_b = 0, d = s; the first
+         * force evaluation's previous positions are the initial ones */
+        for (size_t i = 0; i < p->n; i++) {
+            for (int c = 0; c < 3; c++)
+                st->y_prev[(size_t)c * p->n + i] = st->y[3 * i + c];
+        }
         for (size_t i = 0; i < p->n; i++) {
             size_t hb, hs;
             vl_peri_history_map(p, i, &hb, &hs);
@@ -648,7 +659,6 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
                 if (p->features & VL_PERI_THERMAL)
                     sk -= p->alpha * (0.5 * (p->theta[i] + p->theta[j]) - p->theta0);
                 st->d[hb + hs * (k - p->off[i])] = sk;
-                st->s_prev[hb + hs * (k - p->off[i])] = sk;
             }
         }
     }
@@ -677,9 +687,10 @@ void vl_peri_state_free(struct vl_peri_state *st)
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
     free(x->fe);
     free(st->work);
+    free(st->yielded);
     free(st->kappa);
     free(st->s_p);
-    free(st->s_prev);
+    free(st->y_prev);
     free(st->d);
     free(st->alive);
     free(st->f);

@@ -66,7 +66,7 @@ static double bond_bytes(const struct vl_peri_material *m)
     if (m->has_critical_stretch || m->has_fracture_energy)
         b += 1.0;
     if (m->has_viscoelastic)
-        b += 16.0;
+        b += 8.0; /* d (the previous stretch comes from the previous positions, per node) */
     if (m->has_plastic)
         b += 16.0;
     if (m->bending) /* partner and far nodes; fracture: three bond indices more */
@@ -76,12 +76,15 @@ static double bond_bytes(const struct vl_peri_material *m)
 
 /* Bytes per node (report.plan.arrays of a plain elastic-brittle plate): X 16, area 8, mass 8,
  * off 8, bc 1, y 48 (the state and the kernels' copy), v 24, f 24, fe + dy 48, output scratch
- * 24 and last finite state 48, plus temperature 8 and pressure shape 24 when present. */
+ * 24 and last finite state 48, plus temperature 8, pressure shape 24 and the viscoelastic
+ * bonds' previous positions 24 when present. */
 static double node_bytes(const struct vl_scene *s)
 {
     double b = 16 + 8 + 8 + 8 + 1 + 48 + 24 + 24 + 48 + 24 + 48;
     if (s->temp.type != VL_TEMP_NONE)
         b += 8;
+    if (s->pmat.has_viscoelastic)
+        b += 24; /* the previous step's positions */
     for (int k = 0; k < s->n_loads; k++) {
         if (s->loads[k].type == VL_LOAD_PRESSURE) {
             b += 24;
@@ -98,8 +101,10 @@ double vl_peri_bytes_estimate(const struct vl_scene *s)
         return INFINITY;
     long bonds = 0;
     vl_peri_lattice_sums(s->pmat.horizon / dx, &bonds, NULL, NULL);
-    return vl_geometry_area(&s->geom) / (dx * dx) *
-           (node_bytes(s) + (double)bonds * bond_bytes(&s->pmat));
+    double per_node = node_bytes(s) + (double)bonds * bond_bytes(&s->pmat);
+    if (s->pmat.has_plastic)
+        per_node += 8.0 * (double)((bonds + 63) / 64); /* the blocks' yield summary */
+    return vl_geometry_area(&s->geom) / (dx * dx) * per_node;
 }
 
 /* ---------------------------------------------------------------- wave_speed reference */
@@ -715,9 +720,12 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
                             json_integer((json_int_t)vl_peri_state_scratch_bytes(p, st)));
     ARR("bond_alive", st->alive, nb, sizeof *st->alive);
     ARR("viscous_history", st->d, nb, sizeof *st->d);
-    ARR("previous_stretch", st->s_prev, nb, sizeof *st->s_prev);
+    /* the previous step's positions (and chunk sums), the size of the kernels' scratch */
+    ARR("previous_position", st->y_prev, 1,
+        (3 * n + 2 * ((n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK)) * sizeof *st->y_prev);
     ARR("plastic_stretch", st->s_p, nb, sizeof *st->s_p);
     ARR("hardening", st->kappa, nb, sizeof *st->kappa);
+    ARR("yield_summary", st->yielded, vl_peri_yield_words(p), sizeof *st->yielded);
     if (p->bend != NULL) {
         ARR("bending_partner", p->bend->partner, nb, sizeof *p->bend->partner);
         ARR("bending_far", p->bend->far, nb, sizeof *p->bend->far);

@@ -124,6 +124,9 @@ static void check_threads(struct vl_scene *s, const char *what)
         same &= memcmp(s1->alive, s2->alive, nb) == 0;
     if (s1->d != NULL)
         same &= memcmp(s1->d, s2->d, nb * sizeof(double)) == 0;
+    if (s1->s_p != NULL)
+        same &= memcmp(s1->s_p, s2->s_p, nb * sizeof(double)) == 0 &&
+                memcmp(s1->kappa, s2->kappa, nb * sizeof(double)) == 0;
     printf("  %s: 1 and 2 threads %s (broken fraction %.3f)\n", what,
            same ? "bitwise equal" : "DIFFER", vl_peri_broken_fraction(p1, s1));
     EXPECT(same);
@@ -196,11 +199,14 @@ static void check_blocks_vs_nodes(struct vl_scene *s, const char *what)
         ubig = fmax(ubig, fabs(sn->y[q] - (q % 3 < 2 ? pn->X[2 * (q / 3) + q % 3] : 0.0)));
         dy = fmax(dy, fabs(sb->y[q] - sn->y[q]));
     }
+    /* viscoelastic: d (the previous stretch is recomputed from the previous positions, which
+     * are positions); plastic: s_p and kappa */
     const double *hb1 = sb->d != NULL ? sb->d : sb->s_p;
-    const double *hb2 = sb->d != NULL ? sb->s_prev : sb->kappa;
+    const double *hb2 = sb->d != NULL ? sb->d : sb->kappa;
     const double *hn1 = sn->d != NULL ? sn->d : sn->s_p;
-    const double *hn2 = sn->d != NULL ? sn->s_prev : sn->kappa;
+    const double *hn2 = sn->d != NULL ? sn->d : sn->kappa;
     double hbig = 0.0, dh = 0.0;
+    size_t yielded = 0;
     for (size_t i = 0; i < pb->n; i++) {
         size_t base, stride, nbase, nstride;
         vl_peri_history_map(pb, i, &base, &stride);
@@ -210,11 +216,19 @@ static void check_blocks_vs_nodes(struct vl_scene *s, const char *what)
             size_t a = base + stride * k, b = nbase + k;
             hbig = fmax(hbig, fmax(fabs(hn1[b]), fabs(hn2[b])));
             dh = fmax(dh, fmax(fabs(hb1[a] - hn1[b]), fabs(hb2[a] - hn2[b])));
+            yielded += sn->kappa != NULL && sn->kappa[b] > 0.0;
         }
     }
     printf("  %s: blocks vs node loop, positions %.2e of the displacement, history %.2e of its "
            "largest value (%.3g)\n", what, dy / ubig, dh / hbig, hbig);
     EXPECT(ubig > 0.0 && hbig > 0.0);
+    if (sn->kappa != NULL) {
+        /* the blocks' yield summary is exercised both ways: bonds that yielded and bonds that
+         * never did (whose history the blocks neither read nor write) */
+        printf("  %s: %.3f of the bonds yielded\n", what, (double)yielded / (double)pn->nb);
+        EXPECT(yielded > 0 && yielded < pn->nb);
+        EXPECT(sb->yielded != NULL);
+    }
     EXPECT(dy <= 1e-9 * ubig);
     EXPECT(dh <= 1e-9 * hbig);
     vl_peri_state_free(sb);
