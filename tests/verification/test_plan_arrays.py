@@ -138,7 +138,7 @@ def peridynamic(tmp):
     full["temperature"] = {"type": "uniform", "value": 320.0}
     r, data, _ = run(full, tmp, "peri_full")
     added = set(r["plan"]["arrays"]) - arrays
-    want = {"bond_alive", "viscous_history", "previous_stretch", "temperature"}
+    want = {"bond_alive", "viscous_history", "previous_position", "temperature"}
     check("peridynamic fracture+visco+heat: exactly their arrays added", added == want,
           "added %s" % sorted(added))
     want_d = PERI_DATA | {"/fields/damage", "/fields/temperature"}
