@@ -18,16 +18,32 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
 {
     const size_t K = fs->K;
     const size_t n = p->n;
-    const double *X = st->work;
-    const double *Y = st->work + n;
-    const double *Z = st->work + 2 * n;
-    const double *theta = p->theta;
+    /* everything the loop reads through a local name (restrict: the loop stores only to the
+     * history, alive flags and yield summary, alias none of it) */
+    const double *restrict X = st->work;
+    const double *restrict Y = st->work + n;
+    const double *restrict Z = st->work + 2 * n;
+    const double *restrict theta = p->theta;
+    const ptrdiff_t *restrict delta = fs->delta;
+    const double *restrict pil = fs->il;
+    const double *restrict pw = fs->w;
+    const double *restrict phalf = fs->half;
+    const double *restrict pwc = fs->wc;
+    const double *restrict pwcil = fs->wcil;
+    const double *restrict pil2 = fs->il2;
+    const double c = cf->c, s0 = cf->s0, c_inf = cf->c_inf, c_1 = cf->c_1;
+    const double f_y0 = cf->f_y0, Hh = cf->H, Ev = cf->E, Gv = cf->G;
+    const double alpha = cf->alpha, theta0 = cf->theta0;
     const size_t b0 = p->off[i0]; /* bond k of lane l is b0 + l K + k */
+    uint8_t *alive = st->alive;
     /* history (vl_peri_history_map): of the m = VB - lane_lo new lanes, block-ordered, bond k of
      * lane l at hb + m k + l - lane_lo, so that bond k of every lane is one vector at hv + m k
      * (lanes below lane_lo read and write back what is there: entries of this block's bond k-1,
      * or of the block before for k = 0, unchanged) */
     const size_t m = (size_t)(VB - lane_lo);
+    const size_t hq0 = p->off[i0 + (size_t)lane_lo] - (size_t)lane_lo; /* bond k's vector at hq0 + m k */
+    double *h1p = law == LAW_VISCO ? st->d : st->s_p;
+    double *h2p = st->kappa;
     v8l newl = vzero_l();
     for (int l = lane_lo; l < VB; l++)
         newl[l] = -1;
@@ -40,7 +56,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     /* viscoelastic: the positions of the last history step (st->y_prev, the same layout), from
      * which the previous stretch is recomputed with this loop's own arithmetic (bitwise the
      * stretch that step computed) */
-    const double *Xp = st->y_prev;
+    const double *restrict Xp = st->y_prev;
     v8d xpi = vzero();
     v8d ypi = vzero();
     v8d zpi = vzero();
@@ -59,10 +75,10 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     v8d di = vzero();
     v8d smax = vzero() - 1.0; /* elastic: the largest stretch of each lane */
     for (size_t k = 0; k < K; k++) {
-        const ptrdiff_t d = fs->delta[k];
-        const double il = fs->il[k];
-        const double w = fs->w[k];
-        const double half = fs->half[k];
+        const ptrdiff_t d = delta[k];
+        const double il = pil[k];
+        const double w = pw[k];
+        const double half = phalf[k];
         const v8d ex = vload(X + i0 + d) - xi;
         const v8d ey = vload(Y + i0 + d) - yi;
         const v8d ez = vload(Z + i0 + d) - zi;
@@ -73,8 +89,8 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
              * block to the node loop below, so only the largest ratio is tracked here */
             const v8d ir = VRSQRT_INV(r2);
             if (frac)
-                smax = VMAX(smax, r2 * fs->il2[k]);
-            const v8d g = VFNMA(vset1(fs->wc[k]), ir, vset1(fs->wcil[k]));
+                smax = VMAX(smax, r2 * pil2[k]);
+            const v8d g = VFNMA(vset1(pwc[k]), ir, vset1(pwcil[k]));
             fx = VFMA(g, ex, fx);
             fy = VFMA(g, ey, fy);
             fz = VFMA(g, ez, fz);
@@ -85,14 +101,14 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         v8d s = VFMS(r, vset1(il), vset1(1.0));
         v8d tt = vzero(); /* thermal stretch */
         if (therm) {
-            tt = cf->alpha * (0.5 * (ti + vload(theta + i0 + d)) - cf->theta0);
+            tt = alpha * (0.5 * (ti + vload(theta + i0 + d)) - theta0);
             s -= tt;
         }
         if (law == LAW_ELASTIC) {
             /* thermal: force c s w / r, the stretch tracked as above */
             if (frac)
                 smax = VMAX(smax, s);
-            const v8d g = fs->wc[k] * s * ir;
+            const v8d g = pwc[k] * s * ir;
             fx = VFMA(g, ex, fx);
             fy = VFMA(g, ey, fy);
             fz = VFMA(g, ez, fz);
@@ -101,19 +117,19 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         v8l brk = vzero_l();
         int any_brk = 0;
         if (frac) {
-            brk = s > cf->s0;
+            brk = s > s0;
             any_brk = VANY(brk);
         }
         v8d fsv;
         v8d dis = vzero();
-        const size_t hq = p->off[i0 + (size_t)lane_lo] + m * k - (size_t)lane_lo;
+        const size_t hq = hq0 + m * k;
         /* history of the new lanes (not of a breaking bond) is kept; bonds that break */
         v8l keep = newl;
         if (any_brk) {
             keep &= ~brk;
             for (int l = lane_lo; l < VB; l++) {
                 if (brk[l])
-                    st->alive[b0 + (size_t)l * K + k] = 0;
+                    alive[b0 + (size_t)l * K + k] = 0;
             }
         }
         if (law == LAW_VISCO) {
@@ -127,14 +143,14 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             v8d sprev = VFMS(rp, vset1(il), vset1(1.0));
             if (therm)
                 sprev -= tt;
-            const v8d dold = vload(st->d + hq);
-            const v8d dnew = cf->E * dold + cf->G * (s - sprev);
+            const v8d dold = vload(h1p + hq);
+            const v8d dnew = Ev * dold + Gv * (s - sprev);
             const v8d dsb = (s - dnew) - (sprev - dold);
-            dis = half * cf->c_1 * 0.5 * (dold + dnew) * dsb;
-            fsv = cf->c_inf * s + cf->c_1 * dnew;
+            dis = half * c_1 * 0.5 * (dold + dnew) * dsb;
+            fsv = c_inf * s + c_1 * dnew;
             if (any_brk)
-                dis = vsel(brk, half * 0.5 * (cf->c_inf * s * s + cf->c_1 * dnew * dnew), dis);
-            vstore(st->d + hq, vsel(keep, dnew, dold));
+                dis = vsel(brk, half * 0.5 * (c_inf * s * s + c_1 * dnew * dnew), dis);
+            vstore(h1p + hq, vsel(keep, dnew, dold));
         } else {
             /* return mapping (physics.md 5.4), plastic_map() lane by lane. Bit k of the block's
              * yield summary clear: no new lane's bond k has yielded, s_p = kappa = 0, and nothing
@@ -144,33 +160,33 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             const int had = (yf[k >> 6] & bit) != 0;
             v8d sp = vzero();
             if (had)
-                sp = vload(st->s_p + hq);
-            v8d ftr = cf->c * (s - sp);
+                sp = vload(h1p + hq);
+            v8d ftr = c * (s - sp);
             fsv = ftr;
-            if (VANY(vabs(ftr) > cf->f_y0)) {
+            if (VANY(vabs(ftr) > f_y0)) {
                 /* the lanes below lane_lo are other bonds' entries: load them to write them back */
-                sp = vload(st->s_p + hq);
-                ftr = cf->c * (s - sp);
+                sp = vload(h1p + hq);
+                ftr = c * (s - sp);
                 fsv = ftr;
-                const v8d ka = vload(st->kappa + hq);
-                const v8d phi = vabs(ftr) - (cf->f_y0 + cf->H * ka);
+                const v8d ka = vload(h2p + hq);
+                const v8d phi = vabs(ftr) - (f_y0 + Hh * ka);
                 const v8l yield = phi > 0.0;
                 if (VANY(yield)) { /* the division only where some lane yields */
-                    const v8d dk = vsel(yield, phi / (cf->c + cf->H), vzero());
+                    const v8d dk = vsel(yield, phi / (c + Hh), vzero());
                     const v8d spn = vsel(yield, sp + vsel(ftr > 0.0, dk, -dk), sp);
                     const v8d kan = vsel(yield, ka + dk, ka);
-                    fsv = vsel(yield, cf->c * (s - spn), ftr);
+                    fsv = vsel(yield, c * (s - spn), ftr);
                     dis = vsel(yield, half * vabs(fsv) * (kan - ka), vzero());
                     if (VANY(yield & keep)) {
-                        vstore(st->s_p + hq, vsel(keep, spn, sp));
-                        vstore(st->kappa + hq, vsel(keep, kan, ka));
+                        vstore(h1p + hq, vsel(keep, spn, sp));
+                        vstore(h2p + hq, vsel(keep, kan, ka));
                         yf[k >> 6] |= bit;
                     }
                 }
             }
             if (any_brk) {
                 const v8d e = s - sp;
-                dis = vsel(brk, half * 0.5 * cf->c * e * e, dis);
+                dis = vsel(brk, half * 0.5 * c * e * e, dis);
             }
         }
         if (any_brk)
