@@ -221,6 +221,8 @@ struct pattern {
     double *il2;       /* K: 1 / |xi|^2 (fracture test on |eta|^2) */
     double *half;      /* K: 0.5 w |xi| (energy share of one directed bond, force loop) */
     double *ew;        /* K: 0.5 A_j beta |xi| (the node loop's energy weight) */
+    double *wci, *wc1; /* K: w c_inf, w c_1 (viscoelastic force w (c_inf s + c_1 d) / |eta|) */
+    double *hc1;       /* K: half c_1 0.5 (viscous dissipation c_1 d ds_b of one directed bond) */
     size_t rep;        /* the node it was taken from */
 };
 
@@ -273,6 +275,15 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         a_;                                                                                     \
     })
 
+#define vbits_generic(m)                                                                        \
+    __extension__({                                                                             \
+        const v8l m_ = (m);                                                                     \
+        int b_ = 0;                                                                             \
+        for (int l_ = 0; l_ < VB; l_++)                                                         \
+            b_ |= (m_[l_] != 0) << l_;                                                          \
+        b_;                                                                                     \
+    })
+
 #if defined(__x86_64__) && defined(__GNUC__)
 #define VL_PERI_X86 1
 #include <immintrin.h>
@@ -282,6 +293,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define ISA(name) name##_avx512
 /* is any lane of a mask set? (one vptestmq) */
 #define VANY(m) (_mm512_test_epi64_mask((__m512i)(m), (__m512i)(m)) != 0)
+/* the lanes of a mask as the bits of an int (lane l: bit l) */
+#define VBITS(m) ((int)_mm512_test_epi64_mask((__m512i)(m), (__m512i)(m)))
 #define VSQRT(x) ((v8d)_mm512_sqrt_pd((__m512d)(x)))
 #define VFMA(a, b, c) ((v8d)_mm512_fmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
 #define VFMS(a, b, c) ((v8d)_mm512_fmsub_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
@@ -318,6 +331,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VMAX(a, b) vsel((a) > (b), (a), (b))
 #define ISA(name) name##_avx2
 #define VANY(m) vany_generic(m)
+#define VBITS(m) vbits_generic(m)
 #define VSQRT(x)                                                                                \
     __extension__({                                                                             \
         v8d x_ = (x);                                                                           \
@@ -368,6 +382,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VMAX(a, b) vsel((a) > (b), (a), (b))
 #define ISA(name) name##_base
 #define VANY(m) vany_generic(m)
+#define VBITS(m) vbits_generic(m)
 #include "bonds_simd.h" /* undefines the parameters above */
 
 /* The instruction set this machine runs (the same arithmetic in each: no fused multiply-add,
@@ -394,6 +409,9 @@ static void pattern_free(struct pattern *pt)
     free(pt->il2);
     free(pt->half);
     free(pt->ew);
+    free(pt->wci);
+    free(pt->wc1);
+    free(pt->hc1);
 }
 
 void vl_peri_fast_free(struct vl_peri_fast *fs)
@@ -443,8 +461,12 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
     pt->il2 = vl_malloc_array(K, sizeof *pt->il2);
     pt->half = vl_malloc_array(K, sizeof *pt->half);
     pt->ew = vl_malloc_array(K, sizeof *pt->ew);
+    pt->wci = vl_malloc_array(K, sizeof *pt->wci);
+    pt->wc1 = vl_malloc_array(K, sizeof *pt->wc1);
+    pt->hc1 = vl_malloc_array(K, sizeof *pt->hc1);
     if (pt->delta == NULL || pt->il == NULL || pt->w == NULL || pt->wc == NULL ||
-        pt->wcil == NULL || pt->il2 == NULL || pt->half == NULL || pt->ew == NULL)
+        pt->wcil == NULL || pt->il2 == NULL || pt->half == NULL || pt->ew == NULL ||
+        pt->wci == NULL || pt->wc1 == NULL || pt->hc1 == NULL)
         return VL_ENOMEM;
     const double hh = p->thickness * p->thickness;
     for (size_t k = 0; k < K; k++) {
@@ -461,6 +483,9 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
         pt->il2[k] = pt->il[k] * pt->il[k];
         pt->half[k] = 0.5 * pt->w[k] / il;
         pt->ew[k] = 0.5 * p->area[j] * be / il;
+        pt->wci[k] = pt->w[k] * p->c_inf;
+        pt->wc1[k] = pt->w[k] * p->c_1;
+        pt->hc1[k] = pt->half[k] * p->c_1 * 0.5;
     }
     return VL_OK;
 }
@@ -503,7 +528,7 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
                 goto nomem;
             }
             fs->np++;
-            bytes += fs->pat[q].K * (sizeof(ptrdiff_t) + 7 * sizeof(double));
+            bytes += fs->pat[q].K * (sizeof(ptrdiff_t) + 10 * sizeof(double));
         }
         if (q >= 0) {
             const size_t rp = fs->pat[q].rep;

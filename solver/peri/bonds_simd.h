@@ -1,5 +1,5 @@
 /* peri/bonds_simd.h: the regular-block bond loops of bonds.c, included by bonds.c once per
- * instruction set (AVX-512, AVX2, the baseline) with ISA(name), VANY, VSQRT, VRSQRT,
+ * instruction set (AVX-512, AVX2, the baseline) with ISA(name), VANY, VBITS, VSQRT, VRSQRT,
  * VRSQRT_INV, VFMA, VFMS, VFNMA and VMAX defined; it undefines them at its end, so the next
  * instantiation defines its own. Not a public header and not compiled alone.
  *
@@ -31,6 +31,9 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     const double *restrict pwc = fs->wc;
     const double *restrict pwcil = fs->wcil;
     const double *restrict pil2 = fs->il2;
+    const double *restrict pwci = fs->wci;
+    const double *restrict pwc1 = fs->wc1;
+    const double *restrict phc1 = fs->hc1;
     const double c = cf->c, s0 = cf->s0, c_inf = cf->c_inf, c_1 = cf->c_1;
     const double f_y0 = cf->f_y0, Hh = cf->H, Ev = cf->E, Gv = cf->G;
     const double alpha = cf->alpha, theta0 = cf->theta0;
@@ -115,11 +118,12 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             continue;
         }
         v8l brk = vzero_l();
-        int any_brk = 0;
+        int brk_bits = 0; /* lane l breaks: bit l */
         if (frac) {
             brk = s > s0;
-            any_brk = VANY(brk);
+            brk_bits = VBITS(brk);
         }
+        const int any_brk = brk_bits != 0;
         v8d fsv;
         v8d dis = vzero();
         const size_t hq = hq0 + m * k;
@@ -128,7 +132,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         if (any_brk) {
             keep &= ~brk;
             for (int l = lane_lo; l < VB; l++) {
-                if (brk[l])
+                if (brk_bits & (1 << l))
                     alive[b0 + (size_t)l * K + k] = 0;
             }
         }
@@ -143,14 +147,24 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             v8d sprev = VFMS(rp, vset1(il), vset1(1.0));
             if (therm)
                 sprev -= tt;
+            /* the node loop's expressions regrouped (fused, pattern products): d_new = E d +
+             * G ds; viscous dissipation c_1 d ds_b with d at the step midpoint and ds_b = ds -
+             * (d_new - d); force w (c_inf s + c_1 d_new) / |eta| */
             const v8d dold = vload(h1p + hq);
-            const v8d dnew = Ev * dold + Gv * (s - sprev);
-            const v8d dsb = (s - dnew) - (sprev - dold);
-            dis = half * c_1 * 0.5 * (dold + dnew) * dsb;
-            fsv = c_inf * s + c_1 * dnew;
+            const v8d ds = s - sprev;
+            const v8d dnew = VFMA(vset1(Ev), dold, Gv * ds);
+            dis = phc1[k] * (dold + dnew) * (ds - (dnew - dold));
             if (any_brk)
                 dis = vsel(brk, half * 0.5 * (c_inf * s * s + c_1 * dnew * dnew), dis);
             vstore(h1p + hq, vsel(keep, dnew, dold));
+            v8d g = VFMA(vset1(pwci[k]), s, pwc1[k] * dnew) * ir;
+            if (any_brk)
+                g = vsel(brk, vzero(), g);
+            fx = VFMA(g, ex, fx);
+            fy = VFMA(g, ey, fy);
+            fz = VFMA(g, ez, fz);
+            di += dis;
+            continue;
         } else {
             /* return mapping (physics.md 5.4), plastic_map() lane by lane. Bit k of the block's
              * yield summary clear: no new lane's bond k has yielded, s_p = kappa = 0, and nothing
@@ -366,5 +380,6 @@ static const chunk_fn ISA(table)[2][2][3][2] = {
 #undef VRSQRT
 #undef VRSQRT_INV
 #undef VANY
+#undef VBITS
 #undef VSQRT
 #undef ISA
