@@ -100,7 +100,14 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             continue;
         }
         v8d r, ir;
-        VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
+        if (law == LAW_VISCO) {
+            /* |eta| correctly rounded: the previous stretch below is recomputed the same way
+             * with one instruction (1 / |eta| from rsqrt and Newton steps) */
+            r = VSQRT(r2);
+            ir = VRSQRT_INV(r2);
+        } else {
+            VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
+        }
         v8d s = VFMS(r, vset1(il), vset1(1.0));
         v8d tt = vzero(); /* thermal stretch */
         if (therm) {
@@ -140,10 +147,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             const v8d px = vload(Xp + i0 + d) - xpi;
             const v8d py = vload(Xp + n + i0 + d) - ypi;
             const v8d pz = vload(Xp + 2 * n + i0 + d) - zpi;
-            const v8d r2p = VFMA(pz, pz, VFMA(py, py, px * px));
-            v8d rp, irp;
-            VRSQRT(r2p, rp, irp);
-            (void)irp;
+            const v8d rp = VSQRT(VFMA(pz, pz, VFMA(py, py, px * px)));
             v8d sprev = VFMS(rp, vset1(il), vset1(1.0));
             if (therm)
                 sprev -= tt;
