@@ -182,10 +182,13 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             v8d ftr = c * (s - sp);
             fsv = ftr;
             if (VANY(vabs(ftr) > f_y0)) {
-                /* the lanes below lane_lo are other bonds' entries: load them to write them back */
-                sp = vload(h1p + hq);
-                ftr = c * (s - sp);
-                fsv = ftr;
+                if (!had) {
+                    /* the lanes below lane_lo are other bonds' entries: load them to write
+                     * them back */
+                    sp = vload(h1p + hq);
+                    ftr = c * (s - sp);
+                    fsv = ftr;
+                }
                 const v8d ka = vload(h2p + hq);
                 const v8d phi = vabs(ftr) - (f_y0 + Hh * ka);
                 const v8l yield = phi > 0.0;
