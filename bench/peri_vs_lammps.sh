@@ -151,8 +151,10 @@ bw1=$(awk '$3 == 1 {print $(NF-3)}' "$tmp/stream.txt" 2>/dev/null | head -1)
 bw2=$(awk '$3 == 2 {print $(NF-3)}' "$tmp/stream.txt" 2>/dev/null | head -1)
 echo
 echo "fraction of the memory roof (roof = triad bandwidth / bytes per bond: elastic 9 B = index, 1/|xi|, alive flag"
-echo "of a CSR loop; viscoelastic and plastic 41 B = + two history doubles read and written; anchors section 3)"
-awk -v b1="${bw1:-0}" -v b2="${bw2:-0}" '$1 == "velum" {bw = ($3 == 1 ? b1 : b2); B = ($2 == "pmb" ? 9 : 41);
+echo "of a CSR loop; viscoelastic 25 B = + d read and written (the previous stretch comes from the previous"
+echo "positions, 24 B per node); plastic 9 B: no bond of this plate yields, so the yield summary leaves s_p and"
+echo "kappa unread (a yielded bond adds 8 B read, 32 B where it yields again); anchors section 3)"
+awk -v b1="${bw1:-0}" -v b2="${bw2:-0}" '$1 == "velum" {bw = ($3 == 1 ? b1 : b2); B = ($2 == "ves" ? 25 : 9);
      if (bw > 0) printf "  velum %-4s %2d threads %8d: %.3e of roof %.3e = %.2f\n", $2, $3, $4, $9, bw * 1e9 / B, $9 / (bw * 1e9 / B)}' "$tmp/table"
 
 echo
