@@ -61,6 +61,8 @@ struct coef {
     double hh, c, s0, c_inf, c_1, f_y0, H, alpha, theta0;
     double E, G; /* SLS step: d_new = E d + G (s_new - s_old) (physics.md 5.3) */
     double brk2; /* elastic blocks: a lane whose |eta|^2 / |xi|^2 exceeds this may break */
+    double yhi, ylo; /* plastic blocks run as elastic: a lane whose |eta|^2 / |xi|^2 leaves
+                        [ylo, yhi] may yield (or break) */
 };
 
 /* Forces and history of node i's bonds (any family); sets f_i and returns its dissipation. The
@@ -625,6 +627,18 @@ static void fill_coef(const struct vl_peri_plan *p, double dt, int law, struct c
      * |eta|^2 with fused multiply-adds) then never misses a bond that the node loop's s > s0
      * breaks; the lanes it flags go to the node loop, which decides */
     cf->brk2 = (1.0 + p->s0) * (1.0 + p->s0) * (1.0 - 1e-14);
+    /* the same margins about the yield stretch s_y = f_y0 / c: |c s| > f_y0 in the plastic loop
+     * needs s > s_y or s < -s_y (s >= -1: no compressive yield from s_y >= 1) */
+    cf->yhi = INFINITY;
+    cf->ylo = -1.0;
+    if (law == LAW_PLASTIC && p->c > 0.0) {
+        const double sy = p->f_y0 / p->c;
+        cf->yhi = (1.0 + sy) * (1.0 + sy) * (1.0 - 1e-14);
+        if (sy < 1.0)
+            cf->ylo = (1.0 - sy) * (1.0 - sy) * (1.0 + 1e-14);
+        if ((p->features & VL_PERI_FRACTURE) && cf->brk2 < cf->yhi)
+            cf->yhi = cf->brk2;
+    }
     /* SLS step coefficients (physics.md 5.3): d_new = E d + G (s_new - s_old) */
     cf->E = 1.0;
     cf->G = 1.0;

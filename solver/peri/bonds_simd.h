@@ -10,11 +10,15 @@
  * same force from either loop). Lanes below lane_lo were done by the block before (a row's last
  * block overlaps the one before it): they are computed but nothing of theirs is written. */
 
-/* Forces and bond history of one block; returns the new lanes' dissipation, summed in node order. */
+/* Forces and bond history of one block; returns the new lanes' dissipation, summed in node order.
+ * pel = 1 (plastic bonds, no heat, a block none of whose new lanes' bonds has yielded: s_p =
+ * kappa = 0): the bonds are elastic until one yields or breaks, so the elastic loop runs, and a
+ * lane whose |eta|^2/|xi|^2 comes near (1 -+ s_y)^2 or (1 + s0)^2 sets *redo and writes nothing
+ * (the caller then runs the plastic loop, which decides). */
 ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                       const struct coef *cf, const struct pattern *fs,
                                       size_t i0, int lane_lo, const int frac, const int law,
-                                      const int therm)
+                                      const int therm, const int pel, int *redo)
 {
     const size_t K = fs->K;
     const size_t n = p->n;
@@ -77,6 +81,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     v8d fz = vzero();
     v8d di = vzero();
     v8d smax = vzero() - 1.0; /* elastic: the largest stretch of each lane */
+    v8d smin = vzero() + 1e300; /* pel: the smallest */
     for (size_t k = 0; k < K; k++) {
         const ptrdiff_t d = delta[k];
         const double il = pil[k];
@@ -86,13 +91,17 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         const v8d ey = vload(Y + i0 + d) - yi;
         const v8d ez = vload(Z + i0 + d) - zi;
         const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
-        if (law == LAW_ELASTIC && !therm) {
+        if ((law == LAW_ELASTIC || pel) && !therm) {
             /* force w c s eta / |eta| = w c (1/|xi| - 1/|eta|) eta: one fused step from
              * 1/|eta|; a breaking bond (|eta|^2/|xi|^2 near (1 + s0)^2 in some lane) sends the
              * block to the node loop below, so only the largest ratio is tracked here */
             const v8d ir = VRSQRT_INV(r2);
-            if (frac)
+            if (frac || pel)
                 smax = VMAX(smax, r2 * pil2[k]);
+            if (pel) {
+                const v8d q = r2 * pil2[k];
+                smin = vsel(q < smin, q, smin);
+            }
             const v8d g = VFNMA(vset1(pwc[k]), ir, vset1(pwcil[k]));
             fx = VFMA(g, ex, fx);
             fy = VFMA(g, ey, fy);
@@ -104,7 +113,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             /* |eta| correctly rounded: the previous stretch below is recomputed the same way
              * with one instruction (1 / |eta| from rsqrt and Newton steps) */
             r = VSQRT(r2);
-            ir = VRSQRT_INV(r2);
+            ir = 1.0 / r;
         } else {
             VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
         }
@@ -219,7 +228,15 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         di += dis;
     }
     double sum = 0.0;
-    if (law == LAW_ELASTIC && frac) {
+    if (pel) {
+        int any = 0;
+        for (int l = lane_lo; l < VB; l++)
+            any |= smax[l] > cf->yhi || smin[l] < cf->ylo;
+        if (any) {
+            *redo = 1;
+            return 0.0;
+        }
+    } else if (law == LAW_ELASTIC && frac) {
         /* a bond of a new lane breaks: nothing was written, so the node loop redoes the new
          * lanes and does the breaking (rare: once per bond and run) */
         int any = 0;
@@ -311,10 +328,29 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
                 intact = all_set(st->alive + p->off[i0] + (size_t)lane_lo * K,
                                  (size_t)(VB - lane_lo) * K);
             if (intact) {
-                if (energy)
+                if (energy) {
                     sum += ISA(block_energy)(p, st, cf, pt, i0, lane_lo, law, therm);
-                else
-                    sum += ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm);
+                    i = i0 + VB;
+                    continue;
+                }
+                int redo = 0;
+                if (law == LAW_PLASTIC && !therm) {
+                    /* no new lane's bond has yielded (the yield summary): the elastic loop */
+                    const uint64_t *yw = st->yielded + p->fast->kw * i;
+                    uint64_t acc = 0;
+                    for (size_t q = 0; q < p->fast->kw; q++)
+                        acc |= yw[q];
+                    if (acc == 0) {
+                        const double ds =
+                            ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm, 1, &redo);
+                        if (!redo) {
+                            sum += ds;
+                            i = i0 + VB;
+                            continue;
+                        }
+                    }
+                }
+                sum += ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm, 0, &redo);
                 i = i0 + VB;
                 continue;
             }

@@ -237,6 +237,8 @@ static void check_blocks_vs_nodes(struct vl_scene *s, const char *what)
     vl_peri_plan_free(pn);
 }
 
+#define YIELD_PARTLY 8e-3 /* about 40% of the bonds of the block-history plate yield */
+
 TEST(block_history_matches_node_loop)
 {
     struct vl_scene *s = scene_plate(0.02, 0.0005, 3.015);
@@ -245,6 +247,10 @@ TEST(block_history_matches_node_loop)
     check_blocks_vs_nodes(s, "viscoelastic");
     set_plastic(s);
     check_blocks_vs_nodes(s, "plastic");
+    /* a higher yield stretch: blocks none of whose bonds has yielded run the elastic loop until
+     * one comes near the yield stretch, and then the plastic loop */
+    s->pmat.yield_stretch = YIELD_PARTLY;
+    check_blocks_vs_nodes(s, "plastic, partly elastic");
     free(s);
 }
 
