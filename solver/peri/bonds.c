@@ -61,6 +61,8 @@ struct coef {
     double hh, c, s0, c_inf, c_1, f_y0, H, alpha, theta0;
     double E, G; /* SLS step: d_new = E d + G (s_new - s_old) (physics.md 5.3) */
     double brk2; /* elastic blocks: a lane whose |eta|^2 / |xi|^2 exceeds this may break */
+    double yhi, ylo; /* plastic blocks run as elastic: a lane whose |eta|^2 / |xi|^2 leaves
+                        [ylo, yhi] may yield (or break) */
 };
 
 /* Forces and history of node i's bonds (any family); sets f_i and returns its dissipation. The
@@ -77,7 +79,7 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
     const double *restrict y = st->y;
     uint8_t *restrict alive = st->alive;
     double *restrict dd = st->d;
-    double *restrict s_prev = st->s_prev;
+    const double *restrict yp = st->y_prev; /* viscoelastic: x[n], y[n], z[n] of the last step */
     double *restrict s_p = st->s_p;
     double *restrict kappa = st->kappa;
     const double c = cf->c;
@@ -115,18 +117,24 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
             }
             fs = c * s;
         } else if (law == LAW_VISCO) {
+            /* the previous stretch, from the last step's positions as that step computed it */
+            const double px = yp[j] - yp[i];
+            const double py = yp[p->n + j] - yp[p->n + i];
+            const double pz = yp[2 * p->n + j] - yp[2 * p->n + i];
+            double s_prev = sqrt(px * px + py * py + pz * pz) * cil[cl] - 1.0;
+            if (therm)
+                s_prev -= cf->alpha * (0.5 * (theta[i] + theta[j]) - cf->theta0);
             const double d_old = dd[h];
-            const double d_new = cf->E * d_old + cf->G * (s - s_prev[h]);
+            const double d_new = cf->E * d_old + cf->G * (s - s_prev);
             if (frac && s > cf->s0) {
                 alive[k] = 0;
                 di += half * 0.5 * (cf->c_inf * s * s + cf->c_1 * d_new * d_new);
                 continue;
             }
             /* viscous dissipation c_1 d ds_b, d at the step midpoint */
-            const double dsb = (s - d_new) - (s_prev[h] - d_old);
+            const double dsb = (s - d_new) - (s_prev - d_old);
             di += half * cf->c_1 * 0.5 * (d_old + d_new) * dsb;
             dd[h] = d_new;
-            s_prev[h] = s;
             fs = cf->c_inf * s + cf->c_1 * d_new;
         } else {
             if (frac && s > cf->s0) {
@@ -215,6 +223,8 @@ struct pattern {
     double *il2;       /* K: 1 / |xi|^2 (fracture test on |eta|^2) */
     double *half;      /* K: 0.5 w |xi| (energy share of one directed bond, force loop) */
     double *ew;        /* K: 0.5 A_j beta |xi| (the node loop's energy weight) */
+    double *wci, *wc1; /* K: w c_inf, w c_1 (viscoelastic force w (c_inf s + c_1 d) / |eta|) */
+    double *hc1;       /* K: half c_1 0.5 (viscous dissipation c_1 d ds_b of one directed bond) */
     size_t rep;        /* the node it was taken from */
 };
 
@@ -226,6 +236,7 @@ struct vl_peri_fast {
     struct pattern pat[MAX_PATTERNS];
     uint8_t *blk;      /* n: 0, or 1 + lane_lo where a block's new nodes begin (see range) */
     uint8_t *pid;      /* n: the block's pattern, where blk is not 0 */
+    size_t kw;         /* words of a block's yield summary: 64 bonds a word (plastic) */
     size_t bytes;
     int isa;           /* 2 AVX-512, 1 AVX2, 0 baseline */
 };
@@ -266,6 +277,15 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         a_;                                                                                     \
     })
 
+#define vbits_generic(m)                                                                        \
+    __extension__({                                                                             \
+        const v8l m_ = (m);                                                                     \
+        int b_ = 0;                                                                             \
+        for (int l_ = 0; l_ < VB; l_++)                                                         \
+            b_ |= (m_[l_] != 0) << l_;                                                          \
+        b_;                                                                                     \
+    })
+
 #if defined(__x86_64__) && defined(__GNUC__)
 #define VL_PERI_X86 1
 #include <immintrin.h>
@@ -275,6 +295,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define ISA(name) name##_avx512
 /* is any lane of a mask set? (one vptestmq) */
 #define VANY(m) (_mm512_test_epi64_mask((__m512i)(m), (__m512i)(m)) != 0)
+/* the lanes of a mask as the bits of an int (lane l: bit l) */
+#define VBITS(m) ((int)_mm512_test_epi64_mask((__m512i)(m), (__m512i)(m)))
 #define VSQRT(x) ((v8d)_mm512_sqrt_pd((__m512d)(x)))
 #define VFMA(a, b, c) ((v8d)_mm512_fmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
 #define VFMS(a, b, c) ((v8d)_mm512_fmsub_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
@@ -311,6 +333,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VMAX(a, b) vsel((a) > (b), (a), (b))
 #define ISA(name) name##_avx2
 #define VANY(m) vany_generic(m)
+#define VBITS(m) vbits_generic(m)
 #define VSQRT(x)                                                                                \
     __extension__({                                                                             \
         v8d x_ = (x);                                                                           \
@@ -361,6 +384,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VMAX(a, b) vsel((a) > (b), (a), (b))
 #define ISA(name) name##_base
 #define VANY(m) vany_generic(m)
+#define VBITS(m) vbits_generic(m)
 #include "bonds_simd.h" /* undefines the parameters above */
 
 /* The instruction set this machine runs (the same arithmetic in each: no fused multiply-add,
@@ -387,6 +411,9 @@ static void pattern_free(struct pattern *pt)
     free(pt->il2);
     free(pt->half);
     free(pt->ew);
+    free(pt->wci);
+    free(pt->wc1);
+    free(pt->hc1);
 }
 
 void vl_peri_fast_free(struct vl_peri_fast *fs)
@@ -436,8 +463,12 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
     pt->il2 = vl_malloc_array(K, sizeof *pt->il2);
     pt->half = vl_malloc_array(K, sizeof *pt->half);
     pt->ew = vl_malloc_array(K, sizeof *pt->ew);
+    pt->wci = vl_malloc_array(K, sizeof *pt->wci);
+    pt->wc1 = vl_malloc_array(K, sizeof *pt->wc1);
+    pt->hc1 = vl_malloc_array(K, sizeof *pt->hc1);
     if (pt->delta == NULL || pt->il == NULL || pt->w == NULL || pt->wc == NULL ||
-        pt->wcil == NULL || pt->il2 == NULL || pt->half == NULL || pt->ew == NULL)
+        pt->wcil == NULL || pt->il2 == NULL || pt->half == NULL || pt->ew == NULL ||
+        pt->wci == NULL || pt->wc1 == NULL || pt->hc1 == NULL)
         return VL_ENOMEM;
     const double hh = p->thickness * p->thickness;
     for (size_t k = 0; k < K; k++) {
@@ -454,6 +485,9 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
         pt->il2[k] = pt->il[k] * pt->il[k];
         pt->half[k] = 0.5 * pt->w[k] / il;
         pt->ew[k] = 0.5 * p->area[j] * be / il;
+        pt->wci[k] = pt->w[k] * p->c_inf;
+        pt->wc1[k] = pt->w[k] * p->c_1;
+        pt->hc1[k] = pt->half[k] * p->c_1 * 0.5;
     }
     return VL_OK;
 }
@@ -496,7 +530,7 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
                 goto nomem;
             }
             fs->np++;
-            bytes += fs->pat[q].K * (sizeof(ptrdiff_t) + 7 * sizeof(double));
+            bytes += fs->pat[q].K * (sizeof(ptrdiff_t) + 10 * sizeof(double));
         }
         if (q >= 0) {
             const size_t rp = fs->pat[q].rep;
@@ -532,6 +566,10 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
             i = e;
         }
     }
+    size_t kmax = 0;
+    for (int q = 0; q < fs->np; q++)
+        kmax = fs->pat[q].K > kmax ? fs->pat[q].K : kmax;
+    fs->kw = (kmax + 63) / 64;
     fs->bytes = bytes;
     fs->isa = isa_level();
     free(reg);
@@ -545,6 +583,11 @@ nomem:
     free(reg);
     vl_peri_fast_free(fs);
     return VL_ENOMEM;
+}
+
+size_t vl_peri_yield_words(const struct vl_peri_plan *p)
+{
+    return p->fast != NULL ? p->fast->kw * p->n : 0;
 }
 
 void vl_peri_history_map(const struct vl_peri_plan *p, size_t i, size_t *base, size_t *stride)
@@ -584,6 +627,18 @@ static void fill_coef(const struct vl_peri_plan *p, double dt, int law, struct c
      * |eta|^2 with fused multiply-adds) then never misses a bond that the node loop's s > s0
      * breaks; the lanes it flags go to the node loop, which decides */
     cf->brk2 = (1.0 + p->s0) * (1.0 + p->s0) * (1.0 - 1e-14);
+    /* the same margins about the yield stretch s_y = f_y0 / c: |c s| > f_y0 in the plastic loop
+     * needs s > s_y or s < -s_y (s >= -1: no compressive yield from s_y >= 1) */
+    cf->yhi = INFINITY;
+    cf->ylo = -1.0;
+    if (law == LAW_PLASTIC && p->c > 0.0) {
+        const double sy = p->f_y0 / p->c;
+        cf->yhi = (1.0 + sy) * (1.0 + sy) * (1.0 - 1e-14);
+        if (sy < 1.0)
+            cf->ylo = (1.0 - sy) * (1.0 - sy) * (1.0 + 1e-14);
+        if ((p->features & VL_PERI_FRACTURE) && cf->brk2 < cf->yhi)
+            cf->yhi = cf->brk2;
+    }
     /* SLS step coefficients (physics.md 5.3): d_new = E d + G (s_new - s_old) */
     cf->E = 1.0;
     cf->G = 1.0;
@@ -616,8 +671,10 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
     fn = table_base[energy][therm][law][frac];
 #endif
     double *part = st->work + 3 * n;
-    /* the copy: unless vl_peri_step's drift has just written it (force kernels only) */
-    const int copy = p->fast != NULL && !(energy == 0 && st->work_current);
+    /* the copy: unless vl_peri_step's drift has just written it (force kernels only); the
+     * viscoelastic node loop reads it too (it becomes the previous positions) */
+    const int copy =
+        (p->fast != NULL || (law == LAW_VISCO && !energy)) && !(energy == 0 && st->work_current);
     double *restrict X = st->work;
     double *restrict Y = st->work + n;
     double *restrict Z = st->work + 2 * n;
@@ -642,6 +699,14 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
     double sum = 0.0;
     for (size_t c = 0; c < nch; c++)
         sum += part[c];
+    if (law == LAW_VISCO && !energy) {
+        /* these positions are the next history step's previous ones: the two buffers trade
+         * places, and the next drift (or copy) writes the current positions into the other */
+        double *t = st->work;
+        st->work = st->y_prev;
+        st->y_prev = t;
+        st->work_current = 0;
+    }
     return sum;
 }
 

@@ -1,5 +1,5 @@
 /* peri/bonds_simd.h: the regular-block bond loops of bonds.c, included by bonds.c once per
- * instruction set (AVX-512, AVX2, the baseline) with ISA(name), VANY, VSQRT, VRSQRT,
+ * instruction set (AVX-512, AVX2, the baseline) with ISA(name), VANY, VBITS, VSQRT, VRSQRT,
  * VRSQRT_INV, VFMA, VFMS, VFNMA and VMAX defined; it undefines them at its end, so the next
  * instantiation defines its own. Not a public header and not compiled alone.
  *
@@ -10,24 +10,47 @@
  * same force from either loop). Lanes below lane_lo were done by the block before (a row's last
  * block overlaps the one before it): they are computed but nothing of theirs is written. */
 
-/* Forces and bond history of one block; returns the new lanes' dissipation, summed in node order. */
+/* Forces and bond history of one block; returns the new lanes' dissipation, summed in node order.
+ * pel = 1 (plastic bonds, no heat, a block none of whose new lanes' bonds has yielded: s_p =
+ * kappa = 0): the bonds are elastic until one yields or breaks, so the elastic loop runs, and a
+ * lane whose |eta|^2/|xi|^2 comes near (1 -+ s_y)^2 or (1 + s0)^2 sets *redo and writes nothing
+ * (the caller then runs the plastic loop, which decides). */
 ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                       const struct coef *cf, const struct pattern *fs,
                                       size_t i0, int lane_lo, const int frac, const int law,
-                                      const int therm)
+                                      const int therm, const int pel, int *redo)
 {
     const size_t K = fs->K;
     const size_t n = p->n;
-    const double *X = st->work;
-    const double *Y = st->work + n;
-    const double *Z = st->work + 2 * n;
-    const double *theta = p->theta;
+    /* everything the loop reads through a local name (restrict: the loop stores only to the
+     * history, alive flags and yield summary, alias none of it) */
+    const double *restrict X = st->work;
+    const double *restrict Y = st->work + n;
+    const double *restrict Z = st->work + 2 * n;
+    const double *restrict theta = p->theta;
+    const ptrdiff_t *restrict delta = fs->delta;
+    const double *restrict pil = fs->il;
+    const double *restrict pw = fs->w;
+    const double *restrict phalf = fs->half;
+    const double *restrict pwc = fs->wc;
+    const double *restrict pwcil = fs->wcil;
+    const double *restrict pil2 = fs->il2;
+    const double *restrict pwci = fs->wci;
+    const double *restrict pwc1 = fs->wc1;
+    const double *restrict phc1 = fs->hc1;
+    const double c = cf->c, s0 = cf->s0, c_inf = cf->c_inf, c_1 = cf->c_1;
+    const double f_y0 = cf->f_y0, Hh = cf->H, Ev = cf->E, Gv = cf->G;
+    const double alpha = cf->alpha, theta0 = cf->theta0;
     const size_t b0 = p->off[i0]; /* bond k of lane l is b0 + l K + k */
+    uint8_t *alive = st->alive;
     /* history (vl_peri_history_map): of the m = VB - lane_lo new lanes, block-ordered, bond k of
      * lane l at hb + m k + l - lane_lo, so that bond k of every lane is one vector at hv + m k
      * (lanes below lane_lo read and write back what is there: entries of this block's bond k-1,
      * or of the block before for k = 0, unchanged) */
     const size_t m = (size_t)(VB - lane_lo);
+    const size_t hq0 = p->off[i0 + (size_t)lane_lo] - (size_t)lane_lo; /* bond k's vector at hq0 + m k */
+    double *h1p = law == LAW_VISCO ? st->d : st->s_p;
+    double *h2p = st->kappa;
     v8l newl = vzero_l();
     for (int l = lane_lo; l < VB; l++)
         newl[l] = -1;
@@ -37,124 +60,183 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     v8d ti = vzero();
     if (therm)
         ti = vload(theta + i0);
+    /* viscoelastic: the positions of the last history step (st->y_prev, the same layout), from
+     * which the previous stretch is recomputed with this loop's own arithmetic (bitwise the
+     * stretch that step computed) */
+    const double *restrict Xp = st->y_prev;
+    v8d xpi = vzero();
+    v8d ypi = vzero();
+    v8d zpi = vzero();
+    if (law == LAW_VISCO) {
+        xpi = vload(Xp + i0);
+        ypi = vload(Xp + n + i0);
+        zpi = vload(Xp + 2 * n + i0);
+    }
+    /* plastic: the block's yield summary, bit k for bond k (vl_peri_yield_words) */
+    uint64_t *yf = NULL;
+    if (law == LAW_PLASTIC)
+        yf = st->yielded + p->fast->kw * (i0 + (size_t)lane_lo);
     v8d fx = vzero();
     v8d fy = vzero();
     v8d fz = vzero();
     v8d di = vzero();
     v8d smax = vzero() - 1.0; /* elastic: the largest stretch of each lane */
+    v8d smin = vzero() + 1e300; /* pel: the smallest */
     for (size_t k = 0; k < K; k++) {
-        const ptrdiff_t d = fs->delta[k];
-        const double il = fs->il[k];
-        const double w = fs->w[k];
-        const double half = fs->half[k];
+        const ptrdiff_t d = delta[k];
+        const double il = pil[k];
+        const double w = pw[k];
+        const double half = phalf[k];
         const v8d ex = vload(X + i0 + d) - xi;
         const v8d ey = vload(Y + i0 + d) - yi;
         const v8d ez = vload(Z + i0 + d) - zi;
         const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
-        if (law == LAW_ELASTIC && !therm) {
+        if ((law == LAW_ELASTIC || pel) && !therm) {
             /* force w c s eta / |eta| = w c (1/|xi| - 1/|eta|) eta: one fused step from
              * 1/|eta|; a breaking bond (|eta|^2/|xi|^2 near (1 + s0)^2 in some lane) sends the
              * block to the node loop below, so only the largest ratio is tracked here */
             const v8d ir = VRSQRT_INV(r2);
-            if (frac)
-                smax = VMAX(smax, r2 * fs->il2[k]);
-            const v8d g = VFNMA(vset1(fs->wc[k]), ir, vset1(fs->wcil[k]));
+            if (frac || pel)
+                smax = VMAX(smax, r2 * pil2[k]);
+            if (pel) {
+                const v8d q = r2 * pil2[k];
+                smin = vsel(q < smin, q, smin);
+            }
+            const v8d g = VFNMA(vset1(pwc[k]), ir, vset1(pwcil[k]));
             fx = VFMA(g, ex, fx);
             fy = VFMA(g, ey, fy);
             fz = VFMA(g, ez, fz);
             continue;
         }
         v8d r, ir;
-        VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
+        if (law == LAW_VISCO) {
+            /* |eta| correctly rounded: the previous stretch below is recomputed the same way
+             * with one instruction (1 / |eta| from rsqrt and Newton steps) */
+            r = VSQRT(r2);
+            ir = 1.0 / r;
+        } else {
+            VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
+        }
         v8d s = VFMS(r, vset1(il), vset1(1.0));
-        if (therm)
-            s -= cf->alpha * (0.5 * (ti + vload(theta + i0 + d)) - cf->theta0);
+        v8d tt = vzero(); /* thermal stretch */
+        if (therm) {
+            tt = alpha * (0.5 * (ti + vload(theta + i0 + d)) - theta0);
+            s -= tt;
+        }
         if (law == LAW_ELASTIC) {
             /* thermal: force c s w / r, the stretch tracked as above */
             if (frac)
                 smax = VMAX(smax, s);
-            const v8d g = fs->wc[k] * s * ir;
+            const v8d g = pwc[k] * s * ir;
             fx = VFMA(g, ex, fx);
             fy = VFMA(g, ey, fy);
             fz = VFMA(g, ez, fz);
             continue;
         }
         v8l brk = vzero_l();
-        if (frac)
-            brk = s > cf->s0;
+        int brk_bits = 0; /* lane l breaks: bit l */
+        if (frac) {
+            brk = s > s0;
+            brk_bits = VBITS(brk);
+        }
+        const int any_brk = brk_bits != 0;
         v8d fsv;
         v8d dis = vzero();
-        v8d dnew = vzero();
-        v8d spn = vzero();
-        v8d kan = vzero();
-        const size_t hq = p->off[i0 + (size_t)lane_lo] + m * k - (size_t)lane_lo;
-        v8d h1, h2; /* the two history values of bond k in the lanes */
-        if (law == LAW_VISCO) {
-            h1 = vload(st->d + hq);
-            h2 = vload(st->s_prev + hq);
-        } else {
-            h1 = vload(st->s_p + hq);
-            h2 = vload(st->kappa + hq);
+        const size_t hq = hq0 + m * k;
+        /* history of the new lanes (not of a breaking bond) is kept; bonds that break */
+        v8l keep = newl;
+        if (any_brk) {
+            keep &= ~brk;
+            for (int l = lane_lo; l < VB; l++) {
+                if (brk_bits & (1 << l))
+                    alive[b0 + (size_t)l * K + k] = 0;
+            }
         }
         if (law == LAW_VISCO) {
-            const v8d dold = h1;
-            const v8d sprev = h2;
-            dnew = cf->E * dold + cf->G * (s - sprev);
-            const v8d dsb = (s - dnew) - (sprev - dold);
-            dis = half * cf->c_1 * 0.5 * (dold + dnew) * dsb;
-            fsv = cf->c_inf * s + cf->c_1 * dnew;
-            if (frac)
-                dis = vsel(brk, half * 0.5 * (cf->c_inf * s * s + cf->c_1 * dnew * dnew), dis);
+            const v8d px = vload(Xp + i0 + d) - xpi;
+            const v8d py = vload(Xp + n + i0 + d) - ypi;
+            const v8d pz = vload(Xp + 2 * n + i0 + d) - zpi;
+            const v8d rp = VSQRT(VFMA(pz, pz, VFMA(py, py, px * px)));
+            v8d sprev = VFMS(rp, vset1(il), vset1(1.0));
+            if (therm)
+                sprev -= tt;
+            /* the node loop's expressions regrouped (fused, pattern products): d_new = E d +
+             * G ds; viscous dissipation c_1 d ds_b with d at the step midpoint and ds_b = ds -
+             * (d_new - d); force w (c_inf s + c_1 d_new) / |eta| */
+            const v8d dold = vload(h1p + hq);
+            const v8d ds = s - sprev;
+            const v8d dnew = VFMA(vset1(Ev), dold, Gv * ds);
+            dis = phc1[k] * (dold + dnew) * (ds - (dnew - dold));
+            if (any_brk)
+                dis = vsel(brk, half * 0.5 * (c_inf * s * s + c_1 * dnew * dnew), dis);
+            vstore(h1p + hq, vsel(keep, dnew, dold));
+            v8d g = VFMA(vset1(pwci[k]), s, pwc1[k] * dnew) * ir;
+            if (any_brk)
+                g = vsel(brk, vzero(), g);
+            fx = VFMA(g, ex, fx);
+            fy = VFMA(g, ey, fy);
+            fz = VFMA(g, ez, fz);
+            di += dis;
+            continue;
         } else {
-            const v8d sp = h1;
-            const v8d ka = h2;
-            /* return mapping (physics.md 5.4), plastic_map() lane by lane */
-            const v8d ftr = cf->c * (s - sp);
-            const v8d phi = vabs(ftr) - (cf->f_y0 + cf->H * ka);
-            const v8l yield = phi > 0.0;
-            const int any_yield = VANY(yield);
-            spn = sp;
-            kan = ka;
+            /* return mapping (physics.md 5.4), plastic_map() lane by lane. Bit k of the block's
+             * yield summary clear: no new lane's bond k has yielded, s_p = kappa = 0, and nothing
+             * is loaded. Since H kappa >= 0, no lane yields where |c (s - s_p)| <= f_y0: kappa is
+             * loaded only where one may, and the history stored only where one does. */
+            const uint64_t bit = (uint64_t)1 << (k & 63);
+            const int had = (yf[k >> 6] & bit) != 0;
+            v8d sp = vzero();
+            if (had)
+                sp = vload(h1p + hq);
+            v8d ftr = c * (s - sp);
             fsv = ftr;
-            if (any_yield) { /* the division only where some lane yields */
-                const v8d dk = vsel(yield, phi / (cf->c + cf->H), vzero());
-                spn = vsel(yield, sp + vsel(ftr > 0.0, dk, -dk), sp);
-                kan = vsel(yield, ka + dk, ka);
-                fsv = vsel(yield, cf->c * (s - spn), ftr);
-                dis = vsel(yield, half * vabs(fsv) * (kan - ka), vzero());
+            if (VANY(vabs(ftr) > f_y0)) {
+                if (!had) {
+                    /* the lanes below lane_lo are other bonds' entries: load them to write
+                     * them back */
+                    sp = vload(h1p + hq);
+                    ftr = c * (s - sp);
+                    fsv = ftr;
+                }
+                const v8d ka = vload(h2p + hq);
+                const v8d phi = vabs(ftr) - (f_y0 + Hh * ka);
+                const v8l yield = phi > 0.0;
+                if (VANY(yield)) { /* the division only where some lane yields */
+                    const v8d dk = vsel(yield, phi / (c + Hh), vzero());
+                    const v8d spn = vsel(yield, sp + vsel(ftr > 0.0, dk, -dk), sp);
+                    const v8d kan = vsel(yield, ka + dk, ka);
+                    fsv = vsel(yield, c * (s - spn), ftr);
+                    dis = vsel(yield, half * vabs(fsv) * (kan - ka), vzero());
+                    if (VANY(yield & keep)) {
+                        vstore(h1p + hq, vsel(keep, spn, sp));
+                        vstore(h2p + hq, vsel(keep, kan, ka));
+                        yf[k >> 6] |= bit;
+                    }
+                }
             }
-            if (frac) {
+            if (any_brk) {
                 const v8d e = s - sp;
-                dis = vsel(brk, half * 0.5 * cf->c * e * e, dis);
+                dis = vsel(brk, half * 0.5 * c * e * e, dis);
             }
         }
-        if (frac)
+        if (any_brk)
             fsv = vsel(brk, vzero(), fsv);
         const v8d g = w * fsv * ir;
         fx = VFMA(g, ex, fx);
         fy = VFMA(g, ey, fy);
         fz = VFMA(g, ez, fz);
         di += dis;
-        /* history of the new lanes (not of a breaking bond), and the bonds that break */
-        v8l keep = newl;
-        if (frac) {
-            keep &= ~brk;
-            const int any = VANY(brk & newl);
-            for (int l = lane_lo; any && l < VB; l++) {
-                if (brk[l])
-                    st->alive[b0 + (size_t)l * K + k] = 0;
-            }
-        }
-        if (law == LAW_VISCO) {
-            vstore(st->d + hq, vsel(keep, dnew, h1));
-            vstore(st->s_prev + hq, vsel(keep, s, h2));
-        } else {
-            vstore(st->s_p + hq, vsel(keep, spn, h1));
-            vstore(st->kappa + hq, vsel(keep, kan, h2));
-        }
     }
     double sum = 0.0;
-    if (law == LAW_ELASTIC && frac) {
+    if (pel) {
+        int any = 0;
+        for (int l = lane_lo; l < VB; l++)
+            any |= smax[l] > cf->yhi || smin[l] < cf->ylo;
+        if (any) {
+            *redo = 1;
+            return 0.0;
+        }
+    } else if (law == LAW_ELASTIC && frac) {
         /* a bond of a new lane breaks: nothing was written, so the node loop redoes the new
          * lanes and does the breaking (rare: once per bond and run) */
         int any = 0;
@@ -246,10 +328,29 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
                 intact = all_set(st->alive + p->off[i0] + (size_t)lane_lo * K,
                                  (size_t)(VB - lane_lo) * K);
             if (intact) {
-                if (energy)
+                if (energy) {
                     sum += ISA(block_energy)(p, st, cf, pt, i0, lane_lo, law, therm);
-                else
-                    sum += ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm);
+                    i = i0 + VB;
+                    continue;
+                }
+                int redo = 0;
+                if (law == LAW_PLASTIC && !therm) {
+                    /* no new lane's bond has yielded (the yield summary): the elastic loop */
+                    const uint64_t *yw = st->yielded + p->fast->kw * i;
+                    uint64_t acc = 0;
+                    for (size_t q = 0; q < p->fast->kw; q++)
+                        acc |= yw[q];
+                    if (acc == 0) {
+                        const double ds =
+                            ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm, 1, &redo);
+                        if (!redo) {
+                            sum += ds;
+                            i = i0 + VB;
+                            continue;
+                        }
+                    }
+                }
+                sum += ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm, 0, &redo);
                 i = i0 + VB;
                 continue;
             }
@@ -322,5 +423,6 @@ static const chunk_fn ISA(table)[2][2][3][2] = {
 #undef VRSQRT
 #undef VRSQRT_INV
 #undef VANY
+#undef VBITS
 #undef VSQRT
 #undef ISA
