@@ -4,7 +4,9 @@
  *   cc -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -fopenmp -Iinclude $(pkg-config --cflags jansson hdf5) \
  *      bench/peri_kernel.c build/libvelum.a $(pkg-config --libs jansson hdf5) -fopenmp -lm -o peri_kernel
  * Usage: peri_kernel SPEC.json [threads] [reps]. Prints plan time per node, the force kernel's and a
- * whole step's (vl_peri_step, and vl_peri_step_deferred as velum-solve runs it) bonds per second. */
+ * whole step's (vl_peri_step, and vl_peri_step_deferred as velum-solve runs it) bonds per second,
+ * and the step that ends at a history sample (vl_peri_step_deferred_energy: the stored energy
+ * summed in its force pass) against a step plus the energy pass (as velum-solve ran it before). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,7 +32,13 @@ int main(int argc, char **argv) {
   /* the run's step (velum-solve): the second half kick left to the next step's first pass */
   double bestd = 1e9;
   for (int r = 0; r < reps; r++) { double a = now(); vl_peri_step_deferred(p, st, 1e-7); double b = now(); if (r > 0 && b - a < bestd) bestd = b - a; }
+  /* the step before a history sample: the stored energy from the step, or a separate pass */
+  double beste2 = 1e9, bestsep = 1e9;
+  for (int r = 0; r < reps; r++) {
+    double se = 0.0; double a = now(); vl_peri_step_deferred_energy(p, st, 1e-7, &se); double b = now(); if (r > 0 && b - a < beste2) beste2 = b - a;
+    a = now(); vl_peri_step_deferred(p, st, 1e-7); volatile double e2 = vl_peri_strain_energy(p, st); (void)e2; b = now(); if (r > 0 && b - a < bestsep) bestsep = b - a; }
   vl_peri_sync(p, st);
+  printf("sample step: with the energy %.3f ms, step + energy pass %.3f ms\n", beste2*1e3, bestsep*1e3);
   printf("n %zu nb %zu kernel %s: plan %.3f s (%.0f ns/node), forces %.3f ms = %.3g bonds/s, energy %.3f ms, step %.3f ms = %.3g bonds/s, run step %.3f ms = %.3g bonds/s\n", p->n, p->nb, p->kernel_name, t1-t0, 1e9*(t1-t0)/p->n, best*1e3, p->nb/best, beste*1e3, bests*1e3, p->nb/bests, bestd*1e3, p->nb/bestd);
   return 0;
 }

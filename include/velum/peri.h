@@ -41,9 +41,12 @@ struct vl_peri_fast; /* bonds.c: the regular-lattice pattern family and block ma
 
 /* One bond kernel: adds the bond forces of every node to st->f (overwriting it: f is set, not
  * accumulated), advances the bond history by dt (dt = 0: evaluate without advancing time), and
- * returns the energy dissipated in this call (viscous, plastic, fracture), in joules. */
+ * returns the energy dissipated in this call (viscous, plastic, fracture), in joules. energy not
+ * NULL: also sets *energy to the stored bond energy after the call (bonds broken in it excluded,
+ * history advanced), bitwise the bond part of vl_peri_strain_energy at these positions; the
+ * elastic kernels sum it in the force pass itself. */
 typedef double (*vl_peri_kernel)(const struct vl_peri_plan *p, struct vl_peri_state *st,
-                                 double dt);
+                                 double dt, double *energy);
 
 /* A load acting on the sheet (pressure, traction, gravity); the impactor is separate. */
 struct vl_peri_load {
@@ -226,6 +229,11 @@ void vl_peri_step(const struct vl_peri_plan *p, struct vl_peri_state *st, double
  * velocity) lag by that half kick: sync before reading them. Returns 1 when it applied a
  * pending kick, and then st->kinetic is the kinetic energy at the end of the previous step. */
 int vl_peri_step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt);
+/* vl_peri_step_deferred, which also sets *stored to the stored energy at the step's end (the
+ * force evaluation's own sum): bitwise what vl_peri_strain_energy would return after it. For the
+ * steps that precede an energy sample (velum-solve's history). */
+int vl_peri_step_deferred_energy(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                 double dt, double *stored);
 void vl_peri_sync(const struct vl_peri_plan *p, struct vl_peri_state *st); /* then st->kinetic */
 
 /* Energies of the current state (joules): kinetic (sheet + impactor) and stored (bond strain

@@ -64,10 +64,13 @@ struct coef {
 };
 
 /* Forces and history of node i's bonds (any family); sets f_i and returns its dissipation. The
- * history of its k-th bond (k from 0) is at hb + hs k (vl_peri_history_map). */
+ * history of its k-th bond (k from 0) is at hb + hs k (vl_peri_history_map). With en (elastic
+ * law only) it also sets *eout to the stored energy of the bonds left intact, node_energy()'s value
+ * bitwise (the same expressions in the same order). */
 ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                 const struct coef *cf, size_t i, size_t hb, size_t hs,
-                                const int frac, const int law, const int therm)
+                                const int frac, const int law, const int therm, const int en,
+                                double *eout)
 {
     const int32_t *restrict nbr = p->nbr;
     const double *restrict cil = p->class_inv_len;
@@ -89,6 +92,7 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
     double fy = 0.0;
     double fz = 0.0;
     double di = 0.0;
+    double ei = 0.0;
     const size_t k0 = p->off[i];
     for (size_t k = k0; k < p->off[i + 1]; k++) {
         if (frac && !alive[k])
@@ -114,6 +118,8 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
                 continue;
             }
             fs = c * s;
+            if (en) /* node_energy's term */
+                ei += 0.5 * area[j] * (double)cbeta[cl] / cil[cl] * (0.5 * c * s * s);
         } else if (law == LAW_VISCO) {
             const double d_old = dd[h];
             const double d_new = cf->E * d_old + cf->G * (s - s_prev[h]);
@@ -147,6 +153,8 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
     st->f[3 * i] = fx;
     st->f[3 * i + 1] = fy;
     st->f[3 * i + 2] = fz;
+    if (en)
+        *eout = cf->hh * area[i] * ei;
     return di;
 }
 
@@ -215,6 +223,7 @@ struct pattern {
     double *il2;       /* K: 1 / |xi|^2 (fracture test on |eta|^2) */
     double *half;      /* K: 0.5 w |xi| (energy share of one directed bond, force loop) */
     double *ew;        /* K: 0.5 A_j beta |xi| (the node loop's energy weight) */
+    double *ewc;       /* K: 0.5 c ew (elastic blocks: the energy term ewc s^2) */
     size_t rep;        /* the node it was taken from */
 };
 
@@ -232,8 +241,10 @@ struct vl_peri_fast {
 
 typedef double v8d __attribute__((vector_size(8 * sizeof(double))));
 typedef int64_t v8l __attribute__((vector_size(8 * sizeof(int64_t))));
+/* One chunk [lo, hi): returns its dissipation (force kernels) or stored energy (energy kernels);
+ * the force-and-energy kernels also set *e to its stored energy. */
 typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *st,
-                           const struct coef *cf, size_t lo, size_t hi);
+                           const struct coef *cf, size_t lo, size_t hi, double *e);
 
 /* Vector helpers as macros (functions taking or returning vectors would change the ABI
  * between instruction sets). */
@@ -387,6 +398,7 @@ static void pattern_free(struct pattern *pt)
     free(pt->il2);
     free(pt->half);
     free(pt->ew);
+    free(pt->ewc);
 }
 
 void vl_peri_fast_free(struct vl_peri_fast *fs)
@@ -436,8 +448,10 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
     pt->il2 = vl_malloc_array(K, sizeof *pt->il2);
     pt->half = vl_malloc_array(K, sizeof *pt->half);
     pt->ew = vl_malloc_array(K, sizeof *pt->ew);
+    pt->ewc = vl_malloc_array(K, sizeof *pt->ewc);
     if (pt->delta == NULL || pt->il == NULL || pt->w == NULL || pt->wc == NULL ||
-        pt->wcil == NULL || pt->il2 == NULL || pt->half == NULL || pt->ew == NULL)
+        pt->wcil == NULL || pt->il2 == NULL || pt->half == NULL || pt->ew == NULL ||
+        pt->ewc == NULL)
         return VL_ENOMEM;
     const double hh = p->thickness * p->thickness;
     for (size_t k = 0; k < K; k++) {
@@ -454,6 +468,7 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
         pt->il2[k] = pt->il[k] * pt->il[k];
         pt->half[k] = 0.5 * pt->w[k] / il;
         pt->ew[k] = 0.5 * p->area[j] * be / il;
+        pt->ewc[k] = 0.5 * p->c * pt->ew[k];
     }
     return VL_OK;
 }
@@ -496,7 +511,7 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
                 goto nomem;
             }
             fs->np++;
-            bytes += fs->pat[q].K * (sizeof(ptrdiff_t) + 7 * sizeof(double));
+            bytes += fs->pat[q].K * (sizeof(ptrdiff_t) + 8 * sizeof(double));
         }
         if (q >= 0) {
             const size_t rp = fs->pat[q].rep;
@@ -595,10 +610,18 @@ static void fill_coef(const struct vl_peri_plan *p, double dt, int law, struct c
 
 /* Runs one chunk function over every chunk of VL_PERI_CHUNK nodes (threads take whole chunks)
  * and sums the chunk results in chunk order: the same sum for any number of threads. The
- * structure-of-arrays copy of the positions that the blocks read is made first. */
+ * structure-of-arrays copy of the positions that the blocks read is made first. energy: 0 the
+ * forces (returns the dissipation), 1 the stored energy (returns it), 2 the forces and, to *e,
+ * the stored energy after them (the value energy = 1 then returns, bitwise): in the same pass for
+ * the elastic law, a second pass for the history laws. */
 static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
-                         int energy, int frac, int law, int therm)
+                         int energy, int frac, int law, int therm, double *e)
 {
+    if (energy == 2 && law != LAW_ELASTIC) {
+        const double diss = run_chunks(p, st, dt, 0, frac, law, therm, NULL);
+        *e = run_chunks(p, st, 0.0, 1, frac, law, therm, NULL);
+        return diss;
+    }
     struct coef cf;
     fill_coef(p, dt, law, &cf);
     const size_t n = p->n;
@@ -615,9 +638,9 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
 #else
     fn = table_base[energy][therm][law][frac];
 #endif
-    double *part = st->work + 3 * n;
+    double *part = st->work + 3 * n; /* chunk results, then (energy 2) the chunks' energies */
     /* the copy: unless vl_peri_step's drift has just written it (force kernels only) */
-    const int copy = p->fast != NULL && !(energy == 0 && st->work_current);
+    const int copy = p->fast != NULL && !(energy != 1 && st->work_current);
     double *restrict X = st->work;
     double *restrict Y = st->work + n;
     double *restrict Z = st->work + 2 * n;
@@ -636,12 +659,18 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
         for (size_t c = 0; c < nch; c++) {
             size_t lo = c * VL_PERI_CHUNK;
             size_t hi = lo + VL_PERI_CHUNK < n ? lo + VL_PERI_CHUNK : n;
-            part[c] = fn(p, st, &cf, lo, hi);
+            part[c] = fn(p, st, &cf, lo, hi, &part[nch + c]);
         }
     }
     double sum = 0.0;
     for (size_t c = 0; c < nch; c++)
         sum += part[c];
+    if (energy == 2) {
+        double es = 0.0;
+        for (size_t c = 0; c < nch; c++)
+            es += part[nch + c];
+        *e = es;
+    }
     return sum;
 }
 
@@ -655,9 +684,10 @@ static int law_of(unsigned features)
 }
 
 #define KERNEL(name, frac, law, therm)                                                    \
-    static double name(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt) \
+    static double name(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt, \
+                       double *energy)                                                    \
     {                                                                                     \
-        return run_chunks(p, st, dt, 0, frac, law, therm);                                \
+        return run_chunks(p, st, dt, energy != NULL ? 2 : 0, frac, law, therm, energy);   \
     }
 
 KERNEL(k_elastic, 0, LAW_ELASTIC, 0)
@@ -702,7 +732,7 @@ static double bond_energy(const struct vl_peri_plan *p, const struct vl_peri_sta
 {
     int t = (p->features & VL_PERI_THERMAL) ? 1 : 0;
     int f = (p->features & VL_PERI_FRACTURE) ? 1 : 0;
-    return run_chunks(p, (struct vl_peri_state *)st, 0.0, 1, f, law_of(p->features), t);
+    return run_chunks(p, (struct vl_peri_state *)st, 0.0, 1, f, law_of(p->features), t, NULL);
 }
 
 double vl_peri_strain_energy(const struct vl_peri_plan *p, const struct vl_peri_state *st)

@@ -10,11 +10,24 @@
  * same force from either loop). Lanes below lane_lo were done by the block before (a row's last
  * block overlaps the one before it): they are computed but nothing of theirs is written. */
 
-/* Forces and bond history of one block; returns the new lanes' dissipation, summed in node order. */
+/* The stored energy of a block's new lanes from their sums ei (v8d) of e_k psi_k, in lane order:
+ * block_energy()'s final sum. */
+#define lane_energy_sum(p, cf, ei, i0, lane_lo)                                                 \
+    __extension__({                                                                             \
+        double s_ = 0.0;                                                                        \
+        for (int l_ = (lane_lo); l_ < VB; l_++)                                                 \
+            s_ += (cf)->hh * (p)->area[(i0) + (size_t)l_] * (ei)[l_];                           \
+        s_;                                                                                     \
+    })
+
+/* Forces and bond history of one block; returns the new lanes' dissipation, summed in node order.
+ * With en (elastic law only) it also sets *eout to the new lanes' stored energy after the call, the
+ * value the energy pass gives bitwise: block_energy()'s when the block stays intact, else the sum
+ * of node_energy() over the new lanes (range(), energy = 1, on a block with broken bonds). */
 ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                       const struct coef *cf, const struct pattern *fs,
                                       size_t i0, int lane_lo, const int frac, const int law,
-                                      const int therm)
+                                      const int therm, const int en, double *eout)
 {
     const size_t K = fs->K;
     const size_t n = p->n;
@@ -41,6 +54,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     v8d fy = vzero();
     v8d fz = vzero();
     v8d di = vzero();
+    v8d ei = vzero();         /* en: block_energy()'s sum */
     v8d smax = vzero() - 1.0; /* elastic: the largest stretch of each lane */
     for (size_t k = 0; k < K; k++) {
         const ptrdiff_t d = fs->delta[k];
@@ -51,6 +65,14 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         const v8d ey = vload(Y + i0 + d) - yi;
         const v8d ez = vload(Z + i0 + d) - zi;
         const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
+        if (law == LAW_ELASTIC && en) {
+            /* block_energy()'s expressions: the correctly rounded |eta| (its square root runs
+             * beside the force's arithmetic) */
+            v8d se = VSQRT(r2) * fs->il[k] - 1.0;
+            if (therm)
+                se -= cf->alpha * (0.5 * (ti + vload(theta + i0 + d)) - cf->theta0);
+            ei = VFMA(vset1(fs->ewc[k]), se * se, ei);
+        }
         if (law == LAW_ELASTIC && !therm) {
             /* force w c s eta / |eta| = w c (1/|xi| - 1/|eta|) eta: one fused step from
              * 1/|eta|; a breaking bond (|eta|^2/|xi|^2 near (1 + s0)^2 in some lane) sends the
@@ -162,9 +184,20 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         for (int l = lane_lo; l < VB; l++)
             any |= smax[l] > lim;
         if (any) {
-            for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++)
+            double en_nodes = 0.0;
+            for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++) {
+                double e_i = 0.0;
                 sum += node_force(p, st, cf, i, p->off[i0 + (size_t)lane_lo] + (i - i0) -
-                                  (size_t)lane_lo, m, frac, law, therm);
+                                  (size_t)lane_lo, m, frac, law, therm, en, &e_i);
+                en_nodes += e_i;
+            }
+            if (en) {
+                /* no bond broke after all: the block is still intact, its energy the vectors' */
+                const size_t K_ = fs->K;
+                if (all_set(st->alive + b0 + (size_t)lane_lo * K_, m * K_))
+                    en_nodes = lane_energy_sum(p, cf, ei, i0, lane_lo);
+                *eout = en_nodes;
+            }
             return sum;
         }
     }
@@ -175,10 +208,14 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         st->f[3 * i + 2] = fz[l];
         sum += di[l];
     }
+    if (en)
+        *eout = lane_energy_sum(p, cf, ei, i0, lane_lo);
     return sum;
 }
 
-/* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k. */
+/* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k (elastic:
+ * e_k c / 2 folded into one weight and a fused multiply-add, so about an ulp from the node loop's
+ * value per bond, not its bits). */
 ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
                                        const struct vl_peri_state *st, const struct coef *cf,
                                        const struct pattern *fs, size_t i0, int lane_lo,
@@ -207,7 +244,8 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
             s -= cf->alpha * (0.5 * (ti + vload(theta + i0 + d)) - cf->theta0);
         v8d psi;
         if (law == LAW_ELASTIC) {
-            psi = 0.5 * cf->c * s * s;
+            ei = VFMA(vset1(fs->ewc[k]), s * s, ei); /* e_k psi = (e_k c / 2) s^2 */
+            continue;
         } else if (law == LAW_VISCO) {
             const v8d dk = vload(st->d + p->off[i0 + (size_t)lane_lo] +
                                  (size_t)(VB - lane_lo) * k - (size_t)lane_lo);
@@ -220,20 +258,21 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
         }
         ei += fs->ew[k] * psi;
     }
-    double sum = 0.0;
-    for (int l = lane_lo; l < VB; l++)
-        sum += cf->hh * p->area[i0 + (size_t)l] * ei[l];
-    return sum;
+    return lane_energy_sum(p, cf, ei, i0, lane_lo);
 }
 
 /* Nodes [lo, hi) of one chunk, block by block where the block map has one, node by node
- * elsewhere; returns the chunk's dissipation (energy = 0) or stored energy (energy = 1). */
+ * elsewhere; returns the chunk's dissipation (energy = 0, 2) or stored energy (energy = 1).
+ * energy = 2 (elastic law only): the forces, and the stored energy after them to *e, made in
+ * the same order as energy = 1 makes it (a block's new lanes summed first, then added). */
 ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                 const struct coef *cf, size_t lo, size_t hi, const int energy,
-                                const int frac, const int law, const int therm)
+                                const int frac, const int law, const int therm, double *e)
 {
     const uint8_t *blk = p->fast != NULL ? p->fast->blk : NULL;
+    const int en = energy == 2;
     double sum = 0.0;
+    double esum = 0.0; /* en */
     size_t i = lo;
     while (i < hi) {
         if (blk != NULL && blk[i] != 0) {
@@ -246,40 +285,58 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
                 intact = all_set(st->alive + p->off[i0] + (size_t)lane_lo * K,
                                  (size_t)(VB - lane_lo) * K);
             if (intact) {
-                if (energy)
+                if (energy == 1) {
                     sum += ISA(block_energy)(p, st, cf, pt, i0, lane_lo, law, therm);
-                else
-                    sum += ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm);
+                } else {
+                    double eb = 0.0;
+                    sum += ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm, en,
+                                            &eb);
+                    esum += eb;
+                }
                 i = i0 + VB;
                 continue;
             }
             /* a block with broken bonds: its new nodes go one by one (block-ordered history,
-             * vl_peri_history_map) */
+             * vl_peri_history_map); their energy is summed over the block first, as an intact
+             * block's is */
             const size_t m = (size_t)(VB - lane_lo);
+            double eb = 0.0;
             for (size_t q = i; q < i0 + VB; q++) {
                 const size_t hb = p->off[i] + (q - i);
-                if (energy)
-                    sum += node_energy(p, st, cf, q, hb, m, frac, law, therm);
-                else
-                    sum += node_force(p, st, cf, q, hb, m, frac, law, therm);
+                if (energy == 1) {
+                    eb += node_energy(p, st, cf, q, hb, m, frac, law, therm);
+                } else {
+                    double e_q = 0.0;
+                    sum += node_force(p, st, cf, q, hb, m, frac, law, therm, en, &e_q);
+                    eb += e_q;
+                }
             }
+            if (energy == 1)
+                sum += eb;
+            else
+                esum += eb;
             i = i0 + VB;
             continue;
         }
-        if (energy)
+        if (energy == 1) {
             sum += node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
-        else
-            sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm);
+        } else {
+            double e_i = 0.0;
+            sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm, en, &e_i);
+            esum += e_i;
+        }
         i++;
     }
+    if (en)
+        *e = esum;
     return sum;
 }
 
 #define ISA_KERNEL(name, energy, frac, law, therm)                                               \
     static double ISA(name)(const struct vl_peri_plan *p, struct vl_peri_state *st,             \
-                            const struct coef *cf, size_t lo, size_t hi)                         \
+                            const struct coef *cf, size_t lo, size_t hi, double *e)              \
     {                                                                                            \
-        return ISA(range)(p, st, cf, lo, hi, energy, frac, law, therm);                          \
+        return ISA(range)(p, st, cf, lo, hi, energy, frac, law, therm, e);                       \
     }
 ISA_KERNEL(f_e, 0, 0, LAW_ELASTIC, 0)
 ISA_KERNEL(f_ef, 0, 1, LAW_ELASTIC, 0)
@@ -305,16 +362,24 @@ ISA_KERNEL(e_vt, 1, 0, LAW_VISCO, 1)
 ISA_KERNEL(e_vft, 1, 1, LAW_VISCO, 1)
 ISA_KERNEL(e_pt, 1, 0, LAW_PLASTIC, 1)
 ISA_KERNEL(e_pft, 1, 1, LAW_PLASTIC, 1)
+ISA_KERNEL(fe_e, 2, 0, LAW_ELASTIC, 0)
+ISA_KERNEL(fe_ef, 2, 1, LAW_ELASTIC, 0)
+ISA_KERNEL(fe_et, 2, 0, LAW_ELASTIC, 1)
+ISA_KERNEL(fe_eft, 2, 1, LAW_ELASTIC, 1)
 #undef ISA_KERNEL
 
-/* [energy][thermal][law][fracture] */
-static const chunk_fn ISA(table)[2][2][3][2] = {
+/* [energy][thermal][law][fracture]; energy 2 (forces and stored energy in one pass) for the
+ * elastic law only (the history laws make it in two passes, run_chunks) */
+static const chunk_fn ISA(table)[3][2][3][2] = {
     {{{ISA(f_e), ISA(f_ef)}, {ISA(f_v), ISA(f_vf)}, {ISA(f_p), ISA(f_pf)}},
      {{ISA(f_et), ISA(f_eft)}, {ISA(f_vt), ISA(f_vft)}, {ISA(f_pt), ISA(f_pft)}}},
     {{{ISA(e_e), ISA(e_ef)}, {ISA(e_v), ISA(e_vf)}, {ISA(e_p), ISA(e_pf)}},
      {{ISA(e_et), ISA(e_eft)}, {ISA(e_vt), ISA(e_vft)}, {ISA(e_pt), ISA(e_pft)}}},
+    {{{ISA(fe_e), ISA(fe_ef)}, {NULL, NULL}, {NULL, NULL}},
+     {{ISA(fe_et), ISA(fe_eft)}, {NULL, NULL}, {NULL, NULL}}},
 };
 
+#undef lane_energy_sum
 #undef VFMA
 #undef VFMS
 #undef VFNMA

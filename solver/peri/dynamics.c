@@ -225,10 +225,13 @@ size_t vl_peri_state_scratch_bytes(const struct vl_peri_plan *p, const struct vl
     return ((const struct vl_peri_state_ext *)st)->fe != NULL ? 6 * p->n * sizeof(double) : 0;
 }
 
-double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
+/* vl_peri_forces; stored not NULL: also the stored energy after it (bonds and contact, bitwise
+ * vl_peri_strain_energy) to *stored. */
+static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                     double *stored)
 {
     double *fe = fe_of(st);
-    double diss = p->kernel(p, st, dt);
+    double diss = p->kernel(p, st, dt, stored);
     if (p->bend != NULL)
         vl_peri_bend_forces(p, st); /* bond-pair bending (bending.c) */
     if (has_external(p))
@@ -277,7 +280,14 @@ double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, do
                 fe[3 * i + c] = fe[3 * i + c] - st->f[3 * i + c];
         }
     }
+    if (stored != NULL)
+        *stored += st->contact_energy; /* vl_peri_strain_energy's order: bonds + contact */
     return diss;
+}
+
+double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
+{
+    return forces(p, st, dt, NULL);
 }
 
 /* Sum of F_ext . (y_new - y_old) over the nodes (and the impactor's weight). */
@@ -491,7 +501,9 @@ static double impactor_kinetic(const struct vl_peri_plan *p, const struct vl_per
     return 0.5 * p->imp.mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-int vl_peri_step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
+/* vl_peri_step_deferred; stored not NULL: the stored energy at its end to *stored. */
+static int step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                         double *stored)
 {
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
     const size_t n = p->n;
@@ -531,13 +543,24 @@ int vl_peri_step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st
     }
     double w = 0.5 * ext_dot(p, st, dy, dimp, fi_old);
     st->t = t_new;
-    st->dissipated += vl_peri_forces(p, st, dt);
+    st->dissipated += forces(p, st, dt, stored);
     st->work_current = 0;
     imp_ext(p, st->t, fi_new);
     w += 0.5 * ext_dot(p, st, dy, dimp, fi_new);
     st->external_work += w;
     x->pending_dt = dt;
     return pend > 0.0;
+}
+
+int vl_peri_step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
+{
+    return step_deferred(p, st, dt, NULL);
+}
+
+int vl_peri_step_deferred_energy(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                 double dt, double *stored)
+{
+    return step_deferred(p, st, dt, stored);
 }
 
 void vl_peri_sync(const struct vl_peri_plan *p, struct vl_peri_state *st)

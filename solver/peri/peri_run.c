@@ -839,6 +839,8 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     double e0 = ke0 + se0;
     double t_setup = vl_wall_seconds();
     double ke = ke0, se = se0, bal = 0.0;
+    double se_step = 0.0; /* the stored energy the last step's force pass summed, when have_se */
+    int have_se = 0;
     long step = 0;
     memcpy(o.last_y, st->y, 3 * p->n * sizeof *st->y);
     memcpy(o.last_v, st->v, 3 * p->n * sizeof *st->v);
@@ -851,6 +853,11 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
                         ? (long)llround((double)next_frame * (double)steps / (double)(o.frames - 1))
                         : frame_step0;
         int frame_now = next_frame < o.frames && step == want;
+        /* after this iteration's frame (if any), the frame the next step may reach */
+        long want_next = want;
+        if (frame_now && next_frame + 1 < o.frames)
+            want_next = (long)llround((double)(next_frame + 1) * (double)steps /
+                                      (double)(o.frames - 1));
         if (sample || frame_now) {
             vl_peri_sync(p, st); /* the pending half kick: v at st->t */
             ke = st->kinetic;
@@ -859,7 +866,8 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
                 term = T_DIVERGED;
                 break;
             }
-            se = vl_peri_strain_energy(p, st) + vl_peri_bend_energy(p, st);
+            /* the step's force pass summed it (bitwise vl_peri_strain_energy's value) */
+            se = (have_se ? se_step : vl_peri_strain_energy(p, st)) + vl_peri_bend_energy(p, st);
             double in = e0 + st->external_work;
             double tot = ke + se + st->dissipated;
             double scale = fmax(fmax(fabs(in), ke + se), fabs(e0) + fabs(st->external_work));
@@ -906,8 +914,13 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         }
         /* the step's second half kick waits for the next step's first pass (or a sample's
          * sync), which also sums the kinetic energy at this state: checked then */
+        /* a step that ends at a sample or a frame also sums the stored energy there */
         const double w_now = st->external_work, t_now = st->t;
-        const int fresh = vl_peri_step_deferred(p, st, dt);
+        const long nxt = step + 1;
+        const int frame_next = (next_frame + (frame_now ? 1 : 0)) < o.frames && nxt == want_next;
+        have_se = (nxt % sample_every == 0) || nxt == steps || frame_next;
+        const int fresh = have_se ? vl_peri_step_deferred_energy(p, st, dt, &se_step)
+                                  : vl_peri_step_deferred(p, st, dt);
         step++;
         vl_peri_griffith_step(&gr, st, step);
         if (fresh) {

@@ -11,7 +11,10 @@
  * - Threads: the same scene with 1 and 2 threads gives bitwise the same positions, velocities,
  *   energies and bond history (fracture and viscoelastic bonds included): each node's force is
  *   computed by one thread from its own bonds, and every sum over nodes is made per fixed chunk
- *   of VL_PERI_CHUNK nodes and added in chunk order. */
+ *   of VL_PERI_CHUNK nodes and added in chunk order.
+ * - Stored energy made in the step: vl_peri_step_deferred_energy's value is bitwise the one
+ *   vl_peri_strain_energy computes after the step (elastic bonds: summed in the force pass, also
+ *   where bonds break during it), and its steps are bitwise vl_peri_step_deferred's. */
 #include "unit.h"
 
 #include <stdlib.h>
@@ -29,7 +32,8 @@ static struct vl_scene *scene_plate(double W, double dx, double m)
 
 /* The reference: elastic bonds, one node at a time, every bond from the CSR arrays, each
  * quantity as physics.md 5.1 writes it (h^2 A_i A_j beta c s eta/|eta|), correctly rounded. */
-static double ref_kernel(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
+static double ref_kernel(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                         double *energy)
 {
     (void)dt;
     const double hh = p->thickness * p->thickness;
@@ -49,6 +53,8 @@ static double ref_kernel(const struct vl_peri_plan *p, struct vl_peri_state *st,
         for (int c = 0; c < 3; c++)
             st->f[3 * i + c] = f[c];
     }
+    if (energy != NULL)
+        *energy = vl_peri_strain_energy(p, st) - st->contact_energy;
     return 0.0;
 }
 
@@ -234,10 +240,80 @@ TEST(block_history_matches_node_loop)
     free(s);
 }
 
+/* Steps `steps` deferred steps with the stored energy from the step (state a) and without (b),
+ * `threads` threads: the energy must equal vl_peri_strain_energy of a after every step, and the
+ * two runs must stay bitwise equal. Returns how many bonds broke. */
+static size_t check_step_energy(struct vl_scene *s, int threads, int steps, const char *what)
+{
+    struct vl_peri_plan *p = NULL;
+    struct vl_peri_state *a = NULL, *b = NULL;
+    struct vl_error err = {0};
+    EXPECT(vl_peri_plan_new(s, threads, &p, &err) == VL_OK);
+    EXPECT(p->fast != NULL);
+    EXPECT(vl_peri_state_new(p, s, &a, &err) == VL_OK);
+    EXPECT(vl_peri_state_new(p, s, &b, &err) == VL_OK);
+    const double dt = 0.8 * vl_peri_dt_stable(p);
+    int equal = 1;
+    int same = 1;
+    double emax = 0.0;
+    for (int k = 0; k < steps; k++) {
+        double e = -1.0;
+        vl_peri_step_deferred_energy(p, a, dt, &e);
+        vl_peri_step_deferred(p, b, dt);
+        const double ref = vl_peri_strain_energy(p, a);
+        equal &= e == ref;
+        emax = fmax(emax, ref);
+    }
+    vl_peri_sync(p, a);
+    vl_peri_sync(p, b);
+    const size_t n = p->n;
+    same = memcmp(a->y, b->y, 3 * n * sizeof(double)) == 0 &&
+           memcmp(a->v, b->v, 3 * n * sizeof(double)) == 0 && a->dissipated == b->dissipated;
+    if (a->alive != NULL)
+        same &= memcmp(a->alive, b->alive, p->nb) == 0;
+    const size_t broken = (size_t)(vl_peri_broken_fraction(p, a) * (double)p->nb + 0.5);
+    printf("  %s, %d thread(s): step energy %s vl_peri_strain_energy (up to %.3g J), steps %s, "
+           "%zu bonds broken\n", what, threads, equal ? "bitwise" : "DIFFERS FROM", emax,
+           same ? "bitwise equal" : "DIFFER", broken);
+    EXPECT(emax > 0.0);
+    EXPECT(equal);
+    EXPECT(same);
+    vl_peri_state_free(a);
+    vl_peri_state_free(b);
+    vl_peri_plan_free(p);
+    return broken;
+}
+
+TEST(step_energy_matches_energy_pass)
+{
+    struct vl_scene *s = scene_plate(0.02, 0.0005, 3.015);
+    check_step_energy(s, 1, 60, "elastic");
+    s->initial.perturbation = 1.2e-3;
+    s->pmat.has_critical_stretch = 1;
+    s->pmat.critical_stretch = 2e-3;
+    for (int t = 1; t <= 2; t++)
+        EXPECT(check_step_energy(s, t, 120, "elastic+fracture") > 0);
+    /* thermal stretch: a linear temperature field, so that neighbouring lanes differ */
+    s->temp.type = VL_TEMP_LINEAR;
+    s->temp.value = 300.0;
+    s->temp.gradient[0] = 2000.0;
+    s->pmat.expansion = 1e-5;
+    s->pmat.reference_temperature = 300.0;
+    EXPECT(check_step_energy(s, 2, 120, "elastic+fracture+thermal") > 0);
+    s->temp.type = VL_TEMP_NONE;
+    s->pmat.expansion = 0.0;
+    set_viscoelastic(s); /* two passes (the history laws) */
+    check_step_energy(s, 2, 60, "viscoelastic+fracture");
+    set_plastic(s);
+    check_step_energy(s, 1, 60, "plastic+fracture");
+    free(s);
+}
+
 int main(void)
 {
     RUN(fast_kernel_matches_reference_loop);
     RUN(block_history_matches_node_loop);
     RUN(threads_give_the_same_result);
+    RUN(step_energy_matches_energy_pass);
     UNIT_END();
 }
