@@ -192,12 +192,22 @@ ALWAYS_INLINE double node_energy(const struct vl_peri_plan *p, const struct vl_p
     return cf->hh * p->area[i] * ei;
 }
 
-/* Are all m flags set? */
+/* Are all m flags set? (64 flags per vector AND, then 8, then one at a time; a block's
+ * 8 x 36 flags are four vectors and four words) */
 ALWAYS_INLINE int all_set(const uint8_t *a, size_t m)
 {
+    typedef uint64_t v8u __attribute__((vector_size(8 * sizeof(uint64_t))));
     const uint64_t ones = 0x0101010101010101u;
-    uint64_t acc = ones;
+    v8u vacc = {ones, ones, ones, ones, ones, ones, ones, ones};
     size_t q = 0;
+    for (; q + sizeof vacc <= m; q += sizeof vacc) {
+        v8u w;
+        memcpy(&w, a + q, sizeof w);
+        vacc &= w;
+    }
+    uint64_t acc = ones;
+    for (int l = 0; l < 8; l++)
+        acc &= vacc[l];
     for (; q + 8 <= m; q += 8) {
         uint64_t w;
         memcpy(&w, a + q, 8);
