@@ -434,9 +434,43 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
     const double keep = 1.0 - 0.5 * zeta * dt; /* damping -zeta m v: explicit in the first half */
     const size_t n = p->n;
     const double mu = p->mass_uniform;
-    *ke = pend > 0.0 ? kick(p, st, pend, mu > 0.0 ? 0.5 * pend / mu : 0.0, lo, hi) : 0.0;
     double damp_work = 0.0;
-    if (zeta == 0.0 && h0 > 0.0 && chunk_free(p, lo, hi)) {
+    const int plain = zeta == 0.0 && h0 > 0.0 && chunk_free(p, lo, hi);
+    if (plain && pend > 0.0) {
+        /* the pending kick, its kinetic energy and the drift in one pass: kick()'s, ke_range()'s
+         * and the loop below's expressions in their order (eight components at a time from 3 lo,
+         * then one at a time), so the same bits as the three passes */
+        const double hk = 0.5 * pend / mu;
+        size_t q = 3 * lo;
+        const size_t e = 3 * hi;
+        v8d acc = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+        for (; q + 8 <= e; q += 8) {
+            const v8d fq = V8_LOAD(f + q);
+            const v8d vk = V8_LOAD(v + q) + hk * fq;
+            acc += vk * vk;
+            const v8d vc = vk + h0 * fq;
+            const v8d d = dt * vc;
+            V8_STORE(v + q, vc);
+            V8_STORE(y + q, V8_LOAD(y + q) + d);
+            if (dy != NULL)
+                V8_STORE(dy + q, d);
+        }
+        double sum = 0.0;
+        for (; q < e; q++) {
+            const double vk = v[q] + hk * f[q];
+            sum += vk * vk;
+            const double vc = vk + h0 * f[q];
+            const double d = dt * vc;
+            v[q] = vc;
+            y[q] += d;
+            if (dy != NULL)
+                dy[q] = d;
+        }
+        for (int l = 0; l < 8; l++)
+            sum += acc[l];
+        *ke = 0.5 * mu * sum;
+    } else if (plain) {
+        *ke = 0.0;
         /* every component alike, the expressions of the loop below */
         size_t q = 3 * lo;
         const size_t e = 3 * hi;
@@ -457,6 +491,7 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
                 dy[q] = d;
         }
     } else {
+        *ke = pend > 0.0 ? kick(p, st, pend, mu > 0.0 ? 0.5 * pend / mu : 0.0, lo, hi) : 0.0;
         for (size_t i = lo; i < hi; i++) {
             if (p->n_bcs > 0 && p->bc_of[i] >= 0) {
                 double yb[3], vb[3];

@@ -14,7 +14,9 @@
  *   of VL_PERI_CHUNK nodes and added in chunk order.
  * - Stored energy made in the step: vl_peri_step_deferred_energy's value is bitwise the one
  *   vl_peri_strain_energy computes after the step (elastic bonds: summed in the force pass, also
- *   where bonds break during it), and its steps are bitwise vl_peri_step_deferred's. */
+ *   where bonds break during it), and its steps are bitwise vl_peri_step_deferred's; the deferred
+ *   steps (the pending half kick, its kinetic energy and the drift in one pass) give bitwise
+ *   vl_peri_step's positions, velocities and kinetic energies. */
 #include "unit.h"
 
 #include <stdlib.h>
@@ -241,45 +243,59 @@ TEST(block_history_matches_node_loop)
 }
 
 /* Steps `steps` deferred steps with the stored energy from the step (state a) and without (b),
- * `threads` threads: the energy must equal vl_peri_strain_energy of a after every step, and the
- * two runs must stay bitwise equal. Returns how many bonds broke. */
+ * and whole steps (c), `threads` threads: the energy must equal vl_peri_strain_energy of a after
+ * every step, the two deferred runs must stay bitwise equal, and both bitwise c (the kinetic
+ * energy a deferred step reports is c's of the step before). Returns how many bonds broke. */
 static size_t check_step_energy(struct vl_scene *s, int threads, int steps, const char *what)
 {
     struct vl_peri_plan *p = NULL;
-    struct vl_peri_state *a = NULL, *b = NULL;
+    struct vl_peri_state *a = NULL, *b = NULL, *c = NULL;
     struct vl_error err = {0};
     EXPECT(vl_peri_plan_new(s, threads, &p, &err) == VL_OK);
     EXPECT(p->fast != NULL);
     EXPECT(vl_peri_state_new(p, s, &a, &err) == VL_OK);
     EXPECT(vl_peri_state_new(p, s, &b, &err) == VL_OK);
+    EXPECT(vl_peri_state_new(p, s, &c, &err) == VL_OK);
     const double dt = 0.8 * vl_peri_dt_stable(p);
     int equal = 1;
     int same = 1;
+    int fresh_all = 1;
     double emax = 0.0;
     for (int k = 0; k < steps; k++) {
         double e = -1.0;
-        vl_peri_step_deferred_energy(p, a, dt, &e);
+        const double kc_prev = c->kinetic;
+        const int fresh = vl_peri_step_deferred_energy(p, a, dt, &e);
         vl_peri_step_deferred(p, b, dt);
+        vl_peri_step(p, c, dt);
         const double ref = vl_peri_strain_energy(p, a);
         equal &= e == ref;
         emax = fmax(emax, ref);
+        if (k > 0)
+            same &= fresh && a->kinetic == kc_prev;
+        else
+            fresh_all &= !fresh;
     }
     vl_peri_sync(p, a);
     vl_peri_sync(p, b);
     const size_t n = p->n;
-    same = memcmp(a->y, b->y, 3 * n * sizeof(double)) == 0 &&
-           memcmp(a->v, b->v, 3 * n * sizeof(double)) == 0 && a->dissipated == b->dissipated;
+    same &= memcmp(a->y, b->y, 3 * n * sizeof(double)) == 0 &&
+            memcmp(a->v, b->v, 3 * n * sizeof(double)) == 0 && a->dissipated == b->dissipated &&
+            memcmp(a->y, c->y, 3 * n * sizeof(double)) == 0 &&
+            memcmp(a->v, c->v, 3 * n * sizeof(double)) == 0 && a->kinetic == c->kinetic &&
+            a->dissipated == c->dissipated;
     if (a->alive != NULL)
-        same &= memcmp(a->alive, b->alive, p->nb) == 0;
+        same &= memcmp(a->alive, b->alive, p->nb) == 0 && memcmp(a->alive, c->alive, p->nb) == 0;
     const size_t broken = (size_t)(vl_peri_broken_fraction(p, a) * (double)p->nb + 0.5);
     printf("  %s, %d thread(s): step energy %s vl_peri_strain_energy (up to %.3g J), steps %s, "
            "%zu bonds broken\n", what, threads, equal ? "bitwise" : "DIFFERS FROM", emax,
-           same ? "bitwise equal" : "DIFFER", broken);
+           same ? "bitwise equal (deferred with and without, whole steps)" : "DIFFER", broken);
     EXPECT(emax > 0.0);
     EXPECT(equal);
     EXPECT(same);
+    EXPECT(fresh_all);
     vl_peri_state_free(a);
     vl_peri_state_free(b);
+    vl_peri_state_free(c);
     vl_peri_plan_free(p);
     return broken;
 }
