@@ -281,6 +281,13 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
             const int lane_lo = blk[i] - 1;
             const size_t i0 = i - (size_t)lane_lo;
             int intact = 1;
+            if (frac) {
+                /* the flags of the block two ahead (VB K bytes, 2 VB K on): in L1 by the time
+                 * its test runs */
+                const size_t ahead = p->off[i0] + 2 * VB * K;
+                for (size_t q = 0; q < VB * K && ahead + q < p->nb; q += 64)
+                    __builtin_prefetch(st->alive + ahead + q);
+            }
             if (frac)
                 intact = all_set(st->alive + p->off[i0] + (size_t)lane_lo * K,
                                  (size_t)(VB - lane_lo) * K);
