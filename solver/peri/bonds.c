@@ -222,7 +222,8 @@ ALWAYS_INLINE int all_set(const uint8_t *a, size_t m)
 /* ---------------------------------------------------------------- regular blocks */
 
 /* One family pattern: bond k of a node i of the pattern joins i and i + delta[k], with the
- * same reference data for every such node. */
+ * same reference data for every such node. The arrays run to K rounded up to VB, the entries
+ * past K with delta[0] and zero weights (a single node's bonds VB at a time, see node_vec). */
 struct pattern {
     size_t K;          /* bonds */
     ptrdiff_t *delta;  /* K: j - i */
@@ -244,7 +245,9 @@ struct vl_peri_fast {
     int np;
     struct pattern pat[MAX_PATTERNS];
     uint8_t *blk;      /* n: 0, or 1 + lane_lo where a block's new nodes begin (see range) */
-    uint8_t *pid;      /* n: the block's pattern, where blk is not 0 */
+    uint8_t *pid;      /* n: where blk is not 0, the block's pattern; at a node of no block, 0
+                          or 1 + the pattern of its family (its bonds run VB at a time in the
+                          lanes, node_vec; elastic law) */
     size_t bytes;
     int isa;           /* 2 AVX-512, 1 AVX2, 0 baseline */
 };
@@ -287,6 +290,15 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         a_;                                                                                     \
     })
 
+#define vgather_generic(x, idx)                                                                 \
+    __extension__({                                                                             \
+        const v8l i_ = (idx);                                                                   \
+        v8d g_;                                                                                 \
+        for (int l_ = 0; l_ < VB; l_++)                                                         \
+            g_[l_] = (x)[i_[l_]];                                                               \
+        g_;                                                                                     \
+    })
+
 #if defined(__x86_64__) && defined(__GNUC__)
 #define VL_PERI_X86 1
 #include <immintrin.h>
@@ -294,6 +306,9 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #pragma GCC push_options
 #pragma GCC target("avx512f")
 #define ISA(name) name##_avx512
+/* lanes x[i + idx[l]] (one vgatherqpd); VNODE: single nodes run their bonds in the lanes */
+#define VGATHER(x, idx) ((v8d)_mm512_i64gather_pd((__m512i)(idx), (x), 8))
+#define VNODE 1
 /* is any lane of a mask set? (one vptestmq) */
 #define VANY(m) (_mm512_test_epi64_mask((__m512i)(m), (__m512i)(m)) != 0)
 #define VSQRT(x) ((v8d)_mm512_sqrt_pd((__m512d)(x)))
@@ -332,6 +347,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VMAX(a, b) vsel((a) > (b), (a), (b))
 #define ISA(name) name##_avx2
 #define VANY(m) vany_generic(m)
+#define VGATHER(x, idx) vgather_generic(x, idx)
+#define VNODE 0
 #define VSQRT(x)                                                                                \
     __extension__({                                                                             \
         v8d x_ = (x);                                                                           \
@@ -382,6 +399,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VMAX(a, b) vsel((a) > (b), (a), (b))
 #define ISA(name) name##_base
 #define VANY(m) vany_generic(m)
+#define VGATHER(x, idx) vgather_generic(x, idx)
+#define VNODE 0
 #include "bonds_simd.h" /* undefines the parameters above */
 
 /* The instruction set this machine runs (the same arithmetic in each: no fused multiply-add,
@@ -447,18 +466,19 @@ static int same_family(const struct vl_peri_plan *p, size_t r, size_t i)
 static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *pt)
 {
     const size_t K = p->off[r + 1] - p->off[r];
+    const size_t Kp = (K + VB - 1) / VB * VB; /* padded (see struct pattern) */
     memset(pt, 0, sizeof *pt);
     pt->K = K;
     pt->rep = r;
-    pt->delta = vl_malloc_array(K, sizeof *pt->delta);
-    pt->il = vl_malloc_array(K, sizeof *pt->il);
-    pt->w = vl_malloc_array(K, sizeof *pt->w);
-    pt->wc = vl_malloc_array(K, sizeof *pt->wc);
-    pt->wcil = vl_malloc_array(K, sizeof *pt->wcil);
-    pt->il2 = vl_malloc_array(K, sizeof *pt->il2);
-    pt->half = vl_malloc_array(K, sizeof *pt->half);
-    pt->ew = vl_malloc_array(K, sizeof *pt->ew);
-    pt->ewc = vl_malloc_array(K, sizeof *pt->ewc);
+    pt->delta = vl_calloc(Kp, sizeof *pt->delta);
+    pt->il = vl_calloc(Kp, sizeof *pt->il);
+    pt->w = vl_calloc(Kp, sizeof *pt->w);
+    pt->wc = vl_calloc(Kp, sizeof *pt->wc);
+    pt->wcil = vl_calloc(Kp, sizeof *pt->wcil);
+    pt->il2 = vl_calloc(Kp, sizeof *pt->il2);
+    pt->half = vl_calloc(Kp, sizeof *pt->half);
+    pt->ew = vl_calloc(Kp, sizeof *pt->ew);
+    pt->ewc = vl_calloc(Kp, sizeof *pt->ewc);
     if (pt->delta == NULL || pt->il == NULL || pt->w == NULL || pt->wc == NULL ||
         pt->wcil == NULL || pt->il2 == NULL || pt->half == NULL || pt->ew == NULL ||
         pt->ewc == NULL)
@@ -480,7 +500,15 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
         pt->ew[k] = 0.5 * p->area[j] * be / il;
         pt->ewc[k] = 0.5 * p->c * pt->ew[k];
     }
+    for (size_t k = K; k < Kp; k++)
+        pt->delta[k] = pt->delta[0]; /* a real neighbour: finite 1/|eta|, zero weight */
     return VL_OK;
+}
+
+/* Bytes of a pattern's arrays. */
+static size_t pattern_bytes(const struct pattern *pt)
+{
+    return (pt->K + VB - 1) / VB * VB * (sizeof(ptrdiff_t) + 8 * sizeof(double));
 }
 
 int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
@@ -521,7 +549,7 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
                 goto nomem;
             }
             fs->np++;
-            bytes += fs->pat[q].K * (sizeof(ptrdiff_t) + 8 * sizeof(double));
+            bytes += pattern_bytes(&fs->pat[q]);
         }
         if (q >= 0) {
             const size_t rp = fs->pat[q].rep;
@@ -556,6 +584,37 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
             }
             i = e;
         }
+    }
+    /* single nodes: a node of no block takes the pattern of its family (a new one while there
+     * is room: the bands within a horizon of the left and right edges, whose columns share one
+     * family each), so that its bonds run VB at a time (node_vec) */
+    memset(reg, 0, p->n);
+    for (size_t a = 0; a < p->n; a++) {
+        if (fs->blk[a] == 0)
+            continue;
+        const size_t i0 = a - (size_t)(fs->blk[a] - 1);
+        for (size_t q = a; q < i0 + VB; q++)
+            reg[q] = 1; /* in a block */
+    }
+    for (size_t i = 0; i < p->n; i++) {
+        if (reg[i] || p->off[i + 1] == p->off[i])
+            continue;
+        int q = -1;
+        for (int t = 0; t < fs->np && q < 0; t++) {
+            if (same_family(p, fs->pat[t].rep, i))
+                q = t;
+        }
+        if (q < 0 && fs->np < MAX_PATTERNS) {
+            q = fs->np;
+            if (pattern_new(p, i, &fs->pat[q]) != VL_OK) {
+                fs->np++; /* freed with the rest */
+                goto nomem;
+            }
+            fs->np++;
+            bytes += pattern_bytes(&fs->pat[q]);
+        }
+        if (q >= 0)
+            fs->pid[i] = (uint8_t)(q + 1);
     }
     fs->bytes = bytes;
     fs->isa = isa_level();

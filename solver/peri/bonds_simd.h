@@ -1,7 +1,7 @@
 /* peri/bonds_simd.h: the regular-block bond loops of bonds.c, included by bonds.c once per
  * instruction set (AVX-512, AVX2, the baseline) with ISA(name), VANY, VSQRT, VRSQRT,
- * VRSQRT_INV, VFMA, VFMS, VFNMA and VMAX defined; it undefines them at its end, so the next
- * instantiation defines its own. Not a public header and not compiled alone.
+ * VRSQRT_INV, VFMA, VFMS, VFNMA, VMAX, VGATHER and VNODE defined; it undefines them at its end,
+ * so the next instantiation defines its own. Not a public header and not compiled alone.
  *
  * A block is VB consecutive regular nodes [i0, i0 + VB): every one has the block's pattern family
  * (bond k joins i and i + delta[k], same reference length and partial-area factor), so the loop
@@ -213,6 +213,106 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     return sum;
 }
 
+/* The stored energy of a single node from the lane sums ei of its bonds' e_k psi_k: hh A_i times
+ * their sum in lane order (node_vec, node_vec_energy). */
+#define node_lane_energy(p, cf, ei, i)                                                          \
+    __extension__({                                                                             \
+        double s_ = 0.0;                                                                        \
+        for (int l_ = 0; l_ < VB; l_++)                                                         \
+            s_ += (ei)[l_];                                                                     \
+        (cf)->hh * (p)->area[i] * s_;                                                           \
+    })
+
+/* Elastic stored energy (no temperature) of node i outside the blocks whose family is pattern
+ * fs, with all its bonds intact: node_vec's lanes, e_k c s^2 / 2 with the correctly rounded
+ * |eta| (the blocks' expressions; padded bonds have zero weight). */
+ALWAYS_INLINE double ISA(node_vec_energy)(const struct vl_peri_plan *p,
+                                          const struct vl_peri_state *st, const struct coef *cf,
+                                          const struct pattern *fs, size_t i)
+{
+    const size_t n = p->n;
+    const double *X = st->work + i;
+    const double *Y = st->work + n + i;
+    const double *Z = st->work + 2 * n + i;
+    const v8d xi = vset1(X[0]);
+    const v8d yi = vset1(Y[0]);
+    const v8d zi = vset1(Z[0]);
+    v8d ei = vzero();
+    for (size_t k = 0; k < fs->K; k += VB) {
+        v8l d;
+        memcpy(&d, fs->delta + k, sizeof d);
+        const v8d ex = VGATHER(X, d) - xi;
+        const v8d ey = VGATHER(Y, d) - yi;
+        const v8d ez = VGATHER(Z, d) - zi;
+        const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
+        const v8d s = VSQRT(r2) * vload(fs->il + k) - 1.0;
+        ei = VFMA(vload(fs->ewc + k), s * s, ei);
+    }
+    return node_lane_energy(p, cf, ei, i);
+}
+
+/* Elastic forces (no temperature) of node i outside the blocks whose family is pattern fs, with
+ * all its bonds intact: its bonds VB at a time in the lanes, the neighbours' positions gathered,
+ * the blocks' expressions per bond (w c (1/|xi| - 1/|eta|) eta from 1/|eta|), the lanes summed
+ * at the end. Returns 0 without writing the force when some bond may break (|eta|^2/|xi|^2
+ * above brk2, as in a block): node_force then decides. The padded bonds past K (zero weights)
+ * add zeros. With en, *eout gets node_vec_energy()'s value (also when it returns 0). */
+ALWAYS_INLINE int ISA(node_vec)(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                const struct coef *cf, const struct pattern *fs, size_t i,
+                                const int frac, const int en, double *eout)
+{
+    const size_t n = p->n;
+    const double *X = st->work + i;
+    const double *Y = st->work + n + i;
+    const double *Z = st->work + 2 * n + i;
+    const v8d xi = vset1(X[0]);
+    const v8d yi = vset1(Y[0]);
+    const v8d zi = vset1(Z[0]);
+    v8d fx = vzero();
+    v8d fy = vzero();
+    v8d fz = vzero();
+    v8d smax = vzero() - 1.0;
+    v8d ei = vzero();
+    for (size_t k = 0; k < fs->K; k += VB) {
+        v8l d;
+        memcpy(&d, fs->delta + k, sizeof d);
+        const v8d ex = VGATHER(X, d) - xi;
+        const v8d ey = VGATHER(Y, d) - yi;
+        const v8d ez = VGATHER(Z, d) - zi;
+        const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
+        if (en) { /* node_vec_energy()'s expressions */
+            const v8d s = VSQRT(r2) * vload(fs->il + k) - 1.0;
+            ei = VFMA(vload(fs->ewc + k), s * s, ei);
+        }
+        const v8d ir = VRSQRT_INV(r2);
+        if (frac)
+            smax = VMAX(smax, r2 * vload(fs->il2 + k));
+        const v8d g = VFNMA(vload(fs->wc + k), ir, vload(fs->wcil + k));
+        fx = VFMA(g, ex, fx);
+        fy = VFMA(g, ey, fy);
+        fz = VFMA(g, ez, fz);
+    }
+    if (en)
+        *eout = node_lane_energy(p, cf, ei, i);
+    if (frac) {
+        int any = 0;
+        for (int l = 0; l < VB; l++)
+            any |= smax[l] > cf->brk2;
+        if (any)
+            return 0;
+    }
+    double s[3] = {0.0, 0.0, 0.0};
+    for (int l = 0; l < VB; l++) {
+        s[0] += fx[l];
+        s[1] += fy[l];
+        s[2] += fz[l];
+    }
+    st->f[3 * i] = s[0];
+    st->f[3 * i + 1] = s[1];
+    st->f[3 * i + 2] = s[2];
+    return 1;
+}
+
 /* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k (elastic:
  * e_k c / 2 folded into one weight and a fused multiply-add, so about an ulp from the node loop's
  * value per bond, not its bits). */
@@ -325,8 +425,26 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
             i = i0 + VB;
             continue;
         }
-        if (energy == 1) {
+        /* a single node with a pattern and all bonds intact: its bonds in the lanes */
+        const int vec = VNODE && law == LAW_ELASTIC && !therm && blk != NULL &&
+                        p->fast->pid[i] != 0 &&
+                        (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
+        const struct pattern *spat = vec ? &p->fast->pat[p->fast->pid[i] - 1] : NULL;
+        if (energy == 1 && vec) {
+            sum += ISA(node_vec_energy)(p, st, cf, spat, i);
+        } else if (energy == 1) {
             sum += node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
+        } else if (vec) {
+            double ev = 0.0;
+            if (!ISA(node_vec)(p, st, cf, spat, i, frac, en, &ev)) {
+                /* a bond may break: node_force decides; if none did, the energy pass still
+                 * takes this node's lanes */
+                double e_i = 0.0;
+                sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm, en, &e_i);
+                if (en && !all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]))
+                    ev = e_i;
+            }
+            esum += ev;
         } else {
             double e_i = 0.0;
             sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm, en, &e_i);
@@ -387,6 +505,7 @@ static const chunk_fn ISA(table)[3][2][3][2] = {
 };
 
 #undef lane_energy_sum
+#undef node_lane_energy
 #undef VFMA
 #undef VFMS
 #undef VFNMA
@@ -395,4 +514,6 @@ static const chunk_fn ISA(table)[3][2][3][2] = {
 #undef VRSQRT_INV
 #undef VANY
 #undef VSQRT
+#undef VGATHER
+#undef VNODE
 #undef ISA

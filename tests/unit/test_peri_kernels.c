@@ -309,6 +309,21 @@ TEST(step_energy_matches_energy_pass)
     s->pmat.critical_stretch = 2e-3;
     for (int t = 1; t <= 2; t++)
         EXPECT(check_step_energy(s, t, 120, "elastic+fracture") > 0);
+    /* a plate pulled at 2 m/s by its right edge (left edge fixed): the bonds of the nodes of no
+     * block (the bands along the left and right edges) break during the run, not at t = 0 */
+    struct vl_scene *u = scene_plate(0.02, 0.0005, 3.015);
+    u->initial.perturbation = 1e-5;
+    u->pmat.has_critical_stretch = 1;
+    u->pmat.critical_stretch = 2e-3;
+    u->n_bcs = 2;
+    u->bcs[0].edge = VL_EDGE_LEFT;
+    u->bcs[0].type = VL_BC_FIXED;
+    u->bcs[1].edge = VL_EDGE_RIGHT;
+    u->bcs[1].type = VL_BC_VELOCITY;
+    u->bcs[1].value[0] = 2.0;
+    for (int t = 1; t <= 2; t++)
+        EXPECT(check_step_energy(u, t, 200, "elastic+fracture, pulled") > 0);
+    free(u);
     /* thermal stretch: a linear temperature field, so that neighbouring lanes differ */
     s->temp.type = VL_TEMP_LINEAR;
     s->temp.value = 300.0;
