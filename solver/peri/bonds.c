@@ -66,10 +66,13 @@ struct coef {
 };
 
 /* Forces and history of node i's bonds (any family); sets f_i and returns its dissipation. The
- * history of its k-th bond (k from 0) is at hb + hs k (vl_peri_history_map). */
+ * history of its k-th bond (k from 0) is at hb + hs k (vl_peri_history_map). With en (elastic
+ * law only) it also sets *eout to the stored energy of the bonds left intact, node_energy()'s value
+ * bitwise (the same expressions in the same order). */
 ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                 const struct coef *cf, size_t i, size_t hb, size_t hs,
-                                const int frac, const int law, const int therm)
+                                const int frac, const int law, const int therm, const int en,
+                                double *eout)
 {
     const int32_t *restrict nbr = p->nbr;
     const double *restrict cil = p->class_inv_len;
@@ -91,6 +94,7 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
     double fy = 0.0;
     double fz = 0.0;
     double di = 0.0;
+    double ei = 0.0;
     const size_t k0 = p->off[i];
     for (size_t k = k0; k < p->off[i + 1]; k++) {
         if (frac && !alive[k])
@@ -116,6 +120,8 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
                 continue;
             }
             fs = c * s;
+            if (en) /* node_energy's term */
+                ei += 0.5 * area[j] * (double)cbeta[cl] / cil[cl] * (0.5 * c * s * s);
         } else if (law == LAW_VISCO) {
             /* the previous stretch, from the last step's positions as that step computed it */
             const double px = yp[j] - yp[i];
@@ -155,6 +161,8 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
     st->f[3 * i] = fx;
     st->f[3 * i + 1] = fy;
     st->f[3 * i + 2] = fz;
+    if (en)
+        *eout = cf->hh * area[i] * ei;
     return di;
 }
 
@@ -192,12 +200,22 @@ ALWAYS_INLINE double node_energy(const struct vl_peri_plan *p, const struct vl_p
     return cf->hh * p->area[i] * ei;
 }
 
-/* Are all m flags set? */
+/* Are all m flags set? (64 flags per vector AND, then 8, then one at a time; a block's
+ * 8 x 36 flags are four vectors and four words) */
 ALWAYS_INLINE int all_set(const uint8_t *a, size_t m)
 {
+    typedef uint64_t v8u __attribute__((vector_size(8 * sizeof(uint64_t))));
     const uint64_t ones = 0x0101010101010101u;
-    uint64_t acc = ones;
+    v8u vacc = {ones, ones, ones, ones, ones, ones, ones, ones};
     size_t q = 0;
+    for (; q + sizeof vacc <= m; q += sizeof vacc) {
+        v8u w;
+        memcpy(&w, a + q, sizeof w);
+        vacc &= w;
+    }
+    uint64_t acc = ones;
+    for (int l = 0; l < 8; l++)
+        acc &= vacc[l];
     for (; q + 8 <= m; q += 8) {
         uint64_t w;
         memcpy(&w, a + q, 8);
@@ -212,7 +230,8 @@ ALWAYS_INLINE int all_set(const uint8_t *a, size_t m)
 /* ---------------------------------------------------------------- regular blocks */
 
 /* One family pattern: bond k of a node i of the pattern joins i and i + delta[k], with the
- * same reference data for every such node. */
+ * same reference data for every such node. The arrays run to K rounded up to VB, the entries
+ * past K with delta[0] and zero weights (a single node's bonds VB at a time, see node_vec). */
 struct pattern {
     size_t K;          /* bonds */
     ptrdiff_t *delta;  /* K: j - i */
@@ -225,6 +244,7 @@ struct pattern {
     double *ew;        /* K: 0.5 A_j beta |xi| (the node loop's energy weight) */
     double *wci, *wc1; /* K: w c_inf, w c_1 (viscoelastic force w (c_inf s + c_1 d) / |eta|) */
     double *hc1;       /* K: half c_1 0.5 (viscous dissipation c_1 d ds_b of one directed bond) */
+    double *ewc;       /* K: 0.5 c ew (elastic blocks: the energy term ewc s^2) */
     size_t rep;        /* the node it was taken from */
 };
 
@@ -235,7 +255,9 @@ struct vl_peri_fast {
     int np;
     struct pattern pat[MAX_PATTERNS];
     uint8_t *blk;      /* n: 0, or 1 + lane_lo where a block's new nodes begin (see range) */
-    uint8_t *pid;      /* n: the block's pattern, where blk is not 0 */
+    uint8_t *pid;      /* n: where blk is not 0, the block's pattern; at a node of no block, 0
+                          or 1 + the pattern of its family (its bonds run VB at a time in the
+                          lanes, node_vec; elastic law) */
     size_t kw;         /* words of a block's yield summary: 64 bonds a word (plastic) */
     size_t bytes;
     int isa;           /* 2 AVX-512, 1 AVX2, 0 baseline */
@@ -243,8 +265,10 @@ struct vl_peri_fast {
 
 typedef double v8d __attribute__((vector_size(8 * sizeof(double))));
 typedef int64_t v8l __attribute__((vector_size(8 * sizeof(int64_t))));
+/* One chunk [lo, hi): returns its dissipation (force kernels) or stored energy (energy kernels);
+ * the force-and-energy kernels also set *e to its stored energy. */
 typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *st,
-                           const struct coef *cf, size_t lo, size_t hi);
+                           const struct coef *cf, size_t lo, size_t hi, double *e);
 
 /* Vector helpers as macros (functions taking or returning vectors would change the ABI
  * between instruction sets). */
@@ -286,6 +310,15 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         b_;                                                                                     \
     })
 
+#define vgather_generic(x, idx)                                                                 \
+    __extension__({                                                                             \
+        const v8l i_ = (idx);                                                                   \
+        v8d g_;                                                                                 \
+        for (int l_ = 0; l_ < VB; l_++)                                                         \
+            g_[l_] = (x)[i_[l_]];                                                               \
+        g_;                                                                                     \
+    })
+
 #if defined(__x86_64__) && defined(__GNUC__)
 #define VL_PERI_X86 1
 #include <immintrin.h>
@@ -293,6 +326,9 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #pragma GCC push_options
 #pragma GCC target("avx512f")
 #define ISA(name) name##_avx512
+/* lanes x[i + idx[l]] (one vgatherqpd); VNODE: single nodes run their bonds in the lanes */
+#define VGATHER(x, idx) ((v8d)_mm512_i64gather_pd((__m512i)(idx), (x), 8))
+#define VNODE 1
 /* is any lane of a mask set? (one vptestmq) */
 #define VANY(m) (_mm512_test_epi64_mask((__m512i)(m), (__m512i)(m)) != 0)
 /* the lanes of a mask as the bits of an int (lane l: bit l) */
@@ -334,6 +370,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define ISA(name) name##_avx2
 #define VANY(m) vany_generic(m)
 #define VBITS(m) vbits_generic(m)
+#define VGATHER(x, idx) vgather_generic(x, idx)
+#define VNODE 0
 #define VSQRT(x)                                                                                \
     __extension__({                                                                             \
         v8d x_ = (x);                                                                           \
@@ -385,6 +423,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define ISA(name) name##_base
 #define VANY(m) vany_generic(m)
 #define VBITS(m) vbits_generic(m)
+#define VGATHER(x, idx) vgather_generic(x, idx)
+#define VNODE 0
 #include "bonds_simd.h" /* undefines the parameters above */
 
 /* The instruction set this machine runs (the same arithmetic in each: no fused multiply-add,
@@ -414,6 +454,7 @@ static void pattern_free(struct pattern *pt)
     free(pt->wci);
     free(pt->wc1);
     free(pt->hc1);
+    free(pt->ewc);
 }
 
 void vl_peri_fast_free(struct vl_peri_fast *fs)
@@ -452,23 +493,25 @@ static int same_family(const struct vl_peri_plan *p, size_t r, size_t i)
 static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *pt)
 {
     const size_t K = p->off[r + 1] - p->off[r];
+    const size_t Kp = (K + VB - 1) / VB * VB; /* padded (see struct pattern) */
     memset(pt, 0, sizeof *pt);
     pt->K = K;
     pt->rep = r;
-    pt->delta = vl_malloc_array(K, sizeof *pt->delta);
-    pt->il = vl_malloc_array(K, sizeof *pt->il);
-    pt->w = vl_malloc_array(K, sizeof *pt->w);
-    pt->wc = vl_malloc_array(K, sizeof *pt->wc);
-    pt->wcil = vl_malloc_array(K, sizeof *pt->wcil);
-    pt->il2 = vl_malloc_array(K, sizeof *pt->il2);
-    pt->half = vl_malloc_array(K, sizeof *pt->half);
-    pt->ew = vl_malloc_array(K, sizeof *pt->ew);
-    pt->wci = vl_malloc_array(K, sizeof *pt->wci);
-    pt->wc1 = vl_malloc_array(K, sizeof *pt->wc1);
-    pt->hc1 = vl_malloc_array(K, sizeof *pt->hc1);
+    pt->delta = vl_calloc(Kp, sizeof *pt->delta);
+    pt->il = vl_calloc(Kp, sizeof *pt->il);
+    pt->w = vl_calloc(Kp, sizeof *pt->w);
+    pt->wc = vl_calloc(Kp, sizeof *pt->wc);
+    pt->wcil = vl_calloc(Kp, sizeof *pt->wcil);
+    pt->il2 = vl_calloc(Kp, sizeof *pt->il2);
+    pt->half = vl_calloc(Kp, sizeof *pt->half);
+    pt->ew = vl_calloc(Kp, sizeof *pt->ew);
+    pt->wci = vl_calloc(Kp, sizeof *pt->wci);
+    pt->wc1 = vl_calloc(Kp, sizeof *pt->wc1);
+    pt->hc1 = vl_calloc(Kp, sizeof *pt->hc1);
+    pt->ewc = vl_calloc(Kp, sizeof *pt->ewc);
     if (pt->delta == NULL || pt->il == NULL || pt->w == NULL || pt->wc == NULL ||
         pt->wcil == NULL || pt->il2 == NULL || pt->half == NULL || pt->ew == NULL ||
-        pt->wci == NULL || pt->wc1 == NULL || pt->hc1 == NULL)
+        pt->wci == NULL || pt->wc1 == NULL || pt->hc1 == NULL || pt->ewc == NULL)
         return VL_ENOMEM;
     const double hh = p->thickness * p->thickness;
     for (size_t k = 0; k < K; k++) {
@@ -488,8 +531,17 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
         pt->wci[k] = pt->w[k] * p->c_inf;
         pt->wc1[k] = pt->w[k] * p->c_1;
         pt->hc1[k] = pt->half[k] * p->c_1 * 0.5;
+        pt->ewc[k] = 0.5 * p->c * pt->ew[k];
     }
+    for (size_t k = K; k < Kp; k++)
+        pt->delta[k] = pt->delta[0]; /* a real neighbour: finite 1/|eta|, zero weight */
     return VL_OK;
+}
+
+/* Bytes of a pattern's arrays. */
+static size_t pattern_bytes(const struct pattern *pt)
+{
+    return (pt->K + VB - 1) / VB * VB * (sizeof(ptrdiff_t) + 11 * sizeof(double));
 }
 
 int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
@@ -530,7 +582,7 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
                 goto nomem;
             }
             fs->np++;
-            bytes += fs->pat[q].K * (sizeof(ptrdiff_t) + 10 * sizeof(double));
+            bytes += pattern_bytes(&fs->pat[q]);
         }
         if (q >= 0) {
             const size_t rp = fs->pat[q].rep;
@@ -565,6 +617,37 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
             }
             i = e;
         }
+    }
+    /* single nodes: a node of no block takes the pattern of its family (a new one while there
+     * is room: the bands within a horizon of the left and right edges, whose columns share one
+     * family each), so that its bonds run VB at a time (node_vec) */
+    memset(reg, 0, p->n);
+    for (size_t a = 0; a < p->n; a++) {
+        if (fs->blk[a] == 0)
+            continue;
+        const size_t i0 = a - (size_t)(fs->blk[a] - 1);
+        for (size_t q = a; q < i0 + VB; q++)
+            reg[q] = 1; /* in a block */
+    }
+    for (size_t i = 0; i < p->n; i++) {
+        if (reg[i] || p->off[i + 1] == p->off[i])
+            continue;
+        int q = -1;
+        for (int t = 0; t < fs->np && q < 0; t++) {
+            if (same_family(p, fs->pat[t].rep, i))
+                q = t;
+        }
+        if (q < 0 && fs->np < MAX_PATTERNS) {
+            q = fs->np;
+            if (pattern_new(p, i, &fs->pat[q]) != VL_OK) {
+                fs->np++; /* freed with the rest */
+                goto nomem;
+            }
+            fs->np++;
+            bytes += pattern_bytes(&fs->pat[q]);
+        }
+        if (q >= 0)
+            fs->pid[i] = (uint8_t)(q + 1);
     }
     size_t kmax = 0;
     for (int q = 0; q < fs->np; q++)
@@ -650,10 +733,18 @@ static void fill_coef(const struct vl_peri_plan *p, double dt, int law, struct c
 
 /* Runs one chunk function over every chunk of VL_PERI_CHUNK nodes (threads take whole chunks)
  * and sums the chunk results in chunk order: the same sum for any number of threads. The
- * structure-of-arrays copy of the positions that the blocks read is made first. */
+ * structure-of-arrays copy of the positions that the blocks read is made first. energy: 0 the
+ * forces (returns the dissipation), 1 the stored energy (returns it), 2 the forces and, to *e,
+ * the stored energy after them (the value energy = 1 then returns, bitwise): in the same pass for
+ * the elastic law, a second pass for the history laws. */
 static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
-                         int energy, int frac, int law, int therm)
+                         int energy, int frac, int law, int therm, double *e)
 {
+    if (energy == 2 && law != LAW_ELASTIC) {
+        const double diss = run_chunks(p, st, dt, 0, frac, law, therm, NULL);
+        *e = run_chunks(p, st, 0.0, 1, frac, law, therm, NULL);
+        return diss;
+    }
     struct coef cf;
     fill_coef(p, dt, law, &cf);
     const size_t n = p->n;
@@ -670,11 +761,11 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
 #else
     fn = table_base[energy][therm][law][frac];
 #endif
-    double *part = st->work + 3 * n;
+    double *part = st->work + 3 * n; /* chunk results, then (energy 2) the chunks' energies */
     /* the copy: unless vl_peri_step's drift has just written it (force kernels only); the
      * viscoelastic node loop reads it too (it becomes the previous positions) */
-    const int copy =
-        (p->fast != NULL || (law == LAW_VISCO && !energy)) && !(energy == 0 && st->work_current);
+    const int copy = (p->fast != NULL || (law == LAW_VISCO && energy == 0)) &&
+                     !(energy != 1 && st->work_current);
     double *restrict X = st->work;
     double *restrict Y = st->work + n;
     double *restrict Z = st->work + 2 * n;
@@ -693,13 +784,19 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
         for (size_t c = 0; c < nch; c++) {
             size_t lo = c * VL_PERI_CHUNK;
             size_t hi = lo + VL_PERI_CHUNK < n ? lo + VL_PERI_CHUNK : n;
-            part[c] = fn(p, st, &cf, lo, hi);
+            part[c] = fn(p, st, &cf, lo, hi, &part[nch + c]);
         }
     }
     double sum = 0.0;
     for (size_t c = 0; c < nch; c++)
         sum += part[c];
-    if (law == LAW_VISCO && !energy) {
+    if (energy == 2) {
+        double es = 0.0;
+        for (size_t c = 0; c < nch; c++)
+            es += part[nch + c];
+        *e = es;
+    }
+    if (law == LAW_VISCO && energy == 0) {
         /* these positions are the next history step's previous ones: the two buffers trade
          * places, and the next drift (or copy) writes the current positions into the other */
         double *t = st->work;
@@ -720,9 +817,10 @@ static int law_of(unsigned features)
 }
 
 #define KERNEL(name, frac, law, therm)                                                    \
-    static double name(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt) \
+    static double name(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt, \
+                       double *energy)                                                    \
     {                                                                                     \
-        return run_chunks(p, st, dt, 0, frac, law, therm);                                \
+        return run_chunks(p, st, dt, energy != NULL ? 2 : 0, frac, law, therm, energy);   \
     }
 
 KERNEL(k_elastic, 0, LAW_ELASTIC, 0)
@@ -767,7 +865,7 @@ static double bond_energy(const struct vl_peri_plan *p, const struct vl_peri_sta
 {
     int t = (p->features & VL_PERI_THERMAL) ? 1 : 0;
     int f = (p->features & VL_PERI_FRACTURE) ? 1 : 0;
-    return run_chunks(p, (struct vl_peri_state *)st, 0.0, 1, f, law_of(p->features), t);
+    return run_chunks(p, (struct vl_peri_state *)st, 0.0, 1, f, law_of(p->features), t, NULL);
 }
 
 double vl_peri_strain_energy(const struct vl_peri_plan *p, const struct vl_peri_state *st)

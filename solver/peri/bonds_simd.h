@@ -1,7 +1,7 @@
 /* peri/bonds_simd.h: the regular-block bond loops of bonds.c, included by bonds.c once per
  * instruction set (AVX-512, AVX2, the baseline) with ISA(name), VANY, VBITS, VSQRT, VRSQRT,
- * VRSQRT_INV, VFMA, VFMS, VFNMA and VMAX defined; it undefines them at its end, so the next
- * instantiation defines its own. Not a public header and not compiled alone.
+ * VRSQRT_INV, VFMA, VFMS, VFNMA, VMAX, VGATHER and VNODE defined; it undefines them at its end,
+ * so the next instantiation defines its own. Not a public header and not compiled alone.
  *
  * A block is VB consecutive regular nodes [i0, i0 + VB): every one has the block's pattern family
  * (bond k joins i and i + delta[k], same reference length and partial-area factor), so the loop
@@ -10,15 +10,29 @@
  * same force from either loop). Lanes below lane_lo were done by the block before (a row's last
  * block overlaps the one before it): they are computed but nothing of theirs is written. */
 
+/* The stored energy of a block's new lanes from their sums ei (v8d) of e_k psi_k, in lane order:
+ * block_energy()'s final sum. */
+#define lane_energy_sum(p, cf, ei, i0, lane_lo)                                                 \
+    __extension__({                                                                             \
+        double s_ = 0.0;                                                                        \
+        for (int l_ = (lane_lo); l_ < VB; l_++)                                                 \
+            s_ += (cf)->hh * (p)->area[(i0) + (size_t)l_] * (ei)[l_];                           \
+        s_;                                                                                     \
+    })
+
 /* Forces and bond history of one block; returns the new lanes' dissipation, summed in node order.
  * pel = 1 (plastic bonds, no heat, a block none of whose new lanes' bonds has yielded: s_p =
  * kappa = 0): the bonds are elastic until one yields or breaks, so the elastic loop runs, and a
  * lane whose |eta|^2/|xi|^2 comes near (1 -+ s_y)^2 or (1 + s0)^2 sets *redo and writes nothing
- * (the caller then runs the plastic loop, which decides). */
+ * (the caller then runs the plastic loop, which decides).
+ * With en (elastic law only) it also sets *eout to the new lanes' stored energy after the call, the
+ * value the energy pass gives bitwise: block_energy()'s when the block stays intact, else the sum
+ * of node_energy() over the new lanes (range(), energy = 1, on a block with broken bonds). */
 ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                       const struct coef *cf, const struct pattern *fs,
                                       size_t i0, int lane_lo, const int frac, const int law,
-                                      const int therm, const int pel, int *redo)
+                                      const int therm, const int pel, int *redo, const int en,
+                                      double *eout)
 {
     const size_t K = fs->K;
     const size_t n = p->n;
@@ -38,6 +52,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     const double *restrict pwci = fs->wci;
     const double *restrict pwc1 = fs->wc1;
     const double *restrict phc1 = fs->hc1;
+    const double *restrict pewc = fs->ewc;
     const double c = cf->c, s0 = cf->s0, c_inf = cf->c_inf, c_1 = cf->c_1;
     const double f_y0 = cf->f_y0, Hh = cf->H, Ev = cf->E, Gv = cf->G;
     const double alpha = cf->alpha, theta0 = cf->theta0;
@@ -80,6 +95,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     v8d fy = vzero();
     v8d fz = vzero();
     v8d di = vzero();
+    v8d ei = vzero();         /* en: block_energy()'s sum */
     v8d smax = vzero() - 1.0; /* elastic: the largest stretch of each lane */
     v8d smin = vzero() + 1e300; /* pel: the smallest */
     for (size_t k = 0; k < K; k++) {
@@ -91,6 +107,14 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         const v8d ey = vload(Y + i0 + d) - yi;
         const v8d ez = vload(Z + i0 + d) - zi;
         const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
+        if (law == LAW_ELASTIC && en) {
+            /* block_energy()'s expressions: the correctly rounded |eta| (its square root runs
+             * beside the force's arithmetic) */
+            v8d se = VSQRT(r2) * pil[k] - 1.0;
+            if (therm)
+                se -= alpha * (0.5 * (ti + vload(theta + i0 + d)) - theta0);
+            ei = VFMA(vset1(pewc[k]), se * se, ei);
+        }
         if ((law == LAW_ELASTIC || pel) && !therm) {
             /* force w c s eta / |eta| = w c (1/|xi| - 1/|eta|) eta: one fused step from
              * 1/|eta|; a breaking bond (|eta|^2/|xi|^2 near (1 + s0)^2 in some lane) sends the
@@ -244,9 +268,20 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         for (int l = lane_lo; l < VB; l++)
             any |= smax[l] > lim;
         if (any) {
-            for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++)
+            double en_nodes = 0.0;
+            for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++) {
+                double e_i = 0.0;
                 sum += node_force(p, st, cf, i, p->off[i0 + (size_t)lane_lo] + (i - i0) -
-                                  (size_t)lane_lo, m, frac, law, therm);
+                                  (size_t)lane_lo, m, frac, law, therm, en, &e_i);
+                en_nodes += e_i;
+            }
+            if (en) {
+                /* no bond broke after all: the block is still intact, its energy the vectors' */
+                const size_t K_ = fs->K;
+                if (all_set(st->alive + b0 + (size_t)lane_lo * K_, m * K_))
+                    en_nodes = lane_energy_sum(p, cf, ei, i0, lane_lo);
+                *eout = en_nodes;
+            }
             return sum;
         }
     }
@@ -257,10 +292,114 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         st->f[3 * i + 2] = fz[l];
         sum += di[l];
     }
+    if (en)
+        *eout = lane_energy_sum(p, cf, ei, i0, lane_lo);
     return sum;
 }
 
-/* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k. */
+/* The stored energy of a single node from the lane sums ei of its bonds' e_k psi_k: hh A_i times
+ * their sum in lane order (node_vec, node_vec_energy). */
+#define node_lane_energy(p, cf, ei, i)                                                          \
+    __extension__({                                                                             \
+        double s_ = 0.0;                                                                        \
+        for (int l_ = 0; l_ < VB; l_++)                                                         \
+            s_ += (ei)[l_];                                                                     \
+        (cf)->hh * (p)->area[i] * s_;                                                           \
+    })
+
+/* Elastic stored energy (no temperature) of node i outside the blocks whose family is pattern
+ * fs, with all its bonds intact: node_vec's lanes, e_k c s^2 / 2 with the correctly rounded
+ * |eta| (the blocks' expressions; padded bonds have zero weight). */
+ALWAYS_INLINE double ISA(node_vec_energy)(const struct vl_peri_plan *p,
+                                          const struct vl_peri_state *st, const struct coef *cf,
+                                          const struct pattern *fs, size_t i)
+{
+    const size_t n = p->n;
+    const double *X = st->work + i;
+    const double *Y = st->work + n + i;
+    const double *Z = st->work + 2 * n + i;
+    const v8d xi = vset1(X[0]);
+    const v8d yi = vset1(Y[0]);
+    const v8d zi = vset1(Z[0]);
+    v8d ei = vzero();
+    for (size_t k = 0; k < fs->K; k += VB) {
+        v8l d;
+        memcpy(&d, fs->delta + k, sizeof d);
+        const v8d ex = VGATHER(X, d) - xi;
+        const v8d ey = VGATHER(Y, d) - yi;
+        const v8d ez = VGATHER(Z, d) - zi;
+        const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
+        const v8d s = VSQRT(r2) * vload(fs->il + k) - 1.0;
+        ei = VFMA(vload(fs->ewc + k), s * s, ei);
+    }
+    return node_lane_energy(p, cf, ei, i);
+}
+
+/* Elastic forces (no temperature) of node i outside the blocks whose family is pattern fs, with
+ * all its bonds intact: its bonds VB at a time in the lanes, the neighbours' positions gathered,
+ * the blocks' expressions per bond (w c (1/|xi| - 1/|eta|) eta from 1/|eta|), the lanes summed
+ * at the end. Returns 0 without writing the force when some bond may break (|eta|^2/|xi|^2
+ * above brk2, as in a block): node_force then decides. The padded bonds past K (zero weights)
+ * add zeros. With en, *eout gets node_vec_energy()'s value (also when it returns 0). */
+ALWAYS_INLINE int ISA(node_vec)(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                const struct coef *cf, const struct pattern *fs, size_t i,
+                                const int frac, const int en, double *eout)
+{
+    const size_t n = p->n;
+    const double *X = st->work + i;
+    const double *Y = st->work + n + i;
+    const double *Z = st->work + 2 * n + i;
+    const v8d xi = vset1(X[0]);
+    const v8d yi = vset1(Y[0]);
+    const v8d zi = vset1(Z[0]);
+    v8d fx = vzero();
+    v8d fy = vzero();
+    v8d fz = vzero();
+    v8d smax = vzero() - 1.0;
+    v8d ei = vzero();
+    for (size_t k = 0; k < fs->K; k += VB) {
+        v8l d;
+        memcpy(&d, fs->delta + k, sizeof d);
+        const v8d ex = VGATHER(X, d) - xi;
+        const v8d ey = VGATHER(Y, d) - yi;
+        const v8d ez = VGATHER(Z, d) - zi;
+        const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
+        if (en) { /* node_vec_energy()'s expressions */
+            const v8d s = VSQRT(r2) * vload(fs->il + k) - 1.0;
+            ei = VFMA(vload(fs->ewc + k), s * s, ei);
+        }
+        const v8d ir = VRSQRT_INV(r2);
+        if (frac)
+            smax = VMAX(smax, r2 * vload(fs->il2 + k));
+        const v8d g = VFNMA(vload(fs->wc + k), ir, vload(fs->wcil + k));
+        fx = VFMA(g, ex, fx);
+        fy = VFMA(g, ey, fy);
+        fz = VFMA(g, ez, fz);
+    }
+    if (en)
+        *eout = node_lane_energy(p, cf, ei, i);
+    if (frac) {
+        int any = 0;
+        for (int l = 0; l < VB; l++)
+            any |= smax[l] > cf->brk2;
+        if (any)
+            return 0;
+    }
+    double s[3] = {0.0, 0.0, 0.0};
+    for (int l = 0; l < VB; l++) {
+        s[0] += fx[l];
+        s[1] += fy[l];
+        s[2] += fz[l];
+    }
+    st->f[3 * i] = s[0];
+    st->f[3 * i + 1] = s[1];
+    st->f[3 * i + 2] = s[2];
+    return 1;
+}
+
+/* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k (elastic:
+ * e_k c / 2 folded into one weight and a fused multiply-add, so about an ulp from the node loop's
+ * value per bond, not its bits). */
 ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
                                        const struct vl_peri_state *st, const struct coef *cf,
                                        const struct pattern *fs, size_t i0, int lane_lo,
@@ -289,7 +428,8 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
             s -= cf->alpha * (0.5 * (ti + vload(theta + i0 + d)) - cf->theta0);
         v8d psi;
         if (law == LAW_ELASTIC) {
-            psi = 0.5 * cf->c * s * s;
+            ei = VFMA(vset1(fs->ewc[k]), s * s, ei); /* e_k psi = (e_k c / 2) s^2 */
+            continue;
         } else if (law == LAW_VISCO) {
             const v8d dk = vload(st->d + p->off[i0 + (size_t)lane_lo] +
                                  (size_t)(VB - lane_lo) * k - (size_t)lane_lo);
@@ -302,20 +442,21 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
         }
         ei += fs->ew[k] * psi;
     }
-    double sum = 0.0;
-    for (int l = lane_lo; l < VB; l++)
-        sum += cf->hh * p->area[i0 + (size_t)l] * ei[l];
-    return sum;
+    return lane_energy_sum(p, cf, ei, i0, lane_lo);
 }
 
 /* Nodes [lo, hi) of one chunk, block by block where the block map has one, node by node
- * elsewhere; returns the chunk's dissipation (energy = 0) or stored energy (energy = 1). */
+ * elsewhere; returns the chunk's dissipation (energy = 0, 2) or stored energy (energy = 1).
+ * energy = 2 (elastic law only): the forces, and the stored energy after them to *e, made in
+ * the same order as energy = 1 makes it (a block's new lanes summed first, then added). */
 ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                 const struct coef *cf, size_t lo, size_t hi, const int energy,
-                                const int frac, const int law, const int therm)
+                                const int frac, const int law, const int therm, double *e)
 {
     const uint8_t *blk = p->fast != NULL ? p->fast->blk : NULL;
+    const int en = energy == 2;
     double sum = 0.0;
+    double esum = 0.0; /* en */
     size_t i = lo;
     while (i < hi) {
         if (blk != NULL && blk[i] != 0) {
@@ -324,11 +465,18 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
             const int lane_lo = blk[i] - 1;
             const size_t i0 = i - (size_t)lane_lo;
             int intact = 1;
+            if (frac) {
+                /* the flags of the block two ahead (VB K bytes, 2 VB K on): in L1 by the time
+                 * its test runs */
+                const size_t ahead = p->off[i0] + 2 * VB * K;
+                for (size_t q = 0; q < VB * K && ahead + q < p->nb; q += 64)
+                    __builtin_prefetch(st->alive + ahead + q);
+            }
             if (frac)
                 intact = all_set(st->alive + p->off[i0] + (size_t)lane_lo * K,
                                  (size_t)(VB - lane_lo) * K);
             if (intact) {
-                if (energy) {
+                if (energy == 1) {
                     sum += ISA(block_energy)(p, st, cf, pt, i0, lane_lo, law, therm);
                     i = i0 + VB;
                     continue;
@@ -341,8 +489,8 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
                     for (size_t q = 0; q < p->fast->kw; q++)
                         acc |= yw[q];
                     if (acc == 0) {
-                        const double ds =
-                            ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm, 1, &redo);
+                        const double ds = ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law,
+                                                           therm, 1, &redo, 0, NULL);
                         if (!redo) {
                             sum += ds;
                             i = i0 + VB;
@@ -350,37 +498,72 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
                         }
                     }
                 }
-                sum += ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm, 0, &redo);
+                double eb = 0.0;
+                sum += ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm, 0, &redo, en,
+                                        &eb);
+                esum += eb;
                 i = i0 + VB;
                 continue;
             }
             /* a block with broken bonds: its new nodes go one by one (block-ordered history,
-             * vl_peri_history_map) */
+             * vl_peri_history_map); their energy is summed over the block first, as an intact
+             * block's is */
             const size_t m = (size_t)(VB - lane_lo);
+            double eb = 0.0;
             for (size_t q = i; q < i0 + VB; q++) {
                 const size_t hb = p->off[i] + (q - i);
-                if (energy)
-                    sum += node_energy(p, st, cf, q, hb, m, frac, law, therm);
-                else
-                    sum += node_force(p, st, cf, q, hb, m, frac, law, therm);
+                if (energy == 1) {
+                    eb += node_energy(p, st, cf, q, hb, m, frac, law, therm);
+                } else {
+                    double e_q = 0.0;
+                    sum += node_force(p, st, cf, q, hb, m, frac, law, therm, en, &e_q);
+                    eb += e_q;
+                }
             }
+            if (energy == 1)
+                sum += eb;
+            else
+                esum += eb;
             i = i0 + VB;
             continue;
         }
-        if (energy)
+        /* a single node with a pattern and all bonds intact: its bonds in the lanes */
+        const int vec = VNODE && law == LAW_ELASTIC && !therm && blk != NULL &&
+                        p->fast->pid[i] != 0 &&
+                        (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
+        const struct pattern *spat = vec ? &p->fast->pat[p->fast->pid[i] - 1] : NULL;
+        if (energy == 1 && vec) {
+            sum += ISA(node_vec_energy)(p, st, cf, spat, i);
+        } else if (energy == 1) {
             sum += node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
-        else
-            sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm);
+        } else if (vec) {
+            double ev = 0.0;
+            if (!ISA(node_vec)(p, st, cf, spat, i, frac, en, &ev)) {
+                /* a bond may break: node_force decides; if none did, the energy pass still
+                 * takes this node's lanes */
+                double e_i = 0.0;
+                sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm, en, &e_i);
+                if (en && !all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]))
+                    ev = e_i;
+            }
+            esum += ev;
+        } else {
+            double e_i = 0.0;
+            sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm, en, &e_i);
+            esum += e_i;
+        }
         i++;
     }
+    if (en)
+        *e = esum;
     return sum;
 }
 
 #define ISA_KERNEL(name, energy, frac, law, therm)                                               \
     static double ISA(name)(const struct vl_peri_plan *p, struct vl_peri_state *st,             \
-                            const struct coef *cf, size_t lo, size_t hi)                         \
+                            const struct coef *cf, size_t lo, size_t hi, double *e)              \
     {                                                                                            \
-        return ISA(range)(p, st, cf, lo, hi, energy, frac, law, therm);                          \
+        return ISA(range)(p, st, cf, lo, hi, energy, frac, law, therm, e);                       \
     }
 ISA_KERNEL(f_e, 0, 0, LAW_ELASTIC, 0)
 ISA_KERNEL(f_ef, 0, 1, LAW_ELASTIC, 0)
@@ -406,16 +589,25 @@ ISA_KERNEL(e_vt, 1, 0, LAW_VISCO, 1)
 ISA_KERNEL(e_vft, 1, 1, LAW_VISCO, 1)
 ISA_KERNEL(e_pt, 1, 0, LAW_PLASTIC, 1)
 ISA_KERNEL(e_pft, 1, 1, LAW_PLASTIC, 1)
+ISA_KERNEL(fe_e, 2, 0, LAW_ELASTIC, 0)
+ISA_KERNEL(fe_ef, 2, 1, LAW_ELASTIC, 0)
+ISA_KERNEL(fe_et, 2, 0, LAW_ELASTIC, 1)
+ISA_KERNEL(fe_eft, 2, 1, LAW_ELASTIC, 1)
 #undef ISA_KERNEL
 
-/* [energy][thermal][law][fracture] */
-static const chunk_fn ISA(table)[2][2][3][2] = {
+/* [energy][thermal][law][fracture]; energy 2 (forces and stored energy in one pass) for the
+ * elastic law only (the history laws make it in two passes, run_chunks) */
+static const chunk_fn ISA(table)[3][2][3][2] = {
     {{{ISA(f_e), ISA(f_ef)}, {ISA(f_v), ISA(f_vf)}, {ISA(f_p), ISA(f_pf)}},
      {{ISA(f_et), ISA(f_eft)}, {ISA(f_vt), ISA(f_vft)}, {ISA(f_pt), ISA(f_pft)}}},
     {{{ISA(e_e), ISA(e_ef)}, {ISA(e_v), ISA(e_vf)}, {ISA(e_p), ISA(e_pf)}},
      {{ISA(e_et), ISA(e_eft)}, {ISA(e_vt), ISA(e_vft)}, {ISA(e_pt), ISA(e_pft)}}},
+    {{{ISA(fe_e), ISA(fe_ef)}, {NULL, NULL}, {NULL, NULL}},
+     {{ISA(fe_et), ISA(fe_eft)}, {NULL, NULL}, {NULL, NULL}}},
 };
 
+#undef lane_energy_sum
+#undef node_lane_energy
 #undef VFMA
 #undef VFMS
 #undef VFNMA
@@ -425,4 +617,6 @@ static const chunk_fn ISA(table)[2][2][3][2] = {
 #undef VANY
 #undef VBITS
 #undef VSQRT
+#undef VGATHER
+#undef VNODE
 #undef ISA

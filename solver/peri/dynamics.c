@@ -225,10 +225,13 @@ size_t vl_peri_state_scratch_bytes(const struct vl_peri_plan *p, const struct vl
     return ((const struct vl_peri_state_ext *)st)->fe != NULL ? 6 * p->n * sizeof(double) : 0;
 }
 
-double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
+/* vl_peri_forces; stored not NULL: also the stored energy after it (bonds and contact, bitwise
+ * vl_peri_strain_energy) to *stored. */
+static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                     double *stored)
 {
     double *fe = fe_of(st);
-    double diss = p->kernel(p, st, dt);
+    double diss = p->kernel(p, st, dt, stored);
     if (p->bend != NULL)
         vl_peri_bend_forces(p, st); /* bond-pair bending (bending.c) */
     if (has_external(p))
@@ -277,7 +280,14 @@ double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, do
                 fe[3 * i + c] = fe[3 * i + c] - st->f[3 * i + c];
         }
     }
+    if (stored != NULL)
+        *stored += st->contact_energy; /* vl_peri_strain_energy's order: bonds + contact */
     return diss;
+}
+
+double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
+{
+    return forces(p, st, dt, NULL);
 }
 
 /* Sum of F_ext . (y_new - y_old) over the nodes (and the impactor's weight). */
@@ -424,9 +434,43 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
     const double keep = 1.0 - 0.5 * zeta * dt; /* damping -zeta m v: explicit in the first half */
     const size_t n = p->n;
     const double mu = p->mass_uniform;
-    *ke = pend > 0.0 ? kick(p, st, pend, mu > 0.0 ? 0.5 * pend / mu : 0.0, lo, hi) : 0.0;
     double damp_work = 0.0;
-    if (zeta == 0.0 && h0 > 0.0 && chunk_free(p, lo, hi)) {
+    const int plain = zeta == 0.0 && h0 > 0.0 && chunk_free(p, lo, hi);
+    if (plain && pend > 0.0) {
+        /* the pending kick, its kinetic energy and the drift in one pass: kick()'s, ke_range()'s
+         * and the loop below's expressions in their order (eight components at a time from 3 lo,
+         * then one at a time), so the same bits as the three passes */
+        const double hk = 0.5 * pend / mu;
+        size_t q = 3 * lo;
+        const size_t e = 3 * hi;
+        v8d acc = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+        for (; q + 8 <= e; q += 8) {
+            const v8d fq = V8_LOAD(f + q);
+            const v8d vk = V8_LOAD(v + q) + hk * fq;
+            acc += vk * vk;
+            const v8d vc = vk + h0 * fq;
+            const v8d d = dt * vc;
+            V8_STORE(v + q, vc);
+            V8_STORE(y + q, V8_LOAD(y + q) + d);
+            if (dy != NULL)
+                V8_STORE(dy + q, d);
+        }
+        double sum = 0.0;
+        for (; q < e; q++) {
+            const double vk = v[q] + hk * f[q];
+            sum += vk * vk;
+            const double vc = vk + h0 * f[q];
+            const double d = dt * vc;
+            v[q] = vc;
+            y[q] += d;
+            if (dy != NULL)
+                dy[q] = d;
+        }
+        for (int l = 0; l < 8; l++)
+            sum += acc[l];
+        *ke = 0.5 * mu * sum;
+    } else if (plain) {
+        *ke = 0.0;
         /* every component alike, the expressions of the loop below */
         size_t q = 3 * lo;
         const size_t e = 3 * hi;
@@ -447,6 +491,7 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
                 dy[q] = d;
         }
     } else {
+        *ke = pend > 0.0 ? kick(p, st, pend, mu > 0.0 ? 0.5 * pend / mu : 0.0, lo, hi) : 0.0;
         for (size_t i = lo; i < hi; i++) {
             if (p->n_bcs > 0 && p->bc_of[i] >= 0) {
                 double yb[3], vb[3];
@@ -491,7 +536,9 @@ static double impactor_kinetic(const struct vl_peri_plan *p, const struct vl_per
     return 0.5 * p->imp.mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-int vl_peri_step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
+/* vl_peri_step_deferred; stored not NULL: the stored energy at its end to *stored. */
+static int step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                         double *stored)
 {
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
     const size_t n = p->n;
@@ -531,13 +578,24 @@ int vl_peri_step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st
     }
     double w = 0.5 * ext_dot(p, st, dy, dimp, fi_old);
     st->t = t_new;
-    st->dissipated += vl_peri_forces(p, st, dt);
+    st->dissipated += forces(p, st, dt, stored);
     st->work_current = 0;
     imp_ext(p, st->t, fi_new);
     w += 0.5 * ext_dot(p, st, dy, dimp, fi_new);
     st->external_work += w;
     x->pending_dt = dt;
     return pend > 0.0;
+}
+
+int vl_peri_step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
+{
+    return step_deferred(p, st, dt, NULL);
+}
+
+int vl_peri_step_deferred_energy(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                 double dt, double *stored)
+{
+    return step_deferred(p, st, dt, stored);
 }
 
 void vl_peri_sync(const struct vl_peri_plan *p, struct vl_peri_state *st)
