@@ -307,44 +307,18 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         (cf)->hh * (p)->area[i] * s_;                                                           \
     })
 
-/* Elastic stored energy (no temperature) of node i outside the blocks whose family is pattern
- * fs, with all its bonds intact: node_vec's lanes, e_k c s^2 / 2 with the correctly rounded
- * |eta| (the blocks' expressions; padded bonds have zero weight). */
-ALWAYS_INLINE double ISA(node_vec_energy)(const struct vl_peri_plan *p,
-                                          const struct vl_peri_state *st, const struct coef *cf,
-                                          const struct pattern *fs, size_t i)
-{
-    const size_t n = p->n;
-    const double *X = st->work + i;
-    const double *Y = st->work + n + i;
-    const double *Z = st->work + 2 * n + i;
-    const v8d xi = vset1(X[0]);
-    const v8d yi = vset1(Y[0]);
-    const v8d zi = vset1(Z[0]);
-    v8d ei = vzero();
-    for (size_t k = 0; k < fs->K; k += VB) {
-        v8l d;
-        memcpy(&d, fs->delta + k, sizeof d);
-        const v8d ex = VGATHER(X, d) - xi;
-        const v8d ey = VGATHER(Y, d) - yi;
-        const v8d ez = VGATHER(Z, d) - zi;
-        const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
-        const v8d s = VSQRT(r2) * vload(fs->il + k) - 1.0;
-        ei = VFMA(vload(fs->ewc + k), s * s, ei);
-    }
-    return node_lane_energy(p, cf, ei, i);
-}
-
 /* Elastic forces (no temperature) of node i outside the blocks whose family is pattern fs, with
  * all its bonds intact: its bonds VB at a time in the lanes, the neighbours' positions gathered,
  * the blocks' expressions per bond (w c (1/|xi| - 1/|eta|) eta from 1/|eta|), the lanes summed
  * at the end. Returns 0 without writing the force when some bond may break (|eta|^2/|xi|^2
  * above brk2, as in a block): node_force then decides. The padded bonds past K (zero weights)
  * add zeros. With en, *eout gets node_vec_energy()'s value (also when it returns 0). */
-ALWAYS_INLINE int ISA(node_vec)(const struct vl_peri_plan *p, struct vl_peri_state *st,
-                                const struct coef *cf, const struct pattern *fs, size_t i,
-                                const int frac, const int en, double *eout)
+ALWAYS_INLINE int ISA(node_vec_lanes)(const struct vl_peri_plan *p,
+                                      const struct vl_peri_state *st, const struct coef *cf,
+                                      const struct pattern *fs, size_t i, const int frac,
+                                      double *f, const int en, double *eout)
 {
+    const int forces = f != NULL; /* else the energy alone */
     const size_t n = p->n;
     const double *X = st->work + i;
     const double *Y = st->work + n + i;
@@ -368,6 +342,8 @@ ALWAYS_INLINE int ISA(node_vec)(const struct vl_peri_plan *p, struct vl_peri_sta
             const v8d s = VSQRT(r2) * vload(fs->il + k) - 1.0;
             ei = VFMA(vload(fs->ewc + k), s * s, ei);
         }
+        if (!forces)
+            continue;
         const v8d ir = VRSQRT_INV(r2);
         if (frac)
             smax = VMAX(smax, r2 * vload(fs->il2 + k));
@@ -378,6 +354,8 @@ ALWAYS_INLINE int ISA(node_vec)(const struct vl_peri_plan *p, struct vl_peri_sta
     }
     if (en)
         *eout = node_lane_energy(p, cf, ei, i);
+    if (!forces)
+        return 0;
     if (frac) {
         int any = 0;
         for (int l = 0; l < VB; l++)
@@ -391,10 +369,29 @@ ALWAYS_INLINE int ISA(node_vec)(const struct vl_peri_plan *p, struct vl_peri_sta
         s[1] += fy[l];
         s[2] += fz[l];
     }
-    st->f[3 * i] = s[0];
-    st->f[3 * i + 1] = s[1];
-    st->f[3 * i + 2] = s[2];
+    f[3 * i] = s[0];
+    f[3 * i + 1] = s[1];
+    f[3 * i + 2] = s[2];
     return 1;
+}
+
+ALWAYS_INLINE int ISA(node_vec)(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                const struct coef *cf, const struct pattern *fs, size_t i,
+                                const int frac, const int en, double *eout)
+{
+    return ISA(node_vec_lanes)(p, st, cf, fs, i, frac, st->f, en, eout);
+}
+
+/* Elastic stored energy (no temperature) of node i outside the blocks whose family is pattern
+ * fs, with all its bonds intact: node_vec's lanes without the forces, e_k c s^2 / 2 with the
+ * correctly rounded |eta| (the blocks' expressions; padded bonds have zero weight). */
+ALWAYS_INLINE double ISA(node_vec_energy)(const struct vl_peri_plan *p,
+                                          const struct vl_peri_state *st, const struct coef *cf,
+                                          const struct pattern *fs, size_t i)
+{
+    double e = 0.0;
+    ISA(node_vec_lanes)(p, st, cf, fs, i, 0, NULL, 1, &e);
+    return e;
 }
 
 /* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k (elastic:
