@@ -544,6 +544,29 @@ static size_t pattern_bytes(const struct pattern *pt)
     return (pt->K + VB - 1) / VB * VB * (sizeof(ptrdiff_t) + 11 * sizeof(double));
 }
 
+/* The pattern of node r's family in *q: an existing one, else (add) a new one while there is
+ * room, else -1. VL_ENOMEM when the new pattern's arrays cannot be had (it is counted in np,
+ * so vl_peri_fast_free frees what it got). */
+static int pattern_of(const struct vl_peri_plan *p, struct vl_peri_fast *fs, size_t r, int add,
+                      size_t *bytes, int *q)
+{
+    *q = -1;
+    for (int t = 0; t < fs->np; t++) {
+        if (same_family(p, fs->pat[t].rep, r)) {
+            *q = t;
+            return VL_OK;
+        }
+    }
+    if (!add || fs->np >= MAX_PATTERNS)
+        return VL_OK;
+    const int t = fs->np++;
+    if (pattern_new(p, r, &fs->pat[t]) != VL_OK)
+        return VL_ENOMEM;
+    *bytes += pattern_bytes(&fs->pat[t]);
+    *q = t;
+    return VL_OK;
+}
+
 int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
 {
     *out = NULL;
@@ -571,19 +594,9 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
             r1++;
         const size_t rep = r0 + (r1 - r0) / 2;
         int q = -1;
-        for (int t = 0; t < fs->np && q < 0; t++) {
-            if (same_family(p, fs->pat[t].rep, rep))
-                q = t;
-        }
-        if (q < 0 && fs->np < MAX_PATTERNS && p->off[rep + 1] > p->off[rep] && r1 - r0 >= VB) {
-            q = fs->np;
-            if (pattern_new(p, rep, &fs->pat[q]) != VL_OK) {
-                fs->np++; /* freed with the rest */
-                goto nomem;
-            }
-            fs->np++;
-            bytes += pattern_bytes(&fs->pat[q]);
-        }
+        if (pattern_of(p, fs, rep, p->off[rep + 1] > p->off[rep] && r1 - r0 >= VB, &bytes, &q) !=
+            VL_OK)
+            goto nomem;
         if (q >= 0) {
             const size_t rp = fs->pat[q].rep;
 #pragma omp parallel for schedule(static) num_threads(p->threads)
@@ -633,19 +646,8 @@ int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out)
         if (reg[i] || p->off[i + 1] == p->off[i])
             continue;
         int q = -1;
-        for (int t = 0; t < fs->np && q < 0; t++) {
-            if (same_family(p, fs->pat[t].rep, i))
-                q = t;
-        }
-        if (q < 0 && fs->np < MAX_PATTERNS) {
-            q = fs->np;
-            if (pattern_new(p, i, &fs->pat[q]) != VL_OK) {
-                fs->np++; /* freed with the rest */
-                goto nomem;
-            }
-            fs->np++;
-            bytes += pattern_bytes(&fs->pat[q]);
-        }
+        if (pattern_of(p, fs, i, 1, &bytes, &q) != VL_OK)
+            goto nomem;
         if (q >= 0)
             fs->pid[i] = (uint8_t)(q + 1);
     }
