@@ -656,112 +656,92 @@ void vl_mat_eval(const struct vl_mat_plan *plan, const double f1[3], const doubl
         out->s_max = out->stiffness;
 }
 
-/* Relative band around a state boundary (slack or natural width) inside which
- * vl_mat_eval_force leaves the classification to vl_mat_eval, so both always agree on the state;
- * far wider than the rounding of either test. */
-#define VL_MAT_FAST_BAND 1e-9
-
-/* Smallest l2/l1 the closed forms take; below it (near collapse) vl_mat_eval's clamped path. */
-#define VL_MAT_FAST_MIN_RATIO 1e-3
-
-void vl_mat_eval_force(const struct vl_mat_plan *plan, const double f1[3], const double f2[3],
-                       double theta, double *wcache, int bound, struct vl_mat_eval *out)
+int vl_mat_taut_init(const struct vl_mat_plan *plan, double theta, struct vl_mat_taut *t)
 {
     const struct vl_layer *L = &plan->m.layers[0];
     const int law = plan->m.n_layers == 1 ? (int)L->law : -1;
     if (law != VL_LAW_NEO_HOOKEAN && law != VL_LAW_ENTROPIC && law != VL_LAW_SVK)
-        goto general;
+        return 0;
     if (!isfinite(theta))
-        goto general;
-    double C11 = dot3(f1, f1);
-    double C22 = dot3(f2, f2);
-    double C12 = dot3(f1, f2);
-    double n[3] = {f1[1] * f2[2] - f1[2] * f2[1], f1[2] * f2[0] - f1[0] * f2[2],
-                   f1[0] * f2[1] - f1[1] * f2[0]};
-    double J2 = dot3(n, n);
-    double d = C11 - C22;
-    double tr = C11 + C22;
-    double D2 = d * d + 4.0 * C12 * C12; /* (L1 - L2)^2, L = l^2; L1 = (tr + sqrt D2) / 2 */
-    /* non-finite input, or l2 < 1e-3 l1 (J^2 = L1 L2 > 1e-6 tr^2 >= 1e-6 L1^2 is sufficient) */
-    if (!isfinite(tr) || !isfinite(D2) || !isfinite(J2) ||
-        !(J2 > VL_MAT_FAST_MIN_RATIO * VL_MAT_FAST_MIN_RATIO * tr * tr))
-        goto general;
+        return 0;
     double lt = layer_lt(L, theta);
     double lt2 = lt * lt;
-    if (plan->wrinkling) {
-        /* taut exactly when l1 > lt (not slack) and l2 >= w(l1) (1 - VL_MAT_WIDTH_RTOL); within
-         * VL_MAT_FAST_BAND of either boundary the general path decides. Both tests are bounds
-         * on L1 = (tr + sqrt D2)/2, so they compare D2 with a square: no square root (and its
-         * latency) on the way to the state. */
-        double lo = 2.0 * lt2 * (1.0 + VL_MAT_FAST_BAND) - tr; /* L1 > lt^2 (1 + b) <=> sqrt D2 > lo */
-        if (lo >= 0.0 && !(D2 > lo * lo))
-            goto general;
-        double hi;
-        if (law == VL_LAW_SVK) {
-            /* l2^2 >= w^2 = lt^2 (1 + nu) - nu L1 with l2^2 = tr - L1:
-             * L1 < (tr - lt^2 (1 + nu)) / (1 - nu) */
-            double nu = L->poisson;
-            hi = 2.0 * (tr - lt2 * (1.0 + nu) * (1.0 + VL_MAT_FAST_BAND)) / (1.0 - nu) - tr;
-        } else {
-            /* w^2 = lt^3 / l1, l2^2 = J^2 / L1: l2^2 >= w^2 <=> J^4 >= lt^6 L1 */
-            double lt6 = lt2 * lt2 * lt2;
-            hi = 2.0 * J2 * J2 / (lt6 * (1.0 + VL_MAT_FAST_BAND)) - tr;
-        }
-        if (!(hi > 0.0 && D2 < hi * hi))
-            goto general; /* wrinkled, at the width, or (SVK) no positive width: general */
-    }
-    double S11, S22, S12, W;
+    t->wrinkling = plan->wrinkling;
+    t->lt2 = lt2;
+    t->lo2 = 2.0 * lt2 * (1.0 + VL_MAT_FAST_BAND);
     if (law == VL_LAW_SVK) {
         double h = L->thickness;
-        double mu = L->young / (2.0 * (1.0 + L->poisson));
-        double lam = L->young * L->poisson / (1.0 - L->poisson * L->poisson);
-        double e11 = 0.5 * (C11 - lt2), e22 = 0.5 * (C22 - lt2), e12 = 0.5 * C12;
-        double tre = e11 + e22;
-        S11 = h * (2.0 * mu * e11 + lam * tre);
-        S22 = h * (2.0 * mu * e22 + lam * tre);
-        S12 = h * 2.0 * mu * e12;
-        W = h * (mu * (e11 * e11 + e22 * e22 + 2.0 * e12 * e12) + 0.5 * lam * tre * tre);
+        double nu = L->poisson;
+        double mu = L->young / (2.0 * (1.0 + nu));
+        double lam = L->young * nu / (1.0 - nu * nu);
+        t->law = VL_LAW_SVK;
+        /* l2^2 >= w^2 = lt^2 (1 + nu) - nu L1 with l2^2 = tr - L1:
+         * L1 < (tr - lt^2 (1 + nu)) / (1 - nu) */
+        t->hi_c = lt2 * (1.0 + nu) * (1.0 + VL_MAT_FAST_BAND);
+        t->hi_s = 2.0 / (1.0 - nu);
+        t->a = h;
+        t->b = 2.0 * mu * h;
+        t->c = lam * h;
+        t->w = 0.0;
+        t->ilt2 = 0.0;
     } else {
         double mu = L->shear_modulus;
         if (law == VL_LAW_ENTROPIC)
             mu *= (theta > 0.0 ? theta : 0.0) / L->reference_temperature;
         double k = mu * L->thickness;
-        /* p = (a b)^-2 = lt^4 / J^2; S = k lt (I - lt^2 p C^-1), C^-1 = adj C / J^2 */
-        double iJ2 = 1.0 / J2;
-        double p = lt2 * lt2 * iJ2;
-        double q = k * lt * lt2 * p * iJ2;
-        S11 = k * lt - q * C22;
-        S22 = k * lt - q * C11;
-        S12 = q * C12;
-        W = lt * lt2 * 0.5 * k * ((C11 + C22) / lt2 + p - 3.0);
+        t->law = VL_LAW_NEO_HOOKEAN;
+        /* w^2 = lt^3 / l1, l2^2 = J^2 / L1: l2^2 >= w^2 <=> J^4 >= lt^6 L1 */
+        t->hi_c = 1.0 / (lt2 * lt2 * lt2 * (1.0 + VL_MAT_FAST_BAND));
+        t->hi_s = 0.0;
+        t->a = k * lt;
+        t->b = k * lt * lt2;
+        t->c = lt2 * lt2;
+        t->w = lt * lt2 * 0.5 * k;
+        t->ilt2 = 1.0 / lt2;
     }
-    for (int i = 0; i < 3; i++) {
-        out->P1[i] = f1[i] * S11 + f2[i] * S12;
-        out->P2[i] = f1[i] * S12 + f2[i] * S22;
-    }
-    out->W = W;
+    return 1;
+}
+
+/* The taut stretches from L1 = l1^2 and J2 = (l1 l2)^2, as vl_mat_eval_force reports them. */
+static void taut_stretches(double L1, double J2, double lam[2])
+{
+    double l1 = sqrt(L1);
+    lam[0] = l1;
+    lam[1] = sqrt(J2) / l1;
+    if (lam[1] > l1)
+        lam[1] = l1;
+}
+
+void vl_mat_taut_bounds(const struct vl_mat_plan *plan, double L1, double J2, double theta,
+                        double *stiffness, double *s_max)
+{
+    double lam[2];
+    taut_stretches(L1, J2, lam);
+    double a1 = clamp_stretch(lam[0]);
+    double a2 = clamp_stretch(lam[1]);
+    struct vl_mat_w e;
+    vl_mat_energy(plan, a1, a2, theta, &e);
+    *s_max = fmax(fabs(e.W1 / a1), fabs(e.W2 / a2));
+    *stiffness = fmax(tangent_bound(&e, a1, a2), plan->modulus_h);
+}
+
+void vl_mat_eval_force(const struct vl_mat_plan *plan, const double f1[3], const double f2[3],
+                       double theta, double *wcache, int bound, struct vl_mat_eval *out)
+{
+    struct vl_mat_taut t;
+    double L1, J2;
+    if (!vl_mat_taut_init(plan, theta, &t) ||
+        !vl_mat_taut_eval(&t, f1, f2, out->P1, out->P2, &out->W, &L1, &J2))
+        goto general;
     out->state = VL_TAUT;
-    double l1 = sqrt(0.5 * (tr + sqrt(D2)));
-    out->lam[0] = l1;
-    out->lam[1] = sqrt(J2) / l1;
-    if (out->lam[1] > l1)
-        out->lam[1] = l1;
+    taut_stretches(L1, J2, out->lam);
     out->tension[0] = out->tension[1] = 0.0;
     out->width = 0.0;
     out->stiffness = plan->modulus_h;
     out->s_max = 0.0;
-    if (bound) {
-        double a1 = clamp_stretch(out->lam[0]);
-        double a2 = clamp_stretch(out->lam[1]);
-        struct vl_mat_w e;
-        vl_mat_energy(plan, a1, a2, theta, &e);
-        out->s_max = fmax(fabs(e.W1 / a1), fabs(e.W2 / a2));
-        out->stiffness = fmax(tangent_bound(&e, a1, a2), plan->modulus_h);
-    }
-    int ok = isfinite(W) && isfinite(out->stiffness) && isfinite(out->s_max);
-    for (int i = 0; i < 3; i++)
-        ok = ok && isfinite(out->P1[i]) && isfinite(out->P2[i]);
-    if (ok)
+    if (bound)
+        vl_mat_taut_bounds(plan, L1, J2, theta, &out->stiffness, &out->s_max);
+    if (isfinite(out->stiffness) && isfinite(out->s_max))
         return; /* (the closed-form width needs no warm start: wcache is untouched) */
 general:
     vl_mat_eval(plan, f1, f2, theta, wcache, out);

@@ -67,51 +67,86 @@ double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan
                      double *wcache, double *kq, double *kg, struct vl_mem_stats *stats)
 {
     long n_taut = 0, n_wrinkled = 0, n_slack = 0;
-    double max_stretch = 0, min_j = INFINITY;
+    /* the closed-form sub-triangles report L1 = l1^2 and J^2; the square roots wait for the end
+     * (sqrt is monotone and correctly rounded: the largest l1 is the same bits) */
+    double max_stretch = 0, min_j = INFINITY, max_l1sq = 0, min_j2 = INFINITY;
     double *cf = g->cell_force, *ce = g->cell_energy;
     const long nc = (long)g->n_cells;
     const double theta0 = plan->m.layers[0].reference_temperature;
     const int bound = kq != NULL || kg != NULL;
+    /* isothermal single-layer neo-Hookean, entropic or SVK sheets: the closed-form taut kernel
+     * inlined (the same bits as vl_mat_eval_force's), the rest through vl_mat_eval_force */
+    struct vl_mat_taut taut;
+    const int fast = theta_q == NULL && vl_mat_taut_init(plan, theta0, &taut);
 #pragma omp parallel for schedule(static) reduction(+ : n_taut, n_wrinkled, n_slack) \
-    reduction(max : max_stretch) reduction(min : min_j)
+    reduction(max : max_stretch, max_l1sq) reduction(min : min_j, min_j2)
     for (long cl = 0; cl < nc; cl++) {
         size_t c = (size_t)cl;
         const int32_t *n = g->cells + 4 * c;
+        double xk[4][3];
+        for (int k = 0; k < 4; k++) {
+            const double *xn = x + 3 * (size_t)n[k];
+            xk[k][0] = xn[0];
+            xk[k][1] = xn[1];
+            xk[k][2] = xn[2];
+        }
         double fc[12] = {0};
         double energy = 0;
         for (int q = 0; q < VL_MEM_QP; q++) {
             size_t iq = c * VL_MEM_QP + (size_t)q;
             const double *gr = g->grad + iq * 8;
-            double f1[3] = {0, 0, 0}, f2[3] = {0, 0, 0};
-            for (int k = 0; k < 4; k++) {
-                const double *xk = x + 3 * (size_t)n[k];
-                for (int d = 0; d < 3; d++) {
-                    f1[d] += xk[d] * gr[2 * k];
-                    f2[d] += xk[d] * gr[2 * k + 1];
-                }
+            /* F = sum_k x_k (x) g_k (the sub-triangle's Green's-theorem gradient) */
+            double f1[3], f2[3];
+            for (int d = 0; d < 3; d++) {
+                f1[d] = xk[0][d] * gr[0] + xk[1][d] * gr[2] + xk[2][d] * gr[4] + xk[3][d] * gr[6];
+                f2[d] = xk[0][d] * gr[1] + xk[1][d] * gr[3] + xk[2][d] * gr[5] + xk[3][d] * gr[7];
             }
-            struct vl_mat_eval e;
-            vl_mat_eval_force(plan, f1, f2, theta_q ? theta_q[iq] : theta0,
-                              wcache ? wcache + iq : NULL, bound, &e);
+            double P1[3], P2[3], W, L1, J2;
+            int closed = fast && vl_mat_taut_eval(&taut, f1, f2, P1, P2, &W, &L1, &J2);
+            if (closed && bound) {
+                double st, sm;
+                vl_mat_taut_bounds(plan, L1, J2, theta0, &st, &sm);
+                closed = isfinite(st) && isfinite(sm); /* else, as vl_mat_eval_force: general */
+                if (closed && kq != NULL)
+                    kq[iq] = st;
+                if (closed && kg != NULL)
+                    kg[iq] = sm;
+            }
+            if (closed) {
+                n_taut++;
+                if (L1 > max_l1sq)
+                    max_l1sq = L1;
+                if (J2 < min_j2)
+                    min_j2 = J2;
+            } else {
+                struct vl_mat_eval e;
+                vl_mat_eval_force(plan, f1, f2, theta_q ? theta_q[iq] : theta0,
+                                  wcache ? wcache + iq : NULL, bound, &e);
+                W = e.W;
+                for (int d = 0; d < 3; d++) {
+                    P1[d] = e.P1[d];
+                    P2[d] = e.P2[d];
+                }
+                if (kq != NULL)
+                    kq[iq] = e.stiffness;
+                if (kg != NULL)
+                    kg[iq] = e.s_max;
+                n_taut += e.state == VL_TAUT;
+                n_wrinkled += e.state == VL_WRINKLED;
+                n_slack += e.state == VL_SLACK;
+                if (e.lam[0] > max_stretch)
+                    max_stretch = e.lam[0];
+                if (e.state == VL_TAUT && e.lam[0] * e.lam[1] < min_j)
+                    min_j = e.lam[0] * e.lam[1];
+            }
             double A = g->qp_area[iq];
-            energy += A * e.W;
+            energy += A * W;
             /* f_k -= A (P e1 g_k1 + P e2 g_k2) */
             for (int k = 0; k < 4; k++) {
                 double w1 = A * gr[2 * k], w2 = A * gr[2 * k + 1];
                 for (int d = 0; d < 3; d++)
-                    fc[3 * k + d] -= e.P1[d] * w1 + e.P2[d] * w2;
+                    fc[3 * k + d] -= P1[d] * w1 + P2[d] * w2;
             }
-            if (kq != NULL)
-                kq[iq] = e.stiffness;
-            if (kg != NULL)
-                kg[iq] = e.s_max;
-            n_taut += e.state == VL_TAUT;
-            n_wrinkled += e.state == VL_WRINKLED;
-            n_slack += e.state == VL_SLACK;
-            if (e.lam[0] > max_stretch)
-                max_stretch = e.lam[0];
-            if (e.state == VL_TAUT && e.lam[0] * e.lam[1] < min_j)
-                min_j = e.lam[0] * e.lam[1];
         }
         if (pressure != 0)
             cell_pressure(x, n, pressure, fc);
@@ -127,8 +162,8 @@ double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan
         stats->states[0] = n_taut;
         stats->states[1] = n_wrinkled;
         stats->states[2] = n_slack;
-        stats->max_stretch = max_stretch;
-        stats->min_taut_j = min_j;
+        stats->max_stretch = fmax(max_stretch, sqrt(max_l1sq));
+        stats->min_taut_j = fmin(min_j, sqrt(min_j2));
     }
     return energy;
 }
