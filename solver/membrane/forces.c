@@ -62,6 +62,39 @@ static inline void cell_pressure(const double *x, const int32_t *n, double p, do
     }
 }
 
+/* The four corner positions of a cell (nodes n), copied once for its four sub-triangles. */
+static inline void cell_corners(const double *x, const int32_t *n, double xk[4][3])
+{
+    for (int k = 0; k < 4; k++) {
+        const double *xn = x + 3 * (size_t)n[k];
+        xk[k][0] = xn[0];
+        xk[k][1] = xn[1];
+        xk[k][2] = xn[2];
+    }
+}
+
+/* F = sum_k x_k (x) g_k of a sub-triangle with effective gradients gr (8: g_k1, g_k2 per corner),
+ * the same sums in the same order as vl_mem_qp_F. */
+static inline void qp_F(const double xk[4][3], const double *gr, double f1[3], double f2[3])
+{
+    for (int d = 0; d < 3; d++) {
+        f1[d] = xk[0][d] * gr[0] + xk[1][d] * gr[2] + xk[2][d] * gr[4] + xk[3][d] * gr[6];
+        f2[d] = xk[0][d] * gr[1] + xk[1][d] * gr[3] + xk[2][d] * gr[5] + xk[3][d] * gr[7];
+    }
+}
+
+/* The lengths |g_k| of a sub-triangle's four effective gradients and their sum (the gradients
+ * are of the order of an inverse cell size: no overflow for hypot to guard against). */
+static inline double grad_lengths(const double *gr, double len[4])
+{
+    double sum = 0;
+    for (int k = 0; k < 4; k++) {
+        len[k] = sqrt(gr[2 * k] * gr[2 * k] + gr[2 * k + 1] * gr[2 * k + 1]);
+        sum += len[k];
+    }
+    return sum;
+}
+
 double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan,
                      const double *theta_q, const double *x, double pressure, double *f,
                      double *wcache, double *kq, double *kg, struct vl_mem_stats *stats)
@@ -84,23 +117,14 @@ double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan
         size_t c = (size_t)cl;
         const int32_t *n = g->cells + 4 * c;
         double xk[4][3];
-        for (int k = 0; k < 4; k++) {
-            const double *xn = x + 3 * (size_t)n[k];
-            xk[k][0] = xn[0];
-            xk[k][1] = xn[1];
-            xk[k][2] = xn[2];
-        }
+        cell_corners(x, n, xk);
         double fc[12] = {0};
         double energy = 0;
         for (int q = 0; q < VL_MEM_QP; q++) {
             size_t iq = c * VL_MEM_QP + (size_t)q;
             const double *gr = g->grad + iq * 8;
-            /* F = sum_k x_k (x) g_k (the sub-triangle's Green's-theorem gradient) */
             double f1[3], f2[3];
-            for (int d = 0; d < 3; d++) {
-                f1[d] = xk[0][d] * gr[0] + xk[1][d] * gr[2] + xk[2][d] * gr[4] + xk[3][d] * gr[6];
-                f2[d] = xk[0][d] * gr[1] + xk[1][d] * gr[3] + xk[2][d] * gr[5] + xk[3][d] * gr[7];
-            }
+            qp_F(xk, gr, f1, f2); /* the sub-triangle's Green's-theorem gradient */
             double P1[3], P2[3], W, L1, J2;
             int closed = fast && vl_mat_taut_eval(&taut, f1, f2, P1, P2, &W, &L1, &J2);
             if (closed && bound) {
@@ -199,11 +223,8 @@ void vl_mem_gerschgorin(const struct vl_mem_grid *g, const double *kq, double *r
         for (int q = 0; q < VL_MEM_QP; q++) {
             size_t iq = c * VL_MEM_QP + (size_t)q;
             const double *gr = g->grad + iq * 8;
-            double len[4], sum = 0;
-            for (int k = 0; k < 4; k++) {
-                len[k] = hypot(gr[2 * k], gr[2 * k + 1]);
-                sum += len[k];
-            }
+            double len[4];
+            double sum = grad_lengths(gr, len);
             /* |K_ab| block norm <= k A |g_a| |g_b|; a row of 3 scalar entries <= sqrt(3) x that */
             double w = kq[iq] * g->qp_area[iq] * sum * 1.7320508075688772;
             for (int k = 0; k < 4; k++)
@@ -224,9 +245,11 @@ void vl_mem_directional_rows(const struct vl_mem_grid *g, const double *x, const
     /* node normals: the sum of the area vectors A_q (f1 x f2) of the node's sub-triangles */
     for (size_t c = 0; c < nc; c++) {
         const int32_t *n = g->cells + 4 * c;
+        double xk[4][3];
+        cell_corners(x, n, xk);
         for (int q = 0; q < VL_MEM_QP; q++) {
             double f1[3], f2[3];
-            vl_mem_qp_F(g, c, q, x, f1, f2);
+            qp_F(xk, g->grad + (c * VL_MEM_QP + (size_t)q) * 8, f1, f2);
             double A = g->qp_area[c * VL_MEM_QP + (size_t)q];
             double a[3] = {A * (f1[1] * f2[2] - f1[2] * f2[1]), A * (f1[2] * f2[0] - f1[0] * f2[2]),
                            A * (f1[0] * f2[1] - f1[1] * f2[0])};
@@ -251,24 +274,23 @@ void vl_mem_directional_rows(const struct vl_mem_grid *g, const double *x, const
     const double p = fabs(pressure);
     for (size_t c = 0; c < nc; c++) {
         const int32_t *n = g->cells + 4 * c;
+        double xk[4][3];
+        cell_corners(x, n, xk);
         double xc[3] = {0, 0, 0};
         for (int k = 0; k < 4; k++) {
             for (int d = 0; d < 3; d++)
-                xc[d] += 0.25 * x[3 * (size_t)n[k] + (size_t)d];
+                xc[d] += 0.25 * xk[k][d];
         }
         for (int q = 0; q < VL_MEM_QP; q++) {
             size_t iq = c * VL_MEM_QP + (size_t)q;
             const double *gr = g->grad + iq * 8;
             double f1[3], f2[3];
-            vl_mem_qp_F(g, c, q, x, f1, f2);
+            qp_F(xk, gr, f1, f2);
             double nq[3] = {f1[1] * f2[2] - f1[2] * f2[1], f1[2] * f2[0] - f1[0] * f2[2],
                             f1[0] * f2[1] - f1[1] * f2[0]};
             double nl = sqrt(nq[0] * nq[0] + nq[1] * nq[1] + nq[2] * nq[2]);
-            double len[4], sum = 0;
-            for (int k = 0; k < 4; k++) {
-                len[k] = hypot(gr[2 * k], gr[2 * k + 1]);
-                sum += len[k];
-            }
+            double len[4];
+            double sum = grad_lengths(gr, len);
             double w = g->qp_area[iq] * sum * 1.7320508075688772;
             /* pressure load stiffness: |p| times the sub-triangle's current perimeter */
             double per = 0;
