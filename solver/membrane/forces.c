@@ -95,22 +95,268 @@ static inline double grad_lengths(const double *gr, double len[4])
     return sum;
 }
 
+/* What one force pass reads, the same for every cell. */
+struct pass {
+    const struct vl_mem_grid *g;
+    const struct vl_mat_plan *plan;
+    const double *theta_q; /* NULL: isothermal at theta0 */
+    double theta0;
+    double *wcache, *kq, *kg;
+    int bound;
+    struct vl_mat_taut taut; /* the closed-form constants (fast passes only) */
+};
+
+/* What the cells of one thread saw (reduced over the threads by the caller). The closed-form
+ * sub-triangles give L1 = l1^2 and J^2; the square roots wait for the end (sqrt is monotone and
+ * correctly rounded: the largest l1 is the same bits). */
+struct tally {
+    long n[3]; /* taut, wrinkled, slack */
+    double max_stretch, min_j, max_l1sq, min_j2;
+};
+
+/* A closed-form sub-triangle iq (L1, J2 from vl_mat_taut_eval): its stiffness bounds when the
+ * pass asks for them and the tally. Returns 0, touching nothing, when a bound is not finite:
+ * then, as in vl_mat_eval_force, the general path decides. */
+static inline int qp_closed(const struct pass *ps, size_t iq, double L1, double J2,
+                            struct tally *t)
+{
+    if (ps->bound) {
+        double st, sm;
+        vl_mat_taut_bounds(ps->plan, L1, J2, ps->theta0, &st, &sm);
+        if (!(isfinite(st) && isfinite(sm)))
+            return 0;
+        if (ps->kq != NULL)
+            ps->kq[iq] = st;
+        if (ps->kg != NULL)
+            ps->kg[iq] = sm;
+    }
+    t->n[VL_TAUT]++;
+    if (L1 > t->max_l1sq)
+        t->max_l1sq = L1;
+    if (J2 < t->min_j2)
+        t->min_j2 = J2;
+    return 1;
+}
+
+/* Sub-triangle iq through vl_mat_eval_force (any law, state and temperature). */
+static void qp_general(const struct pass *ps, size_t iq, const double f1[3], const double f2[3],
+                       double P1[3], double P2[3], double *W, struct tally *t)
+{
+    struct vl_mat_eval e;
+    vl_mat_eval_force(ps->plan, f1, f2, ps->theta_q ? ps->theta_q[iq] : ps->theta0,
+                      ps->wcache ? ps->wcache + iq : NULL, ps->bound, &e);
+    *W = e.W;
+    for (int d = 0; d < 3; d++) {
+        P1[d] = e.P1[d];
+        P2[d] = e.P2[d];
+    }
+    if (ps->kq != NULL)
+        ps->kq[iq] = e.stiffness;
+    if (ps->kg != NULL)
+        ps->kg[iq] = e.s_max;
+    t->n[e.state]++;
+    if (e.lam[0] > t->max_stretch)
+        t->max_stretch = e.lam[0];
+    if (e.state == VL_TAUT && e.lam[0] * e.lam[1] < t->min_j)
+        t->min_j = e.lam[0] * e.lam[1];
+}
+
+/* Internal corner forces fc and energy of cell c, one sub-triangle at a time: closed forms where
+ * they apply (fast), vl_mat_eval_force elsewhere. */
+static void cell_scalar(const struct pass *ps, int fast, size_t c, const double xk[4][3],
+                        double fc[12], double *energy, struct tally *t)
+{
+    const struct vl_mem_grid *g = ps->g;
+    for (int q = 0; q < VL_MEM_QP; q++) {
+        size_t iq = c * VL_MEM_QP + (size_t)q;
+        const double *gr = g->grad + iq * 8;
+        double f1[3], f2[3];
+        qp_F(xk, gr, f1, f2); /* the sub-triangle's Green's-theorem gradient */
+        double P1[3], P2[3], W, L1, J2;
+        if (!(fast && vl_mat_taut_eval(&ps->taut, f1, f2, P1, P2, &W, &L1, &J2) &&
+              qp_closed(ps, iq, L1, J2, t)))
+            qp_general(ps, iq, f1, f2, P1, P2, &W, t);
+        double A = g->qp_area[iq];
+        *energy += A * W;
+        /* f_k -= A (P e1 g_k1 + P e2 g_k2) */
+        for (int k = 0; k < 4; k++) {
+            double w1 = A * gr[2 * k], w2 = A * gr[2 * k + 1];
+            for (int d = 0; d < 3; d++)
+                fc[3 * k + d] -= P1[d] * w1 + P2[d] * w2;
+        }
+    }
+}
+
+/* --- the four sub-triangles of a cell in the lanes of a vector ---
+ *
+ * The same operations in the same order as qp_F, vl_mat_taut_eval and cell_scalar, lane by lane
+ * (no fused multiply-add: ISO C compiles with -ffp-contract=off), so a cell gets bitwise the
+ * same corner forces from either, on any instruction set. Lanes the closed form does not take
+ * go through qp_general. Vectors travel by pointer only (no vector-ABI dependence). */
+typedef double v4d __attribute__((vector_size(32)));
+typedef long long v4l __attribute__((vector_size(32)));
+
+#define V4(a) ((v4d){(a), (a), (a), (a)})
+
+/* The closed-form taut evaluation (vl_mat_taut_eval) in four lanes: P1, P2, W, tr, D2 and J2 of
+ * every lane, and the mask of the lanes it takes. */
+static inline __attribute__((always_inline)) int taut4(const struct vl_mat_taut *t,
+                                                       const v4d *f1, const v4d *f2, v4d *P1,
+                                                       v4d *P2, v4d *W, v4d *TR, v4d *DD2,
+                                                       v4d *JJ2)
+{
+    const v4d C11 = f1[0] * f1[0] + f1[1] * f1[1] + f1[2] * f1[2];
+    const v4d C22 = f2[0] * f2[0] + f2[1] * f2[1] + f2[2] * f2[2];
+    const v4d C12 = f1[0] * f2[0] + f1[1] * f2[1] + f1[2] * f2[2];
+    const v4d n0 = f1[1] * f2[2] - f1[2] * f2[1];
+    const v4d n1 = f1[2] * f2[0] - f1[0] * f2[2];
+    const v4d n2 = f1[0] * f2[1] - f1[1] * f2[0];
+    const v4d j2 = n0 * n0 + n1 * n1 + n2 * n2;
+    const v4d d = C11 - C22;
+    const v4d tr = C11 + C22;
+    const v4d D2 = d * d + V4(4.0) * C12 * C12;
+    const v4d inf = V4(INFINITY);
+    v4l ok = (j2 > V4(VL_MAT_FAST_MIN_RATIO * VL_MAT_FAST_MIN_RATIO) * tr * tr) & (tr < inf) &
+             (D2 < inf) & (j2 < inf);
+    if (t->wrinkling) {
+        const v4d lo = V4(t->lo2) - tr;
+        ok &= ~((lo >= V4(0.0)) & ~(D2 > lo * lo));
+        v4d hi;
+        if (t->law == VL_LAW_SVK)
+            hi = V4(t->hi_s) * (tr - V4(t->hi_c)) - tr;
+        else
+            hi = V4(2.0) * j2 * j2 * V4(t->hi_c) - tr;
+        ok &= (hi > V4(0.0)) & (D2 < hi * hi);
+    }
+    v4d S11, S22, S12, w;
+    if (t->law == VL_LAW_SVK) {
+        const v4d e11 = V4(0.5) * (C11 - V4(t->lt2)), e22 = V4(0.5) * (C22 - V4(t->lt2));
+        const v4d e12 = V4(0.5) * C12;
+        const v4d tre = e11 + e22;
+        S11 = V4(t->b) * e11 + V4(t->c) * tre;
+        S22 = V4(t->b) * e22 + V4(t->c) * tre;
+        S12 = V4(t->b) * e12;
+        w = V4(0.5) * V4(t->b) * (e11 * e11 + e22 * e22 + V4(2.0) * e12 * e12) +
+            V4(0.5) * V4(t->c) * tre * tre;
+    } else {
+        const v4d iJ2 = V4(1.0) / j2;
+        const v4d pp = V4(t->c) * iJ2;
+        const v4d q = V4(t->b) * pp * iJ2;
+        S11 = V4(t->a) - q * C22;
+        S22 = V4(t->a) - q * C11;
+        S12 = q * C12;
+        w = V4(t->w) * (tr * V4(t->ilt2) + pp - V4(3.0));
+    }
+    v4d sum = w;
+    for (int i = 0; i < 3; i++) {
+        P1[i] = f1[i] * S11 + f2[i] * S12;
+        P2[i] = f1[i] * S12 + f2[i] * S22;
+        sum += P1[i] + P2[i];
+    }
+    ok &= (sum - sum == V4(0.0));
+    *W = w;
+    *TR = tr;
+    *DD2 = D2;
+    *JJ2 = j2;
+    return (ok[0] != 0) | (ok[1] != 0) << 1 | (ok[2] != 0) << 2 | (ok[3] != 0) << 3;
+}
+
+/* cell_scalar's result for a fast pass, the four sub-triangles at once. */
+static inline __attribute__((always_inline)) void cell_vector(const struct pass *ps, size_t c,
+                                                              const double xk[4][3],
+                                                              double fc[12], double *energy,
+                                                              struct tally *t)
+{
+    const struct vl_mem_grid *g = ps->g;
+    const double *gr = g->grad + c * VL_MEM_QP * 8;
+    v4d G[8]; /* G[2k + j]: lane q holds g_kj of sub-triangle q */
+    for (int j = 0; j < 8; j++)
+        G[j] = (v4d){gr[j], gr[8 + j], gr[16 + j], gr[24 + j]};
+    v4d f1[3], f2[3];
+    for (int d = 0; d < 3; d++) {
+        f1[d] = V4(xk[0][d]) * G[0] + V4(xk[1][d]) * G[2] + V4(xk[2][d]) * G[4] +
+                V4(xk[3][d]) * G[6];
+        f2[d] = V4(xk[0][d]) * G[1] + V4(xk[1][d]) * G[3] + V4(xk[2][d]) * G[5] +
+                V4(xk[3][d]) * G[7];
+    }
+    v4d P1[3], P2[3], W, tr, D2, J2;
+    int ok = taut4(&ps->taut, f1, f2, P1, P2, &W, &tr, &D2, &J2);
+    for (int q = 0; q < VL_MEM_QP; q++) {
+        size_t iq = c * VL_MEM_QP + (size_t)q;
+        /* L1 as vl_mat_taut_eval gives it */
+        if ((ok >> q & 1) && qp_closed(ps, iq, 0.5 * (tr[q] + sqrt(D2[q])), J2[q], t))
+            continue;
+        double a1[3], a2[3], p1[3], p2[3], wq;
+        for (int d = 0; d < 3; d++) {
+            a1[d] = f1[d][q];
+            a2[d] = f2[d][q];
+        }
+        qp_general(ps, iq, a1, a2, p1, p2, &wq, t);
+        W[q] = wq;
+        for (int d = 0; d < 3; d++) {
+            P1[d][q] = p1[d];
+            P2[d][q] = p2[d];
+        }
+    }
+    const double *qa = g->qp_area + c * VL_MEM_QP;
+    const v4d A = {qa[0], qa[1], qa[2], qa[3]};
+    const v4d AW = A * W;
+    *energy = *energy + AW[0] + AW[1] + AW[2] + AW[3];
+    /* f_k -= A (P e1 g_k1 + P e2 g_k2), sub-triangle by sub-triangle */
+    for (int k = 0; k < 4; k++) {
+        const v4d w1 = A * G[2 * k], w2 = A * G[2 * k + 1];
+        for (int d = 0; d < 3; d++) {
+            const v4d tk = P1[d] * w1 + P2[d] * w2;
+            fc[3 * k + d] = fc[3 * k + d] - tk[0] - tk[1] - tk[2] - tk[3];
+        }
+    }
+}
+
+typedef void (*cell_fn)(const struct pass *ps, size_t c, const double xk[4][3], double fc[12],
+                        double *energy, struct tally *t);
+
+/* cell_vector compiled for AVX2 (the four lanes in one register). Without AVX2 the compiler
+ * splits the vectors into halves and spills them (Hencky [32,128]: 1.8 times slower than the
+ * scalar loop), so there cell_scalar runs instead: the same bits either way. */
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) static void cell_vector_avx2(const struct pass *ps, size_t c,
+                                                             const double xk[4][3],
+                                                             double fc[12], double *energy,
+                                                             struct tally *t)
+{
+    cell_vector(ps, c, xk, fc, energy, t);
+}
+
+static cell_fn cell_vector_for_cpu(void)
+{
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx2"))
+        return cell_vector_avx2;
+    return NULL;
+}
+#else
+static cell_fn cell_vector_for_cpu(void)
+{
+    return NULL;
+}
+#endif
+
 double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan,
                      const double *theta_q, const double *x, double pressure, double *f,
                      double *wcache, double *kq, double *kg, struct vl_mem_stats *stats)
 {
     long n_taut = 0, n_wrinkled = 0, n_slack = 0;
-    /* the closed-form sub-triangles report L1 = l1^2 and J^2; the square roots wait for the end
-     * (sqrt is monotone and correctly rounded: the largest l1 is the same bits) */
     double max_stretch = 0, min_j = INFINITY, max_l1sq = 0, min_j2 = INFINITY;
     double *cf = g->cell_force, *ce = g->cell_energy;
     const long nc = (long)g->n_cells;
-    const double theta0 = plan->m.layers[0].reference_temperature;
-    const int bound = kq != NULL || kg != NULL;
+    struct pass ps = {.g = g, .plan = plan, .theta_q = theta_q,
+                      .theta0 = plan->m.layers[0].reference_temperature, .wcache = wcache,
+                      .kq = kq, .kg = kg, .bound = kq != NULL || kg != NULL};
     /* isothermal single-layer neo-Hookean, entropic or SVK sheets: the closed-form taut kernel
-     * inlined (the same bits as vl_mat_eval_force's), the rest through vl_mat_eval_force */
-    struct vl_mat_taut taut;
-    const int fast = theta_q == NULL && vl_mat_taut_init(plan, theta0, &taut);
+     * inlined, four sub-triangles at a time (the same bits as vl_mat_eval_force's); the rest
+     * through vl_mat_eval_force */
+    const int fast = theta_q == NULL && vl_mat_taut_init(plan, ps.theta0, &ps.taut);
+    const cell_fn vec = fast ? cell_vector_for_cpu() : NULL;
 #pragma omp parallel for schedule(static) reduction(+ : n_taut, n_wrinkled, n_slack) \
     reduction(max : max_stretch, max_l1sq) reduction(min : min_j, min_j2)
     for (long cl = 0; cl < nc; cl++) {
@@ -120,58 +366,18 @@ double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan
         cell_corners(x, n, xk);
         double fc[12] = {0};
         double energy = 0;
-        for (int q = 0; q < VL_MEM_QP; q++) {
-            size_t iq = c * VL_MEM_QP + (size_t)q;
-            const double *gr = g->grad + iq * 8;
-            double f1[3], f2[3];
-            qp_F(xk, gr, f1, f2); /* the sub-triangle's Green's-theorem gradient */
-            double P1[3], P2[3], W, L1, J2;
-            int closed = fast && vl_mat_taut_eval(&taut, f1, f2, P1, P2, &W, &L1, &J2);
-            if (closed && bound) {
-                double st, sm;
-                vl_mat_taut_bounds(plan, L1, J2, theta0, &st, &sm);
-                closed = isfinite(st) && isfinite(sm); /* else, as vl_mat_eval_force: general */
-                if (closed && kq != NULL)
-                    kq[iq] = st;
-                if (closed && kg != NULL)
-                    kg[iq] = sm;
-            }
-            if (closed) {
-                n_taut++;
-                if (L1 > max_l1sq)
-                    max_l1sq = L1;
-                if (J2 < min_j2)
-                    min_j2 = J2;
-            } else {
-                struct vl_mat_eval e;
-                vl_mat_eval_force(plan, f1, f2, theta_q ? theta_q[iq] : theta0,
-                                  wcache ? wcache + iq : NULL, bound, &e);
-                W = e.W;
-                for (int d = 0; d < 3; d++) {
-                    P1[d] = e.P1[d];
-                    P2[d] = e.P2[d];
-                }
-                if (kq != NULL)
-                    kq[iq] = e.stiffness;
-                if (kg != NULL)
-                    kg[iq] = e.s_max;
-                n_taut += e.state == VL_TAUT;
-                n_wrinkled += e.state == VL_WRINKLED;
-                n_slack += e.state == VL_SLACK;
-                if (e.lam[0] > max_stretch)
-                    max_stretch = e.lam[0];
-                if (e.state == VL_TAUT && e.lam[0] * e.lam[1] < min_j)
-                    min_j = e.lam[0] * e.lam[1];
-            }
-            double A = g->qp_area[iq];
-            energy += A * W;
-            /* f_k -= A (P e1 g_k1 + P e2 g_k2) */
-            for (int k = 0; k < 4; k++) {
-                double w1 = A * gr[2 * k], w2 = A * gr[2 * k + 1];
-                for (int d = 0; d < 3; d++)
-                    fc[3 * k + d] -= P1[d] * w1 + P2[d] * w2;
-            }
-        }
+        struct tally t = {{0, 0, 0}, 0, INFINITY, 0, INFINITY};
+        if (vec != NULL)
+            vec(&ps, c, (const double(*)[3])xk, fc, &energy, &t);
+        else
+            cell_scalar(&ps, fast, c, (const double(*)[3])xk, fc, &energy, &t);
+        n_taut += t.n[VL_TAUT];
+        n_wrinkled += t.n[VL_WRINKLED];
+        n_slack += t.n[VL_SLACK];
+        max_stretch = fmax(max_stretch, t.max_stretch);
+        min_j = fmin(min_j, t.min_j);
+        max_l1sq = fmax(max_l1sq, t.max_l1sq);
+        min_j2 = fmin(min_j2, t.min_j2);
         if (pressure != 0)
             cell_pressure(x, n, pressure, fc);
         for (int k = 0; k < 12; k++)

@@ -3,7 +3,7 @@
  * vl_mat_eval over random deformations in every state and with wrinkling on and off;
  * vl_mem_forces (internal forces and pressure in one pass, stiffness bounds only on request)
  * against vl_mem_internal_forces + vl_mem_pressure_forces, and against itself with and without
- * the bounds. */
+ * the bounds; the four-lane cell kernel against the one-at-a-time general path, bit for bit. */
 #include <stdlib.h>
 
 #include "unit.h"
@@ -191,9 +191,71 @@ TEST(fused_forces_match)
     vl_mem_grid_free(&g);
 }
 
+/* The isothermal pass of a neo-Hookean or SVK sheet takes the closed forms four sub-triangles
+ * at a time (AVX2 lanes where the machine has them, else one at a time); a pass with a
+ * temperature per sub-triangle (all at the reference) evaluates each one through
+ * vl_mat_eval_force. Both are the same operations in the same order: the same bits in every
+ * force, the energy, both stiffness bounds and the state counts, taut and wrinkled cells alike. */
+TEST(vector_cells_match_general)
+{
+    struct vl_geometry geo = disk(4, 16);
+    struct vl_mem_grid g;
+    EXPECT(vl_mem_grid_build(&geo, &g, NULL) == VL_OK);
+    size_t n3 = 3 * g.n_nodes, Q = g.n_cells * VL_MEM_QP;
+    double *x = calloc(n3, sizeof *x), *fa = calloc(n3, sizeof *fa), *fb = calloc(n3, sizeof *fb),
+           *kq = calloc(Q, sizeof *kq), *kg = calloc(Q, sizeof *kg), *kq2 = calloc(Q, sizeof *kq2),
+           *kg2 = calloc(Q, sizeof *kg2), *th = calloc(Q, sizeof *th);
+    enum vl_law laws[2] = {VL_LAW_NEO_HOOKEAN, VL_LAW_SVK};
+    for (int li = 0; li < 2; li++) {
+        struct vl_mem_material m = material(laws[li], 1);
+        struct vl_mat_plan p;
+        EXPECT(vl_mat_plan_init(&p, &m, NULL) == VL_OK);
+        unsigned seed = 9;
+        double amp = laws[li] == VL_LAW_SVK ? 0.01 : 0.15; /* SVK: strains of a percent */
+        for (size_t i = 0; i < g.n_nodes; i++) {
+            double X = g.X[2 * i], Y = g.X[2 * i + 1], r2 = (X * X + Y * Y) / 0.25;
+            double s = r2 > 0.8 ? 0.97 : 1 + amp; /* compressed (wrinkled, slack) near the edge */
+            x[3 * i] = s * X + 0.05 * amp * rnd(&seed);
+            x[3 * i + 1] = s * Y + 0.05 * amp * rnd(&seed);
+            x[3 * i + 2] = amp * (1 - r2) + 0.01 * amp * rnd(&seed);
+        }
+        for (size_t q = 0; q < Q; q++)
+            th[q] = m.layers[0].reference_temperature;
+        for (size_t k = 0; k < n3; k++)
+            fa[k] = fb[k] = 0;
+        struct vl_mem_stats sa, sb;
+        double ea = vl_mem_forces(&g, &p, NULL, x, 0.0, fa, NULL, kq, kg, &sa);
+        double eb = vl_mem_forces(&g, &p, th, x, 0.0, fb, NULL, kq2, kg2, &sb);
+        long same = 0;
+        for (size_t k = 0; k < n3; k++)
+            same += fa[k] == fb[k];
+        EXPECT(same == (long)n3);
+        EXPECT(ea == eb);
+        same = 0;
+        for (size_t q = 0; q < Q; q++)
+            same += kq[q] == kq2[q] && kg[q] == kg2[q];
+        EXPECT(same == (long)Q);
+        for (int s = 0; s < 3; s++)
+            EXPECT(sa.states[s] == sb.states[s]);
+        EXPECT(sa.states[0] > 100 && sa.states[1] + sa.states[2] > 0);
+        EXPECT(sa.max_stretch == sb.max_stretch);
+        EXPECT_REL(sa.min_taut_j, sb.min_taut_j, 1e-14); /* sqrt(J^2) against l1 l2 */
+    }
+    free(x);
+    free(fa);
+    free(fb);
+    free(kq);
+    free(kg);
+    free(kq2);
+    free(kg2);
+    free(th);
+    vl_mem_grid_free(&g);
+}
+
 int main(void)
 {
     RUN(fast_eval_matches_general);
     RUN(fused_forces_match);
+    RUN(vector_cells_match_general);
     UNIT_END();
 }
