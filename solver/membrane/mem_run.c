@@ -37,6 +37,13 @@
 
 enum dr_status { DR_CONVERGED, DR_NOT_CONVERGED, DR_DIVERGED, DR_TIMEOUT, DR_CANCELED };
 
+/* Where a relaxation's normal masses start (directional masses). A flat sheet carries no tension
+ * yet: m_n = m_t, falling at most NORMAL_MASS_DECAY per update. A grid that converged before (a
+ * multigrid correction, the next load point) keeps its own m_n; a grid started from a converged
+ * coarser one takes that grid's m_n / m_t, interpolated, times its own m_t. Either way the
+ * update rule then holds m_n >= its Gerschgorin bound and >= NORMAL_MASS_DECAY x the start. */
+enum mn_start { MN_COLD, MN_WARM, MN_RATIO };
+
 struct sample {
     double wall, step, t, residual, error, ke, strain, wext;
 };
@@ -51,6 +58,7 @@ struct mem {
     double *mn, *nrm, *kg, *rows_n; /* directional masses: normal mass, node normals (3 per node),
                                        geometric stiffness per sub-triangle, normal rows; NULL
                                        with isotropic masses */
+    int mn_start; /* where the next relaxation's normal masses start (enum mn_start) */
     double *theta_target, *theta_q, *wcache, *kq, *rows;
     double *fdead; /* dead loads (tractions, gravity) at full load: n_dead groups x 3N, one group
                       per distinct ramp (usually one) */
@@ -303,10 +311,13 @@ static void update_masses(struct mem *M, int fresh)
              * most NORMAL_MASS_DECAY per update towards its bound, so the normal direction is
              * never much lighter than the tension that the next steps build. */
             double mn = M->mass_safety * 0.25 * M->rows_n[i];
-            if (fresh)
+            double prev = M->mn[i];
+            if (fresh && M->mn_start == MN_RATIO)
+                prev = M->mn[i] * M->m[i]; /* mn holds the coarse grid's ratio */
+            if (fresh && M->mn_start == MN_COLD)
                 mn = M->m[i];
-            else if (mn < NORMAL_MASS_DECAY * M->mn[i])
-                mn = NORMAL_MASS_DECAY * M->mn[i];
+            else if (mn < NORMAL_MASS_DECAY * prev)
+                mn = NORMAL_MASS_DECAY * prev;
             if (mn < NORMAL_MASS_FLOOR * M->m[i])
                 mn = NORMAL_MASS_FLOOR * M->m[i];
             if (mn > M->m[i])
@@ -314,6 +325,8 @@ static void update_masses(struct mem *M, int fresh)
             M->mn[i] = mn;
         }
     }
+    if (fresh && M->mn_start == MN_RATIO)
+        M->mn_start = MN_WARM;
     M->mass_updates++;
 }
 
@@ -597,6 +610,7 @@ static enum dr_status dr_solve(struct mem *M)
         }
         if (M->residual < s->solver.tolerance) {
             maybe_sample(M);
+            M->mn_start = MN_WARM;
             return DR_CONVERGED;
         }
         if (M->steps >= s->solver.max_steps) {
@@ -1494,6 +1508,17 @@ static enum dr_status coarse_start(struct mem *M, int depth, int first, struct v
             M->x[k] = first ? (d < 2 ? M->g.X[2 * i + (size_t)d] : 0) + uf[k] : M->x[k] + uf[k];
         }
     }
+    if (M->mn != NULL && c->mn != NULL && M->mn_start == MN_COLD) {
+        /* the coarse grid's converged m_n / m_t, interpolated (non-negative weights) */
+        for (size_t j = 0; j < c->N; j++) {
+            du[3 * j] = c->mn[j] / c->m[j];
+            du[3 * j + 1] = du[3 * j + 2] = 0;
+        }
+        vl_mem_grid_prolong(&M->s->geom, &M->g, &c->g, du, uf);
+        for (size_t i = 0; i < M->N; i++)
+            M->mn[i] = uf[3 * i];
+        M->mn_start = MN_RATIO;
+    }
     free(du);
     free(uf);
     if (first)
@@ -1607,6 +1632,7 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
             /* roll back to the last converged state and retry with doubled masses */
             M.retries++;
             M.mass_safety *= 2;
+            M.mn_start = MN_COLD; /* and normal masses from m_t again */
             vl_log_printf(r->log, "diverged (%s); retry %ld with masses x%g", M.why, M.retries,
                           M.mass_safety / MASS_SAFETY);
             for (size_t q = 0; M.wcache != NULL && q < M.Q; q++)
