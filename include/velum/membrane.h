@@ -41,7 +41,8 @@ struct vl_mem_grid {
      * are 4 c + k for each cell c whose corner k is node i, in increasing order */
     int32_t *node_ptr, *node_ref;
     /* scratch for one force evaluation at a time: per-cell corner forces (n_cells x 4 x 3) and
-     * energies; the gather through node_ref makes the sums independent of the thread count */
+     * energies; the gather through node_ref makes the sums independent of the thread count
+     * (vl_mem_directional_rows keeps its sub-triangle normals in cell_force) */
     double *cell_force, *cell_energy;
 };
 

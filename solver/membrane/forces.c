@@ -448,21 +448,31 @@ void vl_mem_directional_rows(const struct vl_mem_grid *g, const double *x, const
         rows_t[i] = rows_n[i] = 0;
         normals[3 * i] = normals[3 * i + 1] = normals[3 * i + 2] = 0;
     }
-    /* node normals: the sum of the area vectors A_q (f1 x f2) of the node's sub-triangles */
+    /* node normals: the sum of the area vectors A_q (f1 x f2) of the node's sub-triangles; every
+     * sub-triangle has all four corners of its cell as vertices (the centroid is their mean), so
+     * a cell adds one sum to each corner. The per-cell scratch keeps each f1 x f2 (3 per
+     * sub-triangle, as many as the corner forces) for the rows below. */
+    double *nqs = g->cell_force;
     for (size_t c = 0; c < nc; c++) {
         const int32_t *n = g->cells + 4 * c;
         double xk[4][3];
         cell_corners(x, n, xk);
+        double a[3] = {0, 0, 0};
         for (int q = 0; q < VL_MEM_QP; q++) {
+            size_t iq = c * VL_MEM_QP + (size_t)q;
             double f1[3], f2[3];
-            qp_F(xk, g->grad + (c * VL_MEM_QP + (size_t)q) * 8, f1, f2);
-            double A = g->qp_area[c * VL_MEM_QP + (size_t)q];
-            double a[3] = {A * (f1[1] * f2[2] - f1[2] * f2[1]), A * (f1[2] * f2[0] - f1[0] * f2[2]),
-                           A * (f1[0] * f2[1] - f1[1] * f2[0])};
-            for (int k = 0; k < 4; k++) {
-                for (int d = 0; d < 3; d++)
-                    normals[3 * (size_t)n[k] + (size_t)d] += a[d];
-            }
+            qp_F(xk, g->grad + iq * 8, f1, f2);
+            double *nq = nqs + 3 * iq;
+            nq[0] = f1[1] * f2[2] - f1[2] * f2[1];
+            nq[1] = f1[2] * f2[0] - f1[0] * f2[2];
+            nq[2] = f1[0] * f2[1] - f1[1] * f2[0];
+            double A = g->qp_area[iq];
+            for (int d = 0; d < 3; d++)
+                a[d] += A * nq[d];
+        }
+        for (int k = 0; k < 4; k++) {
+            for (int d = 0; d < 3; d++)
+                normals[3 * (size_t)n[k] + (size_t)d] += a[d];
         }
     }
     for (size_t i = 0; i < nn; i++) {
@@ -490,11 +500,9 @@ void vl_mem_directional_rows(const struct vl_mem_grid *g, const double *x, const
         for (int q = 0; q < VL_MEM_QP; q++) {
             size_t iq = c * VL_MEM_QP + (size_t)q;
             const double *gr = g->grad + iq * 8;
-            double f1[3], f2[3];
-            qp_F(xk, gr, f1, f2);
-            double nq[3] = {f1[1] * f2[2] - f1[2] * f2[1], f1[2] * f2[0] - f1[0] * f2[2],
-                            f1[0] * f2[1] - f1[1] * f2[0]};
+            const double *nq = nqs + 3 * iq;
             double nl = sqrt(nq[0] * nq[0] + nq[1] * nq[1] + nq[2] * nq[2]);
+            double inl = nl > 0 ? 1.0 / nl : 0;
             double len[4];
             double sum = grad_lengths(gr, len);
             double w = g->qp_area[iq] * sum * 1.7320508075688772;
@@ -512,7 +520,7 @@ void vl_mem_directional_rows(const struct vl_mem_grid *g, const double *x, const
             for (int k = 0; k < 4; k++) {
                 size_t i = (size_t)n[k];
                 const double *ni = normals + 3 * i;
-                double ct = nl > 0 ? (ni[0] * nq[0] + ni[1] * nq[1] + ni[2] * nq[2]) / nl : 0;
+                double ct = (ni[0] * nq[0] + ni[1] * nq[1] + ni[2] * nq[2]) * inl;
                 double sin2 = 1 - ct * ct;
                 if (sin2 < 0)
                     sin2 = 0;
