@@ -32,36 +32,6 @@ static void gather(const struct vl_mem_grid *g, double *f)
     }
 }
 
-/* Follower pressure p on the sub-triangles of cell c (nodes n): adds p times each
- * sub-triangle's area vector, a third to each vertex, the centroid's third shared by the four
- * corners, to the corner forces fc. */
-static inline void cell_pressure(const double *x, const int32_t *n, double p, double fc[12])
-{
-    const double *xk[4] = {x + 3 * (size_t)n[0], x + 3 * (size_t)n[1], x + 3 * (size_t)n[2],
-                           x + 3 * (size_t)n[3]};
-    double xc[3];
-    for (int d = 0; d < 3; d++)
-        xc[d] = 0.25 * (xk[0][d] + xk[1][d] + xk[2][d] + xk[3][d]);
-    const double ps = p / 6.0; /* p/3 of the half cross product */
-    double cs[3] = {0, 0, 0};  /* the centroid's thirds, shared by the corners at the end */
-    for (int q = 0; q < VL_MEM_QP; q++) {
-        const double *xa = xk[q], *xb = xk[(q + 1) % 4];
-        double u[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
-        double v[3] = {xc[0] - xa[0], xc[1] - xa[1], xc[2] - xa[2]};
-        double sh[3] = {ps * (u[1] * v[2] - u[2] * v[1]), ps * (u[2] * v[0] - u[0] * v[2]),
-                        ps * (u[0] * v[1] - u[1] * v[0])};
-        for (int d = 0; d < 3; d++) {
-            fc[3 * q + d] += sh[d];
-            fc[3 * ((q + 1) % 4) + d] += sh[d];
-            cs[d] += sh[d];
-        }
-    }
-    for (int k = 0; k < 4; k++) {
-        for (int d = 0; d < 3; d++)
-            fc[3 * k + d] += 0.25 * cs[d];
-    }
-}
-
 /* The four corner positions of a cell (nodes n), copied once for its four sub-triangles. */
 static inline void cell_corners(const double *x, const int32_t *n, double xk[4][3])
 {
@@ -70,6 +40,34 @@ static inline void cell_corners(const double *x, const int32_t *n, double xk[4][
         xk[k][0] = xn[0];
         xk[k][1] = xn[1];
         xk[k][2] = xn[2];
+    }
+}
+
+/* Follower pressure on the sub-triangles of a cell (corner positions xk), ps = p / 6 (p/3 of
+ * the half cross product): adds p times each sub-triangle's area vector, a third to each vertex,
+ * the centroid's third shared by the four corners, to the corner forces fc. Sub-triangle q has
+ * the corners q and q + 1 (mod 4); the sums are written out per corner (in the order of a loop
+ * over q), so no store waits on the one before. */
+static inline void cell_pressure(const double xk[4][3], double ps, double fc[12])
+{
+    double xc[3];
+    for (int d = 0; d < 3; d++)
+        xc[d] = 0.25 * (xk[0][d] + xk[1][d] + xk[2][d] + xk[3][d]);
+    double sh[4][3];
+    for (int q = 0; q < VL_MEM_QP; q++) {
+        const double *xa = xk[q], *xb = xk[q == 3 ? 0 : q + 1];
+        double u[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
+        double v[3] = {xc[0] - xa[0], xc[1] - xa[1], xc[2] - xa[2]};
+        sh[q][0] = ps * (u[1] * v[2] - u[2] * v[1]);
+        sh[q][1] = ps * (u[2] * v[0] - u[0] * v[2]);
+        sh[q][2] = ps * (u[0] * v[1] - u[1] * v[0]);
+    }
+    for (int d = 0; d < 3; d++) {
+        double cs = sh[0][d] + sh[1][d] + sh[2][d] + sh[3][d]; /* the centroid's thirds */
+        fc[d] = fc[d] + sh[0][d] + sh[3][d] + 0.25 * cs;
+        fc[3 + d] = fc[3 + d] + sh[0][d] + sh[1][d] + 0.25 * cs;
+        fc[6 + d] = fc[6 + d] + sh[1][d] + sh[2][d] + 0.25 * cs;
+        fc[9 + d] = fc[9 + d] + sh[2][d] + sh[3][d] + 0.25 * cs;
     }
 }
 
@@ -357,6 +355,7 @@ double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan
      * through vl_mat_eval_force */
     const int fast = theta_q == NULL && vl_mat_taut_init(plan, ps.theta0, &ps.taut);
     const cell_fn vec = fast ? cell_vector_for_cpu() : NULL;
+    const double ps6 = pressure / 6.0;
 #pragma omp parallel for schedule(static) reduction(+ : n_taut, n_wrinkled, n_slack) \
     reduction(max : max_stretch, max_l1sq) reduction(min : min_j, min_j2)
     for (long cl = 0; cl < nc; cl++) {
@@ -379,7 +378,7 @@ double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan
         max_l1sq = fmax(max_l1sq, t.max_l1sq);
         min_j2 = fmin(min_j2, t.min_j2);
         if (pressure != 0)
-            cell_pressure(x, n, pressure, fc);
+            cell_pressure((const double(*)[3])xk, ps6, fc);
         for (int k = 0; k < 12; k++)
             cf[12 * c + (size_t)k] = fc[k];
         ce[c] = energy;
@@ -413,7 +412,9 @@ void vl_mem_pressure_forces(const struct vl_mem_grid *g, double p, const double 
     for (long cl = 0; cl < nc; cl++) {
         size_t c = (size_t)cl;
         double fc[12] = {0};
-        cell_pressure(x, g->cells + 4 * c, p, fc);
+        double xk[4][3];
+        cell_corners(x, g->cells + 4 * c, xk);
+        cell_pressure((const double(*)[3])xk, p / 6.0, fc);
         for (int k = 0; k < 12; k++)
             cf[12 * c + (size_t)k] = fc[k];
     }
