@@ -373,10 +373,14 @@ double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan
         n_taut += t.n[VL_TAUT];
         n_wrinkled += t.n[VL_WRINKLED];
         n_slack += t.n[VL_SLACK];
-        max_stretch = fmax(max_stretch, t.max_stretch);
-        min_j = fmin(min_j, t.min_j);
-        max_l1sq = fmax(max_l1sq, t.max_l1sq);
-        min_j2 = fmin(min_j2, t.min_j2);
+        if (t.max_stretch > max_stretch)
+            max_stretch = t.max_stretch;
+        if (t.min_j < min_j)
+            min_j = t.min_j;
+        if (t.max_l1sq > max_l1sq)
+            max_l1sq = t.max_l1sq;
+        if (t.min_j2 < min_j2)
+            min_j2 = t.min_j2;
         if (pressure != 0)
             cell_pressure((const double(*)[3])xk, ps6, fc);
         for (int k = 0; k < 12; k++)
