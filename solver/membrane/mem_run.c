@@ -20,8 +20,11 @@
 
 #define MASS_SAFETY 2.0       /* m = MASS_SAFETY * rows / 4 */
 #define MASS_UPDATE 50        /* steps between mass updates */
-#define MASS_UPDATE_DIRECTIONAL 10 /* ... with directional masses (the geometric stiffness they
-                                      follow grows as the sheet takes up its load) */
+#define MASS_UPDATE_DIRECTIONAL 10 /* ... with directional masses from a cold start (the
+                                      geometric stiffness they follow grows as the sheet takes
+                                      up its load) */
+#define MASS_UPDATE_WARM 20   /* ... with directional masses that start warm (enum mn_start): the
+                                 sheet already carries its tension, which changes slowly */
 #define MAX_RETRIES 3         /* retries with doubled masses after a divergence */
 #define EPS_REF 1e-3          /* reference strain of the residual floor (modulus_h h_min EPS_REF):
                                  a stress-free state is converged when its forces are below
@@ -583,7 +586,9 @@ static enum dr_status dr_solve(struct mem *M)
     const struct vl_scene *s = M->s;
     const int kinetic = s->solver.damping == VL_DAMP_KINETIC;
     const size_t n3 = 3 * M->N;
-    const long mass_every = M->mn != NULL ? MASS_UPDATE_DIRECTIONAL : MASS_UPDATE;
+    const long mass_every = M->mn == NULL           ? MASS_UPDATE
+                            : M->mn_start == MN_COLD ? MASS_UPDATE_DIRECTIONAL
+                                                     : MASS_UPDATE_WARM;
     memset(M->v, 0, sizeof(double) * n3);
     apply_bcs(M, M->t);
     set_temperature(M, M->t);
