@@ -14,7 +14,9 @@ FEniCS). Prints both work-precision tables, then for each error level from 1e-3 
 wall time each code needs to reach it (log-log interpolation along its table) and the ratio
 FEniCS / velum (issue 6 asks for >= 2 at every level), for plain DR and for DR with Richardson
 extrapolation over two nested grids (what a velum `study` over geometry.cells reports as
-study.extrapolated; its cost is both runs). Never fails on speed.
+study.extrapolated; its cost is both runs). Plain DR runs at tol_plain(), Richardson combines
+runs at the tighter tol() (rows "tight"): each at the tolerance its own error needs. Never fails
+on speed.
 
 Environment: BENCH_REPS (velum repeats), BENCH_FENICS_REPS (FEniCS repeats for the small
 meshes, default 3; meshes n >= 128 run once), BENCH_QUICK=1 (skip the largest grids of both
@@ -39,6 +41,18 @@ def tol(cells):
     (observed order 3.5-3.8), so DR's share of a Richardson value, at most 5/3 of the shift, stays
     under a tenth of its error at every grid (and far under plain DR's)."""
     return 1e-6 * 10.0 ** -max(0.0, math.log2(cells[0] / 8.0))
+
+
+def tol_plain(cells):
+    """DR tolerance of the plain-DR rows, matched to plain DR's own (discretisation) error, 30
+    times looser than tol(): 3e-5 up to 8 rings, a decade tighter per halving. Measured against
+    the same grids at tol() (commit of this rule, both problems, [4,16] to [64,256] for A and to
+    [32,128] for B), the centre value it stops at differs from the tight one by at most 0.3% of the
+    discretisation error (A [8,32]: 1.0e-5 against 3.5e-3; A [32,128], 3e-7: 6e-8 against 2.2e-4;
+    A [64,256], 3e-8: 1.1e-8 against 5.5e-5; B at most 3.1e-5 against 9.3e-3 at [8,32]), so it
+    moves plain DR's error by a third of a percent at most. (The Richardson rows keep tol(): their
+    error is 10-100 times smaller.) docs/membrane.md has the table."""
+    return 30.0 * tol(cells)
 
 
 
@@ -72,10 +86,11 @@ def velum(spec, measure):
                 t=statistics.median(times), value=measure(x[c]))
 
 
-def disk(cells, material, loads, steps):
+def disk(cells, material, loads, steps, plain=False):
     return {"model": "membrane", "geometry": {"shape": "disk", "radius": 1.0, "cells": cells},
             "material": material, "loads": loads, "boundary": [{"edge": "outer", "type": "fixed"}],
-            "solver": {"tolerance": tol(cells), "max_steps": 2000000, "load_steps": steps},
+            "solver": {"tolerance": tol_plain(cells) if plain else tol(cells), "max_steps": 2000000,
+                       "load_steps": steps},
             "output": {"fields": ["position"], "frames": 1}}
 
 
@@ -152,32 +167,33 @@ def richardson(rows, ref):
     out = []
     for r0, r1 in zip(rows, rows[1:]):
         v = (4 * r1["value"] - r0["value"]) / 3
-        out.append(dict(name="Richardson " + r1["name"].split(" ", 1)[1], dofs=r1["dofs"],
+        out.append(dict(name="Richardson " + r1["name"].split()[-1], dofs=r1["dofs"],
                         steps=r0["steps"] + r1["steps"], coarse=r0["coarse"] + r1["coarse"],
                         t=r0["t"] + r1["t"], err=abs(v - ref) / abs(ref)))
     return out
 
 
 print("membrane vs FEniCS (issue 6): load average %s at the start; velum median of %d (1 over 2 s), "
-      "FEniCS minimum of %d (meshes n >= 128: 1); DR tolerance 1e-6 up to 8 rings, a decade less per "
-      "halving" % (loadavg(), REPS, FREPS))
+      "FEniCS minimum of %d (meshes n >= 128: 1); DR tolerance 3e-5 (plain DR rows) or 1e-6 (rows "
+      "'tight', for Richardson) up to 8 rings, a decade less per halving" % (loadavg(), REPS, FREPS))
 GRIDS = ([2, 8], [4, 16], [8, 32], [16, 64], [32, 128], [64, 256])
 
 # --- A: Hencky ---
 W0 = REF["A_q1e-04"]["w0"]
 svk = {"law": "saint_venant_kirchhoff", "young": 1.0, "poisson": 0.3, "thickness": 1.0, "density": 1.0}
-ours_a = []
+ours_a, tight_a = [], []
 for c in GRIDS[:5] if QUICK else GRIDS:
-    r = velum(disk(c, svk, [{"type": "gravity", "value": [0, 0, -1e-4]}], 1), lambda x: -x[2])
-    r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - W0) / W0)
-    ours_a.append(r)
-rich_a = richardson(ours_a, W0)
+    for plain, rows in ((True, ours_a), (False, tight_a)):
+        r = velum(disk(c, svk, [{"type": "gravity", "value": [0, 0, -1e-4]}], 1, plain), lambda x: -x[2])
+        r.update(name="velum %s%dx%d" % (("", "tight ")[not plain],) + tuple(c), err=abs(r["value"] - W0) / W0)
+        rows.append(r)
+rich_a = richardson(tight_a, W0)
 fen_a = [dict(name="FEniCS P%d n=%d" % (d, row["n"]), dofs=row["dofs"], t=row["t_solve"], err=row["err_exact"])
          for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", ""))
          for row in fenics_rows("hencky_fenics.py", d, small, large)]
 print()
 table("A. Hencky disk, SVK, q a/(E h) = 1e-4 (error of the centre deflection, exact SVK reference)",
-      ours_a + rich_a + fen_a)
+      ours_a + tight_a + rich_a + fen_a)
 p1a = [r for r in fen_a if "P1" in r["name"]]
 p2a = [r for r in fen_a if "P2" in r["name"]]
 compare("velum DR", ours_a, p1a)
@@ -187,18 +203,19 @@ compare("velum DR + Richardson", rich_a, p2a, "FEniCS P2")
 # --- B: inflation ---
 H = REF["B_p1.5"]["H"]
 nh = {"law": "neo_hookean", "shear_modulus": 1.0, "thickness": 1.0, "density": 1.0}
-ours_b, ours_b3 = [], []
+ours_b, tight_b, ours_b3 = [], [], []
 for c in GRIDS[:5]:
     # one load step: the inflation path has no limit point below p a/(mu h) = 1.5, and DR
     # starts from the flat sheet at full pressure (Newton needs the three steps)
-    r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 1), lambda x: x[2])
-    r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
-    ours_b.append(r)
+    for plain, rows in ((True, ours_b), (False, tight_b)):
+        r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 1, plain), lambda x: x[2])
+        r.update(name="velum %s%dx%d" % (("", "tight ")[not plain],) + tuple(c), err=abs(r["value"] - H) / H)
+        rows.append(r)
 for c in GRIDS[2:4] if QUICK else GRIDS[2:5]:
-    r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 3), lambda x: x[2])
+    r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 3, True), lambda x: x[2])
     r.update(name="velum 3 steps %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
     ours_b3.append(r)
-rich_b = richardson(ours_b, H)
+rich_b = richardson(tight_b, H)
 fen_b = []
 for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", "")):
     for row in fenics_rows("inflation_fenics.py", d, small, large):
@@ -208,7 +225,7 @@ for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", "")):
                               err=t["err"]))
 print()
 table("B. inflation of a neo-Hookean disk to p a/(mu h) = 1.5 (error of the centre height); velum one load "
-      "step unless named, FEniCS three", ours_b + ours_b3 + rich_b + fen_b)
+      "step unless named, FEniCS three", ours_b + tight_b + ours_b3 + rich_b + fen_b)
 p1b = [r for r in fen_b if "P1" in r["name"]]
 p2b = [r for r in fen_b if "P2" in r["name"]]
 compare("velum DR", ours_b, p1b)
