@@ -185,7 +185,7 @@ ours_a, tight_a = [], []
 for c in GRIDS[:5] if QUICK else GRIDS:
     for plain, rows in ((True, ours_a), (False, tight_a)):
         r = velum(disk(c, svk, [{"type": "gravity", "value": [0, 0, -1e-4]}], 1, plain), lambda x: -x[2])
-        r.update(name="velum %s%dx%d" % (("", "tight ")[not plain],) + tuple(c), err=abs(r["value"] - W0) / W0)
+        r.update(name="velum %s%dx%d" % ((("", "tight ")[not plain],) + tuple(c)), err=abs(r["value"] - W0) / W0)
         rows.append(r)
 rich_a = richardson(tight_a, W0)
 fen_a = [dict(name="FEniCS P%d n=%d" % (d, row["n"]), dofs=row["dofs"], t=row["t_solve"], err=row["err_exact"])
@@ -209,7 +209,7 @@ for c in GRIDS[:5]:
     # starts from the flat sheet at full pressure (Newton needs the three steps)
     for plain, rows in ((True, ours_b), (False, tight_b)):
         r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 1, plain), lambda x: x[2])
-        r.update(name="velum %s%dx%d" % (("", "tight ")[not plain],) + tuple(c), err=abs(r["value"] - H) / H)
+        r.update(name="velum %s%dx%d" % ((("", "tight ")[not plain],) + tuple(c)), err=abs(r["value"] - H) / H)
         rows.append(r)
 for c in GRIDS[2:4] if QUICK else GRIDS[2:5]:
     r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 3, True), lambda x: x[2])
