@@ -50,17 +50,18 @@ static inline void cell_corners(const double *x, const int32_t *n, double xk[4][
  * over q), so no store waits on the one before. */
 static inline void cell_pressure(const double xk[4][3], double ps, double fc[12])
 {
-    double xc[3];
-    for (int d = 0; d < 3; d++)
-        xc[d] = 0.25 * (xk[0][d] + xk[1][d] + xk[2][d] + xk[3][d]);
+    /* (scalars, not small arrays: a wide load of what was just stored narrow stalls) */
+    const double c0 = 0.25 * (xk[0][0] + xk[1][0] + xk[2][0] + xk[3][0]);
+    const double c1 = 0.25 * (xk[0][1] + xk[1][1] + xk[2][1] + xk[3][1]);
+    const double c2 = 0.25 * (xk[0][2] + xk[1][2] + xk[2][2] + xk[3][2]);
     double sh[4][3];
     for (int q = 0; q < VL_MEM_QP; q++) {
         const double *xa = xk[q], *xb = xk[q == 3 ? 0 : q + 1];
-        double u[3] = {xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
-        double v[3] = {xc[0] - xa[0], xc[1] - xa[1], xc[2] - xa[2]};
-        sh[q][0] = ps * (u[1] * v[2] - u[2] * v[1]);
-        sh[q][1] = ps * (u[2] * v[0] - u[0] * v[2]);
-        sh[q][2] = ps * (u[0] * v[1] - u[1] * v[0]);
+        const double u0 = xb[0] - xa[0], u1 = xb[1] - xa[1], u2 = xb[2] - xa[2];
+        const double v0 = c0 - xa[0], v1 = c1 - xa[1], v2 = c2 - xa[2];
+        sh[q][0] = ps * (u1 * v2 - u2 * v1);
+        sh[q][1] = ps * (u2 * v0 - u0 * v2);
+        sh[q][2] = ps * (u0 * v1 - u1 * v0);
     }
     for (int d = 0; d < 3; d++) {
         double cs = sh[0][d] + sh[1][d] + sh[2][d] + sh[3][d]; /* the centroid's thirds */
