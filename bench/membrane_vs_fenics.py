@@ -46,11 +46,12 @@ def tol(cells):
 def tol_plain(cells):
     """DR tolerance of the plain-DR rows, matched to plain DR's own (discretisation) error, 30
     times looser than tol(): 3e-5 up to 8 rings, a decade tighter per halving. Measured against
-    the same grids at tol() (commit of this rule, both problems, [4,16] to [64,256] for A and to
-    [32,128] for B), the centre value it stops at differs from the tight one by at most 0.3% of the
-    discretisation error (A [8,32]: 1.0e-5 against 3.5e-3; A [32,128], 3e-7: 6e-8 against 2.2e-4;
-    A [64,256], 3e-8: 1.1e-8 against 5.5e-5; B at most 3.1e-5 against 9.3e-3 at [8,32]), so it
-    moves plain DR's error by a third of a percent at most. (The Richardson rows keep tol(): their
+    the same grids at tol() (commit of this rule, both problems, [4,16] to [128,512] for A and to
+    [64,256] for B), the centre value it stops at differs from the tight one by at most 0.3% of
+    the discretisation error (A [8,32]: 1.0e-5 against 3.5e-3; A [32,128], 3e-7: 6e-8 against
+    2.2e-4; A [64,256], 3e-8: 1.1e-8 against 5.5e-5; A [128,512], 3e-9: 3.2e-9 against 1.4e-5;
+    B at most 3.1e-5 against 9.3e-3 at [8,32], 2.7e-8 against 1.5e-4 at [64,256]), so it moves
+    plain DR's error by a third of a percent at most. (The Richardson rows keep tol(): their
     error is 10-100 times smaller.) docs/membrane.md has the table."""
     return 30.0 * tol(cells)
 
@@ -181,9 +182,12 @@ GRIDS = ([2, 8], [4, 16], [8, 32], [16, 64], [32, 128], [64, 256])
 # --- A: Hencky ---
 W0 = REF["A_q1e-04"]["w0"]
 svk = {"law": "saint_venant_kirchhoff", "young": 1.0, "poisson": 0.3, "thickness": 1.0, "density": 1.0}
+# plain DR one grid further than the Richardson rows (without BENCH_QUICK), so that it can reach
+# the smaller error levels at all
+PLAIN_EXTRA = [] if QUICK else [([128, 512], True)]
 ours_a, tight_a = [], []
-for c in GRIDS[:5] if QUICK else GRIDS:
-    for plain, rows in ((True, ours_a), (False, tight_a)):
+for c, only_plain in [(c, False) for c in (GRIDS[:5] if QUICK else GRIDS)] + PLAIN_EXTRA:
+    for plain, rows in ((True, ours_a),) + (() if only_plain else ((False, tight_a),)):
         r = velum(disk(c, svk, [{"type": "gravity", "value": [0, 0, -1e-4]}], 1, plain), lambda x: -x[2])
         r.update(name="velum %s%dx%d" % ((("", "tight ")[not plain],) + tuple(c)), err=abs(r["value"] - W0) / W0)
         rows.append(r)
@@ -204,10 +208,10 @@ compare("velum DR + Richardson", rich_a, p2a, "FEniCS P2")
 H = REF["B_p1.5"]["H"]
 nh = {"law": "neo_hookean", "shear_modulus": 1.0, "thickness": 1.0, "density": 1.0}
 ours_b, tight_b, ours_b3 = [], [], []
-for c in GRIDS[:5]:
+for c, only_plain in [(c, False) for c in GRIDS[:5]] + ([] if QUICK else [(GRIDS[5], True)]):
     # one load step: the inflation path has no limit point below p a/(mu h) = 1.5, and DR
     # starts from the flat sheet at full pressure (Newton needs the three steps)
-    for plain, rows in ((True, ours_b), (False, tight_b)):
+    for plain, rows in ((True, ours_b),) + (() if only_plain else ((False, tight_b),)):
         r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 1, plain), lambda x: x[2])
         r.update(name="velum %s%dx%d" % ((("", "tight ")[not plain],) + tuple(c)), err=abs(r["value"] - H) / H)
         rows.append(r)

@@ -3,8 +3,8 @@
 # MUMPS, P1 and P2) on Hencky's disk and the inflation of a neo-Hookean disk, both codes in one
 # run, one after the other; prints both work-precision tables and the ratio of wall times at
 # equal error (bench/membrane_vs_fenics.py says how). Installs Debian's python3-dolfin when
-# missing (as root); without it, velum rows only. Never fails on speed. About 3 minutes;
-# BENCH_QUICK=1 skips the largest grids (about 1 minute).
+# missing (as root); without it, velum rows only. Never fails on speed. About 4 minutes;
+# BENCH_QUICK=1 skips the largest grids (about 2 minutes).
 set -u
 cd "$(dirname "$0")/.."
 if ! /usr/bin/python3 -c "import dolfin" 2>/dev/null; then
