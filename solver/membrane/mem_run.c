@@ -560,6 +560,11 @@ static int all_finite(const double *a, size_t n, size_t *where)
  * Hencky [16,64] 534 -> 567, [64,256] 1251 -> 1148; every 40 steps without the "did it pay"
  * rule the wrinkled annulus took 7x more steps. */
 #define FAS_EVERY 30
+/* ... every FAS_EVERY_TAUT steps while every sub-triangle is taut (no relaxed-energy kink for
+ * the coarse grid to misplace): fine steps plus the coarse share, bench tolerances, Hencky
+ * [16,64] 253 -> 226, [32,128] 376 -> 306, inflation [16,64] 298 -> 217, [32,128] 490 -> 368,
+ * where every 15 steps for the wrinkled Lame annulus cost it 0-13% more ([64,256] 3220 -> 3655) */
+#define FAS_EVERY_TAUT 15
 #define FAS_REDUCTION 0.1
 /* On a smooth problem (every sub-triangle taut, dead loads only: smooth_taut) the total
  * potential says whether a correction paid: the coarse level relaxes to
@@ -598,7 +603,7 @@ static enum dr_status dr_solve(struct mem *M)
     double ke_prev = 0, peak_prev = INFINITY, c_visc = 0;
     int restart = 1, growth = 0;
     long local = 0, improved_at = 0, last_cycle = 0;
-    long fas_every = FAS_EVERY;
+    long fas_every = FAS_EVERY; /* 0: no more corrections at this load point */
     double win_start = INFINITY, pre_cycle = INFINITY; /* best residual at the window's start,
                                                           and before the last correction */
     int cycled = 0;
@@ -740,9 +745,11 @@ static enum dr_status dr_solve(struct mem *M)
         }
         if (local % mass_every == 0)
             update_masses(M, 0); /* the residual just evaluated refreshed the bounds */
-        if (fas_every > 0 && M->child != NULL && local - last_cycle >= fas_every &&
+        const long window = M->stats.states[1] == 0 && M->stats.states[2] == 0 ? FAS_EVERY_TAUT
+                                                                               : FAS_EVERY;
+        if (fas_every > 0 && M->child != NULL && local - last_cycle >= window &&
             M->residual >= s->solver.tolerance) {
-            /* every fas_every steps: a coarse-grid correction when DR gained less than a decade
+            /* every window steps: a coarse-grid correction when DR gained less than a decade
              * over the window (smooth error dominates); none from here on when the last one did
              * not halve the best residual a window later (unless the problem is smooth_taut:
              * then fas_cycle judges by the potential) */
