@@ -8,7 +8,10 @@
  *
  * Both run in two passes: cells in parallel write their four corner forces to the grid's
  * scratch, then every node gathers its cells' contributions in a fixed order. No atomics, no
- * races, and the same bits for any number of threads. */
+ * races, and the same bits for any number of threads. Taut sub-triangles of a single
+ * neo-Hookean, entropic or SVK layer take the closed form inlined (velum/material.h), four at a
+ * time in AVX2 lanes where the machine has them (the same bits as one at a time); every other
+ * sub-triangle goes through vl_mat_eval_force. */
 #include "velum/membrane.h"
 
 #include <math.h>
