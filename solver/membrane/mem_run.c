@@ -20,8 +20,11 @@
 
 #define MASS_SAFETY 2.0       /* m = MASS_SAFETY * rows / 4 */
 #define MASS_UPDATE 50        /* steps between mass updates */
-#define MASS_UPDATE_DIRECTIONAL 10 /* ... with directional masses (the geometric stiffness they
-                                      follow grows as the sheet takes up its load) */
+#define MASS_UPDATE_DIRECTIONAL 10 /* ... with directional masses from a cold start (the
+                                      geometric stiffness they follow grows as the sheet takes
+                                      up its load) */
+#define MASS_UPDATE_WARM 20   /* ... with directional masses that start warm (enum mn_start): the
+                                 sheet already carries its tension, which changes slowly */
 #define MAX_RETRIES 3         /* retries with doubled masses after a divergence */
 #define EPS_REF 1e-3          /* reference strain of the residual floor (modulus_h h_min EPS_REF):
                                  a stress-free state is converged when its forces are below
@@ -37,6 +40,13 @@
 
 enum dr_status { DR_CONVERGED, DR_NOT_CONVERGED, DR_DIVERGED, DR_TIMEOUT, DR_CANCELED };
 
+/* Where a relaxation's normal masses start (directional masses). A flat sheet carries no tension
+ * yet: m_n = m_t, falling at most NORMAL_MASS_DECAY per update. A grid that converged before (a
+ * multigrid correction, the next load point) keeps its own m_n; a grid started from a converged
+ * coarser one takes that grid's m_n / m_t, interpolated, times its own m_t. Either way the
+ * update rule then holds m_n >= its Gerschgorin bound and >= NORMAL_MASS_DECAY x the start. */
+enum mn_start { MN_COLD, MN_WARM, MN_RATIO };
+
 struct sample {
     double wall, step, t, residual, error, ke, strain, wext;
 };
@@ -51,6 +61,7 @@ struct mem {
     double *mn, *nrm, *kg, *rows_n; /* directional masses: normal mass, node normals (3 per node),
                                        geometric stiffness per sub-triangle, normal rows; NULL
                                        with isotropic masses */
+    int mn_start; /* where the next relaxation's normal masses start (enum mn_start) */
     double *theta_target, *theta_q, *wcache, *kq, *rows;
     double *fdead; /* dead loads (tractions, gravity) at full load: n_dead groups x 3N, one group
                       per distinct ramp (usually one) */
@@ -303,10 +314,13 @@ static void update_masses(struct mem *M, int fresh)
              * most NORMAL_MASS_DECAY per update towards its bound, so the normal direction is
              * never much lighter than the tension that the next steps build. */
             double mn = M->mass_safety * 0.25 * M->rows_n[i];
-            if (fresh)
+            double prev = M->mn[i];
+            if (fresh && M->mn_start == MN_RATIO)
+                prev = M->mn[i] * M->m[i]; /* mn holds the coarse grid's ratio */
+            if (fresh && M->mn_start == MN_COLD)
                 mn = M->m[i];
-            else if (mn < NORMAL_MASS_DECAY * M->mn[i])
-                mn = NORMAL_MASS_DECAY * M->mn[i];
+            else if (mn < NORMAL_MASS_DECAY * prev)
+                mn = NORMAL_MASS_DECAY * prev;
             if (mn < NORMAL_MASS_FLOOR * M->m[i])
                 mn = NORMAL_MASS_FLOOR * M->m[i];
             if (mn > M->m[i])
@@ -314,6 +328,8 @@ static void update_masses(struct mem *M, int fresh)
             M->mn[i] = mn;
         }
     }
+    if (fresh && M->mn_start == MN_RATIO)
+        M->mn_start = MN_WARM;
     M->mass_updates++;
 }
 
@@ -544,6 +560,11 @@ static int all_finite(const double *a, size_t n, size_t *where)
  * Hencky [16,64] 534 -> 567, [64,256] 1251 -> 1148; every 40 steps without the "did it pay"
  * rule the wrinkled annulus took 7x more steps. */
 #define FAS_EVERY 30
+/* ... every FAS_EVERY_TAUT steps while every sub-triangle is taut (no relaxed-energy kink for
+ * the coarse grid to misplace): fine steps plus the coarse share, bench tolerances, Hencky
+ * [16,64] 253 -> 226, [32,128] 376 -> 306, inflation [16,64] 298 -> 217, [32,128] 490 -> 368,
+ * where every 15 steps for the wrinkled Lame annulus cost it 0-13% more ([64,256] 3220 -> 3655) */
+#define FAS_EVERY_TAUT 15
 #define FAS_REDUCTION 0.1
 /* On a smooth problem (every sub-triangle taut, dead loads only: smooth_taut) the total
  * potential says whether a correction paid: the coarse level relaxes to
@@ -570,7 +591,9 @@ static enum dr_status dr_solve(struct mem *M)
     const struct vl_scene *s = M->s;
     const int kinetic = s->solver.damping == VL_DAMP_KINETIC;
     const size_t n3 = 3 * M->N;
-    const long mass_every = M->mn != NULL ? MASS_UPDATE_DIRECTIONAL : MASS_UPDATE;
+    const long mass_every = M->mn == NULL           ? MASS_UPDATE
+                            : M->mn_start == MN_COLD ? MASS_UPDATE_DIRECTIONAL
+                                                     : MASS_UPDATE_WARM;
     memset(M->v, 0, sizeof(double) * n3);
     apply_bcs(M, M->t);
     set_temperature(M, M->t);
@@ -580,7 +603,7 @@ static enum dr_status dr_solve(struct mem *M)
     double ke_prev = 0, peak_prev = INFINITY, c_visc = 0;
     int restart = 1, growth = 0;
     long local = 0, improved_at = 0, last_cycle = 0;
-    long fas_every = FAS_EVERY;
+    long fas_every = FAS_EVERY; /* 0: no more corrections at this load point */
     double win_start = INFINITY, pre_cycle = INFINITY; /* best residual at the window's start,
                                                           and before the last correction */
     int cycled = 0;
@@ -597,6 +620,7 @@ static enum dr_status dr_solve(struct mem *M)
         }
         if (M->residual < s->solver.tolerance) {
             maybe_sample(M);
+            M->mn_start = MN_WARM;
             return DR_CONVERGED;
         }
         if (M->steps >= s->solver.max_steps) {
@@ -721,9 +745,11 @@ static enum dr_status dr_solve(struct mem *M)
         }
         if (local % mass_every == 0)
             update_masses(M, 0); /* the residual just evaluated refreshed the bounds */
-        if (fas_every > 0 && M->child != NULL && local - last_cycle >= fas_every &&
+        const long window = M->stats.states[1] == 0 && M->stats.states[2] == 0 ? FAS_EVERY_TAUT
+                                                                               : FAS_EVERY;
+        if (fas_every > 0 && M->child != NULL && local - last_cycle >= window &&
             M->residual >= s->solver.tolerance) {
-            /* every fas_every steps: a coarse-grid correction when DR gained less than a decade
+            /* every window steps: a coarse-grid correction when DR gained less than a decade
              * over the window (smooth error dominates); none from here on when the last one did
              * not halve the best residual a window later (unless the problem is smooth_taut:
              * then fas_cycle judges by the potential) */
@@ -1494,6 +1520,17 @@ static enum dr_status coarse_start(struct mem *M, int depth, int first, struct v
             M->x[k] = first ? (d < 2 ? M->g.X[2 * i + (size_t)d] : 0) + uf[k] : M->x[k] + uf[k];
         }
     }
+    if (M->mn != NULL && c->mn != NULL && M->mn_start == MN_COLD) {
+        /* the coarse grid's converged m_n / m_t, interpolated (non-negative weights) */
+        for (size_t j = 0; j < c->N; j++) {
+            du[3 * j] = c->mn[j] / c->m[j];
+            du[3 * j + 1] = du[3 * j + 2] = 0;
+        }
+        vl_mem_grid_prolong(&M->s->geom, &M->g, &c->g, du, uf);
+        for (size_t i = 0; i < M->N; i++)
+            M->mn[i] = uf[3 * i];
+        M->mn_start = MN_RATIO;
+    }
     free(du);
     free(uf);
     if (first)
@@ -1607,6 +1644,7 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
             /* roll back to the last converged state and retry with doubled masses */
             M.retries++;
             M.mass_safety *= 2;
+            M.mn_start = MN_COLD; /* and normal masses from m_t again */
             vl_log_printf(r->log, "diverged (%s); retry %ld with masses x%g", M.why, M.retries,
                           M.mass_safety / MASS_SAFETY);
             for (size_t q = 0; M.wcache != NULL && q < M.Q; q++)
