@@ -79,6 +79,9 @@ double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan
         const int32_t *n = g->cells + 4 * c;
         double fc[12] = {0};
         double energy = 0;
+        const double *arc = NULL; /* F0 of the cell's sub-triangles on a curved edge */
+        if (g->cell_arc != NULL && g->cell_arc[c] >= 0)
+            arc = g->arc_F0 + (size_t)g->cell_arc[c] * VL_MEM_QP * 6;
         for (int q = 0; q < VL_MEM_QP; q++) {
             size_t iq = c * VL_MEM_QP + (size_t)q;
             const double *gr = g->grad + iq * 8;
@@ -88,6 +91,12 @@ double vl_mem_forces(const struct vl_mem_grid *g, const struct vl_mat_plan *plan
                 for (int d = 0; d < 3; d++) {
                     f1[d] += xk[d] * gr[2 * k];
                     f2[d] += xk[d] * gr[2 * k + 1];
+                }
+            }
+            if (arc != NULL) {
+                for (int d = 0; d < 3; d++) {
+                    f1[d] += arc[6 * q + d];
+                    f2[d] += arc[6 * q + 3 + d];
                 }
             }
             struct vl_mat_eval e;

@@ -62,6 +62,7 @@ struct mem {
     double *theta_node;             /* conduction: the solved nodal temperatures (velum/thermal.h) */
     struct vl_thermal_info thermal; /* ... and what that solve did */
     double t;        /* current load factor */
+    double arc_t;    /* the load factor the curved edges' F0 was last set for (NAN: never) */
     double mass_safety;
     long steps, resets, mass_updates, retries;
     double residual, min_residual, strain_energy, kinetic, wext, fscale;
@@ -134,8 +135,31 @@ static void bc_position(const struct vl_bc *b, const double X[2], double t, doub
     }
 }
 
+/* The curved prescribed edges' F0 (vl_mem_grid_arc_motion) follows the linear part M of each
+ * edge's prescribed motion at load factor t: every bc_position is affine in X, so
+ * M e_j = x(e_j) - x(0). */
+static void arc_motion(struct mem *M, double t)
+{
+    for (size_t j = 0; j < M->g.n_arcs; j++) {
+        const struct vl_bc *b = &M->s->bcs[M->bc_of[M->g.segs[2 * (size_t)M->g.arc_seg[j]]]];
+        const double O[2] = {0, 0}, E1[2] = {1, 0}, E2[2] = {0, 1};
+        double x0[3], x1[3], x2[3], L[6];
+        bc_position(b, O, t, x0);
+        bc_position(b, E1, t, x1);
+        bc_position(b, E2, t, x2);
+        for (int d = 0; d < 3; d++) {
+            L[d] = x1[d] - x0[d];
+            L[3 + d] = x2[d] - x0[d];
+        }
+        vl_mem_grid_arc_motion(&M->g, j, L);
+    }
+    M->arc_t = t;
+}
+
 static void apply_bcs(struct mem *M, double t)
 {
+    if (M->g.n_arcs > 0 && !(t == M->arc_t))
+        arc_motion(M, t);
     for (size_t i = 0; i < M->N; i++) {
         if (M->bc_of[i] < 0)
             continue;
@@ -1153,6 +1177,20 @@ static int setup(struct mem *M, struct vl_error *err)
                 M->bc_of[i] = (int16_t)b; /* a later condition wins at shared corners */
         }
     }
+    /* curved edges held by one condition along the whole segment take their true geometry
+     * (vl_mem_grid_arcs); after the conduction solve, which keeps the polygon */
+    uint8_t *held = vl_calloc(M->g.n_segs, 1);
+    if (held == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory for %zu boundary segments", M->g.n_segs);
+    for (size_t k = 0; k < M->g.n_segs; k++) {
+        int16_t ba = M->bc_of[M->g.segs[2 * k]], bb = M->bc_of[M->g.segs[2 * k + 1]];
+        held[k] = ba >= 0 && ba == bb;
+    }
+    rc = vl_mem_grid_arcs(&s->geom, held, &M->g, err);
+    free(held);
+    if (rc != VL_OK)
+        goto cleanup;
+    M->arc_t = NAN;
     /* initial state: affine prestretch and a small deterministic out-of-plane perturbation */
     for (size_t i = 0; i < M->N; i++) {
         M->x[3 * i] = s->initial.stretch[0] * M->g.X[2 * i];

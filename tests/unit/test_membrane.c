@@ -312,6 +312,93 @@ TEST(prolongation_is_exact_for_affine_fields)
     }
 }
 
+/* Curved prescribed edges (vl_mem_grid_arcs): the sub-triangles take the true area (the disk's
+ * pi R^2, the annulus's pi (b^2 - a^2), where the polygon misses (2 pi / n)^2 / 6 of it); an
+ * affine motion x = M X + b prescribed on the arcs gives F = M exactly on every sub-triangle,
+ * arcs included (Green's theorem over the true cell), so interior forces vanish; and the force
+ * stays the exact gradient of the energy with F0 != 0. */
+TEST(curved_edges_true_geometry)
+{
+    enum vl_shape shapes[2] = {VL_SHAPE_DISK, VL_SHAPE_ANNULUS};
+    for (int s = 0; s < 2; s++) {
+        struct vl_geometry geo = geometry(shapes[s], 3, 12);
+        struct vl_mem_grid g;
+        struct vl_mat_plan plan;
+        struct vl_mem_material m = nh_material();
+        m.wrinkling = 0;
+        EXPECT(vl_mem_grid_build(&geo, &g, NULL) == VL_OK);
+        EXPECT(vl_mat_plan_init(&plan, &m, NULL) == VL_OK);
+        double poly = 0, area = 0;
+        for (size_t q = 0; q < g.n_cells * VL_MEM_QP; q++)
+            poly += g.qp_area[q];
+        uint8_t *held = calloc(g.n_segs, 1);
+        for (size_t k = 0; k < g.n_segs; k++)
+            held[k] = 1;
+        EXPECT(vl_mem_grid_arcs(&geo, held, &g, NULL) == VL_OK);
+        EXPECT(g.n_arcs == g.n_segs);
+        for (size_t q = 0; q < g.n_cells * VL_MEM_QP; q++)
+            area += g.qp_area[q];
+        double exact = s == 0 ? M_PI * geo.radius * geo.radius
+                              : M_PI * (geo.outer_radius * geo.outer_radius -
+                                        geo.inner_radius * geo.inner_radius);
+        EXPECT(fabs(poly - exact) > 1e-3 * exact); /* the polygon's deficit is real ... */
+        EXPECT(fabs(area - exact) <= 1e-13 * exact); /* ... and gone */
+        /* x = M X + b everywhere, M prescribed on the arcs */
+        const double M[6] = {1.3, 0.1, 0.2, 0.25, 1.1, -0.1}, b[3] = {0.05, -0.02, 0.3};
+        for (size_t j = 0; j < g.n_arcs; j++)
+            vl_mem_grid_arc_motion(&g, j, M);
+        size_t n3 = 3 * g.n_nodes;
+        double *x = calloc(n3, sizeof *x), *f = calloc(n3, sizeof *f), *f2 = calloc(n3, sizeof *f2);
+        for (size_t i = 0; i < g.n_nodes; i++) {
+            for (int d = 0; d < 3; d++)
+                x[3 * i + (size_t)d] = M[d] * g.X[2 * i] + M[3 + d] * g.X[2 * i + 1] + b[d];
+        }
+        double worstF = 0;
+        for (size_t c = 0; c < g.n_cells; c++) {
+            for (int q = 0; q < VL_MEM_QP; q++) {
+                double q1[3], q2[3];
+                vl_mem_qp_F(&g, c, q, x, q1, q2);
+                for (int d = 0; d < 3; d++)
+                    worstF = fmax(worstF, fmax(fabs(q1[d] - M[d]), fabs(q2[d] - M[3 + d])));
+            }
+        }
+        EXPECT(worstF <= 1e-13);
+        energy(&g, &plan, NULL, x, f);
+        double fint = 0, fbnd = 0;
+        for (size_t i = 0; i < g.n_nodes; i++) {
+            double a = fabs(f[3 * i]) + fabs(f[3 * i + 1]) + fabs(f[3 * i + 2]);
+            if (g.edge_mask[i])
+                fbnd = fmax(fbnd, a);
+            else
+                fint = fmax(fint, a);
+        }
+        EXPECT(fbnd > 0);
+        EXPECT(fint <= 1e-12 * fbnd);
+        /* exact gradient at a perturbed state, with F0 != 0 on the arcs */
+        unsigned seed = 11;
+        for (size_t k = 0; k < n3; k++)
+            x[k] += 0.01 * rnd(&seed);
+        energy(&g, &plan, NULL, x, f);
+        double worst = 0, scale = 0;
+        for (size_t k = 0; k < n3; k += 3) {
+            double h = 1e-6, keep = x[k];
+            x[k] = keep + h;
+            double ep = energy(&g, &plan, NULL, x, f2);
+            x[k] = keep - h;
+            double em = energy(&g, &plan, NULL, x, f2);
+            x[k] = keep;
+            worst = fmax(worst, fabs(-(ep - em) / (2 * h) - f[k]));
+            scale = fmax(scale, fabs(f[k]));
+        }
+        EXPECT(worst <= 1e-6 * scale);
+        free(held);
+        free(x);
+        free(f);
+        free(f2);
+        vl_mem_grid_free(&g);
+    }
+}
+
 int main(void)
 {
     RUN(force_is_energy_gradient);
@@ -320,5 +407,6 @@ int main(void)
     RUN(grid_geometry);
     RUN(pressure_on_flat_sheet);
     RUN(prolongation_is_exact_for_affine_fields);
+    RUN(curved_edges_true_geometry);
     UNIT_END();
 }
