@@ -271,6 +271,72 @@ def hencky_shoot(nu, n=500, rho0=1e-3):
     return integrate(s0)[1], s0
 
 
+def hencky_svk_shoot(q, nu, n=1000, eps=1e-6):
+    """The clamped disk under a dead uniform load q = p a/(E h) for the finite-strain
+    Saint-Venant-Kirchhoff membrane the solver models (not Foeppl's small-rotation theory), by RK4
+    shooting; returns w0/a. Reference radius R in [0, 1] (a = E = h = 1), current position
+    (r(R), z(R)), l1 = |(r', z')|, l2 = r/R, Green strains E_i = (l_i^2 - 1)/2, second Piola
+    S1 = (2 mu + ls) E1 + ls E2, S2 = (2 mu + ls) E2 + ls E1 (ls = E nu/(1 - nu^2), plane stress).
+    Equilibrium of the dead load: (R S1 r')' = S2 r/R and R S1 z' = -q R^2/2; with A = R S1 r'
+    the unknowns are (r, z, A) and S1 l1 = |(A/R, -q R/2)| fixes l1 (a cubic, by Newton). The
+    centre stretch lam0 is shot for r(1) = 1. The same equations as the anchors' ref_axisym.py
+    (scipy, DOP853, rtol 1e-12), which gives w0/a = 3.0329498e-2 at q = 1e-4, nu = 0.3."""
+    mu, ls = 1 / (2 * (1 + nu)), nu / (1 - nu * nu)
+    c1 = (2 * mu + ls) / 2
+
+    def rhs(R, y):
+        r, z, A = y
+        l2 = r / R
+        E2 = 0.5 * (l2 * l2 - 1)
+        a_, b_ = A / R, -0.5 * q * R
+        N = math.hypot(a_, b_)
+        c0 = ls * E2 - c1  # S1 l1 = c1 l1^3 + c0 l1
+        l1 = max(1.0, l2)
+        for _ in range(60):
+            dl = (c1 * l1 ** 3 + c0 * l1 - N) / (3 * c1 * l1 * l1 + c0)
+            l1 -= dl
+            if abs(dl) < 1e-16 * l1:
+                break
+        S1 = N / l1
+        S2 = 2 * mu * E2 + ls * (0.5 * (l1 * l1 - 1) + E2)
+        return (a_ / S1, b_ / S1, S2 * r / R)
+
+    def shoot(lam0):
+        S0 = (2 * mu + 2 * ls) * 0.5 * (lam0 * lam0 - 1)
+        R, y = eps, (lam0 * eps, 0.0, eps * S0 * lam0)
+        hstep = (1 - eps) / n
+        for _ in range(n):
+            k1 = rhs(R, y)
+            k2 = rhs(R + hstep / 2, tuple(v + hstep / 2 * k for v, k in zip(y, k1)))
+            k3 = rhs(R + hstep / 2, tuple(v + hstep / 2 * k for v, k in zip(y, k2)))
+            k4 = rhs(R + hstep, tuple(v + hstep * k for v, k in zip(y, k3)))
+            y = tuple(v + hstep / 6 * (a + 2 * b + 2 * c + d) for v, a, b, c, d in zip(y, k1, k2, k3, k4))
+            R += hstep
+        return y[0] - 1, -y[1]
+
+    # bisection on the clamp residual r(1) - 1 over the centre strain bracket (strains ~ q^(2/3)),
+    # then secant steps to full precision
+    s = q ** (2.0 / 3.0)
+    lo, hi = 1 + 1e-3 * s, 1 + 10 * s
+    flo, fhi = shoot(lo)[0], shoot(hi)[0]
+    if flo * fhi > 0:
+        raise ValueError("SVK Hencky shooting: no sign change on the centre-stretch bracket")
+    for _ in range(20):
+        mid = 0.5 * (lo + hi)
+        fm = shoot(mid)[0]
+        if fm * flo > 0:
+            lo, flo = mid, fm
+        else:
+            hi, fhi = mid, fm
+    for _ in range(30):
+        nxt = hi - fhi * (hi - lo) / (fhi - flo)
+        lo, flo = hi, fhi
+        hi, fhi = nxt, shoot(nxt)[0]
+        if abs(hi - lo) < 1e-15 or fhi == 0:
+            break
+    return shoot(hi)[1]
+
+
 def lame_wrinkle_radius(r_in, r_out, t_in, t_out):
     """Tension-field Lame annulus (B7): wrinkled for r_in < r < L with sigma_rr = t_in r_in / r and
     sigma_tt = 0; taut Lame sigma_rr = A + B/r^2, sigma_tt = A - B/r^2 outside. sigma_tt(L) = 0
