@@ -162,10 +162,12 @@ print("membrane vs FEniCS (issue 6): load average %s at the start; velum median 
       "FEniCS minimum of %d (meshes n >= 128: 1); DR tolerance 1e-6 up to 8 rings, a decade less per "
       "halving" % (loadavg(), REPS, FREPS))
 GRIDS = ([2, 8], [4, 16], [8, 32], [16, 64], [32, 128], [64, 256])
-# the second family, twice the cells around for the same rings: on the inflation the error is set
-# by the cells around (docs/membrane.md), so per unknown [n, 8n] beats [n, 4n] there; both
-# families run on both problems with the same rule at every level
+# two more families, two and four times the cells around for the same rings: on the inflation the
+# error is set by the cells around (docs/membrane.md), so per unknown [n, 8n] and [n, 16n] beat
+# [n, 4n] there, and not on Hencky's disk; every family runs on both problems with the same rule
+# at every level
 GRIDS8 = ([2, 16], [4, 32], [8, 64], [16, 128], [32, 256])
+GRIDS16 = ([2, 32], [4, 64], [8, 128], [16, 256])
 
 # --- A: Hencky ---
 W0 = REF["A_q1e-04"]["w0"]
@@ -181,16 +183,22 @@ for c in GRIDS8[:4] if QUICK else GRIDS8:
     r = velum(disk(c, svk, [{"type": "gravity", "value": [0, 0, -1e-4]}], 1), lambda x: -x[2])
     r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - W0) / W0)
     ours_a8.append(r)
+ours_a16 = []
+for c in GRIDS16[:3] if QUICK else GRIDS16:
+    r = velum(disk(c, svk, [{"type": "gravity", "value": [0, 0, -1e-4]}], 1), lambda x: -x[2])
+    r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - W0) / W0)
+    ours_a16.append(r)
 fen_a = [dict(name="FEniCS P%d n=%d" % (d, row["n"]), dofs=row["dofs"], t=row["t_solve"], err=row["err_exact"])
          for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", ""))
          for row in fenics_rows("hencky_fenics.py", d, small, large)]
 print()
 table("A. Hencky disk, SVK, q a/(E h) = 1e-4 (error of the centre deflection, exact SVK reference)",
-      ours_a + ours_a8 + rich_a + fen_a)
+      ours_a + ours_a8 + ours_a16 + rich_a + fen_a)
 p1a = [r for r in fen_a if "P1" in r["name"]]
 p2a = [r for r in fen_a if "P2" in r["name"]]
 compare("velum DR", ours_a, p1a)
 compare("velum DR [n,8n]", ours_a8, p1a)
+compare("velum DR [n,16n]", ours_a16, p1a)
 compare("velum DR + Richardson", rich_a, p1a)
 compare("velum DR + Richardson", rich_a, p2a, "FEniCS P2")
 
@@ -209,6 +217,11 @@ for c in GRIDS8[:4] if QUICK else GRIDS8:
     r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 1), lambda x: x[2])
     r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
     ours_b8.append(r)
+ours_b16 = []
+for c in GRIDS16[:3] if QUICK else GRIDS16:
+    r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 1), lambda x: x[2])
+    r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
+    ours_b16.append(r)
 for c in GRIDS[2:4] if QUICK else GRIDS[2:5]:
     r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 3), lambda x: x[2])
     r.update(name="velum 3 steps %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
@@ -223,11 +236,12 @@ for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", "")):
                               err=t["err"]))
 print()
 table("B. inflation of a neo-Hookean disk to p a/(mu h) = 1.5 (error of the centre height); velum one load "
-      "step unless named, FEniCS three", ours_b + ours_b8 + ours_b3 + rich_b + fen_b)
+      "step unless named, FEniCS three", ours_b + ours_b8 + ours_b16 + ours_b3 + rich_b + fen_b)
 p1b = [r for r in fen_b if "P1" in r["name"]]
 p2b = [r for r in fen_b if "P2" in r["name"]]
 compare("velum DR", ours_b, p1b)
 compare("velum DR [n,8n]", ours_b8, p1b)
+compare("velum DR [n,16n]", ours_b16, p1b)
 compare("velum DR, 3 load steps", ours_b3, p1b)
 compare("velum DR + Richardson", rich_b, p1b)
 compare("velum DR + Richardson", rich_b, p2b, "FEniCS P2")
