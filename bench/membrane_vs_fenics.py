@@ -167,7 +167,7 @@ GRIDS = ([2, 8], [4, 16], [8, 32], [16, 64], [32, 128], [64, 256])
 # [n, 4n] there, and not on Hencky's disk; every family runs on both problems with the same rule
 # at every level
 GRIDS8 = ([2, 16], [4, 32], [8, 64], [16, 128], [32, 256])
-GRIDS16 = ([2, 32], [4, 64], [8, 128], [16, 256])
+GRIDS16 = ([2, 32], [4, 64], [8, 128], [16, 256], [32, 512])
 
 # --- A: Hencky ---
 W0 = REF["A_q1e-04"]["w0"]
@@ -184,7 +184,7 @@ for c in GRIDS8[:4] if QUICK else GRIDS8:
     r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - W0) / W0)
     ours_a8.append(r)
 ours_a16 = []
-for c in GRIDS16[:3] if QUICK else GRIDS16:
+for c in GRIDS16[:4] if QUICK else GRIDS16:
     r = velum(disk(c, svk, [{"type": "gravity", "value": [0, 0, -1e-4]}], 1), lambda x: -x[2])
     r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - W0) / W0)
     ours_a16.append(r)
@@ -218,7 +218,7 @@ for c in GRIDS8[:4] if QUICK else GRIDS8:
     r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
     ours_b8.append(r)
 ours_b16 = []
-for c in GRIDS16[:3] if QUICK else GRIDS16:
+for c in GRIDS16[:4] if QUICK else GRIDS16:
     r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 1), lambda x: x[2])
     r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
     ours_b16.append(r)
