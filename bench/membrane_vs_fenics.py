@@ -8,9 +8,11 @@ velum from the flat sheet, FEniCS from the scripts' parabolic cap (Newton fails 
 
 Errors are the relative error of the centre deflection (A) or height (B) against the exact
 axisymmetric shooting references of ref_values.json. Times are solve times: velum's report
-phases.solve (grid sequencing included), the median of BENCH_REPS runs (default 3; 1 for runs
-over 2 s); FEniCS the scripts' t_solve / t_cum, the minimum of their --reps (which favours
-FEniCS). Prints both work-precision tables, then for each error level from 1e-3 to 1e-5 the
+phases.solve (grid sequencing included), the minimum of BENCH_REPS runs (default 3; 1 for runs
+over 2 s); FEniCS the scripts' t_solve / t_cum, the minimum of their --reps. Both the minimum:
+on the shared machine a run's wall time is its CPU time stretched by whatever else runs, and the
+minimum is the least stretched (velum used the median before, which counted that against it
+alone). Prints both work-precision tables, then for each error level from 1e-3 to 1e-5 the
 wall time each code needs to reach it (log-log interpolation along its table) and the ratio
 FEniCS / velum (issue 6 asks for >= 2 at every level), for plain DR and for DR with Richardson
 extrapolation over two nested grids (what a velum `study` over geometry.cells reports as
@@ -32,14 +34,24 @@ LEVELS = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5)
 
 
 def tol(cells):
-    """DR tolerance (relative residual) matched to the discretisation error: 1e-6 up to 8 rings,
-    a decade tighter per halving of the cells (1e-7 at 16, 1e-8 at 32, 1e-9 at 64). Measured on
-    both problems at [32,128], the centre value moves with the tolerance about one to one (1e-5:
+    """DR tolerance (relative residual) for the Richardson rows: 1e-6 up to 8 rings, a decade
+    tighter per halving of the cells (1e-7 at 16, 1e-8 at 32, 1e-9 at 64). Measured on both
+    problems at [32,128], the centre value moves with the tolerance about one to one (1e-5:
     1.1e-5, 1e-6: 2.3e-6, 1e-7: 2e-7), and Richardson's error falls 10-14 times per halving
     (observed order 3.5-3.8), so DR's share of a Richardson value, at most 5/3 of the shift, stays
     under a tenth of its error at every grid (and far under plain DR's)."""
     return 1e-6 * 10.0 ** -max(0.0, math.log2(cells[0] / 8.0))
 
+
+def tol_plain(cells):
+    """DR tolerance for the plain-DR rows: 1e-6 up to 8 rings, then (8 / rings)^2 times that, a
+    factor 4 per halving, as the discretisation error falls (second order). Measured with the
+    curved clamped edge exact (docs/membrane.md), this moves the centre value by 1-2 % of the
+    discretisation error on the finest grids against tol(): A [32,128] 4.514e-5 (1e-8) and
+    4.497e-5 (1e-7); A [64,256] 1.169e-5 (1e-9) and 1.154e-5 (1e-7); B [16,256] -2.932e-5 (1e-7
+    and 2.5e-7); B [32,512] -7.312e-6 (1e-8) and -7.431e-6 (6.25e-8), where tol() spent 2.4-2.5
+    times the time on the residual's last decades."""
+    return 1e-6 * min(1.0, (8.0 / cells[0]) ** 2)
 
 
 def loadavg():
@@ -69,14 +81,24 @@ def velum(spec, measure):
     c = int(np.argmin(np.hypot(X[:, 0], X[:, 1])))
     seq = rep.get("sequencing") or {}
     return dict(dofs=rep["dof"], tol=spec["solver"]["tolerance"], steps=rep["steps"], coarse=seq.get("coarse_steps", 0),
-                t=statistics.median(times), value=measure(x[c]))
+                t=min(times), value=measure(x[c]))
 
 
-def disk(cells, material, loads, steps):
+def disk(cells, material, loads, steps, tolerance):
     return {"model": "membrane", "geometry": {"shape": "disk", "radius": 1.0, "cells": cells},
             "material": material, "loads": loads, "boundary": [{"edge": "outer", "type": "fixed"}],
-            "solver": {"tolerance": tol(cells), "max_steps": 2000000, "load_steps": steps},
+            "solver": {"tolerance": tolerance(cells), "max_steps": 2000000, "load_steps": steps},
             "output": {"fields": ["position"], "frames": 1}}
+
+
+def family(grids, material, loads, measure, ref, tolerance, steps=1, label="velum"):
+    """One velum run per grid of a family, all with the same tolerance rule."""
+    rows = []
+    for c in grids:
+        r = velum(disk(c, material, loads, steps, tolerance), measure)
+        r.update(name="%s %dx%d" % ((label,) + tuple(c)), err=abs(r["value"] - ref) / abs(ref))
+        rows.append(r)
+    return rows
 
 
 def fenics(script, deg, ns, reps):
@@ -158,9 +180,9 @@ def richardson(rows, ref):
     return out
 
 
-print("membrane vs FEniCS (issue 6): load average %s at the start; velum median of %d (1 over 2 s), "
-      "FEniCS minimum of %d (meshes n >= 128: 1); DR tolerance 1e-6 up to 8 rings, a decade less per "
-      "halving" % (loadavg(), REPS, FREPS))
+print("membrane vs FEniCS (issue 6): load average %s at the start; velum minimum of %d (1 over 2 s), "
+      "FEniCS minimum of %d (meshes n >= 128: 1); DR tolerance 1e-6 up to 8 rings, then a factor 4 less "
+      "per halving for plain DR, a decade for the Richardson rows" % (loadavg(), REPS, FREPS))
 GRIDS = ([2, 8], [4, 16], [8, 32], [16, 64], [32, 128], [64, 256])
 # two more families, two and four times the cells around for the same rings: on the inflation the
 # error is set by the cells around (docs/membrane.md), so per unknown [n, 8n] and [n, 16n] beat
@@ -172,22 +194,12 @@ GRIDS16 = ([2, 32], [4, 64], [8, 128], [16, 256], [32, 512])
 # --- A: Hencky ---
 W0 = REF["A_q1e-04"]["w0"]
 svk = {"law": "saint_venant_kirchhoff", "young": 1.0, "poisson": 0.3, "thickness": 1.0, "density": 1.0}
-ours_a = []
-for c in GRIDS[:5] if QUICK else GRIDS:
-    r = velum(disk(c, svk, [{"type": "gravity", "value": [0, 0, -1e-4]}], 1), lambda x: -x[2])
-    r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - W0) / W0)
-    ours_a.append(r)
-rich_a = richardson(ours_a, W0)
-ours_a8 = []
-for c in GRIDS8[:4] if QUICK else GRIDS8:
-    r = velum(disk(c, svk, [{"type": "gravity", "value": [0, 0, -1e-4]}], 1), lambda x: -x[2])
-    r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - W0) / W0)
-    ours_a8.append(r)
-ours_a16 = []
-for c in GRIDS16[:4] if QUICK else GRIDS16:
-    r = velum(disk(c, svk, [{"type": "gravity", "value": [0, 0, -1e-4]}], 1), lambda x: -x[2])
-    r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - W0) / W0)
-    ours_a16.append(r)
+grav = [{"type": "gravity", "value": [0, 0, -1e-4]}]
+deflection = lambda x: -x[2]  # noqa: E731
+ours_a = family(GRIDS[:5] if QUICK else GRIDS, svk, grav, deflection, W0, tol_plain)
+ours_a8 = family(GRIDS8[:4] if QUICK else GRIDS8, svk, grav, deflection, W0, tol_plain)
+ours_a16 = family(GRIDS16[:4] if QUICK else GRIDS16, svk, grav, deflection, W0, tol_plain)
+rich_a = richardson(family(GRIDS[:5] if QUICK else GRIDS, svk, grav, deflection, W0, tol), W0)
 fen_a = [dict(name="FEniCS P%d n=%d" % (d, row["n"]), dofs=row["dofs"], t=row["t_solve"], err=row["err_exact"])
          for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", ""))
          for row in fenics_rows("hencky_fenics.py", d, small, large)]
@@ -205,28 +217,15 @@ compare("velum DR + Richardson", rich_a, p2a, "FEniCS P2")
 # --- B: inflation ---
 H = REF["B_p1.5"]["H"]
 nh = {"law": "neo_hookean", "shear_modulus": 1.0, "thickness": 1.0, "density": 1.0}
-ours_b, ours_b3 = [], []
-for c in GRIDS[:5]:
-    # one load step: the inflation path has no limit point below p a/(mu h) = 1.5, and DR
-    # starts from the flat sheet at full pressure (Newton needs the three steps)
-    r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 1), lambda x: x[2])
-    r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
-    ours_b.append(r)
-ours_b8 = []
-for c in GRIDS8[:4] if QUICK else GRIDS8:
-    r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 1), lambda x: x[2])
-    r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
-    ours_b8.append(r)
-ours_b16 = []
-for c in GRIDS16[:4] if QUICK else GRIDS16:
-    r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 1), lambda x: x[2])
-    r.update(name="velum %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
-    ours_b16.append(r)
-for c in GRIDS[2:4] if QUICK else GRIDS[2:5]:
-    r = velum(disk(c, nh, [{"type": "pressure", "value": 1.5}], 3), lambda x: x[2])
-    r.update(name="velum 3 steps %dx%d" % tuple(c), err=abs(r["value"] - H) / H)
-    ours_b3.append(r)
-rich_b = richardson(ours_b, H)
+press = [{"type": "pressure", "value": 1.5}]
+height = lambda x: x[2]  # noqa: E731
+# one load step: the inflation path has no limit point below p a/(mu h) = 1.5, and DR starts
+# from the flat sheet at full pressure (Newton needs the three steps)
+ours_b = family(GRIDS[:5], nh, press, height, H, tol_plain)
+ours_b8 = family(GRIDS8[:4] if QUICK else GRIDS8, nh, press, height, H, tol_plain)
+ours_b16 = family(GRIDS16[:4] if QUICK else GRIDS16, nh, press, height, H, tol_plain)
+ours_b3 = family(GRIDS[2:4] if QUICK else GRIDS[2:5], nh, press, height, H, tol_plain, 3, "velum 3 steps")
+rich_b = richardson(family(GRIDS[:5], nh, press, height, H, tol), H)
 fen_b = []
 for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", "")):
     for row in fenics_rows("inflation_fenics.py", d, small, large):
