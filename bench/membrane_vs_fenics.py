@@ -21,7 +21,7 @@ study.extrapolated; its cost is both runs). Never fails on speed.
 Environment: BENCH_REPS (velum repeats), BENCH_FENICS_REPS (FEniCS repeats for the small
 meshes, default 3; meshes n >= 128 run once), BENCH_QUICK=1 (skip the largest grids of both
 codes), VELUM_BUILD, VELUM_ANCHORS."""
-import json, math, os, statistics, subprocess, sys, tempfile
+import json, math, os, subprocess, sys, tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ANCHORS = os.environ.get("VELUM_ANCHORS", os.path.join(os.path.dirname(ROOT), "shared", "anchors", "fenics"))
