@@ -196,7 +196,9 @@ W0 = REF["A_q1e-04"]["w0"]
 svk = {"law": "saint_venant_kirchhoff", "young": 1.0, "poisson": 0.3, "thickness": 1.0, "density": 1.0}
 grav = [{"type": "gravity", "value": [0, 0, -1e-4]}]
 deflection = lambda x: -x[2]  # noqa: E731
-ours_a = family(GRIDS[:5] if QUICK else GRIDS, svk, grav, deflection, W0, tol_plain)
+# plain DR on A goes one grid further, to reach 1e-5 ([64,256] has 1.2e-5); the Richardson rows
+# stop at [64,256], already below 1e-6
+ours_a = family(GRIDS[:5] if QUICK else GRIDS + ([128, 512],), svk, grav, deflection, W0, tol_plain)
 ours_a8 = family(GRIDS8[:4] if QUICK else GRIDS8, svk, grav, deflection, W0, tol_plain)
 ours_a16 = family(GRIDS16[:4] if QUICK else GRIDS16, svk, grav, deflection, W0, tol_plain)
 rich_a = richardson(family(GRIDS[:5] if QUICK else GRIDS, svk, grav, deflection, W0, tol), W0)
