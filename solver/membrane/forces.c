@@ -75,14 +75,30 @@ static inline void cell_pressure(const double xk[4][3], double ps, double fc[12]
     }
 }
 
-/* F = sum_k x_k (x) g_k of a sub-triangle with effective gradients gr (8: g_k1, g_k2 per corner),
- * the same sums in the same order as vl_mem_qp_F. */
-static inline void qp_F(const double xk[4][3], const double *gr, double f1[3], double f2[3])
+/* F = sum_k x_k (x) g_k (+ F0 on a curved prescribed edge) of a sub-triangle with effective
+ * gradients gr (8: g_k1, g_k2 per corner), the same sums in the same order as vl_mem_qp_F. */
+static inline void qp_F(const double xk[4][3], const double *gr, const double *F0, double f1[3],
+                        double f2[3])
 {
     for (int d = 0; d < 3; d++) {
         f1[d] = xk[0][d] * gr[0] + xk[1][d] * gr[2] + xk[2][d] * gr[4] + xk[3][d] * gr[6];
         f2[d] = xk[0][d] * gr[1] + xk[1][d] * gr[3] + xk[2][d] * gr[5] + xk[3][d] * gr[7];
     }
+    if (F0 != NULL) {
+        for (int d = 0; d < 3; d++) {
+            f1[d] += F0[d];
+            f2[d] += F0[3 + d];
+        }
+    }
+}
+
+/* The constant parts F0 (6 per sub-triangle, VL_MEM_QP of them) of cell c's gradients where it
+ * lies on a curved prescribed edge (vl_mem_grid_arcs), else NULL. */
+static inline const double *cell_F0(const struct vl_mem_grid *g, size_t c)
+{
+    if (g->cell_arc == NULL || g->cell_arc[c] < 0)
+        return NULL;
+    return g->arc_F0 + (size_t)g->cell_arc[c] * VL_MEM_QP * 6;
 }
 
 /* The lengths |g_k| of a sub-triangle's four effective gradients and their sum (the gradients
@@ -169,11 +185,12 @@ static void cell_scalar(const struct pass *ps, int fast, size_t c, const double 
                         double fc[12], double *energy, struct tally *t)
 {
     const struct vl_mem_grid *g = ps->g;
+    const double *F0 = cell_F0(g, c);
     for (int q = 0; q < VL_MEM_QP; q++) {
         size_t iq = c * VL_MEM_QP + (size_t)q;
         const double *gr = g->grad + iq * 8;
         double f1[3], f2[3];
-        qp_F(xk, gr, f1, f2); /* the sub-triangle's Green's-theorem gradient */
+        qp_F(xk, gr, F0 ? F0 + 6 * q : NULL, f1, f2); /* the Green's-theorem gradient */
         double P1[3], P2[3], W, L1, J2;
         if (!(fast && vl_mat_taut_eval(&ps->taut, f1, f2, P1, P2, &W, &L1, &J2) &&
               qp_closed(ps, iq, L1, J2, t)))
@@ -280,6 +297,13 @@ static inline __attribute__((always_inline)) void cell_vector(const struct pass 
                 V4(xk[3][d]) * G[6];
         f2[d] = V4(xk[0][d]) * G[1] + V4(xk[1][d]) * G[3] + V4(xk[2][d]) * G[5] +
                 V4(xk[3][d]) * G[7];
+    }
+    const double *F0 = cell_F0(g, c); /* qp_F's constant part, lane q from F0 + 6 q */
+    if (F0 != NULL) {
+        for (int d = 0; d < 3; d++) {
+            f1[d] = f1[d] + (v4d){F0[d], F0[6 + d], F0[12 + d], F0[18 + d]};
+            f2[d] = f2[d] + (v4d){F0[3 + d], F0[9 + d], F0[15 + d], F0[21 + d]};
+        }
     }
     v4d P1[3], P2[3], W, tr, D2, J2;
     int ok = taut4(&ps->taut, f1, f2, P1, P2, &W, &tr, &D2, &J2);
@@ -466,11 +490,12 @@ void vl_mem_directional_rows(const struct vl_mem_grid *g, const double *x, const
         const int32_t *n = g->cells + 4 * c;
         double xk[4][3];
         cell_corners(x, n, xk);
+        const double *F0 = cell_F0(g, c);
         double a[3] = {0, 0, 0};
         for (int q = 0; q < VL_MEM_QP; q++) {
             size_t iq = c * VL_MEM_QP + (size_t)q;
             double f1[3], f2[3];
-            qp_F(xk, g->grad + iq * 8, f1, f2);
+            qp_F(xk, g->grad + iq * 8, F0 ? F0 + 6 * q : NULL, f1, f2);
             double *nq = nqs + 3 * iq;
             nq[0] = f1[1] * f2[2] - f1[2] * f2[1];
             nq[1] = f1[2] * f2[0] - f1[0] * f2[2];

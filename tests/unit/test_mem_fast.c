@@ -196,11 +196,33 @@ TEST(fused_forces_match)
  * temperature per sub-triangle (all at the reference) evaluates each one through
  * vl_mat_eval_force. Both are the same operations in the same order: the same bits in every
  * force, the energy, both stiffness bounds and the state counts, taut and wrinkled cells alike. */
+static void vector_cells_case(int arcs);
+
 TEST(vector_cells_match_general)
+{
+    for (int arcs = 0; arcs < 2; arcs++)
+        vector_cells_case(arcs);
+}
+
+/* One case of vector_cells_match_general; arcs: the outer edge prescribed, so the rim cells'
+ * sub-triangles carry the curved edge's constant part F0 (vl_mem_grid_arcs; a stretch M = 1.02 I
+ * of the edge, so F0 is not the reference's) in both passes. */
+static void vector_cells_case(int arcs)
 {
     struct vl_geometry geo = disk(4, 16);
     struct vl_mem_grid g;
     EXPECT(vl_mem_grid_build(&geo, &g, NULL) == VL_OK);
+    if (arcs) {
+        uint8_t *held = calloc(g.n_segs, 1);
+        for (size_t k = 0; k < g.n_segs; k++)
+            held[k] = 1;
+        EXPECT(vl_mem_grid_arcs(&geo, held, &g, NULL) == VL_OK);
+        EXPECT(g.n_arcs == g.n_segs);
+        const double M[6] = {1.02, 0, 0, 0, 1.02, 0};
+        for (size_t j = 0; j < g.n_arcs; j++)
+            vl_mem_grid_arc_motion(&g, j, M);
+        free(held);
+    }
     size_t n3 = 3 * g.n_nodes, Q = g.n_cells * VL_MEM_QP;
     double *x = calloc(n3, sizeof *x), *fa = calloc(n3, sizeof *fa), *fb = calloc(n3, sizeof *fb),
            *kq = calloc(Q, sizeof *kq), *kg = calloc(Q, sizeof *kg), *kq2 = calloc(Q, sizeof *kq2),
