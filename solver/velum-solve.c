@@ -160,6 +160,97 @@ static double row_h(const json_t *row)
     return dof > 0 ? 1.0 / sqrt(dof) : 0;
 }
 
+/* The grid spacing of a row for extrapolation: when the row's value is a pair of cell counts (a
+ * study over geometry.cells), h = (n1 n2)^-1/2, so [n, 4n] -> [2n, 8n] halves h exactly; else
+ * row_h's 1/sqrt(dof). The dof count of a clamped disk is not proportional to its cell count (the
+ * centre node, the fixed ring): [32,128] -> [64,256] gives a dof ratio of 2.012^2, which through
+ * 1/(r^2 - 1) moves a correction of 1.1e-5 (relative) by 1.8e-7, three times the second level's
+ * error there. */
+static double row_h_grid(const json_t *row)
+{
+    const json_t *v = json_object_get(row, "value");
+    if (json_is_array(v) && json_array_size(v) == 2 && json_is_integer(json_array_get(v, 0)) &&
+        json_is_integer(json_array_get(v, 1))) {
+        double n1 = (double)json_integer_value(json_array_get(v, 0));
+        double n2 = (double)json_integer_value(json_array_get(v, 1));
+        if (n1 > 0 && n2 > 0)
+            return 1.0 / sqrt(n1 * n2);
+    }
+    return row_h(row);
+}
+
+/* how far apart (relative) the refinement ratios of the rows the second level uses may be */
+#define STUDY_RATIO_TOL 0.03
+/* the band in which an order observed over three first-level values is used as q */
+#define STUDY_Q_MIN 3.0
+#define STUDY_Q_MAX 5.0
+
+/* The second extrapolation level (Romberg) over the last three rows, or four when there are four
+ * and all carry the quantity, when their refinement ratios r are equal within STUDY_RATIO_TOL.
+ * First level at the formal order 2 for each consecutive pair: R_k = Q_k + (Q_k - Q_k-1) /
+ * (r^2 - 1); then S = R1 + (R1 - R0) / (r^q - 1) over the last two R. q = 4, the next term of the
+ * error expansion C2 h^2 + C4 h^4 + ... of a second-order scheme with a symmetric stencil, or,
+ * with four rows, q observed over the three R when it lies in [STUDY_Q_MIN, STUDY_Q_MAX]. q = 4
+ * is an assumption about the expansion, not a measurement; `basis` says which q was used. Returns
+ * a new object, or NULL when the rows do not qualify. */
+static json_t *romberg(const json_t *rows)
+{
+    size_t n = json_array_size(rows);
+    if (n < 3)
+        return NULL;
+    size_t m = n >= 4 && json_is_number(json_object_get(json_array_get(rows, n - 4), "quantity_value")) ? 4 : 3;
+    double Q[4], h[4], r[3], R[3];
+    for (size_t k = 0; k < m; k++) {
+        const json_t *row = json_array_get(rows, n - m + k);
+        const json_t *qv = json_object_get(row, "quantity_value");
+        h[k] = row_h_grid(row);
+        if (!json_is_number(qv) || !(h[k] > 0))
+            return NULL;
+        Q[k] = json_number_value(qv);
+    }
+    for (size_t k = 0; k + 1 < m; k++) {
+        r[k] = h[k] / h[k + 1];
+        if (!(r[k] > 1))
+            return NULL;
+    }
+    for (size_t k = 0; k + 1 < m; k++) {
+        if (fabs(r[k] / r[m - 2] - 1) > STUDY_RATIO_TOL)
+            return NULL;
+    }
+    size_t nr = m - 1; /* first-level values */
+    for (size_t k = 0; k < nr; k++)
+        R[k] = Q[k + 1] + (Q[k + 1] - Q[k]) / (pow(r[k], 2.0) - 1);
+    double q = 4.0;
+    double q_obs = NAN;
+    const char *basis = "formal order 4 (the next term of a second-order symmetric scheme; assumed)";
+    if (nr == 3) {
+        double d1 = R[1] - R[0];
+        double d2 = R[2] - R[1];
+        if (d1 != 0 && d2 != 0 && d1 / d2 > 0)
+            q_obs = log(d1 / d2) / log(r[1]);
+        if (q_obs >= STUDY_Q_MIN && q_obs <= STUDY_Q_MAX) {
+            q = q_obs;
+            basis = "order observed over the last three first-level values";
+        } else {
+            basis = "formal order 4 (assumed: the order observed over the last three first-level "
+                    "values is outside [3, 5] or undefined)";
+        }
+    }
+    double S = R[nr - 1] + (R[nr - 1] - R[nr - 2]) / (pow(r[m - 2], q) - 1);
+    json_t *first = json_array();
+    for (size_t k = 0; k < nr; k++)
+        json_array_append_new(first, json_real(R[k]));
+    json_t *sec = json_pack("{s:f, s:[f, f], s:s, s:o, s:I}", "value", S, "orders_used", 2.0, q,
+                            "basis", basis, "first_level", first, "rows_used", (json_int_t)m);
+    json_object_set_new(sec, "order_observed", isfinite(q_obs) ? json_real(q_obs) : json_null());
+    const json_t *ref = json_object_get(json_array_get(rows, n - 1), "quantity_reference");
+    if (json_is_number(ref) && json_number_value(ref) != 0) {
+        double Rf = json_number_value(ref);
+        json_object_set_new(sec, "error", json_real(fabs(S - Rf) / fabs(Rf)));
+    }
+    return sec;
+}
+
 /* Richardson extrapolation of the headline quantity over the last two rows of a study that
  * refines a grid: Q = Q1 + (Q1 - Q0) / (r^p - 1), r = h0 / h1 (h ~ dof^-1/2), with p the
  * order observed over the last three rows when it lies in [1, 3], else the scheme's formal
@@ -203,6 +294,9 @@ static json_t *richardson(const json_t *rows)
         json_object_set_new(ex, "reference", json_real(R));
         json_object_set_new(ex, "error", json_real(fabs(Q - R) / fabs(R)));
     }
+    json_t *sec = romberg(rows);
+    if (sec != NULL)
+        json_object_set_new(ex, "second", sec);
     return ex;
 }
 
