@@ -252,7 +252,7 @@ static json_t *romberg(const json_t *rows)
 }
 
 /* Richardson extrapolation of the headline quantity over the last two rows of a study that
- * refines a grid: Q = Q1 + (Q1 - Q0) / (r^p - 1), r = h0 / h1 (h ~ dof^-1/2), with p the
+ * refines a grid: Q = Q1 + (Q1 - Q0) / (r^p - 1), r = h0 / h1 (h from row_h_grid: the cell counts of a geometry.cells study, else dof^-1/2), with p the
  * order observed over the last three rows when it lies in [1, 3], else the scheme's formal
  * order 2. NULL when the rows carry no quantity. */
 static json_t *richardson(const json_t *rows)
@@ -262,7 +262,7 @@ static json_t *richardson(const json_t *rows)
         return NULL;
     const json_t *r0 = json_array_get(rows, n - 2), *r1 = json_array_get(rows, n - 1);
     const json_t *q0 = json_object_get(r0, "quantity_value"), *q1 = json_object_get(r1, "quantity_value");
-    double h0 = row_h(r0), h1 = row_h(r1);
+    double h0 = row_h_grid(r0), h1 = row_h_grid(r1);
     if (!json_is_number(q0) || !json_is_number(q1) || !(h0 > h1 && h1 > 0))
         return NULL;
     double p = 2.0;
@@ -270,7 +270,7 @@ static json_t *richardson(const json_t *rows)
     if (n >= 3) {
         const json_t *rm = json_array_get(rows, n - 3);
         const json_t *qm = json_object_get(rm, "quantity_value");
-        double hm = row_h(rm);
+        double hm = row_h_grid(rm);
         if (json_is_number(qm) && hm > h0) {
             double d1 = json_number_value(q0) - json_number_value(qm);
             double d2 = json_number_value(q1) - json_number_value(q0);
