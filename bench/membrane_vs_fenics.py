@@ -16,12 +16,14 @@ alone). Prints both work-precision tables, then for each error level from 1e-3 t
 wall time each code needs to reach it (log-log interpolation along its table) and the ratio
 FEniCS / velum (issue 6 asks for >= 2 at every level), for plain DR and for DR with Richardson
 extrapolation over two nested grids (what a velum `study` over geometry.cells reports as
-study.extrapolated; its cost is both runs). Plain DR runs at tol_plain(), Richardson combines
+study.extrapolated; its cost is both runs) and over three (the second level, Romberg with q = 4,
+study.extrapolated.second; its cost is the three runs), those also at the finer levels 1e-5 to
+1e-7 against FEniCS P2; on B also the [n,16n] family's extrapolations. Plain DR runs at tol_plain(), Richardson combines
 runs at the tighter tol(): each at the tolerance its own error needs. Three grid families. Never fails
 on speed.
 
 Environment: BENCH_REPS (velum repeats), BENCH_FENICS_REPS (FEniCS repeats for the small
-meshes, default 3; meshes n >= 128 run once), BENCH_QUICK=1 (skip the largest grids of both
+meshes, default 3; meshes n >= 128, and P2 n = 32, run once), BENCH_QUICK=1 (skip the largest grids of both
 codes), VELUM_BUILD, VELUM_ANCHORS."""
 import json, math, os, subprocess, sys, tempfile
 
@@ -33,6 +35,8 @@ REPS = int(os.environ.get("BENCH_REPS", "3"))
 FREPS = int(os.environ.get("BENCH_FENICS_REPS", "3"))
 QUICK = os.environ.get("BENCH_QUICK", "") not in ("", "0")
 LEVELS = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5)
+# the levels of the extrapolated rows against FEniCS P2 (Romberg reaches 1e-8 on A)
+LEVELS_FINE = (1e-5, 3e-6, 1e-6, 3e-7, 1e-7)
 
 
 def tol(cells):
@@ -154,10 +158,10 @@ def table(title, rows):
                                                        r.get("steps", "-"), r.get("coarse", "-"), r["t"], r["err"]))
 
 
-def compare(label, ours, theirs, peer="FEniCS P1"):
+def compare(label, ours, theirs, peer="FEniCS P1", levels=LEVELS):
     print("  %s against %s: wall time to reach each error, ratio %s / velum (target >= 2)" % (label, peer, peer))
     print("    %-8s %12s %12s %9s  %s" % ("error", "velum s", "peer s", "ratio", "target"))
-    for err in LEVELS:
+    for err in levels:
         (a, abound), (b, bbound) = time_to_reach(ours, err), time_to_reach(theirs, err)
         if a and b:
             r = b / a
@@ -185,8 +189,38 @@ def richardson(rows, ref):
     return out
 
 
+def romberg(rows, ref):
+    """The second level over three consecutive nested grids (what a velum `study` of three rows
+    reports as study.extrapolated.second): the order-2 values R of the two pairs, then
+    (16 R_h - R_2h) / 15, q = 4, the next term of a second-order symmetric scheme. That is an
+    assumption: on B [n,4n] the order-2 values fall ~8 times per halving (an h^3 part), and
+    observed_q() prints what the rows say. The cost is the three runs'."""
+    out = []
+    for r0, r1, r2 in zip(rows, rows[1:], rows[2:]):
+        ra = (4 * r1["value"] - r0["value"]) / 3
+        rb = (4 * r2["value"] - r1["value"]) / 3
+        v = (16 * rb - ra) / 15
+        out.append(dict(name="Romberg " + r2["name"].split()[-1], dofs=r2["dofs"],
+                        steps=r0["steps"] + r1["steps"] + r2["steps"],
+                        coarse=r0["coarse"] + r1["coarse"] + r2["coarse"],
+                        t=r0["t"] + r1["t"] + r2["t"], err=abs(v - ref) / abs(ref)))
+    return out
+
+
+def observed_q(label, rows):
+    """The order observed over each three consecutive order-2 values (what the second level of a
+    four-row study uses as q when it lies in [3, 5])."""
+    R = [(4 * r1["value"] - r0["value"]) / 3 for r0, r1 in zip(rows, rows[1:])]
+    qs = []
+    for a, b, c in zip(R, R[1:], R[2:]):
+        d1, d2 = b - a, c - b
+        qs.append("%.2f" % (math.log(d1 / d2) / math.log(2)) if d1 * d2 > 0 else "-")
+    print("  %s: order observed over three order-2 values, ending at %s: %s"
+          % (label, ", ".join(r["name"].split()[-1] for r in rows[3:]), ", ".join(qs)))
+
+
 print("membrane vs FEniCS (issue 6): load average %s at the start; velum minimum of %d (1 over 2 s), "
-      "FEniCS minimum of %d (meshes n >= 128: 1); DR tolerance 3e-5 (plain DR rows) or 1e-6 (the "
+      "FEniCS minimum of %d (P1 n >= 128 and P2 n = 32: 1); DR tolerance 3e-5 (plain DR rows) or 1e-6 (the "
       "Richardson rows) up to 8 rings, a decade less per halving" % (loadavg(), REPS, FREPS))
 GRIDS = ([2, 8], [4, 16], [8, 32], [16, 64], [32, 128], [64, 256])
 # two more families, two and four times the cells around for the same rings: on the inflation the
@@ -206,13 +240,15 @@ deflection = lambda x: -x[2]  # noqa: E731
 ours_a = family(GRIDS[:5] if QUICK else GRIDS + ([128, 512],), svk, grav, deflection, W0, tol_plain)
 ours_a8 = family(GRIDS8[:4] if QUICK else GRIDS8, svk, grav, deflection, W0, tol_plain)
 ours_a16 = family(GRIDS16[:4] if QUICK else GRIDS16, svk, grav, deflection, W0, tol_plain)
-rich_a = richardson(family(GRIDS[:5] if QUICK else GRIDS, svk, grav, deflection, W0, tol), W0)
+tight_a = family(GRIDS[:5] if QUICK else GRIDS, svk, grav, deflection, W0, tol)
+rich_a = richardson(tight_a, W0)
+romb_a = romberg(tight_a, W0)
 fen_a = [dict(name="FEniCS P%d n=%d" % (d, row["n"]), dofs=row["dofs"], t=row["t_solve"], err=row["err_exact"])
-         for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", ""))
+         for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", "32"))
          for row in fenics_rows("hencky_fenics.py", d, small, large)]
 print()
 table("A. Hencky disk, SVK, q a/(E h) = 1e-4 (error of the centre deflection, exact SVK reference)",
-      ours_a + ours_a8 + ours_a16 + rich_a + fen_a)
+      ours_a + ours_a8 + ours_a16 + rich_a + romb_a + fen_a)
 p1a = [r for r in fen_a if "P1" in r["name"]]
 p2a = [r for r in fen_a if "P2" in r["name"]]
 compare("velum DR", ours_a, p1a)
@@ -220,6 +256,10 @@ compare("velum DR [n,8n]", ours_a8, p1a)
 compare("velum DR [n,16n]", ours_a16, p1a)
 compare("velum DR + Richardson", rich_a, p1a)
 compare("velum DR + Richardson", rich_a, p2a, "FEniCS P2")
+compare("velum DR + Richardson, 3 grids", romb_a, p1a)
+compare("velum DR + Richardson", rich_a, p2a, "FEniCS P2", LEVELS_FINE)
+compare("velum DR + Richardson, 3 grids", romb_a, p2a, "FEniCS P2", LEVELS_FINE)
+observed_q("A [n,4n]", tight_a)
 
 # --- B: inflation ---
 H = REF["B_p1.5"]["H"]
@@ -232,9 +272,16 @@ ours_b = family(GRIDS[:5] if QUICK else GRIDS, nh, press, height, H, tol_plain)
 ours_b8 = family(GRIDS8[:4] if QUICK else GRIDS8, nh, press, height, H, tol_plain)
 ours_b16 = family(GRIDS16[:4] if QUICK else GRIDS16, nh, press, height, H, tol_plain)
 ours_b3 = family(GRIDS[2:4] if QUICK else GRIDS[2:5], nh, press, height, H, tol_plain, 3, "velum 3 steps")
-rich_b = richardson(family(GRIDS[:5], nh, press, height, H, tol), H)
+tight_b = family(GRIDS[:5], nh, press, height, H, tol)
+rich_b = richardson(tight_b, H)
+romb_b = romberg(tight_b, H)
+# [n,16n] is B's best family for plain DR (the error is set by the cells around); its
+# extrapolations at the same tol() rule
+tight_b16 = family(GRIDS16[:4] if QUICK else GRIDS16, nh, press, height, H, tol, label="[n,16n]")
+rich_b16 = richardson(tight_b16, H)
+romb_b16 = romberg(tight_b16, H)
 fen_b = []
-for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", "")):
+for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", "32")):
     for row in fenics_rows("inflation_fenics.py", d, small, large):
         t = row["targets"].get("1.5") or row["targets"].get(1.5)
         if t:
@@ -242,7 +289,7 @@ for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", "")):
                               err=t["err"]))
 print()
 table("B. inflation of a neo-Hookean disk to p a/(mu h) = 1.5 (error of the centre height); velum one load "
-      "step unless named, FEniCS three", ours_b + ours_b8 + ours_b16 + ours_b3 + rich_b + fen_b)
+      "step unless named, FEniCS three", ours_b + ours_b8 + ours_b16 + ours_b3 + rich_b + romb_b + rich_b16 + romb_b16 + fen_b)
 p1b = [r for r in fen_b if "P1" in r["name"]]
 p2b = [r for r in fen_b if "P2" in r["name"]]
 compare("velum DR", ours_b, p1b)
@@ -251,5 +298,13 @@ compare("velum DR [n,16n]", ours_b16, p1b)
 compare("velum DR, 3 load steps", ours_b3, p1b)
 compare("velum DR + Richardson", rich_b, p1b)
 compare("velum DR + Richardson", rich_b, p2b, "FEniCS P2")
+compare("velum DR + Richardson, 3 grids", romb_b, p1b)
+compare("velum DR + Richardson [n,16n]", rich_b16, p1b)
+compare("velum DR + Richardson [n,16n], 3 grids", romb_b16, p1b)
+for lab, rows in (("velum DR + Richardson", rich_b), ("velum DR + Richardson, 3 grids", romb_b),
+                  ("velum DR + Richardson [n,16n]", rich_b16), ("velum DR + Richardson [n,16n], 3 grids", romb_b16)):
+    compare(lab, rows, p2b, "FEniCS P2", LEVELS_FINE)
+observed_q("B [n,4n]", tight_b)
+observed_q("B [n,16n]", tight_b16)
 print()
 print("load average %s at the end" % loadavg())
