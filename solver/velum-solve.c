@@ -185,8 +185,34 @@ static double row_h_grid(const json_t *row)
 #define STUDY_Q_MIN 3.0
 #define STUDY_Q_MAX 5.0
 
-/* The second extrapolation level (Romberg) over the last three rows, or four when there are four
- * and all carry the quantity, when their refinement ratios r are equal within STUDY_RATIO_TOL.
+/* The last m rows' quantities Q, spacings h and ratios r = h_k / h_k+1 for romberg(); 1 when
+ * all m carry a quantity and their ratios exceed 1 and agree within STUDY_RATIO_TOL, else 0. */
+static int romberg_rows(const json_t *rows, size_t m, double Q[4], double h[4], double r[3])
+{
+    size_t n = json_array_size(rows);
+    for (size_t k = 0; k < m; k++) {
+        const json_t *row = json_array_get(rows, n - m + k);
+        const json_t *qv = json_object_get(row, "quantity_value");
+        h[k] = row_h_grid(row);
+        if (!json_is_number(qv) || !(h[k] > 0))
+            return 0;
+        Q[k] = json_number_value(qv);
+    }
+    for (size_t k = 0; k + 1 < m; k++) {
+        r[k] = h[k] / h[k + 1];
+        if (!(r[k] > 1))
+            return 0;
+    }
+    for (size_t k = 0; k + 1 < m; k++) {
+        if (fabs(r[k] / r[m - 2] - 1) > STUDY_RATIO_TOL)
+            return 0;
+    }
+    return 1;
+}
+
+/* The second extrapolation level (Romberg) over the last four rows when all four carry the
+ * quantity and their refinement ratios r are equal within STUDY_RATIO_TOL, else over the last three
+ * when those qualify.
  * First level at the formal order 2 for each consecutive pair: R_k = Q_k + (Q_k - Q_k-1) /
  * (r^2 - 1); then S = R1 + (R1 - R0) / (r^q - 1) over the last two R. q = 4, the next term of the
  * error expansion C2 h^2 + C4 h^4 + ... of a second-order scheme with a symmetric stencil, or,
@@ -198,25 +224,12 @@ static json_t *romberg(const json_t *rows)
     size_t n = json_array_size(rows);
     if (n < 3)
         return NULL;
-    size_t m = n >= 4 && json_is_number(json_object_get(json_array_get(rows, n - 4), "quantity_value")) ? 4 : 3;
     double Q[4], h[4], r[3], R[3];
-    for (size_t k = 0; k < m; k++) {
-        const json_t *row = json_array_get(rows, n - m + k);
-        const json_t *qv = json_object_get(row, "quantity_value");
-        h[k] = row_h_grid(row);
-        if (!json_is_number(qv) || !(h[k] > 0))
-            return NULL;
-        Q[k] = json_number_value(qv);
-    }
-    for (size_t k = 0; k + 1 < m; k++) {
-        r[k] = h[k] / h[k + 1];
-        if (!(r[k] > 1))
-            return NULL;
-    }
-    for (size_t k = 0; k + 1 < m; k++) {
-        if (fabs(r[k] / r[m - 2] - 1) > STUDY_RATIO_TOL)
-            return NULL;
-    }
+    size_t m = n >= 4 ? 4 : 3;
+    while (m >= 3 && !romberg_rows(rows, m, Q, h, r))
+        m--;
+    if (m < 3)
+        return NULL;
     size_t nr = m - 1; /* first-level values */
     for (size_t k = 0; k < nr; k++)
         R[k] = Q[k + 1] + (Q[k + 1] - Q[k]) / (pow(r[k], 2.0) - 1);

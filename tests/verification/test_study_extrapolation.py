@@ -2,9 +2,10 @@
 (report.study.extrapolated and extrapolated.second, docs/results.md "report.study"), on Hencky's
 clamped SVK disk (specs/mem_hencky.json: q = p a/(E h) = 1e-4, nu 0.3, a dead gravity load).
 
-Two studies with `reference: hencky` (so each row carries the centre deflection as
+Three studies with `reference: hencky` (so each row carries the centre deflection as
 quantity_value): four rows [8,32] .. [64,256] (the second level observes q over three first-level
-values) and three rows [16,64] .. [64,256] (q = 4, formal). Checked:
+values), three rows [16,64] .. [64,256] (q = 4, formal), and [4,16], [16,64] .. [64,256], whose
+first ratio (4) differs from the others (2), so the second level uses the last three rows. Checked:
 
 1. The report's numbers are the formulas applied to its rows (relative 1e-12; the report writes
    17 digits): h = (n1 n2)^-1/2, r = 2; first level Q1 + (Q1 - Q0)/(r^p - 1) with p observed over
@@ -30,7 +31,7 @@ values) and three rows [16,64] .. [64,256] (q = 4, formal). Checked:
    smallest error asserted (1e-11 is below the residual's rounding floor at [64,256]: no
    convergence).
 
-Run time about 4 s (one solver process at a time). Exit 0 pass, 77 skip, 1 fail.
+Run time about 6 s (one solver process at a time). Exit 0 pass, 77 skip, 1 fail.
 """
 
 import math
@@ -41,7 +42,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from test_mem_common import Checks, failed, hencky_svk_shoot, load_spec, solve_many, variant  # noqa: E402
 
 STUDIES = {"four rows": [[8, 32], [16, 64], [32, 128], [64, 256]],
-           "three rows": [[16, 64], [32, 128], [64, 256]]}
+           "three rows": [[16, 64], [32, 128], [64, 256]],
+           # ratios 4, 2, 2: the second level falls back to the last three rows
+           "unequal ratios": [[4, 16], [16, 64], [32, 128], [64, 256]]}
 DR_TOL = 1e-10
 EXACT = 1e-12          # report vs formulas (17 digits written)
 FIRST_OVER_PLAIN = 2.0
@@ -63,7 +66,10 @@ def formulas(rows):
             if 1 <= po <= 3:
                 p = po
     first = Q[-1] + (Q[-1] - Q[-2]) / ((h[-2] / h[-1]) ** p - 1)
-    m = 4 if n >= 4 else 3
+    m = 3
+    if n >= 4:  # four rows when their three ratios agree within 3 %, else the last three
+        rs = [h[k] / h[k + 1] for k in range(n - 4, n - 1)]
+        m = 4 if all(abs(x / rs[-1] - 1) <= 0.03 for x in rs) else 3
     Qm, hm = Q[-m:], h[-m:]
     R = [Qm[k + 1] + (Qm[k + 1] - Qm[k]) / ((hm[k] / hm[k + 1]) ** 2 - 1) for k in range(m - 1)]
     r = hm[-2] / hm[-1]
@@ -73,7 +79,7 @@ def formulas(rows):
         if d1 != 0 and d2 != 0 and d1 / d2 > 0 and 3 <= math.log(d1 / d2) / math.log(r) <= 5:
             q = math.log(d1 / d2) / math.log(r)
     second = R[-1] + (R[-1] - R[-2]) / (r ** q - 1)
-    return p, first, R, q, second
+    return p, first, R, q, second, m
 
 
 def main():
@@ -103,7 +109,7 @@ def main():
         if not c.check(ex is not None and "second" in ex, "%s: no extrapolated.second in the report" % name):
             continue
         sec = ex["second"]
-        p, first, R, q, second = formulas(rows)
+        p, first, R, q, second, m_used = formulas(rows)
         print("  first level p %.3f: %+.3e; order-2 values %s; second q %.3f (%s): %+.3e"
               % (ex["order_used"], err(ex["value"]), " ".join("%+.3e" % err(x) for x in R),
                  sec["orders_used"][1], sec["basis"], err(sec["value"])))
@@ -117,10 +123,11 @@ def main():
         c.check(sec["orders_used"][0] == 2.0, "%s: second level's first order %r, not 2" % (name, sec["orders_used"][0]))
         c.close(sec["orders_used"][1], q, EXACT, "%s: second level's order q" % name)
         c.close(sec["value"], second, EXACT, "%s: second-level value" % name)
-        c.check(sec["rows_used"] == min(len(rows), 4), "%s: rows_used %r" % (name, sec["rows_used"]))
+        c.check(sec["rows_used"] == m_used, "%s: rows_used %r, expected %d" % (name, sec["rows_used"], m_used))
+        c.check(name != "unequal ratios" or m_used == 3, "%s: the test's own rule did not fall back" % name)
         ref = rows[-1]["quantity_reference"]
         c.close(sec["error"], abs(second - ref) / abs(ref), EXACT, "%s: second level's error field" % name)
-        if len(rows) == 3:
+        if m_used == 3:
             c.check(sec["basis"].startswith("formal order 4"), "%s: basis %r" % (name, sec["basis"]))
         # 2. each level beats the one below it, against the independent SVK reference
         e_plain, e_first = abs(err(rows[-1]["quantity_value"])), abs(err(ex["value"]))
