@@ -142,6 +142,9 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
             di += half * cf->c_1 * 0.5 * (d_old + d_new) * dsb;
             dd[h] = d_new;
             fs = cf->c_inf * s + cf->c_1 * d_new;
+            if (en) /* node_energy's term */
+                ei += 0.5 * area[j] * (double)cbeta[cl] / cil[cl] *
+                      (0.5 * (cf->c_inf * s * s + cf->c_1 * d_new * d_new));
         } else {
             if (frac && s > cf->s0) {
                 alive[k] = 0;
@@ -152,6 +155,10 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
             const double k_old = kappa[h];
             fs = plastic_map(s, c, cf->f_y0, cf->H, &s_p[h], &kappa[h]);
             di += half * fabs(fs) * (kappa[h] - k_old);
+            if (en) { /* node_energy's term */
+                const double el = s - s_p[h];
+                ei += 0.5 * area[j] * (double)cbeta[cl] / cil[cl] * (0.5 * c * el * el);
+            }
         }
         const double g = w * fs / r;
         fx += g * ex;
@@ -310,6 +317,20 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         b_;                                                                                     \
     })
 
+#define vmload_generic(a, nv)                                                                   \
+    __extension__({                                                                             \
+        v8d m_ = vzero();                                                                       \
+        for (int l_ = 0; l_ < (nv); l_++)                                                       \
+            m_[l_] = (a)[l_];                                                                   \
+        m_;                                                                                     \
+    })
+#define vmstore_generic(a, nv, v)                                                               \
+    do {                                                                                        \
+        const v8d ms_ = (v);                                                                    \
+        for (int l_ = 0; l_ < (nv); l_++)                                                       \
+            (a)[l_] = ms_[l_];                                                                  \
+    } while (0)
+
 #define vgather_generic(x, idx)                                                                 \
     __extension__({                                                                             \
         const v8l i_ = (idx);                                                                   \
@@ -329,6 +350,10 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 /* lanes x[i + idx[l]] (one vgatherqpd); VNODE: single nodes run their bonds in the lanes */
 #define VGATHER(x, idx) ((v8d)_mm512_i64gather_pd((__m512i)(idx), (x), 8))
 #define VNODE 1
+/* the first nv lanes of a[0..VB) loaded (the rest 0), stored (the rest of a untouched) */
+#define VMLOAD(a, nv) ((v8d)_mm512_maskz_loadu_pd((__mmask8)((1u << (nv)) - 1u), (a)))
+#define VMSTORE(a, nv, v)                                                                       \
+    _mm512_mask_storeu_pd((a), (__mmask8)((1u << (nv)) - 1u), (__m512d)(v))
 /* is any lane of a mask set? (one vptestmq) */
 #define VANY(m) (_mm512_test_epi64_mask((__m512i)(m), (__m512i)(m)) != 0)
 /* the lanes of a mask as the bits of an int (lane l: bit l) */
@@ -371,6 +396,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VANY(m) vany_generic(m)
 #define VBITS(m) vbits_generic(m)
 #define VGATHER(x, idx) vgather_generic(x, idx)
+#define VMLOAD(a, nv) vmload_generic(a, nv)
+#define VMSTORE(a, nv, v) vmstore_generic(a, nv, v)
 #define VNODE 0
 #define VSQRT(x)                                                                                \
     __extension__({                                                                             \
@@ -424,6 +451,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VANY(m) vany_generic(m)
 #define VBITS(m) vbits_generic(m)
 #define VGATHER(x, idx) vgather_generic(x, idx)
+#define VMLOAD(a, nv) vmload_generic(a, nv)
+#define VMSTORE(a, nv, v) vmstore_generic(a, nv, v)
 #define VNODE 0
 #include "bonds_simd.h" /* undefines the parameters above */
 

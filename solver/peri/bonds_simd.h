@@ -394,6 +394,124 @@ ALWAYS_INLINE double ISA(node_vec_energy)(const struct vl_peri_plan *p,
     return e;
 }
 
+/* Viscoelastic bonds (no temperature) of node i outside the blocks whose family is pattern fs,
+ * with all its bonds intact at the call: its bonds VB at a time in the lanes, as node_vec, with the
+ * blocks' viscoelastic expressions (|eta| and the previous |eta| from st->y_prev correctly rounded,
+ * the fused SLS update and force, bonds that break in the lanes). Its history is bond-ordered at
+ * p->off[i] (vl_peri_history_map, stride 1): bond k's d at st->d[off[i] + k], VB of them one
+ * (masked, for the last) vector. The padded bonds past K (zero weights) add zeros and write nothing.
+ * forces = 0: the stored energy alone (energy pass), nothing written. With en, *eout gets the
+ * stored energy after the call, e_k psi_k summed in the lanes with block_energy()'s expressions
+ * (the forces = 0 call's value, bitwise, for the new d). Returns the dissipation; *broke is set
+ * when a bond broke. */
+ALWAYS_INLINE double ISA(node_vec_visco)(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                         const struct coef *cf, const struct pattern *fs,
+                                         size_t i, const int frac, const int forces,
+                                         const int en, double *eout, int *broke)
+{
+    const size_t n = p->n;
+    const size_t K = fs->K;
+    const double *X = st->work + i;
+    const double *Y = st->work + n + i;
+    const double *Z = st->work + 2 * n + i;
+    const double *Xp = st->y_prev + i;
+    const double *Yp = st->y_prev + n + i;
+    const double *Zp = st->y_prev + 2 * n + i;
+    double *dh = st->d + p->off[i];
+    uint8_t *al = frac ? st->alive + p->off[i] : NULL;
+    const double s0 = cf->s0, c_inf = cf->c_inf, c_1 = cf->c_1, Ev = cf->E, Gv = cf->G;
+    const v8d xi = vset1(X[0]);
+    const v8d yi = vset1(Y[0]);
+    const v8d zi = vset1(Z[0]);
+    const v8d xpi = vset1(Xp[0]);
+    const v8d ypi = vset1(Yp[0]);
+    const v8d zpi = vset1(Zp[0]);
+    v8d fx = vzero();
+    v8d fy = vzero();
+    v8d fz = vzero();
+    v8d di = vzero();
+    v8d ei = vzero();
+    int brk_any = 0;
+    for (size_t k = 0; k < K; k += VB) {
+        const int nv = K - k < VB ? (int)(K - k) : VB; /* real bonds in these lanes */
+        v8l d;
+        memcpy(&d, fs->delta + k, sizeof d);
+        const v8d ex = VGATHER(X, d) - xi;
+        const v8d ey = VGATHER(Y, d) - yi;
+        const v8d ez = VGATHER(Z, d) - zi;
+        const v8d r = VSQRT(VFMA(ez, ez, VFMA(ey, ey, ex * ex)));
+        const v8d il = vload(fs->il + k);
+        const v8d dold = nv == VB ? vload(dh + k) : VMLOAD(dh + k, nv);
+        if (!forces) { /* block_energy()'s expressions */
+            const v8d se = r * il - 1.0;
+            const v8d psi = 0.5 * (c_inf * se * se + c_1 * dold * dold);
+            ei += vload(fs->ew + k) * psi;
+            continue;
+        }
+        const v8d ir = 1.0 / r;
+        const v8d s = VFMS(r, il, vset1(1.0));
+        const v8d px = VGATHER(Xp, d) - xpi;
+        const v8d py = VGATHER(Yp, d) - ypi;
+        const v8d pz = VGATHER(Zp, d) - zpi;
+        const v8d sprev = VFMS(VSQRT(VFMA(pz, pz, VFMA(py, py, px * px))), il, vset1(1.0));
+        const v8d ds = s - sprev;
+        const v8d dnew = VFMA(vset1(Ev), dold, Gv * ds);
+        v8d dis = vload(fs->hc1 + k) * (dold + dnew) * (ds - (dnew - dold));
+        v8d g = VFMA(vload(fs->wci + k), s, vload(fs->wc1 + k) * dnew) * ir;
+        int brk_bits = 0; /* lane l breaks: bit l */
+        v8l brk = vzero_l();
+        if (frac) {
+            brk = s > s0;
+            brk_bits = VBITS(brk) & ((1 << nv) - 1);
+        }
+        if (brk_bits) {
+            brk_any = 1;
+            for (int l = 0; l < nv; l++) {
+                if (brk_bits & (1 << l))
+                    al[k + (size_t)l] = 0;
+                else
+                    brk[l] = 0; /* a padded lane does not break */
+            }
+            for (int l = nv; l < VB; l++)
+                brk[l] = 0;
+            dis = vsel(brk, vload(fs->half + k) * 0.5 * (c_inf * s * s + c_1 * dnew * dnew), dis);
+            g = vsel(brk, vzero(), g);
+            VMSTORE(dh + k, nv, vsel(brk, dold, dnew));
+        } else if (nv == VB) {
+            vstore(dh + k, dnew);
+        } else {
+            VMSTORE(dh + k, nv, dnew);
+        }
+        fx = VFMA(g, ex, fx);
+        fy = VFMA(g, ey, fy);
+        fz = VFMA(g, ez, fz);
+        di += dis;
+        if (en) { /* the energy pass's terms, from the new d (a bond that broke is left out
+                     below: the energy then comes from node_energy) */
+            const v8d se = r * il - 1.0;
+            const v8d psi = 0.5 * (c_inf * se * se + c_1 * dnew * dnew);
+            ei += vload(fs->ew + k) * psi;
+        }
+    }
+    if (en || !forces)
+        *eout = node_lane_energy(p, cf, ei, i);
+    *broke = brk_any;
+    if (!forces)
+        return 0.0;
+    double sf[3] = {0.0, 0.0, 0.0};
+    double sd = 0.0;
+    for (int l = 0; l < VB; l++) {
+        sf[0] += fx[l];
+        sf[1] += fy[l];
+        sf[2] += fz[l];
+        sd += di[l];
+    }
+    st->f[3 * i] = sf[0];
+    st->f[3 * i + 1] = sf[1];
+    st->f[3 * i + 2] = sf[2];
+    return sd;
+}
+
 /* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k (elastic:
  * e_k c / 2 folded into one weight and a fused multiply-add, so about an ulp from the node loop's
  * value per bond, not its bits). */
@@ -528,8 +646,25 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
         const int vec = VNODE && law == LAW_ELASTIC && !therm && blk != NULL &&
                         p->fast->pid[i] != 0 &&
                         (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
-        const struct pattern *spat = vec ? &p->fast->pat[p->fast->pid[i] - 1] : NULL;
-        if (energy == 1 && vec) {
+        const int vvec = VNODE && law == LAW_VISCO && !therm && blk != NULL &&
+                         p->fast->pid[i] != 0 &&
+                         (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
+        const struct pattern *spat =
+            vec || vvec ? &p->fast->pat[p->fast->pid[i] - 1] : NULL;
+        if (vvec) {
+            double ev = 0.0;
+            int broke = 0;
+            const double dv = ISA(node_vec_visco)(p, st, cf, spat, i, frac, energy != 1,
+                                                  energy != 0, &ev, &broke);
+            if (energy == 1) {
+                sum += ev;
+            } else {
+                sum += dv;
+                if (en && broke) /* the energy pass takes this node's node loop */
+                    ev = node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
+                esum += ev;
+            }
+        } else if (energy == 1 && vec) {
             sum += ISA(node_vec_energy)(p, st, cf, spat, i);
         } else if (energy == 1) {
             sum += node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
@@ -615,5 +750,7 @@ static const chunk_fn ISA(table)[3][2][3][2] = {
 #undef VBITS
 #undef VSQRT
 #undef VGATHER
+#undef VMLOAD
+#undef VMSTORE
 #undef VNODE
 #undef ISA
