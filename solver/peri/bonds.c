@@ -66,9 +66,9 @@ struct coef {
 };
 
 /* Forces and history of node i's bonds (any family); sets f_i and returns its dissipation. The
- * history of its k-th bond (k from 0) is at hb + hs k (vl_peri_history_map). With en (elastic
- * law only) it also sets *eout to the stored energy of the bonds left intact, node_energy()'s value
- * bitwise (the same expressions in the same order). */
+ * history of its k-th bond (k from 0) is at hb + hs k (vl_peri_history_map). With en it also
+ * sets *eout to the stored energy of the bonds left intact after the call (the history updated),
+ * node_energy()'s value bitwise (the same expressions in the same order). */
 ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                 const struct coef *cf, size_t i, size_t hb, size_t hs,
                                 const int frac, const int law, const int therm, const int en,
@@ -767,11 +767,11 @@ static void fill_coef(const struct vl_peri_plan *p, double dt, int law, struct c
  * structure-of-arrays copy of the positions that the blocks read is made first. energy: 0 the
  * forces (returns the dissipation), 1 the stored energy (returns it), 2 the forces and, to *e,
  * the stored energy after them (the value energy = 1 then returns, bitwise): in the same pass for
- * the elastic law, a second pass for the history laws. */
+ * the elastic and viscoelastic laws, a second pass for the plastic law. */
 static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
                          int energy, int frac, int law, int therm, double *e)
 {
-    if (energy == 2 && law != LAW_ELASTIC) {
+    if (energy == 2 && law == LAW_PLASTIC) {
         const double diss = run_chunks(p, st, dt, 0, frac, law, therm, NULL);
         *e = run_chunks(p, st, 0.0, 1, frac, law, therm, NULL);
         return diss;
@@ -795,7 +795,7 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
     double *part = st->work + 3 * n; /* chunk results, then (energy 2) the chunks' energies */
     /* the copy: unless vl_peri_step's drift has just written it (force kernels only); the
      * viscoelastic node loop reads it too (it becomes the previous positions) */
-    const int copy = (p->fast != NULL || (law == LAW_VISCO && energy == 0)) &&
+    const int copy = (p->fast != NULL || (law == LAW_VISCO && energy != 1)) &&
                      !(energy != 1 && st->work_current);
     double *restrict X = st->work;
     double *restrict Y = st->work + n;
@@ -827,7 +827,7 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
             es += part[nch + c];
         *e = es;
     }
-    if (law == LAW_VISCO && energy == 0) {
+    if (law == LAW_VISCO && energy != 1) {
         /* these positions are the next history step's previous ones: the two buffers trade
          * places, and the next drift (or copy) writes the current positions into the other */
         double *t = st->work;

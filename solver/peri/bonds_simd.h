@@ -25,7 +25,7 @@
  * kappa = 0): the bonds are elastic until one yields or breaks, so the elastic loop runs, and a
  * lane whose |eta|^2/|xi|^2 comes near (1 -+ s_y)^2 or (1 + s0)^2 sets *redo and writes nothing
  * (the caller then runs the plastic loop, which decides).
- * With en (elastic law only) it also sets *eout to the new lanes' stored energy after the call, the
+ * With en (elastic and viscoelastic laws) it also sets *eout to the new lanes' stored energy after the call, the
  * value the energy pass gives bitwise: block_energy()'s when the block stays intact, else the sum
  * of node_energy() over the new lanes (range(), energy = 1, on a block with broken bonds). */
 ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_peri_state *st,
@@ -98,6 +98,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     v8d ei = vzero();         /* en: block_energy()'s sum */
     v8d smax = vzero() - 1.0; /* elastic: the largest stretch of each lane */
     v8d smin = vzero() + 1e300; /* pel: the smallest */
+    int brk_seen = 0;           /* en, history laws: a bond broke in this call */
     for (size_t k = 0; k < K; k++) {
         const ptrdiff_t d = delta[k];
         const double il = pil[k];
@@ -194,6 +195,16 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             if (any_brk)
                 dis = vsel(brk, half * 0.5 * (c_inf * s * s + c_1 * dnew * dnew), dis);
             vstore(h1p + hq, vsel(keep, dnew, dold));
+            if (en) {
+                /* block_energy()'s expressions, from the new d (a block whose bond breaks here
+                 * takes node_energy() below, as the energy pass then does) */
+                v8d se = r * il - 1.0;
+                if (therm)
+                    se -= tt;
+                const v8d psi = 0.5 * (c_inf * se * se + c_1 * dnew * dnew);
+                ei += fs->ew[k] * psi;
+                brk_seen |= any_brk;
+            }
             v8d g = VFMA(vset1(pwci[k]), s, pwc1[k] * dnew) * ir;
             if (any_brk)
                 g = vsel(brk, vzero(), g);
@@ -292,8 +303,16 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         st->f[3 * i + 2] = fz[l];
         sum += di[l];
     }
-    if (en)
+    if (en && brk_seen) {
+        /* the energy pass sums this block's new nodes one by one (it has broken bonds now) */
+        double en_nodes = 0.0;
+        for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++)
+            en_nodes += node_energy(p, st, cf, i, p->off[i0 + (size_t)lane_lo] + (i - i0 - (size_t)lane_lo),
+                                    m, frac, law, therm);
+        *eout = en_nodes;
+    } else if (en) {
         *eout = lane_energy_sum(p, cf, ei, i0, lane_lo);
+    }
     return sum;
 }
 
@@ -562,7 +581,7 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
 
 /* Nodes [lo, hi) of one chunk, block by block where the block map has one, node by node
  * elsewhere; returns the chunk's dissipation (energy = 0, 2) or stored energy (energy = 1).
- * energy = 2 (elastic law only): the forces, and the stored energy after them to *e, made in
+ * energy = 2 (elastic and viscoelastic laws): the forces, and the stored energy after them to *e, made in
  * the same order as energy = 1 makes it (a block's new lanes summed first, then added). */
 ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                 const struct coef *cf, size_t lo, size_t hi, const int energy,
@@ -725,17 +744,21 @@ ISA_KERNEL(fe_e, 2, 0, LAW_ELASTIC, 0)
 ISA_KERNEL(fe_ef, 2, 1, LAW_ELASTIC, 0)
 ISA_KERNEL(fe_et, 2, 0, LAW_ELASTIC, 1)
 ISA_KERNEL(fe_eft, 2, 1, LAW_ELASTIC, 1)
+ISA_KERNEL(fe_v, 2, 0, LAW_VISCO, 0)
+ISA_KERNEL(fe_vf, 2, 1, LAW_VISCO, 0)
+ISA_KERNEL(fe_vt, 2, 0, LAW_VISCO, 1)
+ISA_KERNEL(fe_vft, 2, 1, LAW_VISCO, 1)
 #undef ISA_KERNEL
 
 /* [energy][thermal][law][fracture]; energy 2 (forces and stored energy in one pass) for the
- * elastic law only (the history laws make it in two passes, run_chunks) */
+ * elastic and viscoelastic laws (the plastic law makes it in two passes, run_chunks) */
 static const chunk_fn ISA(table)[3][2][3][2] = {
     {{{ISA(f_e), ISA(f_ef)}, {ISA(f_v), ISA(f_vf)}, {ISA(f_p), ISA(f_pf)}},
      {{ISA(f_et), ISA(f_eft)}, {ISA(f_vt), ISA(f_vft)}, {ISA(f_pt), ISA(f_pft)}}},
     {{{ISA(e_e), ISA(e_ef)}, {ISA(e_v), ISA(e_vf)}, {ISA(e_p), ISA(e_pf)}},
      {{ISA(e_et), ISA(e_eft)}, {ISA(e_vt), ISA(e_vft)}, {ISA(e_pt), ISA(e_pft)}}},
-    {{{ISA(fe_e), ISA(fe_ef)}, {NULL, NULL}, {NULL, NULL}},
-     {{ISA(fe_et), ISA(fe_eft)}, {NULL, NULL}, {NULL, NULL}}},
+    {{{ISA(fe_e), ISA(fe_ef)}, {ISA(fe_v), ISA(fe_vf)}, {NULL, NULL}},
+     {{ISA(fe_et), ISA(fe_eft)}, {ISA(fe_vt), ISA(fe_vft)}, {NULL, NULL}}},
 };
 
 #undef lane_energy_sum

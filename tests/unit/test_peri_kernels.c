@@ -343,6 +343,11 @@ TEST(step_energy_matches_energy_pass)
     u->bcs[1].value[0] = 2.0;
     for (int t = 1; t <= 2; t++)
         EXPECT(check_step_energy(u, t, 200, "elastic+fracture, pulled") > 0);
+    /* viscoelastic bonds (summed in the force pass too): the single nodes' bonds in the lanes
+     * break mid-run */
+    set_viscoelastic(u);
+    for (int t = 1; t <= 2; t++)
+        EXPECT(check_step_energy(u, t, 200, "viscoelastic+fracture, pulled") > 0);
     free(u);
     /* thermal stretch: a linear temperature field, so that neighbouring lanes differ */
     s->temp.type = VL_TEMP_LINEAR;
@@ -351,11 +356,16 @@ TEST(step_energy_matches_energy_pass)
     s->pmat.expansion = 1e-5;
     s->pmat.reference_temperature = 300.0;
     EXPECT(check_step_energy(s, 2, 120, "elastic+fracture+thermal") > 0);
+    set_viscoelastic(s);
+    EXPECT(check_step_energy(s, 2, 120, "viscoelastic+fracture+thermal") > 0);
     s->temp.type = VL_TEMP_NONE;
     s->pmat.expansion = 0.0;
-    set_viscoelastic(s); /* two passes (the history laws) */
-    check_step_energy(s, 2, 60, "viscoelastic+fracture");
-    set_plastic(s);
+    for (int t = 1; t <= 2; t++)
+        EXPECT(check_step_energy(s, t, 60, "viscoelastic+fracture") > 0);
+    s->pmat.has_critical_stretch = 0;
+    check_step_energy(s, 1, 60, "viscoelastic");
+    s->pmat.has_critical_stretch = 1;
+    set_plastic(s); /* two passes */
     check_step_energy(s, 1, 60, "plastic+fracture");
     free(s);
 }
