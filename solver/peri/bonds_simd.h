@@ -531,6 +531,122 @@ ALWAYS_INLINE double ISA(node_vec_visco)(const struct vl_peri_plan *p, struct vl
     return sd;
 }
 
+/* Plastic bonds (no temperature) of node i outside the blocks whose family is pattern fs, with all
+ * its bonds intact at the call: node_vec_visco's lanes with the blocks' return mapping (s_p and
+ * kappa bond-ordered at p->off[i]; kappa loaded only where some lane may yield, both stored only
+ * where one does). forces = 0: the stored energy alone. With en, *eout gets the stored energy after
+ * the call (the forces = 0 call's value, bitwise, for the new s_p). Returns the dissipation; *broke
+ * is set when a bond broke. */
+ALWAYS_INLINE double ISA(node_vec_plastic)(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                           const struct coef *cf, const struct pattern *fs,
+                                           size_t i, const int frac, const int forces,
+                                           const int en, double *eout, int *broke)
+{
+    const size_t n = p->n;
+    const size_t K = fs->K;
+    const double *X = st->work + i;
+    const double *Y = st->work + n + i;
+    const double *Z = st->work + 2 * n + i;
+    double *sph = st->s_p + p->off[i];
+    double *kah = st->kappa + p->off[i];
+    uint8_t *al = frac ? st->alive + p->off[i] : NULL;
+    const double c = cf->c, s0 = cf->s0, f_y0 = cf->f_y0, Hh = cf->H;
+    const v8d xi = vset1(X[0]);
+    const v8d yi = vset1(Y[0]);
+    const v8d zi = vset1(Z[0]);
+    v8d fx = vzero();
+    v8d fy = vzero();
+    v8d fz = vzero();
+    v8d di = vzero();
+    v8d ei = vzero();
+    int brk_any = 0;
+    for (size_t k = 0; k < K; k += VB) {
+        const int nv = K - k < VB ? (int)(K - k) : VB; /* real bonds in these lanes */
+        v8l valid = vzero_l();
+        for (int l = 0; l < nv; l++)
+            valid[l] = -1;
+        v8l d;
+        memcpy(&d, fs->delta + k, sizeof d);
+        const v8d ex = VGATHER(X, d) - xi;
+        const v8d ey = VGATHER(Y, d) - yi;
+        const v8d ez = VGATHER(Z, d) - zi;
+        const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
+        const v8d sp = nv == VB ? vload(sph + k) : VMLOAD(sph + k, nv);
+        if (!forces) { /* block_energy()'s expressions */
+            const v8d el = (VSQRT(r2) * vload(fs->il + k) - 1.0) - sp;
+            ei += vload(fs->ew + k) * (0.5 * c * el * el);
+            continue;
+        }
+        v8d r, ir;
+        VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
+        const v8d s = VFMS(r, vload(fs->il + k), vset1(1.0));
+        const v8d ftr = c * (s - sp);
+        v8d fsv = ftr;
+        v8d dis = vzero();
+        v8d spe = sp; /* s_p after the call */
+        v8l brk = vzero_l();
+        int brk_bits = 0; /* lane l breaks: bit l */
+        if (frac) {
+            brk = (s > s0) & valid;
+            brk_bits = VBITS(brk);
+        }
+        const v8l keep = valid & ~brk;
+        if (VANY((vabs(ftr) > f_y0) & valid)) {
+            const v8d ka = nv == VB ? vload(kah + k) : VMLOAD(kah + k, nv);
+            const v8d phi = vabs(ftr) - (f_y0 + Hh * ka);
+            const v8l yield = (phi > 0.0) & valid;
+            if (VANY(yield)) {
+                const v8d dk = vsel(yield, phi / (c + Hh), vzero());
+                const v8d spn = vsel(yield, sp + vsel(ftr > 0.0, dk, -dk), sp);
+                const v8d kan = vsel(yield, ka + dk, ka);
+                fsv = vsel(yield, c * (s - spn), ftr);
+                dis = vsel(yield, vload(fs->half + k) * vabs(fsv) * (kan - ka), vzero());
+                spe = spn;
+                if (VANY(yield & keep)) {
+                    VMSTORE(sph + k, nv, vsel(keep, spn, sp));
+                    VMSTORE(kah + k, nv, vsel(keep, kan, ka));
+                }
+            }
+        }
+        if (brk_bits) {
+            brk_any = 1;
+            for (int l = 0; l < nv; l++) {
+                if (brk_bits & (1 << l))
+                    al[k + (size_t)l] = 0;
+            }
+            const v8d e = s - sp;
+            dis = vsel(brk, vload(fs->half + k) * 0.5 * c * e * e, dis);
+            fsv = vsel(brk, vzero(), fsv);
+        }
+        const v8d g = vload(fs->w + k) * fsv * ir;
+        fx = VFMA(g, ex, fx);
+        fy = VFMA(g, ey, fy);
+        fz = VFMA(g, ez, fz);
+        di += dis;
+        if (en) { /* the energy pass's terms (a bond that broke is left out below) */
+            const v8d el = (VSQRT(r2) * vload(fs->il + k) - 1.0) - spe;
+            ei += vload(fs->ew + k) * (0.5 * c * el * el);
+        }
+    }
+    if (en || !forces)
+        *eout = node_lane_energy(p, cf, ei, i);
+    *broke = brk_any;
+    if (!forces)
+        return 0.0;
+    double sf[3] = {0.0, 0.0, 0.0};
+    double sd = 0.0;
+    for (int l = 0; l < VB; l++) {
+        sf[0] += fx[l];
+        sf[1] += fy[l];
+        sf[2] += fz[l];
+        sd += di[l];
+    }
+    st->f[3 * i] = sf[0];
+    st->f[3 * i + 1] = sf[1];
+    st->f[3 * i + 2] = sf[2];
+    return sd;
+}
+
 /* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k (elastic:
  * e_k c / 2 folded into one weight and a fused multiply-add, so about an ulp from the node loop's
  * value per bond, not its bits). */
@@ -665,7 +781,7 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
         const int vec = VNODE && law == LAW_ELASTIC && !therm && blk != NULL &&
                         p->fast->pid[i] != 0 &&
                         (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
-        const int vvec = VNODE && law == LAW_VISCO && !therm && blk != NULL &&
+        const int vvec = VNODE && law != LAW_ELASTIC && !therm && blk != NULL &&
                          p->fast->pid[i] != 0 &&
                          (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
         const struct pattern *spat =
@@ -673,8 +789,12 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
         if (vvec) {
             double ev = 0.0;
             int broke = 0;
-            const double dv = ISA(node_vec_visco)(p, st, cf, spat, i, frac, energy != 1,
-                                                  energy != 0, &ev, &broke);
+            const double dv =
+                law == LAW_VISCO
+                    ? ISA(node_vec_visco)(p, st, cf, spat, i, frac, energy != 1, energy != 0, &ev,
+                                          &broke)
+                    : ISA(node_vec_plastic)(p, st, cf, spat, i, frac, energy != 1, energy != 0,
+                                            &ev, &broke);
             if (energy == 1) {
                 sum += ev;
             } else {
