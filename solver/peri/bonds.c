@@ -766,16 +766,10 @@ static void fill_coef(const struct vl_peri_plan *p, double dt, int law, struct c
  * and sums the chunk results in chunk order: the same sum for any number of threads. The
  * structure-of-arrays copy of the positions that the blocks read is made first. energy: 0 the
  * forces (returns the dissipation), 1 the stored energy (returns it), 2 the forces and, to *e,
- * the stored energy after them (the value energy = 1 then returns, bitwise): in the same pass for
- * the elastic and viscoelastic laws, a second pass for the plastic law. */
+ * the stored energy after them (the value energy = 1 then returns, bitwise), in the same pass. */
 static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
                          int energy, int frac, int law, int therm, double *e)
 {
-    if (energy == 2 && law == LAW_PLASTIC) {
-        const double diss = run_chunks(p, st, dt, 0, frac, law, therm, NULL);
-        *e = run_chunks(p, st, 0.0, 1, frac, law, therm, NULL);
-        return diss;
-    }
     struct coef cf;
     fill_coef(p, dt, law, &cf);
     const size_t n = p->n;

@@ -25,7 +25,7 @@
  * kappa = 0): the bonds are elastic until one yields or breaks, so the elastic loop runs, and a
  * lane whose |eta|^2/|xi|^2 comes near (1 -+ s_y)^2 or (1 + s0)^2 sets *redo and writes nothing
  * (the caller then runs the plastic loop, which decides).
- * With en (elastic and viscoelastic laws) it also sets *eout to the new lanes' stored energy after the call, the
+ * With en it also sets *eout to the new lanes' stored energy after the call, the
  * value the energy pass gives bitwise: block_energy()'s when the block stays intact, else the sum
  * of node_energy() over the new lanes (range(), energy = 1, on a block with broken bonds). */
 ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_peri_state *st,
@@ -127,6 +127,11 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
                 const v8d q = r2 * pil2[k];
                 smin = vsel(q < smin, q, smin);
             }
+            if (pel && en) {
+                /* block_energy()'s expressions with s_p = 0 (s - 0 is s) */
+                const v8d se = VSQRT(r2) * pil[k] - 1.0;
+                ei += fs->ew[k] * (0.5 * c * se * se);
+            }
             const v8d g = VFNMA(vset1(pwc[k]), ir, vset1(pwcil[k]));
             fx = VFMA(g, ex, fx);
             fy = VFMA(g, ey, fy);
@@ -225,6 +230,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
                 sp = vload(h1p + hq);
             v8d ftr = c * (s - sp);
             fsv = ftr;
+            v8d spe = sp; /* en: s_p after the call, in the new lanes */
             if (VANY(vabs(ftr) > f_y0)) {
                 if (!had) {
                     /* the lanes below lane_lo are other bonds' entries: load them to write
@@ -232,6 +238,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
                     sp = vload(h1p + hq);
                     ftr = c * (s - sp);
                     fsv = ftr;
+                    spe = sp;
                 }
                 const v8d ka = vload(h2p + hq);
                 const v8d phi = vabs(ftr) - (f_y0 + Hh * ka);
@@ -247,7 +254,18 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
                         vstore(h2p + hq, vsel(keep, kan, ka));
                         yf[k >> 6] |= bit;
                     }
+                    spe = spn;
                 }
+            }
+            if (en) {
+                /* block_energy()'s expressions, from the new s_p of the new lanes (a block whose
+                 * bond breaks here takes node_energy() below) */
+                v8d se = VSQRT(r2) * il - 1.0;
+                if (therm)
+                    se -= tt;
+                const v8d el = se - spe;
+                ei += fs->ew[k] * (0.5 * c * el * el);
+                brk_seen |= any_brk;
             }
             if (any_brk) {
                 const v8d e = s - sp;
@@ -697,7 +715,7 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
 
 /* Nodes [lo, hi) of one chunk, block by block where the block map has one, node by node
  * elsewhere; returns the chunk's dissipation (energy = 0, 2) or stored energy (energy = 1).
- * energy = 2 (elastic and viscoelastic laws): the forces, and the stored energy after them to *e, made in
+ * energy = 2: the forces, and the stored energy after them to *e, made in
  * the same order as energy = 1 makes it (a block's new lanes summed first, then added). */
 ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                 const struct coef *cf, size_t lo, size_t hi, const int energy,
@@ -739,10 +757,12 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
                     for (size_t q = 0; q < p->fast->kw; q++)
                         acc |= yw[q];
                     if (acc == 0) {
+                        double ep = 0.0;
                         const double ds = ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law,
-                                                           therm, 1, &redo, 0, NULL);
+                                                           therm, 1, &redo, en, &ep);
                         if (!redo) {
                             sum += ds;
+                            esum += ep;
                             i = i0 + VB;
                             continue;
                         }
@@ -868,17 +888,20 @@ ISA_KERNEL(fe_v, 2, 0, LAW_VISCO, 0)
 ISA_KERNEL(fe_vf, 2, 1, LAW_VISCO, 0)
 ISA_KERNEL(fe_vt, 2, 0, LAW_VISCO, 1)
 ISA_KERNEL(fe_vft, 2, 1, LAW_VISCO, 1)
+ISA_KERNEL(fe_p, 2, 0, LAW_PLASTIC, 0)
+ISA_KERNEL(fe_pf, 2, 1, LAW_PLASTIC, 0)
+ISA_KERNEL(fe_pt, 2, 0, LAW_PLASTIC, 1)
+ISA_KERNEL(fe_pft, 2, 1, LAW_PLASTIC, 1)
 #undef ISA_KERNEL
 
-/* [energy][thermal][law][fracture]; energy 2 (forces and stored energy in one pass) for the
- * elastic and viscoelastic laws (the plastic law makes it in two passes, run_chunks) */
+/* [energy][thermal][law][fracture]; energy 2: the forces and the stored energy in one pass */
 static const chunk_fn ISA(table)[3][2][3][2] = {
     {{{ISA(f_e), ISA(f_ef)}, {ISA(f_v), ISA(f_vf)}, {ISA(f_p), ISA(f_pf)}},
      {{ISA(f_et), ISA(f_eft)}, {ISA(f_vt), ISA(f_vft)}, {ISA(f_pt), ISA(f_pft)}}},
     {{{ISA(e_e), ISA(e_ef)}, {ISA(e_v), ISA(e_vf)}, {ISA(e_p), ISA(e_pf)}},
      {{ISA(e_et), ISA(e_eft)}, {ISA(e_vt), ISA(e_vft)}, {ISA(e_pt), ISA(e_pft)}}},
-    {{{ISA(fe_e), ISA(fe_ef)}, {ISA(fe_v), ISA(fe_vf)}, {NULL, NULL}},
-     {{ISA(fe_et), ISA(fe_eft)}, {ISA(fe_vt), ISA(fe_vft)}, {NULL, NULL}}},
+    {{{ISA(fe_e), ISA(fe_ef)}, {ISA(fe_v), ISA(fe_vf)}, {ISA(fe_p), ISA(fe_pf)}},
+     {{ISA(fe_et), ISA(fe_eft)}, {ISA(fe_vt), ISA(fe_vft)}, {ISA(fe_pt), ISA(fe_pft)}}},
 };
 
 #undef lane_energy_sum

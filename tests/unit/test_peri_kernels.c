@@ -13,7 +13,7 @@
  *   computed by one thread from its own bonds, and every sum over nodes is made per fixed chunk
  *   of VL_PERI_CHUNK nodes and added in chunk order.
  * - Stored energy made in the step: vl_peri_step_deferred_energy's value is bitwise the one
- *   vl_peri_strain_energy computes after the step (elastic bonds: summed in the force pass, also
+ *   vl_peri_strain_energy computes after the step (summed in the force pass for every law, also
  *   where bonds break during it), and its steps are bitwise vl_peri_step_deferred's; the deferred
  *   steps (the pending half kick, its kinetic energy and the drift in one pass) give bitwise
  *   vl_peri_step's positions, velocities and kinetic energies. */
@@ -348,6 +348,10 @@ TEST(step_energy_matches_energy_pass)
     set_viscoelastic(u);
     for (int t = 1; t <= 2; t++)
         EXPECT(check_step_energy(u, t, 200, "viscoelastic+fracture, pulled") > 0);
+    set_plastic(u); /* the blocks none of whose bonds has yielded run the elastic loop */
+    u->pmat.yield_stretch = YIELD_PARTLY;
+    for (int t = 1; t <= 2; t++)
+        EXPECT(check_step_energy(u, t, 200, "plastic+fracture, pulled") > 0);
     free(u);
     /* thermal stretch: a linear temperature field, so that neighbouring lanes differ */
     s->temp.type = VL_TEMP_LINEAR;
@@ -358,6 +362,9 @@ TEST(step_energy_matches_energy_pass)
     EXPECT(check_step_energy(s, 2, 120, "elastic+fracture+thermal") > 0);
     set_viscoelastic(s);
     EXPECT(check_step_energy(s, 2, 120, "viscoelastic+fracture+thermal") > 0);
+    set_plastic(s);
+    EXPECT(check_step_energy(s, 2, 120, "plastic+fracture+thermal") > 0);
+    set_viscoelastic(s);
     s->temp.type = VL_TEMP_NONE;
     s->pmat.expansion = 0.0;
     for (int t = 1; t <= 2; t++)
@@ -365,8 +372,13 @@ TEST(step_energy_matches_energy_pass)
     s->pmat.has_critical_stretch = 0;
     check_step_energy(s, 1, 60, "viscoelastic");
     s->pmat.has_critical_stretch = 1;
-    set_plastic(s); /* two passes */
-    check_step_energy(s, 1, 60, "plastic+fracture");
+    set_plastic(s);
+    for (int t = 1; t <= 2; t++)
+        EXPECT(check_step_energy(s, t, 60, "plastic+fracture") > 0);
+    s->pmat.yield_stretch = YIELD_PARTLY;
+    EXPECT(check_step_energy(s, 2, 60, "plastic+fracture, partly elastic") > 0);
+    s->pmat.has_critical_stretch = 0;
+    check_step_energy(s, 1, 60, "plastic, partly elastic");
     free(s);
 }
 
