@@ -1,6 +1,6 @@
 #!/bin/sh
 # peri_step_cpu.sh: what one velum-solve step of the LAMMPS PERI plate costs end to end (the spec
-# of bench/peri_vs_lammps.sh, elastic+fracture bonds, one thread) in CPU time, so that a shared
+# of bench/peri_vs_lammps.sh, elastic+fracture bonds unless LAW says, one thread) in CPU time, so that a shared
 # machine's time slices do not count: the CPU time (user + sys) of an S2-step run less that of an
 # S1-step run of the same plate, over S2 - S1 steps. Setup and output cancel; both runs sample
 # the history every 10th step (S1 >= 200), so the per-step cost includes the samples. The solve
@@ -8,7 +8,7 @@
 # REPS times; prints the minimum and median per step and the directed bond evaluations per
 # second they give. Reports, never fails on speed.
 # Environment: BUILDS ("build": directories with bin/velum-solve), REPS (3), SIZES ("200 400"),
-# S1 (200), S2 (1000).
+# S1 (200), S2 (1000), LAW (pmb; ves or eps: peri_vs_lammps.sh's viscoelastic or plastic bonds).
 set -u
 cd "$(dirname "$0")/.."
 BUILDS=${BUILDS:-build}
@@ -16,6 +16,7 @@ REPS=${REPS:-3}
 SIZES=${SIZES:-"200 400"}
 S1=${S1:-200}
 S2=${S2:-1000}
+LAW=${LAW:-pmb}
 PY=/usr/bin/python3
 TIME=/usr/bin/time
 [ -x "$TIME" ] || { echo "peri_step_cpu: /usr/bin/time missing (Debian package time)"; exit 0; }
@@ -23,21 +24,25 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 spec() { # N steps -> stdout (peri_vs_lammps.sh's plate and pulse, the pulse of S1 steps)
-    $PY - "$1" "$2" "$S1" <<'PY'
+    $PY - "$1" "$2" "$S1" "$LAW" <<'PY'
 import json, sys
-N, steps, s1 = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+N, steps, s1, law = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
 a, m, K = 5e-4, 3.015, 14.9e9
 E = 2.0 * K / m
 mat = {"law": "bond_based", "young": E, "density": 2200, "thickness": a, "horizon_factor": m,
        "critical_stretch": 5e-4}
-print(json.dumps({"model": "peridynamic", "name": "LAMMPS PERI plate %dx%d (pmb)" % (N, N),
+if law == "ves":
+    mat["viscoelastic"] = {"relaxed_fraction": 0.5, "relaxation_time": 1e-3}
+if law == "eps":
+    mat["plastic"] = {"yield_stretch": 1.0e9 / E, "hardening": 0.0}
+print(json.dumps({"model": "peridynamic", "name": "LAMMPS PERI plate %dx%d (%s)" % (N, N, law),
     "geometry": {"shape": "rectangle", "width": N * a, "height": N * a, "spacing": a},
     "material": mat, "initial": {"perturbation": 0.2 * s1 * 1e-7},
     "solver": {"end_time": steps * 1e-7, "dt": 1e-7}, "output": {"frames": 1, "fields": ["position"]}}))
 PY
 }
 
-echo "end-to-end step of the peridynamic plate in CPU time ($(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //')), one thread"
+echo "end-to-end step of the peridynamic plate ($LAW bonds) in CPU time ($(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //')), one thread"
 echo "per step = (CPU(S2 = $S2 steps) - CPU(S1 = $S1 steps)) / (S2 - S1); wall = solve phase of the S1-step run / S1"
 echo "load average at start: $(cut -d' ' -f1-3 /proc/loadavg)"
 : >"$tmp/rows"
