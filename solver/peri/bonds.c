@@ -251,7 +251,8 @@ struct pattern {
     double *ew;        /* K: 0.5 A_j beta |xi| (the node loop's energy weight) */
     double *wci, *wc1; /* K: w c_inf, w c_1 (viscoelastic force w (c_inf s + c_1 d) / |eta|) */
     double *hc1;       /* K: half c_1 0.5 (viscous dissipation c_1 d ds_b of one directed bond) */
-    double *ewc;       /* K: 0.5 c ew (elastic blocks: the energy term ewc s^2) */
+    double *ewc;       /* K: 0.5 c ew (elastic and plastic: the energy term ewc s^2) */
+    double *ewci, *ewc1; /* K: 0.5 c_inf ew, 0.5 c_1 ew (viscoelastic: ewci s^2 + ewc1 d^2) */
     size_t rep;        /* the node it was taken from */
 };
 
@@ -484,6 +485,8 @@ static void pattern_free(struct pattern *pt)
     free(pt->wc1);
     free(pt->hc1);
     free(pt->ewc);
+    free(pt->ewci);
+    free(pt->ewc1);
 }
 
 void vl_peri_fast_free(struct vl_peri_fast *fs)
@@ -538,9 +541,12 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
     pt->wc1 = vl_calloc(Kp, sizeof *pt->wc1);
     pt->hc1 = vl_calloc(Kp, sizeof *pt->hc1);
     pt->ewc = vl_calloc(Kp, sizeof *pt->ewc);
+    pt->ewci = vl_calloc(Kp, sizeof *pt->ewci);
+    pt->ewc1 = vl_calloc(Kp, sizeof *pt->ewc1);
     if (pt->delta == NULL || pt->il == NULL || pt->w == NULL || pt->wc == NULL ||
         pt->wcil == NULL || pt->il2 == NULL || pt->half == NULL || pt->ew == NULL ||
-        pt->wci == NULL || pt->wc1 == NULL || pt->hc1 == NULL || pt->ewc == NULL)
+        pt->wci == NULL || pt->wc1 == NULL || pt->hc1 == NULL || pt->ewc == NULL ||
+        pt->ewci == NULL || pt->ewc1 == NULL)
         return VL_ENOMEM;
     const double hh = p->thickness * p->thickness;
     for (size_t k = 0; k < K; k++) {
@@ -561,6 +567,8 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
         pt->wc1[k] = pt->w[k] * p->c_1;
         pt->hc1[k] = pt->half[k] * p->c_1 * 0.5;
         pt->ewc[k] = 0.5 * p->c * pt->ew[k];
+        pt->ewci[k] = 0.5 * p->c_inf * pt->ew[k];
+        pt->ewc1[k] = 0.5 * p->c_1 * pt->ew[k];
     }
     for (size_t k = K; k < Kp; k++)
         pt->delta[k] = pt->delta[0]; /* a real neighbour: finite 1/|eta|, zero weight */
@@ -570,7 +578,7 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
 /* Bytes of a pattern's arrays. */
 static size_t pattern_bytes(const struct pattern *pt)
 {
-    return (pt->K + VB - 1) / VB * VB * (sizeof(ptrdiff_t) + 11 * sizeof(double));
+    return (pt->K + VB - 1) / VB * VB * (sizeof(ptrdiff_t) + 13 * sizeof(double));
 }
 
 /* The pattern of node r's family in *q: an existing one, else (add) a new one while there is

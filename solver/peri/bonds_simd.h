@@ -130,7 +130,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             if (pel && en) {
                 /* block_energy()'s expressions with s_p = 0 (s - 0 is s) */
                 const v8d se = VSQRT(r2) * pil[k] - 1.0;
-                ei += fs->ew[k] * (0.5 * c * se * se);
+                ei = VFMA(vset1(pewc[k]), se * se, ei);
             }
             const v8d g = VFNMA(vset1(pwc[k]), ir, vset1(pwcil[k]));
             fx = VFMA(g, ex, fx);
@@ -203,11 +203,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             if (en) {
                 /* block_energy()'s expressions, from the new d (a block whose bond breaks here
                  * takes node_energy() below, as the energy pass then does) */
-                v8d se = r * il - 1.0;
-                if (therm)
-                    se -= tt;
-                const v8d psi = 0.5 * (c_inf * se * se + c_1 * dnew * dnew);
-                ei += fs->ew[k] * psi;
+                ei = VFMA(vset1(fs->ewci[k]), s * s, VFMA(vset1(fs->ewc1[k]), dnew * dnew, ei));
                 brk_seen |= any_brk;
             }
             v8d g = VFMA(vset1(pwci[k]), s, pwc1[k] * dnew) * ir;
@@ -264,7 +260,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
                 if (therm)
                     se -= tt;
                 const v8d el = se - spe;
-                ei += fs->ew[k] * (0.5 * c * el * el);
+                ei = VFMA(vset1(pewc[k]), el * el, ei);
                 brk_seen |= any_brk;
             }
             if (any_brk) {
@@ -479,14 +475,12 @@ ALWAYS_INLINE double ISA(node_vec_visco)(const struct vl_peri_plan *p, struct vl
         const v8d r = VSQRT(VFMA(ez, ez, VFMA(ey, ey, ex * ex)));
         const v8d il = vload(fs->il + k);
         const v8d dold = nv == VB ? vload(dh + k) : VMLOAD(dh + k, nv);
+        const v8d s = VFMS(r, il, vset1(1.0));
         if (!forces) { /* block_energy()'s expressions */
-            const v8d se = r * il - 1.0;
-            const v8d psi = 0.5 * (c_inf * se * se + c_1 * dold * dold);
-            ei += vload(fs->ew + k) * psi;
+            ei = VFMA(vload(fs->ewci + k), s * s, VFMA(vload(fs->ewc1 + k), dold * dold, ei));
             continue;
         }
         const v8d ir = 1.0 / r;
-        const v8d s = VFMS(r, il, vset1(1.0));
         const v8d px = VGATHER(Xp, d) - xpi;
         const v8d py = VGATHER(Yp, d) - ypi;
         const v8d pz = VGATHER(Zp, d) - zpi;
@@ -525,9 +519,7 @@ ALWAYS_INLINE double ISA(node_vec_visco)(const struct vl_peri_plan *p, struct vl
         di += dis;
         if (en) { /* the energy pass's terms, from the new d (a bond that broke is left out
                      below: the energy then comes from node_energy) */
-            const v8d se = r * il - 1.0;
-            const v8d psi = 0.5 * (c_inf * se * se + c_1 * dnew * dnew);
-            ei += vload(fs->ew + k) * psi;
+            ei = VFMA(vload(fs->ewci + k), s * s, VFMA(vload(fs->ewc1 + k), dnew * dnew, ei));
         }
     }
     if (en || !forces)
@@ -592,7 +584,7 @@ ALWAYS_INLINE double ISA(node_vec_plastic)(const struct vl_peri_plan *p, struct 
         const v8d sp = nv == VB ? vload(sph + k) : VMLOAD(sph + k, nv);
         if (!forces) { /* block_energy()'s expressions */
             const v8d el = (VSQRT(r2) * vload(fs->il + k) - 1.0) - sp;
-            ei += vload(fs->ew + k) * (0.5 * c * el * el);
+            ei = VFMA(vload(fs->ewc + k), el * el, ei);
             continue;
         }
         v8d r, ir;
@@ -643,7 +635,7 @@ ALWAYS_INLINE double ISA(node_vec_plastic)(const struct vl_peri_plan *p, struct 
         di += dis;
         if (en) { /* the energy pass's terms (a bond that broke is left out below) */
             const v8d el = (VSQRT(r2) * vload(fs->il + k) - 1.0) - spe;
-            ei += vload(fs->ew + k) * (0.5 * c * el * el);
+            ei = VFMA(vload(fs->ewc + k), el * el, ei);
         }
     }
     if (en || !forces)
@@ -665,9 +657,9 @@ ALWAYS_INLINE double ISA(node_vec_plastic)(const struct vl_peri_plan *p, struct 
     return sd;
 }
 
-/* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k (elastic:
- * e_k c / 2 folded into one weight and a fused multiply-add, so about an ulp from the node loop's
- * value per bond, not its bits). */
+/* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k (e_k c / 2,
+ * e_k c_inf / 2, e_k c_1 / 2 folded into pattern weights and fused multiply-adds, so about an ulp
+ * from the node loop's value per bond, not its bits). */
 ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
                                        const struct vl_peri_state *st, const struct coef *cf,
                                        const struct pattern *fs, size_t i0, int lane_lo,
@@ -691,24 +683,24 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
         const v8d ex = vload(X + i0 + d) - xi;
         const v8d ey = vload(Y + i0 + d) - yi;
         const v8d ez = vload(Z + i0 + d) - zi;
-        v8d s = VSQRT(VFMA(ez, ez, VFMA(ey, ey, ex * ex))) * fs->il[k] - 1.0;
+        const v8d r = VSQRT(VFMA(ez, ez, VFMA(ey, ey, ex * ex)));
+        /* viscoelastic: the force loop's fused stretch (block_force has it) */
+        v8d s = law == LAW_VISCO ? VFMS(r, vset1(fs->il[k]), vset1(1.0)) : r * fs->il[k] - 1.0;
         if (therm)
             s -= cf->alpha * (0.5 * (ti + vload(theta + i0 + d)) - cf->theta0);
-        v8d psi;
         if (law == LAW_ELASTIC) {
             ei = VFMA(vset1(fs->ewc[k]), s * s, ei); /* e_k psi = (e_k c / 2) s^2 */
-            continue;
         } else if (law == LAW_VISCO) {
+            /* e_k psi = (e_k c_inf / 2) s^2 + (e_k c_1 / 2) d^2 */
             const v8d dk = vload(st->d + p->off[i0 + (size_t)lane_lo] +
                                  (size_t)(VB - lane_lo) * k - (size_t)lane_lo);
-            psi = 0.5 * (cf->c_inf * s * s + cf->c_1 * dk * dk);
+            ei = VFMA(vset1(fs->ewci[k]), s * s, VFMA(vset1(fs->ewc1[k]), dk * dk, ei));
         } else {
             const v8d sp = vload(st->s_p + p->off[i0 + (size_t)lane_lo] +
                                  (size_t)(VB - lane_lo) * k - (size_t)lane_lo);
             const v8d el = s - sp;
-            psi = 0.5 * cf->c * el * el;
+            ei = VFMA(vset1(fs->ewc[k]), el * el, ei); /* e_k psi = (e_k c / 2) (s - s_p)^2 */
         }
-        ei += fs->ew[k] * psi;
     }
     return lane_energy_sum(p, cf, ei, i0, lane_lo);
 }
