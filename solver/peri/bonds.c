@@ -66,9 +66,9 @@ struct coef {
 };
 
 /* Forces and history of node i's bonds (any family); sets f_i and returns its dissipation. The
- * history of its k-th bond (k from 0) is at hb + hs k (vl_peri_history_map). With en (elastic
- * law only) it also sets *eout to the stored energy of the bonds left intact, node_energy()'s value
- * bitwise (the same expressions in the same order). */
+ * history of its k-th bond (k from 0) is at hb + hs k (vl_peri_history_map). With en it also
+ * sets *eout to the stored energy of the bonds left intact after the call (the history updated),
+ * node_energy()'s value bitwise (the same expressions in the same order). */
 ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                 const struct coef *cf, size_t i, size_t hb, size_t hs,
                                 const int frac, const int law, const int therm, const int en,
@@ -142,6 +142,9 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
             di += half * cf->c_1 * 0.5 * (d_old + d_new) * dsb;
             dd[h] = d_new;
             fs = cf->c_inf * s + cf->c_1 * d_new;
+            if (en) /* node_energy's term */
+                ei += 0.5 * area[j] * (double)cbeta[cl] / cil[cl] *
+                      (0.5 * (cf->c_inf * s * s + cf->c_1 * d_new * d_new));
         } else {
             if (frac && s > cf->s0) {
                 alive[k] = 0;
@@ -152,6 +155,10 @@ ALWAYS_INLINE double node_force(const struct vl_peri_plan *p, struct vl_peri_sta
             const double k_old = kappa[h];
             fs = plastic_map(s, c, cf->f_y0, cf->H, &s_p[h], &kappa[h]);
             di += half * fabs(fs) * (kappa[h] - k_old);
+            if (en) { /* node_energy's term */
+                const double el = s - s_p[h];
+                ei += 0.5 * area[j] * (double)cbeta[cl] / cil[cl] * (0.5 * c * el * el);
+            }
         }
         const double g = w * fs / r;
         fx += g * ex;
@@ -244,7 +251,8 @@ struct pattern {
     double *ew;        /* K: 0.5 A_j beta |xi| (the node loop's energy weight) */
     double *wci, *wc1; /* K: w c_inf, w c_1 (viscoelastic force w (c_inf s + c_1 d) / |eta|) */
     double *hc1;       /* K: half c_1 0.5 (viscous dissipation c_1 d ds_b of one directed bond) */
-    double *ewc;       /* K: 0.5 c ew (elastic blocks: the energy term ewc s^2) */
+    double *ewc;       /* K: 0.5 c ew (elastic and plastic: the energy term ewc s^2) */
+    double *ewci, *ewc1; /* K: 0.5 c_inf ew, 0.5 c_1 ew (viscoelastic: ewci s^2 + ewc1 d^2) */
     size_t rep;        /* the node it was taken from */
 };
 
@@ -310,6 +318,20 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         b_;                                                                                     \
     })
 
+#define vmload_generic(a, nv)                                                                   \
+    __extension__({                                                                             \
+        v8d m_ = vzero();                                                                       \
+        for (int l_ = 0; l_ < (nv); l_++)                                                       \
+            m_[l_] = (a)[l_];                                                                   \
+        m_;                                                                                     \
+    })
+#define vmstore_generic(a, nv, v)                                                               \
+    do {                                                                                        \
+        const v8d ms_ = (v);                                                                    \
+        for (int l_ = 0; l_ < (nv); l_++)                                                       \
+            (a)[l_] = ms_[l_];                                                                  \
+    } while (0)
+
 #define vgather_generic(x, idx)                                                                 \
     __extension__({                                                                             \
         const v8l i_ = (idx);                                                                   \
@@ -329,6 +351,10 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 /* lanes x[i + idx[l]] (one vgatherqpd); VNODE: single nodes run their bonds in the lanes */
 #define VGATHER(x, idx) ((v8d)_mm512_i64gather_pd((__m512i)(idx), (x), 8))
 #define VNODE 1
+/* the first nv lanes of a[0..VB) loaded (the rest 0), stored (the rest of a untouched) */
+#define VMLOAD(a, nv) ((v8d)_mm512_maskz_loadu_pd((__mmask8)((1u << (nv)) - 1u), (a)))
+#define VMSTORE(a, nv, v)                                                                       \
+    _mm512_mask_storeu_pd((a), (__mmask8)((1u << (nv)) - 1u), (__m512d)(v))
 /* is any lane of a mask set? (one vptestmq) */
 #define VANY(m) (_mm512_test_epi64_mask((__m512i)(m), (__m512i)(m)) != 0)
 /* the lanes of a mask as the bits of an int (lane l: bit l) */
@@ -371,6 +397,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VANY(m) vany_generic(m)
 #define VBITS(m) vbits_generic(m)
 #define VGATHER(x, idx) vgather_generic(x, idx)
+#define VMLOAD(a, nv) vmload_generic(a, nv)
+#define VMSTORE(a, nv, v) vmstore_generic(a, nv, v)
 #define VNODE 0
 #define VSQRT(x)                                                                                \
     __extension__({                                                                             \
@@ -424,6 +452,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VANY(m) vany_generic(m)
 #define VBITS(m) vbits_generic(m)
 #define VGATHER(x, idx) vgather_generic(x, idx)
+#define VMLOAD(a, nv) vmload_generic(a, nv)
+#define VMSTORE(a, nv, v) vmstore_generic(a, nv, v)
 #define VNODE 0
 #include "bonds_simd.h" /* undefines the parameters above */
 
@@ -455,6 +485,8 @@ static void pattern_free(struct pattern *pt)
     free(pt->wc1);
     free(pt->hc1);
     free(pt->ewc);
+    free(pt->ewci);
+    free(pt->ewc1);
 }
 
 void vl_peri_fast_free(struct vl_peri_fast *fs)
@@ -509,9 +541,12 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
     pt->wc1 = vl_calloc(Kp, sizeof *pt->wc1);
     pt->hc1 = vl_calloc(Kp, sizeof *pt->hc1);
     pt->ewc = vl_calloc(Kp, sizeof *pt->ewc);
+    pt->ewci = vl_calloc(Kp, sizeof *pt->ewci);
+    pt->ewc1 = vl_calloc(Kp, sizeof *pt->ewc1);
     if (pt->delta == NULL || pt->il == NULL || pt->w == NULL || pt->wc == NULL ||
         pt->wcil == NULL || pt->il2 == NULL || pt->half == NULL || pt->ew == NULL ||
-        pt->wci == NULL || pt->wc1 == NULL || pt->hc1 == NULL || pt->ewc == NULL)
+        pt->wci == NULL || pt->wc1 == NULL || pt->hc1 == NULL || pt->ewc == NULL ||
+        pt->ewci == NULL || pt->ewc1 == NULL)
         return VL_ENOMEM;
     const double hh = p->thickness * p->thickness;
     for (size_t k = 0; k < K; k++) {
@@ -532,6 +567,8 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
         pt->wc1[k] = pt->w[k] * p->c_1;
         pt->hc1[k] = pt->half[k] * p->c_1 * 0.5;
         pt->ewc[k] = 0.5 * p->c * pt->ew[k];
+        pt->ewci[k] = 0.5 * p->c_inf * pt->ew[k];
+        pt->ewc1[k] = 0.5 * p->c_1 * pt->ew[k];
     }
     for (size_t k = K; k < Kp; k++)
         pt->delta[k] = pt->delta[0]; /* a real neighbour: finite 1/|eta|, zero weight */
@@ -541,7 +578,7 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
 /* Bytes of a pattern's arrays. */
 static size_t pattern_bytes(const struct pattern *pt)
 {
-    return (pt->K + VB - 1) / VB * VB * (sizeof(ptrdiff_t) + 11 * sizeof(double));
+    return (pt->K + VB - 1) / VB * VB * (sizeof(ptrdiff_t) + 13 * sizeof(double));
 }
 
 /* The pattern of node r's family in *q: an existing one, else (add) a new one while there is
@@ -737,16 +774,10 @@ static void fill_coef(const struct vl_peri_plan *p, double dt, int law, struct c
  * and sums the chunk results in chunk order: the same sum for any number of threads. The
  * structure-of-arrays copy of the positions that the blocks read is made first. energy: 0 the
  * forces (returns the dissipation), 1 the stored energy (returns it), 2 the forces and, to *e,
- * the stored energy after them (the value energy = 1 then returns, bitwise): in the same pass for
- * the elastic law, a second pass for the history laws. */
+ * the stored energy after them (the value energy = 1 then returns, bitwise), in the same pass. */
 static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
                          int energy, int frac, int law, int therm, double *e)
 {
-    if (energy == 2 && law != LAW_ELASTIC) {
-        const double diss = run_chunks(p, st, dt, 0, frac, law, therm, NULL);
-        *e = run_chunks(p, st, 0.0, 1, frac, law, therm, NULL);
-        return diss;
-    }
     struct coef cf;
     fill_coef(p, dt, law, &cf);
     const size_t n = p->n;
@@ -766,7 +797,7 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
     double *part = st->work + 3 * n; /* chunk results, then (energy 2) the chunks' energies */
     /* the copy: unless vl_peri_step's drift has just written it (force kernels only); the
      * viscoelastic node loop reads it too (it becomes the previous positions) */
-    const int copy = (p->fast != NULL || (law == LAW_VISCO && energy == 0)) &&
+    const int copy = (p->fast != NULL || (law == LAW_VISCO && energy != 1)) &&
                      !(energy != 1 && st->work_current);
     double *restrict X = st->work;
     double *restrict Y = st->work + n;
@@ -798,7 +829,7 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
             es += part[nch + c];
         *e = es;
     }
-    if (law == LAW_VISCO && energy == 0) {
+    if (law == LAW_VISCO && energy != 1) {
         /* these positions are the next history step's previous ones: the two buffers trade
          * places, and the next drift (or copy) writes the current positions into the other */
         double *t = st->work;

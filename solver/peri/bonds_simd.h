@@ -25,7 +25,7 @@
  * kappa = 0): the bonds are elastic until one yields or breaks, so the elastic loop runs, and a
  * lane whose |eta|^2/|xi|^2 comes near (1 -+ s_y)^2 or (1 + s0)^2 sets *redo and writes nothing
  * (the caller then runs the plastic loop, which decides).
- * With en (elastic law only) it also sets *eout to the new lanes' stored energy after the call, the
+ * With en it also sets *eout to the new lanes' stored energy after the call, the
  * value the energy pass gives bitwise: block_energy()'s when the block stays intact, else the sum
  * of node_energy() over the new lanes (range(), energy = 1, on a block with broken bonds). */
 ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_peri_state *st,
@@ -98,6 +98,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     v8d ei = vzero();         /* en: block_energy()'s sum */
     v8d smax = vzero() - 1.0; /* elastic: the largest stretch of each lane */
     v8d smin = vzero() + 1e300; /* pel: the smallest */
+    int brk_seen = 0;           /* en, history laws: a bond broke in this call */
     for (size_t k = 0; k < K; k++) {
         const ptrdiff_t d = delta[k];
         const double il = pil[k];
@@ -125,6 +126,11 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             if (pel) {
                 const v8d q = r2 * pil2[k];
                 smin = vsel(q < smin, q, smin);
+            }
+            if (pel && en) {
+                /* block_energy()'s expressions with s_p = 0 (s - 0 is s) */
+                const v8d se = VSQRT(r2) * pil[k] - 1.0;
+                ei = VFMA(vset1(pewc[k]), se * se, ei);
             }
             const v8d g = VFNMA(vset1(pwc[k]), ir, vset1(pwcil[k]));
             fx = VFMA(g, ex, fx);
@@ -194,6 +200,12 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             if (any_brk)
                 dis = vsel(brk, half * 0.5 * (c_inf * s * s + c_1 * dnew * dnew), dis);
             vstore(h1p + hq, vsel(keep, dnew, dold));
+            if (en) {
+                /* block_energy()'s expressions, from the new d (a block whose bond breaks here
+                 * takes node_energy() below, as the energy pass then does) */
+                ei = VFMA(vset1(fs->ewci[k]), s * s, VFMA(vset1(fs->ewc1[k]), dnew * dnew, ei));
+                brk_seen |= any_brk;
+            }
             v8d g = VFMA(vset1(pwci[k]), s, pwc1[k] * dnew) * ir;
             if (any_brk)
                 g = vsel(brk, vzero(), g);
@@ -214,6 +226,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
                 sp = vload(h1p + hq);
             v8d ftr = c * (s - sp);
             fsv = ftr;
+            v8d spe = sp; /* en: s_p after the call, in the new lanes */
             if (VANY(vabs(ftr) > f_y0)) {
                 if (!had) {
                     /* the lanes below lane_lo are other bonds' entries: load them to write
@@ -221,6 +234,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
                     sp = vload(h1p + hq);
                     ftr = c * (s - sp);
                     fsv = ftr;
+                    spe = sp;
                 }
                 const v8d ka = vload(h2p + hq);
                 const v8d phi = vabs(ftr) - (f_y0 + Hh * ka);
@@ -236,7 +250,18 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
                         vstore(h2p + hq, vsel(keep, kan, ka));
                         yf[k >> 6] |= bit;
                     }
+                    spe = spn;
                 }
+            }
+            if (en) {
+                /* block_energy()'s expressions, from the new s_p of the new lanes (a block whose
+                 * bond breaks here takes node_energy() below) */
+                v8d se = VSQRT(r2) * il - 1.0;
+                if (therm)
+                    se -= tt;
+                const v8d el = se - spe;
+                ei = VFMA(vset1(pewc[k]), el * el, ei);
+                brk_seen |= any_brk;
             }
             if (any_brk) {
                 const v8d e = s - sp;
@@ -292,8 +317,16 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         st->f[3 * i + 2] = fz[l];
         sum += di[l];
     }
-    if (en)
+    if (en && brk_seen) {
+        /* the energy pass sums this block's new nodes one by one (it has broken bonds now) */
+        double en_nodes = 0.0;
+        for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++)
+            en_nodes += node_energy(p, st, cf, i, p->off[i0 + (size_t)lane_lo] + (i - i0 - (size_t)lane_lo),
+                                    m, frac, law, therm);
+        *eout = en_nodes;
+    } else if (en) {
         *eout = lane_energy_sum(p, cf, ei, i0, lane_lo);
+    }
     return sum;
 }
 
@@ -394,9 +427,239 @@ ALWAYS_INLINE double ISA(node_vec_energy)(const struct vl_peri_plan *p,
     return e;
 }
 
-/* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k (elastic:
- * e_k c / 2 folded into one weight and a fused multiply-add, so about an ulp from the node loop's
- * value per bond, not its bits). */
+/* Viscoelastic bonds (no temperature) of node i outside the blocks whose family is pattern fs,
+ * with all its bonds intact at the call: its bonds VB at a time in the lanes, as node_vec, with the
+ * blocks' viscoelastic expressions (|eta| and the previous |eta| from st->y_prev correctly rounded,
+ * the fused SLS update and force, bonds that break in the lanes). Its history is bond-ordered at
+ * p->off[i] (vl_peri_history_map, stride 1): bond k's d at st->d[off[i] + k], VB of them one
+ * (masked, for the last) vector. The padded bonds past K (zero weights) add zeros and write nothing.
+ * forces = 0: the stored energy alone (energy pass), nothing written. With en, *eout gets the
+ * stored energy after the call, e_k psi_k summed in the lanes with block_energy()'s expressions
+ * (the forces = 0 call's value, bitwise, for the new d). Returns the dissipation; *broke is set
+ * when a bond broke. */
+ALWAYS_INLINE double ISA(node_vec_visco)(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                         const struct coef *cf, const struct pattern *fs,
+                                         size_t i, const int frac, const int forces,
+                                         const int en, double *eout, int *broke)
+{
+    const size_t n = p->n;
+    const size_t K = fs->K;
+    const double *X = st->work + i;
+    const double *Y = st->work + n + i;
+    const double *Z = st->work + 2 * n + i;
+    const double *Xp = st->y_prev + i;
+    const double *Yp = st->y_prev + n + i;
+    const double *Zp = st->y_prev + 2 * n + i;
+    double *dh = st->d + p->off[i];
+    uint8_t *al = frac ? st->alive + p->off[i] : NULL;
+    const double s0 = cf->s0, c_inf = cf->c_inf, c_1 = cf->c_1, Ev = cf->E, Gv = cf->G;
+    const v8d xi = vset1(X[0]);
+    const v8d yi = vset1(Y[0]);
+    const v8d zi = vset1(Z[0]);
+    const v8d xpi = vset1(Xp[0]);
+    const v8d ypi = vset1(Yp[0]);
+    const v8d zpi = vset1(Zp[0]);
+    v8d fx = vzero();
+    v8d fy = vzero();
+    v8d fz = vzero();
+    v8d di = vzero();
+    v8d ei = vzero();
+    int brk_any = 0;
+    for (size_t k = 0; k < K; k += VB) {
+        const int nv = K - k < VB ? (int)(K - k) : VB; /* real bonds in these lanes */
+        v8l d;
+        memcpy(&d, fs->delta + k, sizeof d);
+        const v8d ex = VGATHER(X, d) - xi;
+        const v8d ey = VGATHER(Y, d) - yi;
+        const v8d ez = VGATHER(Z, d) - zi;
+        const v8d r = VSQRT(VFMA(ez, ez, VFMA(ey, ey, ex * ex)));
+        const v8d il = vload(fs->il + k);
+        const v8d dold = nv == VB ? vload(dh + k) : VMLOAD(dh + k, nv);
+        const v8d s = VFMS(r, il, vset1(1.0));
+        if (!forces) { /* block_energy()'s expressions */
+            ei = VFMA(vload(fs->ewci + k), s * s, VFMA(vload(fs->ewc1 + k), dold * dold, ei));
+            continue;
+        }
+        const v8d ir = 1.0 / r;
+        const v8d px = VGATHER(Xp, d) - xpi;
+        const v8d py = VGATHER(Yp, d) - ypi;
+        const v8d pz = VGATHER(Zp, d) - zpi;
+        const v8d sprev = VFMS(VSQRT(VFMA(pz, pz, VFMA(py, py, px * px))), il, vset1(1.0));
+        const v8d ds = s - sprev;
+        const v8d dnew = VFMA(vset1(Ev), dold, Gv * ds);
+        v8d dis = vload(fs->hc1 + k) * (dold + dnew) * (ds - (dnew - dold));
+        v8d g = VFMA(vload(fs->wci + k), s, vload(fs->wc1 + k) * dnew) * ir;
+        int brk_bits = 0; /* lane l breaks: bit l */
+        v8l brk = vzero_l();
+        if (frac) {
+            brk = s > s0;
+            brk_bits = VBITS(brk) & ((1 << nv) - 1);
+        }
+        if (brk_bits) {
+            brk_any = 1;
+            for (int l = 0; l < nv; l++) {
+                if (brk_bits & (1 << l))
+                    al[k + (size_t)l] = 0;
+                else
+                    brk[l] = 0; /* a padded lane does not break */
+            }
+            for (int l = nv; l < VB; l++)
+                brk[l] = 0;
+            dis = vsel(brk, vload(fs->half + k) * 0.5 * (c_inf * s * s + c_1 * dnew * dnew), dis);
+            g = vsel(brk, vzero(), g);
+            VMSTORE(dh + k, nv, vsel(brk, dold, dnew));
+        } else if (nv == VB) {
+            vstore(dh + k, dnew);
+        } else {
+            VMSTORE(dh + k, nv, dnew);
+        }
+        fx = VFMA(g, ex, fx);
+        fy = VFMA(g, ey, fy);
+        fz = VFMA(g, ez, fz);
+        di += dis;
+        if (en) { /* the energy pass's terms, from the new d (a bond that broke is left out
+                     below: the energy then comes from node_energy) */
+            ei = VFMA(vload(fs->ewci + k), s * s, VFMA(vload(fs->ewc1 + k), dnew * dnew, ei));
+        }
+    }
+    if (en || !forces)
+        *eout = node_lane_energy(p, cf, ei, i);
+    *broke = brk_any;
+    if (!forces)
+        return 0.0;
+    double sf[3] = {0.0, 0.0, 0.0};
+    double sd = 0.0;
+    for (int l = 0; l < VB; l++) {
+        sf[0] += fx[l];
+        sf[1] += fy[l];
+        sf[2] += fz[l];
+        sd += di[l];
+    }
+    st->f[3 * i] = sf[0];
+    st->f[3 * i + 1] = sf[1];
+    st->f[3 * i + 2] = sf[2];
+    return sd;
+}
+
+/* Plastic bonds (no temperature) of node i outside the blocks whose family is pattern fs, with all
+ * its bonds intact at the call: node_vec_visco's lanes with the blocks' return mapping (s_p and
+ * kappa bond-ordered at p->off[i]; kappa loaded only where some lane may yield, both stored only
+ * where one does). forces = 0: the stored energy alone. With en, *eout gets the stored energy after
+ * the call (the forces = 0 call's value, bitwise, for the new s_p). Returns the dissipation; *broke
+ * is set when a bond broke. */
+ALWAYS_INLINE double ISA(node_vec_plastic)(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                           const struct coef *cf, const struct pattern *fs,
+                                           size_t i, const int frac, const int forces,
+                                           const int en, double *eout, int *broke)
+{
+    const size_t n = p->n;
+    const size_t K = fs->K;
+    const double *X = st->work + i;
+    const double *Y = st->work + n + i;
+    const double *Z = st->work + 2 * n + i;
+    double *sph = st->s_p + p->off[i];
+    double *kah = st->kappa + p->off[i];
+    uint8_t *al = frac ? st->alive + p->off[i] : NULL;
+    const double c = cf->c, s0 = cf->s0, f_y0 = cf->f_y0, Hh = cf->H;
+    const v8d xi = vset1(X[0]);
+    const v8d yi = vset1(Y[0]);
+    const v8d zi = vset1(Z[0]);
+    v8d fx = vzero();
+    v8d fy = vzero();
+    v8d fz = vzero();
+    v8d di = vzero();
+    v8d ei = vzero();
+    int brk_any = 0;
+    for (size_t k = 0; k < K; k += VB) {
+        const int nv = K - k < VB ? (int)(K - k) : VB; /* real bonds in these lanes */
+        v8l valid = vzero_l();
+        for (int l = 0; l < nv; l++)
+            valid[l] = -1;
+        v8l d;
+        memcpy(&d, fs->delta + k, sizeof d);
+        const v8d ex = VGATHER(X, d) - xi;
+        const v8d ey = VGATHER(Y, d) - yi;
+        const v8d ez = VGATHER(Z, d) - zi;
+        const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
+        const v8d sp = nv == VB ? vload(sph + k) : VMLOAD(sph + k, nv);
+        if (!forces) { /* block_energy()'s expressions */
+            const v8d el = (VSQRT(r2) * vload(fs->il + k) - 1.0) - sp;
+            ei = VFMA(vload(fs->ewc + k), el * el, ei);
+            continue;
+        }
+        v8d r, ir;
+        VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
+        const v8d s = VFMS(r, vload(fs->il + k), vset1(1.0));
+        const v8d ftr = c * (s - sp);
+        v8d fsv = ftr;
+        v8d dis = vzero();
+        v8d spe = sp; /* s_p after the call */
+        v8l brk = vzero_l();
+        int brk_bits = 0; /* lane l breaks: bit l */
+        if (frac) {
+            brk = (s > s0) & valid;
+            brk_bits = VBITS(brk);
+        }
+        const v8l keep = valid & ~brk;
+        if (VANY((vabs(ftr) > f_y0) & valid)) {
+            const v8d ka = nv == VB ? vload(kah + k) : VMLOAD(kah + k, nv);
+            const v8d phi = vabs(ftr) - (f_y0 + Hh * ka);
+            const v8l yield = (phi > 0.0) & valid;
+            if (VANY(yield)) {
+                const v8d dk = vsel(yield, phi / (c + Hh), vzero());
+                const v8d spn = vsel(yield, sp + vsel(ftr > 0.0, dk, -dk), sp);
+                const v8d kan = vsel(yield, ka + dk, ka);
+                fsv = vsel(yield, c * (s - spn), ftr);
+                dis = vsel(yield, vload(fs->half + k) * vabs(fsv) * (kan - ka), vzero());
+                spe = spn;
+                if (VANY(yield & keep)) {
+                    VMSTORE(sph + k, nv, vsel(keep, spn, sp));
+                    VMSTORE(kah + k, nv, vsel(keep, kan, ka));
+                }
+            }
+        }
+        if (brk_bits) {
+            brk_any = 1;
+            for (int l = 0; l < nv; l++) {
+                if (brk_bits & (1 << l))
+                    al[k + (size_t)l] = 0;
+            }
+            const v8d e = s - sp;
+            dis = vsel(brk, vload(fs->half + k) * 0.5 * c * e * e, dis);
+            fsv = vsel(brk, vzero(), fsv);
+        }
+        const v8d g = vload(fs->w + k) * fsv * ir;
+        fx = VFMA(g, ex, fx);
+        fy = VFMA(g, ey, fy);
+        fz = VFMA(g, ez, fz);
+        di += dis;
+        if (en) { /* the energy pass's terms (a bond that broke is left out below) */
+            const v8d el = (VSQRT(r2) * vload(fs->il + k) - 1.0) - spe;
+            ei = VFMA(vload(fs->ewc + k), el * el, ei);
+        }
+    }
+    if (en || !forces)
+        *eout = node_lane_energy(p, cf, ei, i);
+    *broke = brk_any;
+    if (!forces)
+        return 0.0;
+    double sf[3] = {0.0, 0.0, 0.0};
+    double sd = 0.0;
+    for (int l = 0; l < VB; l++) {
+        sf[0] += fx[l];
+        sf[1] += fy[l];
+        sf[2] += fz[l];
+        sd += di[l];
+    }
+    st->f[3 * i] = sf[0];
+    st->f[3 * i + 1] = sf[1];
+    st->f[3 * i + 2] = sf[2];
+    return sd;
+}
+
+/* Stored energy of one block's new lanes: the node loop's sum hh A_i sum_k e_k psi_k (e_k c / 2,
+ * e_k c_inf / 2, e_k c_1 / 2 folded into pattern weights and fused multiply-adds, so about an ulp
+ * from the node loop's value per bond, not its bits). */
 ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
                                        const struct vl_peri_state *st, const struct coef *cf,
                                        const struct pattern *fs, size_t i0, int lane_lo,
@@ -420,31 +683,31 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
         const v8d ex = vload(X + i0 + d) - xi;
         const v8d ey = vload(Y + i0 + d) - yi;
         const v8d ez = vload(Z + i0 + d) - zi;
-        v8d s = VSQRT(VFMA(ez, ez, VFMA(ey, ey, ex * ex))) * fs->il[k] - 1.0;
+        const v8d r = VSQRT(VFMA(ez, ez, VFMA(ey, ey, ex * ex)));
+        /* viscoelastic: the force loop's fused stretch (block_force has it) */
+        v8d s = law == LAW_VISCO ? VFMS(r, vset1(fs->il[k]), vset1(1.0)) : r * fs->il[k] - 1.0;
         if (therm)
             s -= cf->alpha * (0.5 * (ti + vload(theta + i0 + d)) - cf->theta0);
-        v8d psi;
         if (law == LAW_ELASTIC) {
             ei = VFMA(vset1(fs->ewc[k]), s * s, ei); /* e_k psi = (e_k c / 2) s^2 */
-            continue;
         } else if (law == LAW_VISCO) {
+            /* e_k psi = (e_k c_inf / 2) s^2 + (e_k c_1 / 2) d^2 */
             const v8d dk = vload(st->d + p->off[i0 + (size_t)lane_lo] +
                                  (size_t)(VB - lane_lo) * k - (size_t)lane_lo);
-            psi = 0.5 * (cf->c_inf * s * s + cf->c_1 * dk * dk);
+            ei = VFMA(vset1(fs->ewci[k]), s * s, VFMA(vset1(fs->ewc1[k]), dk * dk, ei));
         } else {
             const v8d sp = vload(st->s_p + p->off[i0 + (size_t)lane_lo] +
                                  (size_t)(VB - lane_lo) * k - (size_t)lane_lo);
             const v8d el = s - sp;
-            psi = 0.5 * cf->c * el * el;
+            ei = VFMA(vset1(fs->ewc[k]), el * el, ei); /* e_k psi = (e_k c / 2) (s - s_p)^2 */
         }
-        ei += fs->ew[k] * psi;
     }
     return lane_energy_sum(p, cf, ei, i0, lane_lo);
 }
 
 /* Nodes [lo, hi) of one chunk, block by block where the block map has one, node by node
  * elsewhere; returns the chunk's dissipation (energy = 0, 2) or stored energy (energy = 1).
- * energy = 2 (elastic law only): the forces, and the stored energy after them to *e, made in
+ * energy = 2: the forces, and the stored energy after them to *e, made in
  * the same order as energy = 1 makes it (a block's new lanes summed first, then added). */
 ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                 const struct coef *cf, size_t lo, size_t hi, const int energy,
@@ -486,10 +749,12 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
                     for (size_t q = 0; q < p->fast->kw; q++)
                         acc |= yw[q];
                     if (acc == 0) {
+                        double ep = 0.0;
                         const double ds = ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law,
-                                                           therm, 1, &redo, 0, NULL);
+                                                           therm, 1, &redo, en, &ep);
                         if (!redo) {
                             sum += ds;
+                            esum += ep;
                             i = i0 + VB;
                             continue;
                         }
@@ -528,8 +793,29 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
         const int vec = VNODE && law == LAW_ELASTIC && !therm && blk != NULL &&
                         p->fast->pid[i] != 0 &&
                         (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
-        const struct pattern *spat = vec ? &p->fast->pat[p->fast->pid[i] - 1] : NULL;
-        if (energy == 1 && vec) {
+        const int vvec = VNODE && law != LAW_ELASTIC && !therm && blk != NULL &&
+                         p->fast->pid[i] != 0 &&
+                         (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
+        const struct pattern *spat =
+            vec || vvec ? &p->fast->pat[p->fast->pid[i] - 1] : NULL;
+        if (vvec) {
+            double ev = 0.0;
+            int broke = 0;
+            const double dv =
+                law == LAW_VISCO
+                    ? ISA(node_vec_visco)(p, st, cf, spat, i, frac, energy != 1, energy != 0, &ev,
+                                          &broke)
+                    : ISA(node_vec_plastic)(p, st, cf, spat, i, frac, energy != 1, energy != 0,
+                                            &ev, &broke);
+            if (energy == 1) {
+                sum += ev;
+            } else {
+                sum += dv;
+                if (en && broke) /* the energy pass takes this node's node loop */
+                    ev = node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
+                esum += ev;
+            }
+        } else if (energy == 1 && vec) {
             sum += ISA(node_vec_energy)(p, st, cf, spat, i);
         } else if (energy == 1) {
             sum += node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
@@ -590,17 +876,24 @@ ISA_KERNEL(fe_e, 2, 0, LAW_ELASTIC, 0)
 ISA_KERNEL(fe_ef, 2, 1, LAW_ELASTIC, 0)
 ISA_KERNEL(fe_et, 2, 0, LAW_ELASTIC, 1)
 ISA_KERNEL(fe_eft, 2, 1, LAW_ELASTIC, 1)
+ISA_KERNEL(fe_v, 2, 0, LAW_VISCO, 0)
+ISA_KERNEL(fe_vf, 2, 1, LAW_VISCO, 0)
+ISA_KERNEL(fe_vt, 2, 0, LAW_VISCO, 1)
+ISA_KERNEL(fe_vft, 2, 1, LAW_VISCO, 1)
+ISA_KERNEL(fe_p, 2, 0, LAW_PLASTIC, 0)
+ISA_KERNEL(fe_pf, 2, 1, LAW_PLASTIC, 0)
+ISA_KERNEL(fe_pt, 2, 0, LAW_PLASTIC, 1)
+ISA_KERNEL(fe_pft, 2, 1, LAW_PLASTIC, 1)
 #undef ISA_KERNEL
 
-/* [energy][thermal][law][fracture]; energy 2 (forces and stored energy in one pass) for the
- * elastic law only (the history laws make it in two passes, run_chunks) */
+/* [energy][thermal][law][fracture]; energy 2: the forces and the stored energy in one pass */
 static const chunk_fn ISA(table)[3][2][3][2] = {
     {{{ISA(f_e), ISA(f_ef)}, {ISA(f_v), ISA(f_vf)}, {ISA(f_p), ISA(f_pf)}},
      {{ISA(f_et), ISA(f_eft)}, {ISA(f_vt), ISA(f_vft)}, {ISA(f_pt), ISA(f_pft)}}},
     {{{ISA(e_e), ISA(e_ef)}, {ISA(e_v), ISA(e_vf)}, {ISA(e_p), ISA(e_pf)}},
      {{ISA(e_et), ISA(e_eft)}, {ISA(e_vt), ISA(e_vft)}, {ISA(e_pt), ISA(e_pft)}}},
-    {{{ISA(fe_e), ISA(fe_ef)}, {NULL, NULL}, {NULL, NULL}},
-     {{ISA(fe_et), ISA(fe_eft)}, {NULL, NULL}, {NULL, NULL}}},
+    {{{ISA(fe_e), ISA(fe_ef)}, {ISA(fe_v), ISA(fe_vf)}, {ISA(fe_p), ISA(fe_pf)}},
+     {{ISA(fe_et), ISA(fe_eft)}, {ISA(fe_vt), ISA(fe_vft)}, {ISA(fe_pt), ISA(fe_pft)}}},
 };
 
 #undef lane_energy_sum
@@ -615,5 +908,7 @@ static const chunk_fn ISA(table)[3][2][3][2] = {
 #undef VBITS
 #undef VSQRT
 #undef VGATHER
+#undef VMLOAD
+#undef VMSTORE
 #undef VNODE
 #undef ISA
