@@ -330,6 +330,21 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     return sum;
 }
 
+/* A single node's force from the lane sums fx, fy, fz (v8d) of its bonds, added in lane order,
+ * stored to f (node_vec_lanes, node_vec_visco, node_vec_plastic). */
+#define node_lane_force(f, i, fx, fy, fz)                                                       \
+    do {                                                                                        \
+        double s_[3] = {0.0, 0.0, 0.0};                                                         \
+        for (int l_ = 0; l_ < VB; l_++) {                                                       \
+            s_[0] += (fx)[l_];                                                                  \
+            s_[1] += (fy)[l_];                                                                  \
+            s_[2] += (fz)[l_];                                                                  \
+        }                                                                                       \
+        (f)[3 * (i)] = s_[0];                                                                   \
+        (f)[3 * (i) + 1] = s_[1];                                                               \
+        (f)[3 * (i) + 2] = s_[2];                                                               \
+    } while (0)
+
 /* The stored energy of a single node from the lane sums ei of its bonds' e_k psi_k: hh A_i times
  * their sum in lane order (node_vec, node_vec_energy). */
 #define node_lane_energy(p, cf, ei, i)                                                          \
@@ -396,15 +411,7 @@ ALWAYS_INLINE int ISA(node_vec_lanes)(const struct vl_peri_plan *p,
         if (any)
             return 0;
     }
-    double s[3] = {0.0, 0.0, 0.0};
-    for (int l = 0; l < VB; l++) {
-        s[0] += fx[l];
-        s[1] += fy[l];
-        s[2] += fz[l];
-    }
-    f[3 * i] = s[0];
-    f[3 * i + 1] = s[1];
-    f[3 * i + 2] = s[2];
+    node_lane_force(f, i, fx, fy, fz);
     return 1;
 }
 
@@ -527,17 +534,10 @@ ALWAYS_INLINE double ISA(node_vec_visco)(const struct vl_peri_plan *p, struct vl
     *broke = brk_any;
     if (!forces)
         return 0.0;
-    double sf[3] = {0.0, 0.0, 0.0};
+    node_lane_force(st->f, i, fx, fy, fz);
     double sd = 0.0;
-    for (int l = 0; l < VB; l++) {
-        sf[0] += fx[l];
-        sf[1] += fy[l];
-        sf[2] += fz[l];
+    for (int l = 0; l < VB; l++)
         sd += di[l];
-    }
-    st->f[3 * i] = sf[0];
-    st->f[3 * i + 1] = sf[1];
-    st->f[3 * i + 2] = sf[2];
     return sd;
 }
 
@@ -643,17 +643,10 @@ ALWAYS_INLINE double ISA(node_vec_plastic)(const struct vl_peri_plan *p, struct 
     *broke = brk_any;
     if (!forces)
         return 0.0;
-    double sf[3] = {0.0, 0.0, 0.0};
+    node_lane_force(st->f, i, fx, fy, fz);
     double sd = 0.0;
-    for (int l = 0; l < VB; l++) {
-        sf[0] += fx[l];
-        sf[1] += fy[l];
-        sf[2] += fz[l];
+    for (int l = 0; l < VB; l++)
         sd += di[l];
-    }
-    st->f[3 * i] = sf[0];
-    st->f[3 * i + 1] = sf[1];
-    st->f[3 * i + 2] = sf[2];
     return sd;
 }
 
@@ -898,6 +891,7 @@ static const chunk_fn ISA(table)[3][2][3][2] = {
 
 #undef lane_energy_sum
 #undef node_lane_energy
+#undef node_lane_force
 #undef VFMA
 #undef VFMS
 #undef VFNMA
