@@ -24,22 +24,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 spec() { # N steps -> stdout (peri_vs_lammps.sh's plate and pulse, the pulse of S1 steps)
-    $PY - "$1" "$2" "$S1" "$LAW" <<'PY'
-import json, sys
-N, steps, s1, law = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
-a, m, K = 5e-4, 3.015, 14.9e9
-E = 2.0 * K / m
-mat = {"law": "bond_based", "young": E, "density": 2200, "thickness": a, "horizon_factor": m,
-       "critical_stretch": 5e-4}
-if law == "ves":
-    mat["viscoelastic"] = {"relaxed_fraction": 0.5, "relaxation_time": 1e-3}
-if law == "eps":
-    mat["plastic"] = {"yield_stretch": 1.0e9 / E, "hardening": 0.0}
-print(json.dumps({"model": "peridynamic", "name": "LAMMPS PERI plate %dx%d (%s)" % (N, N, law),
-    "geometry": {"shape": "rectangle", "width": N * a, "height": N * a, "spacing": a},
-    "material": mat, "initial": {"perturbation": 0.2 * s1 * 1e-7},
-    "solver": {"end_time": steps * 1e-7, "dt": 1e-7}, "output": {"frames": 1, "fields": ["position"]}}))
-PY
+    $PY bench/peri_plate_spec.py "$1" "$2" "$LAW" "$S1"
 }
 
 echo "end-to-end step of the peridynamic plate ($LAW bonds) in CPU time ($(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //')), one thread"

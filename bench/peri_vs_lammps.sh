@@ -55,22 +55,7 @@ done
 # dt, steps; the pulse: LAMMPS gives a Gaussian velocity of 0.2 m/s, velum an out-of-plane bump
 # of the displacement that pulse makes over the run (0.2 m/s x steps x dt)
 spec() { # N steps law -> stdout
-    $PY - "$1" "$2" "$3" <<'PY'
-import json, sys
-N, steps, law = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
-a, m, K = 5e-4, 3.015, 14.9e9
-E = 2.0 * K / m
-mat = {"law": "bond_based", "young": E, "density": 2200, "thickness": a, "horizon_factor": m,
-       "critical_stretch": 5e-4}
-if law == "ves":
-    mat["viscoelastic"] = {"relaxed_fraction": 0.5, "relaxation_time": 1e-3}
-if law == "eps":
-    mat["plastic"] = {"yield_stretch": 1.0e9 / E, "hardening": 0.0}
-print(json.dumps({"model": "peridynamic", "name": "LAMMPS PERI plate %dx%d (%s)" % (N, N, law),
-    "geometry": {"shape": "rectangle", "width": N * a, "height": N * a, "spacing": a},
-    "material": mat, "initial": {"perturbation": 0.2 * steps * 1e-7},
-    "solver": {"end_time": steps * 1e-7, "dt": 1e-7}, "output": {"frames": 1, "fields": ["position"]}}))
-PY
+    $PY bench/peri_plate_spec.py "$1" "$2" "$3"
 }
 
 # one velum run: prints "loop_s steps directed_bonds nodes peak_kb setup_s cpu_s"
