@@ -50,6 +50,20 @@ static double energy(const struct vl_mem_grid *g, const struct vl_mat_plan *p, c
     return vl_mem_internal_forces(g, p, th, x, f, NULL, NULL, NULL, NULL);
 }
 
+/* The largest |f_i|_1 over the edge nodes (fbnd) and over the interior nodes (fint). */
+static void edge_interior_forces(const struct vl_mem_grid *g, const double *f, double *fbnd,
+                                 double *fint)
+{
+    *fbnd = *fint = 0;
+    for (size_t i = 0; i < g->n_nodes; i++) {
+        double a = fabs(f[3 * i]) + fabs(f[3 * i + 1]) + fabs(f[3 * i + 2]);
+        if (g->edge_mask[i])
+            *fbnd = fmax(*fbnd, a);
+        else
+            *fint = fmax(*fint, a);
+    }
+}
+
 /* f = -dPi/dx, checked by central differences at a random taut state, on every shape. */
 TEST(force_is_energy_gradient)
 {
@@ -120,14 +134,8 @@ TEST(patch_and_rigid_rotation)
             x[3 * i + 2] = 0.2 * X - 0.1 * Y;
         }
         energy(&g, &plan, th, x, f);
-        double fint = 0, fbnd = 0;
-        for (size_t i = 0; i < g.n_nodes; i++) {
-            double a = fabs(f[3 * i]) + fabs(f[3 * i + 1]) + fabs(f[3 * i + 2]);
-            if (g.edge_mask[i])
-                fbnd = fmax(fbnd, a);
-            else
-                fint = fmax(fint, a);
-        }
+        double fint, fbnd;
+        edge_interior_forces(&g, f, &fbnd, &fint);
         EXPECT(fbnd > 0);
         EXPECT(fint <= 1e-12 * fbnd);
         /* rigid rotation: 0.7 rad about z then 0.4 rad about x */
@@ -364,14 +372,8 @@ TEST(curved_edges_true_geometry)
         }
         EXPECT(worstF <= 1e-13);
         energy(&g, &plan, NULL, x, f);
-        double fint = 0, fbnd = 0;
-        for (size_t i = 0; i < g.n_nodes; i++) {
-            double a = fabs(f[3 * i]) + fabs(f[3 * i + 1]) + fabs(f[3 * i + 2]);
-            if (g.edge_mask[i])
-                fbnd = fmax(fbnd, a);
-            else
-                fint = fmax(fint, a);
-        }
+        double fint, fbnd;
+        edge_interior_forces(&g, f, &fbnd, &fint);
         EXPECT(fbnd > 0);
         EXPECT(fint <= 1e-12 * fbnd);
         /* exact gradient at a perturbed state, with F0 != 0 on the arcs */
