@@ -50,6 +50,28 @@ static double energy(const struct vl_mem_grid *g, const struct vl_mat_plan *p, c
     return vl_mem_internal_forces(g, p, th, x, f, NULL, NULL, NULL, NULL);
 }
 
+/* The largest difference between the forces f (at x) and central differences of the energy
+ * (step 1e-6) over every stride-th coordinate; *scale: the largest |f_k| among them. f2 is
+ * scratch; x comes back unchanged. */
+static double fd_gradient_error(const struct vl_mem_grid *g, const struct vl_mat_plan *p,
+                                const double *th, double *x, const double *f, double *f2,
+                                size_t stride, double *scale)
+{
+    double worst = 0;
+    *scale = 0;
+    for (size_t k = 0; k < 3 * g->n_nodes; k += stride) {
+        double h = 1e-6, keep = x[k];
+        x[k] = keep + h;
+        double ep = energy(g, p, th, x, f2);
+        x[k] = keep - h;
+        double em = energy(g, p, th, x, f2);
+        x[k] = keep;
+        worst = fmax(worst, fabs(-(ep - em) / (2 * h) - f[k]));
+        *scale = fmax(*scale, fabs(f[k]));
+    }
+    return worst;
+}
+
 /* The largest |f_i|_1 over the edge nodes (fbnd) and over the interior nodes (fint). */
 static void edge_interior_forces(const struct vl_mem_grid *g, const double *f, double *fbnd,
                                  double *fint)
@@ -88,18 +110,7 @@ TEST(force_is_energy_gradient)
             x[3 * i + 2] = 0.02 * rnd(&seed);
         }
         energy(&g, &plan, th, x, f);
-        double worst = 0, scale = 0;
-        for (size_t k = 0; k < n3; k += 5) {
-            double h = 1e-6, keep = x[k];
-            x[k] = keep + h;
-            double ep = energy(&g, &plan, th, x, f2);
-            x[k] = keep - h;
-            double em = energy(&g, &plan, th, x, f2);
-            x[k] = keep;
-            double fd = -(ep - em) / (2 * h);
-            worst = fmax(worst, fabs(fd - f[k]));
-            scale = fmax(scale, fabs(f[k]));
-        }
+        double scale, worst = fd_gradient_error(&g, &plan, th, x, f, f2, 5, &scale);
         EXPECT(worst <= 1e-6 * scale);
         free(x);
         free(f);
@@ -381,17 +392,7 @@ TEST(curved_edges_true_geometry)
         for (size_t k = 0; k < n3; k++)
             x[k] += 0.01 * rnd(&seed);
         energy(&g, &plan, NULL, x, f);
-        double worst = 0, scale = 0;
-        for (size_t k = 0; k < n3; k += 3) {
-            double h = 1e-6, keep = x[k];
-            x[k] = keep + h;
-            double ep = energy(&g, &plan, NULL, x, f2);
-            x[k] = keep - h;
-            double em = energy(&g, &plan, NULL, x, f2);
-            x[k] = keep;
-            worst = fmax(worst, fabs(-(ep - em) / (2 * h) - f[k]));
-            scale = fmax(scale, fabs(f[k]));
-        }
+        double scale, worst = fd_gradient_error(&g, &plan, NULL, x, f, f2, 3, &scale);
         EXPECT(worst <= 1e-6 * scale);
         free(held);
         free(x);
