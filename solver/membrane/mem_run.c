@@ -1315,6 +1315,32 @@ struct coarse {
     double *xf0; /* the fine state before a correction (undone when it does not pay) */
 };
 
+/* The prolongation with C's weights (4 coarse nodes per fine node) and its transpose, both adding
+ * to their output: xf (nf fine nodes) += P xc, and tc += P^T rf. */
+static void prolong_add(const struct coarse *C, size_t nf, const double *xc, double *xf)
+{
+    for (size_t i = 0; i < nf; i++) {
+        for (int k = 0; k < 4; k++) {
+            size_t j = (size_t)C->pidx[4 * i + (size_t)k];
+            double w = C->pw[4 * i + (size_t)k];
+            for (int d = 0; d < 3; d++)
+                xf[3 * i + (size_t)d] += w * xc[3 * j + (size_t)d];
+        }
+    }
+}
+
+static void restrict_add(const struct coarse *C, size_t nf, const double *rf, double *tc)
+{
+    for (size_t i = 0; i < nf; i++) {
+        for (int k = 0; k < 4; k++) {
+            size_t j = (size_t)C->pidx[4 * i + (size_t)k];
+            double w = C->pw[4 * i + (size_t)k];
+            for (int d = 0; d < 3; d++)
+                tc[3 * j + (size_t)d] += w * rf[3 * i + (size_t)d];
+        }
+    }
+}
+
 static void coarse_free(struct coarse *C)
 {
     if (C == NULL)
@@ -1447,14 +1473,7 @@ static int fas_cycle(struct mem *M)
     residual(c, 0);
     for (size_t k = 0; k < nc3; k++)
         C->tau[k] = -c->r[k];
-    for (size_t i = 0; i < M->N; i++) {
-        for (int k = 0; k < 4; k++) {
-            size_t j = (size_t)C->pidx[4 * i + (size_t)k];
-            double w = C->pw[4 * i + (size_t)k];
-            for (int d = 0; d < 3; d++)
-                C->tau[3 * j + (size_t)d] += w * M->r[3 * i + (size_t)d];
-        }
-    }
+    restrict_add(C, M->N, M->r, C->tau); /* + R^T r_h */
     for (size_t j = 0; j < c->N; j++) {
         if (c->bc_of[j] >= 0)
             C->tau[3 * j] = C->tau[3 * j + 1] = C->tau[3 * j + 2] = 0;
@@ -1477,14 +1496,7 @@ static int fas_cycle(struct mem *M)
         return -1;
     for (size_t k = 0; k < nc3; k++)
         C->xc0[k] = c->x[k] - C->xc0[k];
-    for (size_t i = 0; i < M->N; i++) {
-        for (int k = 0; k < 4; k++) {
-            size_t j = (size_t)C->pidx[4 * i + (size_t)k];
-            double w = C->pw[4 * i + (size_t)k];
-            for (int d = 0; d < 3; d++)
-                M->x[3 * i + (size_t)d] += w * C->xc0[3 * j + (size_t)d];
-        }
-    }
+    prolong_add(C, M->N, C->xc0, M->x);
     apply_bcs(M, M->t);
     residual(M, 1);
     /* undone when the potential rose by more than its rounding (the sum of the cell energies
