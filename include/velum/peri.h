@@ -130,7 +130,11 @@ struct vl_peri_state {
     double *work;      /* kernel scratch: positions as x[n], y[n], z[n], then two sums per chunk
                           of VL_PERI_CHUNK nodes (every chunk's first, then every chunk's
                           second); owned */
-    uint8_t *alive;    /* nb (fracture only) */
+    uint8_t *alive;    /* nb (fracture only); cleared by the kernels alone (a bond breaks for
+                          good): code that clears a flag itself calls vl_peri_alive_changed */
+    uint8_t *intact;   /* elastic fracture with regular blocks: n; at a block's first new node (the
+                          block map), 1 while every bond of the block's new nodes is alive: the
+                          elastic kernels test it instead of the block's flags */
     double *d;            /* nb (viscoelastic only): d = s - s_b; history order: vl_peri_history_map */
     double *y_prev;       /* viscoelastic only, the size of work: the positions (x[n], y[n], z[n])
                              of the last force evaluation, from which the kernels recompute each
@@ -187,6 +191,8 @@ vl_peri_kernel vl_peri_kernel_select(unsigned features, const char **name);
 int vl_peri_fast_new(const struct vl_peri_plan *p, struct vl_peri_fast **out);
 void vl_peri_fast_free(struct vl_peri_fast *fs); /* NULL allowed */
 size_t vl_peri_fast_bytes(const struct vl_peri_fast *fs); /* its memory (0 for NULL) */
+/* Recomputes st->intact from st->alive (after code other than the kernels cleared flags). */
+void vl_peri_alive_changed(const struct vl_peri_plan *p, struct vl_peri_state *st);
 
 /* Words of the plastic block kernels' yield summary (st->yielded): kw words of 64 bits per node,
  * kw = ceil(the largest pattern's bonds / 64), used at each block's first new node; 0 when the

@@ -707,6 +707,22 @@ nomem:
     return VL_ENOMEM;
 }
 
+void vl_peri_alive_changed(const struct vl_peri_plan *p, struct vl_peri_state *st)
+{
+    if (st->intact == NULL || p->fast == NULL)
+        return;
+    const uint8_t *blk = p->fast->blk;
+#pragma omp parallel for schedule(static) num_threads(p->threads)
+    for (size_t a = 0; a < p->n; a++) {
+        st->intact[a] = 0;
+        if (blk[a] != 0) {
+            const size_t K = p->fast->pat[p->fast->pid[a]].K;
+            const size_t i0 = a - (size_t)(blk[a] - 1);
+            st->intact[a] = (uint8_t)all_set(st->alive + p->off[a], (i0 + VB - a) * K);
+        }
+    }
+}
+
 size_t vl_peri_yield_words(const struct vl_peri_plan *p)
 {
     return p->fast != NULL ? p->fast->kw * p->n : 0;

@@ -300,6 +300,9 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
                                   (size_t)lane_lo, m, frac, law, therm, en, &e_i);
                 en_nodes += e_i;
             }
+            if (st->intact != NULL) /* the block's summary: a bond may have broken */
+                st->intact[i0 + (size_t)lane_lo] =
+                    (uint8_t)all_set(st->alive + b0 + (size_t)lane_lo * K, m * K);
             if (en) {
                 /* no bond broke after all: the block is still intact, its energy the vectors' */
                 const size_t K_ = fs->K;
@@ -718,16 +721,18 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
             const int lane_lo = blk[i] - 1;
             const size_t i0 = i - (size_t)lane_lo;
             int intact = 1;
-            if (frac) {
+            if (frac && law == LAW_ELASTIC && st->intact != NULL) {
+                /* elastic bonds break only in the node loop, which keeps the summary */
+                intact = st->intact[i];
+            } else if (frac) {
                 /* the flags of the block two ahead (VB K bytes, 2 VB K on): in L1 by the time
                  * its test runs */
                 const size_t ahead = p->off[i0] + 2 * VB * K;
                 for (size_t q = 0; q < VB * K && ahead + q < p->nb; q += 64)
                     __builtin_prefetch(st->alive + ahead + q);
-            }
-            if (frac)
                 intact = all_set(st->alive + p->off[i0] + (size_t)lane_lo * K,
                                  (size_t)(VB - lane_lo) * K);
+            }
             if (intact) {
                 if (energy == 1) {
                     sum += ISA(block_energy)(p, st, cf, pt, i0, lane_lo, law, therm);

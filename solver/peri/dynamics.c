@@ -665,6 +665,13 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
         if (st->alive == NULL)
             FAIL(err, VL_ENOMEM, "out of memory for %zu bond flags", p->nb);
         memset(st->alive, 1, p->nb);
+        if (p->fast != NULL && !(p->features & (VL_PERI_VISCO | VL_PERI_PLASTIC))) {
+            /* elastic bonds: the blocks' summary (their bonds break only in the node loop) */
+            st->intact = vl_malloc_array(p->n, 1);
+            if (st->intact == NULL)
+                FAIL(err, VL_ENOMEM, "out of memory for %zu block flags", p->n);
+            vl_peri_alive_changed(p, st);
+        }
     }
     if (p->features & VL_PERI_VISCO) {
         st->d = vl_malloc_array(p->nb, sizeof *st->d);
@@ -751,6 +758,7 @@ void vl_peri_state_free(struct vl_peri_state *st)
     free(st->y_prev);
     free(st->d);
     free(st->alive);
+    free(st->intact);
     free(st->f);
     free(st->v);
     free(st->y);

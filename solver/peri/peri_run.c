@@ -76,8 +76,8 @@ static double bond_bytes(const struct vl_peri_material *m)
 
 /* Bytes per node (report.plan.arrays of a plain elastic-brittle plate): X 16, area 8, mass 8,
  * off 8, bc 1, y 48 (the state and the kernels' copy), v 24, f 24, fe + dy 48, output scratch
- * 24 and last finite state 48, plus temperature 8, pressure shape 24 and the viscoelastic
- * bonds' previous positions 24 when present. */
+ * 24 and last finite state 48, plus temperature 8, pressure shape 24, the viscoelastic
+ * bonds' previous positions 24 and elastic fracture's block summary 1 when present. */
 static double node_bytes(const struct vl_scene *s)
 {
     double b = 16 + 8 + 8 + 8 + 1 + 48 + 24 + 24 + 48 + 24 + 48;
@@ -85,6 +85,9 @@ static double node_bytes(const struct vl_scene *s)
         b += 8;
     if (s->pmat.has_viscoelastic)
         b += 24; /* the previous step's positions */
+    if ((s->pmat.has_critical_stretch || s->pmat.has_fracture_energy) &&
+        !s->pmat.has_viscoelastic && !s->pmat.has_plastic)
+        b += 1; /* elastic fracture: the blocks' intact summary */
     for (int k = 0; k < s->n_loads; k++) {
         if (s->loads[k].type == VL_LOAD_PRESSURE) {
             b += 24;
@@ -295,6 +298,19 @@ void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
 }
 
 /* ---------------------------------------------------------------- run */
+
+/* dst = src, m doubles, by the plan's threads (the last finite state at every history sample:
+ * two copies of 24 bytes per node, which one thread alone makes about as long as a step). */
+static void copy_state(double *restrict dst, const double *restrict src, size_t m, int threads)
+{
+    const size_t blk = 8192;
+    const size_t nb = (m + blk - 1) / blk;
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (size_t b = 0; b < nb; b++) {
+        const size_t lo = b * blk;
+        memcpy(dst + lo, src + lo, (m - lo < blk ? m - lo : blk) * sizeof *dst);
+    }
+}
 
 struct history {
     size_t n, cap;
@@ -719,6 +735,7 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
         json_object_set_new(a, "external_force_and_step",
                             json_integer((json_int_t)vl_peri_state_scratch_bytes(p, st)));
     ARR("bond_alive", st->alive, nb, sizeof *st->alive);
+    ARR("block_intact", st->intact, n, sizeof *st->intact);
     ARR("viscous_history", st->d, nb, sizeof *st->d);
     /* the previous step's positions (and chunk sums), the size of the kernels' scratch */
     ARR("previous_position", st->y_prev, 1,
@@ -891,8 +908,8 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
             if (history_add(&hist, &row) != VL_OK || wave_sample(&wv, p, st) != VL_OK ||
                 vl_peri_griffith_sample(&gr) != VL_OK)
                 FAIL(err, VL_ENOMEM, "out of memory for the history");
-            memcpy(o.last_y, st->y, 3 * p->n * sizeof *st->y);
-            memcpy(o.last_v, st->v, 3 * p->n * sizeof *st->v);
+            copy_state(o.last_y, st->y, 3 * p->n, p->threads);
+            copy_state(o.last_v, st->v, 3 * p->n, p->threads);
             o.last_t = st->t;
         }
         if (frame_now) {

@@ -277,6 +277,9 @@ static size_t check_step_energy(struct vl_scene *s, int threads, int steps, cons
     EXPECT(vl_peri_state_new(p, s, &b, &err) == VL_OK);
     EXPECT(vl_peri_state_new(p, s, &c, &err) == VL_OK);
     const double dt = 0.8 * vl_peri_dt_stable(p);
+    size_t blocks0 = 0; /* blocks with every bond intact at the start */
+    for (size_t i = 0; a->intact != NULL && i < p->n; i++)
+        blocks0 += a->intact[i];
     int equal = 1;
     int same = 1;
     int fresh_all = 1;
@@ -306,9 +309,27 @@ static size_t check_step_energy(struct vl_scene *s, int threads, int steps, cons
     if (a->alive != NULL)
         same &= memcmp(a->alive, b->alive, p->nb) == 0 && memcmp(a->alive, c->alive, p->nb) == 0;
     const size_t broken = (size_t)(vl_peri_broken_fraction(p, a) * (double)p->nb + 0.5);
+    /* the blocks' intact summary, which the elastic kernels test instead of the flags, must be
+     * what the flags say after the run (vl_peri_alive_changed recomputes it) */
+    size_t cut = 0;
+    int summary = 1;
+    if (a->intact != NULL) {
+        uint8_t *kept = malloc(n);
+        EXPECT(kept != NULL);
+        memcpy(kept, a->intact, n);
+        vl_peri_alive_changed(p, a);
+        summary = memcmp(kept, a->intact, n) == 0;
+        for (size_t i = 0; i < n; i++)
+            cut += a->intact[i];
+        cut = blocks0 - cut; /* blocks whose summary went from 1 to 0 */
+        free(kept);
+    }
     printf("  %s, %d thread(s): step energy %s vl_peri_strain_energy (up to %.3g J), steps %s, "
-           "%zu bonds broken\n", what, threads, equal ? "bitwise" : "DIFFERS FROM", emax,
-           same ? "bitwise equal (deferred with and without, whole steps)" : "DIFFER", broken);
+           "%zu bonds broken, %zu blocks with a broken bond (summary %s)\n", what, threads,
+           equal ? "bitwise" : "DIFFERS FROM", emax,
+           same ? "bitwise equal (deferred with and without, whole steps)" : "DIFFER", broken, cut,
+           summary ? "matches the flags" : "STALE");
+    EXPECT(summary);
     EXPECT(emax > 0.0);
     EXPECT(equal);
     EXPECT(same);
