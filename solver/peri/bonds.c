@@ -384,6 +384,10 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         y_ = y_ * VFNMA(h_ * y_, y_, vset1(1.5));                                               \
         y_;                                                                                     \
     })
+/* |eta| for the elastic stored energy: |eta|^2 times the force's 1/|eta| (the same instructions
+ * on the same |eta|^2, so the compiler shares them with the force; about an ulp from the
+ * correctly rounded root, whose vsqrtpd made a sample step 30% dearer than a plain one) */
+#define VNORM(x) ((x) * VRSQRT_INV(x))
 #include "bonds_simd.h" /* undefines the parameters above */
 #pragma GCC pop_options
 
@@ -416,6 +420,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         (ir_) = 1.0 / (r_);                                                                     \
     } while (0)
 #define VRSQRT_INV(x) (1.0 / VSQRT(x))
+#define VNORM(x) VSQRT(x)
 #include "bonds_simd.h" /* undefines the parameters above */
 #pragma GCC pop_options
 
@@ -444,6 +449,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         (ir_) = 1.0 / (r_);                                                                     \
     } while (0)
 #define VRSQRT_INV(x) (1.0 / VSQRT(x))
+#define VNORM(x) VSQRT(x)
 #define VFMA(a, b, c) ((a) * (b) + (c))
 #define VFMS(a, b, c) ((a) * (b) - (c))
 #define VFNMA(a, b, c) ((c) - (a) * (b))

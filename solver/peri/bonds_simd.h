@@ -1,6 +1,6 @@
 /* peri/bonds_simd.h: the regular-block bond loops of bonds.c, included by bonds.c once per
  * instruction set (AVX-512, AVX2, the baseline) with ISA(name), VANY, VBITS, VSQRT, VRSQRT,
- * VRSQRT_INV, VFMA, VFMS, VFNMA, VMAX, VGATHER and VNODE defined; it undefines them at its end,
+ * VRSQRT_INV, VNORM, VFMA, VFMS, VFNMA, VMAX, VGATHER and VNODE defined; it undefines them at its end,
  * so the next instantiation defines its own. Not a public header and not compiled alone.
  *
  * A block is VB consecutive regular nodes [i0, i0 + VB): every one has the block's pattern family
@@ -109,9 +109,8 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         const v8d ez = vload(Z + i0 + d) - zi;
         const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
         if (law == LAW_ELASTIC && en) {
-            /* block_energy()'s expressions: the correctly rounded |eta| (its square root runs
-             * beside the force's arithmetic) */
-            v8d se = VSQRT(r2) * pil[k] - 1.0;
+            /* block_energy()'s expressions: |eta| from the force's 1/|eta| (VNORM) */
+            v8d se = VNORM(r2) * pil[k] - 1.0;
             if (therm)
                 se -= alpha * (0.5 * (ti + vload(theta + i0 + d)) - theta0);
             ei = VFMA(vset1(pewc[k]), se * se, ei);
@@ -390,7 +389,7 @@ ALWAYS_INLINE int ISA(node_vec_lanes)(const struct vl_peri_plan *p,
         const v8d ez = VGATHER(Z, d) - zi;
         const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
         if (en) { /* node_vec_energy()'s expressions */
-            const v8d s = VSQRT(r2) * vload(fs->il + k) - 1.0;
+            const v8d s = VNORM(r2) * vload(fs->il + k) - 1.0;
             ei = VFMA(vload(fs->ewc + k), s * s, ei);
         }
         if (!forces)
@@ -679,8 +678,9 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
         const v8d ex = vload(X + i0 + d) - xi;
         const v8d ey = vload(Y + i0 + d) - yi;
         const v8d ez = vload(Z + i0 + d) - zi;
-        const v8d r = VSQRT(VFMA(ez, ez, VFMA(ey, ey, ex * ex)));
-        /* viscoelastic: the force loop's fused stretch (block_force has it) */
+        const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
+        /* elastic: the force loop's |eta| (VNORM); viscoelastic: its fused stretch */
+        const v8d r = law == LAW_ELASTIC ? VNORM(r2) : VSQRT(r2);
         v8d s = law == LAW_VISCO ? VFMS(r, vset1(fs->il[k]), vset1(1.0)) : r * fs->il[k] - 1.0;
         if (therm)
             s -= cf->alpha * (0.5 * (ti + vload(theta + i0 + d)) - cf->theta0);
@@ -903,6 +903,7 @@ static const chunk_fn ISA(table)[3][2][3][2] = {
 #undef VMAX
 #undef VRSQRT
 #undef VRSQRT_INV
+#undef VNORM
 #undef VANY
 #undef VBITS
 #undef VSQRT
