@@ -332,6 +332,15 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
             (a)[l_] = ms_[l_];                                                                  \
     } while (0)
 
+#define vstore_aos_generic(f, x, y, z)                                                          \
+    do {                                                                                        \
+        for (int l_ = 0; l_ < VB; l_++) {                                                       \
+            (f)[3 * l_] = (x)[l_];                                                              \
+            (f)[3 * l_ + 1] = (y)[l_];                                                          \
+            (f)[3 * l_ + 2] = (z)[l_];                                                          \
+        }                                                                                       \
+    } while (0)
+
 #define vgather_generic(x, idx)                                                                 \
     __extension__({                                                                             \
         const v8l i_ = (idx);                                                                   \
@@ -351,6 +360,25 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 /* lanes x[i + idx[l]] (one vgatherqpd); VNODE: single nodes run their bonds in the lanes */
 #define VGATHER(x, idx) ((v8d)_mm512_i64gather_pd((__m512i)(idx), (x), 8))
 #define VNODE 1
+/* f[0..24) = x0 y0 z0 x1 y1 z1 ... x7 y7 z7 from the lanes of x, y, z: two two-source permutes
+ * per store (the same values as 24 scalar stores) */
+#define VSTORE_AOS(f, x, y, z)                                                                  \
+    do {                                                                                        \
+        const __m512d x_ = (__m512d)(x), y_ = (__m512d)(y), z_ = (__m512d)(z);                 \
+        /* each store: x and y in place first (index 8 + l: y's lane l), then z into the gaps */ \
+        const __m512d a_ =                                                                      \
+            _mm512_permutex2var_pd(x_, _mm512_set_epi64(10, 2, 0, 9, 1, 0, 8, 0), y_);          \
+        const __m512d b_ =                                                                      \
+            _mm512_permutex2var_pd(x_, _mm512_set_epi64(5, 0, 12, 4, 0, 11, 3, 0), y_);         \
+        const __m512d c_ =                                                                      \
+            _mm512_permutex2var_pd(x_, _mm512_set_epi64(0, 15, 7, 0, 14, 6, 0, 13), y_);        \
+        _mm512_storeu_pd((f),                                                                   \
+            _mm512_permutex2var_pd(a_, _mm512_set_epi64(7, 6, 9, 4, 3, 8, 1, 0), z_));          \
+        _mm512_storeu_pd((f) + 8,                                                               \
+            _mm512_permutex2var_pd(b_, _mm512_set_epi64(7, 12, 5, 4, 11, 2, 1, 10), z_));       \
+        _mm512_storeu_pd((f) + 16,                                                              \
+            _mm512_permutex2var_pd(c_, _mm512_set_epi64(15, 6, 5, 14, 3, 2, 13, 0), z_));       \
+    } while (0)
 /* the first nv lanes of a[0..VB) loaded (the rest 0), stored (the rest of a untouched) */
 #define VMLOAD(a, nv) ((v8d)_mm512_maskz_loadu_pd((__mmask8)((1u << (nv)) - 1u), (a)))
 #define VMSTORE(a, nv, v)                                                                       \
@@ -403,6 +431,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VGATHER(x, idx) vgather_generic(x, idx)
 #define VMLOAD(a, nv) vmload_generic(a, nv)
 #define VMSTORE(a, nv, v) vmstore_generic(a, nv, v)
+#define VSTORE_AOS(f, x, y, z) vstore_aos_generic(f, x, y, z)
 #define VNODE 0
 #define VSQRT(x)                                                                                \
     __extension__({                                                                             \
@@ -460,6 +489,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VGATHER(x, idx) vgather_generic(x, idx)
 #define VMLOAD(a, nv) vmload_generic(a, nv)
 #define VMSTORE(a, nv, v) vmstore_generic(a, nv, v)
+#define VSTORE_AOS(f, x, y, z) vstore_aos_generic(f, x, y, z)
 #define VNODE 0
 #include "bonds_simd.h" /* undefines the parameters above */
 

@@ -312,12 +312,18 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
             return sum;
         }
     }
-    for (int l = lane_lo; l < VB; l++) {
-        const size_t i = i0 + (size_t)l;
-        st->f[3 * i] = fx[l];
-        st->f[3 * i + 1] = fy[l];
-        st->f[3 * i + 2] = fz[l];
-        sum += di[l];
+    if (lane_lo == 0) {
+        VSTORE_AOS(st->f + 3 * i0, fx, fy, fz); /* the 24 components in three stores */
+        for (int l = 0; l < VB; l++)
+            sum += di[l];
+    } else {
+        for (int l = lane_lo; l < VB; l++) {
+            const size_t i = i0 + (size_t)l;
+            st->f[3 * i] = fx[l];
+            st->f[3 * i + 1] = fy[l];
+            st->f[3 * i + 2] = fz[l];
+            sum += di[l];
+        }
     }
     if (en && brk_seen) {
         /* the energy pass sums this block's new nodes one by one (it has broken bonds now) */
@@ -910,5 +916,6 @@ static const chunk_fn ISA(table)[3][2][3][2] = {
 #undef VGATHER
 #undef VMLOAD
 #undef VMSTORE
+#undef VSTORE_AOS
 #undef VNODE
 #undef ISA
