@@ -287,11 +287,8 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     } else if (law == LAW_ELASTIC && frac) {
         /* a bond of a new lane breaks: nothing was written, so the node loop redoes the new
          * lanes and does the breaking (rare: once per bond and run) */
-        int any = 0;
         const double lim = therm ? cf->s0 : cf->brk2;
-        for (int l = lane_lo; l < VB; l++)
-            any |= smax[l] > lim;
-        if (any) {
+        if (VBITS(smax > lim) & (0xff << lane_lo)) { /* some new lane's */
             double en_nodes = 0.0;
             for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++) {
                 double e_i = 0.0;
