@@ -892,7 +892,11 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
                 break;
             }
             /* the step's force pass summed it (bitwise vl_peri_strain_energy's value) */
-            se = (have_se ? se_step : vl_peri_strain_energy(p, st)) + vl_peri_bend_energy(p, st);
+            if (step == 0)
+                se = se0; /* the state the setup summed it for */
+            else
+                se = (have_se ? se_step : vl_peri_strain_energy(p, st)) +
+                     vl_peri_bend_energy(p, st);
             double in = e0 + st->external_work;
             double tot = ke + se + st->dissipated;
             double scale = fmax(fmax(fabs(in), ke + se), fabs(e0) + fabs(st->external_work));
@@ -908,8 +912,10 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
             if (history_add(&hist, &row) != VL_OK || wave_sample(&wv, p, st) != VL_OK ||
                 vl_peri_griffith_sample(&gr) != VL_OK)
                 FAIL(err, VL_ENOMEM, "out of memory for the history");
-            copy_state(o.last_y, st->y, 3 * p->n, p->threads);
-            copy_state(o.last_v, st->v, 3 * p->n, p->threads);
+            if (step > 0) { /* at step 0 the copies before the loop have this state */
+                copy_state(o.last_y, st->y, 3 * p->n, p->threads);
+                copy_state(o.last_v, st->v, 3 * p->n, p->threads);
+            }
             o.last_t = st->t;
         }
         if (frame_now) {
