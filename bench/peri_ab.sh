@@ -18,7 +18,8 @@ PY=/usr/bin/python3
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 $PY bench/peri_plate_spec.py "$N" "$STEPS" "$LAW" "$STEPS" >"$tmp/spec.json"
-echo "peri A/B: ${N}x$N plate ($LAW), $STEPS steps, $THREADS thread(s), $ROUNDS rounds; builds: $BUILDS"
+echo "peri A/B: ${N}x$N plate ($LAW), $STEPS steps, $THREADS thread(s), $ROUNDS rounds"
+echo "builds: $BUILDS"
 echo "load average at start: $(cut -d' ' -f1-3 /proc/loadavg)"
 : >"$tmp/rows"
 for r in $(seq "$ROUNDS"); do
@@ -27,7 +28,9 @@ for r in $(seq "$ROUNDS"); do
         rm -rf "$tmp/out"
         "$b/bin/velum-solve" "$tmp/spec.json" --out "$tmp/out" --quiet --threads "$THREADS" \
             >/dev/null 2>&1
-        $PY -c "import json,sys; r=json.load(open('$tmp/out/report.json')); print(sys.argv[1], $r, r['bonds']['evaluations_per_second'])" "$b" >>"$tmp/rows"
+        $PY -c "import json, sys; rep = json.load(open(sys.argv[2]))
+print(sys.argv[1], sys.argv[3], rep['bonds']['evaluations_per_second'])" \
+            "$b" "$tmp/out/report.json" "$r" >>"$tmp/rows"
     done
 done
 echo "load average at end: $(cut -d' ' -f1-3 /proc/loadavg)"

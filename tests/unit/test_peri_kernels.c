@@ -266,6 +266,8 @@ TEST(block_history_matches_node_loop)
  * and whole steps (c), `threads` threads: the energy must equal vl_peri_strain_energy of a after
  * every step, the two deferred runs must stay bitwise equal, and both bitwise c (the kinetic
  * energy a deferred step reports is c's of the step before). Returns how many bonds broke. */
+static size_t last_cut; /* check_step_energy: blocks whose intact summary went to 0 */
+
 static size_t check_step_energy(struct vl_scene *s, int threads, int steps, const char *what)
 {
     struct vl_peri_plan *p = NULL;
@@ -328,8 +330,10 @@ static size_t check_step_energy(struct vl_scene *s, int threads, int steps, cons
            "%zu bonds broken, %zu blocks with a broken bond (summary %s)\n", what, threads,
            equal ? "bitwise" : "DIFFERS FROM", emax,
            same ? "bitwise equal (deferred with and without, whole steps)" : "DIFFER", broken, cut,
-           summary ? "matches the flags" : "STALE");
+           a->intact == NULL ? "none: bonds break in the lanes" : summary ? "matches the flags"
+                                                                         : "STALE");
     EXPECT(summary);
+    last_cut = cut;
     EXPECT(emax > 0.0);
     EXPECT(equal);
     EXPECT(same);
@@ -362,8 +366,10 @@ TEST(step_energy_matches_energy_pass)
     u->bcs[1].edge = VL_EDGE_RIGHT;
     u->bcs[1].type = VL_BC_VELOCITY;
     u->bcs[1].value[0] = 2.0;
-    for (int t = 1; t <= 2; t++)
+    for (int t = 1; t <= 2; t++) {
         EXPECT(check_step_energy(u, t, 200, "elastic+fracture, pulled") > 0);
+        EXPECT(last_cut > 0); /* blocks lost bonds during the run: the summary was kept */
+    }
     /* viscoelastic bonds (summed in the force pass too): the single nodes' bonds in the lanes
      * break mid-run */
     set_viscoelastic(u);
