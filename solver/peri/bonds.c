@@ -392,26 +392,23 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 #define VFMS(a, b, c) ((v8d)_mm512_fmsub_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
 #define VFNMA(a, b, c) ((v8d)_mm512_fnmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
 #define VMAX(a, b) ((v8d)_mm512_max_pd((__m512d)(a), (__m512d)(b)))
-/* 1/sqrt without a division: the 14-bit estimate and two Newton steps y (3 - x y^2) / 2
- * (relative error 2^-14 -> 3e-9 -> about 1e-16, the last bits rounding) */
-#define VRSQRT(x, r_, ir_)                                                                      \
-    do {                                                                                        \
-        v8d y_ = (v8d)_mm512_rsqrt14_pd((__m512d)(x));                                          \
-        const v8d h_ = 0.5 * (x);                                                               \
-        y_ = y_ * VFNMA(h_ * y_, y_, vset1(1.5));                                               \
-        y_ = y_ * VFNMA(h_ * y_, y_, vset1(1.5));                                               \
-        (ir_) = y_;                                                                             \
-        (r_) = (x) * y_;                                                                        \
-    } while (0)
+/* 1/sqrt without a division: the 14-bit estimate y0 (relative error e0 <= 2^-14) and one
+ * third-order step y0 (1 + e/2 + 3e^2/8 + 5e^3/16), e = 1 - x y0^2 (the series of (1 - e)^(-1/2)
+ * cut after e^3: relative error 35/128 e^4 <= 6e-17 with |e| <= 1.3e-4, so about an ulp from
+ * rounding alone), six operations where two Newton steps take seven */
 #define VRSQRT_INV(x)                                                                           \
     __extension__({                                                                             \
         const v8d x_ = (x);                                                                     \
-        v8d y_ = (v8d)_mm512_rsqrt14_pd((__m512d)x_);                                           \
-        const v8d h_ = 0.5 * x_;                                                                \
-        y_ = y_ * VFNMA(h_ * y_, y_, vset1(1.5));                                               \
-        y_ = y_ * VFNMA(h_ * y_, y_, vset1(1.5));                                               \
-        y_;                                                                                     \
+        const v8d y_ = (v8d)_mm512_rsqrt14_pd((__m512d)x_);                                     \
+        const v8d e_ = VFNMA(x_ * y_, y_, vset1(1.0));                                          \
+        const v8d p_ = VFMA(VFMA(e_, vset1(0.3125), vset1(0.375)), e_, vset1(0.5));             \
+        VFMA(y_, p_ * e_, y_);                                                                  \
     })
+#define VRSQRT(x, r_, ir_)                                                                      \
+    do {                                                                                        \
+        (ir_) = VRSQRT_INV(x);                                                                  \
+        (r_) = (x) * (ir_);                                                                     \
+    } while (0)
 /* |eta| for the elastic stored energy: |eta|^2 times the force's 1/|eta| (the same instructions
  * on the same |eta|^2, so the compiler shares them with the force; about an ulp from the
  * correctly rounded root, whose vsqrtpd made a sample step 30% dearer than a plain one) */
