@@ -141,7 +141,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
         v8d r, ir;
         if (law == LAW_VISCO) {
             /* |eta| correctly rounded: the previous stretch below is recomputed the same way
-             * with one instruction (1 / |eta| from rsqrt and Newton steps) */
+             * with one instruction (1 / |eta| from rsqrt and a third-order step) */
             r = VSQRT(r2);
             ir = 1.0 / r;
         } else {

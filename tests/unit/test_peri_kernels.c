@@ -1,5 +1,5 @@
 /* test_peri_kernels.c: the fast bond kernels (regular 8-node blocks in vector lanes, rsqrt with
- * Newton steps, fused multiply-add, fixed-chunk sums) against a straightforward double-precision
+ * refinement, fused multiply-add, fixed-chunk sums) against a straightforward double-precision
  * loop kept here as the reference, and their independence of the thread count.
  *
  * - Energy-conservation case (physics.md P8: a free plate released from an out-of-plane bump,
@@ -182,7 +182,7 @@ TEST(threads_give_the_same_result)
  * regular blocks with their history loaded and stored as vectors. The same scene with the blocks
  * switched off (every node in the CSR node loop, history in CSR order) must give the same motion
  * and, bond by bond through the map, the same history. The two differ by the blocks' round-off
- * (1/|eta| from rsqrt and Newton steps, fused multiply-adds: about 1e-16 relative in |eta|, so
+ * (1/|eta| from rsqrt and a third-order step, fused multiply-adds: about 1e-16 relative in |eta|, so
  * about 1e-13 in a stretch of 1e-3), carried over 200 steps; 1e-9 of the largest value leaves
  * room for that growth, while a history entry read from the wrong bond is wrong at order 1. */
 static void check_blocks_vs_nodes(struct vl_scene *s, const char *what)
