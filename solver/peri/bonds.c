@@ -418,18 +418,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 
 #pragma GCC push_options
 #pragma GCC target("avx2")
-#define VFMA(a, b, c) ((a) * (b) + (c))
-#define VFMS(a, b, c) ((a) * (b) - (c))
-#define VFNMA(a, b, c) ((c) - (a) * (b))
-#define VMAX(a, b) vsel((a) > (b), (a), (b))
 #define ISA(name) name##_avx2
-#define VANY(m) vany_generic(m)
-#define VBITS(m) vbits_generic(m)
-#define VGATHER(x, idx) vgather_generic(x, idx)
-#define VMLOAD(a, nv) vmload_generic(a, nv)
-#define VMSTORE(a, nv, v) vmstore_generic(a, nv, v)
-#define VSTORE_AOS(f, x, y, z) vstore_aos_generic(f, x, y, z)
-#define VNODE 0
 #define VSQRT(x)                                                                                \
     __extension__({                                                                             \
         v8d x_ = (x);                                                                           \
@@ -440,14 +429,7 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         memcpy(&x_, h_, sizeof x_);                                                             \
         x_;                                                                                     \
     })
-#define VRSQRT(x, r_, ir_)                                                                      \
-    do {                                                                                        \
-        (r_) = VSQRT(x);                                                                        \
-        (ir_) = 1.0 / (r_);                                                                     \
-    } while (0)
-#define VRSQRT_INV(x) (1.0 / VSQRT(x))
-#define VNORM(x) VSQRT(x)
-#include "bonds_simd.h" /* undefines the parameters above */
+#include "bonds_generic.h" /* the rest of the parameters, then bonds_simd.h */
 #pragma GCC pop_options
 
 #define VSQRT(x)                                                                                \
@@ -469,29 +451,12 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
         x_;                                                                                     \
     })
 #endif
-#define VRSQRT(x, r_, ir_)                                                                      \
-    do {                                                                                        \
-        (r_) = VSQRT(x);                                                                        \
-        (ir_) = 1.0 / (r_);                                                                     \
-    } while (0)
-#define VRSQRT_INV(x) (1.0 / VSQRT(x))
-#define VNORM(x) VSQRT(x)
-#define VFMA(a, b, c) ((a) * (b) + (c))
-#define VFMS(a, b, c) ((a) * (b) - (c))
-#define VFNMA(a, b, c) ((c) - (a) * (b))
-#define VMAX(a, b) vsel((a) > (b), (a), (b))
 #define ISA(name) name##_base
-#define VANY(m) vany_generic(m)
-#define VBITS(m) vbits_generic(m)
-#define VGATHER(x, idx) vgather_generic(x, idx)
-#define VMLOAD(a, nv) vmload_generic(a, nv)
-#define VMSTORE(a, nv, v) vmstore_generic(a, nv, v)
-#define VSTORE_AOS(f, x, y, z) vstore_aos_generic(f, x, y, z)
-#define VNODE 0
-#include "bonds_simd.h" /* undefines the parameters above */
+#include "bonds_generic.h" /* the rest of the parameters, then bonds_simd.h */
 
-/* The instruction set this machine runs (the same arithmetic in each: no fused multiply-add,
- * correctly rounded sqrt and division, so every choice gives bitwise the same result). */
+/* The instruction set this machine runs. AVX2 and the baseline do the same arithmetic (no fused
+ * multiply-add, correctly rounded sqrt and division), so they give bitwise the same result;
+ * AVX-512 fuses multiply-adds and refines vrsqrt14pd, about an ulp from them per bond. */
 static int isa_level(void)
 {
 #ifdef VL_PERI_X86

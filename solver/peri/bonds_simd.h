@@ -1,8 +1,8 @@
 /* peri/bonds_simd.h: the regular-block bond loops of bonds.c, included by bonds.c once per
- * instruction set (AVX-512, AVX2, the baseline) with ISA(name), VANY, VBITS, VSQRT, VRSQRT,
- * VRSQRT_INV, VNORM, VFMA, VFMS, VFNMA, VMAX, VGATHER, VMLOAD, VMSTORE, VSTORE_AOS and VNODE
- * defined; it undefines them at its end, so the next instantiation defines its own. Not a public
- * header and not compiled alone.
+ * instruction set (AVX-512, AVX2, the baseline; the last two through bonds_generic.h) with
+ * ISA(name), VANY, VBITS, VSQRT, VRSQRT, VRSQRT_INV, VNORM, VFMA, VFMS, VFNMA, VMAX, VGATHER,
+ * VMLOAD, VMSTORE, VSTORE_AOS and VNODE defined; it undefines them at its end, so the next
+ * instantiation defines its own. Not a public header and not compiled alone.
  *
  * A block is VB consecutive regular nodes [i0, i0 + VB): every one has the block's pattern family
  * (bond k joins i and i + delta[k], same reference length and partial-area factor), so the loop
