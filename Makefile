@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Velum build. `make` builds libvelum.a, velum-solve and velumd into build/.
 # Sources are picked up by wildcard: a new module is a new .c under solver/<module>/ or server/.
 
@@ -39,7 +40,7 @@ PROGS    := $(SOLVE) $(if $(wildcard server/main.c),$(DAEMON))
 all: $(LIB) $(PROGS) $(UNIT_BIN)
 
 deps:
-	@sh config/deps.sh
+	@sh config/deps.sh service test bench
 
 $(BUILD)/gen/schema.c: solver/scene/job-spec.schema.json config/embed.sh
 	@mkdir -p $(@D)

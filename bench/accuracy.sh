@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # accuracy.sh (make accuracy): work-precision tables of the verification set (issue 5; tables in
 # docs/accuracy.md). Each problem is one velum-solve job with a `study` of four resolutions; the
 # job is run REPS times (default 3) and each row's wall time is the median over the runs (the

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # bench_bending.sh: cost of the bond-pair bending (docs/bending.md) beside the elastic membrane:
 # a 200 x 200 rectangle (40,000 nodes, m = 3.015, 28 bonds per interior node), 200 steps of a
 # drum-like load, run with "bending" false and true; median of 3 solve phases. Columns: directed

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # bench_membrane.sh: dynamic relaxation cost against grid size (issue 6) on the Lame annulus
 # (tension-field wrinkling, physics.md B7) and Hencky's disk (B6): nodes along a side, steps to
 # converge (fine grid, and on the coarser grids of the sequencing), wall time of the solve

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # bench_threads.sh: solver.threads scaling, 1 and 2 OpenMP threads (velum-solve --threads N),
 # for a membrane job (dynamic relaxation, neo-Hookean sheet under pressure, 56 x 56 cells;
 # tests/api/specs/medium.json) and a peridynamic one (the elastic tearing example at a coarser

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* mem_arc_kernel.c: the cost of the curved-edge term in the membrane force pass. Builds the
  * disk [32,128] twice, once as the polygon and once with vl_mem_grid_arcs on its outer edge,
  * and times vl_mem_forces (SVK, a taut state, one thread) on the two grids interleaved, R

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """membrane_ab.py: two (or more) velum-solve binaries on the two problems of
 bench/membrane_vs_fenics.py (A: Hencky's SVK disk under a dead load; B: the inflation of a
 neo-Hookean disk in one load step), alternating binary by binary within each repetition

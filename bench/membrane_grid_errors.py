@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """membrane_grid_errors.py: the signed discretisation error of the centre value on the two issue-6
 problems (bench/membrane_vs_fenics.py's specs: A, Hencky's SVK disk under a dead load,
 q a/(E h) = 1e-4; B, the neo-Hookean inflation to p a/(mu h) = 1.5, one load step), per O-grid,

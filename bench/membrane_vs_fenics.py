@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """membrane_vs_fenics.py: velum's dynamic relaxation against the implicit finite-element peer
 (legacy FEniCS, Newton + MUMPS) on the two anchor problems of ../shared/anchors/fenics/, in one
 run on one machine, one code at a time: A, Hencky's clamped SVK disk under a dead load

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # membrane_vs_fenics.sh (issue 6): velum's dynamic relaxation against implicit FEniCS (Newton +
 # MUMPS, P1 and P2) on Hencky's disk and the inflation of a neo-Hookean disk, both codes in one
 # run, one after the other; prints both work-precision tables and the ratio of wall times at

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # peri_ab.sh: two (or more) builds of velum-solve on the bench plate of peri_vs_lammps.sh, run
 # alternately (A B A B ...) ROUNDS times in one shell, wall clock, so that both see the same
 # state of a shared machine; prints every run's directed bond evaluations per second (report.json:

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* bench/peri_kernel.c: times the peridynamic bond kernel alone (vl_peri_forces and the stored
  * energy) on a spec's plan, best of REPS calls, in thread CPU time (KB_WALL=1: wall time), so
  * that a loaded machine's time slices do not count. Build after `make`:

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """peri_plate_spec.py N STEPS LAW [PULSE_STEPS]: prints the velum spec of the LAMMPS PERI plate of
 ../shared/anchors/lammps/in.plate.bench (bench/peri_vs_lammps.sh, bench/peri_step_cpu.sh): the
 same lattice (N x N, spacing a = 0.5 mm), horizon 3.015 a, micromodulus (thickness = spacing, so

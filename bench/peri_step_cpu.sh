@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # peri_step_cpu.sh: what one velum-solve step of the LAMMPS PERI plate costs end to end (the spec
 # of bench/peri_vs_lammps.sh, elastic+fracture bonds unless LAW says, one thread) in CPU time, so that a shared
 # machine's time slices do not count: the CPU time (user + sys) of an S2-step run less that of an

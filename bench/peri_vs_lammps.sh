@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # peri_vs_lammps.sh: the LAMMPS PERI plate (../shared/anchors/lammps/in.plate.bench: one layer,
 # spacing 0.5 mm, horizon 3.015 spacings, dt 1e-7 s, velocity Verlet) and the same plate in velum,
 # one after the other in the same run, for peri/pmb vs elastic+fracture bonds (40,000 and 160,000
@@ -32,7 +33,7 @@ trap 'rm -rf "$tmp"' EXIT
 LMP=""
 if [ "${NO_LAMMPS:-0}" != 1 ]; then
     if ! command -v lmp >/dev/null 2>&1; then
-        echo "installing Debian's lammps (config/debian-packages.txt) ..."
+        echo "installing Debian's lammps (config/packages/bench.txt) ..."
         if [ "$(id -u)" = 0 ]; then
             apt-get install -y lammps >"$tmp/apt.log" 2>&1 || echo "apt-get install lammps failed (see below)"
         else

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # run.sh: `make bench`. Runs every bench/bench_*.sh and prints its tables. Benchmarks report;
 # they never fail on speed (a benchmark that cannot run prints why and the run goes on).
 set -u

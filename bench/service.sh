@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # service.sh: velumd service figures (issue 4), on loopback, bounded in time: status GETs per
 # second with latency percentiles at 64 connections while two jobs run, and durable submissions
 # per second (every 202 is on disk). wrk from Debian. Prints; never fails on speed.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* bench/stream.c: a STREAM-like triad a[i] = b[i] + s c[i] (McCalpin's byte count: 24 bytes per
  * element, write-allocate not counted), best of REPS, to put the memory roof beside the bond
  * rates of bench/peri_vs_lammps.sh. Usage: stream [threads] [million elements per array].

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # embed.sh NAME FILE: prints a C file defining `const char NAME[]` with FILE's text.
 set -eu
 name=$1

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # run.sh: `make run` after deps and build: starts velumd in the foreground with its embedded
 # defaults (127.0.0.1:8080, data in ./var, one worker per core), or with VELUM_RUN=example runs
 # one example scene through velum-solve and says where its result is.

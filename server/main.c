@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* main.c: velumd, the Velum job service (contract.md sections 1 and 2; docs/service.md).
  *
  * Start-up: settings (defaults < config file < flags), the data folder and its lock (one

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* sha256.c: SHA-256 as specified in FIPS 180-4 section 6.2 (message schedule, 64 rounds with
  * the constants K of section 4.2.2, padding of section 5.1.1). Checked against the FIPS/NIST
  * example vectors in tests/unit/test_srv_sha256.c. */

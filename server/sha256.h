@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* sha256.h: SHA-256 (FIPS 180-4), incremental and one-shot, plus hex helpers.
  *
  * Used for spec_sha256, the sha256 of every served file and the constant-time token check.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_config.c: defaults, config file and flags of velumd (see srv_config.h and
  * config/velumd.conf for the meaning of every key). */
 #include "srv_config.h"

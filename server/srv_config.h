@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_config.h: the daemon's settings: embedded defaults, then the config file (key = value
  * lines, config/velumd.conf documents every key), then the command-line flags of contract.md
  * section 1 (flags win). Pure parsing: nothing here opens sockets or the database. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_hdr.c: Range, entity-tag, media-type and bearer parsing (see srv_hdr.h). */
 #include "srv_hdr.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_hdr.h: parsing of the HTTP request headers the API honours: Range (one byte range),
  * entity tags for If-None-Match / If-Range, the JSON media type and bearer credentials.
  * Pure functions on strings; no allocation. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_http.c: request handling of the REST API (see srv_http.h and docs/api.md).
  *
  * Life of a request: the first handler call creates `struct req` (route matched, upload

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_http.h: the REST API of contract.md section 2 on libmicrohttpd.
  *
  * libmicrohttpd runs its own thread pool (MHD_USE_AUTO_INTERNAL_THREAD, epoll on Linux) with

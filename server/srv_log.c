@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_log.c: structured log lines on stderr (see srv_log.h). The two settings are written once
  * by main before threads start and only read afterwards. */
 #include "srv_log.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_log.h: the daemon's structured log: one line per event on stderr.
  *
  * Format "logfmt" (default): ts=2026-01-02T03:04:05.678Z level=info event=job_started id=... pid=...

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_metrics.c: counter updates (see srv_metrics.h); rendering lives in srv_http.c next to
  * the other representations. */
 #include "srv_metrics.h"

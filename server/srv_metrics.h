@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_metrics.h: the daemon's counters for GET /metrics (Prometheus text exposition, prefix
  * velum_). Lock-free C11 atomics: any thread may count; the renderer reads a snapshot that is
  * consistent per counter (not across counters, which Prometheus does not need). */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_queue.c: SQLite job store with a single group-committing writer thread (see
  * srv_queue.h for the design and every contract). */
 #include "srv_queue.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_queue.h: the job store and queue on SQLite (DATA/velum.db).
  *
  * One writer: every write is an operation handed to the queue's writer thread, which runs the

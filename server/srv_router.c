@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_router.c: path and method dispatch of the REST API (see srv_router.h). The table is the
  * whole API surface: adding an endpoint is one row here and one handler in srv_http.c. */
 #include "srv_router.h"

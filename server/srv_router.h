@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_router.h: maps a request path and method to one of the API's routes (contract.md
  * section 2). A path no route has is 404; a known path with another method is 405 and the
  * route's Allow value. Path parameters point into the URL (borrowed). */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_slurm.c: batch script, Slurm commands and their parsers for the slurm executor (see
  * srv_slurm.h). Commands are fork+execve'd with a fixed argv and the daemon's environment
  * (plus SLURM_CONF when configured), stdin from /dev/null, stdout and stderr captured through

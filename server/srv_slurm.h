@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_slurm.h: the Slurm side of the slurm executor: the batch script of a job, the Slurm
  * commands (sbatch --parsable, squeue, sacct, scontrol, scancel) run with a fixed argv (no
  * shell) and a time limit, and the parsers of their output.

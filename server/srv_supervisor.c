@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_supervisor.c: the executors: local (claim, fork+exec, progress, cancel, time limits,
  * reaping) and slurm (claim, sbatch, squeue/sacct/scontrol polling, progress file, scancel,
  * re-attach), and the mapping of exit statuses and Slurm states to job states (see

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_supervisor.h: runs queued jobs as velum-solve worker processes (the local executor).
  *
  * One supervisor thread (the only thread that forks, so PDEATHSIG-style ties and reaping stay

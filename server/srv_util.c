@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_util.c: ids, clocks, time formats, base64url, constant-time compare and file helpers of
  * the daemon (see srv_util.h for each contract). */
 #include "srv_util.h"

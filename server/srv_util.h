@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* srv_util.h: small helpers shared by the daemon's modules: job ids, clocks and time formats,
  * base64url, constant-time comparison, and file-system helpers for job folders.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum-solve: runs one Velum job without the daemon (contract.md section 1).
  *
  *   velum-solve SPEC.json --out DIR [--progress-fd N | --progress-file PATH] [--threads N]

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # run.sh: the test runner behind `make test` (and `make check` with --unit-only).
 # Every test is a program or script under tests/ that exits 0 on success, 77 when it skips
 # (with its reason on its last output line), anything else on failure. The runner prints one line

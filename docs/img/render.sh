@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # docs/img/render.sh: regenerates the pictures of docs/examples.md and docs/physics.md.
 #   sh docs/img/render.sh            # every example (about 80 s on 2 cores) and the studies
 # Runs each config/examples/*.json with build/bin/velum-solve into a temporary folder and

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/common.h: the error convention shared by every module of libvelum.
  *
  * Functions that can fail return an int status (VL_OK or one of the VL_E* codes) and write a

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/material.h: membrane constitutive laws and the relaxed (tension-field) energy
  * (physics.md sections 1.3 and 2).
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/membrane.h: the membrane solver (physics.md section 3): structured grids over rectangles,
  * disks and annuli, Green's-theorem forces on four crossed sub-triangles per cell, loads, and
  * dynamic relaxation.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/output.h: result files (contract.md section 4): result.h5 written under a temporary name
  * and published by rename, result.xdmf, report.json and log.txt.
  *

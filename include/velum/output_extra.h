@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/output_extra.h: additions to output.h (which is fixed) used by other writers in the
  * output module (preview.svg) and by the tests.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/peri.h: the bond-based peridynamic membrane (physics.md section 5; docs/peridynamics.md).
  *
  * A plan is built once from a scene: the lattice (nodes, nodal areas, masses), the bond families

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/peri_bending.h: bending of the peridynamic sheet by bond pairs (docs/bending.md).
  *
  * For every node i and every pair of opposite bonds i->j, i->k (xi_k = -xi_j on the lattice)

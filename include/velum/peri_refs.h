@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/peri_refs.h: closed-form peridynamic references (physics.md section 6, P4), written from
  * the fracture-mechanics formulas and not from the bond code (solver/reference/peri_refs.c). */
 #ifndef VELUM_PERI_REFS_H

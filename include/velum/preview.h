@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/preview.h: preview.svg, the picture a job has to show (contract 1 and 4; issue 9):
  * the membrane state map on the deformed sheet with tension directions, the peridynamic damage
  * map, and for studies the work-precision plot. Plain SVG 1.1 text, no external resources,

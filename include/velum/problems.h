@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/problems.h: a list of spec problems, each a JSON Pointer into the submitted spec and a
  * message. Validation collects every problem at once; the list owns its strings. */
 #ifndef VELUM_PROBLEMS_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/reference.h: independent analytic reference solutions used to measure a job's true
  * error (physics.md section 6; contract.md section 3 "reference").
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/run.h: one solver run as velum-solve drives it.
  *
  * velum-solve parses the scene, opens the log and the output folder, and calls the model's run

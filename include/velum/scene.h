@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/scene.h: a validated, typed job spec (contract.md section 3).
  *
  * vl_scene_parse() turns JSON text into a scene: it rejects duplicate keys, checks the whole spec

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/scene_limits.h: the memory a validated scene's run will need, for a service that runs
  * jobs under a memory limit (velumd's memory_limit, the RLIMIT_AS of its workers) and must
  * refuse with 422 at submission what could only fail later as out_of_memory.

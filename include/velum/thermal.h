@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* velum/thermal.h: the steady temperature of the sheet from in-plane heat conduction, a heat
  * source, absorbed sunlight and radiation from both faces (temperature.type "conduction";
  * physics.md 3.3; docs/thermal.md).

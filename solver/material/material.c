@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* material/material.c: membrane constitutive laws, laminates and the relaxed (tension-field)
  * energy (physics.md 1.3 and 2; docs/materials.md).
  *

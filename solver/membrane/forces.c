@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* membrane/forces.c: Green's-theorem internal forces, follower pressure and the Gerschgorin
  * stiffness bound (physics.md 3.1).
  *

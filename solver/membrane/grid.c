@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* membrane/grid.c: structured grids for rectangles, disks and annuli, and their sub-triangle
  * geometry (physics.md 3.1).
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* membrane/mem_run.c: the membrane job (physics.md 3): plan, load schedule, dynamic relaxation
  * with kinetic (Barnes) or viscous (Underwood) damping on Gerschgorin fictitious masses,
  * divergence detection, frames, result.h5, result.xdmf and the report.

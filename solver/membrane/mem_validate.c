@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* membrane/mem_validate.c: the membrane's own validation (beyond the schema and scene checks):
  * grid constraints, reachable tolerances and the memory the run will need. */
 #include <stdio.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* output/atomic.c: small result files written all-or-nothing (report.json, result.xdmf,
  * preview.svg): DIR/.NAME.tmp is written, fsynced and renamed to DIR/NAME, then the directory is
  * fsynced. A reader of DIR/NAME sees the old file or the complete new one, never a prefix; a

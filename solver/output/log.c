@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* output/log.c: the job log DIR/log.txt, read by the daemon while the job runs (GET .../log).
  *
  * Each record is one line "[   12.345 s] message\n" (seconds since vl_log_open) written with one

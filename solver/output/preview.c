@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* output/preview.c: preview.svg, the one picture a job has to show (velum/preview.h; issue 9).
  *
  * Three kinds: the membrane state map (cells on the deformed sheet coloured taut / wrinkled /

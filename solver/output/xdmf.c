@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* output/xdmf.c: result.xdmf, the XDMF 3 description of result.h5 that ParaView and VisIt open.
  *
  * One temporal collection with a uniform grid per frame (Time = x->times[k]). Per-frame data

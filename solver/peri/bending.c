@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* peri/bending.c: bond-pair bending of the peridynamic sheet (docs/bending.md;
  * include/velum/peri_bending.h for the energy and its calibration).
  *

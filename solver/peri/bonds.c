@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* peri/bonds.c: the bond laws of the peridynamic membrane and their kernels (physics.md 5.1-5.4).
  *
  * Each directed bond i->j adds  w_ij f(s) (y_j - y_i)/|y_j - y_i|  to node i, with

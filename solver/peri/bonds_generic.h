@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* peri/bonds_generic.h: the parameters of bonds_simd.h that the AVX2 and the baseline
  * instantiations share (plain multiply-adds, correctly rounded sqrt and division, generic lane
  * loops), included by bonds.c after it has defined ISA(name) and VSQRT; then bonds_simd.h, which

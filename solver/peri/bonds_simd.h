@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* peri/bonds_simd.h: the regular-block bond loops of bonds.c, included by bonds.c once per
  * instruction set (AVX-512, AVX2, the baseline; the last two through bonds_generic.h) with
  * ISA(name), VANY, VBITS, VSQRT, VRSQRT, VRSQRT_INV, VNORM, VFMA, VFMS, VFNMA, VMAX, VGATHER,

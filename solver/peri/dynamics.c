@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* peri/dynamics.c: the state of a peridynamic run and its time stepping: initial condition,
  * loads (follower pressure through a per-node least-squares F, traction, gravity, ramps),
  * prescribed edges, the impactor's penalty contact, velocity Verlet (physics.md 5.5) and the

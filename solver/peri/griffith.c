@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* peri/griffith.c: the griffith reference of a peridynamic run (physics.md P4).
  *
  * Scene: a rectangle with fracture (critical_stretch or fracture_energy) and elastic bonds, one

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* peri/griffith.h (private to solver/peri): the griffith reference of a peridynamic run
  * (physics.md P4): its fit check at validation, and the measurement during the run -- the remote
  * stress at the first time the crack grows past its notch tip -- against the closed form of

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* peri/lattice.c: the plan of a peridynamic scene: lattice nodes over a rectangle, disk or
  * annulus, nodal areas and masses, bond families (O(N) cell lists, directed CSR in structure-of-
  * arrays form, partial-area factors), notches, edge node sets, loads, boundaries, and the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* peri/peri_run.c: the peridynamic model's entry points for velum-solve (run.h): the semantic
  * validation of a peridynamic scene (stable step, memory, lattice size, notches, impactor) and
  * the run itself: plan, velocity-Verlet loop with frames, history and divergence checks, and

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* reference/membrane_refs.c: closed-form membrane references (physics.md 6, B1, B2, B7, B9) and
  * the Foeppl-Hencky shooting (B6; notes/membrane-anchors.md 2.2).
  *

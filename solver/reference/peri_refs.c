@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* reference/peri_refs.c: closed-form peridynamic references (physics.md 6).
  *
  * griffith P4: mode-I Griffith criterion for a centre crack of length 2a under remote tension

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* scene/jschema.c: JSON Schema (draft 2020-12 subset) validation with default filling.
  *
  * The job-spec schema is the single source of truth for the structure of a spec: the daemon

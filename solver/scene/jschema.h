@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* scene/jschema.h: a validator for the subset of JSON Schema draft 2020-12 that the job-spec
  * schema uses (internal to libvelum's scene module). */
 #ifndef VELUM_JSCHEMA_H

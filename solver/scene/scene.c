@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* scene/scene.c: job spec -> validated, typed scene (contract.md section 3).
  *
  * Order: parse (duplicate keys rejected, size and depth bounded) -> JSON Schema with defaults

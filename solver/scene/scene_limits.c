@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* scene/scene_limits.c: memory estimate of a scene's run (see velum/scene_limits.h).
  *
  * Every count is computed in double, so no size derived from a spec can overflow here: cells

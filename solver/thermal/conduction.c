@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* thermal/conduction.c: the steady temperature of temperature.type "conduction" (velum/thermal.h,
  * docs/thermal.md): assembly on the membrane grid's crossed sub-triangles, Newton with an energy
  * line search, IC(0)-preconditioned conjugate gradients, interpolation to lattice nodes, the

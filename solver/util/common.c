@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* util/common.c: the error record, checked allocation and clocks shared by all modules. */
 #include "velum/common.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* util/problems.c: the list of spec problems (JSON Pointer + message) and pointer building. */
 #include "velum/problems.h"
 

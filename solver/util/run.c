@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* util/run.c: progress lines and termination records shared by both solvers (run.h). */
 #include "velum/run.h"
 

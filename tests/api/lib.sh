@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # tests/api/lib.sh: helpers for the black-box API tests (sourced, POSIX sh).
 # Each test starts the real velumd on a free loopback port (--listen 127.0.0.1:0; the daemon
 # writes the chosen address to DATA/velumd.addr) with a temporary data folder, drives it with

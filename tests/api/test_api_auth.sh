@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # test_api_auth.sh: with a token file configured, every /v1 request needs
 # "Authorization: Bearer TOKEN": none, another scheme or a wrong token is 401 with
 # WWW-Authenticate (also for uploads, refused before the body is read); the right token is

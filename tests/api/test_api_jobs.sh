@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # test_api_jobs.sh: jobs that run: progress (fraction, step, message, ETA) while running, the
 # log readable and tail-able while the job runs, files listing what exists so far, 409 for
 # result/report/DELETE of a running job, the queue-depth limit (503 + Retry-After), cancel of

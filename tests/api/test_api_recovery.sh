@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # test_api_recovery.sh: the daemon dies and comes back. kill -9 of velumd with one job running
 # and one queued; its worker keeps running as a stray; a restart on the same data folder kills
 # the stray (PID and start time match), requeues the running job with attempt + 1 and keeps the

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # test_fault_worker.sh: faults of a worker, injected for real (issue 8).
 # 1. The disk fills during the result write: the daemon's per-job file-size limit
 #    (file_size_limit, RLIMIT_FSIZE of the worker) lets log.txt and report.json through but not

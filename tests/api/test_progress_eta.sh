@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # test_progress_eta.sh: progress as a user sees it (issue 9).
 #
 # 1. velumd: a peridynamic job that runs about 20 s (an elastic strip vibrating freely after an

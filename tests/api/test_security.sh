@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # test_security.sh: the security checks of issue 8 against the real daemon and its sources.
 # - Bearer token: compared in constant time (the only comparison of the configured token is
 #   srv_ct_equal, which hashes both sides and compares the digests without an early exit);

@@ -1,7 +1,8 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # test_slurm.sh: velumd with executor = slurm against a real single-node Slurm.
 #
-# Installs nothing: it uses Debian's slurm-wlm and munge (config/debian-packages.txt). It starts
+# Installs nothing: it uses Debian's slurm-wlm and munge (config/packages/*.txt). It starts
 # munged, slurmctld and slurmd on this host with a configuration generated into a temporary
 # folder (the recipe of notes/service-anchors.md section 5: no systemd, proctrack/linuxproc,
 # task/none, no accounting storage, so finished jobs are looked up with scontrol after sacct
@@ -22,7 +23,7 @@ skip() {
 }
 for tool in munged mungekey slurmctld slurmd sbatch squeue scancel scontrol sinfo; do
     command -v $tool >/dev/null 2>&1 ||
-        skip "$tool is not installed (apt-get install slurm-wlm munge; see config/debian-packages.txt)"
+        skip "$tool is not installed (apt-get install slurm-wlm munge; see config/packages/*.txt)"
 done
 [ "$(id -u)" = 0 ] || skip "a private slurmd must run as root (this test runs as $(id -un))"
 H=$(hostname -s 2>/dev/null)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Runs every example in config/examples/ through velum-solve and checks what a user gets:
 exit 0, a converged/completed termination, result.h5 that h5dump and h5py read, finite values
 in every dataset, an XDMF that xmllint accepts, and report.json with a residual history.

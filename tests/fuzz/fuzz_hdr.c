@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* fuzz_hdr.c: libFuzzer target of the request-header parsers (server/srv_hdr.h) and of the
  * two helpers that read client-supplied header and query text (srv_http_date_parse for
  * If-Range, srv_b64url_decode for page_token).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* fuzz_router.c: libFuzzer target of the URL router (server/srv_router.h).
  *
  * Input: the first byte picks the method (GET, HEAD, POST, DELETE, PUT, PATCH, OPTIONS or the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* fuzz_spec.c: libFuzzer target of the job-spec parser and validator (vl_scene_parse).
  *
  * Input: any bytes, handed to vl_scene_parse as the body of POST /v1/jobs would be. Besides

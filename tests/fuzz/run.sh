@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # run.sh SECONDS [TARGET...]: runs each libFuzzer target of build-fuzz/ for SECONDS from its
 # seed corpus (tests/fuzz/corpus/<target>/, read only) plus a working corpus in
 # build-fuzz/corpus/<target>/ that keeps what earlier runs found. Crash, leak and timeout

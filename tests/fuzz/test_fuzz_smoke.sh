@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # test_fuzz_smoke.sh: a short run of every libFuzzer target (tests/fuzz/fuzz_*.c), so that
 # `make test` replays the whole seed corpus (which holds every input a fuzzer ever found) and
 # fuzzes each target for FUZZ_SMOKE_SECONDS (default 10) under ASan and UBSan. Builds

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """The job-spec corpus: python3-jsonschema and `velum-solve --validate` must agree on every file.
 
 tests/specs/valid/*.json     both accept; the normalized output validates under the schema and has

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """docs/job-spec.md and the served schema (solver/scene/job-spec.schema.json) cannot drift.
 
 - every property name in the schema appears as a component of a key documented in `code` in the

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # test_bad_input.sh: what velum-solve does with bad input and a hostile file system
 # (issue 2, "Bad input"): an invalid spec exits 2 listing every problem; a missing or unreadable
 # spec, an output path that cannot be a folder, and a file-size limit hit while writing the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_fault_service.py: the daemon under faults of its clients, its database and itself
 (issue 8). Each part starts the real velumd on a free loopback port with a temporary data folder.
 

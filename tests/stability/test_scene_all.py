@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_scene_all.py: stiff and extreme scenes (issue 5, "Stability on stiff and extreme cases").
 
 Every scene in tests/stability/specs/ (scene_*.json and balloon_burst.json) is run by velum-solve

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # test_valgrind.sh: velum-solve on two small specs (a membrane and a peridynamic plate) and the
 # scene unit test under valgrind memcheck: any invalid read or write, use of an uninitialised
 # value, invalid free or definitely lost block fails the test (--error-exitcode). Complements

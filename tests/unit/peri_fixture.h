@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* peri_fixture.h: the small elastic rectangle the peridynamic unit tests build their plans from
  * (E 1 GPa, rho 1000, h 1 mm, horizon m spacings, dt auto at safety 0.8). Caller frees. */
 #ifndef VELUM_PERI_FIXTURE_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_fault_alloc.c: allocation failure in the spec parser (issue 8, fault injection).
  *
  * A counting allocator is installed with json_set_alloc_funcs before jansson allocates

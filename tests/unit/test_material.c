@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_material.c: unit tests of the membrane constitutive module (solver/material).
  *
  * Derivatives against finite differences, the closed forms B1-B3 and the state map B4 of

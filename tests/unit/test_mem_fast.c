@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_mem_fast.c: the force loop's fast paths agree with the general evaluation.
  * vl_mat_eval_force (closed forms in C for taut neo-Hookean, entropic and SVK cells) against
  * vl_mat_eval over random deformations in every state and with wrinkling on and off;

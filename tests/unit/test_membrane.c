@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_membrane.c: the membrane discretisation (physics.md 3.1): forces are the exact gradient of
  * the discrete energy, the patch test, rigid motions, no checkerboard (hourglass) mode, and the
  * pressure and grid geometry. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_output.c: unit tests of the output module (result.h5, result.xdmf, report.json, log.txt).
  *
  * Every file is written for real into a fresh folder under /tmp and read back with the HDF5 C

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_peri_bending.c: bond-pair bending (docs/bending.md): forces against the gradient of the
  * bending energy (central differences on a bent, randomly perturbed sheet, with and without
  * fracture), Newton's third law, zero force and energy under rigid motion, the pairs of an

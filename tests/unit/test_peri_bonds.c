@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_peri_bonds.c: the bond laws and kernels of the peridynamic membrane: SLS and return-mapping
  * updates against their closed forms (physics.md P6, P7), kernel forces against the gradient of
  * the kernel's own energy, Newton's third law, rigid-motion invariance, irreversible fracture. */

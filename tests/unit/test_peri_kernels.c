@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_peri_kernels.c: the fast bond kernels (regular 8-node blocks in vector lanes, rsqrt with
  * refinement, fused multiply-add, fixed-chunk sums) against a straightforward double-precision
  * loop kept here as the reference, and their independence of the thread count.

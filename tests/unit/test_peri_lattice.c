@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_peri_lattice.c: lattice, bond families (cell list against brute force), partial-area
  * factors, notches, edge sets and the stable-step bound of the peridynamic plan. */
 #include "unit.h"

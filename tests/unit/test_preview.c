@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_preview.c: unit tests of preview.svg (velum/preview.h, solver/output/preview.c).
  *
  * Each kind of preview is written for real into a fresh folder under /tmp and read back as text.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_scene.c: unit tests of the scene module (vl_scene_parse and friends) on in-memory specs.
  *
  * Typed extraction (geometry, layers, loads, boundary conditions, temperature, solver, output

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_srv_hdr.c: Range (RFC 9110 14.1.2), entity tags, If-Range, media type, bearer parsing,
  * ids, base64url and HTTP dates. Expected values are the RFC's own examples where it has them
  * (a 10000-byte representation: bytes=-500 is 9500-9999, bytes=9500- likewise). */

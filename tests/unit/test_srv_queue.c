@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_srv_queue.c: the SQLite job store on a real database file: submission, idempotency
  * (replay and conflict), the queue-depth limit, FIFO claims, cancel and delete by state,
  * finish, keyset pagination, start-up recovery (requeue with attempt + 1, `lost` after the

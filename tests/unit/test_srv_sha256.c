@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_srv_sha256.c: SHA-256 against the FIPS 180-4 / NIST CSRC example vectors ("abc", the
  * empty message, the 448-bit two-block message, one million 'a'), incremental updates split at
  * every offset, and the fd helper. Any single wrong bit changes the digest, so equality with

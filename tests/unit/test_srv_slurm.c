@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_srv_slurm.c: the Slurm side of executor slurm without a cluster: parsers of sbatch
  * --parsable, squeue, sacct and scontrol output (as Slurm 22.05 prints them), the state
  * classes, transient sbatch errors, sh quoting, the generated batch script (checked by sh -n

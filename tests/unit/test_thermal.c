@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* test_thermal.c: unit tests of the conduction solver (solver/thermal/conduction.c): the affine
  * patch test on every grid shape (the crossed sub-triangles reproduce affine fields exactly),
  * nodal radiative equilibrium from a far start, the energy balance with flux edges, affine

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* unit.h: a minimal unit-test harness. Each test binary has TEST(name) functions registered in
  * main via RUN(name); every failed expectation prints file:line and the values. The binary exits
  * 0 only when every expectation held, and prints one "ok N/N" or "FAIL" summary line. */

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """bending_common.py: helpers of the test_peri_bending_* verification tests (static plates by
 damped dynamics). Not a test itself (tests/run.sh runs test_*.py only)."""
 import json, math, os, subprocess, sys

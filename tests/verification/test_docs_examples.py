@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """docs/examples.md documents every example spec, and only those (issue 9).
 
 For every config/examples/NAME.json there must be a section "## NAME.json" in docs/examples.md

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """docs/index.md links every page of docs/, and every link in it resolves (issue 9).
 
 Every docs/*.md and docs/dev/*.md other than the index itself must be linked from docs/index.md

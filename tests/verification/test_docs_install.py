@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """The man pages render cleanly and the systemd unit verifies (issue 9).
 
 - docs/man/velumd.8 and docs/man/velum-solve.1: `groff -man -Tutf8 -ww -z` (every warning on)

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """The commands of docs/quickstart.md use only what exists (issue 9).
 
 A new user copies the quick start's command blocks as they are. This test reads every ```sh

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_mem_common.py: shared helpers of the membrane verification suite (tests/verification/
 test_mem_*.py), and, run as a test, a self-check of the suite's own independent references.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_mem_gough_joule.py: Gough-Joule effect of the entropic rubber law: tension of a strip
 held at fixed length against temperature, and the thermoelastic inversion (physics.md 1.3c, B11).
 

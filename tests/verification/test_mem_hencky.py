@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_mem_hencky.py: Hencky's clamped circular membrane under a uniform dead transverse load
 (physics.md B6, notes/membrane-anchors.md 2.2).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_mem_homogeneous.py: homogeneous hyperelastic membranes against Treloar's closed forms
 (physics.md B1-B3, notes/membrane-anchors.md 2.1).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_mem_lame.py: the Lame annulus under radial tractions with tension-field wrinkling
 (physics.md B7, notes/membrane-anchors.md 2.4), on three grids.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_mem_patch.py: patch tests and rigid rotation (physics.md B12).
 
 1. Affine patch test (specs/mem_patch.json): every boundary node at the affine stretch

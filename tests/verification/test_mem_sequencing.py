@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_mem_sequencing.py: grid sequencing through every load point changes the cost, never the
 answer. The inflation of a clamped neo-Hookean disk (p a/(mu h) = 1.5, [16,64], frames at
 p = 0.5, 1.0, 1.5; the path has no limit point) relaxed in three load steps with sequencing on

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_mem_solver_options.py: the dynamic-relaxation options must not change the answer, only
 the cost. Kinetic (Barnes) and viscous (Underwood) damping, grid sequencing on and off, and one
 or two threads all converge to the same discrete equilibrium of the Hencky disk (B6: the

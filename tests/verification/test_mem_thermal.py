@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_mem_thermal.py: thermal slackening of a Mylar/aluminium SVK laminate held at an
 equibiaxial prestretch (physics.md B9 and 1.3d, notes/membrane-anchors.md 2.7).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_output_h5.py: result.h5 / result.xdmf as outside tools see them (contract.md section 4).
 
 The C writer (solver/output) writes two sample results through `test_output --write-sample DIR`

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_peri_bending_cylinder.py: bending energy of a sheet rolled to a cylinder (docs/bending.md).
 
 A square sheet is rolled (initial.curvature = 1/R) about an axis along y and its energy is read

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_peri_bending_off.py: without bending the peridynamic membrane is what it was.
 
 The same drum (a clamped disk under a ramped pressure, with damping) and a notched sheet torn

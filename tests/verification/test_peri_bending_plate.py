@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_peri_bending_plate.py: clamped plates of the peridynamic sheet with bond-pair bending
 (docs/bending.md, "Boundaries"): the boundary type "clamped", static states by damped dynamics.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_peri_bending_strip.py: a simply supported strip in cylindrical bending (docs/bending.md).
 
 A rectangle of span L (x) and width 3L (y) carries a uniform pressure q; the nodes of its left

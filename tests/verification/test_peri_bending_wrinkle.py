@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_peri_bending_wrinkle.py: shear wrinkles of a peridynamic sheet with bending have the
 tension-field wavelength (docs/bending.md, "Wrinkles").
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_peri_bond_laws.py: the viscoelastic relaxation curve (physics.md P6) and the plastic
 bilinear force-stretch curve (P7) through velum-solve, on the smallest lattice: two nodes and one
 bond pair, the left node fixed and the right one prescribed, so the bond stretch s(t) is known

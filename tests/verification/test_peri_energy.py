@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_peri_energy.py: physics.md P8, energy conservation of velocity Verlet with no damping and
 no damage: a clamped, prestretched disk (a drum, stretch 1.01 held on its rim) started from a
 smooth out-of-plane bump (amplitude R/50, zero slope at the rim) vibrates freely.

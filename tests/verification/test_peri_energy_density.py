@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_peri_energy_density.py: physics.md P1, the isotropic-stretch energy of the interior,
 W = pi c h delta^3 s^2 / 6 = 3 E s^2 / 2 per unit volume (plane stress, nu = 1/3).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_peri_griffith.py: physics.md P4, mode-I Griffith: a centre crack 2a (a notch) in a square
 plate W x W under remote tension sigma (normal traction on the top and bottom edges, ramped with
 mass-proportional damping so the loading is quasi-static). Fracture energy G0 sets the critical

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """test_peri_griffith_reference.py: the `griffith` reference of a peridynamic job (physics.md P4,
 contract 3-4): report.error against the test's own Griffith formula, the null error of a crack
 that does not grow, and the 422s of scenes that do not fit.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_peri_uniaxial.py: physics.md P2, uniaxial stress in a sheet: a rectangle 120 x 80 spacings
 pulled by a normal edge traction t on its left and right edges (sigma = t/h), the load ramped over
 0.6 ms with mass-proportional damping so that the end state is static. Away from the edges (the

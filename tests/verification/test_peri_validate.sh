@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # test_peri_validate.sh: the peridynamic semantic checks (vl_peri_validate) through
 # velum-solve --validate: a dt above the stable bound names /solver/dt and the bound; a notch
 # outside the sheet, an impactor smaller than the spacing or starting inside the sheet, and a

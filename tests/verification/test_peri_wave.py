@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_peri_wave.py: physics.md P3, the plate P-wave speed c_p = sqrt(E/(rho(1-nu^2))) =
 sqrt(9E/(8 rho)) of the bond-based membrane (nu = 1/3).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_plan_arrays.py: a scene allocates and writes only what its physics needs (issue 5, "Leave
 out what a scene does not need"; design.md "Building only what a scene needs").
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_preview_render.py: preview.svg as a browser draws it (issue 9; velum/preview.h).
 
 The C writer (solver/output/preview.c) writes four sample previews through

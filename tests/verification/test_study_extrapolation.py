@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """test_study_extrapolation.py: the two extrapolation levels of a `study` over geometry.cells
 (report.study.extrapolated and extrapolated.second, docs/results.md "report.study"), on Hencky's
 clamped SVK disk (specs/mem_hencky.json: q = p a/(E h) = 1e-4, nu 0.3, a dead gravity load).

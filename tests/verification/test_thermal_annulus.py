@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """test_thermal_annulus.py: steady conduction in an annulus with fixed inner and outer temperatures
 (issue 10; docs/thermal.md).
 

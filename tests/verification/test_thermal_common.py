@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """test_thermal_common.py: helpers of the conduction tests (tests/verification/test_thermal_*.py)
 and, run as a test, a self-check of their independent 1-D reference.
 

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """test_thermal_fin.py: a strip heated at one edge, in sunlight, cooled by radiation from both faces
 (issue 10; docs/thermal.md), against the 1-D finite-difference reference of test_thermal_common.
 

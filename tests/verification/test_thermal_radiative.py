@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """test_thermal_radiative.py: a sheet in sunlight with no conduction path reaches radiative
 equilibrium (issue 10; docs/thermal.md).
 

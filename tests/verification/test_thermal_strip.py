@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """test_thermal_strip.py: steady conduction in a strip with fixed edges (issue 10; docs/thermal.md).
 
 Scenes: a 1 x 0.25 m rectangle, conductance kappa = k h = 0.2 W/(m K) x 1e-4 m = 2e-5 W/K, no

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """result.xdmf of real solver output opens in ParaView (issue 9).
 
 ParaView's XDMF readers need three things of result.xdmf: an XML document of the XDMF model
