@@ -141,3 +141,22 @@ clean:
 	rm -rf build build-san build-fuzz
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
+
+# Releases: `make dist` writes build/velum-VERSION.tar.gz from the committed tree (git archive of
+# HEAD: what is not committed is not released); `make distcheck` unpacks it in a fresh folder and
+# runs `make test` there, as a packager or a user without git would. VERSION is VL_VERSION of
+# include/velum/version.h, the one place it is written.
+VERSION := $(shell sed -n 's/^\#define VL_VERSION "\(.*\)"/\1/p' include/velum/version.h)
+DIST    := $(BUILD)/velum-$(VERSION).tar.gz
+
+.PHONY: dist distcheck spdx
+dist:
+	@mkdir -p $(BUILD)
+	git archive --format=tar.gz --prefix=velum-$(VERSION)/ -o $(DIST) HEAD
+	@echo "wrote $(DIST)"
+
+distcheck: dist
+	sh tests/release/distcheck.sh $(DIST)
+
+spdx:
+	python3 config/spdx.py --fix

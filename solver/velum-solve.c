@@ -4,6 +4,7 @@
  *   velum-solve SPEC.json --out DIR [--progress-fd N | --progress-file PATH] [--threads N]
  *               [--job-id ID] [--quiet]
  *   velum-solve --validate SPEC.json
+ *   velum-solve --version
  *
  * --progress-file appends the same JSON lines that --progress-fd writes to PATH (created if
  * missing, one write per line with O_APPEND): a pipe does not cross machines, a file on
@@ -40,7 +41,8 @@ static void usage(void)
     fprintf(stderr,
             "usage: velum-solve SPEC.json --out DIR [--progress-fd N | --progress-file PATH]\n"
             "                   [--threads N] [--job-id ID] [--quiet]\n"
-            "       velum-solve --validate SPEC.json\n");
+            "       velum-solve --validate SPEC.json\n"
+            "       velum-solve --version\n");
 }
 
 /* Reads a whole file (at most VL_SPEC_MAX_BYTES + 1 bytes, so oversize is detectable). */
@@ -132,6 +134,7 @@ static int run_scene(const struct vl_scene *sc, const char *dir, const char *job
                   threads == 1 ? "" : "s");
     double c0 = vl_cpu_seconds();
     double w0 = vl_wall_seconds();
+    json_object_set_new(report, "velum_version", json_string(VL_VERSION));
     json_object_set_new(report, "model", json_string(sc->model == VL_MODEL_MEMBRANE ? "membrane" : "peridynamic"));
     if (sc->model == VL_MODEL_MEMBRANE)
         rc = vl_mem_run(&r, err);
@@ -446,6 +449,9 @@ int main(int argc, char **argv)
             quiet = 1;
         } else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             usage();
+            return 0;
+        } else if (strcmp(a, "--version") == 0) {
+            printf("velum-solve %s\n", VL_VERSION);
             return 0;
         } else if (a[0] == '-' && a[1] != '\0') {
             fprintf(stderr, "velum-solve: unknown option %s\n", a);

@@ -9,7 +9,7 @@
 
 #include <stddef.h>
 
-#define VL_VERSION "0.1.0"
+#include "velum/version.h"
 
 enum vl_status {
     VL_OK = 0,
