@@ -6,6 +6,10 @@ PREFIX   ?= /usr/local
 DESTDIR  ?=
 BUILD    ?= build
 CC       ?= cc
+# The package flags below are computed when make reads this file, so the targets that install
+# packages (run, test, check, fuzz, bench, accuracy) first run config/deps.sh and then build in a
+# fresh $(MAKE), which reads them again with the packages in place: each works as the very first
+# command on a fresh Debian 12. Which packages each installs: config/packages/*.txt.
 # Debian ships serial and MPI builds of HDF5; velum is serial (installing python3-dolfin switches
 # the plain hdf5.pc to the MPI build), so ask for the serial one by name where it exists.
 HDF5_PC  := $(shell pkg-config --exists hdf5-serial 2>/dev/null && echo hdf5-serial || echo hdf5)
@@ -36,21 +40,29 @@ SOLVE    := $(BUILD)/bin/velum-solve
 DAEMON   := $(BUILD)/bin/velumd
 PROGS    := $(SOLVE) $(if $(wildcard server/main.c),$(DAEMON))
 
-.PHONY: all deps run test check bench install clean accuracy fuzz fuzz-build unit
+.PHONY: all deps run test check bench install clean accuracy fuzz fuzz-build unit pkg-check fresh-test
 all: $(LIB) $(PROGS) $(UNIT_BIN)
 
+# every package of every group (a developer's machine); each target below installs its own
 deps:
-	@sh config/deps.sh service test bench
+	@sh config/deps.sh service test bench fuzz
+
+# A build without the service packages stops here with what to do, not at a missing header.
+pkg-check:
+	@pkg-config --exists $(PKGS_LIB) $(PKGS_SRV) 2>/dev/null || { \
+	    echo "make: pkg-config does not find $(PKGS_LIB) $(PKGS_SRV):" \
+	        "install them with 'sh config/deps.sh service' (make run and make test do it)" >&2; \
+	    exit 1; }
 
 $(BUILD)/gen/schema.c: solver/scene/job-spec.schema.json config/embed.sh
 	@mkdir -p $(@D)
 	sh config/embed.sh vl_schema_text_data $< > $@
 
-$(BUILD)/obj/gen/schema.o: $(BUILD)/gen/schema.c
+$(BUILD)/obj/gen/schema.o: $(BUILD)/gen/schema.c | pkg-check
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_ALL) -c $< -o $@
 
-$(BUILD)/obj/%.o: %.c
+$(BUILD)/obj/%.o: %.c | pkg-check
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_ALL) -MMD -MP -c $< -o $@
 
@@ -77,14 +89,19 @@ $(BUILD)/tests/test_%: tests/unit/test_%.c $(LIB) $(wildcard tests/unit/*.h)
 
 unit: $(UNIT_BIN)
 
-run: deps all
+run:
+	@sh config/deps.sh service
+	@$(MAKE) --no-print-directory all
 	@sh config/run.sh
 
-test: deps all
+test:
+	@sh config/deps.sh service test
+	@$(MAKE) --no-print-directory all
 	@sh tests/run.sh
 
 # Unit tests under AddressSanitizer and UndefinedBehaviorSanitizer, in their own build tree.
-check: deps
+check:
+	@sh config/deps.sh service
 	$(MAKE) BUILD=build-san OPT="-O1 -g -fno-omit-frame-pointer" \
 	    SAN="-fsanitize=address,undefined -fno-sanitize-recover=all" unit build-san/bin/velum-solve
 	VELUM_BUILD=build-san sh tests/run.sh --unit-only
@@ -92,7 +109,7 @@ check: deps
 # Fuzzing with libFuzzer: tests/fuzz/fuzz_*.c, built with clang and
 # -fsanitize=fuzzer,address,undefined into build-fuzz/ (its own libvelum.a and server parsers),
 # each run for FUZZ_SECONDS (default 60) from tests/fuzz/corpus/<target>/ (tests/fuzz/run.sh).
-FUZZ_CC      ?= clang
+FUZZ_CC      ?= $(firstword $(shell command -v clang-14 clang 2>/dev/null) clang-14)
 FUZZ_SECONDS ?= 60
 FUZZ_BUILD   := build-fuzz
 FUZZ_BIN     := $(patsubst tests/fuzz/%.c,$(FUZZ_BUILD)/%,$(FUZZ_SRC))
@@ -100,7 +117,9 @@ FUZZ_SRV_OBJ := $(patsubst %,$(FUZZ_BUILD)/obj/server/%.o,srv_hdr srv_router srv
 FUZZ_FLAGS   := -O1 -g -fno-omit-frame-pointer
 FUZZ_SAN     := -fsanitize=address,undefined -fno-sanitize-recover=undefined
 
-fuzz: fuzz-build
+fuzz:
+	@sh config/deps.sh service fuzz
+	@$(MAKE) --no-print-directory fuzz-build
 	sh tests/fuzz/run.sh $(FUZZ_SECONDS)
 
 fuzz-build:
@@ -121,11 +140,20 @@ $(FUZZ_BUILD)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_BUILD)/libvelum.a $(FUZZ_SRV_OB
 	$(CC) $(CFLAGS_ALL) -Iserver -o $@ $< $(FUZZ_SRV_OBJ) $(FUZZ_BUILD)/libvelum.a \
 	    $(LDLIBS_LIB) $(LDFLAGS)
 
-bench: deps all
+bench:
+	@sh config/deps.sh service bench
+	@$(MAKE) --no-print-directory all
 	@sh bench/run.sh
 
-accuracy: deps all
+accuracy:
+	@sh config/deps.sh service bench
+	@$(MAKE) --no-print-directory all
 	@sh bench/accuracy.sh
+
+# A minimal Debian 12 root (mmdebstrap, as root) that clones the committed HEAD and runs
+# `make run`, a curl round trip and `CI=true make test` in it: tests/fresh/fresh_debian.sh.
+fresh-test:
+	sh tests/fresh/fresh_debian.sh
 
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include/velum
