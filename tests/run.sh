@@ -4,6 +4,9 @@
 # Every test is a program or script under tests/ that exits 0 on success, 77 when it skips
 # (with its reason on its last output line), anything else on failure. The runner prints one line
 # per test and ends with "N passed, N failed" (and skips, when any).
+# Under CI=true (as .ci/run and CI run it) a skip is a failure: it is printed as
+# "FAIL  name: skipped under CI=true: reason" and named in the "failed:" line, so that nothing a
+# test needs can be missing from the project's own install steps without the run going red.
 set -u
 cd "$(dirname "$0")/.."
 BUILD=${VELUM_BUILD:-build}
@@ -24,6 +27,9 @@ run_one() { # name command...
     dt=$(echo "$t1 $t0" | awk '{printf "%.1f", $1-$2}')
     if [ $rc -eq 0 ]; then
         pass=$((pass+1)); echo "PASS  $name (${dt}s)"
+    elif [ $rc -eq 77 ] && [ "${CI:-}" = true ]; then
+        fail=$((fail+1)); failed="$failed $name"
+        echo "FAIL  $name: skipped under CI=true: $(tail -n 1 "$log")"
     elif [ $rc -eq 77 ]; then
         skip=$((skip+1)); echo "SKIP  $name: $(tail -n 1 "$log")"
     else
