@@ -89,10 +89,11 @@ $(BUILD)/tests/test_%: tests/unit/test_%.c $(LIB) $(wildcard tests/unit/*.h)
 
 unit: $(UNIT_BIN)
 
+# make run VELUMD_ARGS='--listen 127.0.0.1:9090': flags for velumd (velumd --help)
 run:
 	@sh config/deps.sh service
 	@$(MAKE) --no-print-directory all
-	@sh config/run.sh
+	@sh config/run.sh $(VELUMD_ARGS)
 
 test:
 	@sh config/deps.sh service test
