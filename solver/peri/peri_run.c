@@ -834,6 +834,13 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         have |= VL_FIELD_TEMPERATURE;
     o.fields = s->output.fields & have;
     o.frames = s->output.frames > 0 ? (size_t)s->output.frames : 1;
+    /* more frames than states (steps + 1, the initial one included): one frame per step, never
+     * a frame without a state of its own */
+    if (o.frames > (size_t)steps + 1) {
+        o.frames = (size_t)steps + 1;
+        vl_log_printf(r->log, "output.frames %d exceeds the %ld steps: writing one frame per step "
+                      "(%zu frames)", s->output.frames, steps, o.frames);
+    }
     o.times = vl_calloc(o.frames, sizeof *o.times);
     /* the frame scratch: only for fields computed from the state (position and velocity are
      * written straight from it) */
@@ -996,6 +1003,12 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     vl_run_terminate(r, term_name[term], "%s", detail);
     json_t *rep = r->report;
     json_object_set_new(rep, "steps", json_integer(step));
+    json_object_set_new(rep, "frames", json_pack("{s:I, s:I}", "requested",
+                                                 (json_int_t)(s->output.frames > 0 ? s->output.frames : 1),
+                                                 "written", (json_int_t)o.frames));
+    if (o.frames < (size_t)(s->output.frames > 0 ? s->output.frames : 1))
+        json_object_set_new(json_object_get(rep, "frames"), "note",
+                            json_string("output.frames exceeds the steps: one frame per step"));
     json_object_set_new(rep, "nodes", json_integer((json_int_t)p->n));
     json_object_set_new(rep, "dof", json_integer((json_int_t)(3 * p->n)));
     if (s->temp.type == VL_TEMP_CONDUCTION)

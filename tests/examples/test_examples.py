@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 """Runs every example in config/examples/ through velum-solve and checks what a user gets:
 exit 0, a converged/completed termination, result.h5 that h5dump and h5py read, finite values
-in every dataset, an XDMF that xmllint accepts, and report.json with a residual history.
+in every float dataset and every float column of /history, /time strictly increasing, an XDMF that xmllint accepts, and report.json with a residual history.
 Each example must finish in under a minute (the issue's promise) of CPU time: the machine that
 runs the tests may be shared, so the child's CPU seconds (user + system, all threads) are what
 is held to 60 s; wall time is printed."""
@@ -38,12 +38,24 @@ for spec in sorted(glob.glob(os.path.join(root, "config", "examples", "*.json"))
         with h5py.File(h5, "r") as f:
             if f.attrs["format"] not in (b"velum-result", "velum-result"):
                 failures.append(f"{name}: format attribute {f.attrs['format']!r}")
+            checked = []
             def visit(path, obj):
-                if isinstance(obj, h5py.Dataset) and obj.dtype.names is None:
-                    a = obj[()]
-                    if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
-                        failures.append(f"{name}: non-finite values in {path}")
+                # every float dataset, and every float column of a table (/history)
+                if not isinstance(obj, h5py.Dataset):
+                    return
+                a = obj[()]
+                for col, c in ([(n, a[n]) for n in a.dtype.names] if a.dtype.names else [("", a)]):
+                    if np.asarray(c).dtype.kind == "f":
+                        checked.append(path)
+                        if not np.all(np.isfinite(c)):
+                            failures.append(f"{name}: non-finite values in {path}{'.' + col if col else ''}")
             f.visititems(visit)
+            for need in ("time", "mesh/reference", "history"):
+                if need not in checked:
+                    failures.append(f"{name}: {need} missing from result.h5 or not checked")
+            t = f["time"][()]
+            if len(t) > 1 and not np.all(np.diff(t) > 0):
+                failures.append(f"{name}: /time not strictly increasing: {t}")
         if rep.get("model") == "membrane":
             svg = os.path.join(out, "preview.svg")
             if not os.path.exists(svg):
