@@ -113,8 +113,12 @@ grep ' progress [0-9]*% step [0-9]*: .' "$TMP/plain.err" |
 np=$(wc -l <"$TMP/plain.lines")
 end=$(sed -n 's/^\[ *\([0-9.]*\) s\] termination:.*/\1/p' "$TMP/plain.err")
 windows=$(awk -v e="${end:-0}" 'BEGIN { print int(e / 3) }')
-check "plain progress lines: $np for a run of ${end:-?} s (at least $windows full 3-s windows)" \
-    [ "$windows" -ge 1 ] && [ "$np" -ge 2 ] && [ "$np" -ge "$windows" ]
+# each condition its own check (a chain after one check would be ignored), and no progress line
+# at all fails here: the gap checks below pass on an empty list
+check "the plain run ended with a termination line (at ${end:-?} s)" [ -n "$end" ]
+check "the plain run spans at least one full 3-s window ($windows)" [ "$windows" -ge 1 ]
+check "at least 2 plain progress lines ($np)" [ "$np" -ge 2 ]
+check "a plain progress line per full 3-s window ($np lines, $windows windows)" [ "$np" -ge "$windows" ]
 # The windows count from the program's start, the log's clock from the log's opening a little
 # later, so the checks use gaps, which do not depend on that offset: two lines never share a
 # window, so any line and the one two after it are more than 3 s apart; a line is due in every
@@ -126,7 +130,9 @@ check "a plain line in every 3-s window (consecutive lines < 7 s apart)" \
     awk 'NR > 1 && $1 - p >= 7 { bad = 1 } { p = $1 } END { exit bad }' "$TMP/plain.lines"
 check "percent and step rise" \
     awk 'NR > 1 && ($2 < pc || $3 <= ps) { bad = 1 } { pc = $2; ps = $3 } END { exit bad }' "$TMP/plain.lines"
-check "log.txt has the same progress lines" [ "$(grep -c ' progress [0-9]*% step ' "$TMP/plain/log.txt")" = "$np" ]
+check "log.txt has the same progress lines" \
+    [ "$(grep ' progress [0-9]*% step ' "$TMP/plain/log.txt" | sed 's/^\[[^]]*\] //')" = \
+      "$(grep ' progress [0-9]*% step ' "$TMP/plain.err" | sed 's/^\[[^]]*\] //')" ]
 
 # ---- 3. velum-solve on a terminal: the bar --------------------------------------------------
 if command -v script >/dev/null 2>&1; then

@@ -15,7 +15,10 @@ wrinkled and slack cells (40 x 24 cells, and 500 x 450 cells, over the cap, merg
   of the study plot. Solid fills keep their exact sRGB value inside a shape; lines 1.4 px wide are
   anti-aliased, so they are matched within LINE_TOL per channel.
 
-If Chromium is not installed or cannot start, the test skips (exit 77, reason on the last line).
+If Chromium is not installed the test skips (exit 77, reason on the last line; a failure under
+CI=true, whose package list installs it). Once Chromium is there, a problem on a sample (it does
+not start, times out or writes no screenshot) is a failure of that sample: the other samples are
+still rendered and checked, and every failure found is reported.
 VELUM_PREVIEW_PNG=DIR keeps the PNGs there for a person to look at.
 Run with /usr/bin/python3. Exit 0 pass, 77 skip, 1 fail.
 """
@@ -62,7 +65,8 @@ def driver(tmp):
         return exe
     lib = os.path.join(ROOT, BUILD, "libvelum.a")
     if not os.path.exists(lib):
-        skip("%s not built (run make first)" % lib)
+        print("FAIL: %s not built (run make first)" % lib)
+        sys.exit(1)
     exe = os.path.join(tmp, "test_preview")
     flags = subprocess.run(["pkg-config", "--cflags", "--libs", "jansson", "hdf5"],
                            capture_output=True, text=True, check=True).stdout.split()
@@ -154,7 +158,8 @@ def chromium():
     skip("chromium not installed (Debian package chromium)")
 
 
-def render(exe, svg, png, tmp):
+def render(exe, svg, png, tmp, name):
+    """Screenshots svg to png; False (with the failure recorded) when Chromium does not."""
     profile = tempfile.mkdtemp(prefix="chromium-profile-", dir=tmp)
     cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
            "--no-first-run", "--disable-background-networking", "--disable-component-update",
@@ -164,10 +169,12 @@ def render(exe, svg, png, tmp):
     try:
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=CHROMIUM_TIMEOUT)
     except subprocess.TimeoutExpired:
-        skip("chromium did not finish a screenshot in %d s" % CHROMIUM_TIMEOUT)
-    if not os.path.exists(png):
-        tail = (p.stderr or p.stdout or "").strip().splitlines()[-3:]
-        skip("chromium could not start (rc %d): %s" % (p.returncode, " | ".join(tail)))
+        check(False, "%s: chromium did not finish a screenshot in %d s" % (name, CHROMIUM_TIMEOUT))
+        return False
+    tail = (p.stderr or p.stdout or "").strip().splitlines()[-3:]
+    check(os.path.exists(png), "%s: chromium wrote a screenshot (rc %d)%s"
+          % (name, p.returncode, "" if os.path.exists(png) else ": " + " | ".join(tail)))
+    return os.path.exists(png)
 
 
 # ---- what each picture must show ------------------------------------------------------------
@@ -229,7 +236,8 @@ def main():
             if not os.path.exists(svg):
                 continue
             png = os.path.join(tmp, name + ".png")
-            render(exe, svg, png, tmp)
+            if not render(exe, svg, png, tmp, name):
+                continue
             if keep:
                 os.makedirs(keep, exist_ok=True)
                 shutil.copy(png, os.path.join(keep, name + ".png"))
