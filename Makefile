@@ -92,7 +92,7 @@ unit: $(UNIT_BIN)
 # make run VELUMD_ARGS='--listen 127.0.0.1:9090': flags for velumd (velumd --help)
 run:
 	@sh config/deps.sh service
-	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory $(PROGS)
 	@sh config/run.sh $(VELUMD_ARGS)
 
 test:
