@@ -801,6 +801,9 @@ static void run_full_disk(enum full_case what, rlim_t limit, size_t tmpfs)
         if (geteuid() != 0 || mount("tmpfs", where, "tmpfs", 0, opt) != 0) {
             fprintf(stderr, "  (real-ENOSPC case %d not run: cannot mount a tmpfs: %s)\n",
                     (int)what, geteuid() != 0 ? "not root" : strerror(errno));
+            /* under CI=true a case that could not run is a failure, as a skipped test is */
+            const char *ci = getenv("CI");
+            EXPECT(ci == NULL || strcmp(ci, "true") != 0);
             rm_tree(dir);
             return;
         }

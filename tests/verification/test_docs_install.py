@@ -14,7 +14,8 @@
   PrivateTmp.
 
 Each part is skipped (with its reason) when its tool is missing; exit 77 when nothing could
-be checked.
+be checked. Under CI=true a skipped part is a failure (systemd, for systemd-analyze, is in the
+test packages).
 Exit 0 pass, 1 fail.
 """
 import os
@@ -130,6 +131,9 @@ def main():
     unit()
     for s in SKIPS:
         print("skip " + s)
+    if SKIPS and os.environ.get("CI") == "true":
+        # a part that could not be checked fails under CI=true, as a skipped test does
+        FAILS.extend("skipped under CI=true: " + s for s in SKIPS)
     if FAILS:
         print("%d check(s) failed" % len(FAILS))
         return 1
