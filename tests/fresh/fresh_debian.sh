@@ -5,7 +5,7 @@
 #   1. builds a minimal Debian 12 root with mmdebstrap (--variant=apt with git, make and
 #      ca-certificates only: no compiler, no pkg-config, no library headers) in a new temporary
 #      folder, from Debian's mirrors (bookworm, -updates, -security, as a fresh install has);
-#   2. mounts proc, sys, dev, dev/pts and a new dev/shm into it, gives it the host's name in
+#   2. mounts proc, sys (with its cgroup mounts), dev, dev/pts and a new dev/shm into it, gives it the host's name in
 #      /etc/hosts (a real machine resolves its own name; slurmctld needs it) and the host's
 #      /etc/resolv.conf (apt and npm reach their registries);
 #   3. clones the committed HEAD of this repository into /root/velum there (a clone: what is not
@@ -18,7 +18,8 @@
 # It fails on any failure, on any skip and when the summary line is missing. Whatever happens
 # (failure, Ctrl-C), a trap kills by pid every process still running inside the root, unmounts
 # lazily in reverse order, checks that nothing is mounted under the root and only then removes
-# it (FRESH_KEEP=1 keeps the files, never the mounts). Nothing is cached between runs: each run
+# it (FRESH_KEEP=1 keeps the files, never the mounts); the logs stay in FRESH_LOGS (default a new
+# /var/tmp/velum-fresh-logs.XXXXXX). Nothing is cached between runs: each run
 # downloads every package again, so a missing install step cannot hide behind an earlier run.
 # Prints the time of each phase (root, packages, build, round trip, make test) at the end.
 set -eu
@@ -37,7 +38,8 @@ git -C "$SRC" diff --quiet HEAD -- 2>/dev/null ||
 
 WORK=$(mktemp -d /var/tmp/velum-fresh.XXXXXX)
 R=$WORK/root
-LOG=$WORK/log
+# the logs outlive the root (they are no cache: nothing reads them back)
+LOG=${FRESH_LOGS:-$(mktemp -d /var/tmp/velum-fresh-logs.XXXXXX)}
 mkdir -p "$LOG"
 MOUNTS=""
 RUNPID=""
@@ -63,6 +65,11 @@ cleanup() {
     for m in $MOUNTS; do # newest first
         umount -l "$m" || echo "fresh: could not unmount $m" >&2
     done
+    # and whatever a test mounted inside the root and left (deepest first)
+    for m in $(awk -v r="$R" 'index($2, r "/") == 1 { print length($2), $2 }' /proc/self/mounts |
+        sort -rn | cut -d' ' -f2); do
+        umount -l "$m" || echo "fresh: could not unmount $m" >&2
+    done
     if grep -q " $R[/ ]" /proc/self/mounts; then
         echo "fresh: something is still mounted under $R; left in place:" >&2
         grep " $R[/ ]" /proc/self/mounts >&2
@@ -72,6 +79,7 @@ cleanup() {
     else
         rm -rf --one-file-system "$WORK"
     fi
+    echo "fresh: logs in $LOG"
     exit $rc
 }
 trap cleanup EXIT
@@ -80,8 +88,11 @@ trap 'exit 130' INT TERM
 now() { date +%s; }
 # stamp: prefixes each line with the epoch second it arrived (the phase figures come from these)
 stamp() { while IFS= read -r l; do printf '%s %s\n' "$(date +%s)" "$l"; done; }
-mnt() { # type-or-bind source target
-    if [ "$1" = bind ]; then mount --bind "$2" "$3"; else mount -t "$1" "$2" "$3"; fi
+mnt() { # type, bind or rbind; source; target
+    case $1 in
+        bind | rbind) mount "--$1" "$2" "$3" ;;
+        *) mount -t "$1" "$2" "$3" ;;
+    esac
     MOUNTS="$3 $MOUNTS"
 }
 # in_root COMMAND: runs COMMAND with sh in the repository inside the root, with a clean
@@ -102,7 +113,9 @@ t_root=$(($(now) - t0))
 echo "fresh: root created in ${t_root} s ($(du -sm "$R" | cut -f1) MiB)"
 
 mnt proc proc "$R/proc"
-mnt sysfs sysfs "$R/sys"
+# /sys with its submounts: the cgroup hierarchy that systemd mounts on a real machine, which
+# slurmd needs (a bare sysfs has no /sys/fs/cgroup)
+mnt rbind /sys "$R/sys"
 mnt bind /dev "$R/dev"
 mnt bind /dev/pts "$R/dev/pts"
 mnt tmpfs tmpfs "$R/dev/shm"
@@ -169,7 +182,10 @@ EOF
 [ -n "$summary" ] || { tail -n 40 "$LOG/make-test.log"; die "make test printed no summary"; }
 case $summary in
     *" 0 failed") ;;
-    *) die "make test: $summary" ;;
+    *)  # each failure with the tail of its log, as tests/run.sh printed it
+        sed -n 's/^[0-9]* //; /^FAIL /,/^\(PASS\|SKIP\) /p' "$LOG/make-test.log" | grep -v '^PASS '
+        cp -r "$R/root/velum/build/test-logs" "$LOG/" 2>/dev/null
+        die "make test: $summary (the tests' logs: $LOG/test-logs)" ;;
 esac
 [ "$(cat "$LOG/make-test.rc")" = 0 ] || die "make test exited $(cat "$LOG/make-test.rc")"
 ! grep -q '^[0-9]* SKIP ' "$LOG/make-test.log" || die "make test skipped a test"
