@@ -32,6 +32,18 @@ UNIT_BIN := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(UNIT_SRC))
 FUZZ_SRC := $(sort $(wildcard tests/fuzz/fuzz_*.c))
 
 LIB      := $(BUILD)/libvelum.a
+# velumd's library: core, spec and the models' validation and estimates (what vl_scene_parse
+# calls), with what they build to check a scene (the peridynamic lattice for the exact stable
+# step, the conduction field on the membrane grid). Compiled without OpenMP (validation builds
+# with one thread, so serially) and linked without HDF5: tests/unit/test_velumd_link.sh checks.
+SPEC_SRC := solver/util/common.c solver/util/problems.c $(wildcard solver/scene/*.c) \
+            solver/membrane/mem_validate.c solver/membrane/grid.c solver/peri/peri_validate.c \
+            solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \
+            solver/reference/peri_refs.c solver/thermal/conduction.c
+SPEC_OBJ := $(patsubst %.c,$(BUILD)/obj/nomp/%.o,$(SPEC_SRC)) $(BUILD)/obj/nomp/gen/schema.o
+SPEC_LIB := $(BUILD)/libvelum-spec.a
+CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas
+LDLIBS_SPEC = $(shell pkg-config --libs jansson 2>/dev/null) -lm
 SOLVE    := $(BUILD)/bin/velum-solve
 DAEMON   := $(BUILD)/bin/velumd
 PROGS    := $(SOLVE) $(if $(wildcard server/main.c),$(DAEMON))
@@ -54,6 +66,19 @@ $(BUILD)/obj/%.o: %.c
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_ALL) -MMD -MP -c $< -o $@
 
+$(BUILD)/obj/nomp/gen/schema.o: $(BUILD)/gen/schema.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_SPEC) -c $< -o $@
+
+$(BUILD)/obj/nomp/%.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_SPEC) -MMD -MP -c $< -o $@
+
+$(SPEC_LIB): $(SPEC_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@
+	ar rcs $@ $^
+
 $(LIB): $(LIB_OBJ)
 	@mkdir -p $(@D)
 	rm -f $@
@@ -63,9 +88,9 @@ $(SOLVE): $(BUILD)/obj/solver/velum-solve.o $(LIB)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_ALL) -o $@ $^ $(LDLIBS_LIB) $(LDFLAGS)
 
-$(DAEMON): $(BUILD)/obj/server/main.o $(SRV_OBJ) $(LIB)
+$(DAEMON): $(BUILD)/obj/server/main.o $(SRV_OBJ) $(SPEC_LIB)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS_ALL) -o $@ $^ $(LDLIBS_SRV) $(LDLIBS_LIB) $(LDFLAGS)
+	$(CC) $(CFLAGS_SPEC) -o $@ $^ $(LDLIBS_SRV) $(LDLIBS_SPEC) $(LDFLAGS)
 
 $(BUILD)/tests/test_srv_%: tests/unit/test_srv_%.c $(SRV_OBJ) $(LIB) $(wildcard tests/unit/*.h)
 	@mkdir -p $(@D)
