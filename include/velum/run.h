@@ -16,8 +16,9 @@
 #include <signal.h>
 
 #include "velum/common.h"
-#include "velum/output.h"
 #include "velum/scene.h"
+
+struct vl_log; /* output.h: the run's log (run.h stays below the output layer) */
 
 struct vl_run {
     const struct vl_scene *scene;   /* borrowed */

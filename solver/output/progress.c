@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
-/* util/run.c: progress lines and termination records shared by both solvers (run.h). */
+/* output/progress.c: progress lines and termination records shared by both solvers (run.h). */
+#include "velum/output.h"
 #include "velum/run.h"
 
 #include <errno.h>

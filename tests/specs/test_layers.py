@@ -1,0 +1,149 @@
+# SPDX-License-Identifier: MIT
+"""test_layers.py: dependencies go one way (issue 18). The layers, lowest first:
+
+  core    errors, allocation, problems, clock, files
+  spec    parse, read, schema
+  laws    mesh (grids, lattices) and laws (materials, exact references)
+  models  membrane, peri, thermal, and the run interface a program calls
+  output  result files, log, progress, previews
+  program velum-solve, velumd
+
+A source file may include headers of its own layer and of lower ones. Each `#include "..."` of
+every .c and .h under solver/, server/ and include/velum/ is resolved to a file (velum/x.h is
+include/velum/x.h, a bare name is beside the including file) and both files are placed in a layer
+by LAYERS below, the one table of the map: the longest matching path prefix wins.
+
+Today's upward includes are listed in KNOWN with the reason each one remains; the test fails on an
+upward include that is not listed (a new violation) and on a listed one that no longer exists (the
+list must stay true: remove the entry with the fix). It also fails when a file of the tree is in no
+layer, so a new directory has to be placed."""
+import os
+import re
+import sys
+
+ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+
+RANK = {"core": 0, "spec": 1, "laws": 2, "models": 3, "output": 4, "program": 5}
+# path prefix -> layer; a header is placed by its own entry, a source by its directory
+LAYERS = {
+    "include/velum/common.h": "core",
+    "include/velum/problems.h": "core",
+    "solver/util/": "core",
+    "include/velum/scene.h": "spec",
+    "include/velum/scene_limits.h": "spec",
+    "solver/scene/": "spec",
+    "include/velum/material.h": "laws",
+    "include/velum/reference.h": "laws",
+    "include/velum/peri_refs.h": "laws",
+    "solver/material/": "laws",
+    "solver/reference/": "laws",
+    "include/velum/membrane.h": "models",
+    "include/velum/peri.h": "models",
+    "include/velum/peri_bending.h": "models",
+    "include/velum/thermal.h": "models",
+    "include/velum/run.h": "models",
+    "solver/membrane/": "models",
+    "solver/peri/": "models",
+    "solver/thermal/": "models",
+    "include/velum/output.h": "output",
+    "include/velum/output_extra.h": "output",
+    "include/velum/preview.h": "output",
+    "solver/output/": "output",
+    "solver/velum-solve.c": "program",
+    "server/": "program",
+}
+
+# (including file, included file): why it is still there. Every entry is an upward include today.
+KNOWN = {
+    ("solver/scene/scene.c", "include/velum/peri_bending.h"):
+        "the spec reader sets a bending clamp's default depth and checks its minimum with the "
+        "peri model's functions; needs a model registry (issue 18 item 1)",
+    ("solver/scene/scene.c", "include/velum/run.h"):
+        "vl_scene_parse calls vl_mem_validate / vl_peri_validate; needs a model registry",
+    ("solver/scene/scene.c", "include/velum/thermal.h"):
+        "vl_scene_parse calls vl_thermal_validate; needs a model registry",
+    ("solver/scene/scene_limits.c", "include/velum/run.h"):
+        "the memory estimate asks vl_mem_bytes_estimate / vl_peri_bytes_estimate; needs a model "
+        "registry",
+    ("solver/membrane/mem_run.c", "include/velum/output.h"):
+        "the membrane run loop writes result.h5 and the log itself (output should ask the model "
+        "for its fields: issue 18 item 1's field registry)",
+    ("solver/membrane/mem_run.c", "include/velum/preview.h"):
+        "the membrane run loop draws its preview itself",
+    ("solver/peri/peri_run.c", "include/velum/output.h"):
+        "the peridynamic run loop writes result.h5 and result.xdmf itself",
+    ("solver/peri/peri_run.c", "include/velum/preview.h"):
+        "the peridynamic run loop draws its preview itself",
+}
+
+
+def layer_of(rel):
+    best = None
+    for prefix, layer in LAYERS.items():
+        if rel == prefix or (prefix.endswith("/") and rel.startswith(prefix)):
+            if best is None or len(prefix) > len(best[0]):
+                best = (prefix, layer)
+    return best[1] if best else None
+
+
+def sources():
+    for top in ("solver", "server", os.path.join("include", "velum")):
+        for dirpath, _, files in os.walk(os.path.join(ROOT, top)):
+            for f in sorted(files):
+                if f.endswith((".c", ".h")):
+                    yield os.path.relpath(os.path.join(dirpath, f), ROOT)
+
+
+INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.M)
+
+
+def resolve(rel, name):
+    if name.startswith("velum/"):
+        cand = os.path.join("include", name)
+    else:
+        cand = os.path.normpath(os.path.join(os.path.dirname(rel), name))
+    return cand if os.path.exists(os.path.join(ROOT, cand)) else None
+
+
+def main():
+    fails, found, edges = [], set(), 0
+    files = list(sources())
+    for rel in files:
+        lay = layer_of(rel)
+        if lay is None:
+            fails.append("%s is in no layer: add its directory or header to LAYERS" % rel)
+            continue
+        with open(os.path.join(ROOT, rel), errors="replace") as f:
+            text = f.read()
+        for name in INCLUDE.findall(text):
+            inc = resolve(rel, name)
+            if inc is None:
+                if not os.path.exists(os.path.join(ROOT, "build", "gen", name)):
+                    fails.append('%s includes "%s", which is no file of the tree' % (rel, name))
+                continue
+            edges += 1
+            ilay = layer_of(inc)
+            if ilay is None:
+                fails.append("%s is in no layer (included by %s)" % (inc, rel))
+            elif RANK[ilay] > RANK[lay]:
+                found.add((rel, inc))
+                if (rel, inc) not in KNOWN:
+                    fails.append("%s (%s) includes %s (%s): a lower layer may not include a "
+                                 "higher one's header" % (rel, lay, inc, ilay))
+    for key in sorted(set(KNOWN) - found):
+        fails.append("KNOWN lists %s -> %s, which is no longer an upward include: remove the "
+                     "entry" % key)
+    print("%d files, %d includes within the tree; %d upward includes, all listed:"
+          % (len(files), edges, len(found & set(KNOWN))))
+    for a, b in sorted(found & set(KNOWN)):
+        print("  %s (%s) -> %s (%s): %s" % (a, layer_of(a), b, layer_of(b), KNOWN[(a, b)]))
+    if len(files) < 50 or edges < 100:
+        fails.append("only %d files / %d includes seen: the walk is not seeing the tree"
+                     % (len(files), edges))
+    for f in fails:
+        print("FAIL " + f)
+    return 1 if fails else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
