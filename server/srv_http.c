@@ -27,6 +27,7 @@
 #include "srv_log.h"
 #include "srv_router.h"
 #include "srv_util.h"
+#include "velum-internal/check.h"
 #include "velum/scene.h"
 #include "velum/scene_limits.h"
 

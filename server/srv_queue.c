@@ -3,6 +3,7 @@
  * srv_queue.h for the design and every contract). */
 #include "srv_queue.h"
 #include "srv_log.h"
+#include "velum-internal/check.h"
 
 #include <errno.h>
 #include <pthread.h>
@@ -821,6 +822,7 @@ static int op_submit(struct srv_queue *q, struct op *op)
     const struct srv_submit *s = a->s;
     sqlite3_stmt *st = NULL;
     int rc = VL_OK;
+    struct vl_error *err = &op->err; /* CHECK adds its frames here */
     int64_t now = srv_now_ms();
     if (s->idem_key != NULL) {
         CHECK(wprep(q, W_IDEM, "SELECT seq, id, spec_sha256, created_ms FROM jobs "

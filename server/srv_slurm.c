@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "srv_log.h"
+#include "velum-internal/check.h"
 
 extern char **environ;
 

@@ -26,6 +26,7 @@
 #include "sha256.h"
 #include "srv_log.h"
 #include "srv_util.h"
+#include "velum-internal/check.h"
 
 #define LINE_MAX_BYTES 4096
 #define MSG_MAX 256

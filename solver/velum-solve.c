@@ -22,6 +22,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "velum-internal/check.h"
 #include "velum/output.h"
 #include "velum/preview.h"
 #include "velum/run.h"
@@ -33,6 +34,18 @@ static void on_signal(int sig)
 {
     (void)sig;
     g_cancel = 1;
+}
+
+/* Prints "velum-solve: MESSAGE (at f:12 <- g:40 <- main:88)": the trace says where the failure
+ * was raised and which calls it passed through (VL_CHECK frames). */
+static void print_error(const struct vl_error *err)
+{
+    char trace[VL_ERR_FRAMES * 48];
+    vl_error_trace(err, trace, sizeof trace);
+    if (trace[0] != '\0')
+        fprintf(stderr, "velum-solve: %s (at %s)\n", err->msg, trace);
+    else
+        fprintf(stderr, "velum-solve: %s\n", err->msg);
 }
 
 static void usage(void)
@@ -146,7 +159,8 @@ static int run_scene(const struct vl_scene *sc, const char *dir, const char *job
         json_object_get(report, "termination") == NULL) {
         json_object_set_new(report, "termination",
                             json_pack("{s:s, s:s}", "reason", "error", "detail", err->msg));
-        vl_log_printf(log, "error: %s", err->msg);
+        char trace[VL_ERR_FRAMES * 48];
+        vl_log_printf(log, "error: %s (at %s)", err->msg, vl_error_trace(err, trace, sizeof trace));
     }
     vl_run_progress(&r, 1.0, json_integer_value(json_object_get(report, "steps")),
                     rc == VL_OK ? "finished" : "stopped", 1);
@@ -475,7 +489,7 @@ int main(int argc, char **argv)
     char *text = NULL;
     size_t len = 0;
     if (read_file(spec_path, &text, &len, &err) != VL_OK) {
-        fprintf(stderr, "velum-solve: %s\n", err.msg);
+        print_error(&err);
         return 4;
     }
     struct vl_problems probs;
@@ -490,7 +504,7 @@ int main(int argc, char **argv)
     }
     vl_problems_free(&probs);
     if (rc != VL_OK) {
-        fprintf(stderr, "velum-solve: %s\n", err.msg);
+        print_error(&err);
         return 4;
     }
     if (validate) {
@@ -529,10 +543,10 @@ int main(int argc, char **argv)
     else
         rc = run_scene(sc, out_dir, job_id, progress_fd, threads, quiet, t0, report, &err);
     if (rc != VL_OK && rc != VL_ENUMERIC && rc != VL_ECANCELED)
-        fprintf(stderr, "velum-solve: %s\n", err.msg);
+        print_error(&err);
     struct vl_error werr = {0};
     if (access(out_dir, W_OK) == 0 && vl_json_write_atomic(out_dir, "report.json", report, &werr) != VL_OK) {
-        fprintf(stderr, "velum-solve: %s\n", werr.msg);
+        print_error(&werr);
         if (rc == VL_OK)
             rc = VL_EIO;
     }

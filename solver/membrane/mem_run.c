@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "velum-internal/check.h"
 #include "velum/material.h"
 #include "velum/membrane.h"
 #include "velum/output.h"

@@ -4,6 +4,7 @@
  * fsynced. A reader of DIR/NAME sees the old file or the complete new one, never a prefix; a
  * failed write (full disk, file-size limit, no permission) leaves no temporary behind. */
 
+#include "velum-internal/check.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
 

@@ -12,6 +12,7 @@
  * read as the fill value (NaN for float64, -1 for integers) rather than as plausible zeros.
  * Numbers are stored little-endian (IEEE f64, i8, i32) whatever the host. */
 
+#include "velum-internal/check.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
 

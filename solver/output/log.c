@@ -11,6 +11,7 @@
  * reported once on stderr, and SIGPIPE/SIGXFSZ raised by a log write (a closed echo pipe, a
  * file-size limit) are held off and discarded instead of killing the process. */
 
+#include "velum-internal/check.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
 

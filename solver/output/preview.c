@@ -12,6 +12,7 @@
  * size is bounded: beyond PV_MAX_SHAPES cells or nodes (or more than 2-px squares in the drawing)
  * the shapes are merged onto a grid of such squares and the picture says so. Non-finite values are skipped and counted, never printed. */
 
+#include "velum-internal/check.h"
 #include "velum/preview.h"
 #include "velum/output_extra.h"
 

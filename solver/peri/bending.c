@@ -16,6 +16,7 @@
  * A node gathers the forces of the pairs centred at it and of the pairs it ends, so each pair
  * is evaluated three times but no two threads write the same node. */
 
+#include "velum-internal/check.h"
 #include "velum/peri_bending.h"
 
 #include <math.h>

@@ -9,6 +9,7 @@
  * node and the reaction -(bond + contact force) on a prescribed one (prescribed accelerations
  * are zero: edges are fixed, displaced or move at a constant velocity). */
 
+#include "velum-internal/check.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
 

@@ -16,6 +16,7 @@
  * solver/reference/peri_refs.c (Griffith with Feddersen's width factor). */
 #include "griffith.h"
 
+#include "velum-internal/check.h"
 #include "velum/peri_refs.h"
 
 #include <math.h>

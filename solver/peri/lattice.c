@@ -8,6 +8,7 @@
  * rows centred in the width and height); disks and annuli put them at (i dx, j dx) about the
  * centre and keep those inside the shape. Every node has area dx^2. */
 
+#include "velum-internal/check.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
 

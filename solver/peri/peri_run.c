@@ -8,6 +8,7 @@
 
 #include "griffith.h"
 #include "peri_wave.h"
+#include "velum-internal/check.h"
 #include "velum/output.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"

@@ -6,6 +6,7 @@
  * a schema cannot state (geometry consistency, conflicting edges, temperature range, reference
  * fit, study variants) -> the model's own checks (vl_mem_validate / vl_peri_validate). Every
  * problem is collected; nothing stops at the first. */
+#include "velum-internal/check.h"
 #include "velum/scene.h"
 
 #include <limits.h>

@@ -18,6 +18,7 @@
  * whose Hessian K + diag(4 sigma eps A_i T_i^3) is symmetric positive definite on the free nodes
  * whenever some node is held (fixed temperature) or radiates; so Newton with a backtracking line
  * search on Pi converges from any positive start. */
+#include "velum-internal/check.h"
 #include "velum/thermal.h"
 
 #include <math.h>

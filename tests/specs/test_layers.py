@@ -9,8 +9,8 @@
   program velum-solve, velumd
 
 A source file may include headers of its own layer and of lower ones. Each `#include "..."` of
-every .c and .h under solver/, server/ and include/velum/ is resolved to a file (velum/x.h is
-include/velum/x.h, a bare name is beside the including file) and both files are placed in a layer
+every .c and .h under solver/, server/, include/velum/ and include/velum-internal/ is resolved to
+a file (a name under include/ first, as -Iinclude finds it, else beside the including file) and both files are placed in a layer
 by LAYERS below, the one table of the map: the longest matching path prefix wins.
 
 Today's upward includes are listed in KNOWN with the reason each one remains; the test fails on an
@@ -27,6 +27,7 @@ RANK = {"core": 0, "spec": 1, "laws": 2, "models": 3, "output": 4, "program": 5}
 # path prefix -> layer; a header is placed by its own entry, a source by its directory
 LAYERS = {
     "include/velum/common.h": "core",
+    "include/velum-internal/": "core",
     "include/velum/problems.h": "core",
     "solver/util/": "core",
     "include/velum/scene.h": "spec",
@@ -87,7 +88,8 @@ def layer_of(rel):
 
 
 def sources():
-    for top in ("solver", "server", os.path.join("include", "velum")):
+    for top in ("solver", "server", os.path.join("include", "velum"),
+                os.path.join("include", "velum-internal")):
         for dirpath, _, files in os.walk(os.path.join(ROOT, top)):
             for f in sorted(files):
                 if f.endswith((".c", ".h")):
@@ -98,11 +100,10 @@ INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.M)
 
 
 def resolve(rel, name):
-    if name.startswith("velum/"):
-        cand = os.path.join("include", name)
-    else:
-        cand = os.path.normpath(os.path.join(os.path.dirname(rel), name))
-    return cand if os.path.exists(os.path.join(ROOT, cand)) else None
+    for cand in (os.path.join("include", name), os.path.normpath(os.path.join(os.path.dirname(rel), name))):
+        if os.path.exists(os.path.join(ROOT, cand)):
+            return cand
+    return None
 
 
 def main():

@@ -12,6 +12,7 @@
  * `test_output --write-sample DIR` writes a membrane and a peridynamic sample result into
  * DIR/membrane and DIR/peri for tests/verification/test_output_h5.py (h5py, h5dump, xmllint). */
 
+#include "velum-internal/check.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
 
