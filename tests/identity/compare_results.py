@@ -8,8 +8,9 @@ scene and prints one line per difference (nothing when they agree); exit 0 ident
   time. Attributes compared by value.
 - report.json: the same keys and the same value at every key, numbers compared exactly (Python's
   json reads the 17 significant digits the solver writes, so a float equal here is equal in the
-  file), except the keys that hold wall time (WALL_KEYS) and string values naming the output
-  directory (each directory's own path is replaced by <out> first).
+  file), except the keys that hold wall time (WALL_KEYS), history keys present only where a
+  wall-time budget allowed them (BUDGET_KEYS: compared where both runs have them) and string
+  values naming the output directory (each directory's own path is replaced by <out> first).
 - the exit status of each run (the files 'rc' written by compare_trees.sh), when present.
 
 Bitwise means the same bits: NaN equals NaN only with the same payload, and -0.0 differs from 0.0.
@@ -24,6 +25,10 @@ import numpy as np
 # report.json keys whose values are measured wall or CPU time, or a rate computed from one; these
 # are the only numbers a correct refactoring may change.
 WALL_KEYS = {"wall_seconds", "cpu_seconds", "seconds", "evaluations_per_second", "phases"}
+# report.json keys of /history rows computed only while a wall-time budget allows (the membrane's
+# true error against a reference: mem_run.c's ERROR_BUDGET), so which rows have them depends on
+# the machine's speed; their values are compared where both runs have them.
+BUDGET_KEYS = {"error"}
 # fields of compound HDF5 tables that hold wall time
 WALL_FIELDS = {"wall_seconds"}
 
@@ -115,6 +120,8 @@ def compare_json(a, b, path, out):
     if isinstance(a, dict) and isinstance(b, dict):
         for k in sorted(set(a) | set(b)):
             if k in WALL_KEYS:
+                continue
+            if (k not in a or k not in b) and k in BUDGET_KEYS and path.startswith("/history/"):
                 continue
             if k not in a or k not in b:
                 out.append("report.json %s/%s: only in %s" % (path, k, "old" if k in a else "new"))
