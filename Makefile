@@ -36,7 +36,7 @@ LIB      := $(BUILD)/libvelum.a
 # calls), with what they build to check a scene (the peridynamic lattice for the exact stable
 # step, the conduction field on the membrane grid). Compiled without OpenMP (validation builds
 # with one thread, so serially) and linked without HDF5: tests/unit/test_velumd_link.sh checks.
-SPEC_SRC := solver/util/common.c solver/util/problems.c $(wildcard solver/scene/*.c) \
+SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
             solver/membrane/mem_validate.c solver/membrane/grid.c solver/peri/peri_validate.c \
             solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \
             solver/reference/peri_refs.c solver/thermal/conduction.c

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "sha256.h"
+#include "velum/files.h"
 
 static const char b32[] = "abcdefghijklmnopqrstuvwxyz234567";
 
@@ -255,42 +256,8 @@ int srv_rmtree(const char *path)
 
 int srv_write_file(const char *dir, const char *name, const void *data, size_t len, int sync)
 {
-    char tmp[4096], dst[4096];
-    if (srv_fmt(tmp, sizeof tmp, "%s/.%s.tmp", dir, name) != 0 ||
-        srv_fmt(dst, sizeof dst, "%s/%s", dir, name) != 0) {
-        errno = ENAMETOOLONG;
-        return -1;
-    }
-    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0)
-        return -1;
-    const char *p = data;
-    size_t off = 0;
-    while (off < len) {
-        ssize_t n = write(fd, p + off, len - off);
-        if (n < 0 && errno == EINTR)
-            continue;
-        if (n < 0)
-            goto fail;
-        off += (size_t)n;
-    }
-    if (sync && fsync(fd) != 0)
-        goto fail;
-    if (close(fd) != 0) {
-        fd = -1;
-        goto fail;
-    }
-    fd = -1;
-    if (rename(tmp, dst) != 0)
-        goto fail;
-    return 0;
-fail:;
-    int e = errno;
-    if (fd >= 0)
-        close(fd);
-    unlink(tmp);
-    errno = e;
-    return -1;
+    struct vl_error e = {0}; /* errno says why; the caller words the message */
+    return vl_file_write(dir, name, data, len, sync ? VL_WRITE_SYNC : 0, &e) == VL_OK ? 0 : -1;
 }
 
 int srv_read_file(const char *path, size_t max, char **out, size_t *len)

@@ -50,8 +50,9 @@ int srv_ct_equal(const void *a, size_t alen, const void *b, size_t blen);
 int srv_mkdirs(const char *path);
 /* Removes a folder tree (no symlink is followed). Returns 0 or -1 with errno. */
 int srv_rmtree(const char *path);
-/* Writes (data, len) to dir/name through a temporary name and rename; fsyncs the file when
- * sync. Returns 0 or -1 with errno. */
+/* Writes (data, len) to dir/name through a temporary name and rename (vl_file_write of
+ * velum/files.h, the solver's own); when sync, fsyncs the file and then the directory. Returns 0
+ * or -1 with errno. */
 int srv_write_file(const char *dir, const char *name, const void *data, size_t len, int sync);
 /* Reads a whole file up to max bytes into a new NUL-terminated buffer (caller frees).
  * Returns 0, or -1 with errno (EFBIG when larger than max). */

@@ -23,6 +23,7 @@
 #include <unistd.h>
 
 #include "velum-internal/check.h"
+#include "velum/fault.h"
 #include "velum/output.h"
 #include "velum/preview.h"
 #include "velum/run.h"
@@ -437,9 +438,38 @@ static int run_study(const struct vl_scene *sc, const char *dir, const char *job
     return rc;
 }
 
+/* Fault injection for tests (velum/fault.h): VELUM_FAULT=SITE:K fails the K-th call at SITE and
+ * every later one; VELUM_FAULT_COUNTS=PATH writes "SITE CALLS" lines for every site at exit. */
+static const char *g_fault_counts; /* VELUM_FAULT_COUNTS, read once in main */
+
+static void write_fault_counts(void)
+{
+    FILE *f = fopen(g_fault_counts, "w");
+    if (f == NULL)
+        return;
+    for (int site = 1; site < VL_FAULT_SITES; site++)
+        fprintf(f, "%s %ld\n", vl_fault_name(site), vl_fault_calls((enum vl_fault_site)site));
+    fclose(f);
+}
+
+static int faults_from_env(void)
+{
+    const char *arm = getenv("VELUM_FAULT");
+    if (arm != NULL && arm[0] != '\0' && vl_fault_arm_text(arm) != 0) {
+        fprintf(stderr, "velum-solve: VELUM_FAULT=%s is not SITE:K (K >= 1)\n", arm);
+        return -1;
+    }
+    g_fault_counts = getenv("VELUM_FAULT_COUNTS");
+    if (g_fault_counts != NULL && g_fault_counts[0] != '\0')
+        atexit(write_fault_counts);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     double t0 = vl_wall_seconds();
+    if (faults_from_env() != 0)
+        return 2;
     const char *spec_path = NULL, *out_dir = NULL, *job_id = "", *progress_file = NULL;
     int validate = 0, progress_fd = -1, threads = 0, quiet = 0;
     for (int i = 1; i < argc; i++) {

@@ -9,17 +9,11 @@
 #include <stddef.h>
 
 #include "velum/common.h"
+#include "velum/files.h" /* vl_file_write_atomic, declared here before it moved to util/files.c */
 #include "velum/output.h"
 
 /* Longest path (directory + name) the output module builds; longer ones are VL_EIO. */
 #define VL_OUT_PATH_MAX 4096
-
-/* Writes len bytes of data to DIR/NAME atomically: DIR/.NAME.tmp is written, fsynced, closed,
- * renamed to DIR/NAME and the directory fsynced. NAME is a plain file name (no '/'). On any
- * failure (ENOSPC, EFBIG, EACCES, ...) the temporary is removed, DIR/NAME is left as it was and
- * VL_EIO is returned with the path and the errno text. Borrows data. */
-int vl_file_write_atomic(const char *dir, const char *name, const void *data, size_t len,
-                         struct vl_error *err);
 
 /* How many log lines could not be written to log.txt (each failure after the first is only
  * counted; the first is reported once on stderr). NULL gives 0. */

@@ -13,6 +13,8 @@
  * Numbers are stored little-endian (IEEE f64, i8, i32) whatever the host. */
 
 #include "velum-internal/check.h"
+#include "velum/fault.h"
+#include "velum/files.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
 
@@ -224,7 +226,8 @@ int vl_h5_open(const char *dir, struct vl_h5 **out, struct vl_error *err)
     if (H5Pset_file_locking(fapl, 0, 1) < 0)
         FAIL(err, VL_EIO, "cannot disable HDF5 file locking for %s", h->tmp);
 #endif
-    h->file = H5Fcreate(h->tmp, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+    h->file = vl_fault_sim(VL_FAULT_H5_CREATE) ? H5I_INVALID_HID
+                                               : H5Fcreate(h->tmp, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
     if (h->file < 0) {
         rc = h5_fail(h, err, "cannot create HDF5 file");
         goto cleanup;
@@ -359,7 +362,8 @@ int vl_h5_write(struct vl_h5 *h, const char *path, enum vl_dtype t, int rank, co
         rc = h5_fail(h, err, "cannot create dataset %s", path);
         goto cleanup;
     }
-    if (count > 0 && H5Dwrite(ds, mem_type(t), H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
+    if (count > 0 && (vl_fault_sim(VL_FAULT_H5_WRITE) ||
+                      H5Dwrite(ds, mem_type(t), H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)) {
         rc = h5_fail(h, err, "cannot write dataset %s", path);
         goto cleanup;
     }
@@ -496,7 +500,7 @@ int vl_h5_frame_write(struct vl_h5 *h, const char *path, size_t frame, const voi
         rc = h5_fail(h, err, "cannot select frame %zu of %s", frame, path);
         goto cleanup;
     }
-    if (H5Dwrite(ds, mtp, msp, fsp, H5P_DEFAULT, data) < 0) {
+    if (vl_fault_sim(VL_FAULT_H5_WRITE) || H5Dwrite(ds, mtp, msp, fsp, H5P_DEFAULT, data) < 0) {
         rc = h5_fail(h, err, "cannot write frame %zu of %s", frame, path);
         goto cleanup;
     }
@@ -564,7 +568,8 @@ int vl_h5_history(struct vl_h5 *h, const struct vl_history_row *rows, size_t n,
         rc = h5_fail(h, err, "cannot create dataset /history");
         goto cleanup;
     }
-    if (n > 0 && H5Dwrite(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows) < 0) {
+    if (n > 0 && (vl_fault_sim(VL_FAULT_H5_WRITE) ||
+                  H5Dwrite(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows) < 0)) {
         rc = h5_fail(h, err, "cannot write dataset /history");
         goto cleanup;
     }
@@ -582,22 +587,6 @@ cleanup:
 
 /* ---- publish / abort --------------------------------------------------------------------- */
 
-/* fsync of a directory: EINVAL means the file system does not support it (nothing to do). */
-static int fsync_dir(const char *dir)
-{
-    int fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (fd < 0)
-        return -1;
-    int r = fsync(fd);
-    int e = errno;
-    close(fd);
-    if (r != 0 && e != EINVAL && e != ENOTSUP) {
-        errno = e;
-        return -1;
-    }
-    return 0;
-}
-
 int vl_h5_publish(struct vl_h5 *h, struct vl_error *err)
 {
     int rc = VL_OK;
@@ -608,30 +597,30 @@ int vl_h5_publish(struct vl_h5 *h, struct vl_error *err)
     if (h->failed)
         FAIL(err, VL_EIO, "%s not published: an earlier write failed", h->final);
     /* Buffered metadata and raw data reach the file here; a full disk often shows up only now. */
-    if (H5Fflush(h->file, H5F_SCOPE_GLOBAL) < 0) {
+    if (vl_fault_sim(VL_FAULT_H5_CLOSE) || H5Fflush(h->file, H5F_SCOPE_GLOBAL) < 0) {
         rc = h5_fail(h, err, "cannot flush data");
         goto cleanup;
     }
     herr_t closed = H5Fclose(h->file);
     h->file = H5I_INVALID_HID;
-    if (closed < 0) {
+    if (vl_fault_sim(VL_FAULT_H5_CLOSE) || closed < 0) {
         rc = h5_fail(h, err, "cannot close the file");
         goto cleanup;
     }
     int fd = open(h->tmp, O_RDONLY | O_CLOEXEC);
     if (fd < 0)
         FAIL(err, VL_EIO, "cannot reopen %s to fsync it: %s", h->tmp, strerror(errno));
-    if (fsync(fd) != 0) {
+    if (vl_sys_fsync(fd) != 0) {
         int e = errno;
         close(fd);
         FAIL(err, VL_EIO, "cannot fsync %s: %s", h->tmp, strerror(e));
     }
     if (close(fd) != 0)
         FAIL(err, VL_EIO, "cannot close %s: %s", h->tmp, strerror(errno));
-    if (rename(h->tmp, h->final) != 0)
+    if (vl_sys_rename(h->tmp, h->final) != 0)
         FAIL(err, VL_EIO, "cannot rename %s to %s: %s", h->tmp, h->final, strerror(errno));
     renamed = 1;
-    if (fsync_dir(h->dir) != 0)
+    if (vl_fsync_dir(h->dir) != 0)
         FAIL(err, VL_EIO, "cannot fsync directory %s after publishing %s: %s", h->dir, h->final,
              strerror(errno));
 cleanup:

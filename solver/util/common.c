@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* util/common.c: the error record, checked allocation and clocks shared by all modules. */
 #include "velum/common.h"
+#include "velum/fault.h"
 
 #include <stdarg.h>
 #include <stdint.h>
@@ -76,6 +77,8 @@ const char *vl_error_trace(const struct vl_error *err, char *buf, size_t size)
 
 void *vl_calloc(size_t n, size_t size)
 {
+    if (vl_fault_sim(VL_FAULT_ALLOC))
+        return NULL;
     if (n == 0 || size == 0)
         return calloc(1, 1);
     if (n > SIZE_MAX / size)
@@ -85,6 +88,8 @@ void *vl_calloc(size_t n, size_t size)
 
 void *vl_malloc_array(size_t n, size_t size)
 {
+    if (vl_fault_sim(VL_FAULT_ALLOC))
+        return NULL;
     if (n == 0 || size == 0)
         return malloc(1);
     if (n > SIZE_MAX / size)

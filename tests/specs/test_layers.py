@@ -29,6 +29,8 @@ LAYERS = {
     "include/velum/common.h": "core",
     "include/velum-internal/": "core",
     "include/velum/problems.h": "core",
+    "include/velum/fault.h": "core",
+    "include/velum/files.h": "core",
     "solver/util/": "core",
     "include/velum/scene.h": "spec",
     "include/velum/scene_limits.h": "spec",
