@@ -12,7 +12,7 @@ Never fails on speed.
 
 Usage: membrane_ab.py [--reps N] PROBLEM... -- BINARY...
   PROBLEM is A:RINGS:TOL or B:RINGS:TOL, e.g. A:32:1e-8 (a disk of RINGS x 4 RINGS cells)
-Example (docs/membrane.md, "Cost of a step"):
+Example (docs/dev/membrane-history.md, "Cost of a step"):
   python3 bench/membrane_ab.py --reps 3 A:32:1e-8 B:32:1e-8 -- /tmp/old/velum-solve build/bin/velum-solve
 """
 import json, os, resource, statistics, subprocess, sys, tempfile

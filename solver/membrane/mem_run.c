@@ -581,15 +581,14 @@ static int all_finite(const double *a, size_t n, size_t *where)
 
 /* Multigrid (FAS) corrections during a relaxation on a grid that has a coarse level (grid
  * sequencing): every FAS_EVERY steps, when DR gained less than a decade over those steps; the
- * coarse level relaxes to FAS_REDUCTION of its starting residual. Measured (fine steps plus the
- * coarse levels' share): inflation [32,128] 1118 -> 467, Lame annulus [32,128] 2195 -> 1734,
- * Hencky [16,64] 534 -> 567, [64,256] 1251 -> 1148; every 40 steps without the "did it pay"
- * rule the wrinkled annulus took 7x more steps. */
+ * coarse level relaxes to FAS_REDUCTION of its starting residual. Without the "did it pay" rule
+ * a correction that does not help keeps stopping DR's momentum (the wrinkled annulus then takes
+ * several times more steps). The schedule's measurements: docs/dev/membrane-history.md, "FAS
+ * correction schedule". */
 #define FAS_EVERY 30
-/* ... every FAS_EVERY_TAUT steps while every sub-triangle is taut (no relaxed-energy kink for
- * the coarse grid to misplace): fine steps plus the coarse share, bench tolerances, Hencky
- * [16,64] 253 -> 226, [32,128] 376 -> 306, inflation [16,64] 298 -> 217, [32,128] 490 -> 368,
- * where every 15 steps for the wrinkled Lame annulus cost it 0-13% more ([64,256] 3220 -> 3655) */
+/* ... every FAS_EVERY_TAUT steps while every sub-triangle is taut: with no relaxed-energy kink
+ * for the coarse grid to misplace, more frequent corrections pay on taut problems (and cost a
+ * wrinkled one more, so it keeps FAS_EVERY). */
 #define FAS_EVERY_TAUT 15
 #define FAS_REDUCTION 0.1
 /* On a smooth problem (every sub-triangle taut, dead loads only: smooth_taut) the total
@@ -598,15 +597,12 @@ static int all_finite(const double *a, size_t n, size_t *where)
  * (not COARSE_TOL: with the defect force the coarse problem's solution is the restricted fine
  * one, so solving it tightly is not wasted), and a correction that raises the potential by more
  * than its rounding is undone and ends the cycles. The residual test (best residual halved a
- * window later) misjudged every correction on Hencky's disk: the prolonged change raises the
- * fine residual (high frequencies, which DR removes in a few dozen steps) while it removes most
- * of the smooth error (the first one at [32,128]: residual 5.8e-3 -> 1.3e-2, error against the
- * converged state 1.43e-6 -> 5.7e-7), and with COARSE_TOL as the floor the coarse level did
- * nothing below a fine residual of about 1e-6 but still stopped DR's momentum. Measured on
- * Hencky, tol 1e-10 (fine steps + the coarse levels' share in fine steps): [16,64] 529 + 132 ->
- * 321 + 333, [32,128] 1055 + 143 -> 314 + 360, [64,256] 1297 + 259 -> 343 + 332. With wrinkled or
- * slack cells (the relaxed energy's kinks: the Lame annulus took 1.3-1.4x more work this way)
- * and under follower pressure the residual rule and FAS_REDUCTION stay. */
+ * window later) misjudges such corrections: the prolonged change raises the fine residual (high
+ * frequencies, which DR removes in a few dozen steps) while it removes most of the smooth error,
+ * and with COARSE_TOL as the floor the coarse level would do nothing below a small fine residual
+ * but still stop DR's momentum. With wrinkled or slack cells (the relaxed energy's kinks) and
+ * under follower pressure the residual rule and FAS_REDUCTION stay, where the potential rule
+ * costs more work. */
 #define FAS_REDUCTION_CONSERVATIVE 1e-3
 #define POTENTIAL_ROUNDING 1e-12
 static int fas_cycle(struct mem *M);
