@@ -4,7 +4,7 @@
 problems (bench/membrane_vs_fenics.py's specs: A, Hencky's SVK disk under a dead load,
 q a/(E h) = 1e-4; B, the neo-Hookean inflation to p a/(mu h) = 1.5, one load step), per O-grid,
 at a DR tolerance well below the discretisation error (default 1e-9), against the exact
-axisymmetric references of ../shared/anchors/fenics/ref_values.json. Prints one line per grid.
+axisymmetric references of bench/anchors/fenics/ref_values.json. Prints one line per grid.
 
 Usage: bench/membrane_grid_errors.py A|B nr,ntheta [nr,ntheta ...]
 Environment: VELUM_SOLVE (default build/bin/velum-solve), TOL, VELUM_ANCHORS."""
@@ -14,7 +14,7 @@ import h5py
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-ANCHORS = os.environ.get("VELUM_ANCHORS", os.path.join(os.path.dirname(ROOT), "shared", "anchors", "fenics"))
+ANCHORS = os.environ.get("VELUM_ANCHORS", os.path.join(ROOT, "bench", "anchors", "fenics"))
 SOLVE = os.environ.get("VELUM_SOLVE", os.path.join(ROOT, "build", "bin", "velum-solve"))
 REF = json.load(open(os.path.join(ANCHORS, "ref_values.json")))
 TOL = float(os.environ.get("TOL", "1e-9"))

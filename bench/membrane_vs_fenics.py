@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: MIT
 """membrane_vs_fenics.py: velum's dynamic relaxation against the implicit finite-element peer
-(legacy FEniCS, Newton + MUMPS) on the two anchor problems of ../shared/anchors/fenics/, in one
+(legacy FEniCS, Newton + MUMPS) on the two anchor problems of bench/anchors/fenics/, in one
 run on one machine, one code at a time: A, Hencky's clamped SVK disk under a dead load
 (q a/(E h) = 1e-4, nu = 0.3; in velum `gravity` on the sheet's mass); B, the inflation of a
 clamped neo-Hookean disk to p a/(mu h) = 1.5. Both codes start from their usual first guess:
@@ -29,7 +29,7 @@ codes), VELUM_BUILD, VELUM_ANCHORS."""
 import json, math, os, subprocess, sys, tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-ANCHORS = os.environ.get("VELUM_ANCHORS", os.path.join(os.path.dirname(ROOT), "shared", "anchors", "fenics"))
+ANCHORS = os.environ.get("VELUM_ANCHORS", os.path.join(ROOT, "bench", "anchors", "fenics"))
 SOLVE = os.path.join(ROOT, os.environ.get("VELUM_BUILD", "build"), "bin", "velum-solve")
 REF = json.load(open(os.path.join(ANCHORS, "ref_values.json")))
 REPS = int(os.environ.get("BENCH_REPS", "3"))

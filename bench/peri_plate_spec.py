@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: MIT
 """peri_plate_spec.py N STEPS LAW [PULSE_STEPS]: prints the velum spec of the LAMMPS PERI plate of
-../shared/anchors/lammps/in.plate.bench (bench/peri_vs_lammps.sh, bench/peri_step_cpu.sh): the
+bench/anchors/lammps/in.plate.bench (bench/peri_vs_lammps.sh, bench/peri_step_cpu.sh): the
 same lattice (N x N, spacing a = 0.5 mm), horizon 3.015 a, micromodulus (thickness = spacing, so
 V = a^3 and c = 9E/(pi h delta^3) = 18K/(pi delta^4) with E = 2K/3.015), critical stretch 5e-4,
 dt 1e-7 s and STEPS steps. LAW: pmb (elastic+fracture), ves (viscoelastic), eps (plastic, yield

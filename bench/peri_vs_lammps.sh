@@ -1,6 +1,6 @@
 #!/bin/sh
 # SPDX-License-Identifier: MIT
-# peri_vs_lammps.sh: the LAMMPS PERI plate (../shared/anchors/lammps/in.plate.bench: one layer,
+# peri_vs_lammps.sh: the LAMMPS PERI plate (bench/anchors/lammps/in.plate.bench: one layer,
 # spacing 0.5 mm, horizon 3.015 spacings, dt 1e-7 s, velocity Verlet) and the same plate in velum,
 # one after the other in the same run, for peri/pmb vs elastic+fracture bonds (40,000 and 160,000
 # particles), peri/ves vs viscoelastic and peri/eps vs plastic bonds (40,000), 1 and 2 threads
@@ -22,9 +22,7 @@ THREADS=${THREADS:-"1 2"}
 LAWS=${LAWS:-"pmb ves eps"}
 SCALING=${SCALING:-"200 400 800 1600"}
 IN=""
-for d in ../shared/anchors/lammps /work/shared/anchors/lammps; do
-    [ -f "$d/in.plate.bench" ] && IN=$(cd "$d" && pwd)/in.plate.bench && break
-done
+[ -f bench/anchors/lammps/in.plate.bench ] && IN=$(pwd)/bench/anchors/lammps/in.plate.bench
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 [ -x "$SOLVE" ] || { echo "peri_vs_lammps: $SOLVE not built (make all)"; exit 0; }
@@ -41,7 +39,7 @@ if [ "${NO_LAMMPS:-0}" != 1 ]; then
         fi
     fi
     command -v lmp >/dev/null 2>&1 && LMP=$(command -v lmp)
-    [ -n "$IN" ] || { echo "in.plate.bench not found (../shared/anchors/lammps): LAMMPS rows skipped"; LMP=""; }
+    [ -n "$IN" ] || { echo "in.plate.bench not found (bench/anchors/lammps): LAMMPS rows skipped"; LMP=""; }
 fi
 
 echo "peridynamic plate, velum vs LAMMPS PERI ($(uname -n), $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'))"

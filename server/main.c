@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* main.c: velumd, the Velum job service (contract.md sections 1 and 2; docs/service.md).
+/* main.c: velumd, the Velum job service (docs/service.md, docs/api.md, docs/man/velumd.8).
  *
  * Start-up: settings (defaults < config file < flags), the data folder and its lock (one
  * daemon per folder), the database (migrated), recovery of jobs a dead daemon left running

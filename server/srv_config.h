@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* srv_config.h: the daemon's settings: embedded defaults, then the config file (key = value
- * lines, config/velumd.conf documents every key), then the command-line flags of contract.md
- * section 1 (flags win). Pure parsing: nothing here opens sockets or the database. */
+ * lines, config/velumd.conf documents every key), then the command-line flags of velumd(8)
+ * (docs/man/velumd.8; flags win). Pure parsing: nothing here opens sockets or the database. */
 #ifndef VELUM_SRV_CONFIG_H
 #define VELUM_SRV_CONFIG_H
 
@@ -12,7 +12,7 @@
 
 #define SRV_PATH_MAX 1024
 
-/* Named defaults (contract.md section 1 and 2). */
+/* Named defaults (docs/service.md, docs/api.md). */
 #define SRV_DEFAULT_LISTEN "127.0.0.1:8080"
 #define SRV_DEFAULT_DATA "./var"
 #define SRV_DEFAULT_MAX_QUEUED 10000

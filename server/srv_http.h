@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* srv_http.h: the REST API of contract.md section 2 on libmicrohttpd.
+/* srv_http.h: the REST API of docs/api.md on libmicrohttpd.
  *
  * libmicrohttpd runs its own thread pool (MHD_USE_AUTO_INTERNAL_THREAD, epoll on Linux) with
  * connection, per-address, timeout and per-connection memory limits. A request's memory hangs

@@ -34,7 +34,7 @@ enum srv_q_result {
                            * lock past the busy timeout; nothing was written (answer 503) */
 };
 
-/* Job states and failure kinds (contract.md section 2). */
+/* Job states and failure kinds (docs/api.md). */
 enum srv_state { SRV_QUEUED, SRV_RUNNING, SRV_CANCELING, SRV_SUCCEEDED, SRV_FAILED,
                  SRV_CANCELED, SRV_NSTATES };
 const char *srv_state_name(enum srv_state s);

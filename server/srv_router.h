@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
-/* srv_router.h: maps a request path and method to one of the API's routes (contract.md
- * section 2). A path no route has is 404; a known path with another method is 405 and the
+/* srv_router.h: maps a request path and method to one of the API's routes (docs/api.md).
+ * A path no route has is 404; a known path with another method is 405 and the
  * route's Allow value. Path parameters point into the URL (borrowed). */
 #ifndef VELUM_SRV_ROUTER_H
 #define VELUM_SRV_ROUTER_H

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* velum-solve: runs one Velum job without the daemon (contract.md section 1).
+/* velum-solve: runs one Velum job without the daemon (docs/man/velum-solve.1).
  *
  *   velum-solve SPEC.json --out DIR [--progress-fd N | --progress-file PATH] [--threads N]
  *               [--job-id ID] [--quiet]

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* velum/output.h: result files (contract.md section 4): result.h5 written under a temporary name
+/* velum/output.h: result files (docs/results.md): result.h5 written under a temporary name
  * and published by rename, result.xdmf, report.json and log.txt.
  *
  * Nothing half-written is ever visible under a final name: vl_h5_publish() flushes, fsyncs,

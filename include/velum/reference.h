@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /* velum/reference.h: independent analytic reference solutions used to measure a job's true
- * error (physics.md section 6; contract.md section 3 "reference").
+ * error (physics.md section 6; docs/job-spec.md "reference").
  *
  * These are written from the closed forms and ODEs of the literature, not from the solver's
  * material or force code, so that comparing with them measures the discretisation and the

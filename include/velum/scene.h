@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* velum/scene.h: a validated, typed job spec (contract.md section 3).
+/* velum/scene.h: a validated, typed job spec (docs/job-spec.md).
  *
  * vl_scene_parse() turns JSON text into a scene: it rejects duplicate keys, checks the whole spec
  * against the embedded JSON Schema (solver/scene/job-spec.schema.json), fills in the defaults,

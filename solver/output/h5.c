@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* output/h5.c: result.h5 (contract.md section 4) through the HDF5 C API.
+/* output/h5.c: result.h5 (docs/results.md) through the HDF5 C API.
  *
  * The file is written as DIR/.result.h5.tmp and only vl_h5_publish() makes it DIR/result.h5:
  * flush, close, fsync the file, rename, fsync the directory. Every HDF5 failure becomes VL_EIO

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* scene/scene.c: job spec -> validated, typed scene (contract.md section 3).
+/* scene/scene.c: job spec -> validated, typed scene (docs/job-spec.md).
  *
  * Order: parse (duplicate keys rejected, size and depth bounded) -> JSON Schema with defaults
  * (jschema.c, the embedded job-spec.schema.json) -> typed extraction -> cross-field checks that

@@ -1,6 +1,6 @@
 #!/bin/sh
 # SPDX-License-Identifier: MIT
-# test_api_basic.sh: every endpoint and status code of contract.md section 2 that does not need
+# test_api_basic.sh: every endpoint and status code of docs/api.md that does not need
 # a long job: service endpoints, validation (200/400/413/415/422), submission (202, Location,
 # spec.json on disk), idempotent replay and conflict, 405 with Allow, 404 for unknown paths,
 # ids and traversal attempts, listing with keyset pagination and filters (400 on bad

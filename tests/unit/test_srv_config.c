@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* test_srv_config.c: defaults of contract.md section 1, the config file syntax, flags over the
+/* test_srv_config.c: defaults of docs/service.md and velumd(8), the config file syntax, flags over the
  * file, and rejection of unknown keys and bad values with the file name and line. */
 #include <stdio.h>
 #include <stdlib.h>

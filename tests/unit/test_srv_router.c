@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* test_srv_router.c: every path of contract.md section 2 maps to its route and methods; other
+/* test_srv_router.c: every path of docs/api.md maps to its route and methods; other
  * methods give 405 with the route's Allow list; anything else is 404. */
 #include <string.h>
 

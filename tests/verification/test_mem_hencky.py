@@ -39,7 +39,7 @@ ACCURACY_GRIDS = ([8, 32], [16, 64], [32, 128], [64, 256])  # the 1 % applies fr
 ORDER_FROM = [16, 64]  # orders asserted between successive grids from here on (see above)
 TOL = 0.01
 MIN_ORDER = 1.5
-ANCHOR_W0 = 3.0329498418e-2  # w0/a, SVK, q = 1e-4, nu = 0.3: ../shared/anchors/fenics/ref_values.json
+ANCHOR_W0 = 3.0329498418e-2  # w0/a, SVK, q = 1e-4, nu = 0.3: bench/anchors/fenics/ref_values.json
 
 
 def main():

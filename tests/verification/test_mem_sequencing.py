@@ -22,7 +22,7 @@ import numpy as np
 
 from test_mem_common import Checks, failed, solve_many
 
-H_EXACT = 0.7190609  # ../shared/anchors/fenics/ref_values.json, B_p1.5
+H_EXACT = 0.7190609  # bench/anchors/fenics/ref_values.json, B_p1.5
 c = Checks("test_mem_sequencing")
 base = {"model": "membrane", "geometry": {"shape": "disk", "radius": 1.0, "cells": [16, 64]},
         "material": {"law": "neo_hookean", "shear_modulus": 1.0, "thickness": 1.0, "density": 1.0},

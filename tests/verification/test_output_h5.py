@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""test_output_h5.py: result.h5 / result.xdmf as outside tools see them (contract.md section 4).
+"""test_output_h5.py: result.h5 / result.xdmf as outside tools see them (docs/results.md).
 
 The C writer (solver/output) writes two sample results through `test_output --write-sample DIR`
 (tests/unit/test_output.c): a membrane (quads, per-frame positions, int8 state, 2-component
