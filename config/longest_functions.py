@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: MIT
-"""longest_functions.py [--min N] [--top K] [DIR ...]: the C functions longer than N lines
-(default 120, the code habits' limit) in DIR (default solver/ and server/), longest first, as
+"""longest_functions.py [--min N] [--top K] [PATH ...]: the C functions longer than N lines
+(default 120, the code habits' limit) in each PATH, a file or a folder (default solver/ and
+server/), longest first (--top K: the K longest, whatever their length), as
 "lines  file:line  name". The length counts from the first line of the definition (its return
 type) to the closing brace.
 
@@ -101,13 +102,15 @@ def main(argv):
             dirs.append(a)
     dirs = dirs or [os.path.join(ROOT, "solver"), os.path.join(ROOT, "server")]
     rows = []
+    paths = []
     for d in dirs:
+        if os.path.isfile(d):
+            paths.append(d)
         for dirpath, _, files in os.walk(d):
-            for f in sorted(files):
-                if f.endswith((".c", ".h")):
-                    p = os.path.join(dirpath, f)
-                    for name, a, b in functions(p):
-                        rows.append((b - a + 1, os.path.relpath(p, ROOT), a, name))
+            paths += [os.path.join(dirpath, f) for f in sorted(files) if f.endswith((".c", ".h"))]
+    for p in paths:
+        for name, a, b in functions(p):
+            rows.append((b - a + 1, os.path.relpath(os.path.abspath(p), ROOT), a, name))
     rows.sort(key=lambda r: (-r[0], r[1], r[2]))
     total = len(rows)
     long_rows = [r for r in rows if r[0] > limit]

@@ -135,16 +135,13 @@ static void check_wave_speed(const struct vl_scene *s, struct vl_problems *probs
                         x_lo + 4.0 * s->geom.spacing);
 }
 
-void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
+/* The lattice the spacing and horizon make: not larger than the sheet, not too many nodes or
+ * bonds per node, not more memory than the limit. */
+static void check_lattice(const struct vl_scene *s, double nodes, struct vl_problems *probs)
 {
-    if (s->model != VL_MODEL_PERIDYNAMIC)
-        return;
     const struct vl_geometry *g = &s->geom;
     const struct vl_peri_material *m = &s->pmat;
     double dx = g->spacing;
-    if (!(dx > 0.0) || !(m->horizon > 0.0))
-        return; /* the schema reported it */
-    double nodes = vl_geometry_area(g) / (dx * dx);
     if (g->shape == VL_SHAPE_RECTANGLE && (g->width < dx || g->height < dx))
         vl_problems_add(probs, "/geometry/spacing",
                         "spacing %g m is larger than the rectangle (%g x %g m): no lattice", dx,
@@ -181,9 +178,11 @@ void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
                             "the limit is %.3g GiB", bytes / 1073741824.0, nodes, bonds,
                             VL_PERI_MAX_BYTES / 1073741824.0);
     }
-    if (m->has_viscoelastic && m->has_plastic)
-        vl_problems_add(probs, "/material/plastic",
-                        "viscoelastic and plastic bonds cannot be combined in one material");
+}
+
+/* Each notch cuts the sheet and has a length. */
+static void check_notches(const struct vl_geometry *g, struct vl_problems *probs)
+{
     for (int k = 0; k < g->n_notches; k++) {
         const struct vl_notch *n = &g->notches[k];
         int in = 0;
@@ -200,6 +199,13 @@ void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
         if (!(len > 0.0))
             vl_problems_add(probs, ptr, "the notch has zero length");
     }
+}
+
+/* At most one impactor, not smaller than the spacing, starting outside the sheet. */
+static void check_impactors(const struct vl_scene *s, struct vl_problems *probs)
+{
+    const struct vl_geometry *g = &s->geom;
+    double dx = g->spacing;
     int n_imp = 0;
     for (int k = 0; k < s->n_loads; k++) {
         const struct vl_load *ld = &s->loads[k];
@@ -224,6 +230,11 @@ void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
                             "radius %g m)", fabs(ld->position[2]), ld->radius);
         }
     }
+}
+
+/* The time step: dt within the stable bound, end_time within the step limit, damping stable. */
+static void check_step(const struct vl_scene *s, double nodes, struct vl_problems *probs)
+{
     /* the exact bound of the lattice when it is small enough to build here, else the interior
      * estimate (an interior node is the stiffest, so the estimate never exceeds the bound) */
     double dt_stable = vl_peri_dt_stable_estimate(s);
@@ -248,6 +259,12 @@ void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
         vl_problems_add(probs, "/solver/damping",
                         "damping %g 1/s times the step %g s is not below 1 (unstable damping)",
                         json_number_value(dz), dt);
+}
+
+/* Output fields the scene can have. */
+static void check_fields(const struct vl_scene *s, struct vl_problems *probs)
+{
+    const struct vl_peri_material *m = &s->pmat;
     int has_frac = m->has_critical_stretch || m->has_fracture_energy;
     if ((s->output.fields & VL_FIELD_PLASTIC_STRETCH) && !m->has_plastic)
         vl_problems_add(probs, "/output/fields", "plastic_stretch needs a plastic material");
@@ -259,6 +276,26 @@ void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
     if (s->output.fields & (VL_FIELD_STATE | VL_FIELD_TENSION | VL_FIELD_STRETCH))
         vl_problems_add(probs, "/output/fields",
                         "state, tension and stretch are membrane fields");
+}
+
+void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
+{
+    if (s->model != VL_MODEL_PERIDYNAMIC)
+        return;
+    const struct vl_geometry *g = &s->geom;
+    const struct vl_peri_material *m = &s->pmat;
+    double dx = g->spacing;
+    if (!(dx > 0.0) || !(m->horizon > 0.0))
+        return; /* the schema reported it */
+    double nodes = vl_geometry_area(g) / (dx * dx);
+    check_lattice(s, nodes, probs);
+    if (m->has_viscoelastic && m->has_plastic)
+        vl_problems_add(probs, "/material/plastic",
+                        "viscoelastic and plastic bonds cannot be combined in one material");
+    check_notches(g, probs);
+    check_impactors(s, probs);
+    check_step(s, nodes, probs); /* after the others: it builds the lattice only when they pass */
+    check_fields(s, probs);
     if (s->reference == VL_REF_WAVE_SPEED)
         check_wave_speed(s, probs);
     if (s->reference == VL_REF_GRIFFITH)

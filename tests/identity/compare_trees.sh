@@ -6,6 +6,9 @@
 # steps than the bench) through both builds' velum-solve with the same spec files and thread
 # count, then compares each pair of outputs with tests/identity/compare_results.py: every result.h5
 # dataset and attribute bitwise, every report.json value except wall/CPU times, and the exit status.
+# Every spec of the corpus (tests/specs/{valid,invalid,semantic}/*.json) also goes through both
+# builds' `velum-solve --validate`: exit status, the normalized spec and the problem list must be
+# byte-identical.
 # Prints a table and exits 1 on any difference (2 on a usage or build error).
 #
 #   sh tests/identity/compare_trees.sh [options] OLD NEW
@@ -16,7 +19,8 @@
 #   - a git revision of this repository (18897d8, HEAD~1): exported with git archive into the
 #     work directory and built there.
 # All 32 scenes take about 2.5 minutes of wall time for both builds together on a loaded 2-core
-# machine (the longest, stability/scene_fine_lame, about 7 s a side); none needs limiting.
+# machine (the longest, stability/scene_fine_lame, about 7 s a side; none needs limiting), the
+# 198 corpus validations about 1.5 minutes more (--skip '^validate/' leaves them out).
 # Options:
 #   --threads N       threads for every run (default 1; both sides run with the same count,
 #                     which is what bitwise identity needs: the solver's reductions are fixed
@@ -99,13 +103,22 @@ for law in pmb ves eps; do
     $PY "$ROOT/bench/peri_plate_spec.py" "$PLATE_N" "$PLATE_STEPS" "$law" >"$WORK/specs/plate_$law.json"
     printf 'bench/plate_%s\t%s\n' "$law" "$WORK/specs/plate_$law.json" >>"$SCENES"
 done
+for f in "$ROOT"/tests/specs/valid/*.json "$ROOT"/tests/specs/invalid/*.json "$ROOT"/tests/specs/semantic/*.json; do
+    [ -f "$f" ] || continue
+    d=$(basename "$(dirname "$f")")
+    printf 'validate/%s/%s\t%s\n' "$d" "$(basename "$f" .json)" "$f" >>"$SCENES"
+done
 
 # run SIDE BUILD NAME SPEC: one velum-solve run into $WORK/SIDE/NAME/{out,rc,wall,stderr}
+# (validate/...: `velum-solve --validate SPEC`, whose stdout and stderr are the result)
 run() {
     d=$WORK/$1/$3
     rm -rf "$d" && mkdir -p "$d"
     t0=$(date +%s.%N)
-    "$2/bin/velum-solve" "$4" --out "$d/out" --quiet --threads "$THREADS" >"$d/stdout" 2>"$d/stderr"
+    case $3 in
+        validate/*) "$2/bin/velum-solve" --validate "$4" >"$d/stdout" 2>"$d/stderr" ;;
+        *) "$2/bin/velum-solve" "$4" --out "$d/out" --quiet --threads "$THREADS" >"$d/stdout" 2>"$d/stderr" ;;
+    esac
     echo $? >"$d/rc"
     t1=$(date +%s.%N)
     echo "$t0 $t1" | awk '{printf "%.1f\n", $2 - $1}' >"$d/wall"
@@ -115,7 +128,7 @@ echo "old: $OLD_B"
 echo "new: $NEW_B"
 echo "threads: $THREADS, bench plate ${PLATE_N}x$PLATE_N, $PLATE_STEPS steps"
 printf '%-40s %4s %4s %7s %7s  %s\n' scene rc.o rc.n wall.o wall.n result
-n=0 same=0 diff=0 skipped=0
+n=0 same=0 diff=0 skipped=0 nval=0
 TAB=$(printf '\t')
 while IFS=$TAB read -r name spec; do
     if [ -n "$ONLY" ] && ! echo "$name" | grep -Eq -- "$ONLY"; then
@@ -129,8 +142,22 @@ while IFS=$TAB read -r name spec; do
     n=$((n + 1))
     run old "$OLD_B" "$name" "$spec"
     run new "$NEW_B" "$name" "$spec"
-    $PY "$HERE/compare_results.py" "$WORK/old/$name/out" "$WORK/new/$name/out" >"$WORK/new/$name/diff" 2>&1
-    c=$?
+    case $name in
+        validate/*)
+            c=0
+            : >"$WORK/new/$name/diff"
+            for f in rc stdout stderr; do
+                cmp -s "$WORK/old/$name/$f" "$WORK/new/$name/$f" || { echo "$f differs" >>"$WORK/new/$name/diff"; c=1; }
+            done
+            # one line per spec would bury the table: only differences are printed
+            if [ $c -eq 0 ]; then
+                same=$((same + 1)); nval=$((nval + 1))
+                continue
+            fi ;;
+        *)
+            $PY "$HERE/compare_results.py" "$WORK/old/$name/out" "$WORK/new/$name/out" >"$WORK/new/$name/diff" 2>&1
+            c=$? ;;
+    esac
     if [ $c -eq 0 ]; then
         res=identical
         same=$((same + 1))
@@ -142,5 +169,6 @@ while IFS=$TAB read -r name spec; do
         "$(cat "$WORK/new/$name/rc")" "$(cat "$WORK/old/$name/wall")" "$(cat "$WORK/new/$name/wall")" "$res"
     [ $c -eq 0 ] || sed -n '1,12s/^/    /p' "$WORK/new/$name/diff"
 done <"$SCENES"
-echo "$n scenes compared: $same identical, $diff different, $skipped skipped"
+echo "validate: $nval corpus specs with identical exit status, output and problems (differences listed above)"
+echo "$n scenes and specs compared: $same identical, $diff different, $skipped skipped"
 [ $diff -eq 0 ] && [ $n -gt 0 ]
