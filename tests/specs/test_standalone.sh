@@ -1,7 +1,8 @@
 #!/bin/sh
 # SPDX-License-Identifier: MIT
 # test_standalone.sh: the repository stands alone (issue 18): no file cites the notes outside it
-# (../shared, contract.md) or a path of a development machine (/work/..., /home/USER, /root/).
+# (the shared notes folder beside the checkout, the contract file kept there) or a path of a
+# development machine (the work folder, a home or root's folder): PAT below spells them.
 # The REST API, job spec and result layout are stated in docs/api.md, docs/job-spec.md and
 # docs/results.md; the benches' peer inputs are in bench/anchors/. Every tracked file is searched
 # (git grep; grep -r over the tree when it is not a git checkout). The patterns are written so that
@@ -22,4 +23,4 @@ if [ -n "$hits" ]; then
     echo "$hits" | head -40
     exit 1
 fi
-echo "ok   $n files, none cites ../shared, contract.md or a machine path"
+echo "ok   $n files, none cites a file outside the repository or a machine path"
