@@ -16,7 +16,9 @@ site fail, as a full disk or exhausted memory stays so) and the test checks:
     writing of result.h5 or report.json failed after it: exit 4 says the result is missing);
   - no leak: valgrind memcheck (definite and indirect leaks, invalid accesses) on the first and
     the last k of every site of the membrane scene, and on every k with VELUM_FAULT_VALGRIND=all
-    (valgrind costs about 2 s of CPU a run; the full walk under it takes several minutes).
+    (valgrind costs about 2 s of CPU a run; the full walk under it takes several minutes); with
+    VELUM_BUILD=build-san (`make check`'s ASan build) every faulty run is under LeakSanitizer
+    instead, where a leak makes the exit status 23, not 4.
 The peridynamic scene's allocation site is walked at every 7th k (115 calls; the pattern of its
 allocations is the same plan arrays in order, and the first and the last k are always included).
 """
