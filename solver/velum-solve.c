@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* velum-solve: runs one Velum job without the daemon (contract.md section 1).
+/* velum-solve: runs one Velum job without the daemon (docs/man/velum-solve.1).
  *
  *   velum-solve SPEC.json --out DIR [--progress-fd N | --progress-file PATH] [--threads N]
  *               [--job-id ID] [--quiet]
@@ -23,6 +23,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "velum-internal/check.h"
+#include "velum/fault.h"
 #include "velum/output.h"
 #include "velum/preview.h"
 #include "velum/run.h"
@@ -34,6 +36,18 @@ static void on_signal(int sig)
 {
     (void)sig;
     g_cancel = 1;
+}
+
+/* Prints "velum-solve: MESSAGE (at f:12 <- g:40 <- main:88)": the trace says where the failure
+ * was raised and which calls it passed through (VL_CHECK frames). */
+static void print_error(const struct vl_error *err)
+{
+    char trace[VL_ERR_FRAMES * 48];
+    vl_error_trace(err, trace, sizeof trace);
+    if (trace[0] != '\0')
+        fprintf(stderr, "velum-solve: %s (at %s)\n", err->msg, trace);
+    else
+        fprintf(stderr, "velum-solve: %s\n", err->msg);
 }
 
 static void usage(void)
@@ -149,7 +163,8 @@ static int run_scene(const struct vl_scene *sc, const char *dir, const char *job
         json_object_get(report, "termination") == NULL) {
         json_object_set_new(report, "termination",
                             json_pack("{s:s, s:s}", "reason", "error", "detail", err->msg));
-        vl_log_printf(log, "error: %s", err->msg);
+        char trace[VL_ERR_FRAMES * 48];
+        vl_log_printf(log, "error: %s (at %s)", err->msg, vl_error_trace(err, trace, sizeof trace));
     }
     vl_run_progress(&r, 1.0, json_integer_value(json_object_get(report, "steps")),
                     rc == VL_OK ? "finished" : "stopped", 1);
@@ -426,9 +441,38 @@ static int run_study(const struct vl_scene *sc, const char *dir, const char *job
     return rc;
 }
 
+/* Fault injection for tests (velum/fault.h): VELUM_FAULT=SITE:K fails the K-th call at SITE and
+ * every later one; VELUM_FAULT_COUNTS=PATH writes "SITE CALLS" lines for every site at exit. */
+static const char *g_fault_counts; /* VELUM_FAULT_COUNTS, read once in main */
+
+static void write_fault_counts(void)
+{
+    FILE *f = fopen(g_fault_counts, "w");
+    if (f == NULL)
+        return;
+    for (int site = 1; site < VL_FAULT_SITES; site++)
+        fprintf(f, "%s %ld\n", vl_fault_name(site), vl_fault_calls((enum vl_fault_site)site));
+    fclose(f);
+}
+
+static int faults_from_env(void)
+{
+    const char *arm = getenv("VELUM_FAULT");
+    if (arm != NULL && arm[0] != '\0' && vl_fault_arm_text(arm) != 0) {
+        fprintf(stderr, "velum-solve: VELUM_FAULT=%s is not SITE:K (K >= 1)\n", arm);
+        return -1;
+    }
+    g_fault_counts = getenv("VELUM_FAULT_COUNTS");
+    if (g_fault_counts != NULL && g_fault_counts[0] != '\0')
+        atexit(write_fault_counts);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     double t0 = vl_wall_seconds();
+    if (faults_from_env() != 0)
+        return 2;
     const char *spec_path = NULL, *out_dir = NULL, *job_id = "", *progress_file = NULL;
     int validate = 0, progress_fd = -1, threads = 0, quiet = 0;
     for (int i = 1; i < argc; i++) {
@@ -481,7 +525,7 @@ int main(int argc, char **argv)
     char *text = NULL;
     size_t len = 0;
     if (read_file(spec_path, &text, &len, &err) != VL_OK) {
-        fprintf(stderr, "velum-solve: %s\n", err.msg);
+        print_error(&err);
         return 4;
     }
     struct vl_problems probs;
@@ -496,7 +540,7 @@ int main(int argc, char **argv)
     }
     vl_problems_free(&probs);
     if (rc != VL_OK) {
-        fprintf(stderr, "velum-solve: %s\n", err.msg);
+        print_error(&err);
         return 4;
     }
     if (validate) {
@@ -535,10 +579,10 @@ int main(int argc, char **argv)
     else
         rc = run_scene(sc, out_dir, job_id, progress_fd, threads, quiet, t0, report, &err);
     if (rc != VL_OK && rc != VL_ENUMERIC && rc != VL_ECANCELED)
-        fprintf(stderr, "velum-solve: %s\n", err.msg);
+        print_error(&err);
     struct vl_error werr = {0};
     if (access(out_dir, W_OK) == 0 && vl_json_write_atomic(out_dir, "report.json", report, &werr) != VL_OK) {
-        fprintf(stderr, "velum-solve: %s\n", werr.msg);
+        print_error(&werr);
         if (rc == VL_OK)
             rc = VL_EIO;
     }

@@ -1,11 +1,12 @@
 /* SPDX-License-Identifier: MIT */
-/* scene/scene.c: job spec -> validated, typed scene (contract.md section 3).
+/* scene/scene.c: job spec -> validated, typed scene (docs/job-spec.md).
  *
  * Order: parse (duplicate keys rejected, size and depth bounded) -> JSON Schema with defaults
  * (jschema.c, the embedded job-spec.schema.json) -> typed extraction -> cross-field checks that
  * a schema cannot state (geometry consistency, conflicting edges, temperature range, reference
  * fit, study variants) -> the model's own checks (vl_mem_validate / vl_peri_validate). Every
  * problem is collected; nothing stops at the first. */
+#include "velum-internal/check.h"
 #include "velum/scene.h"
 
 #include <limits.h>
