@@ -192,7 +192,8 @@ struct vl_output {
 
 enum vl_reference { VL_REF_NONE, VL_REF_UNIAXIAL, VL_REF_EQUIBIAXIAL, VL_REF_LAME_ANNULUS,
                     VL_REF_HENCKY, VL_REF_SPHERICAL_BALLOON, VL_REF_THERMAL_SLACK,
-                    VL_REF_WAVE_SPEED, VL_REF_GRIFFITH };
+                    VL_REF_WAVE_SPEED, VL_REF_GRIFFITH, VL_REF_HENCKY_SVK,
+                    VL_REF_INFLATED_DISK };
 
 struct vl_scene {
     json_t *spec; /* the normalized spec (defaults filled in); owned */

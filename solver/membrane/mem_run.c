@@ -408,6 +408,31 @@ static void cell_centroid(const struct mem *M, size_t c, double X[2])
     }
 }
 
+/* Relative, area-weighted l2 and max errors of the cells' principal tensions against the
+ * reference's at their centroids; the wrinkled area in *wrinkled_area. */
+static void tension_error(const struct mem *M, double *l2, double *linf, double *wrinkled_area)
+{
+    double num = 0, den = 0, dmax = 0, rmax = 0;
+    *wrinkled_area = 0;
+    for (size_t c = 0; c < M->g.n_cells; c++) {
+        struct vl_mat_eval e;
+        double X[2], t[2];
+        cell_eval(M, c, M->x, &e);
+        cell_centroid(M, c, X);
+        vl_ref_tension(&M->ref, X, t);
+        double A = M->g.cell_area[c];
+        double d0 = e.tension[0] - t[0], d1 = e.tension[1] - t[1];
+        num += A * (d0 * d0 + d1 * d1);
+        den += A * (t[0] * t[0] + t[1] * t[1]);
+        dmax = fmax(dmax, fmax(fabs(d0), fabs(d1)));
+        rmax = fmax(rmax, fmax(fabs(t[0]), fabs(t[1])));
+        if (e.state == VL_WRINKLED)
+            *wrinkled_area += A;
+    }
+    *l2 = den > 0 ? sqrt(num / den) : sqrt(num);
+    *linf = rmax > 0 ? dmax / rmax : dmax;
+}
+
 /* Relative, area-weighted l2 and max errors of the field the reference predicts; the headline
  * quantity's relative error in *qerr. */
 static void reference_error(const struct mem *M, double *l2, double *linf, double *qval,
@@ -417,21 +442,7 @@ static void reference_error(const struct mem *M, double *l2, double *linf, doubl
     const struct vl_ref *R = &M->ref;
     double wrinkled_area = 0;
     if (R->field == VL_REF_FIELD_TENSION) {
-        for (size_t c = 0; c < M->g.n_cells; c++) {
-            struct vl_mat_eval e;
-            double X[2], t[2];
-            cell_eval(M, c, M->x, &e);
-            cell_centroid(M, c, X);
-            vl_ref_tension(R, X, t);
-            double A = M->g.cell_area[c];
-            double d0 = e.tension[0] - t[0], d1 = e.tension[1] - t[1];
-            num += A * (d0 * d0 + d1 * d1);
-            den += A * (t[0] * t[0] + t[1] * t[1]);
-            dmax = fmax(dmax, fmax(fabs(d0), fabs(d1)));
-            rmax = fmax(rmax, fmax(fabs(t[0]), fabs(t[1])));
-            if (e.state == VL_WRINKLED)
-                wrinkled_area += A;
-        }
+        tension_error(M, l2, linf, &wrinkled_area);
     } else {
         for (size_t i = 0; i < M->N; i++) {
             double u[3];
@@ -448,9 +459,9 @@ static void reference_error(const struct mem *M, double *l2, double *linf, doubl
             num += A * d2;
             den += A * u2;
         }
+        *l2 = den > 0 ? sqrt(num / den) : sqrt(num);
+        *linf = rmax > 0 ? dmax / rmax : dmax;
     }
-    *l2 = den > 0 ? sqrt(num / den) : sqrt(num);
-    *linf = rmax > 0 ? dmax / rmax : dmax;
     *qval = NAN;
     *qerr = NAN;
     if (R->kind == VL_REF_LAME_ANNULUS) {
@@ -491,7 +502,8 @@ static void reference_error(const struct mem *M, double *l2, double *linf, doubl
             found++;
         }
         *qerr = fabs(*qval - R->scalar) / R->scalar;
-    } else if (R->kind == VL_REF_HENCKY) {
+    } else if (R->kind == VL_REF_HENCKY || R->kind == VL_REF_HENCKY_SVK ||
+               R->kind == VL_REF_INFLATED_DISK) {
         /* centre deflection: the node nearest the centre */
         size_t best = 0;
         double bd = INFINITY;
@@ -1077,8 +1089,18 @@ static void fill_report(struct mem *M, double setup, double solve, double output
             json_object_set_new(q, "onset_temperature_reference", json_real(M->ref.p[1]));
             json_object_set_new(q, "effective_expansion", json_real(M->ref.p[2]));
         }
+        json_t *profile = vl_ref_profile_json(&M->ref, 21);
+        if (profile != NULL) {
+            /* the exact axisymmetric references also predict the tensions */
+            double tl2, tlinf, wa;
+            tension_error(M, &tl2, &tlinf, &wa);
+            json_object_set_new(q, "tension_l2", json_real(tl2));
+            json_object_set_new(q, "tension_linf", json_real(tlinf));
+        }
         json_t *e = json_object();
         json_object_set_new(e, "reference", json_string(vl_reference_name(M->ref.kind)));
+        if (profile != NULL)
+            json_object_set_new(e, "reference_profile", profile);
         json_object_set_new(e, "l2", isfinite(l2) ? json_real(l2) : json_null());
         json_object_set_new(e, "quantities", q);
         json_object_set_new(e, "source", json_string(M->ref.source));

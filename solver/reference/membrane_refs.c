@@ -9,7 +9,11 @@
  *               t = max(0, sum_k h_k E_k (lambda^2 - lambda_theta,k^2) / (2 (1 - nu_k))).
  * lame_annulus  B7: annulus under radial tractions with tension-field wrinkling (Davidovitch
  *               et al. 2011; formula checked in its limits in membrane-anchors 2.4).
- * hencky        B6: Foeppl-Hencky membrane ODE by RK4 shooting at the scene's nu. */
+ * hencky        B6: Foeppl-Hencky membrane ODE by RK4 shooting at the scene's nu: the
+ *               small-strain, small-rotation series, whose distance from the finite-strain
+ *               membrane (about q^(2/3) relative) is a modelling floor under the
+ *               discretisation error; hencky_svk and inflated_disk (axisym_refs.c) are the
+ *               exact finite-strain equilibria. */
 #include "velum/reference.h"
 
 #include <math.h>
@@ -307,6 +311,9 @@ int vl_ref_init(struct vl_ref *ref, const struct vl_scene *s, struct vl_error *e
         ref->source = "Foeppl-Hencky clamped membrane, RK4 shooting at the scene's nu (physics.md B6)";
         return VL_OK;
     }
+    case VL_REF_HENCKY_SVK:
+    case VL_REF_INFLATED_DISK:
+        return vl_ref_axisym_init(ref, s, err);
     default:
         return VL_FAIL(err, VL_EINTERNAL, "reference %s is not a membrane reference",
                        vl_reference_name(s->reference));
@@ -344,6 +351,10 @@ void vl_ref_tension(const struct vl_ref *ref, const double X[2], double t[2])
         }
         break;
     }
+    case VL_REF_HENCKY_SVK:
+    case VL_REF_INFLATED_DISK:
+        vl_ref_axisym_tension(ref, X, t);
+        break;
     default:
         break;
     }
@@ -352,6 +363,10 @@ void vl_ref_tension(const struct vl_ref *ref, const double X[2], double t[2])
 void vl_ref_displacement(const struct vl_ref *ref, const double X[2], double u[3])
 {
     u[0] = u[1] = u[2] = 0;
+    if (ref->kind == VL_REF_HENCKY_SVK || ref->kind == VL_REF_INFLATED_DISK) {
+        vl_ref_axisym_displacement(ref, X, u);
+        return;
+    }
     if (ref->kind != VL_REF_HENCKY)
         return;
     double a = ref->p[0], q = ref->p[1], nu = ref->p[2], sign = ref->p[3];

@@ -17,6 +17,7 @@
 
 #include "jschema.h"
 #include "velum/peri_bending.h"
+#include "velum/reference.h"
 #include "velum/run.h"
 #include "velum/thermal.h"
 
@@ -58,7 +59,8 @@ const char *vl_edge_name(enum vl_edge e)
 
 static const char *const ref_names[] = {"none", "uniaxial", "equibiaxial", "lame_annulus",
                                         "hencky", "spherical_balloon", "thermal_slack",
-                                        "wave_speed", "griffith"};
+                                        "wave_speed", "griffith", "hencky_svk",
+                                        "inflated_disk"};
 
 const char *vl_reference_name(enum vl_reference r)
 {
@@ -739,6 +741,38 @@ static int count_loads(const struct vl_scene *s, enum vl_load_type t)
     return n;
 }
 
+/* A disk with its outer edge fixed, no temperature and one load. */
+static int clamped_disk(const struct vl_scene *s)
+{
+    return s->geom.shape == VL_SHAPE_DISK && s->n_bcs == 1 && s->bcs[0].type == VL_BC_FIXED &&
+           s->temp.type == VL_TEMP_NONE && s->n_loads == 1;
+}
+
+static int vertical_gravity(const struct vl_scene *s)
+{
+    const struct vl_load *L = &s->loads[0];
+    return L->type == VL_LOAD_GRAVITY && L->vec[0] == 0 && L->vec[1] == 0 && L->vec[2] != 0;
+}
+
+/* inflated_disk: a pressure past the limit point has no equilibrium to compare with. */
+static void check_inflation(const struct vl_scene *s, struct vl_problems *p)
+{
+    const struct vl_layer *L = &s->mat.layers[0];
+    double G = vl_ref_inflated_modulus(L), q = s->loads[0].value * s->geom.radius / G, qm, lm;
+    if (!(G > 0) || vl_ref_inflated_reachable(L, q, &qm, &lm))
+        return;
+    if (isnan(qm))
+        vl_problems_add(p, "/loads/0/value", "inflated_disk: the pressure %g Pa (p a/(mu h) = %g) "
+                        "needs a centre stretch above 8, beyond the reference's range",
+                        s->loads[0].value, fabs(q));
+    else
+        vl_problems_add(p, "/loads/0/value", "inflated_disk: the pressure %g Pa (p a/(mu h) = %g) "
+                        "is beyond the limit point: the inflation pressure of this disk has its "
+                        "maximum %.6g Pa (p a/(mu h) = %.6g) at centre stretch %.4f, and no "
+                        "equilibrium exists above it", s->loads[0].value, fabs(q), qm * G /
+                        s->geom.radius, qm, lm);
+}
+
 /* Does the reference problem match the scene? (contract 3: 422 where it does not) */
 static void check_reference(const struct vl_scene *s, struct vl_problems *p)
 {
@@ -800,6 +834,22 @@ static void check_reference(const struct vl_scene *s, struct vl_problems *p)
                                     "fixed, no temperature, and one pressure or vertical gravity load");
         break;
     }
+    case VL_REF_HENCKY_SVK:
+        if (!(membrane && single && s->mat.layers[0].law == VL_LAW_SVK && clamped_disk(s) &&
+              (count_loads(s, VL_LOAD_PRESSURE) == 1 || vertical_gravity(s))))
+            vl_problems_add(p, ptr, "hencky_svk needs a Saint Venant-Kirchhoff disk with its outer "
+                                    "edge fixed, no temperature, and one pressure (follower) or "
+                                    "vertical gravity (dead) load");
+        break;
+    case VL_REF_INFLATED_DISK:
+        if (!(membrane && single && clamped_disk(s) && count_loads(s, VL_LOAD_PRESSURE) == 1 &&
+              (s->mat.layers[0].law == VL_LAW_NEO_HOOKEAN ||
+               s->mat.layers[0].law == VL_LAW_MOONEY_RIVLIN)))
+            vl_problems_add(p, ptr, "inflated_disk needs a neo-Hookean or Mooney-Rivlin disk with "
+                                    "its outer edge fixed, no temperature, and one pressure load");
+        else
+            check_inflation(s, p);
+        break;
     case VL_REF_THERMAL_SLACK: {
         int svk = membrane;
         for (int k = 0; svk && k < s->mat.n_layers; k++)
