@@ -16,10 +16,10 @@
  *     r' = l1 A / |(A, V)|,  z' = l1 V / |(A, V)|,  A' = T2 + q r z' (follower) or T2 (dead).
  * The solution that is regular at the centre starts from r = l0 R, A = R T1(l0, l0); the centre
  * stretch l0 is found for the clamp r(1) = 1 by bisection to the last bit, after classical RK4 on
- * n uniform steps from R = 1e-6. The whole solve is repeated with 2n steps: the reference is the
- * 2n solution and the relative change of the centre deflection between the two is reported as
- * its tolerance (RK4's error falls 16-fold per halving, so the 2n solution is about 15 times
- * closer than that).
+ * n steps from R = 1e-6, graded towards the centre (ax_grid). The whole solve is repeated with
+ * 2n steps: the reference is the 2n solution, and the largest relative change of the profile
+ * (r, deflection, A, centre stretch) between the two is reported as its tolerance (RK4's error
+ * falls 16-fold per halving, so the 2n solution is about 15 times closer than that).
  *
  * inflated_disk: for a given pressure the clamp has several solutions where the pressure-stretch
  * curve turns. The reference takes the smallest centre stretch in equilibrium with the pressure:
@@ -110,9 +110,18 @@ static void ax_start(const struct ax_prob *P, double l0, double y[3])
 /* RK4 over n steps from the centre stretch l0; y1 gets the state at R = 1. tab (n + 1 points of
  * AX_W doubles), if given, gets the state, its derivative and l1 at each point. -1 where the
  * shot leaves the taut states (the cap folds or closes: l0 too small for the pressure). */
+/* The grid: R_i = eps + (1 - eps) (i / n)^2, graded towards the centre. On a uniform grid the
+ * first steps' errors, in the mode that is singular at the centre, shift the centre stretch at
+ * second order in the step; on this grid the error falls at RK4's fourth order everywhere. */
+static double ax_grid(int i, int n)
+{
+    double s = (double)i / n;
+    return AX_EPS + (1 - AX_EPS) * s * s;
+}
+
 static int ax_shoot(const struct ax_prob *P, double l0, int n, double y1[3], double *tab)
 {
-    double y[3], k[4][3], t[3], l1 = l0, R = AX_EPS, h = (1 - AX_EPS) / n;
+    double y[3], k[4][3], t[3], l1 = l0, R = AX_EPS;
     ax_start(P, l0, y);
     for (int i = 0; i <= n; i++) {
         double lk = l1;
@@ -128,6 +137,7 @@ static int ax_shoot(const struct ax_prob *P, double l0, int n, double y1[3], dou
         if (i == n)
             break;
         static const double c[3] = {0.5, 0.5, 1};
+        double h = ax_grid(i + 1, n) - R;
         for (int s = 1; s < 4; s++) {
             for (int d = 0; d < 3; d++)
                 t[d] = y[d] + c[s - 1] * h * k[s - 1][d];
@@ -136,7 +146,7 @@ static int ax_shoot(const struct ax_prob *P, double l0, int n, double y1[3], dou
         }
         for (int d = 0; d < 3; d++)
             y[d] += h / 6 * (k[0][d] + 2 * k[1][d] + 2 * k[2][d] + k[3][d]);
-        R = AX_EPS + (i + 1) * h;
+        R = ax_grid(i + 1, n);
     }
     memcpy(y1, y, sizeof y);
     return 0;
@@ -291,6 +301,27 @@ static int svk_bracket(const struct ax_prob *P, double *lo, double *hi)
     return 0;
 }
 
+/* The largest relative change between the n table (ta) and the 2n table (tb, every other point
+ * on the same radii) of r, of the deflection z - z(1) and of A, each relative to its largest
+ * value, and of the centre stretch. */
+static double ax_change(const double *ta, const double *tb, int n)
+{
+    const double *ea = ta + (size_t)n * AX_W, *eb = tb + (size_t)2 * n * AX_W;
+    double scale[3] = {0, 0, 0}, diff[3] = {0, 0, 0};
+    for (int i = 0; i <= n; i++) {
+        const double *a = ta + (size_t)i * AX_W, *b = tb + (size_t)2 * i * AX_W;
+        double va[3] = {a[0], a[1] - ea[1], a[2]}, vb[3] = {b[0], b[1] - eb[1], b[2]};
+        for (int d = 0; d < 3; d++) {
+            scale[d] = fmax(scale[d], fabs(vb[d]));
+            diff[d] = fmax(diff[d], fabs(va[d] - vb[d]));
+        }
+    }
+    double c = fabs(ta[6] - tb[6]) / tb[6];
+    for (int d = 0; d < 3; d++)
+        c = fmax(c, scale[d] > 0 ? diff[d] / scale[d] : 0);
+    return c;
+}
+
 /* Solves at n and 2n steps and keeps the 2n table in ref (p[] holds the problem). */
 static int ax_build(struct vl_ref *ref, const struct ax_prob *P, double lo, double hi,
                     struct vl_error *err)
@@ -299,14 +330,17 @@ static int ax_build(struct vl_ref *ref, const struct ax_prob *P, double lo, doub
     if (ax_solve(P, lo, hi, AX_STEPS, &l0a) != 0 || ax_solve(P, lo, hi, 2 * AX_STEPS, &l0b) != 0)
         return VL_FAIL(err, VL_ENUMERIC, "%s: the shooting found no clamped equilibrium for q = %g",
                        vl_reference_name(ref->kind), P->q);
-    ax_shoot(P, l0a, AX_STEPS, y1, NULL);
-    double wa = -y1[1];
+    double *ta = malloc(sizeof(double) * AX_W * (AX_STEPS + 1));
     ref->n = 2 * AX_STEPS + 1;
     ref->tab = malloc(sizeof(double) * AX_W * (size_t)ref->n);
-    if (ref->tab == NULL)
+    if (ta == NULL || ref->tab == NULL) {
+        free(ta);
         return VL_FAIL(err, VL_ENOMEM, "out of memory");
+    }
+    ax_shoot(P, l0a, AX_STEPS, y1, ta);
     ax_shoot(P, l0b, 2 * AX_STEPS, y1, ref->tab);
-    double wb = -y1[1];
+    ref->tolerance = ax_change(ta, ref->tab, AX_STEPS);
+    free(ta);
     ref->p[4] = P->svk;
     ref->p[5] = P->follower;
     ref->p[6] = P->k1;
@@ -314,7 +348,6 @@ static int ax_build(struct vl_ref *ref, const struct ax_prob *P, double lo, doub
     ref->p[8] = P->q;
     ref->p[9] = l0b;
     ref->p[10] = y1[1]; /* z(1): the deflection is z(R) - z(1) */
-    ref->tolerance = fabs(wa - wb) / fabs(wb);
     return VL_OK;
 }
 
@@ -385,7 +418,6 @@ int vl_ref_axisym_init(struct vl_ref *ref, const struct vl_scene *s, struct vl_e
 static void ax_state(const struct vl_ref *ref, double rho, double y[3])
 {
     int n = ref->n - 1;
-    double h = (1 - AX_EPS) / n;
     if (rho <= AX_EPS) {
         /* the regular start, scaled down to the centre */
         const double *row = ref->tab;
@@ -395,11 +427,14 @@ static void ax_state(const struct vl_ref *ref, double rho, double y[3])
         y[2] = row[2] * f;
         return;
     }
-    double pos = (rho - AX_EPS) / h;
-    int i = (int)pos;
+    int i = (int)(n * sqrt((rho - AX_EPS) / (1 - AX_EPS)));
     if (i >= n)
         i = n - 1;
-    double t = pos - i;
+    while (i > 0 && ax_grid(i, n) > rho)
+        i--;
+    while (i < n - 1 && ax_grid(i + 1, n) <= rho)
+        i++;
+    double R0 = ax_grid(i, n), h = ax_grid(i + 1, n) - R0, t = (rho - R0) / h;
     const double *a = ref->tab + (size_t)i * AX_W, *b = a + AX_W;
     double h00 = (1 + 2 * t) * (1 - t) * (1 - t), h10 = t * (1 - t) * (1 - t);
     double h01 = t * t * (3 - 2 * t), h11 = t * t * (t - 1);

@@ -759,7 +759,13 @@ static void check_inflation(const struct vl_scene *s, struct vl_problems *p)
 {
     const struct vl_layer *L = &s->mat.layers[0];
     double G = vl_ref_inflated_modulus(L), q = s->loads[0].value * s->geom.radius / G, qm, lm;
-    if (!(G > 0) || vl_ref_inflated_reachable(L, q, &qm, &lm))
+    if (!(G > 0))
+        return;
+    if (q == 0) {
+        vl_problems_add(p, "/loads/0/value", "inflated_disk needs a nonzero pressure");
+        return;
+    }
+    if (vl_ref_inflated_reachable(L, q, &qm, &lm))
         return;
     if (isnan(qm))
         vl_problems_add(p, "/loads/0/value", "inflated_disk: the pressure %g Pa (p a/(mu h) = %g) "
@@ -768,7 +774,7 @@ static void check_inflation(const struct vl_scene *s, struct vl_problems *p)
     else
         vl_problems_add(p, "/loads/0/value", "inflated_disk: the pressure %g Pa (p a/(mu h) = %g) "
                         "is beyond the limit point: the inflation pressure of this disk has its "
-                        "maximum %.6g Pa (p a/(mu h) = %.6g) at centre stretch %.4f, and no "
+                        "maximum %.8g Pa (p a/(mu h) = %.8g) at centre stretch %.4f, and no "
                         "equilibrium exists above it", s->loads[0].value, fabs(q), qm * G /
                         s->geom.radius, qm, lm);
 }
@@ -840,6 +846,8 @@ static void check_reference(const struct vl_scene *s, struct vl_problems *p)
             vl_problems_add(p, ptr, "hencky_svk needs a Saint Venant-Kirchhoff disk with its outer "
                                     "edge fixed, no temperature, and one pressure (follower) or "
                                     "vertical gravity (dead) load");
+        else if (s->loads[0].type == VL_LOAD_PRESSURE && s->loads[0].value == 0)
+            vl_problems_add(p, "/loads/0/value", "hencky_svk needs a nonzero pressure");
         break;
     case VL_REF_INFLATED_DISK:
         if (!(membrane && single && clamped_disk(s) && count_loads(s, VL_LOAD_PRESSURE) == 1 &&

@@ -275,67 +275,198 @@ def hencky_shoot(nu, n=500, rho0=1e-3):
 def hencky_svk_shoot(q, nu, n=1000, eps=1e-6):
     """The clamped disk under a dead uniform load q = p a/(E h) for the finite-strain
     Saint-Venant-Kirchhoff membrane the solver models (not Foeppl's small-rotation theory), by RK4
-    shooting; returns w0/a. Reference radius R in [0, 1] (a = E = h = 1), current position
-    (r(R), z(R)), l1 = |(r', z')|, l2 = r/R, Green strains E_i = (l_i^2 - 1)/2, second Piola
-    S1 = (2 mu + ls) E1 + ls E2, S2 = (2 mu + ls) E2 + ls E1 (ls = E nu/(1 - nu^2), plane stress).
-    Equilibrium of the dead load: (R S1 r')' = S2 r/R and R S1 z' = -q R^2/2; with A = R S1 r'
-    the unknowns are (r, z, A) and S1 l1 = |(A/R, -q R/2)| fixes l1 (a cubic, by Newton). The
-    centre stretch lam0 is shot for r(1) = 1. The same equations as the anchors' ref_axisym.py
-    (scipy, DOP853, rtol 1e-12), which gives w0/a = 3.0329498e-2 at q = 1e-4, nu = 0.3."""
-    mu, ls = 1 / (2 * (1 + nu)), nu / (1 - nu * nu)
-    c1 = (2 * mu + ls) / 2
+    shooting; returns w0/a (axisym_disk with the SVK law and a dead load). The same equations as
+    the anchors' ref_axisym.py (scipy, DOP853, rtol 1e-12), which gives w0/a = 3.0329498e-2 at
+    q = 1e-4, nu = 0.3."""
+    return axisym_disk(("svk", nu), q, follower=False, n=n, eps=eps).w0
+
+
+class AxisymDisk:
+    """The solution of axisym_disk: centre stretch lam0, centre deflection w0 (units of a), and on
+    the grid R (units of a) the radial displacement ur, deflection w, Cauchy tensions tm
+    (meridional) and th (hoop) in units of the modulus G."""
+
+
+def _axisym_law(law):
+    """T1(l1, l2) = dW/dl1 (nominal, per reference length, in units of G) and dT1/dl1.
+    ("svk", nu): G = E h, second Piola S1 = (2 mu + ls) E1 + ls E2 with ls = nu/(1 - nu^2),
+    2 mu = 1/(1 + nu), T1 = l1 S1. ("mooney_rivlin", c2/c1) or ("neo_hookean",): incompressible,
+    G = mu h with mu = 2 (c1 + c2), T1 = 2 (l1 - l1^-3 l2^-2)(c1 + c2 l2^2)."""
+    if law[0] == "svk":
+        nu = law[1]
+        mu, ls = 1 / (2 * (1 + nu)), nu / (1 - nu * nu)
+
+        def T(l1, l2):
+            S1 = (2 * mu + ls) * 0.5 * (l1 * l1 - 1) + ls * 0.5 * (l2 * l2 - 1)
+            return l1 * S1, S1 + (2 * mu + ls) * l1 * l1
+        return T
+    ratio = law[1] if law[0] == "mooney_rivlin" else 0.0
+    c1 = 0.5 / (1 + ratio)
+    c2 = ratio * c1
+
+    def T(l1, l2):
+        g = 1 / (l1 ** 3 * l2 * l2)
+        m = 2 * (c1 + c2 * l2 * l2)
+        return m * (l1 - g), m * (1 + 3 * g / l1)
+    return T
+
+
+def _axisym_grid(n, eps, extra=()):
+    """R_i = (i/n)^2 for i >= 1 after R = eps, and the radii in extra: graded towards the centre,
+    where on a uniform grid the first steps' error in the singular mode shifts the centre stretch
+    at second order in the step (found here: 3e-9 at n = 1000 uniform, 2e-12 on this grid)."""
+    g = set(r for r in [(i / n) ** 2 for i in range(1, n + 1)] + list(extra) if r > eps)
+    return sorted(g)
+
+
+def _axisym_shoot(T, q, follower, lam0, n, eps, keep=False, extra=()):
+    """RK4 from R = eps (regular start r = lam0 R, A = R T(lam0, lam0)) to R = 1 for (r, z, A),
+    A = R T1 r'/l1 the horizontal ring force: vertical equilibrium of the cap inside R gives
+    V = R T1 z'/l1 = -q r^2/2 (follower) or -q R^2/2 (dead), |(A, V)| = R T1(l1, r/R) fixes l1,
+    r' = l1 A/|(A, V)|, z' = l1 V/|(A, V)|, A' = T2 + q r z' (follower) or T2 (dead), with T2 the
+    same law with the stretches swapped. Steps on _axisym_grid (the radii in extra are grid
+    points). Returns (r(1) - 1, rows) or (None, None) where the shot leaves the taut states."""
+
+    def l1_of(N, l2, guess):
+        l1 = guess
+        for _ in range(80):
+            t, d = T(l1, l2)
+            if d <= 0:
+                return None
+            dl = (t - N) / d
+            l1 = max(0.5 * l1, l1 - dl)
+            if abs(dl) < 1e-15 * l1:
+                return l1
+        return l1 if abs(dl) < 1e-12 * l1 else None
+
+    state = {"l1": lam0}
 
     def rhs(R, y):
         r, z, A = y
+        if r <= 0:
+            raise ArithmeticError
         l2 = r / R
-        E2 = 0.5 * (l2 * l2 - 1)
-        a_, b_ = A / R, -0.5 * q * R
-        N = math.hypot(a_, b_)
-        c0 = ls * E2 - c1  # S1 l1 = c1 l1^3 + c0 l1
-        l1 = max(1.0, l2)
-        for _ in range(60):
-            dl = (c1 * l1 ** 3 + c0 * l1 - N) / (3 * c1 * l1 * l1 + c0)
-            l1 -= dl
-            if abs(dl) < 1e-16 * l1:
-                break
-        S1 = N / l1
-        S2 = 2 * mu * E2 + ls * (0.5 * (l1 * l1 - 1) + E2)
-        return (a_ / S1, b_ / S1, S2 * r / R)
+        V = -0.5 * q * (r * r if follower else R * R)
+        H = math.hypot(A, V)
+        l1 = l1_of(H / R, l2, state["l1"]) if H > 0 else None
+        if l1 is None:
+            raise ArithmeticError
+        state["l1"] = l1
+        zp = l1 * V / H
+        return (l1 * A / H, zp, T(l2, l1)[0] + (q * r * zp if follower else 0.0)), l1
 
-    def shoot(lam0):
-        S0 = (2 * mu + 2 * ls) * 0.5 * (lam0 * lam0 - 1)
-        R, y = eps, (lam0 * eps, 0.0, eps * S0 * lam0)
-        hstep = (1 - eps) / n
-        for _ in range(n):
-            k1 = rhs(R, y)
-            k2 = rhs(R + hstep / 2, tuple(v + hstep / 2 * k for v, k in zip(y, k1)))
-            k3 = rhs(R + hstep / 2, tuple(v + hstep / 2 * k for v, k in zip(y, k2)))
-            k4 = rhs(R + hstep, tuple(v + hstep * k for v, k in zip(y, k3)))
-            y = tuple(v + hstep / 6 * (a + 2 * b + 2 * c + d) for v, a, b, c, d in zip(y, k1, k2, k3, k4))
-            R += hstep
-        return y[0] - 1, -y[1]
+    Te = T(lam0, lam0)[0]
+    y = (lam0 * eps, 0.0, eps * Te)
+    R = eps
+    rows = [(R, y, lam0)] if keep else None
+    try:
+        for R1 in _axisym_grid(n, eps, extra):
+            hs = R1 - R
+            k1, l1 = rhs(R, y)
+            k2, _ = rhs(R + hs / 2, tuple(v + hs / 2 * k for v, k in zip(y, k1)))
+            k3, _ = rhs(R + hs / 2, tuple(v + hs / 2 * k for v, k in zip(y, k2)))
+            k4, _ = rhs(R1, tuple(v + hs * k for v, k in zip(y, k3)))
+            y = tuple(v + hs / 6 * (a + 2 * b + 2 * c + d) for v, a, b, c, d in zip(y, k1, k2, k3, k4))
+            R = R1
+            if keep:
+                rows.append((R, y, rhs(R, y)[1]))
+    except (ArithmeticError, OverflowError, ZeroDivisionError):
+        return None, None
+    return y[0] - 1, rows
 
-    # bisection on the clamp residual r(1) - 1 over the centre strain bracket (strains ~ q^(2/3)),
-    # then secant steps to full precision
-    s = q ** (2.0 / 3.0)
-    lo, hi = 1 + 1e-3 * s, 1 + 10 * s
-    flo, fhi = shoot(lo)[0], shoot(hi)[0]
-    if flo * fhi > 0:
-        raise ValueError("SVK Hencky shooting: no sign change on the centre-stretch bracket")
+
+def _axisym_root(f, lo, hi, flo, fhi):
+    """Bisection (20 halvings) then secant steps on f(lam0) with f(lo) < 0 < f(hi); a failed shot
+    counts as negative (the centre stretch was too small for the load)."""
     for _ in range(20):
         mid = 0.5 * (lo + hi)
-        fm = shoot(mid)[0]
-        if fm * flo > 0:
-            lo, flo = mid, fm
+        fm = f(mid)
+        if fm is None or fm < 0:
+            lo, flo = mid, (fm if fm is not None else -1.0)
         else:
             hi, fhi = mid, fm
-    for _ in range(30):
+    for _ in range(40):
         nxt = hi - fhi * (hi - lo) / (fhi - flo)
-        lo, flo = hi, fhi
-        hi, fhi = nxt, shoot(nxt)[0]
-        if abs(hi - lo) < 1e-15 or fhi == 0:
+        fn = f(nxt)
+        if fn is None:
             break
-    return shoot(hi)[1]
+        lo, flo, hi, fhi = hi, fhi, nxt, fn
+        if abs(hi - lo) < 1e-15 * hi or fhi == 0:
+            break
+    return hi
+
+
+def axisym_disk(law, q, follower=True, n=1000, eps=1e-6, lam_guess=None, radii=()):
+    """The clamped disk (radius 1) under pressure q = p a/G, exact axisymmetric equilibrium of the
+    finite-strain membrane by RK4 shooting on the centre stretch for r(1) = 1 (see _axisym_shoot
+    and _axisym_law). The centre-stretch bracket: SVK, centre strains ~ q^(2/3); incompressible,
+    the bracket lam_guess (lo, hi) given by inflated_disk()'s continuation. The profile is kept on
+    the grid, which holds the given radii. Returns AxisymDisk."""
+    T = _axisym_law(law)
+
+    def f(lam0):
+        return _axisym_shoot(T, q, follower, lam0, n, eps)[0]
+
+    if lam_guess is None:
+        s = q ** (2.0 / 3.0)
+        lo, hi = 1 + 1e-3 * s, 1 + 10 * s
+    else:
+        lo, hi = lam_guess
+    flo, fhi = f(lo), f(hi)
+    flo = -1.0 if flo is None else flo
+    if not (flo < 0 and fhi is not None and fhi > 0):
+        raise ValueError("axisymmetric shooting: no sign change on the centre-stretch bracket")
+    lam0 = _axisym_root(f, lo, hi, flo, fhi)
+    _, rows = _axisym_shoot(T, q, follower, lam0, n, eps, keep=True, extra=radii)
+    out = AxisymDisk()
+    out.lam0 = lam0
+    R = np.array([row[0] for row in rows])
+    Y = np.array([row[1] for row in rows])
+    l1 = np.array([row[2] for row in rows])
+    l2 = Y[:, 0] / R
+    # the shot starts at z(eps) = 0; over [0, eps] z' grows linearly from 0, so z(0) lies
+    # z'(eps) eps / 2 above z(eps)
+    zp0 = l1[0] * (-0.5 * q * (Y[0, 0] ** 2 if follower else eps * eps)) / math.hypot(
+        Y[0, 2], 0.5 * q * (Y[0, 0] ** 2 if follower else eps * eps))
+    z0 = -0.5 * zp0 * eps
+    R = np.concatenate(([0.0], R))
+    Y = np.vstack(([0.0, z0, 0.0], Y))
+    l1 = np.concatenate(([lam0], l1))
+    l2 = np.concatenate(([lam0], l2))
+    out.R = R
+    out.ur = Y[:, 0] - R
+    out.w = Y[:, 1] - Y[-1, 1]
+    out.w0 = out.w[0]
+    out.tm = np.array([T(a, b)[0] for a, b in zip(l1, l2)]) / l2
+    out.th = np.array([T(b, a)[0] for a, b in zip(l1, l2)]) / l1
+    return out
+
+
+def inflated_disk(law, q, n=1000, dq=0.05, radii=()):
+    """The incompressible disk inflated by a follower pressure q = p a/(mu h) on the loading path:
+    continuation in q from 0 (coarse shots of n/10 steps, secant on lam0 from the previous two
+    solutions), then axisym_disk on a bracket around the continued lam0. Raises ValueError where
+    the path turns back (dq/dlam0 < 0 before reaching q: past the limit point)."""
+    T = _axisym_law(law)
+    coarse = max(50, n // 10)
+    lam = 1.0 + 1e-3
+    qk = 0.0
+    while qk < q:
+        qk = min(q, qk + dq)
+
+        def f(l0):
+            return _axisym_shoot(T, qk, True, l0, coarse, 1e-6)[0]
+        a, b = lam, lam + 0.05
+        fa, fb = f(a), f(b)
+        while fb is None or fb < 0:
+            a, fa = b, fb
+            b += 0.05
+            fb = f(b)
+            if b > 8:
+                raise ValueError("inflated disk: no equilibrium up to centre stretch 8 at q = %g" % qk)
+        lam = _axisym_root(f, a, b, -1.0 if fa is None else fa, fb)
+    return axisym_disk(law, q, True, n, lam_guess=(lam - 1e-4 * (lam - 1), lam + 1e-4 * (lam - 1)),
+                       radii=radii)
 
 
 def lame_wrinkle_radius(r_in, r_out, t_in, t_out):
