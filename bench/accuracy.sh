@@ -6,7 +6,9 @@
 # machine is shared). Error, dof, steps and observed order come from report.json study.rows;
 # error and steps are deterministic, so they are the same in every run.
 #
-#   membrane: lame_annulus, hencky, uniaxial, thermal_slack (geometry.cells)
+#   membrane: lame_annulus, hencky (Foeppl) and hencky_svk (exact) on the same disk, hencky_svk
+#   under a follower pressure, inflated_disk (neo-Hookean, two pressures), uniaxial,
+#   thermal_slack (geometry.cells)
 #   peridynamic: wave_speed (geometry.spacing at a fixed horizon factor, and at a fixed horizon)
 #
 # Usage: sh bench/accuracy.sh [problem ...]    (default: all; REPS=1 for a quick look)
@@ -42,7 +44,7 @@ specs = {
      "boundary": [{"edge": "outer", "type": "fixed"}],
      "solver": {"tolerance": 1e-10, "max_steps": 2000000},
      "reference": {"solution": "hencky"},
-     "study": {"parameter": "geometry.cells", "values": [[2, 8], [4, 16], [8, 32], [16, 64]]}},
+     "study": {"parameter": "geometry.cells", "values": [[4, 16], [8, 32], [16, 64], [32, 128], [64, 256]]}},
   # B1: neo-Hookean strip under equal dead normal tractions (Treloar); homogeneous
   "uniaxial": {"model": "membrane", "name": "accuracy: uniaxial strip",
      "geometry": {"shape": "rectangle", "width": 1.0, "height": 0.5, "cells": [8, 4]},
@@ -71,6 +73,30 @@ specs = {
      "reference": {"solution": "wave_speed"},
      "study": {"parameter": "geometry.spacing", "values": [0.002, 0.0014142, 0.001, 0.00070711]}},
 }
+# the Hencky disk against the exact finite-strain SVK equilibrium (hencky_svk: the same dead load)
+hs = json.loads(json.dumps(specs["hencky"]))
+hs["name"] = "accuracy: Hencky disk, exact SVK"
+hs["reference"] = {"solution": "hencky_svk"}
+specs["hencky_svk"] = hs
+# issue 24's SVK disk under a follower pressure: a 0.2 m, E 3 GPa, nu 0.3, h 50 um, 50 Pa
+specs["hencky_svk_pressure"] = {"model": "membrane", "name": "accuracy: SVK disk, follower pressure",
+     "geometry": {"shape": "disk", "radius": 0.2, "cells": [8, 32]},
+     "material": {"law": "saint_venant_kirchhoff", "young": 3e9, "poisson": 0.3, "thickness": 5e-5},
+     "loads": [{"type": "pressure", "value": 50.0}],
+     "boundary": [{"edge": "outer", "type": "fixed"}],
+     "solver": {"tolerance": 1e-10, "max_steps": 2000000},
+     "reference": {"solution": "hencky_svk"},
+     "study": {"parameter": "geometry.cells", "values": [[4, 16], [8, 32], [16, 64], [32, 128], [64, 256]]}}
+# neo-Hookean disk inflated by a follower pressure, p a/(mu h) = 1.0 and 1.5 (maximum 1.879)
+for key, q in (("inflated_disk_1", 1.0), ("inflated_disk_15", 1.5)):
+    specs[key] = {"model": "membrane", "name": "accuracy: inflated disk, p a/(mu h) = %g" % q,
+     "geometry": {"shape": "disk", "radius": 0.1, "cells": [8, 32]},
+     "material": {"law": "neo_hookean", "shear_modulus": 4e5, "thickness": 1e-3},
+     "loads": [{"type": "pressure", "value": q * 4e5 * 1e-3 / 0.1}],
+     "boundary": [{"edge": "outer", "type": "fixed"}],
+     "solver": {"tolerance": 1e-10, "max_steps": 2000000},
+     "reference": {"solution": "inflated_disk"},
+     "study": {"parameter": "geometry.cells", "values": [[4, 16], [8, 32], [16, 64], [32, 128], [64, 256]]}}
 # the same wave at a fixed horizon of 6 mm: the spacing shrinks under it (m = 3 .. 8.5)
 w = json.loads(json.dumps(specs["wave_speed"]))
 w["name"] = "accuracy: P-wave speed, horizon 6 mm"
@@ -80,7 +106,7 @@ for k, s in specs.items():
     json.dump(s, open(os.path.join(tmp, k + ".json"), "w"), indent=1)
 PY
 
-problems=${*:-"lame_annulus hencky uniaxial thermal_slack wave_speed wave_speed_fixed_horizon"}
+problems=${*:-"lame_annulus hencky hencky_svk hencky_svk_pressure inflated_disk_1 inflated_disk_15 uniaxial thermal_slack wave_speed wave_speed_fixed_horizon"}
 for p in $problems; do
     rep=1
     while [ "$rep" -le "$REPS" ]; do
@@ -98,8 +124,11 @@ param = spec["study"]["parameter"].split(".")[-1]
 print()
 print("### %s (%s; %s)" % (p, spec["name"].split(": ", 1)[1], spec["reference"]["solution"]))
 print()
-print("| %s | dof | steps | wall s (median of %d) | error (l2) | observed order |" % (param, reps))
-print("|---|---|---|---|---|---|")
+# the headline quantity's relative error (centre deflection, ...), where the reference has one
+quant = rows[0][0].get("quantity")
+qcol = " %s error |" % quant.replace("_", " ") if quant else ""
+print("| %s | dof | steps | wall s (median of %d) | error (l2) | observed order |%s" % (param, reps, qcol))
+print("|---|---|---|---|---|---|" + ("---|" if quant else ""))
 for i, row in enumerate(rows[0]):
     wall = statistics.median(rr[i]["wall_seconds"] for rr in rows)
     assert all(rr[i]["error"] == row["error"] for rr in rows), "error not deterministic"
@@ -110,7 +139,10 @@ for i, row in enumerate(rows[0]):
         hf = spec["material"].get("horizon")
         v = "%.3g mm" % (1e3 * v) + (" (m = %.2f)" % (hf / v) if hf else "")
     order = "-" if row["order"] is None else "%.2f" % row["order"]
-    print("| %s | %d | %d | %.3f | %.2e | %s |" % (v, row["dof"], row["steps"], wall,
-                                                   row["error"], order))
+    qe = ""
+    if quant:
+        qe = " %.2e |" % abs(row["quantity_value"] / row["quantity_reference"] - 1)
+    print("| %s | %d | %d | %.3f | %.2e | %s |%s" % (v, row["dof"], row["steps"], wall,
+                                                     row["error"], order, qe))
 PY
 done

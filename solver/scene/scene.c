@@ -771,6 +771,13 @@ static void check_inflation(const struct vl_scene *s, struct vl_problems *p)
         vl_problems_add(p, "/loads/0/value", "inflated_disk: the pressure %g Pa (p a/(mu h) = %g) "
                         "needs a centre stretch above 8, beyond the reference's range",
                         s->loads[0].value, fabs(q));
+    else if (L->law == VL_LAW_MOONEY_RIVLIN && L->c2 > 0)
+        /* past its maximum a Mooney-Rivlin disk can stiffen again, beyond the range */
+        vl_problems_add(p, "/loads/0/value", "inflated_disk: the pressure %g Pa (p a/(mu h) = %g) "
+                        "is beyond the limit point: the inflation pressure of this disk has its "
+                        "maximum %.8g Pa (p a/(mu h) = %.8g) at centre stretch %.4f, and no "
+                        "equilibrium up to a centre stretch of 8, the reference's range",
+                        s->loads[0].value, fabs(q), qm * G / s->geom.radius, qm, lm);
     else
         vl_problems_add(p, "/loads/0/value", "inflated_disk: the pressure %g Pa (p a/(mu h) = %g) "
                         "is beyond the limit point: the inflation pressure of this disk has its "

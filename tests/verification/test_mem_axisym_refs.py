@@ -12,8 +12,10 @@ the C), and the 422 past the inflation's limit point.
    - hencky_svk: q = p a/(E h) in {1e-5, 1e-3, 3e-2} x nu in {0, 0.3, 0.49}, follower pressure,
      and the dead load (vertical gravity) at nu 0.3 for each q;
    - inflated_disk: neo-Hookean at p a/(mu h) in {0.25, 1.0, 1.5, 1.85} (the last just below the
-     maximum 1.879), Mooney-Rivlin c2/c1 = 0.1 at 1.0 and c2/c1 = 0.3 at 3.0 (a curve without a
-     maximum up to there).
+     maximum 1.879), Mooney-Rivlin c2/c1 = 0.1 at 1.0, c2/c1 = 0.3 at 3.0 (a curve without a
+     maximum up to there) and c2/c1 = 0.05 at 2.2, past its maximum 2.1605: the stiffening
+     branch beyond the snap-through at centre stretch 6.66, which the test's own continuation in
+     the pressure (not the solver's scan of the centre stretch) must reach too.
    Tolerance 1e-9 relative (deflection and radial displacement relative to the largest of each,
    tensions relative to the largest tension; centre stretch relative): both codes are RK4 with
    the step graded towards the centre, the C on 4000 steps, the Python on 1000 (its own
@@ -135,14 +137,17 @@ def check_references(c):
             own = axisym_disk(("svk", nu), q, follower, radii=RADII)
             rep = run_ref(spec)
             compare(c, label, rep, own, 0.2, 3e9 * 5e-5, 1 if follower else -1)
-    for q, ratio in [(0.25, None), (1.0, None), (1.5, None), (1.85, None), (1.0, 0.1), (3.0, 0.3)]:
+    for q, ratio in [(0.25, None), (1.0, None), (1.5, None), (1.85, None), (1.0, 0.1), (3.0, 0.3),
+                     (2.2, 0.05)]:
         law = ("neo_hookean",) if ratio is None else ("mooney_rivlin", ratio)
         label = "inflated_disk %s q %g" % ("neo-Hookean" if ratio is None else "MR c2/c1 %g" % ratio, q)
         own = inflated_disk(law, q, radii=RADII)
         rep = run_ref(rubber_spec(q, ratio))
         compare(c, label, rep, own, 0.1, 4e5 * 1e-3, 1)
-        c.check(rep["error"]["reference_profile"]["branch"].startswith("first branch"),
-                "%s: branch %s" % (label, rep["error"]["reference_profile"]["branch"]))
+        # c2/c1 = 0.05 at 2.2: past its maximum (2.1605), on the branch that stiffens again
+        want = "stiffening" if ratio == 0.05 else "first branch"
+        c.check(rep["error"]["reference_profile"]["branch"].startswith(want),
+                "%s: branch %s, not %s" % (label, rep["error"]["reference_profile"]["branch"], want))
 
 
 def own_limit():
