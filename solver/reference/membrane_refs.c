@@ -308,7 +308,9 @@ int vl_ref_init(struct vl_ref *ref, const struct vl_scene *s, struct vl_error *e
         ref->p[3] = sign;
         ref->scalar = sign * ref->tab[2 * ref->n] * a * cbrt(q); /* centre deflection */
         ref->quantity = "centre_deflection";
-        ref->source = "Foeppl-Hencky clamped membrane, RK4 shooting at the scene's nu (physics.md B6)";
+        ref->source = "Foeppl-Hencky small-strain series of the clamped membrane, RK4 shooting at "
+                      "the scene's nu (physics.md B6); its distance from the finite-strain "
+                      "membrane is a modelling floor (hencky_svk is exact)";
         return VL_OK;
     }
     case VL_REF_HENCKY_SVK:
