@@ -25,4 +25,17 @@ int vl_file_write_atomic(const char *dir, const char *name, const void *data, si
  * counted; the first is reported once on stderr). NULL gives 0. */
 unsigned long vl_log_failures(const struct vl_log *log);
 
+/* Frame `frame` of the frame dataset `src` (F x N [x C]) of the result being written, as a
+ * dataset of its own at `path` (N [x C]; with component >= 0 only that component of the last
+ * axis: N). An HDF5 virtual dataset mapped onto `src` in the same file: nothing is copied, and
+ * `src` stays as it is. Used for the per-frame items of result.xdmf. */
+int vl_h5_view(struct vl_h5 *h, const char *path, const char *src, size_t frame, int component,
+               struct vl_error *err);
+
+/* What result.xdmf needs inside result.h5 besides the contract's datasets, written before
+ * vl_h5_publish(): under /xdmf, one view (vl_h5_view) per frame of every per-frame item, and
+ * for a Polyvertex grid the vertex list 0..N-1. Call vl_xdmf_write() with the same description
+ * after publishing. */
+int vl_xdmf_views(struct vl_h5 *h, const struct vl_xdmf *x, struct vl_error *err);
+
 #endif

@@ -14,6 +14,7 @@
 #include "velum/material.h"
 #include "velum/membrane.h"
 #include "velum/output.h"
+#include "velum/output_extra.h"
 #include "velum/preview.h"
 #include "velum/reference.h"
 #include "velum/run.h"
@@ -932,11 +933,7 @@ static int finish_result(struct mem *M, struct frames *fr, struct vl_error *err)
                                           sm->strain, sm->wext, 1.0};
     }
     CHECK(vl_h5_history(fr->h5, rows, M->n_samples, err));
-    struct vl_h5 *h = fr->h5;
-    fr->h5 = NULL;
-    CHECK(vl_h5_publish(h, err));
-
-    /* result.xdmf */
+    /* result.xdmf: its per-frame views go into result.h5 before publishing */
     struct vl_xdmf_field xf[6];
     int nf = 0;
     if (fr->fields & VL_FIELD_DISPLACEMENT)
@@ -954,6 +951,10 @@ static int finish_result(struct mem *M, struct frames *fr, struct vl_error *err)
         .times = fr->times, .n_fields = nf, .fields = xf,
         .geometry_path = (fr->fields & VL_FIELD_POSITION) ? "/fields/position" : NULL,
     };
+    CHECK(vl_xdmf_views(fr->h5, &xd, err));
+    struct vl_h5 *h = fr->h5;
+    fr->h5 = NULL;
+    CHECK(vl_h5_publish(h, err));
     CHECK(vl_xdmf_write(M->run->out_dir, &xd, err));
 cleanup:
     free(rows);

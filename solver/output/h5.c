@@ -653,3 +653,76 @@ void vl_h5_abort(struct vl_h5 *h)
     unlink(h->tmp);
     free(h);
 }
+
+/* ---- views --------------------------------------------------------------------------------- */
+
+/* Frame `frame` (and component `component` >= 0 of the last axis) of the frame dataset `src`
+ * as its own dataset `path`: an HDF5 virtual dataset whose source is `src` in this same file
+ * ("."), so no value is copied and reading `path` reads `src`. */
+int vl_h5_view(struct vl_h5 *h, const char *path, const char *src, size_t frame, int component,
+               struct vl_error *err)
+{
+    int rc = VL_OK;
+    hid_t sds = H5I_INVALID_HID, ssp = H5I_INVALID_HID, tp = H5I_INVALID_HID;
+    hid_t vsp = H5I_INVALID_HID, dcpl = H5I_INVALID_HID, lcpl = H5I_INVALID_HID;
+    hid_t ds = H5I_INVALID_HID;
+    hsize_t sd[H5_RANK_MAX], start[H5_RANK_MAX], count[H5_RANK_MAX], vd[H5_RANK_MAX];
+
+    CHECK(usable(h, err));
+    if (!path_valid(path) || !path_valid(src)) {
+        rc = h5_bad(h, err, "a view needs absolute paths", path);
+        goto cleanup;
+    }
+    sds = H5Dopen2(h->file, src, H5P_DEFAULT);
+    ssp = sds >= 0 ? H5Dget_space(sds) : H5I_INVALID_HID;
+    tp = sds >= 0 ? H5Dget_type(sds) : H5I_INVALID_HID;
+    if (ssp < 0 || tp < 0) {
+        rc = h5_fail(h, err, "cannot open %s, the source of view %s", src, path);
+        goto cleanup;
+    }
+    int rank = H5Sget_simple_extent_ndims(ssp);
+    int shape_ok = rank >= 2 && rank <= H5_RANK_MAX && H5Sget_simple_extent_dims(ssp, sd, NULL) >= 0;
+    if (!shape_ok || (hsize_t)frame >= sd[0] ||
+        (component >= 0 && (rank < 3 || (hsize_t)component >= sd[rank - 1]))) {
+        rc = h5_bad(h, err, "view of a frame or component the source does not have", path);
+        goto cleanup;
+    }
+    int vrank = 0;
+    for (int i = 0; i < rank; i++) {
+        int picked = i == 0 || (component >= 0 && i == rank - 1);
+        start[i] = i == 0 ? (hsize_t)frame : picked ? (hsize_t)component : 0;
+        count[i] = picked ? 1 : sd[i];
+        if (!picked)
+            vd[vrank++] = sd[i];
+    }
+    vsp = H5Screate_simple(vrank, vd, NULL);
+    dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    lcpl = lcpl_intermediate();
+    if (vsp < 0 || dcpl < 0 || lcpl < 0 ||
+        H5Sselect_hyperslab(ssp, H5S_SELECT_SET, start, NULL, count, NULL) < 0 ||
+        H5Pset_virtual(dcpl, vsp, ".", src, ssp) < 0) {
+        rc = h5_fail(h, err, "cannot map view %s onto %s", path, src);
+        goto cleanup;
+    }
+    ds = H5Dcreate2(h->file, path, tp, vsp, lcpl, dcpl, H5P_DEFAULT);
+    if (ds < 0) {
+        rc = h5_fail(h, err, "cannot create view %s", path);
+        goto cleanup;
+    }
+cleanup:
+    if (ds >= 0 && H5Dclose(ds) < 0 && rc == VL_OK)
+        rc = h5_fail(h, err, "cannot close view %s", path);
+    if (lcpl >= 0)
+        H5Pclose(lcpl);
+    if (dcpl >= 0)
+        H5Pclose(dcpl);
+    if (vsp >= 0)
+        H5Sclose(vsp);
+    if (tp >= 0)
+        H5Tclose(tp);
+    if (ssp >= 0)
+        H5Sclose(ssp);
+    if (sds >= 0)
+        H5Dclose(sds);
+    return rc;
+}

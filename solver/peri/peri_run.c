@@ -8,6 +8,7 @@
  * last finite state is what gets written), timeout (solver.timeout), canceled (r->cancel). */
 
 #include "griffith.h"
+#include "velum/output_extra.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
 #include "velum/preview.h"
@@ -464,10 +465,10 @@ static int write_preview(struct vl_run *r, const struct vl_peri_plan *p,
     return vl_preview_damage_write(r->out_dir, &pv, err);
 }
 
-static int write_xdmf(struct vl_run *r, const struct vl_peri_plan *p, const struct outputs *o,
-                      struct vl_error *err)
+/* The description of result.xdmf: fl[8] holds its fields. */
+static struct vl_xdmf xdmf_describe(const struct vl_peri_plan *p, const struct outputs *o,
+                                    struct vl_xdmf_field *fl)
 {
-    struct vl_xdmf_field fl[8];
     int nf = 0;
     const struct {
         unsigned bit;
@@ -491,12 +492,11 @@ static int write_xdmf(struct vl_run *r, const struct vl_peri_plan *p, const stru
         fl[nf].per_frame = all[k].per_frame;
         nf++;
     }
-    struct vl_xdmf x = {
+    return (struct vl_xdmf){
         .nodes = p->n, .cells = 0, .frames = o->frames, .topology = VL_XDMF_POLYVERTEX,
         .times = o->times, .n_fields = nf, .fields = fl,
         .geometry_path = (o->fields & VL_FIELD_POSITION) ? "/fields/position" : NULL,
     };
-    return vl_xdmf_write(r->out_dir, &x, err);
 }
 
 /* The front tracker of the wave_speed reference: the lattice row nearest the centre line, in x
@@ -981,12 +981,16 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     size_t df[1] = {o.frames};
     CHECK(vl_h5_write(h5, "/time", VL_F64, 1, df, o.times, err));
     CHECK(vl_h5_history(h5, hist.rows, hist.n, err));
+    /* result.xdmf: its per-frame views go into result.h5 before publishing */
+    struct vl_xdmf_field xfl[8];
+    struct vl_xdmf xd = xdmf_describe(p, &o, xfl);
+    CHECK(vl_xdmf_views(h5, &xd, err));
     {
         struct vl_h5 *h = h5;
         h5 = NULL;
         CHECK(vl_h5_publish(h, err));
     }
-    CHECK(write_xdmf(r, p, &o, err));
+    CHECK(vl_xdmf_write(r->out_dir, &xd, err));
     CHECK(write_preview(r, p, st, &o, err));
     double t_out = vl_wall_seconds();
 

@@ -213,10 +213,6 @@ static int write_membrane(const char *dir, const struct sample *s, struct vl_err
     }
     CHECK(vl_h5_write(h, "/fields/temperature", VL_F64, 1, d_n, s->temperature, err));
     CHECK(vl_h5_history(h, s->hist, NH, err));
-    rc = vl_h5_publish(h, err);
-    h = NULL;
-    if (rc != VL_OK)
-        goto cleanup;
     struct vl_xdmf x = {.nodes = NN,
                         .cells = NM,
                         .frames = NF,
@@ -225,6 +221,11 @@ static int write_membrane(const char *dir, const struct sample *s, struct vl_err
                         .n_fields = (int)(sizeof membrane_fields / sizeof membrane_fields[0]),
                         .fields = membrane_fields,
                         .geometry_path = "/fields/position"};
+    CHECK(vl_xdmf_views(h, &x, err));
+    rc = vl_h5_publish(h, err);
+    h = NULL;
+    if (rc != VL_OK)
+        goto cleanup;
     CHECK(vl_xdmf_write(dir, &x, err));
 cleanup:
     vl_h5_abort(h);
@@ -267,10 +268,6 @@ static int write_peri(const char *dir, struct vl_error *err)
         CHECK(vl_h5_frame_write(h, "/fields/velocity", k, vel[k], err));
     }
     CHECK(vl_h5_history(h, NULL, 0, err));
-    rc = vl_h5_publish(h, err);
-    h = NULL;
-    if (rc != VL_OK)
-        goto cleanup;
     static const struct vl_xdmf_field f[] = {
         {"damage", "/fields/damage", VL_XDMF_NODE, 1, VL_F64, 1},
         {"velocity", "/fields/velocity", VL_XDMF_NODE, 3, VL_F64, 1},
@@ -284,6 +281,11 @@ static int write_peri(const char *dir, struct vl_error *err)
                         .n_fields = 3,
                         .fields = f,
                         .geometry_path = NULL};
+    CHECK(vl_xdmf_views(h, &x, err));
+    rc = vl_h5_publish(h, err);
+    h = NULL;
+    if (rc != VL_OK)
+        goto cleanup;
     CHECK(vl_xdmf_write(dir, &x, err));
 cleanup:
     vl_h5_abort(h);
@@ -415,6 +417,28 @@ TEST(result_round_trip)
     EXPECT(crank == 2 && chunk[0] == 1 && chunk[1] == NM);
     EXPECT(layout_of(f, "/mesh/reference", NULL, NULL) == H5D_CONTIGUOUS);
     EXPECT(layout_of(f, "/fields/temperature", NULL, NULL) == H5D_CONTIGUOUS);
+
+    /* The views result.xdmf names are virtual datasets that read their frame (and component)
+     * of the frame datasets above, value for value. */
+    EXPECT(layout_of(f, "/xdmf/frame_1/position", NULL, NULL) == H5D_VIRTUAL);
+    for (int k = 0; k < NF; k++) {
+        char p[64];
+        double vpos[NN][3], vten[NM];
+        int8_t vst[NM];
+        hsize_t dv[2] = {NN, 3}, dm[1] = {NM};
+        snprintf(p, sizeof p, "/xdmf/frame_%d/position", k);
+        EXPECT(read_ds(f, p, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, dv, vpos));
+        EXPECT(memcmp(vpos, s.pos[k], sizeof vpos) == 0);
+        snprintf(p, sizeof p, "/xdmf/frame_%d/state", k);
+        EXPECT(read_ds(f, p, H5T_STD_I8LE, H5T_NATIVE_INT8, 1, dm, vst));
+        EXPECT(memcmp(vst, s.state[k], sizeof vst) == 0);
+        for (int c = 0; c < 2; c++) {
+            snprintf(p, sizeof p, "/xdmf/frame_%d/tension_%d", k, c + 1);
+            EXPECT(read_ds(f, p, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, dm, vten));
+            for (int m = 0; m < NM; m++)
+                EXPECT(vten[m] == s.tension[k][m][c]);
+        }
+    }
 
     /* /history: a compound of exactly these eight float64 members, in this order. */
     hid_t hd = H5Dopen2(f, "/history", H5P_DEFAULT);
@@ -615,6 +639,12 @@ TEST(xdmf_refuses_missing_or_misshapen)
     struct vl_error e4 = {0};
     EXPECT(vl_xdmf_write(dir, &x2, &e4) == VL_EINTERNAL);
     EXPECT(strstr(e4.msg, "/mesh/cells") != NULL);
+    /* A per-frame field whose views vl_xdmf_views() never wrote. */
+    struct vl_xdmf_field noview = {"pos", "/fields/position", VL_XDMF_NODE, 3, VL_F64, 1};
+    x1.fields = &noview;
+    struct vl_error e6 = {0};
+    EXPECT(vl_xdmf_write(dir, &x1, &e6) == VL_EINTERNAL);
+    EXPECT(strstr(e6.msg, "/xdmf/frame_0/pos") != NULL);
     EXPECT(!exists(dir, "result.xdmf"));
     /* Reference geometry (XY) works. */
     struct vl_error e5 = {0};
@@ -646,6 +676,42 @@ static int unwritable_checks(const char *ro)
     EXPECT(vl_log_open(ro, NULL, &log, &e3) == VL_EIO && log == NULL);
     EXPECT(strstr(e3.msg, "log.txt") != NULL && strstr(e3.msg, "Permission denied") != NULL);
     return unit_failed_checks - before;
+}
+
+/* A view of a frame or component the source does not have is refused, names the view, and
+ * poisons the handle like every other bad write (nothing is published). */
+TEST(view_refuses_what_the_source_lacks)
+{
+    const struct {
+        size_t frame;
+        int comp;
+        const char *src;
+        int code;
+    } bad[] = {
+        {3, -1, "/fields/damage", VL_EINTERNAL}, /* 3 frames: 0..2 */
+        {0, 0, "/fields/damage", VL_EINTERNAL},  /* F x N has no component axis */
+        {0, 2, "/fields/tension", VL_EINTERNAL}, /* 2 components: 0 and 1 */
+        {0, -1, "/fields/none", VL_EIO},         /* no such dataset */
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        char dir[64];
+        make_dir(dir, sizeof dir);
+        struct vl_error err = {0};
+        struct vl_h5 *h = NULL;
+        size_t dn[1] = {4}, dt[2] = {4, 2};
+        EXPECT(vl_h5_open(dir, &h, &err) == VL_OK);
+        EXPECT(vl_h5_frames_create(h, "/fields/damage", VL_F64, 3, 1, dn, &err) == VL_OK);
+        EXPECT(vl_h5_frames_create(h, "/fields/tension", VL_F64, 3, 2, dt, &err) == VL_OK);
+        EXPECT(vl_h5_view(h, "/xdmf/frame_0/t", "/fields/tension", 2, 1, &err) == VL_OK);
+        struct vl_error e = {0};
+        EXPECT(vl_h5_view(h, "/xdmf/v", bad[i].src, bad[i].frame, bad[i].comp, &e) ==
+               bad[i].code);
+        EXPECT(strstr(e.msg, "/xdmf/v") != NULL);
+        struct vl_error e2 = {0};
+        EXPECT(vl_h5_publish(h, &e2) == VL_EIO);
+        EXPECT(!exists(dir, "result.h5") && hidden_entries(dir) == 0);
+        rm_tree(dir);
+    }
 }
 
 TEST(unwritable_folder)
@@ -723,20 +789,20 @@ static int full_disk_child(const char *dir, enum full_case what, const char *why
         double t[3000];
         for (int k = 0; k < 3000; k++)
             t[k] = k;
-        size_t d3[2] = {1, 3}, d2[2] = {1, 2};
+        size_t d2[2] = {1, 2};
+        struct vl_xdmf x = {.nodes = 1, .cells = 0, .frames = 3000,
+                            .topology = VL_XDMF_POLYVERTEX, .times = t, .n_fields = 0,
+                            .fields = NULL, .geometry_path = NULL};
         rc = vl_h5_open(dir, &h, &err);
         if (rc == VL_OK)
             rc = vl_h5_write(h, "/mesh/reference", VL_F64, 2, d2, big, &err);
         if (rc == VL_OK)
-            rc = vl_h5_frames_create(h, "/fields/position", VL_F64, 3000, 2, d3, &err);
+            rc = vl_xdmf_views(h, &x, &err);
         if (rc == VL_OK)
             rc = vl_h5_publish(h, &err);
         else
             vl_h5_abort(h);
         EXPECT(rc == VL_OK);
-        struct vl_xdmf x = {.nodes = 1, .cells = 0, .frames = 3000,
-                            .topology = VL_XDMF_POLYVERTEX, .times = t, .n_fields = 0,
-                            .fields = NULL, .geometry_path = "/fields/position"};
         struct vl_error e2 = {0};
         EXPECT(vl_xdmf_write(dir, &x, &e2) == VL_EIO);
         EXPECT(strstr(e2.msg, ".result.xdmf.tmp") != NULL && strstr(e2.msg, why) != NULL);
@@ -1083,6 +1149,7 @@ int main(int argc, char **argv)
     RUN(failure_is_sticky_and_not_published);
     RUN(reopen_replaces_old_result);
     RUN(xdmf_refuses_missing_or_misshapen);
+    RUN(view_refuses_what_the_source_lacks);
     RUN(unwritable_folder);
     RUN(full_disk);
     RUN(json_atomic);

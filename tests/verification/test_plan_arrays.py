@@ -52,6 +52,8 @@ def run(spec, tmp, name):
     if os.path.exists(h5p):
         with h5py.File(h5p, "r") as f:
             f.visititems(lambda n, o: names.add("/" + n) if isinstance(o, h5py.Dataset) else None)
+    # /xdmf holds result.xdmf's per-frame views of these datasets (test_xdmf_paraview.py)
+    names = {n for n in names if not n.startswith("/xdmf/")}
     return r, names, rss
 
 
