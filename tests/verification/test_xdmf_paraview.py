@@ -1,52 +1,64 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: MIT
-"""result.xdmf of real solver output opens in ParaView (issue 9).
+"""result.xdmf of every example opens in ParaView with each of its XDMF readers (issue 23).
 
-ParaView's XDMF readers need three things of result.xdmf: an XML document of the XDMF model
-(element names, nesting, attribute values), HDF DataItems that name datasets which exist in the
-result.h5 next to it with exactly the Dimensions and number type stated, and HyperSlabs that lie
-inside those datasets and select what the enclosing item says. A reader given less either
-refuses the file or, worse, reads the wrong bytes. This test runs velum-solve on three small
-scenes (a heated, inflated membrane with every membrane field; a notched, plastic, heated
-peridynamic plate with every peridynamic field; a membrane that writes no positions, so its
-geometry is the reference XY) and for each result.xdmf:
+For every spec in config/examples, and three scenes of its own that write every field (a heated,
+inflated membrane annulus; a notched, plastic, heated peridynamic plate; a membrane that writes no
+positions, so its geometry is the reference XY), this test runs velum-solve and then:
 
-- `xmllint --noout` (well-formed) and `xmllint --noout --valid` against Xdmf.dtd (the name the
-  file's DOCTYPE gives), a DTD of the XDMF 3
-  model written below from the XDMF specification (xdmf.org "XDMF Model and Format": the Xdmf,
-  Domain, Grid, Time, Topology, Geometry, Attribute, DataItem, Information elements and the
-  enumerations of their attributes). It is the subset Velum uses plus the alternatives the
-  specification lists for the same attributes, so a misspelt element or value fails;
-- resolves every DataItem: HDF items against result.h5 (file relative to the XDMF, dataset
-  present, shape == Dimensions, NumberType/Precision == the HDF5 type), HyperSlab items
-  (start/stride/count inside the dataset, count == the item's Dimensions), XML items (as many
-  numbers as Dimensions say);
-- checks the grids: one Uniform grid per entry of /time inside one Temporal collection, Time
-  Value == /time[k] exactly (the writer prints round-trip decimals), each hyperslab selects frame
-  k, the topology has NumberOfElements == the cells (or nodes for Polyvertex), the geometry one
-  row per node, every attribute one value (Scalar) or three (Vector) per node or cell as its
-  Center says, and every dataset under /fields appears in every frame (position as the
-  geometry, the others as attributes; 2-component fields as NAME_1 and NAME_2).
+- here (h5py): `xmllint --noout --valid` against Xdmf.dtd, a DTD of the XDMF 3 model written
+  below from the XDMF specification (the name the file's DOCTYPE gives); every per-frame item of
+  result.xdmf names a view /xdmf/frame_K/NAME that is an HDF5 virtual dataset mapped onto frame K
+  (and for NAME_1/NAME_2 the component) of the contract's F x ... dataset in the same file, and
+  that dataset is still there with its contract shape;
+- in ParaView: `xvfb-run -a -s "... -noreset" pvbatch tests/verification/xdmf_pvcheck.py` (see
+  XVFB_ARGS) opens each result.xdmf
+  with Xdmf3ReaderS, Xdmf3ReaderT and XDMFReader and compares every time step with result.h5
+  (time values, points, cells, every array by name and value), checks that no reader printed an
+  error or warning, applies Warp By Vector where no positions were written, renders the last
+  frame, which must not be blank, and runs the Python example of docs/results.md. Its output
+  (what each reader read) is printed here.
 
-Exit 0 pass, 1 fail, 77 skip (velum-solve not built, xmllint or h5py missing).
+Big examples are run smaller, from a modified copy of the spec in a temporary folder (what the
+XDMF must describe does not depend on the size): membrane grids are halved along their longer
+side down to at most MEM_CELLS_MAX cells, peridynamic spacings doubled until the plate has at
+most PERI_NODES_MAX nodes; everything else (frames, fields, end time) is the example's own.
+
+    /usr/bin/python3 tests/verification/test_xdmf_paraview.py [--screenshot FILE]
+
+--screenshot FILE also writes the picture of docs/results.md (SCREENSHOT_CASE at its full size,
+coloured by state): `--screenshot docs/img/paraview_state.png` regenerates it.
+
+Exit 0 pass, 1 fail, 77 skip (a tool missing; under CI=true a missing tool is a failure).
+pvbatch that does not start, crashes or prints anything unexpected is a failure.
 """
+import concurrent.futures
+import glob
 import json
+import math
 import os
+import re
 import shutil
 import subprocess
 import sys
 import tempfile
-import xml.etree.ElementTree as ET
+import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BUILD = os.environ.get("VELUM_BUILD", "build")
 SOLVE = os.path.join(ROOT, BUILD, "bin", "velum-solve")
+PVCHECK = os.path.join(ROOT, "tests", "verification", "xdmf_pvcheck.py")
+MEM_CELLS_MAX = 256
+PERI_NODES_MAX = 3000
+SCREENSHOT_CASE = "twisted_annulus"
+PV_TIMEOUT = 300  # seconds for all cases in one pvbatch (about 30 s on 2 cores)
 FAILS = []
 
 
 def skip(reason):
+    """A missing tool: a skip, except under CI=true where nothing may skip."""
     print(reason)
-    sys.exit(77)
+    sys.exit(1 if os.environ.get("CI") == "true" else 77)
 
 
 try:
@@ -56,15 +68,15 @@ except ImportError as e:  # pragma: no cover
     skip("h5py/numpy not available: %s" % e)
 if not os.access(SOLVE, os.X_OK):
     skip("velum-solve is not built (%s)" % SOLVE)
-if shutil.which("xmllint") is None:
-    skip("xmllint not installed (Debian package libxml2-utils)")
+for tool, pkg in (("xmllint", "libxml2-utils"), ("pvbatch", "paraview, python3-paraview"),
+                  ("xvfb-run", "xvfb")):
+    if shutil.which(tool) is None:
+        skip("%s not installed (Debian packages: %s; config/packages/test.txt)" % (tool, pkg))
 
 
 def check(cond, what):
-    if cond:
-        print("ok   " + what)
-    else:
-        print("FAIL " + what)
+    print(("ok   " if cond else "FAIL ") + what, flush=True)
+    if not cond:
         FAILS.append(what)
     return cond
 
@@ -156,200 +168,180 @@ SCENES = {
         "output": {"fields": ["displacement", "state"], "frames": 2}},
 }
 
-# XDMF NumberType/Precision of each HDF5 dtype kind and size
-def xdmf_type(dtype):
-    kind = {"f": "Float", "i": "Int", "u": "UInt"}[dtype.kind]
-    if dtype.kind == "i" and dtype.itemsize == 1:
-        kind = "Char"
-    if dtype.kind == "u" and dtype.itemsize == 1:
-        kind = "UChar"
-    return kind, str(dtype.itemsize)
 
 
-def dims(item):
-    return tuple(int(t) for t in item.get("Dimensions").split())
+# ---- the cases ------------------------------------------------------------------------------
+
+def shrink(spec):
+    """A copy of spec small enough for this test (see the module text); None if it already is."""
+    s = json.loads(json.dumps(spec))
+    g = s["geometry"]
+    changed = False
+    if s["model"] == "membrane":
+        cells = g["cells"]
+        while cells[0] * cells[1] > MEM_CELLS_MAX and max(cells) >= 8:
+            i = 0 if cells[0] >= cells[1] else 1
+            cells[i] //= 2
+            changed = True
+    else:
+        area = g["width"] * g["height"] if g["shape"] == "rectangle" else math.pi * g["radius"] ** 2
+        while area / g["spacing"] ** 2 > PERI_NODES_MAX:
+            g["spacing"] *= 2
+            changed = True
+    return s if changed else None
 
 
-class Resolved:
-    """What a DataItem delivers: its shape, the dataset it reads, the slab it selects."""
-
-    def __init__(self, shape, path=None, start=None, stride=None, count=None):
-        self.shape, self.path = shape, path
-        self.start, self.stride, self.count = start, stride, count
-
-
-def resolve(item, xdir, h5, where):
-    """Checks one DataItem against result.h5 and returns what it delivers."""
-    kind = item.get("ItemType", "Uniform")
-    fmt = item.get("Format", "XML")
-    if kind == "HyperSlab":
-        kids = item.findall("DataItem")
-        if not check(len(kids) == 2, "%s: HyperSlab has a selection and a source item" % where):
-            return None
-        sel = kids[0]
-        nums = [int(t) for t in (sel.text or "").split()]
-        src = resolve(kids[1], xdir, h5, where + " (slab source)")
-        if src is None or src.path is None:
-            check(False, "%s: HyperSlab source is an HDF dataset" % where)
-            return None
-        rank = len(src.shape)
-        ok = check(dims(sel) == (3, rank) and len(nums) == 3 * rank,
-                   "%s: HyperSlab selection is 3 x rank %d (start, stride, count)" % (where, rank))
-        if not ok:
-            return None
-        start, stride, count = nums[:rank], nums[rank:2 * rank], nums[2 * rank:]
-        inside = all(c >= 1 and s >= 1 and 0 <= b and b + (c - 1) * s < n
-                     for b, s, c, n in zip(start, stride, count, src.shape))
-        check(inside, "%s: HyperSlab start %s stride %s count %s inside %s %s"
-              % (where, start, stride, count, src.path, src.shape))
-        check(dims(item) == tuple(count),
-              "%s: HyperSlab Dimensions %s == its count %s" % (where, dims(item), count))
-        return Resolved(tuple(count), src.path, start, stride, count)
-    if fmt == "HDF":
-        text = (item.text or "").strip()
-        fname, _, dpath = text.partition(":")
-        fpath = os.path.join(xdir, fname)
-        check(not os.path.isabs(fname) and os.path.exists(fpath),
-              "%s: HDF file %s is a relative path next to the XDMF" % (where, fname))
-        if fname != "result.h5" or dpath not in h5:
-            check(False, "%s: dataset %s exists in result.h5" % (where, text))
-            return None
-        ds = h5[dpath]
-        check(ds.shape == dims(item), "%s: %s shape %s == Dimensions %s"
-              % (where, dpath, ds.shape, dims(item)))
-        nt, prec = xdmf_type(ds.dtype)
-        check((item.get("NumberType", "Float"), item.get("Precision", "4")) == (nt, prec),
-              "%s: %s is %s%s, XDMF says %s%s" % (where, dpath, nt, prec,
-                                                   item.get("NumberType", "Float"),
-                                                   item.get("Precision", "4")))
-        return Resolved(ds.shape, dpath)
-    if fmt == "XML":
-        n = len((item.text or "").split())
-        want = int(np.prod(dims(item)))
-        check(n == want, "%s: XML item holds %d numbers, Dimensions say %d" % (where, n, want))
-        return Resolved(dims(item))
-    check(False, "%s: DataItem format %s" % (where, fmt))
-    return None
+def cases(tmp, screenshot):
+    """(name, spec path) of every example (shrunk where big) and of the test's own scenes."""
+    out = []
+    for path in sorted(glob.glob(os.path.join(ROOT, "config", "examples", "*.json"))):
+        name = os.path.splitext(os.path.basename(path))[0]
+        with open(path) as f:
+            small = shrink(json.load(f))
+        if small is not None and not (screenshot and name == SCREENSHOT_CASE):
+            path = os.path.join(tmp, name + ".json")
+            with open(path, "w") as f:
+                json.dump(small, f)
+        out.append((name, path))
+    for name, spec in SCENES.items():
+        path = os.path.join(tmp, name + ".json")
+        with open(path, "w") as f:
+            json.dump(spec, f)
+        out.append((name, path))
+    return out
 
 
-def check_result(name, out):
+def solve(tmp, name, path):
+    out = os.path.join(tmp, name)
+    t0 = time.time()
+    r = subprocess.run([SOLVE, path, "--out", out, "--quiet", "--threads", "1"],
+                       capture_output=True, text=True, timeout=600)
+    return name, out, r, time.time() - t0
+
+
+# ---- result.xdmf and its views, without ParaView ----------------------------------------------
+
+def views_check(name, out):
+    """xmllint against the DTD; every HDF item a contract dataset or a view of one frame of one."""
     xpath = os.path.join(out, "result.xdmf")
-    if not check(os.path.exists(xpath), "%s: result.xdmf written" % name):
-        return
-    r = subprocess.run(["xmllint", "--noout", xpath], capture_output=True, text=True)
-    check(r.returncode == 0 and r.stderr == "", "%s: xmllint --noout (well-formed) %s"
-          % (name, r.stderr.strip()))
-    # the document names SYSTEM "Xdmf.dtd" (as XDMF files do): put ours there and validate
     with open(os.path.join(out, "Xdmf.dtd"), "w") as f:
         f.write(XDMF_DTD)
     r = subprocess.run(["xmllint", "--noout", "--valid", xpath], capture_output=True, text=True)
     check(r.returncode == 0 and r.stderr == "", "%s: xmllint --valid against the XDMF 3 DTD %s"
           % (name, r.stderr.strip()[:600]))
-
-    root = ET.parse(xpath).getroot()
-    check(root.tag == "Xdmf" and root.get("Version", "").startswith("3"),
-          "%s: <Xdmf Version=\"3...\">" % name)
+    import xml.etree.ElementTree as ET
+    grids = ET.parse(xpath).getroot().findall("Domain/Grid/Grid")
+    bad, views = [], 0
     with h5py.File(os.path.join(out, "result.h5"), "r") as h5:
-        times = h5["/time"][...]
-        nodes = h5["/mesh/reference"].shape[0]
-        cells = h5["/mesh/cells"].shape[0] if "/mesh/cells" in h5 else None
-        fields = sorted(h5["/fields"].keys())
-        domains = root.findall("Domain")
-        coll = domains[0].findall("Grid") if len(domains) == 1 else []
-        if not check(len(coll) == 1 and coll[0].get("GridType") == "Collection"
-                     and coll[0].get("CollectionType") == "Temporal",
-                     "%s: one Domain with one Temporal collection" % name):
-            return
-        grids = coll[0].findall("Grid")
-        check(len(grids) == len(times), "%s: %d frame grids for %d entries of /time"
-              % (name, len(grids), len(times)))
+        frames = h5["/time"].shape[0]
         for k, g in enumerate(grids):
-            w = "%s frame %d" % (name, k)
-            check(g.get("GridType", "Uniform") == "Uniform", w + ": Uniform grid")
-            t = g.find("Time")
-            check(t is not None and float(t.get("Value")) == float(times[k]),
-                  "%s: Time %s == /time[%d] = %r" % (w, t.get("Value") if t is not None else None,
-                                                      k, float(times[k])))
-            topo = g.find("Topology")
-            tt = topo.get("TopologyType")
-            if cells is None:
-                check(tt == "Polyvertex" and int(topo.get("NumberOfElements")) == nodes
-                      and topo.get("NodesPerElement") == "1",
-                      "%s: Polyvertex topology of %d nodes" % (w, nodes))
-                ncent = {"Node": nodes}
-            else:
-                per = h5["/mesh/cells"].shape[1]
-                check(tt == {4: "Quadrilateral", 3: "Triangle"}[per]
-                      and int(topo.get("NumberOfElements")) == cells,
-                      "%s: %s topology of %d cells" % (w, tt, cells))
-                items = topo.findall("DataItem")
-                ok = len(items) == 1
-                res = resolve(items[0], out, h5, w + " topology") if ok else None
-                check(res is not None and res.path == "/mesh/cells",
-                      "%s: topology reads /mesh/cells" % w)
-                ncent = {"Node": nodes, "Cell": cells}
-            seen = set()
-
-            def slab_frame(res, what):
-                """The per-frame shape: a slab of an F x ... dataset drops the frame axis."""
-                if res.start is not None:
-                    check(res.start[0] == k and res.count[0] == 1,
-                          "%s: %s selects frame %d" % (w, what, k))
-                    return tuple(res.count[1:])
-                return tuple(res.shape)
-
-            geo = g.find("Geometry")
-            gres = resolve(geo.find("DataItem"), out, h5, w + " geometry")
-            if gres is not None:
-                if "position" in fields:
-                    check(gres.path == "/fields/position" and geo.get("GeometryType") == "XYZ",
-                          "%s: geometry is /fields/position as XYZ" % w)
-                    seen.add("position")
-                    want = (nodes, 3)
-                else:
-                    check(gres.path == "/mesh/reference" and geo.get("GeometryType") == "XY",
-                          "%s: geometry is /mesh/reference as XY (no positions written)" % w)
-                    want = (nodes, 2)
-                shape = slab_frame(gres, "geometry")
-                check(shape == want, "%s: geometry shape %s == %s" % (w, shape, want))
-            for a in g.findall("Attribute"):
-                an = a.get("Name")
-                res = resolve(a.find("DataItem"), out, h5, "%s attribute %s" % (w, an))
-                if res is None:
+            for item in g.iter("DataItem"):
+                fname, _, path = item.text.strip().partition(":")
+                ds = h5.get(path) if fname == "result.h5" else None
+                dims = tuple(int(v) for v in item.get("Dimensions").split())
+                if ds is None or ds.shape != dims:
+                    bad.append("%s (%s)" % (item.text.strip(),
+                                            "missing" if ds is None else ds.shape))
                     continue
-                center = a.get("Center", "Node")
-                ncomp = {"Scalar": 1, "Vector": 3}.get(a.get("AttributeType", "Scalar"))
-                shape = slab_frame(res, "attribute " + an)
-                n = shape[0]
-                comps = int(np.prod(shape[1:])) if len(shape) > 1 else 1
-                check(center in ncent and n == ncent[center] and comps == ncomp,
-                      "%s: attribute %s has %d x %d values at %s (%d %ss, %s)"
-                      % (w, an, n, comps, center, ncent.get(center, -1), center.lower(),
-                         a.get("AttributeType")))
-                base = res.path.rsplit("/", 1)[-1]
-                if h5[res.path].ndim == 3 and h5[res.path].shape[2] == 2:
-                    c = int(an.rsplit("_", 1)[-1]) - 1
-                    check(an == "%s_%d" % (base, c + 1) and res.start[2] == c and res.count[2] == 1,
-                          "%s: %s is component %d of %s" % (w, an, c + 1, res.path))
-                else:
-                    check(an == base, "%s: attribute %s reads %s" % (w, an, res.path))
-                seen.add(base)
-            check(seen == set(fields), "%s: every /fields dataset is shown (%s; missing %s)"
-                  % (w, ", ".join(sorted(seen)), sorted(set(fields) - seen)))
+                if not path.startswith("/xdmf/frame_"):
+                    continue
+                views += 1
+                why = view_problem(h5, ds, path, k, frames)
+                if why:
+                    bad.append("%s: %s" % (path, why))
+    check(len(grids) == frames and not bad, "%s: %d grids for %d frames; every item names a "
+          "dataset of its Dimensions, every one of the %d per-frame items a view of its frame%s"
+          % (name, len(grids), frames, views, "" if not bad else ": " + "; ".join(bad[:5])))
+
+
+def view_problem(h5, ds, path, k, frames):
+    """Why the view at path is not frame k (component c for NAME_c) of /fields/NAME, or ''."""
+    if not path.startswith("/xdmf/frame_%d/" % k):
+        return "named in frame %d's grid" % k
+    if not ds.is_virtual or len(ds.virtual_sources()) != 1:
+        return "not a virtual dataset with one source"
+    vs = ds.virtual_sources()[0]
+    leaf = path.rsplit("/", 1)[1]
+    base, comp = leaf, None
+    if vs.dset_name != "/fields/" + leaf and leaf[-2:] in ("_1", "_2"):
+        base, comp = leaf[:-2], int(leaf[-1]) - 1
+    src = h5.get("/fields/" + base)
+    if vs.file_name != "." or vs.dset_name != "/fields/" + base or src is None:
+        return "source %s in %s" % (vs.dset_name, vs.file_name)
+    lo, hi = vs.src_space.get_select_bounds()
+    want_lo = (k,) + (0,) * (src.ndim - 1)
+    want_hi = (k,) + tuple(n - 1 for n in src.shape[1:])
+    if comp is not None:
+        want_lo, want_hi = want_lo[:-1] + (comp,), want_hi[:-1] + (comp,)
+    if src.shape[0] != frames or (lo, hi) != (want_lo, want_hi):
+        return "selects %s..%s of %s %s" % (lo, hi, src.name, src.shape)
+    if not np.array_equal(ds[...], src[k] if comp is None else src[k][..., comp]):
+        return "reads other values than its frame"
+    return ""
+
+
+# ---- ParaView ---------------------------------------------------------------------------------
+
+# what xdmf_pvcheck.py prints: its checks, the reader lines, a header per case, its summary
+EXPECTED = re.compile(r"(ok   |FAIL |  |ParaView |all checks passed$|\d+ check\(s\) failed$)")
+
+
+# -noreset: an X server resets when its last client disconnects and drops the connections that
+# arrive meanwhile; pvbatch opens and closes displays as it goes, and without it about one
+# XOpenDisplay in 20 failed here ("bad X server connection", pvbatch aborts). -n: -a takes the
+# first free display from that number on, and two xvfb-run -a started at the same moment from the
+# default :99 can take the same one, so each run starts from its own.
+XVFB_ARGS = "-screen 0 1280x1024x24 -noreset"
+
+
+def paraview(dirs, tmp, screenshot):
+    cmd = ["xvfb-run", "-a", "-n", str(100 + os.getpid() % 5000), "-s", XVFB_ARGS, "-e",
+           os.path.join(tmp, "xvfb.log"), "pvbatch", PVCHECK, "--png", os.path.join(tmp, "png"),
+           "--doc", os.path.join(ROOT, "docs", "results.md")]
+    if screenshot:
+        cmd += ["--screenshot", os.path.abspath(screenshot), "--screenshot-case", SCREENSHOT_CASE]
+    t0 = time.time()
+    try:
+        r = subprocess.run(cmd + dirs, capture_output=True, text=True, timeout=PV_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        check(False, "pvbatch finished within %d s" % PV_TIMEOUT)
+        return
+    text = r.stdout + r.stderr
+    print(text, end="")
+    if r.returncode != 0 and os.path.exists(os.path.join(tmp, "xvfb.log")):
+        with open(os.path.join(tmp, "xvfb.log"), errors="replace") as f:
+            print("Xvfb said:", f.read()[-2000:])
+    names = {os.path.basename(d) for d in dirs}
+    stray = [ln for ln in text.splitlines()
+             if ln and not EXPECTED.match(ln) and ln.split(":", 1)[0] not in names]
+    check(r.returncode == 0 and "all checks passed" in r.stdout,
+          "xvfb-run -a pvbatch xdmf_pvcheck.py: exit %d in %.1f s"
+          % (r.returncode, time.time() - t0))
+    check(not stray, "pvbatch printed nothing but its checks%s"
+          % ("" if not stray else ": " + " | ".join(stray[:10])))
 
 
 def main():
+    screenshot = None
+    if len(sys.argv) == 3 and sys.argv[1] == "--screenshot":
+        screenshot = sys.argv[2]
+    elif len(sys.argv) != 1:
+        print(__doc__)
+        return 2
     tmp = tempfile.mkdtemp(prefix="velum-xdmf-")
     try:
-        for name, spec in SCENES.items():
-            sp = os.path.join(tmp, name + ".json")
-            with open(sp, "w") as f:
-                json.dump(spec, f)
-            out = os.path.join(tmp, name)
-            r = subprocess.run([SOLVE, sp, "--out", out, "--quiet"], capture_output=True,
-                               text=True, timeout=300)
-            if check(r.returncode == 0, "%s: velum-solve exit 0 (%s)" % (name, r.stderr.strip()[-300:])):
-                check_result(name, out)
+        t0 = time.time()
+        todo = cases(tmp, screenshot)
+        dirs = []
+        with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+            for name, out, r, dt in pool.map(lambda c: solve(tmp, *c), todo):
+                if check(r.returncode == 0, "%s: velum-solve exit 0 in %.1f s %s"
+                         % (name, dt, r.stderr.strip()[-300:])):
+                    views_check(name, out)
+                    dirs.append(out)
+        print("solved %d cases in %.1f s" % (len(todo), time.time() - t0))
+        if dirs:
+            paraview(dirs, tmp, screenshot)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     if FAILS:
