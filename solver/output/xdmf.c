@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
-/* output/xdmf.c: result.xdmf, the XDMF 3 description of result.h5 that ParaView and VisIt open,
- * and the per-frame views inside result.h5 that it points at.
+/* output/xdmf.c: result.xdmf, the XDMF 3 description of result.h5 that ParaView opens, and the
+ * per-frame views inside result.h5 that it points at.
  *
  * One temporal collection with a uniform grid per frame (Time = x->times[k]). Every DataItem is
  * a plain HDF item naming a dataset of exactly the frame's shape: ParaView 5.11's XDMF 3 readers
@@ -8,7 +8,7 @@
  * skipped as "unrecognized array type"); only its XDMF 2 reader (XDMFReader) takes it. A frame
  * of an F x N x C dataset is therefore given a dataset of its own, /xdmf/frame_K/NAME: an HDF5
  * virtual dataset mapped onto that frame (vl_h5_view), so the F x ... datasets of the contract
- * stay as they are and no value is stored twice; a view costs 0.4-0.7 KB of metadata.
+ * stay as they are and no value is stored twice; a view costs 0.1-0.7 KB of metadata.
  * vl_xdmf_views() writes them before vl_h5_publish(), vl_xdmf_write() the XML after.
  *
  * Topology: the topo_kinds table (Quadrilateral, Triangle; Polyvertex for peridynamic node

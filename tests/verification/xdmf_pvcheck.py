@@ -365,10 +365,10 @@ def doc_check(case, result_dir, doc):
         f.write(sec[start:sec.index("```", start)])
     r = subprocess.run(["pvbatch", script], cwd=result_dir, capture_output=True, text=True,
                        timeout=120)
-    out = (r.stdout + r.stderr).strip()
+    out = (r.stdout + r.stderr).strip()[-800:].replace("\n", "\n      ")
     check(r.returncode == 0 and r.stderr.strip() == "", "%s: the example of %s runs, nothing on "
           "stderr (exit %d)%s" % (case, os.path.basename(doc), r.returncode,
-                                  "" if not out else ":\n      " + out[-800:].replace("\n", "\n      ")))
+                                  "" if not out else ":\n      " + out))
     not_blank("%s: the example's state.png" % case, os.path.join(result_dir, "state.png"), None)
 
 
