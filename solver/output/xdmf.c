@@ -338,6 +338,9 @@ static int describe_check(const struct vl_xdmf *x, struct vl_error *err)
                            "a path, 1..3 components and a center", i);
         if (f->center == VL_XDMF_CELL && topo_of(x->topology)->cloud)
             return VL_FAIL(err, VL_EINTERNAL, "vl_xdmf: cell field %s on a node cloud", f->name);
+        if (f->components == 2 && !f->per_frame) /* its two scalars are views of frames */
+            return VL_FAIL(err, VL_EINTERNAL, "vl_xdmf: 2-component field %s must be per frame",
+                           f->name);
         int clash = x->geometry_path != NULL && strcmp(f->name, base_name(x->geometry_path)) == 0;
         for (int j = 0; j < i; j++)
             clash |= strcmp(f->name, x->fields[j].name) == 0;

@@ -645,6 +645,12 @@ TEST(xdmf_refuses_missing_or_misshapen)
     struct vl_error e6 = {0};
     EXPECT(vl_xdmf_write(dir, &x1, &e6) == VL_EINTERNAL);
     EXPECT(strstr(e6.msg, "/xdmf/frame_0/pos") != NULL);
+    /* A 2-component field shows as two per-frame views, so it must be per frame. */
+    struct vl_xdmf_field still = {"tension", "/fields/tension", VL_XDMF_CELL, 2, VL_F64, 0};
+    x1.fields = &still;
+    struct vl_error e7 = {0};
+    EXPECT(vl_xdmf_write(dir, &x1, &e7) == VL_EINTERNAL);
+    EXPECT(strstr(e7.msg, "tension must be per frame") != NULL);
     EXPECT(!exists(dir, "result.xdmf"));
     /* Reference geometry (XY) works. */
     struct vl_error e5 = {0};
