@@ -39,11 +39,11 @@ LIB      := $(BUILD)/libvelum.a
 # velumd's library: core, spec and the models' validation and estimates (what vl_scene_parse
 # calls), with what they build to check a scene (the peridynamic lattice for the exact stable
 # step, the conduction field on the membrane grid). Compiled without OpenMP (validation builds
-# with one thread, so serially) and linked without HDF5: tests/unit/test_velumd_link.sh checks.
+# with one thread, so serially) and linked without HDF5: tests/specs/test_velumd_link.sh checks.
 SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
             solver/membrane/mem_validate.c solver/membrane/grid.c solver/peri/peri_validate.c \
             solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \
-            solver/reference/peri_refs.c solver/thermal/conduction.c
+            solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c
 SPEC_OBJ := $(patsubst %.c,$(BUILD)/obj/nomp/%.o,$(SPEC_SRC)) $(BUILD)/obj/nomp/gen/schema.o
 SPEC_LIB := $(BUILD)/libvelum-spec.a
 CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas
