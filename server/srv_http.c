@@ -293,6 +293,7 @@ static json_t *job_json(const struct srv_job *j, int full)
     json_object_set_new(o, "finished_at", time_or_null(j->finished_ms));
     json_object_set_new(o, "progress", progress_json(j, full));
     json_object_set_new(o, "failure", failure_json(j));
+    json_object_set_new(o, "priority", json_integer(j->priority));
     if (full) {
         json_object_set_new(o, "max_attempts", json_integer(j->max_attempts));
         json_error_t je;
@@ -528,6 +529,60 @@ static struct vl_scene *parse_spec(struct req *r, struct MHD_Connection *c, enum
     return NULL;
 }
 
+/* ---- submission options (query parameters of POST /v1/jobs) ---- */
+
+/* What a submission asks of the service besides its spec. */
+struct sub_opts {
+    int priority;
+};
+
+/* Adds one problem {"parameter": name, "message": ...} to errs. */
+static void opt_problem(json_t *errs, const char *name, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void opt_problem(json_t *errs, const char *name, const char *fmt, ...)
+{
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    json_array_append_new(errs, json_pack("{s:s, s:s}", "parameter", name, "message", msg));
+}
+
+/* Parses a priority; 0 when it is an integer in bounds, else -1. */
+static int parse_priority(const char *v, int *out)
+{
+    char *end = NULL;
+    errno = 0;
+    long x = strtol(v, &end, 10);
+    if (errno != 0 || end == v || *end != '\0' || x < SRV_PRIORITY_MIN || x > SRV_PRIORITY_MAX)
+        return -1;
+    *out = (int)x;
+    return 0;
+}
+
+/* Reads the submission's query parameters into o. Returns 1 when they are sound; otherwise
+ * queues 422 invalid-job-option naming every bad parameter and returns 0. */
+static int submit_options(struct req *r, struct MHD_Connection *c, struct sub_opts *o,
+                          enum MHD_Result *ret)
+{
+    memset(o, 0, sizeof *o);
+    json_t *errs = json_array();
+    const char *p = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "priority");
+    if (p != NULL && parse_priority(p, &o->priority) != 0)
+        opt_problem(errs, "priority", "priority must be an integer from %d to %d (got \"%.40s\")",
+                    SRV_PRIORITY_MIN, SRV_PRIORITY_MAX, p);
+    size_t n = json_array_size(errs);
+    if (n == 0) {
+        json_decref(errs);
+        return 1;
+    }
+    atomic_fetch_add(&r->h->app->m->rejected_invalid, 1);
+    *ret = problem_x(r, c, 422, "invalid-job-option", "Bad submission option",
+                     json_pack("{s:o}", "errors", errs), "%zu problem%s", n, n == 1 ? "" : "s");
+    return 0;
+}
+
 /* ---- handlers ---- */
 
 static void submit_committed(void *ctx);
@@ -588,6 +643,9 @@ static enum MHD_Result h_submit(struct req *r, struct MHD_Connection *c)
         if (rc != SRV_Q_NOTFOUND)
             return server_error(r, c, "idempotency look-up", &err);
     }
+    struct sub_opts so;
+    if (!submit_options(r, c, &so, &ret))
+        return ret;
     sc = parse_spec(r, c, &ret);
     if (sc == NULL)
         return ret;
@@ -615,7 +673,7 @@ static enum MHD_Result h_submit(struct req *r, struct MHD_Connection *c)
         ret = server_error(r, c, "submit", NULL);
         goto done;
     }
-    struct srv_submit s = {r->id, sc->name, r->body, r->len, sha, r->key};
+    struct srv_submit s = {r->id, sc->name, r->body, r->len, sha, r->key, so.priority};
     r->conn = c;
     r->sc = sc;
     atomic_fetch_add(&r->h->suspended, 1);

@@ -74,6 +74,11 @@ static const char *migrations[] = {
     /* 3: the id of the job in an external scheduler (the Slurm job id of executor = slurm),
      * so that a restarted daemon re-attaches instead of running the job twice. */
     "ALTER TABLE jobs ADD COLUMN backend_job_id TEXT;",
+    /* 4: a priority per job; claims take the highest first, FIFO within one priority. Jobs
+     * of older databases get priority 0, which keeps their FIFO order. */
+    "ALTER TABLE jobs ADD COLUMN priority INTEGER NOT NULL DEFAULT 0"
+    " CHECK (priority BETWEEN -1000 AND 1000);"
+    "CREATE INDEX jobs_claim ON jobs(state, priority DESC, seq);",
 };
 #define N_MIGRATIONS ((int)(sizeof migrations / sizeof migrations[0]))
 
@@ -199,7 +204,7 @@ static int64_t col_i64(sqlite3_stmt *st, int i)
     "seq,id,name,state,attempt,max_attempts,created_ms,started_ms,finished_ms,"             \
     "progress_fraction,progress_step,progress_message,progress_ms,%s,spec_sha256,"          \
     "failure_kind,failure_detail,summary_json,row_version,cancel_requested,worker_pid,"      \
-    "worker_start_ticks,exit_code,exit_signal,backend_job_id"
+    "worker_start_ticks,exit_code,exit_signal,backend_job_id,priority"
 
 /* Reads a row of JOB_COLS. */
 static struct srv_job *job_from_row(sqlite3_stmt *st)
@@ -239,6 +244,7 @@ static struct srv_job *job_from_row(sqlite3_stmt *st)
     j->exit_code = sqlite3_column_int(st, 22);
     j->exit_signal = sqlite3_column_int(st, 23);
     j->backend_job_id = col_dup(st, 24);
+    j->priority = sqlite3_column_int(st, 25);
     return j;
 }
 
@@ -852,7 +858,8 @@ static int op_submit(struct srv_queue *q, struct op *op)
         return SRV_Q_FULL;
     CHECK(wprep(q, W_INSERT,
                 "INSERT INTO jobs(id, name, state, spec_json, spec_sha256, idem_key, attempt, "
-                "max_attempts, created_ms) VALUES (?1, ?2, 'queued', ?3, ?4, ?5, 1, ?6, ?7)",
+                "max_attempts, created_ms, priority) "
+                "VALUES (?1, ?2, 'queued', ?3, ?4, ?5, 1, ?6, ?7, ?8)",
                 &st, &op->err));
     bind_text(st, 1, s->id);
     bind_text(st, 2, s->name ? s->name : "");
@@ -861,6 +868,7 @@ static int op_submit(struct srv_queue *q, struct op *op)
     bind_text(st, 5, s->idem_key);
     sqlite3_bind_int(st, 6, q->o.max_attempts);
     sqlite3_bind_int64(st, 7, now);
+    sqlite3_bind_int(st, 8, s->priority);
     if (sqlite3_step(st) != SQLITE_DONE)
         FAIL(&op->err, VL_EIO, "insert: %s", sqlite3_errmsg(q->w));
     op->dq = 1;
@@ -1047,7 +1055,8 @@ static int op_claim(struct srv_queue *q, struct op *op)
              "progress_fraction=0, progress_step=0, progress_message='started', "
              "progress_ms=?1, worker_pid=NULL, worker_start_ticks=NULL, exit_code=NULL, "
              "exit_signal=NULL, backend_job_id=NULL, row_version=row_version+1 "
-             "WHERE seq=(SELECT seq FROM jobs WHERE state='queued' ORDER BY seq LIMIT 1) "
+             "WHERE seq=(SELECT seq FROM jobs WHERE state='queued' "
+             "ORDER BY priority DESC, seq LIMIT 1) "
              "RETURNING %s",
              cols);
     int rc = wprep(q, W_CLAIM, sql, &st, &op->err);

@@ -86,10 +86,17 @@ struct srv_job {
     int has_exit;
     int exit_code, exit_signal;
     char *backend_job_id;  /* the Slurm job id (executor = slurm); NULL = none */
+    int priority;          /* SRV_PRIORITY_MIN..SRV_PRIORITY_MAX; higher runs first */
 };
 void srv_job_free(struct srv_job *j);
 
-/* A new job. The caller wrote DATA/jobs/<id>/spec.json before calling. */
+/* Bounds of a job's priority (docs/api.md): the queue claims the highest first, and in
+ * submission order within one priority. */
+#define SRV_PRIORITY_MIN (-1000)
+#define SRV_PRIORITY_MAX 1000
+
+/* A new job. The caller wrote DATA/jobs/<id>/spec.json before calling. Members after idem_key
+ * are optional: a zeroed struct means priority 0 and no owner. */
 struct srv_submit {
     const char *id;
     const char *name;
@@ -97,6 +104,7 @@ struct srv_submit {
     size_t spec_len;
     const char *spec_sha256;
     const char *idem_key; /* NULL = none */
+    int priority;         /* SRV_PRIORITY_MIN..SRV_PRIORITY_MAX (checked by the caller) */
 };
 /* Inserts the job in state queued. Returns VL_OK, SRV_Q_REPLAY (existing_id set),
  * SRV_Q_CONFLICT, SRV_Q_FULL, or VL_EIO. */
@@ -138,7 +146,8 @@ int srv_queue_cancel(struct srv_queue *q, const char *id, struct vl_error *err);
 /* Delete a finished job's record: VL_OK, SRV_Q_STATE (not finished), SRV_Q_NOTFOUND. */
 int srv_queue_delete(struct srv_queue *q, const char *id, struct vl_error *err);
 
-/* Supervisor side. Claims the oldest queued job (state running, started now): VL_OK with a
+/* Supervisor side. Claims the queued job of highest priority, the oldest among equals (state
+ * running, started now): VL_OK with a
  * new record in *out, or SRV_Q_NOTFOUND when the queue is empty. */
 int srv_queue_claim(struct srv_queue *q, struct srv_job **out, struct vl_error *err);
 int srv_queue_set_worker(struct srv_queue *q, const char *id, int64_t pid, int64_t start_ticks,

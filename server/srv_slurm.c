@@ -638,7 +638,7 @@ int srv_slurm_submit(struct srv_slurm *s, const struct srv_slurm_job *j,
                      char jobid[SRV_SLURM_ID_MAX], char *msg, size_t cap, int *transient)
 {
     char name[SRV_ID_LEN + 64], out[SRV_PATH_BYTES + 32], chdir_[SRV_PATH_BYTES + 32],
-        script[SRV_PATH_BYTES + 32], cpus[32], tlim[32], mem[48], part[160], acct[160];
+        script[SRV_PATH_BYTES + 32], cpus[32], tlim[32], mem[48], part[160], acct[160], nice[32];
     char *argv[CMD_ARGS_MAX];
     int a = 0;
     *transient = 0;
@@ -661,6 +661,8 @@ int srv_slurm_submit(struct srv_slurm *s, const struct srv_slurm_job *j,
     argv[a++] = "--ntasks=1";
     argv[a++] = cpus;
     argv[a++] = "--export=NONE";
+    snprintf(nice, sizeof nice, "--nice=%d", SRV_SLURM_NICE_BASE - j->priority);
+    argv[a++] = nice;
     if (j->time_limit > 0) {
         long minutes = (long)((j->time_limit + 59.999) / 60.0);
         if (minutes < 1)

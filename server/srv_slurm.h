@@ -49,7 +49,13 @@ struct srv_slurm_job {
     int threads;             /* --cpus-per-task and velum-solve --threads (>= 1) */
     double time_limit;       /* seconds; 0 = the partition's limit; rounded up to minutes */
     int attempt;
+    int priority;            /* the job's priority: sbatch --nice=SRV_SLURM_NICE_BASE-priority */
 };
+
+/* The nice value of a priority-0 job. Slurm lets an unprivileged user set only nice >= 0, so
+ * the job's priority p in [-1000, 1000] becomes --nice=1000-p (0..2000): Slurm then ranks
+ * the daemon's jobs among themselves as the daemon's own queue does. */
+#define SRV_SLURM_NICE_BASE 1000
 
 /* Writes DIR/slurm.sh, the batch script: fixed environment, cd DIR, velum-solve with a fixed
  * argv (every word single-quoted; only paths from the config and our own id appear, never

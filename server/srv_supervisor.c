@@ -999,7 +999,7 @@ static int slurm_submit(struct srv_supervisor *s, struct worker *w, const struct
         if (tl <= 0 || t2 < tl)
             tl = t2;
     }
-    struct srv_slurm_job sj = {j->id, w->dir, s->solver, threads, tl, j->attempt};
+    struct srv_slurm_job sj = {j->id, w->dir, s->solver, threads, tl, j->attempt, j->priority};
     if (j->attempt > 1 && srv_slurm_cancel_name(s->slurm, j->id, m2, sizeof m2) != 0)
         srv_warn("slurm_cancel_name_failed", "id=%s msg=\"%s\"", j->id, m2);
     if (srv_slurm_write_script(&sj) != 0) {

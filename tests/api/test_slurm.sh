@@ -194,6 +194,12 @@ check "solver.threads 2 -> 2 CPUs per task" [ "$(sfield "$QS" CPUs/Task)" = 2 ]
 check "solver.timeout 100 s + 300 s margin -> 7 min" [ "$(sfield "$QS" TimeLimit)" = 00:07:00 ]
 check "slurm_mem -> 200M" [ "$(sfield "$QS" MinMemoryNode)" = 200M ]
 check "partition from the config" [ "$(sfield "$QS" Partition)" = debug ]
+check "priority 0 -> --nice=1000" [ "$(sfield "$QS" Nice)" = 1000 ]
+req POST "/v1/jobs?priority=7" -H 'Content-Type: application/json' --data-binary "@$SPECS/quick.json"
+expect "submit with priority 7" 202
+QP=$(jf .id)
+check "the priority-7 job succeeds in Slurm" wait_state "$QP" succeeded 60
+check "priority 7 -> --nice=993" [ "$(sfield "$(job_field "$QP" .slurm_job_id)" Nice)" = 993 ]
 check "Slurm ran it in the job folder on shared storage" [ "$(sfield "$QS" WorkDir)" = "$SHARED/$Q" ]
 check "batch script in the job folder" [ -s "$D/jobs/$Q/slurm.sh" ]
 check "batch script runs velum-solve with --progress-file" grep -q -- "--progress-file '$SHARED/$Q/progress.jsonl'" "$D/jobs/$Q/slurm.sh"

@@ -44,6 +44,7 @@ static int submit(struct srv_queue *q, const char *spec, const char *key, char i
                   char existing[27])
 {
     struct srv_submit s;
+    memset(&s, 0, sizeof s);
     char sha[65];
     srv_sha256_hex_of(spec, strlen(spec), sha);
     if (srv_id_new(id) != 0)
@@ -56,6 +57,25 @@ static int submit(struct srv_queue *q, const char *spec, const char *key, char i
     s.idem_key = key;
     struct vl_error err = {0};
     return srv_queue_submit(q, &s, existing, &err);
+}
+
+/* Submits "{}" with a priority. */
+static int submit_prio(struct srv_queue *q, int priority, char id[27])
+{
+    struct srv_submit s;
+    memset(&s, 0, sizeof s);
+    char sha[65], ex[27];
+    srv_sha256_hex_of("{}", 2, sha);
+    if (srv_id_new(id) != 0)
+        return -1;
+    s.id = id;
+    s.name = "p";
+    s.spec_json = "{}";
+    s.spec_len = 2;
+    s.spec_sha256 = sha;
+    s.priority = priority;
+    struct vl_error err = {0};
+    return srv_queue_submit(q, &s, ex, &err);
 }
 
 static enum srv_state state_of(struct srv_queue *q, const char *id)
@@ -302,6 +322,13 @@ TEST(migrations)
     struct srv_queue *q = open_q(100, 3);
     EXPECT(q != NULL);
     EXPECT(state_of(q, "aaaaaaaaaaaaaaaaaaaaaaaaaa") == SRV_QUEUED);
+    {
+        struct srv_job *j = NULL;
+        struct vl_error e0 = {0};
+        EXPECT(srv_queue_get(q, "aaaaaaaaaaaaaaaaaaaaaaaaaa", &j, &e0) == VL_OK);
+        EXPECT(j != NULL && j->priority == 0); /* migrated rows get the default */
+        srv_job_free(j);
+    }
     srv_queue_close(q);
     EXPECT(sqlite3_open(dbpath, &db) == SQLITE_OK);
     sqlite3_stmt *st = NULL;
@@ -323,6 +350,32 @@ TEST(migrations)
     q = NULL;
     EXPECT(srv_queue_open(&o, &q, &err) == VL_EIO);
     EXPECT(q == NULL && strstr(err.msg, "newer") != NULL);
+}
+
+/* Claims take the highest priority first and FIFO within one priority; the bounds are
+ * enforced by the table itself as well. */
+TEST(priority_order)
+{
+    fresh();
+    struct srv_queue *q = open_q(100, 3);
+    if (q == NULL)
+        return;
+    static const int prio[6] = {0, 5, -3, 5, 0, 1000};
+    static const int order[6] = {5, 1, 3, 0, 4, 2}; /* indices into prio, as claimed */
+    char ids[6][27];
+    for (int i = 0; i < 6; i++)
+        EXPECT(submit_prio(q, prio[i], ids[i]) == VL_OK);
+    for (int k = 0; k < 6; k++) {
+        struct srv_job *j = NULL;
+        struct vl_error err = {0};
+        EXPECT(srv_queue_claim(q, &j, &err) == VL_OK);
+        EXPECT(j != NULL && strcmp(j->id, ids[order[k]]) == 0);
+        EXPECT(j != NULL && j->priority == prio[order[k]]);
+        srv_job_free(j);
+    }
+    char bad[27];
+    EXPECT(submit_prio(q, SRV_PRIORITY_MAX + 1, bad) == VL_EIO); /* CHECK constraint */
+    srv_queue_close(q);
 }
 
 struct thr {
@@ -385,6 +438,7 @@ int main(void)
     RUN(pagination);
     RUN(recovery);
     RUN(migrations);
+    RUN(priority_order);
     RUN(group_commit);
     UNIT_END();
 }

@@ -138,7 +138,7 @@ TEST(script)
                "pwd >> argv.txt\nexit 3\n");
     fclose(f);
     chmod(solver, 0755);
-    struct srv_slurm_job j = {"abcdefghijklmnopqrstuvwxyz", dir, solver, 2, 400, 1};
+    struct srv_slurm_job j = {"abcdefghijklmnopqrstuvwxyz", dir, solver, 2, 400, 1, 0};
     EXPECT(srv_slurm_write_script(&j) == 0);
     char script[600], qs[1400] = "";
     snprintf(script, sizeof script, "%s/slurm.sh", dir);
@@ -167,7 +167,7 @@ TEST(script)
     /* A newline in a path is refused: the script would not be one command per line. */
     char bad[600];
     snprintf(bad, sizeof bad, "%s/a\nb", base);
-    struct srv_slurm_job jb = {"abcdefghijklmnopqrstuvwxyz", bad, solver, 1, 0, 1};
+    struct srv_slurm_job jb = {"abcdefghijklmnopqrstuvwxyz", bad, solver, 1, 0, 1, 0};
     EXPECT(srv_slurm_write_script(&jb) != 0);
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", base);
     EXPECT(system(cmd) == 0);
