@@ -187,7 +187,7 @@ int main(int argc, char **argv)
         srv_info("listening", "addr=%s%s%s port=%d data=\"%s\" workers=%d http_threads=%d "
                  "auth=%s version=%s pid=%d",
                  v6 ? "[" : "", host, v6 ? "]" : "", port, cfg.data_dir, cfg.workers,
-                 cfg.http_threads, cfg.token[0] ? "bearer" : "none", VL_VERSION, (int)getpid());
+                 cfg.http_threads, cfg.n_tokens > 0 ? "bearer" : "none", VL_VERSION, (int)getpid());
     }
 
     for (;;) {

@@ -202,6 +202,9 @@ int srv_config_set(struct srv_config *c, const char *key, const char *value, str
     } else if (strcmp(key, "token_file") == 0) {
         if (copy_str(c->token_file, sizeof c->token_file, v) != 0)
             BAD("too long");
+    } else if (strcmp(key, "tokens_file") == 0) {
+        if (copy_str(c->tokens_file, sizeof c->tokens_file, v) != 0)
+            BAD("too long");
     } else if (strcmp(key, "log_format") == 0) {
         if (strcmp(v, "logfmt") == 0)
             c->log_json = 0;
@@ -357,6 +360,7 @@ static const char *flag_key(const char *flag)
         {"--workers", "workers"},       {"--executor", "executor"},
         {"--max-queued", "max_queued"}, {"--max-body", "max_body"},
         {"--token-file", "token_file"}, {"--log-format", "log_format"},
+        {"--tokens-file", "tokens_file"},
         {"--log-level", "log_level"},   {"--solver", "solver"},
         {"--http-threads", "http_threads"}, {"--job-timeout", "job_timeout"},
         {"--cancel-grace", "cancel_grace"}, {"--drain-timeout", "drain_timeout"},
@@ -429,6 +433,23 @@ int srv_config_parse_args(struct srv_config *c, int argc, char **argv, int *help
     return VL_OK;
 }
 
+/* Appends the named tokens of tokens_file (when set) to c->tokens. */
+static int read_tokens_file(struct srv_config *c, struct vl_error *err)
+{
+    if (c->tokens_file[0] == '\0')
+        return VL_OK;
+    char *text = NULL;
+    size_t len = 0;
+    if (srv_read_file(c->tokens_file, 1u << 20, &text, &len) != 0)
+        return VL_FAIL(err, VL_ESPEC, "cannot read tokens file %s: %s", c->tokens_file,
+                       strerror(errno));
+    int rc = srv_auth_parse(text, c->tokens_file, c->tokens, &c->n_tokens, err);
+    free(text);
+    if (rc == VL_OK && c->n_tokens == 0)
+        rc = VL_FAIL(err, VL_ESPEC, "tokens file %s defines no token", c->tokens_file);
+    return rc;
+}
+
 int srv_config_finish(struct srv_config *c, const char *argv0, struct vl_error *err)
 {
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
@@ -470,15 +491,21 @@ int srv_config_finish(struct srv_config *c, const char *argv0, struct vl_error *
         }
         memcpy(c->token, text, len + 1);
         free(text);
+        struct srv_token *t = &c->tokens[c->n_tokens++];
+        memset(t, 0, sizeof *t);
+        snprintf(t->name, sizeof t->name, "default");
+        t->role = SRV_ROLE_ADMIN;
+        memcpy(t->secret, c->token, len + 1);
     }
-    return VL_OK;
+    return read_tokens_file(c, err);
 }
 
 const char *srv_config_usage(void)
 {
     return "usage: velumd [--config FILE] [--listen ADDR:PORT] [--data DIR] [--workers N]\n"
            "              [--executor local|slurm] [--max-queued N] [--max-body SIZE]\n"
-           "              [--token-file FILE] [--log-format logfmt|json] [--log-level info|debug]\n"
+           "              [--token-file FILE] [--tokens-file FILE]\n"
+           "              [--log-format logfmt|json] [--log-level info|debug]\n"
            "              [--solver PATH] [--http-threads N] [--job-timeout SECONDS]\n"
            "              [--cancel-grace SECONDS] [--drain-timeout SECONDS]\n"
            "              [--max-attempts N] [--memory-limit SIZE] [--version]\n"

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "srv_auth.h"
 #include "velum/common.h"
 
 #define SRV_PATH_MAX 1024
@@ -49,6 +50,9 @@ struct srv_config {
     int conn_limit, per_ip_limit, conn_timeout;
     char token_file[SRV_PATH_MAX]; /* "" = no authentication */
     char token[512];           /* read from token_file by srv_config_finish */
+    char tokens_file[SRV_PATH_MAX]; /* "" = none; named tokens with roles (srv_auth.h) */
+    struct srv_token tokens[SRV_MAX_TOKENS]; /* token_file's as `default`, then tokens_file's */
+    int n_tokens;              /* 0 = no authentication */
     int log_json;              /* 0 logfmt, 1 json */
     int log_debug;
     int max_attempts;

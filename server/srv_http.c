@@ -23,6 +23,7 @@
 #include <unistd.h>
 
 #include "sha256.h"
+#include "srv_auth.h"
 #include "srv_hdr.h"
 #include "srv_log.h"
 #include "srv_router.h"
@@ -80,6 +81,7 @@ struct req {
     int too_big;
     uint64_t seen;
     unsigned status;
+    int tok;         /* index of the caller's token in cfg->tokens; -1 = no authentication */
     /* a submission waiting (suspended) for the writer's group commit */
     struct MHD_Connection *conn;
     struct srv_queue_ticket *ticket;
@@ -191,15 +193,17 @@ static enum MHD_Result problem_x(struct req *r, struct MHD_Connection *c, unsign
 #define problem(r, c, status, type, title, ...) \
     problem_x((r), (c), (status), (type), (title), NULL, __VA_ARGS__)
 
-static enum MHD_Result problem_retry(struct req *r, struct MHD_Connection *c, const char *type,
-                                     const char *title, json_t *extra, const char *detail)
+static enum MHD_Result problem_retry_status(struct req *r, struct MHD_Connection *c,
+                                            unsigned status, const char *type,
+                                            const char *title, json_t *extra,
+                                            const char *detail)
 {
     char ra[16], t[128];
     snprintf(ra, sizeof ra, "%d", r->h->app->cfg->retry_after);
     snprintf(t, sizeof t, PROBLEM_BASE "%s", type);
     struct MHD_Response *resp = NULL;
-    json_t *o = json_pack("{s:s, s:s, s:i, s:s}", "type", t, "title", title, "status", 503,
-                          "detail", detail);
+    json_t *o = json_pack("{s:s, s:s, s:i, s:s}", "type", t, "title", title, "status",
+                          (int)status, "detail", detail);
     if (o != NULL && extra != NULL)
         json_object_update(o, extra);
     json_decref(extra);
@@ -209,7 +213,13 @@ static enum MHD_Result problem_retry(struct req *r, struct MHD_Connection *c, co
         MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, ra);
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
     }
-    return queue(r, c, 503, resp);
+    return queue(r, c, status, resp);
+}
+
+static enum MHD_Result problem_retry(struct req *r, struct MHD_Connection *c, const char *type,
+                                     const char *title, json_t *extra, const char *detail)
+{
+    return problem_retry_status(r, c, 503, type, title, extra, detail);
 }
 
 static enum MHD_Result server_error(struct req *r, struct MHD_Connection *c, const char *what,
@@ -219,6 +229,82 @@ static enum MHD_Result server_error(struct req *r, struct MHD_Connection *c, con
               what, err ? err->msg : "");
     return problem(r, c, 500, "internal-error", "Internal server error",
                    "%s failed; see the daemon log", what);
+}
+
+/* ---- tokens and roles ---- */
+
+/* Finds the caller's token (r->tok). Returns 0 when authentication is needed and failed. */
+static int authorized(struct req *r, struct MHD_Connection *c)
+{
+    const struct srv_config *cfg = r->h->app->cfg;
+    r->tok = -1;
+    if (cfg->n_tokens == 0 || !r->m.v1)
+        return 1;
+    const char *auth = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Authorization");
+    const char *t;
+    size_t n;
+    if (!srv_bearer(auth, &t, &n))
+        return 0;
+    r->tok = srv_auth_find(cfg->tokens, cfg->n_tokens, t, n);
+    return r->tok >= 0;
+}
+
+/* The right a request needs, from its route and method. */
+static enum srv_right route_right(const struct srv_match *m, const char *method)
+{
+    if (strcmp(method, "GET") == 0 || strcmp(method, "HEAD") == 0)
+        return SRV_RIGHT_READ;
+    if (strcmp(method, "POST") == 0) {
+        if (m->route == SRV_R_JOBS || m->route == SRV_R_VALIDATE)
+            return SRV_RIGHT_SUBMIT;
+        if (m->route == SRV_R_CANCEL)
+            return SRV_RIGHT_CANCEL;
+    }
+    return SRV_RIGHT_ADMIN;
+}
+
+/* 403 forbidden: the token is known but lacks the right. */
+static enum MHD_Result forbidden(struct req *r, struct MHD_Connection *c, const char *why)
+{
+    const struct srv_token *t = &r->h->app->cfg->tokens[r->tok];
+    return problem_x(r, c, 403, "forbidden", "Forbidden",
+                     json_pack("{s:s, s:s}", "token", t->name, "role", srv_role_name(t->role)),
+                     "token %s (role %s) may not %s", t->name, srv_role_name(t->role), why);
+}
+
+/* 1 when the caller's role allows the request at all; else queues 403. */
+static int role_ok(struct req *r, struct MHD_Connection *c, const char *method,
+                   enum MHD_Result *ret)
+{
+    if (r->tok < 0)
+        return 1;
+    const struct srv_token *t = &r->h->app->cfg->tokens[r->tok];
+    enum srv_right need = route_right(&r->m, method);
+    if (srv_role_allows(t->role, need))
+        return 1;
+    static const char *what[] = {"read", "submit", "cancel", "admin"};
+    char why[96];
+    snprintf(why, sizeof why, "%s here (needs the %s right)", method, what[need]);
+    *ret = forbidden(r, c, why);
+    return 0;
+}
+
+/* The caller's token name, NULL without authentication. */
+static const char *caller(const struct req *r)
+{
+    return r->tok >= 0 ? r->h->app->cfg->tokens[r->tok].name : NULL;
+}
+
+/* 1 when the caller may act on something submitted by owner: admin always, submit only on
+ * its own. */
+static int owns(const struct req *r, const char *owner)
+{
+    if (r->tok < 0)
+        return 1;
+    const struct srv_token *t = &r->h->app->cfg->tokens[r->tok];
+    if (t->role == SRV_ROLE_ADMIN)
+        return 1;
+    return owner != NULL && strcmp(owner, t->name) == 0;
 }
 
 /* ---- the job resource ---- */
@@ -294,6 +380,8 @@ static json_t *job_json(const struct srv_job *j, int full)
     json_object_set_new(o, "progress", progress_json(j, full));
     json_object_set_new(o, "failure", failure_json(j));
     json_object_set_new(o, "priority", json_integer(j->priority));
+    json_object_set_new(o, "token_name",
+                        j->token_name ? json_string(j->token_name) : json_null());
     if (full) {
         json_object_set_new(o, "max_attempts", json_integer(j->max_attempts));
         json_error_t je;
@@ -673,7 +761,9 @@ static enum MHD_Result h_submit(struct req *r, struct MHD_Connection *c)
         ret = server_error(r, c, "submit", NULL);
         goto done;
     }
-    struct srv_submit s = {r->id, sc->name, r->body, r->len, sha, r->key, so.priority};
+    long cap = r->tok >= 0 ? app->cfg->tokens[r->tok].max_queued : 0;
+    struct srv_submit s = {r->id,       sc->name,    r->body, r->len, sha,
+                           r->key,      so.priority, caller(r), cap};
     r->conn = c;
     r->sc = sc;
     atomic_fetch_add(&r->h->suspended, 1);
@@ -731,6 +821,18 @@ static enum MHD_Result h_submit_end(struct req *r, struct MHD_Connection *c)
         ret = problem_retry(r, c, "database-busy", "The job database is busy", NULL,
                             "another process holds the job database's write lock; nothing was "
                             "stored; retry later");
+        goto done;
+    }
+    if (rc == SRV_Q_TOKEN_FULL) {
+        atomic_fetch_add(&app->m->rejected_full, 1);
+        const struct srv_token *t = &app->cfg->tokens[r->tok];
+        char d[200];
+        snprintf(d, sizeof d, "token %s has %ld jobs queued, its limit; retry later", t->name,
+                 t->max_queued);
+        ret = problem_retry_status(r, c, 429, "token-queue-full", "Too many queued jobs",
+                                   json_pack("{s:s, s:I}", "token", t->name, "max_queued",
+                                             (json_int_t)t->max_queued),
+                                   d);
         goto done;
     }
     if (rc == SRV_Q_FULL) {
@@ -934,6 +1036,10 @@ static enum MHD_Result h_cancel(struct req *r, struct MHD_Connection *c)
     struct srv_job *j = find_job(r, c, &ret);
     if (j == NULL)
         return ret;
+    if (!owns(r, j->token_name)) {
+        srv_job_free(j);
+        return forbidden(r, c, "cancel a job another token submitted");
+    }
     struct vl_error err = {0};
     int rc = srv_queue_cancel(r->h->app->q, j->id, &err);
     srv_job_free(j);
@@ -1242,7 +1348,7 @@ static enum MHD_Result h_service_info(struct req *r, struct MHD_Connection *c)
         cfg->executor == SRV_EXEC_LOCAL ? "local" : "slurm", "workers", cfg->workers,
         "workers_busy", srv_supervisor_busy(app->sup), "http_threads", cfg->http_threads,
         "limits", limits, "counts", cj, "schema", "/v1/schemas/job-spec.json", "draining",
-        atomic_load(&app->draining) != 0, "auth", cfg->token[0] ? "bearer" : "none",
+        atomic_load(&app->draining) != 0, "auth", cfg->n_tokens > 0 ? "bearer" : "none",
         "started_at", started);
     json_object_set_new(o, "job_states",
                         json_pack("[s,s,s,s,s,s]", "queued", "running", "canceling", "succeeded",
@@ -1422,19 +1528,6 @@ static enum MHD_Result h_metrics(struct req *r, struct MHD_Connection *c)
 
 /* ---- dispatch ---- */
 
-static int authorized(struct req *r, struct MHD_Connection *c)
-{
-    const char *token = r->h->app->cfg->token;
-    if (token[0] == '\0' || !r->m.v1)
-        return 1;
-    const char *auth = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Authorization");
-    const char *t;
-    size_t n;
-    if (!srv_bearer(auth, &t, &n))
-        return 0;
-    return srv_ct_equal(t, n, token, strlen(token));
-}
-
 static enum MHD_Result unauthorized(struct req *r, struct MHD_Connection *c)
 {
     json_t *o = json_pack("{s:s, s:s, s:i, s:s}", "type", PROBLEM_BASE "unauthorized", "title",
@@ -1463,6 +1556,9 @@ static enum MHD_Result dispatch(struct req *r, struct MHD_Connection *c, const c
             MHD_add_response_header(resp, MHD_HTTP_HEADER_ALLOW, m->allow);
         return queue(r, c, 405, resp);
     }
+    enum MHD_Result denied;
+    if (!role_ok(r, c, method, &denied))
+        return denied;
     if (r->upload && r->too_big)
         return problem(r, c, 413, "payload-too-large", "Request body too large",
                        "the body is over the limit of %llu bytes",
@@ -1502,12 +1598,15 @@ static enum MHD_Result dispatch(struct req *r, struct MHD_Connection *c, const c
 /* Headers of an upload are checked before the body is read: a refusal now costs nothing and
  * closes the connection (libmicrohttpd discards the unread body). Returns 1 when a response
  * was queued. */
-static int early_refusal(struct req *r, struct MHD_Connection *c, enum MHD_Result *ret)
+static int early_refusal(struct req *r, struct MHD_Connection *c, const char *method,
+                         enum MHD_Result *ret)
 {
     if (!authorized(r, c)) {
         *ret = unauthorized(r, c);
         return 1;
     }
+    if (!role_ok(r, c, method, ret))
+        return 1;
     const char *ct = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Content-Type");
     if (!srv_is_json_type(ct)) {
         *ret = problem(r, c, 415, "unsupported-media-type", "Unsupported media type",
@@ -1548,7 +1647,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
                     (r->m.route == SRV_R_JOBS || r->m.route == SRV_R_VALIDATE);
         if (r->upload) {
             enum MHD_Result ret;
-            if (early_refusal(r, c, &ret))
+            if (early_refusal(r, c, method, &ret))
                 return ret;
         }
         return MHD_YES;

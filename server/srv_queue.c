@@ -79,6 +79,9 @@ static const char *migrations[] = {
     "ALTER TABLE jobs ADD COLUMN priority INTEGER NOT NULL DEFAULT 0"
     " CHECK (priority BETWEEN -1000 AND 1000);"
     "CREATE INDEX jobs_claim ON jobs(state, priority DESC, seq);",
+    /* 5: the name of the token that submitted a job (roles and per-token caps). */
+    "ALTER TABLE jobs ADD COLUMN token_name TEXT;"
+    "CREATE INDEX jobs_token ON jobs(token_name, state) WHERE token_name IS NOT NULL;",
 };
 #define N_MIGRATIONS ((int)(sizeof migrations / sizeof migrations[0]))
 
@@ -117,7 +120,7 @@ struct op {
 };
 
 enum wstmt { W_INSERT, W_IDEM, W_IDEM_CLEAR, W_CLAIM, W_WORKER, W_PROGRESS, W_FINISH,
-             W_STATE, W_CANCEL_Q, W_CANCEL_R, W_DELETE, W_REQUEUE, W_BACKEND, W_NSTMT };
+             W_STATE, W_CANCEL_Q, W_CANCEL_R, W_DELETE, W_REQUEUE, W_BACKEND, W_TOKEN_COUNT, W_NSTMT };
 
 struct rconn {
     sqlite3 *db;
@@ -204,7 +207,7 @@ static int64_t col_i64(sqlite3_stmt *st, int i)
     "seq,id,name,state,attempt,max_attempts,created_ms,started_ms,finished_ms,"             \
     "progress_fraction,progress_step,progress_message,progress_ms,%s,spec_sha256,"          \
     "failure_kind,failure_detail,summary_json,row_version,cancel_requested,worker_pid,"      \
-    "worker_start_ticks,exit_code,exit_signal,backend_job_id,priority"
+    "worker_start_ticks,exit_code,exit_signal,backend_job_id,priority,token_name"
 
 /* Reads a row of JOB_COLS. */
 static struct srv_job *job_from_row(sqlite3_stmt *st)
@@ -245,6 +248,7 @@ static struct srv_job *job_from_row(sqlite3_stmt *st)
     j->exit_signal = sqlite3_column_int(st, 23);
     j->backend_job_id = col_dup(st, 24);
     j->priority = sqlite3_column_int(st, 25);
+    j->token_name = col_dup(st, 26);
     return j;
 }
 
@@ -258,6 +262,7 @@ void srv_job_free(struct srv_job *j)
     free(j->failure_kind);
     free(j->failure_detail);
     free(j->backend_job_id);
+    free(j->token_name);
     free(j->summary_json);
     free(j);
 }
@@ -821,6 +826,24 @@ struct submit_arg {
     char *existing;
 };
 
+/* Jobs of a token queued now, inside the writer's transaction (so earlier operations of the
+ * same batch count). */
+static int token_queued(struct srv_queue *q, const char *token, int64_t *n, struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+    int rc = wprep(q, W_TOKEN_COUNT,
+                   "SELECT count(*) FROM jobs WHERE token_name=?1 AND state='queued'", &st, err);
+    if (rc != VL_OK)
+        return rc;
+    bind_text(st, 1, token);
+    if (sqlite3_step(st) == SQLITE_ROW)
+        *n = sqlite3_column_int64(st, 0);
+    else
+        rc = db_fail(q->w, err, "token count");
+    sqlite3_reset(st);
+    return rc;
+}
+
 static int op_submit(struct srv_queue *q, struct op *op)
 {
     struct submit_arg *a = op->arg;
@@ -856,10 +879,16 @@ static int op_submit(struct srv_queue *q, struct op *op)
     }
     if (q->n_queued_pending >= q->o.max_queued)
         return SRV_Q_FULL;
+    if (s->token_name != NULL && s->token_cap > 0) {
+        int64_t mine = 0;
+        CHECK(token_queued(q, s->token_name, &mine, &op->err));
+        if (mine >= s->token_cap)
+            return SRV_Q_TOKEN_FULL;
+    }
     CHECK(wprep(q, W_INSERT,
                 "INSERT INTO jobs(id, name, state, spec_json, spec_sha256, idem_key, attempt, "
-                "max_attempts, created_ms, priority) "
-                "VALUES (?1, ?2, 'queued', ?3, ?4, ?5, 1, ?6, ?7, ?8)",
+                "max_attempts, created_ms, priority, token_name) "
+                "VALUES (?1, ?2, 'queued', ?3, ?4, ?5, 1, ?6, ?7, ?8, ?9)",
                 &st, &op->err));
     bind_text(st, 1, s->id);
     bind_text(st, 2, s->name ? s->name : "");
@@ -869,6 +898,7 @@ static int op_submit(struct srv_queue *q, struct op *op)
     sqlite3_bind_int(st, 6, q->o.max_attempts);
     sqlite3_bind_int64(st, 7, now);
     sqlite3_bind_int(st, 8, s->priority);
+    bind_text(st, 9, s->token_name);
     if (sqlite3_step(st) != SQLITE_DONE)
         FAIL(&op->err, VL_EIO, "insert: %s", sqlite3_errmsg(q->w));
     op->dq = 1;

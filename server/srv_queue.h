@@ -30,8 +30,9 @@ enum srv_q_result {
     SRV_Q_STATE,          /* the job's state does not allow the operation (409) */
     SRV_Q_CANCELED,       /* cancel: a queued job is now canceled */
     SRV_Q_CANCELING,      /* cancel: a running job is now canceling */
-    SRV_Q_BUSY            /* submit, cancel, delete: another process held the database's write
+    SRV_Q_BUSY,           /* submit, cancel, delete: another process held the database's write
                            * lock past the busy timeout; nothing was written (answer 503) */
+    SRV_Q_TOKEN_FULL      /* submit: the token's own max_queued jobs already queued */
 };
 
 /* Job states and failure kinds (contract.md section 2). */
@@ -87,6 +88,7 @@ struct srv_job {
     int exit_code, exit_signal;
     char *backend_job_id;  /* the Slurm job id (executor = slurm); NULL = none */
     int priority;          /* SRV_PRIORITY_MIN..SRV_PRIORITY_MAX; higher runs first */
+    char *token_name;      /* the name of the token that submitted it; NULL = no auth */
 };
 void srv_job_free(struct srv_job *j);
 
@@ -105,9 +107,11 @@ struct srv_submit {
     const char *spec_sha256;
     const char *idem_key; /* NULL = none */
     int priority;         /* SRV_PRIORITY_MIN..SRV_PRIORITY_MAX (checked by the caller) */
+    const char *token_name; /* the submitting token's name; NULL = none */
+    long token_cap;       /* most queued jobs of token_name; 0 = no cap */
 };
 /* Inserts the job in state queued. Returns VL_OK, SRV_Q_REPLAY (existing_id set),
- * SRV_Q_CONFLICT, SRV_Q_FULL, or VL_EIO. */
+ * SRV_Q_CONFLICT, SRV_Q_FULL, SRV_Q_TOKEN_FULL, or VL_EIO. */
 int srv_queue_submit(struct srv_queue *q, const struct srv_submit *s,
                      char existing_id[SRV_ID_LEN + 1], struct vl_error *err);
 /* The same without parking the caller: queues the submission for the writer's next group
