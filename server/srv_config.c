@@ -37,6 +37,7 @@ void srv_config_defaults(struct srv_config *c)
     c->slurm_poll_interval = SRV_DEFAULT_SLURM_POLL;
     c->slurm_command_timeout = SRV_DEFAULT_SLURM_CMD_TIMEOUT;
     c->slurm_time_margin = SRV_DEFAULT_SLURM_TIME_MARGIN;
+    c->max_sweep_jobs = SRV_DEFAULT_MAX_SWEEP_JOBS;
 }
 
 /* Integer in [lo, hi]. */
@@ -205,6 +206,10 @@ int srv_config_set(struct srv_config *c, const char *key, const char *value, str
     } else if (strcmp(key, "tokens_file") == 0) {
         if (copy_str(c->tokens_file, sizeof c->tokens_file, v) != 0)
             BAD("too long");
+    } else if (strcmp(key, "max_sweep_jobs") == 0) {
+        if (parse_long(v, 1, 100000, &l) != 0)
+            BAD("expected an integer 1..100000");
+        c->max_sweep_jobs = l;
     } else if (strcmp(key, "log_format") == 0) {
         if (strcmp(v, "logfmt") == 0)
             c->log_json = 0;

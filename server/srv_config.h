@@ -36,6 +36,7 @@
 #define SRV_MAX_WORKERS 1024
 #define SRV_MAX_HTTP_THREADS 256
 #define SRV_MAX_BODY_LIMIT (1ull << 30)
+#define SRV_DEFAULT_MAX_SWEEP_JOBS 1000
 
 enum srv_executor { SRV_EXEC_LOCAL, SRV_EXEC_SLURM };
 
@@ -77,6 +78,7 @@ struct srv_config {
     double slurm_poll_interval;   /* seconds between two squeue calls */
     double slurm_command_timeout; /* seconds one Slurm command may take */
     double slurm_time_margin;  /* added to a spec's solver.timeout for --time */
+    long max_sweep_jobs;       /* most jobs one sweep may generate */
 };
 
 /* Fills c with the embedded defaults. */

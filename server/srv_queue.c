@@ -82,6 +82,22 @@ static const char *migrations[] = {
     /* 5: the name of the token that submitted a job (roles and per-token caps). */
     "ALTER TABLE jobs ADD COLUMN token_name TEXT;"
     "CREATE INDEX jobs_token ON jobs(token_name, state) WHERE token_name IS NOT NULL;",
+    /* 6: parameter sweeps; a sweep's jobs are ordinary jobs that name it. */
+    "CREATE TABLE sweeps("
+    " seq INTEGER PRIMARY KEY,"
+    " id TEXT NOT NULL UNIQUE,"
+    " name TEXT NOT NULL DEFAULT '',"
+    " mode TEXT NOT NULL CHECK (mode IN ('product','zip')),"
+    " parameters_json TEXT NOT NULL,"
+    " n_jobs INTEGER NOT NULL,"
+    " priority INTEGER NOT NULL DEFAULT 0,"
+    " token_name TEXT,"
+    " created_ms INTEGER NOT NULL"
+    ") STRICT;"
+    "ALTER TABLE jobs ADD COLUMN sweep_id TEXT;"
+    "ALTER TABLE jobs ADD COLUMN sweep_index INTEGER;"
+    "ALTER TABLE jobs ADD COLUMN sweep_values TEXT;"
+    "CREATE INDEX jobs_sweep ON jobs(sweep_id, sweep_index) WHERE sweep_id IS NOT NULL;",
 };
 #define N_MIGRATIONS ((int)(sizeof migrations / sizeof migrations[0]))
 
@@ -207,7 +223,8 @@ static int64_t col_i64(sqlite3_stmt *st, int i)
     "seq,id,name,state,attempt,max_attempts,created_ms,started_ms,finished_ms,"             \
     "progress_fraction,progress_step,progress_message,progress_ms,%s,spec_sha256,"          \
     "failure_kind,failure_detail,summary_json,row_version,cancel_requested,worker_pid,"      \
-    "worker_start_ticks,exit_code,exit_signal,backend_job_id,priority,token_name"
+    "worker_start_ticks,exit_code,exit_signal,backend_job_id,priority,token_name,sweep_id,"    \
+    "sweep_index,sweep_values"
 
 /* Reads a row of JOB_COLS. */
 static struct srv_job *job_from_row(sqlite3_stmt *st)
@@ -249,6 +266,9 @@ static struct srv_job *job_from_row(sqlite3_stmt *st)
     j->backend_job_id = col_dup(st, 24);
     j->priority = sqlite3_column_int(st, 25);
     j->token_name = col_dup(st, 26);
+    j->sweep_id = col_dup(st, 27);
+    j->sweep_index = sqlite3_column_int(st, 28);
+    j->sweep_values = col_dup(st, 29);
     return j;
 }
 
@@ -263,6 +283,8 @@ void srv_job_free(struct srv_job *j)
     free(j->failure_detail);
     free(j->backend_job_id);
     free(j->token_name);
+    free(j->sweep_id);
+    free(j->sweep_values);
     free(j->summary_json);
     free(j);
 }
@@ -1401,4 +1423,312 @@ void srv_queue_stats(struct srv_queue *q, struct srv_queue_stats *s)
     s->ops = q->ops;
     s->busy_retries = q->busy;
     pthread_mutex_unlock(&q->mu);
+}
+
+/* ---- sweeps ---- */
+
+/* Prepares sql on the writer connection (a one-off statement, finalized by the caller). */
+static int wprep_once(struct srv_queue *q, const char *sql, sqlite3_stmt **st,
+                      struct vl_error *err)
+{
+    *st = NULL;
+    if (sqlite3_prepare_v2(q->w, sql, -1, st, NULL) != SQLITE_OK)
+        return db_fail(q->w, err, "prepare");
+    return VL_OK;
+}
+
+static int insert_sweep_row(struct srv_queue *q, const struct srv_sweep_submit *s, int64_t now,
+                            struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+    int rc = wprep_once(q,
+                        "INSERT INTO sweeps(id, name, mode, parameters_json, n_jobs, priority, "
+                        "token_name, created_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+                        &st, err);
+    if (rc != VL_OK)
+        return rc;
+    bind_text(st, 1, s->id);
+    bind_text(st, 2, s->name);
+    bind_text(st, 3, s->mode);
+    bind_text(st, 4, s->parameters_json);
+    sqlite3_bind_int64(st, 5, (sqlite3_int64)s->n);
+    sqlite3_bind_int(st, 6, s->priority);
+    bind_text(st, 7, s->token_name);
+    sqlite3_bind_int64(st, 8, now);
+    if (sqlite3_step(st) != SQLITE_DONE)
+        rc = db_fail(q->w, err, "insert sweep");
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int insert_sweep_jobs(struct srv_queue *q, const struct srv_sweep_submit *s, int64_t now,
+                             struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+    int rc = wprep_once(q,
+                        "INSERT INTO jobs(id, name, state, spec_json, spec_sha256, attempt, "
+                        "max_attempts, created_ms, priority, token_name, sweep_id, sweep_index, "
+                        "sweep_values) VALUES (?1, ?2, 'queued', ?3, ?4, 1, ?5, ?6, ?7, ?8, ?9, "
+                        "?10, ?11)",
+                        &st, err);
+    for (size_t k = 0; rc == VL_OK && k < s->n; k++) {
+        const struct srv_sweep_job *j = &s->jobs[k];
+        char name[300];
+        snprintf(name, sizeof name, "%.250s #%zu", s->name, k);
+        sqlite3_reset(st);
+        bind_text(st, 1, j->id);
+        bind_text(st, 2, name);
+        sqlite3_bind_text(st, 3, j->spec_json, (int)j->spec_len, SQLITE_TRANSIENT);
+        bind_text(st, 4, j->spec_sha256);
+        sqlite3_bind_int(st, 5, q->o.max_attempts);
+        sqlite3_bind_int64(st, 6, now);
+        sqlite3_bind_int(st, 7, s->priority);
+        bind_text(st, 8, s->token_name);
+        bind_text(st, 9, s->id);
+        sqlite3_bind_int64(st, 10, (sqlite3_int64)k);
+        bind_text(st, 11, j->values_json);
+        if (sqlite3_step(st) != SQLITE_DONE)
+            rc = db_fail(q->w, err, "insert sweep job");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int op_submit_sweep(struct srv_queue *q, struct op *op)
+{
+    const struct srv_sweep_submit *s = op->arg;
+    int64_t now = srv_now_ms();
+    op->changed_all = 1;
+    if (q->n_queued_pending + (long)s->n > q->o.max_queued)
+        return SRV_Q_FULL;
+    if (s->token_name != NULL && s->token_cap > 0) {
+        int64_t mine = 0;
+        int rc = token_queued(q, s->token_name, &mine, &op->err);
+        if (rc != VL_OK)
+            return rc;
+        if (mine + (int64_t)s->n > s->token_cap)
+            return SRV_Q_TOKEN_FULL;
+    }
+    /* any failure below returns VL_EIO, and the writer rolls the whole operation back */
+    int rc = insert_sweep_row(q, s, now, &op->err);
+    if (rc == VL_OK)
+        rc = insert_sweep_jobs(q, s, now, &op->err);
+    if (rc == VL_OK)
+        op->dq = (long)s->n;
+    return rc;
+}
+
+int srv_queue_submit_sweep(struct srv_queue *q, const struct srv_sweep_submit *s,
+                           struct vl_error *err)
+{
+    return run_op_x(q, op_submit_sweep, (void *)s, err, 0);
+}
+
+void srv_sweep_rec_free(struct srv_sweep_rec *s)
+{
+    if (s == NULL)
+        return;
+    free(s->name);
+    free(s->mode);
+    free(s->parameters_json);
+    free(s->token_name);
+    free(s);
+}
+
+static int sweep_counts(sqlite3 *db, const char *id, long counts[SRV_NSTATES],
+                        struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(db, "SELECT state, count(*) FROM jobs WHERE sweep_id=?1 GROUP BY state",
+                           -1, &st, NULL) != SQLITE_OK)
+        return db_fail(db, err, "sweep counts");
+    bind_text(st, 1, id);
+    int s;
+    while ((s = sqlite3_step(st)) == SQLITE_ROW) {
+        int k = srv_state_from_name((const char *)sqlite3_column_text(st, 0));
+        if (k >= 0)
+            counts[k] = (long)sqlite3_column_int64(st, 1);
+    }
+    sqlite3_finalize(st);
+    return s == SQLITE_DONE ? VL_OK : db_fail(db, err, "sweep counts");
+}
+
+int srv_queue_sweep_get(struct srv_queue *q, const char *id, struct srv_sweep_rec **out,
+                        struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct rconn *r = NULL;
+    sqlite3_stmt *st = NULL;
+    struct srv_sweep_rec *w = NULL;
+    *out = NULL;
+    CHECK(rget(q, &r, err));
+    if (sqlite3_prepare_v2(r->db, "SELECT id, name, mode, parameters_json, n_jobs, priority, "
+                           "token_name, created_ms FROM sweeps WHERE id=?1", -1, &st,
+                           NULL) != SQLITE_OK)
+        FAIL(err, VL_EIO, "sweep: %s", sqlite3_errmsg(r->db));
+    bind_text(st, 1, id);
+    int s = sqlite3_step(st);
+    if (s == SQLITE_DONE)
+        FAIL(err, SRV_Q_NOTFOUND, "no such sweep");
+    if (s != SQLITE_ROW)
+        FAIL(err, VL_EIO, "sweep: %s", sqlite3_errmsg(r->db));
+    w = calloc(1, sizeof *w);
+    if (w == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory");
+    snprintf(w->id, sizeof w->id, "%s", (const char *)sqlite3_column_text(st, 0));
+    w->name = col_dup(st, 1);
+    w->mode = col_dup(st, 2);
+    w->parameters_json = col_dup(st, 3);
+    w->n_jobs = (long)sqlite3_column_int64(st, 4);
+    w->priority = sqlite3_column_int(st, 5);
+    w->token_name = col_dup(st, 6);
+    w->created_ms = sqlite3_column_int64(st, 7);
+    if (w->name == NULL || w->mode == NULL || w->parameters_json == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory");
+    CHECK(sweep_counts(r->db, id, w->counts, err));
+    *out = w;
+    w = NULL;
+cleanup:
+    srv_sweep_rec_free(w);
+    sqlite3_finalize(st);
+    if (r != NULL)
+        rput(q, r);
+    return rc;
+}
+
+int srv_queue_sweep_jobs(struct srv_queue *q, const char *id, struct srv_job ***out, int *n,
+                         struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct rconn *r = NULL;
+    sqlite3_stmt *st = NULL;
+    struct srv_job **jobs = NULL;
+    int cnt = 0, cap = 0;
+    *out = NULL;
+    *n = 0;
+    char cols[1024], sql[1400];
+    snprintf(cols, sizeof cols, JOB_COLS, "NULL");
+    snprintf(sql, sizeof sql, "SELECT %s FROM jobs WHERE sweep_id=?1 ORDER BY sweep_index", cols);
+    CHECK(rget(q, &r, err));
+    if (sqlite3_prepare_v2(r->db, sql, -1, &st, NULL) != SQLITE_OK)
+        FAIL(err, VL_EIO, "sweep jobs: %s", sqlite3_errmsg(r->db));
+    bind_text(st, 1, id);
+    int s;
+    while ((s = sqlite3_step(st)) == SQLITE_ROW) {
+        if (cnt == cap) {
+            int nc = cap ? cap * 2 : 64;
+            struct srv_job **nj = realloc(jobs, (size_t)nc * sizeof *nj);
+            if (nj == NULL)
+                FAIL(err, VL_ENOMEM, "out of memory");
+            jobs = nj;
+            cap = nc;
+        }
+        jobs[cnt] = job_from_row(st);
+        if (jobs[cnt] == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory");
+        cnt++;
+    }
+    if (s != SQLITE_DONE)
+        FAIL(err, VL_EIO, "sweep jobs: %s", sqlite3_errmsg(r->db));
+    *out = jobs;
+    *n = cnt;
+    jobs = NULL;
+cleanup:
+    srv_jobs_free(jobs, cnt);
+    sqlite3_finalize(st);
+    if (r != NULL)
+        rput(q, r);
+    return rc;
+}
+
+struct sweep_cancel_arg {
+    const char *id;
+    char *running;
+    int n_running, n_canceled;
+};
+
+/* The ids of the sweep's running jobs into a->running. */
+static int sweep_running(struct srv_queue *q, struct sweep_cancel_arg *a, struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+    int rc = wprep_once(q, "SELECT id FROM jobs WHERE sweep_id=?1 AND state='running'", &st, err);
+    if (rc != VL_OK)
+        return rc;
+    bind_text(st, 1, a->id);
+    int cap = 0, s;
+    while (rc == VL_OK && (s = sqlite3_step(st)) == SQLITE_ROW) {
+        if (a->n_running == cap) {
+            cap = cap ? cap * 2 : 16;
+            char *nr = realloc(a->running, (size_t)cap * (SRV_ID_LEN + 1));
+            if (nr == NULL) {
+                rc = VL_FAIL(err, VL_ENOMEM, "out of memory");
+                break;
+            }
+            a->running = nr;
+        }
+        snprintf(a->running + (size_t)a->n_running * (SRV_ID_LEN + 1), SRV_ID_LEN + 1, "%s",
+                 (const char *)sqlite3_column_text(st, 0));
+        a->n_running++;
+    }
+    if (rc == VL_OK && s != SQLITE_DONE)
+        rc = db_fail(q->w, err, "sweep cancel");
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int op_sweep_cancel(struct srv_queue *q, struct op *op)
+{
+    struct sweep_cancel_arg *a = op->arg;
+    sqlite3_stmt *st = NULL;
+    op->changed_all = 1;
+    int rc = wprep_once(q, "SELECT 1 FROM sweeps WHERE id=?1", &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    bind_text(st, 1, a->id);
+    int s = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (s == SQLITE_DONE)
+        return SRV_Q_NOTFOUND;
+    if (s != SQLITE_ROW)
+        return db_fail(q->w, &op->err, "sweep cancel");
+    rc = sweep_running(q, a, &op->err);
+    if (rc == VL_OK)
+        rc = wprep_once(q, "UPDATE jobs SET state='canceled', finished_ms=?2, cancel_requested=1,"
+                        " row_version=row_version+1 WHERE sweep_id=?1 AND state='queued'",
+                        &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    bind_text(st, 1, a->id);
+    sqlite3_bind_int64(st, 2, srv_now_ms());
+    s = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (s != SQLITE_DONE)
+        return db_fail(q->w, &op->err, "sweep cancel");
+    a->n_canceled = sqlite3_changes(q->w);
+    op->dq = -(long)a->n_canceled;
+    rc = wprep_once(q, "UPDATE jobs SET state='canceling', cancel_requested=1, "
+                    "row_version=row_version+1 WHERE sweep_id=?1 AND state='running'",
+                    &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    bind_text(st, 1, a->id);
+    s = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return s == SQLITE_DONE ? VL_OK : db_fail(q->w, &op->err, "sweep cancel");
+}
+
+int srv_queue_sweep_cancel(struct srv_queue *q, const char *id, char **running, int *n_running,
+                           int *n_canceled, struct vl_error *err)
+{
+    struct sweep_cancel_arg a = {id, NULL, 0, 0};
+    int rc = run_op_x(q, op_sweep_cancel, &a, err, 0);
+    if (rc != VL_OK) {
+        free(a.running);
+        a.running = NULL;
+        a.n_running = a.n_canceled = 0;
+    }
+    *running = a.running;
+    *n_running = a.n_running;
+    *n_canceled = a.n_canceled;
+    return rc;
 }

@@ -89,6 +89,9 @@ struct srv_job {
     char *backend_job_id;  /* the Slurm job id (executor = slurm); NULL = none */
     int priority;          /* SRV_PRIORITY_MIN..SRV_PRIORITY_MAX; higher runs first */
     char *token_name;      /* the name of the token that submitted it; NULL = no auth */
+    char *sweep_id;        /* the sweep it belongs to; NULL = none */
+    int sweep_index;       /* its row in the sweep (0-based) */
+    char *sweep_values;    /* JSON array of its parameter values; NULL = none */
 };
 void srv_job_free(struct srv_job *j);
 
@@ -126,6 +129,53 @@ struct srv_queue_ticket *srv_queue_submit_begin(struct srv_queue *q, const struc
  * srv_queue_submit would have. */
 int srv_queue_submit_end(struct srv_queue *q, struct srv_queue_ticket *t,
                          char existing_id[SRV_ID_LEN + 1], struct vl_error *err);
+/* A sweep (srv_sweep.h): one record and its jobs, queued together. */
+struct srv_sweep_job {
+    const char *id;
+    const char *spec_json;
+    size_t spec_len;
+    const char *spec_sha256;
+    const char *values_json; /* JSON array of this job's parameter values */
+};
+struct srv_sweep_submit {
+    const char *id;
+    const char *name;
+    const char *mode;            /* "product" or "zip" */
+    const char *parameters_json; /* [{"pointer","values"}, ...] */
+    int priority;                /* of every job */
+    const char *token_name;      /* NULL = none */
+    long token_cap;              /* 0 = none */
+    size_t n;
+    const struct srv_sweep_job *jobs; /* n jobs; their folders were written by the caller */
+};
+/* Inserts the sweep and all its jobs (state queued) in one transaction: all or none.
+ * Returns VL_OK, SRV_Q_FULL (they do not all fit under max_queued), SRV_Q_TOKEN_FULL,
+ * SRV_Q_BUSY or VL_EIO; on anything but VL_OK nothing was stored. */
+int srv_queue_submit_sweep(struct srv_queue *q, const struct srv_sweep_submit *s,
+                           struct vl_error *err);
+
+/* A sweep as stored, with its jobs counted by state. Strings owned (srv_sweep_rec_free). */
+struct srv_sweep_rec {
+    char id[SRV_ID_LEN + 1];
+    char *name, *mode, *parameters_json, *token_name;
+    int priority;
+    int64_t created_ms;
+    long n_jobs;               /* as submitted */
+    long counts[SRV_NSTATES];  /* of the jobs still stored */
+};
+int srv_queue_sweep_get(struct srv_queue *q, const char *id, struct srv_sweep_rec **out,
+                        struct vl_error *err);
+void srv_sweep_rec_free(struct srv_sweep_rec *s);
+/* The sweep's jobs in sweep_index order, without their specs (srv_jobs_free). */
+int srv_queue_sweep_jobs(struct srv_queue *q, const char *id, struct srv_job ***out, int *n,
+                         struct vl_error *err);
+/* Cancels every unfinished job of the sweep in one transaction: queued ones become canceled
+ * (*n_canceled), running ones canceling; the ids of the latter are returned in *running
+ * (*n_running of them, SRV_ID_LEN + 1 bytes each, caller frees) for the supervisor to stop.
+ * SRV_Q_NOTFOUND when there is no such sweep, SRV_Q_BUSY, VL_EIO. */
+int srv_queue_sweep_cancel(struct srv_queue *q, const char *id, char **running, int *n_running,
+                           int *n_canceled, struct vl_error *err);
+
 /* Read-only look-up of an idempotency key that is still live: VL_OK with the job's id and
  * spec hash, or SRV_Q_NOTFOUND. */
 int srv_queue_idem_lookup(struct srv_queue *q, const char *key, char id[SRV_ID_LEN + 1],

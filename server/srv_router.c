@@ -26,6 +26,10 @@ static const struct row rows[] = {
     {SRV_R_VALIDATE, "validate", "POST"},
     {SRV_R_SCHEMA, "schema", "GET, HEAD"},
     {SRV_R_SERVICE_INFO, "service_info", "GET, HEAD"},
+    {SRV_R_SWEEPS, "sweeps", "POST"},
+    {SRV_R_SWEEP, "sweep", "GET, HEAD"},
+    {SRV_R_SWEEP_TABLE, "sweep_table", "GET, HEAD"},
+    {SRV_R_SWEEP_CANCEL, "sweep_cancel", "POST"},
 };
 
 const char *srv_route_name(enum srv_route r)
@@ -54,6 +58,27 @@ static int allowed(const char *allow, const char *method)
     return 0;
 }
 
+/* /v1/sweeps/{id}[/table|/cancel]: the route, with m->id set. */
+static enum srv_route match_sweep(const char *id, struct srv_match *m)
+{
+    const char *slash = strchr(id, '/');
+    size_t idn = slash ? (size_t)(slash - id) : strlen(id);
+    enum srv_route r = SRV_R_NONE;
+    if (idn == 0 || idn >= sizeof m->id)
+        return SRV_R_NONE;
+    if (slash == NULL)
+        r = SRV_R_SWEEP;
+    else if (strcmp(slash + 1, "table") == 0)
+        r = SRV_R_SWEEP_TABLE;
+    else if (strcmp(slash + 1, "cancel") == 0)
+        r = SRV_R_SWEEP_CANCEL;
+    if (r != SRV_R_NONE) {
+        memcpy(m->id, id, idn);
+        m->id[idn] = '\0';
+    }
+    return r;
+}
+
 enum srv_route srv_route_match(const char *url, const char *method, struct srv_match *m)
 {
     memset(m, 0, sizeof *m);
@@ -74,6 +99,10 @@ enum srv_route srv_route_match(const char *url, const char *method, struct srv_m
             r = SRV_R_SCHEMA;
         } else if (strcmp(q, "service-info") == 0) {
             r = SRV_R_SERVICE_INFO;
+        } else if (strcmp(q, "sweeps") == 0) {
+            r = SRV_R_SWEEPS;
+        } else if (strncmp(q, "sweeps/", 7) == 0) {
+            r = match_sweep(q + 7, m);
         } else if (strncmp(q, "jobs/", 5) == 0) {
             const char *id = q + 5;
             const char *slash = strchr(id, '/');

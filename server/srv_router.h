@@ -21,7 +21,11 @@ enum srv_route {
     SRV_R_LOG,         /* /v1/jobs/{id}/log */
     SRV_R_VALIDATE,    /* /v1/validate */
     SRV_R_SCHEMA,      /* /v1/schemas/job-spec.json */
-    SRV_R_SERVICE_INFO /* /v1/service-info */
+    SRV_R_SERVICE_INFO, /* /v1/service-info */
+    SRV_R_SWEEPS,       /* /v1/sweeps */
+    SRV_R_SWEEP,        /* /v1/sweeps/{id} */
+    SRV_R_SWEEP_TABLE,  /* /v1/sweeps/{id}/table */
+    SRV_R_SWEEP_CANCEL  /* /v1/sweeps/{id}/cancel */
 };
 
 #define SRV_ROUTE_PARAM_MAX 128

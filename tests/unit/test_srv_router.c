@@ -32,6 +32,13 @@ TEST(routes)
     EXPECT(m("/v1/validate", "POST", &x) == SRV_R_VALIDATE && x.method_ok);
     EXPECT(m("/v1/schemas/job-spec.json", "GET", &x) == SRV_R_SCHEMA);
     EXPECT(m("/v1/service-info", "GET", &x) == SRV_R_SERVICE_INFO);
+    EXPECT(m("/v1/sweeps", "POST", &x) == SRV_R_SWEEPS && x.method_ok && x.v1);
+    EXPECT(m("/v1/sweeps", "GET", &x) == SRV_R_SWEEPS && !x.method_ok);
+    EXPECT(m("/v1/sweeps/abc", "GET", &x) == SRV_R_SWEEP && strcmp(x.id, "abc") == 0);
+    EXPECT(m("/v1/sweeps/abc/table", "GET", &x) == SRV_R_SWEEP_TABLE && x.method_ok);
+    EXPECT(m("/v1/sweeps/abc/cancel", "POST", &x) == SRV_R_SWEEP_CANCEL && x.method_ok);
+    EXPECT(m("/v1/sweeps/abc/other", "GET", &x) == SRV_R_NONE);
+    EXPECT(m("/v1/sweeps/", "GET", &x) == SRV_R_NONE);
 }
 
 TEST(methods)
