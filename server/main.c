@@ -26,6 +26,7 @@
 #include "srv_log.h"
 #include "srv_metrics.h"
 #include "srv_queue.h"
+#include "srv_retention.h"
 #include "srv_supervisor.h"
 #include "srv_util.h"
 
@@ -45,6 +46,7 @@ int main(int argc, char **argv)
     struct srv_queue *q = NULL;
     struct srv_supervisor *sup = NULL;
     struct srv_http *http = NULL;
+    struct srv_retention *ret = NULL;
     int lock_fd = -1;
     int status = 1;
     char addr_path[SRV_PATH_BYTES] = "";
@@ -190,6 +192,12 @@ int main(int argc, char **argv)
                  cfg.http_threads, cfg.n_tokens > 0 ? "bearer" : "none", VL_VERSION, (int)getpid());
     }
 
+    struct srv_retention_opts ro = {cfg.data_dir, cfg.retention_age, cfg.retention_max_bytes,
+                                    cfg.retention_interval};
+    if (srv_retention_start(&ro, q, &metrics, &ret, &err) != VL_OK) {
+        srv_error("startup_failed", "reason=\"%s\"", err.msg);
+        goto done;
+    }
     for (;;) {
         struct timespec ts = {1, 0};
         int sig = sigtimedwait(&stops, NULL, &ts);
@@ -209,6 +217,7 @@ int main(int argc, char **argv)
         usleep(100000);
     status = 0;
 done:
+    srv_retention_stop(ret);
     srv_http_stop(http);
     srv_supervisor_free(sup);
     srv_queue_close(q);

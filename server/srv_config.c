@@ -38,6 +38,7 @@ void srv_config_defaults(struct srv_config *c)
     c->slurm_command_timeout = SRV_DEFAULT_SLURM_CMD_TIMEOUT;
     c->slurm_time_margin = SRV_DEFAULT_SLURM_TIME_MARGIN;
     c->max_sweep_jobs = SRV_DEFAULT_MAX_SWEEP_JOBS;
+    c->retention_interval = SRV_DEFAULT_RETENTION_INTERVAL;
 }
 
 /* Integer in [lo, hi]. */
@@ -85,7 +86,7 @@ static int parse_size(const char *v, uint64_t *out)
     return 0;
 }
 
-/* Seconds, with an optional suffix s, m, h. */
+/* Seconds, with an optional suffix s, m, h, d. */
 static int parse_seconds(const char *v, double *out)
 {
     char *end = NULL;
@@ -97,6 +98,8 @@ static int parse_seconds(const char *v, double *out)
         x *= 60;
     else if (strcmp(end, "h") == 0)
         x *= 3600;
+    else if (strcmp(end, "d") == 0)
+        x *= 86400;
     else if (strcmp(end, "s") != 0 && *end != '\0')
         return -1;
     *out = x;
@@ -210,6 +213,16 @@ int srv_config_set(struct srv_config *c, const char *key, const char *value, str
         if (parse_long(v, 1, 100000, &l) != 0)
             BAD("expected an integer 1..100000");
         c->max_sweep_jobs = l;
+    } else if (strcmp(key, "retention_age") == 0) {
+        if (parse_seconds(v, &c->retention_age) != 0)
+            BAD("expected seconds, e.g. 30d (0 = keep finished jobs)");
+    } else if (strcmp(key, "retention_max_bytes") == 0) {
+        if (parse_size(v, &c->retention_max_bytes) != 0)
+            BAD("expected a size, e.g. 50G (0 = no limit)");
+    } else if (strcmp(key, "retention_interval") == 0) {
+        if (parse_seconds(v, &c->retention_interval) != 0 || c->retention_interval < 0.1 ||
+            c->retention_interval > 86400)
+            BAD("expected seconds 0.1..86400");
     } else if (strcmp(key, "log_format") == 0) {
         if (strcmp(v, "logfmt") == 0)
             c->log_json = 0;

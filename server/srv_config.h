@@ -37,6 +37,7 @@
 #define SRV_MAX_HTTP_THREADS 256
 #define SRV_MAX_BODY_LIMIT (1ull << 30)
 #define SRV_DEFAULT_MAX_SWEEP_JOBS 1000
+#define SRV_DEFAULT_RETENTION_INTERVAL 60.0
 
 enum srv_executor { SRV_EXEC_LOCAL, SRV_EXEC_SLURM };
 
@@ -79,6 +80,9 @@ struct srv_config {
     double slurm_command_timeout; /* seconds one Slurm command may take */
     double slurm_time_margin;  /* added to a spec's solver.timeout for --time */
     long max_sweep_jobs;       /* most jobs one sweep may generate */
+    double retention_age;      /* seconds after which finished jobs are removed; 0 = never */
+    uint64_t retention_max_bytes; /* job folders' size above which the oldest go; 0 = none */
+    double retention_interval; /* seconds between two retention passes */
 };
 
 /* Fills c with the embedded defaults. */

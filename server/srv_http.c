@@ -26,6 +26,7 @@
 #include "srv_auth.h"
 #include "srv_hdr.h"
 #include "srv_log.h"
+#include "srv_retention.h"
 #include "srv_router.h"
 #include "srv_sweep.h"
 #include "srv_util.h"
@@ -976,36 +977,23 @@ static enum MHD_Result h_job_delete(struct req *r, struct MHD_Connection *c)
     struct srv_job *j = find_job(r, c, &ret);
     if (j == NULL)
         return ret;
-    {
-        struct vl_error err = {0};
-        int rc = srv_queue_delete(r->h->app->q, j->id, &err);
-        if (rc == SRV_Q_BUSY) {
-            ret = problem_retry(r, c, "database-busy", "The job database is busy", NULL,
-                                "another process holds the job database's write lock; retry "
-                                "later");
-        } else if (rc == SRV_Q_NOTFOUND) {
-            ret = problem(r, c, 404, "not-found", "Not found", "no job with this id");
-        } else if (rc == SRV_Q_STATE) {
-            ret = problem(r, c, 409, "job-not-finished", "Job not finished",
-                          "job %s is %s; cancel it first", j->id, srv_state_name(j->state));
-        } else if (rc != VL_OK) {
-            ret = server_error(r, c, "delete", &err);
-        } else {
-            /* Out of sight first (rename), then removed. */
-            char src[SRV_PATH_BYTES], dst[SRV_PATH_BYTES + 64], rnd[SRV_ID_LEN + 1];
-            srv_id_new(rnd);
-            if (srv_fmt(src, sizeof src, "%s/%s", r->h->jobs_dir, j->id) == 0 &&
-                srv_fmt(dst, sizeof dst, "%s/%s.%s", r->h->trash_dir, j->id, rnd) == 0) {
-                if (rename(src, dst) == 0)
-                    srv_rmtree(dst);
-                else
-                    srv_rmtree(src);
-            }
-            srv_info("job_deleted", "id=%s", j->id);
-            struct MHD_Response *resp =
-                MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
-            ret = queue(r, c, 204, resp);
-        }
+    struct vl_error err = {0};
+    int rc = srv_job_remove(r->h->app->q, r->h->app->m, r->h->app->cfg->data_dir, j->id,
+                            SRV_REMOVED_DELETE, &err);
+    if (rc == SRV_Q_BUSY) {
+        ret = problem_retry(r, c, "database-busy", "The job database is busy", NULL,
+                            "another process holds the job database's write lock; retry later");
+    } else if (rc == SRV_Q_NOTFOUND) {
+        ret = problem(r, c, 404, "not-found", "Not found", "no job with this id");
+    } else if (rc == SRV_Q_STATE) {
+        ret = problem(r, c, 409, "job-not-finished", "Job not finished",
+                      "job %s is %s; cancel it first", j->id, srv_state_name(j->state));
+    } else if (rc != VL_OK) {
+        ret = server_error(r, c, "delete", &err);
+    } else {
+        struct MHD_Response *resp =
+            MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
+        ret = queue(r, c, 204, resp);
     }
     srv_job_free(j);
     return ret;
@@ -1851,6 +1839,17 @@ static enum MHD_Result h_metrics(struct req *r, struct MHD_Connection *c)
                "# TYPE velum_stray_workers_killed_total counter\n"
                "velum_stray_workers_killed_total %llu\n",
            (unsigned long long)atomic_load(&m->strays_killed));
+    sb_add(&b, "# HELP velum_data_bytes Bytes in the job folders (DATA/jobs), as last measured "
+               "by the retention pass.\n# TYPE velum_data_bytes gauge\nvelum_data_bytes %llu\n",
+           (unsigned long long)atomic_load(&m->data_bytes));
+    sb_add(&b, "# HELP velum_jobs_removed_total Finished jobs whose data was removed.\n"
+               "# TYPE velum_jobs_removed_total counter\n"
+               "velum_jobs_removed_total{reason=\"age\"} %llu\n"
+               "velum_jobs_removed_total{reason=\"size\"} %llu\n"
+               "velum_jobs_removed_total{reason=\"delete\"} %llu\n",
+           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_AGE]),
+           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_SIZE]),
+           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_DELETE]));
     struct srv_queue_stats qs;
     srv_queue_stats(app->q, &qs);
     sb_add(&b, "# HELP velum_db_write_transactions_total Write transactions committed.\n"

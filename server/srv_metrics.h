@@ -11,6 +11,8 @@
 
 #define SRV_HTTP_BUCKETS 12
 #define SRV_FAIL_KINDS 8 /* index 0 = no failure kind */
+/* Why a finished job's data was removed (velum_jobs_removed_total{reason}). */
+enum { SRV_REMOVED_AGE, SRV_REMOVED_SIZE, SRV_REMOVED_DELETE, SRV_REMOVED_N };
 
 struct srv_metrics {
     atomic_uint_fast64_t http_by_code[600];
@@ -21,6 +23,8 @@ struct srv_metrics {
     atomic_uint_fast64_t finished[3][SRV_FAIL_KINDS]; /* succeeded, failed, canceled x kind */
     atomic_uint_fast64_t job_seconds_us, job_count;
     atomic_int workers_busy;
+    atomic_uint_fast64_t data_bytes;           /* job folders, as last measured */
+    atomic_uint_fast64_t removed[SRV_REMOVED_N]; /* jobs removed, by reason */
 };
 
 /* Upper bounds (seconds) of the request-duration buckets; the last is +Inf. */

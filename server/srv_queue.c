@@ -1732,3 +1732,49 @@ int srv_queue_sweep_cancel(struct srv_queue *q, const char *id, char **running, 
     *n_canceled = a.n_canceled;
     return rc;
 }
+
+/* ---- retention ---- */
+
+int srv_queue_finished(struct srv_queue *q, const struct srv_finished_ref *after, int64_t before,
+                       int limit, struct srv_finished_ref **out, int *n, struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct rconn *r = NULL;
+    sqlite3_stmt *st = NULL;
+    struct srv_finished_ref *f = NULL;
+    int cnt = 0;
+    *out = NULL;
+    *n = 0;
+    CHECK(rget(q, &r, err));
+    if (sqlite3_prepare_v2(r->db,
+                           "SELECT id, finished_ms, seq FROM jobs WHERE state IN "
+                           "('succeeded','failed','canceled') AND finished_ms < ?1 AND "
+                           "(finished_ms, seq) > (?2, ?3) ORDER BY finished_ms, seq LIMIT ?4",
+                           -1, &st, NULL) != SQLITE_OK)
+        FAIL(err, VL_EIO, "finished: %s", sqlite3_errmsg(r->db));
+    sqlite3_bind_int64(st, 1, before);
+    sqlite3_bind_int64(st, 2, after->finished_ms);
+    sqlite3_bind_int64(st, 3, after->seq);
+    sqlite3_bind_int(st, 4, limit);
+    f = calloc((size_t)limit, sizeof *f);
+    if (f == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory");
+    int s = SQLITE_DONE;
+    while (cnt < limit && (s = sqlite3_step(st)) == SQLITE_ROW) {
+        snprintf(f[cnt].id, sizeof f[cnt].id, "%s", (const char *)sqlite3_column_text(st, 0));
+        f[cnt].finished_ms = sqlite3_column_int64(st, 1);
+        f[cnt].seq = sqlite3_column_int64(st, 2);
+        cnt++;
+    }
+    if (cnt < limit && s != SQLITE_DONE)
+        FAIL(err, VL_EIO, "finished: %s", sqlite3_errmsg(r->db));
+    *out = f;
+    *n = cnt;
+    f = NULL;
+cleanup:
+    free(f);
+    sqlite3_finalize(st);
+    if (r != NULL)
+        rput(q, r);
+    return rc;
+}

@@ -200,6 +200,16 @@ int srv_queue_cancel(struct srv_queue *q, const char *id, struct vl_error *err);
 /* Delete a finished job's record: VL_OK, SRV_Q_STATE (not finished), SRV_Q_NOTFOUND. */
 int srv_queue_delete(struct srv_queue *q, const char *id, struct vl_error *err);
 
+/* A finished job in the order retention removes them (finished_ms, then seq). */
+struct srv_finished_ref {
+    char id[SRV_ID_LEN + 1];
+    int64_t finished_ms, seq;
+};
+/* Up to limit finished jobs that finished before `before` (ms), ordered by (finished_ms,
+ * seq) and after *after in that order (all zero = from the first). *out is the caller's. */
+int srv_queue_finished(struct srv_queue *q, const struct srv_finished_ref *after, int64_t before,
+                       int limit, struct srv_finished_ref **out, int *n, struct vl_error *err);
+
 /* Supervisor side. Claims the queued job of highest priority, the oldest among equals (state
  * running, started now): VL_OK with a
  * new record in *out, or SRV_Q_NOTFOUND when the queue is empty. */
