@@ -29,6 +29,7 @@
 #include "srv_retention.h"
 #include "srv_supervisor.h"
 #include "srv_util.h"
+#include "srv_webhook.h"
 
 static int absolutize(char *path, size_t cap)
 {
@@ -47,6 +48,7 @@ int main(int argc, char **argv)
     struct srv_supervisor *sup = NULL;
     struct srv_http *http = NULL;
     struct srv_retention *ret = NULL;
+    struct srv_webhook *hooks = NULL;
     int lock_fd = -1;
     int status = 1;
     char addr_path[SRV_PATH_BYTES] = "";
@@ -198,6 +200,10 @@ int main(int argc, char **argv)
         srv_error("startup_failed", "reason=\"%s\"", err.msg);
         goto done;
     }
+    if (srv_webhook_start(&cfg, q, &metrics, &hooks, &err) != VL_OK) {
+        srv_error("startup_failed", "reason=\"%s\"", err.msg);
+        goto done;
+    }
     for (;;) {
         struct timespec ts = {1, 0};
         int sig = sigtimedwait(&stops, NULL, &ts);
@@ -217,6 +223,7 @@ int main(int argc, char **argv)
         usleep(100000);
     status = 0;
 done:
+    srv_webhook_stop(hooks);
     srv_retention_stop(ret);
     srv_http_stop(http);
     srv_supervisor_free(sup);

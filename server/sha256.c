@@ -177,3 +177,27 @@ int srv_sha256_fd(int fd, uint64_t size, char out[SRV_SHA256_HEX_LEN + 1])
     srv_sha256_hex(d, out);
     return 0;
 }
+
+void srv_hmac_sha256(const void *key, size_t klen, const void *msg, size_t mlen,
+                     unsigned char out[SRV_SHA256_LEN])
+{
+    unsigned char k[64], pad[64], inner[SRV_SHA256_LEN];
+    memset(k, 0, sizeof k);
+    if (klen > sizeof k)
+        srv_sha256(key, klen, k);
+    else if (klen > 0)
+        memcpy(k, key, klen);
+    struct srv_sha256 c;
+    for (size_t i = 0; i < sizeof pad; i++)
+        pad[i] = (unsigned char)(k[i] ^ 0x36);
+    srv_sha256_init(&c);
+    srv_sha256_update(&c, pad, sizeof pad);
+    srv_sha256_update(&c, msg, mlen);
+    srv_sha256_final(&c, inner);
+    for (size_t i = 0; i < sizeof pad; i++)
+        pad[i] = (unsigned char)(k[i] ^ 0x5c);
+    srv_sha256_init(&c);
+    srv_sha256_update(&c, pad, sizeof pad);
+    srv_sha256_update(&c, inner, sizeof inner);
+    srv_sha256_final(&c, out);
+}

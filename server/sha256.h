@@ -28,6 +28,10 @@ void srv_sha256(const void *data, size_t len, unsigned char out[SRV_SHA256_LEN])
 void srv_sha256_hex(const unsigned char d[SRV_SHA256_LEN], char out[SRV_SHA256_HEX_LEN + 1]);
 /* Hex digest of (data, len) in one call. */
 void srv_sha256_hex_of(const void *data, size_t len, char out[SRV_SHA256_HEX_LEN + 1]);
+/* HMAC-SHA256 (RFC 2104, FIPS 198-1) of (msg, mlen) under (key, klen): a key longer than the
+ * 64-byte block is hashed first. Used to sign webhook bodies. */
+void srv_hmac_sha256(const void *key, size_t klen, const void *msg, size_t mlen,
+                     unsigned char out[SRV_SHA256_LEN]);
 /* Hex digest of the first `size` bytes readable from fd starting at offset 0 (pread; the fd's
  * position is not moved). Returns 0, or -1 with errno on a read error or a short file. */
 int srv_sha256_fd(int fd, uint64_t size, char out[SRV_SHA256_HEX_LEN + 1]);

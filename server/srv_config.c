@@ -39,6 +39,11 @@ void srv_config_defaults(struct srv_config *c)
     c->slurm_time_margin = SRV_DEFAULT_SLURM_TIME_MARGIN;
     c->max_sweep_jobs = SRV_DEFAULT_MAX_SWEEP_JOBS;
     c->retention_interval = SRV_DEFAULT_RETENTION_INTERVAL;
+    snprintf(c->webhook_hosts, sizeof c->webhook_hosts, "%s", SRV_DEFAULT_WEBHOOK_HOSTS);
+    c->webhook_retry_base = SRV_DEFAULT_WEBHOOK_RETRY_BASE;
+    c->webhook_retry_max = SRV_DEFAULT_WEBHOOK_RETRY_MAX;
+    c->webhook_max_attempts = SRV_DEFAULT_WEBHOOK_MAX_ATTEMPTS;
+    c->webhook_timeout = SRV_DEFAULT_WEBHOOK_TIMEOUT;
 }
 
 /* Integer in [lo, hi]. */
@@ -223,6 +228,28 @@ int srv_config_set(struct srv_config *c, const char *key, const char *value, str
         if (parse_seconds(v, &c->retention_interval) != 0 || c->retention_interval < 0.1 ||
             c->retention_interval > 86400)
             BAD("expected seconds 0.1..86400");
+    } else if (strcmp(key, "webhook_secret_file") == 0) {
+        if (copy_str(c->webhook_secret_file, sizeof c->webhook_secret_file, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "webhook_hosts") == 0) {
+        if (copy_str(c->webhook_hosts, sizeof c->webhook_hosts, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "webhook_retry_base") == 0) {
+        if (parse_seconds(v, &c->webhook_retry_base) != 0 || c->webhook_retry_base < 0.05 ||
+            c->webhook_retry_base > 86400)
+            BAD("expected seconds 0.05..86400");
+    } else if (strcmp(key, "webhook_retry_max") == 0) {
+        if (parse_seconds(v, &c->webhook_retry_max) != 0 || c->webhook_retry_max < 0.05 ||
+            c->webhook_retry_max > 7 * 86400)
+            BAD("expected seconds 0.05..7d");
+    } else if (strcmp(key, "webhook_max_attempts") == 0) {
+        if (parse_long(v, 1, 1000, &l) != 0)
+            BAD("expected an integer 1..1000");
+        c->webhook_max_attempts = (int)l;
+    } else if (strcmp(key, "webhook_timeout") == 0) {
+        if (parse_seconds(v, &c->webhook_timeout) != 0 || c->webhook_timeout < 0.1 ||
+            c->webhook_timeout > 600)
+            BAD("expected seconds 0.1..600");
     } else if (strcmp(key, "log_format") == 0) {
         if (strcmp(v, "logfmt") == 0)
             c->log_json = 0;
@@ -468,6 +495,29 @@ static int read_tokens_file(struct srv_config *c, struct vl_error *err)
     return rc;
 }
 
+/* Reads the webhook signing secret (when webhook_secret_file is set). */
+static int read_webhook_secret(struct srv_config *c, struct vl_error *err)
+{
+    if (c->webhook_secret_file[0] == '\0')
+        return VL_OK;
+    char *text = NULL;
+    size_t len = 0;
+    if (srv_read_file(c->webhook_secret_file, sizeof c->webhook_secret - 1, &text, &len) != 0)
+        return VL_FAIL(err, VL_ESPEC, "cannot read webhook secret file %s: %s",
+                       c->webhook_secret_file, strerror(errno));
+    while (len > 0 && (text[len - 1] == '\n' || text[len - 1] == '\r' || text[len - 1] == ' ' ||
+                       text[len - 1] == '\t'))
+        text[--len] = '\0';
+    int rc = VL_OK;
+    if (len < 16)
+        rc = VL_FAIL(err, VL_ESPEC, "webhook secret in %s is shorter than 16 characters",
+                     c->webhook_secret_file);
+    else
+        memcpy(c->webhook_secret, text, len + 1);
+    free(text);
+    return rc;
+}
+
 int srv_config_finish(struct srv_config *c, const char *argv0, struct vl_error *err)
 {
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
@@ -515,7 +565,10 @@ int srv_config_finish(struct srv_config *c, const char *argv0, struct vl_error *
         t->role = SRV_ROLE_ADMIN;
         memcpy(t->secret, c->token, len + 1);
     }
-    return read_tokens_file(c, err);
+    int rc = read_tokens_file(c, err);
+    if (rc == VL_OK)
+        rc = read_webhook_secret(c, err);
+    return rc;
 }
 
 const char *srv_config_usage(void)

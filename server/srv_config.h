@@ -38,6 +38,11 @@
 #define SRV_MAX_BODY_LIMIT (1ull << 30)
 #define SRV_DEFAULT_MAX_SWEEP_JOBS 1000
 #define SRV_DEFAULT_RETENTION_INTERVAL 60.0
+#define SRV_DEFAULT_WEBHOOK_HOSTS "127.0.0.1 ::1 localhost"
+#define SRV_DEFAULT_WEBHOOK_RETRY_BASE 1.0
+#define SRV_DEFAULT_WEBHOOK_RETRY_MAX 3600.0
+#define SRV_DEFAULT_WEBHOOK_MAX_ATTEMPTS 12
+#define SRV_DEFAULT_WEBHOOK_TIMEOUT 10.0
 
 enum srv_executor { SRV_EXEC_LOCAL, SRV_EXEC_SLURM };
 
@@ -83,6 +88,14 @@ struct srv_config {
     double retention_age;      /* seconds after which finished jobs are removed; 0 = never */
     uint64_t retention_max_bytes; /* job folders' size above which the oldest go; 0 = none */
     double retention_interval; /* seconds between two retention passes */
+    /* webhooks (srv_webhook.h) */
+    char webhook_secret_file[SRV_PATH_MAX]; /* "" = webhooks off */
+    char webhook_secret[512];  /* read from webhook_secret_file by srv_config_finish */
+    char webhook_hosts[1024];  /* hosts callbacks may name, blank- or comma-separated */
+    double webhook_retry_base; /* seconds before the first retry; doubles each time */
+    double webhook_retry_max;  /* the longest wait between two attempts */
+    int webhook_max_attempts;  /* then the delivery is failed */
+    double webhook_timeout;    /* seconds one attempt may take */
 };
 
 /* Fills c with the embedded defaults. */

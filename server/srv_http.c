@@ -30,6 +30,7 @@
 #include "srv_router.h"
 #include "srv_sweep.h"
 #include "srv_util.h"
+#include "srv_webhook.h"
 #include "velum/scene.h"
 #include "velum/scene_limits.h"
 
@@ -385,6 +386,17 @@ static json_t *job_json(const struct srv_job *j, int full)
     json_object_set_new(o, "token_name",
                         j->token_name ? json_string(j->token_name) : json_null());
     json_object_set_new(o, "sweep_id", j->sweep_id ? json_string(j->sweep_id) : json_null());
+    if (full && j->callback_url != NULL) {
+        json_error_t je;
+        json_t *log = j->deliveries_json ? json_loads(j->deliveries_json, 0, &je) : NULL;
+        json_t *events = json_array();
+        if (j->callback_started)
+            json_array_append_new(events, json_string("started"));
+        json_array_append_new(events, json_string("finished"));
+        json_object_set_new(o, "callback",
+                            json_pack("{s:s, s:o}", "url", j->callback_url, "events", events));
+        json_object_set_new(o, "deliveries", log ? log : json_array());
+    }
     if (j->sweep_id != NULL)
         json_object_set_new(o, "sweep_index", json_integer(j->sweep_index));
     if (full) {
@@ -638,6 +650,8 @@ static struct vl_scene *parse_spec(struct req *r, struct MHD_Connection *c, enum
 /* What a submission asks of the service besides its spec. */
 struct sub_opts {
     int priority;
+    const char *callback_url; /* borrowed from the request's query; NULL = none */
+    int callback_started;
 };
 
 /* Adds one problem {"parameter": name, "message": ...} to errs. */
@@ -676,6 +690,19 @@ static int submit_options(struct req *r, struct MHD_Connection *c, struct sub_op
     if (p != NULL && parse_priority(p, &o->priority) != 0)
         opt_problem(errs, "priority", "priority must be an integer from %d to %d (got \"%.40s\")",
                     SRV_PRIORITY_MIN, SRV_PRIORITY_MAX, p);
+    char why[512];
+    o->callback_url = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "callback_url");
+    if (o->callback_url != NULL &&
+        !srv_webhook_allowed(r->h->app->cfg, o->callback_url, why, sizeof why))
+        opt_problem(errs, "callback_url", "%s", why);
+    const char *ev = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "callback_events");
+    if (ev != NULL && strcmp(ev, "started") != 0 && strcmp(ev, "finished") != 0 &&
+        strcmp(ev, "started,finished") != 0 && strcmp(ev, "finished,started") != 0)
+        opt_problem(errs, "callback_events", "callback_events is started and/or finished "
+                    "(finished is always sent), comma-separated");
+    o->callback_started = ev != NULL && strstr(ev, "started") != NULL;
+    if (ev != NULL && o->callback_url == NULL)
+        opt_problem(errs, "callback_events", "callback_events needs a callback_url");
     size_t n = json_array_size(errs);
     if (n == 0) {
         json_decref(errs);
@@ -778,8 +805,9 @@ static enum MHD_Result h_submit(struct req *r, struct MHD_Connection *c)
         goto done;
     }
     long cap = r->tok >= 0 ? app->cfg->tokens[r->tok].max_queued : 0;
-    struct srv_submit s = {r->id,       sc->name,    r->body, r->len, sha,
-                           r->key,      so.priority, caller(r), cap};
+    struct srv_submit s = {r->id,  sc->name,    r->body,   r->len, sha,
+                           r->key, so.priority, caller(r), cap,    so.callback_url,
+                           so.callback_started};
     r->conn = c;
     r->sc = sc;
     atomic_fetch_add(&r->h->suspended, 1);
@@ -1516,7 +1544,12 @@ static enum MHD_Result h_sweep_submit(struct req *r, struct MHD_Connection *c)
     struct sweep_build b;
     memset(&b, 0, sizeof b);
     enum MHD_Result ret = MHD_NO;
-    if (p != NULL && sweep_expand(r->h, p, &b, errors) != VL_OK) {
+    char why[512];
+    if (p != NULL && p->callback_url != NULL &&
+        !srv_webhook_allowed(app->cfg, p->callback_url, why, sizeof why))
+        json_array_append_new(errors, json_pack("{s:s, s:s}", "pointer", "/callback_url",
+                                                "message", why));
+    if (p != NULL && json_array_size(errors) == 0 && sweep_expand(r->h, p, &b, errors) != VL_OK) {
         ret = server_error(r, c, "sweep expansion", NULL);
         goto done;
     }
@@ -1535,8 +1568,17 @@ static enum MHD_Result h_sweep_submit(struct req *r, struct MHD_Connection *c)
     char *params = json_dumps(pj, JSON_COMPACT | JSON_REAL_PRECISION(17));
     json_decref(pj);
     long cap = r->tok >= 0 ? app->cfg->tokens[r->tok].max_queued : 0;
-    struct srv_sweep_submit s = {id,        p->name,   p->mode == SRV_SWEEP_ZIP ? "zip" : "product",
-                                 params ? params : "[]", p->priority, caller(r), cap, b.n, b.jobs};
+    struct srv_sweep_submit s = {id,
+                                 p->name,
+                                 p->mode == SRV_SWEEP_ZIP ? "zip" : "product",
+                                 params ? params : "[]",
+                                 p->priority,
+                                 caller(r),
+                                 cap,
+                                 p->callback_url,
+                                 p->callback_started,
+                                 b.n,
+                                 b.jobs};
     int rc = params ? srv_queue_submit_sweep(app->q, &s, &err) : VL_ENOMEM;
     free(params);
     if (rc != VL_OK) {
@@ -1850,6 +1892,14 @@ static enum MHD_Result h_metrics(struct req *r, struct MHD_Connection *c)
            (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_AGE]),
            (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_SIZE]),
            (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_DELETE]));
+    sb_add(&b, "# HELP velum_webhook_attempts_total Webhook delivery attempts by outcome.\n"
+               "# TYPE velum_webhook_attempts_total counter\n"
+               "velum_webhook_attempts_total{result=\"delivered\"} %llu\n"
+               "velum_webhook_attempts_total{result=\"retry\"} %llu\n"
+               "velum_webhook_attempts_total{result=\"failed\"} %llu\n",
+           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_DELIVERED]),
+           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_RETRY]),
+           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_FAILED]));
     struct srv_queue_stats qs;
     srv_queue_stats(app->q, &qs);
     sb_add(&b, "# HELP velum_db_write_transactions_total Write transactions committed.\n"

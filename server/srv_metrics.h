@@ -13,6 +13,8 @@
 #define SRV_FAIL_KINDS 8 /* index 0 = no failure kind */
 /* Why a finished job's data was removed (velum_jobs_removed_total{reason}). */
 enum { SRV_REMOVED_AGE, SRV_REMOVED_SIZE, SRV_REMOVED_DELETE, SRV_REMOVED_N };
+/* Outcomes of webhook attempts (velum_webhook_attempts_total{result}). */
+enum { SRV_WEBHOOK_DELIVERED, SRV_WEBHOOK_RETRY, SRV_WEBHOOK_FAILED, SRV_WEBHOOK_N };
 
 struct srv_metrics {
     atomic_uint_fast64_t http_by_code[600];
@@ -25,6 +27,7 @@ struct srv_metrics {
     atomic_int workers_busy;
     atomic_uint_fast64_t data_bytes;           /* job folders, as last measured */
     atomic_uint_fast64_t removed[SRV_REMOVED_N]; /* jobs removed, by reason */
+    atomic_uint_fast64_t webhooks[SRV_WEBHOOK_N];  /* delivery attempts, by outcome */
 };
 
 /* Upper bounds (seconds) of the request-duration buckets; the last is +Inf. */

@@ -40,6 +40,9 @@ int srv_state_terminal(enum srv_state s)
     return s == SRV_SUCCEEDED || s == SRV_FAILED || s == SRV_CANCELED;
 }
 
+/* Now in ms since the epoch, in SQL (the same clock as srv_now_ms). */
+#define NOW_MS "CAST((julianday('now')-2440587.5)*86400000.0 AS INTEGER)"
+
 /* Migrations: index v-1 brings a database from version v-1 to v. Never edit a released one;
  * append a new one. */
 static const char *migrations[] = {
@@ -98,6 +101,50 @@ static const char *migrations[] = {
     "ALTER TABLE jobs ADD COLUMN sweep_index INTEGER;"
     "ALTER TABLE jobs ADD COLUMN sweep_values TEXT;"
     "CREATE INDEX jobs_sweep ON jobs(sweep_id, sweep_index) WHERE sweep_id IS NOT NULL;",
+    /* 7: webhooks. A job may name a callback URL; a delivery row is queued by a trigger in
+     * the same transaction as the change of state it reports, so no event is lost by a crash
+     * and no code path (finish, cancel, sweep cancel, recovery) can forget one. */
+    "ALTER TABLE jobs ADD COLUMN callback_url TEXT;"
+    "ALTER TABLE jobs ADD COLUMN callback_started INTEGER NOT NULL DEFAULT 0;"
+    "CREATE TABLE deliveries("
+    " seq INTEGER PRIMARY KEY AUTOINCREMENT,"
+    " job_id TEXT NOT NULL,"
+    " event TEXT NOT NULL,"
+    " url TEXT NOT NULL,"
+    " body TEXT NOT NULL,"
+    " state TEXT NOT NULL DEFAULT 'pending' CHECK (state IN ('pending','delivered','failed')),"
+    " attempts INTEGER NOT NULL DEFAULT 0,"
+    " created_ms INTEGER NOT NULL,"
+    " next_ms INTEGER NOT NULL,"
+    " last_ms INTEGER, last_status INTEGER, last_error TEXT"
+    ") STRICT;"
+    "CREATE INDEX deliveries_due ON deliveries(next_ms) WHERE state='pending';"
+    "CREATE INDEX deliveries_job ON deliveries(job_id);"
+    "CREATE TRIGGER jobs_event_finished AFTER UPDATE OF state ON jobs"
+    " WHEN NEW.callback_url IS NOT NULL"
+    "  AND NEW.state IN ('succeeded','failed','canceled')"
+    "  AND OLD.state NOT IN ('succeeded','failed','canceled') BEGIN"
+    " INSERT INTO deliveries(job_id, event, url, body, created_ms, next_ms)"
+    "  VALUES (NEW.id, 'job.' || NEW.state, NEW.callback_url,"
+    "   json_object('event', 'job.' || NEW.state, 'job_id', NEW.id, 'state', NEW.state,"
+    "    'attempt', NEW.attempt, 'failure_kind', NEW.failure_kind, 'sweep_id', NEW.sweep_id,"
+    "    'time', strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), 'job', '/v1/jobs/' || NEW.id),"
+    "   " NOW_MS ", " NOW_MS ");"
+    " END;"
+    "CREATE TRIGGER jobs_event_started AFTER UPDATE OF state ON jobs"
+    " WHEN NEW.callback_url IS NOT NULL AND NEW.callback_started = 1"
+    "  AND NEW.state = 'running' AND OLD.state = 'queued' BEGIN"
+    " INSERT INTO deliveries(job_id, event, url, body, created_ms, next_ms)"
+    "  VALUES (NEW.id, 'job.started', NEW.callback_url,"
+    "   json_object('event', 'job.started', 'job_id', NEW.id, 'state', NEW.state,"
+    "    'attempt', NEW.attempt, 'failure_kind', NULL, 'sweep_id', NEW.sweep_id,"
+    "    'time', strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), 'job', '/v1/jobs/' || NEW.id),"
+    "   " NOW_MS ", " NOW_MS ");"
+    " END;"
+    /* a removed job takes its finished deliveries along; pending ones are still sent */
+    "CREATE TRIGGER jobs_removed AFTER DELETE ON jobs BEGIN"
+    " DELETE FROM deliveries WHERE job_id = OLD.id AND state <> 'pending';"
+    " END;",
 };
 #define N_MIGRATIONS ((int)(sizeof migrations / sizeof migrations[0]))
 
@@ -224,7 +271,7 @@ static int64_t col_i64(sqlite3_stmt *st, int i)
     "progress_fraction,progress_step,progress_message,progress_ms,%s,spec_sha256,"          \
     "failure_kind,failure_detail,summary_json,row_version,cancel_requested,worker_pid,"      \
     "worker_start_ticks,exit_code,exit_signal,backend_job_id,priority,token_name,sweep_id,"    \
-    "sweep_index,sweep_values"
+    "sweep_index,sweep_values,callback_url,callback_started"
 
 /* Reads a row of JOB_COLS. */
 static struct srv_job *job_from_row(sqlite3_stmt *st)
@@ -269,6 +316,8 @@ static struct srv_job *job_from_row(sqlite3_stmt *st)
     j->sweep_id = col_dup(st, 27);
     j->sweep_index = sqlite3_column_int(st, 28);
     j->sweep_values = col_dup(st, 29);
+    j->callback_url = col_dup(st, 30);
+    j->callback_started = sqlite3_column_int(st, 31);
     return j;
 }
 
@@ -285,6 +334,8 @@ void srv_job_free(struct srv_job *j)
     free(j->token_name);
     free(j->sweep_id);
     free(j->sweep_values);
+    free(j->callback_url);
+    free(j->deliveries_json);
     free(j->summary_json);
     free(j);
 }
@@ -703,6 +754,36 @@ static int rprep(struct rconn *r, sqlite3_stmt **slot, const char *sql, struct v
     return VL_OK;
 }
 
+/* The delivery log of j as a JSON array (j->deliveries_json), built by SQLite's JSON1. */
+static int deliveries_of(sqlite3 *db, struct srv_job *j, struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+#define MS_TIME(c) "CASE WHEN " c " IS NULL THEN NULL ELSE " \
+                   "strftime('%Y-%m-%dT%H:%M:%fZ', " c " / 1000.0, 'unixepoch') END"
+    if (sqlite3_prepare_v2(db,
+                           "SELECT json_group_array(json_object('id', seq, 'event', event, "
+                           "'state', state, 'attempts', attempts, 'created_at', "
+                           MS_TIME("created_ms") ", 'last_attempt_at', " MS_TIME("last_ms")
+                           ", 'next_attempt_at', CASE WHEN state = 'pending' THEN "
+                           MS_TIME("next_ms") " ELSE NULL END, 'last_status', last_status, "
+                           "'last_error', last_error)) FROM (SELECT * FROM deliveries "
+                           "WHERE job_id = ?1 ORDER BY seq)",
+                           -1, &st, NULL) != SQLITE_OK)
+        return db_fail(db, err, "deliveries");
+#undef MS_TIME
+    bind_text(st, 1, j->id);
+    int rc = VL_OK;
+    if (sqlite3_step(st) == SQLITE_ROW) {
+        j->deliveries_json = col_dup(st, 0);
+        if (j->deliveries_json == NULL)
+            rc = VL_FAIL(err, VL_ENOMEM, "out of memory");
+    } else {
+        rc = db_fail(db, err, "deliveries");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
 int srv_queue_get(struct srv_queue *q, const char *id, struct srv_job **out,
                   struct vl_error *err)
 {
@@ -719,6 +800,8 @@ int srv_queue_get(struct srv_queue *q, const char *id, struct srv_job **out,
         *out = job_from_row(r->get);
         if (*out == NULL)
             rc = VL_FAIL(err, VL_ENOMEM, "out of memory");
+        else if ((*out)->callback_url != NULL)
+            rc = deliveries_of(r->db, *out, err);
     } else if (s == SQLITE_DONE) {
         rc = SRV_Q_NOTFOUND;
     } else {
@@ -909,8 +992,9 @@ static int op_submit(struct srv_queue *q, struct op *op)
     }
     CHECK(wprep(q, W_INSERT,
                 "INSERT INTO jobs(id, name, state, spec_json, spec_sha256, idem_key, attempt, "
-                "max_attempts, created_ms, priority, token_name) "
-                "VALUES (?1, ?2, 'queued', ?3, ?4, ?5, 1, ?6, ?7, ?8, ?9)",
+                "max_attempts, created_ms, priority, token_name, callback_url, "
+                "callback_started) VALUES (?1, ?2, 'queued', ?3, ?4, ?5, 1, ?6, ?7, ?8, ?9, "
+                "?10, ?11)",
                 &st, &op->err));
     bind_text(st, 1, s->id);
     bind_text(st, 2, s->name ? s->name : "");
@@ -921,6 +1005,8 @@ static int op_submit(struct srv_queue *q, struct op *op)
     sqlite3_bind_int64(st, 7, now);
     sqlite3_bind_int(st, 8, s->priority);
     bind_text(st, 9, s->token_name);
+    bind_text(st, 10, s->callback_url);
+    sqlite3_bind_int(st, 11, s->callback_started);
     if (sqlite3_step(st) != SQLITE_DONE)
         FAIL(&op->err, VL_EIO, "insert: %s", sqlite3_errmsg(q->w));
     op->dq = 1;
@@ -1468,8 +1554,8 @@ static int insert_sweep_jobs(struct srv_queue *q, const struct srv_sweep_submit 
     int rc = wprep_once(q,
                         "INSERT INTO jobs(id, name, state, spec_json, spec_sha256, attempt, "
                         "max_attempts, created_ms, priority, token_name, sweep_id, sweep_index, "
-                        "sweep_values) VALUES (?1, ?2, 'queued', ?3, ?4, 1, ?5, ?6, ?7, ?8, ?9, "
-                        "?10, ?11)",
+                        "sweep_values, callback_url, callback_started) VALUES (?1, ?2, 'queued', "
+                        "?3, ?4, 1, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)",
                         &st, err);
     for (size_t k = 0; rc == VL_OK && k < s->n; k++) {
         const struct srv_sweep_job *j = &s->jobs[k];
@@ -1487,6 +1573,8 @@ static int insert_sweep_jobs(struct srv_queue *q, const struct srv_sweep_submit 
         bind_text(st, 9, s->id);
         sqlite3_bind_int64(st, 10, (sqlite3_int64)k);
         bind_text(st, 11, j->values_json);
+        bind_text(st, 12, s->callback_url);
+        sqlite3_bind_int(st, 13, s->callback_started);
         if (sqlite3_step(st) != SQLITE_DONE)
             rc = db_fail(q->w, err, "insert sweep job");
     }
@@ -1777,4 +1865,149 @@ cleanup:
     if (r != NULL)
         rput(q, r);
     return rc;
+}
+
+/* ---- webhook deliveries ---- */
+
+void srv_deliveries_free(struct srv_delivery *d, int n)
+{
+    if (d == NULL)
+        return;
+    for (int i = 0; i < n; i++) {
+        free(d[i].event);
+        free(d[i].url);
+        free(d[i].body);
+    }
+    free(d);
+}
+
+int srv_queue_deliveries_due(struct srv_queue *q, int64_t now_ms, int limit,
+                             struct srv_delivery **out, int *n, struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct rconn *r = NULL;
+    sqlite3_stmt *st = NULL;
+    struct srv_delivery *d = NULL;
+    int cnt = 0;
+    *out = NULL;
+    *n = 0;
+    CHECK(rget(q, &r, err));
+    if (sqlite3_prepare_v2(r->db,
+                           "SELECT seq, job_id, event, url, body, attempts FROM deliveries "
+                           "WHERE state = 'pending' AND next_ms <= ?1 ORDER BY next_ms, seq "
+                           "LIMIT ?2",
+                           -1, &st, NULL) != SQLITE_OK)
+        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
+    sqlite3_bind_int64(st, 1, now_ms);
+    sqlite3_bind_int(st, 2, limit);
+    d = calloc((size_t)limit, sizeof *d);
+    if (d == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory");
+    int s = SQLITE_DONE;
+    while (cnt < limit && (s = sqlite3_step(st)) == SQLITE_ROW) {
+        struct srv_delivery *x = &d[cnt++];
+        x->seq = sqlite3_column_int64(st, 0);
+        snprintf(x->job_id, sizeof x->job_id, "%s", (const char *)sqlite3_column_text(st, 1));
+        x->event = col_dup(st, 2);
+        x->url = col_dup(st, 3);
+        x->body = col_dup(st, 4);
+        x->attempts = sqlite3_column_int(st, 5);
+        if (x->event == NULL || x->url == NULL || x->body == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory");
+    }
+    if (cnt < limit && s != SQLITE_DONE)
+        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
+    *out = d;
+    *n = cnt;
+    d = NULL;
+cleanup:
+    srv_deliveries_free(d, cnt);
+    sqlite3_finalize(st);
+    if (r != NULL)
+        rput(q, r);
+    return rc;
+}
+
+int srv_queue_delivery_next(struct srv_queue *q, int64_t *next_ms, struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct rconn *r = NULL;
+    sqlite3_stmt *st = NULL;
+    *next_ms = 0;
+    CHECK(rget(q, &r, err));
+    if (sqlite3_prepare_v2(r->db, "SELECT min(next_ms) FROM deliveries WHERE state = 'pending'",
+                           -1, &st, NULL) != SQLITE_OK)
+        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
+    if (sqlite3_step(st) == SQLITE_ROW)
+        *next_ms = col_i64(st, 0);
+    else
+        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
+cleanup:
+    sqlite3_finalize(st);
+    if (r != NULL)
+        rput(q, r);
+    return rc;
+}
+
+struct delivery_arg {
+    const struct srv_delivery *d;
+    const char *state;
+    int status;
+    const char *error;
+    int64_t next_ms;
+};
+
+static int op_delivery(struct srv_queue *q, struct op *op)
+{
+    struct delivery_arg *a = op->arg;
+    sqlite3_stmt *st = NULL;
+    snprintf(op->changed, sizeof op->changed, "%s", a->d->job_id);
+    int rc = wprep_once(q,
+                        "UPDATE deliveries SET state = ?2, attempts = attempts + 1, last_ms = ?3,"
+                        " last_status = ?4, last_error = ?5, next_ms = ?6 WHERE seq = ?1 AND"
+                        " state = 'pending'",
+                        &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    sqlite3_bind_int64(st, 1, a->d->seq);
+    bind_text(st, 2, a->state);
+    sqlite3_bind_int64(st, 3, srv_now_ms());
+    if (a->status > 0)
+        sqlite3_bind_int(st, 4, a->status);
+    bind_text(st, 5, a->error);
+    sqlite3_bind_int64(st, 6, a->next_ms);
+    int s = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (s != SQLITE_DONE)
+        return db_fail(q->w, &op->err, "delivery");
+    /* the job's resource shows the log: a new version; a removed job's finished delivery
+     * goes with it */
+    rc = wprep_once(q,
+                    "UPDATE jobs SET row_version = row_version + 1 WHERE id = ?1", &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    bind_text(st, 1, a->d->job_id);
+    s = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (s != SQLITE_DONE)
+        return db_fail(q->w, &op->err, "delivery");
+    rc = wprep_once(q,
+                    "DELETE FROM deliveries WHERE seq = ?1 AND state <> 'pending' AND NOT EXISTS"
+                    " (SELECT 1 FROM jobs WHERE id = ?2)",
+                    &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    sqlite3_bind_int64(st, 1, a->d->seq);
+    bind_text(st, 2, a->d->job_id);
+    s = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return s == SQLITE_DONE ? VL_OK : db_fail(q->w, &op->err, "delivery");
+}
+
+int srv_queue_delivery_result(struct srv_queue *q, const struct srv_delivery *d,
+                              const char *state, int status, const char *error, int64_t next_ms,
+                              struct vl_error *err)
+{
+    struct delivery_arg a = {d, state, status, error, next_ms};
+    return run_op(q, op_delivery, &a, err);
 }

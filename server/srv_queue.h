@@ -92,6 +92,9 @@ struct srv_job {
     char *sweep_id;        /* the sweep it belongs to; NULL = none */
     int sweep_index;       /* its row in the sweep (0-based) */
     char *sweep_values;    /* JSON array of its parameter values; NULL = none */
+    char *callback_url;    /* webhook URL; NULL = none */
+    int callback_started;  /* 1: also an event when it starts running */
+    char *deliveries_json; /* srv_queue_get only: its webhook deliveries as a JSON array */
 };
 void srv_job_free(struct srv_job *j);
 
@@ -112,6 +115,8 @@ struct srv_submit {
     int priority;         /* SRV_PRIORITY_MIN..SRV_PRIORITY_MAX (checked by the caller) */
     const char *token_name; /* the submitting token's name; NULL = none */
     long token_cap;       /* most queued jobs of token_name; 0 = no cap */
+    const char *callback_url; /* NULL = none (checked against the allowlist by the caller) */
+    int callback_started;     /* 1: an event on start as well */
 };
 /* Inserts the job in state queued. Returns VL_OK, SRV_Q_REPLAY (existing_id set),
  * SRV_Q_CONFLICT, SRV_Q_FULL, SRV_Q_TOKEN_FULL, or VL_EIO. */
@@ -145,6 +150,8 @@ struct srv_sweep_submit {
     int priority;                /* of every job */
     const char *token_name;      /* NULL = none */
     long token_cap;              /* 0 = none */
+    const char *callback_url;    /* of every job; NULL = none */
+    int callback_started;
     size_t n;
     const struct srv_sweep_job *jobs; /* n jobs; their folders were written by the caller */
 };
@@ -209,6 +216,27 @@ struct srv_finished_ref {
  * seq) and after *after in that order (all zero = from the first). *out is the caller's. */
 int srv_queue_finished(struct srv_queue *q, const struct srv_finished_ref *after, int64_t before,
                        int limit, struct srv_finished_ref **out, int *n, struct vl_error *err);
+
+/* Webhook deliveries (srv_webhook.h). A trigger queues one in the same transaction as the
+ * job's change of state: on every terminal state, and on running when callback_started. */
+struct srv_delivery {
+    int64_t seq;
+    char job_id[SRV_ID_LEN + 1];
+    char *event, *url, *body;
+    int attempts;
+};
+void srv_deliveries_free(struct srv_delivery *d, int n);
+/* Up to limit pending deliveries due at now_ms (oldest first). *out is the caller's. */
+int srv_queue_deliveries_due(struct srv_queue *q, int64_t now_ms, int limit,
+                             struct srv_delivery **out, int *n, struct vl_error *err);
+/* The next due time of a pending delivery (ms), or 0 when none is pending. */
+int srv_queue_delivery_next(struct srv_queue *q, int64_t *next_ms, struct vl_error *err);
+/* Records an attempt: state "delivered", "failed" or "pending" (then retried at next_ms),
+ * the HTTP status (0 = none) and an error text (NULL = none). Bumps the job's row_version so
+ * that its resource (and ETag) shows the new log. */
+int srv_queue_delivery_result(struct srv_queue *q, const struct srv_delivery *d,
+                              const char *state, int status, const char *error, int64_t next_ms,
+                              struct vl_error *err);
 
 /* Supervisor side. Claims the queued job of highest priority, the oldest among equals (state
  * running, started now): VL_OK with a

@@ -1,8 +1,9 @@
 #!/bin/sh
 # SPDX-License-Identifier: MIT
 # test_security.sh: the security checks of issue 8 against the real daemon and its sources.
-# - Bearer token: compared in constant time (the only comparison of the configured token is
-#   srv_ct_equal, which hashes both sides and compares the digests without an early exit);
+# - Bearer token: compared in constant time (a request's token is compared with every
+#   configured secret by srv_auth_find, only through srv_ct_equal, which hashes both sides
+#   and compares the digests without an early exit, and no early exit across the secrets);
 #   a token that differs in its first or its last byte, a prefix and a longer string are 401.
 # - Loopback by default (the built-in listen address and the shipped config).
 # - No path traversal in any file route: ../, %2e%2e%2f, double-encoded %252e, NUL (%00),
@@ -21,7 +22,7 @@
 # runs it; every word in it is the daemon's own and quoted by srv_slurm_quote)
 check "no system()/popen()/shell in server/ and solver/" sh -c "! grep -rnE '\\b(system|popen)\\(|/bin/(ba)?sh|\"sh\", *\"-c\"|exec[lv]p?e?\\(\"(/bin/)?sh\"' '$ROOT/server' '$ROOT/solver' --include='*.c' --include='*.h' | grep -v 'srv_slurm.c:[0-9]*: *\"#!/bin/sh'"
 check "the Slurm script quotes every word it interpolates" sh -c "sed -n '/^int srv_slurm_write_script/,/^}/p' '$ROOT/server/srv_slurm.c' | grep -q 'addq(b, SCRIPT_MAX, j->dir)'"
-check "the token is compared only by srv_ct_equal" sh -c "[ \"\$(grep -n 'cfg->token' '$ROOT'/server/*.c | grep -v 'token\\[0\\]' | grep -vc 'srv_ct_equal\\|strlen(token)\\|const char \\*token')\" = 0 ] && grep -q 'return srv_ct_equal(t, n, token, strlen(token))' '$ROOT/server/srv_http.c'"
+check "the token is compared only by srv_ct_equal" sh -c "! grep -n 'cfg->token[^s]' '$ROOT'/server/*.c && grep -q 'r->tok = srv_auth_find(cfg->tokens, cfg->n_tokens, t, n);' '$ROOT/server/srv_http.c' && sed -n '/^int srv_auth_find/,/^}/p' '$ROOT/server/srv_auth.c' | grep -q 'srv_ct_equal(s, len, t\\[i\\].secret' && ! sed -n '/^int srv_auth_find/,/^}/p' '$ROOT/server/srv_auth.c' | grep -q 'break\\|return i\\|strcmp\\|memcmp'"
 check "srv_ct_equal has no early exit" sh -c "sed -n '/^int srv_ct_equal/,/^}/p' '$ROOT/server/srv_util.c' | grep -q 'diff |=' && ! sed -n '/^int srv_ct_equal/,/^}/p' '$ROOT/server/srv_util.c' | grep -q 'memcmp\\|strcmp\\|return 0'"
 check "loopback is the built-in listen address" grep -q '#define SRV_DEFAULT_LISTEN "127.0.0.1:8080"' "$ROOT/server/srv_config.h"
 check "the shipped config listens on loopback" sh -c "! grep -E '^[[:space:]]*listen[[:space:]]*=' '$ROOT/config/velumd.conf' | grep -vq '127.0.0.1\\|localhost\\|\\[::1\\]'"

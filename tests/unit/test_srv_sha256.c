@@ -96,9 +96,72 @@ TEST(ct_equal)
     EXPECT(srv_ct_equal("", 0, "", 0) == 1);
 }
 
+/* RFC 4231 section 4: the seven HMAC-SHA-256 test cases (case 5 compares the first 128 bits,
+ * as the RFC truncates it). */
+static void unhex(const char *h, unsigned char *out, size_t *n)
+{
+    size_t k = 0;
+    for (; h[0] != '\0' && h[1] != '\0'; h += 2) {
+        unsigned v = 0;
+        sscanf(h, "%2x", &v);
+        out[k++] = (unsigned char)v;
+    }
+    *n = k;
+}
+
+TEST(hmac_rfc4231)
+{
+    static char key131[263], data6[] = "Test Using Larger Than Block-Size Key - Hash Key First";
+    static const char data7[] =
+        "This is a test using a larger than block-size key and a larger than block-size data. "
+        "The key needs to be hashed before being used by the HMAC algorithm.";
+    memset(key131, 0, sizeof key131);
+    for (int i = 0; i < 131; i++)
+        memcpy(key131 + 2 * i, "aa", 2);
+    struct {
+        const char *key_hex, *data, *data_hex, *mac_hex;
+    } v[] = {
+        {"0b0b0b0b0b0b0b0b0b0b0b0b0b0b0b0b0b0b0b0b", "Hi There", NULL,
+         "b0344c61d8db38535ca8afceaf0bf12b881dc200c9833da726e9376c2e32cff7"},
+        {"4a656665", "what do ya want for nothing?", NULL,
+         "5bdcc146bf60754e6a042426089575c75a003f089d2739839dec58b964ec3843"},
+        {"aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa", NULL,
+         "dddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddddd"
+         "dddddddddddddddd",
+         "773ea91e36800e46854db8ebd09181a72959098b3ef8c122d9635514ced565fe"},
+        {"0102030405060708090a0b0c0d0e0f10111213141516171819", NULL,
+         "cdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcdcd"
+         "cdcdcdcdcdcdcdcd",
+         "82558a389a443c0ea4cc819899f2083a85f0faa3e578f8077a2e3ff46729665b"},
+        {"0c0c0c0c0c0c0c0c0c0c0c0c0c0c0c0c0c0c0c0c", "Test With Truncation", NULL,
+         "a3b6167473100ee06e0c796c2955552b"},
+        {key131, data6, NULL, "60e431591ee0b67f0d8a26aacbf5b77f8e0bc6213728c5140546040f0ee37f54"},
+        {key131, data7, NULL, "9b09ffa71b942fcb27635fbcd5b0e944bfdc63644f0713938a7f51535c3a35e2"},
+    };
+    for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
+        unsigned char key[200], data[200], mac[SRV_SHA256_LEN];
+        size_t kl = 0, dl = 0;
+        unhex(v[i].key_hex, key, &kl);
+        if (v[i].data != NULL) {
+            dl = strlen(v[i].data);
+            memcpy(data, v[i].data, dl);
+        } else {
+            unhex(v[i].data_hex, data, &dl);
+        }
+        srv_hmac_sha256(key, kl, data, dl, mac);
+        char hex[65];
+        srv_sha256_hex(mac, hex);
+        size_t want = strlen(v[i].mac_hex);
+        EXPECT(strncmp(hex, v[i].mac_hex, want) == 0);
+        if (strncmp(hex, v[i].mac_hex, want) != 0)
+            fprintf(stderr, "RFC 4231 case %zu: %s\n", i + 1, hex);
+    }
+}
+
 int main(void)
 {
     RUN(fips_vectors);
+    RUN(hmac_rfc4231);
     RUN(million_a);
     RUN(split_updates);
     RUN(fd_digest);
