@@ -8,6 +8,10 @@
 # result opens with h5ls. Then SIGTERM drains: new submissions get 503 draining, the running
 # job is stopped after drain_timeout and requeued without counting an attempt, the daemon exits
 # 0, and a restart runs the job again. Also: a second daemon on the same folder is refused.
+# Last, kill -9 with a sweep half run (one job running, two queued) and webhook deliveries
+# pending (their receiver down): after the restart the sweep's running job is requeued and
+# every sweep job succeeds, and once the receiver is up every job's terminal event arrives
+# (the ones queued before the kill included) with a valid signature.
 . "$(dirname "$0")/lib.sh"
 
 D=$TMP/d
@@ -69,5 +73,42 @@ check "C runs again after the restart" wait_state "$C" running 10
 req POST "/v1/jobs/$C/cancel"
 expect "cancel C" 202
 check "C canceled" wait_state "$C" canceled 10
+stop_daemon
+
+# kill -9 with a sweep in flight and webhook deliveries pending
+printf 'hook-secret-0123456789\n' >"$TMP/secret"
+printf 'webhook_secret_file = %s\nwebhook_retry_base = 0.2\nwebhook_retry_max = 0.5\n' "$TMP/secret" >"$TMP/hooks.conf"
+HP=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+W=$TMP/w
+start_daemon "$W" --workers 1 --config "$TMP/hooks.conf"
+req POST "/v1/jobs?callback_url=http://127.0.0.1:$HP/hook" -H 'Content-Type: application/json' --data-binary "@$SPECS/quick.json"
+QH=$(jf .id)
+check "a job with a callback succeeds, its receiver down" wait_state "$QH" succeeded 20
+jq -n --slurpfile b "$SPECS/medium.json" --arg u "http://127.0.0.1:$HP/hook" '{base:$b[0], callback_url:$u,
+    parameters:[{pointer:"/loads/0/value", values:[40, 50, 60]}]}' >"$TMP/sweep.json"
+req POST /v1/sweeps -H 'Content-Type: application/json' --data-binary "@$TMP/sweep.json"
+expect "a sweep of 3 with a callback" 202
+SW=$(jf .id)
+S0=$(sqlite3 "$W/velum.db" "SELECT id FROM jobs WHERE sweep_id='$SW' AND sweep_index=0")
+check "the sweep's first job runs" wait_state "$S0" running 10
+worker_pid "$S0" >/dev/null
+kill -9 "$DPID"
+wait "$DPID" 2>/dev/null
+check "at the kill: sweep 1 running, 2 queued" [ "$(sqlite3 "$W/velum.db" "SELECT group_concat(state) FROM (SELECT state FROM jobs WHERE sweep_id='$SW' ORDER BY sweep_index)")" = running,queued,queued ]
+check "at the kill: a delivery pending" [ "$(sqlite3 "$W/velum.db" "SELECT count(*) FROM deliveries WHERE job_id='$QH' AND state='pending'")" = 1 ]
+start_daemon "$W" --workers 1 --config "$TMP/hooks.conf"
+/usr/bin/python3 "$ROOT/tests/api/webhook_receiver.py" "$TMP/hooks.log" "$TMP/hooks.port" --port "$HP" --secret-file "$TMP/secret" &
+PIDS="$PIDS $!"
+n=0
+while [ "$(curl -s "$BASE/v1/sweeps/$SW" | jq -r .terminal)" != true ] && [ $n -lt 600 ]; do n=$((n + 1)); sleep 0.1; done
+check "every sweep job succeeded after the restart" [ "$(curl -s "$BASE/v1/sweeps/$SW" | jq -r .counts.succeeded)" = 3 ]
+check "the one running at the kill ran again (attempt 2)" [ "$(job_field "$S0" .attempt)" = 2 ]
+n=0
+while [ "$(sqlite3 "$W/velum.db" "SELECT count(*) FROM deliveries WHERE state='pending'")" != 0 ] && [ $n -lt 100 ]; do n=$((n + 1)); sleep 0.1; done
+ALL=$(sqlite3 "$W/velum.db" "SELECT id FROM jobs WHERE id='$QH' OR sweep_id='$SW' ORDER BY id" | tr '\n' ' ')
+GOT=$(jq -r 'select(.event == "job.succeeded") | .body | fromjson | .job_id' "$TMP/hooks.log" 2>/dev/null | sort -u | tr '\n' ' ')
+check "every job's terminal event arrived, none lost" [ "$GOT" = "$ALL" ]
+check "all signed" [ "$(jq -s 'all(.signature_ok)' "$TMP/hooks.log")" = true ]
+check "no delivery left pending or failed" [ "$(sqlite3 "$W/velum.db" "SELECT count(*) FROM deliveries WHERE state<>'delivered'")" = 0 ]
 stop_daemon
 finish
