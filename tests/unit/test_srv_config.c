@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "srv_config.h"
+#include "srv_util.h"
 #include "unit.h"
 
 TEST(defaults)
@@ -114,11 +115,50 @@ TEST(shipped_file)
     EXPECT(memcmp(&c, &d, sizeof c) == 0);
 }
 
+TEST(shipped_defaults)
+{
+    /* Every `# key = value` line of config/velumd.conf, uncommented, gives the embedded
+     * default it claims to show. */
+    char *text = NULL;
+    size_t len = 0;
+    EXPECT(srv_read_file("config/velumd.conf", 1u << 20, &text, &len) == 0);
+    if (text == NULL)
+        return;
+    char *out = calloc(len + 1, 1);
+    size_t o = 0;
+    for (char *line = text; line != NULL && *line != '\0';) {
+        char *nl = strchr(line, '\n');
+        size_t n = nl ? (size_t)(nl - line) + 1 : strlen(line);
+        size_t k = 0;
+        if (n > 2 && line[0] == '#' && line[1] == ' ' && line[2] >= 'a' && line[2] <= 'z') {
+            k = 2;
+            while (k < n && ((line[k] >= 'a' && line[k] <= 'z') || line[k] == '_'))
+                k++;
+            k = (k + 2 < n && line[k] == ' ' && line[k + 1] == '=') ? 2 : 0;
+        }
+        memcpy(out + o, line + k, n - k);
+        o += n - k;
+        line = nl ? nl + 1 : NULL;
+    }
+    struct srv_config c, d;
+    srv_config_defaults(&c);
+    srv_config_defaults(&d);
+    struct vl_error err = {0};
+    int rc = srv_config_parse_text(&c, out, "velumd.conf (uncommented)", &err);
+    if (rc != VL_OK)
+        fprintf(stderr, "%s\n", err.msg);
+    EXPECT(rc == VL_OK);
+    EXPECT(memcmp(&c, &d, sizeof c) == 0);
+    free(out);
+    free(text);
+}
+
 int main(void)
 {
     RUN(defaults);
     RUN(file_and_flags);
     RUN(errors);
     RUN(shipped_file);
+    RUN(shipped_defaults);
     UNIT_END();
 }
