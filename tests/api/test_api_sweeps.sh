@@ -69,6 +69,16 @@ for r, j in zip(rows, t["rows"]):
         else:
             assert r[c] == str(v), (c, r[c], v)
 PY
+req GET "/v1/sweeps/$S"
+cp "$TMP/body" "$TMP/sweep_res.json"
+check "the sweep resource and table match docs/openapi/service.json" /usr/bin/python3 - "$ROOT/docs/openapi/service.json" "$TMP/sweep_res.json" "$TMP/table.json" <<'PY'
+import json, sys
+from jsonschema import Draft202012Validator, RefResolver
+doc = json.load(open(sys.argv[1]))
+res = RefResolver.from_schema(doc)
+for name, path in (("SweepResource", sys.argv[2]), ("SweepTable", sys.argv[3])):
+    Draft202012Validator({"$ref": "#/components/schemas/" + name}, resolver=res).validate(json.load(open(path)))
+PY
 req GET "/v1/sweeps/$S/table" -H 'Accept: text/csv'
 check "Accept: text/csv also gives CSV" [ "$(hdr Content-Type)" = "text/csv; charset=utf-8" ]
 
@@ -92,6 +102,12 @@ bad() { # description jq-filter-on-sweep.json expected-code expected-first-point
 bad "a pointer the base lacks" '.parameters[1].pointer = "/material/thicknes"' 422 /parameters/1/pointer
 check "the message names the missing pointer" sh -c "jq -r '.errors[0].message' '$TMP/body' | grep -q '/material/thicknes does not exist'"
 check "type invalid-sweep" [ "$(jf .type)" = urn:velum:problem:invalid-sweep ]
+check "the problem matches SweepProblem" /usr/bin/python3 -c "
+import json, sys
+from jsonschema import Draft202012Validator, RefResolver
+doc = json.load(open(sys.argv[1]))
+Draft202012Validator({'\$ref': '#/components/schemas/SweepProblem'}, resolver=RefResolver.from_schema(doc)).validate(json.load(open(sys.argv[2])))
+" "$ROOT/docs/openapi/service.json" "$TMP/body"
 bad "over max_sweep_jobs (3 x 3 = 9 > 8)" '.parameters[1].values = [5e-5, 1e-4, 2e-4]' 422 /parameters
 check "the message gives the count and the limit" sh -c "jq -r '.errors[0].message' '$TMP/body' | grep -q '9 jobs; the limit is 8'"
 bad "one generated spec invalid" '.parameters[1].values = [5e-5, -1]' 422 /base/material/thickness
