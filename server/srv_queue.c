@@ -241,12 +241,20 @@ static int wprep(struct srv_queue *q, enum wstmt i, const char *sql, sqlite3_stm
     return VL_OK;
 }
 
-static void bind_text(sqlite3_stmt *st, int i, const char *s)
+/* Binds s (NULL binds NULL). Returns sqlite3's result (SQLITE_OK = 0, so results of several
+ * binds may be or-ed together and checked once). */
+static int bind_text(sqlite3_stmt *st, int i, const char *s)
 {
     if (s == NULL)
-        sqlite3_bind_null(st, i);
-    else
-        sqlite3_bind_text(st, i, s, -1, SQLITE_TRANSIENT);
+        return sqlite3_bind_null(st, i);
+    return sqlite3_bind_text(st, i, s, -1, SQLITE_TRANSIENT);
+}
+
+/* Column i as text, "" when NULL (a NOT NULL column read under memory pressure). */
+static const char *col_text(sqlite3_stmt *st, int i)
+{
+    const unsigned char *t = sqlite3_column_text(st, i);
+    return t ? (const char *)t : "";
 }
 
 static char *col_dup(sqlite3_stmt *st, int i)
@@ -771,9 +779,8 @@ static int deliveries_of(sqlite3 *db, struct srv_job *j, struct vl_error *err)
                            -1, &st, NULL) != SQLITE_OK)
         return db_fail(db, err, "deliveries");
 #undef MS_TIME
-    bind_text(st, 1, j->id);
     int rc = VL_OK;
-    if (sqlite3_step(st) == SQLITE_ROW) {
+    if (bind_text(st, 1, j->id) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW) {
         j->deliveries_json = col_dup(st, 0);
         if (j->deliveries_json == NULL)
             rc = VL_FAIL(err, VL_ENOMEM, "out of memory");
@@ -940,8 +947,7 @@ static int token_queued(struct srv_queue *q, const char *token, int64_t *n, stru
                    "SELECT count(*) FROM jobs WHERE token_name=?1 AND state='queued'", &st, err);
     if (rc != VL_OK)
         return rc;
-    bind_text(st, 1, token);
-    if (sqlite3_step(st) == SQLITE_ROW)
+    if (bind_text(st, 1, token) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW)
         *n = sqlite3_column_int64(st, 0);
     else
         rc = db_fail(q->w, err, "token count");
@@ -1003,11 +1009,11 @@ static int op_submit(struct srv_queue *q, struct op *op)
     bind_text(st, 5, s->idem_key);
     sqlite3_bind_int(st, 6, q->o.max_attempts);
     sqlite3_bind_int64(st, 7, now);
-    sqlite3_bind_int(st, 8, s->priority);
-    bind_text(st, 9, s->token_name);
-    bind_text(st, 10, s->callback_url);
-    sqlite3_bind_int(st, 11, s->callback_started);
-    if (sqlite3_step(st) != SQLITE_DONE)
+    int b = sqlite3_bind_int(st, 8, s->priority);
+    b |= bind_text(st, 9, s->token_name);
+    b |= bind_text(st, 10, s->callback_url);
+    b |= sqlite3_bind_int(st, 11, s->callback_started);
+    if (b != SQLITE_OK || sqlite3_step(st) != SQLITE_DONE)
         FAIL(&op->err, VL_EIO, "insert: %s", sqlite3_errmsg(q->w));
     op->dq = 1;
 cleanup:
@@ -1533,15 +1539,15 @@ static int insert_sweep_row(struct srv_queue *q, const struct srv_sweep_submit *
                         &st, err);
     if (rc != VL_OK)
         return rc;
-    bind_text(st, 1, s->id);
-    bind_text(st, 2, s->name);
-    bind_text(st, 3, s->mode);
-    bind_text(st, 4, s->parameters_json);
-    sqlite3_bind_int64(st, 5, (sqlite3_int64)s->n);
-    sqlite3_bind_int(st, 6, s->priority);
-    bind_text(st, 7, s->token_name);
-    sqlite3_bind_int64(st, 8, now);
-    if (sqlite3_step(st) != SQLITE_DONE)
+    int b = bind_text(st, 1, s->id);
+    b |= bind_text(st, 2, s->name);
+    b |= bind_text(st, 3, s->mode);
+    b |= bind_text(st, 4, s->parameters_json);
+    b |= sqlite3_bind_int64(st, 5, (sqlite3_int64)s->n);
+    b |= sqlite3_bind_int(st, 6, s->priority);
+    b |= bind_text(st, 7, s->token_name);
+    b |= sqlite3_bind_int64(st, 8, now);
+    if (b != SQLITE_OK || sqlite3_step(st) != SQLITE_DONE)
         rc = db_fail(q->w, err, "insert sweep");
     sqlite3_finalize(st);
     return rc;
@@ -1561,21 +1567,21 @@ static int insert_sweep_jobs(struct srv_queue *q, const struct srv_sweep_submit 
         const struct srv_sweep_job *j = &s->jobs[k];
         char name[300];
         snprintf(name, sizeof name, "%.250s #%zu", s->name, k);
-        sqlite3_reset(st);
-        bind_text(st, 1, j->id);
-        bind_text(st, 2, name);
-        sqlite3_bind_text(st, 3, j->spec_json, (int)j->spec_len, SQLITE_TRANSIENT);
-        bind_text(st, 4, j->spec_sha256);
-        sqlite3_bind_int(st, 5, q->o.max_attempts);
-        sqlite3_bind_int64(st, 6, now);
-        sqlite3_bind_int(st, 7, s->priority);
-        bind_text(st, 8, s->token_name);
-        bind_text(st, 9, s->id);
-        sqlite3_bind_int64(st, 10, (sqlite3_int64)k);
-        bind_text(st, 11, j->values_json);
-        bind_text(st, 12, s->callback_url);
-        sqlite3_bind_int(st, 13, s->callback_started);
-        if (sqlite3_step(st) != SQLITE_DONE)
+        int b = sqlite3_reset(st); /* the previous step was DONE: SQLITE_OK */
+        b |= bind_text(st, 1, j->id);
+        b |= bind_text(st, 2, name);
+        b |= sqlite3_bind_text(st, 3, j->spec_json, (int)j->spec_len, SQLITE_TRANSIENT);
+        b |= bind_text(st, 4, j->spec_sha256);
+        b |= sqlite3_bind_int(st, 5, q->o.max_attempts);
+        b |= sqlite3_bind_int64(st, 6, now);
+        b |= sqlite3_bind_int(st, 7, s->priority);
+        b |= bind_text(st, 8, s->token_name);
+        b |= bind_text(st, 9, s->id);
+        b |= sqlite3_bind_int64(st, 10, (sqlite3_int64)k);
+        b |= bind_text(st, 11, j->values_json);
+        b |= bind_text(st, 12, s->callback_url);
+        b |= sqlite3_bind_int(st, 13, s->callback_started);
+        if (b != SQLITE_OK || sqlite3_step(st) != SQLITE_DONE)
             rc = db_fail(q->w, err, "insert sweep job");
     }
     sqlite3_finalize(st);
@@ -1630,10 +1636,9 @@ static int sweep_counts(sqlite3 *db, const char *id, long counts[SRV_NSTATES],
     if (sqlite3_prepare_v2(db, "SELECT state, count(*) FROM jobs WHERE sweep_id=?1 GROUP BY state",
                            -1, &st, NULL) != SQLITE_OK)
         return db_fail(db, err, "sweep counts");
-    bind_text(st, 1, id);
-    int s;
-    while ((s = sqlite3_step(st)) == SQLITE_ROW) {
-        int k = srv_state_from_name((const char *)sqlite3_column_text(st, 0));
+    int s = bind_text(st, 1, id) == SQLITE_OK ? SQLITE_ROW : SQLITE_ERROR;
+    while (s == SQLITE_ROW && (s = sqlite3_step(st)) == SQLITE_ROW) {
+        int k = srv_state_from_name(col_text(st, 0));
         if (k >= 0)
             counts[k] = (long)sqlite3_column_int64(st, 1);
     }
@@ -1654,7 +1659,8 @@ int srv_queue_sweep_get(struct srv_queue *q, const char *id, struct srv_sweep_re
                            "token_name, created_ms FROM sweeps WHERE id=?1", -1, &st,
                            NULL) != SQLITE_OK)
         FAIL(err, VL_EIO, "sweep: %s", sqlite3_errmsg(r->db));
-    bind_text(st, 1, id);
+    if (bind_text(st, 1, id) != SQLITE_OK)
+        FAIL(err, VL_EIO, "sweep: %s", sqlite3_errmsg(r->db));
     int s = sqlite3_step(st);
     if (s == SQLITE_DONE)
         FAIL(err, SRV_Q_NOTFOUND, "no such sweep");
@@ -1663,7 +1669,7 @@ int srv_queue_sweep_get(struct srv_queue *q, const char *id, struct srv_sweep_re
     w = calloc(1, sizeof *w);
     if (w == NULL)
         FAIL(err, VL_ENOMEM, "out of memory");
-    snprintf(w->id, sizeof w->id, "%s", (const char *)sqlite3_column_text(st, 0));
+    snprintf(w->id, sizeof w->id, "%s", col_text(st, 0));
     w->name = col_dup(st, 1);
     w->mode = col_dup(st, 2);
     w->parameters_json = col_dup(st, 3);
@@ -1700,7 +1706,8 @@ int srv_queue_sweep_jobs(struct srv_queue *q, const char *id, struct srv_job ***
     CHECK(rget(q, &r, err));
     if (sqlite3_prepare_v2(r->db, sql, -1, &st, NULL) != SQLITE_OK)
         FAIL(err, VL_EIO, "sweep jobs: %s", sqlite3_errmsg(r->db));
-    bind_text(st, 1, id);
+    if (bind_text(st, 1, id) != SQLITE_OK)
+        FAIL(err, VL_EIO, "sweep jobs: %s", sqlite3_errmsg(r->db));
     int s;
     while ((s = sqlite3_step(st)) == SQLITE_ROW) {
         if (cnt == cap) {
@@ -1742,9 +1749,9 @@ static int sweep_running(struct srv_queue *q, struct sweep_cancel_arg *a, struct
     int rc = wprep_once(q, "SELECT id FROM jobs WHERE sweep_id=?1 AND state='running'", &st, err);
     if (rc != VL_OK)
         return rc;
-    bind_text(st, 1, a->id);
-    int cap = 0, s;
-    while (rc == VL_OK && (s = sqlite3_step(st)) == SQLITE_ROW) {
+    int cap = 0;
+    int s = bind_text(st, 1, a->id) == SQLITE_OK ? SQLITE_ROW : SQLITE_ERROR;
+    while (rc == VL_OK && s == SQLITE_ROW && (s = sqlite3_step(st)) == SQLITE_ROW) {
         if (a->n_running == cap) {
             cap = cap ? cap * 2 : 16;
             char *nr = realloc(a->running, (size_t)cap * (SRV_ID_LEN + 1));
@@ -1755,7 +1762,7 @@ static int sweep_running(struct srv_queue *q, struct sweep_cancel_arg *a, struct
             a->running = nr;
         }
         snprintf(a->running + (size_t)a->n_running * (SRV_ID_LEN + 1), SRV_ID_LEN + 1, "%s",
-                 (const char *)sqlite3_column_text(st, 0));
+                 col_text(st, 0));
         a->n_running++;
     }
     if (rc == VL_OK && s != SQLITE_DONE)
@@ -1772,8 +1779,7 @@ static int op_sweep_cancel(struct srv_queue *q, struct op *op)
     int rc = wprep_once(q, "SELECT 1 FROM sweeps WHERE id=?1", &st, &op->err);
     if (rc != VL_OK)
         return rc;
-    bind_text(st, 1, a->id);
-    int s = sqlite3_step(st);
+    int s = bind_text(st, 1, a->id) == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
     sqlite3_finalize(st);
     if (s == SQLITE_DONE)
         return SRV_Q_NOTFOUND;
@@ -1786,9 +1792,8 @@ static int op_sweep_cancel(struct srv_queue *q, struct op *op)
                         &st, &op->err);
     if (rc != VL_OK)
         return rc;
-    bind_text(st, 1, a->id);
-    sqlite3_bind_int64(st, 2, srv_now_ms());
-    s = sqlite3_step(st);
+    int b = bind_text(st, 1, a->id) | sqlite3_bind_int64(st, 2, srv_now_ms());
+    s = b == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
     sqlite3_finalize(st);
     if (s != SQLITE_DONE)
         return db_fail(q->w, &op->err, "sweep cancel");
@@ -1799,8 +1804,7 @@ static int op_sweep_cancel(struct srv_queue *q, struct op *op)
                     &st, &op->err);
     if (rc != VL_OK)
         return rc;
-    bind_text(st, 1, a->id);
-    s = sqlite3_step(st);
+    s = bind_text(st, 1, a->id) == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
     sqlite3_finalize(st);
     return s == SQLITE_DONE ? VL_OK : db_fail(q->w, &op->err, "sweep cancel");
 }
@@ -1840,16 +1844,18 @@ int srv_queue_finished(struct srv_queue *q, const struct srv_finished_ref *after
                            "(finished_ms, seq) > (?2, ?3) ORDER BY finished_ms, seq LIMIT ?4",
                            -1, &st, NULL) != SQLITE_OK)
         FAIL(err, VL_EIO, "finished: %s", sqlite3_errmsg(r->db));
-    sqlite3_bind_int64(st, 1, before);
-    sqlite3_bind_int64(st, 2, after->finished_ms);
-    sqlite3_bind_int64(st, 3, after->seq);
-    sqlite3_bind_int(st, 4, limit);
+    int b = sqlite3_bind_int64(st, 1, before);
+    b |= sqlite3_bind_int64(st, 2, after->finished_ms);
+    b |= sqlite3_bind_int64(st, 3, after->seq);
+    b |= sqlite3_bind_int(st, 4, limit);
+    if (b != SQLITE_OK)
+        FAIL(err, VL_EIO, "finished: %s", sqlite3_errmsg(r->db));
     f = calloc((size_t)limit, sizeof *f);
     if (f == NULL)
         FAIL(err, VL_ENOMEM, "out of memory");
     int s = SQLITE_DONE;
     while (cnt < limit && (s = sqlite3_step(st)) == SQLITE_ROW) {
-        snprintf(f[cnt].id, sizeof f[cnt].id, "%s", (const char *)sqlite3_column_text(st, 0));
+        snprintf(f[cnt].id, sizeof f[cnt].id, "%s", col_text(st, 0));
         f[cnt].finished_ms = sqlite3_column_int64(st, 1);
         f[cnt].seq = sqlite3_column_int64(st, 2);
         cnt++;
@@ -1898,8 +1904,8 @@ int srv_queue_deliveries_due(struct srv_queue *q, int64_t now_ms, int limit,
                            "LIMIT ?2",
                            -1, &st, NULL) != SQLITE_OK)
         FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
-    sqlite3_bind_int64(st, 1, now_ms);
-    sqlite3_bind_int(st, 2, limit);
+    if ((sqlite3_bind_int64(st, 1, now_ms) | sqlite3_bind_int(st, 2, limit)) != SQLITE_OK)
+        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
     d = calloc((size_t)limit, sizeof *d);
     if (d == NULL)
         FAIL(err, VL_ENOMEM, "out of memory");
@@ -1907,7 +1913,7 @@ int srv_queue_deliveries_due(struct srv_queue *q, int64_t now_ms, int limit,
     while (cnt < limit && (s = sqlite3_step(st)) == SQLITE_ROW) {
         struct srv_delivery *x = &d[cnt++];
         x->seq = sqlite3_column_int64(st, 0);
-        snprintf(x->job_id, sizeof x->job_id, "%s", (const char *)sqlite3_column_text(st, 1));
+        snprintf(x->job_id, sizeof x->job_id, "%s", col_text(st, 1));
         x->event = col_dup(st, 2);
         x->url = col_dup(st, 3);
         x->body = col_dup(st, 4);
@@ -1969,14 +1975,13 @@ static int op_delivery(struct srv_queue *q, struct op *op)
                         &st, &op->err);
     if (rc != VL_OK)
         return rc;
-    sqlite3_bind_int64(st, 1, a->d->seq);
-    bind_text(st, 2, a->state);
-    sqlite3_bind_int64(st, 3, srv_now_ms());
-    if (a->status > 0)
-        sqlite3_bind_int(st, 4, a->status);
-    bind_text(st, 5, a->error);
-    sqlite3_bind_int64(st, 6, a->next_ms);
-    int s = sqlite3_step(st);
+    int b = sqlite3_bind_int64(st, 1, a->d->seq);
+    b |= bind_text(st, 2, a->state);
+    b |= sqlite3_bind_int64(st, 3, srv_now_ms());
+    b |= a->status > 0 ? sqlite3_bind_int(st, 4, a->status) : sqlite3_bind_null(st, 4);
+    b |= bind_text(st, 5, a->error);
+    b |= sqlite3_bind_int64(st, 6, a->next_ms);
+    int s = b == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
     sqlite3_finalize(st);
     if (s != SQLITE_DONE)
         return db_fail(q->w, &op->err, "delivery");
@@ -1986,8 +1991,7 @@ static int op_delivery(struct srv_queue *q, struct op *op)
                     "UPDATE jobs SET row_version = row_version + 1 WHERE id = ?1", &st, &op->err);
     if (rc != VL_OK)
         return rc;
-    bind_text(st, 1, a->d->job_id);
-    s = sqlite3_step(st);
+    s = bind_text(st, 1, a->d->job_id) == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
     sqlite3_finalize(st);
     if (s != SQLITE_DONE)
         return db_fail(q->w, &op->err, "delivery");
@@ -1997,9 +2001,8 @@ static int op_delivery(struct srv_queue *q, struct op *op)
                     &st, &op->err);
     if (rc != VL_OK)
         return rc;
-    sqlite3_bind_int64(st, 1, a->d->seq);
-    bind_text(st, 2, a->d->job_id);
-    s = sqlite3_step(st);
+    b = sqlite3_bind_int64(st, 1, a->d->seq) | bind_text(st, 2, a->d->job_id);
+    s = b == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
     sqlite3_finalize(st);
     return s == SQLITE_DONE ? VL_OK : db_fail(q->w, &op->err, "delivery");
 }
