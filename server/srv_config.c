@@ -155,11 +155,68 @@ int srv_config_listen_split(const char *listen, char *host, size_t cap, int *por
     return 0;
 }
 
+#define SET_NOT_MINE 1
+
+/* The keys of tokens, sweeps, retention and webhooks: VL_OK, VL_ESPEC, or SET_NOT_MINE. */
+static int set_extension(struct srv_config *c, const char *key, const char *v,
+                         struct vl_error *err)
+{
+    long l = 0;
+#define BAD(what) return VL_FAIL(err, VL_ESPEC, "%s: %s (got \"%s\")", key, what, v)
+    if (strcmp(key, "tokens_file") == 0) {
+        if (copy_str(c->tokens_file, sizeof c->tokens_file, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "max_sweep_jobs") == 0) {
+        if (parse_long(v, 1, 100000, &l) != 0)
+            BAD("expected an integer 1..100000");
+        c->max_sweep_jobs = l;
+    } else if (strcmp(key, "retention_age") == 0) {
+        if (parse_seconds(v, &c->retention_age) != 0)
+            BAD("expected seconds, e.g. 30d (0 = keep finished jobs)");
+    } else if (strcmp(key, "retention_max_bytes") == 0) {
+        if (parse_size(v, &c->retention_max_bytes) != 0)
+            BAD("expected a size, e.g. 50G (0 = no limit)");
+    } else if (strcmp(key, "retention_interval") == 0) {
+        if (parse_seconds(v, &c->retention_interval) != 0 || c->retention_interval < 0.1 ||
+            c->retention_interval > 86400)
+            BAD("expected seconds 0.1..86400");
+    } else if (strcmp(key, "webhook_secret_file") == 0) {
+        if (copy_str(c->webhook_secret_file, sizeof c->webhook_secret_file, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "webhook_hosts") == 0) {
+        if (copy_str(c->webhook_hosts, sizeof c->webhook_hosts, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "webhook_retry_base") == 0) {
+        if (parse_seconds(v, &c->webhook_retry_base) != 0 || c->webhook_retry_base < 0.05 ||
+            c->webhook_retry_base > 86400)
+            BAD("expected seconds 0.05..86400");
+    } else if (strcmp(key, "webhook_retry_max") == 0) {
+        if (parse_seconds(v, &c->webhook_retry_max) != 0 || c->webhook_retry_max < 0.05 ||
+            c->webhook_retry_max > 7 * 86400)
+            BAD("expected seconds 0.05..7d");
+    } else if (strcmp(key, "webhook_max_attempts") == 0) {
+        if (parse_long(v, 1, 1000, &l) != 0)
+            BAD("expected an integer 1..1000");
+        c->webhook_max_attempts = (int)l;
+    } else if (strcmp(key, "webhook_timeout") == 0) {
+        if (parse_seconds(v, &c->webhook_timeout) != 0 || c->webhook_timeout < 0.1 ||
+            c->webhook_timeout > 600)
+            BAD("expected seconds 0.1..600");
+    } else {
+        return SET_NOT_MINE;
+    }
+#undef BAD
+    return VL_OK;
+}
+
 int srv_config_set(struct srv_config *c, const char *key, const char *value, struct vl_error *err)
 {
     long l = 0;
     int b = 0;
     const char *v = value;
+    int ext = set_extension(c, key, value, err);
+    if (ext != SET_NOT_MINE)
+        return ext;
 #define BAD(what) return VL_FAIL(err, VL_ESPEC, "%s: %s (got \"%s\")", key, what, v)
     if (strcmp(key, "listen") == 0) {
         char host[256];
@@ -211,45 +268,6 @@ int srv_config_set(struct srv_config *c, const char *key, const char *value, str
     } else if (strcmp(key, "token_file") == 0) {
         if (copy_str(c->token_file, sizeof c->token_file, v) != 0)
             BAD("too long");
-    } else if (strcmp(key, "tokens_file") == 0) {
-        if (copy_str(c->tokens_file, sizeof c->tokens_file, v) != 0)
-            BAD("too long");
-    } else if (strcmp(key, "max_sweep_jobs") == 0) {
-        if (parse_long(v, 1, 100000, &l) != 0)
-            BAD("expected an integer 1..100000");
-        c->max_sweep_jobs = l;
-    } else if (strcmp(key, "retention_age") == 0) {
-        if (parse_seconds(v, &c->retention_age) != 0)
-            BAD("expected seconds, e.g. 30d (0 = keep finished jobs)");
-    } else if (strcmp(key, "retention_max_bytes") == 0) {
-        if (parse_size(v, &c->retention_max_bytes) != 0)
-            BAD("expected a size, e.g. 50G (0 = no limit)");
-    } else if (strcmp(key, "retention_interval") == 0) {
-        if (parse_seconds(v, &c->retention_interval) != 0 || c->retention_interval < 0.1 ||
-            c->retention_interval > 86400)
-            BAD("expected seconds 0.1..86400");
-    } else if (strcmp(key, "webhook_secret_file") == 0) {
-        if (copy_str(c->webhook_secret_file, sizeof c->webhook_secret_file, v) != 0)
-            BAD("too long");
-    } else if (strcmp(key, "webhook_hosts") == 0) {
-        if (copy_str(c->webhook_hosts, sizeof c->webhook_hosts, v) != 0)
-            BAD("too long");
-    } else if (strcmp(key, "webhook_retry_base") == 0) {
-        if (parse_seconds(v, &c->webhook_retry_base) != 0 || c->webhook_retry_base < 0.05 ||
-            c->webhook_retry_base > 86400)
-            BAD("expected seconds 0.05..86400");
-    } else if (strcmp(key, "webhook_retry_max") == 0) {
-        if (parse_seconds(v, &c->webhook_retry_max) != 0 || c->webhook_retry_max < 0.05 ||
-            c->webhook_retry_max > 7 * 86400)
-            BAD("expected seconds 0.05..7d");
-    } else if (strcmp(key, "webhook_max_attempts") == 0) {
-        if (parse_long(v, 1, 1000, &l) != 0)
-            BAD("expected an integer 1..1000");
-        c->webhook_max_attempts = (int)l;
-    } else if (strcmp(key, "webhook_timeout") == 0) {
-        if (parse_seconds(v, &c->webhook_timeout) != 0 || c->webhook_timeout < 0.1 ||
-            c->webhook_timeout > 600)
-            BAD("expected seconds 0.1..600");
     } else if (strcmp(key, "log_format") == 0) {
         if (strcmp(v, "logfmt") == 0)
             c->log_json = 0;

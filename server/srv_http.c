@@ -1805,6 +1805,30 @@ static void sb_add(struct sbuf *b, const char *fmt, ...)
     }
 }
 
+/* The metrics of retention and webhooks. */
+static void metrics_extensions(struct sbuf *b, struct srv_metrics *m)
+{
+    sb_add(b, "# HELP velum_data_bytes Bytes in the job folders (DATA/jobs), as last measured "
+               "by the retention pass.\n# TYPE velum_data_bytes gauge\nvelum_data_bytes %llu\n",
+           (unsigned long long)atomic_load(&m->data_bytes));
+    sb_add(b, "# HELP velum_jobs_removed_total Finished jobs whose data was removed.\n"
+               "# TYPE velum_jobs_removed_total counter\n"
+               "velum_jobs_removed_total{reason=\"age\"} %llu\n"
+               "velum_jobs_removed_total{reason=\"size\"} %llu\n"
+               "velum_jobs_removed_total{reason=\"delete\"} %llu\n",
+           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_AGE]),
+           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_SIZE]),
+           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_DELETE]));
+    sb_add(b, "# HELP velum_webhook_attempts_total Webhook delivery attempts by outcome.\n"
+               "# TYPE velum_webhook_attempts_total counter\n"
+               "velum_webhook_attempts_total{result=\"delivered\"} %llu\n"
+               "velum_webhook_attempts_total{result=\"retry\"} %llu\n"
+               "velum_webhook_attempts_total{result=\"failed\"} %llu\n",
+           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_DELIVERED]),
+           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_RETRY]),
+           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_FAILED]));
+}
+
 static enum MHD_Result h_metrics(struct req *r, struct MHD_Connection *c)
 {
     struct srv_app *app = r->h->app;
@@ -1881,25 +1905,7 @@ static enum MHD_Result h_metrics(struct req *r, struct MHD_Connection *c)
                "# TYPE velum_stray_workers_killed_total counter\n"
                "velum_stray_workers_killed_total %llu\n",
            (unsigned long long)atomic_load(&m->strays_killed));
-    sb_add(&b, "# HELP velum_data_bytes Bytes in the job folders (DATA/jobs), as last measured "
-               "by the retention pass.\n# TYPE velum_data_bytes gauge\nvelum_data_bytes %llu\n",
-           (unsigned long long)atomic_load(&m->data_bytes));
-    sb_add(&b, "# HELP velum_jobs_removed_total Finished jobs whose data was removed.\n"
-               "# TYPE velum_jobs_removed_total counter\n"
-               "velum_jobs_removed_total{reason=\"age\"} %llu\n"
-               "velum_jobs_removed_total{reason=\"size\"} %llu\n"
-               "velum_jobs_removed_total{reason=\"delete\"} %llu\n",
-           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_AGE]),
-           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_SIZE]),
-           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_DELETE]));
-    sb_add(&b, "# HELP velum_webhook_attempts_total Webhook delivery attempts by outcome.\n"
-               "# TYPE velum_webhook_attempts_total counter\n"
-               "velum_webhook_attempts_total{result=\"delivered\"} %llu\n"
-               "velum_webhook_attempts_total{result=\"retry\"} %llu\n"
-               "velum_webhook_attempts_total{result=\"failed\"} %llu\n",
-           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_DELIVERED]),
-           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_RETRY]),
-           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_FAILED]));
+    metrics_extensions(&b, m);
     struct srv_queue_stats qs;
     srv_queue_stats(app->q, &qs);
     sb_add(&b, "# HELP velum_db_write_transactions_total Write transactions committed.\n"
