@@ -226,7 +226,9 @@ static void parse_options(struct srv_sweep_plan *p, json_t *root, json_t *errors
     json_t *v = json_object_get(root, "name");
     if (v != NULL && (!json_is_string(v) || json_string_length(v) > NAME_MAX_BYTES))
         add_err(errors, "/name", "name must be a string of at most %d bytes", NAME_MAX_BYTES);
-    p->name = strdup(json_is_string(v) ? json_string_value(v) : "");
+    /* unnamed: the base spec's name, so that its jobs read "<name> #k" */
+    const char *bn = json_string_value(json_object_get(json_object_get(root, "base"), "name"));
+    p->name = strdup(json_is_string(v) ? json_string_value(v) : bn != NULL ? bn : "sweep");
     v = json_object_get(root, "mode");
     const char *m = json_string_value(v);
     if (v != NULL && (m == NULL || (strcmp(m, "product") != 0 && strcmp(m, "zip") != 0)))

@@ -27,7 +27,7 @@ struct srv_sweep_param {
 
 struct srv_sweep_plan {
     json_t *base;   /* the base spec (owned) */
-    char *name;     /* the sweep's name ("" when none) */
+    char *name;     /* the sweep's name (default: the base spec's name, else "sweep") */
     enum srv_sweep_mode mode;
     size_t np;
     struct srv_sweep_param p[SRV_MAX_SWEEP_PARAMS];
