@@ -114,11 +114,13 @@ int srv_json_pointer_set(json_t *root, const char *ptr, json_t *value)
     if (parent == NULL || next_token(&q, tok) != 0)
         goto done;
     size_t i;
-    if (json_is_object(parent) && json_object_get(parent, tok) != NULL)
+    if (json_is_object(parent) && json_object_get(parent, tok) != NULL) {
         rc = json_object_set_new(parent, tok, value) == 0 ? 0 : -1;
-    else if (json_is_array(parent) && array_index(tok, json_array_size(parent), &i) == 0)
+        value = NULL; /* stolen, also on failure */
+    } else if (json_is_array(parent) && array_index(tok, json_array_size(parent), &i) == 0) {
         rc = json_array_set_new(parent, i, value) == 0 ? 0 : -1;
-    value = NULL; /* stolen by the set calls, also on their failure */
+        value = NULL;
+    }
 done:
     json_decref(value);
     return rc;
