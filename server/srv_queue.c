@@ -1934,27 +1934,6 @@ cleanup:
     return rc;
 }
 
-int srv_queue_delivery_next(struct srv_queue *q, int64_t *next_ms, struct vl_error *err)
-{
-    int rc = VL_OK;
-    struct rconn *r = NULL;
-    sqlite3_stmt *st = NULL;
-    *next_ms = 0;
-    CHECK(rget(q, &r, err));
-    if (sqlite3_prepare_v2(r->db, "SELECT min(next_ms) FROM deliveries WHERE state = 'pending'",
-                           -1, &st, NULL) != SQLITE_OK)
-        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
-    if (sqlite3_step(st) == SQLITE_ROW)
-        *next_ms = col_i64(st, 0);
-    else
-        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
-cleanup:
-    sqlite3_finalize(st);
-    if (r != NULL)
-        rput(q, r);
-    return rc;
-}
-
 struct delivery_arg {
     const struct srv_delivery *d;
     const char *state;

@@ -229,8 +229,6 @@ void srv_deliveries_free(struct srv_delivery *d, int n);
 /* Up to limit pending deliveries due at now_ms (oldest first). *out is the caller's. */
 int srv_queue_deliveries_due(struct srv_queue *q, int64_t now_ms, int limit,
                              struct srv_delivery **out, int *n, struct vl_error *err);
-/* The next due time of a pending delivery (ms), or 0 when none is pending. */
-int srv_queue_delivery_next(struct srv_queue *q, int64_t *next_ms, struct vl_error *err);
 /* Records an attempt: state "delivered", "failed" or "pending" (then retried at next_ms),
  * the HTTP status (0 = none) and an error text (NULL = none). Bumps the job's row_version so
  * that its resource (and ETag) shows the new log. */
