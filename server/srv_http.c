@@ -984,7 +984,12 @@ static enum MHD_Result h_list(struct req *r, struct MHD_Connection *c)
     struct srv_job **jobs = NULL;
     int n = 0, more = 0;
     struct vl_error err = {0};
-    if (srv_queue_list(r->h->app->q, before, mask, limit, &jobs, &n, &more, &err) != VL_OK)
+    const char *sweep = query(c, "sweep");
+    if (sweep != NULL && !srv_id_valid(sweep))
+        return problem(r, c, 400, "invalid-parameter", "Bad query parameter",
+                       "sweep must be a sweep id (26 lowercase base32 characters)");
+    if (srv_queue_list_sweep(r->h->app->q, sweep, before, mask, limit, &jobs, &n, &more, &err) !=
+        VL_OK)
         return server_error(r, c, "list", &err);
     json_t *arr = json_array();
     for (int i = 0; i < n; i++)
@@ -1434,18 +1439,19 @@ static json_t *sweep_json(const struct srv_sweep_rec *w)
         if (srv_state_terminal((enum srv_state)i))
             done += w->counts[i];
     }
-    char b[3][96];
+    char b[4][96];
     snprintf(b[0], sizeof b[0], "/v1/sweeps/%s", w->id);
     snprintf(b[1], sizeof b[1], "/v1/sweeps/%s/table", w->id);
     snprintf(b[2], sizeof b[2], "/v1/sweeps/%s/cancel", w->id);
+    snprintf(b[3], sizeof b[3], "/v1/jobs?sweep=%s", w->id);
     json_t *o = json_pack("{s:s, s:s, s:s, s:i, s:o, s:o, s:I, s:o, s:b}", "id", w->id, "name",
                           w->name, "mode", w->mode, "priority", w->priority, "token_name",
                           w->token_name ? json_string(w->token_name) : json_null(),
                           "created_at", time_or_null(w->created_ms), "jobs", (json_int_t)w->n_jobs,
                           "counts", counts, "terminal", done == stored);
     json_object_set_new(o, "parameters", params ? params : json_array());
-    json_object_set_new(o, "links", json_pack("{s:s, s:s, s:s}", "self", b[0], "table", b[1],
-                                              "cancel", b[2]));
+    json_object_set_new(o, "links", json_pack("{s:s, s:s, s:s, s:s}", "self", b[0], "table",
+                                              b[1], "cancel", b[2], "jobs", b[3]));
     return o;
 }
 

@@ -850,6 +850,13 @@ cleanup:
 int srv_queue_list(struct srv_queue *q, int64_t before, unsigned mask, int limit,
                    struct srv_job ***out, int *n, int *more, struct vl_error *err)
 {
+    return srv_queue_list_sweep(q, NULL, before, mask, limit, out, n, more, err);
+}
+
+int srv_queue_list_sweep(struct srv_queue *q, const char *sweep, int64_t before, unsigned mask,
+                         int limit, struct srv_job ***out, int *n, int *more,
+                         struct vl_error *err)
+{
     int rc = VL_OK;
     struct rconn *r = NULL;
     sqlite3_stmt *st = NULL;
@@ -870,8 +877,10 @@ int srv_queue_list(struct srv_queue *q, int64_t before, unsigned mask, int limit
                                    state_names[i]);
             first = 0;
         }
-        snprintf(where + wl, sizeof where - wl, ")");
+        wl += (size_t)snprintf(where + wl, sizeof where - wl, ")");
     }
+    if (sweep != NULL)
+        snprintf(where + wl, sizeof where - wl, " AND sweep_id=?3");
     char cols[1024], sql[2048];
     snprintf(cols, sizeof cols, JOB_COLS, "NULL");
     snprintf(sql, sizeof sql, "SELECT %s FROM jobs WHERE seq<?1%s ORDER BY seq DESC LIMIT ?2",
@@ -879,8 +888,12 @@ int srv_queue_list(struct srv_queue *q, int64_t before, unsigned mask, int limit
     CHECK(rget(q, &r, err));
     if (sqlite3_prepare_v2(r->db, sql, -1, &st, NULL) != SQLITE_OK)
         FAIL(err, VL_EIO, "list: %s", sqlite3_errmsg(r->db));
-    sqlite3_bind_int64(st, 1, before > 0 ? before : INT64_MAX);
-    sqlite3_bind_int(st, 2, limit + 1);
+    int b = sqlite3_bind_int64(st, 1, before > 0 ? before : INT64_MAX);
+    b |= sqlite3_bind_int(st, 2, limit + 1);
+    if (sweep != NULL)
+        b |= bind_text(st, 3, sweep);
+    if (b != SQLITE_OK)
+        FAIL(err, VL_EIO, "list: %s", sqlite3_errmsg(r->db));
     jobs = calloc((size_t)limit + 1, sizeof *jobs);
     if (jobs == NULL)
         FAIL(err, VL_ENOMEM, "out of memory");

@@ -197,6 +197,10 @@ int srv_queue_get(struct srv_queue *q, const char *id, struct srv_job **out,
 int srv_queue_list(struct srv_queue *q, int64_t before, unsigned mask, int limit,
                    struct srv_job ***out, int *n, int *more, struct vl_error *err);
 void srv_jobs_free(struct srv_job **jobs, int n);
+/* The same, only the jobs of one sweep (sweep != NULL). */
+int srv_queue_list_sweep(struct srv_queue *q, const char *sweep, int64_t before, unsigned mask,
+                         int limit, struct srv_job ***out, int *n, int *more,
+                         struct vl_error *err);
 
 /* Counts per state (array of SRV_NSTATES). */
 int srv_queue_counts(struct srv_queue *q, long counts[SRV_NSTATES], struct vl_error *err);

@@ -27,10 +27,16 @@ expect "submit a 3 x 2 sweep" 202
 S=$(jf .id)
 check "Location names the sweep" [ "$(hdr Location)" = "/v1/sweeps/$S" ]
 check "6 jobs" [ "$(jf .jobs)" = 6 ]
-check "links" [ "$(jf .links.table)" = "/v1/sweeps/$S/table" ]
+check "links" [ "$(jf .links.table)/$(jf .links.jobs)" = "/v1/sweeps/$S/table//v1/jobs?sweep=$S" ]
 check "6 rows in the database with the sweep id" [ "$(sqlite3 "$D/velum.db" "SELECT count(*) FROM jobs WHERE sweep_id='$S'")" = 6 ]
 req GET /v1/jobs
 check "the sweep's jobs show in /v1/jobs" [ "$(jq "[.jobs[] | select(.sweep_id == \"$S\")] | length" "$TMP/body")" = 6 ]
+req GET "/v1/jobs?sweep=$S&limit=4"
+check "?sweep= lists only its jobs, paged" [ "$(jq -c "[.jobs[].sweep_index]" "$TMP/body")" = '[5,4,3,2]' ] && [ -n "$(jf .next_page_token)" ]
+req GET "/v1/jobs?sweep=$S&limit=4&page_token=$(jf .next_page_token)"
+check "the second page has the rest" [ "$(jq -c "[.jobs[].sweep_index]" "$TMP/body")" = '[1,0]' ]
+req GET "/v1/jobs?sweep=nonsense"
+expect_problem "?sweep= with a bad id" 400
 n=0
 while [ "$(curl -s "$BASE/v1/sweeps/$S" | jq -r .terminal)" != true ] && [ $n -lt 600 ]; do
     n=$((n + 1))
