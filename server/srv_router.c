@@ -32,6 +32,8 @@ static const struct row rows[] = {
     {SRV_R_SWEEP_CANCEL, "sweep_cancel", "POST"},
 };
 
+_Static_assert(sizeof rows / sizeof rows[0] == SRV_R_N, "one row per route");
+
 const char *srv_route_name(enum srv_route r)
 {
     if ((size_t)r >= sizeof rows / sizeof rows[0])

@@ -25,7 +25,8 @@ enum srv_route {
     SRV_R_SWEEPS,       /* /v1/sweeps */
     SRV_R_SWEEP,        /* /v1/sweeps/{id} */
     SRV_R_SWEEP_TABLE,  /* /v1/sweeps/{id}/table */
-    SRV_R_SWEEP_CANCEL  /* /v1/sweeps/{id}/cancel */
+    SRV_R_SWEEP_CANCEL, /* /v1/sweeps/{id}/cancel */
+    SRV_R_N             /* the number of routes (not a route) */
 };
 
 #define SRV_ROUTE_PARAM_MAX 128

@@ -39,7 +39,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     size_t ul = strlen(url);
     if (r != m.route)
         fail("return value differs from m->route", url);
-    if ((int)r < SRV_R_NONE || r > SRV_R_SERVICE_INFO)
+    if ((int)r < SRV_R_NONE || r >= SRV_R_N)
         fail("route out of the enum", url);
     const char *nm = srv_route_name(r);
     if (nm == NULL || nm[0] == '\0')
