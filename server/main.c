@@ -26,8 +26,10 @@
 #include "srv_log.h"
 #include "srv_metrics.h"
 #include "srv_queue.h"
+#include "srv_retention.h"
 #include "srv_supervisor.h"
 #include "srv_util.h"
+#include "srv_webhook.h"
 
 static int absolutize(char *path, size_t cap)
 {
@@ -191,7 +193,23 @@ static void announce(const struct srv_config *cfg, int port, const char *addr_pa
     srv_info("listening", "addr=%s%s%s port=%d data=\"%s\" workers=%d http_threads=%d "
              "auth=%s version=%s pid=%d",
              v6 ? "[" : "", host, v6 ? "]" : "", port, cfg->data_dir, cfg->workers,
-             cfg->http_threads, cfg->token[0] ? "bearer" : "none", VL_VERSION, (int)getpid());
+             cfg->http_threads, cfg->n_tokens > 0 ? "bearer" : "none", VL_VERSION, (int)getpid());
+}
+
+/* The background threads beside HTTP: retention of finished jobs' data and webhook delivery. */
+static int start_background(struct srv_config *cfg, struct srv_queue *q,
+                            struct srv_metrics *metrics, struct srv_retention **ret,
+                            struct srv_webhook **hooks)
+{
+    struct vl_error err = {0};
+    struct srv_retention_opts ro = {cfg->data_dir, cfg->retention_age, cfg->retention_max_bytes,
+                                    cfg->retention_interval};
+    if (srv_retention_start(&ro, q, metrics, ret, &err) != VL_OK ||
+        srv_webhook_start(cfg, q, metrics, hooks, &err) != VL_OK) {
+        srv_error("startup_failed", "reason=\"%s\"", err.msg);
+        return -1;
+    }
+    return 0;
 }
 
 /* Waits for SIGTERM or SIGINT (SIGHUP is logged and ignored). */
@@ -233,6 +251,8 @@ int main(int argc, char **argv)
     struct srv_queue *q = NULL;
     struct srv_supervisor *sup = NULL;
     struct srv_http *http = NULL;
+    struct srv_retention *ret = NULL;
+    struct srv_webhook *hooks = NULL;
     int lock_fd = -1;
     int status = 1;
 
@@ -269,10 +289,14 @@ int main(int argc, char **argv)
         goto done;
     }
     announce(&cfg, port, dp.addr);
+    if (start_background(&cfg, q, &metrics, &ret, &hooks) != 0)
+        goto done;
     wait_for_stop(&stops);
     drain(&cfg, &app, sup, http);
     status = 0;
 done:
+    srv_webhook_stop(hooks);
+    srv_retention_stop(ret);
     srv_http_stop(http);
     srv_supervisor_free(sup);
     srv_queue_close(q);

@@ -37,6 +37,13 @@ void srv_config_defaults(struct srv_config *c)
     c->slurm_poll_interval = SRV_DEFAULT_SLURM_POLL;
     c->slurm_command_timeout = SRV_DEFAULT_SLURM_CMD_TIMEOUT;
     c->slurm_time_margin = SRV_DEFAULT_SLURM_TIME_MARGIN;
+    c->max_sweep_jobs = SRV_DEFAULT_MAX_SWEEP_JOBS;
+    c->retention_interval = SRV_DEFAULT_RETENTION_INTERVAL;
+    snprintf(c->webhook_hosts, sizeof c->webhook_hosts, "%s", SRV_DEFAULT_WEBHOOK_HOSTS);
+    c->webhook_retry_base = SRV_DEFAULT_WEBHOOK_RETRY_BASE;
+    c->webhook_retry_max = SRV_DEFAULT_WEBHOOK_RETRY_MAX;
+    c->webhook_max_attempts = SRV_DEFAULT_WEBHOOK_MAX_ATTEMPTS;
+    c->webhook_timeout = SRV_DEFAULT_WEBHOOK_TIMEOUT;
 }
 
 /* Integer in [lo, hi]. */
@@ -84,7 +91,7 @@ static int parse_size(const char *v, uint64_t *out)
     return 0;
 }
 
-/* Seconds, with an optional suffix s, m, h. */
+/* Seconds, with an optional suffix s, m, h, d. */
 static int parse_seconds(const char *v, double *out)
 {
     char *end = NULL;
@@ -96,6 +103,8 @@ static int parse_seconds(const char *v, double *out)
         x *= 60;
     else if (strcmp(end, "h") == 0)
         x *= 3600;
+    else if (strcmp(end, "d") == 0)
+        x *= 86400;
     else if (strcmp(end, "s") != 0 && *end != '\0')
         return -1;
     *out = x;
@@ -146,11 +155,68 @@ int srv_config_listen_split(const char *listen, char *host, size_t cap, int *por
     return 0;
 }
 
+#define SET_NOT_MINE 1
+
+/* The keys of tokens, sweeps, retention and webhooks: VL_OK, VL_ESPEC, or SET_NOT_MINE. */
+static int set_extension(struct srv_config *c, const char *key, const char *v,
+                         struct vl_error *err)
+{
+    long l = 0;
+#define BAD(what) return VL_FAIL(err, VL_ESPEC, "%s: %s (got \"%s\")", key, what, v)
+    if (strcmp(key, "tokens_file") == 0) {
+        if (copy_str(c->tokens_file, sizeof c->tokens_file, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "max_sweep_jobs") == 0) {
+        if (parse_long(v, 1, 100000, &l) != 0)
+            BAD("expected an integer 1..100000");
+        c->max_sweep_jobs = l;
+    } else if (strcmp(key, "retention_age") == 0) {
+        if (parse_seconds(v, &c->retention_age) != 0)
+            BAD("expected seconds, e.g. 30d (0 = keep finished jobs)");
+    } else if (strcmp(key, "retention_max_bytes") == 0) {
+        if (parse_size(v, &c->retention_max_bytes) != 0)
+            BAD("expected a size, e.g. 50G (0 = no limit)");
+    } else if (strcmp(key, "retention_interval") == 0) {
+        if (parse_seconds(v, &c->retention_interval) != 0 || c->retention_interval < 0.1 ||
+            c->retention_interval > 86400)
+            BAD("expected seconds 0.1..86400");
+    } else if (strcmp(key, "webhook_secret_file") == 0) {
+        if (copy_str(c->webhook_secret_file, sizeof c->webhook_secret_file, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "webhook_hosts") == 0) {
+        if (copy_str(c->webhook_hosts, sizeof c->webhook_hosts, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "webhook_retry_base") == 0) {
+        if (parse_seconds(v, &c->webhook_retry_base) != 0 || c->webhook_retry_base < 0.05 ||
+            c->webhook_retry_base > 86400)
+            BAD("expected seconds 0.05..86400");
+    } else if (strcmp(key, "webhook_retry_max") == 0) {
+        if (parse_seconds(v, &c->webhook_retry_max) != 0 || c->webhook_retry_max < 0.05 ||
+            c->webhook_retry_max > 7 * 86400)
+            BAD("expected seconds 0.05..7d");
+    } else if (strcmp(key, "webhook_max_attempts") == 0) {
+        if (parse_long(v, 1, 1000, &l) != 0)
+            BAD("expected an integer 1..1000");
+        c->webhook_max_attempts = (int)l;
+    } else if (strcmp(key, "webhook_timeout") == 0) {
+        if (parse_seconds(v, &c->webhook_timeout) != 0 || c->webhook_timeout < 0.1 ||
+            c->webhook_timeout > 600)
+            BAD("expected seconds 0.1..600");
+    } else {
+        return SET_NOT_MINE;
+    }
+#undef BAD
+    return VL_OK;
+}
+
 int srv_config_set(struct srv_config *c, const char *key, const char *value, struct vl_error *err)
 {
     long l = 0;
     int b = 0;
     const char *v = value;
+    int ext = set_extension(c, key, value, err);
+    if (ext != SET_NOT_MINE)
+        return ext;
 #define BAD(what) return VL_FAIL(err, VL_ESPEC, "%s: %s (got \"%s\")", key, what, v)
     if (strcmp(key, "listen") == 0) {
         char host[256];
@@ -357,6 +423,7 @@ static const char *flag_key(const char *flag)
         {"--workers", "workers"},       {"--executor", "executor"},
         {"--max-queued", "max_queued"}, {"--max-body", "max_body"},
         {"--token-file", "token_file"}, {"--log-format", "log_format"},
+        {"--tokens-file", "tokens_file"},
         {"--log-level", "log_level"},   {"--solver", "solver"},
         {"--http-threads", "http_threads"}, {"--job-timeout", "job_timeout"},
         {"--cancel-grace", "cancel_grace"}, {"--drain-timeout", "drain_timeout"},
@@ -429,6 +496,46 @@ int srv_config_parse_args(struct srv_config *c, int argc, char **argv, int *help
     return VL_OK;
 }
 
+/* Appends the named tokens of tokens_file (when set) to c->tokens. */
+static int read_tokens_file(struct srv_config *c, struct vl_error *err)
+{
+    if (c->tokens_file[0] == '\0')
+        return VL_OK;
+    char *text = NULL;
+    size_t len = 0;
+    if (srv_read_file(c->tokens_file, 1u << 20, &text, &len) != 0)
+        return VL_FAIL(err, VL_ESPEC, "cannot read tokens file %s: %s", c->tokens_file,
+                       strerror(errno));
+    int rc = srv_auth_parse(text, c->tokens_file, c->tokens, &c->n_tokens, err);
+    free(text);
+    if (rc == VL_OK && c->n_tokens == 0)
+        rc = VL_FAIL(err, VL_ESPEC, "tokens file %s defines no token", c->tokens_file);
+    return rc;
+}
+
+/* Reads the webhook signing secret (when webhook_secret_file is set). */
+static int read_webhook_secret(struct srv_config *c, struct vl_error *err)
+{
+    if (c->webhook_secret_file[0] == '\0')
+        return VL_OK;
+    char *text = NULL;
+    size_t len = 0;
+    if (srv_read_file(c->webhook_secret_file, sizeof c->webhook_secret - 1, &text, &len) != 0)
+        return VL_FAIL(err, VL_ESPEC, "cannot read webhook secret file %s: %s",
+                       c->webhook_secret_file, strerror(errno));
+    while (len > 0 && (text[len - 1] == '\n' || text[len - 1] == '\r' || text[len - 1] == ' ' ||
+                       text[len - 1] == '\t'))
+        text[--len] = '\0';
+    int rc = VL_OK;
+    if (len < 16)
+        rc = VL_FAIL(err, VL_ESPEC, "webhook secret in %s is shorter than 16 characters",
+                     c->webhook_secret_file);
+    else
+        memcpy(c->webhook_secret, text, len + 1);
+    free(text);
+    return rc;
+}
+
 int srv_config_finish(struct srv_config *c, const char *argv0, struct vl_error *err)
 {
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
@@ -470,15 +577,24 @@ int srv_config_finish(struct srv_config *c, const char *argv0, struct vl_error *
         }
         memcpy(c->token, text, len + 1);
         free(text);
+        struct srv_token *t = &c->tokens[c->n_tokens++];
+        memset(t, 0, sizeof *t);
+        snprintf(t->name, sizeof t->name, "default");
+        t->role = SRV_ROLE_ADMIN;
+        memcpy(t->secret, c->token, len + 1);
     }
-    return VL_OK;
+    int rc = read_tokens_file(c, err);
+    if (rc == VL_OK)
+        rc = read_webhook_secret(c, err);
+    return rc;
 }
 
 const char *srv_config_usage(void)
 {
     return "usage: velumd [--config FILE] [--listen ADDR:PORT] [--data DIR] [--workers N]\n"
            "              [--executor local|slurm] [--max-queued N] [--max-body SIZE]\n"
-           "              [--token-file FILE] [--log-format logfmt|json] [--log-level info|debug]\n"
+           "              [--token-file FILE] [--tokens-file FILE]\n"
+           "              [--log-format logfmt|json] [--log-level info|debug]\n"
            "              [--solver PATH] [--http-threads N] [--job-timeout SECONDS]\n"
            "              [--cancel-grace SECONDS] [--drain-timeout SECONDS]\n"
            "              [--max-attempts N] [--memory-limit SIZE] [--version]\n"

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "srv_auth.h"
 #include "velum/common.h"
 
 #define SRV_PATH_MAX 1024
@@ -35,6 +36,13 @@
 #define SRV_MAX_WORKERS 1024
 #define SRV_MAX_HTTP_THREADS 256
 #define SRV_MAX_BODY_LIMIT (1ull << 30)
+#define SRV_DEFAULT_MAX_SWEEP_JOBS 1000
+#define SRV_DEFAULT_RETENTION_INTERVAL 60.0
+#define SRV_DEFAULT_WEBHOOK_HOSTS "127.0.0.1 ::1 localhost"
+#define SRV_DEFAULT_WEBHOOK_RETRY_BASE 1.0
+#define SRV_DEFAULT_WEBHOOK_RETRY_MAX 3600.0
+#define SRV_DEFAULT_WEBHOOK_MAX_ATTEMPTS 12
+#define SRV_DEFAULT_WEBHOOK_TIMEOUT 10.0
 
 enum srv_executor { SRV_EXEC_LOCAL, SRV_EXEC_SLURM };
 
@@ -49,6 +57,9 @@ struct srv_config {
     int conn_limit, per_ip_limit, conn_timeout;
     char token_file[SRV_PATH_MAX]; /* "" = no authentication */
     char token[512];           /* read from token_file by srv_config_finish */
+    char tokens_file[SRV_PATH_MAX]; /* "" = none; named tokens with roles (srv_auth.h) */
+    struct srv_token tokens[SRV_MAX_TOKENS]; /* token_file's as `default`, then tokens_file's */
+    int n_tokens;              /* 0 = no authentication */
     int log_json;              /* 0 logfmt, 1 json */
     int log_debug;
     int max_attempts;
@@ -73,6 +84,18 @@ struct srv_config {
     double slurm_poll_interval;   /* seconds between two squeue calls */
     double slurm_command_timeout; /* seconds one Slurm command may take */
     double slurm_time_margin;  /* added to a spec's solver.timeout for --time */
+    long max_sweep_jobs;       /* most jobs one sweep may generate */
+    double retention_age;      /* seconds after which finished jobs are removed; 0 = never */
+    uint64_t retention_max_bytes; /* job folders' size above which the oldest go; 0 = none */
+    double retention_interval; /* seconds between two retention passes */
+    /* webhooks (srv_webhook.h) */
+    char webhook_secret_file[SRV_PATH_MAX]; /* "" = webhooks off */
+    char webhook_secret[512];  /* read from webhook_secret_file by srv_config_finish */
+    char webhook_hosts[1024];  /* hosts callbacks may name, blank- or comma-separated */
+    double webhook_retry_base; /* seconds before the first retry; doubles each time */
+    double webhook_retry_max;  /* the longest wait between two attempts */
+    int webhook_max_attempts;  /* then the delivery is failed */
+    double webhook_timeout;    /* seconds one attempt may take */
 };
 
 /* Fills c with the embedded defaults. */

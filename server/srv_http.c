@@ -23,10 +23,14 @@
 #include <unistd.h>
 
 #include "sha256.h"
+#include "srv_auth.h"
 #include "srv_hdr.h"
 #include "srv_log.h"
+#include "srv_retention.h"
 #include "srv_router.h"
+#include "srv_sweep.h"
 #include "srv_util.h"
+#include "srv_webhook.h"
 #include "velum-internal/check.h"
 #include "velum/scene.h"
 #include "velum/scene_limits.h"
@@ -81,6 +85,7 @@ struct req {
     int too_big;
     uint64_t seen;
     unsigned status;
+    int tok;         /* index of the caller's token in cfg->tokens; -1 = no authentication */
     /* a submission waiting (suspended) for the writer's group commit */
     struct MHD_Connection *conn;
     struct srv_queue_ticket *ticket;
@@ -192,15 +197,17 @@ static enum MHD_Result problem_x(struct req *r, struct MHD_Connection *c, unsign
 #define problem(r, c, status, type, title, ...) \
     problem_x((r), (c), (status), (type), (title), NULL, __VA_ARGS__)
 
-static enum MHD_Result problem_retry(struct req *r, struct MHD_Connection *c, const char *type,
-                                     const char *title, json_t *extra, const char *detail)
+static enum MHD_Result problem_retry_status(struct req *r, struct MHD_Connection *c,
+                                            unsigned status, const char *type,
+                                            const char *title, json_t *extra,
+                                            const char *detail)
 {
     char ra[16], t[128];
     snprintf(ra, sizeof ra, "%d", r->h->app->cfg->retry_after);
     snprintf(t, sizeof t, PROBLEM_BASE "%s", type);
     struct MHD_Response *resp = NULL;
-    json_t *o = json_pack("{s:s, s:s, s:i, s:s}", "type", t, "title", title, "status", 503,
-                          "detail", detail);
+    json_t *o = json_pack("{s:s, s:s, s:i, s:s}", "type", t, "title", title, "status",
+                          (int)status, "detail", detail);
     if (o != NULL && extra != NULL)
         json_object_update(o, extra);
     json_decref(extra);
@@ -210,7 +217,13 @@ static enum MHD_Result problem_retry(struct req *r, struct MHD_Connection *c, co
         MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, ra);
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
     }
-    return queue(r, c, 503, resp);
+    return queue(r, c, status, resp);
+}
+
+static enum MHD_Result problem_retry(struct req *r, struct MHD_Connection *c, const char *type,
+                                     const char *title, json_t *extra, const char *detail)
+{
+    return problem_retry_status(r, c, 503, type, title, extra, detail);
 }
 
 static enum MHD_Result server_error(struct req *r, struct MHD_Connection *c, const char *what,
@@ -220,6 +233,82 @@ static enum MHD_Result server_error(struct req *r, struct MHD_Connection *c, con
               what, err ? err->msg : "");
     return problem(r, c, 500, "internal-error", "Internal server error",
                    "%s failed; see the daemon log", what);
+}
+
+/* ---- tokens and roles ---- */
+
+/* Finds the caller's token (r->tok). Returns 0 when authentication is needed and failed. */
+static int authorized(struct req *r, struct MHD_Connection *c)
+{
+    const struct srv_config *cfg = r->h->app->cfg;
+    r->tok = -1;
+    if (cfg->n_tokens == 0 || !r->m.v1)
+        return 1;
+    const char *auth = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Authorization");
+    const char *t;
+    size_t n;
+    if (!srv_bearer(auth, &t, &n))
+        return 0;
+    r->tok = srv_auth_find(cfg->tokens, cfg->n_tokens, t, n);
+    return r->tok >= 0;
+}
+
+/* The right a request needs, from its route and method. */
+static enum srv_right route_right(const struct srv_match *m, const char *method)
+{
+    if (strcmp(method, "GET") == 0 || strcmp(method, "HEAD") == 0)
+        return SRV_RIGHT_READ;
+    if (strcmp(method, "POST") == 0) {
+        if (m->route == SRV_R_JOBS || m->route == SRV_R_VALIDATE || m->route == SRV_R_SWEEPS)
+            return SRV_RIGHT_SUBMIT;
+        if (m->route == SRV_R_CANCEL || m->route == SRV_R_SWEEP_CANCEL)
+            return SRV_RIGHT_CANCEL;
+    }
+    return SRV_RIGHT_ADMIN;
+}
+
+/* 403 forbidden: the token is known but lacks the right. */
+static enum MHD_Result forbidden(struct req *r, struct MHD_Connection *c, const char *why)
+{
+    const struct srv_token *t = &r->h->app->cfg->tokens[r->tok];
+    return problem_x(r, c, 403, "forbidden", "Forbidden",
+                     json_pack("{s:s, s:s}", "token", t->name, "role", srv_role_name(t->role)),
+                     "token %s (role %s) may not %s", t->name, srv_role_name(t->role), why);
+}
+
+/* 1 when the caller's role allows the request at all; else queues 403. */
+static int role_ok(struct req *r, struct MHD_Connection *c, const char *method,
+                   enum MHD_Result *ret)
+{
+    if (r->tok < 0)
+        return 1;
+    const struct srv_token *t = &r->h->app->cfg->tokens[r->tok];
+    enum srv_right need = route_right(&r->m, method);
+    if (srv_role_allows(t->role, need))
+        return 1;
+    static const char *what[] = {"read", "submit", "cancel", "admin"};
+    char why[96];
+    snprintf(why, sizeof why, "%s here (needs the %s right)", method, what[need]);
+    *ret = forbidden(r, c, why);
+    return 0;
+}
+
+/* The caller's token name, NULL without authentication. */
+static const char *caller(const struct req *r)
+{
+    return r->tok >= 0 ? r->h->app->cfg->tokens[r->tok].name : NULL;
+}
+
+/* 1 when the caller may act on something submitted by owner: admin always, submit only on
+ * its own. */
+static int owns(const struct req *r, const char *owner)
+{
+    if (r->tok < 0)
+        return 1;
+    const struct srv_token *t = &r->h->app->cfg->tokens[r->tok];
+    if (t->role == SRV_ROLE_ADMIN)
+        return 1;
+    return owner != NULL && strcmp(owner, t->name) == 0;
 }
 
 /* ---- the job resource ---- */
@@ -294,6 +383,23 @@ static json_t *job_json(const struct srv_job *j, int full)
     json_object_set_new(o, "finished_at", time_or_null(j->finished_ms));
     json_object_set_new(o, "progress", progress_json(j, full));
     json_object_set_new(o, "failure", failure_json(j));
+    json_object_set_new(o, "priority", json_integer(j->priority));
+    json_object_set_new(o, "token_name",
+                        j->token_name ? json_string(j->token_name) : json_null());
+    json_object_set_new(o, "sweep_id", j->sweep_id ? json_string(j->sweep_id) : json_null());
+    if (full && j->callback_url != NULL) {
+        json_error_t je;
+        json_t *log = j->deliveries_json ? json_loads(j->deliveries_json, 0, &je) : NULL;
+        json_t *events = json_array();
+        if (j->callback_started)
+            json_array_append_new(events, json_string("started"));
+        json_array_append_new(events, json_string("finished"));
+        json_object_set_new(o, "callback",
+                            json_pack("{s:s, s:o}", "url", j->callback_url, "events", events));
+        json_object_set_new(o, "deliveries", log ? log : json_array());
+    }
+    if (j->sweep_id != NULL)
+        json_object_set_new(o, "sweep_index", json_integer(j->sweep_index));
     if (full) {
         json_object_set_new(o, "max_attempts", json_integer(j->max_attempts));
         json_error_t je;
@@ -482,21 +588,21 @@ static struct srv_job *find_job(struct req *r, struct MHD_Connection *c, enum MH
 /* ---- spec validation shared by submit and validate ---- */
 
 /* Parses r->body. On success returns the scene; otherwise queues 400/422 and returns NULL. */
-static struct vl_scene *parse_spec(struct req *r, struct MHD_Connection *c, enum MHD_Result *ret)
+/* Validates a spec text as a submission does: the solver's parser, then the workers' memory
+ * limit. Returns VL_OK with *out, or VL_ESPEC with the problems in probs (or another error). */
+static int check_spec(struct srv_http *h, const char *text, size_t len, struct vl_scene **out,
+                      struct vl_problems *probs, struct vl_error *err)
 {
     struct vl_scene *sc = NULL;
-    struct vl_problems probs;
-    struct vl_error err = {0};
-    vl_problems_init(&probs);
-    int rc = vl_scene_parse(r->body ? r->body : "", r->len, &sc, &probs, &err);
-    uint64_t limit = r->h->app->cfg->memory_limit;
+    int rc = vl_scene_parse(text, len, &sc, probs, err);
+    uint64_t limit = h->app->cfg->memory_limit;
     if (rc == VL_OK && limit > 0) {
         /* a run that cannot fit the workers' memory limit is refused now, not queued to fail
          * later as out_of_memory */
         const char *ptr = "";
         double need = vl_scene_memory_estimate(sc, &ptr);
         if (!(need <= (double)limit)) {
-            vl_problems_add(&probs, ptr, "the run needs about %.3g MiB of memory; this service "
+            vl_problems_add(probs, ptr, "the run needs about %.3g MiB of memory; this service "
                             "runs jobs within %.3g MiB (memory_limit)", need / 1048576.0,
                             (double)limit / 1048576.0);
             vl_scene_free(sc);
@@ -504,6 +610,17 @@ static struct vl_scene *parse_spec(struct req *r, struct MHD_Connection *c, enum
             rc = VL_ESPEC;
         }
     }
+    *out = sc;
+    return rc;
+}
+
+static struct vl_scene *parse_spec(struct req *r, struct MHD_Connection *c, enum MHD_Result *ret)
+{
+    struct vl_scene *sc = NULL;
+    struct vl_problems probs;
+    struct vl_error err = {0};
+    vl_problems_init(&probs);
+    int rc = check_spec(r->h, r->body ? r->body : "", r->len, &sc, &probs, &err);
     if (rc == VL_OK) {
         vl_problems_free(&probs);
         return sc;
@@ -527,6 +644,75 @@ static struct vl_scene *parse_spec(struct req *r, struct MHD_Connection *c, enum
     }
     vl_problems_free(&probs);
     return NULL;
+}
+
+/* ---- submission options (query parameters of POST /v1/jobs) ---- */
+
+/* What a submission asks of the service besides its spec. */
+struct sub_opts {
+    int priority;
+    const char *callback_url; /* borrowed from the request's query; NULL = none */
+    int callback_started;
+};
+
+/* Adds one problem {"parameter": name, "message": ...} to errs. */
+static void opt_problem(json_t *errs, const char *name, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void opt_problem(json_t *errs, const char *name, const char *fmt, ...)
+{
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    json_array_append_new(errs, json_pack("{s:s, s:s}", "parameter", name, "message", msg));
+}
+
+/* Parses a priority; 0 when it is an integer in bounds, else -1. */
+static int parse_priority(const char *v, int *out)
+{
+    char *end = NULL;
+    errno = 0;
+    long x = strtol(v, &end, 10);
+    if (errno != 0 || end == v || *end != '\0' || x < SRV_PRIORITY_MIN || x > SRV_PRIORITY_MAX)
+        return -1;
+    *out = (int)x;
+    return 0;
+}
+
+/* Reads the submission's query parameters into o. Returns 1 when they are sound; otherwise
+ * queues 422 invalid-job-option naming every bad parameter and returns 0. */
+static int submit_options(struct req *r, struct MHD_Connection *c, struct sub_opts *o,
+                          enum MHD_Result *ret)
+{
+    memset(o, 0, sizeof *o);
+    json_t *errs = json_array();
+    const char *p = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "priority");
+    if (p != NULL && parse_priority(p, &o->priority) != 0)
+        opt_problem(errs, "priority", "priority must be an integer from %d to %d (got \"%.40s\")",
+                    SRV_PRIORITY_MIN, SRV_PRIORITY_MAX, p);
+    char why[512];
+    o->callback_url = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "callback_url");
+    if (o->callback_url != NULL &&
+        !srv_webhook_allowed(r->h->app->cfg, o->callback_url, why, sizeof why))
+        opt_problem(errs, "callback_url", "%s", why);
+    const char *ev = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "callback_events");
+    if (ev != NULL && strcmp(ev, "started") != 0 && strcmp(ev, "finished") != 0 &&
+        strcmp(ev, "started,finished") != 0 && strcmp(ev, "finished,started") != 0)
+        opt_problem(errs, "callback_events", "callback_events is started and/or finished "
+                    "(finished is always sent), comma-separated");
+    o->callback_started = ev != NULL && strstr(ev, "started") != NULL;
+    if (ev != NULL && o->callback_url == NULL)
+        opt_problem(errs, "callback_events", "callback_events needs a callback_url");
+    size_t n = json_array_size(errs);
+    if (n == 0) {
+        json_decref(errs);
+        return 1;
+    }
+    atomic_fetch_add(&r->h->app->m->rejected_invalid, 1);
+    *ret = problem_x(r, c, 422, "invalid-job-option", "Bad submission option",
+                     json_pack("{s:o}", "errors", errs), "%zu problem%s", n, n == 1 ? "" : "s");
+    return 0;
 }
 
 /* ---- handlers ---- */
@@ -589,6 +775,9 @@ static enum MHD_Result h_submit(struct req *r, struct MHD_Connection *c)
         if (rc != SRV_Q_NOTFOUND)
             return server_error(r, c, "idempotency look-up", &err);
     }
+    struct sub_opts so;
+    if (!submit_options(r, c, &so, &ret))
+        return ret;
     sc = parse_spec(r, c, &ret);
     if (sc == NULL)
         return ret;
@@ -616,7 +805,10 @@ static enum MHD_Result h_submit(struct req *r, struct MHD_Connection *c)
         ret = server_error(r, c, "submit", NULL);
         goto done;
     }
-    struct srv_submit s = {r->id, sc->name, r->body, r->len, sha, r->key};
+    long cap = r->tok >= 0 ? app->cfg->tokens[r->tok].max_queued : 0;
+    struct srv_submit s = {r->id,  sc->name,    r->body,   r->len, sha,
+                           r->key, so.priority, caller(r), cap,    so.callback_url,
+                           so.callback_started};
     r->conn = c;
     r->sc = sc;
     atomic_fetch_add(&r->h->suspended, 1);
@@ -674,6 +866,18 @@ static enum MHD_Result h_submit_end(struct req *r, struct MHD_Connection *c)
         ret = problem_retry(r, c, "database-busy", "The job database is busy", NULL,
                             "another process holds the job database's write lock; nothing was "
                             "stored; retry later");
+        goto done;
+    }
+    if (rc == SRV_Q_TOKEN_FULL) {
+        atomic_fetch_add(&app->m->rejected_full, 1);
+        const struct srv_token *t = &app->cfg->tokens[r->tok];
+        char d[200];
+        snprintf(d, sizeof d, "token %s has %ld jobs queued, its limit; retry later", t->name,
+                 t->max_queued);
+        ret = problem_retry_status(r, c, 429, "token-queue-full", "Too many queued jobs",
+                                   json_pack("{s:s, s:I}", "token", t->name, "max_queued",
+                                             (json_int_t)t->max_queued),
+                                   d);
         goto done;
     }
     if (rc == SRV_Q_FULL) {
@@ -781,7 +985,12 @@ static enum MHD_Result h_list(struct req *r, struct MHD_Connection *c)
     struct srv_job **jobs = NULL;
     int n = 0, more = 0;
     struct vl_error err = {0};
-    if (srv_queue_list(r->h->app->q, before, mask, limit, &jobs, &n, &more, &err) != VL_OK)
+    const char *sweep = query(c, "sweep");
+    if (sweep != NULL && !srv_id_valid(sweep))
+        return problem(r, c, 400, "invalid-parameter", "Bad query parameter",
+                       "sweep must be a sweep id (26 lowercase base32 characters)");
+    if (srv_queue_list_sweep(r->h->app->q, sweep, before, mask, limit, &jobs, &n, &more, &err) !=
+        VL_OK)
         return server_error(r, c, "list", &err);
     json_t *arr = json_array();
     for (int i = 0; i < n; i++)
@@ -802,36 +1011,23 @@ static enum MHD_Result h_job_delete(struct req *r, struct MHD_Connection *c)
     struct srv_job *j = find_job(r, c, &ret);
     if (j == NULL)
         return ret;
-    {
-        struct vl_error err = {0};
-        int rc = srv_queue_delete(r->h->app->q, j->id, &err);
-        if (rc == SRV_Q_BUSY) {
-            ret = problem_retry(r, c, "database-busy", "The job database is busy", NULL,
-                                "another process holds the job database's write lock; retry "
-                                "later");
-        } else if (rc == SRV_Q_NOTFOUND) {
-            ret = problem(r, c, 404, "not-found", "Not found", "no job with this id");
-        } else if (rc == SRV_Q_STATE) {
-            ret = problem(r, c, 409, "job-not-finished", "Job not finished",
-                          "job %s is %s; cancel it first", j->id, srv_state_name(j->state));
-        } else if (rc != VL_OK) {
-            ret = server_error(r, c, "delete", &err);
-        } else {
-            /* Out of sight first (rename), then removed. */
-            char src[SRV_PATH_BYTES], dst[SRV_PATH_BYTES + 64], rnd[SRV_ID_LEN + 1];
-            srv_id_new(rnd);
-            if (srv_fmt(src, sizeof src, "%s/%s", r->h->jobs_dir, j->id) == 0 &&
-                srv_fmt(dst, sizeof dst, "%s/%s.%s", r->h->trash_dir, j->id, rnd) == 0) {
-                if (rename(src, dst) == 0)
-                    srv_rmtree(dst);
-                else
-                    srv_rmtree(src);
-            }
-            srv_info("job_deleted", "id=%s", j->id);
-            struct MHD_Response *resp =
-                MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
-            ret = queue(r, c, 204, resp);
-        }
+    struct vl_error err = {0};
+    int rc = srv_job_remove(r->h->app->q, r->h->app->m, r->h->app->cfg->data_dir, j->id,
+                            SRV_REMOVED_DELETE, &err);
+    if (rc == SRV_Q_BUSY) {
+        ret = problem_retry(r, c, "database-busy", "The job database is busy", NULL,
+                            "another process holds the job database's write lock; retry later");
+    } else if (rc == SRV_Q_NOTFOUND) {
+        ret = problem(r, c, 404, "not-found", "Not found", "no job with this id");
+    } else if (rc == SRV_Q_STATE) {
+        ret = problem(r, c, 409, "job-not-finished", "Job not finished",
+                      "job %s is %s; cancel it first", j->id, srv_state_name(j->state));
+    } else if (rc != VL_OK) {
+        ret = server_error(r, c, "delete", &err);
+    } else {
+        struct MHD_Response *resp =
+            MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
+        ret = queue(r, c, 204, resp);
     }
     srv_job_free(j);
     return ret;
@@ -877,6 +1073,10 @@ static enum MHD_Result h_cancel(struct req *r, struct MHD_Connection *c)
     struct srv_job *j = find_job(r, c, &ret);
     if (j == NULL)
         return ret;
+    if (!owns(r, j->token_name)) {
+        srv_job_free(j);
+        return forbidden(r, c, "cancel a job another token submitted");
+    }
     struct vl_error err = {0};
     int rc = srv_queue_cancel(r->h->app->q, j->id, &err);
     srv_job_free(j);
@@ -1125,6 +1325,378 @@ static enum MHD_Result h_file(struct req *r, struct MHD_Connection *c, const cha
     return queue(r, c, status, resp);
 }
 
+/* ---- sweeps ---- */
+
+/* The generated jobs of a sweep while it is being submitted. */
+struct sweep_build {
+    size_t n;
+    struct srv_sweep_job *jobs;
+    char (*ids)[SRV_ID_LEN + 1];
+    char (*shas)[65];
+    char **specs, **values;
+    size_t made_dirs; /* folders jobs_dir/<ids[0..made_dirs)> exist */
+};
+
+static void sweep_build_free(struct srv_http *h, struct sweep_build *b, int remove_dirs)
+{
+    for (size_t k = 0; remove_dirs && k < b->made_dirs; k++) {
+        char dir[SRV_PATH_BYTES];
+        if (srv_fmt(dir, sizeof dir, "%s/%s", h->jobs_dir, b->ids[k]) == 0)
+            srv_rmtree(dir);
+    }
+    for (size_t k = 0; k < b->n; k++) {
+        if (b->specs != NULL)
+            free(b->specs[k]);
+        if (b->values != NULL)
+            free(b->values[k]);
+    }
+    free(b->specs);
+    free(b->values);
+    free(b->ids);
+    free(b->shas);
+    free(b->jobs);
+}
+
+/* Adds the problems of job k's spec to errors, with pointers into the sweep body. */
+static void sweep_job_problems(json_t *errors, size_t k, const struct vl_problems *probs)
+{
+    for (size_t i = 0; i < probs->n; i++) {
+        char ptr[1200];
+        snprintf(ptr, sizeof ptr, "/base%s", probs->items[i].pointer);
+        json_array_append_new(errors, json_pack("{s:s, s:s, s:I}", "pointer", ptr, "message",
+                                                probs->items[i].message, "job",
+                                                (json_int_t)k));
+    }
+}
+
+/* Expands the plan into b and validates every spec; problems go to errors. Returns VL_OK
+ * (check errors), or VL_ENOMEM. */
+static int sweep_expand(struct srv_http *h, const struct srv_sweep_plan *p, struct sweep_build *b,
+                        json_t *errors)
+{
+    size_t n = p->n_jobs;
+    b->n = n;
+    b->jobs = calloc(n, sizeof *b->jobs);
+    b->ids = calloc(n, sizeof *b->ids);
+    b->shas = calloc(n, sizeof *b->shas);
+    b->specs = calloc(n, sizeof *b->specs);
+    b->values = calloc(n, sizeof *b->values);
+    if (!b->jobs || !b->ids || !b->shas || !b->specs || !b->values)
+        return VL_ENOMEM;
+    for (size_t k = 0; k < n; k++) {
+        json_t *vals = NULL;
+        json_t *spec = srv_sweep_spec(p, k, &vals);
+        if (spec == NULL)
+            return VL_ENOMEM;
+        b->specs[k] = json_dumps(spec, JSON_COMPACT | JSON_REAL_PRECISION(17));
+        b->values[k] = json_dumps(vals, JSON_COMPACT | JSON_REAL_PRECISION(17));
+        json_decref(spec);
+        json_decref(vals);
+        if (b->specs[k] == NULL || b->values[k] == NULL || srv_id_new(b->ids[k]) != 0)
+            return VL_ENOMEM;
+        size_t len = strlen(b->specs[k]);
+        struct vl_scene *sc = NULL;
+        struct vl_problems probs;
+        struct vl_error err = {0};
+        vl_problems_init(&probs);
+        int rc = check_spec(h, b->specs[k], len, &sc, &probs, &err);
+        vl_scene_free(sc);
+        if (rc == VL_ESPEC)
+            sweep_job_problems(errors, k, &probs);
+        else if (rc != VL_OK)
+            json_array_append_new(errors, json_pack("{s:s, s:s, s:I}", "pointer", "/base",
+                                                    "message", err.msg, "job", (json_int_t)k));
+        vl_problems_free(&probs);
+        srv_sha256_hex_of(b->specs[k], len, b->shas[k]);
+        b->jobs[k] = (struct srv_sweep_job){b->ids[k], b->specs[k], len, b->shas[k], b->values[k]};
+    }
+    return VL_OK;
+}
+
+/* Writes every job folder with its spec.json. Returns 0, or -1 (folders made so far are
+ * counted in b->made_dirs for the caller to remove). */
+static int sweep_write(struct srv_http *h, struct sweep_build *b)
+{
+    for (size_t k = 0; k < b->n; k++) {
+        char dir[SRV_PATH_BYTES];
+        if (srv_fmt(dir, sizeof dir, "%s/%s", h->jobs_dir, b->ids[k]) != 0 || mkdir(dir, 0755) != 0)
+            return -1;
+        b->made_dirs = k + 1;
+        if (srv_write_file(dir, "spec.json", b->specs[k], b->jobs[k].spec_len, 0) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+static json_t *sweep_json(const struct srv_sweep_rec *w)
+{
+    json_error_t je;
+    json_t *params = json_loads(w->parameters_json, 0, &je);
+    json_t *counts = json_object();
+    long stored = 0, done = 0;
+    for (int i = 0; i < SRV_NSTATES; i++) {
+        json_object_set_new(counts, srv_state_name((enum srv_state)i), json_integer(w->counts[i]));
+        stored += w->counts[i];
+        if (srv_state_terminal((enum srv_state)i))
+            done += w->counts[i];
+    }
+    char b[4][96];
+    snprintf(b[0], sizeof b[0], "/v1/sweeps/%s", w->id);
+    snprintf(b[1], sizeof b[1], "/v1/sweeps/%s/table", w->id);
+    snprintf(b[2], sizeof b[2], "/v1/sweeps/%s/cancel", w->id);
+    snprintf(b[3], sizeof b[3], "/v1/jobs?sweep=%s", w->id);
+    json_t *o = json_pack("{s:s, s:s, s:s, s:i, s:o, s:o, s:I, s:o, s:b}", "id", w->id, "name",
+                          w->name, "mode", w->mode, "priority", w->priority, "token_name",
+                          w->token_name ? json_string(w->token_name) : json_null(),
+                          "created_at", time_or_null(w->created_ms), "jobs", (json_int_t)w->n_jobs,
+                          "counts", counts, "terminal", done == stored);
+    json_object_set_new(o, "parameters", params ? params : json_array());
+    json_object_set_new(o, "links", json_pack("{s:s, s:s, s:s, s:s}", "self", b[0], "table",
+                                              b[1], "cancel", b[2], "jobs", b[3]));
+    return o;
+}
+
+/* Looks the sweep up; on failure queues 404 / 500 and returns NULL with *ret set. */
+static struct srv_sweep_rec *find_sweep(struct req *r, struct MHD_Connection *c,
+                                        enum MHD_Result *ret)
+{
+    struct srv_sweep_rec *w = NULL;
+    struct vl_error err = {0};
+    int rc = srv_id_valid(r->m.id) ? srv_queue_sweep_get(r->h->app->q, r->m.id, &w, &err)
+                                   : SRV_Q_NOTFOUND;
+    if (rc == SRV_Q_NOTFOUND)
+        *ret = problem(r, c, 404, "not-found", "Not found", "no sweep with this id");
+    else if (rc != VL_OK)
+        *ret = server_error(r, c, "sweep look-up", &err);
+    return rc == VL_OK ? w : NULL;
+}
+
+/* 202 with the sweep resource and its Location. */
+static enum MHD_Result send_sweep(struct req *r, struct MHD_Connection *c, unsigned status,
+                                  const char *id, int location)
+{
+    enum MHD_Result ret = MHD_NO;
+    struct srv_sweep_rec *w = find_sweep(r, c, &ret);
+    if (w == NULL)
+        return ret;
+    struct MHD_Response *resp = json_response(sweep_json(w), NULL);
+    srv_sweep_rec_free(w);
+    char loc[96];
+    snprintf(loc, sizeof loc, "/v1/sweeps/%s", id);
+    if (resp != NULL) {
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+        if (location)
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_LOCATION, loc);
+    }
+    return queue(r, c, status, resp);
+}
+
+/* Answers a refused sweep submission (nothing was stored). */
+static enum MHD_Result sweep_refused(struct req *r, struct MHD_Connection *c, int rc,
+                                     size_t n, struct vl_error *err)
+{
+    struct srv_app *app = r->h->app;
+    char d[200];
+    if (rc == SRV_Q_FULL) {
+        atomic_fetch_add(&app->m->rejected_full, 1);
+        snprintf(d, sizeof d, "the sweep's %zu jobs do not fit: at most %ld jobs may be queued; "
+                 "nothing was queued", n, app->cfg->max_queued);
+        return problem_retry(r, c, "queue-full", "The queue is full",
+                             json_pack("{s:I}", "queue_depth", (json_int_t)app->cfg->max_queued),
+                             d);
+    }
+    if (rc == SRV_Q_TOKEN_FULL) {
+        const struct srv_token *t = &app->cfg->tokens[r->tok];
+        snprintf(d, sizeof d, "the sweep's %zu jobs exceed token %s's limit of %ld queued jobs; "
+                 "nothing was queued", n, t->name, t->max_queued);
+        return problem_retry_status(r, c, 429, "token-queue-full", "Too many queued jobs",
+                                    json_pack("{s:s, s:I}", "token", t->name, "max_queued",
+                                              (json_int_t)t->max_queued),
+                                    d);
+    }
+    if (rc == SRV_Q_BUSY)
+        return problem_retry(r, c, "database-busy", "The job database is busy", NULL,
+                             "another process holds the job database's write lock; nothing was "
+                             "stored; retry later");
+    return server_error(r, c, "sweep submit", err);
+}
+
+static enum MHD_Result sweep_invalid(struct req *r, struct MHD_Connection *c, json_t *errors,
+                                     int syntax)
+{
+    atomic_fetch_add(&r->h->app->m->rejected_invalid, 1);
+    size_t n = json_array_size(errors);
+    if (syntax) {
+        const char *msg = json_string_value(json_object_get(json_array_get(errors, 0), "message"));
+        enum MHD_Result ret = problem(r, c, 400, "invalid-json", "Request body is not valid JSON",
+                                      "%s", msg ? msg : "");
+        json_decref(errors);
+        return ret;
+    }
+    return problem_x(r, c, 422, "invalid-sweep", "Sweep failed validation",
+                     json_pack("{s:o}", "errors", errors), "%zu problem%s; nothing was queued", n,
+                     n == 1 ? "" : "s");
+}
+
+static enum MHD_Result h_sweep_submit(struct req *r, struct MHD_Connection *c)
+{
+    struct srv_app *app = r->h->app;
+    if (atomic_load(&app->draining))
+        return problem_retry(r, c, "draining", "The service is shutting down", NULL,
+                             "velumd is draining and takes no new jobs; retry later");
+    json_t *errors = json_array();
+    int syntax = 0;
+    struct srv_sweep_plan *p = srv_sweep_parse(r->body ? r->body : "", r->len,
+                                               (size_t)app->cfg->max_sweep_jobs, errors, &syntax);
+    struct sweep_build b;
+    memset(&b, 0, sizeof b);
+    enum MHD_Result ret = MHD_NO;
+    char why[512];
+    if (p != NULL && p->callback_url != NULL &&
+        !srv_webhook_allowed(app->cfg, p->callback_url, why, sizeof why))
+        json_array_append_new(errors, json_pack("{s:s, s:s}", "pointer", "/callback_url",
+                                                "message", why));
+    if (p != NULL && json_array_size(errors) == 0 && sweep_expand(r->h, p, &b, errors) != VL_OK) {
+        ret = server_error(r, c, "sweep expansion", NULL);
+        goto done;
+    }
+    if (p == NULL || json_array_size(errors) > 0) {
+        ret = sweep_invalid(r, c, errors, syntax);
+        errors = NULL;
+        goto done;
+    }
+    char id[SRV_ID_LEN + 1];
+    struct vl_error err = {0};
+    if (srv_id_new(id) != 0 || sweep_write(r->h, &b) != 0) {
+        ret = server_error(r, c, "sweep job folders", NULL);
+        goto done;
+    }
+    json_t *pj = srv_sweep_params_json(p);
+    char *params = json_dumps(pj, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    json_decref(pj);
+    long cap = r->tok >= 0 ? app->cfg->tokens[r->tok].max_queued : 0;
+    struct srv_sweep_submit s = {id,
+                                 p->name,
+                                 p->mode == SRV_SWEEP_ZIP ? "zip" : "product",
+                                 params ? params : "[]",
+                                 p->priority,
+                                 caller(r),
+                                 cap,
+                                 p->callback_url,
+                                 p->callback_started,
+                                 b.n,
+                                 b.jobs};
+    int rc = params ? srv_queue_submit_sweep(app->q, &s, &err) : VL_ENOMEM;
+    free(params);
+    if (rc != VL_OK) {
+        ret = sweep_refused(r, c, rc, b.n, &err);
+        goto done;
+    }
+    b.made_dirs = 0; /* committed: the folders are the jobs' now */
+    atomic_fetch_add(&app->m->submitted, (uint_fast64_t)b.n);
+    srv_supervisor_wake(app->sup);
+    srv_info("sweep_submitted", "id=%s jobs=%zu", id, b.n);
+    snprintf(r->m.id, sizeof r->m.id, "%s", id);
+    ret = send_sweep(r, c, 202, id, 1);
+done:
+    sweep_build_free(r->h, &b, 1);
+    srv_sweep_plan_free(p);
+    json_decref(errors);
+    return ret;
+}
+
+static enum MHD_Result h_sweep_get(struct req *r, struct MHD_Connection *c)
+{
+    return send_sweep(r, c, 200, r->m.id, 0);
+}
+
+/* 1 when the request asks for CSV (?format=csv or an Accept naming text/csv). */
+static int wants_csv(struct MHD_Connection *c)
+{
+    const char *f = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "format");
+    if (f != NULL)
+        return strcmp(f, "csv") == 0;
+    const char *acc = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Accept");
+    return acc != NULL && strstr(acc, "text/csv") != NULL;
+}
+
+static enum MHD_Result h_sweep_table(struct req *r, struct MHD_Connection *c)
+{
+    enum MHD_Result ret = MHD_NO;
+    const char *f = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "format");
+    if (f != NULL && strcmp(f, "csv") != 0 && strcmp(f, "json") != 0)
+        return problem(r, c, 400, "invalid-parameter", "Bad query parameter",
+                       "format must be csv or json");
+    struct srv_sweep_rec *w = find_sweep(r, c, &ret);
+    if (w == NULL)
+        return ret;
+    struct srv_job **jobs = NULL;
+    int n = 0;
+    struct vl_error err = {0};
+    json_error_t je;
+    json_t *params = json_loads(w->parameters_json, 0, &je);
+    srv_sweep_rec_free(w);
+    if (srv_queue_sweep_jobs(r->h->app->q, r->m.id, &jobs, &n, &err) != VL_OK) {
+        json_decref(params);
+        return server_error(r, c, "sweep jobs", &err);
+    }
+    json_t *table = srv_sweep_table(jobs, n, params, r->h->jobs_dir);
+    srv_jobs_free(jobs, n);
+    json_decref(params);
+    if (table == NULL)
+        return MHD_NO;
+    if (!wants_csv(c)) {
+        json_object_set_new(table, "sweep_id", json_string(r->m.id));
+        return send_json(r, c, 200, table);
+    }
+    size_t len = 0;
+    char *csv = srv_sweep_csv(table, &len);
+    json_decref(table);
+    struct MHD_Response *resp =
+        csv ? MHD_create_response_from_buffer(len, csv, MHD_RESPMEM_MUST_FREE) : NULL;
+    if (resp == NULL) {
+        free(csv);
+        return MHD_NO;
+    }
+    char cd[64 + SRV_ROUTE_PARAM_MAX];
+    snprintf(cd, sizeof cd, "inline; filename=\"sweep-%s.csv\"", r->m.id);
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, "text/csv; charset=utf-8");
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_DISPOSITION, cd);
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+    return queue(r, c, 200, resp);
+}
+
+static enum MHD_Result h_sweep_cancel(struct req *r, struct MHD_Connection *c)
+{
+    enum MHD_Result ret = MHD_NO;
+    struct srv_sweep_rec *w = find_sweep(r, c, &ret);
+    if (w == NULL)
+        return ret;
+    int mine = owns(r, w->token_name);
+    srv_sweep_rec_free(w);
+    if (!mine)
+        return forbidden(r, c, "cancel a sweep another token submitted");
+    char *running = NULL;
+    int n_running = 0, n_canceled = 0;
+    struct vl_error err = {0};
+    int rc = srv_queue_sweep_cancel(r->h->app->q, r->m.id, &running, &n_running, &n_canceled,
+                                    &err);
+    if (rc == SRV_Q_BUSY)
+        return problem_retry(r, c, "database-busy", "The job database is busy", NULL,
+                             "another process holds the job database's write lock; retry later");
+    if (rc == SRV_Q_NOTFOUND)
+        return problem(r, c, 404, "not-found", "Not found", "no sweep with this id");
+    if (rc != VL_OK)
+        return server_error(r, c, "sweep cancel", &err);
+    for (int i = 0; i < n_running; i++)
+        srv_supervisor_cancel(r->h->app->sup, running + (size_t)i * (SRV_ID_LEN + 1));
+    for (int i = 0; i < n_canceled; i++)
+        srv_metrics_finished(r->h->app->m, 2, NULL, -1);
+    free(running);
+    srv_info("sweep_cancel", "id=%s canceled=%d canceling=%d", r->m.id, n_canceled, n_running);
+    return send_sweep(r, c, 202, r->m.id, 0);
+}
+
 /* ---- service ---- */
 
 static enum MHD_Result h_schema(struct req *r, struct MHD_Connection *c)
@@ -1185,7 +1757,7 @@ static enum MHD_Result h_service_info(struct req *r, struct MHD_Connection *c)
         cfg->executor == SRV_EXEC_LOCAL ? "local" : "slurm", "workers", cfg->workers,
         "workers_busy", srv_supervisor_busy(app->sup), "http_threads", cfg->http_threads,
         "limits", limits, "counts", cj, "schema", "/v1/schemas/job-spec.json", "draining",
-        atomic_load(&app->draining) != 0, "auth", cfg->token[0] ? "bearer" : "none",
+        atomic_load(&app->draining) != 0, "auth", cfg->n_tokens > 0 ? "bearer" : "none",
         "started_at", started);
     json_object_set_new(o, "job_states",
                         json_pack("[s,s,s,s,s,s]", "queued", "running", "canceling", "succeeded",
@@ -1238,6 +1810,30 @@ static void sb_add(struct sbuf *b, const char *fmt, ...)
         b->p = q;
         b->cap = nc;
     }
+}
+
+/* The metrics of retention and webhooks. */
+static void metrics_extensions(struct sbuf *b, struct srv_metrics *m)
+{
+    sb_add(b, "# HELP velum_data_bytes Bytes in the job folders (DATA/jobs), as last measured "
+               "by the retention pass.\n# TYPE velum_data_bytes gauge\nvelum_data_bytes %llu\n",
+           (unsigned long long)atomic_load(&m->data_bytes));
+    sb_add(b, "# HELP velum_jobs_removed_total Finished jobs whose data was removed.\n"
+               "# TYPE velum_jobs_removed_total counter\n"
+               "velum_jobs_removed_total{reason=\"age\"} %llu\n"
+               "velum_jobs_removed_total{reason=\"size\"} %llu\n"
+               "velum_jobs_removed_total{reason=\"delete\"} %llu\n",
+           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_AGE]),
+           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_SIZE]),
+           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_DELETE]));
+    sb_add(b, "# HELP velum_webhook_attempts_total Webhook delivery attempts by outcome.\n"
+               "# TYPE velum_webhook_attempts_total counter\n"
+               "velum_webhook_attempts_total{result=\"delivered\"} %llu\n"
+               "velum_webhook_attempts_total{result=\"retry\"} %llu\n"
+               "velum_webhook_attempts_total{result=\"failed\"} %llu\n",
+           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_DELIVERED]),
+           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_RETRY]),
+           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_FAILED]));
 }
 
 static enum MHD_Result h_metrics(struct req *r, struct MHD_Connection *c)
@@ -1316,6 +1912,7 @@ static enum MHD_Result h_metrics(struct req *r, struct MHD_Connection *c)
                "# TYPE velum_stray_workers_killed_total counter\n"
                "velum_stray_workers_killed_total %llu\n",
            (unsigned long long)atomic_load(&m->strays_killed));
+    metrics_extensions(&b, m);
     struct srv_queue_stats qs;
     srv_queue_stats(app->q, &qs);
     sb_add(&b, "# HELP velum_db_write_transactions_total Write transactions committed.\n"
@@ -1365,19 +1962,6 @@ static enum MHD_Result h_metrics(struct req *r, struct MHD_Connection *c)
 
 /* ---- dispatch ---- */
 
-static int authorized(struct req *r, struct MHD_Connection *c)
-{
-    const char *token = r->h->app->cfg->token;
-    if (token[0] == '\0' || !r->m.v1)
-        return 1;
-    const char *auth = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Authorization");
-    const char *t;
-    size_t n;
-    if (!srv_bearer(auth, &t, &n))
-        return 0;
-    return srv_ct_equal(t, n, token, strlen(token));
-}
-
 static enum MHD_Result unauthorized(struct req *r, struct MHD_Connection *c)
 {
     json_t *o = json_pack("{s:s, s:s, s:i, s:s}", "type", PROBLEM_BASE "unauthorized", "title",
@@ -1406,6 +1990,9 @@ static enum MHD_Result dispatch(struct req *r, struct MHD_Connection *c, const c
             MHD_add_response_header(resp, MHD_HTTP_HEADER_ALLOW, m->allow);
         return queue(r, c, 405, resp);
     }
+    enum MHD_Result denied;
+    if (!role_ok(r, c, method, &denied))
+        return denied;
     if (r->upload && r->too_big)
         return problem(r, c, 413, "payload-too-large", "Request body too large",
                        "the body is over the limit of %llu bytes",
@@ -1437,6 +2024,14 @@ static enum MHD_Result dispatch(struct req *r, struct MHD_Connection *c, const c
         return h_schema(r, c);
     case SRV_R_SERVICE_INFO:
         return h_service_info(r, c);
+    case SRV_R_SWEEPS:
+        return h_sweep_submit(r, c);
+    case SRV_R_SWEEP:
+        return h_sweep_get(r, c);
+    case SRV_R_SWEEP_TABLE:
+        return h_sweep_table(r, c);
+    case SRV_R_SWEEP_CANCEL:
+        return h_sweep_cancel(r, c);
     default:
         return problem(r, c, 404, "not-found", "Not found", "no such resource");
     }
@@ -1445,12 +2040,15 @@ static enum MHD_Result dispatch(struct req *r, struct MHD_Connection *c, const c
 /* Headers of an upload are checked before the body is read: a refusal now costs nothing and
  * closes the connection (libmicrohttpd discards the unread body). Returns 1 when a response
  * was queued. */
-static int early_refusal(struct req *r, struct MHD_Connection *c, enum MHD_Result *ret)
+static int early_refusal(struct req *r, struct MHD_Connection *c, const char *method,
+                         enum MHD_Result *ret)
 {
     if (!authorized(r, c)) {
         *ret = unauthorized(r, c);
         return 1;
     }
+    if (!role_ok(r, c, method, ret))
+        return 1;
     const char *ct = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Content-Type");
     if (!srv_is_json_type(ct)) {
         *ret = problem(r, c, 415, "unsupported-media-type", "Unsupported media type",
@@ -1488,10 +2086,11 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         *ctx = r;
         srv_route_match(url, method, &r->m);
         r->upload = r->m.method_ok && strcmp(method, "POST") == 0 &&
-                    (r->m.route == SRV_R_JOBS || r->m.route == SRV_R_VALIDATE);
+                    (r->m.route == SRV_R_JOBS || r->m.route == SRV_R_VALIDATE ||
+                     r->m.route == SRV_R_SWEEPS);
         if (r->upload) {
             enum MHD_Result ret;
-            if (early_refusal(r, c, &ret))
+            if (early_refusal(r, c, method, &ret))
                 return ret;
         }
         return MHD_YES;

@@ -41,6 +41,9 @@ int srv_state_terminal(enum srv_state s)
     return s == SRV_SUCCEEDED || s == SRV_FAILED || s == SRV_CANCELED;
 }
 
+/* Now in ms since the epoch, in SQL (the same clock as srv_now_ms). */
+#define NOW_MS "CAST((julianday('now')-2440587.5)*86400000.0 AS INTEGER)"
+
 /* Migrations: index v-1 brings a database from version v-1 to v. Never edit a released one;
  * append a new one. */
 static const char *migrations[] = {
@@ -75,6 +78,74 @@ static const char *migrations[] = {
     /* 3: the id of the job in an external scheduler (the Slurm job id of executor = slurm),
      * so that a restarted daemon re-attaches instead of running the job twice. */
     "ALTER TABLE jobs ADD COLUMN backend_job_id TEXT;",
+    /* 4: a priority per job; claims take the highest first, FIFO within one priority. Jobs
+     * of older databases get priority 0, which keeps their FIFO order. */
+    "ALTER TABLE jobs ADD COLUMN priority INTEGER NOT NULL DEFAULT 0"
+    " CHECK (priority BETWEEN -1000 AND 1000);"
+    "CREATE INDEX jobs_claim ON jobs(state, priority DESC, seq);",
+    /* 5: the name of the token that submitted a job (roles and per-token caps). */
+    "ALTER TABLE jobs ADD COLUMN token_name TEXT;"
+    "CREATE INDEX jobs_token ON jobs(token_name, state) WHERE token_name IS NOT NULL;",
+    /* 6: parameter sweeps; a sweep's jobs are ordinary jobs that name it. */
+    "CREATE TABLE sweeps("
+    " seq INTEGER PRIMARY KEY,"
+    " id TEXT NOT NULL UNIQUE,"
+    " name TEXT NOT NULL DEFAULT '',"
+    " mode TEXT NOT NULL CHECK (mode IN ('product','zip')),"
+    " parameters_json TEXT NOT NULL,"
+    " n_jobs INTEGER NOT NULL,"
+    " priority INTEGER NOT NULL DEFAULT 0,"
+    " token_name TEXT,"
+    " created_ms INTEGER NOT NULL"
+    ") STRICT;"
+    "ALTER TABLE jobs ADD COLUMN sweep_id TEXT;"
+    "ALTER TABLE jobs ADD COLUMN sweep_index INTEGER;"
+    "ALTER TABLE jobs ADD COLUMN sweep_values TEXT;"
+    "CREATE INDEX jobs_sweep ON jobs(sweep_id, sweep_index) WHERE sweep_id IS NOT NULL;",
+    /* 7: webhooks. A job may name a callback URL; a delivery row is queued by a trigger in
+     * the same transaction as the change of state it reports, so no event is lost by a crash
+     * and no code path (finish, cancel, sweep cancel, recovery) can forget one. */
+    "ALTER TABLE jobs ADD COLUMN callback_url TEXT;"
+    "ALTER TABLE jobs ADD COLUMN callback_started INTEGER NOT NULL DEFAULT 0;"
+    "CREATE TABLE deliveries("
+    " seq INTEGER PRIMARY KEY AUTOINCREMENT,"
+    " job_id TEXT NOT NULL,"
+    " event TEXT NOT NULL,"
+    " url TEXT NOT NULL,"
+    " body TEXT NOT NULL,"
+    " state TEXT NOT NULL DEFAULT 'pending' CHECK (state IN ('pending','delivered','failed')),"
+    " attempts INTEGER NOT NULL DEFAULT 0,"
+    " created_ms INTEGER NOT NULL,"
+    " next_ms INTEGER NOT NULL,"
+    " last_ms INTEGER, last_status INTEGER, last_error TEXT"
+    ") STRICT;"
+    "CREATE INDEX deliveries_due ON deliveries(next_ms) WHERE state='pending';"
+    "CREATE INDEX deliveries_job ON deliveries(job_id);"
+    "CREATE TRIGGER jobs_event_finished AFTER UPDATE OF state ON jobs"
+    " WHEN NEW.callback_url IS NOT NULL"
+    "  AND NEW.state IN ('succeeded','failed','canceled')"
+    "  AND OLD.state NOT IN ('succeeded','failed','canceled') BEGIN"
+    " INSERT INTO deliveries(job_id, event, url, body, created_ms, next_ms)"
+    "  VALUES (NEW.id, 'job.' || NEW.state, NEW.callback_url,"
+    "   json_object('event', 'job.' || NEW.state, 'job_id', NEW.id, 'state', NEW.state,"
+    "    'attempt', NEW.attempt, 'failure_kind', NEW.failure_kind, 'sweep_id', NEW.sweep_id,"
+    "    'time', strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), 'job', '/v1/jobs/' || NEW.id),"
+    "   " NOW_MS ", " NOW_MS ");"
+    " END;"
+    "CREATE TRIGGER jobs_event_started AFTER UPDATE OF state ON jobs"
+    " WHEN NEW.callback_url IS NOT NULL AND NEW.callback_started = 1"
+    "  AND NEW.state = 'running' AND OLD.state = 'queued' BEGIN"
+    " INSERT INTO deliveries(job_id, event, url, body, created_ms, next_ms)"
+    "  VALUES (NEW.id, 'job.started', NEW.callback_url,"
+    "   json_object('event', 'job.started', 'job_id', NEW.id, 'state', NEW.state,"
+    "    'attempt', NEW.attempt, 'failure_kind', NULL, 'sweep_id', NEW.sweep_id,"
+    "    'time', strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), 'job', '/v1/jobs/' || NEW.id),"
+    "   " NOW_MS ", " NOW_MS ");"
+    " END;"
+    /* a removed job takes its finished deliveries along; pending ones are still sent */
+    "CREATE TRIGGER jobs_removed AFTER DELETE ON jobs BEGIN"
+    " DELETE FROM deliveries WHERE job_id = OLD.id AND state <> 'pending';"
+    " END;",
 };
 #define N_MIGRATIONS ((int)(sizeof migrations / sizeof migrations[0]))
 
@@ -113,7 +184,7 @@ struct op {
 };
 
 enum wstmt { W_INSERT, W_IDEM, W_IDEM_CLEAR, W_CLAIM, W_WORKER, W_PROGRESS, W_FINISH,
-             W_STATE, W_CANCEL_Q, W_CANCEL_R, W_DELETE, W_REQUEUE, W_BACKEND, W_NSTMT };
+             W_STATE, W_CANCEL_Q, W_CANCEL_R, W_DELETE, W_REQUEUE, W_BACKEND, W_TOKEN_COUNT, W_NSTMT };
 
 struct rconn {
     sqlite3 *db;
@@ -171,12 +242,20 @@ static int wprep(struct srv_queue *q, enum wstmt i, const char *sql, sqlite3_stm
     return VL_OK;
 }
 
-static void bind_text(sqlite3_stmt *st, int i, const char *s)
+/* Binds s (NULL binds NULL). Returns sqlite3's result (SQLITE_OK = 0, so results of several
+ * binds may be or-ed together and checked once). */
+static int bind_text(sqlite3_stmt *st, int i, const char *s)
 {
     if (s == NULL)
-        sqlite3_bind_null(st, i);
-    else
-        sqlite3_bind_text(st, i, s, -1, SQLITE_TRANSIENT);
+        return sqlite3_bind_null(st, i);
+    return sqlite3_bind_text(st, i, s, -1, SQLITE_TRANSIENT);
+}
+
+/* Column i as text, "" when NULL (a NOT NULL column read under memory pressure). */
+static const char *col_text(sqlite3_stmt *st, int i)
+{
+    const unsigned char *t = sqlite3_column_text(st, i);
+    return t ? (const char *)t : "";
 }
 
 static char *col_dup(sqlite3_stmt *st, int i)
@@ -200,7 +279,8 @@ static int64_t col_i64(sqlite3_stmt *st, int i)
     "seq,id,name,state,attempt,max_attempts,created_ms,started_ms,finished_ms,"             \
     "progress_fraction,progress_step,progress_message,progress_ms,%s,spec_sha256,"          \
     "failure_kind,failure_detail,summary_json,row_version,cancel_requested,worker_pid,"      \
-    "worker_start_ticks,exit_code,exit_signal,backend_job_id"
+    "worker_start_ticks,exit_code,exit_signal,backend_job_id,priority,token_name,sweep_id,"    \
+    "sweep_index,sweep_values,callback_url,callback_started"
 
 /* Reads a row of JOB_COLS. */
 static struct srv_job *job_from_row(sqlite3_stmt *st)
@@ -240,6 +320,13 @@ static struct srv_job *job_from_row(sqlite3_stmt *st)
     j->exit_code = sqlite3_column_int(st, 22);
     j->exit_signal = sqlite3_column_int(st, 23);
     j->backend_job_id = col_dup(st, 24);
+    j->priority = sqlite3_column_int(st, 25);
+    j->token_name = col_dup(st, 26);
+    j->sweep_id = col_dup(st, 27);
+    j->sweep_index = sqlite3_column_int(st, 28);
+    j->sweep_values = col_dup(st, 29);
+    j->callback_url = col_dup(st, 30);
+    j->callback_started = sqlite3_column_int(st, 31);
     return j;
 }
 
@@ -253,6 +340,11 @@ void srv_job_free(struct srv_job *j)
     free(j->failure_kind);
     free(j->failure_detail);
     free(j->backend_job_id);
+    free(j->token_name);
+    free(j->sweep_id);
+    free(j->sweep_values);
+    free(j->callback_url);
+    free(j->deliveries_json);
     free(j->summary_json);
     free(j);
 }
@@ -671,6 +763,35 @@ static int rprep(struct rconn *r, sqlite3_stmt **slot, const char *sql, struct v
     return VL_OK;
 }
 
+/* The delivery log of j as a JSON array (j->deliveries_json), built by SQLite's JSON1. */
+static int deliveries_of(sqlite3 *db, struct srv_job *j, struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+#define MS_TIME(c) "CASE WHEN " c " IS NULL THEN NULL ELSE " \
+                   "strftime('%Y-%m-%dT%H:%M:%fZ', " c " / 1000.0, 'unixepoch') END"
+    if (sqlite3_prepare_v2(db,
+                           "SELECT json_group_array(json_object('id', seq, 'event', event, "
+                           "'state', state, 'attempts', attempts, 'created_at', "
+                           MS_TIME("created_ms") ", 'last_attempt_at', " MS_TIME("last_ms")
+                           ", 'next_attempt_at', CASE WHEN state = 'pending' THEN "
+                           MS_TIME("next_ms") " ELSE NULL END, 'last_status', last_status, "
+                           "'last_error', last_error)) FROM (SELECT * FROM deliveries "
+                           "WHERE job_id = ?1 ORDER BY seq)",
+                           -1, &st, NULL) != SQLITE_OK)
+        return db_fail(db, err, "deliveries");
+#undef MS_TIME
+    int rc = VL_OK;
+    if (bind_text(st, 1, j->id) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW) {
+        j->deliveries_json = col_dup(st, 0);
+        if (j->deliveries_json == NULL)
+            rc = VL_FAIL(err, VL_ENOMEM, "out of memory");
+    } else {
+        rc = db_fail(db, err, "deliveries");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
 int srv_queue_get(struct srv_queue *q, const char *id, struct srv_job **out,
                   struct vl_error *err)
 {
@@ -687,6 +808,8 @@ int srv_queue_get(struct srv_queue *q, const char *id, struct srv_job **out,
         *out = job_from_row(r->get);
         if (*out == NULL)
             rc = VL_FAIL(err, VL_ENOMEM, "out of memory");
+        else if ((*out)->callback_url != NULL)
+            rc = deliveries_of(r->db, *out, err);
     } else if (s == SQLITE_DONE) {
         rc = SRV_Q_NOTFOUND;
     } else {
@@ -728,6 +851,13 @@ cleanup:
 int srv_queue_list(struct srv_queue *q, int64_t before, unsigned mask, int limit,
                    struct srv_job ***out, int *n, int *more, struct vl_error *err)
 {
+    return srv_queue_list_sweep(q, NULL, before, mask, limit, out, n, more, err);
+}
+
+int srv_queue_list_sweep(struct srv_queue *q, const char *sweep, int64_t before, unsigned mask,
+                         int limit, struct srv_job ***out, int *n, int *more,
+                         struct vl_error *err)
+{
     int rc = VL_OK;
     struct rconn *r = NULL;
     sqlite3_stmt *st = NULL;
@@ -748,8 +878,10 @@ int srv_queue_list(struct srv_queue *q, int64_t before, unsigned mask, int limit
                                    state_names[i]);
             first = 0;
         }
-        snprintf(where + wl, sizeof where - wl, ")");
+        wl += (size_t)snprintf(where + wl, sizeof where - wl, ")");
     }
+    if (sweep != NULL)
+        snprintf(where + wl, sizeof where - wl, " AND sweep_id=?3");
     char cols[1024], sql[2048];
     snprintf(cols, sizeof cols, JOB_COLS, "NULL");
     snprintf(sql, sizeof sql, "SELECT %s FROM jobs WHERE seq<?1%s ORDER BY seq DESC LIMIT ?2",
@@ -757,8 +889,12 @@ int srv_queue_list(struct srv_queue *q, int64_t before, unsigned mask, int limit
     CHECK(rget(q, &r, err));
     if (sqlite3_prepare_v2(r->db, sql, -1, &st, NULL) != SQLITE_OK)
         FAIL(err, VL_EIO, "list: %s", sqlite3_errmsg(r->db));
-    sqlite3_bind_int64(st, 1, before > 0 ? before : INT64_MAX);
-    sqlite3_bind_int(st, 2, limit + 1);
+    int b = sqlite3_bind_int64(st, 1, before > 0 ? before : INT64_MAX);
+    b |= sqlite3_bind_int(st, 2, limit + 1);
+    if (sweep != NULL)
+        b |= bind_text(st, 3, sweep);
+    if (b != SQLITE_OK)
+        FAIL(err, VL_EIO, "list: %s", sqlite3_errmsg(r->db));
     jobs = calloc((size_t)limit + 1, sizeof *jobs);
     if (jobs == NULL)
         FAIL(err, VL_ENOMEM, "out of memory");
@@ -816,6 +952,23 @@ struct submit_arg {
     char *existing;
 };
 
+/* Jobs of a token queued now, inside the writer's transaction (so earlier operations of the
+ * same batch count). */
+static int token_queued(struct srv_queue *q, const char *token, int64_t *n, struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+    int rc = wprep(q, W_TOKEN_COUNT,
+                   "SELECT count(*) FROM jobs WHERE token_name=?1 AND state='queued'", &st, err);
+    if (rc != VL_OK)
+        return rc;
+    if (bind_text(st, 1, token) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW)
+        *n = sqlite3_column_int64(st, 0);
+    else
+        rc = db_fail(q->w, err, "token count");
+    sqlite3_reset(st);
+    return rc;
+}
+
 static int op_submit(struct srv_queue *q, struct op *op)
 {
     struct submit_arg *a = op->arg;
@@ -852,9 +1005,17 @@ static int op_submit(struct srv_queue *q, struct op *op)
     }
     if (q->n_queued_pending >= q->o.max_queued)
         return SRV_Q_FULL;
+    if (s->token_name != NULL && s->token_cap > 0) {
+        int64_t mine = 0;
+        CHECK(token_queued(q, s->token_name, &mine, &op->err));
+        if (mine >= s->token_cap)
+            return SRV_Q_TOKEN_FULL;
+    }
     CHECK(wprep(q, W_INSERT,
                 "INSERT INTO jobs(id, name, state, spec_json, spec_sha256, idem_key, attempt, "
-                "max_attempts, created_ms) VALUES (?1, ?2, 'queued', ?3, ?4, ?5, 1, ?6, ?7)",
+                "max_attempts, created_ms, priority, token_name, callback_url, "
+                "callback_started) VALUES (?1, ?2, 'queued', ?3, ?4, ?5, 1, ?6, ?7, ?8, ?9, "
+                "?10, ?11)",
                 &st, &op->err));
     bind_text(st, 1, s->id);
     bind_text(st, 2, s->name ? s->name : "");
@@ -863,7 +1024,11 @@ static int op_submit(struct srv_queue *q, struct op *op)
     bind_text(st, 5, s->idem_key);
     sqlite3_bind_int(st, 6, q->o.max_attempts);
     sqlite3_bind_int64(st, 7, now);
-    if (sqlite3_step(st) != SQLITE_DONE)
+    int b = sqlite3_bind_int(st, 8, s->priority);
+    b |= bind_text(st, 9, s->token_name);
+    b |= bind_text(st, 10, s->callback_url);
+    b |= sqlite3_bind_int(st, 11, s->callback_started);
+    if (b != SQLITE_OK || sqlite3_step(st) != SQLITE_DONE)
         FAIL(&op->err, VL_EIO, "insert: %s", sqlite3_errmsg(q->w));
     op->dq = 1;
 cleanup:
@@ -1049,7 +1214,8 @@ static int op_claim(struct srv_queue *q, struct op *op)
              "progress_fraction=0, progress_step=0, progress_message='started', "
              "progress_ms=?1, worker_pid=NULL, worker_start_ticks=NULL, exit_code=NULL, "
              "exit_signal=NULL, backend_job_id=NULL, row_version=row_version+1 "
-             "WHERE seq=(SELECT seq FROM jobs WHERE state='queued' ORDER BY seq LIMIT 1) "
+             "WHERE seq=(SELECT seq FROM jobs WHERE state='queued' "
+             "ORDER BY priority DESC, seq LIMIT 1) "
              "RETURNING %s",
              cols);
     int rc = wprep(q, W_CLAIM, sql, &st, &op->err);
@@ -1364,4 +1530,481 @@ void srv_queue_stats(struct srv_queue *q, struct srv_queue_stats *s)
     s->ops = q->ops;
     s->busy_retries = q->busy;
     pthread_mutex_unlock(&q->mu);
+}
+
+/* ---- sweeps ---- */
+
+/* Prepares sql on the writer connection (a one-off statement, finalized by the caller). */
+static int wprep_once(struct srv_queue *q, const char *sql, sqlite3_stmt **st,
+                      struct vl_error *err)
+{
+    *st = NULL;
+    if (sqlite3_prepare_v2(q->w, sql, -1, st, NULL) != SQLITE_OK)
+        return db_fail(q->w, err, "prepare");
+    return VL_OK;
+}
+
+static int insert_sweep_row(struct srv_queue *q, const struct srv_sweep_submit *s, int64_t now,
+                            struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+    int rc = wprep_once(q,
+                        "INSERT INTO sweeps(id, name, mode, parameters_json, n_jobs, priority, "
+                        "token_name, created_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+                        &st, err);
+    if (rc != VL_OK)
+        return rc;
+    int b = bind_text(st, 1, s->id);
+    b |= bind_text(st, 2, s->name);
+    b |= bind_text(st, 3, s->mode);
+    b |= bind_text(st, 4, s->parameters_json);
+    b |= sqlite3_bind_int64(st, 5, (sqlite3_int64)s->n);
+    b |= sqlite3_bind_int(st, 6, s->priority);
+    b |= bind_text(st, 7, s->token_name);
+    b |= sqlite3_bind_int64(st, 8, now);
+    if (b != SQLITE_OK || sqlite3_step(st) != SQLITE_DONE)
+        rc = db_fail(q->w, err, "insert sweep");
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int insert_sweep_jobs(struct srv_queue *q, const struct srv_sweep_submit *s, int64_t now,
+                             struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+    int rc = wprep_once(q,
+                        "INSERT INTO jobs(id, name, state, spec_json, spec_sha256, attempt, "
+                        "max_attempts, created_ms, priority, token_name, sweep_id, sweep_index, "
+                        "sweep_values, callback_url, callback_started) VALUES (?1, ?2, 'queued', "
+                        "?3, ?4, 1, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)",
+                        &st, err);
+    for (size_t k = 0; rc == VL_OK && k < s->n; k++) {
+        const struct srv_sweep_job *j = &s->jobs[k];
+        char name[300];
+        snprintf(name, sizeof name, "%.250s #%zu", s->name, k);
+        int b = sqlite3_reset(st); /* the previous step was DONE: SQLITE_OK */
+        b |= bind_text(st, 1, j->id);
+        b |= bind_text(st, 2, name);
+        b |= sqlite3_bind_text(st, 3, j->spec_json, (int)j->spec_len, SQLITE_TRANSIENT);
+        b |= bind_text(st, 4, j->spec_sha256);
+        b |= sqlite3_bind_int(st, 5, q->o.max_attempts);
+        b |= sqlite3_bind_int64(st, 6, now);
+        b |= sqlite3_bind_int(st, 7, s->priority);
+        b |= bind_text(st, 8, s->token_name);
+        b |= bind_text(st, 9, s->id);
+        b |= sqlite3_bind_int64(st, 10, (sqlite3_int64)k);
+        b |= bind_text(st, 11, j->values_json);
+        b |= bind_text(st, 12, s->callback_url);
+        b |= sqlite3_bind_int(st, 13, s->callback_started);
+        if (b != SQLITE_OK || sqlite3_step(st) != SQLITE_DONE)
+            rc = db_fail(q->w, err, "insert sweep job");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int op_submit_sweep(struct srv_queue *q, struct op *op)
+{
+    const struct srv_sweep_submit *s = op->arg;
+    int64_t now = srv_now_ms();
+    op->changed_all = 1;
+    if (q->n_queued_pending + (long)s->n > q->o.max_queued)
+        return SRV_Q_FULL;
+    if (s->token_name != NULL && s->token_cap > 0) {
+        int64_t mine = 0;
+        int rc = token_queued(q, s->token_name, &mine, &op->err);
+        if (rc != VL_OK)
+            return rc;
+        if (mine + (int64_t)s->n > s->token_cap)
+            return SRV_Q_TOKEN_FULL;
+    }
+    /* any failure below returns VL_EIO, and the writer rolls the whole operation back */
+    int rc = insert_sweep_row(q, s, now, &op->err);
+    if (rc == VL_OK)
+        rc = insert_sweep_jobs(q, s, now, &op->err);
+    if (rc == VL_OK)
+        op->dq = (long)s->n;
+    return rc;
+}
+
+int srv_queue_submit_sweep(struct srv_queue *q, const struct srv_sweep_submit *s,
+                           struct vl_error *err)
+{
+    return run_op_x(q, op_submit_sweep, (void *)s, err, 0);
+}
+
+void srv_sweep_rec_free(struct srv_sweep_rec *s)
+{
+    if (s == NULL)
+        return;
+    free(s->name);
+    free(s->mode);
+    free(s->parameters_json);
+    free(s->token_name);
+    free(s);
+}
+
+static int sweep_counts(sqlite3 *db, const char *id, long counts[SRV_NSTATES],
+                        struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(db, "SELECT state, count(*) FROM jobs WHERE sweep_id=?1 GROUP BY state",
+                           -1, &st, NULL) != SQLITE_OK)
+        return db_fail(db, err, "sweep counts");
+    int s = bind_text(st, 1, id) == SQLITE_OK ? SQLITE_ROW : SQLITE_ERROR;
+    while (s == SQLITE_ROW && (s = sqlite3_step(st)) == SQLITE_ROW) {
+        int k = srv_state_from_name(col_text(st, 0));
+        if (k >= 0)
+            counts[k] = (long)sqlite3_column_int64(st, 1);
+    }
+    sqlite3_finalize(st);
+    return s == SQLITE_DONE ? VL_OK : db_fail(db, err, "sweep counts");
+}
+
+int srv_queue_sweep_get(struct srv_queue *q, const char *id, struct srv_sweep_rec **out,
+                        struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct rconn *r = NULL;
+    sqlite3_stmt *st = NULL;
+    struct srv_sweep_rec *w = NULL;
+    *out = NULL;
+    CHECK(rget(q, &r, err));
+    if (sqlite3_prepare_v2(r->db, "SELECT id, name, mode, parameters_json, n_jobs, priority, "
+                           "token_name, created_ms FROM sweeps WHERE id=?1", -1, &st,
+                           NULL) != SQLITE_OK)
+        FAIL(err, VL_EIO, "sweep: %s", sqlite3_errmsg(r->db));
+    if (bind_text(st, 1, id) != SQLITE_OK)
+        FAIL(err, VL_EIO, "sweep: %s", sqlite3_errmsg(r->db));
+    int s = sqlite3_step(st);
+    if (s == SQLITE_DONE)
+        FAIL(err, SRV_Q_NOTFOUND, "no such sweep");
+    if (s != SQLITE_ROW)
+        FAIL(err, VL_EIO, "sweep: %s", sqlite3_errmsg(r->db));
+    w = calloc(1, sizeof *w);
+    if (w == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory");
+    snprintf(w->id, sizeof w->id, "%s", col_text(st, 0));
+    w->name = col_dup(st, 1);
+    w->mode = col_dup(st, 2);
+    w->parameters_json = col_dup(st, 3);
+    w->n_jobs = (long)sqlite3_column_int64(st, 4);
+    w->priority = sqlite3_column_int(st, 5);
+    w->token_name = col_dup(st, 6);
+    w->created_ms = sqlite3_column_int64(st, 7);
+    if (w->name == NULL || w->mode == NULL || w->parameters_json == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory");
+    CHECK(sweep_counts(r->db, id, w->counts, err));
+    *out = w;
+    w = NULL;
+cleanup:
+    srv_sweep_rec_free(w);
+    sqlite3_finalize(st);
+    if (r != NULL)
+        rput(q, r);
+    return rc;
+}
+
+int srv_queue_sweep_jobs(struct srv_queue *q, const char *id, struct srv_job ***out, int *n,
+                         struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct rconn *r = NULL;
+    sqlite3_stmt *st = NULL;
+    struct srv_job **jobs = NULL;
+    int cnt = 0, cap = 0;
+    *out = NULL;
+    *n = 0;
+    char cols[1024], sql[1400];
+    snprintf(cols, sizeof cols, JOB_COLS, "NULL");
+    snprintf(sql, sizeof sql, "SELECT %s FROM jobs WHERE sweep_id=?1 ORDER BY sweep_index", cols);
+    CHECK(rget(q, &r, err));
+    if (sqlite3_prepare_v2(r->db, sql, -1, &st, NULL) != SQLITE_OK)
+        FAIL(err, VL_EIO, "sweep jobs: %s", sqlite3_errmsg(r->db));
+    if (bind_text(st, 1, id) != SQLITE_OK)
+        FAIL(err, VL_EIO, "sweep jobs: %s", sqlite3_errmsg(r->db));
+    int s;
+    while ((s = sqlite3_step(st)) == SQLITE_ROW) {
+        if (cnt == cap) {
+            int nc = cap ? cap * 2 : 64;
+            struct srv_job **nj = realloc(jobs, (size_t)nc * sizeof *nj);
+            if (nj == NULL)
+                FAIL(err, VL_ENOMEM, "out of memory");
+            jobs = nj;
+            cap = nc;
+        }
+        jobs[cnt] = job_from_row(st);
+        if (jobs[cnt] == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory");
+        cnt++;
+    }
+    if (s != SQLITE_DONE)
+        FAIL(err, VL_EIO, "sweep jobs: %s", sqlite3_errmsg(r->db));
+    *out = jobs;
+    *n = cnt;
+    jobs = NULL;
+cleanup:
+    srv_jobs_free(jobs, cnt);
+    sqlite3_finalize(st);
+    if (r != NULL)
+        rput(q, r);
+    return rc;
+}
+
+struct sweep_cancel_arg {
+    const char *id;
+    char *running;
+    int n_running, n_canceled;
+};
+
+/* The ids of the sweep's running jobs into a->running. */
+static int sweep_running(struct srv_queue *q, struct sweep_cancel_arg *a, struct vl_error *err)
+{
+    sqlite3_stmt *st = NULL;
+    int rc = wprep_once(q, "SELECT id FROM jobs WHERE sweep_id=?1 AND state='running'", &st, err);
+    if (rc != VL_OK)
+        return rc;
+    int cap = 0;
+    int s = bind_text(st, 1, a->id) == SQLITE_OK ? SQLITE_ROW : SQLITE_ERROR;
+    while (rc == VL_OK && s == SQLITE_ROW && (s = sqlite3_step(st)) == SQLITE_ROW) {
+        if (a->n_running == cap) {
+            cap = cap ? cap * 2 : 16;
+            char *nr = realloc(a->running, (size_t)cap * (SRV_ID_LEN + 1));
+            if (nr == NULL) {
+                rc = VL_FAIL(err, VL_ENOMEM, "out of memory");
+                break;
+            }
+            a->running = nr;
+        }
+        snprintf(a->running + (size_t)a->n_running * (SRV_ID_LEN + 1), SRV_ID_LEN + 1, "%s",
+                 col_text(st, 0));
+        a->n_running++;
+    }
+    if (rc == VL_OK && s != SQLITE_DONE)
+        rc = db_fail(q->w, err, "sweep cancel");
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int op_sweep_cancel(struct srv_queue *q, struct op *op)
+{
+    struct sweep_cancel_arg *a = op->arg;
+    sqlite3_stmt *st = NULL;
+    op->changed_all = 1;
+    int rc = wprep_once(q, "SELECT 1 FROM sweeps WHERE id=?1", &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    int s = bind_text(st, 1, a->id) == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
+    sqlite3_finalize(st);
+    if (s == SQLITE_DONE)
+        return SRV_Q_NOTFOUND;
+    if (s != SQLITE_ROW)
+        return db_fail(q->w, &op->err, "sweep cancel");
+    rc = sweep_running(q, a, &op->err);
+    if (rc == VL_OK)
+        rc = wprep_once(q, "UPDATE jobs SET state='canceled', finished_ms=?2, cancel_requested=1,"
+                        " row_version=row_version+1 WHERE sweep_id=?1 AND state='queued'",
+                        &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    int b = bind_text(st, 1, a->id) | sqlite3_bind_int64(st, 2, srv_now_ms());
+    s = b == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
+    sqlite3_finalize(st);
+    if (s != SQLITE_DONE)
+        return db_fail(q->w, &op->err, "sweep cancel");
+    a->n_canceled = sqlite3_changes(q->w);
+    op->dq = -(long)a->n_canceled;
+    rc = wprep_once(q, "UPDATE jobs SET state='canceling', cancel_requested=1, "
+                    "row_version=row_version+1 WHERE sweep_id=?1 AND state='running'",
+                    &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    s = bind_text(st, 1, a->id) == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
+    sqlite3_finalize(st);
+    return s == SQLITE_DONE ? VL_OK : db_fail(q->w, &op->err, "sweep cancel");
+}
+
+int srv_queue_sweep_cancel(struct srv_queue *q, const char *id, char **running, int *n_running,
+                           int *n_canceled, struct vl_error *err)
+{
+    struct sweep_cancel_arg a = {id, NULL, 0, 0};
+    int rc = run_op_x(q, op_sweep_cancel, &a, err, 0);
+    if (rc != VL_OK) {
+        free(a.running);
+        a.running = NULL;
+        a.n_running = a.n_canceled = 0;
+    }
+    *running = a.running;
+    *n_running = a.n_running;
+    *n_canceled = a.n_canceled;
+    return rc;
+}
+
+/* ---- retention ---- */
+
+int srv_queue_finished(struct srv_queue *q, const struct srv_finished_ref *after, int64_t before,
+                       int limit, struct srv_finished_ref **out, int *n, struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct rconn *r = NULL;
+    sqlite3_stmt *st = NULL;
+    struct srv_finished_ref *f = NULL;
+    int cnt = 0;
+    *out = NULL;
+    *n = 0;
+    CHECK(rget(q, &r, err));
+    if (sqlite3_prepare_v2(r->db,
+                           "SELECT id, finished_ms, seq FROM jobs WHERE state IN "
+                           "('succeeded','failed','canceled') AND finished_ms < ?1 AND "
+                           "(finished_ms, seq) > (?2, ?3) ORDER BY finished_ms, seq LIMIT ?4",
+                           -1, &st, NULL) != SQLITE_OK)
+        FAIL(err, VL_EIO, "finished: %s", sqlite3_errmsg(r->db));
+    int b = sqlite3_bind_int64(st, 1, before);
+    b |= sqlite3_bind_int64(st, 2, after->finished_ms);
+    b |= sqlite3_bind_int64(st, 3, after->seq);
+    b |= sqlite3_bind_int(st, 4, limit);
+    if (b != SQLITE_OK)
+        FAIL(err, VL_EIO, "finished: %s", sqlite3_errmsg(r->db));
+    f = calloc((size_t)limit, sizeof *f);
+    if (f == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory");
+    int s = SQLITE_DONE;
+    while (cnt < limit && (s = sqlite3_step(st)) == SQLITE_ROW) {
+        snprintf(f[cnt].id, sizeof f[cnt].id, "%s", col_text(st, 0));
+        f[cnt].finished_ms = sqlite3_column_int64(st, 1);
+        f[cnt].seq = sqlite3_column_int64(st, 2);
+        cnt++;
+    }
+    if (cnt < limit && s != SQLITE_DONE)
+        FAIL(err, VL_EIO, "finished: %s", sqlite3_errmsg(r->db));
+    *out = f;
+    *n = cnt;
+    f = NULL;
+cleanup:
+    free(f);
+    sqlite3_finalize(st);
+    if (r != NULL)
+        rput(q, r);
+    return rc;
+}
+
+/* ---- webhook deliveries ---- */
+
+void srv_deliveries_free(struct srv_delivery *d, int n)
+{
+    if (d == NULL)
+        return;
+    for (int i = 0; i < n; i++) {
+        free(d[i].event);
+        free(d[i].url);
+        free(d[i].body);
+    }
+    free(d);
+}
+
+int srv_queue_deliveries_due(struct srv_queue *q, int64_t now_ms, int limit,
+                             struct srv_delivery **out, int *n, struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct rconn *r = NULL;
+    sqlite3_stmt *st = NULL;
+    struct srv_delivery *d = NULL;
+    int cnt = 0;
+    *out = NULL;
+    *n = 0;
+    CHECK(rget(q, &r, err));
+    if (sqlite3_prepare_v2(r->db,
+                           "SELECT seq, job_id, event, url, body, attempts FROM deliveries "
+                           "WHERE state = 'pending' AND next_ms <= ?1 ORDER BY next_ms, seq "
+                           "LIMIT ?2",
+                           -1, &st, NULL) != SQLITE_OK)
+        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
+    if ((sqlite3_bind_int64(st, 1, now_ms) | sqlite3_bind_int(st, 2, limit)) != SQLITE_OK)
+        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
+    d = calloc((size_t)limit, sizeof *d);
+    if (d == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory");
+    int s = SQLITE_DONE;
+    while (cnt < limit && (s = sqlite3_step(st)) == SQLITE_ROW) {
+        struct srv_delivery *x = &d[cnt++];
+        x->seq = sqlite3_column_int64(st, 0);
+        snprintf(x->job_id, sizeof x->job_id, "%s", col_text(st, 1));
+        x->event = col_dup(st, 2);
+        x->url = col_dup(st, 3);
+        x->body = col_dup(st, 4);
+        x->attempts = sqlite3_column_int(st, 5);
+        if (x->event == NULL || x->url == NULL || x->body == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory");
+    }
+    if (cnt < limit && s != SQLITE_DONE)
+        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
+    *out = d;
+    *n = cnt;
+    d = NULL;
+cleanup:
+    srv_deliveries_free(d, cnt);
+    sqlite3_finalize(st);
+    if (r != NULL)
+        rput(q, r);
+    return rc;
+}
+
+struct delivery_arg {
+    const struct srv_delivery *d;
+    const char *state;
+    int status;
+    const char *error;
+    int64_t next_ms;
+};
+
+static int op_delivery(struct srv_queue *q, struct op *op)
+{
+    struct delivery_arg *a = op->arg;
+    sqlite3_stmt *st = NULL;
+    snprintf(op->changed, sizeof op->changed, "%s", a->d->job_id);
+    int rc = wprep_once(q,
+                        "UPDATE deliveries SET state = ?2, attempts = attempts + 1, last_ms = ?3,"
+                        " last_status = ?4, last_error = ?5, next_ms = ?6 WHERE seq = ?1 AND"
+                        " state = 'pending'",
+                        &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    int b = sqlite3_bind_int64(st, 1, a->d->seq);
+    b |= bind_text(st, 2, a->state);
+    b |= sqlite3_bind_int64(st, 3, srv_now_ms());
+    b |= a->status > 0 ? sqlite3_bind_int(st, 4, a->status) : sqlite3_bind_null(st, 4);
+    b |= bind_text(st, 5, a->error);
+    b |= sqlite3_bind_int64(st, 6, a->next_ms);
+    int s = b == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
+    sqlite3_finalize(st);
+    if (s != SQLITE_DONE)
+        return db_fail(q->w, &op->err, "delivery");
+    /* the job's resource shows the log: a new version; a removed job's finished delivery
+     * goes with it */
+    rc = wprep_once(q,
+                    "UPDATE jobs SET row_version = row_version + 1 WHERE id = ?1", &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    s = bind_text(st, 1, a->d->job_id) == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
+    sqlite3_finalize(st);
+    if (s != SQLITE_DONE)
+        return db_fail(q->w, &op->err, "delivery");
+    rc = wprep_once(q,
+                    "DELETE FROM deliveries WHERE seq = ?1 AND state <> 'pending' AND NOT EXISTS"
+                    " (SELECT 1 FROM jobs WHERE id = ?2)",
+                    &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    b = sqlite3_bind_int64(st, 1, a->d->seq) | bind_text(st, 2, a->d->job_id);
+    s = b == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
+    sqlite3_finalize(st);
+    return s == SQLITE_DONE ? VL_OK : db_fail(q->w, &op->err, "delivery");
+}
+
+int srv_queue_delivery_result(struct srv_queue *q, const struct srv_delivery *d,
+                              const char *state, int status, const char *error, int64_t next_ms,
+                              struct vl_error *err)
+{
+    struct delivery_arg a = {d, state, status, error, next_ms};
+    return run_op(q, op_delivery, &a, err);
 }

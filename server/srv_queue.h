@@ -30,8 +30,9 @@ enum srv_q_result {
     SRV_Q_STATE,          /* the job's state does not allow the operation (409) */
     SRV_Q_CANCELED,       /* cancel: a queued job is now canceled */
     SRV_Q_CANCELING,      /* cancel: a running job is now canceling */
-    SRV_Q_BUSY            /* submit, cancel, delete: another process held the database's write
+    SRV_Q_BUSY,           /* submit, cancel, delete: another process held the database's write
                            * lock past the busy timeout; nothing was written (answer 503) */
+    SRV_Q_TOKEN_FULL      /* submit: the token's own max_queued jobs already queued */
 };
 
 /* Job states and failure kinds (docs/api.md). */
@@ -86,10 +87,24 @@ struct srv_job {
     int has_exit;
     int exit_code, exit_signal;
     char *backend_job_id;  /* the Slurm job id (executor = slurm); NULL = none */
+    int priority;          /* SRV_PRIORITY_MIN..SRV_PRIORITY_MAX; higher runs first */
+    char *token_name;      /* the name of the token that submitted it; NULL = no auth */
+    char *sweep_id;        /* the sweep it belongs to; NULL = none */
+    int sweep_index;       /* its row in the sweep (0-based) */
+    char *sweep_values;    /* JSON array of its parameter values; NULL = none */
+    char *callback_url;    /* webhook URL; NULL = none */
+    int callback_started;  /* 1: also an event when it starts running */
+    char *deliveries_json; /* srv_queue_get only: its webhook deliveries as a JSON array */
 };
 void srv_job_free(struct srv_job *j);
 
-/* A new job. The caller wrote DATA/jobs/<id>/spec.json before calling. */
+/* Bounds of a job's priority (docs/api.md): the queue claims the highest first, and in
+ * submission order within one priority. */
+#define SRV_PRIORITY_MIN (-1000)
+#define SRV_PRIORITY_MAX 1000
+
+/* A new job. The caller wrote DATA/jobs/<id>/spec.json before calling. Members after idem_key
+ * are optional: a zeroed struct means priority 0 and no owner. */
 struct srv_submit {
     const char *id;
     const char *name;
@@ -97,9 +112,14 @@ struct srv_submit {
     size_t spec_len;
     const char *spec_sha256;
     const char *idem_key; /* NULL = none */
+    int priority;         /* SRV_PRIORITY_MIN..SRV_PRIORITY_MAX (checked by the caller) */
+    const char *token_name; /* the submitting token's name; NULL = none */
+    long token_cap;       /* most queued jobs of token_name; 0 = no cap */
+    const char *callback_url; /* NULL = none (checked against the allowlist by the caller) */
+    int callback_started;     /* 1: an event on start as well */
 };
 /* Inserts the job in state queued. Returns VL_OK, SRV_Q_REPLAY (existing_id set),
- * SRV_Q_CONFLICT, SRV_Q_FULL, or VL_EIO. */
+ * SRV_Q_CONFLICT, SRV_Q_FULL, SRV_Q_TOKEN_FULL, or VL_EIO. */
 int srv_queue_submit(struct srv_queue *q, const struct srv_submit *s,
                      char existing_id[SRV_ID_LEN + 1], struct vl_error *err);
 /* The same without parking the caller: queues the submission for the writer's next group
@@ -114,6 +134,55 @@ struct srv_queue_ticket *srv_queue_submit_begin(struct srv_queue *q, const struc
  * srv_queue_submit would have. */
 int srv_queue_submit_end(struct srv_queue *q, struct srv_queue_ticket *t,
                          char existing_id[SRV_ID_LEN + 1], struct vl_error *err);
+/* A sweep (srv_sweep.h): one record and its jobs, queued together. */
+struct srv_sweep_job {
+    const char *id;
+    const char *spec_json;
+    size_t spec_len;
+    const char *spec_sha256;
+    const char *values_json; /* JSON array of this job's parameter values */
+};
+struct srv_sweep_submit {
+    const char *id;
+    const char *name;
+    const char *mode;            /* "product" or "zip" */
+    const char *parameters_json; /* [{"pointer","values"}, ...] */
+    int priority;                /* of every job */
+    const char *token_name;      /* NULL = none */
+    long token_cap;              /* 0 = none */
+    const char *callback_url;    /* of every job; NULL = none */
+    int callback_started;
+    size_t n;
+    const struct srv_sweep_job *jobs; /* n jobs; their folders were written by the caller */
+};
+/* Inserts the sweep and all its jobs (state queued) in one transaction: all or none.
+ * Returns VL_OK, SRV_Q_FULL (they do not all fit under max_queued), SRV_Q_TOKEN_FULL,
+ * SRV_Q_BUSY or VL_EIO; on anything but VL_OK nothing was stored. */
+int srv_queue_submit_sweep(struct srv_queue *q, const struct srv_sweep_submit *s,
+                           struct vl_error *err);
+
+/* A sweep as stored, with its jobs counted by state. Strings owned (srv_sweep_rec_free). */
+struct srv_sweep_rec {
+    char id[SRV_ID_LEN + 1];
+    char *name, *mode, *parameters_json, *token_name;
+    int priority;
+    int64_t created_ms;
+    long n_jobs;               /* as submitted */
+    long counts[SRV_NSTATES];  /* of the jobs still stored */
+};
+int srv_queue_sweep_get(struct srv_queue *q, const char *id, struct srv_sweep_rec **out,
+                        struct vl_error *err);
+void srv_sweep_rec_free(struct srv_sweep_rec *s);
+/* The sweep's jobs in sweep_index order, without their specs (srv_jobs_free). */
+int srv_queue_sweep_jobs(struct srv_queue *q, const char *id, struct srv_job ***out, int *n,
+                         struct vl_error *err);
+/* Cancels every unfinished job of the sweep in one transaction: queued ones become canceled
+ * (*n_canceled), running ones canceling; the ids of the latter are returned in *running
+ * (*n_running of them, SRV_ID_LEN + 1 bytes each, caller frees) for the supervisor to stop.
+ * SRV_Q_NOTFOUND when there is no such sweep, SRV_Q_BUSY, VL_EIO. */
+int srv_queue_sweep_cancel(struct srv_queue *q, const char *id, char **running, int *n_running,
+                           int *n_canceled, struct vl_error *err);
+
 /* Read-only look-up of an idempotency key that is still live: VL_OK with the job's id and
  * spec hash, or SRV_Q_NOTFOUND. */
 int srv_queue_idem_lookup(struct srv_queue *q, const char *key, char id[SRV_ID_LEN + 1],
@@ -128,6 +197,10 @@ int srv_queue_get(struct srv_queue *q, const char *id, struct srv_job **out,
 int srv_queue_list(struct srv_queue *q, int64_t before, unsigned mask, int limit,
                    struct srv_job ***out, int *n, int *more, struct vl_error *err);
 void srv_jobs_free(struct srv_job **jobs, int n);
+/* The same, only the jobs of one sweep (sweep != NULL). */
+int srv_queue_list_sweep(struct srv_queue *q, const char *sweep, int64_t before, unsigned mask,
+                         int limit, struct srv_job ***out, int *n, int *more,
+                         struct vl_error *err);
 
 /* Counts per state (array of SRV_NSTATES). */
 int srv_queue_counts(struct srv_queue *q, long counts[SRV_NSTATES], struct vl_error *err);
@@ -138,7 +211,37 @@ int srv_queue_cancel(struct srv_queue *q, const char *id, struct vl_error *err);
 /* Delete a finished job's record: VL_OK, SRV_Q_STATE (not finished), SRV_Q_NOTFOUND. */
 int srv_queue_delete(struct srv_queue *q, const char *id, struct vl_error *err);
 
-/* Supervisor side. Claims the oldest queued job (state running, started now): VL_OK with a
+/* A finished job in the order retention removes them (finished_ms, then seq). */
+struct srv_finished_ref {
+    char id[SRV_ID_LEN + 1];
+    int64_t finished_ms, seq;
+};
+/* Up to limit finished jobs that finished before `before` (ms), ordered by (finished_ms,
+ * seq) and after *after in that order (all zero = from the first). *out is the caller's. */
+int srv_queue_finished(struct srv_queue *q, const struct srv_finished_ref *after, int64_t before,
+                       int limit, struct srv_finished_ref **out, int *n, struct vl_error *err);
+
+/* Webhook deliveries (srv_webhook.h). A trigger queues one in the same transaction as the
+ * job's change of state: on every terminal state, and on running when callback_started. */
+struct srv_delivery {
+    int64_t seq;
+    char job_id[SRV_ID_LEN + 1];
+    char *event, *url, *body;
+    int attempts;
+};
+void srv_deliveries_free(struct srv_delivery *d, int n);
+/* Up to limit pending deliveries due at now_ms (oldest first). *out is the caller's. */
+int srv_queue_deliveries_due(struct srv_queue *q, int64_t now_ms, int limit,
+                             struct srv_delivery **out, int *n, struct vl_error *err);
+/* Records an attempt: state "delivered", "failed" or "pending" (then retried at next_ms),
+ * the HTTP status (0 = none) and an error text (NULL = none). Bumps the job's row_version so
+ * that its resource (and ETag) shows the new log. */
+int srv_queue_delivery_result(struct srv_queue *q, const struct srv_delivery *d,
+                              const char *state, int status, const char *error, int64_t next_ms,
+                              struct vl_error *err);
+
+/* Supervisor side. Claims the queued job of highest priority, the oldest among equals (state
+ * running, started now): VL_OK with a
  * new record in *out, or SRV_Q_NOTFOUND when the queue is empty. */
 int srv_queue_claim(struct srv_queue *q, struct srv_job **out, struct vl_error *err);
 int srv_queue_set_worker(struct srv_queue *q, const char *id, int64_t pid, int64_t start_ticks,
