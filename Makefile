@@ -50,6 +50,22 @@ $(BUILD)/obj/gen/schema.o: $(BUILD)/gen/schema.c
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_ALL) -c $< -o $@
 
+# The OpenAPI document and the dashboard (server/ui/) embedded in velumd (server/srv_static.c).
+UI_SRC   := $(sort $(wildcard server/ui/*))
+SRV_OBJ  += $(BUILD)/obj/gen/openapi.o $(patsubst server/ui/%,$(BUILD)/obj/gen/ui/%.o,$(UI_SRC))
+
+$(BUILD)/gen/openapi.c: docs/openapi.json config/embed.sh
+	@mkdir -p $(@D)
+	sh config/embed.sh srv_openapi_text $< > $@
+
+$(BUILD)/gen/ui/%.c: server/ui/% config/embed.sh
+	@mkdir -p $(@D)
+	sh config/embed.sh srv_ui_$(subst .,_,$*) $< > $@
+
+$(BUILD)/obj/gen/%.o: $(BUILD)/gen/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_ALL) -c $< -o $@
+
 $(BUILD)/obj/%.o: %.c
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_ALL) -MMD -MP -c $< -o $@

@@ -26,6 +26,7 @@
 #include "srv_hdr.h"
 #include "srv_log.h"
 #include "srv_router.h"
+#include "srv_static.h"
 #include "srv_util.h"
 #include "velum/scene.h"
 #include "velum/scene_limits.h"
@@ -1146,6 +1147,31 @@ static enum MHD_Result h_schema(struct req *r, struct MHD_Connection *c)
     return queue(r, c, 200, resp);
 }
 
+/* GET|HEAD of an embedded document: /v1/openapi.json, the dashboard's page at / and its files
+ * at /ui/{file} (ui = 1: only the dashboard's own files, served with its security policy). */
+static enum MHD_Result h_static(struct req *r, struct MHD_Connection *c, const char *name, int ui)
+{
+    const struct srv_static *d = srv_static_get(name);
+    if (d == NULL || (ui && (!d->ui || strcmp(name, "index.html") == 0)))
+        return problem(r, c, 404, "not-found", "Not found", "no such resource");
+    const char *inm = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "If-None-Match");
+    int fresh = srv_etag_match_weak(inm, d->etag);
+    struct MHD_Response *resp = MHD_create_response_from_buffer(
+        fresh ? 0 : d->len, (void *)(fresh ? "" : d->body), MHD_RESPMEM_PERSISTENT);
+    if (resp == NULL)
+        return MHD_NO;
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, d->etag);
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache");
+    if (!fresh)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, d->ctype);
+    if (d->ui) {
+        MHD_add_response_header(resp, "Content-Security-Policy", SRV_UI_CSP);
+        MHD_add_response_header(resp, "X-Frame-Options", "DENY");
+        MHD_add_response_header(resp, "Referrer-Policy", "no-referrer");
+    }
+    return queue(r, c, fresh ? 304 : 200, resp);
+}
+
 static json_t *counts_json(struct srv_app *app, long counts[SRV_NSTATES], int *ok)
 {
     struct vl_error err = {0};
@@ -1436,6 +1462,12 @@ static enum MHD_Result dispatch(struct req *r, struct MHD_Connection *c, const c
         return h_schema(r, c);
     case SRV_R_SERVICE_INFO:
         return h_service_info(r, c);
+    case SRV_R_OPENAPI:
+        return h_static(r, c, "openapi.json", 0);
+    case SRV_R_UI:
+        return h_static(r, c, "index.html", 0);
+    case SRV_R_UI_FILE:
+        return h_static(r, c, m->name, 1);
     default:
         return problem(r, c, 404, "not-found", "Not found", "no such resource");
     }

@@ -1,6 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /* srv_router.c: path and method dispatch of the REST API (see srv_router.h). The table is the
- * whole API surface: adding an endpoint is one row here and one handler in srv_http.c. */
+ * whole API surface: adding an endpoint is one row here and one handler in srv_http.c. Each
+ * row's path template is the path of the OpenAPI document (docs/openapi.json); the unit test
+ * test_srv_openapi checks that the two list the same paths and methods. */
 #include "srv_router.h"
 
 #include <string.h>
@@ -9,28 +11,49 @@ struct row {
     enum srv_route route;
     const char *name;
     const char *allow;
+    const char *path; /* template as in the OpenAPI document */
 };
 
 static const struct row rows[] = {
-    {SRV_R_NONE, "none", ""},
-    {SRV_R_HEALTH, "health", "GET, HEAD"},
-    {SRV_R_METRICS, "metrics", "GET, HEAD"},
-    {SRV_R_JOBS, "jobs", "GET, HEAD, POST"},
-    {SRV_R_JOB, "job", "GET, HEAD, DELETE"},
-    {SRV_R_CANCEL, "cancel", "POST"},
-    {SRV_R_FILES, "files", "GET, HEAD"},
-    {SRV_R_FILE, "file", "GET, HEAD"},
-    {SRV_R_RESULT, "result", "GET, HEAD"},
-    {SRV_R_REPORT, "report", "GET, HEAD"},
-    {SRV_R_LOG, "log", "GET, HEAD"},
-    {SRV_R_VALIDATE, "validate", "POST"},
-    {SRV_R_SCHEMA, "schema", "GET, HEAD"},
-    {SRV_R_SERVICE_INFO, "service_info", "GET, HEAD"},
+    {SRV_R_NONE, "none", "", NULL},
+    {SRV_R_HEALTH, "health", "GET, HEAD", "/health"},
+    {SRV_R_METRICS, "metrics", "GET, HEAD", "/metrics"},
+    {SRV_R_JOBS, "jobs", "GET, HEAD, POST", "/v1/jobs"},
+    {SRV_R_JOB, "job", "GET, HEAD, DELETE", "/v1/jobs/{id}"},
+    {SRV_R_CANCEL, "cancel", "POST", "/v1/jobs/{id}/cancel"},
+    {SRV_R_FILES, "files", "GET, HEAD", "/v1/jobs/{id}/files"},
+    {SRV_R_FILE, "file", "GET, HEAD", "/v1/jobs/{id}/files/{name}"},
+    {SRV_R_RESULT, "result", "GET, HEAD", "/v1/jobs/{id}/result"},
+    {SRV_R_REPORT, "report", "GET, HEAD", "/v1/jobs/{id}/report"},
+    {SRV_R_LOG, "log", "GET, HEAD", "/v1/jobs/{id}/log"},
+    {SRV_R_VALIDATE, "validate", "POST", "/v1/validate"},
+    {SRV_R_SCHEMA, "schema", "GET, HEAD", "/v1/schemas/job-spec.json"},
+    {SRV_R_SERVICE_INFO, "service_info", "GET, HEAD", "/v1/service-info"},
+    {SRV_R_OPENAPI, "openapi", "GET, HEAD", "/v1/openapi.json"},
+    {SRV_R_UI, "ui", "GET, HEAD", "/"},
+    {SRV_R_UI_FILE, "ui_file", "GET, HEAD", "/ui/{file}"},
 };
+
+#define N_ROWS (sizeof rows / sizeof rows[0])
+
+size_t srv_route_count(void)
+{
+    return N_ROWS;
+}
+
+const char *srv_route_path(enum srv_route r)
+{
+    return (size_t)r < N_ROWS ? rows[r].path : NULL;
+}
+
+const char *srv_route_allow(enum srv_route r)
+{
+    return (size_t)r < N_ROWS ? rows[r].allow : "";
+}
 
 const char *srv_route_name(enum srv_route r)
 {
-    if ((size_t)r >= sizeof rows / sizeof rows[0])
+    if ((size_t)r >= N_ROWS)
         return "none";
     return rows[r].name;
 }
@@ -63,6 +86,11 @@ enum srv_route srv_route_match(const char *url, const char *method, struct srv_m
         r = SRV_R_HEALTH;
     } else if (strcmp(url, "/metrics") == 0) {
         r = SRV_R_METRICS;
+    } else if (strcmp(url, "/") == 0) {
+        r = SRV_R_UI;
+    } else if (strncmp(url, "/ui/", 4) == 0 && url[4] != '\0') {
+        r = SRV_R_UI_FILE;
+        m->name = url + 4;
     } else if (strncmp(url, "/v1/", 4) == 0) {
         m->v1 = 1;
         q = url + 4;
@@ -74,6 +102,8 @@ enum srv_route srv_route_match(const char *url, const char *method, struct srv_m
             r = SRV_R_SCHEMA;
         } else if (strcmp(q, "service-info") == 0) {
             r = SRV_R_SERVICE_INFO;
+        } else if (strcmp(q, "openapi.json") == 0) {
+            r = SRV_R_OPENAPI;
         } else if (strncmp(q, "jobs/", 5) == 0) {
             const char *id = q + 5;
             const char *slash = strchr(id, '/');

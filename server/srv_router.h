@@ -21,7 +21,10 @@ enum srv_route {
     SRV_R_LOG,         /* /v1/jobs/{id}/log */
     SRV_R_VALIDATE,    /* /v1/validate */
     SRV_R_SCHEMA,      /* /v1/schemas/job-spec.json */
-    SRV_R_SERVICE_INFO /* /v1/service-info */
+    SRV_R_SERVICE_INFO, /* /v1/service-info */
+    SRV_R_OPENAPI,      /* /v1/openapi.json */
+    SRV_R_UI,           /* / (the dashboard) */
+    SRV_R_UI_FILE       /* /ui/{file} */
 };
 
 #define SRV_ROUTE_PARAM_MAX 128
@@ -31,7 +34,8 @@ struct srv_match {
     int method_ok;       /* 0: answer 405 with allow */
     const char *allow;   /* e.g. "GET, HEAD, DELETE" (static) */
     char id[SRV_ROUTE_PARAM_MAX]; /* {id}, "" when the route has none or it is too long */
-    const char *name;    /* {name} of SRV_R_FILE: the rest of the path (may contain '/') */
+    const char *name;    /* {name} of SRV_R_FILE, {file} of SRV_R_UI_FILE: the rest of the path
+                          * (may contain '/') */
     int v1;              /* the path is under /v1 (authentication applies) */
 };
 
@@ -39,5 +43,11 @@ struct srv_match {
 enum srv_route srv_route_match(const char *url, const char *method, struct srv_match *m);
 /* A short stable name of a route for logs and metrics ("jobs", "job", "file", ...). */
 const char *srv_route_name(enum srv_route r);
+/* The table, for the test that compares it with the OpenAPI document: routes are 0 (none) to
+ * srv_route_count() - 1; the path template ("/v1/jobs/{id}", NULL for none) and the Allow value
+ * of each. */
+size_t srv_route_count(void);
+const char *srv_route_path(enum srv_route r);
+const char *srv_route_allow(enum srv_route r);
 
 #endif

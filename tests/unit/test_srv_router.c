@@ -50,10 +50,23 @@ TEST(methods)
     EXPECT(m("/v1/jobs", "get", &x) == SRV_R_JOBS && !x.method_ok);
 }
 
+TEST(dashboard)
+{
+    struct srv_match x;
+    EXPECT(m("/", "GET", &x) == SRV_R_UI && x.method_ok && !x.v1);
+    EXPECT(m("/", "POST", &x) == SRV_R_UI && !x.method_ok);
+    EXPECT(m("/ui/app.js", "HEAD", &x) == SRV_R_UI_FILE && x.method_ok && !x.v1 &&
+           strcmp(x.name, "app.js") == 0);
+    EXPECT(m("/v1/openapi.json", "GET", &x) == SRV_R_OPENAPI && x.method_ok && x.v1);
+}
+
 TEST(not_found)
 {
     struct srv_match x;
-    EXPECT(m("/", "GET", &x) == SRV_R_NONE);
+    EXPECT(m("", "GET", &x) == SRV_R_NONE);
+    EXPECT(m("//", "GET", &x) == SRV_R_NONE);
+    EXPECT(m("/ui/", "GET", &x) == SRV_R_NONE);
+    EXPECT(m("/ui", "GET", &x) == SRV_R_NONE);
     EXPECT(m("/v1", "GET", &x) == SRV_R_NONE);
     EXPECT(m("/v1/", "GET", &x) == SRV_R_NONE);
     EXPECT(m("/v1/jobs/", "GET", &x) == SRV_R_NONE);
@@ -70,6 +83,7 @@ int main(void)
 {
     RUN(routes);
     RUN(methods);
+    RUN(dashboard);
     RUN(not_found);
     UNIT_END();
 }
