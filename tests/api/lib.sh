@@ -3,6 +3,10 @@
 # Each test starts the real velumd on a free loopback port (--listen 127.0.0.1:0; the daemon
 # writes the chosen address to DATA/velumd.addr) with a temporary data folder, drives it with
 # curl, and on exit kills by PID every daemon and worker it started, then removes the folder.
+# With VELUM_PROXY=1 (tests/api/test_openapi_proxy.sh) every daemon gets Prism, the validating
+# proxy from npm, in front of it: BASE is then the proxy, which checks every request and answer
+# against docs/openapi.json and logs each violation to $VELUM_PROXY_LOG; DBASE is always the
+# daemon itself.
 set -u
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 BUILD=${VELUM_BUILD:-build}
@@ -65,6 +69,45 @@ start_daemon() {
     done
     ADDR=$(cat "$data/velumd.addr")
     BASE="http://$ADDR"
+    DBASE=$BASE
+    [ -n "${VELUM_PROXY:-}" ] && start_proxy
+}
+
+# start_proxy: Prism in front of the daemon at DBASE (replacing the one of an earlier daemon),
+# checking against $PROXY_DOC (default docs/openapi.json); sets BASE to it.
+PROXY_PID=""
+start_proxy() {
+    if [ -n "$PROXY_PID" ]; then
+        proxy_settle
+        kill "$PROXY_PID" 2>/dev/null
+    fi
+    # Prism's validator (ajv) refuses to compile a second schema that embeds the same $id
+    # ("resolves to more than one schema") and then skips that check without a word; the job
+    # spec has an $id and is in several schemas (request bodies, Job.spec). So Prism reads a
+    # copy of the document whose schemas/job-spec.json has no $id, otherwise the same.
+    doc=${PROXY_DOC:-$ROOT/docs/openapi.json}
+    pdir=$TMP/proxy-doc.$(echo "$doc" | cksum | cut -d' ' -f1)
+    if [ ! -f "$pdir/openapi.json" ]; then
+        mkdir -p "$pdir/schemas"
+        cp "$doc" "$pdir/openapi.json"
+        jq 'del(."$id")' "$ROOT/solver/scene/job-spec.schema.json" >"$pdir/schemas/job-spec.json"
+    fi
+    port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+    "$ROOT/node_modules/.bin/prism" proxy --cors=false --errors=false -h 127.0.0.1 -p "$port" \
+        "$pdir/openapi.json" "$DBASE" >>"${VELUM_PROXY_LOG:-$TMP/prism.log}" 2>&1 &
+    PROXY_PID=$!
+    PIDS="$PIDS $PROXY_PID"
+    i=0
+    until curl -s -o /dev/null "http://127.0.0.1:$port/health"; do
+        i=$((i + 1))
+        if [ $i -gt 300 ] || ! kill -0 $PROXY_PID 2>/dev/null; then
+            echo "prism did not start:"
+            tail -n 20 "${VELUM_PROXY_LOG:-$TMP/prism.log}"
+            exit 1
+        fi
+        sleep 0.1
+    done
+    BASE="http://127.0.0.1:$port"
 }
 
 # stop_daemon: SIGTERM and wait for the exit status (in $STOP_RC).
@@ -81,11 +124,120 @@ req() {
     shift 2
     rm -f "$TMP/body" "$TMP/hdr"
     : >"$TMP/body"
-    if [ "$m" = HEAD ]; then
-        CODE=$(curl -s --path-as-is -o "$TMP/body" -D "$TMP/hdr" -w '%{http_code}' --head "$@" "$BASE$p")
-    else
-        CODE=$(curl -s --path-as-is -o "$TMP/body" -D "$TMP/hdr" -w '%{http_code}' -X "$m" "$@" "$BASE$p")
+    base=$BASE
+    if [ -n "${VELUM_PROXY:-}" ]; then
+        proxy_route "$m" "$p" "$@"
+        echo "$PROXY_ROUTE${PROXY_WHY:+: $PROXY_WHY}" >>"$TMP/proxy-routes"
+        [ "$PROXY_ROUTE" = direct ] && base=$DBASE
+        if [ "$PROXY_ROUTE" = both ]; then
+            if [ "$m" = HEAD ]; then
+                curl -s --path-as-is -o /dev/null --head "$@" "$BASE$p"
+            else
+                curl -s --path-as-is -o /dev/null -X "$m" "$@" "$BASE$p"
+            fi
+            base=$DBASE
+        fi
     fi
+    if [ "$m" = HEAD ]; then
+        CODE=$(curl -s --path-as-is -o "$TMP/body" -D "$TMP/hdr" -w '%{http_code}' --head "$@" "$base$p")
+    else
+        CODE=$(curl -s --path-as-is -o "$TMP/body" -D "$TMP/hdr" -w '%{http_code}' -X "$m" "$@" "$base$p")
+    fi
+}
+
+# proxy_route METHOD PATH [curl args...]: how req sends a request under VELUM_PROXY, in
+# PROXY_ROUTE: "prism" (through the proxy, which checks request and answer); "both" (a GET of a
+# file, or with Range, or a HEAD: through the proxy to check it, and again to the daemon for the
+# bytes and headers, since Prism passes bodies on as text, so that binary and partial bodies
+# would not survive, and answers a HEAD without Content-Length); "direct"
+# (to the daemon only, PROXY_WHY says why) for what Prism would change on its way: a HEAD of a
+# JSON resource (Prism reads the empty body as JSON), a path with dot segments, escapes or
+# doubled slashes (Prism normalizes it), an Authorization scheme spelled other than "Bearer"
+# (Prism compares it case-sensitively, RFC 9110 and velumd do not), a body that JavaScript's JSON.parse/stringify would
+# change (tests/api/js_json.py: Prism re-serializes JSON bodies), and a body whose bytes the
+# test checks (the test says so with `direct`).
+PROXY_DIRECT=""
+proxy_route() {
+    PROXY_ROUTE=direct
+    PROXY_WHY=""
+    if [ -n "$PROXY_DIRECT" ]; then
+        PROXY_WHY="the test checks the bytes sent"
+        return
+    fi
+    if [ "$1" = HEAD ]; then
+        case $2 in
+        / | /ui/* | /metrics | */log | */result | *.txt | *.h5 | *.xdmf | *.svg)
+            PROXY_ROUTE=both
+            return
+            ;;
+        *)
+            PROXY_WHY="HEAD of a JSON resource"
+            return
+            ;;
+        esac
+    fi
+    case $2 in
+    *//* | */./* | */. | */../* | */.. | *%* | *\\*)
+        PROXY_WHY="path Prism would normalize"
+        return
+        ;;
+    esac
+    pm=$1 pp=$2
+    shift 2
+    prev="" body="" range=""
+    for a in "$@"; do
+        case $prev in
+        --data-binary | --data | -d) body=$a ;;
+        -H)
+            case $a in
+            [Rr]ange:*) range=1 ;;
+            [Aa]uthorization:\ Bearer\ *) ;;
+            [Aa]uthorization:*)
+                PROXY_WHY="auth scheme not spelled Bearer"
+                return
+                ;;
+            esac
+            ;;
+        esac
+        prev=$a
+    done
+    if [ -n "$body" ]; then
+        case $body in
+        @*) bf=${body#@} ;;
+        *) bf=$TMP/proxy-body && printf '%s' "$body" >"$bf" ;;
+        esac
+        if ! why=$(/usr/bin/python3 "$ROOT/tests/api/js_json.py" "$bf"); then
+            PROXY_WHY="body $why"
+            return
+        fi
+    fi
+    PROXY_ROUTE=prism
+    [ "$pm" = GET ] || return 0
+    case $pp in
+    */files/* | */result | */report | */log) PROXY_ROUTE=both ;;
+    esac
+    [ -n "$range" ] && PROXY_ROUTE=both
+    return 0
+}
+# proxy_settle: waits until Prism's log has stopped growing (it logs the violations of an
+# exchange after answering it, asynchronously), at most 5 s.
+proxy_settle() {
+    pl=${VELUM_PROXY_LOG:-$TMP/prism.log}
+    last=-1
+    i=0
+    while [ $i -lt 25 ]; do
+        now=$(stat -c %s "$pl" 2>/dev/null || echo 0)
+        [ "$now" = "$last" ] && return 0
+        last=$now
+        i=$((i + 1))
+        sleep 0.2
+    done
+}
+# direct CMD...: runs a req or submit whose sent bytes the test checks straight to the daemon.
+direct() {
+    PROXY_DIRECT=1
+    "$@"
+    PROXY_DIRECT=""
 }
 hdr() { grep -i "^$1:" "$TMP/hdr" | head -n 1 | cut -d' ' -f2- | tr -d '\r'; }
 jf() { jq -r "$1" "$TMP/body"; }
@@ -142,6 +294,11 @@ worker_pid() {
     return 1
 }
 finish() {
+    [ -n "$PROXY_PID" ] && proxy_settle
+    if [ -n "${VELUM_PROXY:-}" ] && [ -f "$TMP/proxy-routes" ]; then
+        echo "proxy: requests of req by route:"
+        sort "$TMP/proxy-routes" | uniq -c
+    fi
     if [ $FAILS -eq 0 ]; then
         echo "all checks passed"
         exit 0

@@ -46,7 +46,7 @@ check "422 lists the out-of-range modulus" [ "$(jq '[.errors[] | select(.pointer
 check "422 errors have messages" [ "$(jq '[.errors[] | select((.message | length) > 0)] | length' "$TMP/body")" = "$(jq '.errors | length' "$TMP/body")" ]
 
 # --- submit ---
-submit "$SPECS/quick.json"
+direct submit "$SPECS/quick.json"
 expect "submit" 202
 Q1=$JOB
 check "Location header" [ "$(hdr Location)" = "/v1/jobs/$Q1" ]
@@ -97,8 +97,8 @@ expect_problem "PATCH a file" 405
 check "Allow on a file" [ "$(hdr Allow)" = "GET, HEAD" ]
 req GET /v1/nothing
 expect_problem "unknown path" 404
-req GET /
-expect_problem "root" 404
+req GET /index.html
+expect_problem "a page that does not exist" 404
 req GET /v1/jobs/aaaaaaaaaaaaaaaaaaaaaaaaaa
 expect_problem "unknown job" 404
 req GET /v1/jobs/not-an-id
@@ -136,7 +136,8 @@ for n in spec.json log.txt report.json result.h5 result.xdmf; do
     check "files lists $n" [ "$(jq --arg n $n '[.files[] | select(.name == $n)] | length' "$TMP/files.json")" = 1 ]
 done
 for n in $(jq -r '.files[].name' "$TMP/files.json"); do
-    curl -s -o "$TMP/dl" "$BASE/v1/jobs/$Q1/files/$n"
+    req GET "/v1/jobs/$Q1/files/$n"
+    cp "$TMP/body" "$TMP/dl"
     want=$(jq -r --arg n $n '.files[] | select(.name == $n) | .sha256' "$TMP/files.json")
     size=$(jq -r --arg n $n '.files[] | select(.name == $n) | .size' "$TMP/files.json")
     check "sha256 and size of $n" [ "$(sha256sum "$TMP/dl" | cut -d' ' -f1) $(stat -c %s "$TMP/dl")" = "$want $size" ]
