@@ -86,6 +86,7 @@ function poll(step) {
 
 function fmtSeconds(s) {
   if (s === null || s === undefined) return '';
+  if (s < 10) return s.toFixed(1) + ' s';
   s = Math.round(s);
   if (s < 60) return s + ' s';
   if (s < 3600) return Math.floor(s / 60) + ' min ' + (s % 60) + ' s';
