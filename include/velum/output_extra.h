@@ -25,4 +25,11 @@ int vl_file_write_atomic(const char *dir, const char *name, const void *data, si
  * counted; the first is reported once on stderr). NULL gives 0. */
 unsigned long vl_log_failures(const struct vl_log *log);
 
+/* /history with extra columns: the members of struct vl_history_row, then n_extra more f64
+ * members named names[0 .. n_extra-1] whose values are extra[k * n_extra + j] for row k
+ * (velum/reactions.h's columns). n_extra = 0 is vl_h5_history. Borrows everything. */
+int vl_h5_history_columns(struct vl_h5 *h, const struct vl_history_row *rows, size_t n,
+                          size_t n_extra, const char *const *names, const double *extra,
+                          struct vl_error *err);
+
 #endif

@@ -15,6 +15,7 @@
 #include "velum/membrane.h"
 #include "velum/output.h"
 #include "velum/preview.h"
+#include "velum/reactions.h"
 #include "velum/reference.h"
 #include "velum/run.h"
 #include "velum/thermal.h"
@@ -95,6 +96,13 @@ struct mem {
     size_t n_samples;
     long next_sample;
     char why[512];
+    int react_oom; /* a reaction sample could not be stored: reported at the end */
+    /* reactions (velum/reactions.h), on the fine level of a scene with boundaries or loads only:
+     * the record, the force each support exerts on its nodes (minus their residual, 3 per
+     * node, written by residual()), a scratch for the pressure resultant, the loads' totals */
+    struct vl_react *react;
+    double *support, *react_scratch;
+    double load_full[VL_MAX_LOADS][3];
 };
 
 /* --- loads and boundary conditions --- */
@@ -285,6 +293,10 @@ static void residual(struct mem *M, int bound)
                 ri[d] += M->ftau[3 * i + (size_t)d];
         }
         if (M->bc_of[i] >= 0) {
+            if (M->support != NULL) {
+                for (int d = 0; d < 3; d++)
+                    M->support[3 * i + (size_t)d] = -ri[d];
+            }
             for (int d = 0; d < 3; d++) {
                 if (fabs(ri[d]) > react)
                     react = fabs(ri[d]);
@@ -385,6 +397,107 @@ static inline double vmv(const struct mem *M, size_t i, const double *v)
     const double *n = M->nrm + 3 * i;
     double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
     return M->m[i] * (vv - vn * vn) + M->mn[i] * vn * vn;
+}
+
+static void *take(struct mem *M, const char *name, size_t n, size_t size);
+
+/* --- reactions (velum/reactions.h; docs/results.md "Reactions") --- */
+
+/* The loads' total forces at full load: a traction's sum of its segment forces, gravity's
+ * rho h g times the sheet's area; pressure follows the sheet and is summed when asked. */
+static void react_load_totals(struct mem *M)
+{
+    const struct vl_mem_grid *g = &M->g;
+    for (int l = 0; l < M->s->n_loads; l++) {
+        const struct vl_load *L = &M->s->loads[l];
+        double *t = M->load_full[l];
+        t[0] = t[1] = t[2] = 0;
+        if (L->type == VL_LOAD_TRACTION) {
+            for (size_t k = 0; k < g->n_segs; k++) {
+                if (L->edge != VL_EDGE_ALL && g->seg_edge[k] != L->edge)
+                    continue;
+                int32_t a = g->segs[2 * k], b = g->segs[2 * k + 1];
+                double dx = g->X[2 * b] - g->X[2 * a], dy = g->X[2 * b + 1] - g->X[2 * a + 1];
+                double len = hypot(dx, dy);
+                t[0] += L->has_normal ? L->normal * dy : len * L->vec[0];
+                t[1] += L->has_normal ? -L->normal * dx : len * L->vec[1];
+                t[2] += L->has_normal ? 0 : len * L->vec[2];
+            }
+        } else if (L->type == VL_LOAD_GRAVITY) {
+            double area = 0;
+            for (size_t i = 0; i < M->N; i++)
+                area += g->node_area[i];
+            for (int d = 0; d < 3; d++)
+                t[d] = M->plan.rho_h * area * L->vec[d];
+        }
+    }
+}
+
+/* The current reaction row: the held nodes' support forces (the last residual's), each load's
+ * total at the current load factor (a pressure's by one pass of vl_mem_pressure_forces). */
+static void react_now(struct mem *M)
+{
+    const int32_t *nodes;
+    double *force;
+    size_t nh = vl_react_held(M->react, &nodes, &force, NULL);
+    for (size_t k = 0; k < nh; k++)
+        memcpy(force + 3 * k, M->support + 3 * (size_t)nodes[k], 3 * sizeof(double));
+    double loads[3 * VL_MAX_LOADS];
+    for (int l = 0; l < M->s->n_loads; l++) {
+        const struct vl_load *L = &M->s->loads[l];
+        double a = load_mult(M->t, L->ramp), *o = loads + 3 * l;
+        for (int d = 0; d < 3; d++)
+            o[d] = a * M->load_full[l][d];
+        if (L->type == VL_LOAD_PRESSURE && a * L->value != 0) {
+            memset(M->react_scratch, 0, sizeof(double) * 3 * M->N);
+            vl_mem_pressure_forces(&M->g, a * L->value, M->x, M->react_scratch);
+            for (size_t i = 0; i < M->N; i++) {
+                for (int d = 0; d < 3; d++)
+                    o[d] += M->react_scratch[3 * i + (size_t)d];
+            }
+        }
+    }
+    vl_react_eval(M->react, M->t, (double)M->steps, M->x, M->g.X, loads, NULL);
+}
+
+/* Sets up the reactions of a scene with boundaries or loads (none otherwise), and the support
+ * forces of the start, before any residual: one force evaluation at M->x that leaves the run's
+ * state (and its natural-width cache) alone. */
+static int react_setup(struct mem *M, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_scene *s = M->s;
+    double *f = NULL;
+    if (s->n_bcs == 0 && s->n_loads == 0)
+        return VL_OK;
+    CHECK(vl_react_new(s, (size_t)s->output.frames, &M->react, err));
+    for (size_t i = 0; i < M->N; i++) {
+        if (M->bc_of[i] >= 0)
+            CHECK(vl_react_hold(M->react, M->bc_of[i], i, err));
+    }
+    CHECK(vl_react_ready(M->react, err));
+    react_load_totals(M);
+    M->support = take(M, "support_force", 3 * M->N, sizeof(double));
+    f = vl_calloc(3 * M->N, sizeof *f);
+    int pressure = 0;
+    for (int l = 0; l < s->n_loads; l++)
+        pressure |= s->loads[l].type == VL_LOAD_PRESSURE;
+    if (pressure)
+        M->react_scratch = take(M, "pressure_resultant_scratch", 3 * M->N, sizeof(double));
+    if (M->support == NULL || f == NULL || (pressure && M->react_scratch == NULL))
+        FAIL(err, VL_ENOMEM, "out of memory for the reactions of %zu nodes", M->N);
+    vl_mem_forces(&M->g, &M->plan, M->theta_q, M->x, pressure_now(M), f, NULL, NULL, NULL, NULL);
+    for (size_t i = 0; i < M->N; i++) {
+        for (int d = 0; M->bc_of[i] >= 0 && d < 3; d++) {
+            double fd = 0;
+            for (int k = 0; k < M->n_dead; k++)
+                fd += load_mult(M->t, M->dead_ramp[k]) * M->fdead[(size_t)k * 3 * M->N + 3 * i + (size_t)d];
+            M->support[3 * i + (size_t)d] = -(f[3 * i + (size_t)d] + fd);
+        }
+    }
+cleanup:
+    free(f);
+    return rc;
 }
 
 /* --- error against the reference --- */
@@ -536,6 +649,8 @@ static void take_sample(struct mem *M, int final)
         for (size_t i = 0; i < M->n_samples; i += 2)
             M->samples[k++] = M->samples[i];
         M->n_samples = k;
+        if (M->react != NULL)
+            vl_react_thin(M->react);
     }
     struct sample *sm = &M->samples[M->n_samples++];
     sm->wall = vl_wall_seconds() - M->run->t_start;
@@ -554,6 +669,11 @@ static void take_sample(struct mem *M, int final)
             sm->error = l2;
             M->error_seconds += vl_wall_seconds() - now;
         }
+    }
+    if (M->react != NULL) {
+        react_now(M);
+        if (vl_react_sample(M->react, NULL) != VL_OK)
+            M->react_oom = 1;
     }
 }
 
@@ -841,6 +961,10 @@ static int write_frame(struct mem *M, struct frames *fr, struct vl_error *err)
     int rc = VL_OK;
     size_t f = fr->next++;
     fr->times[f] = M->t;
+    if (M->react != NULL) {
+        react_now(M);
+        vl_react_frame(M->react, f);
+    }
     if (fr->fields & VL_FIELD_POSITION)
         CHECK(vl_h5_frame_write(fr->h5, "/fields/position", f, M->x, err));
     if (fr->fields & VL_FIELD_DISPLACEMENT) {
@@ -931,10 +1055,18 @@ static int finish_result(struct mem *M, struct frames *fr, struct vl_error *err)
         rows[k] = (struct vl_history_row){sm->step, sm->t, sm->wall, sm->residual, sm->ke,
                                           sm->strain, sm->wext, 1.0};
     }
-    CHECK(vl_h5_history(fr->h5, rows, M->n_samples, err));
+    if (M->react_oom)
+        FAIL(err, VL_ENOMEM, "out of memory for the reaction history");
+    if (M->react != NULL) {
+        CHECK(vl_react_write_history(M->react, fr->h5, rows, M->n_samples, err));
+        CHECK(vl_react_write_frames(M->react, fr->h5, err));
+    } else {
+        CHECK(vl_h5_history(fr->h5, rows, M->n_samples, err));
+    }
     struct vl_h5 *h = fr->h5;
     fr->h5 = NULL;
     CHECK(vl_h5_publish(h, err));
+    CHECK(vl_history_csv_write(M->run->out_dir, rows, M->n_samples, M->react, err));
 
     /* result.xdmf */
     struct vl_xdmf_field xf[6];
@@ -1086,6 +1218,8 @@ static void fill_report(struct mem *M, double setup, double solve, double output
         json_object_set_new(e, "linf", isfinite(linf) ? json_real(linf) : json_null());
     }
     json_object_set_new(R, "history", history_json(M));
+    if (M->react != NULL && vl_react_samples(M->react) > 0)
+        json_object_set_new(R, "reactions", vl_react_report(M->react));
     json_object_set_new(R, "sequencing", json_pack("{s:b, s:i, s:I, s:I, s:f}", "used", M->levels > 0,
                                                    "levels", M->levels, "coarse_steps",
                                                    (json_int_t)M->coarse_steps, "corrections",
@@ -1268,6 +1402,9 @@ static void teardown(struct mem *M)
     free(M->wcache);
     free(M->kq);
     free(M->samples);
+    vl_react_free(M->react);
+    free(M->support);
+    free(M->react_scratch);
     json_decref(M->arrays);
     if (M->has_ref)
         vl_ref_free(&M->ref);
@@ -1660,6 +1797,7 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
     M.t = 0;
     set_temperature(&M, 0);
     apply_bcs(&M, 0);
+    CHECK(react_setup(&M, err));
     if (F >= 2)
         CHECK(write_frame(&M, &fr, err));
     t_setup = vl_wall_seconds() - t0;

@@ -528,28 +528,57 @@ static const size_t history_offsets[] = {
 int vl_h5_history(struct vl_h5 *h, const struct vl_history_row *rows, size_t n,
                   struct vl_error *err)
 {
+    return vl_h5_history_columns(h, rows, n, 0, NULL, NULL, err);
+}
+
+/* The packed rows of /history: the members of each row, then its extra columns. */
+static double *history_packed(const struct vl_history_row *rows, size_t n, size_t n_extra,
+                              const double *extra)
+{
+    const size_t w = HISTORY_MEMBERS + n_extra;
+    double *buf = vl_malloc_array(n > 0 ? n * w : 1, sizeof *buf);
+    if (buf == NULL)
+        return NULL;
+    for (size_t k = 0; k < n; k++) {
+        for (size_t i = 0; i < HISTORY_MEMBERS; i++)
+            memcpy(&buf[k * w + i], (const char *)&rows[k] + history_offsets[i], sizeof(double));
+        for (size_t j = 0; j < n_extra; j++)
+            buf[k * w + HISTORY_MEMBERS + j] = extra[k * n_extra + j];
+    }
+    return buf;
+}
+
+int vl_h5_history_columns(struct vl_h5 *h, const struct vl_history_row *rows, size_t n,
+                          size_t n_extra, const char *const *names, const double *extra,
+                          struct vl_error *err)
+{
     int rc = VL_OK;
     hid_t mt = H5I_INVALID_HID, ft = H5I_INVALID_HID, sp = H5I_INVALID_HID;
     hid_t ds = H5I_INVALID_HID;
     hsize_t dim = (hsize_t)n;
+    double *buf = NULL;
+    const size_t w = HISTORY_MEMBERS + n_extra;
 
     CHECK(usable(h, err));
-    if (n > 0 && rows == NULL) {
+    if (n > 0 && (rows == NULL || (n_extra > 0 && extra == NULL))) {
         rc = h5_bad(h, err, "history has no rows", "/history");
         goto cleanup;
     }
-    /* Memory layout: the struct; file layout: packed little-endian doubles, 8 bytes each. */
-    mt = H5Tcreate(H5T_COMPOUND, sizeof(struct vl_history_row));
-    ft = H5Tcreate(H5T_COMPOUND, 8 * HISTORY_MEMBERS);
+    buf = history_packed(rows, n, n_extra, extra);
+    if (buf == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory for /history");
+    /* Memory layout: packed native doubles; file layout: packed little-endian doubles. */
+    mt = H5Tcreate(H5T_COMPOUND, 8 * w);
+    ft = H5Tcreate(H5T_COMPOUND, 8 * w);
     if (mt < 0 || ft < 0) {
         rc = h5_fail(h, err, "cannot make the /history row type");
         goto cleanup;
     }
-    for (size_t i = 0; i < HISTORY_MEMBERS; i++) {
-        if (H5Tinsert(mt, history_names[i], history_offsets[i], H5T_NATIVE_DOUBLE) < 0 ||
-            H5Tinsert(ft, history_names[i], 8 * i, H5T_IEEE_F64LE) < 0) {
-            rc = h5_fail(h, err, "cannot add member %s to the /history row type",
-                         history_names[i]);
+    for (size_t i = 0; i < w; i++) {
+        const char *name = i < HISTORY_MEMBERS ? history_names[i] : names[i - HISTORY_MEMBERS];
+        if (H5Tinsert(mt, name, 8 * i, H5T_NATIVE_DOUBLE) < 0 ||
+            H5Tinsert(ft, name, 8 * i, H5T_IEEE_F64LE) < 0) {
+            rc = h5_fail(h, err, "cannot add member %s to the /history row type", name);
             goto cleanup;
         }
     }
@@ -563,7 +592,7 @@ int vl_h5_history(struct vl_h5 *h, const struct vl_history_row *rows, size_t n,
         rc = h5_fail(h, err, "cannot create dataset /history");
         goto cleanup;
     }
-    if (n > 0 && H5Dwrite(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows) < 0) {
+    if (n > 0 && H5Dwrite(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0) {
         rc = h5_fail(h, err, "cannot write dataset /history");
         goto cleanup;
     }
@@ -576,6 +605,7 @@ cleanup:
         H5Tclose(ft);
     if (mt >= 0)
         H5Tclose(mt);
+    free(buf);
     return rc;
 }
 

@@ -8,6 +8,7 @@
  * last finite state is what gets written), timeout (solver.timeout), canceled (r->cancel). */
 
 #include "griffith.h"
+#include "peri_react.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
 #include "velum/preview.h"
@@ -789,6 +790,8 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     memset(&wv, 0, sizeof wv);
     struct vl_peri_griffith gr;
     memset(&gr, 0, sizeof gr);
+    struct vl_peri_react pr;
+    memset(&pr, 0, sizeof pr);
     enum { T_COMPLETED, T_DIVERGED, T_TIMEOUT, T_CANCELED } term = T_COMPLETED;
     static const char *const term_name[] = {"completed", "diverged", "timeout", "canceled"};
     char detail[256] = "";
@@ -847,6 +850,7 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         o.last_y == NULL || o.last_v == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for output buffers");
     CHECK(open_result(r, p, &o, &h5, err));
+    CHECK(vl_peri_react_init(&pr, s, p, o.frames, err));
     vl_log_printf(r->log, "peridynamic: %zu nodes, %zu directed bonds (%zu removed by notches), "
                   "kernel %s, dt %.6g s (stable %.6g s), %ld steps", p->n, p->nb,
                   p->removed_by_notches, p->kernel_name, dt, dt_stable, steps);
@@ -913,6 +917,10 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
             if (history_add(&hist, &row) != VL_OK || wave_sample(&wv, p, st) != VL_OK ||
                 vl_peri_griffith_sample(&gr) != VL_OK)
                 FAIL(err, VL_ENOMEM, "out of memory for the history");
+            if (pr.r != NULL) {
+                vl_peri_react_eval(&pr, s, p, st, step);
+                CHECK(vl_react_sample(pr.r, err));
+            }
             if (step > 0) { /* at step 0 the copies before the loop have this state */
                 copy_state(o.last_y, st->y, 3 * p->n, p->threads);
                 copy_state(o.last_v, st->v, 3 * p->n, p->threads);
@@ -922,6 +930,8 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         if (frame_now) {
             CHECK(write_frame(h5, p, st, &o, next_frame, st->y, st->v, err));
             o.times[next_frame] = st->t;
+            if (pr.r != NULL)
+                vl_react_frame(pr.r, next_frame);
             next_frame++;
         }
         if (step >= steps)
@@ -972,6 +982,8 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     if (early) {
         if (!all_finite(o.last_y, 3 * p->n) || !all_finite(o.last_v, 3 * p->n))
             FAIL(err, VL_EINTERNAL, "no finite state to write");
+        if (pr.r != NULL)
+            vl_react_fill_frames(pr.r, next_frame);
         while (next_frame < o.frames) {
             CHECK(write_frame(h5, p, st, &o, next_frame, o.last_y, o.last_v, err));
             o.times[next_frame] = o.last_t;
@@ -980,12 +992,18 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     }
     size_t df[1] = {o.frames};
     CHECK(vl_h5_write(h5, "/time", VL_F64, 1, df, o.times, err));
-    CHECK(vl_h5_history(h5, hist.rows, hist.n, err));
+    if (pr.r != NULL) {
+        CHECK(vl_react_write_history(pr.r, h5, hist.rows, hist.n, err));
+        CHECK(vl_react_write_frames(pr.r, h5, err));
+    } else {
+        CHECK(vl_h5_history(h5, hist.rows, hist.n, err));
+    }
     {
         struct vl_h5 *h = h5;
         h5 = NULL;
         CHECK(vl_h5_publish(h, err));
     }
+    CHECK(vl_history_csv_write(r->out_dir, hist.rows, hist.n, pr.r, err));
     CHECK(write_xdmf(r, p, &o, err));
     CHECK(write_preview(r, p, st, &o, err));
     double t_out = vl_wall_seconds();
@@ -1034,6 +1052,12 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     if (hist.n > 0 && (hist.n - 1) % stride != 0)
         json_array_append_new(h, history_json(&hist.rows[hist.n - 1], &wv, &gr, hist.n - 1));
     json_object_set_new(rep, "history", h);
+    if (pr.r != NULL && vl_react_samples(pr.r) > 0) {
+        json_t *rj = vl_react_report(pr.r);
+        json_object_set_new(rj, "momentum_rate", json_pack("[f, f, f]", pr.rate[0], pr.rate[1],
+                                                           pr.rate[2]));
+        json_object_set_new(rep, "reactions", rj);
+    }
     json_object_set_new(rep, "plan", plan_json(p, st, &o, &wv, &gr));
     if (wv.on) {
         json_t *e = wave_error_json(&wv);
@@ -1061,6 +1085,7 @@ cleanup:
     vl_h5_abort(h5);
     wave_free(&wv);
     vl_peri_griffith_free(&gr);
+    vl_peri_react_free(&pr);
     free(hist.rows);
     free(o.times);
     free(o.buf);
