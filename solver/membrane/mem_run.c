@@ -1218,8 +1218,13 @@ static void fill_report(struct mem *M, double setup, double solve, double output
         json_object_set_new(e, "linf", isfinite(linf) ? json_real(linf) : json_null());
     }
     json_object_set_new(R, "history", history_json(M));
-    if (M->react != NULL && vl_react_samples(M->react) > 0)
-        json_object_set_new(R, "reactions", vl_react_report(M->react));
+    if (M->react != NULL && vl_react_samples(M->react) > 0) {
+        /* the force the relative residual is measured against (N): the free nodes' residuals,
+         * which the balance equals, sum to at most sqrt(3) n_free residual force_scale */
+        json_t *rj = vl_react_report(M->react);
+        json_object_set_new(rj, "force_scale", json_real(M->fscale));
+        json_object_set_new(R, "reactions", rj);
+    }
     json_object_set_new(R, "sequencing", json_pack("{s:b, s:i, s:I, s:I, s:f}", "used", M->levels > 0,
                                                    "levels", M->levels, "coarse_steps",
                                                    (json_int_t)M->coarse_steps, "corrections",

@@ -5,11 +5,11 @@
  * evaluation summed into st->f, R_i the support's force (0 on a free node). A held node's
  * acceleration is its prescribed one (zero but for a harmonic velocity edge), so
  * R_i = m_i a_i - f_i: the reaction includes the inertia of the held nodes. The rate of momentum
- * is sum m_i a_i: f_i - zeta m_i v_i on a free node (the integrator's damping), the prescribed
- * one on a held node. The loads' totals are computed from their own definitions, not from
+ * is sum m_i a_i: f_i - zeta m_i v_i on a free node (the integrator's damping, a force of no
+ * boundary and no load, reported as the drag), the prescribed one on a held node. The loads' totals are computed from their own definitions, not from
  * st->f: a traction's nodal forces, gravity on the sheet's mass, the follower pressure from each
  * node's least-squares deformation gradient (as the force pass makes it), the impactor's contact
- * force from the sphere's. So the balance R + F - dP/dt = F - sum f_i checks that the bond,
+ * force from the sphere's. So the balance R + F + drag - dP/dt = F - sum f_i checks that the bond,
  * bending and contact forces are internal (sum to zero) and that the loads put on the nodes
  * what they total. Costs O(n) per row; rows are made at history samples and frames only. */
 
@@ -166,13 +166,15 @@ void vl_peri_react_eval(struct vl_peri_react *pr, const struct vl_scene *s,
     const int32_t *nodes;
     double *force;
     const size_t nh = vl_react_held(pr->r, &nodes, &force, NULL);
-    double rate[3] = {0.0, 0.0, 0.0};
-    /* the free nodes' m a, then the held nodes' (their reaction's share) */
+    double rate[3] = {0.0, 0.0, 0.0}, drag[3] = {0.0, 0.0, 0.0};
+    /* the free nodes' m a (f, and the damping force -zeta m v), then the held nodes' */
     for (size_t i = 0; i < p->n; i++) {
         if (p->n_bcs > 0 && p->bc_of[i] >= 0)
             continue;
-        for (int c = 0; c < 3; c++)
-            rate[c] += st->f[3 * i + (size_t)c] - p->damping * p->mass[i] * st->v[3 * i + (size_t)c];
+        for (int c = 0; c < 3; c++) {
+            rate[c] += st->f[3 * i + (size_t)c];
+            drag[c] -= p->damping * p->mass[i] * st->v[3 * i + (size_t)c];
+        }
     }
     for (size_t k = 0; k < nh; k++) {
         const size_t i = (size_t)nodes[k];
@@ -186,6 +188,11 @@ void vl_peri_react_eval(struct vl_peri_react *pr, const struct vl_scene *s,
     double loads[3 * VL_MAX_LOADS];
     memset(loads, 0, sizeof loads);
     load_totals(pr, s, p, st, loads);
-    memcpy(pr->rate, rate, sizeof rate);
+    /* the damping force is neither a boundary's nor a load's: R + F + drag = dP/dt, and the
+     * balance compares R + F with dP/dt - drag (which leaves out the drag's own sum) */
+    for (int c = 0; c < 3; c++) {
+        pr->rate[c] = rate[c] + drag[c];
+        pr->drag[c] = drag[c];
+    }
     vl_react_eval(pr->r, st->t, (double)step, st->y, p->X, loads, rate);
 }

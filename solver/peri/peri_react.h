@@ -12,7 +12,8 @@
 struct vl_peri_react {
     struct vl_react *r;                 /* NULL: the scene has no boundaries and no loads */
     double load_full[VL_MAX_LOADS][3];  /* traction and gravity totals at full load */
-    double rate[3];                     /* the last row's rate of momentum */
+    double rate[3];                     /* the last row's rate of momentum (N) */
+    double drag[3];                     /* ... and the damping force -zeta sum m v (N) */
 };
 
 /* Sets up pr for plan p of scene s (pr->r stays NULL without boundaries and loads). */

@@ -1056,6 +1056,8 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         json_t *rj = vl_react_report(pr.r);
         json_object_set_new(rj, "momentum_rate", json_pack("[f, f, f]", pr.rate[0], pr.rate[1],
                                                            pr.rate[2]));
+        json_object_set_new(rj, "damping_force", json_pack("[f, f, f]", pr.drag[0], pr.drag[1],
+                                                           pr.drag[2]));
         json_object_set_new(rep, "reactions", rj);
     }
     json_object_set_new(rep, "plan", plan_json(p, st, &o, &wv, &gr));
