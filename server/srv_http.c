@@ -918,6 +918,7 @@ static const struct file_kind file_kinds[] = {
     {"result.h5", "application/x-hdf5"},
     {"result.xdmf", "application/xml"},
     {"preview.svg", "image/svg+xml"},
+    {"history.csv", "text/csv; charset=utf-8"},
 };
 #define N_FILE_KINDS (sizeof file_kinds / sizeof file_kinds[0])
 
@@ -1122,6 +1123,17 @@ static enum MHD_Result h_file(struct req *r, struct MHD_Connection *c, const cha
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_DISPOSITION, cd);
     }
     return queue(r, c, status, resp);
+}
+
+/* GET /v1/jobs/{id}/history?format=csv: the history table the solver wrote as history.csv
+ * (docs/results.md, "Reactions"); csv is the only format and the default. */
+static enum MHD_Result h_history(struct req *r, struct MHD_Connection *c)
+{
+    const char *fmt = query(c, "format");
+    if (fmt != NULL && strcmp(fmt, "csv") != 0)
+        return problem(r, c, 400, "bad-request", "Unsupported format",
+                       "format must be csv (the history as a table; report.json has it as JSON)");
+    return h_file(r, c, "history.csv");
 }
 
 /* ---- service ---- */
@@ -1436,6 +1448,8 @@ static enum MHD_Result dispatch(struct req *r, struct MHD_Connection *c, const c
         return h_schema(r, c);
     case SRV_R_SERVICE_INFO:
         return h_service_info(r, c);
+    case SRV_R_HISTORY:
+        return h_history(r, c);
     default:
         return problem(r, c, 404, "not-found", "Not found", "no such resource");
     }

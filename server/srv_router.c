@@ -26,6 +26,7 @@ static const struct row rows[] = {
     {SRV_R_VALIDATE, "validate", "POST"},
     {SRV_R_SCHEMA, "schema", "GET, HEAD"},
     {SRV_R_SERVICE_INFO, "service_info", "GET, HEAD"},
+    {SRV_R_HISTORY, "history", "GET, HEAD"},
 };
 
 const char *srv_route_name(enum srv_route r)
@@ -92,6 +93,8 @@ enum srv_route srv_route_match(const char *url, const char *method, struct srv_m
                     r = SRV_R_REPORT;
                 else if (strcmp(rest, "log") == 0)
                     r = SRV_R_LOG;
+                else if (strcmp(rest, "history") == 0)
+                    r = SRV_R_HISTORY;
                 else if (strncmp(rest, "files/", 6) == 0 && rest[6] != '\0') {
                     r = SRV_R_FILE;
                     m->name = rest + 6;

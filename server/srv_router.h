@@ -21,7 +21,8 @@ enum srv_route {
     SRV_R_LOG,         /* /v1/jobs/{id}/log */
     SRV_R_VALIDATE,    /* /v1/validate */
     SRV_R_SCHEMA,      /* /v1/schemas/job-spec.json */
-    SRV_R_SERVICE_INFO /* /v1/service-info */
+    SRV_R_SERVICE_INFO, /* /v1/service-info */
+    SRV_R_HISTORY      /* /v1/jobs/{id}/history (?format=csv) */
 };
 
 #define SRV_ROUTE_PARAM_MAX 128
