@@ -11,6 +11,16 @@
 
 #include "velum/common.h"
 
+/* A curve panel below a map (the load-displacement curve of a run with reactions): y against
+ * x on linear axes, the points joined in order, the axis ends labelled. Non-finite points are
+ * skipped. All borrowed. */
+struct vl_preview_curve {
+    const char *title;          /* e.g. "reaction of boundary 3 (right, displace)" */
+    const char *xlabel, *ylabel;
+    size_t n;
+    const double *x, *y;
+};
+
 /* A membrane state map: cells drawn on the deformed sheet seen from +z (x, y of the current
  * positions), coloured by state (taut, wrinkled, slack), with a short segment along the major
  * tension direction in every taut or wrinkled cell (length scaled by the tension), a legend with
@@ -23,6 +33,7 @@ struct vl_preview_membrane {
     const int8_t *state;   /* n_cells: 0 taut, 1 wrinkled, 2 slack */
     const double *dir;     /* n_cells x 2: in-plane unit direction of the major tension */
     const double *tension; /* n_cells: the major principal tension (N/m) */
+    const struct vl_preview_curve *curve; /* a panel below the map, or NULL */
 };
 int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane *p,
                               struct vl_error *err);
@@ -36,6 +47,7 @@ struct vl_preview_damage {
     const double *damage; /* n_nodes, or NULL (then the dots show |displacement| from u) */
     const double *u;      /* n_nodes x 3 displacement, used when damage is NULL */
     double spacing;       /* lattice spacing: the dot size */
+    const struct vl_preview_curve *curve; /* a panel below the map, or NULL */
 };
 int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
                             struct vl_error *err);

@@ -22,6 +22,7 @@
 
 #include "velum/common.h"
 #include "velum/output.h"
+#include "velum/preview.h"
 #include "velum/scene.h"
 
 /* Values per boundary in a row: force (3), moment (3), mean displacement (3). */
@@ -61,6 +62,20 @@ void vl_react_thin(struct vl_react *r);
 void vl_react_frame(struct vl_react *r, size_t f);
 /* The last sample into every frame from f on (a run that stopped early). */
 void vl_react_fill_frames(struct vl_react *r, size_t f);
+
+/* Appends the current row to the load points (a membrane's converged load steps: the curve of
+ * preview.svg is drawn through them rather than through the relaxation's samples). */
+int vl_react_point(struct vl_react *r, struct vl_error *err);
+
+/* The load-displacement curve of preview.svg: the force component of largest magnitude among
+ * the boundaries' reactions (at the last point or sample), against the same component of that
+ * boundary's mean displacement when it moves, else against the time or load factor (always
+ * against time when against_time). Fills c with n points whose arrays are *buf (2 n doubles;
+ * the caller frees it) and whose strings are text (3 x VL_REACT_TEXT). c->n = 0: nothing to draw
+ * (no boundary, no rows). */
+#define VL_REACT_TEXT 96
+int vl_react_curve(const struct vl_react *r, int against_time, struct vl_preview_curve *c,
+                   double **buf, char (*text)[VL_REACT_TEXT], struct vl_error *err);
 
 /* Number of samples and the value of sample k: boundary b's component c of the force (what
  * 0), moment (1) or displacement (2); the load l's force component (b = -1 - l); time. */

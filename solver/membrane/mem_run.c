@@ -495,6 +495,8 @@ static int react_setup(struct mem *M, struct vl_error *err)
             M->support[3 * i + (size_t)d] = -(f[3 * i + (size_t)d] + fd);
         }
     }
+    react_now(M);
+    CHECK(vl_react_point(M->react, err)); /* the start of the load-displacement curve */
 cleanup:
     free(f);
     return rc;
@@ -1100,8 +1102,14 @@ static int write_preview(const struct mem *M, struct vl_error *err)
 {
     int rc = VL_OK;
     size_t nc = M->g.n_cells;
+    struct vl_preview_curve curve;
+    double *cbuf = NULL;
+    char text[3][VL_REACT_TEXT];
+    memset(&curve, 0, sizeof curve);
     int8_t *state = vl_malloc_array(nc, sizeof *state);
     double *dir = vl_malloc_array(2 * nc, sizeof *dir), *ten = vl_malloc_array(nc, sizeof *ten);
+    if (M->react != NULL)
+        CHECK(vl_react_curve(M->react, 0, &curve, &cbuf, text, err));
     if (state == NULL || dir == NULL || ten == NULL)
         FAIL(err, VL_ENOMEM, "out of memory");
     for (size_t c = 0; c < nc; c++) {
@@ -1125,10 +1133,11 @@ static int write_preview(const struct mem *M, struct vl_error *err)
     struct vl_preview_membrane p = {
         .title = M->s->name[0] ? M->s->name : "membrane state: taut, wrinkled, slack",
         .n_nodes = M->N, .n_cells = nc, .x = M->x, .cells = M->g.cells, .state = state,
-        .dir = dir, .tension = ten,
+        .dir = dir, .tension = ten, .curve = curve.n > 0 ? &curve : NULL,
     };
     CHECK(vl_preview_membrane_write(M->run->out_dir, &p, err));
 cleanup:
+    free(cbuf);
     free(state);
     free(dir);
     free(ten);
@@ -1847,6 +1856,10 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
         if (st != DR_CONVERGED)
             break;
         M.wext += dead_work(&M, xprev);
+        if (M.react != NULL) {
+            react_now(&M);
+            CHECK(vl_react_point(M.react, err));
+        }
         vl_log_printf(r->log, "load factor %g converged: step %ld, relative residual %.3e, taut/wrinkled/slack %ld/%ld/%ld",
                       M.t, M.steps, M.residual, M.stats.states[0], M.stats.states[1], M.stats.states[2]);
         /* a frame at this load factor? frames sit at j/(F-1) */

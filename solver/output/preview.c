@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /* output/preview.c: preview.svg, the one picture a job has to show (velum/preview.h; issue 9).
  *
- * Three kinds: the membrane state map (cells on the deformed sheet coloured taut / wrinkled /
+ * Three kinds (the maps optionally with a curve panel below: a run's load-displacement curve):
+ * the membrane state map (cells on the deformed sheet coloured taut / wrinkled /
  * slack with tension segments and area fractions), the peridynamic damage map (one dot per node on
  * a perceptually ordered scale with a colour bar) and the work-precision plot of a study (log-log
  * error against wall time with order-1 and order-2 slope guides).
@@ -328,6 +329,88 @@ static int finish(struct sbuf *b, const char *dir, const char *what, struct vl_e
         return VL_FAIL(err, VL_ENOMEM, "%s preview: out of memory or over %u bytes", what,
                        (unsigned)PV_MAX_BYTES);
     return vl_file_write_atomic(dir, PV_FILE, b->p, b->len, err);
+}
+
+/* ---- the curve panel ------------------------------------------------------------------------- */
+
+#define PV_CURVE_H 230.0      /* height of the curve panel, pixels */
+#define PV_CURVE_LEFT 70.0    /* room for the y labels */
+#define PV_CURVE_PLOT_H 150.0 /* height of its plot box */
+
+/* Range of v[i] over the points i whose v[i] and w[i] are both finite into lo, hi (widened when
+ * empty or flat); returns how many there are. */
+static size_t curve_range(const double *v, const double *w, size_t n, double *lo, double *hi)
+{
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(v[i]) || !isfinite(w[i]))
+            continue;
+        *lo = k ? fmin(*lo, v[i]) : v[i];
+        *hi = k ? fmax(*hi, v[i]) : v[i];
+        k++;
+    }
+    if (k == 0) {
+        *lo = 0.0;
+        *hi = 1.0;
+    } else if (!(*hi > *lo)) {
+        double d = fabs(*lo) > 0.0 ? 0.5 * fabs(*lo) : 0.5;
+        *lo -= d;
+        *hi += d;
+    }
+    return k;
+}
+
+/* An axis end's number at (x, y) with the given anchor. */
+static void curve_tick(struct sbuf *b, double x, double y, const char *anchor, double v)
+{
+    char attrs[64];
+    snprintf(attrs, sizeof attrs, "text-anchor=\"%s\" fill=\"#000000\" font-size=\"11\"", anchor);
+    text_at(b, x, y, attrs);
+    sb_g(b, v);
+    sb_puts(b, "</text>\n");
+}
+
+/* The panel of curve c in the band [top, top + PV_CURVE_H) of a picture w pixels wide. */
+static void curve_panel(struct sbuf *b, const struct vl_preview_curve *c, double top, double w)
+{
+    const double x0 = PV_MARGIN + PV_CURVE_LEFT, x1 = w - PV_MARGIN - 10.0;
+    const double y0 = top + 30.0, y1 = y0 + PV_CURVE_PLOT_H;
+    double xl = 0, xh = 0, yl = 0, yh = 0;
+    curve_range(c->x, c->y, c->n, &xl, &xh);
+    curve_range(c->y, c->x, c->n, &yl, &yh);
+    text_at(b, PV_MARGIN, top + 14.0, "font-weight=\"bold\" fill=\"#000000\"");
+    sb_text(b, c->title != NULL ? c->title : "", PV_TITLE_MAX);
+    sb_puts(b, "</text>\n<rect x=\"");
+    sb_px(b, x0);
+    sb_puts(b, "\" y=\"");
+    sb_px(b, y0);
+    sb_puts(b, "\" width=\"");
+    sb_px(b, x1 - x0);
+    sb_puts(b, "\" height=\"");
+    sb_px(b, y1 - y0);
+    sb_puts(b, "\" fill=\"none\" stroke=\"#333333\" stroke-width=\"0.8\"/>\n");
+    size_t drawn = 0;
+    for (size_t i = 0; i < c->n; i++) {
+        if (!isfinite(c->x[i]) || !isfinite(c->y[i]))
+            continue;
+        sb_puts(b, drawn == 0 ? "<path class=\"curve\" d=\"M" : " L");
+        sb_px(b, x0 + (c->x[i] - xl) / (xh - xl) * (x1 - x0));
+        sb_puts(b, " ");
+        sb_px(b, y1 - (c->y[i] - yl) / (yh - yl) * (y1 - y0));
+        drawn++;
+    }
+    if (drawn > 0)
+        sb_puts(b, "\" fill=\"none\" stroke=\"#0072B2\" stroke-width=\"1.5\"/>\n");
+    curve_tick(b, x0, y1 + 14.0, "start", xl);
+    curve_tick(b, x1, y1 + 14.0, "end", xh);
+    curve_tick(b, x0 - 4.0, y1, "end", yl);
+    curve_tick(b, x0 - 4.0, y0 + 10.0, "end", yh);
+    text_at(b, 0.5 * (x0 + x1), y1 + 30.0, "text-anchor=\"middle\" fill=\"#000000\"");
+    sb_text(b, c->xlabel != NULL ? c->xlabel : "", PV_LABEL_MAX + 40);
+    sb_puts(b, "</text>\n");
+    text_at(b, PV_MARGIN, y0 - 6.0, "fill=\"#000000\" font-size=\"11\"");
+    sb_text(b, c->ylabel != NULL ? c->ylabel : "", PV_LABEL_MAX + 40);
+    sb_puts(b, "</text>\n");
 }
 
 /* ---- the view: data (x, y) to pixels, y up, aspect kept ------------------------------------ */
@@ -661,6 +744,9 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
     double legend_lines = 4.0 + (n_bad > 0) + (n_tension_bad > 0) + merged + 1.0;
     double legend_top = v.top + v.dh + 14.0;
     double height = legend_top + 18.0 * legend_lines + PV_MARGIN;
+    const double curve_top = height - PV_MARGIN + 10.0;
+    if (p->curve != NULL)
+        height += PV_CURVE_H;
     view_widen(&v, text_px(title_or(p->title, "Velum membrane state"), PV_TITLE_MAX, PV_TITLE_PX,
                            PV_EM_BOLD));
     double width = view_width(&v);
@@ -889,6 +975,8 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
                   n_tension_bad);
         sb_puts(&b, "</text>\n");
     }
+    if (p->curve != NULL)
+        curve_panel(&b, p->curve, curve_top, width);
     CHECK(finish(&b, dir, "membrane", err));
 cleanup:
     free(bin_area);
@@ -999,6 +1087,9 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
     int merged = must_merge(&v, n_ok);
     double bar_top = v.top + v.dh + 18.0;
     double height = bar_top + 58.0 + 18.0 * (1.0 + merged + (n_bad > 0)) + PV_MARGIN;
+    const double curve_top = height - PV_MARGIN + 10.0;
+    if (p->curve != NULL)
+        height += PV_CURVE_H;
     /* room for the title and for the colour bar's name right of the bar */
     const char *bar_name = by_u ? "|displacement| (m)" : "damage (0 intact, 1 all bonds broken)";
     double bar_x = PV_MARGIN + 10.0, bar_w = 300.0, bar_h = 14.0;
@@ -1140,6 +1231,8 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
         sb_printf(&b, "%zu nodes skipped (position or value not finite)", n_bad);
         sb_puts(&b, "</text>\n");
     }
+    if (p->curve != NULL)
+        curve_panel(&b, p->curve, curve_top, view_width(&v));
     CHECK(finish(&b, dir, "damage", err));
 cleanup:
     free(bin);

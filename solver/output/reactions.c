@@ -14,6 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+static const char AXIS[3] = {'x', 'y', 'z'};
+
 #define ROW_HEAD 3            /* time, step, balance */
 #define NAME_MAX_LEN 48       /* one column name ("boundary_31_displacement_z") */
 #define CSV_LINE_MAX 64       /* bytes of one number in history.csv */
@@ -35,6 +37,8 @@ struct vl_react {
     double *frame_rows;   /* frames x width */
     size_t n_rows, cap_rows;
     double *rows;         /* the samples */
+    size_t n_pts, cap_pts;
+    double *pts;          /* the load points */
 };
 
 int vl_react_new(const struct vl_scene *s, size_t frames, struct vl_react **out,
@@ -78,6 +82,7 @@ void vl_react_free(struct vl_react *r)
     free(r->now);
     free(r->frame_rows);
     free(r->rows);
+    free(r->pts);
     free(r);
 }
 
@@ -206,19 +211,31 @@ void vl_react_eval(struct vl_react *r, double t, double step, const double *x, c
     row[2] = scale > 0 ? norm3(sum) / scale : 0.0;
 }
 
-int vl_react_sample(struct vl_react *r, struct vl_error *err)
+/* Appends the current row to a series (rows, n, cap). */
+static int series_add(struct vl_react *r, double **rows, size_t *n, size_t *cap,
+                      struct vl_error *err)
 {
-    if (r->n_rows == r->cap_rows) {
-        size_t cap = r->cap_rows ? 2 * r->cap_rows : 64;
-        double *nr = realloc(r->rows, cap * r->width * sizeof *nr);
+    if (*n == *cap) {
+        size_t c = *cap ? 2 * *cap : 64;
+        double *nr = realloc(*rows, c * r->width * sizeof *nr);
         if (nr == NULL)
             return VL_FAIL(err, VL_ENOMEM, "out of memory for the reaction history");
-        r->rows = nr;
-        r->cap_rows = cap;
+        *rows = nr;
+        *cap = c;
     }
-    memcpy(r->rows + r->n_rows * r->width, r->now, r->width * sizeof *r->now);
-    r->n_rows++;
+    memcpy(*rows + *n * r->width, r->now, r->width * sizeof *r->now);
+    (*n)++;
     return VL_OK;
+}
+
+int vl_react_sample(struct vl_react *r, struct vl_error *err)
+{
+    return series_add(r, &r->rows, &r->n_rows, &r->cap_rows, err);
+}
+
+int vl_react_point(struct vl_react *r, struct vl_error *err)
+{
+    return series_add(r, &r->pts, &r->n_pts, &r->cap_pts, err);
 }
 
 void vl_react_thin(struct vl_react *r)
@@ -268,10 +285,66 @@ double vl_react_time(const struct vl_react *r, size_t k)
     return k < r->n_rows ? r->rows[k * r->width] : NAN;
 }
 
+static const char *bc_type_name(const struct vl_react *r, int b)
+{
+    static const char *const names[] = {"fixed", "displace", "rotate", "stretch", "velocity"};
+    if (r->clamped[b])
+        return "clamped";
+    return names[r->type[b]];
+}
+
+int vl_react_curve(const struct vl_react *r, int against_time, struct vl_preview_curve *c,
+                   double **buf, char (*text)[VL_REACT_TEXT], struct vl_error *err)
+{
+    const double *rows = r->n_pts > 0 ? r->pts : r->rows;
+    const size_t n = r->n_pts > 0 ? r->n_pts : r->n_rows;
+    memset(c, 0, sizeof *c);
+    *buf = NULL;
+    if (n == 0 || r->n_bcs == 0)
+        return VL_OK;
+    const double *last = rows + (n - 1) * r->width;
+    int bb = 0, dd = 0, moves = 0;
+    double best = -1.0;
+    /* the largest force component of a moving boundary (its own load-displacement curve), else
+     * of any (a support's reaction against the load factor or time) */
+    for (int pass = 0; pass < 2 && best < 0.0; pass++) {
+        for (int b = 0; b < r->n_bcs; b++) {
+            for (int d = 0; d < 3; d++) {
+                int mv = 0;
+                for (size_t k = 1; k < n && !against_time; k++)
+                    mv |= rows[k * r->width + column(r, b, 2, d)] != rows[column(r, b, 2, d)];
+                double f = fabs(last[column(r, b, 0, d)]);
+                if ((mv || pass == 1) && f > best) {
+                    best = f;
+                    bb = b;
+                    dd = d;
+                    moves = mv;
+                }
+            }
+        }
+    }
+    *buf = vl_malloc_array(2 * n, sizeof **buf);
+    if (*buf == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory for the reaction curve");
+    for (size_t k = 0; k < n; k++) {
+        (*buf)[k] = rows[k * r->width + (moves ? column(r, bb, 2, dd) : 0)];
+        (*buf)[n + k] = rows[k * r->width + column(r, bb, 0, dd)];
+    }
+    snprintf(text[0], VL_REACT_TEXT, "reaction of boundary %d (%s, %s)", bb,
+             vl_edge_name(r->edge[bb]), bc_type_name(r, bb));
+    if (moves)
+        snprintf(text[1], VL_REACT_TEXT, "mean displacement %c of boundary %d (m)", AXIS[dd], bb);
+    else
+        snprintf(text[1], VL_REACT_TEXT, "%s", against_time ? "time (s)" : "load factor");
+    snprintf(text[2], VL_REACT_TEXT, "force %c (N)", AXIS[dd]);
+    *c = (struct vl_preview_curve){.title = text[0], .xlabel = text[1], .ylabel = text[2],
+                                   .n = n, .x = *buf, .y = *buf + n};
+    return VL_OK;
+}
+
 /* ---- result.h5 ------------------------------------------------------------------------------- */
 
 static const char *const WHAT[3] = {"force", "moment", "displacement"};
-static const char AXIS[3] = {'x', 'y', 'z'};
 
 /* One F x 3 dataset from columns col .. col + 2 of the frame rows. */
 static int write_triplet(const struct vl_react *r, struct vl_h5 *h5, const char *path,
@@ -372,14 +445,6 @@ static json_t *vec3(const double *v)
 {
     return json_pack("[f, f, f]", isfinite(v[0]) ? v[0] : 0.0, isfinite(v[1]) ? v[1] : 0.0,
                      isfinite(v[2]) ? v[2] : 0.0);
-}
-
-static const char *bc_type_name(const struct vl_react *r, int b)
-{
-    static const char *const names[] = {"fixed", "displace", "rotate", "stretch", "velocity"};
-    if (r->clamped[b])
-        return "clamped";
-    return names[r->type[b]];
 }
 
 json_t *vl_react_report(const struct vl_react *r)

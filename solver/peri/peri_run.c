@@ -444,7 +444,8 @@ cleanup:
  * displacement in last_v (no longer needed), the damage in the kernels' work array (at least
  * 3 n doubles), nothing allocated at the run's peak. */
 static int write_preview(struct vl_run *r, const struct vl_peri_plan *p,
-                         struct vl_peri_state *st, struct outputs *o, struct vl_error *err)
+                         struct vl_peri_state *st, struct outputs *o,
+                         const struct vl_preview_curve *curve, struct vl_error *err)
 {
     double *damage = NULL;
     const double *y = o->last_y;
@@ -461,7 +462,8 @@ static int write_preview(struct vl_run *r, const struct vl_peri_plan *p,
     const char *name = r->scene->name[0] ? r->scene->name
                                          : (damage ? "peridynamic damage" : "peridynamic displacement");
     struct vl_preview_damage pv = {.title = name, .n_nodes = p->n, .x = y, .damage = damage,
-                                   .u = u, .spacing = p->spacing};
+                                   .u = u, .spacing = p->spacing,
+                                   .curve = curve != NULL && curve->n > 0 ? curve : NULL};
     return vl_preview_damage_write(r->out_dir, &pv, err);
 }
 
@@ -1005,7 +1007,18 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     }
     CHECK(vl_history_csv_write(r->out_dir, hist.rows, hist.n, pr.r, err));
     CHECK(write_xdmf(r, p, &o, err));
-    CHECK(write_preview(r, p, st, &o, err));
+    {
+        /* the reaction curve against time below the map (velum/reactions.h) */
+        struct vl_preview_curve curve;
+        double *cbuf = NULL;
+        char text[3][VL_REACT_TEXT];
+        memset(&curve, 0, sizeof curve);
+        rc = pr.r != NULL ? vl_react_curve(pr.r, 1, &curve, &cbuf, text, err) : VL_OK;
+        if (rc == VL_OK)
+            rc = write_preview(r, p, st, &o, &curve, err);
+        free(cbuf);
+        CHECK(rc);
+    }
     double t_out = vl_wall_seconds();
 
     /* ---- report */

@@ -337,6 +337,40 @@ static void small_membrane(struct vl_preview_membrane *p, int8_t *state, double 
                                       .dir = dir, .tension = tension};
 }
 
+/* A curve panel below the map: one path through its finite points, the axis ends' numbers, its
+ * labels, and a taller picture; a NaN point is skipped, never printed. */
+TEST(membrane_curve)
+{
+    char dir[64];
+    make_dir(dir, sizeof dir);
+    struct vl_preview_membrane p;
+    int8_t state[4];
+    double d[8], t[4];
+    small_membrane(&p, state, d, t);
+    struct vl_error err = {0};
+    EXPECT(vl_preview_membrane_write(dir, &p, &err) == VL_OK);
+    char *plain = check_svg(dir, NULL);
+    const double cx[4] = {0.0, 0.1, NAN, 0.3}, cy[4] = {0.0, 2.0, 5.0, 4.5};
+    struct vl_preview_curve c = {.title = "reaction of boundary 1 (right, displace)",
+                                 .xlabel = "mean displacement x of boundary 1 (m)",
+                                 .ylabel = "force x (N)", .n = 4, .x = cx, .y = cy};
+    p.curve = &c;
+    EXPECT(vl_preview_membrane_write(dir, &p, &err) == VL_OK);
+    char *s = check_svg(dir, NULL);
+    if (s != NULL && plain != NULL) {
+        EXPECT(count_of(s, "<path class=\"curve\" d=\"M") == 1);
+        EXPECT(count_of(s, " L") >= 2); /* three finite points: M and two L */
+        EXPECT(strstr(s, ">reaction of boundary 1 (right, displace)<") != NULL);
+        EXPECT(strstr(s, ">force x (N)<") != NULL);
+        EXPECT(strstr(s, ">4.5<") != NULL && strstr(s, ">0.3<") != NULL);
+        EXPECT(strlen(s) > strlen(plain));
+        EXPECT(strstr(plain, "class=\"curve\"") == NULL);
+    }
+    free(s);
+    free(plain);
+    rm_tree(dir);
+}
+
 TEST(membrane_small)
 {
     char dir[64];
@@ -1097,6 +1131,7 @@ int main(int argc, char **argv)
     if (argc == 3 && strcmp(argv[1], "--write-sample") == 0)
         return write_samples(argv[2]);
     RUN(membrane_small);
+    RUN(membrane_curve);
     RUN(membrane_deterministic);
     RUN(membrane_degenerate);
     RUN(title_escaped);
