@@ -2,7 +2,7 @@
 /* velum-solve: runs one Velum job without the daemon (contract.md section 1).
  *
  *   velum-solve SPEC.json --out DIR [--progress-fd N | --progress-file PATH] [--threads N]
- *               [--job-id ID] [--quiet]
+ *               [--job-id ID] [--quiet] [--resume]
  *   velum-solve --validate SPEC.json
  *
  * --progress-file appends the same JSON lines that --progress-fd writes to PATH (created if
@@ -39,7 +39,7 @@ static void usage(void)
 {
     fprintf(stderr,
             "usage: velum-solve SPEC.json --out DIR [--progress-fd N | --progress-file PATH]\n"
-            "                   [--threads N] [--job-id ID] [--quiet]\n"
+            "                   [--threads N] [--job-id ID] [--quiet] [--resume]\n"
             "       velum-solve --validate SPEC.json\n");
 }
 
@@ -113,9 +113,10 @@ static int print_problems(const char *path, struct vl_problems *probs)
 }
 
 /* One model run into dir; fills report. */
+/* resume: go on from DIR's checkpoint when it fits the spec (--resume) */
 static int run_scene(const struct vl_scene *sc, const char *dir, const char *job_id,
-                     int progress_fd, int threads, int quiet, double t0, json_t *report,
-                     struct vl_error *err)
+                     int progress_fd, int threads, int quiet, int resume, double t0,
+                     json_t *report, struct vl_error *err)
 {
     int rc = VL_OK;
     struct vl_log *log = NULL;
@@ -125,6 +126,7 @@ static int run_scene(const struct vl_scene *sc, const char *dir, const char *job
         .scene = sc, .out_dir = dir, .job_id = job_id, .log = log, .progress_fd = progress_fd,
         .progress_tty = !quiet && isatty(STDERR_FILENO), .threads = threads,
         .cancel = &g_cancel, .t_start = t0, .last_progress = 0, .report = report,
+        .resume = resume,
     };
     omp_set_num_threads(threads);
     vl_log_printf(log, "velum-solve %s: %s job \"%s\", %d thread%s", VL_VERSION,
@@ -342,7 +344,7 @@ static int run_study(const struct vl_scene *sc, const char *dir, const char *job
         else
             snprintf(sdir, sizeof sdir, "%s/study/%02zu", dir, i);
         json_t *sub_report = last ? json_incref(report) : json_object();
-        rc = run_scene(sub, sdir, job_id, progress_fd, threads, quiet, t0, sub_report, err);
+        rc = run_scene(sub, sdir, job_id, progress_fd, threads, quiet, 0, t0, sub_report, err);
         if (!last) {
             struct vl_error werr = {0};
             if (vl_json_write_atomic(sdir, "report.json", sub_report, &werr) != VL_OK && rc == VL_OK)
@@ -427,7 +429,7 @@ int main(int argc, char **argv)
 {
     double t0 = vl_wall_seconds();
     const char *spec_path = NULL, *out_dir = NULL, *job_id = "", *progress_file = NULL;
-    int validate = 0, progress_fd = -1, threads = 0, quiet = 0;
+    int validate = 0, progress_fd = -1, threads = 0, quiet = 0, resume = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "--validate") == 0) {
@@ -442,6 +444,8 @@ int main(int argc, char **argv)
             threads = atoi(argv[++i]);
         } else if (strcmp(a, "--job-id") == 0 && i + 1 < argc) {
             job_id = argv[++i];
+        } else if (strcmp(a, "--resume") == 0) {
+            resume = 1;
         } else if (strcmp(a, "--quiet") == 0) {
             quiet = 1;
         } else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
@@ -527,7 +531,7 @@ int main(int argc, char **argv)
     if (sc->has_study)
         rc = run_study(sc, out_dir, job_id, progress_fd, threads, quiet, t0, report, &err);
     else
-        rc = run_scene(sc, out_dir, job_id, progress_fd, threads, quiet, t0, report, &err);
+        rc = run_scene(sc, out_dir, job_id, progress_fd, threads, quiet, resume, t0, report, &err);
     if (rc != VL_OK && rc != VL_ENUMERIC && rc != VL_ECANCELED)
         fprintf(stderr, "velum-solve: %s\n", err.msg);
     struct vl_error werr = {0};

@@ -7,6 +7,7 @@
 #define VELUM_OUTPUT_EXTRA_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "velum/common.h"
 #include "velum/output.h"
@@ -31,5 +32,16 @@ unsigned long vl_log_failures(const struct vl_log *log);
 int vl_h5_history_columns(struct vl_h5 *h, const struct vl_history_row *rows, size_t n,
                           size_t n_extra, const char *const *names, const double *extra,
                           struct vl_error *err);
+
+/* The frame journal of a run that writes checkpoints (velum/checkpoint.h): from this call on,
+ * every frame written to h is also appended to DIR/.frames.journal. replay = 0 starts a new
+ * journal; replay > 0 (a resumed run) first writes the frames of the journal's first `replay`
+ * bytes (the length its checkpoint recorded) into h, then cuts it there and appends from there.
+ * VL_ESPEC when the journal is shorter or corrupt. vl_h5_publish and vl_h5_abort close it and
+ * leave it for a later resume; vl_h5_journal_remove removes it once the run has finished. */
+int vl_h5_journal_open(struct vl_h5 *h, uint64_t replay, struct vl_error *err);
+/* fsyncs the journal and gives its length (0 when there is none), for a checkpoint. */
+int vl_h5_journal_sync(struct vl_h5 *h, uint64_t *length, struct vl_error *err);
+void vl_h5_journal_remove(const char *dir);
 
 #endif

@@ -77,6 +77,12 @@ int vl_react_point(struct vl_react *r, struct vl_error *err);
 int vl_react_curve(const struct vl_react *r, int against_time, struct vl_preview_curve *c,
                    double **buf, char (*text)[VL_REACT_TEXT], struct vl_error *err);
 
+/* The record's rows (samples, load points, frames) into checkpoint c, and back (a resumed run,
+ * on a record made for the same scene): VL_ESPEC when c's rows do not fit it. */
+struct vl_ckpt;
+int vl_react_save(const struct vl_react *r, struct vl_ckpt *c, struct vl_error *err);
+int vl_react_load(struct vl_react *r, const struct vl_ckpt *c, struct vl_error *err);
+
 /* Number of samples and the value of sample k: boundary b's component c of the force (what
  * 0), moment (1) or displacement (2); the load l's force component (b = -1 - l); time. */
 size_t vl_react_samples(const struct vl_react *r);

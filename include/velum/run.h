@@ -33,6 +33,7 @@ struct vl_run {
     double fraction_max;            /* progress never goes backwards: the largest fraction sent */
     long steps_total;               /* steps of every level (grid sequencing), for progress */
     json_t *report;                 /* owned by velum-solve; the run adds keys */
+    int resume;                     /* 1: go on from out_dir's checkpoint when it fits */
 };
 
 /* Progress: writes {"fraction":f,"step":n,"message":"..."} as one line to progress_fd (at most

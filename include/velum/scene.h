@@ -170,6 +170,7 @@ struct vl_solver {
     int sequencing; /* membrane: grid sequencing of the first load step (default 1) */
     int directional_masses; /* membrane: normal/tangent fictitious masses (default 1) */
     double damping_rate; /* peridynamic: mass-proportional damping zeta, 1/s (default 0) */
+    double checkpoint_interval; /* seconds of wall time between checkpoints; 0 = none */
 };
 
 /* Output fields (bit flags). */

@@ -36,6 +36,7 @@
 struct vl_h5 {
     hid_t file;
     int failed; /* an earlier call failed: publish refuses */
+    int jfd;    /* the frame journal (checkpoints), or -1 */
     char tmp[VL_OUT_PATH_MAX];
     char final[VL_OUT_PATH_MAX];
     char dir[VL_OUT_PATH_MAX];
@@ -189,6 +190,7 @@ int vl_h5_open(const char *dir, struct vl_h5 **out, struct vl_error *err)
     if (h == NULL)
         FAIL(err, VL_ENOMEM, "vl_h5_open: out of memory");
     h->file = H5I_INVALID_HID;
+    h->jfd = -1;
     if (!join(h->tmp, sizeof h->tmp, dir, TMP_NAME) ||
         !join(h->final, sizeof h->final, dir, FINAL_NAME) ||
         !join(xdmf, sizeof xdmf, dir, XDMF_NAME) || strlen(dir) >= sizeof h->dir)
@@ -442,6 +444,144 @@ cleanup:
     return rc;
 }
 
+/* ---- the frame journal ----------------------------------------------------------------------
+ * With checkpoints on, every frame written is also appended to DIR/.frames.journal: entries of
+ * [path length u64, frame u64, bytes u64, path, data, FNV-1a of all of it u64]. A checkpoint
+ * records the journal's fsynced length; a resumed run replays that much into its new result
+ * file, so the frames written before the checkpoint need not be in the checkpoint itself. */
+
+#define JOURNAL_NAME ".frames.journal"
+#define JOURNAL_PATH_MAX 256
+
+static uint64_t fnv(const void *p, size_t n, uint64_t h)
+{
+    const unsigned char *c = p;
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ c[i]) * 1099511628211ull;
+    return h;
+}
+
+static int write_all(int fd, const void *p, size_t n)
+{
+    const char *c = p;
+    while (n > 0) {
+        ssize_t w = write(fd, c, n);
+        if (w < 0 && errno == EINTR)
+            continue;
+        if (w <= 0)
+            return -1;
+        c += w;
+        n -= (size_t)w;
+    }
+    return 0;
+}
+
+static int journal_append(struct vl_h5 *h, const char *path, size_t frame, const void *data,
+                          size_t bytes, struct vl_error *err)
+{
+    uint64_t head[3] = {strlen(path), frame, bytes};
+    uint64_t sum = fnv(head, sizeof head, 1469598103934665603ull);
+    sum = fnv(path, head[0], sum);
+    sum = fnv(data, bytes, sum);
+    if (write_all(h->jfd, head, sizeof head) != 0 || write_all(h->jfd, path, head[0]) != 0 ||
+        write_all(h->jfd, data, bytes) != 0 || write_all(h->jfd, &sum, sizeof sum) != 0) {
+        h->failed = 1;
+        return VL_FAIL(err, VL_EIO, "cannot write the frame journal in %s: %s", h->dir,
+                       strerror(errno));
+    }
+    return VL_OK;
+}
+
+static int read_all(int fd, void *p, size_t n)
+{
+    char *c = p;
+    while (n > 0) {
+        ssize_t r = read(fd, c, n);
+        if (r < 0 && errno == EINTR)
+            continue;
+        if (r <= 0)
+            return -1;
+        c += r;
+        n -= (size_t)r;
+    }
+    return 0;
+}
+
+/* Replays the first `length` bytes of the journal on fd into h (the journal itself off). */
+static int journal_replay(struct vl_h5 *h, int fd, uint64_t length, struct vl_error *err)
+{
+    int rc = VL_OK;
+    void *data = NULL;
+    uint64_t at = 0;
+    while (at < length) {
+        uint64_t head[3], sum;
+        char path[JOURNAL_PATH_MAX];
+        if (read_all(fd, head, sizeof head) != 0 || head[0] >= JOURNAL_PATH_MAX ||
+            head[2] > length - at || read_all(fd, path, head[0]) != 0)
+            FAIL(err, VL_ESPEC, "the frame journal is cut short at byte %llu", (unsigned long long)at);
+        path[head[0]] = '\0';
+        free(data);
+        data = vl_malloc_array(head[2] > 0 ? head[2] : 1, 1);
+        if (data == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory for a journalled frame");
+        if (read_all(fd, data, head[2]) != 0 || read_all(fd, &sum, sizeof sum) != 0)
+            FAIL(err, VL_ESPEC, "the frame journal is cut short in frame %llu of %s",
+                 (unsigned long long)head[1], path);
+        uint64_t want = fnv(head, sizeof head, 1469598103934665603ull);
+        want = fnv(path, head[0], want);
+        if (fnv(data, head[2], want) != sum)
+            FAIL(err, VL_ESPEC, "the frame journal's entry for frame %llu of %s is corrupt",
+                 (unsigned long long)head[1], path);
+        CHECK(vl_h5_frame_write(h, path, (size_t)head[1], data, err));
+        at += sizeof head + head[0] + head[2] + sizeof sum;
+    }
+    if (at != length)
+        FAIL(err, VL_ESPEC, "the frame journal does not end at the checkpoint's length");
+cleanup:
+    free(data);
+    return rc;
+}
+
+int vl_h5_journal_open(struct vl_h5 *h, uint64_t replay, struct vl_error *err)
+{
+    int rc = VL_OK;
+    char path[VL_OUT_PATH_MAX];
+    int fd = -1;
+    if (!join(path, sizeof path, h->dir, JOURNAL_NAME))
+        FAIL(err, VL_EIO, "result directory path too long");
+    fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC | (replay == 0 ? O_TRUNC : 0), 0644);
+    if (fd < 0)
+        FAIL(err, VL_EIO, "cannot open %s: %s", path, strerror(errno));
+    if (replay > 0) {
+        CHECK(journal_replay(h, fd, replay, err));
+        if (ftruncate(fd, (off_t)replay) != 0 || lseek(fd, (off_t)replay, SEEK_SET) < 0)
+            FAIL(err, VL_EIO, "cannot cut %s back to the checkpoint: %s", path, strerror(errno));
+    }
+    h->jfd = fd;
+    fd = -1;
+cleanup:
+    if (fd >= 0)
+        close(fd);
+    return rc;
+}
+
+int vl_h5_journal_sync(struct vl_h5 *h, uint64_t *length, struct vl_error *err)
+{
+    off_t at = h->jfd >= 0 ? lseek(h->jfd, 0, SEEK_CUR) : 0;
+    if (h->jfd >= 0 && (at < 0 || fsync(h->jfd) != 0))
+        return VL_FAIL(err, VL_EIO, "cannot fsync the frame journal in %s: %s", h->dir,
+                       strerror(errno));
+    *length = (uint64_t)at;
+    return VL_OK;
+}
+
+void vl_h5_journal_remove(const char *dir)
+{
+    char path[VL_OUT_PATH_MAX];
+    if (join(path, sizeof path, dir, JOURNAL_NAME))
+        unlink(path);
+}
+
 int vl_h5_frame_write(struct vl_h5 *h, const char *path, size_t frame, const void *data,
                       struct vl_error *err)
 {
@@ -499,6 +639,8 @@ int vl_h5_frame_write(struct vl_h5 *h, const char *path, size_t frame, const voi
         rc = h5_fail(h, err, "cannot write frame %zu of %s", frame, path);
         goto cleanup;
     }
+    if (h->jfd >= 0)
+        CHECK(journal_append(h, path, frame, data, (size_t)n * H5Tget_size(mtp), err));
 cleanup:
     if (mtp >= 0)
         H5Tclose(mtp);
@@ -669,6 +811,10 @@ cleanup:
             H5Fclose(h->file);
         /* All or nothing: a result whose publication failed is not left behind. */
         unlink(renamed ? h->final : h->tmp);
+        if (h->jfd >= 0)
+            close(h->jfd);
+    } else if (h->jfd >= 0) {
+        close(h->jfd); /* the run removes it once it has finished (vl_h5_journal_remove) */
     }
     free(h);
     return rc;
@@ -681,5 +827,7 @@ void vl_h5_abort(struct vl_h5 *h)
     if (h->file >= 0)
         H5Fclose(h->file); /* may fail on a full disk: the file is removed either way */
     unlink(h->tmp);
+    if (h->jfd >= 0)
+        close(h->jfd); /* the journal stays: a checkpoint of this run may still need it */
     free(h);
 }

@@ -7,6 +7,7 @@
  * per load force xyz]; rows of frames that were never set hold NaN. */
 
 #include "velum/reactions.h"
+#include "velum/checkpoint.h"
 #include "velum/output_extra.h"
 
 #include <math.h>
@@ -340,6 +341,47 @@ int vl_react_curve(const struct vl_react *r, int against_time, struct vl_preview
     *c = (struct vl_preview_curve){.title = text[0], .xlabel = text[1], .ylabel = text[2],
                                    .n = n, .x = *buf, .y = *buf + n};
     return VL_OK;
+}
+
+int vl_react_save(const struct vl_react *r, struct vl_ckpt *c, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const size_t w = r->width * sizeof(double);
+    CHECK(vl_ckpt_put(c, "react.rows", r->rows, r->n_rows * w, err));
+    CHECK(vl_ckpt_put(c, "react.points", r->pts, r->n_pts * w, err));
+    CHECK(vl_ckpt_put(c, "react.frames", r->frame_rows, r->frames * w, err));
+cleanup:
+    return rc;
+}
+
+/* Reads section name into a series of whole rows (rows, n, cap). */
+static int series_load(const struct vl_react *r, const struct vl_ckpt *c, const char *name,
+                       double **rows, size_t *n, size_t *cap, struct vl_error *err)
+{
+    const size_t w = r->width * sizeof(double), size = vl_ckpt_size(c, name);
+    if (size % w != 0)
+        return VL_FAIL(err, VL_ESPEC, "the checkpoint's %s are not rows of this scene", name);
+    const size_t k = size / w;
+    if (k > *cap) {
+        double *nr = realloc(*rows, k * w);
+        if (nr == NULL)
+            return VL_FAIL(err, VL_ENOMEM, "out of memory for the reaction rows");
+        *rows = nr;
+        *cap = k;
+    }
+    *n = k;
+    return k > 0 ? vl_ckpt_get(c, name, *rows, size, err) : VL_OK;
+}
+
+int vl_react_load(struct vl_react *r, const struct vl_ckpt *c, struct vl_error *err)
+{
+    int rc = VL_OK;
+    CHECK(series_load(r, c, "react.rows", &r->rows, &r->n_rows, &r->cap_rows, err));
+    CHECK(series_load(r, c, "react.points", &r->pts, &r->n_pts, &r->cap_pts, err));
+    CHECK(vl_ckpt_get(c, "react.frames", r->frame_rows, r->frames * r->width * sizeof(double),
+                      err));
+cleanup:
+    return rc;
 }
 
 /* ---- result.h5 ------------------------------------------------------------------------------- */

@@ -8,7 +8,9 @@
  * last finite state is what gets written), timeout (solver.timeout), canceled (r->cancel). */
 
 #include "griffith.h"
+#include "peri_ckpt.h"
 #include "peri_react.h"
+#include "velum/output_extra.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
 #include "velum/preview.h"
@@ -778,6 +780,92 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
                      a, "bytes", bytes);
 }
 
+/* ---------------------------------------------------------------- checkpoints */
+
+/* Checkpoints of this run (peri_ckpt.h): on when solver.checkpoint_interval > 0 and the run has
+ * no wave_speed or griffith reference (their trackers keep state that is not checkpointed). */
+struct ckpt {
+    int on, resumed;
+    uint64_t hash;
+    double interval, last; /* seconds between checkpoints; wall time of the last one */
+    long written;
+    struct vl_peri_loop loop; /* what the resumed run goes on from */
+};
+
+/* Tries the checkpoint in the output folder; VL_ESPEC (with the reason) when it is refused. */
+static int try_resume(struct vl_run *r, const struct vl_peri_plan *p, struct vl_peri_state *st,
+                      struct vl_h5 *h5, struct ckpt *ck, const struct vl_peri_ckpt_io *io,
+                      struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct vl_ckpt *c = NULL;
+    CHECK(vl_ckpt_read(r->out_dir, ck->hash, &c, err));
+    CHECK(vl_peri_ckpt_load(c, p, st, &ck->loop, io, err));
+    CHECK(vl_h5_journal_open(h5, ck->loop.journal, err));
+cleanup:
+    vl_ckpt_free(c);
+    return rc;
+}
+
+/* Starts the checkpoints of a run: resumes from the folder's checkpoint when asked and it fits
+ * (ck->resumed), else starts over from a fresh state, result file and record (a refused
+ * checkpoint is logged); then opens the frame journal. */
+static int ckpt_start(struct vl_run *r, const struct vl_peri_plan *p, struct vl_peri_state **st,
+                      struct vl_h5 **h5, struct outputs *o, struct vl_peri_react *pr,
+                      const struct vl_peri_ckpt_io *io, struct ckpt *ck, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_scene *s = r->scene;
+    ck->hash = vl_ckpt_spec_hash(s);
+    ck->interval = s->solver.checkpoint_interval;
+    ck->last = vl_wall_seconds();
+    if (r->resume) {
+        struct vl_error why = {0};
+        int tr = try_resume(r, p, *st, *h5, ck, io, &why);
+        if (tr == VL_OK) {
+            ck->resumed = 1;
+            vl_log_printf(r->log, "resumed from the checkpoint at step %ld (t = %.6g s)",
+                          ck->loop.step, (*st)->t);
+            return VL_OK;
+        }
+        if (tr == VL_ENOMEM)
+            FAIL(err, VL_ENOMEM, "%s", why.msg);
+        vl_log_printf(r->log, "checkpoint not used (%s): starting over", why.msg);
+        /* whatever the attempt restored is discarded */
+        vl_peri_state_free(*st);
+        *st = NULL;
+        CHECK(vl_peri_state_new(p, s, st, err));
+        vl_h5_abort(*h5);
+        *h5 = NULL;
+        CHECK(open_result(r, p, o, h5, err));
+        vl_peri_react_free(pr);
+        CHECK(vl_peri_react_init(pr, s, p, o->frames, err));
+        *io->n = 0;
+        memset(o->times, 0, o->frames * sizeof *o->times);
+    }
+    CHECK(vl_h5_journal_open(*h5, 0, err));
+cleanup:
+    return rc;
+}
+
+/* Writes a checkpoint at this (synchronised) sample when the interval has passed. */
+static int ckpt_maybe(struct vl_run *r, const struct vl_peri_plan *p,
+                      const struct vl_peri_state *st, struct vl_h5 *h5, struct ckpt *ck,
+                      const struct vl_peri_loop *loop, const struct vl_peri_ckpt_io *io,
+                      struct vl_error *err)
+{
+    int rc = VL_OK;
+    if (vl_wall_seconds() - ck->last < ck->interval)
+        return VL_OK;
+    struct vl_peri_loop lp = *loop;
+    CHECK(vl_h5_journal_sync(h5, &lp.journal, err));
+    CHECK(vl_peri_ckpt_save(r->out_dir, ck->hash, p, st, &lp, io, err));
+    ck->written++;
+    ck->last = vl_wall_seconds();
+cleanup:
+    return rc;
+}
+
 int vl_peri_run(struct vl_run *r, struct vl_error *err)
 {
     int rc = VL_OK;
@@ -794,6 +882,8 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     memset(&gr, 0, sizeof gr);
     struct vl_peri_react pr;
     memset(&pr, 0, sizeof pr);
+    struct ckpt ck;
+    memset(&ck, 0, sizeof ck);
     enum { T_COMPLETED, T_DIVERGED, T_TIMEOUT, T_CANCELED } term = T_COMPLETED;
     static const char *const term_name[] = {"completed", "diverged", "timeout", "canceled"};
     char detail[256] = "";
@@ -874,9 +964,21 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     double se_step = 0.0; /* the stored energy the last step's force pass summed, when have_se */
     int have_se = 0;
     long step = 0;
+    const struct vl_peri_ckpt_io io = {&hist.rows, &hist.n, &hist.cap, o.times, o.frames, &pr};
+    ck.on = s->solver.checkpoint_interval > 0.0 && !wv.on && !gr.on;
+    if (ck.on)
+        CHECK(ckpt_start(r, p, &st, &h5, &o, &pr, &io, &ck, err));
+    if (ck.resumed) { /* the loop goes on after the checkpoint's sample */
+        step = ck.loop.step;
+        next_frame = (size_t)ck.loop.next_frame;
+        ke = ck.loop.ke;
+        se = ck.loop.se;
+        bal = ck.loop.bal;
+    }
+    int skip_sample = ck.resumed;
     memcpy(o.last_y, st->y, 3 * p->n * sizeof *st->y);
     memcpy(o.last_v, st->v, 3 * p->n * sizeof *st->v);
-    o.last_t = 0.0;
+    o.last_t = ck.resumed ? ck.loop.last_t : 0.0;
 
     /* ---- solve */
     for (;;) {
@@ -885,6 +987,11 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
                         ? (long)llround((double)next_frame * (double)steps / (double)(o.frames - 1))
                         : frame_step0;
         int frame_now = next_frame < o.frames && step == want;
+        if (skip_sample) { /* a resumed run: this step's sample and frame are in the checkpoint */
+            sample = 0;
+            frame_now = 0;
+            skip_sample = 0;
+        }
         /* after this iteration's frame (if any), the frame the next step may reach */
         long want_next = want;
         if (frame_now && next_frame + 1 < o.frames)
@@ -935,6 +1042,10 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
             if (pr.r != NULL)
                 vl_react_frame(pr.r, next_frame);
             next_frame++;
+        }
+        if (ck.on && (sample || frame_now) && step < steps) {
+            const struct vl_peri_loop lp = {step, next_frame, ke, se, bal, o.last_t, 0};
+            CHECK(ckpt_maybe(r, p, st, h5, &ck, &lp, &io, err));
         }
         if (step >= steps)
             break;
@@ -1088,6 +1199,19 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
             FAIL(err, VL_ENOMEM, "out of memory for the griffith error");
         json_object_set_new(rep, "error", e);
         vl_log_printf(r->log, "griffith: %s", json_string_value(json_object_get(e, "detail")));
+    }
+    if (ck.on) {
+        json_t *cj = json_pack("{s:f, s:I}", "interval", ck.interval, "written",
+                               (json_int_t)ck.written);
+        if (ck.resumed)
+            json_object_set_new(cj, "resumed_from", json_pack("{s:I, s:f}", "step",
+                                                              (json_int_t)ck.loop.step, "time",
+                                                              ck.loop.last_t));
+        json_object_set_new(rep, "checkpoint", cj);
+        if (term != T_CANCELED && term != T_TIMEOUT) { /* finished: nothing to go on from */
+            vl_ckpt_remove(r->out_dir);
+            vl_h5_journal_remove(r->out_dir);
+        }
     }
     json_object_set_new(rep, "phases", json_pack("{s:f, s:f, s:f}", "setup", t_setup - t0,
                                                  "solve", t_solve - t_setup, "output",
