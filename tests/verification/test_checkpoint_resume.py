@@ -1,0 +1,221 @@
+# SPDX-License-Identifier: MIT
+"""test_checkpoint_resume.py: checkpoints and `velum-solve --resume` (docs/results.md,
+"Checkpoints").
+
+For each scene (peridynamic plates: elastic with a pulled edge and damping, a notched plate that
+tears, viscoelastic bonds with a traction, plastic bonds with a pulled edge; 1 and 2 threads) the
+spec asks for a checkpoint at every history sample (solver.checkpoint_interval 1e-6 s), so the run
+that is killed has many. The run is started, killed with SIGKILL at a random moment after its first
+checkpoint, and resumed with --resume; every dataset of its result.h5 must be bitwise the one of an
+uninterrupted run of the same spec (the /history wall_seconds column aside), and so must the
+report's numbers that do not depend on the clock (steps, energies, reactions, damage). The log
+must say it resumed.
+
+Fault injection: a checkpoint cut short (truncated to half), one with a flipped byte and one left
+by another spec are each refused with a log line; the run starts over and still gives the
+uninterrupted result bitwise. A run that finishes removes its checkpoint and frame journal.
+
+Exit 0 pass, 1 fail, 77 skip."""
+import json
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+try:
+    import h5py
+    import numpy as np
+except ImportError as e:  # pragma: no cover
+    print("h5py/numpy not available: %s" % e)
+    sys.exit(77)
+
+BUILD = os.environ.get("VELUM_BUILD", "build")
+SOLVE = os.path.join(BUILD, "bin", "velum-solve")
+fails = []
+KILL_WINDOW = 0.4  # seconds after the first checkpoint within which the kill falls
+
+
+def check(name, ok, detail=""):
+    print(("ok   " if ok else "FAIL ") + name + (": " + detail if detail else ""))
+    if not ok:
+        fails.append(name)
+
+
+def plate(**mat):
+    m = {"law": "bond_based", "young": 1e9, "density": 1000, "thickness": 1e-3}
+    m.update(mat)
+    return {"model": "peridynamic",
+            "geometry": {"shape": "rectangle", "width": 0.04, "height": 0.02, "spacing": 5e-4},
+            "material": m,
+            "boundary": [{"edge": "left", "type": "fixed", "depth": 1.5e-3},
+                         {"edge": "right", "type": "velocity", "value": [0.5, 0, 0],
+                          "depth": 1.5e-3}],
+            "solver": {"end_time": 3e-4, "damping": 1e4, "checkpoint_interval": 1e-6},
+            "output": {"frames": 6}}
+
+
+def scenes():
+    elastic = plate()
+    notched = plate(critical_stretch=0.004)
+    notched["geometry"]["notches"] = [{"from": [0.02, 0.0], "to": [0.02, 0.006]}]
+    visco = plate(viscoelastic={"relaxed_fraction": 0.3, "relaxation_time": 1e-4})
+    visco["boundary"] = [{"edge": "left", "type": "fixed", "depth": 1.5e-3}]
+    visco["loads"] = [{"type": "traction", "edge": "right", "normal": 2e3, "ramp": 1e-4}]
+    plastic = plate(plastic={"yield_stretch": 0.001, "hardening": 0.1})
+    return [("elastic", elastic), ("notched", notched), ("viscoelastic", visco),
+            ("plastic", plastic)]
+
+
+def run(spec_path, out, threads, *extra):
+    return subprocess.run([SOLVE, spec_path, "--out", out, "--quiet", "--threads", str(threads)]
+                          + list(extra), capture_output=True, text=True)
+
+
+def datasets(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                out[name] = obj[...]
+        f.visititems(visit)
+    return out
+
+
+def same_result(a_dir, b_dir):
+    """Names of the datasets that differ (bitwise; NaN equals NaN; wall_seconds aside)."""
+    a, b = datasets(os.path.join(a_dir, "result.h5")), datasets(os.path.join(b_dir, "result.h5"))
+    bad = sorted(set(a) ^ set(b))
+    for k in set(a) & set(b):
+        x, y = a[k], b[k]
+        if x.dtype.names:
+            for m in x.dtype.names:
+                if m != "wall_seconds" and x[m].tobytes() != y[m].tobytes():
+                    bad.append(k + "." + m)
+        elif x.tobytes() != y.tobytes():
+            bad.append(k)
+    return bad
+
+
+def report_numbers(d):
+    with open(os.path.join(d, "report.json")) as f:
+        r = json.load(f)
+    keep = {k: r.get(k) for k in ("steps", "energy", "reactions", "damage", "termination")}
+    return json.dumps(keep, sort_keys=True)
+
+
+def log_text(d):
+    with open(os.path.join(d, "log.txt")) as f:
+        return f.read()
+
+
+def killed_and_resumed(name, spec_path, ref, tmp, threads):
+    out = os.path.join(tmp, "%s-kill-%d" % (name, threads))
+    p = subprocess.Popen([SOLVE, spec_path, "--out", out, "--quiet", "--threads", str(threads)],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ck = os.path.join(out, "checkpoint.bin")
+    while not os.path.exists(ck) and p.poll() is None:
+        time.sleep(0.005)
+    time.sleep(random.uniform(0.0, KILL_WINDOW))
+    killed = p.poll() is None
+    if killed:
+        p.send_signal(signal.SIGKILL)
+    p.wait()
+    r = run(spec_path, out, threads, "--resume")
+    check("%s, %d thread(s): resumed run exits 0" % (name, threads), r.returncode == 0, r.stderr)
+    log = log_text(out)
+    if killed:
+        check("%s, %d thread(s): the log says it resumed" % (name, threads),
+              "resumed from the checkpoint at step" in log)
+    bad = same_result(ref, out)
+    check("%s, %d thread(s): result.h5 bitwise the uninterrupted run's%s" %
+          (name, threads, "" if killed else " (finished before the kill)"), not bad,
+          "differ: %s" % bad)
+    check("%s, %d thread(s): report numbers equal" % (name, threads),
+          report_numbers(ref) == report_numbers(out))
+    check("%s, %d thread(s): checkpoint and journal removed at the end" % (name, threads),
+          not os.path.exists(ck) and not os.path.exists(os.path.join(out, ".frames.journal")))
+
+
+def refused(name, spec_path, ref, tmp, damage):
+    """A checkpoint spoiled by damage(path) is refused and the run starts over."""
+    out = os.path.join(tmp, "spoil-" + name)
+    p = subprocess.Popen([SOLVE, spec_path, "--out", out, "--quiet"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ck = os.path.join(out, "checkpoint.bin")
+    while not os.path.exists(ck) and p.poll() is None:
+        time.sleep(0.005)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    damage(ck)
+    r = run(spec_path, out, 1, "--resume")
+    log = log_text(out)
+    check("spoiled checkpoint (%s): refused with a log line" % name,
+          "checkpoint not used" in log and "resumed from" not in log, log[-400:])
+    check("spoiled checkpoint (%s): the run starts over and exits 0" % name, r.returncode == 0,
+          r.stderr)
+    check("spoiled checkpoint (%s): result bitwise the uninterrupted run's" % name,
+          not same_result(ref, out))
+
+
+def truncate(path):
+    size = os.path.getsize(path)
+    with open(path, "r+b") as f:
+        f.truncate(size // 2)
+
+
+def flip(path):
+    size = os.path.getsize(path)
+    with open(path, "r+b") as f:
+        f.seek(size // 3)
+        b = f.read(1)
+        f.seek(size // 3)
+        f.write(bytes([b[0] ^ 0x40]))
+
+
+def main():
+    if not os.access(SOLVE, os.X_OK):
+        print("%s is not built" % SOLVE)
+        sys.exit(77)
+    random.seed(os.environ.get("VELUM_TEST_SEED", str(time.time())))
+    with tempfile.TemporaryDirectory(prefix="velum-ckpt-") as tmp:
+        for name, spec in scenes():
+            path = os.path.join(tmp, name + ".json")
+            with open(path, "w") as f:
+                json.dump(spec, f)
+            ref = os.path.join(tmp, name + "-ref")
+            r = run(path, ref, 1)
+            check("%s: uninterrupted run exits 0" % name, r.returncode == 0, r.stderr)
+            for threads in (1, 2):
+                killed_and_resumed(name, path, ref, tmp, threads)
+            if name == "elastic":
+                refused("truncated", path, ref, tmp, truncate)
+                refused("flipped byte", path, ref, tmp, flip)
+                other = dict(spec, solver=dict(spec["solver"], end_time=2e-4))
+                opath = os.path.join(tmp, "other.json")
+                with open(opath, "w") as f:
+                    json.dump(other, f)
+                oout = os.path.join(tmp, "spoil-other spec")
+                p = subprocess.Popen([SOLVE, opath, "--out", oout, "--quiet"],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                while not os.path.exists(os.path.join(oout, "checkpoint.bin")) and p.poll() is None:
+                    time.sleep(0.005)
+                p.send_signal(signal.SIGKILL)
+                p.wait()
+                r = run(path, oout, 1, "--resume")
+                log = log_text(oout)
+                check("another spec's checkpoint: refused", "made from another spec" in log,
+                      log[-300:])
+                check("another spec's checkpoint: result bitwise the uninterrupted run's",
+                      r.returncode == 0 and not same_result(ref, oout))
+    if fails:
+        print("%d check(s) failed" % len(fails))
+        sys.exit(1)
+    print("test_checkpoint_resume: all checks passed")
+
+
+if __name__ == "__main__":
+    main()
