@@ -611,7 +611,7 @@ int srv_slurm_write_script(const struct srv_slurm_job *j)
               addq(b, SCRIPT_MAX, j->id) || add(b, SCRIPT_MAX, " --threads ") ||
               add(b, SCRIPT_MAX, threads) ||
               add(b, SCRIPT_MAX,
-                  " --quiet </dev/null &\n"
+                  " --quiet --resume </dev/null &\n"
                   "child=$!\n"
                   "while :; do\n"
                   "    wait \"$child\"\n"

@@ -275,7 +275,7 @@ static int spawn(struct srv_supervisor *s, struct worker *w, const struct srv_jo
     }
     remove_stale(w->dir);
     snprintf(threads, sizeof threads, "%d", s->o.solver_threads);
-    char *argv[12];
+    char *argv[13];
     int a = 0;
     argv[a++] = s->solver;
     argv[a++] = spec;
@@ -286,6 +286,9 @@ static int spawn(struct srv_supervisor *s, struct worker *w, const struct srv_jo
     argv[a++] = "--job-id";
     argv[a++] = (char *)j->id;
     argv[a++] = "--quiet"; /* the log goes to log.txt only; stderr.txt keeps crash output */
+    char ckpt[SRV_PATH_BYTES + 32];
+    if (srv_fmt(ckpt, sizeof ckpt, "%s/checkpoint.bin", w->dir) == 0 && access(ckpt, F_OK) == 0)
+        argv[a++] = "--resume"; /* an earlier attempt left a checkpoint: go on from it */
     if (s->o.solver_threads > 0) {
         argv[a++] = "--threads";
         argv[a++] = threads;
@@ -485,7 +488,7 @@ static void flush_progress(struct srv_supervisor *s, struct worker *w, double no
     w->last_db = now;
 }
 
-/* report.json -> summary (termination, wall_seconds, steps, error) and the termination
+/* report.json -> summary (termination, wall_seconds, steps, error, checkpoint) and the termination
  * reason/detail. Returns a new JSON text or NULL. */
 static char *read_summary(const char *dir, char *reason, size_t rcap, char *detail,
                           size_t dcap)
@@ -507,7 +510,7 @@ static char *read_summary(const char *dir, char *reason, size_t rcap, char *deta
         return NULL;
     }
     json_t *sum = json_object();
-    static const char *keys[] = {"termination", "wall_seconds", "steps", "error"};
+    static const char *keys[] = {"termination", "wall_seconds", "steps", "error", "checkpoint"};
     for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++) {
         json_t *v = json_object_get(r, keys[i]);
         if (v != NULL)

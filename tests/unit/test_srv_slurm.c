@@ -155,7 +155,7 @@ TEST(script)
     char want[4096];
     snprintf(want, sizeof want,
              "%s/spec.json\n--out\n%s\n--progress-file\n%s/progress.jsonl\n--job-id\n"
-             "abcdefghijklmnopqrstuvwxyz\n--threads\n2\n--quiet\n%s\n",
+             "abcdefghijklmnopqrstuvwxyz\n--threads\n2\n--quiet\n--resume\n%s\n",
              dir, dir, dir, dir);
     EXPECT(text != NULL && strcmp(text, want) == 0);
     if (text != NULL && strcmp(text, want) != 0)

@@ -1,0 +1,87 @@
+#!/bin/sh
+# SPDX-License-Identifier: MIT
+# test_api_resume.sh: a requeued job goes on from its checkpoint (docs/results.md,
+# "Checkpoints"). A peridynamic job (a notched plate that tears, checkpoint_interval 0.3 s) runs
+# under the real daemon:
+# 1. kill -9 of the daemon at a random moment after the job's first checkpoint; the restart kills
+#    the stray worker and requeues the job (attempt 2), which the worker resumes (--resume, since
+#    a checkpoint is there): the job succeeds, its log and report say from which step, the job
+#    resource's summary carries the same, and every result.h5 dataset is bitwise the one of an
+#    uninterrupted velum-solve run of the same spec (h5same.py; wall_seconds aside).
+# 2. The same after a drain: SIGTERM to the daemon stops the worker (SIGTERM, drain_timeout 1 s)
+#    and requeues the job without counting an attempt; the restart resumes it.
+# 3. A membrane job (no checkpoints yet: docs/results.md) requeued by a daemon crash starts over
+#    and succeeds.
+. "$(dirname "$0")/lib.sh"
+PY=/usr/bin/python3
+SPEC=$SPECS/peri_ckpt.json
+
+"$SOLVE" "$SPEC" --out "$TMP/ref" --quiet
+check "uninterrupted run succeeds" [ -s "$TMP/ref/result.h5" ]
+
+# wait_ckpt ID: until the job's folder has a checkpoint (up to 60 s), then a random 0-0.5 s more
+wait_ckpt() {
+    n=0
+    while [ ! -s "$D/jobs/$1/checkpoint.bin" ] && [ $n -lt 600 ]; do
+        n=$((n + 1))
+        sleep 0.1
+    done
+    sleep "0.$(od -An -N1 -tu1 /dev/urandom | tr -d ' ' | cut -c1)"
+    [ -s "$D/jobs/$1/checkpoint.bin" ]
+}
+
+resumed_ok() { # ID label
+    check "$2: job succeeds" wait_state "$1" succeeded 120
+    check "$2: the log says it resumed" grep -q 'resumed from the checkpoint at step' "$D/jobs/$1/log.txt"
+    req GET "/v1/jobs/$1"
+    STEP=$(jf '.summary.checkpoint.resumed_from.step')
+    check "$2: the job resource says from which step ($STEP)" sh -c "[ '$STEP' -ge 0 ] 2>/dev/null"
+    check "$2: report.json says the same" [ "$(jq -r .checkpoint.resumed_from.step "$D/jobs/$1/report.json")" = "$STEP" ]
+    check "$2: result bitwise the uninterrupted run's" $PY "$ROOT/tests/api/h5same.py" "$TMP/ref/result.h5" "$D/jobs/$1/result.h5"
+    check "$2: no checkpoint or journal left" sh -c "[ ! -e '$D/jobs/$1/checkpoint.bin' ] && [ ! -e '$D/jobs/$1/.frames.journal' ]"
+}
+
+# 1. daemon crash
+D=$TMP/d
+start_daemon "$D" --workers 1 --max-attempts 3
+submit "$SPEC"
+A=$JOB
+check "A runs" wait_state "$A" running 20
+check "A wrote a checkpoint" wait_ckpt "$A"
+worker_pid "$A" >/dev/null
+kill -9 "$DPID"
+wait "$DPID" 2>/dev/null
+start_daemon "$D" --workers 1 --max-attempts 3
+check "A requeued (attempt 2)" sh -c "[ \"\$(curl -s '$BASE/v1/jobs/$A' | jq -r .attempt)\" = 2 ]"
+resumed_ok "$A" "after a daemon crash"
+
+# 2. drain with SIGTERM
+stop_daemon
+start_daemon "$D" --workers 1 --drain-timeout 1 --cancel-grace 3
+submit "$SPEC"
+B=$JOB
+check "B runs" wait_state "$B" running 20
+check "B wrote a checkpoint" wait_ckpt "$B"
+worker_pid "$B" >/dev/null
+kill -TERM "$DPID"
+wait "$DPID"
+check "drained daemon exits 0" [ $? = 0 ]
+check "B requeued by the drain" grep -q 'event=job_requeued id='"$B"' reason=drain' "$D.log"
+start_daemon "$D" --workers 1
+resumed_ok "$B" "after a drain"
+
+# 3. a membrane job starts over
+submit "$SPECS/slow.json"
+C=$JOB
+check "C runs" wait_state "$C" running 20
+sleep 0.5
+worker_pid "$C" >/dev/null
+kill -9 "$DPID"
+wait "$DPID" 2>/dev/null
+start_daemon "$D" --workers 1
+check "C runs again" wait_state "$C" running 20
+req POST "/v1/jobs/$C/cancel"
+check "C canceled" wait_state "$C" canceled 20
+check "C's second attempt did not resume (no membrane checkpoints)" sh -c "! grep -q 'resumed from' '$D/jobs/$C/log.txt'"
+stop_daemon
+finish
