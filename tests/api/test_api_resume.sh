@@ -10,8 +10,8 @@
 #    uninterrupted velum-solve run of the same spec (h5same.py; wall_seconds aside).
 # 2. The same after a drain: SIGTERM to the daemon stops the worker (SIGTERM, drain_timeout 1 s)
 #    and requeues the job without counting an attempt; the restart resumes it.
-# 3. A membrane job (no checkpoints yet: docs/results.md) requeued by a daemon crash starts over
-#    and succeeds.
+# 3. A membrane job of one load step (membranes checkpoint between load points: this one has
+#    none) requeued by a daemon crash starts over.
 . "$(dirname "$0")/lib.sh"
 PY=/usr/bin/python3
 SPEC=$SPECS/peri_ckpt.json
@@ -82,6 +82,6 @@ start_daemon "$D" --workers 1
 check "C runs again" wait_state "$C" running 20
 req POST "/v1/jobs/$C/cancel"
 check "C canceled" wait_state "$C" canceled 20
-check "C's second attempt did not resume (no membrane checkpoints)" sh -c "! grep -q 'resumed from' '$D/jobs/$C/log.txt'"
+check "C's second attempt did not resume (no load point to checkpoint at)" sh -c "! grep -q 'resumed from' '$D/jobs/$C/log.txt'"
 stop_daemon
 finish

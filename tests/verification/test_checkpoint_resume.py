@@ -3,9 +3,11 @@
 "Checkpoints").
 
 For each scene (peridynamic plates: elastic with a pulled edge and damping, a notched plate that
-tears, viscoelastic bonds with a traction, plastic bonds with a pulled edge; 1 and 2 threads) the
-spec asks for a checkpoint at every history sample (solver.checkpoint_interval 1e-6 s), so the run
-that is killed has many. The run is started, killed with SIGKILL at a random moment after its first
+tears, viscoelastic bonds with a traction, plastic bonds with a pulled edge; membranes: a disk
+under pressure in 8 load steps with grid sequencing and directional masses, a twisted annulus
+with viscous damping in 6; 1 and 2 threads) the spec asks for a checkpoint at every chance
+(solver.checkpoint_interval 1e-6 s: every history sample, every load point), so the run that is
+killed has many. The run is started, killed with SIGKILL at a random moment after its first
 checkpoint, and resumed with --resume; every dataset of its result.h5 must be bitwise the one of an
 uninterrupted run of the same spec (the /history wall_seconds column aside), and so must the
 report's numbers that do not depend on the clock (steps, energies, reactions, damage). The log
@@ -54,7 +56,7 @@ def plate(**mat):
             "boundary": [{"edge": "left", "type": "fixed", "depth": 1.5e-3},
                          {"edge": "right", "type": "velocity", "value": [0.5, 0, 0],
                           "depth": 1.5e-3}],
-            "solver": {"end_time": 3e-4, "damping": 1e4, "checkpoint_interval": 1e-6},
+            "solver": {"end_time": 2e-4, "damping": 1e4, "checkpoint_interval": 1e-6},
             "output": {"frames": 6}}
 
 
@@ -66,8 +68,26 @@ def scenes():
     visco["boundary"] = [{"edge": "left", "type": "fixed", "depth": 1.5e-3}]
     visco["loads"] = [{"type": "traction", "edge": "right", "normal": 2e3, "ramp": 1e-4}]
     plastic = plate(plastic={"yield_stretch": 0.001, "hardening": 0.1})
+    disk = {"model": "membrane",
+            "geometry": {"shape": "disk", "radius": 0.05, "cells": [16, 64]},
+            "material": {"law": "neo_hookean", "shear_modulus": 4.0e5, "thickness": 1.0e-4},
+            "loads": [{"type": "pressure", "value": 100.0}],
+            "boundary": [{"edge": "outer", "type": "fixed"}],
+            "initial": {"perturbation": 1e-6},
+            "solver": {"tolerance": 1e-10, "load_steps": 8, "checkpoint_interval": 1e-6},
+            "output": {"frames": 5}}
+    annulus = {"model": "membrane",
+               "geometry": {"shape": "annulus", "inner_radius": 0.1, "outer_radius": 0.5,
+                            "cells": [16, 64]},
+               "material": {"law": "neo_hookean", "shear_modulus": 4.0e5, "thickness": 1.0e-4},
+               "loads": [{"type": "traction", "edge": "outer", "normal": 25.0}],
+               "boundary": [{"edge": "inner", "type": "rotate", "angle": -0.1}],
+               "solver": {"tolerance": 1e-9, "load_steps": 6, "damping": "viscous",
+                          "checkpoint_interval": 1e-6},
+               "output": {"frames": 4}}
     return [("elastic", elastic), ("notched", notched), ("viscoelastic", visco),
-            ("plastic", plastic)]
+            ("plastic", plastic), ("membrane disk under pressure", disk),
+            ("membrane annulus twisted, viscous", annulus)]
 
 
 def run(spec_path, out, threads, *extra):
@@ -103,7 +123,8 @@ def same_result(a_dir, b_dir):
 def report_numbers(d):
     with open(os.path.join(d, "report.json")) as f:
         r = json.load(f)
-    keep = {k: r.get(k) for k in ("steps", "energy", "reactions", "damage", "termination")}
+    keep = {k: r.get(k) for k in ("steps", "energy", "reactions", "damage", "termination",
+                                  "residual", "states", "sequencing", "stability")}
     return json.dumps(keep, sort_keys=True)
 
 
