@@ -1900,6 +1900,7 @@ struct mem_ckpt {
     uint64_t hash;
     double interval, last;
     long written;
+    double seconds; /* wall time spent writing them */
     struct run_state at; /* what a resumed run goes on from */
     long step;           /* ... and its step count */
 };
@@ -1910,7 +1911,8 @@ static int mem_ckpt_maybe(struct mem *M, struct frames *fr, size_t k, struct mem
 {
     int rc = VL_OK;
     struct vl_ckpt *c = NULL;
-    if (vl_wall_seconds() - ck->last < ck->interval)
+    const double t0 = vl_wall_seconds();
+    if (t0 - ck->last < ck->interval)
         return VL_OK;
     struct run_state rs = {k, fr->next, 0};
     CHECK(vl_h5_journal_sync(fr->h5, &rs.journal, err));
@@ -1924,6 +1926,7 @@ static int mem_ckpt_maybe(struct mem *M, struct frames *fr, size_t k, struct mem
     CHECK(level_save(M, NULL, 0, c, err));
     CHECK(vl_ckpt_write(c, M->run->out_dir, err));
     ck->written++;
+    ck->seconds += vl_wall_seconds() - t0;
     ck->last = vl_wall_seconds();
 cleanup:
     vl_ckpt_free(c);
@@ -2164,8 +2167,8 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
     }
     fill_report(&M, t_setup, t_solve, t_out);
     if (ck.on) {
-        json_t *cj = json_pack("{s:f, s:I}", "interval", ck.interval, "written",
-                               (json_int_t)ck.written);
+        json_t *cj = json_pack("{s:f, s:I, s:f}", "interval", ck.interval, "written",
+                               (json_int_t)ck.written, "seconds", ck.seconds);
         if (ck.resumed)
             json_object_set_new(cj, "resumed_from",
                                 json_pack("{s:I, s:I, s:f}", "step", (json_int_t)ck.step,

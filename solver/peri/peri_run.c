@@ -789,6 +789,7 @@ struct ckpt {
     uint64_t hash;
     double interval, last; /* seconds between checkpoints; wall time of the last one */
     long written;
+    double seconds; /* wall time spent writing them */
     struct vl_peri_loop loop; /* what the resumed run goes on from */
 };
 
@@ -855,12 +856,14 @@ static int ckpt_maybe(struct vl_run *r, const struct vl_peri_plan *p,
                       struct vl_error *err)
 {
     int rc = VL_OK;
-    if (vl_wall_seconds() - ck->last < ck->interval)
+    const double t0 = vl_wall_seconds();
+    if (t0 - ck->last < ck->interval)
         return VL_OK;
     struct vl_peri_loop lp = *loop;
     CHECK(vl_h5_journal_sync(h5, &lp.journal, err));
     CHECK(vl_peri_ckpt_save(r->out_dir, ck->hash, p, st, &lp, io, err));
     ck->written++;
+    ck->seconds += vl_wall_seconds() - t0;
     ck->last = vl_wall_seconds();
 cleanup:
     return rc;
@@ -1201,8 +1204,8 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         vl_log_printf(r->log, "griffith: %s", json_string_value(json_object_get(e, "detail")));
     }
     if (ck.on) {
-        json_t *cj = json_pack("{s:f, s:I}", "interval", ck.interval, "written",
-                               (json_int_t)ck.written);
+        json_t *cj = json_pack("{s:f, s:I, s:f}", "interval", ck.interval, "written",
+                               (json_int_t)ck.written, "seconds", ck.seconds);
         if (ck.resumed)
             json_object_set_new(cj, "resumed_from", json_pack("{s:I, s:f}", "step",
                                                               (json_int_t)ck.loop.step, "time",
