@@ -1057,6 +1057,16 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
                 term = T_CANCELED;
                 snprintf(detail, sizeof detail, "stopped by a signal at step %ld (t = %g s)",
                          step, st->t);
+                if (ck.on && step > 0 && !(sample || frame_now)) {
+                    /* a last checkpoint here, so that a resumed run (a drain) loses nothing:
+                     * the pending half kick applied now gives the bits the next step's fused
+                     * kick would (vl_peri_step_deferred), and this step's sample, if any, is
+                     * done */
+                    vl_peri_sync(p, st);
+                    const struct vl_peri_loop lp = {step, next_frame, ke, se, bal, o.last_t, 0};
+                    ck.last = -INFINITY;
+                    CHECK(ckpt_maybe(r, p, st, h5, &ck, &lp, &io, err));
+                }
                 break;
             }
             double now = vl_wall_seconds();

@@ -13,6 +13,10 @@ uninterrupted run of the same spec (the /history wall_seconds column aside), and
 report's numbers that do not depend on the clock (steps, energies, reactions, damage). The log
 must say it resumed.
 
+SIGTERM (what a drain sends) at a random moment: the run exits 5 and keeps its checkpoint (a
+peridynamic run writes a last one at the step where it stops); --resume gives the same bitwise
+result.
+
 Fault injection: a checkpoint cut short (truncated to half), one with a flipped byte and one left
 by another spec are each refused with a log line; the run starts over and still gives the
 uninterrupted result bitwise. A run that finishes removes its checkpoint and frame journal.
@@ -164,6 +168,29 @@ def killed_and_resumed(name, spec_path, ref, tmp, threads):
           not os.path.exists(ck) and not os.path.exists(os.path.join(out, ".frames.journal")))
 
 
+def terminated_and_resumed(name, spec_path, ref, tmp):
+    """SIGTERM (a drain): the run stops with exit 5 and keeps a checkpoint (a peridynamic run
+    writes one where it stops); --resume gives the uninterrupted result."""
+    out = os.path.join(tmp, "%s-term" % name)
+    p = subprocess.Popen([SOLVE, spec_path, "--out", out, "--quiet"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ck = os.path.join(out, "checkpoint.bin")
+    while not os.path.exists(ck) and p.poll() is None:
+        time.sleep(0.005)
+    time.sleep(random.uniform(0.0, KILL_WINDOW))
+    stopped = p.poll() is None
+    if stopped:
+        p.send_signal(signal.SIGTERM)
+    p.wait()
+    if stopped:
+        check("%s, SIGTERM: exit 5 with a checkpoint kept" % name,
+              p.returncode == 5 and os.path.exists(ck), "exit %d" % p.returncode)
+    r = run(spec_path, out, 1, "--resume")
+    check("%s, SIGTERM: resumed run exits 0" % name, r.returncode == 0, r.stderr)
+    check("%s, SIGTERM: result bitwise the uninterrupted run's" % name,
+          not same_result(ref, out), "differ: %s" % same_result(ref, out))
+
+
 def refused(name, spec_path, ref, tmp, damage):
     """A checkpoint spoiled by damage(path) is refused and the run starts over."""
     out = os.path.join(tmp, "spoil-" + name)
@@ -215,10 +242,12 @@ def main():
             check("%s: uninterrupted run exits 0" % name, r.returncode == 0, r.stderr)
             for threads in thread_counts:
                 killed_and_resumed(name, path, ref, tmp, threads)
+            if name in ("elastic", "notched", "membrane disk under pressure"):
+                terminated_and_resumed(name, path, ref, tmp)
             if name == "elastic":
                 refused("truncated", path, ref, tmp, truncate)
                 refused("flipped byte", path, ref, tmp, flip)
-                other = dict(spec, solver=dict(spec["solver"], end_time=2e-4))
+                other = dict(spec, solver=dict(spec["solver"], end_time=1.5e-4))
                 opath = os.path.join(tmp, "other.json")
                 with open(opath, "w") as f:
                     json.dump(other, f)
