@@ -1120,6 +1120,7 @@ static const struct file_kind file_kinds[] = {
     {"result.h5", "application/x-hdf5"},
     {"result.xdmf", "application/xml"},
     {"preview.svg", "image/svg+xml"},
+    {"history.csv", "text/csv; charset=utf-8"},
 };
 #define N_FILE_KINDS (sizeof file_kinds / sizeof file_kinds[0])
 
@@ -1698,6 +1699,17 @@ static enum MHD_Result h_sweep_cancel(struct req *r, struct MHD_Connection *c)
     return send_sweep(r, c, 202, r->m.id, 0);
 }
 
+/* GET /v1/jobs/{id}/history?format=csv: the history table the solver wrote as history.csv
+ * (docs/results.md, "Reactions"); csv is the only format and the default. */
+static enum MHD_Result h_history(struct req *r, struct MHD_Connection *c)
+{
+    const char *fmt = query(c, "format");
+    if (fmt != NULL && strcmp(fmt, "csv") != 0)
+        return problem(r, c, 400, "invalid-parameter", "Unsupported format",
+                       "format must be csv (the history as a table; report.json has it as JSON)");
+    return h_file(r, c, "history.csv");
+}
+
 /* ---- service ---- */
 
 static enum MHD_Result h_schema(struct req *r, struct MHD_Connection *c)
@@ -2064,6 +2076,8 @@ static enum MHD_Result dispatch(struct req *r, struct MHD_Connection *c, const c
         return h_static(r, c, "index.html", 0);
     case SRV_R_UI_FILE:
         return h_static(r, c, m->name, 1);
+    case SRV_R_HISTORY:
+        return h_history(r, c);
     default:
         return problem(r, c, 404, "not-found", "Not found", "no such resource");
     }

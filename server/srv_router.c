@@ -36,6 +36,7 @@ static const struct row rows[] = {
     {SRV_R_OPENAPI, "openapi", "GET, HEAD", "/v1/openapi.json"},
     {SRV_R_UI, "ui", "GET, HEAD", "/"},
     {SRV_R_UI_FILE, "ui_file", "GET, HEAD", "/ui/{file}"},
+    {SRV_R_HISTORY, "history", "GET, HEAD", "/v1/jobs/{id}/history"},
 };
 
 _Static_assert(sizeof rows / sizeof rows[0] == SRV_R_N, "one row per route");
@@ -153,6 +154,8 @@ enum srv_route srv_route_match(const char *url, const char *method, struct srv_m
                     r = SRV_R_REPORT;
                 else if (strcmp(rest, "log") == 0)
                     r = SRV_R_LOG;
+                else if (strcmp(rest, "history") == 0)
+                    r = SRV_R_HISTORY;
                 else if (strncmp(rest, "files/", 6) == 0 && rest[6] != '\0') {
                     r = SRV_R_FILE;
                     m->name = rest + 6;

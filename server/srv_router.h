@@ -29,6 +29,7 @@ enum srv_route {
     SRV_R_OPENAPI,      /* /v1/openapi.json */
     SRV_R_UI,           /* / (the dashboard) */
     SRV_R_UI_FILE,      /* /ui/{file} */
+    SRV_R_HISTORY,      /* /v1/jobs/{id}/history (?format=csv) */
     SRV_R_N             /* the number of routes (not a route) */
 };
 

@@ -12,11 +12,13 @@
 #include <string.h>
 
 #include "velum-internal/check.h"
+#include "velum/checkpoint.h"
 #include "velum/material.h"
 #include "velum/membrane.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
 #include "velum/preview.h"
+#include "velum/reactions.h"
 #include "velum/reference.h"
 #include "velum/run.h"
 #include "velum/thermal.h"
@@ -97,6 +99,13 @@ struct mem {
     size_t n_samples;
     long next_sample;
     char why[512];
+    int react_oom; /* a reaction sample could not be stored: reported at the end */
+    /* reactions (velum/reactions.h), on the fine level of a scene with boundaries or loads only:
+     * the record, the force each support exerts on its nodes (minus their residual, 3 per
+     * node, written by residual()), a scratch for the pressure resultant, the loads' totals */
+    struct vl_react *react;
+    double *support, *react_scratch;
+    double load_full[VL_MAX_LOADS][3];
 };
 
 /* --- loads and boundary conditions --- */
@@ -287,6 +296,10 @@ static void residual(struct mem *M, int bound)
                 ri[d] += M->ftau[3 * i + (size_t)d];
         }
         if (M->bc_of[i] >= 0) {
+            if (M->support != NULL) {
+                for (int d = 0; d < 3; d++)
+                    M->support[3 * i + (size_t)d] = -ri[d];
+            }
             for (int d = 0; d < 3; d++) {
                 if (fabs(ri[d]) > react)
                     react = fabs(ri[d]);
@@ -387,6 +400,109 @@ static inline double vmv(const struct mem *M, size_t i, const double *v)
     const double *n = M->nrm + 3 * i;
     double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
     return M->m[i] * (vv - vn * vn) + M->mn[i] * vn * vn;
+}
+
+static void *take(struct mem *M, const char *name, size_t n, size_t size);
+
+/* --- reactions (velum/reactions.h; docs/results.md "Reactions") --- */
+
+/* The loads' total forces at full load: a traction's sum of its segment forces, gravity's
+ * rho h g times the sheet's area; pressure follows the sheet and is summed when asked. */
+static void react_load_totals(struct mem *M)
+{
+    const struct vl_mem_grid *g = &M->g;
+    for (int l = 0; l < M->s->n_loads; l++) {
+        const struct vl_load *L = &M->s->loads[l];
+        double *t = M->load_full[l];
+        t[0] = t[1] = t[2] = 0;
+        if (L->type == VL_LOAD_TRACTION) {
+            for (size_t k = 0; k < g->n_segs; k++) {
+                if (L->edge != VL_EDGE_ALL && g->seg_edge[k] != L->edge)
+                    continue;
+                int32_t a = g->segs[2 * k], b = g->segs[2 * k + 1];
+                double dx = g->X[2 * b] - g->X[2 * a], dy = g->X[2 * b + 1] - g->X[2 * a + 1];
+                double len = hypot(dx, dy);
+                t[0] += L->has_normal ? L->normal * dy : len * L->vec[0];
+                t[1] += L->has_normal ? -L->normal * dx : len * L->vec[1];
+                t[2] += L->has_normal ? 0 : len * L->vec[2];
+            }
+        } else if (L->type == VL_LOAD_GRAVITY) {
+            double area = 0;
+            for (size_t i = 0; i < M->N; i++)
+                area += g->node_area[i];
+            for (int d = 0; d < 3; d++)
+                t[d] = M->plan.rho_h * area * L->vec[d];
+        }
+    }
+}
+
+/* The current reaction row: the held nodes' support forces (the last residual's), each load's
+ * total at the current load factor (a pressure's by one pass of vl_mem_pressure_forces). */
+static void react_now(struct mem *M)
+{
+    const int32_t *nodes;
+    double *force;
+    size_t nh = vl_react_held(M->react, &nodes, &force, NULL);
+    for (size_t k = 0; k < nh; k++)
+        memcpy(force + 3 * k, M->support + 3 * (size_t)nodes[k], 3 * sizeof(double));
+    double loads[3 * VL_MAX_LOADS];
+    for (int l = 0; l < M->s->n_loads; l++) {
+        const struct vl_load *L = &M->s->loads[l];
+        double a = load_mult(M->t, L->ramp), *o = loads + 3 * l;
+        for (int d = 0; d < 3; d++)
+            o[d] = a * M->load_full[l][d];
+        if (L->type == VL_LOAD_PRESSURE && a * L->value != 0) {
+            memset(M->react_scratch, 0, sizeof(double) * 3 * M->N);
+            vl_mem_pressure_forces(&M->g, a * L->value, M->x, M->react_scratch);
+            for (size_t i = 0; i < M->N; i++) {
+                for (int d = 0; d < 3; d++)
+                    o[d] += M->react_scratch[3 * i + (size_t)d];
+            }
+        }
+    }
+    vl_react_eval(M->react, M->t, (double)M->steps, M->x, M->g.X, loads, NULL);
+}
+
+/* Sets up the reactions of a scene with boundaries or loads (none otherwise), and the support
+ * forces of the start, before any residual: one force evaluation at M->x that leaves the run's
+ * state (and its natural-width cache) alone. */
+static int react_setup(struct mem *M, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_scene *s = M->s;
+    double *f = NULL;
+    if (s->n_bcs == 0 && s->n_loads == 0)
+        return VL_OK;
+    CHECK(vl_react_new(s, (size_t)s->output.frames, &M->react, err));
+    for (size_t i = 0; i < M->N; i++) {
+        if (M->bc_of[i] >= 0)
+            CHECK(vl_react_hold(M->react, M->bc_of[i], i, err));
+    }
+    CHECK(vl_react_ready(M->react, err));
+    react_load_totals(M);
+    M->support = take(M, "support_force", 3 * M->N, sizeof(double));
+    f = vl_calloc(3 * M->N, sizeof *f);
+    int pressure = 0;
+    for (int l = 0; l < s->n_loads; l++)
+        pressure |= s->loads[l].type == VL_LOAD_PRESSURE;
+    if (pressure)
+        M->react_scratch = take(M, "pressure_resultant_scratch", 3 * M->N, sizeof(double));
+    if (M->support == NULL || f == NULL || (pressure && M->react_scratch == NULL))
+        FAIL(err, VL_ENOMEM, "out of memory for the reactions of %zu nodes", M->N);
+    vl_mem_forces(&M->g, &M->plan, M->theta_q, M->x, pressure_now(M), f, NULL, NULL, NULL, NULL);
+    for (size_t i = 0; i < M->N; i++) {
+        for (int d = 0; M->bc_of[i] >= 0 && d < 3; d++) {
+            double fd = 0;
+            for (int k = 0; k < M->n_dead; k++)
+                fd += load_mult(M->t, M->dead_ramp[k]) * M->fdead[(size_t)k * 3 * M->N + 3 * i + (size_t)d];
+            M->support[3 * i + (size_t)d] = -(f[3 * i + (size_t)d] + fd);
+        }
+    }
+    react_now(M);
+    CHECK(vl_react_point(M->react, err)); /* the start of the load-displacement curve */
+cleanup:
+    free(f);
+    return rc;
 }
 
 /* --- error against the reference --- */
@@ -550,6 +666,8 @@ static void take_sample(struct mem *M, int final)
         for (size_t i = 0; i < M->n_samples; i += 2)
             M->samples[k++] = M->samples[i];
         M->n_samples = k;
+        if (M->react != NULL)
+            vl_react_thin(M->react);
     }
     struct sample *sm = &M->samples[M->n_samples++];
     sm->wall = vl_wall_seconds() - M->run->t_start;
@@ -568,6 +686,11 @@ static void take_sample(struct mem *M, int final)
             sm->error = l2;
             M->error_seconds += vl_wall_seconds() - now;
         }
+    }
+    if (M->react != NULL) {
+        react_now(M);
+        if (vl_react_sample(M->react, NULL) != VL_OK)
+            M->react_oom = 1;
     }
 }
 
@@ -851,6 +974,10 @@ static int write_frame(struct mem *M, struct frames *fr, struct vl_error *err)
     int rc = VL_OK;
     size_t f = fr->next++;
     fr->times[f] = M->t;
+    if (M->react != NULL) {
+        react_now(M);
+        vl_react_frame(M->react, f);
+    }
     if (fr->fields & VL_FIELD_POSITION)
         CHECK(vl_h5_frame_write(fr->h5, "/fields/position", f, M->x, err));
     if (fr->fields & VL_FIELD_DISPLACEMENT) {
@@ -941,7 +1068,14 @@ static int finish_result(struct mem *M, struct frames *fr, struct vl_error *err)
         rows[k] = (struct vl_history_row){sm->step, sm->t, sm->wall, sm->residual, sm->ke,
                                           sm->strain, sm->wext, 1.0};
     }
-    CHECK(vl_h5_history(fr->h5, rows, M->n_samples, err));
+    if (M->react_oom)
+        FAIL(err, VL_ENOMEM, "out of memory for the reaction history");
+    if (M->react != NULL) {
+        CHECK(vl_react_write_history(M->react, fr->h5, rows, M->n_samples, err));
+        CHECK(vl_react_write_frames(M->react, fr->h5, err));
+    } else {
+        CHECK(vl_h5_history(fr->h5, rows, M->n_samples, err));
+    }
     /* result.xdmf: its per-frame views go into result.h5 before publishing */
     struct vl_xdmf_field xf[6];
     int nf = 0;
@@ -964,6 +1098,7 @@ static int finish_result(struct mem *M, struct frames *fr, struct vl_error *err)
     struct vl_h5 *h = fr->h5;
     fr->h5 = NULL;
     CHECK(vl_h5_publish(h, err));
+    CHECK(vl_history_csv_write(M->run->out_dir, rows, M->n_samples, M->react, err));
     CHECK(vl_xdmf_write(M->run->out_dir, &xd, err));
 cleanup:
     free(rows);
@@ -978,8 +1113,14 @@ static int write_preview(const struct mem *M, struct vl_error *err)
 {
     int rc = VL_OK;
     size_t nc = M->g.n_cells;
+    struct vl_preview_curve curve;
+    double *cbuf = NULL;
+    char text[3][VL_REACT_TEXT];
+    memset(&curve, 0, sizeof curve);
     int8_t *state = vl_malloc_array(nc, sizeof *state);
     double *dir = vl_malloc_array(2 * nc, sizeof *dir), *ten = vl_malloc_array(nc, sizeof *ten);
+    if (M->react != NULL)
+        CHECK(vl_react_curve(M->react, 0, &curve, &cbuf, text, err));
     if (state == NULL || dir == NULL || ten == NULL)
         FAIL(err, VL_ENOMEM, "out of memory");
     for (size_t c = 0; c < nc; c++) {
@@ -1003,10 +1144,11 @@ static int write_preview(const struct mem *M, struct vl_error *err)
     struct vl_preview_membrane p = {
         .title = M->s->name[0] ? M->s->name : "membrane state: taut, wrinkled, slack",
         .n_nodes = M->N, .n_cells = nc, .x = M->x, .cells = M->g.cells, .state = state,
-        .dir = dir, .tension = ten,
+        .dir = dir, .tension = ten, .curve = curve.n > 0 ? &curve : NULL,
     };
     CHECK(vl_preview_membrane_write(M->run->out_dir, &p, err));
 cleanup:
+    free(cbuf);
     free(state);
     free(dir);
     free(ten);
@@ -1106,6 +1248,13 @@ static void fill_report(struct mem *M, double setup, double solve, double output
         json_object_set_new(e, "linf", isfinite(linf) ? json_real(linf) : json_null());
     }
     json_object_set_new(R, "history", history_json(M));
+    if (M->react != NULL && vl_react_samples(M->react) > 0) {
+        /* the force the relative residual is measured against (N): the free nodes' residuals,
+         * which the balance equals, sum to at most sqrt(3) n_free residual force_scale */
+        json_t *rj = vl_react_report(M->react);
+        json_object_set_new(rj, "force_scale", json_real(M->fscale));
+        json_object_set_new(R, "reactions", rj);
+    }
     json_object_set_new(R, "sequencing", json_pack("{s:b, s:i, s:I, s:I, s:f}", "used", M->levels > 0,
                                                    "levels", M->levels, "coarse_steps",
                                                    (json_int_t)M->coarse_steps, "corrections",
@@ -1288,6 +1437,9 @@ static void teardown(struct mem *M)
     free(M->wcache);
     free(M->kq);
     free(M->samples);
+    vl_react_free(M->react);
+    free(M->support);
+    free(M->react_scratch);
     json_decref(M->arrays);
     if (M->has_ref)
         vl_ref_free(&M->ref);
@@ -1614,6 +1766,261 @@ static enum dr_status coarse_start(struct mem *M, int depth, int first, struct v
     return DR_CONVERGED;
 }
 
+/* --- checkpoints (velum/checkpoint.h; docs/results.md "Checkpoints") ---
+ *
+ * A membrane run checkpoints between load points: after load point k has converged (and its
+ * frame is written), when solver.checkpoint_interval has passed. Every level of the grid
+ * sequencing (the fine grid and each coarse grid, sections "L0.", "L1.", ...) saves what the
+ * next load point starts from: positions, masses, normal masses, the natural-width cache, its
+ * counters and accounts, its samples; a coarse level also its state at the previous load point.
+ * The run saves the load point, the frames written (their times; the data is in the frame
+ * journal), the reaction rows and the journal's length. */
+
+struct level_state {
+    double t, mass_safety, residual, min_residual, strain_energy, kinetic, wext, fscale;
+    double error_seconds, coarse_work;
+    long steps, resets, mass_updates, retries, next_sample, coarse_steps, corrections;
+    int mn_start, levels, first, has_child;
+    struct vl_mem_stats stats;
+    uint64_t n_samples;
+};
+
+struct run_state {
+    uint64_t k;       /* the load point done */
+    uint64_t frames;  /* frames written */
+    uint64_t journal; /* fsynced length of the frame journal */
+};
+
+/* One array of a level: its section name's suffix, where it is, its bytes. */
+struct level_arr {
+    const char *name;
+    void *p;
+    size_t bytes;
+};
+
+static int level_arrays(struct mem *M, struct coarse *C, struct level_arr a[6])
+{
+    int k = 0;
+    a[k++] = (struct level_arr){"x", M->x, 3 * M->N * sizeof(double)};
+    a[k++] = (struct level_arr){"m", M->m, M->N * sizeof(double)};
+    a[k++] = (struct level_arr){"samples", M->samples, M->n_samples * sizeof(struct sample)};
+    if (M->mn != NULL)
+        a[k++] = (struct level_arr){"mn", M->mn, M->N * sizeof(double)};
+    if (M->wcache != NULL)
+        a[k++] = (struct level_arr){"wcache", M->wcache, M->Q * sizeof(double)};
+    if (C != NULL)
+        a[k++] = (struct level_arr){"xprev", C->xprev, 3 * C->m.N * sizeof(double)};
+    return k;
+}
+
+static void level_get(const struct mem *M, const struct coarse *C, struct level_state *ls)
+{
+    memset(ls, 0, sizeof *ls);
+    *ls = (struct level_state){M->t, M->mass_safety, M->residual, M->min_residual,
+                               M->strain_energy, M->kinetic, M->wext, M->fscale,
+                               M->error_seconds, M->coarse_work, M->steps, M->resets,
+                               M->mass_updates, M->retries, M->next_sample, M->coarse_steps,
+                               M->corrections, M->mn_start, M->levels, C != NULL ? C->first : 0,
+                               M->child != NULL, M->stats, M->n_samples};
+}
+
+static void level_set(struct mem *M, struct coarse *C, const struct level_state *ls)
+{
+    M->t = ls->t;
+    M->mass_safety = ls->mass_safety;
+    M->residual = ls->residual;
+    M->min_residual = ls->min_residual;
+    M->strain_energy = ls->strain_energy;
+    M->kinetic = ls->kinetic;
+    M->wext = ls->wext;
+    M->fscale = ls->fscale;
+    M->error_seconds = ls->error_seconds;
+    M->coarse_work = ls->coarse_work;
+    M->steps = ls->steps;
+    M->resets = ls->resets;
+    M->mass_updates = ls->mass_updates;
+    M->retries = ls->retries;
+    M->next_sample = ls->next_sample;
+    M->coarse_steps = ls->coarse_steps;
+    M->corrections = ls->corrections;
+    M->mn_start = ls->mn_start;
+    M->levels = ls->levels;
+    M->stats = ls->stats;
+    M->n_samples = (size_t)ls->n_samples;
+    if (C != NULL)
+        C->first = ls->first;
+}
+
+static int level_save(struct mem *M, struct coarse *C, int depth, struct vl_ckpt *c,
+                      struct vl_error *err)
+{
+    int rc = VL_OK;
+    char name[VL_CKPT_NAME_MAX];
+    struct level_state ls;
+    level_get(M, C, &ls);
+    snprintf(name, sizeof name, "L%d.state", depth);
+    CHECK(vl_ckpt_put(c, name, &ls, sizeof ls, err));
+    struct level_arr a[6];
+    int na = level_arrays(M, C, a);
+    for (int k = 0; k < na; k++) {
+        snprintf(name, sizeof name, "L%d.%s", depth, a[k].name);
+        CHECK(vl_ckpt_put(c, name, a[k].p, a[k].bytes, err));
+    }
+    if (M->child != NULL)
+        CHECK(level_save(&M->child->m, M->child, depth + 1, c, err));
+cleanup:
+    return rc;
+}
+
+/* Restores a level and those below it from c; apply = 0 only checks that every section is
+ * there with the size this run needs (building the coarse levels it will fill). */
+static int level_load(struct mem *M, struct coarse *C, int depth, const struct vl_ckpt *c,
+                      int apply, struct vl_error *err)
+{
+    int rc = VL_OK;
+    char name[VL_CKPT_NAME_MAX];
+    struct level_state ls;
+    snprintf(name, sizeof name, "L%d.state", depth);
+    CHECK(vl_ckpt_get(c, name, &ls, sizeof ls, err));
+    if (ls.n_samples > MAX_SAMPLES)
+        FAIL(err, VL_ESPEC, "the checkpoint's level %d has %llu samples", depth,
+             (unsigned long long)ls.n_samples);
+    struct level_state keep;
+    level_get(M, C, &keep);
+    M->n_samples = (size_t)ls.n_samples; /* the samples' size */
+    struct level_arr a[6];
+    int na = level_arrays(M, C, a);
+    M->n_samples = (size_t)keep.n_samples;
+    for (int k = 0; k < na; k++) {
+        snprintf(name, sizeof name, "L%d.%s", depth, a[k].name);
+        if (vl_ckpt_size(c, name) != a[k].bytes && !(a[k].bytes == 0))
+            FAIL(err, VL_ESPEC, "the checkpoint's section %s does not fit this run", name);
+        if (apply && a[k].bytes > 0)
+            CHECK(vl_ckpt_get(c, name, a[k].p, a[k].bytes, err));
+    }
+    if (apply)
+        level_set(M, C, &ls);
+    if (ls.has_child) {
+        struct coarse *D = coarse_level(M, depth, err);
+        if (D == NULL)
+            FAIL(err, VL_ESPEC, "the checkpoint has a coarse level %d this run cannot build",
+                 depth + 1);
+        CHECK(level_load(&D->m, D, depth + 1, c, apply, err));
+    } else if (apply && M->child != NULL) {
+        coarse_free(M->child); /* the run had dropped its sequencing */
+        M->child = NULL;
+    }
+cleanup:
+    return rc;
+}
+
+struct mem_ckpt {
+    int on, resumed;
+    uint64_t hash;
+    double interval, last;
+    long written;
+    double seconds; /* wall time spent writing them */
+    struct run_state at; /* what a resumed run goes on from */
+    long step;           /* ... and its step count */
+};
+
+/* Writes a checkpoint after load point k when the interval has passed. */
+static int mem_ckpt_maybe(struct mem *M, struct frames *fr, size_t k, struct mem_ckpt *ck,
+                          struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct vl_ckpt *c = NULL;
+    const double t0 = vl_wall_seconds();
+    if (t0 - ck->last < ck->interval)
+        return VL_OK;
+    struct run_state rs = {k, fr->next, 0};
+    CHECK(vl_h5_journal_sync(fr->h5, &rs.journal, err));
+    c = vl_ckpt_new(ck->hash);
+    if (c == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory for a checkpoint");
+    CHECK(vl_ckpt_put(c, "run", &rs, sizeof rs, err));
+    CHECK(vl_ckpt_put(c, "times", fr->times, fr->F * sizeof *fr->times, err));
+    if (M->react != NULL)
+        CHECK(vl_react_save(M->react, c, err));
+    CHECK(level_save(M, NULL, 0, c, err));
+    CHECK(vl_ckpt_write(c, M->run->out_dir, err));
+    ck->written++;
+    ck->seconds += vl_wall_seconds() - t0;
+    ck->last = vl_wall_seconds();
+cleanup:
+    vl_ckpt_free(c);
+    return rc;
+}
+
+/* Tries the folder's checkpoint: checks all of it, replays the frame journal, restores. */
+static int mem_try_resume(struct mem *M, struct frames *fr, struct mem_ckpt *ck,
+                          struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct vl_ckpt *c = NULL;
+    CHECK(vl_ckpt_read(M->run->out_dir, ck->hash, &c, err));
+    CHECK(vl_ckpt_get(c, "run", &ck->at, sizeof ck->at, err));
+    if (ck->at.frames > fr->F)
+        FAIL(err, VL_ESPEC, "the checkpoint has more frames than this run");
+    CHECK(level_load(M, NULL, 0, c, 0, err));
+    CHECK(vl_h5_journal_open(fr->h5, ck->at.journal, err));
+    CHECK(vl_ckpt_get(c, "times", fr->times, fr->F * sizeof *fr->times, err));
+    if (M->react != NULL)
+        CHECK(vl_react_load(M->react, c, err));
+    CHECK(level_load(M, NULL, 0, c, 1, err));
+    fr->next = (size_t)ck->at.frames;
+cleanup:
+    vl_ckpt_free(c);
+    return rc;
+}
+
+/* Starts a run's checkpoints: resumes when asked and the checkpoint fits (ck->resumed), else
+ * (a refused one is logged) starts over on a fresh result file; then the frame journal. A
+ * refusal found after the restore began is VL_EINTERNAL (the state is not the start's). */
+static int mem_ckpt_start(struct mem *M, struct frames *fr, struct mem_ckpt *ck,
+                          struct vl_error *err)
+{
+    int rc = VL_OK;
+    ck->on = M->s->solver.checkpoint_interval > 0;
+    if (!ck->on)
+        return VL_OK;
+    ck->hash = vl_ckpt_spec_hash(M->s);
+    ck->interval = M->s->solver.checkpoint_interval;
+    ck->last = vl_wall_seconds();
+    if (M->run->resume) {
+        struct vl_error why = {0};
+        int tr = mem_try_resume(M, fr, ck, &why);
+        if (tr == VL_OK) {
+            ck->resumed = 1;
+            ck->step = M->steps;
+            vl_log_printf(M->run->log, "resumed from the checkpoint at step %ld (load factor %g)",
+                          M->steps, M->t);
+            return VL_OK;
+        }
+        if (tr != VL_ESPEC)
+            FAIL(err, tr, "%s", why.msg);
+        vl_log_printf(M->run->log, "checkpoint not used (%s): starting over", why.msg);
+        /* what the attempt may have restored before it was refused: the frames the journal
+         * replayed, the frame times, the reaction rows (the levels are restored last, after
+         * every check) */
+        vl_h5_abort(fr->h5);
+        fr->h5 = NULL;
+        CHECK(open_result(M, fr, err));
+        memset(fr->times, 0, fr->F * sizeof *fr->times);
+        if (M->react != NULL) {
+            vl_react_free(M->react);
+            M->react = NULL;
+            free(M->support);
+            free(M->react_scratch);
+            M->support = M->react_scratch = NULL;
+            CHECK(react_setup(M, err));
+        }
+    }
+    CHECK(vl_h5_journal_open(fr->h5, 0, err));
+cleanup:
+    return rc;
+}
+
 int vl_mem_run(struct vl_run *r, struct vl_error *err)
 {
     int rc = VL_OK;
@@ -1680,12 +2087,16 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
     M.t = 0;
     set_temperature(&M, 0);
     apply_bcs(&M, 0);
-    if (F >= 2)
+    CHECK(react_setup(&M, err));
+    struct mem_ckpt ck;
+    memset(&ck, 0, sizeof ck);
+    CHECK(mem_ckpt_start(&M, &fr, &ck, err));
+    if (F >= 2 && !ck.resumed)
         CHECK(write_frame(&M, &fr, err));
     t_setup = vl_wall_seconds() - t0;
 
     enum dr_status st = DR_CONVERGED;
-    for (size_t k = 0; k < ns && st == DR_CONVERGED; k++) {
+    for (size_t k = ck.resumed ? (size_t)ck.at.k + 1 : 0; k < ns && st == DR_CONVERGED; k++) {
         M.t = sched[k];
         memcpy(xprev, M.x, sizeof(double) * 3 * M.N);
         memcpy(xstart, M.x, sizeof(double) * 3 * M.N);
@@ -1724,6 +2135,10 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
         if (st != DR_CONVERGED)
             break;
         M.wext += dead_work(&M, xprev);
+        if (M.react != NULL) {
+            react_now(&M);
+            CHECK(vl_react_point(M.react, err));
+        }
         vl_log_printf(r->log, "load factor %g converged: step %ld, relative residual %.3e, taut/wrinkled/slack %ld/%ld/%ld",
                       M.t, M.steps, M.residual, M.stats.states[0], M.stats.states[1], M.stats.states[2]);
         /* a frame at this load factor? frames sit at j/(F-1) */
@@ -1735,6 +2150,8 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
                 t_out += vl_wall_seconds() - to;
             }
         }
+        if (ck.on && k + 1 < ns)
+            CHECK(mem_ckpt_maybe(&M, &fr, k, &ck, err));
     }
     take_sample(&M, 1);
     switch (st) {
@@ -1768,6 +2185,20 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
         t_out += vl_wall_seconds() - to;
     }
     fill_report(&M, t_setup, t_solve, t_out);
+    if (ck.on) {
+        json_t *cj = json_pack("{s:f, s:I, s:f}", "interval", ck.interval, "written",
+                               (json_int_t)ck.written, "seconds", ck.seconds);
+        if (ck.resumed)
+            json_object_set_new(cj, "resumed_from",
+                                json_pack("{s:I, s:I, s:f}", "step", (json_int_t)ck.step,
+                                          "load_step", (json_int_t)ck.at.k + 1, "load_factor",
+                                          sched[ck.at.k]));
+        json_object_set_new(r->report, "checkpoint", cj);
+        if (st != DR_CANCELED && st != DR_TIMEOUT) { /* finished: nothing to go on from */
+            vl_ckpt_remove(r->out_dir);
+            vl_h5_journal_remove(r->out_dir);
+        }
+    }
 cleanup:
     if (rc != VL_OK && json_object_get(r->report, "steps") == NULL && M.samples != NULL)
         fill_report(&M, t_setup, t_solve, t_out);

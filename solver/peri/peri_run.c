@@ -7,6 +7,8 @@
  * last finite state is what gets written), timeout (solver.timeout), canceled (r->cancel). */
 
 #include "griffith.h"
+#include "peri_ckpt.h"
+#include "peri_react.h"
 #include "peri_wave.h"
 #include "velum-internal/check.h"
 #include "velum/output.h"
@@ -174,7 +176,8 @@ cleanup:
  * displacement in last_v (no longer needed), the damage in the kernels' work array (at least
  * 3 n doubles), nothing allocated at the run's peak. */
 static int write_preview(struct vl_run *r, const struct vl_peri_plan *p,
-                         struct vl_peri_state *st, struct outputs *o, struct vl_error *err)
+                         struct vl_peri_state *st, struct outputs *o,
+                         const struct vl_preview_curve *curve, struct vl_error *err)
 {
     double *damage = NULL;
     const double *y = o->last_y;
@@ -191,7 +194,8 @@ static int write_preview(struct vl_run *r, const struct vl_peri_plan *p,
     const char *name = r->scene->name[0] ? r->scene->name
                                          : (damage ? "peridynamic damage" : "peridynamic displacement");
     struct vl_preview_damage pv = {.title = name, .n_nodes = p->n, .x = y, .damage = damage,
-                                   .u = u, .spacing = p->spacing};
+                                   .u = u, .spacing = p->spacing,
+                                   .curve = curve != NULL && curve->n > 0 ? curve : NULL};
     return vl_preview_damage_write(r->out_dir, &pv, err);
 }
 
@@ -505,6 +509,95 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
                      a, "bytes", bytes);
 }
 
+/* ---------------------------------------------------------------- checkpoints */
+
+/* Checkpoints of this run (peri_ckpt.h): on when solver.checkpoint_interval > 0 and the run has
+ * no wave_speed or griffith reference (their trackers keep state that is not checkpointed). */
+struct ckpt {
+    int on, resumed;
+    uint64_t hash;
+    double interval, last; /* seconds between checkpoints; wall time of the last one */
+    long written;
+    double seconds; /* wall time spent writing them */
+    struct vl_peri_loop loop; /* what the resumed run goes on from */
+};
+
+/* Tries the checkpoint in the output folder; VL_ESPEC (with the reason) when it is refused. */
+static int try_resume(struct vl_run *r, const struct vl_peri_plan *p, struct vl_peri_state *st,
+                      struct vl_h5 *h5, struct ckpt *ck, const struct vl_peri_ckpt_io *io,
+                      struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct vl_ckpt *c = NULL;
+    CHECK(vl_ckpt_read(r->out_dir, ck->hash, &c, err));
+    CHECK(vl_peri_ckpt_load(c, p, st, &ck->loop, io, err));
+    CHECK(vl_h5_journal_open(h5, ck->loop.journal, err));
+cleanup:
+    vl_ckpt_free(c);
+    return rc;
+}
+
+/* Starts the checkpoints of a run: resumes from the folder's checkpoint when asked and it fits
+ * (ck->resumed), else starts over from a fresh state, result file and record (a refused
+ * checkpoint is logged); then opens the frame journal. */
+static int ckpt_start(struct vl_run *r, const struct vl_peri_plan *p, struct vl_peri_state **st,
+                      struct vl_h5 **h5, struct outputs *o, struct vl_peri_react *pr,
+                      const struct vl_peri_ckpt_io *io, struct ckpt *ck, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_scene *s = r->scene;
+    ck->hash = vl_ckpt_spec_hash(s);
+    ck->interval = s->solver.checkpoint_interval;
+    ck->last = vl_wall_seconds();
+    if (r->resume) {
+        struct vl_error why = {0};
+        int tr = try_resume(r, p, *st, *h5, ck, io, &why);
+        if (tr == VL_OK) {
+            ck->resumed = 1;
+            vl_log_printf(r->log, "resumed from the checkpoint at step %ld (t = %.6g s)",
+                          ck->loop.step, (*st)->t);
+            return VL_OK;
+        }
+        if (tr == VL_ENOMEM)
+            FAIL(err, VL_ENOMEM, "%s", why.msg);
+        vl_log_printf(r->log, "checkpoint not used (%s): starting over", why.msg);
+        /* whatever the attempt restored is discarded */
+        vl_peri_state_free(*st);
+        *st = NULL;
+        CHECK(vl_peri_state_new(p, s, st, err));
+        vl_h5_abort(*h5);
+        *h5 = NULL;
+        CHECK(open_result(r, p, o, h5, err));
+        vl_peri_react_free(pr);
+        CHECK(vl_peri_react_init(pr, s, p, o->frames, err));
+        *io->n = 0;
+        memset(o->times, 0, o->frames * sizeof *o->times);
+    }
+    CHECK(vl_h5_journal_open(*h5, 0, err));
+cleanup:
+    return rc;
+}
+
+/* Writes a checkpoint at this (synchronised) sample when the interval has passed. */
+static int ckpt_maybe(struct vl_run *r, const struct vl_peri_plan *p,
+                      const struct vl_peri_state *st, struct vl_h5 *h5, struct ckpt *ck,
+                      const struct vl_peri_loop *loop, const struct vl_peri_ckpt_io *io,
+                      struct vl_error *err)
+{
+    int rc = VL_OK;
+    const double t0 = vl_wall_seconds();
+    if (t0 - ck->last < ck->interval)
+        return VL_OK;
+    struct vl_peri_loop lp = *loop;
+    CHECK(vl_h5_journal_sync(h5, &lp.journal, err));
+    CHECK(vl_peri_ckpt_save(r->out_dir, ck->hash, p, st, &lp, io, err));
+    ck->written++;
+    ck->seconds += vl_wall_seconds() - t0;
+    ck->last = vl_wall_seconds();
+cleanup:
+    return rc;
+}
+
 int vl_peri_run(struct vl_run *r, struct vl_error *err)
 {
     int rc = VL_OK;
@@ -519,6 +612,10 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     memset(&wv, 0, sizeof wv);
     struct vl_peri_griffith gr;
     memset(&gr, 0, sizeof gr);
+    struct vl_peri_react pr;
+    memset(&pr, 0, sizeof pr);
+    struct ckpt ck;
+    memset(&ck, 0, sizeof ck);
     enum { T_COMPLETED, T_DIVERGED, T_TIMEOUT, T_CANCELED } term = T_COMPLETED;
     static const char *const term_name[] = {"completed", "diverged", "timeout", "canceled"};
     char detail[256] = "";
@@ -584,6 +681,7 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         o.last_y == NULL || o.last_v == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for output buffers");
     CHECK(open_result(r, p, &o, &h5, err));
+    CHECK(vl_peri_react_init(&pr, s, p, o.frames, err));
     vl_log_printf(r->log, "peridynamic: %zu nodes, %zu directed bonds (%zu removed by notches), "
                   "kernel %s, dt %.6g s (stable %.6g s), %ld steps", p->n, p->nb,
                   p->removed_by_notches, p->kernel_name, dt, dt_stable, steps);
@@ -605,9 +703,21 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     double se_step = 0.0; /* the stored energy the last step's force pass summed, when have_se */
     int have_se = 0;
     long step = 0;
+    const struct vl_peri_ckpt_io io = {&hist.rows, &hist.n, &hist.cap, o.times, o.frames, &pr};
+    ck.on = s->solver.checkpoint_interval > 0.0 && !wv.on && !gr.on;
+    if (ck.on)
+        CHECK(ckpt_start(r, p, &st, &h5, &o, &pr, &io, &ck, err));
+    if (ck.resumed) { /* the loop goes on after the checkpoint's sample */
+        step = ck.loop.step;
+        next_frame = (size_t)ck.loop.next_frame;
+        ke = ck.loop.ke;
+        se = ck.loop.se;
+        bal = ck.loop.bal;
+    }
+    int skip_sample = ck.resumed;
     memcpy(o.last_y, st->y, 3 * p->n * sizeof *st->y);
     memcpy(o.last_v, st->v, 3 * p->n * sizeof *st->v);
-    o.last_t = 0.0;
+    o.last_t = ck.resumed ? ck.loop.last_t : 0.0;
 
     /* ---- solve */
     for (;;) {
@@ -616,6 +726,11 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
                         ? (long)llround((double)next_frame * (double)steps / (double)(o.frames - 1))
                         : frame_step0;
         int frame_now = next_frame < o.frames && step == want;
+        if (skip_sample) { /* a resumed run: this step's sample and frame are in the checkpoint */
+            sample = 0;
+            frame_now = 0;
+            skip_sample = 0;
+        }
         /* after this iteration's frame (if any), the frame the next step may reach */
         long want_next = want;
         if (frame_now && next_frame + 1 < o.frames)
@@ -650,6 +765,10 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
             if (history_add(&hist, &row) != VL_OK || wave_sample(&wv, p, st) != VL_OK ||
                 vl_peri_griffith_sample(&gr) != VL_OK)
                 FAIL(err, VL_ENOMEM, "out of memory for the history");
+            if (pr.r != NULL) {
+                vl_peri_react_eval(&pr, s, p, st, step);
+                CHECK(vl_react_sample(pr.r, err));
+            }
             if (step > 0) { /* at step 0 the copies before the loop have this state */
                 copy_state(o.last_y, st->y, 3 * p->n, p->threads);
                 copy_state(o.last_v, st->v, 3 * p->n, p->threads);
@@ -659,7 +778,13 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         if (frame_now) {
             CHECK(write_frame(h5, p, st, &o, next_frame, st->y, st->v, err));
             o.times[next_frame] = st->t;
+            if (pr.r != NULL)
+                vl_react_frame(pr.r, next_frame);
             next_frame++;
+        }
+        if (ck.on && (sample || frame_now) && step < steps) {
+            const struct vl_peri_loop lp = {step, next_frame, ke, se, bal, o.last_t, 0};
+            CHECK(ckpt_maybe(r, p, st, h5, &ck, &lp, &io, err));
         }
         if (step >= steps)
             break;
@@ -668,6 +793,16 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
                 term = T_CANCELED;
                 snprintf(detail, sizeof detail, "stopped by a signal at step %ld (t = %g s)",
                          step, st->t);
+                if (ck.on && step > 0 && !(sample || frame_now)) {
+                    /* a last checkpoint here, so that a resumed run (a drain) loses nothing:
+                     * the pending half kick applied now gives the bits the next step's fused
+                     * kick would (vl_peri_step_deferred), and this step's sample, if any, is
+                     * done */
+                    vl_peri_sync(p, st);
+                    const struct vl_peri_loop lp = {step, next_frame, ke, se, bal, o.last_t, 0};
+                    ck.last = -INFINITY;
+                    CHECK(ckpt_maybe(r, p, st, h5, &ck, &lp, &io, err));
+                }
                 break;
             }
             double now = vl_wall_seconds();
@@ -709,6 +844,8 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     if (early) {
         if (!all_finite(o.last_y, 3 * p->n) || !all_finite(o.last_v, 3 * p->n))
             FAIL(err, VL_EINTERNAL, "no finite state to write");
+        if (pr.r != NULL)
+            vl_react_fill_frames(pr.r, next_frame);
         while (next_frame < o.frames) {
             CHECK(write_frame(h5, p, st, &o, next_frame, o.last_y, o.last_v, err));
             o.times[next_frame] = o.last_t;
@@ -717,7 +854,12 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     }
     size_t df[1] = {o.frames};
     CHECK(vl_h5_write(h5, "/time", VL_F64, 1, df, o.times, err));
-    CHECK(vl_h5_history(h5, hist.rows, hist.n, err));
+    if (pr.r != NULL) {
+        CHECK(vl_react_write_history(pr.r, h5, hist.rows, hist.n, err));
+        CHECK(vl_react_write_frames(pr.r, h5, err));
+    } else {
+        CHECK(vl_h5_history(h5, hist.rows, hist.n, err));
+    }
     /* result.xdmf: its per-frame views go into result.h5 before publishing */
     struct vl_xdmf_field xfl[8];
     struct vl_xdmf xd = xdmf_describe(p, &o, xfl);
@@ -727,8 +869,20 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         h5 = NULL;
         CHECK(vl_h5_publish(h, err));
     }
+    CHECK(vl_history_csv_write(r->out_dir, hist.rows, hist.n, pr.r, err));
     CHECK(vl_xdmf_write(r->out_dir, &xd, err));
-    CHECK(write_preview(r, p, st, &o, err));
+    {
+        /* the reaction curve against time below the map (velum/reactions.h) */
+        struct vl_preview_curve curve;
+        double *cbuf = NULL;
+        char text[3][VL_REACT_TEXT];
+        memset(&curve, 0, sizeof curve);
+        rc = pr.r != NULL ? vl_react_curve(pr.r, 1, &curve, &cbuf, text, err) : VL_OK;
+        if (rc == VL_OK)
+            rc = write_preview(r, p, st, &o, &curve, err);
+        free(cbuf);
+        CHECK(rc);
+    }
     double t_out = vl_wall_seconds();
 
     /* ---- report */
@@ -781,6 +935,14 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     if (hist.n > 0 && (hist.n - 1) % stride != 0)
         json_array_append_new(h, history_json(&hist.rows[hist.n - 1], &wv, &gr, hist.n - 1));
     json_object_set_new(rep, "history", h);
+    if (pr.r != NULL && vl_react_samples(pr.r) > 0) {
+        json_t *rj = vl_react_report(pr.r);
+        json_object_set_new(rj, "momentum_rate", json_pack("[f, f, f]", pr.rate[0], pr.rate[1],
+                                                           pr.rate[2]));
+        json_object_set_new(rj, "damping_force", json_pack("[f, f, f]", pr.drag[0], pr.drag[1],
+                                                           pr.drag[2]));
+        json_object_set_new(rep, "reactions", rj);
+    }
     json_object_set_new(rep, "plan", plan_json(p, st, &o, &wv, &gr));
     if (wv.on) {
         json_t *e = wave_error_json(&wv);
@@ -797,6 +959,19 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         json_object_set_new(rep, "error", e);
         vl_log_printf(r->log, "griffith: %s", json_string_value(json_object_get(e, "detail")));
     }
+    if (ck.on) {
+        json_t *cj = json_pack("{s:f, s:I, s:f}", "interval", ck.interval, "written",
+                               (json_int_t)ck.written, "seconds", ck.seconds);
+        if (ck.resumed)
+            json_object_set_new(cj, "resumed_from", json_pack("{s:I, s:f}", "step",
+                                                              (json_int_t)ck.loop.step, "time",
+                                                              ck.loop.last_t));
+        json_object_set_new(rep, "checkpoint", cj);
+        if (term != T_CANCELED && term != T_TIMEOUT) { /* finished: nothing to go on from */
+            vl_ckpt_remove(r->out_dir);
+            vl_h5_journal_remove(r->out_dir);
+        }
+    }
     json_object_set_new(rep, "phases", json_pack("{s:f, s:f, s:f}", "setup", t_setup - t0,
                                                  "solve", t_solve - t_setup, "output",
                                                  t_out - t_solve));
@@ -808,6 +983,7 @@ cleanup:
     vl_h5_abort(h5);
     wave_free(&wv);
     vl_peri_griffith_free(&gr);
+    vl_peri_react_free(&pr);
     free(hist.rows);
     free(o.times);
     free(o.buf);
