@@ -6,7 +6,8 @@
  * libmicrohttpd hands it over. Checked contracts: the result is one of the routes and equals
  * m->route; a route has an Allow value and method_ok says whether the method is in it;
  * m->id is NUL-terminated, shorter than SRV_ROUTE_PARAM_MAX, a prefix-free segment (no '/')
- * of the path; m->name points into the path (after "/files/") and only SRV_R_FILE has one;
+ * of the path; m->name points into the path (after "/files/", or "/ui/" for SRV_R_UI_FILE) and
+ * only those two routes have one;
  * v1 is set exactly for /v1/ paths; the route name is a non-empty string. */
 #include <stdint.h>
 #include <stdio.h>
@@ -39,7 +40,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     size_t ul = strlen(url);
     if (r != m.route)
         fail("return value differs from m->route", url);
-    if ((int)r < SRV_R_NONE || r > SRV_R_SERVICE_INFO)
+    if ((int)r < SRV_R_NONE || (size_t)r >= srv_route_count())
         fail("route out of the enum", url);
     const char *nm = srv_route_name(r);
     if (nm == NULL || nm[0] == '\0')
@@ -69,6 +70,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             fail("file name not inside the path", url);
         if (strncmp(m.name - 7, "/files/", 7) != 0)
             fail("file name does not follow /files/", url);
+    } else if (r == SRV_R_UI_FILE) {
+        if (m.name != url + 4 || strncmp(url, "/ui/", 4) != 0 || m.name[0] == '\0')
+            fail("dashboard file name does not follow /ui/", url);
     } else if (m.name != NULL) {
         fail("a name on a route that has none", url);
     }
