@@ -18,18 +18,26 @@
 
 #define PI 3.14159265358979323846
 
+/* The few nodes where something prescribed or external acts (the "sparse set", sorted): the
+ * nodes of prescribed edges and, unless a load acts on every node (gravity, pressure), the nodes
+ * of tractions. The steps treat every node as free in their vector passes and then set these
+ * nodes alone (their prescribed motion, their displacement, their external force): a boundary
+ * on a few nodes costs a pass over those nodes, not a branch per node or a pass over all. */
+enum { SP_FE = 0, SP_DY = 3, SP_Y = 6, SP_V = 9, SP_SAVE = 12, SP_KSAVE = 15, SP_STRIDE = 18 };
+
 struct vl_peri_state_ext {
     struct vl_peri_state st;
-    double *fe; /* n x 3: external force of the last evaluation (see above) */
+    double *fe; /* dense mode: n x 3 external force of the last evaluation (see above), then
+                   n x 3 displacement of the last step; NULL in sparse mode */
     double pending_dt; /* > 0: the last step's second half kick (of this dt) is not applied yet
                           (vl_peri_step_deferred); 0: v is the velocity at st->t */
+    size_t ns;         /* entries of the sparse set */
+    int32_t *s_node;   /* ns node indices, ascending */
+    size_t *s_chunk;   /* chunks + 1: the entries of chunk c are s_chunk[c] .. s_chunk[c + 1) */
+    double *s_buf;     /* ns x SP_STRIDE: external force and step displacement (sparse mode: the
+                          only copy), prescribed position and velocity, saved f and v */
+    int32_t *s_of_load[VL_MAX_LOADS]; /* sparse mode, tractions: entry of each loaded node */
 };
-
-static double *fe_of(struct vl_peri_state *st)
-{
-    return ((struct vl_peri_state_ext *)st)->fe;
-}
-
 /* Chunks of VL_PERI_CHUNK nodes and their sums (st->work after the 3 n position copy): sums
  * over nodes are made per fixed chunk and added in chunk order, so they do not depend on the
  * number of threads. */
@@ -51,6 +59,36 @@ static double sum_chunks(const double *part, size_t nch)
 static int has_external(const struct vl_peri_plan *p)
 {
     return p->n_loads > 0 || p->n_bcs > 0;
+}
+
+/* Does a load act on every node (gravity, pressure)? Then the external force and the step's
+ * displacement are kept per node ("dense mode"); else only on the sparse set. */
+static int dense_loads(const struct vl_peri_plan *p)
+{
+    for (int l = 0; l < p->n_loads; l++) {
+        if (p->loads[l].type == VL_LOAD_GRAVITY || p->loads[l].type == VL_LOAD_PRESSURE)
+            return 1;
+    }
+    return 0;
+}
+
+static struct vl_peri_state_ext *ext_of(struct vl_peri_state *st)
+{
+    return (struct vl_peri_state_ext *)st;
+}
+
+/* The sparse set's entries in the chunk that starts at node lo. */
+static void chunk_entries(const struct vl_peri_state_ext *x, size_t lo, size_t *m0, size_t *m1)
+{
+    const size_t c = lo / VL_PERI_CHUNK;
+    *m0 = x->ns > 0 ? x->s_chunk[c] : 0;
+    *m1 = x->ns > 0 ? x->s_chunk[c + 1] : 0;
+}
+
+/* The external force of node i's first component: dense, or entry m of the sparse set. */
+static double *fe_at(struct vl_peri_state_ext *x, size_t i, size_t m)
+{
+    return x->fe != NULL ? &x->fe[3 * i] : &x->s_buf[SP_STRIDE * m + SP_FE];
 }
 
 static double ramp_factor(double ramp, double t)
@@ -135,7 +173,7 @@ static void add_pressure(const struct vl_peri_plan *p, struct vl_peri_state *st,
 {
     const int frac = (p->features & VL_PERI_FRACTURE) != 0;
     double *f = st->f;
-    double *fe = fe_of(st);
+    double *fe = ext_of(st)->fe; /* pressure: dense mode */
 #pragma omp parallel for schedule(static) num_threads(p->threads)
     for (size_t i = 0; i < p->n; i++) {
         const double *yi = &st->y[3 * i];
@@ -223,7 +261,62 @@ static void add_contact(const struct vl_peri_plan *p, struct vl_peri_state *st)
 
 size_t vl_peri_state_scratch_bytes(const struct vl_peri_plan *p, const struct vl_peri_state *st)
 {
-    return ((const struct vl_peri_state_ext *)st)->fe != NULL ? 6 * p->n * sizeof(double) : 0;
+    const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
+    size_t b = x->fe != NULL ? 6 * p->n * sizeof(double) : 0;
+    b += x->ns * (sizeof *x->s_node + SP_STRIDE * sizeof *x->s_buf);
+    if (x->s_chunk != NULL)
+        b += (n_chunks(p->n) + 1) * sizeof *x->s_chunk;
+    for (int l = 0; l < p->n_loads; l++) {
+        if (x->s_of_load[l] != NULL)
+            b += p->loads[l].n_nodes * sizeof *x->s_of_load[l];
+    }
+    return b;
+}
+
+/* Gravity on every node: f += a m g, and the same into fe (dense mode: its only load on free
+ * nodes that set fe from zero). */
+static void add_gravity(const struct vl_peri_plan *p, struct vl_peri_state *st, double *fe,
+                        double a, const double gv[3])
+{
+    double *f = st->f;
+#pragma omp parallel for schedule(static) num_threads(p->threads)
+    for (size_t i = 0; i < p->n; i++) {
+        for (int c = 0; c < 3; c++) {
+            double g = a * p->mass[i] * gv[c];
+            f[3 * i + c] += g;
+            fe[3 * i + c] += g;
+        }
+    }
+}
+
+/* Traction l on its nodes (sparse mode: their external force lives in the sparse set). */
+static void add_traction(const struct vl_peri_plan *p, struct vl_peri_state *st, int l, double a)
+{
+    struct vl_peri_state_ext *x = ext_of(st);
+    const struct vl_peri_load *ld = &p->loads[l];
+    for (size_t m = 0; m < ld->n_nodes; m++) {
+        size_t i = (size_t)ld->nodes[m];
+        double *fe = fe_at(x, i, x->fe != NULL ? 0 : (size_t)x->s_of_load[l][m]);
+        for (int c = 0; c < 3; c++) {
+            double g = a * ld->force[3 * m + c];
+            st->f[3 * i + c] += g;
+            fe[c] += g;
+        }
+    }
+}
+
+/* The external force cleared for a new evaluation: every node (dense mode) or the sparse set
+ * (elsewhere it stays zero). */
+static void clear_external(const struct vl_peri_plan *p, struct vl_peri_state_ext *x)
+{
+    if (x->fe != NULL) {
+        memset(x->fe, 0, 3 * p->n * sizeof *x->fe);
+        return;
+    }
+    for (size_t m = 0; m < x->ns; m++) {
+        for (int c = 0; c < 3; c++)
+            x->s_buf[SP_STRIDE * m + SP_FE + c] = 0.0;
+    }
 }
 
 /* vl_peri_forces; stored not NULL: also the stored energy after it (bonds and contact, bitwise
@@ -231,12 +324,12 @@ size_t vl_peri_state_scratch_bytes(const struct vl_peri_plan *p, const struct vl
 static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
                      double *stored)
 {
-    double *fe = fe_of(st);
+    struct vl_peri_state_ext *x = ext_of(st);
     double diss = p->kernel(p, st, dt, stored);
     if (p->bend != NULL)
         vl_peri_bend_forces(p, st); /* bond-pair bending (bending.c) */
     if (has_external(p))
-        memset(fe, 0, 3 * p->n * sizeof *fe);
+        clear_external(p, x);
     st->imp_f[0] = 0.0;
     st->imp_f[1] = 0.0;
     st->imp_f[2] = 0.0;
@@ -248,38 +341,25 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
             if (ld->pressure != 0.0 && a > 0.0)
                 add_pressure(p, st, a * ld->pressure);
         } else if (ld->type == VL_LOAD_GRAVITY) {
-            for (size_t i = 0; i < p->n; i++) {
-                for (int c = 0; c < 3; c++) {
-                    double g = a * p->mass[i] * ld->g[c];
-                    st->f[3 * i + c] += g;
-                    fe[3 * i + c] += g;
-                }
-            }
+            add_gravity(p, st, x->fe, a, ld->g);
             if (p->features & VL_PERI_IMPACTOR) {
                 for (int c = 0; c < 3; c++)
                     st->imp_f[c] += a * p->imp.mass * ld->g[c];
             }
         } else if (ld->type == VL_LOAD_TRACTION) {
-            for (size_t m = 0; m < ld->n_nodes; m++) {
-                size_t i = (size_t)ld->nodes[m];
-                for (int c = 0; c < 3; c++) {
-                    double g = a * ld->force[3 * m + c];
-                    st->f[3 * i + c] += g;
-                    fe[3 * i + c] += g;
-                }
-            }
+            add_traction(p, st, l, a);
         }
     }
     if (p->features & VL_PERI_IMPACTOR)
         add_contact(p, st);
     /* prescribed nodes: the external force is the reaction that cancels everything else */
-    if (p->n_bcs > 0) {
-        for (size_t i = 0; i < p->n; i++) {
-            if (p->bc_of[i] < 0)
-                continue;
-            for (int c = 0; c < 3; c++)
-                fe[3 * i + c] = fe[3 * i + c] - st->f[3 * i + c];
-        }
+    for (size_t m = 0; m < x->ns; m++) {
+        size_t i = (size_t)x->s_node[m];
+        if (p->bc_of[i] < 0)
+            continue;
+        double *fe = fe_at(x, i, m);
+        for (int c = 0; c < 3; c++)
+            fe[c] = fe[c] - st->f[3 * i + c];
     }
     if (stored != NULL)
         *stored += st->contact_energy; /* vl_peri_strain_energy's order: bonds + contact */
@@ -291,22 +371,37 @@ double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, do
     return forces(p, st, dt, NULL);
 }
 
-/* Sum of F_ext . (y_new - y_old) over the nodes (and the impactor's weight). */
-static double ext_dot(const struct vl_peri_plan *p, struct vl_peri_state *st, const double *dy,
+/* Sum of F_ext . (y_new - y_old) over the nodes (and the impactor's weight): per chunk in node
+ * order, the chunks in order. In sparse mode F_ext is zero off the sparse set, and a zero term
+ * leaves a sum that starts at +0 unchanged, so the sum over the set alone is bitwise the sum over
+ * every node. */
+static double ext_dot(const struct vl_peri_plan *p, struct vl_peri_state *st,
                       const double dimp[3], const double fimp_ext[3])
 {
-    const double *fe = fe_of(st);
+    struct vl_peri_state_ext *x = ext_of(st);
     double w = 0.0;
     if (has_external(p)) {
         const size_t n = p->n;
         const size_t nch = n_chunks(n);
         double *part = st->work + 3 * n;
+        const double *fe = x->fe;
+        const double *dy = x->fe != NULL ? x->fe + 3 * n : NULL;
 #pragma omp parallel for schedule(static) num_threads(p->threads)
         for (size_t c = 0; c < nch; c++) {
-            size_t hi = (c + 1) * VL_PERI_CHUNK < n ? (c + 1) * VL_PERI_CHUNK : n;
             double sc = 0.0;
-            for (size_t i = 3 * c * VL_PERI_CHUNK; i < 3 * hi; i++)
-                sc += fe[i] * dy[i];
+            if (fe != NULL) {
+                size_t hi = (c + 1) * VL_PERI_CHUNK < n ? (c + 1) * VL_PERI_CHUNK : n;
+                for (size_t i = 3 * c * VL_PERI_CHUNK; i < 3 * hi; i++)
+                    sc += fe[i] * dy[i];
+            } else {
+                size_t m0, m1;
+                chunk_entries(x, c * VL_PERI_CHUNK, &m0, &m1);
+                for (size_t m = m0; m < m1; m++) {
+                    const double *b = &x->s_buf[SP_STRIDE * m];
+                    for (int q = 0; q < 3; q++)
+                        sc += b[SP_FE + q] * b[SP_DY + q];
+                }
+            }
             part[c] = sc;
         }
         w = sum_chunks(part, nch);
@@ -348,18 +443,6 @@ typedef double v8d __attribute__((vector_size(8 * sizeof(double))));
         memcpy((a), &s_, sizeof s_);                                                            \
     } while (0)
 
-/* Does no node of [lo, hi) have a prescribed motion? */
-static int chunk_free(const struct vl_peri_plan *p, size_t lo, size_t hi)
-{
-    if (p->n_bcs == 0)
-        return 1;
-    for (size_t i = lo; i < hi; i++) {
-        if (p->bc_of[i] >= 0)
-            return 0;
-    }
-    return 1;
-}
-
 /* Kinetic energy of nodes [lo, hi), sum 0.5 m_i |v_i|^2. With one mass for every node
  * (lattices) it is 0.5 m times the sum of the squared components, eight at a time in a fixed
  * order: the same bits wherever it is computed (vl_peri_kinetic_energy, the kicks). */
@@ -394,17 +477,28 @@ static double ke_range(const struct vl_peri_plan *p, const double *v, size_t lo,
 static double kick(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt, double h0,
                    size_t lo, size_t hi)
 {
+    struct vl_peri_state_ext *x = ext_of(st);
     double *restrict v = st->v;
     const double *restrict f = st->f;
     const double zeta = p->damping;
-    if (zeta == 0.0 && h0 > 0.0 && chunk_free(p, lo, hi)) {
-        /* every component alike: v + h f, as below */
+    if (zeta == 0.0 && h0 > 0.0) {
+        /* every component alike: v + h f, as below; the prescribed nodes' velocities put back */
+        size_t m0, m1;
+        chunk_entries(x, lo, &m0, &m1);
+        for (size_t m = m0; m < m1; m++)
+            memcpy(&x->s_buf[SP_STRIDE * m + SP_KSAVE], &v[3 * (size_t)x->s_node[m]],
+                   3 * sizeof *v);
         size_t q = 3 * lo;
         const size_t e = 3 * hi;
         for (; q + 8 <= e; q += 8)
             V8_STORE(v + q, V8_LOAD(v + q) + h0 * V8_LOAD(f + q));
         for (; q < e; q++)
             v[q] = v[q] + h0 * f[q];
+        for (size_t m = m0; m < m1; m++) {
+            const size_t i = (size_t)x->s_node[m];
+            if (p->bc_of[i] >= 0)
+                memcpy(&v[3 * i], &x->s_buf[SP_STRIDE * m + SP_KSAVE], 3 * sizeof *v);
+        }
         return ke_range(p, v, lo, hi);
     }
     for (size_t i = lo; i < hi; i++) {
@@ -419,31 +513,74 @@ static double kick(const struct vl_peri_plan *p, struct vl_peri_state *st, doubl
     return ke_range(p, v, lo, hi);
 }
 
-/* The drift of nodes [lo, hi): first the previous step's pending second half kick when pend > 0
- * (its kinetic energy to *ke, else 0), then v += (dt/2m) f (damping: v *= keep first),
- * dy = dt v, y += dy; prescribed nodes take their motion. Writes the kernels' structure-of-
- * arrays copy of the new positions (soa) and dy (NULL: not kept) on the way; returns the damping
- * work. `h0` is dt/2m when every node has the same mass (0: per node). */
-static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
-                    double t_new, double h0, double pend, size_t lo, size_t hi,
-                    double *restrict dy, double *restrict soa, double *ke)
+/* Before a drift of the chunk at lo: each prescribed node's motion at t_new and its step
+ * displacement (from the old position) into the sparse set; `zero_f`: its force saved and set to
+ * zero, so that the fused pending kick leaves its velocity (and kinetic energy) as kick() does. */
+static void held_before(const struct vl_peri_plan *p, struct vl_peri_state_ext *x, double t_new,
+                        int zero_f, size_t lo)
+{
+    struct vl_peri_state *st = &x->st;
+    size_t m0, m1;
+    chunk_entries(x, lo, &m0, &m1);
+    for (size_t m = m0; m < m1; m++) {
+        const size_t i = (size_t)x->s_node[m];
+        if (p->bc_of[i] < 0)
+            continue;
+        double *b = &x->s_buf[SP_STRIDE * m];
+        bc_motion(p, &p->bcs[p->bc_of[i]], i, t_new, b + SP_Y, b + SP_V);
+        for (int c = 0; c < 3; c++) {
+            b[SP_DY + c] = b[SP_Y + c] - st->y[3 * i + c];
+            if (zero_f) {
+                b[SP_SAVE + c] = st->f[3 * i + c];
+                st->f[3 * i + c] = 0.0;
+            }
+        }
+    }
+}
+
+/* After it: the prescribed nodes take their motion (and their force back), their displacement
+ * goes to the dense record (dy not NULL); a free node of the set (a traction's) keeps dt v, the
+ * d of its drift (v holds the drift's vc and d = dt vc). */
+static void held_after(const struct vl_peri_plan *p, struct vl_peri_state_ext *x, double dt,
+                       int zero_f, size_t lo, double *dy)
+{
+    struct vl_peri_state *st = &x->st;
+    size_t m0, m1;
+    chunk_entries(x, lo, &m0, &m1);
+    for (size_t m = m0; m < m1; m++) {
+        const size_t i = (size_t)x->s_node[m];
+        double *b = &x->s_buf[SP_STRIDE * m];
+        if (p->bc_of[i] < 0) {
+            for (int c = 0; c < 3; c++)
+                b[SP_DY + c] = dt * st->v[3 * i + c];
+            continue;
+        }
+        for (int c = 0; c < 3; c++) {
+            if (zero_f)
+                st->f[3 * i + c] = b[SP_SAVE + c];
+            st->y[3 * i + c] = b[SP_Y + c];
+            st->v[3 * i + c] = b[SP_V + c];
+            if (dy != NULL)
+                dy[3 * i + c] = b[SP_DY + c];
+        }
+    }
+}
+
+/* The drift's pass over [lo, hi) when every node has one mass and nothing is damped: first the
+ * pending kick (pend > 0: its kinetic energy to *ke), then v += h0 f, dy = dt v, y += dy; every
+ * node alike (the prescribed ones are set after it). The expressions of the per-node loop of
+ * drift() and of kick() / ke_range() in their order (eight components at a time from 3 lo, then
+ * one at a time), so the same bits. */
+static void drift_plain(struct vl_peri_state *st, double dt, double h0, double mu, double pend,
+                        size_t lo, size_t hi, double *restrict dy, double *ke)
 {
     double *restrict y = st->y;
     double *restrict v = st->v;
     const double *restrict f = st->f;
-    const double zeta = p->damping;
-    const double keep = 1.0 - 0.5 * zeta * dt; /* damping -zeta m v: explicit in the first half */
-    const size_t n = p->n;
-    const double mu = p->mass_uniform;
-    double damp_work = 0.0;
-    const int plain = zeta == 0.0 && h0 > 0.0 && chunk_free(p, lo, hi);
-    if (plain && pend > 0.0) {
-        /* the pending kick, its kinetic energy and the drift in one pass: kick()'s, ke_range()'s
-         * and the loop below's expressions in their order (eight components at a time from 3 lo,
-         * then one at a time), so the same bits as the three passes */
+    size_t q = 3 * lo;
+    const size_t e = 3 * hi;
+    if (pend > 0.0) {
         const double hk = 0.5 * pend / mu;
-        size_t q = 3 * lo;
-        const size_t e = 3 * hi;
         v8d acc = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
         for (; q + 8 <= e; q += 8) {
             const v8d fq = V8_LOAD(f + q);
@@ -470,41 +607,54 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
         for (int l = 0; l < 8; l++)
             sum += acc[l];
         *ke = 0.5 * mu * sum;
-    } else if (plain) {
-        *ke = 0.0;
-        /* every component alike, the expressions of the loop below */
-        size_t q = 3 * lo;
-        const size_t e = 3 * hi;
-        for (; q + 8 <= e; q += 8) {
-            const v8d vc = V8_LOAD(v + q) + h0 * V8_LOAD(f + q);
-            const v8d d = dt * vc;
-            V8_STORE(v + q, vc);
-            V8_STORE(y + q, V8_LOAD(y + q) + d);
-            if (dy != NULL)
-                V8_STORE(dy + q, d);
-        }
-        for (; q < e; q++) {
-            const double vc = v[q] + h0 * f[q];
-            const double d = dt * vc;
-            v[q] = vc;
-            y[q] += d;
-            if (dy != NULL)
-                dy[q] = d;
-        }
+        return;
+    }
+    *ke = 0.0;
+    for (; q + 8 <= e; q += 8) {
+        const v8d vc = V8_LOAD(v + q) + h0 * V8_LOAD(f + q);
+        const v8d d = dt * vc;
+        V8_STORE(v + q, vc);
+        V8_STORE(y + q, V8_LOAD(y + q) + d);
+        if (dy != NULL)
+            V8_STORE(dy + q, d);
+    }
+    for (; q < e; q++) {
+        const double vc = v[q] + h0 * f[q];
+        const double d = dt * vc;
+        v[q] = vc;
+        y[q] += d;
+        if (dy != NULL)
+            dy[q] = d;
+    }
+}
+
+/* The drift of nodes [lo, hi): first the previous step's pending second half kick when pend > 0
+ * (its kinetic energy to *ke, else 0), then v += (dt/2m) f (damping: v *= keep first),
+ * dy = dt v, y += dy; prescribed nodes take their motion. Writes the kernels' structure-of-
+ * arrays copy of the new positions (soa) and dy (NULL: not kept per node) on the way; returns
+ * the damping work. `h0` is dt/2m when every node has the same mass (0: per node). */
+static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                    double t_new, double h0, double pend, size_t lo, size_t hi,
+                    double *restrict dy, double *restrict soa, double *ke)
+{
+    struct vl_peri_state_ext *x = ext_of(st);
+    double *restrict y = st->y;
+    double *restrict v = st->v;
+    const double *restrict f = st->f;
+    const double zeta = p->damping;
+    const double keep = 1.0 - 0.5 * zeta * dt; /* damping -zeta m v: explicit in the first half */
+    const size_t n = p->n;
+    const double mu = p->mass_uniform;
+    double damp_work = 0.0;
+    const int plain = zeta == 0.0 && h0 > 0.0;
+    held_before(p, x, t_new, plain && pend > 0.0, lo);
+    if (plain) {
+        drift_plain(st, dt, h0, mu, pend, lo, hi, dy, ke);
     } else {
         *ke = pend > 0.0 ? kick(p, st, pend, mu > 0.0 ? 0.5 * pend / mu : 0.0, lo, hi) : 0.0;
         for (size_t i = lo; i < hi; i++) {
-            if (p->n_bcs > 0 && p->bc_of[i] >= 0) {
-                double yb[3], vb[3];
-                bc_motion(p, &p->bcs[p->bc_of[i]], i, t_new, yb, vb);
-                for (int c = 0; c < 3; c++) {
-                    if (dy != NULL)
-                        dy[3 * i + c] = yb[c] - y[3 * i + c];
-                    y[3 * i + c] = yb[c];
-                    v[3 * i + c] = vb[c];
-                }
-                continue;
-            }
+            if (p->n_bcs > 0 && p->bc_of[i] >= 0)
+                continue; /* held_after sets it */
             const double h = h0 > 0.0 ? h0 : 0.5 * dt / p->mass[i];
             for (int c = 0; c < 3; c++) {
                 double vc = zeta > 0.0 ? keep * v[3 * i + c] + h * f[3 * i + c]
@@ -519,6 +669,7 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
             }
         }
     }
+    held_after(p, x, dt, plain && pend > 0.0, lo, dy);
     if (soa != NULL) {
         for (size_t i = lo; i < hi; i++) {
             soa[i] = y[3 * i];
@@ -543,8 +694,8 @@ static int step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st,
 {
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
     const size_t n = p->n;
-    /* the step's displacement, kept only where external work is integrated */
-    double *dy = has_external(p) ? x->fe + 3 * n : NULL;
+    /* the step's displacement per node: dense mode only (else the sparse set keeps it) */
+    double *dy = x->fe != NULL ? x->fe + 3 * n : NULL;
     /* the bond kernels read positions from their structure-of-arrays copy: the drift writes it */
     double *soa = p->fast != NULL ? st->work : NULL;
     const double t_new = st->t + dt;
@@ -577,12 +728,12 @@ static int step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st,
             st->imp_x[c] += dimp[c];
         }
     }
-    double w = 0.5 * ext_dot(p, st, dy, dimp, fi_old);
+    double w = 0.5 * ext_dot(p, st, dimp, fi_old);
     st->t = t_new;
     st->dissipated += forces(p, st, dt, stored);
     st->work_current = 0;
     imp_ext(p, st->t, fi_new);
-    w += 0.5 * ext_dot(p, st, dy, dimp, fi_new);
+    w += 0.5 * ext_dot(p, st, dimp, fi_new);
     st->external_work += w;
     x->pending_dt = dt;
     return pend > 0.0;
@@ -641,6 +792,69 @@ double vl_peri_kinetic_energy(const struct vl_peri_plan *p, const struct vl_peri
     return sum_chunks(part, nch) + impactor_kinetic(p, st);
 }
 
+/* The entry of node i in the sparse set (it is there). */
+static int32_t sparse_find(const struct vl_peri_state_ext *x, int32_t i)
+{
+    size_t lo = 0, hi = x->ns;
+    while (hi - lo > 1) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (x->s_node[mid] <= i)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return (int32_t)lo;
+}
+
+/* Builds the sparse set: the prescribed nodes, and in sparse mode the tractions' nodes. */
+static int sparse_new(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
+                      struct vl_error *err)
+{
+    int rc = VL_OK;
+    const size_t n = p->n, nch = n_chunks(n);
+    const int dense = x->fe != NULL;
+    uint8_t *mark = vl_calloc(n, 1);
+    if (mark == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory for %zu node flags", n);
+    for (size_t i = 0; p->n_bcs > 0 && i < n; i++)
+        mark[i] = p->bc_of[i] >= 0;
+    for (int l = 0; l < p->n_loads && !dense; l++) {
+        for (size_t m = 0; p->loads[l].type == VL_LOAD_TRACTION && m < p->loads[l].n_nodes; m++)
+            mark[p->loads[l].nodes[m]] = 1;
+    }
+    size_t ns = 0;
+    for (size_t i = 0; i < n; i++)
+        ns += mark[i];
+    if (ns == 0)
+        goto cleanup;
+    x->s_node = vl_malloc_array(ns, sizeof *x->s_node);
+    x->s_chunk = vl_calloc(nch + 1, sizeof *x->s_chunk);
+    x->s_buf = vl_calloc(ns * SP_STRIDE, sizeof *x->s_buf);
+    if (x->s_node == NULL || x->s_chunk == NULL || x->s_buf == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory for %zu boundary nodes", ns);
+    for (size_t i = 0; i < n; i++) {
+        if (mark[i]) {
+            x->s_node[x->ns++] = (int32_t)i;
+            x->s_chunk[i / VL_PERI_CHUNK + 1]++;
+        }
+    }
+    for (size_t c = 0; c < nch; c++)
+        x->s_chunk[c + 1] += x->s_chunk[c];
+    for (int l = 0; l < p->n_loads && !dense; l++) {
+        const struct vl_peri_load *ld = &p->loads[l];
+        if (ld->type != VL_LOAD_TRACTION || ld->n_nodes == 0)
+            continue;
+        x->s_of_load[l] = vl_malloc_array(ld->n_nodes, sizeof *x->s_of_load[l]);
+        if (x->s_of_load[l] == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory for %zu traction nodes", ld->n_nodes);
+        for (size_t m = 0; m < ld->n_nodes; m++)
+            x->s_of_load[l][m] = sparse_find(x, ld->nodes[m]);
+    }
+cleanup:
+    free(mark);
+    return rc;
+}
+
 int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
                       struct vl_peri_state **out, struct vl_error *err)
 {
@@ -654,13 +868,14 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
     st->y = vl_malloc_array(3 * p->n, sizeof *st->y);
     st->v = vl_calloc(3 * p->n, sizeof *st->v);
     st->f = vl_calloc(3 * p->n, sizeof *st->f);
-    /* fe, then the step's displacement: only where something external does work */
-    if (has_external(p))
+    /* fe, then the step's displacement: per node where a load acts on every node */
+    if (dense_loads(p))
         x->fe = vl_calloc(6 * p->n, sizeof *x->fe);
     st->work = vl_calloc(3 * p->n + 2 * n_chunks(p->n), sizeof *st->work);
-    if (st->y == NULL || st->v == NULL || st->f == NULL || (has_external(p) && x->fe == NULL) ||
+    if (st->y == NULL || st->v == NULL || st->f == NULL || (dense_loads(p) && x->fe == NULL) ||
         st->work == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", p->n);
+    CHECK(sparse_new(p, x, err));
     if (p->features & VL_PERI_FRACTURE) {
         st->alive = vl_malloc_array(p->nb, 1);
         if (st->alive == NULL)
@@ -752,6 +967,11 @@ void vl_peri_state_free(struct vl_peri_state *st)
         return;
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
     free(x->fe);
+    free(x->s_node);
+    free(x->s_chunk);
+    free(x->s_buf);
+    for (int l = 0; l < VL_MAX_LOADS; l++)
+        free(x->s_of_load[l]);
     free(st->work);
     free(st->yielded);
     free(st->kappa);
