@@ -9,6 +9,7 @@
  * node and the reaction -(bond + contact force) on a prescribed one (prescribed accelerations
  * are zero: edges are fixed, displaced or move at a constant velocity). */
 
+#include "pressure.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
 
@@ -37,6 +38,7 @@ struct vl_peri_state_ext {
     double *s_buf;     /* ns x SP_STRIDE: external force and step displacement (sparse mode: the
                           only copy), prescribed position and velocity, saved f and v */
     int32_t *s_of_load[VL_MAX_LOADS]; /* sparse mode, tractions: entry of each loaded node */
+    struct vl_peri_pressure *pres;    /* follower pressure's data (pressure.h), or NULL */
 };
 /* Chunks of VL_PERI_CHUNK nodes and their sums (st->work after the 3 n position copy): sums
  * over nodes are made per fixed chunk and added in chunk order, so they do not depend on the
@@ -167,65 +169,6 @@ static double bump(const struct vl_peri_plan *p, size_t i)
     return 0.0;
 }
 
-/* Follower pressure (physics.md 5.1): F_i = [sum w eta (x) xi][sum w xi (x) xi]^-1 over the
- * node's intact bonds (w = beta A_j), force p (F e1 x F e2) A_i. */
-static void add_pressure(const struct vl_peri_plan *p, struct vl_peri_state *st, double pr)
-{
-    const int frac = (p->features & VL_PERI_FRACTURE) != 0;
-    double *f = st->f;
-    double *fe = ext_of(st)->fe; /* pressure: dense mode */
-#pragma omp parallel for schedule(static) num_threads(p->threads)
-    for (size_t i = 0; i < p->n; i++) {
-        const double *yi = &st->y[3 * i];
-        double a[3][2] = {{0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}};
-        double kxx = 0.0, kxy = 0.0, kyy = 0.0;
-        for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
-            if (frac && !st->alive[k])
-                continue;
-            size_t j = (size_t)p->nbr[k];
-            double w = vl_peri_bond_beta(p, k) * p->area[j];
-            double xx = p->X[2 * j] - p->X[2 * i];
-            double xy = p->X[2 * j + 1] - p->X[2 * i + 1];
-            for (int c = 0; c < 3; c++) {
-                double e = st->y[3 * j + c] - yi[c];
-                a[c][0] += w * e * xx;
-                a[c][1] += w * e * xy;
-            }
-            kxx += w * xx * xx;
-            kxy += w * xx * xy;
-            kyy += w * xy * xy;
-        }
-        double ixx, ixy, iyy;
-        if (frac) {
-            double det = kxx * kyy - kxy * kxy;
-            if (!(det > 1e-12 * kxx * kyy) || !(det > 0.0))
-                continue;
-            ixx = kyy / det;
-            ixy = -kxy / det;
-            iyy = kxx / det;
-        } else {
-            ixx = p->Kinv[3 * i];
-            ixy = p->Kinv[3 * i + 1];
-            iyy = p->Kinv[3 * i + 2];
-        }
-        double f1[3], f2[3];
-        for (int c = 0; c < 3; c++) {
-            f1[c] = a[c][0] * ixx + a[c][1] * ixy;
-            f2[c] = a[c][0] * ixy + a[c][1] * iyy;
-        }
-        double s = pr * p->area[i];
-        double nx = s * (f1[1] * f2[2] - f1[2] * f2[1]);
-        double ny = s * (f1[2] * f2[0] - f1[0] * f2[2]);
-        double nz = s * (f1[0] * f2[1] - f1[1] * f2[0]);
-        f[3 * i] += nx;
-        f[3 * i + 1] += ny;
-        f[3 * i + 2] += nz;
-        fe[3 * i] += nx;
-        fe[3 * i + 1] += ny;
-        fe[3 * i + 2] += nz;
-    }
-}
-
 /* Penalty contact of the rigid sphere: node i inside the sphere is pushed out along the radius
  * with k (R - |y_i - x_c|); the sphere gets the opposite force. */
 static void add_contact(const struct vl_peri_plan *p, struct vl_peri_state *st)
@@ -264,6 +207,7 @@ size_t vl_peri_state_scratch_bytes(const struct vl_peri_plan *p, const struct vl
     const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
     size_t b = x->fe != NULL ? 6 * p->n * sizeof(double) : 0;
     b += x->ns * (sizeof *x->s_node + SP_STRIDE * sizeof *x->s_buf);
+    b += vl_peri_pressure_bytes(x->pres);
     if (x->s_chunk != NULL)
         b += (n_chunks(p->n) + 1) * sizeof *x->s_chunk;
     for (int l = 0; l < p->n_loads; l++) {
@@ -339,7 +283,7 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
         double a = ramp_factor(ld->ramp, st->t);
         if (ld->type == VL_LOAD_PRESSURE) {
             if (ld->pressure != 0.0 && a > 0.0)
-                add_pressure(p, st, a * ld->pressure);
+                vl_peri_pressure_add(p, x->pres, st, a * ld->pressure, x->fe);
         } else if (ld->type == VL_LOAD_GRAVITY) {
             add_gravity(p, st, x->fe, a, ld->g);
             if (p->features & VL_PERI_IMPACTOR) {
@@ -876,6 +820,8 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
         st->work == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", p->n);
     CHECK(sparse_new(p, x, err));
+    if (vl_peri_pressure_new(p, &x->pres) != VL_OK)
+        FAIL(err, VL_ENOMEM, "out of memory for the pressure of %zu nodes", p->n);
     if (p->features & VL_PERI_FRACTURE) {
         st->alive = vl_malloc_array(p->nb, 1);
         if (st->alive == NULL)
@@ -967,6 +913,7 @@ void vl_peri_state_free(struct vl_peri_state *st)
         return;
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
     free(x->fe);
+    vl_peri_pressure_free(x->pres);
     free(x->s_node);
     free(x->s_chunk);
     free(x->s_buf);
