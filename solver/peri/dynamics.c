@@ -39,6 +39,13 @@ struct vl_peri_state_ext {
                           only copy), prescribed position and velocity, saved f and v */
     int32_t *s_of_load[VL_MAX_LOADS]; /* sparse mode, tractions: entry of each loaded node */
     struct vl_peri_pressure *pres;    /* follower pressure's data (pressure.h), or NULL */
+    /* body force mode (body_fused): gravity's force per node, the same on every node, is not
+     * added into f by the force evaluation; the steps add it where they read f, and sum its
+     * work in their own pass */
+    int body_on;
+    double body[3]; /* the force a m g of the last evaluation (its time's ramp) */
+    double *wfree;  /* 2 x chunks: each chunk's sum of body . dy of its free nodes at the step's
+                       start, then at its end */
 };
 /* Chunks of VL_PERI_CHUNK nodes and their sums (st->work after the 3 n position copy): sums
  * over nodes are made per fixed chunk and added in chunk order, so they do not depend on the
@@ -63,15 +70,38 @@ static int has_external(const struct vl_peri_plan *p)
     return p->n_loads > 0 || p->n_bcs > 0;
 }
 
-/* Does a load act on every node (gravity, pressure)? Then the external force and the step's
- * displacement are kept per node ("dense mode"); else only on the sparse set. */
+/* Is gravity the scene's only load, on nodes of one mass, undamped and without an impactor?
+ * Then it is a body force that the steps add as they read f: f + a m g in the order the force
+ * evaluation added it (after bonds and bending, nothing after it), so the same motion bits. Its
+ * work, sum (a m g) . dy over the free nodes, is summed in the drift's pass (eight lanes: not the
+ * order of the per-node sum, so the external work may differ from it in the last bits). */
+static int body_fused(const struct vl_peri_plan *p)
+{
+    return p->n_loads == 1 && p->loads[0].type == VL_LOAD_GRAVITY && p->mass_uniform > 0.0 &&
+           p->damping == 0.0 && !(p->features & VL_PERI_IMPACTOR);
+}
+
+/* Does a load act on every node (gravity not fused, pressure)? Then the external force and the
+ * step's displacement are kept per node ("dense mode"); else only on the sparse set. */
 static int dense_loads(const struct vl_peri_plan *p)
 {
     for (int l = 0; l < p->n_loads; l++) {
-        if (p->loads[l].type == VL_LOAD_GRAVITY || p->loads[l].type == VL_LOAD_PRESSURE)
+        if ((p->loads[l].type == VL_LOAD_GRAVITY && !body_fused(p)) ||
+            p->loads[l].type == VL_LOAD_PRESSURE)
             return 1;
     }
     return 0;
+}
+
+static double ramp_factor(double ramp, double t);
+
+/* The body force at time t: add_gravity's a m g on a node of the common mass. */
+static void body_at(const struct vl_peri_plan *p, double t, double out[3])
+{
+    const struct vl_peri_load *ld = &p->loads[0];
+    const double a = ramp_factor(ld->ramp, t);
+    for (int c = 0; c < 3; c++)
+        out[c] = a * p->mass_uniform * ld->g[c];
 }
 
 static struct vl_peri_state_ext *ext_of(struct vl_peri_state *st)
@@ -284,6 +314,8 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
         if (ld->type == VL_LOAD_PRESSURE) {
             if (ld->pressure != 0.0 && a > 0.0)
                 vl_peri_pressure_add(p, x->pres, st, a * ld->pressure, x->fe);
+        } else if (ld->type == VL_LOAD_GRAVITY && x->body_on) {
+            body_at(p, st->t, x->body); /* the steps add it (body_fused) */
         } else if (ld->type == VL_LOAD_GRAVITY) {
             add_gravity(p, st, x->fe, a, ld->g);
             if (p->features & VL_PERI_IMPACTOR) {
@@ -302,8 +334,12 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
         if (p->bc_of[i] < 0)
             continue;
         double *fe = fe_at(x, i, m);
-        for (int c = 0; c < 3; c++)
-            fe[c] = fe[c] - st->f[3 * i + c];
+        for (int c = 0; c < 3; c++) {
+            if (x->body_on) /* add_gravity's fe and f: 0 + g, and f + g */
+                fe[c] = (0.0 + x->body[c]) - (st->f[3 * i + c] + x->body[c]);
+            else
+                fe[c] = fe[c] - st->f[3 * i + c];
+        }
     }
     if (stored != NULL)
         *stored += st->contact_energy; /* vl_peri_strain_energy's order: bonds + contact */
@@ -320,7 +356,7 @@ double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, do
  * leaves a sum that starts at +0 unchanged, so the sum over the set alone is bitwise the sum over
  * every node. */
 static double ext_dot(const struct vl_peri_plan *p, struct vl_peri_state *st,
-                      const double dimp[3], const double fimp_ext[3])
+                      const double dimp[3], const double fimp_ext[3], int end)
 {
     struct vl_peri_state_ext *x = ext_of(st);
     double w = 0.0;
@@ -349,6 +385,8 @@ static double ext_dot(const struct vl_peri_plan *p, struct vl_peri_state *st,
             part[c] = sc;
         }
         w = sum_chunks(part, nch);
+        if (x->body_on) /* the free nodes' share, summed by the drift (body_fused) */
+            w += sum_chunks(x->wfree + (end ? nch : 0), nch);
     }
     for (int c = 0; c < 3; c++)
         w += fimp_ext[c] * dimp[c];
@@ -415,6 +453,16 @@ static double ke_range(const struct vl_peri_plan *p, const double *v, size_t lo,
     return ec;
 }
 
+/* The body force by flat component index from 3 lo (a multiple of 24: chunks are 1024 nodes) in
+ * vectors of eight: the t-th vector's components are P[t % 3]. */
+static void body_lanes(const double b[3], v8d P[3])
+{
+    for (int ph = 0; ph < 3; ph++) {
+        for (int l = 0; l < 8; l++)
+            P[ph][l] = b[(8 * ph + l) % 3];
+    }
+}
+
 /* The second half kick of nodes [lo, hi) (v += (dt/2m) f, damped; prescribed nodes left alone);
  * returns their kinetic energy after it (ke_range). `h0` is dt/2m when every node has the same
  * mass (0: per node). */
@@ -434,6 +482,14 @@ static double kick(const struct vl_peri_plan *p, struct vl_peri_state *st, doubl
                    3 * sizeof *v);
         size_t q = 3 * lo;
         const size_t e = 3 * hi;
+        if (x->body_on) { /* f + the body force (body_fused) */
+            v8d P[3];
+            body_lanes(x->body, P);
+            for (int ph = 0; q + 8 <= e; q += 8, ph = ph == 2 ? 0 : ph + 1)
+                V8_STORE(v + q, V8_LOAD(v + q) + h0 * (V8_LOAD(f + q) + P[ph]));
+            for (; q < e; q++)
+                v[q] = v[q] + h0 * (f[q] + x->body[q % 3]);
+        }
         for (; q + 8 <= e; q += 8)
             V8_STORE(v + q, V8_LOAD(v + q) + h0 * V8_LOAD(f + q));
         for (; q < e; q++)
@@ -474,9 +530,9 @@ static void held_before(const struct vl_peri_plan *p, struct vl_peri_state_ext *
         bc_motion(p, &p->bcs[p->bc_of[i]], i, t_new, b + SP_Y, b + SP_V);
         for (int c = 0; c < 3; c++) {
             b[SP_DY + c] = b[SP_Y + c] - st->y[3 * i + c];
-            if (zero_f) {
+            if (zero_f) { /* with a body force g: -g, and -g + g = +0 */
                 b[SP_SAVE + c] = st->f[3 * i + c];
-                st->f[3 * i + c] = 0.0;
+                st->f[3 * i + c] = x->body_on ? -x->body[c] : 0.0;
             }
         }
     }
@@ -486,7 +542,7 @@ static void held_before(const struct vl_peri_plan *p, struct vl_peri_state_ext *
  * goes to the dense record (dy not NULL); a free node of the set (a traction's) keeps dt v, the
  * d of its drift (v holds the drift's vc and d = dt vc). */
 static void held_after(const struct vl_peri_plan *p, struct vl_peri_state_ext *x, double dt,
-                       int zero_f, size_t lo, double *dy)
+                       int zero_f, size_t lo, double *dy, const double bn[3], double w[2])
 {
     struct vl_peri_state *st = &x->st;
     size_t m0, m1;
@@ -500,6 +556,11 @@ static void held_after(const struct vl_peri_plan *p, struct vl_peri_state_ext *x
             continue;
         }
         for (int c = 0; c < 3; c++) {
+            if (x->body_on) { /* the lanes counted the body's work on this node: take it out */
+                const double d = dt * st->v[3 * i + c];
+                w[0] -= x->body[c] * d;
+                w[1] -= bn[c] * d;
+            }
             if (zero_f)
                 st->f[3 * i + c] = b[SP_SAVE + c];
             st->y[3 * i + c] = b[SP_Y + c];
@@ -514,61 +575,82 @@ static void held_after(const struct vl_peri_plan *p, struct vl_peri_state_ext *x
  * pending kick (pend > 0: its kinetic energy to *ke), then v += h0 f, dy = dt v, y += dy; every
  * node alike (the prescribed ones are set after it). The expressions of the per-node loop of
  * drift() and of kick() / ke_range() in their order (eight components at a time from 3 lo, then
- * one at a time), so the same bits. */
-static void drift_plain(struct vl_peri_state *st, double dt, double h0, double mu, double pend,
-                        size_t lo, size_t hi, double *restrict dy, double *ke)
+ * one at a time), so the same bits. body (body_fused): f is f + bo, and w[0], w[1] get the sums
+ * of bo . dy and bn . dy. */
+static inline __attribute__((always_inline)) void
+drift_lanes(struct vl_peri_state *st, double dt, double h0, double mu, double pend, size_t lo,
+            size_t hi, double *restrict dy, double *ke, const int body, const double bo[3],
+            const double bn[3], double w[2])
 {
     double *restrict y = st->y;
     double *restrict v = st->v;
     const double *restrict f = st->f;
     size_t q = 3 * lo;
     const size_t e = 3 * hi;
-    if (pend > 0.0) {
-        const double hk = 0.5 * pend / mu;
-        v8d acc = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-        for (; q + 8 <= e; q += 8) {
-            const v8d fq = V8_LOAD(f + q);
-            const v8d vk = V8_LOAD(v + q) + hk * fq;
-            acc += vk * vk;
-            const v8d vc = vk + h0 * fq;
-            const v8d d = dt * vc;
-            V8_STORE(v + q, vc);
-            V8_STORE(y + q, V8_LOAD(y + q) + d);
-            if (dy != NULL)
-                V8_STORE(dy + q, d);
-        }
-        double sum = 0.0;
-        for (; q < e; q++) {
-            const double vk = v[q] + hk * f[q];
-            sum += vk * vk;
-            const double vc = vk + h0 * f[q];
-            const double d = dt * vc;
-            v[q] = vc;
-            y[q] += d;
-            if (dy != NULL)
-                dy[q] = d;
-        }
-        for (int l = 0; l < 8; l++)
-            sum += acc[l];
-        *ke = 0.5 * mu * sum;
-        return;
+    v8d P[3], Po[3], Pn[3];
+    const v8d z8 = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    v8d wo = z8, wn = z8;
+    double so = 0.0, sn = 0.0;
+    if (body) {
+        body_lanes(bo, Po);
+        body_lanes(bn, Pn);
     }
-    *ke = 0.0;
-    for (; q + 8 <= e; q += 8) {
-        const v8d vc = V8_LOAD(v + q) + h0 * V8_LOAD(f + q);
+    for (int ph = 0; ph < 3; ph++)
+        P[ph] = body ? Po[ph] : z8;
+#define FQ(vq, sq) (body ? (vq) + P[ph] : (vq))
+#define FS(fq) (body ? (fq) + bo[q % 3] : (fq))
+    const double hk = pend > 0.0 ? 0.5 * pend / mu : 0.0;
+    v8d acc = z8;
+    int ph = 0;
+    for (; q + 8 <= e; q += 8, ph = ph == 2 ? 0 : ph + 1) {
+        const v8d fq = FQ(V8_LOAD(f + q), q);
+        v8d vk = V8_LOAD(v + q);
+        if (pend > 0.0) {
+            vk = vk + hk * fq;
+            acc += vk * vk;
+        }
+        const v8d vc = vk + h0 * fq;
         const v8d d = dt * vc;
         V8_STORE(v + q, vc);
         V8_STORE(y + q, V8_LOAD(y + q) + d);
         if (dy != NULL)
             V8_STORE(dy + q, d);
+        if (body) {
+            wo += Po[ph] * d;
+            wn += Pn[ph] * d;
+        }
     }
+    double sum = 0.0;
     for (; q < e; q++) {
-        const double vc = v[q] + h0 * f[q];
+        const double fq = FS(f[q]);
+        double vk = v[q];
+        if (pend > 0.0) {
+            vk = vk + hk * fq;
+            sum += vk * vk;
+        }
+        const double vc = vk + h0 * fq;
         const double d = dt * vc;
         v[q] = vc;
         y[q] += d;
         if (dy != NULL)
             dy[q] = d;
+        if (body) {
+            so += bo[q % 3] * d;
+            sn += bn[q % 3] * d;
+        }
+    }
+#undef FQ
+#undef FS
+    for (int l = 0; l < 8; l++)
+        sum += acc[l];
+    *ke = pend > 0.0 ? 0.5 * mu * sum : 0.0;
+    if (body) {
+        for (int l = 0; l < 8; l++) {
+            so += wo[l];
+            sn += wn[l];
+        }
+        w[0] = so;
+        w[1] = sn;
     }
 }
 
@@ -591,9 +673,13 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
     const double mu = p->mass_uniform;
     double damp_work = 0.0;
     const int plain = zeta == 0.0 && h0 > 0.0;
+    double bn[3] = {0.0, 0.0, 0.0}, w[2] = {0.0, 0.0};
     held_before(p, x, t_new, plain && pend > 0.0, lo);
-    if (plain) {
-        drift_plain(st, dt, h0, mu, pend, lo, hi, dy, ke);
+    if (plain && x->body_on) { /* body_fused implies plain */
+        body_at(p, t_new, bn);
+        drift_lanes(st, dt, h0, mu, pend, lo, hi, dy, ke, 1, x->body, bn, w);
+    } else if (plain) {
+        drift_lanes(st, dt, h0, mu, pend, lo, hi, dy, ke, 0, NULL, NULL, NULL);
     } else {
         *ke = pend > 0.0 ? kick(p, st, pend, mu > 0.0 ? 0.5 * pend / mu : 0.0, lo, hi) : 0.0;
         for (size_t i = lo; i < hi; i++) {
@@ -613,7 +699,11 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
             }
         }
     }
-    held_after(p, x, dt, plain && pend > 0.0, lo, dy);
+    held_after(p, x, dt, plain && pend > 0.0, lo, dy, bn, w);
+    if (x->body_on) {
+        x->wfree[lo / VL_PERI_CHUNK] = w[0];
+        x->wfree[n_chunks(n) + lo / VL_PERI_CHUNK] = w[1];
+    }
     if (soa != NULL) {
         for (size_t i = lo; i < hi; i++) {
             soa[i] = y[3 * i];
@@ -672,12 +762,12 @@ static int step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st,
             st->imp_x[c] += dimp[c];
         }
     }
-    double w = 0.5 * ext_dot(p, st, dimp, fi_old);
+    double w = 0.5 * ext_dot(p, st, dimp, fi_old, 0);
     st->t = t_new;
     st->dissipated += forces(p, st, dt, stored);
     st->work_current = 0;
     imp_ext(p, st->t, fi_new);
-    w += 0.5 * ext_dot(p, st, dimp, fi_new);
+    w += 0.5 * ext_dot(p, st, dimp, fi_new, 1);
     st->external_work += w;
     x->pending_dt = dt;
     return pend > 0.0;
@@ -819,6 +909,12 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
     if (st->y == NULL || st->v == NULL || st->f == NULL || (dense_loads(p) && x->fe == NULL) ||
         st->work == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", p->n);
+    x->body_on = body_fused(p);
+    if (x->body_on) {
+        x->wfree = vl_calloc(2 * n_chunks(p->n), sizeof *x->wfree);
+        if (x->wfree == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory for %zu chunk sums", n_chunks(p->n));
+    }
     CHECK(sparse_new(p, x, err));
     if (vl_peri_pressure_new(p, &x->pres) != VL_OK)
         FAIL(err, VL_ENOMEM, "out of memory for the pressure of %zu nodes", p->n);
@@ -913,6 +1009,7 @@ void vl_peri_state_free(struct vl_peri_state *st)
         return;
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
     free(x->fe);
+    free(x->wfree);
     vl_peri_pressure_free(x->pres);
     free(x->s_node);
     free(x->s_chunk);
