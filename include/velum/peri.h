@@ -127,7 +127,9 @@ struct vl_peri_plan {
 struct vl_peri_state {
     size_t n, nb;
     double t;
-    double *y, *v, *f; /* n x 3 each; owned */
+    double *y, *v, *f; /* n x 3 each; owned. f: the forces of the last evaluation, except
+                          gravity where it is the only load on a lattice (dynamics.c adds that
+                          body force a m g itself as it reads f) */
     double *work;      /* kernel scratch: positions as x[n], y[n], z[n], then two sums per chunk
                           of VL_PERI_CHUNK nodes (every chunk's first, then every chunk's
                           second); owned */
