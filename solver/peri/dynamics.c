@@ -889,6 +889,25 @@ cleanup:
     return rc;
 }
 
+/* What the loads and prescribed edges need besides fe: the body force's chunk sums, the sparse
+ * set, the pressure's data. */
+static int loads_new(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
+                     struct vl_error *err)
+{
+    int rc = VL_OK;
+    x->body_on = body_fused(p);
+    if (x->body_on) {
+        x->wfree = vl_calloc(2 * n_chunks(p->n), sizeof *x->wfree);
+        if (x->wfree == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory for %zu chunk sums", n_chunks(p->n));
+    }
+    CHECK(sparse_new(p, x, err));
+    if (vl_peri_pressure_new(p, &x->pres) != VL_OK)
+        FAIL(err, VL_ENOMEM, "out of memory for the pressure of %zu nodes", p->n);
+cleanup:
+    return rc;
+}
+
 int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
                       struct vl_peri_state **out, struct vl_error *err)
 {
@@ -909,15 +928,7 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
     if (st->y == NULL || st->v == NULL || st->f == NULL || (dense_loads(p) && x->fe == NULL) ||
         st->work == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", p->n);
-    x->body_on = body_fused(p);
-    if (x->body_on) {
-        x->wfree = vl_calloc(2 * n_chunks(p->n), sizeof *x->wfree);
-        if (x->wfree == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for %zu chunk sums", n_chunks(p->n));
-    }
-    CHECK(sparse_new(p, x, err));
-    if (vl_peri_pressure_new(p, &x->pres) != VL_OK)
-        FAIL(err, VL_ENOMEM, "out of memory for the pressure of %zu nodes", p->n);
+    CHECK(loads_new(p, x, err));
     if (p->features & VL_PERI_FRACTURE) {
         st->alive = vl_malloc_array(p->nb, 1);
         if (st->alive == NULL)
