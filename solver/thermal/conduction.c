@@ -116,27 +116,10 @@ static size_t csr_find(const struct tsys *S, size_t i, int32_t j)
     return lo;
 }
 
-/* Marks fixed nodes, edge-flux loads and the element matrices; builds the free-node pattern. */
-static int tsys_build(struct tsys *S, const struct vl_scene *s, const struct vl_mem_grid *g,
-                      struct vl_error *err)
+/* Fixed-temperature edges hold their nodes (the later condition wins); fixed-flux edges load
+ * theirs; the free nodes are numbered. */
+static void tsys_edges(struct tsys *S, const struct vl_temperature *T, const struct vl_mem_grid *g)
 {
-    int rc = VL_OK;
-    const struct vl_temperature *T = &s->temp;
-    int32_t *nb = NULL;
-    memset(S, 0, sizeof *S);
-    S->g = g;
-    S->n = g->n_nodes;
-    S->kappa = vl_thermal_conductance(s);
-    S->es = VL_THERMAL_SIGMA * (T->emissivity_front + T->emissivity_back);
-    S->tamb4 = pow(T->ambient, 4);
-    S->q = T->source + T->absorptivity * T->solar_flux * sun_cos(T->sun_angle);
-    S->fidx = vl_malloc_array(S->n, sizeof *S->fidx);
-    S->fnode = vl_malloc_array(S->n, sizeof *S->fnode);
-    S->Tfix = vl_calloc(S->n, sizeof *S->Tfix);
-    S->b = vl_calloc(S->n, sizeof *S->b);
-    S->Ke = vl_calloc(g->n_cells * 16, sizeof *S->Ke);
-    if (!S->fidx || !S->fnode || !S->Tfix || !S->b || !S->Ke)
-        FAIL(err, VL_ENOMEM, "out of memory for the thermal system (%zu nodes)", S->n);
     /* fixed-temperature edges: a node on any of them is held (the later condition wins) */
     for (size_t i = 0; i < S->n; i++) {
         S->fidx[i] = 0;
@@ -167,7 +150,11 @@ static int tsys_build(struct tsys *S, const struct vl_scene *s, const struct vl_
             S->fidx[i] = (int32_t)S->nf++;
         }
     }
-    /* element matrices Ke_ab = sum_q A_q kappa g_aq . g_bq */
+}
+
+/* The element matrices Ke_ab = sum_q A_q kappa g_aq . g_bq. */
+static void tsys_element_matrices(struct tsys *S, const struct vl_mem_grid *g)
+{
     for (size_t c = 0; c < g->n_cells; c++) {
         double *K = S->Ke + 16 * c;
         for (int q = 0; q < VL_MEM_QP; q++) {
@@ -179,6 +166,13 @@ static int tsys_build(struct tsys *S, const struct vl_scene *s, const struct vl_
             }
         }
     }
+}
+
+/* The free-node pattern (CSR: ptr, col) and the value arrays it sizes. */
+static int tsys_pattern(struct tsys *S, const struct vl_mem_grid *g, struct vl_error *err)
+{
+    int rc = VL_OK;
+    int32_t *nb = NULL;
     /* pattern: free row i holds the free corners of every cell around its node */
     S->ptr = vl_calloc(S->nf + 1, sizeof *S->ptr);
     if (S->ptr == NULL)
@@ -228,6 +222,14 @@ static int tsys_build(struct tsys *S, const struct vl_scene *s, const struct vl_
                 FAIL(err, VL_ENOMEM, "out of memory for the thermal system (%zu entries)", nnz);
         }
     }
+cleanup:
+    free(nb);
+    return rc;
+}
+
+/* The diagonal positions and the assembled conductance matrix of the free nodes. */
+static void tsys_assemble(struct tsys *S, const struct vl_mem_grid *g)
+{
     for (size_t f = 0; f < S->nf; f++)
         S->dpos[f] = csr_find(S, f, (int32_t)f);
     for (size_t c = 0; c < g->n_cells; c++) {
@@ -243,7 +245,12 @@ static int tsys_build(struct tsys *S, const struct vl_scene *s, const struct vl_
             }
         }
     }
-    /* IC(0) pattern: the lower triangle of each row, diagonal last */
+}
+
+/* The IC(0) preconditioner's pattern: the lower triangle of each row, diagonal last. */
+static int tsys_ic0_pattern(struct tsys *S, struct vl_error *err)
+{
+    int rc = VL_OK;
     S->lptr = vl_calloc(S->nf + 1, sizeof *S->lptr);
     if (S->lptr == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for the thermal preconditioner");
@@ -256,7 +263,35 @@ static int tsys_build(struct tsys *S, const struct vl_scene *s, const struct vl_
     for (size_t f = 0; f < S->nf; f++)
         memcpy(S->lcol + S->lptr[f], S->col + S->ptr[f], (S->lptr[f + 1] - S->lptr[f]) * sizeof *S->lcol);
 cleanup:
-    free(nb);
+    return rc;
+}
+
+/* Marks fixed nodes, edge-flux loads and the element matrices; builds the free-node pattern. */
+static int tsys_build(struct tsys *S, const struct vl_scene *s, const struct vl_mem_grid *g,
+                      struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_temperature *T = &s->temp;
+    memset(S, 0, sizeof *S);
+    S->g = g;
+    S->n = g->n_nodes;
+    S->kappa = vl_thermal_conductance(s);
+    S->es = VL_THERMAL_SIGMA * (T->emissivity_front + T->emissivity_back);
+    S->tamb4 = pow(T->ambient, 4);
+    S->q = T->source + T->absorptivity * T->solar_flux * sun_cos(T->sun_angle);
+    S->fidx = vl_malloc_array(S->n, sizeof *S->fidx);
+    S->fnode = vl_malloc_array(S->n, sizeof *S->fnode);
+    S->Tfix = vl_calloc(S->n, sizeof *S->Tfix);
+    S->b = vl_calloc(S->n, sizeof *S->b);
+    S->Ke = vl_calloc(g->n_cells * 16, sizeof *S->Ke);
+    if (!S->fidx || !S->fnode || !S->Tfix || !S->b || !S->Ke)
+        FAIL(err, VL_ENOMEM, "out of memory for the thermal system (%zu nodes)", S->n);
+    tsys_edges(S, T, g);
+    tsys_element_matrices(S, g);
+    CHECK(tsys_pattern(S, g, err));
+    tsys_assemble(S, g);
+    CHECK(tsys_ic0_pattern(S, err));
+cleanup:
     return rc;
 }
 
