@@ -8,7 +8,7 @@
 #   2. mounts proc, sys (with its cgroup mounts), dev, dev/pts and a new dev/shm into it, gives it the host's name in
 #      /etc/hosts (a real machine resolves its own name; slurmctld needs it) and the host's
 #      /etc/resolv.conf (apt and npm reach their registries);
-#   3. clones the committed HEAD of this repository into /root/velum there (a clone: what is not
+#   3. clones the committed HEAD of this repository into /opt/velum there (a clone: what is not
 #      committed is not tested);
 #   4. runs `make run` there as the very first command, in the background (velumd on a free port:
 #      VELUMD_ARGS='--listen 127.0.0.1:0', address read from var/velumd.addr), and does a curl
@@ -100,7 +100,7 @@ mnt() { # type, bind or rbind; source; target
 in_root() {
     chroot "$R" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM=dumb ${IN_ROOT_ENV:-} \
         PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-        /bin/sh -c "cd /root/velum && $1"
+        /bin/sh -c "cd /opt/velum && $1"
 }
 
 echo "fresh: commit $REV, root $R"
@@ -130,14 +130,14 @@ cp -L /etc/resolv.conf "$R/etc/resolv.conf"
 printf '#!/bin/sh\nexit 101\n' >"$R/usr/sbin/policy-rc.d"
 chmod 755 "$R/usr/sbin/policy-rc.d"
 
-git clone -q --no-local --no-checkout "$SRC" "$R/root/velum"
-git -C "$R/root/velum" -c advice.detachedHead=false checkout -q "$REV"
+git clone -q --no-local --no-checkout "$SRC" "$R/opt/velum"
+git -C "$R/opt/velum" -c advice.detachedHead=false checkout -q "$REV"
 
 # 4. make run, the first command on the new machine
 t_run0=$(now)
 (in_root "make run VELUMD_ARGS='--listen 127.0.0.1:0'" 2>&1 | stamp >"$LOG/make-run.log") &
 RUNPID=$!
-ADDR_FILE=$R/root/velum/var/velumd.addr
+ADDR_FILE=$R/opt/velum/var/velumd.addr
 while [ ! -s "$ADDR_FILE" ]; do
     if ! kill -0 "$RUNPID" 2>/dev/null; then
         tail -n 40 "$LOG/make-run.log"
@@ -184,7 +184,7 @@ case $summary in
     *" 0 failed") ;;
     *)  # each failure with the tail of its log, as tests/run.sh printed it
         sed -n 's/^[0-9]* //; /^FAIL /,/^\(PASS\|SKIP\) /p' "$LOG/make-test.log" | grep -v '^PASS '
-        cp -r "$R/root/velum/build/test-logs" "$LOG/" 2>/dev/null
+        cp -r "$R/opt/velum/build/test-logs" "$LOG/" 2>/dev/null
         die "make test: $summary (the tests' logs: $LOG/test-logs)" ;;
 esac
 [ "$(cat "$LOG/make-test.rc")" = 0 ] || die "make test exited $(cat "$LOG/make-test.rc")"

@@ -31,6 +31,7 @@ LAYERS = {
     "include/velum/problems.h": "core",
     "include/velum/fault.h": "core",
     "include/velum/files.h": "core",
+    "include/velum/version.h": "core",
     "solver/util/": "core",
     "include/velum/scene.h": "spec",
     "include/velum/scene_limits.h": "spec",
@@ -51,6 +52,8 @@ LAYERS = {
     "include/velum/output.h": "output",
     "include/velum/output_extra.h": "output",
     "include/velum/preview.h": "output",
+    "include/velum/reactions.h": "output",
+    "include/velum/checkpoint.h": "output",
     "solver/output/": "output",
     "solver/velum-solve.c": "program",
     "server/": "program",
@@ -77,6 +80,25 @@ KNOWN = {
         "the peridynamic run loop writes result.h5 and result.xdmf itself",
     ("solver/peri/peri_run.c", "include/velum/preview.h"):
         "the peridynamic run loop draws its preview itself",
+    ("solver/peri/peri_run.c", "include/velum/output_extra.h"):
+        "the peridynamic run loop writes result.xdmf's per-frame views and the frame journal itself",
+    ("solver/membrane/mem_run.c", "include/velum/output_extra.h"):
+        "the membrane run loop writes result.xdmf's per-frame views and the frame journal itself",
+    ("solver/membrane/mem_run.c", "include/velum/checkpoint.h"):
+        "the membrane run loop saves and restores its checkpoint through the output module's "
+        "checkpoint file (a model-side state registry would invert this)",
+    ("solver/membrane/mem_run.c", "include/velum/reactions.h"):
+        "the membrane run loop hands its held nodes' residuals to the output module's reaction "
+        "recorder, which writes /reactions",
+    ("solver/peri/peri_ckpt.h", "include/velum/checkpoint.h"):
+        "the peridynamic state's checkpoint sections go through the output module's file",
+    ("solver/peri/peri_ckpt.h", "include/velum/output.h"):
+        "the peridynamic checkpoint records the frames already written (struct vl_h5)",
+    ("solver/peri/peri_react.h", "include/velum/reactions.h"):
+        "the peridynamic reactions feed the output module's reaction recorder",
+    ("solver/scene/scene.c", "include/velum/reference.h"):
+        "the spec reader refuses an inflated_disk pressure past the limit point with the "
+        "reference's own functions; needs a reference registry",
 }
 
 
