@@ -480,16 +480,20 @@ static int react_setup(struct mem *M, struct vl_error *err)
     }
     CHECK(vl_react_ready(M->react, err));
     react_load_totals(M);
-    M->support = take(M, "support_force", 3 * M->N, sizeof(double));
-    f = vl_calloc(3 * M->N, sizeof *f);
     int pressure = 0;
     for (int l = 0; l < s->n_loads; l++)
         pressure |= s->loads[l].type == VL_LOAD_PRESSURE;
     if (pressure)
         M->react_scratch = take(M, "pressure_resultant_scratch", 3 * M->N, sizeof(double));
-    if (M->support == NULL || f == NULL || (pressure && M->react_scratch == NULL))
+    if (pressure && M->react_scratch == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for the reactions of %zu nodes", M->N);
-    vl_mem_forces(&M->g, &M->plan, M->theta_q, M->x, pressure_now(M), f, NULL, NULL, NULL, NULL);
+    if (s->n_bcs > 0) { /* loads alone hold no node: no support forces to keep */
+        M->support = take(M, "support_force", 3 * M->N, sizeof(double));
+        f = vl_calloc(3 * M->N, sizeof *f);
+        if (M->support == NULL || f == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory for the reactions of %zu nodes", M->N);
+        vl_mem_forces(&M->g, &M->plan, M->theta_q, M->x, pressure_now(M), f, NULL, NULL, NULL, NULL);
+    }
     for (size_t i = 0; i < M->N; i++) {
         for (int d = 0; M->bc_of[i] >= 0 && d < 3; d++) {
             double fd = 0;

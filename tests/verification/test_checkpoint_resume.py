@@ -140,18 +140,34 @@ def log_text(d):
         return f.read()
 
 
-def killed_and_resumed(name, spec_path, ref, tmp, threads):
-    out = os.path.join(tmp, "%s-kill-%d" % (name, threads))
+def kill_after_checkpoint(spec_path, out, threads, window):
+    """Starts a run and SIGKILLs it `window` seconds after its first checkpoint appears. True
+    when the kill interrupted it with a checkpoint left to resume from (the exit status says it
+    was killed: a run that ended on its own between the poll and the signal exits 0; and a run
+    killed after it finished its work has already removed its checkpoint)."""
+    shutil.rmtree(out, ignore_errors=True)
     p = subprocess.Popen([SOLVE, spec_path, "--out", out, "--quiet", "--threads", str(threads)],
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ck = os.path.join(out, "checkpoint.bin")
     while not os.path.exists(ck) and p.poll() is None:
         time.sleep(0.005)
-    time.sleep(random.uniform(0.0, KILL_WINDOW))
-    killed = p.poll() is None
-    if killed:
+    time.sleep(window)
+    if p.poll() is None:
         p.send_signal(signal.SIGKILL)
     p.wait()
+    return p.returncode == -signal.SIGKILL and os.path.exists(ck)
+
+
+def killed_and_resumed(name, spec_path, ref, tmp, threads):
+    out = os.path.join(tmp, "%s-kill-%d" % (name, threads))
+    ck = os.path.join(out, "checkpoint.bin")
+    # a random moment first; a run that ends before it is started again and killed sooner, so
+    # that every scene is really interrupted (a resume that never happens would pass vacuously)
+    for window in (random.uniform(0.0, KILL_WINDOW), random.uniform(0.0, KILL_WINDOW / 8), 0.0):
+        killed = kill_after_checkpoint(spec_path, out, threads, window)
+        if killed:
+            break
+    check("%s, %d thread(s): the run was killed after a checkpoint" % (name, threads), killed)
     r = run(spec_path, out, threads, "--resume")
     check("%s, %d thread(s): resumed run exits 0" % (name, threads), r.returncode == 0, r.stderr)
     log = log_text(out)

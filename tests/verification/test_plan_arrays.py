@@ -70,6 +70,13 @@ PERI_BASE = {"reference", "area", "mass", "bond_offsets", "bond_neighbour", "bon
              "external_force_and_step", "output_scratch", "last_finite_state"}
 PERI_DATA = {"/mesh/reference", "/mesh/area", "/time", "/fields/position", "/fields/displacement",
              "/fields/velocity", "/history"}
+# the reactions a scene's boundaries and loads need (docs/results.md, "Reactions"): per boundary
+# its force, moment and mean displacement, per load its total force, and the balance per frame
+def reactions(n_bcs, n_loads):
+    d = {"/reactions/balance"}
+    for b in range(n_bcs):
+        d |= {"/reactions/%d/%s" % (b, k) for k in ("force", "moment", "displacement")}
+    return d | {"/reactions/loads/%d/force" % l for l in range(n_loads)}
 
 
 def membrane(tmp):
@@ -83,8 +90,10 @@ def membrane(tmp):
           arrays == MEM_BASE | {"dead_loads"}, "got %s" % sorted(arrays))
     check("membrane isothermal: plan terms", r["plan"]["terms"] == ["internal_relaxed", "traction"],
           str(r["plan"]["terms"]))
-    check("membrane isothermal: datasets exactly the mechanical set", data == MEM_DATA,
-          "extra %s, missing %s" % (sorted(data - MEM_DATA), sorted(MEM_DATA - data)))
+    # two tractions, no held edge: their totals and the balance, no support forces
+    mem_data = MEM_DATA | reactions(0, 2)
+    check("membrane isothermal: datasets exactly the mechanical set", data == mem_data,
+          "extra %s, missing %s" % (sorted(data - mem_data), sorted(mem_data - data)))
     check("membrane plan.bytes is the sum of its arrays",
           r["plan"]["bytes"] == sum(r["plan"]["arrays"].values()))
     # the same with heat and viscous damping: exactly their arrays and the temperature dataset
@@ -97,8 +106,8 @@ def membrane(tmp):
     want = {"temperature", "temperature_target", "previous_residual", "load_step_start"}
     check("membrane heated, viscous: exactly the thermal and viscous arrays added", added == want,
           "added %s" % sorted(added))
-    check("membrane heated: /fields/temperature written", data == MEM_DATA | {"/fields/temperature"},
-          str(sorted(data ^ MEM_DATA)))
+    check("membrane heated: /fields/temperature written",
+          data == mem_data | {"/fields/temperature"}, str(sorted(data ^ mem_data)))
     # peak memory against the plan
     tiny = json.loads(json.dumps(plain))
     tiny["geometry"]["cells"] = [1, 4]
@@ -130,8 +139,9 @@ def peridynamic(tmp):
     check("peridynamic elastic: plan terms and kernel",
           r["plan"]["terms"] == ["bond_elastic"] and r["plan"]["kernel"] == "elastic",
           "%s %s" % (r["plan"]["terms"], r["plan"]["kernel"]))
-    check("peridynamic elastic: datasets exactly the mechanical set", data == PERI_DATA,
-          "extra %s, missing %s" % (sorted(data - PERI_DATA), sorted(PERI_DATA - data)))
+    peri_data = PERI_DATA | reactions(1, 0)  # the velocity edge's reaction
+    check("peridynamic elastic: datasets exactly the mechanical set", data == peri_data,
+          "extra %s, missing %s" % (sorted(data - peri_data), sorted(peri_data - data)))
     check("peridynamic plan.bytes is the sum of its arrays",
           r["plan"]["bytes"] == sum(r["plan"]["arrays"].values()))
     # fracture + viscoelastic + heat: exactly their arrays, damage and temperature datasets
@@ -144,7 +154,7 @@ def peridynamic(tmp):
     want = {"bond_alive", "viscous_history", "previous_position", "temperature"}
     check("peridynamic fracture+visco+heat: exactly their arrays added", added == want,
           "added %s" % sorted(added))
-    want_d = PERI_DATA | {"/fields/damage", "/fields/temperature"}
+    want_d = peri_data | {"/fields/damage", "/fields/temperature"}
     check("peridynamic fracture+heat: damage and temperature written", data == want_d,
           str(sorted(data ^ want_d)))
     check("peridynamic fracture+visco+heat: plan terms",
