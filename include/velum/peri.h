@@ -256,6 +256,10 @@ int vl_peri_step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st
 int vl_peri_step_deferred_energy(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                  double dt, double *stored);
 void vl_peri_sync(const struct vl_peri_plan *p, struct vl_peri_state *st); /* then st->kinetic */
+/* The force on every node that st->f leaves out (gravity fused as a body force, see st->f):
+ * out = a m g of the last evaluation, or 0 when st->f holds every force. A node's total force is
+ * st->f + out (what reactions and momentum sums need). */
+void vl_peri_body_force(const struct vl_peri_state *st, double out[3]);
 
 /* Energies of the current state (joules): kinetic (sheet + impactor) and stored (bond strain
  * energy + contact penalty). */

@@ -110,6 +110,13 @@ static struct vl_peri_state_ext *ext_of(struct vl_peri_state *st)
     return (struct vl_peri_state_ext *)st;
 }
 
+void vl_peri_body_force(const struct vl_peri_state *st, double out[3])
+{
+    const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
+    for (int c = 0; c < 3; c++)
+        out[c] = x->body_on ? x->body[c] : 0.0;
+}
+
 /* The sparse set's entries in the chunk that starts at node lo. */
 static void chunk_entries(const struct vl_peri_state_ext *x, size_t lo, size_t *m0, size_t *m1)
 {

@@ -166,13 +166,14 @@ void vl_peri_react_eval(struct vl_peri_react *pr, const struct vl_scene *s,
     const int32_t *nodes;
     double *force;
     const size_t nh = vl_react_held(pr->r, &nodes, &force, NULL);
-    double rate[3] = {0.0, 0.0, 0.0}, drag[3] = {0.0, 0.0, 0.0};
+    double rate[3] = {0.0, 0.0, 0.0}, drag[3] = {0.0, 0.0, 0.0}, body[3];
+    vl_peri_body_force(st, body); /* gravity fused as a body force is not in st->f */
     /* the free nodes' m a (f, and the damping force -zeta m v), then the held nodes' */
     for (size_t i = 0; i < p->n; i++) {
         if (p->n_bcs > 0 && p->bc_of[i] >= 0)
             continue;
         for (int c = 0; c < 3; c++) {
-            rate[c] += st->f[3 * i + (size_t)c];
+            rate[c] += st->f[3 * i + (size_t)c] + body[c];
             drag[c] -= p->damping * p->mass[i] * st->v[3 * i + (size_t)c];
         }
     }
@@ -181,7 +182,7 @@ void vl_peri_react_eval(struct vl_peri_react *pr, const struct vl_scene *s,
         double a[3];
         bc_accel(&p->bcs[p->bc_of[i]], st->t, a);
         for (int c = 0; c < 3; c++) {
-            force[3 * k + (size_t)c] = p->mass[i] * a[c] - st->f[3 * i + (size_t)c];
+            force[3 * k + (size_t)c] = p->mass[i] * a[c] - (st->f[3 * i + (size_t)c] + body[c]);
             rate[c] += p->mass[i] * a[c];
         }
     }

@@ -28,6 +28,13 @@ read back from result.h5 (/reactions, the /history columns) and report.json.
    mean reaction over the last quarter of the run must be below 10 % of the peak, with the peak
    before the last quarter, and the nodes on the notch line past the tip damaged.
 
+5. A plate hanging from a fixed edge under gravity alone (the solver then adds gravity as a body
+   force outside the force sums): the balance holds (below 1e-10, as in 3), and the edge's
+   vertical reaction tends to the weight of the nodes it holds, n_held m g, as the sheet has not
+   yet sagged: the sag pulls on the support through bond stretches of order (dz/dx)^2, dz the
+   free fall g t^2 / 2, so the difference falls at least as t^4. Checked at T = 5e-5 s and T/2:
+   the difference at T/2 is below 1/16 of that at T, and below 1e-6 of the weight.
+
 Exit 0 pass, 1 fail, 77 skip."""
 import json
 import math
@@ -171,6 +178,30 @@ def notched_plate(tmp):
           "least damage on the notch line past the tip %.3f (> 0.3)" % float(np.min(D[line])))
 
 
+def hanging_plate(tmp):
+    h, dx, rho, g = 1e-3, 5e-4, 1000.0, -9.81
+
+    def hang(T, name):
+        spec = {"model": "peridynamic",
+                "geometry": {"shape": "rectangle", "width": 0.04, "height": 0.02, "spacing": dx},
+                "material": {"law": "bond_based", "young": 1e9, "density": rho, "thickness": h},
+                "boundary": [{"edge": "left", "type": "fixed", "depth": 1.5e-3}],
+                "loads": [{"type": "gravity", "value": [0, 0, g]}],
+                "solver": {"end_time": T}, "output": {"frames": 4}}
+        _, r = run(spec, tmp, name)
+        R = r["reactions"]
+        b = R["boundaries"][0]
+        weight = b["nodes"] * rho * h * dx * dx * g
+        return R["balance_error"], abs(b["force"][2] + weight) / abs(weight)
+
+    bal1, d1 = hang(5e-5, "hanging_T")
+    bal2, d2 = hang(2.5e-5, "hanging_T2")
+    check("hanging plate: balance with gravity alone", max(bal1, bal2) < 1e-10,
+          "balance %.3g, %.3g" % (bal1, bal2))
+    check("hanging plate: the edge's reaction tends to its nodes' weight as t^4 or faster",
+          d2 < d1 / 16 and d2 < 1e-6, "relative difference %.3g at T, %.3g at T/2" % (d1, d2))
+
+
 def main():
     if not os.access(SOLVE, os.X_OK):
         print("%s is not built" % SOLVE)
@@ -178,6 +209,7 @@ def main():
     with tempfile.TemporaryDirectory(prefix="velum-react-peri-") as tmp:
         pulled_plate(tmp)
         notched_plate(tmp)
+        hanging_plate(tmp)
     if fails:
         print("%d check(s) failed: %s" % (len(fails), ", ".join(fails)))
         sys.exit(1)
