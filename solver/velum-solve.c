@@ -24,7 +24,9 @@
 #include <unistd.h>
 
 #include "velum-internal/check.h"
+#include "velum/checkpoint.h"
 #include "velum/fault.h"
+#include "velum/output_extra.h"
 #include "velum/output.h"
 #include "velum/preview.h"
 #include "velum/run.h"
@@ -128,6 +130,19 @@ static int print_problems(const char *path, struct vl_problems *probs)
     return 2;
 }
 
+/* A run that failed keeps its frame journal only beside a checkpoint that a later --resume can
+ * go on from; without one the journal is a leftover (the frames are replayed only up to a
+ * checkpoint's length). */
+static void drop_orphan_journal(const char *dir)
+{
+    char path[4096];
+    struct stat st;
+    if (snprintf(path, sizeof path, "%s/%s", dir, VL_CKPT_FILE) >= (int)sizeof path)
+        return;
+    if (stat(path, &st) != 0 && errno == ENOENT)
+        vl_h5_journal_remove(dir);
+}
+
 /* One model run into dir; fills report. */
 /* resume: go on from DIR's checkpoint when it fits the spec (--resume) */
 static int run_scene(const struct vl_scene *sc, const char *dir, const char *job_id,
@@ -156,6 +171,8 @@ static int run_scene(const struct vl_scene *sc, const char *dir, const char *job
         rc = vl_mem_run(&r, err);
     else
         rc = vl_peri_run(&r, err);
+    if (rc != VL_OK && rc != VL_ECANCELED)
+        drop_orphan_journal(dir);
     json_object_set_new(report, "wall_seconds", json_real(vl_wall_seconds() - w0));
     json_object_set_new(report, "cpu_seconds", json_real(vl_cpu_seconds() - c0));
     json_object_set_new(report, "threads", json_integer(threads));
