@@ -17,6 +17,9 @@ nu = 0.3165 at m = 3.015, E +2.1% and nu = 0.330 at m = 4.015. Checks:
 import json, math, os, subprocess, sys, tempfile
 import h5py, numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from peri_lattice_common import lattice_moduli  # noqa: E402
+
 BUILD = os.environ.get("VELUM_BUILD", "build")
 SOLVE = os.path.join(BUILD, "bin", "velum-solve")
 E, RHO, H, DX = 1e9, 1000.0, 1e-3, 1e-3
@@ -31,19 +34,6 @@ def check(name, ok, detail):
         fails.append(name)
 
 
-def lattice_moduli(m):
-    M4 = M22 = 0.0
-    R = int(m) + 2
-    for i in range(-R, R + 1):
-        for j in range(-R, R + 1):
-            r = math.hypot(i, j)
-            if r == 0:
-                continue
-            b = 1.0 if r <= m - 0.5 else (m + 0.5 - r if r < m + 0.5 else 0.0)
-            M4 += b * i ** 4 / r ** 3
-            M22 += b * i * i * j * j / r ** 3
-    c4, c22 = m ** 3 * math.pi / 4, m ** 3 * math.pi / 12   # continuum moments
-    return (M4 - M22 ** 2 / M4) / (c4 - c22 ** 2 / c4), M22 / M4
 
 
 def measure(m, tmp):

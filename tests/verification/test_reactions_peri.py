@@ -43,6 +43,9 @@ import subprocess
 import sys
 import tempfile
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from peri_lattice_common import lattice_moduli  # noqa: E402
+
 try:
     import h5py
     import numpy as np
@@ -62,19 +65,8 @@ def check(name, ok, detail):
 
 
 def lattice_modulus(m):
-    """E_m / E of the square lattice at horizon factor m (test_peri_uniaxial.lattice_moduli)."""
-    M4 = M22 = 0.0
-    R = int(m) + 2
-    for i in range(-R, R + 1):
-        for j in range(-R, R + 1):
-            r = math.hypot(i, j)
-            if r == 0:
-                continue
-            b = 1.0 if r <= m - 0.5 else (m + 0.5 - r if r < m + 0.5 else 0.0)
-            M4 += b * i ** 4 / r ** 3
-            M22 += b * i * i * j * j / r ** 3
-    c4, c22 = m ** 3 * math.pi / 4, m ** 3 * math.pi / 12
-    return (M4 - M22 ** 2 / M4) / (c4 - c22 ** 2 / c4)
+    """E_m / E of the square lattice at horizon factor m."""
+    return lattice_moduli(m)[0]
 
 
 def run(spec, tmp, name):
