@@ -98,7 +98,7 @@ mnt() { # type, bind or rbind; source; target
 # in_root COMMAND: runs COMMAND with sh in the repository inside the root, with a clean
 # environment as a root login on a fresh machine would have it
 in_root() {
-    chroot "$R" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM=dumb ${IN_ROOT_ENV:-} \
+    chroot "$R" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM=dumb $ROOT_ENV ${IN_ROOT_ENV:-} \
         PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
         /bin/sh -c "cd /opt/velum && $1"
 }
@@ -125,6 +125,18 @@ printf '127.0.0.1\tlocalhost\n127.0.1.1\t%s\n::1\tlocalhost ip6-localhost ip6-lo
 echo "$H" >"$R/etc/hostname"
 rm -f "$R/etc/resolv.conf"
 cp -L /etc/resolv.conf "$R/etc/resolv.conf"
+# The host's own certificate authorities (a network that inspects TLS has its own, and the
+# machine trusts it): installed in the root as an administrator would, so that npm reaches its
+# registry from there as from the host (Node.js reads its extra authorities from
+# NODE_EXTRA_CA_CERTS, which every command in the root then gets).
+ROOT_ENV=""
+if ls /usr/local/share/ca-certificates/*.crt >/dev/null 2>&1; then
+    mkdir -p "$R/usr/local/share/ca-certificates"
+    cp /usr/local/share/ca-certificates/*.crt "$R/usr/local/share/ca-certificates/"
+    chroot "$R" /usr/sbin/update-ca-certificates >"$LOG/ca.log" 2>&1 ||
+        { cat "$LOG/ca.log"; die "update-ca-certificates failed in the root"; }
+    ROOT_ENV="NODE_EXTRA_CA_CERTS=/etc/ssl/certs/ca-certificates.crt"
+fi
 # A chroot has no init: the services that packages start on a real machine (munge, slurm)
 # stay stopped here, as policy-rc.d asks; the tests start their own.
 printf '#!/bin/sh\nexit 101\n' >"$R/usr/sbin/policy-rc.d"
