@@ -302,7 +302,12 @@ def paraview(dirs, tmp, screenshot):
         cmd += ["--screenshot", os.path.abspath(screenshot), "--screenshot-case", SCREENSHOT_CASE]
     t0 = time.time()
     try:
-        r = subprocess.run(cmd + dirs, capture_output=True, text=True, timeout=PV_TIMEOUT)
+        # unbuffered Python in pvbatch: xdmf_pvcheck.py moves fd 1 and 2 around each reader to
+        # catch what it says, and its own lines must be out before (a clean environment, as on a
+        # fresh machine, would leave them buffered into the next capture)
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        r = subprocess.run(cmd + dirs, capture_output=True, text=True, timeout=PV_TIMEOUT,
+                           env=env)
     except subprocess.TimeoutExpired:
         check(False, "pvbatch finished within %d s" % PV_TIMEOUT)
         return
