@@ -656,19 +656,6 @@ struct sub_opts {
     int callback_started;
 };
 
-/* Adds one problem {"parameter": name, "message": ...} to errs. */
-static void opt_problem(json_t *errs, const char *name, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static void opt_problem(json_t *errs, const char *name, const char *fmt, ...)
-{
-    char msg[512];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    json_array_append_new(errs, json_pack("{s:s, s:s}", "parameter", name, "message", msg));
-}
-
 /* Parses a priority; 0 when it is an integer in bounds, else -1. */
 static int parse_priority(const char *v, int *out)
 {
@@ -690,21 +677,24 @@ static int submit_options(struct req *r, struct MHD_Connection *c, struct sub_op
     json_t *errs = json_array();
     const char *p = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "priority");
     if (p != NULL && parse_priority(p, &o->priority) != 0)
-        opt_problem(errs, "priority", "priority must be an integer from %d to %d (got \"%.40s\")",
-                    SRV_PRIORITY_MIN, SRV_PRIORITY_MAX, p);
+        srv_problem_add(errs, "parameter", "priority",
+                        "priority must be an integer from %d to %d (got \"%.40s\")",
+                        SRV_PRIORITY_MIN, SRV_PRIORITY_MAX, p);
     char why[512];
     o->callback_url = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "callback_url");
     if (o->callback_url != NULL &&
         !srv_webhook_allowed(r->h->app->cfg, o->callback_url, why, sizeof why))
-        opt_problem(errs, "callback_url", "%s", why);
+        srv_problem_add(errs, "parameter", "callback_url", "%s", why);
     const char *ev = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "callback_events");
     if (ev != NULL && strcmp(ev, "started") != 0 && strcmp(ev, "finished") != 0 &&
         strcmp(ev, "started,finished") != 0 && strcmp(ev, "finished,started") != 0)
-        opt_problem(errs, "callback_events", "callback_events is started and/or finished "
-                    "(finished is always sent), comma-separated");
+        srv_problem_add(errs, "parameter", "callback_events",
+                        "callback_events is started and/or finished "
+                        "(finished is always sent), comma-separated");
     o->callback_started = ev != NULL && strstr(ev, "started") != NULL;
     if (ev != NULL && o->callback_url == NULL)
-        opt_problem(errs, "callback_events", "callback_events needs a callback_url");
+        srv_problem_add(errs, "parameter", "callback_events",
+                        "callback_events needs a callback_url");
     size_t n = json_array_size(errs);
     if (n == 0) {
         json_decref(errs);

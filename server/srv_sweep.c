@@ -3,7 +3,6 @@
  * srv_sweep.h). */
 #include "srv_sweep.h"
 
-#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -15,18 +14,6 @@
 #define REPORT_MAX_BYTES (64u << 20)
 #define FLATTEN_DEPTH 4
 #define TOKEN_MAX 512
-
-static void add_err(json_t *errors, const char *ptr, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static void add_err(json_t *errors, const char *ptr, const char *fmt, ...)
-{
-    char msg[512];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    json_array_append_new(errors, json_pack("{s:s, s:s}", "pointer", ptr, "message", msg));
-}
 
 /* ---- JSON Pointer (RFC 6901) ---- */
 
@@ -160,26 +147,30 @@ static void parse_param(struct srv_sweep_plan *p, size_t i, json_t *item, json_t
     char sub[96];
     snprintf(sub, sizeof sub, "%s/pointer", at);
     if (!json_is_object(item) || json_object_size(item) != 2) {
-        add_err(errors, at, "a parameter is {\"pointer\": \"/a/b\", \"values\": [...]}");
+        srv_problem_add(errors, "pointer", at,
+                        "a parameter is {\"pointer\": \"/a/b\", \"values\": [...]}");
         return;
     }
     if (ptr == NULL || ptr[0] != '/') {
-        add_err(errors, sub, "pointer must be a JSON Pointer into the base spec, like \"/a/b\"");
+        srv_problem_add(errors, "pointer", sub,
+                        "pointer must be a JSON Pointer into the base spec, like \"/a/b\"");
     } else if (p->base != NULL && srv_json_pointer_get(p->base, ptr) == NULL) {
-        add_err(errors, sub, "%.200s does not exist in the base spec (a sweep only replaces "
-                "values the base spec has)", ptr);
+        srv_problem_add(errors, "pointer", sub,
+                        "%.200s does not exist in the base spec (a sweep only replaces "
+                        "values the base spec has)",
+                        ptr);
         ptr = NULL;
     }
     for (size_t k = 0; ptr != NULL && k < p->np; k++) {
         if (overlaps(p->p[k].pointer, ptr)) {
-            add_err(errors, sub, "%.200s overlaps parameter %zu (%.200s)", ptr, k,
-                    p->p[k].pointer);
+            srv_problem_add(errors, "pointer", sub, "%.200s overlaps parameter %zu (%.200s)", ptr,
+                            k, p->p[k].pointer);
             ptr = NULL;
         }
     }
     snprintf(sub, sizeof sub, "%s/values", at);
     if (!json_is_array(vals) || json_array_size(vals) == 0) {
-        add_err(errors, sub, "values must be a non-empty array");
+        srv_problem_add(errors, "pointer", sub, "values must be a non-empty array");
         return;
     }
     if (ptr == NULL)
@@ -200,8 +191,10 @@ static size_t count_jobs(const struct srv_sweep_plan *p, size_t max_jobs, json_t
             if (i > 0 && len != n) {
                 char at[64];
                 snprintf(at, sizeof at, "/parameters/%zu/values", i);
-                add_err(errors, at, "zip mode needs as many values as parameter 0 has (%zu, "
-                        "not %zu)", n, len);
+                srv_problem_add(errors, "pointer", at,
+                                "zip mode needs as many values as parameter 0 has (%zu, "
+                                "not %zu)",
+                                n, len);
                 return 0;
             }
             n = len;
@@ -213,11 +206,15 @@ static size_t count_jobs(const struct srv_sweep_plan *p, size_t max_jobs, json_t
     }
     if (over || n > max_jobs) {
         if (over)
-            add_err(errors, "/parameters", "the sweep has more than %zu jobs, the limit "
-                    "(max_sweep_jobs)", max_jobs);
+            srv_problem_add(errors, "pointer", "/parameters",
+                            "the sweep has more than %zu jobs, the limit "
+                            "(max_sweep_jobs)",
+                            max_jobs);
         else
-            add_err(errors, "/parameters", "the sweep has %zu jobs; the limit is %zu "
-                    "(max_sweep_jobs)", n, max_jobs);
+            srv_problem_add(errors, "pointer", "/parameters",
+                            "the sweep has %zu jobs; the limit is %zu "
+                            "(max_sweep_jobs)",
+                            n, max_jobs);
         return 0;
     }
     return n;
@@ -227,40 +224,45 @@ static void parse_options(struct srv_sweep_plan *p, json_t *root, json_t *errors
 {
     json_t *v = json_object_get(root, "name");
     if (v != NULL && (!json_is_string(v) || json_string_length(v) > NAME_MAX_BYTES))
-        add_err(errors, "/name", "name must be a string of at most %d bytes", NAME_MAX_BYTES);
+        srv_problem_add(errors, "pointer", "/name", "name must be a string of at most %d bytes",
+                        NAME_MAX_BYTES);
     /* unnamed: the base spec's name, so that its jobs read "<name> #k" */
     const char *bn = json_string_value(json_object_get(json_object_get(root, "base"), "name"));
     p->name = strdup(json_is_string(v) ? json_string_value(v) : bn != NULL ? bn : "sweep");
     v = json_object_get(root, "mode");
     const char *m = json_string_value(v);
     if (v != NULL && (m == NULL || (strcmp(m, "product") != 0 && strcmp(m, "zip") != 0)))
-        add_err(errors, "/mode", "mode must be \"product\" (every combination) or \"zip\"");
+        srv_problem_add(errors, "pointer", "/mode",
+                        "mode must be \"product\" (every combination) or \"zip\"");
     p->mode = m != NULL && strcmp(m, "zip") == 0 ? SRV_SWEEP_ZIP : SRV_SWEEP_PRODUCT;
     v = json_object_get(root, "priority");
     if (v != NULL && (!json_is_integer(v) || json_integer_value(v) < SRV_PRIORITY_MIN ||
                       json_integer_value(v) > SRV_PRIORITY_MAX))
-        add_err(errors, "/priority", "priority must be an integer from %d to %d",
-                SRV_PRIORITY_MIN, SRV_PRIORITY_MAX);
+        srv_problem_add(errors, "pointer", "/priority", "priority must be an integer from %d to %d",
+                        SRV_PRIORITY_MIN, SRV_PRIORITY_MAX);
     else if (v != NULL)
         p->priority = (int)json_integer_value(v);
     v = json_object_get(root, "callback_url");
     if (v != NULL && !json_is_string(v))
-        add_err(errors, "/callback_url", "callback_url must be a string (an http:// URL)");
+        srv_problem_add(errors, "pointer", "/callback_url",
+                        "callback_url must be a string (an http:// URL)");
     else if (v != NULL)
         p->callback_url = strdup(json_string_value(v));
     v = json_object_get(root, "callback_events");
     size_t i;
     json_t *e;
     if (v != NULL && !json_is_array(v))
-        add_err(errors, "/callback_events", "callback_events must be an array");
-    json_array_foreach(v, i, e) {
+        srv_problem_add(errors, "pointer", "/callback_events", "callback_events must be an array");
+    json_array_foreach(v, i, e)
+    {
         const char *s = json_string_value(e);
         char at[64];
         snprintf(at, sizeof at, "/callback_events/%zu", i);
         if (s != NULL && strcmp(s, "started") == 0)
             p->callback_started = 1;
         else if (s == NULL || strcmp(s, "finished") != 0)
-            add_err(errors, at, "an event is \"started\" or \"finished\" (finished is always sent)");
+            srv_problem_add(errors, "pointer", at,
+                            "an event is \"started\" or \"finished\" (finished is always sent)");
     }
 }
 
@@ -274,13 +276,15 @@ struct srv_sweep_plan *srv_sweep_parse(const char *body, size_t len, size_t max_
     json_t *root = json_loadb(body, len, JSON_REJECT_DUPLICATES, &je);
     if (root == NULL) {
         *syntax = 1;
-        add_err(errors, "", "line %d, column %d: %s", je.line, je.column, je.text);
+        srv_problem_add(errors, "pointer", "", "line %d, column %d: %s", je.line, je.column,
+                        je.text);
         return NULL;
     }
     struct srv_sweep_plan *p = calloc(1, sizeof *p);
     if (p == NULL || !json_is_object(root)) {
         if (p != NULL)
-            add_err(errors, "", "a sweep is a JSON object with base and parameters");
+            srv_problem_add(errors, "pointer", "",
+                            "a sweep is a JSON object with base and parameters");
         json_decref(root);
         free(p);
         return NULL;
@@ -294,21 +298,22 @@ struct srv_sweep_plan *srv_sweep_parse(const char *body, size_t len, size_t max_
         if (k == sizeof known / sizeof known[0]) {
             char at[300];
             snprintf(at, sizeof at, "/%.200s", key);
-            add_err(errors, at, "unknown member (a sweep has %s)",
-                    "base, parameters, mode, name, priority, callback_url, callback_events");
+            srv_problem_add(
+                errors, "pointer", at, "unknown member (a sweep has %s)",
+                "base, parameters, mode, name, priority, callback_url, callback_events");
         }
     }
     json_t *base = json_object_get(root, "base");
     if (!json_is_object(base))
-        add_err(errors, "/base", "base must be a job spec (a JSON object)");
+        srv_problem_add(errors, "pointer", "/base", "base must be a job spec (a JSON object)");
     else
         p->base = json_incref(base);
     parse_options(p, root, errors);
     json_t *params = json_object_get(root, "parameters");
     size_t np = json_array_size(params);
     if (!json_is_array(params) || np == 0 || np > SRV_MAX_SWEEP_PARAMS)
-        add_err(errors, "/parameters", "parameters must be an array of 1 to %d parameters",
-                SRV_MAX_SWEEP_PARAMS);
+        srv_problem_add(errors, "pointer", "/parameters",
+                        "parameters must be an array of 1 to %d parameters", SRV_MAX_SWEEP_PARAMS);
     for (size_t i = 0; json_is_array(params) && i < np && i < SRV_MAX_SWEEP_PARAMS; i++)
         parse_param(p, i, json_array_get(params, i), errors);
     if (json_array_size(errors) == 0)

@@ -317,3 +317,13 @@ int srv_fmt(char *buf, size_t cap, const char *fmt, ...)
         return -1;
     return 0;
 }
+
+void srv_problem_add(json_t *errors, const char *key, const char *value, const char *fmt, ...)
+{
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    json_array_append_new(errors, json_pack("{s:s, s:s}", key, value, "message", msg));
+}

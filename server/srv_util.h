@@ -10,6 +10,8 @@
 #include <stdint.h>
 #include <time.h>
 
+#include <jansson.h>
+
 /* Room for a path under the data folder. */
 #define SRV_PATH_BYTES 2048
 
@@ -60,5 +62,11 @@ int srv_read_file(const char *path, size_t max, char **out, size_t *len);
 
 /* snprintf that returns 0, or -1 when the output was truncated or failed. */
 int srv_fmt(char *buf, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
+/* Appends {"<key>": value, "message": printf(fmt, ...)} to the problem list errors (the items of
+ * a 422's errors[]: key "pointer" for a place in the body, "parameter" for a query parameter).
+ * The message is cut at 511 bytes; a failed append leaves the list as it was. */
+void srv_problem_add(json_t *errors, const char *key, const char *value, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
 
 #endif
