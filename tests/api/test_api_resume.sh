@@ -19,14 +19,16 @@ SPEC=$SPECS/peri_ckpt.json
 "$SOLVE" "$SPEC" --out "$TMP/ref" --quiet
 check "uninterrupted run succeeds" [ -s "$TMP/ref/result.h5" ]
 
-# wait_ckpt ID: until the job's folder has a checkpoint (up to 60 s), then a random 0-0.5 s more
+# wait_ckpt ID: until the job's folder has a checkpoint (up to 60 s), then a random 0-0.4 s more.
+# The job runs about 3.5 s on one core of a 2-core test machine, so the kill or drain lands well
+# before its end (a job that finished first would leave nothing to resume, and the test says so).
 wait_ckpt() {
     n=0
     while [ ! -s "$D/jobs/$1/checkpoint.bin" ] && [ $n -lt 600 ]; do
         n=$((n + 1))
         sleep 0.1
     done
-    sleep "0.$(od -An -N1 -tu1 /dev/urandom | tr -d ' ' | cut -c1)"
+    sleep "0.$(($(od -An -N1 -tu1 /dev/urandom | tr -d ' ') % 5))"
     [ -s "$D/jobs/$1/checkpoint.bin" ]
 }
 
@@ -49,6 +51,7 @@ A=$JOB
 check "A runs" wait_state "$A" running 20
 check "A wrote a checkpoint" wait_ckpt "$A"
 worker_pid "$A" >/dev/null
+check "A still running when the daemon is killed" [ "$(curl -s "$BASE/v1/jobs/$A" | jq -r .state)" = running ]
 kill -9 "$DPID"
 wait "$DPID" 2>/dev/null
 start_daemon "$D" --workers 1 --max-attempts 3
@@ -63,6 +66,7 @@ B=$JOB
 check "B runs" wait_state "$B" running 20
 check "B wrote a checkpoint" wait_ckpt "$B"
 worker_pid "$B" >/dev/null
+check "B still running when the drain starts" [ "$(curl -s "$BASE/v1/jobs/$B" | jq -r .state)" = running ]
 kill -TERM "$DPID"
 wait "$DPID"
 check "drained daemon exits 0" [ $? = 0 ]

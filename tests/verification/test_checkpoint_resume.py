@@ -194,23 +194,37 @@ def killed_and_resumed(name, spec_path, ref, tmp, threads):
           not os.path.exists(ck) and not os.path.exists(os.path.join(out, ".frames.journal")))
 
 
-def terminated_and_resumed(name, spec_path, ref, tmp):
-    """SIGTERM (a drain): the run stops with exit 5 and keeps a checkpoint (a peridynamic run
-    writes one where it stops); --resume gives the uninterrupted result."""
-    out = os.path.join(tmp, "%s-term" % name)
+def term_after_checkpoint(spec_path, out, window):
+    """Starts a run and SIGTERMs it `window` seconds after its first checkpoint appears. Returns
+    the exit status, or None when the run ended before the signal could be sent. A run that
+    gets the signal after its last step finishes its work and exits 0, as it should."""
+    shutil.rmtree(out, ignore_errors=True)
     p = subprocess.Popen([SOLVE, spec_path, "--out", out, "--quiet"],
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ck = os.path.join(out, "checkpoint.bin")
     while not os.path.exists(ck) and p.poll() is None:
         time.sleep(0.005)
-    time.sleep(random.uniform(0.0, KILL_WINDOW))
-    stopped = p.poll() is None
-    if stopped:
-        p.send_signal(signal.SIGTERM)
+    time.sleep(window)
+    if p.poll() is not None:
+        return None
+    p.send_signal(signal.SIGTERM)
     p.wait()
-    if stopped:
-        check("%s, SIGTERM: exit 5 with a checkpoint kept" % name,
-              p.returncode == 5 and os.path.exists(ck), "exit %d" % p.returncode)
+    return p.returncode
+
+
+def terminated_and_resumed(name, spec_path, ref, tmp):
+    """SIGTERM (a drain): the run stops with exit 5 and keeps a checkpoint (a peridynamic run
+    writes one where it stops); --resume gives the uninterrupted result. As with the kill, a run
+    that ends before the signal stops it is started again and signalled sooner."""
+    out = os.path.join(tmp, "%s-term" % name)
+    ck = os.path.join(out, "checkpoint.bin")
+    status = None
+    for window in (random.uniform(0.0, KILL_WINDOW), random.uniform(0.0, KILL_WINDOW / 8), 0.0):
+        status = term_after_checkpoint(spec_path, out, window)
+        if status not in (None, 0):
+            break
+    check("%s, SIGTERM: exit 5 with a checkpoint kept" % name,
+          status == 5 and os.path.exists(ck), "exit %s" % status)
     r = run(spec_path, out, 1, "--resume")
     check("%s, SIGTERM: resumed run exits 0" % name, r.returncode == 0, r.stderr)
     check("%s, SIGTERM: result bitwise the uninterrupted run's" % name,
