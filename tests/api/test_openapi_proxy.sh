@@ -17,11 +17,28 @@
 need_npm
 
 TESTS=${VELUM_PROXY_TESTS:-test_api_basic test_api_auth test_api_jobs test_security test_api_priority test_api_roles test_api_sweeps test_api_retention test_api_webhooks test_api_history}
+# The suites run VELUM_PROXY_JOBS at a time (default 3): each has its own daemon, proxy, ports
+# and temporary folder, and most of their time is Prism starting and answering (waiting, not
+# CPU), so three lanes take about a third of the time of one on two cores.
+LANES=${VELUM_PROXY_JOBS:-3}
 LOGS=""
+running=""
 for t in $TESTS; do
     log=$TMP/$t.prism.log
     LOGS="$LOGS $log"
-    if VELUM_PROXY=1 VELUM_PROXY_LOG=$log sh "$ROOT/tests/api/$t.sh" >"$TMP/$t.out" 2>&1; then
+    (VELUM_PROXY=1 VELUM_PROXY_LOG=$log sh "$ROOT/tests/api/$t.sh" >"$TMP/$t.out" 2>&1
+     echo $? >"$TMP/$t.rc") &
+    running="$running $!"
+    set -- $running
+    if [ $# -ge "$LANES" ]; then
+        wait "$1"
+        shift
+        running="$*"
+    fi
+done
+wait
+for t in $TESTS; do
+    if [ "$(cat "$TMP/$t.rc")" = 0 ]; then
         ok "$t passes through the proxy ($(grep -c '^ok' "$TMP/$t.out") checks)"
     else
         fail "$t through the proxy: $(grep -v '^ok' "$TMP/$t.out" | head -n 20)"
