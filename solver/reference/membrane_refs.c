@@ -174,145 +174,161 @@ double vl_ref_hencky_cw(double nu, double *c_sigma)
     return cw;
 }
 
-/* --- construction --- */
+/* --- construction: one function per reference --- */
+
+/* B1: invert N(lambda) = t by bisection on (lambda_slack, 100]. */
+static void init_uniaxial(struct vl_ref *ref, const struct vl_scene *s)
+{
+    const struct vl_layer *L0 = &s->mat.layers[0];
+    double theta = scene_theta(s), N = s->loads[0].normal, w = 0;
+    double lo = thermal(L0, theta), hi = 100;
+    for (int it = 0; it < 200; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (uniaxial_N(L0, theta, mid, &w) < N)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    double lam = 0.5 * (lo + hi);
+    uniaxial_N(L0, theta, lam, &w);
+    ref->field = VL_REF_FIELD_TENSION;
+    ref->p[0] = N / w; /* t1 = P F^T / J = N lambda / (lambda w) */
+    ref->p[1] = lam;
+    ref->p[2] = w;
+    ref->scalar = lam;
+    ref->quantity = "stretch";
+    ref->source = "Treloar: uniaxial tension of a membrane at its natural width (physics.md B1)";
+}
+
+/* B9: the laminate's tension at equal strain in all layers, and its onset temperature. */
+static void init_thermal_slack(struct vl_ref *ref, const struct vl_scene *s)
+{
+    double lam = s->bcs[0].value[0], theta = s->temp.value, t = 0, q = 0, qa = 0;
+    for (int k = 0; k < s->mat.n_layers; k++) {
+        const struct vl_layer *L = &s->mat.layers[k];
+        double lt = thermal(L, theta);
+        double Q = L->thickness * L->young / (1 - L->poisson);
+        t += Q * (lam * lam - lt * lt) / 2;
+        q += Q;
+        qa += Q * L->expansion;
+    }
+    ref->field = VL_REF_FIELD_TENSION;
+    ref->p[0] = t > 0 ? t : 0;
+    /* onset: sum Q_k (lambda^2 - (1 + alpha_k dT)^2) = 0 for dT, by bisection */
+    double lo = 0, hi = 1e5, T0 = s->mat.layers[0].reference_temperature;
+    for (int it = 0; it < 200; it++) {
+        double mid = 0.5 * (lo + hi), g = 0;
+        for (int k = 0; k < s->mat.n_layers; k++) {
+            const struct vl_layer *L = &s->mat.layers[k];
+            double lt = 1 + L->expansion * (T0 + mid - L->reference_temperature);
+            g += L->thickness * L->young / (1 - L->poisson) * (lam * lam - lt * lt);
+        }
+        if (g > 0)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    ref->p[1] = T0 + 0.5 * (lo + hi); /* onset temperature */
+    ref->p[2] = q > 0 ? qa / q : 0;   /* effective expansion alpha* */
+    ref->scalar = ref->p[0];
+    ref->quantity = "tension";
+    ref->source = "clamped thermoelastic SVK film / laminate, equal strain in all layers (physics.md B9)";
+}
+
+/* B7: taut Lame below the onset ratio, else the tension field out to the wrinkle radius L. */
+static void init_lame(struct vl_ref *ref, const struct vl_scene *s)
+{
+    double a = s->geom.inner_radius, b = s->geom.outer_radius, Ti = 0, To = 0;
+    for (int i = 0; i < s->n_loads; i++) {
+        if (s->loads[i].edge == VL_EDGE_INNER)
+            Ti = s->loads[i].normal;
+        else
+            To = s->loads[i].normal;
+    }
+    ref->field = VL_REF_FIELD_TENSION;
+    double tau_onset = 2 * b * b / (b * b + a * a);
+    ref->p[0] = a;
+    ref->p[1] = b;
+    ref->p[2] = Ti;
+    ref->p[3] = To;
+    if (Ti / To <= tau_onset) {
+        /* taut Lame: sigma_rr(a) = Ti, sigma_rr(b) = To */
+        double B = (Ti - To) / (1 / (a * a) - 1 / (b * b));
+        ref->p[4] = a; /* L = a: no wrinkled zone */
+        ref->p[5] = To - B / (b * b);
+        ref->p[6] = B;
+    } else {
+        double L = b * b * (To - sqrt(To * To - (Ti * a / b) * (Ti * a / b))) / (Ti * a);
+        double A = Ti * a / (2 * L);
+        ref->p[4] = L;
+        ref->p[5] = A;
+        ref->p[6] = A * L * L;
+    }
+    ref->scalar = ref->p[4];
+    ref->quantity = "wrinkle_radius";
+    ref->source = "Lame annulus with tension-field wrinkling (physics.md B7; Davidovitch et al. 2011)";
+}
+
+/* B6: the Foeppl-Hencky table at the scene's nu, scaled by q = p a/(E h). */
+static int init_hencky(struct vl_ref *ref, const struct vl_scene *s, struct vl_error *err)
+{
+    const struct vl_layer *L = &s->mat.layers[0];
+    double E = L->young, nu = L->poisson, h = L->thickness, a = s->geom.radius, p;
+    double sign = 1;
+    if (s->loads[0].type == VL_LOAD_PRESSURE)
+        p = s->loads[0].value;
+    else
+        p = L->density * h * s->loads[0].vec[2];
+    if (p < 0) {
+        sign = -1;
+        p = -p;
+    }
+    double s0 = fh_solve(nu);
+    ref->n = FH_STEPS + 1;
+    ref->tab = malloc(sizeof(double) * 3 * (size_t)ref->n);
+    if (ref->tab == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory");
+    fh_shoot(s0, nu, ref->tab);
+    fh_deflection(ref->tab, ref->tab + 2 * ref->n);
+    double q = p * a / (E * h);
+    ref->field = VL_REF_FIELD_DISPLACEMENT;
+    ref->p[0] = a;
+    ref->p[1] = q;
+    ref->p[2] = nu;
+    ref->p[3] = sign;
+    ref->scalar = sign * ref->tab[2 * ref->n] * a * cbrt(q); /* centre deflection */
+    ref->quantity = "centre_deflection";
+    ref->source = "Foeppl-Hencky small-strain series of the clamped membrane, RK4 shooting at "
+                  "the scene's nu (physics.md B6); its distance from the finite-strain "
+                  "membrane is a modelling floor (hencky_svk is exact)";
+    return VL_OK;
+}
 
 int vl_ref_init(struct vl_ref *ref, const struct vl_scene *s, struct vl_error *err)
 {
     memset(ref, 0, sizeof *ref);
     ref->kind = s->reference;
-    const struct vl_layer *L0 = &s->mat.layers[0];
     switch (s->reference) {
-    case VL_REF_UNIAXIAL: {
-        /* invert N(lambda) = t by bisection on (lambda_slack, 100] */
-        double theta = scene_theta(s), N = s->loads[0].normal, w = 0;
-        double lo = thermal(L0, theta), hi = 100;
-        for (int it = 0; it < 200; it++) {
-            double mid = 0.5 * (lo + hi);
-            if (uniaxial_N(L0, theta, mid, &w) < N)
-                lo = mid;
-            else
-                hi = mid;
-        }
-        double lam = 0.5 * (lo + hi);
-        uniaxial_N(L0, theta, lam, &w);
-        ref->field = VL_REF_FIELD_TENSION;
-        ref->p[0] = N / w; /* t1 = P F^T / J = N lambda / (lambda w) */
-        ref->p[1] = lam;
-        ref->p[2] = w;
-        ref->scalar = lam;
-        ref->quantity = "stretch";
-        ref->source = "Treloar: uniaxial tension of a membrane at its natural width (physics.md B1)";
+    case VL_REF_UNIAXIAL:
+        init_uniaxial(ref, s);
         return VL_OK;
-    }
     case VL_REF_EQUIBIAXIAL: {
         double lam = s->bcs[0].value[0];
         ref->field = VL_REF_FIELD_TENSION;
-        ref->p[0] = equibiaxial_t(L0, scene_theta(s), lam);
+        ref->p[0] = equibiaxial_t(&s->mat.layers[0], scene_theta(s), lam);
         ref->scalar = ref->p[0];
         ref->quantity = "tension";
         ref->source = "equibiaxial stretch of an incompressible or SVK membrane (physics.md B2)";
         return VL_OK;
     }
-    case VL_REF_THERMAL_SLACK: {
-        double lam = s->bcs[0].value[0], theta = s->temp.value, t = 0, q = 0, qa = 0;
-        for (int k = 0; k < s->mat.n_layers; k++) {
-            const struct vl_layer *L = &s->mat.layers[k];
-            double lt = thermal(L, theta);
-            double Q = L->thickness * L->young / (1 - L->poisson);
-            t += Q * (lam * lam - lt * lt) / 2;
-            q += Q;
-            qa += Q * L->expansion;
-        }
-        ref->field = VL_REF_FIELD_TENSION;
-        ref->p[0] = t > 0 ? t : 0;
-        /* onset: sum Q_k (lambda^2 - (1 + alpha_k dT)^2) = 0 for dT, by bisection */
-        double lo = 0, hi = 1e5, T0 = s->mat.layers[0].reference_temperature;
-        for (int it = 0; it < 200; it++) {
-            double mid = 0.5 * (lo + hi), g = 0;
-            for (int k = 0; k < s->mat.n_layers; k++) {
-                const struct vl_layer *L = &s->mat.layers[k];
-                double lt = 1 + L->expansion * (T0 + mid - L->reference_temperature);
-                g += L->thickness * L->young / (1 - L->poisson) * (lam * lam - lt * lt);
-            }
-            if (g > 0)
-                lo = mid;
-            else
-                hi = mid;
-        }
-        ref->p[1] = T0 + 0.5 * (lo + hi); /* onset temperature */
-        ref->p[2] = q > 0 ? qa / q : 0;   /* effective expansion alpha* */
-        ref->scalar = ref->p[0];
-        ref->quantity = "tension";
-        ref->source = "clamped thermoelastic SVK film / laminate, equal strain in all layers (physics.md B9)";
+    case VL_REF_THERMAL_SLACK:
+        init_thermal_slack(ref, s);
         return VL_OK;
-    }
-    case VL_REF_LAME_ANNULUS: {
-        double a = s->geom.inner_radius, b = s->geom.outer_radius, Ti = 0, To = 0;
-        for (int i = 0; i < s->n_loads; i++) {
-            if (s->loads[i].edge == VL_EDGE_INNER)
-                Ti = s->loads[i].normal;
-            else
-                To = s->loads[i].normal;
-        }
-        ref->field = VL_REF_FIELD_TENSION;
-        double tau_onset = 2 * b * b / (b * b + a * a);
-        ref->p[0] = a;
-        ref->p[1] = b;
-        ref->p[2] = Ti;
-        ref->p[3] = To;
-        if (Ti / To <= tau_onset) {
-            /* taut Lame: sigma_rr(a) = Ti, sigma_rr(b) = To */
-            double B = (Ti - To) / (1 / (a * a) - 1 / (b * b));
-            ref->p[4] = a; /* L = a: no wrinkled zone */
-            ref->p[5] = To - B / (b * b);
-            ref->p[6] = B;
-        } else {
-            double k = Ti * a / (To * b);
-            double L = b * b * (To - sqrt(To * To - (Ti * a / b) * (Ti * a / b))) / (Ti * a);
-            (void)k;
-            double A = Ti * a / (2 * L);
-            ref->p[4] = L;
-            ref->p[5] = A;
-            ref->p[6] = A * L * L;
-        }
-        ref->scalar = ref->p[4];
-        ref->quantity = "wrinkle_radius";
-        ref->source = "Lame annulus with tension-field wrinkling (physics.md B7; Davidovitch et al. 2011)";
+    case VL_REF_LAME_ANNULUS:
+        init_lame(ref, s);
         return VL_OK;
-    }
-    case VL_REF_HENCKY: {
-        const struct vl_layer *L = L0;
-        double E = L->young, nu = L->poisson, h = L->thickness, a = s->geom.radius, p;
-        double sign = 1;
-        if (s->loads[0].type == VL_LOAD_PRESSURE) {
-            p = s->loads[0].value;
-        } else {
-            p = L->density * h * s->loads[0].vec[2];
-        }
-        if (p < 0) {
-            sign = -1;
-            p = -p;
-        }
-        double s0 = fh_solve(nu);
-        ref->n = FH_STEPS + 1;
-        ref->tab = malloc(sizeof(double) * 3 * (size_t)ref->n);
-        if (ref->tab == NULL)
-            return VL_FAIL(err, VL_ENOMEM, "out of memory");
-        fh_shoot(s0, nu, ref->tab);
-        fh_deflection(ref->tab, ref->tab + 2 * ref->n);
-        double q = p * a / (E * h);
-        ref->field = VL_REF_FIELD_DISPLACEMENT;
-        ref->p[0] = a;
-        ref->p[1] = q;
-        ref->p[2] = nu;
-        ref->p[3] = sign;
-        ref->scalar = sign * ref->tab[2 * ref->n] * a * cbrt(q); /* centre deflection */
-        ref->quantity = "centre_deflection";
-        ref->source = "Foeppl-Hencky small-strain series of the clamped membrane, RK4 shooting at "
-                      "the scene's nu (physics.md B6); its distance from the finite-strain "
-                      "membrane is a modelling floor (hencky_svk is exact)";
-        return VL_OK;
-    }
+    case VL_REF_HENCKY:
+        return init_hencky(ref, s, err);
     case VL_REF_HENCKY_SVK:
     case VL_REF_INFLATED_DISK:
         return vl_ref_axisym_init(ref, s, err);
