@@ -36,9 +36,12 @@ the C), and the 422 past the inflation's limit point.
    the scheme is second order, 4x; a reference with a modelling floor, as `hencky` is, makes the
    ratio fall towards 1); the inflated disk's observed l2 orders >= 1.8 at both steps (issue 24);
    hencky_svk's l2 order rises from step to step and is >= 1.7 at the finest. The issue's 1.8 is
-   not reached there (1.79 measured): on this stiff, nearly flat disk the l2 error is carried by
-   the ring of cells at the clamped edge, where the scheme converges pre-asymptotically at these
-   grids (docs/accuracy.md has the table), not by the reference.
+   not reached there (1.79 measured), and not because of the reference or the error measure:
+   nine tenths of l2^2 lie in the outer quarter of the radius, as a step in the deflection at
+   the clamp that the curved-edge term of the clamped rim triangles makes (an O(h) slope error
+   in one strip of cells) and that falls only 3.0x, 3.5x per halving; builds without that term
+   give orders 2.00 here (docs/accuracy.md, "Where the hencky_svk error lives";
+   bench/axisym_error_profile.py prints the profiles).
 """
 
 import json
