@@ -28,13 +28,14 @@ the C), and the 422 past the inflation's limit point.
    the test's own: q(lam0) by bisection on the Python shooting on a golden-section search, to
    1e-6 (the C finds the maximum on 200-step shots: ~1e-9; 1e-6 allows for both searches'
    flat optimum, where q moves by ~(d lam)^2).
-3. Studies over geometry.cells [16,64], [32,128], [64,256] (the full [4,16]..[64,256] studies
-   are in bench/accuracy.sh, docs/accuracy.md; the two coarsest grids add nothing to these
-   checks) with hencky_svk (issue 24's SVK disk: a 0.2 m, E 3 GPa, nu 0.3, h 50 um, 50 Pa) and
-   with inflated_disk at p a/(mu h) = 1.0 and 1.5 (about 15 s each). Asserted: the centre
+3. Studies over geometry.cells [16,64], [32,128], [64,256] with hencky_svk (issue 24's SVK disk:
+   a 0.2 m, E 3 GPa, nu 0.3, h 50 um, 50 Pa), and over [16,64], [32,128] with inflated_disk at
+   p a/(mu h) = 1.0 and 1.5 (the full [4,16]..[64,256] studies are in bench/accuracy.sh,
+   docs/accuracy.md; the inflation's 64x256 row, orders 1.91 and 1.97 there, would add 25 s and
+   no check the 32x128 row does not make). Asserted: the centre
    deflection's error against the exact value falls > 3x per halving of the cells (order > 1.58:
    the scheme is second order, 4x; a reference with a modelling floor, as `hencky` is, makes the
-   ratio fall towards 1); the inflated disk's observed l2 orders >= 1.8 at both steps (issue 24);
+   ratio fall towards 1); the inflated disk's observed l2 order >= 1.8 (issue 24; 1.82 and 1.95 measured);
    hencky_svk's l2 order rises from step to step and is >= 1.7 at the finest. The issue's 1.8 is
    not reached there (1.79 measured), and not because of the reference or the error measure:
    nine tenths of l2^2 lie in the outer quarter of the radius, as a step in the deflection at
@@ -202,18 +203,17 @@ def check_limit(c):
 
 def check_studies(c):
     print("3. studies (the full ones: bench/accuracy.sh)")
-    grids = [[16, 64], [32, 128], [64, 256]]
     svk = svk_spec(50 * 0.2 / (3e9 * 5e-5), 0.3, True)
-    cases = [("hencky_svk", svk, None)] + [("inflated_disk q %g" % q, rubber_spec(q), 1.8)
-                                            for q in (1.0, 1.5)]
+    cases = [("hencky_svk", svk, None, [[16, 64], [32, 128], [64, 256]])] + [
+        ("inflated_disk q %g" % q, rubber_spec(q), 1.8, [[16, 64], [32, 128]]) for q in (1.0, 1.5)]
     specs = []
-    for label, spec, _ in cases:
+    for label, spec, _, grids in cases:
         spec["solver"] = {"tolerance": 1e-10, "max_steps": 2000000}
         spec["study"] = {"parameter": "geometry.cells", "values": grids}
         specs.append(spec)
     with ThreadPoolExecutor(max_workers=2) as ex:
         reports = list(ex.map(run_ref, specs))
-    for (label, spec, min_order), rep in zip(cases, reports):
+    for (label, spec, min_order, grids), rep in zip(cases, reports):
         rows = rep["study"]["rows"]
         errs = []
         for row in rows:
