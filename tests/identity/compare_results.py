@@ -11,6 +11,10 @@ scene and prints one line per difference (nothing when they agree); exit 0 ident
   file), except the keys that hold wall time (WALL_KEYS), history keys present only where a
   wall-time budget allowed them (BUDGET_KEYS: compared where both runs have them) and string
   values naming the output directory (each directory's own path is replaced by <out> first).
+- history.csv: the same header and rows, every value compared as the text the solver wrote (17
+  significant digits, so equal text is equal bits), except the wall-time columns (WALL_FIELDS).
+- result.xdmf and preview.svg: byte for byte (neither holds a wall time), except the preview of a
+  study (report.json has "study"), which plots each row's error against its wall time.
 - the exit status of each run (the files 'rc' written by compare_trees.sh), when present.
 
 Bitwise means the same bits: NaN equals NaN only with the same payload, and -0.0 differs from 0.0.
@@ -139,6 +143,30 @@ def compare_json(a, b, path, out):
         out.append("report.json %s: %r vs %r" % (path, a, b))
 
 
+def compare_csv(pa, pb, out):
+    with open(pa) as fa, open(pb) as fb:
+        ra, rb = [l.rstrip("\n").split(",") for l in fa], [l.rstrip("\n").split(",") for l in fb]
+    if not ra or not rb or ra[0] != rb[0]:
+        out.append("history.csv: header differs")
+        return
+    keep = [j for j, name in enumerate(ra[0]) if name not in WALL_FIELDS]
+    if len(ra) != len(rb):
+        out.append("history.csv: %d vs %d rows" % (len(ra) - 1, len(rb) - 1))
+    for i, (x, y) in enumerate(zip(ra[1:], rb[1:])):
+        if len(x) != len(y) or any(x[j] != y[j] for j in keep if j < len(x)):
+            bad = [ra[0][j] for j in keep if j >= len(x) or j >= len(y) or x[j] != y[j]]
+            out.append("history.csv row %d: %s differ" % (i, ", ".join(bad) or "columns"))
+            return
+
+
+def compare_bytes(pa, pb, out):
+    with open(pa, "rb") as fa, open(pb, "rb") as fb:
+        a, b = fa.read(), fb.read()
+    if a != b:
+        at = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
+        out.append("%s: bytes differ from offset %d (%d vs %d bytes)" % (os.path.basename(pa), at, len(a), len(b)))
+
+
 def load_report(d):
     with open(os.path.join(d, "report.json")) as f:
         text = f.read()
@@ -154,7 +182,12 @@ def compare_dirs(da, db):
         ra, rb = open(rca).read().strip(), open(rcb).read().strip()
         if ra != rb:
             out.append("exit status %s vs %s" % (ra, rb))
-    for fname, fn in (("result.h5", compare_h5), ("report.json", None)):
+    files = [("result.h5", compare_h5), ("report.json", None), ("history.csv", compare_csv),
+             ("result.xdmf", compare_bytes)]
+    report = os.path.join(da, "report.json")
+    if not (os.path.exists(report) and "study" in load_report(da)):
+        files.append(("preview.svg", compare_bytes))
+    for fname, fn in files:
         pa, pb = os.path.join(da, fname), os.path.join(db, fname)
         ea, eb = os.path.exists(pa), os.path.exists(pb)
         if ea != eb:
