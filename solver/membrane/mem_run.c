@@ -13,6 +13,7 @@
 
 #include "velum-internal/check.h"
 #include "velum/checkpoint.h"
+#include "velum/fields.h"
 #include "velum/material.h"
 #include "velum/membrane.h"
 #include "velum/output.h"
@@ -982,16 +983,8 @@ static int write_frame(struct mem *M, struct frames *fr, struct vl_error *err)
         react_now(M);
         vl_react_frame(M->react, f);
     }
-    if (fr->fields & VL_FIELD_POSITION)
-        CHECK(vl_h5_frame_write(fr->h5, "/fields/position", f, M->x, err));
-    if (fr->fields & VL_FIELD_DISPLACEMENT) {
-        for (size_t i = 0; i < M->N; i++) {
-            fr->disp[3 * i] = M->x[3 * i] - M->g.X[2 * i];
-            fr->disp[3 * i + 1] = M->x[3 * i + 1] - M->g.X[2 * i + 1];
-            fr->disp[3 * i + 2] = M->x[3 * i + 2];
-        }
-        CHECK(vl_h5_frame_write(fr->h5, "/fields/displacement", f, fr->disp, err));
-    }
+    const struct vl_field_state fs = {M->N, M->x, M->g.X, NULL};
+    CHECK(vl_fields_frame_write_state(fr->h5, fr->fields, f, &fs, fr->disp, err));
     if (fr->fields & (VL_FIELD_STATE | VL_FIELD_TENSION | VL_FIELD_STRETCH)) {
         for (size_t c = 0; c < M->g.n_cells; c++) {
             struct vl_mat_eval e;
@@ -1003,11 +996,11 @@ static int write_frame(struct mem *M, struct frames *fr, struct vl_error *err)
             fr->stretch[2 * c + 1] = e.lam[1];
         }
         if (fr->fields & VL_FIELD_STATE)
-            CHECK(vl_h5_frame_write(fr->h5, "/fields/state", f, fr->state, err));
+            CHECK(vl_field_frame_write(fr->h5, VL_FIELD_STATE, f, fr->state, err));
         if (fr->fields & VL_FIELD_TENSION)
-            CHECK(vl_h5_frame_write(fr->h5, "/fields/tension", f, fr->tension, err));
+            CHECK(vl_field_frame_write(fr->h5, VL_FIELD_TENSION, f, fr->tension, err));
         if (fr->fields & VL_FIELD_STRETCH)
-            CHECK(vl_h5_frame_write(fr->h5, "/fields/stretch", f, fr->stretch, err));
+            CHECK(vl_field_frame_write(fr->h5, VL_FIELD_STRETCH, f, fr->stretch, err));
     }
 cleanup:
     return rc;
@@ -1031,17 +1024,7 @@ static int open_result(struct mem *M, struct frames *fr, struct vl_error *err)
     size_t d2[2] = {M->N, 2}, dc[2] = {M->g.n_cells, 4};
     CHECK(vl_h5_write(fr->h5, "/mesh/reference", VL_F64, 2, d2, M->g.X, err));
     CHECK(vl_h5_write(fr->h5, "/mesh/cells", VL_I32, 2, dc, M->g.cells, err));
-    size_t dn3[2] = {M->N, 3}, dm[1] = {M->g.n_cells}, dm2[2] = {M->g.n_cells, 2};
-    if (fr->fields & VL_FIELD_POSITION)
-        CHECK(vl_h5_frames_create(fr->h5, "/fields/position", VL_F64, fr->F, 2, dn3, err));
-    if (fr->fields & VL_FIELD_DISPLACEMENT)
-        CHECK(vl_h5_frames_create(fr->h5, "/fields/displacement", VL_F64, fr->F, 2, dn3, err));
-    if (fr->fields & VL_FIELD_STATE)
-        CHECK(vl_h5_frames_create(fr->h5, "/fields/state", VL_I8, fr->F, 1, dm, err));
-    if (fr->fields & VL_FIELD_TENSION)
-        CHECK(vl_h5_frames_create(fr->h5, "/fields/tension", VL_F64, fr->F, 2, dm2, err));
-    if (fr->fields & VL_FIELD_STRETCH)
-        CHECK(vl_h5_frames_create(fr->h5, "/fields/stretch", VL_F64, fr->F, 2, dm2, err));
+    CHECK(vl_fields_frames_create(fr->h5, fr->fields, fr->F, M->N, M->g.n_cells, err));
 cleanup:
     free(spec);
     return rc;
@@ -1061,8 +1044,7 @@ static int finish_result(struct mem *M, struct frames *fr, struct vl_error *err)
         for (size_t i = 0; i < M->N; i++)
             temp[i] = M->theta_node != NULL ? M->theta_node[i]
                                             : vl_scene_temperature_at(M->s, M->g.X + 2 * i, M->theta_start);
-        size_t dN[1] = {M->N};
-        CHECK(vl_h5_write(fr->h5, "/fields/temperature", VL_F64, 1, dN, temp, err));
+        CHECK(vl_field_write(fr->h5, VL_FIELD_TEMPERATURE, M->N, M->g.n_cells, temp, err));
     }
     rows = vl_calloc(M->n_samples, sizeof *rows);
     if (rows == NULL)
@@ -1081,23 +1063,9 @@ static int finish_result(struct mem *M, struct frames *fr, struct vl_error *err)
         CHECK(vl_h5_history(fr->h5, rows, M->n_samples, err));
     }
     /* result.xdmf: its per-frame views go into result.h5 before publishing */
-    struct vl_xdmf_field xf[6];
-    int nf = 0;
-    if (fr->fields & VL_FIELD_DISPLACEMENT)
-        xf[nf++] = (struct vl_xdmf_field){"displacement", "/fields/displacement", VL_XDMF_NODE, 3, VL_F64, 1};
-    if (fr->fields & VL_FIELD_STATE)
-        xf[nf++] = (struct vl_xdmf_field){"state", "/fields/state", VL_XDMF_CELL, 1, VL_I8, 1};
-    if (fr->fields & VL_FIELD_TENSION)
-        xf[nf++] = (struct vl_xdmf_field){"tension", "/fields/tension", VL_XDMF_CELL, 2, VL_F64, 1};
-    if (fr->fields & VL_FIELD_STRETCH)
-        xf[nf++] = (struct vl_xdmf_field){"stretch", "/fields/stretch", VL_XDMF_CELL, 2, VL_F64, 1};
-    if (fr->fields & VL_FIELD_TEMPERATURE)
-        xf[nf++] = (struct vl_xdmf_field){"temperature", "/fields/temperature", VL_XDMF_NODE, 1, VL_F64, 0};
-    struct vl_xdmf xd = {
-        .nodes = M->N, .cells = M->g.n_cells, .frames = fr->F, .topology = VL_XDMF_QUAD,
-        .times = fr->times, .n_fields = nf, .fields = xf,
-        .geometry_path = (fr->fields & VL_FIELD_POSITION) ? "/fields/position" : NULL,
-    };
+    struct vl_xdmf_field xf[VL_FIELDS_MAX];
+    struct vl_xdmf xd = vl_fields_xdmf(fr->fields, VL_XDMF_QUAD, M->N, M->g.n_cells, fr->F,
+                                       fr->times, xf);
     CHECK(vl_xdmf_views(fr->h5, &xd, err));
     struct vl_h5 *h = fr->h5;
     fr->h5 = NULL;
@@ -2077,15 +2045,15 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
     fr.times = vl_calloc(fr.F, sizeof(double));
     /* frame buffers only for the fields that are written */
     int cellf = (fr.fields & (VL_FIELD_STATE | VL_FIELD_TENSION | VL_FIELD_STRETCH)) != 0;
-    int dispf = (fr.fields & VL_FIELD_DISPLACEMENT) != 0;
+    size_t scratch = vl_fields_scratch(fr.fields, M.N); /* displacement's */
     if (cellf) {
         fr.state = vl_calloc(M.g.n_cells, sizeof(int8_t));
         fr.tension = vl_calloc(2 * M.g.n_cells, sizeof(double));
         fr.stretch = vl_calloc(2 * M.g.n_cells, sizeof(double));
     }
-    if (dispf)
-        fr.disp = vl_calloc(3 * M.N, sizeof(double));
-    if (!fr.times || (cellf && (!fr.state || !fr.tension || !fr.stretch)) || (dispf && !fr.disp))
+    if (scratch > 0)
+        fr.disp = vl_calloc(scratch, sizeof(double));
+    if (!fr.times || (cellf && (!fr.state || !fr.tension || !fr.stretch)) || (scratch > 0 && !fr.disp))
         FAIL(err, VL_ENOMEM, "out of memory");
     CHECK(open_result(&M, &fr, err));
     M.t = 0;

@@ -11,6 +11,7 @@
 #include "peri_react.h"
 #include "peri_wave.h"
 #include "velum-internal/check.h"
+#include "velum/fields.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
 #include "velum/peri.h"
@@ -107,25 +108,15 @@ static int write_frame(struct vl_h5 *h5, const struct vl_peri_plan *p, struct vl
 {
     int rc = VL_OK;
     size_t n = p->n;
-    if (o->fields & VL_FIELD_POSITION)
-        CHECK(vl_h5_frame_write(h5, "/fields/position", frame, y, err));
-    if (o->fields & VL_FIELD_DISPLACEMENT) {
-        for (size_t i = 0; i < n; i++) {
-            o->buf[3 * i] = y[3 * i] - p->X[2 * i];
-            o->buf[3 * i + 1] = y[3 * i + 1] - p->X[2 * i + 1];
-            o->buf[3 * i + 2] = y[3 * i + 2];
-        }
-        CHECK(vl_h5_frame_write(h5, "/fields/displacement", frame, o->buf, err));
-    }
-    if (o->fields & VL_FIELD_VELOCITY)
-        CHECK(vl_h5_frame_write(h5, "/fields/velocity", frame, v, err));
+    const struct vl_field_state fs = {n, y, p->X, v};
+    CHECK(vl_fields_frame_write_state(h5, o->fields, frame, &fs, o->buf, err));
     if (o->fields & VL_FIELD_DAMAGE) {
         vl_peri_damage(p, st, o->buf);
-        CHECK(vl_h5_frame_write(h5, "/fields/damage", frame, o->buf, err));
+        CHECK(vl_field_frame_write(h5, VL_FIELD_DAMAGE, frame, o->buf, err));
     }
     if (o->fields & VL_FIELD_PLASTIC_STRETCH) {
         vl_peri_plastic_field(p, st, o->buf);
-        CHECK(vl_h5_frame_write(h5, "/fields/plastic_stretch", frame, o->buf, err));
+        CHECK(vl_field_frame_write(h5, VL_FIELD_PLASTIC_STRETCH, frame, o->buf, err));
     }
 cleanup:
     return rc;
@@ -150,19 +141,9 @@ static int open_result(struct vl_run *r, const struct vl_peri_plan *p, struct ou
     CHECK(vl_h5_write(h5, "/mesh/reference", VL_F64, 2, d2, p->X, err));
     size_t d1[1] = {n};
     CHECK(vl_h5_write(h5, "/mesh/area", VL_F64, 1, d1, p->area, err));
-    size_t d3[2] = {n, 3};
-    if (o->fields & VL_FIELD_POSITION)
-        CHECK(vl_h5_frames_create(h5, "/fields/position", VL_F64, o->frames, 2, d3, err));
-    if (o->fields & VL_FIELD_DISPLACEMENT)
-        CHECK(vl_h5_frames_create(h5, "/fields/displacement", VL_F64, o->frames, 2, d3, err));
-    if (o->fields & VL_FIELD_VELOCITY)
-        CHECK(vl_h5_frames_create(h5, "/fields/velocity", VL_F64, o->frames, 2, d3, err));
-    if (o->fields & VL_FIELD_DAMAGE)
-        CHECK(vl_h5_frames_create(h5, "/fields/damage", VL_F64, o->frames, 1, d1, err));
-    if (o->fields & VL_FIELD_PLASTIC_STRETCH)
-        CHECK(vl_h5_frames_create(h5, "/fields/plastic_stretch", VL_F64, o->frames, 1, d1, err));
+    CHECK(vl_fields_frames_create(h5, o->fields, o->frames, n, 0, err));
     if (o->fields & VL_FIELD_TEMPERATURE)
-        CHECK(vl_h5_write(h5, "/fields/temperature", VL_F64, 1, d1, p->theta, err));
+        CHECK(vl_field_write(h5, VL_FIELD_TEMPERATURE, n, 0, p->theta, err));
     *out = h5;
     h5 = NULL;
 cleanup:
@@ -199,38 +180,11 @@ static int write_preview(struct vl_run *r, const struct vl_peri_plan *p,
     return vl_preview_damage_write(r->out_dir, &pv, err);
 }
 
-/* The description of result.xdmf: fl[8] holds its fields. */
+/* The description of result.xdmf: fl[VL_FIELDS_MAX] holds its fields. */
 static struct vl_xdmf xdmf_describe(const struct vl_peri_plan *p, const struct outputs *o,
                                     struct vl_xdmf_field *fl)
 {
-    int nf = 0;
-    const struct {
-        unsigned bit;
-        const char *name, *path;
-        int comps, per_frame;
-    } all[] = {
-        {VL_FIELD_DISPLACEMENT, "displacement", "/fields/displacement", 3, 1},
-        {VL_FIELD_VELOCITY, "velocity", "/fields/velocity", 3, 1},
-        {VL_FIELD_DAMAGE, "damage", "/fields/damage", 1, 1},
-        {VL_FIELD_PLASTIC_STRETCH, "plastic_stretch", "/fields/plastic_stretch", 1, 1},
-        {VL_FIELD_TEMPERATURE, "temperature", "/fields/temperature", 1, 0},
-    };
-    for (size_t k = 0; k < sizeof all / sizeof all[0]; k++) {
-        if (!(o->fields & all[k].bit))
-            continue;
-        fl[nf].name = all[k].name;
-        fl[nf].path = all[k].path;
-        fl[nf].center = VL_XDMF_NODE;
-        fl[nf].components = all[k].comps;
-        fl[nf].type = VL_F64;
-        fl[nf].per_frame = all[k].per_frame;
-        nf++;
-    }
-    return (struct vl_xdmf){
-        .nodes = p->n, .cells = 0, .frames = o->frames, .topology = VL_XDMF_POLYVERTEX,
-        .times = o->times, .n_fields = nf, .fields = fl,
-        .geometry_path = (o->fields & VL_FIELD_POSITION) ? "/fields/position" : NULL,
-    };
+    return vl_fields_xdmf(o->fields, VL_XDMF_POLYVERTEX, p->n, 0, o->frames, o->times, fl);
 }
 
 /* The front tracker of the wave_speed reference: the lattice row nearest the centre line, in x
@@ -671,13 +625,14 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     o.times = vl_calloc(o.frames, sizeof *o.times);
     /* the frame scratch: only for fields computed from the state (position and velocity are
      * written straight from it) */
-    if (o.fields & (VL_FIELD_DISPLACEMENT | VL_FIELD_DAMAGE | VL_FIELD_PLASTIC_STRETCH))
+    int need_buf = vl_fields_scratch(o.fields, p->n) > 0 ||
+                   (o.fields & (VL_FIELD_DAMAGE | VL_FIELD_PLASTIC_STRETCH)) != 0;
+    if (need_buf)
         o.buf = vl_malloc_array(3 * p->n, sizeof *o.buf);
     o.last_y = vl_malloc_array(3 * p->n, sizeof *o.last_y);
     o.last_v = vl_malloc_array(3 * p->n, sizeof *o.last_v);
     if (o.times == NULL ||
-        ((o.fields & (VL_FIELD_DISPLACEMENT | VL_FIELD_DAMAGE | VL_FIELD_PLASTIC_STRETCH)) &&
-         o.buf == NULL) ||
+        (need_buf && o.buf == NULL) ||
         o.last_y == NULL || o.last_v == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for output buffers");
     CHECK(open_result(r, p, &o, &h5, err));
@@ -861,7 +816,7 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         CHECK(vl_h5_history(h5, hist.rows, hist.n, err));
     }
     /* result.xdmf: its per-frame views go into result.h5 before publishing */
-    struct vl_xdmf_field xfl[8];
+    struct vl_xdmf_field xfl[VL_FIELDS_MAX];
     struct vl_xdmf xd = xdmf_describe(p, &o, xfl);
     CHECK(vl_xdmf_views(h5, &xd, err));
     {

@@ -54,6 +54,7 @@ LAYERS = {
     "include/velum/preview.h": "output",
     "include/velum/reactions.h": "output",
     "include/velum/checkpoint.h": "output",
+    "include/velum/fields.h": "output",
     "solver/output/": "output",
     "solver/velum-solve.c": "program",
     "server/": "program",
@@ -96,6 +97,10 @@ KNOWN = {
         "the peridynamic checkpoint records the frames already written (struct vl_h5)",
     ("solver/peri/peri_react.h", "include/velum/reactions.h"):
         "the peridynamic reactions feed the output module's reaction recorder",
+    ("solver/membrane/mem_run.c", "include/velum/fields.h"):
+        "the membrane run loop hands its fields to the output-field registry by bit",
+    ("solver/peri/peri_run.c", "include/velum/fields.h"):
+        "the peridynamic run loop hands its fields to the output-field registry by bit",
     ("solver/scene/scene.c", "include/velum/reference.h"):
         "the spec reader refuses an inflated_disk pressure past the limit point with the "
         "reference's own functions; needs a reference registry",
