@@ -13,6 +13,8 @@
  * size is bounded: beyond PV_MAX_SHAPES cells or nodes (or more than 2-px squares in the drawing)
  * the shapes are merged onto a grid of such squares and the picture says so. Non-finite values are skipped and counted, never printed. */
 
+#include "svg.h"
+
 #include "velum-internal/check.h"
 #include "velum/preview.h"
 #include "velum/output_extra.h"
@@ -22,540 +24,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-#define PV_FILE "preview.svg"
-#define PV_MAX_SHAPES 200000        /* polygons or dots drawn one by one; beyond: merged grid */
-#define PV_MAX_BYTES (48u << 20)    /* hard cap on the SVG text (never reached with the caps) */
 #define PV_MAX_SEGMENTS 10000       /* tension segments; beyond: one per block of cells */
-#define PV_MERGE_PX 2.0             /* size of a merged square, pixels */
-#define PV_DRAW_PX 560.0            /* widest drawing area, pixels */
-#define PV_DRAW_H 400.0             /* tallest drawing area, pixels (the whole fits 800 x 600) */
-#define PV_EMPTY_H 60.0             /* height of the drawing area when there is nothing to draw */
-#define PV_MIN_WIDTH 460.0          /* narrowest drawing column (the legend needs it), pixels */
-#define PV_MAX_WIDTH 800.0          /* widest picture when a title or label asks for more room */
-#define PV_TITLE_PX 16.0            /* title font size, pixels */
-#define PV_TITLE_MIN_PX 11.0        /* smallest title font before the title is squeezed */
-#define PV_EM_BOLD 0.64             /* mean advance of a bold sans-serif character, in em (DejaVu
-                                     * Sans Bold measures 0.58-0.62 on lowercase text) */
-#define PV_EM 0.60                  /* the same for the regular weight (DejaVu Sans: 0.55) */
-#define PV_MARGIN 20.0              /* blank border around everything, pixels */
-#define PV_TITLE_H 36.0             /* title band, pixels */
-#define PV_TITLE_MAX 160            /* bytes of a title or label kept (cut at a UTF-8 boundary) */
-#define PV_LABEL_MAX 40
 #define PV_SEG_FRACTION 0.9         /* longest segment = this fraction of the typical cell size */
 #define PV_LEVELS 64                /* colour levels of the damage scale */
-
-/* ---- text buffer ----------------------------------------------------------------------------- */
-
-struct sbuf {
-    char *p;
-    size_t len, cap;
-    int failed; /* 1: out of memory or over PV_MAX_BYTES; later appends are ignored */
-};
-
-static void sb_put(struct sbuf *b, const char *s, size_t n)
-{
-    if (b->failed)
-        return;
-    if (n > PV_MAX_BYTES - b->len) {
-        b->failed = 1;
-        return;
-    }
-    if (b->len + n + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 65536;
-        while (cap < b->len + n + 1)
-            cap *= 2;
-        char *q = realloc(b->p, cap);
-        if (q == NULL) {
-            b->failed = 1;
-            return;
-        }
-        b->p = q;
-        b->cap = cap;
-    }
-    memcpy(b->p + b->len, s, n);
-    b->len += n;
-    b->p[b->len] = '\0';
-}
-
-static void sb_puts(struct sbuf *b, const char *s)
-{
-    sb_put(b, s, strlen(s));
-}
-
-/* Formatted text. Used with integers and strings only: doubles go through sb_px and sb_g, which
- * do not depend on the locale. */
-static void sb_printf(struct sbuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void sb_printf(struct sbuf *b, const char *fmt, ...)
-{
-    char tmp[512];
-    va_list ap;
-    va_start(ap, fmt);
-    int n = vsnprintf(tmp, sizeof tmp, fmt, ap);
-    va_end(ap);
-    if (n < 0 || (size_t)n >= sizeof tmp) {
-        b->failed = 1; /* a bug: every call site prints short text */
-        return;
-    }
-    sb_put(b, tmp, (size_t)n);
-}
-
-/* A pixel coordinate rounded to 0.1, printed as integer tenths ("-0" never appears). */
-static void sb_px(struct sbuf *b, double v)
-{
-    if (!isfinite(v))
-        v = 0.0;
-    if (v > 1e9)
-        v = 1e9;
-    if (v < -1e9)
-        v = -1e9;
-    long t = lround(v * 10.0);
-    const char *sign = t < 0 ? "-" : "";
-    long a = t < 0 ? -t : t;
-    if (a % 10 == 0)
-        sb_printf(b, "%s%ld", a == 0 ? "" : sign, a / 10);
-    else
-        sb_printf(b, "%s%ld.%ld", sign, a / 10, a % 10);
-}
-
-/* A physical value with 4 significant digits (%.4g), with '.' as the decimal mark whatever the
- * locale. Non-finite values print as "n/a". */
-static void sb_g(struct sbuf *b, double v)
-{
-    char tmp[48];
-    if (!isfinite(v)) {
-        sb_puts(b, "n/a");
-        return;
-    }
-    if (v == 0.0)
-        v = 0.0; /* -0 -> 0 */
-    snprintf(tmp, sizeof tmp, "%.4g", v);
-    for (char *c = tmp; *c != '\0'; c++) {
-        if (*c == ',')
-            *c = '.';
-    }
-    sb_puts(b, tmp);
-}
-
-/* Length of the valid UTF-8 sequence at s (1..4), or 0 if it is not one. */
-static size_t utf8_len(const unsigned char *s, size_t left)
-{
-    unsigned c = s[0];
-    size_t n;
-    unsigned min;
-    if (c < 0x80)
-        return 1;
-    if (c >= 0xC2 && c <= 0xDF) {
-        n = 2;
-        min = 0x80;
-    } else if (c >= 0xE0 && c <= 0xEF) {
-        n = 3;
-        min = 0x800;
-    } else if (c >= 0xF0 && c <= 0xF4) {
-        n = 4;
-        min = 0x10000;
-    } else {
-        return 0;
-    }
-    if (n > left)
-        return 0;
-    unsigned cp = c & (0x7F >> n);
-    for (size_t i = 1; i < n; i++) {
-        if ((s[i] & 0xC0) != 0x80)
-            return 0;
-        cp = (cp << 6) | (s[i] & 0x3F);
-    }
-    if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF) || cp == 0xFFFE ||
-        cp == 0xFFFF)
-        return 0;
-    return n;
-}
-
-/* Estimated rendered width in pixels of s (its first max bytes) at font size px: characters x
- * em x px. Deliberately generous (the advances above are upper means), so text sized with it is
- * not cut at the right edge by the viewer's font. */
-static double text_px(const char *s, size_t max, double px, double em)
-{
-    if (s == NULL)
-        return 0.0;
-    const unsigned char *u = (const unsigned char *)s;
-    size_t len = strlen(s), i = 0, chars = 0;
-    while (i < len && i < max) {
-        size_t n = utf8_len(u + i, len - i);
-        i += n > 0 ? n : 1;
-        chars++;
-    }
-    if (i < len)
-        chars += 3; /* the "..." of a cut title */
-    return (double)chars * em * px;
-}
-
-static const char *title_or(const char *title, const char *fallback)
-{
-    return (title != NULL && title[0] != '\0') ? title : fallback;
-}
-
-/* User text as XML character data or attribute value: & < > " ' escaped, control characters
- * (not allowed in XML 1.0) and invalid UTF-8 bytes replaced by '?', at most max bytes of input
- * kept (cut at a character boundary, then "..." appended). NULL prints nothing. */
-static void sb_text(struct sbuf *b, const char *s, size_t max)
-{
-    if (s == NULL)
-        return;
-    const unsigned char *u = (const unsigned char *)s;
-    size_t len = strlen(s);
-    size_t i = 0;
-    while (i < len) {
-        if (i >= max) {
-            sb_puts(b, "...");
-            return;
-        }
-        unsigned c = u[i];
-        size_t n = utf8_len(u + i, len - i);
-        if (n == 0) {
-            sb_puts(b, "?");
-            i++;
-            continue;
-        }
-        if (n > 1) {
-            if (i + n > max) {
-                sb_puts(b, "...");
-                return;
-            }
-            sb_put(b, s + i, n);
-            i += n;
-            continue;
-        }
-        if (c == '&')
-            sb_puts(b, "&amp;");
-        else if (c == '<')
-            sb_puts(b, "&lt;");
-        else if (c == '>')
-            sb_puts(b, "&gt;");
-        else if (c == '"')
-            sb_puts(b, "&quot;");
-        else if (c == '\'')
-            sb_puts(b, "&apos;");
-        else if (c < 0x20 || c == 0x7F)
-            sb_puts(b, c == '\t' || c == '\n' || c == '\r' ? " " : "?");
-        else
-            sb_put(b, s + i, 1);
-        i++;
-    }
-}
-
-/* A run label: a label that is one number (a study value printed by a JSON encoder, such as
- * 0.0007071100000000005) is shown with 4 significant digits like every physical value; any
- * other label is shown as text. */
-static void sb_label(struct sbuf *b, const char *s)
-{
-    size_t n = s != NULL ? strlen(s) : 0;
-    if (n > 0 && n == strspn(s, "0123456789+-.eE")) {
-        char *end = NULL;
-        double v = strtod(s, &end);
-        if (end == s + n && isfinite(v)) {
-            sb_g(b, v);
-            return;
-        }
-    }
-    sb_text(b, s, PV_LABEL_MAX);
-}
-
-/* ---- the document ---------------------------------------------------------------------------- */
-
-/* Opens the document w x h pixels with its title. A title wider than the picture (estimated by
- * text_px) is set in a smaller font, down to PV_TITLE_MIN_PX, and beyond that squeezed to the
- * width with textLength, so it is never cut at the right edge. */
-static void svg_open(struct sbuf *b, double w, double h, const char *title, const char *fallback)
-{
-    const char *t = title_or(title, fallback);
-    double avail = w - 2.0 * PV_MARGIN;
-    double fs = PV_TITLE_PX;
-    double tw = text_px(t, PV_TITLE_MAX, fs, PV_EM_BOLD);
-    if (tw > avail)
-        fs = fmax(PV_TITLE_MIN_PX, floor(fs * avail / tw));
-    int squeeze = text_px(t, PV_TITLE_MAX, fs, PV_EM_BOLD) > avail;
-    sb_puts(b, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-               "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"");
-    sb_px(b, w);
-    sb_puts(b, "\" height=\"");
-    sb_px(b, h);
-    sb_puts(b, "\" viewBox=\"0 0 ");
-    sb_px(b, w);
-    sb_puts(b, " ");
-    sb_px(b, h);
-    sb_puts(b, "\" font-family=\"DejaVu Sans, Liberation Sans, Arial, Helvetica, sans-serif\" "
-               "font-size=\"12\">\n<title>");
-    sb_text(b, t, PV_TITLE_MAX);
-    sb_puts(b, "</title>\n<rect x=\"0\" y=\"0\" width=\"");
-    sb_px(b, w);
-    sb_puts(b, "\" height=\"");
-    sb_px(b, h);
-    sb_puts(b, "\" fill=\"#ffffff\"/>\n<text x=\"");
-    sb_px(b, PV_MARGIN);
-    sb_puts(b, "\" y=\"");
-    sb_px(b, PV_MARGIN + 16.0);
-    sb_puts(b, "\" font-size=\"");
-    sb_px(b, fs);
-    sb_puts(b, "\"");
-    if (squeeze) {
-        sb_puts(b, " textLength=\"");
-        sb_px(b, avail);
-        sb_puts(b, "\" lengthAdjust=\"spacingAndGlyphs\"");
-    }
-    sb_puts(b, " font-weight=\"bold\" fill=\"#000000\">");
-    sb_text(b, t, PV_TITLE_MAX);
-    sb_puts(b, "</text>\n");
-}
-
-/* Opens <text x y ...> for a text line; the caller writes the content and "</text>\n". */
-static void text_at(struct sbuf *b, double x, double y, const char *attrs)
-{
-    sb_puts(b, "<text x=\"");
-    sb_px(b, x);
-    sb_puts(b, "\" y=\"");
-    sb_px(b, y);
-    sb_puts(b, "\"");
-    if (attrs != NULL && attrs[0] != '\0') {
-        sb_puts(b, " ");
-        sb_puts(b, attrs);
-    }
-    sb_puts(b, ">");
-}
-
-static int finish(struct sbuf *b, const char *dir, const char *what, struct vl_error *err)
-{
-    sb_puts(b, "</svg>\n");
-    if (b->failed)
-        return VL_FAIL(err, VL_ENOMEM, "%s preview: out of memory or over %u bytes", what,
-                       (unsigned)PV_MAX_BYTES);
-    return vl_file_write_atomic(dir, PV_FILE, b->p, b->len, err);
-}
-
-/* ---- the curve panel ------------------------------------------------------------------------- */
-
-#define PV_CURVE_H 230.0      /* height of the curve panel, pixels */
-#define PV_CURVE_LEFT 70.0    /* room for the y labels */
-#define PV_CURVE_PLOT_H 150.0 /* height of its plot box */
-
-/* Range of v[i] over the points i whose v[i] and w[i] are both finite into lo, hi (widened when
- * empty or flat); returns how many there are. */
-static size_t curve_range(const double *v, const double *w, size_t n, double *lo, double *hi)
-{
-    size_t k = 0;
-    for (size_t i = 0; i < n; i++) {
-        if (!isfinite(v[i]) || !isfinite(w[i]))
-            continue;
-        *lo = k ? fmin(*lo, v[i]) : v[i];
-        *hi = k ? fmax(*hi, v[i]) : v[i];
-        k++;
-    }
-    if (k == 0) {
-        *lo = 0.0;
-        *hi = 1.0;
-    } else if (!(*hi > *lo)) {
-        double d = fabs(*lo) > 0.0 ? 0.5 * fabs(*lo) : 0.5;
-        *lo -= d;
-        *hi += d;
-    }
-    return k;
-}
-
-/* An axis end's number at (x, y) with the given anchor. */
-static void curve_tick(struct sbuf *b, double x, double y, const char *anchor, double v)
-{
-    char attrs[64];
-    snprintf(attrs, sizeof attrs, "text-anchor=\"%s\" fill=\"#000000\" font-size=\"11\"", anchor);
-    text_at(b, x, y, attrs);
-    sb_g(b, v);
-    sb_puts(b, "</text>\n");
-}
-
-/* The panel of curve c in the band [top, top + PV_CURVE_H) of a picture w pixels wide. */
-static void curve_panel(struct sbuf *b, const struct vl_preview_curve *c, double top, double w)
-{
-    const double x0 = PV_MARGIN + PV_CURVE_LEFT, x1 = w - PV_MARGIN - 10.0;
-    const double y0 = top + 30.0, y1 = y0 + PV_CURVE_PLOT_H;
-    double xl = 0, xh = 0, yl = 0, yh = 0;
-    curve_range(c->x, c->y, c->n, &xl, &xh);
-    curve_range(c->y, c->x, c->n, &yl, &yh);
-    text_at(b, PV_MARGIN, top + 14.0, "font-weight=\"bold\" fill=\"#000000\"");
-    sb_text(b, c->title != NULL ? c->title : "", PV_TITLE_MAX);
-    sb_puts(b, "</text>\n<rect x=\"");
-    sb_px(b, x0);
-    sb_puts(b, "\" y=\"");
-    sb_px(b, y0);
-    sb_puts(b, "\" width=\"");
-    sb_px(b, x1 - x0);
-    sb_puts(b, "\" height=\"");
-    sb_px(b, y1 - y0);
-    sb_puts(b, "\" fill=\"none\" stroke=\"#333333\" stroke-width=\"0.8\"/>\n");
-    size_t drawn = 0;
-    for (size_t i = 0; i < c->n; i++) {
-        if (!isfinite(c->x[i]) || !isfinite(c->y[i]))
-            continue;
-        sb_puts(b, drawn == 0 ? "<path class=\"curve\" d=\"M" : " L");
-        sb_px(b, x0 + (c->x[i] - xl) / (xh - xl) * (x1 - x0));
-        sb_puts(b, " ");
-        sb_px(b, y1 - (c->y[i] - yl) / (yh - yl) * (y1 - y0));
-        drawn++;
-    }
-    if (drawn > 0)
-        sb_puts(b, "\" fill=\"none\" stroke=\"#0072B2\" stroke-width=\"1.5\"/>\n");
-    curve_tick(b, x0, y1 + 14.0, "start", xl);
-    curve_tick(b, x1, y1 + 14.0, "end", xh);
-    curve_tick(b, x0 - 4.0, y1, "end", yl);
-    curve_tick(b, x0 - 4.0, y0 + 10.0, "end", yh);
-    text_at(b, 0.5 * (x0 + x1), y1 + 30.0, "text-anchor=\"middle\" fill=\"#000000\"");
-    sb_text(b, c->xlabel != NULL ? c->xlabel : "", PV_LABEL_MAX + 40);
-    sb_puts(b, "</text>\n");
-    text_at(b, PV_MARGIN, y0 - 6.0, "fill=\"#000000\" font-size=\"11\"");
-    sb_text(b, c->ylabel != NULL ? c->ylabel : "", PV_LABEL_MAX + 40);
-    sb_puts(b, "</text>\n");
-}
-
-/* ---- the view: data (x, y) to pixels, y up, aspect kept ------------------------------------ */
-
-struct view {
-    double xmin, ymax; /* data corner drawn at (ox, oy) */
-    double s;          /* pixels per data unit */
-    double ox, oy;     /* pixel position of (xmin, ymax) */
-    double dw, dh;     /* drawing area in pixels */
-    double cw;         /* column width (>= dw, >= PV_MIN_WIDTH); the drawing is centred in it */
-    double top;        /* first pixel row of the drawing area */
-};
-
-struct bbox {
-    double x0, x1, y0, y1;
-    int any;
-};
-
-static void bbox_add(struct bbox *bb, double x, double y)
-{
-    if (!bb->any) {
-        bb->x0 = bb->x1 = x;
-        bb->y0 = bb->y1 = y;
-        bb->any = 1;
-        return;
-    }
-    bb->x0 = fmin(bb->x0, x);
-    bb->x1 = fmax(bb->x1, x);
-    bb->y0 = fmin(bb->y0, y);
-    bb->y1 = fmax(bb->y1, y);
-}
-
-/* Fits bb, grown by pad on every side, into a drawing area at most PV_DRAW_PX wide and PV_DRAW_H
- * high (same scale on both axes), under the title band and centred in a column at least PV_MIN_WIDTH wide. */
-static void view_fit(struct view *v, struct bbox bb, double pad)
-{
-    v->top = PV_MARGIN + PV_TITLE_H;
-    if (!bb.any) {
-        /* nothing to draw: a low strip that holds the message */
-        v->s = 1.0;
-        v->dw = PV_DRAW_PX;
-        v->dh = PV_EMPTY_H;
-        v->xmin = 0.0;
-        v->ymax = PV_EMPTY_H;
-        v->ox = PV_MARGIN;
-        v->oy = v->top;
-        v->cw = PV_DRAW_PX;
-        return;
-    }
-    if (!(pad > 0.0) || !isfinite(pad))
-        pad = 0.0;
-    double wx = bb.x1 - bb.x0, wy = bb.y1 - bb.y0;
-    double span = fmax(wx, wy);
-    if (!(span > 0.0) || !isfinite(span))
-        span = 1.0;
-    /* a sheet seen edge-on (one span zero) still gets a visible strip */
-    pad = fmax(pad, 0.02 * span);
-    bb.x0 -= pad;
-    bb.x1 += pad;
-    bb.y0 -= pad;
-    bb.y1 += pad;
-    wx = bb.x1 - bb.x0;
-    wy = bb.y1 - bb.y0;
-    v->s = fmin(PV_DRAW_PX / wx, PV_DRAW_H / wy);
-    v->dw = wx * v->s;
-    v->dh = wy * v->s;
-    v->xmin = bb.x0;
-    v->ymax = bb.y1;
-    v->cw = fmax(v->dw, PV_MIN_WIDTH);
-    v->ox = PV_MARGIN + 0.5 * (v->cw - v->dw);
-    v->oy = v->top;
-}
-
-/* Widens the column to hold need pixels of text (a title, a legend line), up to the widest
- * picture, and centres the drawing in it again. */
-static void view_widen(struct view *v, double need)
-{
-    double cw = fmin(fmax(v->cw, need), PV_MAX_WIDTH - 2.0 * PV_MARGIN);
-    if (cw > v->cw) {
-        v->ox += 0.5 * (cw - v->cw);
-        v->cw = cw;
-    }
-}
-
-static double vx(const struct view *v, double x)
-{
-    return v->ox + (x - v->xmin) * v->s;
-}
-
-static double vy(const struct view *v, double y)
-{
-    return v->oy + (v->ymax - y) * v->s; /* y up */
-}
-
-static double view_width(const struct view *v)
-{
-    return 2.0 * PV_MARGIN + v->cw;
-}
-
-/* Shapes are merged onto PV_MERGE_PX squares when there are more than PV_MAX_SHAPES of them, or
- * more than there are such squares in the drawing: then most are under 2 px, drawing them one by
- * one only costs bytes, and whichever is drawn last would win every pixel it shares. */
-static int must_merge(const struct view *v, size_t n)
-{
-    return n > PV_MAX_SHAPES || (double)n > v->dw * v->dh / (PV_MERGE_PX * PV_MERGE_PX);
-}
-
-/* The merged-square grid over the drawing area: gx x gy squares of PV_MERGE_PX pixels. */
-static void merge_grid(const struct view *v, size_t *gx, size_t *gy)
-{
-    *gx = (size_t)ceil(v->dw / PV_MERGE_PX);
-    *gy = (size_t)ceil(v->dh / PV_MERGE_PX);
-    if (*gx < 1)
-        *gx = 1;
-    if (*gy < 1)
-        *gy = 1;
-}
-
-/* Index of the merged square that holds the model point (x, y), clamped to the grid. */
-static size_t merge_bin(const struct view *v, size_t gx, size_t gy, double x, double y)
-{
-    double fx = (vx(v, x) - v->ox) / PV_MERGE_PX;
-    double fy = (vy(v, y) - v->oy) / PV_MERGE_PX;
-    size_t ix = fx <= 0.0 ? 0 : (size_t)fx, iy = fy <= 0.0 ? 0 : (size_t)fy;
-    if (ix >= gx)
-        ix = gx - 1;
-    if (iy >= gy)
-        iy = gy - 1;
-    return iy * gx + ix;
-}
-
-/* One merged square, at column ix and row iy. */
-static void merge_rect(struct sbuf *b, const struct view *v, size_t ix, size_t iy)
-{
-    sb_puts(b, "<rect x=\"");
-    sb_px(b, v->ox + (double)ix * PV_MERGE_PX);
-    sb_puts(b, "\" y=\"");
-    sb_px(b, v->oy + (double)iy * PV_MERGE_PX);
-    sb_puts(b, "\" width=\"");
-    sb_px(b, PV_MERGE_PX);
-    sb_puts(b, "\" height=\"");
-    sb_px(b, PV_MERGE_PX);
-    sb_puts(b, "\"/>\n");
-}
 
 /* ---- membrane state map ---------------------------------------------------------------------- */
 
@@ -603,15 +74,15 @@ static void quad_geometry(const double *px, const double *py, struct cellgeo *g)
     g->area = isfinite(a2) ? 0.5 * fabs(a2) : 0.0;
 }
 
-static void legend_swatch(struct sbuf *b, double x, double y, const char *colour)
+static void legend_swatch(struct vl_sb *b, double x, double y, const char *colour)
 {
-    sb_puts(b, "<rect x=\"");
-    sb_px(b, x);
-    sb_puts(b, "\" y=\"");
-    sb_px(b, y - 11.0);
-    sb_puts(b, "\" width=\"14\" height=\"14\" fill=\"");
-    sb_puts(b, colour);
-    sb_puts(b, "\" stroke=\"#333333\" stroke-width=\"0.5\"/>\n");
+    vl_sb_puts(b, "<rect x=\"");
+    vl_svg_px(b, x);
+    vl_sb_puts(b, "\" y=\"");
+    vl_svg_px(b, y - 11.0);
+    vl_sb_puts(b, "\" width=\"14\" height=\"14\" fill=\"");
+    vl_sb_puts(b, colour);
+    vl_sb_puts(b, "\" stroke=\"#333333\" stroke-width=\"0.5\"/>\n");
 }
 
 /* The segment of cell m: its unit direction and its relative length T/Tmax, or 0 if none. */
@@ -635,36 +106,36 @@ static int cell_segment(const struct vl_preview_membrane *p, const struct cellge
     return 1;
 }
 
-static void segment_path(struct sbuf *b, const char *id, const char *colour, double width)
+static void segment_path(struct vl_sb *b, const char *id, const char *colour, double width)
 {
-    sb_puts(b, "<path id=\"");
-    sb_puts(b, id);
-    sb_puts(b, "\" fill=\"none\" stroke=\"");
-    sb_puts(b, colour);
-    sb_puts(b, "\" stroke-linecap=\"round\" stroke-width=\"");
-    sb_px(b, width);
-    sb_puts(b, "\" d=\"");
+    vl_sb_puts(b, "<path id=\"");
+    vl_sb_puts(b, id);
+    vl_sb_puts(b, "\" fill=\"none\" stroke=\"");
+    vl_sb_puts(b, colour);
+    vl_sb_puts(b, "\" stroke-linecap=\"round\" stroke-width=\"");
+    vl_svg_px(b, width);
+    vl_sb_puts(b, "\" d=\"");
 }
 
-static void segment_add(struct sbuf *b, const struct view *v, double cx, double cy, double ux,
+static void segment_add(struct vl_sb *b, const struct vl_svg_view *v, double cx, double cy, double ux,
                         double uy, double len)
 {
     double hx = 0.5 * len * ux, hy = 0.5 * len * uy;
-    sb_puts(b, "M");
-    sb_px(b, vx(v, cx - hx));
-    sb_puts(b, " ");
-    sb_px(b, vy(v, cy - hy));
-    sb_puts(b, "L");
-    sb_px(b, vx(v, cx + hx));
-    sb_puts(b, " ");
-    sb_px(b, vy(v, cy + hy));
+    vl_sb_puts(b, "M");
+    vl_svg_px(b, vl_svg_vx(v, cx - hx));
+    vl_sb_puts(b, " ");
+    vl_svg_px(b, vl_svg_vy(v, cy - hy));
+    vl_sb_puts(b, "L");
+    vl_svg_px(b, vl_svg_vx(v, cx + hx));
+    vl_sb_puts(b, " ");
+    vl_svg_px(b, vl_svg_vy(v, cy + hy));
 }
 
 int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane *p,
                               struct vl_error *err)
 {
     int rc = VL_OK;
-    struct sbuf b = {0};
+    struct vl_sb b = {.max = PV_MAX_BYTES};
     struct cellgeo *g = NULL;
     int32_t *bin_cell = NULL;
     double *bin_d2 = NULL;
@@ -683,7 +154,7 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
         FAIL(err, VL_ENOMEM, "membrane preview: no memory for %zu cells", nc);
 
     /* geometry of every cell on the deformed sheet */
-    struct bbox bb = {0};
+    struct vl_svg_bbox bb = {0};
     size_t n_ok = 0, n_bad = 0;
     double area_state[4] = {0}, area_total = 0.0;
     size_t count_state[4] = {0};
@@ -709,7 +180,7 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
         g[m].ok = 1;
         n_ok++;
         for (int k = 0; k < 4; k++)
-            bbox_add(&bb, px[k], py[k]);
+            vl_svg_bbox_add(&bb, px[k], py[k]);
         int sl = state_slot(p->state[m]);
         area_state[sl] += g[m].area;
         count_state[sl]++;
@@ -720,8 +191,8 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
     double h = n_ok > 0 ? sqrt(area_total / (double)n_ok) : 0.0;
     if (!(h > 0.0) && bb.any)
         h = hypot(bb.x1 - bb.x0, bb.y1 - bb.y0) / sqrt((double)(n_ok > 0 ? n_ok : 1));
-    struct view v;
-    view_fit(&v, bb, 0.5 * h);
+    struct vl_svg_view v;
+    vl_svg_view_fit(&v, bb, 0.5 * h);
     double hpx = h * v.s;
 
     /* the largest tension among the cells that get a segment */
@@ -741,17 +212,17 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
         }
     }
 
-    int merged = must_merge(&v, n_ok);
+    int merged = vl_svg_must_merge(&v, n_ok);
     double legend_lines = 4.0 + (n_bad > 0) + (n_tension_bad > 0) + merged + 1.0;
     double legend_top = v.top + v.dh + 14.0;
     double height = legend_top + 18.0 * legend_lines + PV_MARGIN;
     const double curve_top = height - PV_MARGIN + 10.0;
     if (p->curve != NULL)
         height += PV_CURVE_H;
-    view_widen(&v, text_px(title_or(p->title, "Velum membrane state"), PV_TITLE_MAX, PV_TITLE_PX,
+    vl_svg_view_widen(&v, vl_svg_text_px(vl_svg_title_or(p->title, "Velum membrane state"), PV_TITLE_MAX, PV_TITLE_PX,
                            PV_EM_BOLD));
-    double width = view_width(&v);
-    svg_open(&b, width, height, p->title, "Velum membrane state");
+    double width = vl_svg_view_width(&v);
+    vl_svg_open(&b, width, height, p->title, "Velum membrane state");
 
     /* the cells: one polygon each, grouped by state; or merged squares beyond PV_MAX_SHAPES */
     size_t gx = 0, gy = 0;
@@ -760,42 +231,42 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
         for (int sl = 0; sl < 4; sl++) {
             if (count_state[sl] == 0)
                 continue;
-            sb_printf(&b, "<g id=\"cells-%s\" fill=\"%s\" stroke=\"%s\" stroke-width=\"",
+            vl_sb_printf(&b, "<g id=\"cells-%s\" fill=\"%s\" stroke=\"%s\" stroke-width=\"",
                       sl < 3 ? STATE_NAME[sl] : "other", STATE_COLOUR[sl],
                       hpx > 8.0 ? "#ffffff" : STATE_COLOUR[sl]);
-            sb_px(&b, sw);
-            sb_puts(&b, "\" stroke-linejoin=\"round\">\n");
+            vl_svg_px(&b, sw);
+            vl_sb_puts(&b, "\" stroke-linejoin=\"round\">\n");
             for (size_t m = 0; m < nc; m++) {
                 if (!g[m].ok || state_slot(p->state[m]) != sl)
                     continue;
-                sb_puts(&b, "<polygon points=\"");
+                vl_sb_puts(&b, "<polygon points=\"");
                 for (int k = 0; k < 4; k++) {
                     size_t i = (size_t)p->cells[4 * m + k];
                     if (k > 0)
-                        sb_puts(&b, " ");
-                    sb_px(&b, vx(&v, p->x[3 * i]));
-                    sb_puts(&b, ",");
-                    sb_px(&b, vy(&v, p->x[3 * i + 1]));
+                        vl_sb_puts(&b, " ");
+                    vl_svg_px(&b, vl_svg_vx(&v, p->x[3 * i]));
+                    vl_sb_puts(&b, ",");
+                    vl_svg_px(&b, vl_svg_vy(&v, p->x[3 * i + 1]));
                 }
-                sb_puts(&b, "\"/>\n");
+                vl_sb_puts(&b, "\"/>\n");
             }
-            sb_puts(&b, "</g>\n");
+            vl_sb_puts(&b, "</g>\n");
         }
     } else {
         /* squares of PV_MERGE_PX pixels, each the colour of the state with most area in it */
-        merge_grid(&v, &gx, &gy);
+        vl_svg_merge_grid(&v, &gx, &gy);
         bin_area = vl_calloc(gx * gy * 4, sizeof *bin_area);
         if (bin_area == NULL)
             FAIL(err, VL_ENOMEM, "membrane preview: no memory for a %zu x %zu grid", gx, gy);
         for (size_t m = 0; m < nc; m++) {
             if (!g[m].ok)
                 continue;
-            size_t k = merge_bin(&v, gx, gy, g[m].cx, g[m].cy);
+            size_t k = vl_svg_merge_bin(&v, gx, gy, g[m].cx, g[m].cy);
             /* cells of no area still count a little so that they are drawn */
             bin_area[4 * k + (size_t)state_slot(p->state[m])] += g[m].area + 1e-300;
         }
         for (int sl = 0; sl < 4; sl++) {
-            sb_printf(&b, "<g id=\"merged-%s\" fill=\"%s\" stroke=\"none\" "
+            vl_sb_printf(&b, "<g id=\"merged-%s\" fill=\"%s\" stroke=\"none\" "
                           "shape-rendering=\"crispEdges\">\n",
                       sl < 3 ? STATE_NAME[sl] : "other", STATE_COLOUR[sl]);
             for (size_t iy = 0; iy < gy; iy++) {
@@ -808,10 +279,10 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
                     }
                     if (best != sl || !(a[best] > 0.0))
                         continue;
-                    merge_rect(&b, &v, ix, iy);
+                    vl_svg_merge_rect(&b, &v, ix, iy);
                 }
             }
-            sb_puts(&b, "</g>\n");
+            vl_sb_puts(&b, "</g>\n");
         }
     }
 
@@ -845,8 +316,8 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
                 double ux, uy, rel;
                 if (!cell_segment(p, g, m, tmax, &ux, &uy, &rel))
                     continue;
-                double fx = (vx(&v, g[m].cx) - v.ox) / block;
-                double fy = (vy(&v, g[m].cy) - v.oy) / block;
+                double fx = (vl_svg_vx(&v, g[m].cx) - v.ox) / block;
+                double fy = (vl_svg_vy(&v, g[m].cy) - v.oy) / block;
                 size_t ix = fx <= 0.0 ? 0 : (size_t)fx, iy = fy <= 0.0 ? 0 : (size_t)fy;
                 if (ix >= bx)
                     ix = bx - 1;
@@ -870,8 +341,8 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
                 if (p->state[m] != st || !cell_segment(p, g, m, tmax, &ux, &uy, &rel))
                     continue;
                 if (bin_cell != NULL) {
-                    double fx = (vx(&v, g[m].cx) - v.ox) / block;
-                    double fy = (vy(&v, g[m].cy) - v.oy) / block;
+                    double fx = (vl_svg_vx(&v, g[m].cx) - v.ox) / block;
+                    double fy = (vl_svg_vy(&v, g[m].cy) - v.oy) / block;
                     size_t ix = fx <= 0.0 ? 0 : (size_t)fx, iy = fy <= 0.0 ? 0 : (size_t)fy;
                     if (ix >= bx)
                         ix = bx - 1;
@@ -885,7 +356,7 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
                             PV_SEG_FRACTION * (block / v.s) * rel);
                 n_seg_drawn++;
             }
-            sb_puts(&b, "\"/>\n");
+            vl_sb_puts(&b, "\"/>\n");
         }
     }
 
@@ -896,89 +367,89 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
     for (int sl = 0; sl < 3; sl++) {
         double x = lx + 150.0 * sl;
         legend_swatch(&b, x, ly, STATE_COLOUR[sl]);
-        text_at(&b, x + 20.0, ly, "fill=\"#000000\"");
-        sb_puts(&b, STATE_NAME[sl]);
-        sb_puts(&b, " ");
+        vl_svg_text_at(&b, x + 20.0, ly, "fill=\"#000000\"");
+        vl_sb_puts(&b, STATE_NAME[sl]);
+        vl_sb_puts(&b, " ");
         if (denom > 0.0) {
             double f = 100.0 * (by_count ? (double)count_state[sl] : area_state[sl]) / denom;
             long tenths = lround(f * 10.0);
-            sb_printf(&b, "%ld.%ld %%", tenths / 10, tenths % 10);
+            vl_sb_printf(&b, "%ld.%ld %%", tenths / 10, tenths % 10);
         } else {
-            sb_puts(&b, "&#8211;");
+            vl_sb_puts(&b, "&#8211;");
         }
-        sb_puts(&b, "</text>\n");
+        vl_sb_puts(&b, "</text>\n");
     }
     ly += 20.0;
-    text_at(&b, lx, ly, "fill=\"#000000\"");
+    vl_svg_text_at(&b, lx, ly, "fill=\"#000000\"");
     if (n_ok == 0) {
-        sb_puts(&b, "no cells to draw");
+        vl_sb_puts(&b, "no cells to draw");
     } else {
-        sb_printf(&b, "%zu cells; %s of the deformed area", n_ok,
+        vl_sb_printf(&b, "%zu cells; %s of the deformed area", n_ok,
                   by_count ? "fractions by cell count (no area)" : "fractions");
         if (count_state[3] > 0)
-            sb_printf(&b, "; %zu cells of unknown state (grey)", count_state[3]);
+            vl_sb_printf(&b, "; %zu cells of unknown state (grey)", count_state[3]);
     }
-    sb_puts(&b, "</text>\n");
+    vl_sb_puts(&b, "</text>\n");
     ly += 18.0;
     if (n_seg_drawn > 0) {
-        sb_puts(&b, "<path d=\"M");
-        sb_px(&b, lx);
-        sb_puts(&b, " ");
-        sb_px(&b, ly - 4.0);
-        sb_puts(&b, "h16\" stroke=\"#000000\" stroke-width=\"1.6\"/>\n");
-        text_at(&b, lx + 22.0, ly, "fill=\"#000000\"");
-        sb_puts(&b, "major tension T, length &#8733; T / T_max, T_max = ");
-        sb_g(&b, tmax);
-        sb_puts(&b, " N/m</text>\n");
+        vl_sb_puts(&b, "<path d=\"M");
+        vl_svg_px(&b, lx);
+        vl_sb_puts(&b, " ");
+        vl_svg_px(&b, ly - 4.0);
+        vl_sb_puts(&b, "h16\" stroke=\"#000000\" stroke-width=\"1.6\"/>\n");
+        vl_svg_text_at(&b, lx + 22.0, ly, "fill=\"#000000\"");
+        vl_sb_puts(&b, "major tension T, length &#8733; T / T_max, T_max = ");
+        vl_svg_g(&b, tmax);
+        vl_sb_puts(&b, " N/m</text>\n");
         ly += 18.0;
-        sb_puts(&b, "<path d=\"M");
-        sb_px(&b, lx);
-        sb_puts(&b, " ");
-        sb_px(&b, ly - 4.0);
-        sb_puts(&b, "h16\" stroke=\"#5A2D00\" stroke-width=\"1.6\"/>\n");
-        text_at(&b, lx + 22.0, ly, "fill=\"#000000\"");
-        sb_puts(&b, "in wrinkled cells: the wrinkle (tension-ray) direction</text>\n");
+        vl_sb_puts(&b, "<path d=\"M");
+        vl_svg_px(&b, lx);
+        vl_sb_puts(&b, " ");
+        vl_svg_px(&b, ly - 4.0);
+        vl_sb_puts(&b, "h16\" stroke=\"#5A2D00\" stroke-width=\"1.6\"/>\n");
+        vl_svg_text_at(&b, lx + 22.0, ly, "fill=\"#000000\"");
+        vl_sb_puts(&b, "in wrinkled cells: the wrinkle (tension-ray) direction</text>\n");
     } else {
-        text_at(&b, lx, ly, "fill=\"#000000\"");
-        sb_puts(&b, p->tension == NULL || p->dir == NULL ? "no tension data"
+        vl_svg_text_at(&b, lx, ly, "fill=\"#000000\"");
+        vl_sb_puts(&b, p->tension == NULL || p->dir == NULL ? "no tension data"
                                                           : "no tension: no segments drawn");
-        sb_puts(&b, "</text>\n");
+        vl_sb_puts(&b, "</text>\n");
         ly += 18.0;
-        text_at(&b, lx, ly, "fill=\"#000000\"");
-        sb_puts(&b, "</text>\n");
+        vl_svg_text_at(&b, lx, ly, "fill=\"#000000\"");
+        vl_sb_puts(&b, "</text>\n");
     }
     ly += 18.0;
-    text_at(&b, lx, ly, "fill=\"#555555\" font-size=\"11\"");
+    vl_svg_text_at(&b, lx, ly, "fill=\"#555555\" font-size=\"11\"");
     if (n_seg_drawn > 0 && n_seg_drawn < n_seg_cells)
-        sb_printf(&b, "segments shown for %zu of %zu tensioned cells (one per block)",
+        vl_sb_printf(&b, "segments shown for %zu of %zu tensioned cells (one per block)",
                   n_seg_drawn, n_seg_cells);
     else
-        sb_puts(&b, "seen from +z, x to the right, y up");
-    sb_puts(&b, "</text>\n");
+        vl_sb_puts(&b, "seen from +z, x to the right, y up");
+    vl_sb_puts(&b, "</text>\n");
     if (merged) {
         ly += 18.0;
-        text_at(&b, lx, ly, "fill=\"#555555\" font-size=\"11\"");
-        sb_printf(&b, "%zu cells merged onto %zu x %zu squares (state with most area)", n_ok,
+        vl_svg_text_at(&b, lx, ly, "fill=\"#555555\" font-size=\"11\"");
+        vl_sb_printf(&b, "%zu cells merged onto %zu x %zu squares (state with most area)", n_ok,
                   gx, gy);
-        sb_puts(&b, "</text>\n");
+        vl_sb_puts(&b, "</text>\n");
     }
     if (n_bad > 0) {
         ly += 18.0;
-        text_at(&b, lx, ly, "fill=\"#555555\" font-size=\"11\"");
-        sb_printf(&b, "%zu cells skipped (node index out of range or position not finite)",
+        vl_svg_text_at(&b, lx, ly, "fill=\"#555555\" font-size=\"11\"");
+        vl_sb_printf(&b, "%zu cells skipped (node index out of range or position not finite)",
                   n_bad);
-        sb_puts(&b, "</text>\n");
+        vl_sb_puts(&b, "</text>\n");
     }
     if (n_tension_bad > 0) {
         ly += 18.0;
-        text_at(&b, lx, ly, "fill=\"#555555\" font-size=\"11\"");
-        sb_printf(&b, "%zu cells without a segment (tension or direction not finite)",
+        vl_svg_text_at(&b, lx, ly, "fill=\"#555555\" font-size=\"11\"");
+        vl_sb_printf(&b, "%zu cells without a segment (tension or direction not finite)",
                   n_tension_bad);
-        sb_puts(&b, "</text>\n");
+        vl_sb_puts(&b, "</text>\n");
     }
     if (p->curve != NULL)
-        curve_panel(&b, p->curve, curve_top, width);
-    CHECK(finish(&b, dir, "membrane", err));
+        vl_svg_curve_panel(&b, p->curve, curve_top, width);
+    CHECK(vl_svg_finish(&b, dir, "membrane", err));
 cleanup:
     free(bin_area);
     free(bin_d2);
@@ -1017,7 +488,7 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
                             struct vl_error *err)
 {
     int rc = VL_OK;
-    struct sbuf b = {0};
+    struct vl_sb b = {.max = PV_MAX_BYTES};
     double *val = NULL;
     int *level = NULL;
     size_t *order = NULL;
@@ -1036,7 +507,7 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
         FAIL(err, VL_ENOMEM, "damage preview: no memory for %zu nodes", n);
 
     /* the value of every drawable node; level -1 marks a skipped node */
-    struct bbox bb = {0};
+    struct vl_svg_bbox bb = {0};
     size_t n_ok = 0, n_bad = 0;
     double vmax = 0.0, dmax = 0.0;
     for (size_t i = 0; i < n; i++) {
@@ -1058,7 +529,7 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
         level[i] = 0;
         vmax = fmax(vmax, vv);
         n_ok++;
-        bbox_add(&bb, x, y);
+        vl_svg_bbox_add(&bb, x, y);
     }
     double scale_max = by_u ? vmax : 1.0;
     for (size_t i = 0; i < n; i++) {
@@ -1079,13 +550,13 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
                          : hypot(bb.x1 - bb.x0, bb.y1 - bb.y0) / (double)(n_ok - 1);
         }
     }
-    struct view v;
-    view_fit(&v, bb, sp);
+    struct vl_svg_view v;
+    vl_svg_view_fit(&v, bb, sp);
     double rpx = fmax(0.6, 0.5 * sp * v.s);
     if (bb.any && !(bb.x1 > bb.x0) && !(bb.y1 > bb.y0))
         rpx = fmax(rpx, 4.0); /* every node at one point */
 
-    int merged = must_merge(&v, n_ok);
+    int merged = vl_svg_must_merge(&v, n_ok);
     double bar_top = v.top + v.dh + 18.0;
     double height = bar_top + 58.0 + 18.0 * (1.0 + merged + (n_bad > 0)) + PV_MARGIN;
     const double curve_top = height - PV_MARGIN + 10.0;
@@ -1094,10 +565,10 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
     /* room for the title and for the colour bar's name right of the bar */
     const char *bar_name = by_u ? "|displacement| (m)" : "damage (0 intact, 1 all bonds broken)";
     double bar_x = PV_MARGIN + 10.0, bar_w = 300.0, bar_h = 14.0;
-    view_widen(&v, text_px(title_or(p->title, "Velum damage"), PV_TITLE_MAX, PV_TITLE_PX,
+    vl_svg_view_widen(&v, vl_svg_text_px(vl_svg_title_or(p->title, "Velum damage"), PV_TITLE_MAX, PV_TITLE_PX,
                            PV_EM_BOLD));
-    view_widen(&v, bar_x - PV_MARGIN + bar_w + 14.0 + text_px(bar_name, 64, 12.0, PV_EM));
-    svg_open(&b, view_width(&v), height, p->title, "Velum damage");
+    vl_svg_view_widen(&v, bar_x - PV_MARGIN + bar_w + 14.0 + vl_svg_text_px(bar_name, 64, 12.0, PV_EM));
+    vl_svg_open(&b, vl_svg_view_width(&v), height, p->title, "Velum damage");
 
     /* counting sort by level (stable): low values first, so damaged nodes are drawn on top */
     size_t count[PV_LEVELS + 1] = {0};
@@ -1121,22 +592,22 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
                 continue;
             char hex[8];
             viridis_hex((double)l / (PV_LEVELS - 1), hex);
-            sb_printf(&b, "<g fill=\"%s\">\n", hex);
+            vl_sb_printf(&b, "<g fill=\"%s\">\n", hex);
             for (size_t k = count[l]; k < count[l + 1]; k++) {
                 size_t i = order[k];
-                sb_puts(&b, "<circle cx=\"");
-                sb_px(&b, vx(&v, p->x[3 * i]));
-                sb_puts(&b, "\" cy=\"");
-                sb_px(&b, vy(&v, p->x[3 * i + 1]));
-                sb_puts(&b, "\" r=\"");
-                sb_px(&b, rpx);
-                sb_puts(&b, "\"/>\n");
+                vl_sb_puts(&b, "<circle cx=\"");
+                vl_svg_px(&b, vl_svg_vx(&v, p->x[3 * i]));
+                vl_sb_puts(&b, "\" cy=\"");
+                vl_svg_px(&b, vl_svg_vy(&v, p->x[3 * i + 1]));
+                vl_sb_puts(&b, "\" r=\"");
+                vl_svg_px(&b, rpx);
+                vl_sb_puts(&b, "\"/>\n");
             }
-            sb_puts(&b, "</g>\n");
+            vl_sb_puts(&b, "</g>\n");
         }
     } else {
         /* squares of PV_MERGE_PX pixels showing the largest value in them (a crack stays seen) */
-        merge_grid(&v, &gx, &gy);
+        vl_svg_merge_grid(&v, &gx, &gy);
         bin = vl_malloc_array(gx * gy, sizeof *bin);
         if (bin == NULL)
             FAIL(err, VL_ENOMEM, "damage preview: no memory for a %zu x %zu grid", gx, gy);
@@ -1145,11 +616,11 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
         for (size_t i = 0; i < n; i++) {
             if (level[i] < 0)
                 continue;
-            size_t k = merge_bin(&v, gx, gy, p->x[3 * i], p->x[3 * i + 1]);
+            size_t k = vl_svg_merge_bin(&v, gx, gy, p->x[3 * i], p->x[3 * i + 1]);
             bin[k] = fmax(bin[k], (double)level[i]);
         }
         /* crisp edges: anti-aliased squares that meet at fractional pixels leave light seams */
-        sb_puts(&b, "<g shape-rendering=\"crispEdges\">\n");
+        vl_sb_puts(&b, "<g shape-rendering=\"crispEdges\">\n");
         for (int l = 0; l < PV_LEVELS; l++) {
             int opened = 0;
             for (size_t k = 0; k < gx * gy; k++) {
@@ -1158,83 +629,83 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
                 if (!opened) {
                     char hex[8];
                     viridis_hex((double)l / (PV_LEVELS - 1), hex);
-                    sb_printf(&b, "<g fill=\"%s\">\n", hex);
+                    vl_sb_printf(&b, "<g fill=\"%s\">\n", hex);
                     opened = 1;
                 }
-                merge_rect(&b, &v, k % gx, k / gx);
+                vl_svg_merge_rect(&b, &v, k % gx, k / gx);
             }
             if (opened)
-                sb_puts(&b, "</g>\n");
+                vl_sb_puts(&b, "</g>\n");
         }
-        sb_puts(&b, "</g>\n");
+        vl_sb_puts(&b, "</g>\n");
     }
 
     /* colour bar: 64 steps (the levels the dots use), ticks, name */
-    sb_puts(&b, "<g id=\"colour-bar\" stroke=\"none\">\n");
+    vl_sb_puts(&b, "<g id=\"colour-bar\" stroke=\"none\">\n");
     for (int l = 0; l < PV_LEVELS; l++) {
         char hex[8];
         viridis_hex((double)l / (PV_LEVELS - 1), hex);
-        sb_puts(&b, "<rect x=\"");
-        sb_px(&b, bar_x + bar_w * l / PV_LEVELS);
-        sb_puts(&b, "\" y=\"");
-        sb_px(&b, bar_top);
-        sb_puts(&b, "\" width=\"");
-        sb_px(&b, bar_w / PV_LEVELS + 0.3);
-        sb_puts(&b, "\" height=\"");
-        sb_px(&b, bar_h);
-        sb_printf(&b, "\" fill=\"%s\"/>\n", hex);
+        vl_sb_puts(&b, "<rect x=\"");
+        vl_svg_px(&b, bar_x + bar_w * l / PV_LEVELS);
+        vl_sb_puts(&b, "\" y=\"");
+        vl_svg_px(&b, bar_top);
+        vl_sb_puts(&b, "\" width=\"");
+        vl_svg_px(&b, bar_w / PV_LEVELS + 0.3);
+        vl_sb_puts(&b, "\" height=\"");
+        vl_svg_px(&b, bar_h);
+        vl_sb_printf(&b, "\" fill=\"%s\"/>\n", hex);
     }
-    sb_puts(&b, "</g>\n<rect x=\"");
-    sb_px(&b, bar_x);
-    sb_puts(&b, "\" y=\"");
-    sb_px(&b, bar_top);
-    sb_puts(&b, "\" width=\"");
-    sb_px(&b, bar_w);
-    sb_puts(&b, "\" height=\"");
-    sb_px(&b, bar_h);
-    sb_puts(&b, "\" fill=\"none\" stroke=\"#333333\" stroke-width=\"0.6\"/>\n");
+    vl_sb_puts(&b, "</g>\n<rect x=\"");
+    vl_svg_px(&b, bar_x);
+    vl_sb_puts(&b, "\" y=\"");
+    vl_svg_px(&b, bar_top);
+    vl_sb_puts(&b, "\" width=\"");
+    vl_svg_px(&b, bar_w);
+    vl_sb_puts(&b, "\" height=\"");
+    vl_svg_px(&b, bar_h);
+    vl_sb_puts(&b, "\" fill=\"none\" stroke=\"#333333\" stroke-width=\"0.6\"/>\n");
     int nt = by_u ? 3 : 5;
     for (int k = 0; k < nt; k++) {
         double f = (double)k / (nt - 1);
         double x = bar_x + bar_w * f;
-        sb_puts(&b, "<path d=\"M");
-        sb_px(&b, x);
-        sb_puts(&b, " ");
-        sb_px(&b, bar_top + bar_h);
-        sb_puts(&b, "v4\" stroke=\"#333333\" stroke-width=\"0.8\"/>\n");
-        text_at(&b, x, bar_top + bar_h + 16.0, "text-anchor=\"middle\" fill=\"#000000\"");
-        sb_g(&b, f * (by_u ? vmax : 1.0));
-        sb_puts(&b, "</text>\n");
+        vl_sb_puts(&b, "<path d=\"M");
+        vl_svg_px(&b, x);
+        vl_sb_puts(&b, " ");
+        vl_svg_px(&b, bar_top + bar_h);
+        vl_sb_puts(&b, "v4\" stroke=\"#333333\" stroke-width=\"0.8\"/>\n");
+        vl_svg_text_at(&b, x, bar_top + bar_h + 16.0, "text-anchor=\"middle\" fill=\"#000000\"");
+        vl_svg_g(&b, f * (by_u ? vmax : 1.0));
+        vl_sb_puts(&b, "</text>\n");
     }
-    text_at(&b, bar_x + bar_w + 14.0, bar_top + 11.0, "fill=\"#000000\"");
-    sb_puts(&b, bar_name);
-    sb_puts(&b, "</text>\n");
+    vl_svg_text_at(&b, bar_x + bar_w + 14.0, bar_top + 11.0, "fill=\"#000000\"");
+    vl_sb_puts(&b, bar_name);
+    vl_sb_puts(&b, "</text>\n");
     double ly = bar_top + bar_h + 38.0;
-    text_at(&b, PV_MARGIN, ly, "fill=\"#000000\"");
+    vl_svg_text_at(&b, PV_MARGIN, ly, "fill=\"#000000\"");
     if (n_ok == 0) {
-        sb_puts(&b, "no nodes to draw");
+        vl_sb_puts(&b, "no nodes to draw");
     } else {
-        sb_printf(&b, "%zu nodes at their current positions; largest %s ", n_ok,
+        vl_sb_printf(&b, "%zu nodes at their current positions; largest %s ", n_ok,
                   by_u ? "|u|" : "damage");
-        sb_g(&b, dmax);
+        vl_svg_g(&b, dmax);
     }
-    sb_puts(&b, "</text>\n");
+    vl_sb_puts(&b, "</text>\n");
     if (merged) {
         ly += 18.0;
-        text_at(&b, PV_MARGIN, ly, "fill=\"#555555\" font-size=\"11\"");
-        sb_printf(&b, "%zu nodes merged onto %zu x %zu squares (largest value in each)", n_ok,
+        vl_svg_text_at(&b, PV_MARGIN, ly, "fill=\"#555555\" font-size=\"11\"");
+        vl_sb_printf(&b, "%zu nodes merged onto %zu x %zu squares (largest value in each)", n_ok,
                   gx, gy);
-        sb_puts(&b, "</text>\n");
+        vl_sb_puts(&b, "</text>\n");
     }
     if (n_bad > 0) {
         ly += 18.0;
-        text_at(&b, PV_MARGIN, ly, "fill=\"#555555\" font-size=\"11\"");
-        sb_printf(&b, "%zu nodes skipped (position or value not finite)", n_bad);
-        sb_puts(&b, "</text>\n");
+        vl_svg_text_at(&b, PV_MARGIN, ly, "fill=\"#555555\" font-size=\"11\"");
+        vl_sb_printf(&b, "%zu nodes skipped (position or value not finite)", n_bad);
+        vl_sb_puts(&b, "</text>\n");
     }
     if (p->curve != NULL)
-        curve_panel(&b, p->curve, curve_top, view_width(&v));
-    CHECK(finish(&b, dir, "damage", err));
+        vl_svg_curve_panel(&b, p->curve, curve_top, vl_svg_view_width(&v));
+    CHECK(vl_svg_finish(&b, dir, "damage", err));
 cleanup:
     free(bin);
     free(order);
@@ -1284,14 +755,14 @@ static double st_py(const struct logaxis *a, double lv)
 }
 
 /* "10" with a superscript exponent, U+2212 for the minus sign. */
-static void decade_label(struct sbuf *b, int e)
+static void decade_label(struct vl_sb *b, int e)
 {
-    sb_puts(b, "10<tspan dy=\"-6\" font-size=\"9\">");
+    vl_sb_puts(b, "10<tspan dy=\"-6\" font-size=\"9\">");
     if (e < 0)
-        sb_printf(b, "&#8722;%d", -e);
+        vl_sb_printf(b, "&#8722;%d", -e);
     else
-        sb_printf(b, "%d", e);
-    sb_puts(b, "</tspan>");
+        vl_sb_printf(b, "%d", e);
+    vl_sb_puts(b, "</tspan>");
 }
 
 /* Clips the log-log line ly = y0 + k (lx - x0) to the plot box; returns 0 if it misses it. */
@@ -1322,7 +793,7 @@ int vl_preview_study_write(const char *dir, const struct vl_preview_study *p,
                            struct vl_error *err)
 {
     int rc = VL_OK;
-    struct sbuf b = {0};
+    struct vl_sb b = {.max = PV_MAX_BYTES};
 
     if (p == NULL)
         FAIL(err, VL_EINTERNAL, "study preview: no input");
@@ -1350,33 +821,33 @@ int vl_preview_study_write(const char *dir, const struct vl_preview_study *p,
     if (n_ok == 0)
         ax.lo = -1, ax.hi = 2;
 
-    svg_open(&b, ST_W, ST_H, p->title, "Velum study: work-precision");
+    vl_svg_open(&b, ST_W, ST_H, p->title, "Velum study: work-precision");
 
     /* grid, frame, ticks and labels */
     int ndx = ax.hi - ax.lo, ndy = ay.hi - ay.lo;
     int stepx = (ndx + 7) / 8, stepy = (ndy + 7) / 8; /* at most about 8 labels */
-    sb_puts(&b, "<g id=\"grid\" stroke=\"#dddddd\" stroke-width=\"0.6\" fill=\"none\">\n");
+    vl_sb_puts(&b, "<g id=\"grid\" stroke=\"#dddddd\" stroke-width=\"0.6\" fill=\"none\">\n");
     for (int e = ax.lo; e <= ax.hi; e++) {
         double x = st_px(&ax, e);
-        sb_puts(&b, "<path d=\"M");
-        sb_px(&b, x);
-        sb_puts(&b, " ");
-        sb_px(&b, ST_Y0);
-        sb_puts(&b, "V");
-        sb_px(&b, ST_Y1);
-        sb_puts(&b, "\"/>\n");
+        vl_sb_puts(&b, "<path d=\"M");
+        vl_svg_px(&b, x);
+        vl_sb_puts(&b, " ");
+        vl_svg_px(&b, ST_Y0);
+        vl_sb_puts(&b, "V");
+        vl_svg_px(&b, ST_Y1);
+        vl_sb_puts(&b, "\"/>\n");
     }
     for (int e = ay.lo; e <= ay.hi; e++) {
         double y = st_py(&ay, e);
-        sb_puts(&b, "<path d=\"M");
-        sb_px(&b, ST_X0);
-        sb_puts(&b, " ");
-        sb_px(&b, y);
-        sb_puts(&b, "H");
-        sb_px(&b, ST_X1);
-        sb_puts(&b, "\"/>\n");
+        vl_sb_puts(&b, "<path d=\"M");
+        vl_svg_px(&b, ST_X0);
+        vl_sb_puts(&b, " ");
+        vl_svg_px(&b, y);
+        vl_sb_puts(&b, "H");
+        vl_svg_px(&b, ST_X1);
+        vl_sb_puts(&b, "\"/>\n");
     }
-    sb_puts(&b, "</g>\n<g id=\"ticks\" stroke=\"#000000\" stroke-width=\"0.8\" fill=\"none\">\n");
+    vl_sb_puts(&b, "</g>\n<g id=\"ticks\" stroke=\"#000000\" stroke-width=\"0.8\" fill=\"none\">\n");
     for (int e = ax.lo; e <= ax.hi; e++) {
         for (int m = 1; m <= 9; m++) {
             if (e == ax.hi && m > 1)
@@ -1384,11 +855,11 @@ int vl_preview_study_write(const char *dir, const struct vl_preview_study *p,
             if (m > 1 && ndx > 6)
                 break;
             double x = st_px(&ax, e + log10((double)m));
-            sb_puts(&b, "<path d=\"M");
-            sb_px(&b, x);
-            sb_puts(&b, " ");
-            sb_px(&b, ST_Y1);
-            sb_printf(&b, "v%d\"/>\n", m == 1 ? 6 : 3);
+            vl_sb_puts(&b, "<path d=\"M");
+            vl_svg_px(&b, x);
+            vl_sb_puts(&b, " ");
+            vl_svg_px(&b, ST_Y1);
+            vl_sb_printf(&b, "v%d\"/>\n", m == 1 ? 6 : 3);
         }
     }
     for (int e = ay.lo; e <= ay.hi; e++) {
@@ -1398,166 +869,166 @@ int vl_preview_study_write(const char *dir, const struct vl_preview_study *p,
             if (m > 1 && ndy > 6)
                 break;
             double y = st_py(&ay, e + log10((double)m));
-            sb_puts(&b, "<path d=\"M");
-            sb_px(&b, ST_X0);
-            sb_puts(&b, " ");
-            sb_px(&b, y);
-            sb_printf(&b, "h%d\"/>\n", m == 1 ? -6 : -3);
+            vl_sb_puts(&b, "<path d=\"M");
+            vl_svg_px(&b, ST_X0);
+            vl_sb_puts(&b, " ");
+            vl_svg_px(&b, y);
+            vl_sb_printf(&b, "h%d\"/>\n", m == 1 ? -6 : -3);
         }
     }
-    sb_puts(&b, "</g>\n<rect x=\"");
-    sb_px(&b, ST_X0);
-    sb_puts(&b, "\" y=\"");
-    sb_px(&b, ST_Y0);
-    sb_puts(&b, "\" width=\"");
-    sb_px(&b, ST_X1 - ST_X0);
-    sb_puts(&b, "\" height=\"");
-    sb_px(&b, ST_Y1 - ST_Y0);
-    sb_puts(&b, "\" fill=\"none\" stroke=\"#000000\" stroke-width=\"1\"/>\n");
+    vl_sb_puts(&b, "</g>\n<rect x=\"");
+    vl_svg_px(&b, ST_X0);
+    vl_sb_puts(&b, "\" y=\"");
+    vl_svg_px(&b, ST_Y0);
+    vl_sb_puts(&b, "\" width=\"");
+    vl_svg_px(&b, ST_X1 - ST_X0);
+    vl_sb_puts(&b, "\" height=\"");
+    vl_svg_px(&b, ST_Y1 - ST_Y0);
+    vl_sb_puts(&b, "\" fill=\"none\" stroke=\"#000000\" stroke-width=\"1\"/>\n");
     for (int e = ax.lo; e <= ax.hi; e++) {
         if ((e - ax.lo) % stepx != 0)
             continue;
-        text_at(&b, st_px(&ax, e), ST_Y1 + 22.0, "text-anchor=\"middle\" fill=\"#000000\"");
+        vl_svg_text_at(&b, st_px(&ax, e), ST_Y1 + 22.0, "text-anchor=\"middle\" fill=\"#000000\"");
         decade_label(&b, e);
-        sb_puts(&b, "</text>\n");
+        vl_sb_puts(&b, "</text>\n");
     }
     for (int e = ay.lo; e <= ay.hi; e++) {
         if ((e - ay.lo) % stepy != 0)
             continue;
-        text_at(&b, ST_X0 - 10.0, st_py(&ay, e) + 4.0, "text-anchor=\"end\" fill=\"#000000\"");
+        vl_svg_text_at(&b, ST_X0 - 10.0, st_py(&ay, e) + 4.0, "text-anchor=\"end\" fill=\"#000000\"");
         decade_label(&b, e);
-        sb_puts(&b, "</text>\n");
+        vl_sb_puts(&b, "</text>\n");
     }
-    text_at(&b, 0.5 * (ST_X0 + ST_X1), ST_Y1 + 46.0,
+    vl_svg_text_at(&b, 0.5 * (ST_X0 + ST_X1), ST_Y1 + 46.0,
             "text-anchor=\"middle\" font-size=\"13\" fill=\"#000000\"");
-    sb_puts(&b, "wall time (s)</text>\n");
-    sb_puts(&b, "<text x=\"0\" y=\"0\" transform=\"translate(");
-    sb_px(&b, ST_X0 - 58.0);
-    sb_puts(&b, " ");
-    sb_px(&b, 0.5 * (ST_Y0 + ST_Y1));
-    sb_puts(&b, ") rotate(-90)\" text-anchor=\"middle\" font-size=\"13\" fill=\"#000000\">"
+    vl_sb_puts(&b, "wall time (s)</text>\n");
+    vl_sb_puts(&b, "<text x=\"0\" y=\"0\" transform=\"translate(");
+    vl_svg_px(&b, ST_X0 - 58.0);
+    vl_sb_puts(&b, " ");
+    vl_svg_px(&b, 0.5 * (ST_Y0 + ST_Y1));
+    vl_sb_puts(&b, ") rotate(-90)\" text-anchor=\"middle\" font-size=\"13\" fill=\"#000000\">"
                 "relative error</text>\n");
 
     /* slope guides through the quickest run: error ~ w^(-1/2) (order 1), w^(-1) (order 2) */
     static const char *const GUIDE_COLOUR[2] = {"#D55E00", "#009E73"};
     static const char *const GUIDE_DASH[2] = {"7 4", "2 3"};
-    sb_puts(&b, "<g id=\"slope-guides\" fill=\"none\" stroke-width=\"1.4\">\n");
+    vl_sb_puts(&b, "<g id=\"slope-guides\" fill=\"none\" stroke-width=\"1.4\">\n");
     for (int o = 0; o < 2 && n_ok > 0; o++) {
         double seg[4];
         double k = -0.5 * (o + 1);
         if (!clip_guide(&ax, &ay, log10(p->wall[anchor]), log10(p->error[anchor]), k, seg))
             continue;
-        sb_printf(&b, "<path stroke=\"%s\" stroke-dasharray=\"%s\" d=\"M", GUIDE_COLOUR[o],
+        vl_sb_printf(&b, "<path stroke=\"%s\" stroke-dasharray=\"%s\" d=\"M", GUIDE_COLOUR[o],
                   GUIDE_DASH[o]);
-        sb_px(&b, st_px(&ax, seg[0]));
-        sb_puts(&b, " ");
-        sb_px(&b, st_py(&ay, seg[1]));
-        sb_puts(&b, "L");
-        sb_px(&b, st_px(&ax, seg[2]));
-        sb_puts(&b, " ");
-        sb_px(&b, st_py(&ay, seg[3]));
-        sb_puts(&b, "\"/>\n");
+        vl_svg_px(&b, st_px(&ax, seg[0]));
+        vl_sb_puts(&b, " ");
+        vl_svg_px(&b, st_py(&ay, seg[1]));
+        vl_sb_puts(&b, "L");
+        vl_svg_px(&b, st_px(&ax, seg[2]));
+        vl_sb_puts(&b, " ");
+        vl_svg_px(&b, st_py(&ay, seg[3]));
+        vl_sb_puts(&b, "\"/>\n");
     }
-    sb_puts(&b, "</g>\n");
+    vl_sb_puts(&b, "</g>\n");
 
     /* the rows: polyline in the given order, points, labels */
     if (n_ok > 1) {
-        sb_puts(&b, "<polyline fill=\"none\" stroke=\"#0072B2\" stroke-width=\"1.6\" points=\"");
+        vl_sb_puts(&b, "<polyline fill=\"none\" stroke=\"#0072B2\" stroke-width=\"1.6\" points=\"");
         int first = 1;
         for (size_t i = 0; i < p->n; i++) {
             double w = p->wall[i], e = p->error[i];
             if (!(w > 0.0) || !(e > 0.0) || !isfinite(w) || !isfinite(e))
                 continue;
             if (!first)
-                sb_puts(&b, " ");
+                vl_sb_puts(&b, " ");
             first = 0;
-            sb_px(&b, st_px(&ax, log10(w)));
-            sb_puts(&b, ",");
-            sb_px(&b, st_py(&ay, log10(e)));
+            vl_svg_px(&b, st_px(&ax, log10(w)));
+            vl_sb_puts(&b, ",");
+            vl_svg_px(&b, st_py(&ay, log10(e)));
         }
-        sb_puts(&b, "\"/>\n");
+        vl_sb_puts(&b, "\"/>\n");
     }
-    sb_puts(&b, "<g id=\"rows\" fill=\"#0072B2\" stroke=\"#ffffff\" stroke-width=\"1\">\n");
+    vl_sb_puts(&b, "<g id=\"rows\" fill=\"#0072B2\" stroke=\"#ffffff\" stroke-width=\"1\">\n");
     for (size_t i = 0; i < p->n; i++) {
         double w = p->wall[i], e = p->error[i];
         if (!(w > 0.0) || !(e > 0.0) || !isfinite(w) || !isfinite(e))
             continue;
-        sb_puts(&b, "<circle cx=\"");
-        sb_px(&b, st_px(&ax, log10(w)));
-        sb_puts(&b, "\" cy=\"");
-        sb_px(&b, st_py(&ay, log10(e)));
-        sb_puts(&b, "\" r=\"4.5\"/>\n");
+        vl_sb_puts(&b, "<circle cx=\"");
+        vl_svg_px(&b, st_px(&ax, log10(w)));
+        vl_sb_puts(&b, "\" cy=\"");
+        vl_svg_px(&b, st_py(&ay, log10(e)));
+        vl_sb_puts(&b, "\" r=\"4.5\"/>\n");
     }
-    sb_puts(&b, "</g>\n<g id=\"labels\" font-size=\"10\" fill=\"#333333\">\n");
+    vl_sb_puts(&b, "</g>\n<g id=\"labels\" font-size=\"10\" fill=\"#333333\">\n");
     for (size_t i = 0; i < p->n && p->labels != NULL; i++) {
         double w = p->wall[i], e = p->error[i];
         if (!(w > 0.0) || !(e > 0.0) || !isfinite(w) || !isfinite(e) || p->labels[i] == NULL)
             continue;
-        text_at(&b, st_px(&ax, log10(w)) + 7.0, st_py(&ay, log10(e)) - 7.0, NULL);
-        sb_label(&b, p->labels[i]);
-        sb_puts(&b, "</text>\n");
+        vl_svg_text_at(&b, st_px(&ax, log10(w)) + 7.0, st_py(&ay, log10(e)) - 7.0, NULL);
+        vl_svg_label(&b, p->labels[i]);
+        vl_sb_puts(&b, "</text>\n");
     }
-    sb_puts(&b, "</g>\n");
+    vl_sb_puts(&b, "</g>\n");
 
     /* legend at the right of the box */
     double lx = ST_X1 + 16.0, ly = ST_Y0 + 14.0;
-    sb_puts(&b, "<path d=\"M");
-    sb_px(&b, lx);
-    sb_puts(&b, " ");
-    sb_px(&b, ly - 4.0);
-    sb_puts(&b, "h24\" stroke=\"#0072B2\" stroke-width=\"1.6\"/>\n<circle cx=\"");
-    sb_px(&b, lx + 12.0);
-    sb_puts(&b, "\" cy=\"");
-    sb_px(&b, ly - 4.0);
-    sb_puts(&b, "\" r=\"4.5\" fill=\"#0072B2\" stroke=\"#ffffff\" stroke-width=\"1\"/>\n");
-    text_at(&b, lx + 30.0, ly, "fill=\"#000000\"");
-    sb_puts(&b, "runs");
+    vl_sb_puts(&b, "<path d=\"M");
+    vl_svg_px(&b, lx);
+    vl_sb_puts(&b, " ");
+    vl_svg_px(&b, ly - 4.0);
+    vl_sb_puts(&b, "h24\" stroke=\"#0072B2\" stroke-width=\"1.6\"/>\n<circle cx=\"");
+    vl_svg_px(&b, lx + 12.0);
+    vl_sb_puts(&b, "\" cy=\"");
+    vl_svg_px(&b, ly - 4.0);
+    vl_sb_puts(&b, "\" r=\"4.5\" fill=\"#0072B2\" stroke=\"#ffffff\" stroke-width=\"1\"/>\n");
+    vl_svg_text_at(&b, lx + 30.0, ly, "fill=\"#000000\"");
+    vl_sb_puts(&b, "runs");
     if (p->parameter != NULL && p->parameter[0] != '\0') {
-        sb_puts(&b, " (");
-        sb_text(&b, p->parameter, PV_LABEL_MAX);
-        sb_puts(&b, ")");
+        vl_sb_puts(&b, " (");
+        vl_svg_text(&b, p->parameter, PV_LABEL_MAX);
+        vl_sb_puts(&b, ")");
     }
-    sb_puts(&b, "</text>\n");
+    vl_sb_puts(&b, "</text>\n");
     for (int o = 0; o < 2; o++) {
         ly += 20.0;
-        sb_printf(&b, "<path d=\"M");
-        sb_px(&b, lx);
-        sb_puts(&b, " ");
-        sb_px(&b, ly - 4.0);
-        sb_printf(&b, "h24\" fill=\"none\" stroke=\"%s\" stroke-dasharray=\"%s\" "
+        vl_sb_printf(&b, "<path d=\"M");
+        vl_svg_px(&b, lx);
+        vl_sb_puts(&b, " ");
+        vl_svg_px(&b, ly - 4.0);
+        vl_sb_printf(&b, "h24\" fill=\"none\" stroke=\"%s\" stroke-dasharray=\"%s\" "
                       "stroke-width=\"1.4\"/>\n",
                   GUIDE_COLOUR[o], GUIDE_DASH[o]);
-        text_at(&b, lx + 30.0, ly, "fill=\"#000000\"");
-        sb_puts(&b, o == 0 ? "order 1: slope &#8722;1/2" : "order 2: slope &#8722;1");
-        sb_puts(&b, "</text>\n");
+        vl_svg_text_at(&b, lx + 30.0, ly, "fill=\"#000000\"");
+        vl_sb_puts(&b, o == 0 ? "order 1: slope &#8722;1/2" : "order 2: slope &#8722;1");
+        vl_sb_puts(&b, "</text>\n");
     }
     if (n_ok < p->n) {
         ly += 20.0;
-        text_at(&b, lx, ly, "fill=\"#555555\" font-size=\"11\"");
-        sb_printf(&b, "%zu of %zu rows not drawn", p->n - n_ok, p->n);
-        sb_puts(&b, "</text>\n");
-        text_at(&b, lx, ly + 14.0, "fill=\"#555555\" font-size=\"11\"");
-        sb_puts(&b, "(error or time not &gt; 0)</text>\n");
+        vl_svg_text_at(&b, lx, ly, "fill=\"#555555\" font-size=\"11\"");
+        vl_sb_printf(&b, "%zu of %zu rows not drawn", p->n - n_ok, p->n);
+        vl_sb_puts(&b, "</text>\n");
+        vl_svg_text_at(&b, lx, ly + 14.0, "fill=\"#555555\" font-size=\"11\"");
+        vl_sb_puts(&b, "(error or time not &gt; 0)</text>\n");
     }
     if (n_ok == 0) {
-        text_at(&b, 0.5 * (ST_X0 + ST_X1), 0.5 * (ST_Y0 + ST_Y1),
+        vl_svg_text_at(&b, 0.5 * (ST_X0 + ST_X1), 0.5 * (ST_Y0 + ST_Y1),
                 "text-anchor=\"middle\" fill=\"#555555\"");
-        sb_puts(&b, "no rows with positive error and wall time</text>\n");
+        vl_sb_puts(&b, "no rows with positive error and wall time</text>\n");
     }
 
     /* caption: what the guides mean */
-    text_at(&b, PV_MARGIN, ST_H - 34.0, "font-size=\"11\" fill=\"#333333\"");
-    sb_puts(&b, "Slope guides through the quickest run: error &#8733; w<tspan dy=\"-5\" "
+    vl_svg_text_at(&b, PV_MARGIN, ST_H - 34.0, "font-size=\"11\" fill=\"#333333\"");
+    vl_sb_puts(&b, "Slope guides through the quickest run: error &#8733; w<tspan dy=\"-5\" "
                 "font-size=\"8\">&#8722;1/2</tspan><tspan dy=\"5\"> (order 1) and </tspan>w"
                 "<tspan dy=\"-5\" font-size=\"8\">&#8722;1</tspan><tspan dy=\"5\"> (order 2) "
                 "in wall time w.</tspan></text>\n");
-    text_at(&b, PV_MARGIN, ST_H - 18.0, "font-size=\"11\" fill=\"#333333\"");
-    sb_puts(&b, "For a 2-D problem whose cost grows linearly with the number of unknowns N "
+    vl_svg_text_at(&b, PV_MARGIN, ST_H - 18.0, "font-size=\"11\" fill=\"#333333\"");
+    vl_sb_puts(&b, "For a 2-D problem whose cost grows linearly with the number of unknowns N "
                 "&#8733; h<tspan dy=\"-5\" font-size=\"8\">&#8722;2</tspan><tspan dy=\"5\">, "
                 "error &#8733; h</tspan><tspan dy=\"-5\" font-size=\"8\">p</tspan><tspan "
                 "dy=\"5\"> &#8733; w</tspan><tspan dy=\"-5\" font-size=\"8\">&#8722;p/2"
                 "</tspan><tspan dy=\"5\">.</tspan></text>\n");
-    CHECK(finish(&b, dir, "study", err));
+    CHECK(vl_svg_finish(&b, dir, "study", err));
 cleanup:
     free(b.p);
     return rc;

@@ -21,6 +21,8 @@
  * dataset it names is first opened in DIR/result.h5 and its shape and type checked against what
  * the XML claims; the NumberType/Precision in the XML are the dataset's own. */
 
+#include "sbuf.h"
+
 #include "velum-internal/check.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
@@ -44,72 +46,28 @@
 #define VERTICES_PATH VIEW_ROOT "/vertices"
 #define VIEW_PATH_MAX VL_OUT_PATH_MAX /* a contract path, or a view path (much shorter) */
 
-/* ---- a growing text buffer ----------------------------------------------------------------- */
-
-struct sb {
-    char *p;
-    size_t len, cap;
-    int bad; /* out of memory or over XDMF_BYTES_MAX */
-};
-
-static void sb_printf(struct sb *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void sb_printf(struct sb *b, const char *fmt, ...)
-{
-    if (b->bad)
-        return;
-    for (;;) {
-        size_t room = b->cap - b->len;
-        va_list ap;
-        va_start(ap, fmt);
-        int n = vsnprintf(b->p != NULL ? b->p + b->len : NULL, room, fmt, ap);
-        va_end(ap);
-        if (n < 0) {
-            b->bad = 1;
-            return;
-        }
-        if ((size_t)n < room) {
-            b->len += (size_t)n;
-            return;
-        }
-        size_t cap = b->cap > 0 ? b->cap : 4096;
-        while (cap - b->len <= (size_t)n)
-            cap *= 2;
-        if (cap > XDMF_BYTES_MAX) {
-            b->bad = 1;
-            return;
-        }
-        char *q = realloc(b->p, cap);
-        if (q == NULL) {
-            b->bad = 1;
-            return;
-        }
-        b->p = q;
-        b->cap = cap;
-    }
-}
-
 /* Appends s with the five XML special characters escaped. */
-static void sb_xml(struct sb *b, const char *s)
+static void sb_xml(struct vl_sb *b, const char *s)
 {
     for (; *s != '\0'; s++) {
         switch (*s) {
         case '<':
-            sb_printf(b, "&lt;");
+            vl_sb_printf(b, "&lt;");
             break;
         case '>':
-            sb_printf(b, "&gt;");
+            vl_sb_printf(b, "&gt;");
             break;
         case '&':
-            sb_printf(b, "&amp;");
+            vl_sb_printf(b, "&amp;");
             break;
         case '"':
-            sb_printf(b, "&quot;");
+            vl_sb_printf(b, "&quot;");
             break;
         case '\'':
-            sb_printf(b, "&apos;");
+            vl_sb_printf(b, "&apos;");
             break;
         default:
-            sb_printf(b, "%c", *s);
+            vl_sb_printf(b, "%c", *s);
         }
     }
 }
@@ -209,15 +167,15 @@ static int expect_shape(const struct dsinfo *d, const char *path, int rank, cons
 
 /* ---- XML pieces ---------------------------------------------------------------------------- */
 
-static void item_hdf(struct sb *b, const char *indent, const char *path, const struct dsinfo *d)
+static void item_hdf(struct vl_sb *b, const char *indent, const char *path, const struct dsinfo *d)
 {
     char dims[128];
     dims_text(dims, sizeof dims, d->rank, d->dims);
-    sb_printf(b, "%s<DataItem Dimensions=\"%s\" NumberType=\"%s\" Precision=\"%d\" Format=\"HDF\">"
+    vl_sb_printf(b, "%s<DataItem Dimensions=\"%s\" NumberType=\"%s\" Precision=\"%d\" Format=\"HDF\">"
                  XDMF_H5_NAME ":",
               indent, dims, d->numtype, d->precision);
     sb_xml(b, path);
-    sb_printf(b, "</DataItem>\n");
+    vl_sb_printf(b, "</DataItem>\n");
 }
 
 /* The shortest of %.15g, %.16g, %.17g that reads back as v: "1e-05", not
@@ -275,14 +233,14 @@ static const char *conn_shape(const struct vl_xdmf *x, const struct topo_kind *t
     return "/mesh/cells";
 }
 
-static void topology_xml(struct sb *b, const struct vl_xdmf *x, const struct topo_kind *tk,
+static void topology_xml(struct vl_sb *b, const struct vl_xdmf *x, const struct topo_kind *tk,
                          const char *conn_path, const struct dsinfo *conn)
 {
-    sb_printf(b, "        <Topology TopologyType=\"%s\" NumberOfElements=\"%zu\"%s>\n",
+    vl_sb_printf(b, "        <Topology TopologyType=\"%s\" NumberOfElements=\"%zu\"%s>\n",
               tk->xdmf_name, tk->cloud ? x->nodes : x->cells,
               tk->cloud ? " NodesPerElement=\"1\"" : "");
     item_hdf(b, "          ", conn_path, conn);
-    sb_printf(b, "        </Topology>\n");
+    vl_sb_printf(b, "        </Topology>\n");
 }
 
 /* ---- the arrays of a frame and where each one lives ---------------------------------------- */
@@ -476,7 +434,7 @@ cleanup:
 }
 
 /* One array of frame k: the dataset that holds it must have exactly the per-frame shape. */
-static int arr_xml(struct sb *b, hid_t file, const char *h5path, const struct vl_xdmf *x,
+static int arr_xml(struct vl_sb *b, hid_t file, const char *h5path, const struct vl_xdmf *x,
                    const struct arr *a, size_t k, struct vl_error *err)
 {
     int rc = VL_OK;
@@ -490,22 +448,22 @@ static int arr_xml(struct sb *b, hid_t file, const char *h5path, const struct vl
     CHECK(expect_shape(&d, path, a->shown > 1 ? 2 : 1, want, err));
     CHECK(type_check(&d, path, a->type, err));
     if (a->geometry) {
-        sb_printf(b, "        <Geometry GeometryType=\"%s\">\n", a->shown == 3 ? "XYZ" : "XY");
+        vl_sb_printf(b, "        <Geometry GeometryType=\"%s\">\n", a->shown == 3 ? "XYZ" : "XY");
         item_hdf(b, "          ", path, &d);
-        sb_printf(b, "        </Geometry>\n");
+        vl_sb_printf(b, "        </Geometry>\n");
         goto cleanup;
     }
-    sb_printf(b, "        <Attribute Name=\"");
+    vl_sb_printf(b, "        <Attribute Name=\"");
     sb_xml(b, a->name);
-    sb_printf(b, "\" AttributeType=\"%s\" Center=\"%s\">\n", a->shown == 3 ? "Vector" : "Scalar",
+    vl_sb_printf(b, "\" AttributeType=\"%s\" Center=\"%s\">\n", a->shown == 3 ? "Vector" : "Scalar",
               a->center == VL_XDMF_NODE ? "Node" : "Cell");
     item_hdf(b, "          ", path, &d);
-    sb_printf(b, "        </Attribute>\n");
+    vl_sb_printf(b, "        </Attribute>\n");
 cleanup:
     return rc;
 }
 
-static int grid_xml(struct sb *b, hid_t file, const char *h5path, const struct vl_xdmf *x,
+static int grid_xml(struct vl_sb *b, hid_t file, const char *h5path, const struct vl_xdmf *x,
                     const struct arr *a, int n, size_t k, struct vl_error *err)
 {
     int rc = VL_OK;
@@ -521,12 +479,12 @@ static int grid_xml(struct sb *b, hid_t file, const char *h5path, const struct v
     if (conn.is_float)
         FAIL(err, VL_EINTERNAL, "result.xdmf: %s holds floats, not node indices", cpath);
     round_trip(tv, sizeof tv, x->times[k]);
-    sb_printf(b, "      <Grid Name=\"frame_%zu\" GridType=\"Uniform\">\n", k);
-    sb_printf(b, "        <Time Value=\"%s\"/>\n", tv);
+    vl_sb_printf(b, "      <Grid Name=\"frame_%zu\" GridType=\"Uniform\">\n", k);
+    vl_sb_printf(b, "        <Time Value=\"%s\"/>\n", tv);
     topology_xml(b, x, tk, cpath, &conn);
     for (int i = 0; i < n; i++)
         CHECK(arr_xml(b, file, h5path, x, &a[i], k, err));
-    sb_printf(b, "      </Grid>\n");
+    vl_sb_printf(b, "      </Grid>\n");
 cleanup:
     return rc;
 }
@@ -535,7 +493,7 @@ int vl_xdmf_write(const char *dir, const struct vl_xdmf *x, struct vl_error *err
 {
     int rc = VL_OK;
     hid_t fapl = H5I_INVALID_HID, file = H5I_INVALID_HID;
-    struct sb b = {0};
+    struct vl_sb b = {.max = XDMF_BYTES_MAX};
     struct arr a[ARR_MAX];
     char names[ARR_MAX][XDMF_NAME_MAX + 3];
     char h5path[VL_OUT_PATH_MAX];
@@ -561,14 +519,14 @@ int vl_xdmf_write(const char *dir, const struct vl_xdmf *x, struct vl_error *err
              "vl_h5_publish)", h5path);
     CHECK(sources_check(file, h5path, x, err));
 
-    sb_printf(&b, "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n");
-    sb_printf(&b, "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n");
-    sb_printf(&b, "  <Domain>\n");
-    sb_printf(&b, "    <Grid Name=\"velum\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
+    vl_sb_printf(&b, "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n");
+    vl_sb_printf(&b, "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n");
+    vl_sb_printf(&b, "  <Domain>\n");
+    vl_sb_printf(&b, "    <Grid Name=\"velum\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
     for (size_t k = 0; k < x->frames; k++)
         CHECK(grid_xml(&b, file, h5path, x, a, n, k, err));
-    sb_printf(&b, "    </Grid>\n  </Domain>\n</Xdmf>\n");
-    if (b.bad)
+    vl_sb_printf(&b, "    </Grid>\n  </Domain>\n</Xdmf>\n");
+    if (b.failed)
         FAIL(err, VL_ENOMEM, "result.xdmf: out of memory (or over %u bytes)", XDMF_BYTES_MAX);
     CHECK(vl_file_write_atomic(dir, XDMF_NAME, b.p, b.len, err));
 cleanup:
