@@ -58,6 +58,10 @@ const struct vl_field_def *vl_field_get(unsigned bit);
 /* Its result.h5 path ("?" for an unknown bit). */
 const char *vl_field_path(unsigned bit);
 
+/* The fields computed from the state (those with a compute function): what any run with
+ * positions and velocities can write without computing anything itself. */
+unsigned vl_fields_computed(void);
+
 /* Doubles of scratch that vl_fields_frame_write_state needs for `fields` (0: none). */
 size_t vl_fields_scratch(unsigned fields, size_t nodes);
 

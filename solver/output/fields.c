@@ -98,6 +98,15 @@ static int field_dims(const struct vl_field_def *f, size_t nodes, size_t cells, 
     return f->components > 1 ? 2 : 1;
 }
 
+unsigned vl_fields_computed(void)
+{
+    unsigned bits = 0;
+    for (size_t i = 0; i < N_FIELDS; i++)
+        if (fields[i].compute != NULL)
+            bits |= fields[i].bit;
+    return bits;
+}
+
 size_t vl_fields_scratch(unsigned fields_asked, size_t nodes)
 {
     size_t most = 0;

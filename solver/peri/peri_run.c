@@ -606,7 +606,7 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         steps = 1;
     double dt = T / (double)steps;
 
-    unsigned have = VL_FIELD_POSITION | VL_FIELD_DISPLACEMENT | VL_FIELD_VELOCITY;
+    unsigned have = vl_fields_computed(); /* position, displacement, velocity */
     if (p->features & VL_PERI_FRACTURE)
         have |= VL_FIELD_DAMAGE;
     if (p->features & VL_PERI_PLASTIC)

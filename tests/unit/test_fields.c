@@ -19,7 +19,14 @@
 
 #include "unit.h"
 
-#define ALL_BITS_END (VL_FIELD_PLASTIC_STRETCH << 1)
+/* One past the registry's highest bit. */
+static unsigned bits_end(void)
+{
+    unsigned top = 0;
+    for (size_t i = 0; i < vl_field_count(); i++)
+        top = vl_field_at(i)->bit > top ? vl_field_at(i)->bit : top;
+    return top << 1;
+}
 
 TEST(table_matches_the_contract)
 {
@@ -38,12 +45,17 @@ TEST(table_matches_the_contract)
         EXPECT(vl_field_get(f->bit) == f);
         EXPECT(strcmp(vl_field_path(f->bit), f->path) == 0);
     }
-    EXPECT(seen == ALL_BITS_END - 1u); /* every enum vl_field bit, nothing else */
+    /* every enum vl_field bit up to the highest, each once (velum/scene.h numbers them from 0) */
+    EXPECT(seen == bits_end() - 1u);
+    EXPECT(seen & VL_FIELD_PLASTIC_STRETCH);
     EXPECT(vl_field_count() <= VL_FIELDS_MAX);
     EXPECT(vl_field_at(vl_field_count()) == NULL);
-    EXPECT(vl_field_get(ALL_BITS_END) == NULL);
+    EXPECT(vl_field_get(bits_end()) == NULL);
     EXPECT(vl_fields_scratch(VL_FIELD_POSITION | VL_FIELD_VELOCITY, 10) == 0);
     EXPECT(vl_fields_scratch(VL_FIELD_DISPLACEMENT | VL_FIELD_DAMAGE, 10) == 30);
+    unsigned computed = VL_FIELD_POSITION | VL_FIELD_DISPLACEMENT | VL_FIELD_VELOCITY;
+    EXPECT((vl_fields_computed() & computed) == computed);
+    EXPECT(!(vl_fields_computed() & (VL_FIELD_STATE | VL_FIELD_DAMAGE | VL_FIELD_TEMPERATURE)));
 }
 
 TEST(xdmf_order)
@@ -135,7 +147,7 @@ TEST(refuses_what_it_cannot_write)
     struct vl_h5 *h = NULL;
     const double x[3] = {0, 0, 0}, X[2] = {0, 0};
     EXPECT(vl_h5_open(dir, &h, &err) == VL_OK);
-    EXPECT(vl_field_frame_write(h, ALL_BITS_END, 0, x, &err) == VL_EINTERNAL);
+    EXPECT(vl_field_frame_write(h, bits_end(), 0, x, &err) == VL_EINTERNAL);
     EXPECT(strstr(err.msg, "not in the registry") != NULL);
     /* velocity asked of a model without velocities (the membrane's state) */
     memset(&err, 0, sizeof err);
