@@ -9,7 +9,7 @@
 
 #include <stddef.h>
 
-#include "sbuf.h"
+#include "velum-internal/sbuf.h"
 #include "velum/common.h"
 #include "velum/preview.h"
 

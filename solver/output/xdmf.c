@@ -21,7 +21,7 @@
  * dataset it names is first opened in DIR/result.h5 and its shape and type checked against what
  * the XML claims; the NumberType/Precision in the XML are the dataset's own. */
 
-#include "sbuf.h"
+#include "velum-internal/sbuf.h"
 
 #include "velum-internal/check.h"
 #include "velum/output.h"

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
-/* output/sbuf.c: the growing text buffer (sbuf.h). */
+/* util/sbuf.c: the growing text buffer (velum-internal/sbuf.h). */
 
-#include "sbuf.h"
+#include "velum-internal/sbuf.h"
 
 #include <stdio.h>
 #include <stdlib.h>

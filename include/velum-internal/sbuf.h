@@ -1,13 +1,13 @@
 /* SPDX-License-Identifier: MIT */
-/* output/sbuf.h: the growing text buffer of the output module's text files (preview.svg,
- * result.xdmf). Internal to the output module.
+/* velum-internal/sbuf.h: a growing text buffer (util/sbuf.c), in the core layer so that both
+ * programs can use it; the output module builds preview.svg and result.xdmf in it.
  *
  * A failure is sticky: once an append runs out of memory or would take the text past `max`
  * bytes, `failed` is set and every later append is ignored, so a writer appends without
  * checking and looks at `failed` once before it writes the file. The text is always
  * NUL-terminated (p is NULL while nothing has been appended). */
-#ifndef VELUM_OUTPUT_SBUF_H
-#define VELUM_OUTPUT_SBUF_H
+#ifndef VELUM_INTERNAL_SBUF_H
+#define VELUM_INTERNAL_SBUF_H
 
 #include <stdarg.h>
 #include <stddef.h>
