@@ -1,176 +1,192 @@
 /* SPDX-License-Identifier: MIT */
-/* srv_router.c: path and method dispatch of the REST API (see srv_router.h). The table is the
- * whole API surface: adding an endpoint is one row here and one handler in srv_http.c. Each
- * row's path template is the path of the OpenAPI document (docs/openapi.json); the unit test
- * test_srv_openapi checks that the two list the same paths and methods. */
+/* srv_router.c: the route table and path matching of the REST API (see srv_router.h). The
+ * table holds what the handler files register; nothing here names a route. */
 #include "srv_router.h"
 
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
-struct row {
-    enum srv_route route;
-    const char *name;
-    const char *allow;
-    const char *path; /* template as in the OpenAPI document */
+#define MAX_ROUTES 128
+#define ALLOW_LEN 64
+
+/* The methods a row may name, in the order an Allow value lists them. */
+static const char *const methods[] = {"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE"};
+#define N_METHODS (sizeof methods / sizeof methods[0])
+
+struct entry {
+    const struct srv_route *row;
+    char allow[ALLOW_LEN]; /* of every row with this path */
 };
 
-static const struct row rows[] = {
-    {SRV_R_NONE, "none", "", NULL},
-    {SRV_R_HEALTH, "health", "GET, HEAD", "/health"},
-    {SRV_R_METRICS, "metrics", "GET, HEAD", "/metrics"},
-    {SRV_R_JOBS, "jobs", "GET, HEAD, POST", "/v1/jobs"},
-    {SRV_R_JOB, "job", "GET, HEAD, DELETE", "/v1/jobs/{id}"},
-    {SRV_R_CANCEL, "cancel", "POST", "/v1/jobs/{id}/cancel"},
-    {SRV_R_FILES, "files", "GET, HEAD", "/v1/jobs/{id}/files"},
-    {SRV_R_FILE, "file", "GET, HEAD", "/v1/jobs/{id}/files/{name}"},
-    {SRV_R_RESULT, "result", "GET, HEAD", "/v1/jobs/{id}/result"},
-    {SRV_R_REPORT, "report", "GET, HEAD", "/v1/jobs/{id}/report"},
-    {SRV_R_LOG, "log", "GET, HEAD", "/v1/jobs/{id}/log"},
-    {SRV_R_VALIDATE, "validate", "POST", "/v1/validate"},
-    {SRV_R_SCHEMA, "schema", "GET, HEAD", "/v1/schemas/job-spec.json"},
-    {SRV_R_SERVICE_INFO, "service_info", "GET, HEAD", "/v1/service-info"},
-    {SRV_R_SWEEPS, "sweeps", "POST", "/v1/sweeps"},
-    {SRV_R_SWEEP, "sweep", "GET, HEAD", "/v1/sweeps/{id}"},
-    {SRV_R_SWEEP_TABLE, "sweep_table", "GET, HEAD", "/v1/sweeps/{id}/table"},
-    {SRV_R_SWEEP_CANCEL, "sweep_cancel", "POST", "/v1/sweeps/{id}/cancel"},
-    {SRV_R_OPENAPI, "openapi", "GET, HEAD", "/v1/openapi.json"},
-    {SRV_R_UI, "ui", "GET, HEAD", "/"},
-    {SRV_R_UI_FILE, "ui_file", "GET, HEAD", "/ui/{file}"},
-    {SRV_R_HISTORY, "history", "GET, HEAD", "/v1/jobs/{id}/history"},
-};
+static struct entry table[MAX_ROUTES];
+static size_t n_table;
 
-_Static_assert(sizeof rows / sizeof rows[0] == SRV_R_N, "one row per route");
-
-#define N_ROWS (sizeof rows / sizeof rows[0])
-
-size_t srv_route_count(void)
+static void die(const struct srv_route *r, const char *why)
 {
-    return N_ROWS;
+    fprintf(stderr, "velumd: route %s %s: %s\n", r->method ? r->method : "(null)",
+            r->path ? r->path : "(null)", why);
+    abort();
 }
 
-const char *srv_route_path(enum srv_route r)
+/* 1 when a row of method `row_method` answers a request of method `method`. */
+static int takes(const char *row_method, const char *method)
 {
-    return (size_t)r < N_ROWS ? rows[r].path : NULL;
+    return strcmp(row_method, method) == 0 ||
+           (strcmp(row_method, "GET") == 0 && strcmp(method, "HEAD") == 0);
 }
 
-const char *srv_route_allow(enum srv_route r)
+static int known_method(const char *m)
 {
-    return (size_t)r < N_ROWS ? rows[r].allow : "";
-}
-
-const char *srv_route_name(enum srv_route r)
-{
-    if ((size_t)r >= N_ROWS)
-        return "none";
-    return rows[r].name;
-}
-
-/* 1 when method is one of the comma-separated names in allow. */
-static int allowed(const char *allow, const char *method)
-{
-    size_t ml = strlen(method);
-    const char *p = allow;
-    while (*p != '\0') {
-        const char *e = strchr(p, ',');
-        size_t n = e ? (size_t)(e - p) : strlen(p);
-        if (n == ml && memcmp(p, method, n) == 0)
+    for (size_t k = 0; k < N_METHODS; k++) {
+        if (strcmp(methods[k], m) == 0 && strcmp(m, "HEAD") != 0)
             return 1;
-        if (e == NULL)
-            break;
-        p = e + 1;
-        while (*p == ' ')
-            p++;
     }
     return 0;
 }
 
-/* /v1/sweeps/{id}[/table|/cancel]: the route, with m->id set. */
-static enum srv_route match_sweep(const char *id, struct srv_match *m)
+/* 1 when the template is well formed: starts with '/', every '{' closes before the next '/'
+ * with a non-empty name. */
+static int good_template(const char *p)
 {
-    const char *slash = strchr(id, '/');
-    size_t idn = slash ? (size_t)(slash - id) : strlen(id);
-    enum srv_route r = SRV_R_NONE;
-    if (idn == 0 || idn >= sizeof m->id)
-        return SRV_R_NONE;
-    if (slash == NULL)
-        r = SRV_R_SWEEP;
-    else if (strcmp(slash + 1, "table") == 0)
-        r = SRV_R_SWEEP_TABLE;
-    else if (strcmp(slash + 1, "cancel") == 0)
-        r = SRV_R_SWEEP_CANCEL;
-    if (r != SRV_R_NONE) {
-        memcpy(m->id, id, idn);
-        m->id[idn] = '\0';
+    if (p == NULL || p[0] != '/')
+        return 0;
+    for (; *p != '\0'; p++) {
+        if (*p != '{')
+            continue;
+        size_t n = strcspn(p + 1, "}/{");
+        if (n == 0 || p[1 + n] != '}')
+            return 0;
+        p += n + 1;
     }
-    return r;
+    return 1;
 }
 
-enum srv_route srv_route_match(const char *url, const char *method, struct srv_match *m)
+/* The Allow value of path, from every registered row. */
+static void compute_allow(const char *path, char out[ALLOW_LEN])
 {
-    memset(m, 0, sizeof *m);
-    enum srv_route r = SRV_R_NONE;
-    const char *q = url;
-    if (strcmp(url, "/health") == 0) {
-        r = SRV_R_HEALTH;
-    } else if (strcmp(url, "/metrics") == 0) {
-        r = SRV_R_METRICS;
-    } else if (strcmp(url, "/") == 0) {
-        r = SRV_R_UI;
-    } else if (strncmp(url, "/ui/", 4) == 0 && url[4] != '\0') {
-        r = SRV_R_UI_FILE;
-        m->name = url + 4;
-    } else if (strncmp(url, "/v1/", 4) == 0) {
-        m->v1 = 1;
-        q = url + 4;
-        if (strcmp(q, "jobs") == 0) {
-            r = SRV_R_JOBS;
-        } else if (strcmp(q, "validate") == 0) {
-            r = SRV_R_VALIDATE;
-        } else if (strcmp(q, "schemas/job-spec.json") == 0) {
-            r = SRV_R_SCHEMA;
-        } else if (strcmp(q, "service-info") == 0) {
-            r = SRV_R_SERVICE_INFO;
-        } else if (strcmp(q, "sweeps") == 0) {
-            r = SRV_R_SWEEPS;
-        } else if (strncmp(q, "sweeps/", 7) == 0) {
-            r = match_sweep(q + 7, m);
-        } else if (strcmp(q, "openapi.json") == 0) {
-            r = SRV_R_OPENAPI;
-        } else if (strncmp(q, "jobs/", 5) == 0) {
-            const char *id = q + 5;
-            const char *slash = strchr(id, '/');
-            size_t idn = slash ? (size_t)(slash - id) : strlen(id);
-            if (idn > 0) {
-                const char *rest = slash ? slash + 1 : NULL;
-                if (rest == NULL)
-                    r = SRV_R_JOB;
-                else if (strcmp(rest, "cancel") == 0)
-                    r = SRV_R_CANCEL;
-                else if (strcmp(rest, "files") == 0)
-                    r = SRV_R_FILES;
-                else if (strcmp(rest, "result") == 0)
-                    r = SRV_R_RESULT;
-                else if (strcmp(rest, "report") == 0)
-                    r = SRV_R_REPORT;
-                else if (strcmp(rest, "log") == 0)
-                    r = SRV_R_LOG;
-                else if (strcmp(rest, "history") == 0)
-                    r = SRV_R_HISTORY;
-                else if (strncmp(rest, "files/", 6) == 0 && rest[6] != '\0') {
-                    r = SRV_R_FILE;
-                    m->name = rest + 6;
-                }
-                if (r != SRV_R_NONE && idn < sizeof m->id) {
-                    memcpy(m->id, id, idn);
-                    m->id[idn] = '\0';
-                }
+    size_t o = 0;
+    out[0] = '\0';
+    for (size_t k = 0; k < N_METHODS; k++) {
+        int has = 0;
+        for (size_t i = 0; i < n_table && !has; i++) {
+            const struct srv_route *r = table[i].row;
+            has = strcmp(r->path, path) == 0 && takes(r->method, methods[k]);
+        }
+        if (has)
+            o += (size_t)snprintf(out + o, ALLOW_LEN - o, "%s%s", o ? ", " : "", methods[k]);
+    }
+}
+
+void srv_route_register(const struct srv_route *rows, size_t n)
+{
+    for (size_t k = 0; k < n; k++) {
+        const struct srv_route *r = &rows[k];
+        if (r->method == NULL || !known_method(r->method))
+            die(r, "unknown method (GET, POST, PUT, PATCH or DELETE)");
+        if (!good_template(r->path))
+            die(r, "bad path template");
+        if (r->name == NULL || r->name[0] == '\0')
+            die(r, "no name");
+        for (size_t i = 0; i < n_table; i++) {
+            if (strcmp(table[i].row->path, r->path) == 0 &&
+                strcmp(table[i].row->method, r->method) == 0)
+                die(r, "registered twice");
+        }
+        if (n_table == MAX_ROUTES)
+            die(r, "the route table is full (MAX_ROUTES)");
+        table[n_table++].row = r;
+    }
+    for (size_t i = 0; i < n_table; i++)
+        compute_allow(table[i].row->path, table[i].allow);
+}
+
+size_t srv_route_count(void)
+{
+    return n_table;
+}
+
+const struct srv_route *srv_route_at(size_t i)
+{
+    return i < n_table ? table[i].row : NULL;
+}
+
+const char *srv_route_allow(const struct srv_route *r)
+{
+    for (size_t i = 0; r != NULL && i < n_table; i++) {
+        if (table[i].row == r)
+            return table[i].allow;
+    }
+    return "";
+}
+
+const char *srv_route_name(const struct srv_route *r)
+{
+    return r != NULL ? r->name : "none";
+}
+
+/* Matches url against the row's template; on a match fills id and *name. */
+static int match_path(const struct srv_route *rt, const char *url, char id[SRV_ROUTE_PARAM_MAX],
+                      const char **name)
+{
+    const char *p = rt->path, *u = url;
+    int have_id = 0;
+    id[0] = '\0';
+    *name = NULL;
+    while (*p != '\0') {
+        if (*p != '{') {
+            if (*u != *p)
+                return 0;
+            p++;
+            u++;
+            continue;
+        }
+        const char *close = strchr(p, '}');
+        int rest = (rt->flags & SRV_ROUTE_REST) && close[1] == '\0';
+        size_t n = rest ? strlen(u) : strcspn(u, "/");
+        if (n == 0)
+            return 0;
+        if (rest) {
+            *name = u;
+        } else if (!have_id) {
+            have_id = 1;
+            if (n < SRV_ROUTE_PARAM_MAX) {
+                memcpy(id, u, n);
+                id[n] = '\0';
             }
         }
+        u += n;
+        p = close + 1;
     }
-    m->route = r;
-    if (r == SRV_R_NONE)
-        return r;
-    m->allow = rows[r].allow;
-    m->method_ok = allowed(m->allow, method);
-    return r;
+    return *u == '\0';
+}
+
+const struct srv_route *srv_route_match(const char *url, const char *method,
+                                        struct srv_match *m)
+{
+    memset(m, 0, sizeof *m);
+    m->v1 = strncmp(url, "/v1/", 4) == 0;
+    const struct entry *first = NULL;
+    char id[SRV_ROUTE_PARAM_MAX];
+    const char *name;
+    for (size_t i = 0; i < n_table; i++) {
+        const struct entry *e = &table[i];
+        if (!match_path(e->row, url, id, &name))
+            continue;
+        int ok = takes(e->row->method, method);
+        if (first != NULL && !ok)
+            continue;
+        first = e;
+        memcpy(m->id, id, sizeof m->id);
+        m->name = name;
+        if (ok) {
+            m->method_ok = 1;
+            break;
+        }
+    }
+    if (first == NULL)
+        return NULL;
+    m->route = first->row;
+    m->allow = first->allow;
+    return m->route;
 }

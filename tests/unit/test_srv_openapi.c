@@ -1,9 +1,9 @@
 /* SPDX-License-Identifier: MIT */
 /* test_srv_openapi.c: the OpenAPI document embedded in velumd (docs/openapi.json) and the
- * router's table list the same API: every route's path template is a path of the document with
- * exactly the route's methods (its Allow value) as operations, every path of the document is a
- * route, and the router really maps each template (with sample values in its {parameters}) to
- * that route. */
+ * route table (what the handler files srv_h_*.c register) list the same API: every route's path
+ * template is a path of the document with exactly the methods of that path's rows (its Allow
+ * value) as operations, every path of the document is a route, and the router really maps each
+ * template (with sample values in its {parameters}) to a row of that template. */
 #include <ctype.h>
 #include <jansson.h>
 #include <stdio.h>
@@ -74,12 +74,11 @@ TEST(every_route_is_documented)
     EXPECT(doc != NULL);
     json_t *paths = json_object_get(doc, "paths");
     EXPECT(json_is_object(paths));
-    for (size_t r = 1; r < srv_route_count(); r++) {
-        const char *path = srv_route_path((enum srv_route)r);
-        const char *allow = srv_route_allow((enum srv_route)r);
-        EXPECT(path != NULL);
-        if (path == NULL)
-            continue;
+    EXPECT(srv_route_count() > 0);
+    for (size_t r = 0; r < srv_route_count(); r++) {
+        const struct srv_route *row = srv_route_at(r);
+        const char *path = row->path;
+        const char *allow = srv_route_allow(row);
         json_t *item = json_object_get(paths, path);
         if (item == NULL)
             fprintf(stderr, "route %s (%s) is not in the document\n", path, allow);
@@ -96,7 +95,8 @@ TEST(every_route_is_documented)
         char url[256];
         struct srv_match m;
         instantiate(path, url, sizeof url);
-        EXPECT(srv_route_match(url, "GET", &m) == (enum srv_route)r);
+        EXPECT(srv_route_match(url, row->method, &m) == row && m.method_ok);
+        EXPECT(srv_route_match(url, "GET", &m) != NULL && strcmp(m.route->path, path) == 0);
     }
     json_decref(doc);
 }
@@ -108,10 +108,8 @@ TEST(every_documented_path_is_a_route)
     json_t *item;
     json_object_foreach(json_object_get(doc, "paths"), path, item) {
         int found = 0;
-        for (size_t r = 1; r < srv_route_count() && !found; r++) {
-            const char *p = srv_route_path((enum srv_route)r);
-            found = p != NULL && strcmp(p, path) == 0;
-        }
+        for (size_t r = 0; r < srv_route_count() && !found; r++)
+            found = strcmp(srv_route_at(r)->path, path) == 0;
         if (!found)
             fprintf(stderr, "the document has %s, the router does not\n", path);
         EXPECT(found);
