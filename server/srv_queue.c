@@ -2008,3 +2008,37 @@ int srv_queue_delivery_result(struct srv_queue *q, const struct srv_delivery *d,
     struct delivery_arg a = {d, state, status, error, next_ms};
     return run_op(q, op_delivery, &a, err);
 }
+
+/* A running job whose worker died alone goes back to queued with attempt + 1 while attempts
+ * remain (the next attempt resumes from its checkpoint). */
+static int op_retry(struct srv_queue *q, struct op *op)
+{
+    const char *id = op->arg;
+    snprintf(op->changed, sizeof op->changed, "%s", id);
+    sqlite3_stmt *st = NULL;
+    int rc = wprep_once(q,
+                        "UPDATE jobs SET state='queued', attempt=attempt+1, started_ms=NULL, "
+                        "finished_ms=NULL, worker_pid=NULL, worker_start_ticks=NULL, "
+                        "backend_job_id=NULL, progress_fraction=NULL, progress_step=NULL, "
+                        "progress_message=NULL, progress_ms=NULL, row_version=row_version+1 "
+                        "WHERE id=?1 AND state='running' AND attempt<max_attempts",
+                        &st, &op->err);
+    if (rc != VL_OK)
+        return rc;
+    if (bind_text(st, 1, id) != SQLITE_OK) {
+        rc = db_fail(q->w, &op->err, "retry bind");
+    } else if (sqlite3_step(st) != SQLITE_DONE) {
+        rc = db_fail(q->w, &op->err, "retry");
+    } else if (sqlite3_changes(q->w) == 0) {
+        rc = SRV_Q_STATE;
+    } else {
+        op->dq = 1;
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+int srv_queue_retry(struct srv_queue *q, const char *id, struct vl_error *err)
+{
+    return run_op(q, op_retry, (void *)id, err);
+}

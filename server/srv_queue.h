@@ -263,6 +263,11 @@ int srv_queue_finish(struct srv_queue *q, const char *id, const struct srv_finis
  * one becomes canceled. */
 int srv_queue_requeue(struct srv_queue *q, const char *id, struct vl_error *err);
 
+/* Puts a running job whose worker died alone (killed from outside, the daemon alive) back to
+ * queued with attempt + 1: VL_OK, or SRV_Q_STATE when it is not running or has used its
+ * max_attempts (the caller then records it as failed). */
+int srv_queue_retry(struct srv_queue *q, const char *id, struct vl_error *err);
+
 /* Start-up recovery, before any worker runs: for each job left running or canceling by a dead
  * daemon, calls stray(pid, start_ticks, ctx) when a worker pid was recorded (to kill it), then
  * requeues it with attempt + 1, or fails it as `lost` when attempts are used up; a canceling

@@ -550,6 +550,29 @@ static int mentions_memory(const char *s)
            strstr(s, "alloc") != NULL;
 }
 
+/* A worker killed from outside while the daemon lives (SIGKILL or SIGTERM, or the solver's exit
+ * 5 for a SIGTERM it caught), not by the daemon and not at the memory limit: its job goes back
+ * to the queue with an attempt counted while attempts remain, and the next attempt resumes
+ * from the checkpoint the worker left (spawn passes --resume). Returns 1 when requeued. */
+static int retried(struct srv_supervisor *s, struct worker *w, int code, int sig, long rss_kb)
+{
+    int outside = sig == SIGKILL || sig == SIGTERM || (sig == 0 && code == 5);
+    int near_limit = s->o.memory_limit > 0 && sig == SIGKILL &&
+                     (uint64_t)rss_kb * 1024u * 10u >= s->o.memory_limit * 9u;
+    if (w->why != WHY_NONE || !outside || near_limit)
+        return 0;
+    struct vl_error err = {0};
+    int rc = srv_queue_retry(s->q, w->id, &err);
+    if (rc == SRV_Q_STATE)
+        return 0; /* attempts used up (or no longer running): recorded as failed */
+    if (rc != VL_OK) {
+        srv_error("db_error", "op=retry id=%s msg=\"%s\"", w->id, err.msg);
+        return 0;
+    }
+    srv_info("job_requeued", "id=%s reason=worker_killed exit=%d signal=%d", w->id, code, sig);
+    return 1;
+}
+
 /* Decides the final state of an exited worker and records it. */
 /* Decides the final state of a job whose solver ended with exit code `code` (-1 = none) or
  * signal `sig` (0 = none) and records it. si is Slurm's record of the job (executor slurm)
@@ -570,6 +593,10 @@ static void finalize_as(struct srv_supervisor *s, struct worker *w, int code, in
     msg[0] = '\0';
     struct vl_error err = {0};
 
+    if (si == NULL && retried(s, w, code, sig, rss_kb)) {
+        free(summary);
+        return;
+    }
     if (w->why == WHY_DRAIN && code != 0) {
         int rc = srv_queue_requeue(s->q, w->id, &err);
         if (rc != VL_OK && rc != SRV_Q_STATE)

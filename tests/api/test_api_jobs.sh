@@ -10,7 +10,9 @@
 . "$(dirname "$0")/lib.sh"
 
 D=$TMP/d
-start_daemon "$D" --workers 1 --max-queued 2 --cancel-grace 3
+# one attempt: a killed worker fails its job at once (with attempts left it is requeued:
+# test_api_resume.sh)
+start_daemon "$D" --workers 1 --max-queued 2 --cancel-grace 3 --max-attempts 1
 
 submit "$SPECS/slow.json"
 expect "submit slow job 1" 202

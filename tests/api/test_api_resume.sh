@@ -12,6 +12,9 @@
 #    and requeues the job without counting an attempt; the restart resumes it.
 # 3. A membrane job of one load step (membranes checkpoint between load points: this one has
 #    none) requeued by a daemon crash starts over.
+# 4. kill -9 of the worker alone, the daemon alive: the job is requeued with an attempt counted
+#    (attempt 2 of --max-attempts 2) and resumes from its checkpoint, as in 1; a worker killed on
+#    its last attempt fails the job as crashed.
 . "$(dirname "$0")/lib.sh"
 PY=/usr/bin/python3
 SPEC=$SPECS/peri_ckpt.json
@@ -30,6 +33,15 @@ wait_ckpt() {
     done
     sleep "0.$(($(od -An -N1 -tu1 /dev/urandom | tr -d ' ') % 5))"
     [ -s "$D/jobs/$1/checkpoint.bin" ]
+}
+
+wait_attempt() { # ID N: until the job's attempt is N (up to 10 s)
+    n=0
+    while [ "$(curl -s "$BASE/v1/jobs/$1" | jq -r .attempt)" != "$2" ] && [ $n -lt 100 ]; do
+        n=$((n + 1))
+        sleep 0.1
+    done
+    [ $n -lt 100 ]
 }
 
 resumed_ok() { # ID label
@@ -87,5 +99,36 @@ check "C runs again" wait_state "$C" running 20
 req POST "/v1/jobs/$C/cancel"
 check "C canceled" wait_state "$C" canceled 20
 check "C's second attempt did not resume (no load point to checkpoint at)" sh -c "! grep -q 'resumed from' '$D/jobs/$C/log.txt'"
+stop_daemon
+
+# 4. the worker killed alone
+start_daemon "$D" --workers 1 --max-attempts 2
+submit "$SPEC"
+E=$JOB
+check "E runs" wait_state "$E" running 20
+check "E wrote a checkpoint" wait_ckpt "$E"
+WE=$(worker_pid "$E")
+check "E's worker found" [ -n "$WE" ]
+check "E still running when its worker is killed" [ "$(curl -s "$BASE/v1/jobs/$E" | jq -r .state)" = running ]
+kill -9 "$WE"
+check "E requeued: the worker was killed" sh -c "n=0; while ! grep -q 'event=job_requeued id=$E reason=worker_killed exit=-1 signal=9' '$D.log' && [ \$n -lt 100 ]; do n=\$((n + 1)); sleep 0.1; done; [ \$n -lt 100 ]"
+check "the daemon lives on" kill -0 "$DPID"
+resumed_ok "$E" "after its worker was killed"
+req GET "/v1/jobs/$E"
+check "E took attempt 2 of 2" [ "$(jf .attempt)/$(jf .max_attempts)" = 2/2 ]
+check "E's attempt 2 started a new worker" sh -c "grep -q 'event=job_started id=$E .*attempt=2' '$D.log'"
+
+submit "$SPECS/slow.json"
+F=$JOB
+check "F runs" wait_state "$F" running 20
+sleep 0.3
+kill -9 "$(worker_pid "$F")"
+check "F requeued after its first worker was killed" wait_attempt "$F" 2
+check "F runs attempt 2" wait_state "$F" running 20
+sleep 0.3
+kill -9 "$(worker_pid "$F")"
+check "F's last attempt killed: failed" wait_state "$F" failed 20
+req GET "/v1/jobs/$F"
+check "F failed as crashed after 2 attempts" [ "$(jf .failure.kind)/$(jf .attempt)" = crashed/2 ]
 stop_daemon
 finish
