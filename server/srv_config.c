@@ -209,12 +209,101 @@ static int set_extension(struct srv_config *c, const char *key, const char *v,
     return VL_OK;
 }
 
+/* The keys of the Slurm executor: VL_OK, VL_ESPEC, or SET_NOT_MINE. */
+static int set_slurm(struct srv_config *c, const char *key, const char *v, struct vl_error *err)
+{
+    long l = 0;
+#define BAD(what) return VL_FAIL(err, VL_ESPEC, "%s: %s (got \"%s\")", key, what, v)
+    if (strcmp(key, "slurm_partition") == 0) {
+        if (copy_str(c->slurm_partition, sizeof c->slurm_partition, v) != 0 ||
+            strpbrk(v, " \t,") != NULL)
+            BAD("expected one partition name");
+    } else if (strcmp(key, "slurm_account") == 0) {
+        if (copy_str(c->slurm_account, sizeof c->slurm_account, v) != 0 ||
+            strpbrk(v, " \t,") != NULL)
+            BAD("expected one account name");
+    } else if (strcmp(key, "slurm_bin") == 0) {
+        if (copy_str(c->slurm_bin, sizeof c->slurm_bin, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "slurm_conf") == 0) {
+        if (copy_str(c->slurm_conf, sizeof c->slurm_conf, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "slurm_sbatch_args") == 0) {
+        if (copy_str(c->slurm_sbatch_args, sizeof c->slurm_sbatch_args, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "slurm_mem") == 0) {
+        if (parse_size(v, &c->slurm_mem) != 0)
+            BAD("expected a size (0 = the partition's default)");
+    } else if (strcmp(key, "slurm_max_jobs") == 0) {
+        if (parse_long(v, 1, SRV_MAX_SLURM_JOBS, &l) != 0)
+            BAD("expected an integer 1..100000");
+        c->slurm_max_jobs = (int)l;
+    } else if (strcmp(key, "slurm_poll_interval") == 0) {
+        if (parse_seconds(v, &c->slurm_poll_interval) != 0 || c->slurm_poll_interval < 0.2 ||
+            c->slurm_poll_interval > 600)
+            BAD("expected seconds 0.2..600");
+    } else if (strcmp(key, "slurm_command_timeout") == 0) {
+        if (parse_seconds(v, &c->slurm_command_timeout) != 0 ||
+            c->slurm_command_timeout < 1 || c->slurm_command_timeout > 600)
+            BAD("expected seconds 1..600");
+    } else if (strcmp(key, "slurm_time_margin") == 0) {
+        if (parse_seconds(v, &c->slurm_time_margin) != 0 || c->slurm_time_margin > 86400)
+            BAD("expected seconds 0..86400");
+    } else {
+        return SET_NOT_MINE;
+    }
+#undef BAD
+    return VL_OK;
+}
+
+/* The keys of a job's limits and its solver: VL_OK, VL_ESPEC, or SET_NOT_MINE. */
+static int set_jobs(struct srv_config *c, const char *key, const char *v, struct vl_error *err)
+{
+    long l = 0;
+#define BAD(what) return VL_FAIL(err, VL_ESPEC, "%s: %s (got \"%s\")", key, what, v)
+    if (strcmp(key, "max_attempts") == 0) {
+        if (parse_long(v, 1, 100, &l) != 0)
+            BAD("expected an integer 1..100");
+        c->max_attempts = (int)l;
+    } else if (strcmp(key, "job_timeout") == 0) {
+        if (parse_seconds(v, &c->job_timeout) != 0)
+            BAD("expected seconds (0 = no limit)");
+    } else if (strcmp(key, "cancel_grace") == 0) {
+        if (parse_seconds(v, &c->cancel_grace) != 0 || c->cancel_grace > 3600)
+            BAD("expected seconds 0..3600");
+    } else if (strcmp(key, "drain_timeout") == 0) {
+        if (parse_seconds(v, &c->drain_timeout) != 0 || c->drain_timeout > 86400)
+            BAD("expected seconds 0..86400");
+    } else if (strcmp(key, "memory_limit") == 0) {
+        if (parse_size(v, &c->memory_limit) != 0)
+            BAD("expected a size (0 = no limit)");
+    } else if (strcmp(key, "file_size_limit") == 0) {
+        if (parse_size(v, &c->file_size_limit) != 0)
+            BAD("expected a size (0 = no limit)");
+    } else if (strcmp(key, "solver") == 0) {
+        if (copy_str(c->solver, sizeof c->solver, v) != 0)
+            BAD("too long");
+    } else if (strcmp(key, "solver_threads") == 0) {
+        if (parse_long(v, 0, 1024, &l) != 0)
+            BAD("expected an integer 0..1024 (0 = what the spec says)");
+        c->solver_threads = (int)l;
+    } else {
+        return SET_NOT_MINE;
+    }
+#undef BAD
+    return VL_OK;
+}
+
 int srv_config_set(struct srv_config *c, const char *key, const char *value, struct vl_error *err)
 {
     long l = 0;
     int b = 0;
     const char *v = value;
     int ext = set_extension(c, key, value, err);
+    if (ext == SET_NOT_MINE)
+        ext = set_slurm(c, key, value, err);
+    if (ext == SET_NOT_MINE)
+        ext = set_jobs(c, key, value, err);
     if (ext != SET_NOT_MINE)
         return ext;
 #define BAD(what) return VL_FAIL(err, VL_ESPEC, "%s: %s (got \"%s\")", key, what, v)
@@ -282,32 +371,6 @@ int srv_config_set(struct srv_config *c, const char *key, const char *value, str
             c->log_debug = 0;
         else
             BAD("expected info or debug");
-    } else if (strcmp(key, "max_attempts") == 0) {
-        if (parse_long(v, 1, 100, &l) != 0)
-            BAD("expected an integer 1..100");
-        c->max_attempts = (int)l;
-    } else if (strcmp(key, "job_timeout") == 0) {
-        if (parse_seconds(v, &c->job_timeout) != 0)
-            BAD("expected seconds (0 = no limit)");
-    } else if (strcmp(key, "cancel_grace") == 0) {
-        if (parse_seconds(v, &c->cancel_grace) != 0 || c->cancel_grace > 3600)
-            BAD("expected seconds 0..3600");
-    } else if (strcmp(key, "drain_timeout") == 0) {
-        if (parse_seconds(v, &c->drain_timeout) != 0 || c->drain_timeout > 86400)
-            BAD("expected seconds 0..86400");
-    } else if (strcmp(key, "memory_limit") == 0) {
-        if (parse_size(v, &c->memory_limit) != 0)
-            BAD("expected a size (0 = no limit)");
-    } else if (strcmp(key, "file_size_limit") == 0) {
-        if (parse_size(v, &c->file_size_limit) != 0)
-            BAD("expected a size (0 = no limit)");
-    } else if (strcmp(key, "solver") == 0) {
-        if (copy_str(c->solver, sizeof c->solver, v) != 0)
-            BAD("too long");
-    } else if (strcmp(key, "solver_threads") == 0) {
-        if (parse_long(v, 0, 1024, &l) != 0)
-            BAD("expected an integer 0..1024 (0 = what the spec says)");
-        c->solver_threads = (int)l;
     } else if (strcmp(key, "retry_after") == 0) {
         if (parse_long(v, 1, 3600, &l) != 0)
             BAD("expected seconds 1..3600");
@@ -320,41 +383,6 @@ int srv_config_set(struct srv_config *c, const char *key, const char *value, str
     } else if (strcmp(key, "progress_interval") == 0) {
         if (parse_seconds(v, &c->progress_interval) != 0 || c->progress_interval > 60)
             BAD("expected seconds 0..60");
-    } else if (strcmp(key, "slurm_partition") == 0) {
-        if (copy_str(c->slurm_partition, sizeof c->slurm_partition, v) != 0 ||
-            strpbrk(v, " \t,") != NULL)
-            BAD("expected one partition name");
-    } else if (strcmp(key, "slurm_account") == 0) {
-        if (copy_str(c->slurm_account, sizeof c->slurm_account, v) != 0 ||
-            strpbrk(v, " \t,") != NULL)
-            BAD("expected one account name");
-    } else if (strcmp(key, "slurm_bin") == 0) {
-        if (copy_str(c->slurm_bin, sizeof c->slurm_bin, v) != 0)
-            BAD("too long");
-    } else if (strcmp(key, "slurm_conf") == 0) {
-        if (copy_str(c->slurm_conf, sizeof c->slurm_conf, v) != 0)
-            BAD("too long");
-    } else if (strcmp(key, "slurm_sbatch_args") == 0) {
-        if (copy_str(c->slurm_sbatch_args, sizeof c->slurm_sbatch_args, v) != 0)
-            BAD("too long");
-    } else if (strcmp(key, "slurm_mem") == 0) {
-        if (parse_size(v, &c->slurm_mem) != 0)
-            BAD("expected a size (0 = the partition's default)");
-    } else if (strcmp(key, "slurm_max_jobs") == 0) {
-        if (parse_long(v, 1, SRV_MAX_SLURM_JOBS, &l) != 0)
-            BAD("expected an integer 1..100000");
-        c->slurm_max_jobs = (int)l;
-    } else if (strcmp(key, "slurm_poll_interval") == 0) {
-        if (parse_seconds(v, &c->slurm_poll_interval) != 0 || c->slurm_poll_interval < 0.2 ||
-            c->slurm_poll_interval > 600)
-            BAD("expected seconds 0.2..600");
-    } else if (strcmp(key, "slurm_command_timeout") == 0) {
-        if (parse_seconds(v, &c->slurm_command_timeout) != 0 ||
-            c->slurm_command_timeout < 1 || c->slurm_command_timeout > 600)
-            BAD("expected seconds 1..600");
-    } else if (strcmp(key, "slurm_time_margin") == 0) {
-        if (parse_seconds(v, &c->slurm_time_margin) != 0 || c->slurm_time_margin > 86400)
-            BAD("expected seconds 0..86400");
     } else if (strcmp(key, "auth") == 0) {
         /* "auth = none" is accepted for clarity; a token file turns bearer auth on. */
         if (parse_bool(v, &b) != 0 && strcmp(v, "none") != 0)

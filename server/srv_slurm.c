@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "srv_log.h"
+#include "srv_proc.h"
 #include "velum-internal/check.h"
 
 extern char **environ;
@@ -277,13 +278,6 @@ struct cmd_out {
     int timed_out;
 };
 
-static void child_fail(const char *what)
-{
-    ssize_t r = write(2, what, strlen(what));
-    (void)r;
-    _exit(127);
-}
-
 /* The environment of a command: the daemon's, with SLURM_CONF replaced when configured.
  * Returns a malloc'd array of borrowed strings. */
 static char **cmd_env(const struct srv_slurm *s)
@@ -304,6 +298,39 @@ static char **cmd_env(const struct srv_slurm *s)
         env[k++] = (char *)s->conf_env;
     env[k] = NULL;
     return env;
+}
+
+/* Appends got bytes of the command's stdout (to o->out, up to SRV_SLURM_OUT_MAX; *ocap its
+ * capacity) or stderr (to o->err, truncated). */
+static void keep_output(struct cmd_out *o, int is_out, size_t *ocap, const char *buf,
+                        size_t got)
+{
+    size_t keep = got;
+    if (!is_out) {
+        if (o->elen + keep >= sizeof o->err)
+            keep = sizeof o->err - 1 - o->elen;
+        memcpy(o->err + o->elen, buf, keep);
+        o->elen += keep;
+        o->err[o->elen] = '\0';
+        return;
+    }
+    if (o->olen + keep > SRV_SLURM_OUT_MAX)
+        keep = SRV_SLURM_OUT_MAX - o->olen;
+    if (o->olen + keep + 1 > *ocap) {
+        size_t nc = *ocap;
+        while (nc < o->olen + keep + 1)
+            nc *= 2;
+        char *t = realloc(o->out, nc);
+        if (t == NULL)
+            keep = 0;
+        else {
+            o->out = t;
+            *ocap = nc;
+        }
+    }
+    memcpy(o->out + o->olen, buf, keep);
+    o->olen += keep;
+    o->out[o->olen] = '\0';
 }
 
 /* Runs argv (argv[0] an absolute path) and captures its output. Returns 0 when it ran (see
@@ -327,22 +354,9 @@ static int run_cmd(const struct srv_slurm *s, char *const argv[], struct cmd_out
     if (pid < 0)
         goto fail;
     if (pid == 0) {
-        sigset_t none;
-        sigemptyset(&none);
-        sigprocmask(SIG_SETMASK, &none, NULL);
-        signal(SIGPIPE, SIG_DFL);
-        setpgid(0, 0);
-        if (dup2(nullfd, 0) < 0 || dup2(po[1], 1) < 0 || dup2(pe[1], 2) < 0)
-            child_fail("velumd: cannot set up a Slurm command's file descriptors\n");
-#ifdef SYS_close_range
-        if (syscall(SYS_close_range, 3u, ~0u, 0u) != 0)
-#endif
-        {
-            for (int fd = 3; fd < 4096; fd++)
-                close(fd);
-        }
-        execve(argv[0], argv, env);
-        child_fail("velumd: cannot execute a Slurm command\n");
+        srv_child_reset();
+        int fds[3] = {nullfd, po[1], pe[1]};
+        srv_child_exec(fds, 3, NULL, argv, env, "a Slurm command");
     }
     setpgid(pid, pid);
     close(po[1]);
@@ -392,33 +406,7 @@ static int run_cmd(const struct srv_slurm *s, char *const argv[], struct cmd_out
                     open_e = 0;
                 continue;
             }
-            if (pf[i].fd == po[0]) {
-                size_t keep = (size_t)got;
-                if (o->olen + keep > SRV_SLURM_OUT_MAX)
-                    keep = SRV_SLURM_OUT_MAX - o->olen;
-                if (o->olen + keep + 1 > ocap) {
-                    size_t nc = ocap;
-                    while (nc < o->olen + keep + 1)
-                        nc *= 2;
-                    char *t = realloc(o->out, nc);
-                    if (t == NULL)
-                        keep = 0;
-                    else {
-                        o->out = t;
-                        ocap = nc;
-                    }
-                }
-                memcpy(o->out + o->olen, buf, keep);
-                o->olen += keep;
-                o->out[o->olen] = '\0';
-            } else {
-                size_t keep = (size_t)got;
-                if (o->elen + keep >= sizeof o->err)
-                    keep = sizeof o->err - 1 - o->elen;
-                memcpy(o->err + o->elen, buf, keep);
-                o->elen += keep;
-                o->err[o->elen] = '\0';
-            }
+            keep_output(o, pf[i].fd == po[0], &ocap, buf, (size_t)got);
         }
     }
     int st = 0;

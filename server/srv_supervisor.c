@@ -25,6 +25,7 @@
 
 #include "sha256.h"
 #include "srv_log.h"
+#include "srv_proc.h"
 #include "srv_util.h"
 #include "velum-internal/check.h"
 
@@ -144,23 +145,6 @@ void srv_kill_stray(int64_t pid, int64_t ticks, void *ctx)
         atomic_fetch_add(&m->strays_killed, 1);
 }
 
-static void set_nonblock(int fd)
-{
-    int fl = fcntl(fd, F_GETFL);
-    if (fl >= 0)
-        fcntl(fd, F_SETFL, fl | O_NONBLOCK);
-}
-
-/* Moves fd to the lowest free number >= FD_FLOOR (close-on-exec). */
-static int lift_fd(int fd)
-{
-    if (fd < 0 || fd >= FD_FLOOR)
-        return fd;
-    int n = fcntl(fd, F_DUPFD_CLOEXEC, FD_FLOOR);
-    close(fd);
-    return n;
-}
-
 void srv_supervisor_wake(struct srv_supervisor *s)
 {
     atomic_store(&s->queue_maybe, 1);
@@ -252,125 +236,64 @@ static void set_limit(int res, uint64_t soft, uint64_t hard)
     setrlimit(res, &rl);
 }
 
-static void child_fail(const char *what)
+/* velum-solve's command line for job j in w->dir; spec, threads and ckpt are the caller's
+ * buffers the arguments point into. */
+static void worker_argv(const struct srv_supervisor *s, const struct worker *w,
+                        const struct srv_job *j, char *spec, char threads[16],
+                        char ckpt[SRV_PATH_BYTES + 32], char *argv[13])
 {
-    ssize_t r = write(2, what, strlen(what));
-    (void)r;
-    _exit(127);
-}
-
-/* Forks and execs velum-solve for job j into worker slot w. Returns 0 or -1 (logged). */
-static int spawn(struct srv_supervisor *s, struct worker *w, const struct srv_job *j)
-{
-    char spec[SRV_PATH_BYTES + 32], errpath[SRV_PATH_BYTES + 32], threads[16];
-    if (srv_fmt(w->dir, sizeof w->dir, "%s/jobs/%s", s->data_dir, j->id) != 0 ||
-        srv_fmt(spec, sizeof spec, "%s/spec.json", w->dir) != 0 ||
-        srv_fmt(errpath, sizeof errpath, "%s/stderr.txt", w->dir) != 0) {
-        srv_error("spawn_failed", "id=%s reason=\"path too long\"", j->id);
-        return -1;
-    }
-    if (ensure_spec(w->dir, j) != 0) {
-        srv_error("spawn_failed", "id=%s reason=\"cannot write spec.json: %s\"", j->id,
-                  strerror(errno));
-        return -1;
-    }
-    remove_stale(w->dir);
-    snprintf(threads, sizeof threads, "%d", s->o.solver_threads);
-    char *argv[13];
+    snprintf(threads, 16, "%d", s->o.solver_threads);
     int a = 0;
     argv[a++] = s->solver;
     argv[a++] = spec;
     argv[a++] = "--out";
-    argv[a++] = w->dir;
+    argv[a++] = (char *)w->dir;
     argv[a++] = "--progress-fd";
     argv[a++] = "3";
     argv[a++] = "--job-id";
     argv[a++] = (char *)j->id;
     argv[a++] = "--quiet"; /* the log goes to log.txt only; stderr.txt keeps crash output */
-    char ckpt[SRV_PATH_BYTES + 32];
-    if (srv_fmt(ckpt, sizeof ckpt, "%s/checkpoint.bin", w->dir) == 0 && access(ckpt, F_OK) == 0)
+    if (srv_fmt(ckpt, SRV_PATH_BYTES + 32, "%s/checkpoint.bin", w->dir) == 0 &&
+        access(ckpt, F_OK) == 0)
         argv[a++] = "--resume"; /* an earlier attempt left a checkpoint: go on from it */
     if (s->o.solver_threads > 0) {
         argv[a++] = "--threads";
         argv[a++] = threads;
     }
     argv[a] = NULL;
-    /* OMP_WAIT_POLICY=PASSIVE: OpenMP threads sleep at barriers instead of spinning. With
-     * one worker per core, a job's threads share cores with other workers, and spinning made
-     * 2-thread runs 7 to 20 times slower on a loaded host (docs/scaling.md, bench_threads). */
-    char *envp[] = {"PATH=/usr/local/bin:/usr/bin:/bin", "LC_ALL=C.UTF-8", "HOME=/nonexistent",
-                    "OMP_WAIT_POLICY=PASSIVE", NULL};
+}
 
-    int pfd[2] = {-1, -1};
-    int errfd = open(errpath, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-    int nullfd = open("/dev/null", O_RDONLY | O_CLOEXEC);
-    if (errfd < 0 || nullfd < 0 || pipe2(pfd, O_CLOEXEC) != 0) {
-        srv_error("spawn_failed", "id=%s reason=\"%s\"", j->id, strerror(errno));
-        goto fail;
-    }
-    errfd = lift_fd(errfd);
-    nullfd = lift_fd(nullfd);
-    pfd[0] = lift_fd(pfd[0]);
-    pfd[1] = lift_fd(pfd[1]);
-    if (errfd < 0 || nullfd < 0 || pfd[0] < 0 || pfd[1] < 0)
-        goto fail;
+/* The forked child: its own process group, default signals, the per-job limits, fds 0-3 (null,
+ * stderr.txt twice, the progress pipe) and nothing else, then velum-solve in dir. Only
+ * async-signal-safe calls until execve; never returns. */
+static void exec_worker(const struct srv_supervisor *s, const char *dir, char *argv[],
+                        char *envp[], int nullfd, int errfd, int progfd, uint64_t cpu)
+{
+    srv_child_reset();
+    /* Batch work yields to the daemon's own threads: status stays fast under load. */
+    if (setpriority(PRIO_PROCESS, 0, WORKER_NICE) != 0)
+        srv_child_fail("lower the worker's priority");
+    set_limit(RLIMIT_CORE, 0, 0);
+    if (s->o.memory_limit > 0)
+        set_limit(RLIMIT_AS, s->o.memory_limit, s->o.memory_limit);
+    if (s->o.file_size_limit > 0)
+        set_limit(RLIMIT_FSIZE, s->o.file_size_limit, s->o.file_size_limit);
+    if (cpu > 0)
+        set_limit(RLIMIT_CPU, cpu, cpu + 30);
+    int fds[4] = {nullfd, errfd, errfd, progfd};
+    srv_child_exec(fds, 4, dir, argv, envp, "velum-solve");
+}
 
-    uint64_t cpu = 0;
-    if (s->o.job_timeout > 0) {
-        /* A CPU limit still holds if this daemon dies: every core for the wall limit. */
-        cpu = (uint64_t)(s->o.job_timeout * (double)s->ncpu + s->o.cancel_grace + 60);
-    }
-    pid_t pid = fork();
-    if (pid < 0) {
-        srv_error("spawn_failed", "id=%s reason=\"fork: %s\"", j->id, strerror(errno));
-        goto fail;
-    }
-    if (pid == 0) {
-        /* Child: async-signal-safe calls only until execve. */
-        setpgid(0, 0);
-        sigset_t none;
-        sigemptyset(&none);
-        sigprocmask(SIG_SETMASK, &none, NULL);
-        signal(SIGPIPE, SIG_DFL);
-        signal(SIGTERM, SIG_DFL);
-        signal(SIGINT, SIG_DFL);
-        signal(SIGHUP, SIG_DFL);
-        signal(SIGCHLD, SIG_DFL);
-        /* Batch work yields to the daemon's own threads: status stays fast under load. */
-        if (setpriority(PRIO_PROCESS, 0, WORKER_NICE) != 0)
-            child_fail("velumd: cannot lower the worker's priority\n");
-        set_limit(RLIMIT_CORE, 0, 0);
-        if (s->o.memory_limit > 0)
-            set_limit(RLIMIT_AS, s->o.memory_limit, s->o.memory_limit);
-        if (s->o.file_size_limit > 0)
-            set_limit(RLIMIT_FSIZE, s->o.file_size_limit, s->o.file_size_limit);
-        if (cpu > 0)
-            set_limit(RLIMIT_CPU, cpu, cpu + 30);
-        if (dup2(nullfd, 0) < 0 || dup2(errfd, 1) < 0 || dup2(errfd, 2) < 0 ||
-            dup2(pfd[1], 3) < 0)
-            child_fail("velumd: cannot set up the worker's file descriptors\n");
-#ifdef SYS_close_range
-        if (syscall(SYS_close_range, 4u, ~0u, 0u) != 0)
-#endif
-        {
-            for (int fd = 4; fd < 4096; fd++)
-                close(fd);
-        }
-        if (chdir(w->dir) != 0)
-            child_fail("velumd: cannot enter the job folder\n");
-        execve(argv[0], argv, envp);
-        child_fail("velumd: cannot execute velum-solve\n");
-    }
-    setpgid(pid, pid); /* also in the child: whichever runs first wins the race */
-    close(pfd[1]);
-    close(errfd);
-    close(nullfd);
-    set_nonblock(pfd[0]);
+/* Slot w now runs job j as pid, its progress on progfd: the slot's state and the job's row. */
+static void worker_started(struct srv_supervisor *s, struct worker *w, const struct srv_job *j,
+                           pid_t pid, int progfd)
+{
+    srv_fd_nonblock(progfd);
     memset(w->buf, 0, sizeof w->buf);
     w->active = 1;
     snprintf(w->id, sizeof w->id, "%s", j->id);
     w->pid = pid;
-    w->prog_fd = pfd[0];
+    w->prog_fd = progfd;
     w->pidfd = -1;
 #ifdef SYS_pidfd_open
     w->pidfd = (int)syscall(SYS_pidfd_open, pid, 0);
@@ -395,8 +318,64 @@ static int spawn(struct srv_supervisor *s, struct worker *w, const struct srv_jo
         srv_error("db_error", "op=set_worker id=%s msg=\"%s\"", j->id, err.msg);
     srv_info("job_started", "id=%s pid=%d attempt=%d", j->id, (int)pid, j->attempt);
     atomic_fetch_add(&s->m->started, 1);
-    return 0;
-fail:
+}
+
+/* Forks and execs velum-solve for job j into worker slot w. Returns VL_OK or VL_EIO with the
+ * reason in err. */
+static int spawn(struct srv_supervisor *s, struct worker *w, const struct srv_job *j,
+                 struct vl_error *err)
+{
+    int rc = VL_OK;
+    char spec[SRV_PATH_BYTES + 32], errpath[SRV_PATH_BYTES + 32], threads[16];
+    if (srv_fmt(w->dir, sizeof w->dir, "%s/jobs/%s", s->data_dir, j->id) != 0 ||
+        srv_fmt(spec, sizeof spec, "%s/spec.json", w->dir) != 0 ||
+        srv_fmt(errpath, sizeof errpath, "%s/stderr.txt", w->dir) != 0) {
+        return VL_FAIL(err, VL_EIO, "job folder path too long");
+    }
+    if (ensure_spec(w->dir, j) != 0) {
+        return VL_FAIL(err, VL_EIO, "cannot write spec.json: %s", strerror(errno));
+    }
+    remove_stale(w->dir);
+    char *argv[13], ckpt[SRV_PATH_BYTES + 32];
+    worker_argv(s, w, j, spec, threads, ckpt, argv);
+    /* OMP_WAIT_POLICY=PASSIVE: OpenMP threads sleep at barriers instead of spinning. With
+     * one worker per core, a job's threads share cores with other workers, and spinning made
+     * 2-thread runs 7 to 20 times slower on a loaded host (docs/scaling.md, bench_threads). */
+    char *envp[] = {"PATH=/usr/local/bin:/usr/bin:/bin", "LC_ALL=C.UTF-8", "HOME=/nonexistent",
+                    "OMP_WAIT_POLICY=PASSIVE", NULL};
+
+    int pfd[2] = {-1, -1};
+    int errfd = open(errpath, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    int nullfd = open("/dev/null", O_RDONLY | O_CLOEXEC);
+    if (errfd < 0 || nullfd < 0 || pipe2(pfd, O_CLOEXEC) != 0) {
+        VL_FAIL_GOTO(err, VL_EIO, "cannot open stderr.txt or the progress pipe: %s",
+                     strerror(errno));
+    }
+    errfd = srv_fd_lift(errfd, FD_FLOOR);
+    nullfd = srv_fd_lift(nullfd, FD_FLOOR);
+    pfd[0] = srv_fd_lift(pfd[0], FD_FLOOR);
+    pfd[1] = srv_fd_lift(pfd[1], FD_FLOOR);
+    if (errfd < 0 || nullfd < 0 || pfd[0] < 0 || pfd[1] < 0)
+        VL_FAIL_GOTO(err, VL_EIO, "cannot move the worker's descriptors: %s", strerror(errno));
+
+    uint64_t cpu = 0;
+    if (s->o.job_timeout > 0) {
+        /* A CPU limit still holds if this daemon dies: every core for the wall limit. */
+        cpu = (uint64_t)(s->o.job_timeout * (double)s->ncpu + s->o.cancel_grace + 60);
+    }
+    pid_t pid = fork();
+    if (pid < 0) {
+        VL_FAIL_GOTO(err, VL_EIO, "fork: %s", strerror(errno));
+    }
+    if (pid == 0)
+        exec_worker(s, w->dir, argv, envp, nullfd, errfd, pfd[1], cpu); /* never returns */
+    setpgid(pid, pid); /* also in the child: whichever runs first wins the race */
+    close(pfd[1]);
+    close(errfd);
+    close(nullfd);
+    worker_started(s, w, j, pid, pfd[0]);
+    return VL_OK;
+cleanup:
     if (pfd[0] >= 0)
         close(pfd[0]);
     if (pfd[1] >= 0)
@@ -405,7 +384,7 @@ fail:
         close(errfd);
     if (nullfd >= 0)
         close(nullfd);
-    return -1;
+    return rc;
 }
 
 /* One progress line: {"fraction":0.42,"step":1200,"message":"..."}. */
@@ -550,6 +529,53 @@ static int mentions_memory(const char *s)
            strstr(s, "alloc") != NULL;
 }
 
+/* The verdict of Slurm's final state for a job that did not succeed (executor slurm): fills
+ * f and msg and returns 1, or 0 when Slurm's record decides nothing. */
+static int slurm_verdict(const struct worker *w, const struct srv_slurm_info *si, int code,
+                         int sig, struct srv_finish *f, char *msg, size_t cap)
+{
+    const char *ss = si->state;
+    if (strcmp(ss, "TIMEOUT") == 0 || strcmp(ss, "DEADLINE") == 0) {
+        f->state = SRV_FAILED;
+        f->failure_kind = "timeout";
+        snprintf(msg, cap, "Slurm stopped the job at its %s (state %s, job %s)",
+                 strcmp(ss, "TIMEOUT") == 0 ? "time limit" : "deadline", ss, w->sjob);
+    } else if (strcmp(ss, "OUT_OF_MEMORY") == 0) {
+        f->state = SRV_FAILED;
+        f->failure_kind = "out_of_memory";
+        snprintf(msg, cap, "Slurm stopped the job at its memory limit (state "
+                 "OUT_OF_MEMORY, job %s; see slurm_mem)", w->sjob);
+    } else if (strcmp(ss, "NODE_FAIL") == 0 || strcmp(ss, "PREEMPTED") == 0) {
+        f->state = SRV_FAILED;
+        f->failure_kind = "lost";
+        snprintf(msg, cap, "%s%s%s (Slurm state %s, job %s)",
+                 ss[0] == 'N' ? "the node running the job failed" : "Slurm preempted the job",
+                 si->nodes[0] ? ": " : "", si->nodes, ss, w->sjob);
+    } else if (strcmp(ss, "BOOT_FAIL") == 0 || strcmp(ss, "REVOKED") == 0 ||
+               strcmp(ss, "SPECIAL_EXIT") == 0) {
+        f->state = SRV_FAILED;
+        f->failure_kind = "system_error";
+        snprintf(msg, cap, "Slurm could not run the job (state %s, job %s%s%s)", ss,
+                 w->sjob, si->reason[0] ? ", reason " : "", si->reason);
+    } else if (strcmp(ss, "CANCELLED") == 0 && w->why != WHY_CANCEL) {
+        f->state = SRV_FAILED;
+        f->failure_kind = "crashed";
+        snprintf(msg, cap, "the job was canceled in Slurm from outside the daemon "
+                 "(state CANCELLED, job %s)", w->sjob);
+    } else if (code < 0 && sig == 0 && w->why != WHY_CANCEL) {
+        f->state = SRV_FAILED;
+        f->failure_kind = strcmp(ss, "LOST") == 0 ? "lost" : "system_error";
+        snprintf(msg, cap, "%s (job %s)",
+                 strcmp(ss, "LOST") == 0 ? "Slurm no longer knows the job and it left no exit "
+                                           "status: it was lost"
+                                         : "Slurm ended the job without an exit status",
+                 w->sjob);
+    } else {
+        return 0;
+    }
+    return 1;
+}
+
 /* A worker killed from outside while the daemon lives (SIGKILL or SIGTERM, or the solver's exit
  * 5 for a SIGTERM it caught), not by the daemon and not at the memory limit: its job goes back
  * to the queue with an attempt counted while attempts remain, and the next attempt resumes
@@ -583,7 +609,6 @@ static void finalize_as(struct srv_supervisor *s, struct worker *w, int code, in
     char reason[64], detail[768], msg[1024];
     char *summary = read_summary(w->dir, reason, sizeof reason, detail, sizeof detail);
     double secs = srv_mono() - w->t_start;
-    const char *ss = si != NULL ? si->state : "";
     struct srv_finish f;
     memset(&f, 0, sizeof f);
     f.has_exit = si == NULL || code >= 0 || sig != 0;
@@ -607,41 +632,8 @@ static void finalize_as(struct srv_supervisor *s, struct worker *w, int code, in
     }
     if (code == 0 && file_exists(w->dir, "result.h5")) {
         f.state = SRV_SUCCEEDED;
-    } else if (strcmp(ss, "TIMEOUT") == 0 || strcmp(ss, "DEADLINE") == 0) {
-        f.state = SRV_FAILED;
-        f.failure_kind = "timeout";
-        snprintf(msg, sizeof msg, "Slurm stopped the job at its %s (state %s, job %s)",
-                 strcmp(ss, "TIMEOUT") == 0 ? "time limit" : "deadline", ss, w->sjob);
-    } else if (strcmp(ss, "OUT_OF_MEMORY") == 0) {
-        f.state = SRV_FAILED;
-        f.failure_kind = "out_of_memory";
-        snprintf(msg, sizeof msg, "Slurm stopped the job at its memory limit (state "
-                 "OUT_OF_MEMORY, job %s; see slurm_mem)", w->sjob);
-    } else if (strcmp(ss, "NODE_FAIL") == 0 || strcmp(ss, "PREEMPTED") == 0) {
-        f.state = SRV_FAILED;
-        f.failure_kind = "lost";
-        snprintf(msg, sizeof msg, "%s%s%s (Slurm state %s, job %s)",
-                 ss[0] == 'N' ? "the node running the job failed" : "Slurm preempted the job",
-                 si->nodes[0] ? ": " : "", si->nodes, ss, w->sjob);
-    } else if (strcmp(ss, "BOOT_FAIL") == 0 || strcmp(ss, "REVOKED") == 0 ||
-               strcmp(ss, "SPECIAL_EXIT") == 0) {
-        f.state = SRV_FAILED;
-        f.failure_kind = "system_error";
-        snprintf(msg, sizeof msg, "Slurm could not run the job (state %s, job %s%s%s)", ss,
-                 w->sjob, si->reason[0] ? ", reason " : "", si->reason);
-    } else if (strcmp(ss, "CANCELLED") == 0 && w->why != WHY_CANCEL) {
-        f.state = SRV_FAILED;
-        f.failure_kind = "crashed";
-        snprintf(msg, sizeof msg, "the job was canceled in Slurm from outside the daemon "
-                 "(state CANCELLED, job %s)", w->sjob);
-    } else if (si != NULL && code < 0 && sig == 0 && w->why != WHY_CANCEL) {
-        f.state = SRV_FAILED;
-        f.failure_kind = strcmp(ss, "LOST") == 0 ? "lost" : "system_error";
-        snprintf(msg, sizeof msg, "%s (job %s)",
-                 strcmp(ss, "LOST") == 0 ? "Slurm no longer knows the job and it left no exit "
-                                           "status: it was lost"
-                                         : "Slurm ended the job without an exit status",
-                 w->sjob);
+    } else if (si != NULL && slurm_verdict(w, si, code, sig, &f, msg, sizeof msg)) {
+        /* decided by Slurm's record */
     } else if (code == 0) {
         f.state = SRV_FAILED;
         f.failure_kind = "system_error";
@@ -756,9 +748,85 @@ static void reap(struct srv_supervisor *s)
     }
 }
 
-static void claim_jobs(struct srv_supervisor *s)
+static void slot_reset(struct worker *w)
 {
-    while (!s->draining && s->nactive < s->o.workers && atomic_load(&s->queue_maybe)) {
+    w->active = 1;
+    w->pid = 0;
+    w->prog_fd = -1;
+    w->pidfd = -1;
+    w->exited = 0;
+    w->status = 0;
+    w->t_start = srv_mono();
+    w->deadline = 0;
+    w->term_at = 0;
+    w->why = WHY_NONE;
+    w->blen = 0;
+    w->fraction = 0;
+    w->step = 0;
+    w->msg[0] = '\0';
+    w->dirty = 0;
+    w->last_db = w->t_start;
+    w->sjob[0] = '\0';
+    w->sstate[0] = '\0';
+    w->cancel_sent = 0;
+    w->solver_seen = 0;
+    w->missing = 0;
+    w->prog_off = 0;
+}
+
+/* A job that was claimed but could not be started: failed as system_error. */
+static void start_failed(struct srv_supervisor *s, const char *id, const char *msg)
+{
+    atomic_fetch_add(&s->m->spawn_failures, 1);
+    struct srv_finish f = {SRV_FAILED, "system_error", msg, NULL, 0, 0, 0};
+    struct vl_error err = {0};
+    if (srv_queue_finish(s->q, id, &f, &err) != VL_OK)
+        srv_error("db_error", "op=finish id=%s msg=\"%s\"", id, err.msg);
+    srv_metrics_finished(s->m, 1, "system_error", -1);
+}
+
+/* What the claim loop needs of an executor. */
+struct exec_ops {
+    int (*may_start)(const struct srv_supervisor *s); /* room for one more job now */
+    /* Starts claimed job j in slot w (taken): 0, or nonzero when the job was failed or
+     * requeued (the slot is then released). */
+    int (*start)(struct srv_supervisor *s, struct worker *w, const struct srv_job *j);
+    int unlock; /* start runs without s->mu (slow: it waits for sbatch) */
+};
+
+static int local_may_start(const struct srv_supervisor *s)
+{
+    return s->nactive < s->o.workers;
+}
+
+static int local_start(struct srv_supervisor *s, struct worker *w, const struct srv_job *j)
+{
+    struct vl_error err = {0};
+    int rc = spawn(s, w, j, &err);
+    if (rc == VL_OK)
+        return 0;
+    vl_error_frame(&err, rc, __func__, __LINE__);
+    char trace[256];
+    srv_error("spawn_failed", "id=%s reason=\"%s\" trace=\"%s\"", j->id, err.msg,
+              vl_error_trace(&err, trace, sizeof trace));
+    start_failed(s, j->id, "the daemon could not start velum-solve (see its log)");
+    return -1;
+}
+
+static const struct exec_ops local_ops = {local_may_start, local_start, 0};
+
+/* Claims queued jobs while the executor has room, one slot each: the claim, the slot and the
+ * accounting are the same for every executor; ops->start differs. Called with s->mu held. */
+static void claim_jobs(struct srv_supervisor *s, const struct exec_ops *ops)
+{
+    while (!s->draining && ops->may_start(s) && atomic_load(&s->queue_maybe)) {
+        struct worker *w = NULL;
+        for (int i = 0; i < s->o.workers && w == NULL; i++) {
+            if (!s->w[i].active)
+                w = &s->w[i];
+        }
+        if (w == NULL)
+            return;
         struct srv_job *j = NULL;
         struct vl_error err = {0};
         int rc = srv_queue_claim(s->q, &j, &err);
@@ -770,25 +838,19 @@ static void claim_jobs(struct srv_supervisor *s)
             srv_error("db_error", "op=claim msg=\"%s\"", err.msg);
             return;
         }
-        struct worker *w = NULL;
-        for (int i = 0; i < s->o.workers && w == NULL; i++) {
-            if (!s->w[i].active)
-                w = &s->w[i];
-        }
-        if (w == NULL || spawn(s, w, j) != 0) {
-            atomic_fetch_add(&s->m->spawn_failures, 1);
-            struct srv_finish f = {SRV_FAILED, "system_error",
-                                   "the daemon could not start velum-solve (see its log)",
-                                   NULL, 0, 0, 0};
-            struct vl_error e2 = {0};
-            if (srv_queue_finish(s->q, j->id, &f, &e2) != VL_OK)
-                srv_error("db_error", "op=finish id=%s msg=\"%s\"", j->id, e2.msg);
-            srv_metrics_finished(s->m, 1, "system_error", -1);
-        } else {
-            s->nactive++;
-            atomic_store(&s->busy, s->nactive);
-            atomic_store(&s->m->workers_busy, s->nactive);
-        }
+        slot_reset(w);
+        snprintf(w->id, sizeof w->id, "%s", j->id);
+        w->why = j->cancel_requested ? WHY_CANCEL : WHY_NONE;
+        s->nactive++;
+        atomic_store(&s->busy, s->nactive);
+        atomic_store(&s->m->workers_busy, s->nactive);
+        if (ops->unlock)
+            pthread_mutex_unlock(&s->mu);
+        int r = ops->start(s, w, j);
+        if (ops->unlock)
+            pthread_mutex_lock(&s->mu);
+        if (r != 0)
+            release(s, w);
         srv_job_free(j);
     }
 }
@@ -812,7 +874,7 @@ static void *sup_main(void *arg)
             atomic_store(&s->queue_maybe, 1); /* a cheap safety net for missed wake-ups */
             last_rescan = now;
         }
-        claim_jobs(s);
+        claim_jobs(s, &local_ops);
         size_t n = 0;
         pfd[n].fd = s->wake[0];
         pfd[n].events = POLLIN;
@@ -959,40 +1021,10 @@ static void slurm_active_state(struct worker *w, const char *state, const char *
     }
 }
 
-static void slot_reset(struct worker *w)
-{
-    w->active = 1;
-    w->pid = 0;
-    w->prog_fd = -1;
-    w->pidfd = -1;
-    w->exited = 0;
-    w->status = 0;
-    w->t_start = srv_mono();
-    w->deadline = 0;
-    w->term_at = 0;
-    w->why = WHY_NONE;
-    w->blen = 0;
-    w->fraction = 0;
-    w->step = 0;
-    w->msg[0] = '\0';
-    w->dirty = 0;
-    w->last_db = w->t_start;
-    w->sjob[0] = '\0';
-    w->sstate[0] = '\0';
-    w->cancel_sent = 0;
-    w->solver_seen = 0;
-    w->missing = 0;
-    w->prog_off = 0;
-}
 
 static void slurm_fail_start(struct srv_supervisor *s, const char *id, const char *msg)
 {
-    atomic_fetch_add(&s->m->spawn_failures, 1);
-    struct srv_finish f = {SRV_FAILED, "system_error", msg, NULL, 0, 0, 0};
-    struct vl_error err = {0};
-    if (srv_queue_finish(s->q, id, &f, &err) != VL_OK)
-        srv_error("db_error", "op=finish id=%s msg=\"%s\"", id, err.msg);
-    srv_metrics_finished(s->m, 1, "system_error", -1);
+    start_failed(s, id, msg);
     srv_error("slurm_submit_failed", "id=%s msg=\"%s\"", id, msg);
 }
 
@@ -1071,44 +1103,12 @@ static int slurm_submit(struct srv_supervisor *s, struct worker *w, const struct
     return 0;
 }
 
-/* Claims queued jobs while fewer than `limit` are in Slurm. Called and returns with the lock
- * held; drops it while sbatch runs. */
-static void slurm_claim(struct srv_supervisor *s)
+static int slurm_may_start(const struct srv_supervisor *s)
 {
-    while (!s->draining && !s->stop && s->nactive < s->limit &&
-           atomic_load(&s->queue_maybe) && srv_mono() >= s->backoff_until) {
-        struct worker *w = NULL;
-        for (int i = 0; i < s->o.workers && w == NULL; i++) {
-            if (!s->w[i].active)
-                w = &s->w[i];
-        }
-        if (w == NULL)
-            return;
-        struct srv_job *j = NULL;
-        struct vl_error err = {0};
-        int rc = srv_queue_claim(s->q, &j, &err);
-        if (rc == SRV_Q_NOTFOUND) {
-            atomic_store(&s->queue_maybe, 0);
-            return;
-        }
-        if (rc != VL_OK) {
-            srv_error("db_error", "op=claim msg=\"%s\"", err.msg);
-            return;
-        }
-        slot_reset(w);
-        snprintf(w->id, sizeof w->id, "%s", j->id);
-        w->why = j->cancel_requested ? WHY_CANCEL : WHY_NONE;
-        s->nactive++;
-        atomic_store(&s->busy, s->nactive);
-        atomic_store(&s->m->workers_busy, s->nactive);
-        pthread_mutex_unlock(&s->mu);
-        int r = slurm_submit(s, w, j);
-        pthread_mutex_lock(&s->mu);
-        if (r != 0)
-            release(s, w);
-        srv_job_free(j);
-    }
+    return !s->stop && s->nactive < s->limit && srv_mono() >= s->backoff_until;
 }
+
+static const struct exec_ops slurm_ops = {slurm_may_start, slurm_submit, 1};
 
 /* Slurm's final word on the job in slot w: the state, then the solver's own exit status. */
 static void slurm_end(struct srv_supervisor *s, struct worker *w, struct srv_slurm_info *info)
@@ -1240,7 +1240,7 @@ static void *sup_slurm_main(void *arg)
             atomic_store(&s->queue_maybe, 1);
             last_rescan = now;
         }
-        slurm_claim(s);
+        claim_jobs(s, &slurm_ops);
         pthread_mutex_unlock(&s->mu);
         now = srv_mono();
         slurm_cancels(s, now);
