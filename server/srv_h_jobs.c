@@ -17,6 +17,7 @@
 #include "srv_retention.h"
 #include "srv_util.h"
 #include "srv_webhook.h"
+#include "velum/files.h"
 
 #define JOB_CACHE_MAX_BODY (64u * 1024u)
 
@@ -393,13 +394,19 @@ static enum MHD_Result h_submit(struct srv_req *r, struct MHD_Connection *c)
         ret = srv_server_error(r, c, "id generation", NULL);
         goto done;
     }
+    struct vl_error ferr = {0};
     if (srv_fmt(dir, sizeof dir, "%s/%s", r->h->jobs_dir, id) != 0 || mkdir(dir, 0755) != 0) {
-        ret = srv_server_error(r, c, "job folder", NULL);
+        VL_FAIL(&ferr, VL_EIO, "cannot create the job folder %s/%s: %s", r->h->jobs_dir, id,
+                strerror(errno));
+        ret = srv_server_error(r, c, "job folder", &ferr);
         goto done;
     }
     made_dir = 1;
-    if (srv_write_file(dir, "spec.json", r->body, r->len, 0) != 0) {
-        ret = srv_server_error(r, c, "spec.json", NULL);
+    /* not fsynced: the database holds the spec, and the supervisor rewrites a missing or
+     * different spec.json (durably) before it starts the job */
+    if (vl_file_write(dir, "spec.json", r->body, r->len, 0, &ferr) != VL_OK) {
+        vl_error_frame(&ferr, VL_EIO, __func__, __LINE__);
+        ret = srv_server_error(r, c, "spec.json", &ferr);
         goto done;
     }
     /* Hand the insert to the writer and suspend the connection instead of parking this

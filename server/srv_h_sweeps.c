@@ -15,6 +15,7 @@
 #include "srv_log.h"
 #include "srv_sweep.h"
 #include "srv_webhook.h"
+#include "velum/files.h"
 #include "srv_util.h"
 
 /* ---- sweeps ---- */
@@ -105,19 +106,24 @@ static int sweep_expand(struct srv_http *h, const struct srv_sweep_plan *p, stru
     return VL_OK;
 }
 
-/* Writes every job folder with its spec.json. Returns 0, or -1 (folders made so far are
- * counted in b->made_dirs for the caller to remove). */
-static int sweep_write(struct srv_http *h, struct sweep_build *b)
+/* Writes every job folder with its spec.json (not fsynced: the database holds the specs, and
+ * the supervisor rewrites a missing one durably before it starts the job). Returns VL_OK, or
+ * VL_EIO with the reason in err (folders made so far are counted in b->made_dirs for the
+ * caller to remove). */
+static int sweep_write(struct srv_http *h, struct sweep_build *b, struct vl_error *err)
 {
+    int rc = VL_OK;
     for (size_t k = 0; k < b->n; k++) {
         char dir[SRV_PATH_BYTES];
-        if (srv_fmt(dir, sizeof dir, "%s/%s", h->jobs_dir, b->ids[k]) != 0 || mkdir(dir, 0755) != 0)
-            return -1;
+        if (srv_fmt(dir, sizeof dir, "%s/%s", h->jobs_dir, b->ids[k]) != 0 ||
+            mkdir(dir, 0755) != 0)
+            return VL_FAIL(err, VL_EIO, "cannot create the job folder %s/%s: %s", h->jobs_dir,
+                           b->ids[k], strerror(errno));
         b->made_dirs = k + 1;
-        if (srv_write_file(dir, "spec.json", b->specs[k], b->jobs[k].spec_len, 0) != 0)
-            return -1;
+        VL_CHECK(vl_file_write(dir, "spec.json", b->specs[k], b->jobs[k].spec_len, 0, err));
     }
-    return 0;
+cleanup:
+    return rc;
 }
 
 static json_t *sweep_json(const struct srv_sweep_rec *w)
@@ -261,8 +267,12 @@ static enum MHD_Result h_sweep_submit(struct srv_req *r, struct MHD_Connection *
     }
     char id[SRV_ID_LEN + 1];
     struct vl_error err = {0};
-    if (srv_id_new(id) != 0 || sweep_write(r->h, &b) != 0) {
-        ret = srv_server_error(r, c, "sweep job folders", NULL);
+    if (srv_id_new(id) != 0) {
+        ret = srv_server_error(r, c, "id generation", NULL);
+        goto done;
+    }
+    if (sweep_write(r->h, &b, &err) != VL_OK) {
+        ret = srv_server_error(r, c, "sweep job folders", &err);
         goto done;
     }
     json_t *pj = srv_sweep_params_json(p);

@@ -164,8 +164,11 @@ enum MHD_Result srv_problem_retry(struct srv_req *r, struct MHD_Connection *c, c
 enum MHD_Result srv_server_error(struct srv_req *r, struct MHD_Connection *c, const char *what,
                                     const struct vl_error *err)
 {
-    srv_error("internal_error", "route=%s what=\"%s\" msg=\"%s\"", srv_route_name(r->m.route),
-              what, err ? err->msg : "");
+    char trace[256] = "";
+    if (err != NULL)
+        vl_error_trace(err, trace, sizeof trace);
+    srv_error("internal_error", "route=%s what=\"%s\" msg=\"%s\" trace=\"%s\"",
+              srv_route_name(r->m.route), what, err ? err->msg : "", trace);
     return srv_problem(r, c, 500, "internal-error", "Internal server error",
                        "%s failed; see the daemon log", what);
 }
