@@ -43,7 +43,8 @@ LIB      := $(BUILD)/libvelum.a
 SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
             solver/membrane/mem_validate.c solver/membrane/grid.c solver/peri/peri_validate.c \
             solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \
-            solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c
+            solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c \
+            $(wildcard solver/material/law_*.c)
 SPEC_OBJ := $(patsubst %.c,$(BUILD)/obj/nomp/%.o,$(SPEC_SRC)) $(BUILD)/obj/nomp/gen/schema.o
 SPEC_LIB := $(BUILD)/libvelum-spec.a
 CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas
@@ -69,6 +70,15 @@ pkg-check:
 $(BUILD)/gen/schema.c: solver/scene/job-spec.schema.json config/embed.sh
 	@mkdir -p $(@D)
 	sh config/embed.sh vl_schema_text_data $< > $@
+
+# The membrane law registry's table: one entry per `const struct vl_law_def vl_law_NAME = ` line of
+# solver/material/law_*.c (velum/law.h), so a new law is one new file.
+LAW_SRC  := $(sort $(filter-out solver/material/law_registry.c,$(wildcard solver/material/law_*.c)))
+$(BUILD)/gen/law_table.h: $(LAW_SRC) Makefile
+	@mkdir -p $(@D)
+	sed -n 's/^const struct vl_law_def \(vl_law_[a-z0-9_]*\) = .*/VL_LAW_ENTRY(\1)/p' $(LAW_SRC) > $@
+$(BUILD)/obj/solver/material/law_registry.o $(BUILD)/obj/nomp/solver/material/law_registry.o: \
+    $(BUILD)/gen/law_table.h
 
 $(BUILD)/obj/gen/schema.o: $(BUILD)/gen/schema.c | pkg-check
 	@mkdir -p $(@D)

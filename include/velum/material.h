@@ -15,8 +15,11 @@
 
 enum vl_cell_state { VL_TAUT = 0, VL_WRINKLED = 1, VL_SLACK = 2 };
 
+struct vl_law_def;
+
 struct vl_mat_plan {
     struct vl_mem_material m; /* copy of the scene's material */
+    const struct vl_law_def *law[VL_MAX_LAYERS]; /* each layer's registered law (velum/law.h) */
     int wrinkling;
     int closed_form_width;    /* 1 when every layer has a closed-form natural width and n_layers==1 */
     double h_total;           /* sum of layer thicknesses */

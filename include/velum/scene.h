@@ -50,9 +50,11 @@ struct vl_geometry {
     struct vl_notch notches[VL_MAX_NOTCHES];
 };
 
-/* Membrane constitutive laws (physics.md 1.3). */
-enum vl_law { VL_LAW_NEO_HOOKEAN, VL_LAW_MOONEY_RIVLIN, VL_LAW_SVK, VL_LAW_ENTROPIC,
-              VL_LAW_LAMINATE };
+/* Membrane constitutive laws (physics.md 1.3), registered in velum/law.h. The constants name
+ * the laws other modules must recognise (exact references); any other registered law is numbered
+ * after VL_LAW_LAMINATE. VL_LAW_NONE: no such law (and, in a registry entry, no constant). */
+enum vl_law { VL_LAW_NONE = -1, VL_LAW_NEO_HOOKEAN, VL_LAW_MOONEY_RIVLIN, VL_LAW_SVK,
+              VL_LAW_ENTROPIC, VL_LAW_LAMINATE };
 
 /* One lamina: a single-layer law with its own thickness and thermal data. Moduli are 3-D
  * (per unit volume); the membrane resultant multiplies by thickness. */
@@ -240,7 +242,11 @@ json_t *vl_scene_study_variant(const json_t *spec, const char *dotted, const jso
 /* Names, for reports and messages. */
 const char *vl_edge_name(enum vl_edge e);
 const char *vl_reference_name(enum vl_reference r);
+/* A law's spec name ("laminate" for VL_LAW_LAMINATE, "?" for none) and the id of a name
+ * (VL_LAW_NONE when no law has it; "laminate" is a composition, not a law: VL_LAW_NONE). Both are
+ * answered by the law registry (solver/material/law_registry.c). */
 const char *vl_law_name(enum vl_law l);
+enum vl_law vl_law_lookup(const char *name);
 
 /* Temperature of the scene at reference point X (kelvin). With VL_TEMP_NONE returns `fallback`
  * (the reference temperature of the material). */

@@ -1,27 +1,23 @@
 /* SPDX-License-Identifier: MIT */
-/* material/material.c: membrane constitutive laws, laminates and the relaxed (tension-field)
+/* material/material.c: laminates of registered membrane laws and the relaxed (tension-field)
  * energy (physics.md 1.3 and 2; docs/materials.md).
  *
- * Every law is written in principal stretches (l1, l2) of the membrane at temperature theta, with
- * the thermal stretch lt = 1 + alpha (theta - theta0) of its layer and elastic stretches li/lt
- * (physics.md 1.3). A layer kernel adds h W and its analytic first and second derivatives to an
- * accumulator; a laminate is the sum over its layers (physics.md 1.3d). vl_mat_eval() turns F into
- * principal stretches, classifies the cell taut / wrinkled / slack (physics.md 2.1, 2.3) and
- * returns the relaxed energy, the Piola resultant and the quantities the solver reports.
+ * Each layer's law is an entry of the law registry (velum/law.h, one file per law): it adds h W
+ * and its analytic first and second derivatives in principal stretches to an accumulator, with
+ * the thermal stretch lt = 1 + alpha (theta - theta0) of its layer (physics.md 1.3). A laminate
+ * is the sum over its layers (physics.md 1.3d). vl_mat_eval() turns F into principal stretches,
+ * classifies the cell taut / wrinkled / slack (physics.md 2.1, 2.3) and returns the relaxed
+ * energy, the Piola resultant and the quantities the solver reports.
  *
  * Nothing here allocates or can fail after vl_mat_plan_init(); every output is finite for every
  * input (non-finite or degenerate F gives a slack cell with zero stress). */
 
 #include "velum/material.h"
+#include "velum/law.h"
 
 #include <float.h>
 #include <math.h>
 #include <string.h>
-
-/* Smallest stretch fed to a law: incompressible laws diverge as l -> 0 (W ~ l^-2), so a fully
- * collapsed cell (J = 0) is evaluated at this stretch, which gives huge but finite restoring
- * stresses. Also the floor of a thermal stretch (only reached for alpha (theta - theta0) <= -1). */
-#define VL_MAT_MIN_STRETCH 1e-6
 
 /* A cell whose lateral stretch is within this relative distance of its natural width is taut:
  * there the taut and wrinkled formulas agree to O(1e-12), and a strip held at exactly its natural
@@ -35,9 +31,6 @@
  * bracket to machine precision, plus the bracket search). */
 #define VL_MAT_MAX_ITER 200
 
-typedef void (*layer_energy_fn)(const struct vl_layer *L, double l1, double l2, double theta,
-                                struct vl_mat_w *acc);
-
 static double clamp_stretch(double l)
 {
     return l > VL_MAT_MIN_STRETCH ? l : VL_MAT_MIN_STRETCH;
@@ -48,153 +41,32 @@ double vl_mat_thermal_stretch(const struct vl_layer *L, double theta)
     return 1.0 + L->expansion * (theta - L->reference_temperature);
 }
 
-/* Thermal stretch used by the kernels: the physics.md 1.3 formula, floored so a layer never
- * reaches zero natural size. */
-static double layer_lt(const struct vl_layer *L, double theta)
-{
-    return clamp_stretch(vl_mat_thermal_stretch(L, theta));
-}
-
-/* Incompressible neo-Hookean with thermal expansion (physics.md 1.3b) at shear modulus mu:
- * W = lt^3 (mu h / 2) (a^2 + b^2 + (a b)^-2 - 3), a = l1/lt, b = l2/lt. */
-static void add_neo_hookean(double mu, const struct vl_layer *L, double l1, double l2,
-                            double theta, struct vl_mat_w *acc)
-{
-    double lt = layer_lt(L, theta);
-    double a = l1 / lt;
-    double b = l2 / lt;
-    double k = mu * L->thickness;
-    double p = 1.0 / (a * a * b * b); /* (a b)^-2 */
-    acc->W += lt * lt * lt * 0.5 * k * (a * a + b * b + p - 3.0);
-    acc->W1 += lt * lt * k * (a - p / a);
-    acc->W2 += lt * lt * k * (b - p / b);
-    acc->W11 += lt * k * (1.0 + 3.0 * p / (a * a));
-    acc->W22 += lt * k * (1.0 + 3.0 * p / (b * b));
-    acc->W12 += lt * k * (2.0 * p / (a * b));
-}
-
-static void law_neo_hookean(const struct vl_layer *L, double l1, double l2, double theta,
-                            struct vl_mat_w *acc)
-{
-    add_neo_hookean(L->shear_modulus, L, l1, l2, theta, acc);
-}
-
-/* Entropic rubber (physics.md 1.3c): neo-Hookean with mu(theta) = mu0 theta/theta0 (theta >= 0). */
-static void law_entropic(const struct vl_layer *L, double l1, double l2, double theta,
-                         struct vl_mat_w *acc)
-{
-    double th = theta > 0.0 ? theta : 0.0;
-    add_neo_hookean(L->shear_modulus * th / L->reference_temperature, L, l1, l2, theta, acc);
-}
-
-/* Incompressible Mooney-Rivlin (membrane-anchors 2.1) with the same thermal split:
- * W = lt^3 h [c1 (I1 - 3) + c2 (I2 - 3)], I1 = a^2 + b^2 + (ab)^-2, I2 = a^-2 + b^-2 + (ab)^2. */
-static void law_mooney_rivlin(const struct vl_layer *L, double l1, double l2, double theta,
-                              struct vl_mat_w *acc)
-{
-    double lt = layer_lt(L, theta);
-    double a = l1 / lt;
-    double b = l2 / lt;
-    double h = L->thickness;
-    double c1 = L->c1;
-    double c2 = L->c2;
-    double p = 1.0 / (a * a * b * b);
-    double q = a * a * b * b;
-    double I1 = a * a + b * b + p;
-    double I2 = 1.0 / (a * a) + 1.0 / (b * b) + q;
-    /* dI/da, dI/db, d2I/da2, d2I/db2, d2I/dadb */
-    double I1a = 2.0 * (a - p / a);
-    double I1b = 2.0 * (b - p / b);
-    double I2a = 2.0 * (q / a - 1.0 / (a * a * a));
-    double I2b = 2.0 * (q / b - 1.0 / (b * b * b));
-    double I1aa = 2.0 + 6.0 * p / (a * a);
-    double I1bb = 2.0 + 6.0 * p / (b * b);
-    double I1ab = 4.0 * p / (a * b);
-    double I2aa = 6.0 / (a * a * a * a) + 2.0 * b * b;
-    double I2bb = 6.0 / (b * b * b * b) + 2.0 * a * a;
-    double I2ab = 4.0 * a * b;
-    acc->W += lt * lt * lt * h * (c1 * (I1 - 3.0) + c2 * (I2 - 3.0));
-    acc->W1 += lt * lt * h * (c1 * I1a + c2 * I2a);
-    acc->W2 += lt * lt * h * (c1 * I1b + c2 * I2b);
-    acc->W11 += lt * h * (c1 * I1aa + c2 * I2aa);
-    acc->W22 += lt * h * (c1 * I1bb + c2 * I2bb);
-    acc->W12 += lt * h * (c1 * I1ab + c2 * I2ab);
-}
-
-/* Plane-stress Saint-Venant-Kirchhoff with thermal Green strain (physics.md 1.3a):
- * Ee_i = (li^2 - lt^2)/2, W = h [mu (Ee1^2 + Ee2^2) + (lam/2) (Ee1 + Ee2)^2],
- * mu = E/(2(1+nu)), lam = lambda* = E nu/(1-nu^2). */
-static void law_svk(const struct vl_layer *L, double l1, double l2, double theta,
-                    struct vl_mat_w *acc)
-{
-    double lt = layer_lt(L, theta);
-    double E = L->young;
-    double nu = L->poisson;
-    double h = L->thickness;
-    double mu = E / (2.0 * (1.0 + nu));
-    double lam = E * nu / (1.0 - nu * nu);
-    double e1 = 0.5 * (l1 * l1 - lt * lt);
-    double e2 = 0.5 * (l2 * l2 - lt * lt);
-    double s1 = 2.0 * mu * e1 + lam * (e1 + e2); /* second Piola principal values / h */
-    double s2 = 2.0 * mu * e2 + lam * (e1 + e2);
-    acc->W += h * (mu * (e1 * e1 + e2 * e2) + 0.5 * lam * (e1 + e2) * (e1 + e2));
-    acc->W1 += h * s1 * l1;
-    acc->W2 += h * s2 * l2;
-    acc->W11 += h * ((2.0 * mu + lam) * l1 * l1 + s1);
-    acc->W22 += h * ((2.0 * mu + lam) * l2 * l2 + s2);
-    acc->W12 += h * lam * l1 * l2;
-}
-
-/* One kernel per single-layer law, chosen by table lookup (no branch on the law per call). */
-static const layer_energy_fn layer_kernels[] = {
-    [VL_LAW_NEO_HOOKEAN] = law_neo_hookean,
-    [VL_LAW_MOONEY_RIVLIN] = law_mooney_rivlin,
-    [VL_LAW_SVK] = law_svk,
-    [VL_LAW_ENTROPIC] = law_entropic,
-    [VL_LAW_LAMINATE] = NULL,
-};
-
 void vl_mat_energy(const struct vl_mat_plan *plan, double l1, double l2, double theta,
                    struct vl_mat_w *out)
 {
     memset(out, 0, sizeof *out);
     for (int k = 0; k < plan->m.n_layers; k++) {
         const struct vl_layer *L = &plan->m.layers[k];
-        layer_kernels[L->law](L, l1, l2, theta, out);
+        plan->law[k]->energy(L, l1, l2, theta, out);
     }
 }
 
-/* Small-strain plane-stress modulus E h/(1-nu^2) of one layer (incompressible: E = 3 mu, nu = 1/2,
- * so 4 mu h; Mooney-Rivlin mu = 2(c1 + c2); entropic at theta0). */
-static double layer_modulus_h(const struct vl_layer *L)
+/* The registered law of each layer, its own parameters and the data every layer has. */
+static int plan_layer(struct vl_mat_plan *plan, int k, struct vl_error *err)
 {
-    switch (L->law) {
-    case VL_LAW_NEO_HOOKEAN:
-    case VL_LAW_ENTROPIC:
-        return 4.0 * L->shear_modulus * L->thickness;
-    case VL_LAW_MOONEY_RIVLIN:
-        return 8.0 * (L->c1 + L->c2) * L->thickness;
-    case VL_LAW_SVK:
-        return L->young * L->thickness / (1.0 - L->poisson * L->poisson);
-    case VL_LAW_LAMINATE:
-        break;
-    }
-    return 0.0;
-}
-
-/* Whether a layer's natural width has a closed form. Neo-Hookean and entropic: w = lt^3/2 l1^-1/2.
- * Mooney-Rivlin: dW/dl2 = 2 lt^2 h (b - a^-2 b^-3)(c1 + c2 a^2), so the same w whenever
- * c1 + c2 a^2 > 0 for all a, i.e. c1, c2 >= 0 (not both 0). SVK: w^2 = lt^2 - nu (l1^2 - lt^2). */
-static int layer_has_closed_width(const struct vl_layer *L)
-{
-    if (L->law == VL_LAW_MOONEY_RIVLIN)
-        return L->c1 >= 0.0 && L->c2 >= 0.0 && L->c1 + L->c2 > 0.0;
-    return L->law == VL_LAW_NEO_HOOKEAN || L->law == VL_LAW_ENTROPIC || L->law == VL_LAW_SVK;
-}
-
-static int finite_pos(double x)
-{
-    return isfinite(x) && x > 0.0;
+    const struct vl_layer *L = &plan->m.layers[k];
+    const struct vl_law_def *law = vl_law_get(L->law);
+    if (law == NULL)
+        return VL_FAIL(err, VL_EINTERNAL, "material: layer %d has no registered law (%d)", k,
+                       (int)L->law);
+    if (!law->check(L) || !vl_law_pos(L->thickness) || !isfinite(L->expansion) ||
+        !isfinite(L->reference_temperature) || !isfinite(L->density) || L->density < 0.0)
+        return VL_FAIL(err, VL_EINTERNAL, "material: layer %d has invalid parameters", k);
+    plan->law[k] = law;
+    plan->h_total += L->thickness;
+    plan->rho_h += L->density * L->thickness;
+    plan->modulus_h += law->modulus_h(L);
+    return VL_OK;
 }
 
 int vl_mat_plan_init(struct vl_mat_plan *plan, const struct vl_mem_material *m,
@@ -211,37 +83,15 @@ int vl_mat_plan_init(struct vl_mat_plan *plan, const struct vl_mem_material *m,
     plan->m = *m;
     plan->wrinkling = m->wrinkling ? 1 : 0;
     for (int k = 0; k < m->n_layers; k++) {
-        const struct vl_layer *L = &m->layers[k];
-        int ok = 1;
-        switch (L->law) {
-        case VL_LAW_NEO_HOOKEAN:
-            ok = finite_pos(L->shear_modulus);
-            break;
-        case VL_LAW_ENTROPIC:
-            ok = finite_pos(L->shear_modulus) && finite_pos(L->reference_temperature);
-            break;
-        case VL_LAW_MOONEY_RIVLIN:
-            ok = isfinite(L->c1) && isfinite(L->c2) && L->c1 + L->c2 > 0.0;
-            break;
-        case VL_LAW_SVK:
-            ok = finite_pos(L->young) && isfinite(L->poisson) && L->poisson > -1.0 &&
-                 L->poisson < 1.0;
-            break;
-        case VL_LAW_LAMINATE:
-        default:
-            ok = 0;
-            break;
-        }
-        if (!ok || !finite_pos(L->thickness) || !isfinite(L->expansion) ||
-            !isfinite(L->reference_temperature) || !isfinite(L->density) || L->density < 0.0)
-            return VL_FAIL(err, VL_EINTERNAL, "material: layer %d has invalid parameters", k);
-        plan->h_total += L->thickness;
-        plan->rho_h += L->density * L->thickness;
-        plan->modulus_h += layer_modulus_h(L);
+        int rc = plan_layer(plan, k, err);
+        if (rc != VL_OK)
+            return rc;
     }
-    if (!finite_pos(plan->modulus_h))
+    if (!vl_law_pos(plan->modulus_h))
         return VL_FAIL(err, VL_EINTERNAL, "material: non-positive small-strain modulus");
-    plan->closed_form_width = m->n_layers == 1 && layer_has_closed_width(&m->layers[0]);
+    const struct vl_law_def *one = plan->law[0];
+    plan->closed_form_width = m->n_layers == 1 && one->width != NULL &&
+                              (one->has_width == NULL || one->has_width(&m->layers[0]));
     return VL_OK;
 }
 
@@ -253,15 +103,15 @@ int vl_mat_plan_init(struct vl_mat_plan *plan, const struct vl_mem_material *m,
 double vl_mat_slack_stretch(const struct vl_mat_plan *plan, double theta)
 {
     if (plan->m.n_layers == 1)
-        return layer_lt(&plan->m.layers[0], theta);
+        return vl_law_lt(&plan->m.layers[0], theta);
     double lo = INFINITY;
     double hi = 0.0;
     double x = 0.0;
     double qsum = 0.0;
     for (int k = 0; k < plan->m.n_layers; k++) {
         const struct vl_layer *L = &plan->m.layers[k];
-        double lt = layer_lt(L, theta);
-        double q = layer_modulus_h(L);
+        double lt = vl_law_lt(L, theta);
+        double q = plan->law[k]->modulus_h(L);
         lo = fmin(lo, lt);
         hi = fmax(hi, lt);
         x += q * lt;
@@ -300,23 +150,11 @@ static double mean_lt(const struct vl_mat_plan *plan, double theta)
     double q = 0.0;
     for (int k = 0; k < plan->m.n_layers; k++) {
         const struct vl_layer *L = &plan->m.layers[k];
-        double qk = fabs(layer_modulus_h(L));
-        x += qk * layer_lt(L, theta);
+        double qk = fabs(plan->law[k]->modulus_h(L));
+        x += qk * vl_law_lt(L, theta);
         q += qk;
     }
     return q > 0.0 ? x / q : 1.0;
-}
-
-/* Closed-form natural width of one layer at l1 > lt (physics.md 2.2); 0 when none is positive
- * (SVK stretched so far that the lateral stress stays tensile down to l2 = 0). */
-static double layer_closed_width(const struct vl_layer *L, double l1, double theta)
-{
-    double lt = layer_lt(L, theta);
-    if (L->law == VL_LAW_SVK) {
-        double w2 = lt * lt - L->poisson * (l1 * l1 - lt * lt);
-        return w2 > 0.0 ? sqrt(w2) : 0.0;
-    }
-    return lt * sqrt(lt / l1);
 }
 
 /* G(q) = W2(l1, sqrt q) / sqrt q, the lateral second Piola resultant at l2^2 = q, and dG/dq. */
@@ -354,11 +192,12 @@ static double natural_width_ex(const struct vl_mat_plan *plan, double l1, double
     }
     if (plan->closed_form_width) {
         const struct vl_layer *L = &plan->m.layers[0];
-        if (l1 <= layer_lt(L, theta)) {
+        double lt = vl_law_lt(L, theta);
+        if (l1 <= lt) {
             *slack = 1;
             return 0.0;
         }
-        double w = layer_closed_width(L, l1, theta);
+        double w = plan->law[0]->width(L, l1, lt);
         if (guess != NULL && w > 0.0)
             *guess = w;
         return w;
@@ -497,6 +336,154 @@ static double tangent_bound(const struct vl_mat_w *w, double l1, double l2)
     return k;
 }
 
+/* The right Cauchy-Green tensor C = F^T F of one cell and its principal decomposition. */
+struct principal {
+    double C11, C22, C12;
+    double d, disc; /* C11 - C22 and L1 - L2 (L = l^2) */
+    double l1, l2;  /* principal stretches, l1 >= l2 */
+    double v1[2];   /* reference direction of l1 */
+};
+
+/* physics.md 2.3 step 1: C, the principal stretches (l2 from J = |f1 x f2| to keep it accurate)
+ * and the direction v1 (largest-component formula, no cancellation). Returns 0 when l1 or J is
+ * not finite. */
+static int principal_of(const double f1[3], const double f2[3], struct principal *pr)
+{
+    pr->C11 = dot3(f1, f1);
+    pr->C22 = dot3(f2, f2);
+    pr->C12 = dot3(f1, f2);
+    double n[3] = {f1[1] * f2[2] - f1[2] * f2[1], f1[2] * f2[0] - f1[0] * f2[2],
+                   f1[0] * f2[1] - f1[1] * f2[0]};
+    double J = sqrt(dot3(n, n));
+    double d = pr->C11 - pr->C22;
+    double disc = sqrt(d * d + 4.0 * pr->C12 * pr->C12);
+    double L1 = 0.5 * (pr->C11 + pr->C22 + disc);
+    double l1 = sqrt(L1);
+    double l2 = l1 > 0.0 ? J / l1 : 0.0;
+    if (l2 > l1)
+        l2 = l1;
+    pr->d = d;
+    pr->disc = disc;
+    pr->l1 = l1;
+    pr->l2 = l2;
+    pr->v1[0] = 1.0;
+    pr->v1[1] = 0.0;
+    if (!isfinite(l1) || !isfinite(J))
+        return 0;
+    if (l1 - l2 > VL_MAT_EQUAL_RTOL * l1) {
+        double a;
+        double b;
+        if (d >= 0.0) {
+            a = d + disc;
+            b = 2.0 * pr->C12;
+        } else {
+            a = 2.0 * pr->C12;
+            b = -d + disc;
+        }
+        double nv = hypot(a, b);
+        if (nv > 0.0) {
+            pr->v1[0] = a / nv;
+            pr->v1[1] = b / nv;
+        }
+    }
+    return 1;
+}
+
+/* The relaxed state of a cell that carries stress: the second Piola resultant S, the principal
+ * tensions t1 >= t2 of the relaxed surface, the tangent bound K and the energy W. */
+struct relaxed {
+    double S11, S22, S12;
+    double t1, t2;
+    double K, W;
+};
+
+/* Wrinkled: W_r = W(l1, w), P = W1(l1, w) u1 (x) v1 = F S with S = (W1/l1) v1 v1. e is the
+ * energy at (l1, w). */
+static void relax_wrinkled(const struct principal *pr, double w, const struct vl_mat_w *e,
+                           struct relaxed *r, double *s_max)
+{
+    double l1 = pr->l1;
+    double s = e->W1 / l1;
+    *s_max = fabs(s);
+    r->W = e->W;
+    r->S11 = s * pr->v1[0] * pr->v1[0];
+    r->S22 = s * pr->v1[1] * pr->v1[1];
+    r->S12 = s * pr->v1[0] * pr->v1[1];
+    r->t1 = e->W1 / w; /* Cauchy tension of the relaxed surface: J = l1 w (contract 4) */
+    r->t2 = 0.0;
+    /* relaxed tangent: W_r'' = W11 - W12^2/W22 (w' = -W12/W22), shear N/(l1 - l2), geometric
+     * N/l1 */
+    double wrr = e->W22 > 0.0 ? e->W11 - e->W12 * e->W12 / e->W22 : e->W11;
+    r->K = fmax(fabs(wrr), fabs(e->W1) / l1);
+    if (l1 - pr->l2 > 0.0)
+        r->K = fmax(r->K, fabs(e->W1) / (l1 - pr->l2));
+}
+
+/* Taut: S = (W1/l1) v1 v1 + (W2/l2) v2 v2 in the invariant form
+ * S = (s1 + s2)/2 I + (s1 - s2)/(2 disc) (2 C - tr C I), continuous at l1 == l2. */
+static void relax_taut(const struct vl_mat_plan *plan, const struct principal *pr, double theta,
+                       struct relaxed *r, double *s_max)
+{
+    double l1 = pr->l1;
+    double l2 = pr->l2;
+    double l2g = l2 > VL_MAT_MIN_STRETCH * l1 ? l2 : VL_MAT_MIN_STRETCH * l1; /* guard J -> 0 */
+    double a1 = clamp_stretch(l1);
+    double a2 = clamp_stretch(l2);
+    struct vl_mat_w e;
+    vl_mat_energy(plan, a1, a2, theta, &e);
+    double s1 = e.W1 / a1;
+    double s2 = e.W2 / a2;
+    *s_max = fmax(fabs(s1), fabs(s2));
+    double m = 0.5 * (s1 + s2);
+    r->S11 = m;
+    r->S22 = m;
+    r->S12 = 0.0;
+    if (pr->disc > 0.0) {
+        double c = 0.5 * (s1 - s2) / pr->disc;
+        r->S11 += c * pr->d;
+        r->S22 -= c * pr->d;
+        r->S12 = c * 2.0 * pr->C12;
+    }
+    r->W = e.W;
+    r->t1 = e.W1 / fmax(a2, l2g);
+    r->t2 = e.W2 / a1;
+    if (r->t2 > r->t1) {
+        double tmp = r->t1;
+        r->t1 = r->t2;
+        r->t2 = tmp;
+    }
+    r->K = tangent_bound(&e, a1, a2);
+}
+
+/* P = F S, the outputs, and the finiteness guard: an overflow of an incompressible law at a
+ * collapsed cell is reported as slack with zero stress. */
+static void finish_eval(const struct vl_mat_plan *plan, const double f1[3], const double f2[3],
+                        const struct relaxed *r, struct vl_mat_eval *out)
+{
+    for (int i = 0; i < 3; i++) {
+        out->P1[i] = f1[i] * r->S11 + f2[i] * r->S12;
+        out->P2[i] = f1[i] * r->S12 + f2[i] * r->S22;
+    }
+    out->W = r->W;
+    out->tension[0] = r->t1;
+    out->tension[1] = r->t2;
+    out->stiffness = fmax(r->K, plan->modulus_h);
+    int ok = isfinite(r->W) && isfinite(r->t1) && isfinite(r->t2) && isfinite(out->stiffness) &&
+             isfinite(out->width);
+    for (int i = 0; i < 3; i++)
+        ok = ok && isfinite(out->P1[i]) && isfinite(out->P2[i]);
+    if (!ok) {
+        double lam0 = out->lam[0];
+        double lam1 = out->lam[1];
+        zero_eval(out);
+        out->lam[0] = lam0;
+        out->lam[1] = lam1;
+        out->stiffness = plan->modulus_h;
+    }
+    if (!isfinite(out->s_max))
+        out->s_max = out->stiffness;
+}
+
 /* Relaxed energy per physics.md 2.3. */
 void vl_mat_eval(const struct vl_mat_plan *plan, const double f1[3], const double f2[3],
                  double theta, double *wcache, struct vl_mat_eval *out)
@@ -509,56 +496,23 @@ void vl_mat_eval(const struct vl_mat_plan *plan, const double f1[3], const doubl
     }
     if (!isfinite(theta))
         return;
-
-    /* 1. C = F^T F, principal stretches (l2 from J = |f1 x f2| to keep it accurate) */
-    double C11 = dot3(f1, f1);
-    double C22 = dot3(f2, f2);
-    double C12 = dot3(f1, f2);
-    double n[3] = {f1[1] * f2[2] - f1[2] * f2[1], f1[2] * f2[0] - f1[0] * f2[2],
-                   f1[0] * f2[1] - f1[1] * f2[0]};
-    double J = sqrt(dot3(n, n));
-    double d = C11 - C22;
-    double disc = sqrt(d * d + 4.0 * C12 * C12); /* L1 - L2, L = l^2 */
-    double L1 = 0.5 * (C11 + C22 + disc);
-    double l1 = sqrt(L1);
-    double l2 = l1 > 0.0 ? J / l1 : 0.0;
-    if (l2 > l1)
-        l2 = l1;
-    if (!isfinite(l1) || !isfinite(J))
+    struct principal pr;
+    if (!principal_of(f1, f2, &pr))
         return;
-    out->lam[0] = l1;
-    out->lam[1] = l2;
-
-    /* reference principal direction v1 (largest-component formula, no cancellation) */
-    double v1[2] = {1.0, 0.0};
-    if (l1 - l2 > VL_MAT_EQUAL_RTOL * l1) {
-        double a;
-        double b;
-        if (d >= 0.0) {
-            a = d + disc;
-            b = 2.0 * C12;
-        } else {
-            a = 2.0 * C12;
-            b = -d + disc;
-        }
-        double nv = hypot(a, b);
-        if (nv > 0.0) {
-            v1[0] = a / nv;
-            v1[1] = b / nv;
-        }
-    }
+    out->lam[0] = pr.l1;
+    out->lam[1] = pr.l2;
 
     /* 2-3. state: slack, wrinkled, taut */
     int slack = 0;
     int have_ew = 0;
     struct vl_mat_w ew;
-    double w = natural_width_ex(plan, l1, theta, wcache, &slack, &ew, &have_ew);
+    double w = natural_width_ex(plan, pr.l1, theta, wcache, &slack, &ew, &have_ew);
     out->width = slack ? 0.0 : w;
     int state = VL_TAUT;
     if (plan->wrinkling) {
         if (slack)
             state = VL_SLACK;
-        else if (l2 < w * (1.0 - VL_MAT_WIDTH_RTOL))
+        else if (pr.l2 < w * (1.0 - VL_MAT_WIDTH_RTOL))
             state = VL_WRINKLED;
     }
     out->state = state;
@@ -574,133 +528,30 @@ void vl_mat_eval(const struct vl_mat_plan *plan, const double f1[3], const doubl
         }
         return;
     }
-
-    double S11;
-    double S22;
-    double S12;
-    double t1;
-    double t2;
-    double K;
-    double W;
-    double l2g = l2 > VL_MAT_MIN_STRETCH * l1 ? l2 : VL_MAT_MIN_STRETCH * l1; /* guard J -> 0 */
+    struct relaxed r;
     if (state == VL_WRINKLED) {
-        /* W_r = W(l1, w), P = W1(l1, w) u1 (x) v1 = F S with S = (W1/l1) v1 v1 */
-        struct vl_mat_w e = ew;
         if (!have_ew)
-            vl_mat_energy(plan, l1, w, theta, &e);
-        double s = e.W1 / l1;
-        out->s_max = fabs(s);
-        W = e.W;
-        S11 = s * v1[0] * v1[0];
-        S22 = s * v1[1] * v1[1];
-        S12 = s * v1[0] * v1[1];
-        t1 = e.W1 / w; /* Cauchy tension of the relaxed surface: J = l1 w (contract 4) */
-        t2 = 0.0;
-        /* relaxed tangent: W_r'' = W11 - W12^2/W22 (w' = -W12/W22), shear N/(l1 - l2), geometric
-         * N/l1 */
-        double wrr = e.W22 > 0.0 ? e.W11 - e.W12 * e.W12 / e.W22 : e.W11;
-        K = fmax(fabs(wrr), fabs(e.W1) / l1);
-        if (l1 - l2 > 0.0)
-            K = fmax(K, fabs(e.W1) / (l1 - l2));
+            vl_mat_energy(plan, pr.l1, w, theta, &ew);
+        relax_wrinkled(&pr, w, &ew, &r, &out->s_max);
     } else {
-        /* taut: S = (W1/l1) v1 v1 + (W2/l2) v2 v2 in the invariant form
-         * S = (s1 + s2)/2 I + (s1 - s2)/(2 disc) (2 C - tr C I), continuous at l1 == l2 */
-        double a1 = clamp_stretch(l1);
-        double a2 = clamp_stretch(l2);
-        struct vl_mat_w e;
-        vl_mat_energy(plan, a1, a2, theta, &e);
-        double s1 = e.W1 / a1;
-        double s2 = e.W2 / a2;
-        out->s_max = fmax(fabs(s1), fabs(s2));
-        double m = 0.5 * (s1 + s2);
-        S11 = m;
-        S22 = m;
-        S12 = 0.0;
-        if (disc > 0.0) {
-            double c = 0.5 * (s1 - s2) / disc;
-            S11 += c * d;
-            S22 -= c * d;
-            S12 = c * 2.0 * C12;
-        }
-        W = e.W;
-        t1 = e.W1 / fmax(a2, l2g);
-        t2 = e.W2 / a1;
-        if (t2 > t1) {
-            double tmp = t1;
-            t1 = t2;
-            t2 = tmp;
-        }
-        K = tangent_bound(&e, a1, a2);
+        relax_taut(plan, &pr, theta, &r, &out->s_max);
     }
-    for (int i = 0; i < 3; i++) {
-        out->P1[i] = f1[i] * S11 + f2[i] * S12;
-        out->P2[i] = f1[i] * S12 + f2[i] * S22;
-    }
-    out->W = W;
-    out->tension[0] = t1;
-    out->tension[1] = t2;
-    out->stiffness = fmax(K, plan->modulus_h);
-    int ok = isfinite(W) && isfinite(t1) && isfinite(t2) && isfinite(out->stiffness) &&
-             isfinite(out->width);
-    for (int i = 0; i < 3; i++)
-        ok = ok && isfinite(out->P1[i]) && isfinite(out->P2[i]);
-    if (!ok) {
-        /* overflow of an incompressible law at a collapsed cell: report it as slack, zero stress */
-        double lam0 = out->lam[0];
-        double lam1 = out->lam[1];
-        zero_eval(out);
-        out->lam[0] = lam0;
-        out->lam[1] = lam1;
-        out->stiffness = plan->modulus_h;
-    }
-    if (!isfinite(out->s_max))
-        out->s_max = out->stiffness;
+    finish_eval(plan, f1, f2, &r, out);
 }
 
 int vl_mat_taut_init(const struct vl_mat_plan *plan, double theta, struct vl_mat_taut *t)
 {
-    const struct vl_layer *L = &plan->m.layers[0];
-    const int law = plan->m.n_layers == 1 ? (int)L->law : -1;
-    if (law != VL_LAW_NEO_HOOKEAN && law != VL_LAW_ENTROPIC && law != VL_LAW_SVK)
+    if (plan->m.n_layers != 1 || plan->law[0]->taut == NULL)
         return 0;
     if (!isfinite(theta))
         return 0;
-    double lt = layer_lt(L, theta);
+    const struct vl_layer *L = &plan->m.layers[0];
+    double lt = vl_law_lt(L, theta);
     double lt2 = lt * lt;
     t->wrinkling = plan->wrinkling;
     t->lt2 = lt2;
     t->lo2 = 2.0 * lt2 * (1.0 + VL_MAT_FAST_BAND);
-    if (law == VL_LAW_SVK) {
-        double h = L->thickness;
-        double nu = L->poisson;
-        double mu = L->young / (2.0 * (1.0 + nu));
-        double lam = L->young * nu / (1.0 - nu * nu);
-        t->law = VL_LAW_SVK;
-        /* l2^2 >= w^2 = lt^2 (1 + nu) - nu L1 with l2^2 = tr - L1:
-         * L1 < (tr - lt^2 (1 + nu)) / (1 - nu) */
-        t->hi_c = lt2 * (1.0 + nu) * (1.0 + VL_MAT_FAST_BAND);
-        t->hi_s = 2.0 / (1.0 - nu);
-        t->a = h;
-        t->b = 2.0 * mu * h;
-        t->c = lam * h;
-        t->w = 0.0;
-        t->ilt2 = 0.0;
-    } else {
-        double mu = L->shear_modulus;
-        if (law == VL_LAW_ENTROPIC)
-            mu *= (theta > 0.0 ? theta : 0.0) / L->reference_temperature;
-        double k = mu * L->thickness;
-        t->law = VL_LAW_NEO_HOOKEAN;
-        /* w^2 = lt^3 / l1, l2^2 = J^2 / L1: l2^2 >= w^2 <=> J^4 >= lt^6 L1 */
-        t->hi_c = 1.0 / (lt2 * lt2 * lt2 * (1.0 + VL_MAT_FAST_BAND));
-        t->hi_s = 0.0;
-        t->a = k * lt;
-        t->b = k * lt * lt2;
-        t->c = lt2 * lt2;
-        t->w = lt * lt2 * 0.5 * k;
-        t->ilt2 = 1.0 / lt2;
-    }
-    return 1;
+    return plan->law[0]->taut(L, theta, t);
 }
 
 /* The taut stretches from L1 = l1^2 and J2 = (l1 l2)^2, as vl_mat_eval_force reports them. */

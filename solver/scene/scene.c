@@ -69,15 +69,6 @@ const char *vl_reference_name(enum vl_reference r)
                                                                                : "?";
 }
 
-static const char *const law_names[] = {"neo_hookean", "mooney_rivlin", "saint_venant_kirchhoff",
-                                        "entropic", "laminate"};
-
-const char *vl_law_name(enum vl_law l)
-{
-    return ((int)l >= 0 && (size_t)l < sizeof law_names / sizeof law_names[0]) ? law_names[l]
-                                                                               : "?";
-}
-
 static int lookup(const char *s, const char *const *names, int n)
 {
     for (int i = 0; i < n; i++) {
@@ -153,9 +144,7 @@ static int json_depth(const json_t *j)
 
 static void read_layer(const json_t *o, struct vl_layer *L)
 {
-    static const char *const single[] = {"neo_hookean", "mooney_rivlin", "saint_venant_kirchhoff",
-                                         "entropic"};
-    L->law = (enum vl_law)lookup(str(o, "law"), single, 4);
+    L->law = vl_law_lookup(str(o, "law")); /* the law registry (velum/law.h) */
     L->shear_modulus = num(o, "shear_modulus", 0);
     L->c1 = num(o, "c1", 0);
     L->c2 = num(o, "c2", 0);

@@ -37,6 +37,7 @@ LAYERS = {
     "include/velum/scene_limits.h": "spec",
     "solver/scene/": "spec",
     "include/velum/material.h": "laws",
+    "include/velum/law.h": "laws",
     "include/velum/reference.h": "laws",
     "include/velum/peri_refs.h": "laws",
     "solver/material/": "laws",
