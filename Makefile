@@ -44,10 +44,10 @@ SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
             solver/membrane/mem_validate.c solver/membrane/grid.c solver/peri/peri_validate.c \
             solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \
             solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c \
-            $(wildcard solver/material/law_*.c)
+            $(wildcard solver/material/law_*.c) $(wildcard solver/models/*.c)
 SPEC_OBJ := $(patsubst %.c,$(BUILD)/obj/nomp/%.o,$(SPEC_SRC)) $(BUILD)/obj/nomp/gen/schema.o
 SPEC_LIB := $(BUILD)/libvelum-spec.a
-CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas
+CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas -DVL_SPEC_ONLY
 LDLIBS_SPEC = $(shell pkg-config --libs jansson 2>/dev/null) -lm
 SOLVE    := $(BUILD)/bin/velum-solve
 DAEMON   := $(BUILD)/bin/velumd
@@ -79,6 +79,14 @@ $(BUILD)/gen/law_table.h: $(LAW_SRC) Makefile
 	sed -n 's/^const struct vl_law_def \(vl_law_[a-z0-9_]*\) = .*/VL_LAW_ENTRY(\1)/p' $(LAW_SRC) > $@
 $(BUILD)/obj/solver/material/law_registry.o $(BUILD)/obj/nomp/solver/material/law_registry.o: \
     $(BUILD)/gen/law_table.h
+
+# The model registry's table, the same way from solver/models/*.c (velum/model.h).
+MODEL_SRC := $(sort $(wildcard solver/models/*.c))
+$(BUILD)/gen/model_table.h: $(MODEL_SRC) Makefile
+	@mkdir -p $(@D)
+	sed -n 's/^const struct vl_model_def \(vl_model_[a-z0-9_]*\) = .*/VL_MODEL_ENTRY(\1)/p' $(MODEL_SRC) > $@
+$(BUILD)/obj/solver/scene/model_registry.o $(BUILD)/obj/nomp/solver/scene/model_registry.o: \
+    $(BUILD)/gen/model_table.h
 
 $(BUILD)/obj/gen/schema.o: $(BUILD)/gen/schema.c | pkg-check
 	@mkdir -p $(@D)

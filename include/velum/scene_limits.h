@@ -3,8 +3,8 @@
  * jobs under a memory limit (velumd's memory_limit, the RLIMIT_AS of its workers) and must
  * refuse with 422 at submission what could only fail later as out_of_memory.
  *
- * The estimate is the models' own (vl_mem_bytes_estimate, vl_peri_bytes_estimate in run.h,
- * which their validation also checks against fixed ceilings), plus VL_RUN_BASE_BYTES for the
+ * The estimate is the model's own (its registry entry's bytes_estimate, velum/model.h, which its
+ * validation also checks against fixed ceilings), plus VL_RUN_BASE_BYTES for the
  * program itself
  * (code, HDF5, OpenMP thread stacks and heap arenas: address space, not resident memory). */
 #ifndef VELUM_SCENE_LIMITS_H

@@ -4,7 +4,7 @@
  * Order: parse (duplicate keys rejected, size and depth bounded) -> JSON Schema with defaults
  * (jschema.c, the embedded job-spec.schema.json) -> typed extraction -> cross-field checks that
  * a schema cannot state (geometry consistency, conflicting edges, temperature range, reference
- * fit, study variants) -> the model's own checks (vl_mem_validate / vl_peri_validate). Every
+ * fit, study variants) -> the model's own checks, which the model registry names (velum/model.h). Every
  * problem is collected; nothing stops at the first. */
 #include "velum-internal/check.h"
 #include "velum/scene.h"
@@ -17,10 +17,9 @@
 #include <string.h>
 
 #include "jschema.h"
+#include "velum/model.h"
 #include "velum/peri_bending.h"
 #include "velum/reference.h"
-#include "velum/run.h"
-#include "velum/thermal.h"
 
 extern const char vl_schema_text_data[];
 
@@ -316,26 +315,17 @@ static unsigned scene_fields(const struct vl_scene *s)
     unsigned f = VL_FIELD_POSITION | VL_FIELD_DISPLACEMENT;
     if (s->temp.type != VL_TEMP_NONE)
         f |= VL_FIELD_TEMPERATURE;
-    if (s->model == VL_MODEL_MEMBRANE) {
-        f |= VL_FIELD_TENSION | VL_FIELD_STRETCH;
-        if (s->mat.wrinkling)
-            f |= VL_FIELD_STATE;
-    } else {
-        f |= VL_FIELD_VELOCITY;
-        if (s->pmat.has_critical_stretch || s->pmat.has_fracture_energy)
-            f |= VL_FIELD_DAMAGE;
-        if (s->pmat.has_plastic)
-            f |= VL_FIELD_PLASTIC_STRETCH;
-    }
+    const struct vl_model_def *model = vl_model_get(s->model);
+    if (model != NULL)
+        f |= model->fields(s); /* what the model's run can write (velum/model.h) */
     return f;
 }
 
 static void extract(struct vl_scene *s)
 {
     const json_t *d = s->spec;
-    const char *model = str(d, "model");
-    s->model = (model != NULL && strcmp(model, "peridynamic") == 0) ? VL_MODEL_PERIDYNAMIC
-                                                                    : VL_MODEL_MEMBRANE;
+    const struct vl_model_def *model = vl_model_lookup(str(d, "model"));
+    s->model = model != NULL ? model->id : VL_MODEL_MEMBRANE; /* the schema reported others */
     snprintf(s->name, sizeof s->name, "%s", str(d, "name") ? str(d, "name") : "");
     read_geometry(json_object_get(d, "geometry"), &s->geom);
     const json_t *m = json_object_get(d, "material");
@@ -1055,12 +1045,9 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
     if (sections_clean(probs, n_struct, k_ref))
         check_reference(s, probs);
     if (probs->n == 0) {
-        if (s->model == VL_MODEL_MEMBRANE)
-            vl_mem_validate(s, probs);
-        else
-            vl_peri_validate(s, probs);
-        if (probs->n == 0 && s->temp.type == VL_TEMP_CONDUCTION)
-            vl_thermal_validate(s, probs);
+        const struct vl_model_def *model = vl_model_get(s->model);
+        if (model != NULL)
+            model->validate(s, probs); /* the model's own checks (velum/model.h) */
     }
     if (depth == 0 && probs->n == 0)
         check_study(s, probs, depth);

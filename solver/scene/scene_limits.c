@@ -6,14 +6,11 @@
  * product that large is still exact enough in double for a comparison with a limit. */
 #include "velum/scene_limits.h"
 
-#include "velum/run.h"
+#include "velum/model.h"
 
 double vl_scene_memory_estimate(const struct vl_scene *s, const char **pointer)
 {
-    if (s->model == VL_MODEL_MEMBRANE) {
-        *pointer = "/geometry/cells";
-        return VL_RUN_BASE_BYTES + vl_mem_bytes_estimate(&s->geom);
-    }
-    *pointer = "/geometry/spacing";
-    return VL_RUN_BASE_BYTES + vl_peri_bytes_estimate(s);
+    const struct vl_model_def *model = vl_model_get(s->model);
+    *pointer = model->size_pointer;
+    return VL_RUN_BASE_BYTES + model->bytes_estimate(s);
 }

@@ -50,6 +50,8 @@ LAYERS = {
     "solver/membrane/": "models",
     "solver/peri/": "models",
     "solver/thermal/": "models",
+    "solver/models/": "models",
+    "include/velum/model.h": "spec",
     "include/velum/output.h": "output",
     "include/velum/output_extra.h": "output",
     "include/velum/preview.h": "output",
@@ -57,6 +59,8 @@ LAYERS = {
     "include/velum/checkpoint.h": "output",
     "solver/output/": "output",
     "solver/velum-solve.c": "program",
+    "solver/api/": "program",
+    "include/velum/job.h": "program",
     "server/": "program",
 }
 
@@ -65,13 +69,6 @@ KNOWN = {
     ("solver/scene/scene.c", "include/velum/peri_bending.h"):
         "the spec reader sets a bending clamp's default depth and checks its minimum with the "
         "peri model's functions; needs a model registry (issue 18 item 1)",
-    ("solver/scene/scene.c", "include/velum/run.h"):
-        "vl_scene_parse calls vl_mem_validate / vl_peri_validate; needs a model registry",
-    ("solver/scene/scene.c", "include/velum/thermal.h"):
-        "vl_scene_parse calls vl_thermal_validate; needs a model registry",
-    ("solver/scene/scene_limits.c", "include/velum/run.h"):
-        "the memory estimate asks vl_mem_bytes_estimate / vl_peri_bytes_estimate; needs a model "
-        "registry",
     ("solver/membrane/mem_run.c", "include/velum/output.h"):
         "the membrane run loop writes result.h5 and the log itself (output should ask the model "
         "for its fields: issue 18 item 1's field registry)",

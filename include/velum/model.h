@@ -1,0 +1,54 @@
+/* SPDX-License-Identifier: MIT */
+/* velum/model.h: the model registry (docs/dev/changes.md "Add a model").
+ *
+ * A model is one file solver/models/NAME.c that defines one `const struct vl_model_def
+ * vl_model_NAME = {...};` at the start of a line; the build collects every such definition into
+ * the registry's table (build/gen/model_table.h), as it does the membrane laws (velum/law.h).
+ * The spec reader asks the registry for a model's name, validation, memory estimate and fields;
+ * velum-solve asks it for the run. velumd's library (libvelum-spec.a) is compiled with
+ * VL_SPEC_ONLY, where VL_MODEL_RUN() gives NULL: velumd validates and estimates but links no
+ * run loop (no HDF5, no OpenMP). */
+#ifndef VELUM_MODEL_H
+#define VELUM_MODEL_H
+
+#include "velum/common.h"
+#include "velum/problems.h"
+#include "velum/scene.h"
+
+struct vl_run; /* velum/run.h: one solver run */
+
+#ifdef VL_SPEC_ONLY
+#define VL_MODEL_RUN(fn) NULL
+#else
+#define VL_MODEL_RUN(fn) (fn)
+#endif
+
+struct vl_model_def {
+    const char *name; /* the spec's "model" value (the schema lists the same names) */
+    enum vl_model id; /* its constant of scene.h */
+    /* The model's own checks after the schema and the spec reader's cross-field checks passed
+     * (stable steps, memory ceilings, a conduction field solved once): adds every problem. */
+    void (*validate)(const struct vl_scene *s, struct vl_problems *probs);
+    /* Bytes its plan and state allocate for a run of s (INFINITY when unsized), and the JSON
+     * Pointer of the spec member that sizes the run (static storage). */
+    double (*bytes_estimate)(const struct vl_scene *s);
+    const char *size_pointer;
+    /* The output fields (enum vl_field bits) a run of s can write beyond position and
+     * displacement, which every model writes, and temperature, which every scene with a
+     * temperature field has. */
+    unsigned (*fields)(const struct vl_scene *s);
+    /* Runs s (velum/run.h's contract); NULL in velumd's library. */
+    int (*run)(struct vl_run *r, struct vl_error *err);
+};
+
+/* The registered model of id, or NULL. Static storage. */
+const struct vl_model_def *vl_model_get(enum vl_model id);
+
+/* The registered model of a spec name, or NULL. */
+const struct vl_model_def *vl_model_lookup(const char *name);
+
+/* The number of registered models and the k-th of them (0 <= k < count), in table order. */
+int vl_model_count(void);
+const struct vl_model_def *vl_model_at(int k);
+
+#endif
