@@ -216,10 +216,10 @@ fresh-test:
 	sh tests/fresh/fresh_debian.sh
 
 install: all
-	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include/velum
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include
 	install -m 755 $(PROGS) $(DESTDIR)$(PREFIX)/bin/
 	install -m 644 $(LIB) $(DESTDIR)$(PREFIX)/lib/
-	install -m 644 include/velum/*.h $(DESTDIR)$(PREFIX)/include/velum/
+	install -m 644 include/velum.h $(DESTDIR)$(PREFIX)/include/
 	install -d $(DESTDIR)$(PREFIX)/share/man/man1 $(DESTDIR)$(PREFIX)/share/man/man8 $(DESTDIR)$(PREFIX)/lib/systemd/system
 	install -m 644 docs/man/velum-solve.1 $(DESTDIR)$(PREFIX)/share/man/man1/
 	install -m 644 docs/man/velumd.8 $(DESTDIR)$(PREFIX)/share/man/man8/

@@ -61,6 +61,7 @@ LAYERS = {
     "solver/velum-solve.c": "program",
     "solver/api/": "program",
     "include/velum/job.h": "program",
+    "include/velum.h": "program",
     "server/": "program",
 }
 
