@@ -40,6 +40,7 @@ LIB      := $(BUILD)/libvelum.a
 # calls), with what they build to check a scene (the peridynamic lattice for the exact stable
 # step, the conduction field on the membrane grid). Compiled without OpenMP (validation builds
 # with one thread, so serially) and linked without HDF5: tests/specs/test_velumd_link.sh checks.
+# VL_SPEC_ONLY leaves the model registry's run entries NULL (velum/model.h).
 SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
             solver/membrane/mem_validate.c solver/membrane/grid.c solver/peri/peri_validate.c \
             solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \

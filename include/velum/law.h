@@ -4,7 +4,8 @@
  * A law is one file solver/material/law_NAME.c that defines one `const struct vl_law_def
  * vl_law_NAME = {...};` at the start of a line: the build collects every such definition into the
  * registry's table (build/gen/law_table.h), in the way LAMMPS collects its styles, so adding a law
- * touches that file, the schema's law lists and a line of docs/materials.md, and nothing else.
+ * touches that file, the schema's law lists and its rows in docs/job-spec.md and
+ * docs/materials.md, and nothing else (tests/unit/test_law_registry.c then tests it).
  *
  * A law is written in principal stretches (l1, l2) of one layer at temperature theta; the
  * material module (velum/material.h) sums the layers of a laminate, finds the natural width and

@@ -37,6 +37,11 @@ struct vl_model_def {
      * displacement, which every model writes, and temperature, which every scene with a
      * temperature field has. */
     unsigned (*fields)(const struct vl_scene *s);
+    /* Clamped edges (docs/bending.md) for a model with bending, else both NULL: the least depth
+     * of a clamp line inside its edge, and the default depth of clamped edge bc, which the spec
+     * reader writes into the normalized spec. */
+    double (*clamp_min_depth)(const struct vl_scene *s);
+    double (*clamp_default_depth)(const struct vl_scene *s, const struct vl_bc *bc);
     /* Runs s (velum/run.h's contract); NULL in velumd's library. */
     int (*run)(struct vl_run *r, struct vl_error *err);
 };

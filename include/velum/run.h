@@ -2,7 +2,7 @@
 /* velum/run.h: one solver run as velum-solve drives it.
  *
  * velum-solve parses the scene, opens the log and the output folder, and calls the model's run
- * function (vl_mem_run or vl_peri_run). The run writes result.h5 (via output.h) and fills
+ * function (vl_mem_run or vl_peri_run) through the model registry (velum/model.h). The run writes result.h5 (via output.h) and fills
  * `report` with its model-specific keys; velum-solve adds the common keys and writes report.json
  * atomically, whatever the outcome.
  *

@@ -4,6 +4,7 @@
  * dynamics (docs/peridynamics.md). Its validation, estimate and run live in solver/peri/. */
 
 #include "velum/model.h"
+#include "velum/peri_bending.h"
 #include "velum/run.h"
 #include "velum/thermal.h"
 
@@ -26,6 +27,11 @@ static unsigned fields(const struct vl_scene *s)
     return f;
 }
 
+static double clamp_min_depth(const struct vl_scene *s)
+{
+    return vl_peri_bend_clamp_min_depth(s->pmat.horizon, s->geom.spacing);
+}
+
 const struct vl_model_def vl_model_peridynamic = {
     .name = "peridynamic",
     .id = VL_MODEL_PERIDYNAMIC,
@@ -33,5 +39,7 @@ const struct vl_model_def vl_model_peridynamic = {
     .bytes_estimate = vl_peri_bytes_estimate,
     .size_pointer = "/geometry/spacing",
     .fields = fields,
+    .clamp_min_depth = clamp_min_depth,
+    .clamp_default_depth = vl_peri_bend_clamp_default_depth,
     .run = VL_MODEL_RUN(vl_peri_run),
 };

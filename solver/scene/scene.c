@@ -18,7 +18,6 @@
 
 #include "jschema.h"
 #include "velum/model.h"
-#include "velum/peri_bending.h"
 #include "velum/reference.h"
 
 extern const char vl_schema_text_data[];
@@ -369,8 +368,8 @@ static void extract(struct vl_scene *s)
          * 1.21 spacing inside the edge), written into the normalized spec */
         struct vl_bc *B = &s->bcs[i];
         if (B->clamped && json_object_get(v, "depth") == NULL && s->geom.spacing > 0 &&
-            s->pmat.horizon > 0 && s->model == VL_MODEL_PERIDYNAMIC) {
-            B->depth = vl_peri_bend_clamp_default_depth(s, B);
+            s->pmat.horizon > 0 && model != NULL && model->clamp_default_depth != NULL) {
+            B->depth = model->clamp_default_depth(s, B);
             json_object_set_new((json_t *)v, "depth", json_real(B->depth));
         }
     }
@@ -576,13 +575,14 @@ static void check_edges(const struct vl_scene *s, struct vl_problems *p)
  * or circular edge, a layer deeper than a horizon. */
 static void check_clamped(const struct vl_scene *s, struct vl_problems *p)
 {
+    const struct vl_model_def *model = vl_model_get(s->model);
     for (int i = 0; i < s->n_bcs; i++) {
         const struct vl_bc *B = &s->bcs[i];
         if (!B->clamped)
             continue;
         char ptr[64];
         snprintf(ptr, sizeof ptr, "/boundary/%d/type", i);
-        if (s->model != VL_MODEL_PERIDYNAMIC) {
+        if (model == NULL || model->clamp_min_depth == NULL) {
             vl_problems_add(p, ptr, "clamped edges are for peridynamic sheets with "
                                     "material.bending; a membrane has no bending stiffness");
             continue;
@@ -606,12 +606,12 @@ static void check_clamped(const struct vl_scene *s, struct vl_problems *p)
                                     "outer), not %s", vl_edge_name(e));
             continue;
         }
-        const double dmin = vl_peri_bend_clamp_min_depth(s->pmat.horizon, s->geom.spacing);
+        const double dmin = model->clamp_min_depth(s);
         if (s->geom.spacing > 0 && B->depth < dmin * (1.0 - 1e-9)) {
             snprintf(ptr, sizeof ptr, "/boundary/%d/depth", i);
             vl_problems_add(p, ptr, "a clamped edge needs depth >= horizon + 1.21 spacing = %g m, "
                                     "room for the mirror image of the plate (default %g m)",
-                            dmin, vl_peri_bend_clamp_default_depth(s, B));
+                            dmin, model->clamp_default_depth(s, B));
             continue;
         }
         /* the plate inside the line must hold the mirror image of the layer */

@@ -67,9 +67,6 @@ LAYERS = {
 
 # (including file, included file): why it is still there. Every entry is an upward include today.
 KNOWN = {
-    ("solver/scene/scene.c", "include/velum/peri_bending.h"):
-        "the spec reader sets a bending clamp's default depth and checks its minimum with the "
-        "peri model's functions; needs a model registry (issue 18 item 1)",
     ("solver/membrane/mem_run.c", "include/velum/output.h"):
         "the membrane run loop writes result.h5 and the log itself (output should ask the model "
         "for its fields: issue 18 item 1's field registry)",
