@@ -99,6 +99,8 @@ TEST(run_and_status)
     velum_spec *s = velum_spec_parse(strip, strlen(strip));
     struct velum_run_options o = {.threads = 1, .quiet = 1, .progress_fd = -1};
     velum_status *st = velum_run(s, out, &o);
+    if (velum_status_code(st) != VELUM_OK)
+        fprintf(stderr, "run: code %d, %s\n", velum_status_code(st), velum_status_message(st));
     EXPECT(velum_status_code(st) == VELUM_OK);
     EXPECT(strcmp(velum_status_termination(st), "converged") == 0);
     EXPECT(strcmp(velum_status_message(st), "") == 0);
