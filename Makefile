@@ -40,13 +40,15 @@ LIB      := $(BUILD)/libvelum.a
 # calls), with what they build to check a scene (the peridynamic lattice for the exact stable
 # step, the conduction field on the membrane grid). Compiled without OpenMP (validation builds
 # with one thread, so serially) and linked without HDF5: tests/specs/test_velumd_link.sh checks.
+# VL_SPEC_ONLY leaves the model registry's run entries NULL (velum/model.h).
 SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
             solver/membrane/mem_validate.c solver/membrane/grid.c solver/peri/peri_validate.c \
             solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \
-            solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c
+            solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c \
+            $(wildcard solver/material/law_*.c) $(wildcard solver/models/*.c)
 SPEC_OBJ := $(patsubst %.c,$(BUILD)/obj/nomp/%.o,$(SPEC_SRC)) $(BUILD)/obj/nomp/gen/schema.o
 SPEC_LIB := $(BUILD)/libvelum-spec.a
-CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas
+CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas -DVL_SPEC_ONLY
 LDLIBS_SPEC = $(shell pkg-config --libs jansson 2>/dev/null) -lm
 SOLVE    := $(BUILD)/bin/velum-solve
 DAEMON   := $(BUILD)/bin/velumd
@@ -69,6 +71,23 @@ pkg-check:
 $(BUILD)/gen/schema.c: solver/scene/job-spec.schema.json config/embed.sh
 	@mkdir -p $(@D)
 	sh config/embed.sh vl_schema_text_data $< > $@
+
+# The membrane law registry's table: one entry per `const struct vl_law_def vl_law_NAME = ` line of
+# solver/material/law_*.c (velum/law.h), so a new law is one new file.
+LAW_SRC  := $(sort $(filter-out solver/material/law_registry.c,$(wildcard solver/material/law_*.c)))
+$(BUILD)/gen/law_table.h: $(LAW_SRC) Makefile
+	@mkdir -p $(@D)
+	sed -n 's/^const struct vl_law_def \(vl_law_[a-z0-9_]*\) = .*/VL_LAW_ENTRY(\1)/p' $(LAW_SRC) > $@
+$(BUILD)/obj/solver/material/law_registry.o $(BUILD)/obj/nomp/solver/material/law_registry.o: \
+    $(BUILD)/gen/law_table.h
+
+# The model registry's table, the same way from solver/models/*.c (velum/model.h).
+MODEL_SRC := $(sort $(wildcard solver/models/*.c))
+$(BUILD)/gen/model_table.h: $(MODEL_SRC) Makefile
+	@mkdir -p $(@D)
+	sed -n 's/^const struct vl_model_def \(vl_model_[a-z0-9_]*\) = .*/VL_MODEL_ENTRY(\1)/p' $(MODEL_SRC) > $@
+$(BUILD)/obj/solver/scene/model_registry.o $(BUILD)/obj/nomp/solver/scene/model_registry.o: \
+    $(BUILD)/gen/model_table.h
 
 $(BUILD)/obj/gen/schema.o: $(BUILD)/gen/schema.c | pkg-check
 	@mkdir -p $(@D)
@@ -198,10 +217,10 @@ fresh-test:
 	sh tests/fresh/fresh_debian.sh
 
 install: all
-	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include/velum
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include
 	install -m 755 $(PROGS) $(DESTDIR)$(PREFIX)/bin/
 	install -m 644 $(LIB) $(DESTDIR)$(PREFIX)/lib/
-	install -m 644 include/velum/*.h $(DESTDIR)$(PREFIX)/include/velum/
+	install -m 644 include/velum.h $(DESTDIR)$(PREFIX)/include/
 	install -d $(DESTDIR)$(PREFIX)/share/man/man1 $(DESTDIR)$(PREFIX)/share/man/man8 $(DESTDIR)$(PREFIX)/lib/systemd/system
 	install -m 644 docs/man/velum-solve.1 $(DESTDIR)$(PREFIX)/share/man/man1/
 	install -m 644 docs/man/velumd.8 $(DESTDIR)$(PREFIX)/share/man/man8/

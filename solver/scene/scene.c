@@ -4,7 +4,7 @@
  * Order: parse (duplicate keys rejected, size and depth bounded) -> JSON Schema with defaults
  * (jschema.c, the embedded job-spec.schema.json) -> typed extraction -> cross-field checks that
  * a schema cannot state (geometry consistency, conflicting edges, temperature range, reference
- * fit, study variants) -> the model's own checks (vl_mem_validate / vl_peri_validate). Every
+ * fit, study variants) -> the model's own checks, which the model registry names (velum/model.h). Every
  * problem is collected; nothing stops at the first. */
 #include "velum-internal/check.h"
 #include "velum/scene.h"
@@ -17,10 +17,8 @@
 #include <string.h>
 
 #include "jschema.h"
-#include "velum/peri_bending.h"
+#include "velum/model.h"
 #include "velum/reference.h"
-#include "velum/run.h"
-#include "velum/thermal.h"
 
 extern const char vl_schema_text_data[];
 
@@ -66,15 +64,6 @@ static const char *const ref_names[] = {"none", "uniaxial", "equibiaxial", "lame
 const char *vl_reference_name(enum vl_reference r)
 {
     return ((int)r >= 0 && (size_t)r < sizeof ref_names / sizeof ref_names[0]) ? ref_names[r]
-                                                                               : "?";
-}
-
-static const char *const law_names[] = {"neo_hookean", "mooney_rivlin", "saint_venant_kirchhoff",
-                                        "entropic", "laminate"};
-
-const char *vl_law_name(enum vl_law l)
-{
-    return ((int)l >= 0 && (size_t)l < sizeof law_names / sizeof law_names[0]) ? law_names[l]
                                                                                : "?";
 }
 
@@ -153,9 +142,7 @@ static int json_depth(const json_t *j)
 
 static void read_layer(const json_t *o, struct vl_layer *L)
 {
-    static const char *const single[] = {"neo_hookean", "mooney_rivlin", "saint_venant_kirchhoff",
-                                         "entropic"};
-    L->law = (enum vl_law)lookup(str(o, "law"), single, 4);
+    L->law = vl_law_lookup(str(o, "law")); /* the law registry (velum/law.h) */
     L->shear_modulus = num(o, "shear_modulus", 0);
     L->c1 = num(o, "c1", 0);
     L->c2 = num(o, "c2", 0);
@@ -327,26 +314,17 @@ static unsigned scene_fields(const struct vl_scene *s)
     unsigned f = VL_FIELD_POSITION | VL_FIELD_DISPLACEMENT;
     if (s->temp.type != VL_TEMP_NONE)
         f |= VL_FIELD_TEMPERATURE;
-    if (s->model == VL_MODEL_MEMBRANE) {
-        f |= VL_FIELD_TENSION | VL_FIELD_STRETCH;
-        if (s->mat.wrinkling)
-            f |= VL_FIELD_STATE;
-    } else {
-        f |= VL_FIELD_VELOCITY;
-        if (s->pmat.has_critical_stretch || s->pmat.has_fracture_energy)
-            f |= VL_FIELD_DAMAGE;
-        if (s->pmat.has_plastic)
-            f |= VL_FIELD_PLASTIC_STRETCH;
-    }
+    const struct vl_model_def *model = vl_model_get(s->model);
+    if (model != NULL)
+        f |= model->fields(s); /* what the model's run can write (velum/model.h) */
     return f;
 }
 
 static void extract(struct vl_scene *s)
 {
     const json_t *d = s->spec;
-    const char *model = str(d, "model");
-    s->model = (model != NULL && strcmp(model, "peridynamic") == 0) ? VL_MODEL_PERIDYNAMIC
-                                                                    : VL_MODEL_MEMBRANE;
+    const struct vl_model_def *model = vl_model_lookup(str(d, "model"));
+    s->model = model != NULL ? model->id : VL_MODEL_MEMBRANE; /* the schema reported others */
     snprintf(s->name, sizeof s->name, "%s", str(d, "name") ? str(d, "name") : "");
     read_geometry(json_object_get(d, "geometry"), &s->geom);
     const json_t *m = json_object_get(d, "material");
@@ -390,8 +368,8 @@ static void extract(struct vl_scene *s)
          * 1.21 spacing inside the edge), written into the normalized spec */
         struct vl_bc *B = &s->bcs[i];
         if (B->clamped && json_object_get(v, "depth") == NULL && s->geom.spacing > 0 &&
-            s->pmat.horizon > 0 && s->model == VL_MODEL_PERIDYNAMIC) {
-            B->depth = vl_peri_bend_clamp_default_depth(s, B);
+            s->pmat.horizon > 0 && model != NULL && model->clamp_default_depth != NULL) {
+            B->depth = model->clamp_default_depth(s, B);
             json_object_set_new((json_t *)v, "depth", json_real(B->depth));
         }
     }
@@ -597,13 +575,14 @@ static void check_edges(const struct vl_scene *s, struct vl_problems *p)
  * or circular edge, a layer deeper than a horizon. */
 static void check_clamped(const struct vl_scene *s, struct vl_problems *p)
 {
+    const struct vl_model_def *model = vl_model_get(s->model);
     for (int i = 0; i < s->n_bcs; i++) {
         const struct vl_bc *B = &s->bcs[i];
         if (!B->clamped)
             continue;
         char ptr[64];
         snprintf(ptr, sizeof ptr, "/boundary/%d/type", i);
-        if (s->model != VL_MODEL_PERIDYNAMIC) {
+        if (model == NULL || model->clamp_min_depth == NULL) {
             vl_problems_add(p, ptr, "clamped edges are for peridynamic sheets with "
                                     "material.bending; a membrane has no bending stiffness");
             continue;
@@ -627,12 +606,12 @@ static void check_clamped(const struct vl_scene *s, struct vl_problems *p)
                                     "outer), not %s", vl_edge_name(e));
             continue;
         }
-        const double dmin = vl_peri_bend_clamp_min_depth(s->pmat.horizon, s->geom.spacing);
+        const double dmin = model->clamp_min_depth(s);
         if (s->geom.spacing > 0 && B->depth < dmin * (1.0 - 1e-9)) {
             snprintf(ptr, sizeof ptr, "/boundary/%d/depth", i);
             vl_problems_add(p, ptr, "a clamped edge needs depth >= horizon + 1.21 spacing = %g m, "
                                     "room for the mirror image of the plate (default %g m)",
-                            dmin, vl_peri_bend_clamp_default_depth(s, B));
+                            dmin, model->clamp_default_depth(s, B));
             continue;
         }
         /* the plate inside the line must hold the mirror image of the layer */
@@ -1066,12 +1045,9 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
     if (sections_clean(probs, n_struct, k_ref))
         check_reference(s, probs);
     if (probs->n == 0) {
-        if (s->model == VL_MODEL_MEMBRANE)
-            vl_mem_validate(s, probs);
-        else
-            vl_peri_validate(s, probs);
-        if (probs->n == 0 && s->temp.type == VL_TEMP_CONDUCTION)
-            vl_thermal_validate(s, probs);
+        const struct vl_model_def *model = vl_model_get(s->model);
+        if (model != NULL)
+            model->validate(s, probs); /* the model's own checks (velum/model.h) */
     }
     if (depth == 0 && probs->n == 0)
         check_study(s, probs, depth);
