@@ -71,25 +71,48 @@ KNOWN = {
     ("solver/scene/scene_limits.c", "include/velum/run.h"):
         "the memory estimate asks vl_mem_bytes_estimate / vl_peri_bytes_estimate; needs a model "
         "registry",
-    ("solver/membrane/mem_run.c", "include/velum/output.h"):
-        "the membrane run loop writes result.h5 and the log itself (output should ask the model "
-        "for its fields: issue 18 item 1's field registry)",
-    ("solver/membrane/mem_run.c", "include/velum/preview.h"):
-        "the membrane run loop draws its preview itself",
+    ("solver/membrane/mem_output.c", "include/velum/output.h"):
+        "the membrane run writes result.h5 itself (output should ask the model for its "
+        "fields: issue 18 item 1's field registry)",
+    ("solver/membrane/mem_output.c", "include/velum/output_extra.h"):
+        "the membrane run writes result.xdmf's per-frame views itself",
+    ("solver/membrane/mem_output.c", "include/velum/preview.h"):
+        "the membrane run draws its preview itself",
+    ("solver/membrane/mem_output.c", "include/velum/reactions.h"):
+        "the membrane run writes its reaction frames and history through the output module's "
+        "reaction recorder",
+    ("solver/membrane/mem_run.c", "include/velum/checkpoint.h"):
+        "the membrane run removes its checkpoint when it finished",
+    ("solver/membrane/mem_run.c", "include/velum/output_extra.h"):
+        "the membrane run removes its frame journal when it finished",
+    ("solver/membrane/mem_run.c", "include/velum/reactions.h"):
+        "the membrane run hands its held nodes' residuals to the output module's reaction "
+        "recorder, which writes /reactions",
+    ("solver/membrane/mem_ckpt.c", "include/velum/checkpoint.h"):
+        "the membrane run saves and restores its checkpoint through the output module's "
+        "checkpoint file (a model-side state registry would invert this)",
+    ("solver/membrane/mem_ckpt.c", "include/velum/output_extra.h"):
+        "the membrane checkpoint syncs and replays the frame journal",
+    ("solver/membrane/mem_ckpt.c", "include/velum/reactions.h"):
+        "the membrane checkpoint saves and restores the reaction recorder's rows",
+    ("solver/membrane/mem_seq.c", "include/velum/output.h"):
+        "the grid sequencing logs its levels through the output module's log",
+    ("solver/membrane/mem_history.c", "include/velum/reactions.h"):
+        "the membrane run hands its held nodes' residuals to the output module's reaction "
+        "recorder, which writes /reactions",
+    ("solver/membrane/mem_react.c", "include/velum/reactions.h"):
+        "the membrane run hands its held nodes' residuals to the output module's reaction "
+        "recorder, which writes /reactions",
+    ("solver/membrane/mem_report.c", "include/velum/reactions.h"):
+        "the membrane report adds the reaction recorder's summary",
+    ("solver/membrane/mem_state.c", "include/velum/reactions.h"):
+        "the membrane level frees its reaction recorder",
     ("solver/peri/peri_run.c", "include/velum/output.h"):
         "the peridynamic run loop writes result.h5 and result.xdmf itself",
     ("solver/peri/peri_run.c", "include/velum/preview.h"):
         "the peridynamic run loop draws its preview itself",
     ("solver/peri/peri_run.c", "include/velum/output_extra.h"):
         "the peridynamic run loop writes result.xdmf's per-frame views and the frame journal itself",
-    ("solver/membrane/mem_run.c", "include/velum/output_extra.h"):
-        "the membrane run loop writes result.xdmf's per-frame views and the frame journal itself",
-    ("solver/membrane/mem_run.c", "include/velum/checkpoint.h"):
-        "the membrane run loop saves and restores its checkpoint through the output module's "
-        "checkpoint file (a model-side state registry would invert this)",
-    ("solver/membrane/mem_run.c", "include/velum/reactions.h"):
-        "the membrane run loop hands its held nodes' residuals to the output module's reaction "
-        "recorder, which writes /reactions",
     ("solver/peri/peri_ckpt.h", "include/velum/checkpoint.h"):
         "the peridynamic state's checkpoint sections go through the output module's file",
     ("solver/peri/peri_ckpt.h", "include/velum/output.h"):

@@ -1,0 +1,34 @@
+/* SPDX-License-Identifier: MIT */
+/* membrane/mem_ckpt.h: the membrane job's checkpoints (mem_ckpt.c; docs/results.md,
+ * "Checkpoints"), internal to solver/membrane/. */
+#ifndef VELUM_MEM_CKPT_H
+#define VELUM_MEM_CKPT_H
+
+#include <stdint.h>
+
+#include "mem_internal.h"
+
+struct run_state {
+    uint64_t k;       /* the load point done */
+    uint64_t frames;  /* frames written */
+    uint64_t journal; /* fsynced length of the frame journal */
+};
+
+struct mem_ckpt {
+    int on, resumed;
+    uint64_t hash;
+    double interval, last;
+    long written;
+    double seconds; /* wall time spent writing them */
+    struct run_state at; /* what a resumed run goes on from */
+    long step;           /* ... and its step count */
+};
+
+/* Starts a run's checkpoints: resumes when asked and the checkpoint fits (ck->resumed), else
+ * (a refused one is logged) starts over on a fresh result file; then the frame journal. */
+int mem_ckpt_start(struct mem *M, struct frames *fr, struct mem_ckpt *ck, struct vl_error *err);
+/* Writes a checkpoint after load point k when the interval has passed. */
+int mem_ckpt_maybe(struct mem *M, struct frames *fr, size_t k, struct mem_ckpt *ck,
+                   struct vl_error *err);
+
+#endif

@@ -1,0 +1,232 @@
+/* SPDX-License-Identifier: MIT */
+/* membrane/mem_internal.h: the membrane job's state and the functions its modules share
+ * (internal to solver/membrane/; the model's interface is velum/run.h's vl_mem_run).
+ *
+ * The job (physics.md 3) runs a load schedule of dynamic relaxations with kinetic (Barnes) or
+ * viscous (Underwood) damping on Gerschgorin fictitious masses, with divergence detection, grid
+ * sequencing and multigrid corrections, frames, result.h5, result.xdmf and the report:
+ *   mem_state.c   setup and teardown, the residual, the masses
+ *   mem_loads.c   boundary conditions, temperatures, dead loads
+ *   mem_react.c   reactions and load totals
+ *   mem_history.c error against the reference, history samples
+ *   mem_dr.c      one dynamic relaxation at a load factor
+ *   mem_seq.c     grid sequencing and FAS corrections (the coarse levels)
+ *   mem_output.c  result.h5 frames, result.xdmf, preview.svg
+ *   mem_report.c  report.json
+ *   mem_ckpt.c    checkpoints and resume
+ *   mem_run.c     the load schedule (vl_mem_run)
+ *
+ * DR runs with dt = 1 and masses m_i = safety * (1/4) sum_j |K_ij| (Gerschgorin row sums of the
+ * current tangent bound), so lambda_max(M^-1 K) <= 4/safety < 4 and the central difference is
+ * stable. Masses are recomputed every MASS_UPDATE steps and only grow within a load point. */
+#ifndef VELUM_MEM_INTERNAL_H
+#define VELUM_MEM_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "velum/material.h"
+#include "velum/membrane.h"
+#include "velum/reference.h"
+#include "velum/run.h"
+#include "velum/thermal.h"
+
+struct mem;
+struct coarse;
+
+#define MASS_SAFETY 2.0 /* m = MASS_SAFETY * rows / 4 */
+#define MAX_SAMPLES 512 /* history samples kept (thinned by half when full) */
+
+enum dr_status { DR_CONVERGED, DR_NOT_CONVERGED, DR_DIVERGED, DR_TIMEOUT, DR_CANCELED, DR_FAILED };
+
+/* Where a relaxation's normal masses start (directional masses). A flat sheet carries no tension
+ * yet: m_n = m_t, falling at most NORMAL_MASS_DECAY per update. A grid that converged before (a
+ * multigrid correction, the next load point) keeps its own m_n; a grid started from a converged
+ * coarser one takes that grid's m_n / m_t, interpolated, times its own m_t. Either way the
+ * update rule then holds m_n >= its Gerschgorin bound and >= NORMAL_MASS_DECAY x the start. */
+enum mn_start { MN_COLD, MN_WARM, MN_RATIO };
+
+struct sample {
+    double wall, step, t, residual, error, ke, strain, wext;
+};
+
+/* The relaxation's state: positions, velocities, residual, its norms and counters. */
+struct mem_state {
+    double *x, *v, *r;
+    double *rprev, *snap; /* viscous damping: the previous residual, the load step's start */
+    double *wcache;       /* natural-width cache (laws without a closed form) */
+    double t;             /* current load factor */
+    double residual, min_residual, strain_energy, kinetic, wext, fscale;
+    struct vl_mem_stats stats;
+    long steps, resets, retries;
+    char why[512]; /* what ended the relaxation, when it did not converge */
+};
+
+/* The fictitious masses and the stiffness bounds they come from. */
+struct mem_masses {
+    double *m;
+    double *mn, *nrm, *kg, *rows_n; /* directional masses: normal mass, node normals (3 per node),
+                                       geometric stiffness per sub-triangle, normal rows; NULL
+                                       with isotropic masses */
+    double *kq, *rows;              /* stiffness bound per sub-triangle, Gerschgorin rows */
+    double mass_safety;
+    int mn_start; /* where the next relaxation's normal masses start (enum mn_start) */
+    long mass_updates;
+};
+
+/* Loads, boundary conditions and temperatures. */
+struct mem_loads {
+    double *fdead; /* dead loads (tractions, gravity) at full load: n_dead groups x 3N, one group
+                      per distinct ramp (usually one) */
+    int n_dead;
+    double dead_ramp[VL_MAX_LOADS];
+    int16_t *bc_of;   /* index of the boundary condition prescribing each node, -1 free */
+    double area_max;  /* largest nodal area (the scale of a nodal pressure force) */
+    double theta_start;
+    double *theta_target, *theta_q;
+    double *theta_node;             /* conduction: the solved nodal temperatures (velum/thermal.h) */
+    struct vl_thermal_info thermal; /* ... and what that solve did */
+    double arc_t; /* the load factor the curved edges' F0 was last set for (NAN: never) */
+    double load_full[VL_MAX_LOADS][3]; /* each load's total force at full load */
+};
+
+/* Reactions (velum/reactions.h), on the fine level of a scene with boundaries or loads only:
+ * the record, the force each support exerts on its nodes (minus their residual, 3 per node,
+ * written by mem_residual()), a scratch for the pressure resultant. */
+struct mem_react {
+    struct vl_react *react;
+    double *support, *react_scratch;
+    int react_oom; /* a reaction sample could not be stored: reported at the end */
+};
+
+/* The history samples and the reference they measure the error against. */
+struct mem_history {
+    struct sample *samples;
+    size_t n_samples;
+    long next_sample;
+    int has_ref;
+    struct vl_ref ref;
+    double error_seconds; /* time spent computing the true error for the history */
+};
+
+/* Grid sequencing and multigrid: this level's place in the chain and its accounts. */
+struct mem_seq {
+    int coarse;           /* 1 on a grid-sequencing level: no progress lines of its own */
+    int levels;           /* coarser levels used */
+    struct coarse *child; /* the next coarser level, kept over the load points */
+    double *ftau;         /* multigrid (FAS) coarse levels: the fine-to-coarse defect force, added
+                             to the residual while non-NULL */
+    long coarse_steps;    /* steps on coarser grids */
+    double coarse_work;   /* ... and their cell-steps */
+    long corrections;     /* multigrid (FAS) coarse-grid corrections applied to this level */
+};
+
+/* What one relaxation carries from step to step besides struct mem_state (mem_dr.c). */
+struct dr_loop {
+    long mass_every; /* steps between mass updates */
+    long local;      /* steps of this relaxation */
+    long improved_at, last_cycle;
+    long fas_every; /* 0: no more corrections at this load point */
+    double ke_prev, peak_prev, c_visc;
+    double win_start, pre_cycle; /* best residual at the window's start, and before the last
+                                    correction */
+    double improved_min;
+    int restart, growth, cycled;
+};
+
+/* Called at the top of every step of the fine level's relaxation (mem_dr_loop) while set: a
+ * nonzero return stops the relaxation with DR_FAILED (the error is the hook's to keep). */
+typedef int (*mem_step_hook)(struct mem *M, void *ctx);
+
+struct mem {
+    const struct vl_scene *s;
+    struct vl_run *run;
+    struct vl_mat_plan plan;
+    struct vl_mem_grid g; /* the grid and its sizes: N nodes, Q = cells x VL_MEM_QP */
+    size_t N, Q;
+    struct mem_state st;
+    struct mem_masses ms;
+    struct mem_loads ld;
+    struct mem_react rx;
+    struct mem_history hi;
+    struct mem_seq sq;
+    struct dr_loop dr;
+    json_t *arrays; /* what setup allocated, name -> bytes (report.plan.arrays) */
+    mem_step_hook hook;
+    void *hook_ctx;
+};
+
+/* One level of the grid sequencing below a finer one (mem_seq.c). */
+struct coarse {
+    struct vl_scene s; /* the fine scene with half the cells, no reference */
+    struct mem m;
+    double *xprev;  /* its state at the previous load point */
+    double *xstart; /* its start at this load point (from the level below), for the extrapolation */
+    int first;      /* no load point relaxed yet */
+    /* multigrid cycles: prolongation weights (4 coarse nodes per fine node), the fine node at
+     * each coarse node (injection), the defect force and a scratch copy of the coarse state */
+    int32_t *pidx, *inj;
+    double *pw, *tau, *xc0;
+    double *xf0; /* the fine state before a correction (undone when it does not pay) */
+};
+
+/* The result file being written (mem_output.c). */
+struct frames {
+    struct vl_h5 *h5;
+    unsigned fields;
+    size_t F, next;
+    double *times;
+    int8_t *state;
+    double *tension, *stretch, *disp;
+};
+
+/* mem_state.c */
+int mem_setup(struct mem *M, struct vl_error *err);
+void mem_teardown(struct mem *M);
+void *mem_take(struct mem *M, const char *name, size_t n, size_t size);
+void mem_residual(struct mem *M, int bound);
+void mem_update_masses(struct mem *M, int fresh);
+
+/* mem_loads.c */
+double mem_load_mult(double t, double ramp);
+double mem_pressure_now(const struct mem *M);
+void mem_apply_bcs(struct mem *M, double t);
+void mem_set_temperature(struct mem *M, double t);
+int mem_dead_groups(struct mem *M);
+void mem_build_dead_loads(struct mem *M);
+double mem_dead_work(const struct mem *M, const double *x_from);
+
+/* mem_react.c */
+void mem_react_now(struct mem *M);
+int mem_react_setup(struct mem *M, struct vl_error *err);
+
+/* mem_history.c */
+void mem_cell_eval(const struct mem *M, size_t c, const double *x, struct vl_mat_eval *e);
+void mem_tension_error(const struct mem *M, double *l2, double *linf, double *wrinkled_area);
+void mem_reference_error(const struct mem *M, double *l2, double *linf, double *qval,
+                         double *qerr);
+void mem_take_sample(struct mem *M, int final);
+void mem_maybe_sample(struct mem *M);
+
+/* mem_dr.c: mem_dr_solve relaxes at M->st.t from M->st.x; mem_dr_loop goes on with a
+ * relaxation whose state (struct mem_state, struct dr_loop, the masses) is already set. */
+enum dr_status mem_dr_solve(struct mem *M);
+enum dr_status mem_dr_loop(struct mem *M);
+
+/* mem_seq.c */
+void mem_coarse_free(struct coarse *C);
+struct coarse *mem_coarse_level(struct mem *M, int depth, struct vl_error *err);
+int mem_smooth_taut(const struct mem *M);
+int mem_fas_cycle(struct mem *M);
+enum dr_status mem_coarse_start(struct mem *M, int depth, int first, struct vl_error *err);
+
+/* mem_output.c */
+int mem_write_frame(struct mem *M, struct frames *fr, struct vl_error *err);
+int mem_open_result(struct mem *M, struct frames *fr, struct vl_error *err);
+int mem_finish_result(struct mem *M, struct frames *fr, struct vl_error *err);
+int mem_write_preview(const struct mem *M, struct vl_error *err);
+
+/* mem_report.c */
+void mem_fill_report(struct mem *M, double setup, double solve, double output);
+
+#endif

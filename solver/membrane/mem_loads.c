@@ -1,0 +1,186 @@
+/* SPDX-License-Identifier: MIT */
+/* membrane/mem_loads.c: boundary conditions, temperatures and dead loads at a load factor (mem_internal.h). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "velum-internal/check.h"
+
+#include "mem_internal.h"
+
+/* --- loads and boundary conditions --- */
+
+double mem_load_mult(double t, double ramp)
+{
+    if (ramp > 0)
+        return t >= ramp ? 1.0 : t / ramp;
+    return t;
+}
+
+/* The follower pressure acting at the current load factor: the sum of the pressure loads, each
+ * with its own ramp (they act on the same surface, so one force pass applies them all). */
+double mem_pressure_now(const struct mem *M)
+{
+    double p = 0;
+    for (int l = 0; l < M->s->n_loads; l++) {
+        const struct vl_load *L = &M->s->loads[l];
+        if (L->type == VL_LOAD_PRESSURE)
+            p += L->value * mem_load_mult(M->st.t, L->ramp);
+    }
+    return p;
+}
+
+static void bc_position(const struct vl_bc *b, const double X[2], double t, double x[3])
+{
+    x[0] = X[0];
+    x[1] = X[1];
+    x[2] = 0;
+    switch (b->type) {
+    case VL_BC_FIXED:
+        break;
+    case VL_BC_DISPLACE:
+        x[0] += t * b->value[0];
+        x[1] += t * b->value[1];
+        x[2] += t * b->value[2];
+        break;
+    case VL_BC_ROTATE: {
+        double a = t * b->angle, c = cos(a), s = sin(a);
+        x[0] = c * X[0] - s * X[1];
+        x[1] = s * X[0] + c * X[1];
+        break;
+    }
+    case VL_BC_STRETCH:
+        x[0] = (1 + t * (b->value[0] - 1)) * X[0];
+        x[1] = (1 + t * (b->value[1] - 1)) * X[1];
+        break;
+    case VL_BC_VELOCITY:
+        break;
+    }
+}
+
+/* The curved prescribed edges' F0 (vl_mem_grid_arc_motion) follows the linear part M of each
+ * edge's prescribed motion at load factor t: every bc_position is affine in X, so
+ * M e_j = x(e_j) - x(0). */
+static void arc_motion(struct mem *M, double t)
+{
+    for (size_t j = 0; j < M->g.n_arcs; j++) {
+        const struct vl_bc *b = &M->s->bcs[M->ld.bc_of[M->g.segs[2 * (size_t)M->g.arc_seg[j]]]];
+        const double O[2] = {0, 0}, E1[2] = {1, 0}, E2[2] = {0, 1};
+        double x0[3], x1[3], x2[3], L[6];
+        bc_position(b, O, t, x0);
+        bc_position(b, E1, t, x1);
+        bc_position(b, E2, t, x2);
+        for (int d = 0; d < 3; d++) {
+            L[d] = x1[d] - x0[d];
+            L[3 + d] = x2[d] - x0[d];
+        }
+        vl_mem_grid_arc_motion(&M->g, j, L);
+    }
+    M->ld.arc_t = t;
+}
+
+void mem_apply_bcs(struct mem *M, double t)
+{
+    if (M->g.n_arcs > 0 && !(t == M->ld.arc_t))
+        arc_motion(M, t);
+    for (size_t i = 0; i < M->N; i++) {
+        if (M->ld.bc_of[i] < 0)
+            continue;
+        bc_position(&M->s->bcs[M->ld.bc_of[i]], M->g.X + 2 * i, t, M->st.x + 3 * i);
+        M->st.v[3 * i] = M->st.v[3 * i + 1] = M->st.v[3 * i + 2] = 0;
+    }
+}
+
+void mem_set_temperature(struct mem *M, double t)
+{
+    if (M->ld.theta_q == NULL)
+        return; /* isothermal: no thermal arrays */
+    for (size_t q = 0; q < M->Q; q++)
+        M->ld.theta_q[q] = M->ld.theta_start + t * (M->ld.theta_target[q] - M->ld.theta_start);
+}
+
+/* Dead nodal loads at full load: tractions per reference length on boundary segments (half to
+ * each end) and gravity rho h g on the lumped nodal areas. */
+/* The group of dead loads with this ramp (groups are made by mem_dead_groups()). */
+static double *dead_group(struct mem *M, double ramp)
+{
+    for (int k = 0; k < M->ld.n_dead; k++) {
+        if (M->ld.dead_ramp[k] == ramp)
+            return M->ld.fdead + (size_t)k * 3 * M->N;
+    }
+    return NULL;
+}
+
+/* Counts the distinct ramps of the scene's tractions and gravity (each a group of dead loads). */
+int mem_dead_groups(struct mem *M)
+{
+    M->ld.n_dead = 0;
+    for (int l = 0; l < M->s->n_loads; l++) {
+        const struct vl_load *L = &M->s->loads[l];
+        if (L->type != VL_LOAD_TRACTION && L->type != VL_LOAD_GRAVITY)
+            continue;
+        int seen = 0;
+        for (int k = 0; k < M->ld.n_dead; k++)
+            seen |= M->ld.dead_ramp[k] == L->ramp;
+        if (!seen)
+            M->ld.dead_ramp[M->ld.n_dead++] = L->ramp;
+    }
+    return M->ld.n_dead;
+}
+
+void mem_build_dead_loads(struct mem *M)
+{
+    const struct vl_scene *s = M->s;
+    const struct vl_mem_grid *g = &M->g;
+    for (int l = 0; l < s->n_loads; l++) {
+        const struct vl_load *L = &s->loads[l];
+        double *fdead = (L->type == VL_LOAD_TRACTION || L->type == VL_LOAD_GRAVITY)
+                            ? dead_group(M, L->ramp)
+                            : NULL;
+        if (L->type == VL_LOAD_TRACTION) {
+            for (size_t k = 0; k < g->n_segs; k++) {
+                if (L->edge != VL_EDGE_ALL && g->seg_edge[k] != L->edge)
+                    continue;
+                int32_t a = g->segs[2 * k], b = g->segs[2 * k + 1];
+                double dx = g->X[2 * b] - g->X[2 * a], dy = g->X[2 * b + 1] - g->X[2 * a + 1];
+                double len = hypot(dx, dy);
+                double t[3];
+                if (L->has_normal) {
+                    /* outward normal of a segment with the domain on its left */
+                    t[0] = L->normal * dy / len;
+                    t[1] = -L->normal * dx / len;
+                    t[2] = 0;
+                } else {
+                    memcpy(t, L->vec, sizeof t);
+                }
+                for (int d = 0; d < 3; d++) {
+                    fdead[3 * (size_t)a + (size_t)d] += 0.5 * len * t[d];
+                    fdead[3 * (size_t)b + (size_t)d] += 0.5 * len * t[d];
+                }
+            }
+        } else if (L->type == VL_LOAD_GRAVITY) {
+            for (size_t i = 0; i < M->N; i++) {
+                for (int d = 0; d < 3; d++)
+                    fdead[3 * i + (size_t)d] += M->plan.rho_h * g->node_area[i] * L->vec[d];
+            }
+        }
+    }
+}
+
+/* Residual r = f_int + f_ext at x; zeroes prescribed rows; returns the residual norms. With
+ * bound set it also refreshes the stiffness bounds kq (and kg) that update_masses reads; only
+ * the evaluation just before a mass update needs them, so the other steps skip their cost. */
+
+/* Work done by the dead loads over a load point: during relaxation they act at their new level. */
+double mem_dead_work(const struct mem *M, const double *x_from)
+{
+    double w = 0;
+    const size_t n3 = 3 * M->N;
+    for (int g = 0; g < M->ld.n_dead; g++) {
+        double m = mem_load_mult(M->st.t, M->ld.dead_ramp[g]);
+        for (size_t k = 0; k < n3; k++)
+            w += m * M->ld.fdead[(size_t)g * n3 + k] * (M->st.x[k] - x_from[k]);
+    }
+    return w;
+}

@@ -1,0 +1,269 @@
+/* SPDX-License-Identifier: MIT */
+/* membrane/mem_state.c: setup and teardown of a level, its residual and its fictitious masses (mem_internal.h). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "velum-internal/check.h"
+#include "velum/reactions.h"
+
+#include "mem_internal.h"
+
+#define EPS_REF 1e-3 /* reference strain of the residual floor (modulus_h h_min EPS_REF): a
+                        stress-free state is converged when its forces are below tolerance x
+                        those of a 1e-3 strain */
+
+void mem_residual(struct mem *M, int bound)
+{
+    memset(M->st.r, 0, sizeof(double) * 3 * M->N);
+    double fapp = 0;
+    const double p = mem_pressure_now(M);
+    M->st.strain_energy = vl_mem_forces(&M->g, &M->plan, M->ld.theta_q, M->st.x, p, M->st.r, M->st.wcache,
+                                     bound ? M->ms.kq : NULL, bound ? M->ms.kg : NULL, &M->st.stats);
+    /* dead loads: each ramp group at its own multiplier */
+    double mult[VL_MAX_LOADS];
+    const size_t n3 = 3 * M->N;
+    for (int k = 0; k < M->ld.n_dead; k++)
+        mult[k] = mem_load_mult(M->st.t, M->ld.dead_ramp[k]);
+    double react = 0, rmax = 0, sum = 0;
+    for (size_t i = 0; i < M->N; i++) {
+        double *ri = M->st.r + 3 * i;
+        for (int d = 0; d < 3; d++) {
+            double fd = 0.0;
+            for (int k = 0; k < M->ld.n_dead; k++)
+                fd += mult[k] * M->ld.fdead[(size_t)k * n3 + 3 * i + (size_t)d];
+            ri[d] += fd;
+            if (fabs(fd) > fapp)
+                fapp = fabs(fd);
+            if (M->sq.ftau != NULL)
+                ri[d] += M->sq.ftau[3 * i + (size_t)d];
+        }
+        if (M->ld.bc_of[i] >= 0) {
+            if (M->rx.support != NULL) {
+                for (int d = 0; d < 3; d++)
+                    M->rx.support[3 * i + (size_t)d] = -ri[d];
+            }
+            for (int d = 0; d < 3; d++) {
+                if (fabs(ri[d]) > react)
+                    react = fabs(ri[d]);
+                ri[d] = 0;
+            }
+            continue;
+        }
+        for (int d = 0; d < 3; d++) {
+            double a = fabs(ri[d]);
+            sum += a;
+            if (a > rmax)
+                rmax = a;
+        }
+    }
+    /* pressure per node is about p times the nodal area */
+    fapp = fmax(fapp, fabs(p) * M->ld.area_max);
+    double floor = M->plan.modulus_h * M->g.h_min * EPS_REF;
+    M->st.fscale = fmax(fmax(fapp, react), floor);
+    M->st.residual = isfinite(sum) ? rmax / M->st.fscale : NAN;
+}
+
+/* Fictitious masses from Gerschgorin rows (docs/membrane.md, "Masses"): m = safety x rows / 4,
+ * growing only within a load point. With directional masses the normal direction of each node
+ * gets its own, usually far smaller, mass from the geometric stiffness, so the slow out-of-plane
+ * modes of a taut sheet are not held back by its in-plane stiffness. */
+#define NORMAL_MASS_FLOOR 1e-6 /* m_n >= this x m_t */
+#define NORMAL_MASS_DECAY 0.5  /* the normal mass falls at most by this factor per update */
+
+void mem_update_masses(struct mem *M, int fresh)
+{
+    if (M->ms.mn != NULL) {
+        vl_mem_directional_rows(&M->g, M->st.x, M->ms.kq, M->ms.kg, mem_pressure_now(M), M->ms.rows, M->ms.rows_n,
+                                M->ms.nrm);
+    } else {
+        vl_mem_gerschgorin(&M->g, M->ms.kq, M->ms.rows);
+    }
+    double mmax = 0;
+    for (size_t i = 0; i < M->N; i++) {
+        double m = M->ms.mass_safety * 0.25 * M->ms.rows[i];
+        if (!fresh && M->ms.m[i] > m)
+            m = M->ms.m[i];
+        M->ms.m[i] = m;
+        if (m > mmax)
+            mmax = m;
+    }
+    for (size_t i = 0; i < M->N; i++) {
+        if (!(M->ms.m[i] > 1e-12 * mmax))
+            M->ms.m[i] = 1e-12 * mmax > 0 ? 1e-12 * mmax : 1.0;
+        if (M->ms.mn != NULL) {
+            /* A sheet is stiffest across its plane once it carries its load, and a flat start
+             * has no geometric stiffness yet: start isotropic and let the normal mass fall at
+             * most NORMAL_MASS_DECAY per update towards its bound, so the normal direction is
+             * never much lighter than the tension that the next steps build. */
+            double mn = M->ms.mass_safety * 0.25 * M->ms.rows_n[i];
+            double prev = M->ms.mn[i];
+            if (fresh && M->ms.mn_start == MN_RATIO)
+                prev = M->ms.mn[i] * M->ms.m[i]; /* mn holds the coarse grid's ratio */
+            if (fresh && M->ms.mn_start == MN_COLD)
+                mn = M->ms.m[i];
+            else if (mn < NORMAL_MASS_DECAY * prev)
+                mn = NORMAL_MASS_DECAY * prev;
+            if (mn < NORMAL_MASS_FLOOR * M->ms.m[i])
+                mn = NORMAL_MASS_FLOOR * M->ms.m[i];
+            if (mn > M->ms.m[i])
+                mn = M->ms.m[i];
+            M->ms.mn[i] = mn;
+        }
+    }
+    if (fresh && M->ms.mn_start == MN_RATIO)
+        M->ms.mn_start = MN_WARM;
+    M->ms.mass_updates++;
+}
+
+/* --- setup --- */
+
+/* Allocates n zeroed elements and records the array in the plan ledger. */
+void *mem_take(struct mem *M, const char *name, size_t n, size_t size)
+{
+    void *p = vl_calloc(n, size);
+    if (p != NULL)
+        json_object_set_new(M->arrays, name, json_integer((json_int_t)(n * size)));
+    return p;
+}
+
+
+int mem_setup(struct mem *M, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_scene *s = M->s;
+    CHECK(vl_mat_plan_init(&M->plan, &s->mat, err));
+    CHECK(vl_mem_grid_build(&s->geom, &M->g, err));
+    M->N = M->g.n_nodes;
+    M->Q = M->g.n_cells * VL_MEM_QP;
+    size_t n3 = 3 * M->N;
+    int dead = 0;
+    for (int l = 0; l < s->n_loads; l++)
+        dead |= s->loads[l].type == VL_LOAD_TRACTION || s->loads[l].type == VL_LOAD_GRAVITY;
+    const int viscous = s->solver.damping == VL_DAMP_VISCOUS;
+    const int thermal = s->temp.type != VL_TEMP_NONE;
+    M->arrays = json_object();
+    M->st.x = mem_take(M, "position", n3, sizeof(double));
+    M->st.v = mem_take(M, "velocity", n3, sizeof(double));
+    M->st.r = mem_take(M, "residual", n3, sizeof(double));
+    M->ms.m = mem_take(M, "mass", M->N, sizeof(double));
+    M->ms.rows = mem_take(M, "gerschgorin_rows", M->N, sizeof(double));
+    M->ld.bc_of = mem_take(M, "boundary_index", M->N, sizeof(int16_t));
+    M->ms.kq = mem_take(M, "stiffness_bound", M->Q, sizeof(double));
+    M->hi.samples = mem_take(M, "history", MAX_SAMPLES, sizeof(struct sample));
+    const int directional = s->solver.directional_masses;
+    if (directional) {
+        M->ms.mn = mem_take(M, "normal_mass", M->N, sizeof(double));
+        M->ms.nrm = mem_take(M, "node_normal", n3, sizeof(double));
+        M->ms.kg = mem_take(M, "geometric_stiffness", M->Q, sizeof(double));
+        M->ms.rows_n = mem_take(M, "gerschgorin_rows_normal", M->N, sizeof(double));
+    }
+    if (viscous) {
+        M->st.rprev = mem_take(M, "previous_residual", n3, sizeof(double));
+        M->st.snap = mem_take(M, "load_step_start", n3, sizeof(double));
+    }
+    if (dead)
+        M->ld.fdead = mem_take(M, "dead_loads", (size_t)mem_dead_groups(M) * n3, sizeof(double));
+    if (thermal) {
+        M->ld.theta_target = mem_take(M, "temperature_target", M->Q, sizeof(double));
+        M->ld.theta_q = mem_take(M, "temperature", M->Q, sizeof(double));
+    }
+    if (!M->plan.closed_form_width)
+        M->st.wcache = mem_take(M, "natural_width_cache", M->Q, sizeof(double));
+    if (!M->st.x || !M->st.v || !M->st.r || !M->ms.m || !M->ms.rows || !M->ld.bc_of || !M->ms.kq || !M->hi.samples ||
+        (viscous && (!M->st.rprev || !M->st.snap)) || (dead && !M->ld.fdead) ||
+        (thermal && (!M->ld.theta_target || !M->ld.theta_q)) ||
+        (!M->plan.closed_form_width && !M->st.wcache) ||
+        (directional && (!M->ms.mn || !M->ms.nrm || !M->ms.kg || !M->ms.rows_n)))
+        FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", M->N);
+    M->ld.theta_start = s->mat.layers[0].reference_temperature;
+    for (size_t q = 0; thermal && q < M->Q; q++)
+        M->ld.theta_target[q] = vl_scene_temperature_at(s, M->g.qp_X + 2 * q, M->ld.theta_start);
+    if (s->temp.type == VL_TEMP_CONDUCTION) {
+        /* the steady conduction field, solved once on this grid, drives every sub-triangle */
+        M->ld.theta_node = mem_take(M, "temperature_nodes", M->N, sizeof(double));
+        if (M->ld.theta_node == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", M->N);
+        CHECK(vl_thermal_solve_grid(s, &M->g, M->ld.theta_node, &M->ld.thermal, err));
+        vl_thermal_qp_values(&M->g, M->ld.theta_node, M->ld.theta_target);
+    }
+    for (size_t q = 0; M->st.wcache != NULL && q < M->Q; q++)
+        M->st.wcache[q] = -1;
+    for (size_t i = 0; i < M->N; i++) {
+        M->ld.bc_of[i] = -1;
+        for (int b = 0; b < s->n_bcs; b++) {
+            if (M->g.edge_mask[i] & (1u << s->bcs[b].edge))
+                M->ld.bc_of[i] = (int16_t)b; /* a later condition wins at shared corners */
+        }
+    }
+    /* curved edges held by one condition along the whole segment take their true geometry
+     * (vl_mem_grid_arcs); after the conduction solve, which keeps the polygon */
+    uint8_t *held = vl_calloc(M->g.n_segs, 1);
+    if (held == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory for %zu boundary segments", M->g.n_segs);
+    for (size_t k = 0; k < M->g.n_segs; k++) {
+        int16_t ba = M->ld.bc_of[M->g.segs[2 * k]], bb = M->ld.bc_of[M->g.segs[2 * k + 1]];
+        held[k] = ba >= 0 && ba == bb;
+    }
+    rc = vl_mem_grid_arcs(&s->geom, held, &M->g, err);
+    free(held);
+    if (rc != VL_OK)
+        goto cleanup;
+    M->ld.arc_t = NAN;
+    /* initial state: affine prestretch and a small deterministic out-of-plane perturbation */
+    for (size_t i = 0; i < M->N; i++) {
+        M->st.x[3 * i] = s->initial.stretch[0] * M->g.X[2 * i];
+        M->st.x[3 * i + 1] = s->initial.stretch[1] * M->g.X[2 * i + 1];
+        unsigned long h = (unsigned long)i * 2654435761ul;
+        h ^= h >> 13;
+        h *= 0x5bd1e995ul;
+        h ^= h >> 15;
+        double u = (double)(h % 1000003ul) / 1000003.0 * 2 - 1;
+        M->st.x[3 * i + 2] = s->initial.perturbation * u;
+    }
+    mem_build_dead_loads(M);
+    for (size_t i = 0; i < M->N; i++)
+        M->ld.area_max = fmax(M->ld.area_max, M->g.node_area[i]);
+    M->ms.mass_safety = MASS_SAFETY;
+    M->hi.next_sample = 0;
+    if (s->reference != VL_REF_NONE) {
+        CHECK(vl_ref_init(&M->hi.ref, s, err));
+        M->hi.has_ref = 1;
+    }
+cleanup:
+    return rc;
+}
+
+void mem_teardown(struct mem *M)
+{
+    mem_coarse_free(M->sq.child);
+    M->sq.child = NULL;
+    vl_mem_grid_free(&M->g);
+    free(M->st.x);
+    free(M->st.v);
+    free(M->st.r);
+    free(M->st.rprev);
+    free(M->st.snap);
+    free(M->ld.fdead);
+    free(M->ms.m);
+    free(M->ms.rows);
+    free(M->ms.mn);
+    free(M->ms.nrm);
+    free(M->ms.kg);
+    free(M->ms.rows_n);
+    free(M->ld.bc_of);
+    free(M->ld.theta_target);
+    free(M->ld.theta_node);
+    free(M->ld.theta_q);
+    free(M->st.wcache);
+    free(M->ms.kq);
+    free(M->hi.samples);
+    vl_react_free(M->rx.react);
+    free(M->rx.support);
+    free(M->rx.react_scratch);
+    json_decref(M->arrays);
+    if (M->hi.has_ref)
+        vl_ref_free(&M->hi.ref);
+}
+
