@@ -500,13 +500,138 @@ static double start_temperature(const struct tsys *S, const struct vl_scene *s)
     return nfix ? fsum / (double)nfix : s->temp.ambient;
 }
 
+/* The Newton iteration's work arrays: residuals and their gross flows at T and at the trial
+ * point, the trial point, the free rows' right-hand side and step, the CG work. */
+struct newton_buf {
+    double *R, *G, *Rn, *Tn, *rhs, *d, *work;
+};
+
+static int newton_alloc(struct newton_buf *B, size_t n, size_t nf)
+{
+    B->R = vl_malloc_array(n, sizeof *B->R);
+    B->G = vl_malloc_array(n, sizeof *B->G);
+    B->Rn = vl_malloc_array(n, sizeof *B->Rn);
+    B->Tn = vl_malloc_array(n, sizeof *B->Tn);
+    B->rhs = vl_malloc_array(nf + 1, sizeof *B->rhs);
+    B->d = vl_malloc_array(nf + 1, sizeof *B->d);
+    B->work = vl_malloc_array(4 * nf + 1, sizeof *B->work);
+    return B->R && B->G && B->Rn && B->Tn && B->rhs && B->d && B->work;
+}
+
+static void newton_free(struct newton_buf *B)
+{
+    free(B->R);
+    free(B->G);
+    free(B->Rn);
+    free(B->Tn);
+    free(B->rhs);
+    free(B->d);
+    free(B->work);
+}
+
+/* Backtracking along B->d from T on the energy (Armijo) or on the residual, whichever is met
+ * first; the accepted point in B->Tn (its residual in B->Rn), its step in *step. Returns 1 when
+ * a step was accepted. */
+static int line_search(struct tsys *S, struct newton_buf *B, const double *T, double *step)
+{
+    const size_t n = S->n, nf = S->nf;
+    double pi0 = energy(S, T);
+    double slope = -dot(B->rhs, B->d, nf); /* grad Pi . d = R . d < 0 */
+    double rmax0 = 0;
+    for (size_t f = 0; f < nf; f++)
+        rmax0 = fmax(rmax0, fabs(B->rhs[f]));
+    *step = 1;
+    for (int h = 0; h <= LS_MAX_HALVINGS; h++) {
+        memcpy(B->Tn, T, n * sizeof *B->Tn);
+        for (size_t f = 0; f < nf; f++)
+            B->Tn[S->fnode[f]] += *step * B->d[f];
+        residual(S, B->Tn, B->Rn, B->G);
+        double rmax = 0;
+        for (size_t f = 0; f < nf; f++)
+            rmax = fmax(rmax, fabs(B->Rn[S->fnode[f]]));
+        if (energy(S, B->Tn) <= pi0 + ARMIJO_C * *step * slope || rmax < (1 - ARMIJO_C * *step) * rmax0)
+            return 1;
+        *step *= 0.5;
+    }
+    return 0;
+}
+
+/* One Newton iteration from T with residual B->R (relative *rel): 0 when it moved T, 1 when
+ * it counts but ends the solve (info->why says why), -1 when it could not start. */
+static int newton_iteration(struct tsys *S, struct newton_buf *B, double *T, double *rel,
+                            struct vl_thermal_info *info)
+{
+    const size_t n = S->n, nf = S->nf;
+    jacobian(S, T);
+    double shift = 0;
+    int k = 0;
+    while (ic0(S, shift) != 0 && k < IC_MAX_SHIFTS) {
+        shift = shift > 0 ? 10 * shift : IC_SHIFT0;
+        k++;
+    }
+    if (k == IC_MAX_SHIFTS) {
+        snprintf(info->why, sizeof info->why, "the Newton matrix has no incomplete Cholesky factor (not positive definite)");
+        return -1;
+    }
+    for (size_t f = 0; f < nf; f++)
+        B->rhs[f] = -B->R[S->fnode[f]];
+    info->cg_iterations += pcg(S, B->rhs, B->d, B->work);
+    double dmax = 0, tmax = 0, step;
+    for (size_t f = 0; f < nf; f++)
+        dmax = fmax(dmax, fabs(B->d[f]));
+    for (size_t i = 0; i < n; i++)
+        tmax = fmax(tmax, fabs(T[i]));
+    if (!line_search(S, B, T, &step)) {
+        snprintf(info->why, sizeof info->why, "the line search found no decrease after %d halvings "
+                 "(relative residual %.3e)", LS_MAX_HALVINGS, *rel);
+        return 1;
+    }
+    memcpy(T, B->Tn, n * sizeof *T);
+    memcpy(B->R, B->Rn, n * sizeof *B->R);
+    *rel = rel_residual(S, B->R, B->G);
+    if (step * dmax <= STAGNATION * tmax && *rel > info->tolerance) {
+        snprintf(info->why, sizeof info->why, "the Newton step stagnated at round-off with relative "
+                 "residual %.3e above the tolerance %.3g", *rel, info->tolerance);
+        return 1;
+    }
+    return 0;
+}
+
+/* The energy balance of the solved field T (residual R): absorbed + edge flux + fixed-edge
+ * reactions = emitted, scaled by the largest gross flow (heat can enter at one fixed edge and
+ * leave at another); the field's range. */
+static void energy_balance(const struct tsys *S, const struct vl_mem_grid *g, const double *T,
+                           const double *R, struct vl_thermal_info *info)
+{
+    double gross = 0;
+    info->t_min = INFINITY;
+    info->t_max = -INFINITY;
+    for (size_t i = 0; i < S->n; i++) {
+        double A = g->node_area[i];
+        double t = T[i] > 0 ? T[i] : 0;
+        info->t_min = fmin(info->t_min, T[i]);
+        info->t_max = fmax(info->t_max, T[i]);
+        info->absorbed += A * S->q;
+        info->emitted += A * S->es * (t * t * t * t - S->tamb4);
+        info->edge_flux += S->b[i];
+        if (S->fidx[i] < 0) {
+            info->edge_reaction += R[i];
+            gross += fabs(R[i]);
+        }
+    }
+    double in = info->absorbed + info->edge_flux + info->edge_reaction;
+    double scale = fmax(fmax(fabs(info->absorbed), fabs(info->emitted)), fmax(fabs(info->edge_flux), gross));
+    info->balance = scale > 0 ? fabs(in - info->emitted) / scale : 0;
+}
+
 int vl_thermal_solve_grid(const struct vl_scene *s, const struct vl_mem_grid *g, double *T,
                           struct vl_thermal_info *info, struct vl_error *err)
 {
     int rc = VL_OK;
     struct tsys S;
     struct vl_thermal_info local;
-    double *R = NULL, *G = NULL, *Rn = NULL, *Tn = NULL, *rhs = NULL, *d = NULL, *work = NULL;
+    struct newton_buf B;
+    memset(&B, 0, sizeof B);
     double t0 = vl_wall_seconds();
     if (info == NULL)
         info = &local;
@@ -518,76 +643,21 @@ int vl_thermal_solve_grid(const struct vl_scene *s, const struct vl_mem_grid *g,
     info->grid_cells[1] = s->geom.cells[1];
     CHECK(tsys_build(&S, s, g, err));
     info->conductance = S.kappa;
-    size_t n = S.n, nf = S.nf;
-    R = vl_malloc_array(n, sizeof *R);
-    G = vl_malloc_array(n, sizeof *G);
-    Rn = vl_malloc_array(n, sizeof *Rn);
-    Tn = vl_malloc_array(n, sizeof *Tn);
-    rhs = vl_malloc_array(nf + 1, sizeof *rhs);
-    d = vl_malloc_array(nf + 1, sizeof *d);
-    work = vl_malloc_array(4 * nf + 1, sizeof *work);
-    if (!R || !G || !Rn || !Tn || !rhs || !d || !work)
-        FAIL(err, VL_ENOMEM, "out of memory for the thermal solve (%zu nodes)", n);
+    if (!newton_alloc(&B, S.n, S.nf))
+        FAIL(err, VL_ENOMEM, "out of memory for the thermal solve (%zu nodes)", S.n);
     double ts = start_temperature(&S, s);
-    for (size_t i = 0; i < n; i++)
+    for (size_t i = 0; i < S.n; i++)
         T[i] = S.fidx[i] < 0 ? S.Tfix[i] : ts;
-    residual(&S, T, R, G);
-    double rel = rel_residual(&S, R, G);
+    residual(&S, T, B.R, B.G);
+    double rel = rel_residual(&S, B.R, B.G);
     int it = 0;
     while (rel > info->tolerance && it < VL_THERMAL_MAX_NEWTON) {
-        jacobian(&S, T);
-        double shift = 0;
-        int k = 0;
-        while (ic0(&S, shift) != 0 && k < IC_MAX_SHIFTS) {
-            shift = shift > 0 ? 10 * shift : IC_SHIFT0;
-            k++;
-        }
-        if (k == IC_MAX_SHIFTS) {
-            snprintf(info->why, sizeof info->why, "the Newton matrix has no incomplete Cholesky factor (not positive definite)");
+        int nr = newton_iteration(&S, &B, T, &rel, info);
+        if (nr < 0)
             break;
-        }
-        for (size_t f = 0; f < nf; f++)
-            rhs[f] = -R[S.fnode[f]];
-        info->cg_iterations += pcg(&S, rhs, d, work);
-        /* backtracking on the energy (Armijo) or on the residual, whichever is met first */
-        double pi0 = energy(&S, T);
-        double slope = -dot(rhs, d, nf); /* grad Pi . d = R . d < 0 */
-        double rmax0 = 0, dmax = 0, tmax = 0;
-        for (size_t f = 0; f < nf; f++) {
-            rmax0 = fmax(rmax0, fabs(rhs[f]));
-            dmax = fmax(dmax, fabs(d[f]));
-        }
-        for (size_t i = 0; i < n; i++)
-            tmax = fmax(tmax, fabs(T[i]));
-        double step = 1;
-        int accepted = 0;
-        for (int h = 0; h <= LS_MAX_HALVINGS && !accepted; h++) {
-            memcpy(Tn, T, n * sizeof *Tn);
-            for (size_t f = 0; f < nf; f++)
-                Tn[S.fnode[f]] += step * d[f];
-            residual(&S, Tn, Rn, G);
-            double rmax = 0;
-            for (size_t f = 0; f < nf; f++)
-                rmax = fmax(rmax, fabs(Rn[S.fnode[f]]));
-            if (energy(&S, Tn) <= pi0 + ARMIJO_C * step * slope || rmax < (1 - ARMIJO_C * step) * rmax0)
-                accepted = 1;
-            else
-                step *= 0.5;
-        }
         it++;
-        if (!accepted) {
-            snprintf(info->why, sizeof info->why, "the line search found no decrease after %d halvings "
-                     "(relative residual %.3e)", LS_MAX_HALVINGS, rel);
+        if (nr > 0)
             break;
-        }
-        memcpy(T, Tn, n * sizeof *T);
-        memcpy(R, Rn, n * sizeof *R);
-        rel = rel_residual(&S, R, G);
-        if (step * dmax <= STAGNATION * tmax && rel > info->tolerance) {
-            snprintf(info->why, sizeof info->why, "the Newton step stagnated at round-off with relative "
-                     "residual %.3e above the tolerance %.3g", rel, info->tolerance);
-            break;
-        }
     }
     info->newton_iterations = it;
     info->residual = rel;
@@ -595,38 +665,12 @@ int vl_thermal_solve_grid(const struct vl_scene *s, const struct vl_mem_grid *g,
     if (!info->converged && info->why[0] == '\0')
         snprintf(info->why, sizeof info->why, "%d Newton iterations left the relative residual at %.3e "
                  "(tolerance %.3g)", it, rel, info->tolerance);
-    /* energy balance: absorbed + edge flux + fixed-edge reactions = emitted */
-    double gross = 0;
-    info->t_min = INFINITY;
-    info->t_max = -INFINITY;
-    for (size_t i = 0; i < n; i++) {
-        double A = g->node_area[i];
-        double t = T[i] > 0 ? T[i] : 0;
-        info->t_min = fmin(info->t_min, T[i]);
-        info->t_max = fmax(info->t_max, T[i]);
-        info->absorbed += A * S.q;
-        info->emitted += A * S.es * (t * t * t * t - S.tamb4);
-        info->edge_flux += S.b[i];
-        if (S.fidx[i] < 0) {
-            info->edge_reaction += R[i];
-            gross += fabs(R[i]);
-        }
-    }
-    /* scaled by the largest gross flow: heat can enter at one fixed edge and leave at another */
-    double in = info->absorbed + info->edge_flux + info->edge_reaction;
-    double scale = fmax(fmax(fabs(info->absorbed), fabs(info->emitted)), fmax(fabs(info->edge_flux), gross));
-    info->balance = scale > 0 ? fabs(in - info->emitted) / scale : 0;
+    energy_balance(&S, g, T, B.R, info);
     if (!info->converged)
         rc = VL_FAIL(err, VL_ENUMERIC, "thermal solve did not converge: %s", info->why);
 cleanup:
     info->seconds = vl_wall_seconds() - t0;
-    free(R);
-    free(G);
-    free(Rn);
-    free(Tn);
-    free(rhs);
-    free(d);
-    free(work);
+    newton_free(&B);
     tsys_free(&S);
     return rc;
 }
