@@ -56,74 +56,82 @@ void mem_tension_error(const struct mem *M, double *l2, double *linf, double *wr
     *linf = rmax > 0 ? dmax / rmax : dmax;
 }
 
-/* Relative, area-weighted l2 and max errors of the field the reference predicts; the headline
- * quantity's relative error in *qerr. */
-void mem_reference_error(const struct mem *M, double *l2, double *linf, double *qval,
-                            double *qerr)
+/* Relative, area-weighted l2 and max errors of the displacement the reference predicts. */
+static void displacement_error(const struct mem *M, double *l2, double *linf)
 {
     double num = 0, den = 0, dmax = 0, rmax = 0;
     const struct vl_ref *R = &M->hi.ref;
-    double wrinkled_area = 0;
-    if (R->field == VL_REF_FIELD_TENSION) {
-        mem_tension_error(M, l2, linf, &wrinkled_area);
-    } else {
-        for (size_t i = 0; i < M->N; i++) {
-            double u[3];
-            vl_ref_displacement(R, M->g.X + 2 * i, u);
-            double A = M->g.node_area[i], d2 = 0, u2 = 0;
-            for (int d = 0; d < 3; d++) {
-                double uh = M->st.x[3 * i + (size_t)d] - (d < 2 ? M->g.X[2 * i + (size_t)d] : 0);
-                double dd = uh - u[d];
-                d2 += dd * dd;
-                u2 += u[d] * u[d];
-                dmax = fmax(dmax, fabs(dd));
-                rmax = fmax(rmax, fabs(u[d]));
-            }
-            num += A * d2;
-            den += A * u2;
+    for (size_t i = 0; i < M->N; i++) {
+        double u[3];
+        vl_ref_displacement(R, M->g.X + 2 * i, u);
+        double A = M->g.node_area[i], d2 = 0, u2 = 0;
+        for (int d = 0; d < 3; d++) {
+            double uh = M->st.x[3 * i + (size_t)d] - (d < 2 ? M->g.X[2 * i + (size_t)d] : 0);
+            double dd = uh - u[d];
+            d2 += dd * dd;
+            u2 += u[d] * u[d];
+            dmax = fmax(dmax, fabs(dd));
+            rmax = fmax(rmax, fabs(u[d]));
         }
-        *l2 = den > 0 ? sqrt(num / den) : sqrt(num);
-        *linf = rmax > 0 ? dmax / rmax : dmax;
+        num += A * d2;
+        den += A * u2;
     }
+    *l2 = den > 0 ? sqrt(num / den) : sqrt(num);
+    *linf = rmax > 0 ? dmax / rmax : dmax;
+}
+
+/* The Lame annulus's wrinkle radius L (its headline quantity). */
+static double lame_radius(const struct mem *M, double wrinkled_area)
+{
+    const struct vl_ref *R = &M->hi.ref;
+    /* L from the ring-mean hoop tension: in the taut zone sigma_tt = A (1 - L^2/r^2) is zero
+     * at L; extrapolate linearly in 1/r^2 from the first two rings that are taut. Falls back
+     * to the wrinkled area pi (L^2 - a^2) when fewer than two taut rings exist. */
+    double a = R->p[0];
+    double qval = sqrt(a * a + wrinkled_area / M_PI);
+    int n1 = M->s->geom.cells[0], n2 = M->s->geom.cells[1], found = 0;
+    double r_prev = 0, t_prev = 0;
+    for (int k = 0; k < n1 && found < 2; k++) {
+        double tsum = 0, rsum = 0;
+        int taut = 1;
+        for (int p = 0; p < n2; p++) {
+            size_t c = (size_t)k * (size_t)n2 + (size_t)p;
+            struct vl_mat_eval e;
+            double X[2];
+            mem_cell_eval(M, c, M->st.x, &e);
+            mem_cell_centroid(M, c, X);
+            tsum += e.tension[1];
+            rsum += hypot(X[0], X[1]);
+            taut = taut && e.state == VL_TAUT;
+        }
+        if (!taut) {
+            found = 0;
+            continue;
+        }
+        double r = rsum / n2, t = tsum / n2;
+        if (found == 1 && t > t_prev) {
+            /* t = A - B / r^2: linear in u = 1/r^2; zero at u0 = A/B = 1/L^2 */
+            double u1 = 1 / (r_prev * r_prev), u2 = 1 / (r * r);
+            double u0 = u1 + t_prev * (u2 - u1) / (t_prev - t);
+            if (u0 > 0)
+                qval = 1 / sqrt(u0);
+        }
+        r_prev = r;
+        t_prev = t;
+        found++;
+    }
+    return qval;
+}
+
+/* The headline quantity of the reference (*qval) and its relative error (*qerr); NAN where the
+ * reference has none. */
+static void headline_quantity(const struct mem *M, double wrinkled_area, double *qval, double *qerr)
+{
+    const struct vl_ref *R = &M->hi.ref;
     *qval = NAN;
     *qerr = NAN;
     if (R->kind == VL_REF_LAME_ANNULUS) {
-        /* L from the ring-mean hoop tension: in the taut zone sigma_tt = A (1 - L^2/r^2) is zero
-         * at L; extrapolate linearly in 1/r^2 from the first two rings that are taut. Falls back
-         * to the wrinkled area pi (L^2 - a^2) when fewer than two taut rings exist. */
-        double a = R->p[0];
-        *qval = sqrt(a * a + wrinkled_area / M_PI);
-        int n1 = M->s->geom.cells[0], n2 = M->s->geom.cells[1], found = 0;
-        double r_prev = 0, t_prev = 0;
-        for (int k = 0; k < n1 && found < 2; k++) {
-            double tsum = 0, rsum = 0;
-            int taut = 1;
-            for (int p = 0; p < n2; p++) {
-                size_t c = (size_t)k * (size_t)n2 + (size_t)p;
-                struct vl_mat_eval e;
-                double X[2];
-                mem_cell_eval(M, c, M->st.x, &e);
-                mem_cell_centroid(M, c, X);
-                tsum += e.tension[1];
-                rsum += hypot(X[0], X[1]);
-                taut = taut && e.state == VL_TAUT;
-            }
-            if (!taut) {
-                found = 0;
-                continue;
-            }
-            double r = rsum / n2, t = tsum / n2;
-            if (found == 1 && t > t_prev) {
-                /* t = A - B / r^2: linear in u = 1/r^2; zero at u0 = A/B = 1/L^2 */
-                double u1 = 1 / (r_prev * r_prev), u2 = 1 / (r * r);
-                double u0 = u1 + t_prev * (u2 - u1) / (t_prev - t);
-                if (u0 > 0)
-                    *qval = 1 / sqrt(u0);
-            }
-            r_prev = r;
-            t_prev = t;
-            found++;
-        }
+        *qval = lame_radius(M, wrinkled_area);
         *qerr = fabs(*qval - R->scalar) / R->scalar;
     } else if (R->kind == VL_REF_HENCKY || R->kind == VL_REF_HENCKY_SVK ||
                R->kind == VL_REF_INFLATED_DISK) {
@@ -156,6 +164,19 @@ void mem_reference_error(const struct mem *M, double *l2, double *linf, double *
         *qval = (xr / (double)nr - xl / (double)nl) / M->s->geom.width;
         *qerr = fabs(*qval - R->scalar) / R->scalar;
     }
+}
+
+/* Relative, area-weighted l2 and max errors of the field the reference predicts; the headline
+ * quantity's relative error in *qerr. */
+void mem_reference_error(const struct mem *M, double *l2, double *linf, double *qval,
+                         double *qerr)
+{
+    double wrinkled_area = 0;
+    if (M->hi.ref.field == VL_REF_FIELD_TENSION)
+        mem_tension_error(M, l2, linf, &wrinkled_area);
+    else
+        displacement_error(M, l2, linf);
+    headline_quantity(M, wrinkled_area, qval, qerr);
 }
 
 /* One history sample. The true error (with a reference) costs about a quarter of a step, so it

@@ -34,6 +34,77 @@ static json_t *history_json(const struct mem *M)
     return a;
 }
 
+/* report.error: the error against the reference and its headline quantity. */
+static void report_error(const struct mem *M, json_t *R)
+{
+    double l2, linf, qv, qe;
+    mem_reference_error(M, &l2, &linf, &qv, &qe);
+    json_t *q = json_object();
+    if (M->hi.ref.quantity != NULL && isfinite(qe)) {
+        json_object_set_new(q, M->hi.ref.quantity, json_real(qe));
+        char key[96];
+        snprintf(key, sizeof key, "%s_value", M->hi.ref.quantity);
+        json_object_set_new(q, key, json_real(qv));
+        snprintf(key, sizeof key, "%s_reference", M->hi.ref.quantity);
+        json_object_set_new(q, key, json_real(M->hi.ref.scalar));
+    }
+    if (M->hi.ref.kind == VL_REF_THERMAL_SLACK) {
+        json_object_set_new(q, "onset_temperature_reference", json_real(M->hi.ref.p[1]));
+        json_object_set_new(q, "effective_expansion", json_real(M->hi.ref.p[2]));
+    }
+    json_t *profile = vl_ref_profile_json(&M->hi.ref, 21);
+    if (profile != NULL) {
+        /* the exact axisymmetric references also predict the tensions */
+        double tl2, tlinf, wa;
+        mem_tension_error(M, &tl2, &tlinf, &wa);
+        json_object_set_new(q, "tension_l2", json_real(tl2));
+        json_object_set_new(q, "tension_linf", json_real(tlinf));
+    }
+    json_t *e = json_object();
+    json_object_set_new(e, "reference", json_string(vl_reference_name(M->hi.ref.kind)));
+    if (profile != NULL)
+        json_object_set_new(e, "reference_profile", profile);
+    json_object_set_new(e, "l2", isfinite(l2) ? json_real(l2) : json_null());
+    json_object_set_new(e, "quantities", q);
+    json_object_set_new(e, "source", json_string(M->hi.ref.source));
+    json_object_set_new(R, "error", e);
+    json_object_set_new(e, "linf", isfinite(linf) ? json_real(linf) : json_null());
+}
+
+/* report.plan: which force terms and which arrays this scene needed. */
+static void report_plan(const struct mem *M, json_t *R)
+{
+    json_t *terms = json_array();
+    json_array_append_new(terms, json_string(M->s->mat.wrinkling ? "internal_relaxed" : "internal"));
+    const char *names[] = {"pressure", "traction", "gravity"};
+    const enum vl_load_type types[] = {VL_LOAD_PRESSURE, VL_LOAD_TRACTION, VL_LOAD_GRAVITY};
+    for (int k = 0; k < 3; k++) {
+        for (int l = 0; l < M->s->n_loads; l++) {
+            if (M->s->loads[l].type == types[k]) {
+                json_array_append_new(terms, json_string(names[k]));
+                break;
+            }
+        }
+    }
+    if (M->ld.theta_q != NULL)
+        json_array_append_new(terms, json_string("thermal_stretch"));
+    if (M->ld.theta_node != NULL) {
+        json_array_append_new(terms, json_string("conduction"));
+        json_object_set_new(R, "thermal", vl_thermal_report(&M->ld.thermal));
+    }
+    json_t *arrays = json_deep_copy(M->arrays);
+    json_object_set_new(arrays, "grid", json_integer((json_int_t)grid_bytes(&M->g)));
+    json_int_t bytes = 0;
+    const char *key;
+    json_t *v;
+    json_object_foreach(arrays, key, v)
+        bytes += json_integer_value(v);
+    json_object_set_new(R, "plan", json_pack("{s:o, s:s, s:i, s:s, s:o, s:I}", "terms", terms, "law",
+                                             vl_law_name(M->s->mat.law), "layers", M->s->mat.n_layers,
+                                             "damping", M->s->solver.damping == VL_DAMP_KINETIC ? "kinetic" : "viscous",
+                                             "arrays", arrays, "bytes", bytes));
+}
+
 void mem_fill_report(struct mem *M, double setup, double solve, double output)
 {
     json_t *R = M->run->report;
@@ -68,40 +139,8 @@ void mem_fill_report(struct mem *M, double setup, double solve, double output)
     }
     json_object_set_new(R, "states", json_pack("{s:f, s:f, s:f}", "taut", area[0] / total,
                                                "wrinkled", area[1] / total, "slack", area[2] / total));
-    if (M->hi.has_ref) {
-        double l2, linf, qv, qe;
-        mem_reference_error(M, &l2, &linf, &qv, &qe);
-        json_t *q = json_object();
-        if (M->hi.ref.quantity != NULL && isfinite(qe)) {
-            json_object_set_new(q, M->hi.ref.quantity, json_real(qe));
-            char key[96];
-            snprintf(key, sizeof key, "%s_value", M->hi.ref.quantity);
-            json_object_set_new(q, key, json_real(qv));
-            snprintf(key, sizeof key, "%s_reference", M->hi.ref.quantity);
-            json_object_set_new(q, key, json_real(M->hi.ref.scalar));
-        }
-        if (M->hi.ref.kind == VL_REF_THERMAL_SLACK) {
-            json_object_set_new(q, "onset_temperature_reference", json_real(M->hi.ref.p[1]));
-            json_object_set_new(q, "effective_expansion", json_real(M->hi.ref.p[2]));
-        }
-        json_t *profile = vl_ref_profile_json(&M->hi.ref, 21);
-        if (profile != NULL) {
-            /* the exact axisymmetric references also predict the tensions */
-            double tl2, tlinf, wa;
-            mem_tension_error(M, &tl2, &tlinf, &wa);
-            json_object_set_new(q, "tension_l2", json_real(tl2));
-            json_object_set_new(q, "tension_linf", json_real(tlinf));
-        }
-        json_t *e = json_object();
-        json_object_set_new(e, "reference", json_string(vl_reference_name(M->hi.ref.kind)));
-        if (profile != NULL)
-            json_object_set_new(e, "reference_profile", profile);
-        json_object_set_new(e, "l2", isfinite(l2) ? json_real(l2) : json_null());
-        json_object_set_new(e, "quantities", q);
-        json_object_set_new(e, "source", json_string(M->hi.ref.source));
-        json_object_set_new(R, "error", e);
-        json_object_set_new(e, "linf", isfinite(linf) ? json_real(linf) : json_null());
-    }
+    if (M->hi.has_ref)
+        report_error(M, R);
     json_object_set_new(R, "history", history_json(M));
     if (M->rx.react != NULL && vl_react_samples(M->rx.react) > 0) {
         /* the force the relative residual is measured against (N): the free nodes' residuals,
@@ -116,35 +155,6 @@ void mem_fill_report(struct mem *M, double setup, double solve, double output)
                                                    (json_int_t)M->sq.corrections,
                                                    "coarse_work_fine_steps",
                                                    M->g.n_cells ? M->sq.coarse_work / (double)M->g.n_cells : 0.0));
-    /* the plan: which force terms and which arrays this scene needed */
-    json_t *terms = json_array();
-    json_array_append_new(terms, json_string(M->s->mat.wrinkling ? "internal_relaxed" : "internal"));
-    const char *names[] = {"pressure", "traction", "gravity"};
-    const enum vl_load_type types[] = {VL_LOAD_PRESSURE, VL_LOAD_TRACTION, VL_LOAD_GRAVITY};
-    for (int k = 0; k < 3; k++) {
-        for (int l = 0; l < M->s->n_loads; l++) {
-            if (M->s->loads[l].type == types[k]) {
-                json_array_append_new(terms, json_string(names[k]));
-                break;
-            }
-        }
-    }
-    if (M->ld.theta_q != NULL)
-        json_array_append_new(terms, json_string("thermal_stretch"));
-    if (M->ld.theta_node != NULL) {
-        json_array_append_new(terms, json_string("conduction"));
-        json_object_set_new(R, "thermal", vl_thermal_report(&M->ld.thermal));
-    }
-    json_t *arrays = json_deep_copy(M->arrays);
-    json_object_set_new(arrays, "grid", json_integer((json_int_t)grid_bytes(&M->g)));
-    json_int_t bytes = 0;
-    const char *key;
-    json_t *v;
-    json_object_foreach(arrays, key, v)
-        bytes += json_integer_value(v);
-    json_object_set_new(R, "plan", json_pack("{s:o, s:s, s:i, s:s, s:o, s:I}", "terms", terms, "law",
-                                             vl_law_name(M->s->mat.law), "layers", M->s->mat.n_layers,
-                                             "damping", M->s->solver.damping == VL_DAMP_KINETIC ? "kinetic" : "viscous",
-                                             "arrays", arrays, "bytes", bytes));
+    report_plan(M, R);
 }
 

@@ -129,14 +129,11 @@ void *mem_take(struct mem *M, const char *name, size_t n, size_t size)
 }
 
 
-int mem_setup(struct mem *M, struct vl_error *err)
+/* The level's arrays (only those its scene needs), each in the plan ledger. */
+static int setup_arrays(struct mem *M, struct vl_error *err)
 {
     int rc = VL_OK;
     const struct vl_scene *s = M->s;
-    CHECK(vl_mat_plan_init(&M->plan, &s->mat, err));
-    CHECK(vl_mem_grid_build(&s->geom, &M->g, err));
-    M->N = M->g.n_nodes;
-    M->Q = M->g.n_cells * VL_MEM_QP;
     size_t n3 = 3 * M->N;
     int dead = 0;
     for (int l = 0; l < s->n_loads; l++)
@@ -177,6 +174,17 @@ int mem_setup(struct mem *M, struct vl_error *err)
         (!M->plan.closed_form_width && !M->st.wcache) ||
         (directional && (!M->ms.mn || !M->ms.nrm || !M->ms.kg || !M->ms.rows_n)))
         FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", M->N);
+cleanup:
+    return rc;
+}
+
+/* The sub-triangles' target temperatures: the scene's field, or the steady conduction field
+ * solved once on this grid. */
+static int setup_temperatures(struct mem *M, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_scene *s = M->s;
+    const int thermal = s->temp.type != VL_TEMP_NONE;
     M->ld.theta_start = s->mat.layers[0].reference_temperature;
     for (size_t q = 0; thermal && q < M->Q; q++)
         M->ld.theta_target[q] = vl_scene_temperature_at(s, M->g.qp_X + 2 * q, M->ld.theta_start);
@@ -188,8 +196,17 @@ int mem_setup(struct mem *M, struct vl_error *err)
         CHECK(vl_thermal_solve_grid(s, &M->g, M->ld.theta_node, &M->ld.thermal, err));
         vl_thermal_qp_values(&M->g, M->ld.theta_node, M->ld.theta_target);
     }
-    for (size_t q = 0; M->st.wcache != NULL && q < M->Q; q++)
-        M->st.wcache[q] = -1;
+cleanup:
+    return rc;
+}
+
+/* The boundary condition of each node; curved edges held by one condition along the whole
+ * segment take their true geometry (vl_mem_grid_arcs; after the conduction solve, which keeps
+ * the polygon). */
+static int setup_boundaries(struct mem *M, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_scene *s = M->s;
     for (size_t i = 0; i < M->N; i++) {
         M->ld.bc_of[i] = -1;
         for (int b = 0; b < s->n_bcs; b++) {
@@ -197,8 +214,6 @@ int mem_setup(struct mem *M, struct vl_error *err)
                 M->ld.bc_of[i] = (int16_t)b; /* a later condition wins at shared corners */
         }
     }
-    /* curved edges held by one condition along the whole segment take their true geometry
-     * (vl_mem_grid_arcs); after the conduction solve, which keeps the polygon */
     uint8_t *held = vl_calloc(M->g.n_segs, 1);
     if (held == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for %zu boundary segments", M->g.n_segs);
@@ -208,10 +223,15 @@ int mem_setup(struct mem *M, struct vl_error *err)
     }
     rc = vl_mem_grid_arcs(&s->geom, held, &M->g, err);
     free(held);
-    if (rc != VL_OK)
-        goto cleanup;
     M->ld.arc_t = NAN;
-    /* initial state: affine prestretch and a small deterministic out-of-plane perturbation */
+cleanup:
+    return rc;
+}
+
+/* The initial state: affine prestretch and a small deterministic out-of-plane perturbation. */
+static void setup_start(struct mem *M)
+{
+    const struct vl_scene *s = M->s;
     for (size_t i = 0; i < M->N; i++) {
         M->st.x[3 * i] = s->initial.stretch[0] * M->g.X[2 * i];
         M->st.x[3 * i + 1] = s->initial.stretch[1] * M->g.X[2 * i + 1];
@@ -222,6 +242,24 @@ int mem_setup(struct mem *M, struct vl_error *err)
         double u = (double)(h % 1000003ul) / 1000003.0 * 2 - 1;
         M->st.x[3 * i + 2] = s->initial.perturbation * u;
     }
+}
+
+int mem_setup(struct mem *M, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_scene *s = M->s;
+    CHECK(vl_mat_plan_init(&M->plan, &s->mat, err));
+    CHECK(vl_mem_grid_build(&s->geom, &M->g, err));
+    M->N = M->g.n_nodes;
+    M->Q = M->g.n_cells * VL_MEM_QP;
+    CHECK(setup_arrays(M, err));
+    CHECK(setup_temperatures(M, err));
+    for (size_t q = 0; M->st.wcache != NULL && q < M->Q; q++)
+        M->st.wcache[q] = -1;
+    rc = setup_boundaries(M, err);
+    if (rc != VL_OK)
+        goto cleanup;
+    setup_start(M);
     mem_build_dead_loads(M);
     for (size_t i = 0; i < M->N; i++)
         M->ld.area_max = fmax(M->ld.area_max, M->g.node_area[i]);
