@@ -15,13 +15,17 @@
 
 /* --- checkpoints (velum/checkpoint.h; docs/results.md "Checkpoints") ---
  *
- * A membrane run checkpoints between load points: after load point k has converged (and its
- * frame is written), when solver.checkpoint_interval has passed. Every level of the grid
- * sequencing (the fine grid and each coarse grid, sections "L0.", "L1.", ...) saves what the
- * next load point starts from: positions, masses, normal masses, the natural-width cache, its
- * counters and accounts, its samples; a coarse level also its state at the previous load point.
- * The run saves the load point, the frames written (their times; the data is in the frame
- * journal), the reaction rows and the journal's length. */
+ * A membrane run checkpoints when solver.checkpoint_interval has passed: between load points
+ * (after load point k has converged and its frame is written) and inside a relaxation, at the
+ * top of a step of the fine level's (mem_ckpt_step, the fine level's step hook). Every level of
+ * the grid sequencing (the fine grid and each coarse grid, sections "L0.", "L1.", ...) saves
+ * what the next load point starts from: positions, masses, normal masses, the natural-width
+ * cache, its counters and accounts, its samples; a coarse level also its state at the previous
+ * load point (a coarse level is never in the middle of a relaxation at the fine level's step:
+ * its multigrid corrections and sequencing start each relaxation afresh from these). Inside a
+ * relaxation the fine level adds what its next step reads (mid_arrays). The run saves the load
+ * point, the frames written (their times; the data is in the frame journal), the reaction rows
+ * and the journal's length. */
 
 struct level_state {
     double t, mass_safety, residual, min_residual, strain_energy, kinetic, wext, fscale;
@@ -155,16 +159,37 @@ cleanup:
     return rc;
 }
 
-/* Writes a checkpoint after load point k when the interval has passed. */
-int mem_ckpt_maybe(struct mem *M, struct frames *fr, size_t k, struct mem_ckpt *ck,
-                          struct vl_error *err)
+/* What a checkpoint inside a relaxation adds: the fine level's velocities, residual, node
+ * normals, viscous-damping arrays, support forces and the relaxation's loop state; the run's
+ * start of the load point and its state at the last converged one. */
+static int mid_arrays(struct mem *M, const struct mem_ckpt *ck, struct level_arr a[9])
+{
+    int k = 0;
+    const size_t n3 = 3 * M->N * sizeof(double);
+    a[k++] = (struct level_arr){"L0.v", M->st.v, n3};
+    a[k++] = (struct level_arr){"L0.r", M->st.r, n3};
+    a[k++] = (struct level_arr){"L0.dr", &M->dr, sizeof M->dr};
+    a[k++] = (struct level_arr){"run.xprev", ck->xprev, n3};
+    a[k++] = (struct level_arr){"run.xstart", ck->xstart, n3};
+    if (M->ms.nrm != NULL)
+        a[k++] = (struct level_arr){"L0.nrm", M->ms.nrm, n3};
+    if (M->st.rprev != NULL) {
+        a[k++] = (struct level_arr){"L0.rprev", M->st.rprev, n3};
+        a[k++] = (struct level_arr){"L0.snap", M->st.snap, n3};
+    }
+    if (M->rx.support != NULL)
+        a[k++] = (struct level_arr){"L0.support", M->rx.support, n3};
+    return k;
+}
+
+/* Writes a checkpoint at load point k (mid: inside its relaxation, else after it converged). */
+static int ckpt_write(struct mem *M, struct mem_ckpt *ck, size_t k, int mid, struct vl_error *err)
 {
     int rc = VL_OK;
     struct vl_ckpt *c = NULL;
+    struct frames *fr = ck->fr;
     const double t0 = vl_wall_seconds();
-    if (t0 - ck->last < ck->interval)
-        return VL_OK;
-    struct run_state rs = {k, fr->next, 0};
+    struct run_state rs = {k, fr->next, 0, (uint64_t)mid};
     CHECK(vl_h5_journal_sync(fr->h5, &rs.journal, err));
     c = vl_ckpt_new(ck->hash);
     if (c == NULL)
@@ -174,12 +199,51 @@ int mem_ckpt_maybe(struct mem *M, struct frames *fr, size_t k, struct mem_ckpt *
     if (M->rx.react != NULL)
         CHECK(vl_react_save(M->rx.react, c, err));
     CHECK(level_save(M, NULL, 0, c, err));
+    struct level_arr a[9];
+    int na = mid ? mid_arrays(M, ck, a) : 0;
+    for (int j = 0; j < na; j++)
+        CHECK(vl_ckpt_put(c, a[j].name, a[j].p, a[j].bytes, err));
     CHECK(vl_ckpt_write(c, M->run->out_dir, err));
     ck->written++;
     ck->seconds += vl_wall_seconds() - t0;
     ck->last = vl_wall_seconds();
 cleanup:
     vl_ckpt_free(c);
+    return rc;
+}
+
+int mem_ckpt_maybe(struct mem *M, struct frames *fr, size_t k, struct mem_ckpt *ck,
+                   struct vl_error *err)
+{
+    ck->fr = fr;
+    if (vl_wall_seconds() - ck->last < ck->interval)
+        return VL_OK;
+    return ckpt_write(M, ck, k, 0, err);
+}
+
+int mem_ckpt_step(struct mem *M, void *ctx)
+{
+    struct mem_ckpt *ck = ctx;
+    if (!*M->run->cancel && vl_wall_seconds() - ck->last < ck->interval)
+        return 0;
+    ck->rc = ckpt_write(M, ck, ck->k, 1, &ck->err);
+    return ck->rc != VL_OK;
+}
+
+/* Checks (apply = 0) or restores the sections of a checkpoint written inside a relaxation. */
+static int mid_load(struct mem *M, const struct mem_ckpt *ck, const struct vl_ckpt *c, int apply,
+                    struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct level_arr a[9];
+    int na = mid_arrays(M, ck, a);
+    for (int j = 0; j < na; j++) {
+        if (vl_ckpt_size(c, a[j].name) != a[j].bytes)
+            FAIL(err, VL_ESPEC, "the checkpoint's section %s does not fit this run", a[j].name);
+        if (apply)
+            CHECK(vl_ckpt_get(c, a[j].name, a[j].p, a[j].bytes, err));
+    }
+cleanup:
     return rc;
 }
 
@@ -193,12 +257,18 @@ static int mem_try_resume(struct mem *M, struct frames *fr, struct mem_ckpt *ck,
     CHECK(vl_ckpt_get(c, "run", &ck->at, sizeof ck->at, err));
     if (ck->at.frames > fr->F)
         FAIL(err, VL_ESPEC, "the checkpoint has more frames than this run");
+    if (ck->at.mid > 1 || ck->at.k >= ck->n_points || (!ck->at.mid && ck->at.k + 1 >= ck->n_points))
+        FAIL(err, VL_ESPEC, "the checkpoint's load point does not fit this run");
     CHECK(level_load(M, NULL, 0, c, 0, err));
+    if (ck->at.mid)
+        CHECK(mid_load(M, ck, c, 0, err));
     CHECK(vl_h5_journal_open(fr->h5, ck->at.journal, err));
     CHECK(vl_ckpt_get(c, "times", fr->times, fr->F * sizeof *fr->times, err));
     if (M->rx.react != NULL)
         CHECK(vl_react_load(M->rx.react, c, err));
     CHECK(level_load(M, NULL, 0, c, 1, err));
+    if (ck->at.mid)
+        CHECK(mid_load(M, ck, c, 1, err));
     fr->next = (size_t)ck->at.frames;
 cleanup:
     vl_ckpt_free(c);
@@ -218,14 +288,15 @@ int mem_ckpt_start(struct mem *M, struct frames *fr, struct mem_ckpt *ck,
     ck->hash = vl_ckpt_spec_hash(M->s);
     ck->interval = M->s->solver.checkpoint_interval;
     ck->last = vl_wall_seconds();
+    ck->fr = fr;
     if (M->run->resume) {
         struct vl_error why = {0};
         int tr = mem_try_resume(M, fr, ck, &why);
         if (tr == VL_OK) {
             ck->resumed = 1;
             ck->step = M->st.steps;
-            vl_log_printf(M->run->log, "resumed from the checkpoint at step %ld (load factor %g)",
-                          M->st.steps, M->st.t);
+            vl_log_printf(M->run->log, "resumed from the checkpoint at step %ld (load factor %g%s)",
+                          M->st.steps, M->st.t, ck->at.mid ? ", inside its relaxation" : "");
             return VL_OK;
         }
         if (tr != VL_ESPEC)

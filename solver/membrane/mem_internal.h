@@ -191,6 +191,7 @@ void mem_update_masses(struct mem *M, int fresh);
 double mem_load_mult(double t, double ramp);
 double mem_pressure_now(const struct mem *M);
 void mem_apply_bcs(struct mem *M, double t);
+void mem_restore_motion(struct mem *M);
 void mem_set_temperature(struct mem *M, double t);
 int mem_dead_groups(struct mem *M);
 void mem_build_dead_loads(struct mem *M);

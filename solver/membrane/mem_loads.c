@@ -80,6 +80,17 @@ static void arc_motion(struct mem *M, double t)
     M->ld.arc_t = t;
 }
 
+/* Sets the curved edges' motion of M and of every coarser level at the level's own load factor:
+ * a level's arcs follow its last mem_apply_bcs, which a level restored from a checkpoint has not
+ * had (a coarse level's multigrid correction evaluates its residual before its first). */
+void mem_restore_motion(struct mem *M)
+{
+    for (struct mem *L = M; L != NULL; L = L->sq.child != NULL ? &L->sq.child->m : NULL) {
+        if (L->g.n_arcs > 0)
+            arc_motion(L, L->st.t);
+    }
+}
+
 void mem_apply_bcs(struct mem *M, double t)
 {
     if (M->g.n_arcs > 0 && !(t == M->ld.arc_t))

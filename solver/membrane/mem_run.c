@@ -129,7 +129,14 @@ static int job_start(struct job *J, struct vl_error *err)
     mem_set_temperature(M, 0);
     mem_apply_bcs(M, 0);
     CHECK(mem_react_setup(M, err));
+    J->ck.xprev = J->sc.xprev;
+    J->ck.xstart = J->sc.xstart;
+    J->ck.n_points = J->sc.n;
     CHECK(mem_ckpt_start(M, &J->fr, &J->ck, err));
+    if (J->ck.on) { /* checkpoints inside the fine level's relaxations too */
+        M->hook = mem_ckpt_step;
+        M->hook_ctx = &J->ck;
+    }
     if (J->fr.F >= 2 && !J->ck.resumed)
         CHECK(mem_write_frame(M, &J->fr, err));
     J->t_setup = vl_wall_seconds() - J->t0;
@@ -161,15 +168,24 @@ static enum dr_status point_sequence(struct job *J, size_t k, struct vl_error *e
 }
 
 /* Relaxes the current load point from J->sc.xstart, retrying a divergence with doubled masses
- * from there. */
-static enum dr_status point_relax(struct job *J)
+ * from there; mid: first goes on with the relaxation a checkpoint restored. */
+static enum dr_status point_relax(struct job *J, int mid)
 {
     struct mem *M = &J->M;
     enum dr_status st;
     for (;;) {
-        memcpy(M->st.x, J->sc.xstart, sizeof(double) * 3 * M->N);
         double ts = vl_wall_seconds();
-        st = mem_dr_solve(M);
+        if (mid) {
+            /* what the relaxation's start set and the checkpoint does not hold: the load
+             * factor's temperatures and the curved edges' motion on every level */
+            mem_set_temperature(M, M->st.t);
+            mem_restore_motion(M);
+            st = mem_dr_loop(M);
+            mid = 0;
+        } else {
+            memcpy(M->st.x, J->sc.xstart, sizeof(double) * 3 * M->N);
+            st = mem_dr_solve(M);
+        }
         J->t_solve += vl_wall_seconds() - ts;
         if (st != DR_DIVERGED || M->st.retries >= MAX_RETRIES)
             return st;
@@ -219,14 +235,24 @@ static int job_points(struct job *J, enum dr_status *st, struct vl_error *err)
     int rc = VL_OK;
     struct mem *M = &J->M;
     *st = DR_CONVERGED;
-    for (size_t k = J->ck.resumed ? (size_t)J->ck.at.k + 1 : 0; k < J->sc.n; k++) {
-        M->st.t = J->sc.t[k];
-        memcpy(J->sc.xprev, M->st.x, sizeof(double) * 3 * M->N);
-        memcpy(J->sc.xstart, M->st.x, sizeof(double) * 3 * M->N);
-        *st = point_sequence(J, k, err);
-        if (*st == DR_CANCELED)
-            break;
-        *st = point_relax(J);
+    int mid = J->ck.resumed && J->ck.at.mid; /* resumed inside load point at.k's relaxation */
+    size_t k0 = !J->ck.resumed ? 0 : mid ? (size_t)J->ck.at.k : (size_t)J->ck.at.k + 1;
+    for (size_t k = k0; k < J->sc.n; k++, mid = 0) {
+        J->ck.k = k;
+        if (!mid) {
+            M->st.t = J->sc.t[k];
+            memcpy(J->sc.xprev, M->st.x, sizeof(double) * 3 * M->N);
+            memcpy(J->sc.xstart, M->st.x, sizeof(double) * 3 * M->N);
+            *st = point_sequence(J, k, err);
+            if (*st == DR_CANCELED)
+                break;
+        }
+        *st = point_relax(J, mid);
+        if (*st == DR_FAILED) { /* a checkpoint inside the relaxation could not be written */
+            *err = J->ck.err;
+            rc = J->ck.rc;
+            goto cleanup;
+        }
         if (*st != DR_CONVERGED)
             break;
         CHECK(point_end(J, k, err));
@@ -272,9 +298,9 @@ static void job_checkpoint_report(struct job *J, enum dr_status st)
                            (json_int_t)ck->written, "seconds", ck->seconds);
     if (ck->resumed)
         json_object_set_new(cj, "resumed_from",
-                            json_pack("{s:I, s:I, s:f}", "step", (json_int_t)ck->step,
+                            json_pack("{s:I, s:I, s:f, s:b}", "step", (json_int_t)ck->step,
                                       "load_step", (json_int_t)ck->at.k + 1, "load_factor",
-                                      J->sc.t[ck->at.k]));
+                                      J->sc.t[ck->at.k], "within_load_step", (int)ck->at.mid));
     json_object_set_new(r->report, "checkpoint", cj);
     if (st != DR_CANCELED && st != DR_TIMEOUT) { /* finished: nothing to go on from */
         vl_ckpt_remove(r->out_dir);

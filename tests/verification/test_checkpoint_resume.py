@@ -5,17 +5,20 @@
 For each scene (peridynamic plates: elastic with a pulled edge and damping, a notched plate that
 tears, viscoelastic bonds with a traction, plastic bonds with a pulled edge; membranes: a disk
 under pressure in 8 load steps with grid sequencing and directional masses, a twisted annulus
-with viscous damping in 6; 1 and 2 threads, each law at least once with each) the spec asks for a checkpoint at every chance
-(solver.checkpoint_interval 1e-6 s: every history sample, every load point), so the run that is
-killed has many. The run is started, killed with SIGKILL at a random moment after its first
+with viscous damping in 6, and two of one load step, which can only resume from inside their
+relaxation: a disk under pressure and a twisted annulus that wrinkles, both with grid sequencing,
+multigrid corrections and directional masses; 1 and 2 threads, each law at least once with each)
+the spec asks for many checkpoints: a peridynamic plate at every chance (solver.checkpoint_interval
+1e-6 s: every history sample), a membrane every 0.02 s (inside a relaxation every chance would be
+every step), so the run that is killed has many, between and inside load points. The run is started, killed with SIGKILL at a random moment after its first
 checkpoint, and resumed with --resume; every dataset of its result.h5 must be bitwise the one of an
 uninterrupted run of the same spec (the /history wall_seconds column aside), and so must the
 report's numbers that do not depend on the clock (steps, energies, reactions, damage). The log
 must say it resumed.
 
 SIGTERM (what a drain sends) at a random moment: the run exits 5 and keeps its checkpoint (a
-peridynamic run writes a last one at the step where it stops); --resume gives the same bitwise
-result.
+peridynamic run, and a membrane in its fine grid's relaxation, writes a last one at the step
+where it stops); --resume gives the same bitwise result.
 
 Fault injection: a checkpoint cut short (truncated to half), one with a flipped byte and one left
 by another spec are each refused with a log line; the run starts over and still gives the
@@ -44,6 +47,7 @@ SOLVE = os.path.join(BUILD, "bin", "velum-solve")
 fails = []
 REFUSED_PLASTIC = "checkpoint not used (the forces at the checkpoint's state are not the saved ones)"
 KILL_WINDOW = 0.4  # seconds after the first checkpoint within which the kill falls
+MEM_INTERVAL = 0.02  # a membrane's checkpoint interval (s)
 
 
 def check(name, ok, detail=""):
@@ -79,7 +83,7 @@ def scenes():
             "loads": [{"type": "pressure", "value": 100.0}],
             "boundary": [{"edge": "outer", "type": "fixed"}],
             "initial": {"perturbation": 1e-6},
-            "solver": {"tolerance": 1e-10, "load_steps": 8, "checkpoint_interval": 1e-6},
+            "solver": {"tolerance": 1e-10, "load_steps": 8, "checkpoint_interval": MEM_INTERVAL},
             "output": {"frames": 5}}
     annulus = {"model": "membrane",
                "geometry": {"shape": "annulus", "inner_radius": 0.1, "outer_radius": 0.5,
@@ -88,14 +92,32 @@ def scenes():
                "loads": [{"type": "traction", "edge": "outer", "normal": 25.0}],
                "boundary": [{"edge": "inner", "type": "rotate", "angle": -0.1}],
                "solver": {"tolerance": 1e-9, "load_steps": 6, "damping": "viscous",
-                          "checkpoint_interval": 1e-6},
+                          "checkpoint_interval": MEM_INTERVAL},
                "output": {"frames": 4}}
+    # one load step: every checkpoint is inside the relaxation (the disk about 500 fine steps
+    # after three coarse levels, the annulus about 330 with 40 % of its area wrinkled)
+    disk1 = json.loads(json.dumps(disk))
+    disk1["geometry"]["cells"] = [32, 128]
+    disk1["solver"]["load_steps"] = 1
+    disk1["output"]["frames"] = 2
+    wrinkled1 = {"model": "membrane",
+                 "geometry": {"shape": "annulus", "inner_radius": 0.1, "outer_radius": 0.5,
+                              "cells": [16, 64]},
+                 "material": {"law": "neo_hookean", "shear_modulus": 4.0e5,
+                              "thickness": 1.0e-4},
+                 "boundary": [{"edge": "outer", "type": "fixed"},
+                              {"edge": "inner", "type": "rotate", "angle": 0.05}],
+                 "solver": {"tolerance": 1e-7, "load_steps": 1,
+                            "checkpoint_interval": MEM_INTERVAL},
+                 "output": {"frames": 2}}
     # (name, spec, thread counts): both counts where the threads split real work (the bond
     # loops, the membrane's cells), one elsewhere to keep the test short
     return [("elastic", elastic, (1, 2)), ("notched", notched, (1, 2)),
             ("viscoelastic", visco, (1,)), ("plastic", plastic, (2,)),
             ("membrane disk under pressure", disk, (1, 2)),
-            ("membrane annulus twisted, viscous", annulus, (1,))]
+            ("membrane annulus twisted, viscous", annulus, (1,)),
+            ("membrane disk, one load step", disk1, (1, 2)),
+            ("membrane annulus wrinkled, one load step", wrinkled1, (1, 2))]
 
 
 def run(spec_path, out, threads, *extra):
@@ -134,6 +156,11 @@ def report_numbers(d):
     keep = {k: r.get(k) for k in ("steps", "energy", "reactions", "damage", "termination",
                                   "residual", "states", "sequencing", "stability")}
     return json.dumps(keep, sort_keys=True)
+
+
+def report_checkpoint(d):
+    with open(os.path.join(d, "report.json")) as f:
+        return json.load(f).get("checkpoint", {})
 
 
 def log_text(d):
@@ -184,6 +211,10 @@ def killed_and_resumed(name, spec_path, ref, tmp, threads):
     elif killed:
         check("%s, %d thread(s): the log says it resumed" % (name, threads),
               "resumed from the checkpoint at step" in log)
+        if "one load step" in name:
+            check("%s, %d thread(s): resumed inside the relaxation" % (name, threads),
+                  "inside its relaxation" in log and
+                  report_checkpoint(out).get("resumed_from", {}).get("within_load_step") is True)
     bad = same_result(ref, out)
     check("%s, %d thread(s): result.h5 bitwise the uninterrupted run's%s" %
           (name, threads, "" if killed else " (finished before the kill)"), not bad,
@@ -282,7 +313,8 @@ def main():
             check("%s: uninterrupted run exits 0" % name, r.returncode == 0, r.stderr)
             for threads in thread_counts:
                 killed_and_resumed(name, path, ref, tmp, threads)
-            if name in ("elastic", "notched", "membrane disk under pressure"):
+            if name in ("elastic", "notched", "membrane disk under pressure",
+                        "membrane disk, one load step"):
                 terminated_and_resumed(name, path, ref, tmp)
             if name == "elastic":
                 refused("truncated", path, ref, tmp, truncate)
