@@ -10,8 +10,10 @@
 #    uninterrupted velum-solve run of the same spec (h5same.py; wall_seconds aside).
 # 2. The same after a drain: SIGTERM to the daemon stops the worker (SIGTERM, drain_timeout 1 s)
 #    and requeues the job without counting an attempt; the restart resumes it.
-# 3. A membrane job of one load step (membranes checkpoint between load points: this one has
-#    none) requeued by a daemon crash starts over.
+# 3. A membrane job of one load step (tests/api/specs/mem_ckpt.json, about 500 steps in 3.5 s,
+#    checkpoint_interval 0.3 s: every checkpoint is inside its relaxation) requeued by a daemon
+#    crash resumes from inside the load step, with the same checks as 1 against an uninterrupted
+#    velum-solve run of its spec.
 . "$(dirname "$0")/lib.sh"
 PY=/usr/bin/python3
 SPEC=$SPECS/peri_ckpt.json
@@ -32,14 +34,15 @@ wait_ckpt() {
     [ -s "$D/jobs/$1/checkpoint.bin" ]
 }
 
-resumed_ok() { # ID label
+resumed_ok() { # ID label [REFERENCE_DIR]
+    REF=${3:-$TMP/ref}
     check "$2: job succeeds" wait_state "$1" succeeded 120
     check "$2: the log says it resumed" grep -q 'resumed from the checkpoint at step' "$D/jobs/$1/log.txt"
     req GET "/v1/jobs/$1"
     STEP=$(jf '.summary.checkpoint.resumed_from.step')
     check "$2: the job resource says from which step ($STEP)" sh -c "[ '$STEP' -ge 0 ] 2>/dev/null"
     check "$2: report.json says the same" [ "$(jq -r .checkpoint.resumed_from.step "$D/jobs/$1/report.json")" = "$STEP" ]
-    check "$2: result bitwise the uninterrupted run's" $PY "$ROOT/tests/api/h5same.py" "$TMP/ref/result.h5" "$D/jobs/$1/result.h5"
+    check "$2: result bitwise the uninterrupted run's" $PY "$ROOT/tests/api/h5same.py" "$REF/result.h5" "$D/jobs/$1/result.h5"
     check "$2: no checkpoint or journal left" sh -c "[ ! -e '$D/jobs/$1/checkpoint.bin' ] && [ ! -e '$D/jobs/$1/.frames.journal' ]"
 }
 
@@ -74,18 +77,20 @@ check "B requeued by the drain" grep -q 'event=job_requeued id='"$B"' reason=dra
 start_daemon "$D" --workers 1
 resumed_ok "$B" "after a drain"
 
-# 3. a membrane job starts over
-submit "$SPECS/slow.json"
+# 3. a membrane job of one load step resumes inside it
+"$SOLVE" "$SPECS/mem_ckpt.json" --out "$TMP/mref" --quiet
+check "uninterrupted membrane run succeeds" [ -s "$TMP/mref/result.h5" ]
+submit "$SPECS/mem_ckpt.json"
 C=$JOB
 check "C runs" wait_state "$C" running 20
-sleep 0.5
+check "C wrote a checkpoint" wait_ckpt "$C"
 worker_pid "$C" >/dev/null
+check "C still running when the daemon is killed" [ "$(curl -s "$BASE/v1/jobs/$C" | jq -r .state)" = running ]
 kill -9 "$DPID"
 wait "$DPID" 2>/dev/null
 start_daemon "$D" --workers 1
-check "C runs again" wait_state "$C" running 20
-req POST "/v1/jobs/$C/cancel"
-check "C canceled" wait_state "$C" canceled 20
-check "C's second attempt did not resume (no load point to checkpoint at)" sh -c "! grep -q 'resumed from' '$D/jobs/$C/log.txt'"
+resumed_ok "$C" "membrane, one load step" "$TMP/mref"
+check "C resumed inside its load step" grep -q 'resumed from the checkpoint at step .*inside its relaxation' "$D/jobs/$C/log.txt"
+check "C's report says within_load_step" [ "$(jq -r .checkpoint.resumed_from.within_load_step "$D/jobs/$C/report.json")" = true ]
 stop_daemon
 finish
