@@ -473,19 +473,14 @@ void vl_mem_gerschgorin(const struct vl_mem_grid *g, const double *kq, double *r
     }
 }
 
-void vl_mem_directional_rows(const struct vl_mem_grid *g, const double *x, const double *kq,
-                             const double *kg, double pressure, double *rows_t, double *rows_n,
-                             double *normals)
+/* Node normals: the sum of the area vectors A_q (f1 x f2) of the node's sub-triangles,
+ * normalised (zero at a fold, where no normal direction can be trusted); every sub-triangle has
+ * all four corners of its cell as vertices (the centroid is their mean), so a cell adds one sum
+ * to each corner. The per-cell scratch (g->cell_force) keeps each f1 x f2 (3 per sub-triangle,
+ * as many as the corner forces) for vl_mem_directional_rows. */
+static void node_normals(const struct vl_mem_grid *g, const double *x, double *normals)
 {
     const size_t nn = g->n_nodes, nc = g->n_cells;
-    for (size_t i = 0; i < nn; i++) {
-        rows_t[i] = rows_n[i] = 0;
-        normals[3 * i] = normals[3 * i + 1] = normals[3 * i + 2] = 0;
-    }
-    /* node normals: the sum of the area vectors A_q (f1 x f2) of the node's sub-triangles; every
-     * sub-triangle has all four corners of its cell as vertices (the centroid is their mean), so
-     * a cell adds one sum to each corner. The per-cell scratch keeps each f1 x f2 (3 per
-     * sub-triangle, as many as the corner forces) for the rows below. */
     double *nqs = g->cell_force;
     for (size_t c = 0; c < nc; c++) {
         const int32_t *n = g->cells + 4 * c;
@@ -522,6 +517,31 @@ void vl_mem_directional_rows(const struct vl_mem_grid *g, const double *x, const
             v[0] = v[1] = v[2] = 0; /* a fold: no normal direction to trust */
         }
     }
+}
+
+/* The current perimeter of sub-triangle q of a cell with corners n and centroid xc. */
+static double subtri_perimeter(const double *x, const int32_t *n, int q, const double xc[3])
+{
+    const double *xa = x + 3 * (size_t)n[q], *xb = x + 3 * (size_t)n[(q + 1) % 4];
+    return sqrt((xb[0] - xa[0]) * (xb[0] - xa[0]) + (xb[1] - xa[1]) * (xb[1] - xa[1]) +
+                (xb[2] - xa[2]) * (xb[2] - xa[2])) +
+           sqrt((xc[0] - xa[0]) * (xc[0] - xa[0]) + (xc[1] - xa[1]) * (xc[1] - xa[1]) +
+                (xc[2] - xa[2]) * (xc[2] - xa[2])) +
+           sqrt((xc[0] - xb[0]) * (xc[0] - xb[0]) + (xc[1] - xb[1]) * (xc[1] - xb[1]) +
+                (xc[2] - xb[2]) * (xc[2] - xb[2]));
+}
+
+void vl_mem_directional_rows(const struct vl_mem_grid *g, const double *x, const double *kq,
+                             const double *kg, double pressure, double *rows_t, double *rows_n,
+                             double *normals)
+{
+    const size_t nn = g->n_nodes, nc = g->n_cells;
+    for (size_t i = 0; i < nn; i++) {
+        rows_t[i] = rows_n[i] = 0;
+        normals[3 * i] = normals[3 * i + 1] = normals[3 * i + 2] = 0;
+    }
+    node_normals(g, x, normals);
+    const double *nqs = g->cell_force;
     const double p = fabs(pressure);
     for (size_t c = 0; c < nc; c++) {
         const int32_t *n = g->cells + 4 * c;
@@ -542,16 +562,7 @@ void vl_mem_directional_rows(const struct vl_mem_grid *g, const double *x, const
             double sum = grad_lengths(gr, len);
             double w = g->qp_area[iq] * sum * 1.7320508075688772;
             /* pressure load stiffness: |p| times the sub-triangle's current perimeter */
-            double per = 0;
-            if (p > 0) {
-                const double *xa = x + 3 * (size_t)n[q], *xb = x + 3 * (size_t)n[(q + 1) % 4];
-                per = sqrt((xb[0] - xa[0]) * (xb[0] - xa[0]) + (xb[1] - xa[1]) * (xb[1] - xa[1]) +
-                           (xb[2] - xa[2]) * (xb[2] - xa[2])) +
-                      sqrt((xc[0] - xa[0]) * (xc[0] - xa[0]) + (xc[1] - xa[1]) * (xc[1] - xa[1]) +
-                           (xc[2] - xa[2]) * (xc[2] - xa[2])) +
-                      sqrt((xc[0] - xb[0]) * (xc[0] - xb[0]) + (xc[1] - xb[1]) * (xc[1] - xb[1]) +
-                           (xc[2] - xb[2]) * (xc[2] - xb[2]));
-            }
+            double per = p > 0 ? subtri_perimeter(x, n, q, xc) : 0;
             for (int k = 0; k < 4; k++) {
                 size_t i = (size_t)n[k];
                 const double *ni = normals + 3 * i;
