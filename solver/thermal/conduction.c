@@ -922,17 +922,16 @@ static int edge_fits(enum vl_shape shape, enum vl_edge e)
     return e == VL_EDGE_INNER || e == VL_EDGE_OUTER;
 }
 
-void vl_thermal_validate(const struct vl_scene *s, struct vl_problems *probs)
+/* The thermal edge conditions: each on an edge of the shape, one per edge; returns whether
+ * one fixes the temperature. */
+static int validate_edges(const struct vl_scene *s, struct vl_problems *probs)
 {
     const struct vl_temperature *T = &s->temp;
-    if (T->type != VL_TEMP_CONDUCTION)
-        return;
     static const char *const fits[] = {"a rectangle's edges are left, right, bottom, top and all",
                                        "a disk's edges are outer and all",
                                        "an annulus's edges are inner, outer and all"};
     int owner[VL_EDGE_COUNT];
     int fixed = 0;
-    size_t before = probs->n;
     for (int e = 0; e < VL_EDGE_COUNT; e++)
         owner[e] = -1;
     for (int i = 0; i < T->n_edges; i++) {
@@ -955,31 +954,36 @@ void vl_thermal_validate(const struct vl_scene *s, struct vl_problems *probs)
             owner[e] = i;
         fixed |= !T->edges[i].is_flux;
     }
-    double kappa = vl_thermal_conductance(s);
-    double eps = T->emissivity_front + T->emissivity_back;
-    if (!(eps > 0) && !(kappa > 0 && fixed))
-        vl_problems_add(probs, "/temperature",
-                        "no steady temperature: the sheet neither radiates (emissivity_front + "
-                        "emissivity_back = 0) nor conducts to a fixed-temperature edge (%s)",
-                        kappa > 0 ? "no edge has a fixed temperature" : "every conductivity is 0");
-    if (probs->n > before)
-        return;
-    /* solve the field itself: on the run's own grid when it is small enough, else on a coarser
-     * one of the same shape */
-    struct vl_scene cs = *s;
+    return fixed;
+}
+
+/* The cells of the grid the check solves on: the run's own when it is small enough, else a
+ * coarser one of the same shape. */
+static void validate_cells(const struct vl_scene *s, int cells[2])
+{
+    cells[0] = s->geom.cells[0];
+    cells[1] = s->geom.cells[1];
     if (s->model == VL_MODEL_PERIDYNAMIC) {
-        vl_thermal_grid_cells(&s->geom, s->geom.spacing, VL_THERMAL_CHECK_NODES, cs.geom.cells);
+        vl_thermal_grid_cells(&s->geom, s->geom.spacing, VL_THERMAL_CHECK_NODES, cells);
     } else if (grid_nodes(&s->geom, s->geom.cells) > (double)VL_THERMAL_CHECK_NODES) {
         double f = sqrt(grid_nodes(&s->geom, s->geom.cells) / (double)VL_THERMAL_CHECK_NODES);
         for (int tries = 0; tries < 100; tries++, f *= 1.05) {
-            cs.geom.cells[0] = clamp_cells(s->geom.cells[0] / f, s->geom.shape == VL_SHAPE_DISK ? 2 : 1);
-            cs.geom.cells[1] = clamp_cells(s->geom.cells[1] / f, s->geom.shape == VL_SHAPE_RECTANGLE ? 1 : 4);
+            cells[0] = clamp_cells(s->geom.cells[0] / f, s->geom.shape == VL_SHAPE_DISK ? 2 : 1);
+            cells[1] = clamp_cells(s->geom.cells[1] / f, s->geom.shape == VL_SHAPE_RECTANGLE ? 1 : 4);
             if (s->geom.shape == VL_SHAPE_DISK)
-                cs.geom.cells[1] = 4 * ((cs.geom.cells[1] + 3) / 4);
-            if (grid_nodes(&s->geom, cs.geom.cells) <= (double)VL_THERMAL_CHECK_NODES)
+                cells[1] = 4 * ((cells[1] + 3) / 4);
+            if (grid_nodes(&s->geom, cells) <= (double)VL_THERMAL_CHECK_NODES)
                 break;
         }
     }
+}
+
+/* Solves the field itself (on validate_cells' grid) and checks it: positive, and within the
+ * thermal stretch range of every layer. */
+static void validate_field(const struct vl_scene *s, struct vl_problems *probs)
+{
+    struct vl_scene cs = *s;
+    validate_cells(s, cs.geom.cells);
     struct vl_mem_grid g;
     struct vl_error e = {0};
     struct vl_thermal_info info;
@@ -1014,6 +1018,25 @@ void vl_thermal_validate(const struct vl_scene *s, struct vl_problems *probs)
     }
     free(Tg);
     vl_mem_grid_free(&g);
+}
+
+void vl_thermal_validate(const struct vl_scene *s, struct vl_problems *probs)
+{
+    const struct vl_temperature *T = &s->temp;
+    if (T->type != VL_TEMP_CONDUCTION)
+        return;
+    size_t before = probs->n;
+    int fixed = validate_edges(s, probs);
+    double kappa = vl_thermal_conductance(s);
+    double eps = T->emissivity_front + T->emissivity_back;
+    if (!(eps > 0) && !(kappa > 0 && fixed))
+        vl_problems_add(probs, "/temperature",
+                        "no steady temperature: the sheet neither radiates (emissivity_front + "
+                        "emissivity_back = 0) nor conducts to a fixed-temperature edge (%s)",
+                        kappa > 0 ? "no edge has a fixed temperature" : "every conductivity is 0");
+    if (probs->n > before)
+        return;
+    validate_field(s, probs);
 }
 
 json_t *vl_thermal_report(const struct vl_thermal_info *i)
