@@ -104,9 +104,11 @@ def scene(name, spec, tmp, modes=MODES, rounds=ROUNDS):
         n = statistics.median([n for n, _ in every])
         print("  one checkpoint: %.4f s written (median of seconds/written), %.4f s by the run "
               "times ((every - off) / %g)" % (per, (med["every"] - med["off"]) / n, n))
+        nd = statistics.median([n for n, _ in written["default"]])
         print("  at the default interval (%g s): %.4f %% of the run time; default against off "
-              "measured: %+.2f %% (none written: noise)"
-              % (DEFAULT, 100.0 * per / DEFAULT, 100.0 * (med["default"] / med["off"] - 1.0)))
+              "measured: %+.2f %% (%g written per run; %s)"
+              % (DEFAULT, 100.0 * per / DEFAULT, 100.0 * (med["default"] / med["off"] - 1.0), nd,
+                 "the difference is noise" if nd == 0 else "within the machine's noise"))
 
 
 def main():
