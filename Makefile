@@ -43,7 +43,8 @@ LIB      := $(BUILD)/libvelum.a
 SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
             solver/membrane/mem_validate.c solver/membrane/grid.c solver/peri/peri_validate.c \
             solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \
-            solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c
+            solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c \
+            solver/mesh/outline.c solver/peri/lattice_region.c
 SPEC_OBJ := $(patsubst %.c,$(BUILD)/obj/nomp/%.o,$(SPEC_SRC)) $(BUILD)/obj/nomp/gen/schema.o
 SPEC_LIB := $(BUILD)/libvelum-spec.a
 CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas

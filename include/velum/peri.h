@@ -119,6 +119,8 @@ struct vl_peri_plan {
     enum vl_shape shape;
     double size[2];    /* rectangle width, height; disk radius; annulus inner, outer */
     double origin[2];  /* lattice offset (rectangles: centring of the node rows) */
+    const struct vl_region *region; /* region shapes: the scene's outline (borrowed: the scene
+                                       outlives its plan); NULL for the built-in shapes */
     double damping;    /* mass-proportional damping rate zeta (1/s); 0 = none */
     int threads;
     struct vl_peri_bend *bend; /* bending pairs (VL_PERI_BENDING only, else NULL); owned */

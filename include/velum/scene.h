@@ -14,6 +14,7 @@
 
 #include "velum/common.h"
 #include "velum/problems.h"
+#include "velum/region.h"
 
 /* Named limits (checked at validation; every size derived from a spec is bounded by them). */
 #define VL_MAX_LAYERS 16
@@ -29,7 +30,7 @@
 #define VL_SPEC_MAX_DEPTH 32
 
 enum vl_model { VL_MODEL_MEMBRANE, VL_MODEL_PERIDYNAMIC };
-enum vl_shape { VL_SHAPE_RECTANGLE, VL_SHAPE_DISK, VL_SHAPE_ANNULUS };
+enum vl_shape { VL_SHAPE_RECTANGLE, VL_SHAPE_DISK, VL_SHAPE_ANNULUS, VL_SHAPE_REGION };
 /* Edges (node sets of the boundary). VL_EDGE_CORNERS (membrane rectangles) is the four corner
  * nodes, for corner-tensioned sheets; a Velum extension of contract 3. */
 enum vl_edge { VL_EDGE_LEFT, VL_EDGE_RIGHT, VL_EDGE_BOTTOM, VL_EDGE_TOP, VL_EDGE_OUTER,
@@ -48,6 +49,7 @@ struct vl_geometry {
     double spacing;                   /* peridynamic lattice spacing */
     int n_notches;
     struct vl_notch notches[VL_MAX_NOTCHES];
+    struct vl_region region;          /* region: outline, holes, sizes (velum/region.h) */
 };
 
 /* Membrane constitutive laws (physics.md 1.3). */
@@ -128,6 +130,7 @@ struct vl_load {
     int has_normal;      /* traction given as "normal": t */
     double normal;
     enum vl_edge edge;   /* traction */
+    int segment;         /* traction on a region: 1 + index of the named segment, 0 = all */
     double radius, mass, position[3], velocity[3]; /* impactor */
     double ramp;         /* 0 = none; seconds (peridynamic) or fraction of the load steps */
 };
@@ -136,6 +139,7 @@ enum vl_bc_type { VL_BC_FIXED, VL_BC_DISPLACE, VL_BC_ROTATE, VL_BC_STRETCH, VL_B
 
 struct vl_bc {
     enum vl_edge edge;
+    int segment;     /* region: 1 + index of the named segment, 0 = all (edge is then unused) */
     enum vl_bc_type type;
     double value[3]; /* displace, velocity: 3 entries; stretch: 2 */
     double angle;    /* rotate */
@@ -241,6 +245,9 @@ json_t *vl_scene_study_variant(const json_t *spec, const char *dotted, const jso
 const char *vl_edge_name(enum vl_edge e);
 const char *vl_reference_name(enum vl_reference r);
 const char *vl_law_name(enum vl_law l);
+/* Name of what boundary condition b holds: its edge, or on a region its segment (or "all").
+ * Static or scene storage. */
+const char *vl_scene_bc_edge_name(const struct vl_scene *s, int b);
 
 /* Temperature of the scene at reference point X (kelvin). With VL_TEMP_NONE returns `fallback`
  * (the reference temperature of the material). */

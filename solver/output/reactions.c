@@ -25,7 +25,7 @@ struct vl_react {
     int n_bcs, n_loads;
     enum vl_bc_type type[VL_MAX_BCS];
     int clamped[VL_MAX_BCS];
-    enum vl_edge edge[VL_MAX_BCS];
+    char edge[VL_MAX_BCS][VL_REGION_NAME_LEN]; /* the edge's or the region segment's name */
     enum vl_load_type ltype[VL_MAX_LOADS];
     size_t width;         /* doubles per row */
     size_t n_held, cap;
@@ -54,7 +54,7 @@ int vl_react_new(const struct vl_scene *s, size_t frames, struct vl_react **out,
     for (int b = 0; b < s->n_bcs; b++) {
         r->type[b] = s->bcs[b].type;
         r->clamped[b] = s->bcs[b].clamped;
-        r->edge[b] = s->bcs[b].edge;
+        snprintf(r->edge[b], sizeof r->edge[b], "%s", vl_scene_bc_edge_name(s, b));
     }
     for (int l = 0; l < s->n_loads; l++)
         r->ltype[l] = s->loads[l].type;
@@ -332,7 +332,7 @@ int vl_react_curve(const struct vl_react *r, int against_time, struct vl_preview
         (*buf)[n + k] = rows[k * r->width + column(r, bb, 0, dd)];
     }
     snprintf(text[0], VL_REACT_TEXT, "reaction of boundary %d (%s, %s)", bb,
-             vl_edge_name(r->edge[bb]), bc_type_name(r, bb));
+             r->edge[bb], bc_type_name(r, bb));
     if (moves)
         snprintf(text[1], VL_REACT_TEXT, "mean displacement %c of boundary %d (m)", AXIS[dd], bb);
     else
@@ -497,7 +497,7 @@ json_t *vl_react_report(const struct vl_react *r)
     for (int b = 0; b < r->n_bcs; b++) {
         const double *o = row + column(r, b, 0, 0);
         json_array_append_new(bcs, json_pack("{s:i, s:s, s:s, s:I, s:o, s:o, s:o}", "index", b,
-                                             "edge", vl_edge_name(r->edge[b]), "type",
+                                             "edge", r->edge[b], "type",
                                              bc_type_name(r, b), "nodes",
                                              (json_int_t)(r->first[b + 1] - r->first[b]),
                                              "force", vec3(o), "moment", vec3(o + 3),

@@ -9,6 +9,7 @@
  * node and the reaction -(bond + contact force) on a prescribed one (prescribed accelerations
  * are zero: edges are fixed, displaced or move at a constant velocity). */
 
+#include "lattice_region.h"
 #include "pressure.h"
 #include "velum-internal/check.h"
 #include "velum/peri.h"
@@ -203,6 +204,8 @@ static double bump(const struct vl_peri_plan *p, size_t i)
         double r = sqrt(x * x + y * y);
         return sin(PI * (r - p->size[0]) / (p->size[1] - p->size[0]));
     }
+    case VL_SHAPE_REGION:
+        return vl_peri_region_bump(p, x, y);
     }
     return 0.0;
 }

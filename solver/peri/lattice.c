@@ -11,6 +11,7 @@
 #include "velum-internal/check.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
+#include "lattice_region.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -68,6 +69,8 @@ static int inside(enum vl_shape shape, const double size[2], double x, double y)
         double r2 = x * x + y * y;
         return r2 >= size[0] * size[0] && r2 < size[1] * size[1];
     }
+    case VL_SHAPE_REGION: /* vl_peri_region_inside (lattice_region.c) */
+        return 0;
     }
     return 0;
 }
@@ -103,6 +106,8 @@ static double edge_distance(const struct vl_peri_plan *p, enum vl_edge e, double
             return r - p->size[0];
         if (e == VL_EDGE_ALL)
             return fmin(p->size[1] - r, r - p->size[0]);
+        return HUGE_VAL;
+    case VL_SHAPE_REGION: /* segments, not edges: vl_peri_region_mask */
         return HUGE_VAL;
     }
     return HUGE_VAL;
@@ -141,6 +146,8 @@ static double edge_length(const struct vl_peri_plan *p, enum vl_edge e)
         if (e == VL_EDGE_OUTER)
             return 2.0 * PI * p->size[1];
         return 2.0 * PI * (p->size[0] + p->size[1]);
+    case VL_SHAPE_REGION:
+        return vl_peri_region_length(p, 0);
     }
     return 0.0;
 }
@@ -209,6 +216,8 @@ static int crosses(const double a[2], const double b[2], const struct vl_notch *
 
 static int notched(const struct vl_scene *s, const double a[2], const double b[2])
 {
+    if (s->geom.shape == VL_SHAPE_REGION && vl_peri_region_blocks(&s->geom.region, a, b))
+        return 1;
     for (int k = 0; k < s->geom.n_notches; k++) {
         const struct vl_notch *n = &s->geom.notches[k];
         if (fmax(a[0], b[0]) < fmin(n->from[0], n->to[0]) ||
@@ -229,7 +238,9 @@ static int make_nodes(struct vl_peri_plan *p, struct vl_error *err)
     long i0, i1, j0, j1;
     double ox = 0.0;
     double oy = 0.0;
-    if (p->shape == VL_SHAPE_RECTANGLE) {
+    if (p->shape == VL_SHAPE_REGION) {
+        vl_peri_region_box(p, &i0, &i1, &j0, &j1, &ox, &oy);
+    } else if (p->shape == VL_SHAPE_RECTANGLE) {
         long nx = lround(p->size[0] / dx);
         long ny = lround(p->size[1] / dx);
         if (nx < 1)
@@ -259,7 +270,9 @@ static int make_nodes(struct vl_peri_plan *p, struct vl_error *err)
             for (long i = i0; i <= i1; i++) {
                 double x = ox + (double)i * dx;
                 double y = oy + (double)j * dx;
-                if (p->shape != VL_SHAPE_RECTANGLE && !inside(p->shape, p->size, x, y))
+                if (p->shape == VL_SHAPE_REGION ? !vl_peri_region_inside(p, x, y)
+                                                : (p->shape != VL_SHAPE_RECTANGLE &&
+                                                   !inside(p->shape, p->size, x, y)))
                     continue;
                 if (pass == 1) {
                     p->X[2 * n] = x;
@@ -435,7 +448,7 @@ static int bonds_from_map(struct vl_peri_plan *p, const struct vl_scene *s,
         at[q] = -1;
     for (size_t i = 0; i < p->n; i++)
         at[(size_t)gj[i] * (size_t)gw + (size_t)gi[i]] = (int32_t)i;
-    const int notches = s->geom.n_notches > 0;
+    const int notches = s->geom.n_notches > 0 || s->geom.shape == VL_SHAPE_REGION;
     size_t cut = 0;
     for (int pass = 0; pass < 2; pass++) {
         size_t total = 0;
@@ -532,7 +545,7 @@ static int bonds_from_cells(struct vl_peri_plan *p, const struct vl_scene *s,
                         int32_t c = sc->cls_of[di * di + dj * dj];
                         if (c < 0)
                             continue;
-                        if (s->geom.n_notches > 0 && notched(s, xi, &p->X[2 * j])) {
+                        if ((s->geom.n_notches > 0 || p->region != NULL) && notched(s, xi, &p->X[2 * j])) {
                             nrem++;
                             continue;
                         }
@@ -689,7 +702,8 @@ static int make_traction(struct vl_peri_plan *p, const struct vl_load *ld, struc
     uint8_t *mask = vl_calloc(p->n, 1);
     if (mask == NULL)
         return VL_FAIL(err, VL_ENOMEM, "out of memory");
-    size_t m = vl_peri_edge_mask(p, ld->edge, 0.0, mask);
+    size_t m = p->region != NULL ? vl_peri_region_mask(p, ld->segment, 0.0, mask)
+                                 : vl_peri_edge_mask(p, ld->edge, 0.0, mask);
     pl->n_nodes = m;
     pl->nodes = vl_malloc_array(m, sizeof *pl->nodes);
     pl->force = vl_malloc_array(3 * m, sizeof *pl->force);
@@ -697,7 +711,9 @@ static int make_traction(struct vl_peri_plan *p, const struct vl_load *ld, struc
         free(mask);
         return VL_FAIL(err, VL_ENOMEM, "out of memory");
     }
-    double L = m > 0 ? edge_length(p, ld->edge) / (double)m : 0.0;
+    double L = m == 0           ? 0.0
+               : p->region != NULL ? vl_peri_region_length(p, ld->segment) / (double)m
+                                   : edge_length(p, ld->edge) / (double)m;
     size_t k = 0;
     for (size_t i = 0; i < p->n; i++) {
         if (!mask[i])
@@ -705,7 +721,10 @@ static int make_traction(struct vl_peri_plan *p, const struct vl_load *ld, struc
         pl->nodes[k] = (int32_t)i;
         if (ld->has_normal) {
             double nrm[2];
-            edge_normal(p, ld->edge, p->X[2 * i], p->X[2 * i + 1], nrm);
+            if (p->region != NULL)
+                vl_peri_region_normal(p, ld->segment, p->X[2 * i], p->X[2 * i + 1], nrm);
+            else
+                edge_normal(p, ld->edge, p->X[2 * i], p->X[2 * i + 1], nrm);
             pl->force[3 * k] = ld->normal * nrm[0] * L;
             pl->force[3 * k + 1] = ld->normal * nrm[1] * L;
             pl->force[3 * k + 2] = 0.0;
@@ -783,6 +802,9 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
     case VL_SHAPE_ANNULUS:
         p->size[0] = s->geom.inner_radius;
         p->size[1] = s->geom.outer_radius;
+        break;
+    case VL_SHAPE_REGION:
+        p->region = &s->geom.region;
         break;
     }
     CHECK(make_nodes(p, err));
@@ -874,7 +896,10 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
         pb->angle = bc->angle;
         pb->period = bc->period;
         memset(mask, 0, p->n);
-        vl_peri_edge_mask(p, bc->edge, bc->depth, mask);
+        if (p->region != NULL)
+            vl_peri_region_mask(p, bc->segment, bc->depth, mask);
+        else
+            vl_peri_edge_mask(p, bc->edge, bc->depth, mask);
         for (size_t i = 0; i < p->n; i++) {
             if (mask[i])
                 p->bc_of[i] = (int8_t)p->n_bcs;

@@ -5,6 +5,7 @@
 
 #include "griffith.h"
 #include "peri_wave.h"
+#include "velum/mesh.h"
 #include "velum/peri.h"
 #include "velum/run.h"
 
@@ -28,6 +29,8 @@ static int point_inside(const struct vl_geometry *g, double x, double y)
         return r2 < g->radius * g->radius;
     case VL_SHAPE_ANNULUS:
         return r2 > g->inner_radius * g->inner_radius && r2 < g->outer_radius * g->outer_radius;
+    case VL_SHAPE_REGION:
+        return vl_outline_inside(&g->region, x, y);
     }
     return 0;
 }
@@ -42,6 +45,11 @@ static int over_sheet(const struct vl_geometry *g, double x, double y, double R)
         return sqrt(x * x + y * y) < g->radius + R;
     case VL_SHAPE_ANNULUS:
         return sqrt(x * x + y * y) < g->outer_radius + R;
+    case VL_SHAPE_REGION: {
+        double lo[2], hi[2];
+        vl_outline_bbox(&g->region, lo, hi);
+        return x > lo[0] - R && x < hi[0] + R && y > lo[1] - R && y < hi[1] + R;
+    }
     }
     return 0;
 }

@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "jschema.h"
+#include "scene_region.h"
 #include "velum/peri_bending.h"
 #include "velum/reference.h"
 #include "velum/run.h"
@@ -170,8 +171,8 @@ static void read_layer(const json_t *o, struct vl_layer *L)
 
 static void read_geometry(const json_t *g, struct vl_geometry *G)
 {
-    static const char *const shapes[] = {"rectangle", "disk", "annulus"};
-    G->shape = (enum vl_shape)lookup(str(g, "shape"), shapes, 3);
+    static const char *const shapes[] = {"rectangle", "disk", "annulus", "region"};
+    G->shape = (enum vl_shape)lookup(str(g, "shape"), shapes, 4);
     G->width = num(g, "width", 0);
     G->height = num(g, "height", 0);
     G->radius = num(g, "radius", 0);
@@ -191,6 +192,8 @@ static void read_geometry(const json_t *g, struct vl_geometry *G)
         vec(n, "to", G->notches[i].to, 2);
         G->n_notches = (int)i + 1;
     }
+    if (G->shape == VL_SHAPE_REGION)
+        vl_scene_region_read(g, &G->region);
 }
 
 static void read_peri_material(const json_t *m, const struct vl_geometry *G,
@@ -1055,7 +1058,9 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
     extract(s);
     if (sections_clean(probs, n_struct, k_geometry))
         check_geometry(s, probs);
-    if (sections_clean(probs, n_struct, k_edges))
+    if (sections_clean(probs, n_struct, k_edges) && s->geom.shape == VL_SHAPE_REGION)
+        vl_scene_region_check(s, probs); /* segments, their names, the outline (scene_region.c) */
+    else if (sections_clean(probs, n_struct, k_edges))
         check_edges(s, probs);
     if (sections_clean(probs, n_struct, k_clamp))
         check_clamped(s, probs);
@@ -1161,6 +1166,8 @@ double vl_geometry_area(const struct vl_geometry *g)
         return pi * g->radius * g->radius;
     case VL_SHAPE_ANNULUS:
         return pi * (g->outer_radius * g->outer_radius - g->inner_radius * g->inner_radius);
+    case VL_SHAPE_REGION:
+        return vl_region_area(&g->region);
     }
     return 0.0;
 }

@@ -35,12 +35,15 @@ LAYERS = {
     "solver/util/": "core",
     "include/velum/scene.h": "spec",
     "include/velum/scene_limits.h": "spec",
+    "include/velum/region.h": "spec",
     "solver/scene/": "spec",
     "include/velum/material.h": "laws",
     "include/velum/reference.h": "laws",
     "include/velum/peri_refs.h": "laws",
     "solver/material/": "laws",
     "solver/reference/": "laws",
+    "include/velum/mesh.h": "laws",
+    "solver/mesh/": "laws",
     "include/velum/membrane.h": "models",
     "include/velum/peri.h": "models",
     "include/velum/peri_bending.h": "models",
@@ -64,6 +67,9 @@ KNOWN = {
     ("solver/scene/scene.c", "include/velum/peri_bending.h"):
         "the spec reader sets a bending clamp's default depth and checks its minimum with the "
         "peri model's functions; needs a model registry (issue 18 item 1)",
+    ("solver/scene/scene_region.c", "include/velum/mesh.h"):
+        "the spec reader checks a region's outline (crossings, holes inside) with the mesh "
+        "layer's geometry, as it asks the models for their checks; needs a validation registry",
     ("solver/scene/scene.c", "include/velum/run.h"):
         "vl_scene_parse calls vl_mem_validate / vl_peri_validate; needs a model registry",
     ("solver/scene/scene.c", "include/velum/thermal.h"):

@@ -1,0 +1,39 @@
+/* SPDX-License-Identifier: MIT */
+/* velum/mesh.h: the mesh layer's geometry of outlines (velum/region.h): the checks that make a
+ * region a sheet (no zero-length segment, arcs whose ends lie on their circle, chains that do not
+ * cross or touch themselves or each other, holes inside the outline and not in another hole, a
+ * size within the memory limit), the inside test and the distance to a segment that lattices and
+ * meshes are clipped and conditioned with. All functions borrow their arguments. */
+#ifndef VELUM_MESH_H
+#define VELUM_MESH_H
+
+#include "velum/problems.h"
+#include "velum/region.h"
+
+/* Geometric tolerance of a region: 1e-9 of its bounding box's diagonal (points closer than this
+ * are the same point). */
+double vl_outline_tolerance(const struct vl_region *r);
+
+/* Adds a problem, with the JSON Pointer of the segment or hole at fault, for every way r is not
+ * a sheet: zero-length lines, zero-radius arcs, arcs whose ends lie at different distances from
+ * their center, a chain that crosses or touches itself, a hole that touches or crosses the
+ * outline or another hole, a hole outside the outline or inside another hole. */
+void vl_outline_check(const struct vl_region *r, struct vl_problems *p);
+
+/* Is (x, y) inside the sheet: inside the outline and outside every hole? Points on the boundary
+ * go either way, the same way for every segment that shares them (a half-open crossing rule). */
+int vl_outline_inside(const struct vl_region *r, double x, double y);
+
+/* Distance from (x, y) to segment k, m. */
+double vl_outline_distance(const struct vl_region *r, int k, double x, double y);
+
+/* Does the straight segment a-b meet segment k (touching included)? */
+int vl_outline_crosses(const struct vl_region *r, int k, const double a[2], const double b[2]);
+
+/* Outward unit normal of the sheet at the point of segment k nearest to (x, y). */
+void vl_outline_normal(const struct vl_region *r, int k, double x, double y, double n[2]);
+
+/* Bounding box of the outline: lo[2], hi[2] (arcs included by their extreme points). */
+void vl_outline_bbox(const struct vl_region *r, double lo[2], double hi[2]);
+
+#endif

@@ -1,0 +1,108 @@
+/* SPDX-License-Identifier: MIT */
+/* peri/lattice_region.c: the peridynamic lattice clipped to a `region` (docs/job-spec.md,
+ * "Regions"): nodes at cell centres ((i + 1/2) dx) inside the outline and outside the holes, every node of
+ * area dx^2 with the partial-area factors of the bond families as on disks, bonds that leave the
+ * sheet absent, and the node sets, lengths and normals of named segments for conditions and
+ * tractions. The geometry is the mesh layer's (velum/mesh.h); lattice.c calls these hooks. */
+
+#include "lattice_region.h"
+
+#include "velum/mesh.h"
+
+#include <math.h>
+
+void vl_peri_region_box(const struct vl_peri_plan *p, long *i0, long *i1, long *j0, long *j1,
+                        double *ox, double *oy)
+{
+    double lo[2], hi[2];
+    vl_outline_bbox(p->region, lo, hi);
+    *ox = 0.5 * p->spacing;
+    *oy = 0.5 * p->spacing;
+    *i0 = (long)floor(lo[0] / p->spacing) - 1;
+    *i1 = (long)ceil(hi[0] / p->spacing) + 1;
+    *j0 = (long)floor(lo[1] / p->spacing) - 1;
+    *j1 = (long)ceil(hi[1] / p->spacing) + 1;
+}
+
+int vl_peri_region_inside(const struct vl_peri_plan *p, double x, double y)
+{
+    return vl_outline_inside(p->region, x, y);
+}
+
+int vl_peri_region_blocks(const struct vl_region *r, const double a[2], const double b[2])
+{
+    double len = hypot(b[0] - a[0], b[1] - a[1]);
+    for (int k = 0; k < r->n_segments; k++) {
+        /* a segment farther from a than the bond is long cannot cross it */
+        if (vl_outline_distance(r, k, a[0], a[1]) > len)
+            continue;
+        if (vl_outline_crosses(r, k, a, b))
+            return 1;
+    }
+    return 0;
+}
+
+/* Distance to a segment (1 + index) or, for 0, to the nearest one; sets *which. */
+static double segment_distance(const struct vl_region *r, int segment, double x, double y,
+                               int *which)
+{
+    if (segment > 0) {
+        *which = segment - 1;
+        return vl_outline_distance(r, segment - 1, x, y);
+    }
+    double best = HUGE_VAL;
+    *which = 0;
+    for (int k = 0; k < r->n_segments; k++) {
+        double d = vl_outline_distance(r, k, x, y);
+        if (d < best) {
+            best = d;
+            *which = k;
+        }
+    }
+    return best;
+}
+
+size_t vl_peri_region_mask(const struct vl_peri_plan *p, int segment, double depth,
+                           uint8_t *mask)
+{
+    double thr = fmax(depth, p->spacing);
+    size_t count = 0;
+    for (size_t i = 0; i < p->n; i++) {
+        int k;
+        if (segment_distance(p->region, segment, p->X[2 * i], p->X[2 * i + 1], &k) < thr) {
+            mask[i] = 1;
+            count++;
+        }
+    }
+    return count;
+}
+
+double vl_peri_region_length(const struct vl_peri_plan *p, int segment)
+{
+    const struct vl_region *r = p->region;
+    if (segment > 0)
+        return vl_segment_length(&r->seg[segment - 1]);
+    double L = 0.0;
+    for (int k = 0; k < r->n_segments; k++)
+        L += vl_segment_length(&r->seg[k]);
+    return L;
+}
+
+void vl_peri_region_normal(const struct vl_peri_plan *p, int segment, double x, double y,
+                           double n[2])
+{
+    int k;
+    segment_distance(p->region, segment, x, y, &k);
+    vl_outline_normal(p->region, k, x, y, n);
+}
+
+double vl_peri_region_bump(const struct vl_peri_plan *p, double x, double y)
+{
+    double lo[2], hi[2];
+    vl_outline_bbox(p->region, lo, hi);
+    double scale = 0.25 * fmin(hi[0] - lo[0], hi[1] - lo[1]);
+    int k;
+    double d = segment_distance(p->region, 0, x, y, &k);
+    double q = fmin(1.0, d / scale);
+    return q * q * (3.0 - 2.0 * q); /* smoothstep: zero slope where it reaches 1 */
+}

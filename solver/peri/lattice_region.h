@@ -1,0 +1,34 @@
+/* SPDX-License-Identifier: MIT */
+/* peri/lattice_region.h: the peridynamic lattice on a `region` shape (lattice.c's hooks). */
+#ifndef VELUM_PERI_LATTICE_REGION_H
+#define VELUM_PERI_LATTICE_REGION_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "velum/peri.h"
+
+/* Lattice index range [i0, i1] x [j0, j1] and offset of nodes (ox + i dx, oy + j dx) covering
+ * the outline: cell centres ((i + 1/2) dx), so an outline along multiples of dx, the common
+ * case, has no node on it and a sheet symmetric about an axis through the origin has a
+ * symmetric lattice. */
+void vl_peri_region_box(const struct vl_peri_plan *p, long *i0, long *i1, long *j0, long *j1,
+                        double *ox, double *oy);
+/* Is (x, y) a node of the sheet (inside the outline, outside the holes)? */
+int vl_peri_region_inside(const struct vl_peri_plan *p, double x, double y);
+/* Does the bond a-b leave the sheet (cross the outline or a hole)? Such bonds are absent, as
+ * across a notch: a hole narrower than the horizon, or a re-entrant corner, is not bridged. */
+int vl_peri_region_blocks(const struct vl_region *r, const double a[2], const double b[2]);
+/* Nodes of a segment (1 + index; 0 = every segment): distance below max(depth, spacing). Sets
+ * mask[i] = 1 for those, returns how many it set. */
+size_t vl_peri_region_mask(const struct vl_peri_plan *p, int segment, double depth,
+                           uint8_t *mask);
+/* Length of a segment (0: the whole boundary), m. */
+double vl_peri_region_length(const struct vl_peri_plan *p, int segment);
+/* Outward unit normal at the point of the segment (0: the nearest one) nearest to (x, y). */
+void vl_peri_region_normal(const struct vl_peri_plan *p, int segment, double x, double y,
+                           double n[2]);
+/* Smooth out-of-plane shape of an initial perturbation: 1 far inside, 0 on the boundary. */
+double vl_peri_region_bump(const struct vl_peri_plan *p, double x, double y);
+
+#endif
