@@ -43,6 +43,8 @@ LAYERS = {
     "solver/material/": "laws",
     "solver/reference/": "laws",
     "include/velum/mesh.h": "laws",
+    "include/velum/mesh_msh.h": "laws",
+    "include/velum/mesh_gmsh.h": "laws",
     "solver/mesh/": "laws",
     "include/velum/membrane.h": "models",
     "include/velum/peri.h": "models",

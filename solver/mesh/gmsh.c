@@ -1,0 +1,310 @@
+/* SPDX-License-Identifier: MIT */
+/* mesh/gmsh.c: a region meshed by the gmsh program (velum/mesh_gmsh.h): the .geo writer, the
+ * time-limited subprocess, and the read-back. gmsh runs as its own process group with its
+ * output in a log file, so a timeout kills everything it started and a failure can be quoted. */
+
+#include "velum-internal/check.h"
+#include "velum/mesh_gmsh.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#define PI 3.14159265358979323846
+#define POLL_NS 5000000L /* 5 ms between looks at a running gmsh */
+
+/* ---------------------------------------------------------------- the .geo text */
+
+struct buf {
+    char *s;
+    size_t n, cap;
+    int oom;
+};
+
+__attribute__((format(printf, 2, 3))) static void put(struct buf *b, const char *fmt, ...)
+{
+    if (b->oom)
+        return;
+    for (;;) {
+        va_list ap;
+        va_start(ap, fmt);
+        int w = vsnprintf(b->s + b->n, b->cap - b->n, fmt, ap);
+        va_end(ap);
+        if (w < 0) {
+            b->oom = 1;
+            return;
+        }
+        if ((size_t)w < b->cap - b->n) {
+            b->n += (size_t)w;
+            return;
+        }
+        size_t cap = 2 * b->cap + (size_t)w + 256;
+        char *s = realloc(b->s, cap);
+        if (s == NULL) {
+            b->oom = 1;
+            return;
+        }
+        b->s = s;
+        b->cap = cap;
+    }
+}
+
+/* Points and curves of one segment; *pt and *cv are the next free ids. The segment's start is
+ * point `start`, its end `end` (the next segment's start). Records its curve ids in ids. */
+static int geo_segment(struct buf *b, const struct vl_segment *s, int start, int end, int *pt,
+                       int *cv, int *ids)
+{
+    if (s->kind == VL_SEGMENT_LINE) {
+        put(b, "Line(%d) = {%d, %d};\n", *cv, start, end);
+        ids[0] = (*cv)++;
+        return 1;
+    }
+    int pieces = (int)ceil(fabs(s->sweep) / (0.5 * PI) - 1e-9);
+    if (pieces < 1)
+        pieces = 1;
+    int centre = (*pt)++;
+    put(b, "Point(%d) = {%.17g, %.17g, 0};\n", centre, s->center[0], s->center[1]);
+    int prev = start;
+    for (int q = 1; q <= pieces; q++) {
+        int next = end;
+        if (q < pieces) {
+            double a = s->angle0 + s->sweep * q / pieces;
+            next = (*pt)++;
+            put(b, "Point(%d) = {%.17g, %.17g, 0};\n", next, s->center[0] + s->radius * cos(a),
+                s->center[1] + s->radius * sin(a));
+        }
+        put(b, "Circle(%d) = {%d, %d, %d};\n", *cv, prev, centre, next);
+        ids[q - 1] = (*cv)++;
+        prev = next;
+    }
+    return pieces;
+}
+
+static void geo_fields(struct buf *b, const struct vl_region *r, const struct vl_gmsh_opts *o,
+                       const int *first_curve, const int *n_curves, int *pt)
+{
+    if (r->n_refine == 0)
+        return;
+    for (int i = 0; i < r->n_refine; i++) {
+        const struct vl_refine *f = &r->refine[i];
+        put(b, "Field[%d] = Distance;\n", 2 * i + 1);
+        if (f->segment >= 0) {
+            put(b, "Field[%d].CurvesList = {", 2 * i + 1);
+            for (int q = 0; q < n_curves[f->segment]; q++)
+                put(b, "%s%d", q ? ", " : "", first_curve[f->segment] + q);
+            put(b, "};\n");
+        } else {
+            int p = (*pt)++;
+            put(b, "Point(%d) = {%.17g, %.17g, 0};\n", p, f->point[0], f->point[1]);
+            put(b, "Field[%d].PointsList = {%d};\n", 2 * i + 1, p);
+        }
+        put(b, "Field[%d].NumPointsPerCurve = 100;\n", 2 * i + 1);
+        /* the size holds within distance, then grows linearly to the target over 4 target sizes */
+        put(b, "Field[%d] = Threshold;\nField[%d].InField = %d;\n", 2 * i + 2, 2 * i + 2, 2 * i + 1);
+        put(b, "Field[%d].SizeMin = %.17g;\nField[%d].SizeMax = %.17g;\n", 2 * i + 2, f->size,
+            2 * i + 2, o->size);
+        put(b, "Field[%d].DistMin = %.17g;\nField[%d].DistMax = %.17g;\n", 2 * i + 2,
+            f->distance, 2 * i + 2, f->distance + 4.0 * o->size);
+    }
+    put(b, "Field[%d] = Min;\nField[%d].FieldsList = {", 2 * r->n_refine + 1, 2 * r->n_refine + 1);
+    for (int i = 0; i < r->n_refine; i++)
+        put(b, "%s%d", i ? ", " : "", 2 * i + 2);
+    put(b, "};\nBackground Field = %d;\n", 2 * r->n_refine + 1);
+}
+
+char *vl_gmsh_geo(const struct vl_region *r, const struct vl_gmsh_opts *o)
+{
+    struct buf b = {0};
+    int first_curve[VL_REGION_MAX_SEGMENTS], n_curves[VL_REGION_MAX_SEGMENTS];
+    int pt = 1, cv = 1;
+    put(&b, "// a Velum region (docs/job-spec.md, \"Regions\"), written for gmsh\n");
+    for (int c = 0; c < r->n_chains; c++) {
+        int lo = r->chain_first[c], hi = r->chain_first[c + 1];
+        int p0 = pt;
+        for (int k = lo; k < hi; k++)
+            put(&b, "Point(%d) = {%.17g, %.17g, 0};\n", pt++, r->seg[k].from[0], r->seg[k].from[1]);
+        int ids[8];
+        int loop_first = cv;
+        for (int k = lo; k < hi; k++) {
+            int start = p0 + (k - lo);
+            int end = k + 1 < hi ? start + 1 : p0;
+            first_curve[k] = cv;
+            n_curves[k] = geo_segment(&b, &r->seg[k], start, end, &pt, &cv, ids);
+        }
+        put(&b, "Curve Loop(%d) = {", c + 1);
+        for (int q = loop_first; q < cv; q++)
+            put(&b, "%s%d", q > loop_first ? ", " : "", q);
+        put(&b, "};\n");
+    }
+    put(&b, "Plane Surface(1) = {");
+    for (int c = 0; c < r->n_chains; c++)
+        put(&b, "%s%d", c ? ", " : "", c + 1);
+    put(&b, "};\n");
+    for (int k = 0; k < r->n_segments; k++) {
+        put(&b, "Physical Curve(\"%s\", %d) = {", r->seg[k].name, k + 1);
+        for (int q = 0; q < n_curves[k]; q++)
+            put(&b, "%s%d", q ? ", " : "", first_curve[k] + q);
+        put(&b, "};\n");
+    }
+    put(&b, "Physical Surface(\"sheet\", %d) = {1};\n", r->n_segments + 1);
+    geo_fields(&b, r, o, first_curve, n_curves, &pt);
+    put(&b, "Mesh.MeshSizeMax = %.17g;\nMesh.MeshSizeMin = 0;\n", o->size);
+    put(&b, "Mesh.MeshSizeFromPoints = 0;\nMesh.MeshSizeFromCurvature = 0;\n");
+    put(&b, "Mesh.MeshSizeExtendFromBoundary = %d;\n", r->n_refine > 0 ? 0 : 1);
+    /* quadrangles: Frontal-Delaunay triangles recombined (Blossom). gmsh's own quad-frontal
+     * algorithm (Mesh.Algorithm = 8) crashes on a plate with a hole in Debian's gmsh 4.8.4. */
+    if (o->quads)
+        put(&b, "Mesh.Algorithm = 6;\nMesh.RecombinationAlgorithm = 1;\nMesh.RecombineAll = 1;\n");
+    put(&b, "Mesh.MshFileVersion = 4.1;\nMesh.Binary = %d;\nGeneral.NumThreads = 1;\n",
+        o->binary ? 1 : 0);
+    if (b.oom) {
+        free(b.s);
+        return NULL;
+    }
+    return b.s;
+}
+
+/* ---------------------------------------------------------------- the subprocess */
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* The last line of the log that says "Error", or its last line, into out. */
+static void log_tail(const char *path, char *out, size_t len)
+{
+    out[0] = '\0';
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return;
+    char line[512];
+    char last[512] = "";
+    while (fgets(line, sizeof line, f) != NULL) {
+        line[strcspn(line, "\r\n")] = '\0';
+        if (strstr(line, "Error") != NULL)
+            snprintf(out, len, "%s", line);
+        if (line[0] != '\0')
+            snprintf(last, sizeof last, "%s", line);
+    }
+    fclose(f);
+    if (out[0] == '\0')
+        snprintf(out, len, "%s", last);
+}
+
+static pid_t spawn(const char *program, const char *geo, const char *msh, const char *log)
+{
+    pid_t pid = fork();
+    if (pid != 0)
+        return pid;
+    /* the child: its own process group (a timeout kills all of it), output to the log */
+    setpgid(0, 0);
+    int fd = open(log, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+        dup2(fd, 1);
+        dup2(fd, 2);
+        close(fd);
+    }
+    int null = open("/dev/null", O_RDONLY);
+    if (null >= 0) {
+        dup2(null, 0);
+        close(null);
+    }
+    char *argv[] = {(char *)program, (char *)geo, "-2", "-format", "msh41", "-o", (char *)msh,
+                    "-nt", "1", NULL};
+    execvp(program, argv);
+    _exit(127);
+}
+
+int vl_gmsh_run(const struct vl_gmsh_opts *o, const char *geo, const char *msh,
+                struct vl_error *err)
+{
+    const char *program = o->program != NULL ? o->program : "gmsh";
+    char log[4096];
+    if (snprintf(log, sizeof log, "%s/gmsh.log", o->dir) >= (int)sizeof log)
+        return VL_FAIL(err, VL_EIO, "folder name too long: %s", o->dir);
+    unlink(msh);
+    double t0 = now();
+    pid_t pid = spawn(program, geo, msh, log);
+    if (pid < 0)
+        return VL_FAIL(err, VL_EIO, "cannot start %s: %s", program, strerror(errno));
+    int status = 0;
+    for (;;) {
+        pid_t w = waitpid(pid, &status, WNOHANG);
+        if (w == pid)
+            break;
+        if (w < 0 && errno != EINTR)
+            return VL_FAIL(err, VL_EIO, "waiting for %s: %s", program, strerror(errno));
+        if (now() - t0 > o->timeout) {
+            kill(-pid, SIGKILL);
+            kill(pid, SIGKILL);
+            while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+            }
+            return VL_FAIL(err, VL_EIO, "%s did not finish meshing within %g s (killed); a "
+                                        "larger cell size or a longer limit may do", program,
+                           o->timeout);
+        }
+        struct timespec d = {0, POLL_NS};
+        nanosleep(&d, NULL);
+    }
+    char why[512];
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 127)
+        return VL_FAIL(err, VL_EIO, "cannot run %s (is gmsh installed and on the PATH?)", program);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || access(msh, R_OK) != 0) {
+        log_tail(log, why, sizeof why);
+        if (WIFSIGNALED(status))
+            return VL_FAIL(err, VL_EIO, "%s was killed by signal %d: %s", program,
+                           WTERMSIG(status), why);
+        return VL_FAIL(err, VL_EIO, "%s failed (exit %d): %s", program,
+                       WIFEXITED(status) ? WEXITSTATUS(status) : -1, why);
+    }
+    return VL_OK;
+}
+
+int vl_gmsh_mesh_region(const struct vl_region *r, const struct vl_gmsh_opts *o,
+                        struct vl_mesh *m, struct vl_error *err)
+{
+    int rc = VL_OK;
+    char *text = NULL;
+    FILE *f = NULL;
+    char geo[4096], msh[4096];
+    memset(m, 0, sizeof *m);
+    if (!(o->size > 0.0) || !(o->timeout > 0.0))
+        FAIL(err, VL_ESPEC, "meshing needs a cell size and a time limit above 0");
+    if (snprintf(geo, sizeof geo, "%s/region.geo", o->dir) >= (int)sizeof geo ||
+        snprintf(msh, sizeof msh, "%s/region.msh", o->dir) >= (int)sizeof msh)
+        FAIL(err, VL_EIO, "folder name too long: %s", o->dir);
+    text = vl_gmsh_geo(r, o);
+    if (text == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory for the .geo");
+    f = fopen(geo, "w");
+    if (f == NULL)
+        FAIL(err, VL_EIO, "cannot write %s: %s", geo, strerror(errno));
+    size_t len = strlen(text);
+    int bad = fwrite(text, 1, len, f) != len;
+    bad |= fclose(f) != 0;
+    f = NULL;
+    if (bad)
+        FAIL(err, VL_EIO, "cannot write %s", geo);
+    CHECK(vl_gmsh_run(o, geo, msh, err));
+    CHECK(vl_mesh_read_msh_file(msh, o->max_nodes, m, err));
+    CHECK(vl_mesh_check(m, err));
+cleanup:
+    if (f != NULL)
+        fclose(f);
+    free(text);
+    if (rc != VL_OK)
+        vl_mesh_free(m);
+    return rc;
+}
