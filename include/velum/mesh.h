@@ -10,8 +10,7 @@
 #include "velum/problems.h"
 #include "velum/region.h"
 
-/* Geometric tolerance of a region: 1e-9 of its bounding box's diagonal (points closer than this
- * are the same point). */
+/* Geometric tolerance of a region: r->tol, or vl_region_tolerance when it is not set. */
 double vl_outline_tolerance(const struct vl_region *r);
 
 /* Adds a problem, with the JSON Pointer of the segment or hole at fault, for every way r is not
@@ -29,6 +28,8 @@ double vl_outline_distance(const struct vl_region *r, int k, double x, double y)
 
 /* Does the straight segment a-b meet segment k (touching included)? */
 int vl_outline_crosses(const struct vl_region *r, int k, const double a[2], const double b[2]);
+/* Does it meet any segment? (Segments whose box it misses are passed over at once.) */
+int vl_outline_crosses_any(const struct vl_region *r, const double a[2], const double b[2]);
 
 /* Outward unit normal of the sheet at the point of segment k nearest to (x, y). */
 void vl_outline_normal(const struct vl_region *r, int k, double x, double y, double n[2]);

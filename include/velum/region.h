@@ -46,6 +46,7 @@ struct vl_region {
     int n_chains; /* 1 + number of holes */
     int chain_first[VL_REGION_MAX_HOLES + 2]; /* chain c is seg[chain_first[c] .. chain_first[c+1]) */
     double size; /* target cell size of a mesh, m (0: not given) */
+    double tol;  /* geometric tolerance, m (vl_region_tolerance, set by the reader) */
     int n_refine;
     struct vl_refine refine[VL_REGION_MAX_REFINE];
 };
@@ -55,6 +56,9 @@ struct vl_region {
 double vl_region_chain_area(const struct vl_region *r, int c);
 /* Area of the sheet: |outline| minus the |holes| (holes assumed inside, as validation checks). */
 double vl_region_area(const struct vl_region *r);
+/* 1e-9 of the diagonal of the box around the segments' ends and the arcs' whole circles: points
+ * closer than this are one point (1e-12 m for an empty region). */
+double vl_region_tolerance(const struct vl_region *r);
 /* Length of a segment, m. */
 double vl_segment_length(const struct vl_segment *s);
 /* Index of the segment named name, or -1. */

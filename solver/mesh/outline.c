@@ -190,14 +190,52 @@ static int meet(const struct vl_segment *a, const struct vl_segment *b, const do
     return 0;
 }
 
-int vl_outline_crosses(const struct vl_region *r, int k, const double a[2], const double b[2])
+/* Does the box of a-b, grown by tol, miss the box of segment s (an arc's: its circle's)? */
+static int boxes_apart(const struct vl_segment *s, const double a[2], const double b[2],
+                       double tol)
 {
+    /* plain comparisons, not fmin/fmax: this runs for every bond and segment */
+    for (int c = 0; c < 2; c++) {
+        double lo, hi;
+        if (s->kind == VL_SEGMENT_ARC) {
+            lo = s->center[c] - s->radius;
+            hi = s->center[c] + s->radius;
+        } else {
+            lo = s->from[c] < s->to[c] ? s->from[c] : s->to[c];
+            hi = s->from[c] < s->to[c] ? s->to[c] : s->from[c];
+        }
+        double blo = a[c] < b[c] ? a[c] : b[c];
+        double bhi = a[c] < b[c] ? b[c] : a[c];
+        if (bhi < lo - tol || blo > hi + tol)
+            return 1;
+    }
+    return 0;
+}
+
+static int crosses(const struct vl_region *r, int k, const double a[2], const double b[2],
+                   double tol)
+{
+    if (boxes_apart(&r->seg[k], a, b, tol) || (a[0] == b[0] && a[1] == b[1]))
+        return 0;
     struct vl_segment bond = {.kind = VL_SEGMENT_LINE};
     bond.from[0] = a[0], bond.from[1] = a[1];
     bond.to[0] = b[0], bond.to[1] = b[1];
-    if (a[0] == b[0] && a[1] == b[1])
-        return 0;
-    return meet(&r->seg[k], &bond, NULL, 0, vl_outline_tolerance(r));
+    return meet(&r->seg[k], &bond, NULL, 0, tol);
+}
+
+int vl_outline_crosses(const struct vl_region *r, int k, const double a[2], const double b[2])
+{
+    return crosses(r, k, a, b, vl_outline_tolerance(r));
+}
+
+int vl_outline_crosses_any(const struct vl_region *r, const double a[2], const double b[2])
+{
+    double tol = vl_outline_tolerance(r);
+    for (int k = 0; k < r->n_segments; k++) {
+        if (crosses(r, k, a, b, tol))
+            return 1;
+    }
+    return 0;
 }
 
 /* ---------------------------------------------------------------- measures */
@@ -228,10 +266,7 @@ void vl_outline_bbox(const struct vl_region *r, double lo[2], double hi[2])
 
 double vl_outline_tolerance(const struct vl_region *r)
 {
-    double lo[2], hi[2];
-    vl_outline_bbox(r, lo, hi);
-    double diag = hypot(hi[0] - lo[0], hi[1] - lo[1]);
-    return isfinite(diag) && diag > 0.0 ? 1e-9 * diag : 1e-12;
+    return r->tol > 0.0 ? r->tol : vl_region_tolerance(r);
 }
 
 double vl_outline_distance(const struct vl_region *r, int k, double x, double y)

@@ -31,15 +31,7 @@ int vl_peri_region_inside(const struct vl_peri_plan *p, double x, double y)
 
 int vl_peri_region_blocks(const struct vl_region *r, const double a[2], const double b[2])
 {
-    double len = hypot(b[0] - a[0], b[1] - a[1]);
-    for (int k = 0; k < r->n_segments; k++) {
-        /* a segment farther from a than the bond is long cannot cross it */
-        if (vl_outline_distance(r, k, a[0], a[1]) > len)
-            continue;
-        if (vl_outline_crosses(r, k, a, b))
-            return 1;
-    }
-    return 0;
+    return vl_outline_crosses_any(r, a, b);
 }
 
 /* Distance to a segment (1 + index) or, for 0, to the nearest one; sets *which. */

@@ -89,6 +89,7 @@ void vl_scene_region_read(const json_t *g, struct vl_region *R)
     const json_t *holes = json_object_get(g, "holes");
     for (size_t h = 0; h < json_array_size(holes) && h < VL_REGION_MAX_HOLES; h++)
         read_chain(json_array_get(holes, h), (int)h + 1, R);
+    R->tol = vl_region_tolerance(R);
     R->size = num_or(g, "size", 0.0);
     const json_t *ref = json_object_get(g, "refine");
     for (size_t i = 0; i < json_array_size(ref) && i < VL_REGION_MAX_REFINE; i++) {
@@ -100,6 +101,22 @@ void vl_scene_region_read(const json_t *g, struct vl_region *R)
         F->size = num_or(o, "size", 0.0);
         F->distance = num_or(o, "distance", 0.0);
     }
+}
+
+double vl_region_tolerance(const struct vl_region *r)
+{
+    double lo[2] = {HUGE_VAL, HUGE_VAL}, hi[2] = {-HUGE_VAL, -HUGE_VAL};
+    for (int k = 0; k < r->n_segments; k++) {
+        const struct vl_segment *s = &r->seg[k];
+        double w = s->kind == VL_SEGMENT_ARC ? s->radius : 0.0;
+        for (int c = 0; c < 2; c++) {
+            double m = s->kind == VL_SEGMENT_ARC ? s->center[c] : s->from[c];
+            lo[c] = fmin(lo[c], fmin(m - w, s->to[c]));
+            hi[c] = fmax(hi[c], fmax(m + w, s->to[c]));
+        }
+    }
+    double diag = hypot(hi[0] - lo[0], hi[1] - lo[1]);
+    return isfinite(diag) && diag > 0.0 ? 1e-9 * diag : 1e-12;
 }
 
 double vl_segment_length(const struct vl_segment *s)
