@@ -35,6 +35,7 @@ LAYERS = {
     "solver/util/": "core",
     "include/velum/scene.h": "spec",
     "include/velum/scene_limits.h": "spec",
+    "include/velum/region.h": "spec",
     "solver/scene/": "spec",
     "include/velum/material.h": "laws",
     "include/velum/law.h": "laws",
@@ -42,6 +43,10 @@ LAYERS = {
     "include/velum/peri_refs.h": "laws",
     "solver/material/": "laws",
     "solver/reference/": "laws",
+    "include/velum/mesh.h": "laws",
+    "include/velum/mesh_msh.h": "laws",
+    "include/velum/mesh_gmsh.h": "laws",
+    "solver/mesh/": "laws",
     "include/velum/membrane.h": "models",
     "include/velum/peri.h": "models",
     "include/velum/peri_bending.h": "models",
@@ -104,6 +109,9 @@ KNOWN = {
         "the membrane report adds the reaction recorder's summary",
     ("solver/membrane/mem_state.c", "include/velum/reactions.h"):
         "the membrane level frees its reaction recorder",
+    ("solver/scene/scene_region.c", "include/velum/mesh.h"):
+        "the spec reader checks a region's outline (crossings, holes inside) with the mesh "
+        "layer's geometry, as it asks the models for their checks; needs a validation registry",
     ("solver/peri/peri_run.c", "include/velum/output.h"):
         "the peridynamic run loop writes result.h5 and result.xdmf itself",
     ("solver/peri/peri_run.c", "include/velum/preview.h"):
