@@ -2,7 +2,7 @@
 /* velum/fault.h: fault injection at numbered sites, as SQLite's sqlite3FaultSim.
  *
  * Each site is a kind of call that can fail in the field (an allocation, an HDF5 file create,
- * write or close, a file write, fsync or rename). The code at a site asks vl_fault_sim(site)
+ * write or close, a file write, fsync or rename, an SQLite prepare, step or commit). The code at a site asks vl_fault_sim(site)
  * first and, when it answers nonzero, behaves as if the call had failed (errno set for the
  * system calls). Every call is counted, so a test can first count the calls of a normal run and
  * then fail the k-th one for each k. Disarmed (the default) a site only counts. */
@@ -16,9 +16,12 @@ enum vl_fault_site {
     VL_FAULT_H5_CLOSE = 4,   /* H5Fflush / H5Fclose when result.h5 is published */
     VL_FAULT_FILE_WRITE = 5, /* write() of an atomically written file */
     VL_FAULT_FILE_FSYNC = 6, /* fsync() of such a file, of result.h5 or of their directory */
-    VL_FAULT_FILE_RENAME = 7 /* rename() of a temporary onto its final name */
+    VL_FAULT_FILE_RENAME = 7, /* rename() of a temporary onto its final name */
+    VL_FAULT_SQLITE_PREPARE = 8, /* sqlite3_prepare of a statement of velumd's job store */
+    VL_FAULT_SQLITE_STEP = 9,    /* sqlite3_step of such a statement (fails as SQLITE_IOERR) */
+    VL_FAULT_SQLITE_COMMIT = 10  /* COMMIT of the job store's writer (the fsync of a group) */
 };
-#define VL_FAULT_SITES 8 /* sites are 1 .. VL_FAULT_SITES - 1 */
+#define VL_FAULT_SITES 11 /* sites are 1 .. VL_FAULT_SITES - 1 */
 
 /* Counts a call at site; nonzero when this call is to fail (the armed call and every later one
  * at that site, as a full disk or exhausted memory stays so). Thread-safe. */
@@ -32,7 +35,7 @@ void vl_fault_arm(enum vl_fault_site site, long k);
 long vl_fault_calls(enum vl_fault_site site);
 
 /* The site's name ("alloc", "h5_create", "h5_write", "h5_close", "file_write", "file_fsync",
- * "file_rename"); NULL for no site. vl_fault_site_named gives the site of a name, 0 for none. */
+ * "file_rename", "sqlite_prepare", "sqlite_step", "sqlite_commit"); NULL for no site. vl_fault_site_named gives the site of a name, 0 for none. */
 const char *vl_fault_name(int site);
 int vl_fault_site_named(const char *name);
 

@@ -11,7 +11,8 @@ static atomic_long calls[VL_FAULT_SITES];
 static atomic_long armed[VL_FAULT_SITES]; /* 0: never fail */
 
 static const char *const names[VL_FAULT_SITES] = {
-    NULL, "alloc", "h5_create", "h5_write", "h5_close", "file_write", "file_fsync", "file_rename"};
+    NULL,         "alloc",          "h5_create",   "h5_write",     "h5_close",     "file_write",
+    "file_fsync", "file_rename", "sqlite_prepare", "sqlite_step", "sqlite_commit"};
 
 int vl_fault_sim(enum vl_fault_site site)
 {
