@@ -1,9 +1,11 @@
 /* SPDX-License-Identifier: MIT */
 /* srv_queue.c: SQLite job store with a single group-committing writer thread (see
- * srv_queue.h for the design and every contract). */
+ * srv_queue.h for the design and every contract). Every statement goes through srv_sql.h;
+ * every function returns a vl_status with its trace, and the queue's outcomes (SRV_Q_*) travel
+ * apart from it (struct op) until a public function returns one of them. */
 #include "srv_queue.h"
 #include "srv_log.h"
-#include "velum-internal/check.h"
+#include "srv_sql.h"
 
 #include <errno.h>
 #include <pthread.h>
@@ -29,7 +31,7 @@ const char *srv_state_name(enum srv_state s)
 
 int srv_state_from_name(const char *name)
 {
-    for (int i = 0; i < SRV_NSTATES; i++) {
+    for (int i = 0; name != NULL && i < SRV_NSTATES; i++) {
         if (strcmp(name, state_names[i]) == 0)
             return i;
     }
@@ -160,14 +162,18 @@ const char *srv_queue_migration_sql(int v)
         return NULL;
     return migrations[v - 1];
 }
-
 /* ---- writer operations ---- */
 
-struct srv_queue;
+/* An operation for the writer thread. fn returns a vl_status: VL_OK, or a failure (message and
+ * trace in err), which rolls the operation back; what it found, when that is not a failure
+ * (no such job, the queue is full, a replay...), goes to outcome as an srv_q_result. The two
+ * ranges are disjoint, and the public functions return the failure, else the outcome, else
+ * VL_OK. */
 struct op {
     int (*fn)(struct srv_queue *q, struct op *op);
     void *arg;
-    int rc;
+    int rc;      /* vl_status of fn, of the commit or of the wait for the write lock */
+    int outcome; /* 0 or an srv_q_result */
     struct vl_error err;
     long dq; /* change of the queued count when committed */
     char changed[SRV_ID_LEN + 1]; /* the job this operation may have changed ("" = none) */
@@ -183,8 +189,12 @@ struct op {
     struct op *anext;
 };
 
+_Static_assert((int)SRV_Q_NOTFOUND > (int)VL_EINTERNAL, "queue outcomes must not share a value with a "
+                                              "vl_status");
+
 enum wstmt { W_INSERT, W_IDEM, W_IDEM_CLEAR, W_CLAIM, W_WORKER, W_PROGRESS, W_FINISH,
-             W_STATE, W_CANCEL_Q, W_CANCEL_R, W_DELETE, W_REQUEUE, W_BACKEND, W_TOKEN_COUNT, W_NSTMT };
+             W_STATE, W_CANCEL_Q, W_CANCEL_R, W_DELETE, W_REQUEUE, W_BACKEND, W_TOKEN_COUNT,
+             W_NSTMT };
 
 struct rconn {
     sqlite3 *db;
@@ -212,67 +222,11 @@ struct srv_queue {
     void *listener_ctx;
 };
 
-static int db_fail(sqlite3 *db, struct vl_error *err, const char *what)
+/* A statement of the writer connection, cached in ws[i]. */
+static int wprep(struct srv_queue *q, struct srv_stmt *s, enum wstmt i, const char *sql,
+                 const char *what, struct vl_error *err)
 {
-    return VL_FAIL(err, VL_EIO, "%s: %s", what, sqlite3_errmsg(db));
-}
-
-static int exec(sqlite3 *db, const char *sql, struct vl_error *err)
-{
-    char *msg = NULL;
-    if (sqlite3_exec(db, sql, NULL, NULL, &msg) != SQLITE_OK) {
-        int rc = VL_FAIL(err, VL_EIO, "%s: %.200s", msg ? msg : "sqlite error", sql);
-        sqlite3_free(msg);
-        return rc;
-    }
-    return VL_OK;
-}
-
-static int wprep(struct srv_queue *q, enum wstmt i, const char *sql, sqlite3_stmt **out,
-                 struct vl_error *err)
-{
-    if (q->ws[i] == NULL) {
-        if (sqlite3_prepare_v3(q->w, sql, -1, SQLITE_PREPARE_PERSISTENT, &q->ws[i], NULL) !=
-            SQLITE_OK)
-            return db_fail(q->w, err, "prepare");
-    }
-    sqlite3_reset(q->ws[i]);
-    sqlite3_clear_bindings(q->ws[i]);
-    *out = q->ws[i];
-    return VL_OK;
-}
-
-/* Binds s (NULL binds NULL). Returns sqlite3's result (SQLITE_OK = 0, so results of several
- * binds may be or-ed together and checked once). */
-static int bind_text(sqlite3_stmt *st, int i, const char *s)
-{
-    if (s == NULL)
-        return sqlite3_bind_null(st, i);
-    return sqlite3_bind_text(st, i, s, -1, SQLITE_TRANSIENT);
-}
-
-/* Column i as text, "" when NULL (a NOT NULL column read under memory pressure). */
-static const char *col_text(sqlite3_stmt *st, int i)
-{
-    const unsigned char *t = sqlite3_column_text(st, i);
-    return t ? (const char *)t : "";
-}
-
-static char *col_dup(sqlite3_stmt *st, int i)
-{
-    if (sqlite3_column_type(st, i) == SQLITE_NULL)
-        return NULL;
-    const unsigned char *t = sqlite3_column_text(st, i);
-    if (t == NULL)
-        return NULL;
-    return strdup((const char *)t);
-}
-
-static int64_t col_i64(sqlite3_stmt *st, int i)
-{
-    if (sqlite3_column_type(st, i) == SQLITE_NULL)
-        return 0;
-    return sqlite3_column_int64(st, i);
+    return srv_sql_prepare(s, q->w, &q->ws[i], sql, what, err);
 }
 
 #define JOB_COLS                                                                             \
@@ -282,52 +236,73 @@ static int64_t col_i64(sqlite3_stmt *st, int i)
     "worker_start_ticks,exit_code,exit_signal,backend_job_id,priority,token_name,sweep_id,"    \
     "sweep_index,sweep_values,callback_url,callback_started"
 
-/* Reads a row of JOB_COLS. */
-static struct srv_job *job_from_row(sqlite3_stmt *st)
+/* A state column: remembers a failure (through an unknown name) in s. */
+static enum srv_state col_state(struct srv_stmt *s, int i)
 {
+    char name[16];
+    srv_sql_need(s, i);
+    srv_sql_copy(s, i, name, sizeof name);
+    int k = srv_state_from_name(name);
+    if (k >= 0)
+        return (enum srv_state)k;
+    srv_sql_bad(s, i, "not a job state");
+    return SRV_FAILED;
+}
+
+/* The columns of JOB_COLS after the first 13: the spec, failure, summary and worker. */
+static void job_tail_from_row(struct srv_stmt *s, struct srv_job *j)
+{
+    j->spec_json = srv_sql_dup(s, 13);
+    srv_sql_copy(s, 14, j->spec_sha256, sizeof j->spec_sha256);
+    j->failure_kind = srv_sql_dup(s, 15);
+    j->failure_detail = srv_sql_dup(s, 16);
+    j->summary_json = srv_sql_dup(s, 17);
+    j->row_version = srv_sql_i64(s, 18);
+    j->cancel_requested = srv_sql_int_col(s, 19);
+    j->worker_pid = srv_sql_i64(s, 20);
+    j->worker_start_ticks = srv_sql_i64(s, 21);
+    j->has_exit = !srv_sql_is_null(s, 22) || !srv_sql_is_null(s, 23);
+    j->exit_code = srv_sql_int_col(s, 22);
+    j->exit_signal = srv_sql_int_col(s, 23);
+    j->backend_job_id = srv_sql_dup(s, 24);
+    j->priority = srv_sql_int_col(s, 25);
+    j->token_name = srv_sql_dup(s, 26);
+    j->sweep_id = srv_sql_dup(s, 27);
+    j->sweep_index = srv_sql_int_col(s, 28);
+    j->sweep_values = srv_sql_dup(s, 29);
+    j->callback_url = srv_sql_dup(s, 30);
+    j->callback_started = srv_sql_int_col(s, 31);
+}
+
+/* Reads a row of JOB_COLS into a new record. */
+static int job_from_row(struct srv_stmt *s, struct srv_job **out, struct vl_error *err)
+{
+    int rc = VL_OK;
     struct srv_job *j = calloc(1, sizeof *j);
     if (j == NULL)
-        return NULL;
-    j->seq = sqlite3_column_int64(st, 0);
-    const unsigned char *id = sqlite3_column_text(st, 1);
-    snprintf(j->id, sizeof j->id, "%s", id ? (const char *)id : "");
-    j->name = col_dup(st, 2);
-    const unsigned char *state = sqlite3_column_text(st, 3);
-    int s = state ? srv_state_from_name((const char *)state) : -1;
-    j->state = s < 0 ? SRV_FAILED : (enum srv_state)s;
-    j->attempt = sqlite3_column_int(st, 4);
-    j->max_attempts = sqlite3_column_int(st, 5);
-    j->created_ms = col_i64(st, 6);
-    j->started_ms = col_i64(st, 7);
-    j->finished_ms = col_i64(st, 8);
-    j->has_progress = sqlite3_column_type(st, 9) != SQLITE_NULL;
-    j->fraction = sqlite3_column_double(st, 9);
-    j->step = col_i64(st, 10);
-    j->message = col_dup(st, 11);
-    j->progress_ms = col_i64(st, 12);
-    j->spec_json = col_dup(st, 13);
-    const unsigned char *sha = sqlite3_column_text(st, 14);
-    snprintf(j->spec_sha256, sizeof j->spec_sha256, "%s", sha ? (const char *)sha : "");
-    j->failure_kind = col_dup(st, 15);
-    j->failure_detail = col_dup(st, 16);
-    j->summary_json = col_dup(st, 17);
-    j->row_version = col_i64(st, 18);
-    j->cancel_requested = sqlite3_column_int(st, 19);
-    j->worker_pid = col_i64(st, 20);
-    j->worker_start_ticks = col_i64(st, 21);
-    j->has_exit = sqlite3_column_type(st, 22) != SQLITE_NULL ||
-                  sqlite3_column_type(st, 23) != SQLITE_NULL;
-    j->exit_code = sqlite3_column_int(st, 22);
-    j->exit_signal = sqlite3_column_int(st, 23);
-    j->backend_job_id = col_dup(st, 24);
-    j->priority = sqlite3_column_int(st, 25);
-    j->token_name = col_dup(st, 26);
-    j->sweep_id = col_dup(st, 27);
-    j->sweep_index = sqlite3_column_int(st, 28);
-    j->sweep_values = col_dup(st, 29);
-    j->callback_url = col_dup(st, 30);
-    j->callback_started = sqlite3_column_int(st, 31);
-    return j;
+        VL_FAIL_GOTO(err, VL_ENOMEM, "%s: out of memory", s->what);
+    j->seq = srv_sql_i64(s, 0);
+    srv_sql_need(s, 1);
+    srv_sql_copy(s, 1, j->id, sizeof j->id);
+    j->name = srv_sql_dup(s, 2);
+    j->state = col_state(s, 3);
+    j->attempt = srv_sql_int_col(s, 4);
+    j->max_attempts = srv_sql_int_col(s, 5);
+    j->created_ms = srv_sql_i64(s, 6);
+    j->started_ms = srv_sql_i64(s, 7);
+    j->finished_ms = srv_sql_i64(s, 8);
+    j->has_progress = !srv_sql_is_null(s, 9);
+    j->fraction = srv_sql_dbl(s, 9);
+    j->step = srv_sql_i64(s, 10);
+    j->message = srv_sql_dup(s, 11);
+    j->progress_ms = srv_sql_i64(s, 12);
+    job_tail_from_row(s, j);
+    VL_CHECK(srv_sql_row_ok(s, err));
+    *out = j;
+    j = NULL;
+cleanup:
+    srv_job_free(j);
+    return rc;
 }
 
 void srv_job_free(struct srv_job *j)
@@ -358,18 +333,47 @@ void srv_jobs_free(struct srv_job **jobs, int n)
     free(jobs);
 }
 
+/* Runs a statement that yields one integer (a count) into *n. */
+static int one_int(sqlite3 *db, sqlite3_stmt **slot, const char *sql, const char *what,
+                   const char *text_arg, int64_t *n, struct vl_error *err)
+{
+    struct srv_stmt s;
+    int rc = VL_OK, row = 0;
+    VL_CHECK(srv_sql_prepare(&s, db, slot, sql, what, err));
+    if (text_arg != NULL)
+        srv_sql_text(&s, 1, text_arg);
+    VL_CHECK(srv_sql_step(&s, &row, err));
+    if (!row)
+        VL_FAIL_GOTO(err, VL_EIO, "%s: no row", what);
+    srv_sql_need(&s, 0);
+    *n = srv_sql_i64(&s, 0);
+    VL_CHECK(srv_sql_row_ok(&s, err));
+cleanup:
+    srv_sql_close(&s);
+    return rc;
+}
+
 static int count_queued(struct srv_queue *q, long *n, struct vl_error *err)
 {
-    sqlite3_stmt *st = NULL;
-    if (sqlite3_prepare_v2(q->w, "SELECT count(*) FROM jobs WHERE state='queued'", -1, &st,
-                           NULL) != SQLITE_OK)
-        return db_fail(q->w, err, "count");
+    int64_t v = 0;
     int rc = VL_OK;
-    if (sqlite3_step(st) == SQLITE_ROW)
-        *n = (long)sqlite3_column_int64(st, 0);
-    else
-        rc = db_fail(q->w, err, "count");
-    sqlite3_finalize(st);
+    VL_CHECK(one_int(q->w, NULL, "SELECT count(*) FROM jobs WHERE state='queued'",
+                     "count queued", NULL, &v, err));
+    *n = (long)v;
+cleanup:
+    return rc;
+}
+
+/* Logs a failure (not an outcome) of the queue function func with its message and trace: the
+ * log line every database error leaves, whoever called. Returns rc. */
+static int logged(int rc, const struct vl_error *err, const char *func)
+{
+    if (rc == VL_OK || rc >= (int)SRV_Q_NOTFOUND)
+        return rc;
+    char trace[512] = "";
+    if (err != NULL)
+        vl_error_trace(err, trace, sizeof trace);
+    srv_error("db_error", "op=%s msg=\"%s\" trace=\"%s\"", func, err ? err->msg : "", trace);
     return rc;
 }
 
@@ -395,6 +399,185 @@ static void notify_async(struct srv_queue *q, struct op *alist)
     pthread_mutex_unlock(&q->mu);
 }
 
+/* Marks op done (q->mu held) and puts an asynchronous one on *alist for notify_async. */
+static void op_done(struct op *op, struct op **alist)
+{
+    if (op->notify != NULL) {
+        op->anext = *alist;
+        *alist = op;
+    }
+    op->done = 1;
+}
+
+/* Takes up to MAX_BATCH operations off the queue into a list (q->mu held, queue not empty). */
+static struct op *take_batch(struct srv_queue *q, int *n)
+{
+    struct op *batch = q->head, *last = batch;
+    *n = 1;
+    while (last->next != NULL && *n < MAX_BATCH) {
+        last = last->next;
+        (*n)++;
+    }
+    q->head = last->next;
+    if (q->head == NULL)
+        q->tail = NULL;
+    last->next = NULL;
+    return batch;
+}
+
+/* Another process holds the write lock past the busy timeout (a backup, an sqlite3 shell left
+ * in a transaction). A client's request (submit, cancel, delete) is answered now with
+ * SRV_Q_BUSY (503, retry later); the supervisor's operations (claim, progress, finish,
+ * requeue) are kept and retried, since dropping a finish would leave a finished job running
+ * forever. Requests that arrived meanwhile join the batch, so none waits more than one more
+ * timeout. Returns the operations kept (*n of them). */
+static struct op *answer_busy(struct srv_queue *q, struct op *batch, int *n,
+                              const struct vl_error *berr)
+{
+    struct op *alist = NULL, *keep = NULL, **kt = &keep, *last = batch;
+    pthread_mutex_lock(&q->mu);
+    q->busy++;
+    while (last->next != NULL)
+        last = last->next;
+    last->next = q->head;
+    q->head = q->tail = NULL;
+    *n = 0;
+    for (struct op *op = batch, *nx; op != NULL; op = nx) {
+        nx = op->next;
+        op->next = NULL;
+        if (op->patient && !q->stop) {
+            *kt = op;
+            kt = &op->next;
+            (*n)++;
+            continue;
+        }
+        op->err = *berr;
+        if (op->patient)
+            op->rc = VL_EIO;
+        else
+            op->outcome = SRV_Q_BUSY;
+        op_done(op, &alist);
+    }
+    pthread_cond_broadcast(&q->done_cv);
+    pthread_mutex_unlock(&q->mu);
+    notify_async(q, alist);
+    return keep;
+}
+
+/* BEGIN IMMEDIATE for a batch, waiting out another process's write lock (answer_busy). Returns
+ * the operations that go on (NULL: none is left) and BEGIN's status in *brc and berr. */
+static struct op *begin_batch(struct srv_queue *q, struct op *batch, int *n, int *brc,
+                              struct vl_error *berr)
+{
+    *brc = srv_sql_exec(q->w, "BEGIN IMMEDIATE", berr);
+    while (*brc != VL_OK && (sqlite3_extended_errcode(q->w) & 0xff) == SQLITE_BUSY) {
+        batch = answer_busy(q, batch, n, berr);
+        if (batch == NULL)
+            return NULL;
+        srv_queue_log_busy(q, *n);
+        *berr = (struct vl_error){0};
+        *brc = srv_sql_exec(q->w, "BEGIN IMMEDIATE", berr);
+    }
+    return batch;
+}
+
+/* Runs each operation of an open transaction in its own savepoint, so that one failing
+ * operation does not undo the others. Returns VL_OK, or a failure of a savepoint itself, after
+ * which the transaction's content is unknown and the batch must be rolled back. */
+static int run_batch(struct srv_queue *q, struct op *batch, struct vl_error *err)
+{
+    int rc = VL_OK;
+    q->n_queued_pending = q->n_queued;
+    for (struct op *op = batch; op != NULL; op = op->next) {
+        op->dq = 0;
+        op->outcome = 0;
+        op->rc = srv_sql_exec(q->w, "SAVEPOINT op", &op->err);
+        if (op->rc != VL_OK)
+            continue;
+        op->rc = op->fn(q, op);
+        if (op->rc != VL_OK) {
+            op->dq = 0;
+            VL_CHECK(srv_sql_exec(q->w, "ROLLBACK TO op", err));
+        }
+        q->n_queued_pending += op->dq;
+        VL_CHECK(srv_sql_exec(q->w, "RELEASE op", err));
+    }
+cleanup:
+    return rc;
+}
+
+/* Calls the listener for what the committed batch changed. */
+static void tell_listener(struct srv_queue *q, struct op *batch)
+{
+    for (struct op *op = batch; op != NULL && q->listener != NULL; op = op->next) {
+        if (op->rc != VL_OK)
+            continue;
+        if (op->changed_all)
+            q->listener(NULL, q->listener_ctx);
+        else if (op->changed[0] != '\0')
+            q->listener(op->changed, q->listener_ctx);
+    }
+}
+
+/* Commits the batch (after run_batch returned rc); on any failure rolls it back and fails
+ * every operation with the error. */
+static void commit_batch(struct srv_queue *q, struct op *batch, int rc, struct vl_error *err)
+{
+    if (rc == VL_OK)
+        rc = srv_sql_commit(q->w, err);
+    if (rc == VL_OK) {
+        q->n_queued = q->n_queued_pending;
+        /* Committed: tell the cache before any waiter sees its answer. */
+        tell_listener(q, batch);
+        return;
+    }
+    struct vl_error e = {0};
+    if (!sqlite3_get_autocommit(q->w) && srv_sql_exec(q->w, "ROLLBACK", &e) != VL_OK)
+        srv_error("db_error", "op=rollback msg=\"%s\"", e.msg);
+    for (struct op *op = batch; op != NULL; op = op->next) {
+        if (op->rc == VL_OK) {
+            op->rc = rc;
+            op->err = *err;
+        }
+    }
+    long nq = 0;
+    e = (struct vl_error){0};
+    if (count_queued(q, &nq, &e) == VL_OK)
+        q->n_queued = nq;
+    else
+        srv_error("db_error", "op=count_queued msg=\"%s\"", e.msg);
+}
+
+/* One group commit: BEGIN, the operations, COMMIT, then every waiter is told (q->mu not held
+ * on entry or exit). */
+static void write_batch(struct srv_queue *q, struct op *batch, int n)
+{
+    struct vl_error berr = {0};
+    struct op *alist = NULL;
+    int brc = VL_OK;
+    batch = begin_batch(q, batch, &n, &brc, &berr);
+    if (batch == NULL)
+        return;
+    if (brc == VL_OK) {
+        int rc = run_batch(q, batch, &berr);
+        commit_batch(q, batch, rc, &berr);
+    } else {
+        for (struct op *op = batch; op != NULL; op = op->next) {
+            op->rc = brc;
+            op->err = berr;
+        }
+    }
+    pthread_mutex_lock(&q->mu);
+    q->batches++;
+    q->ops += (uint64_t)n;
+    for (struct op *op = batch; op != NULL; op = op->next)
+        op_done(op, &alist);
+    pthread_cond_broadcast(&q->done_cv);
+    pthread_mutex_unlock(&q->mu);
+    if (alist != NULL)
+        notify_async(q, alist);
+}
+
 static void *writer_main(void *arg)
 {
     struct srv_queue *q = arg;
@@ -404,237 +587,128 @@ static void *writer_main(void *arg)
             pthread_cond_wait(&q->work_cv, &q->mu);
         if (q->head == NULL && q->stop)
             break;
-        struct op *batch = q->head;
-        struct op *last = batch;
-        int n = 1;
-        while (last->next != NULL && n < MAX_BATCH) {
-            last = last->next;
-            n++;
-        }
-        q->head = last->next;
-        if (q->head == NULL)
-            q->tail = NULL;
-        last->next = NULL;
+        int n = 0;
+        struct op *batch = take_batch(q, &n);
         pthread_mutex_unlock(&q->mu);
-
-        struct vl_error berr = {0};
-        struct op *alist = NULL;
-        int brc = exec(q->w, "BEGIN IMMEDIATE", &berr);
-        while (brc != VL_OK && (sqlite3_errcode(q->w) & 0xff) == SQLITE_BUSY) {
-            /* Another process holds the write lock past the busy timeout (a backup, an
-             * sqlite3 shell left in a transaction). A client's request (submit, cancel,
-             * delete) is answered now with SRV_Q_BUSY (503, retry later); the supervisor's
-             * operations (claim, progress, finish, requeue) are kept and retried, since
-             * dropping a finish would leave a finished job running forever. Requests that
-             * arrived meanwhile join the batch, so none waits more than one more timeout. */
-            pthread_mutex_lock(&q->mu);
-            q->busy++;
-            last->next = q->head;
-            q->head = q->tail = NULL;
-            struct op *keep = NULL, **kt = &keep;
-            n = 0;
-            for (struct op *op = batch, *nx; op != NULL; op = nx) {
-                nx = op->next;
-                op->next = NULL;
-                if (op->patient && !q->stop) {
-                    *kt = op;
-                    kt = &op->next;
-                    n++;
-                } else {
-                    op->rc = op->patient ? VL_EIO : SRV_Q_BUSY;
-                    op->err = berr;
-                    if (op->notify != NULL) {
-                        op->anext = alist;
-                        alist = op;
-                    }
-                    op->done = 1;
-                }
-            }
-            pthread_cond_broadcast(&q->done_cv);
-            pthread_mutex_unlock(&q->mu);
-            notify_async(q, alist);
-            alist = NULL;
-            batch = keep;
-            if (batch == NULL)
-                break;
-            for (last = batch; last->next != NULL; last = last->next)
-                ;
-            srv_queue_log_busy(q, n);
-            berr.code = VL_OK;
-            brc = exec(q->w, "BEGIN IMMEDIATE", &berr);
-        }
-        if (batch == NULL) {
-            pthread_mutex_lock(&q->mu);
-            continue;
-        }
-        q->n_queued_pending = q->n_queued;
-        for (struct op *op = batch; op != NULL; op = op->next) {
-            if (brc != VL_OK) {
-                op->rc = VL_EIO;
-                op->err = berr;
-                continue;
-            }
-            struct vl_error e = {0};
-            if (exec(q->w, "SAVEPOINT op", &e) != VL_OK) {
-                op->rc = VL_EIO;
-                op->err = e;
-                continue;
-            }
-            op->dq = 0;
-            op->rc = op->fn(q, op);
-            if (op->rc == VL_EIO || op->rc == VL_ENOMEM) {
-                exec(q->w, "ROLLBACK TO op", &e);
-                op->dq = 0;
-            }
-            q->n_queued_pending += op->dq;
-            exec(q->w, "RELEASE op", &e);
-        }
-        if (brc == VL_OK) {
-            if (exec(q->w, "COMMIT", &berr) != VL_OK) {
-                exec(q->w, "ROLLBACK", &berr);
-                for (struct op *op = batch; op != NULL; op = op->next) {
-                    op->rc = VL_EIO;
-                    op->err = berr;
-                }
-                long nq = 0;
-                struct vl_error e = {0};
-                if (count_queued(q, &nq, &e) == VL_OK)
-                    q->n_queued = nq;
-            } else {
-                q->n_queued = q->n_queued_pending;
-                /* Committed: tell the cache before any waiter sees its answer. */
-                for (struct op *op = batch; op != NULL && q->listener != NULL; op = op->next) {
-                    if (op->changed_all)
-                        q->listener(NULL, q->listener_ctx);
-                    else if (op->changed[0] != '\0')
-                        q->listener(op->changed, q->listener_ctx);
-                }
-            }
-        }
+        write_batch(q, batch, n);
         pthread_mutex_lock(&q->mu);
-        q->batches++;
-        q->ops += (uint64_t)n;
-        for (struct op *op = batch; op != NULL; op = op->next) {
-            if (op->notify != NULL) {
-                op->anext = alist;
-                alist = op;
-            }
-            op->done = 1;
-        }
-        pthread_cond_broadcast(&q->done_cv);
-        if (alist != NULL) {
-            pthread_mutex_unlock(&q->mu);
-            notify_async(q, alist);
-            pthread_mutex_lock(&q->mu);
-        }
     }
     pthread_mutex_unlock(&q->mu);
     return NULL;
 }
 
-/* Runs fn(arg) in the writer's next batch and waits for its commit. A patient operation is
- * retried while another process holds the database's write lock; an impatient one (a client's
- * request) gets SRV_Q_BUSY after one busy timeout. */
-static int run_op_x(struct srv_queue *q, int (*fn)(struct srv_queue *, struct op *), void *arg,
-                    struct vl_error *err, int patient)
+/* Hands op to the writer's next batch (q->mu not held). Fails when the queue is closed. */
+static int enqueue(struct srv_queue *q, struct op *op, struct vl_error *err)
 {
-    struct op op;
-    memset(&op, 0, sizeof op);
-    op.fn = fn;
-    op.arg = arg;
-    op.patient = patient;
     pthread_mutex_lock(&q->mu);
     if (q->stop) {
         pthread_mutex_unlock(&q->mu);
         return VL_FAIL(err, VL_EIO, "queue is closed");
     }
     if (q->tail != NULL)
-        q->tail->next = &op;
+        q->tail->next = op;
     else
-        q->head = &op;
-    q->tail = &op;
+        q->head = op;
+    q->tail = op;
     pthread_cond_signal(&q->work_cv);
+    pthread_mutex_unlock(&q->mu);
+    return VL_OK;
+}
+
+/* The result of a done operation for its caller (func:line): its failure, with the message
+ * and trace copied to err and the caller's frame added, else its outcome, else VL_OK. A busy
+ * answer also copies the message. */
+static int op_result(const struct op *op, struct vl_error *err, const char *func, int line)
+{
+    if ((op->rc != VL_OK || op->outcome == SRV_Q_BUSY) && err != NULL && err->code == VL_OK)
+        *err = op->err;
+    if (op->rc != VL_OK)
+        return logged(vl_error_frame(err, op->rc, func, line), err, func);
+    return op->outcome;
+}
+
+/* Runs fn(arg) in the writer's next batch and waits for its commit. A patient operation is
+ * retried while another process holds the database's write lock; an impatient one (a client's
+ * request) gets SRV_Q_BUSY after one busy timeout. */
+static int run_op_at(struct srv_queue *q, int (*fn)(struct srv_queue *, struct op *), void *arg,
+                     int patient, struct vl_error *err, const char *func, int line)
+{
+    struct op op;
+    memset(&op, 0, sizeof op);
+    op.fn = fn;
+    op.arg = arg;
+    op.patient = patient;
+    int rc = enqueue(q, &op, err);
+    if (rc != VL_OK)
+        return logged(vl_error_frame(err, rc, func, line), err, func);
+    pthread_mutex_lock(&q->mu);
     while (!op.done)
         pthread_cond_wait(&q->done_cv, &q->mu);
     pthread_mutex_unlock(&q->mu);
-    if (op.rc == VL_EIO || op.rc == VL_ENOMEM || op.rc == SRV_Q_BUSY) {
-        if (err != NULL && err->code == VL_OK)
-            *err = op.err;
-    }
-    return op.rc;
+    return op_result(&op, err, func, line);
 }
 
-static int run_op(struct srv_queue *q, int (*fn)(struct srv_queue *, struct op *), void *arg,
-                  struct vl_error *err)
-{
-    return run_op_x(q, fn, arg, err, 1);
-}
+/* The supervisor's operations wait out a locked database; a client's get SRV_Q_BUSY. */
+#define RUN_OP(q, fn, arg, err) run_op_at((q), (fn), (arg), 1, (err), __func__, __LINE__)
+#define RUN_OP_CLIENT(q, fn, arg, err) run_op_at((q), (fn), (arg), 0, (err), __func__, __LINE__)
 
 /* ---- open, migrate, close ---- */
 
 static int conn_open(const char *path, int readonly, sqlite3 **out, struct vl_error *err)
 {
+    int rc = VL_OK;
     sqlite3 *db = NULL;
     int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX;
     if (!readonly)
         flags |= SQLITE_OPEN_CREATE;
-    if (sqlite3_open_v2(path, &db, flags, NULL) != SQLITE_OK) {
-        int rc = VL_FAIL(err, VL_EIO, "cannot open %s: %s", path,
-                         db ? sqlite3_errmsg(db) : "out of memory");
-        sqlite3_close(db);
-        return rc;
-    }
-    sqlite3_busy_timeout(db, BUSY_TIMEOUT_MS);
-    sqlite3_extended_result_codes(db, 1);
-    int rc = exec(db, "PRAGMA foreign_keys=ON", err);
-    if (rc == VL_OK && readonly)
-        rc = exec(db, "PRAGMA query_only=ON", err);
-    if (rc != VL_OK) {
-        sqlite3_close(db);
-        return rc;
-    }
+    if (sqlite3_open_v2(path, &db, flags, NULL) != SQLITE_OK)
+        VL_FAIL_GOTO(err, VL_EIO, "cannot open %s: %s", path,
+                     db ? sqlite3_errmsg(db) : "out of memory");
+    if (sqlite3_busy_timeout(db, BUSY_TIMEOUT_MS) != SQLITE_OK ||
+        sqlite3_extended_result_codes(db, 1) != SQLITE_OK)
+        VL_FAIL_GOTO(err, VL_EIO, "cannot set up %s: %s", path, sqlite3_errmsg(db));
+    VL_CHECK(srv_sql_exec(db, "PRAGMA foreign_keys=ON", err));
+    if (readonly)
+        VL_CHECK(srv_sql_exec(db, "PRAGMA query_only=ON", err));
     *out = db;
-    return VL_OK;
+    db = NULL;
+cleanup:
+    sqlite3_close(db);
+    return rc;
+}
+
+/* The database's schema version (PRAGMA user_version). */
+static int user_version(sqlite3 *db, int *v, struct vl_error *err)
+{
+    int64_t x = 0;
+    int rc = VL_OK;
+    VL_CHECK(one_int(db, NULL, "PRAGMA user_version", "user_version", NULL, &x, err));
+    *v = (int)x;
+cleanup:
+    return rc;
 }
 
 static int migrate(sqlite3 *db, struct vl_error *err)
 {
-    int rc = VL_OK;
-    sqlite3_stmt *st = NULL;
-    CHECK(exec(db, "BEGIN IMMEDIATE", err));
-    if (sqlite3_prepare_v2(db, "PRAGMA user_version", -1, &st, NULL) != SQLITE_OK ||
-        sqlite3_step(st) != SQLITE_ROW) {
-        rc = db_fail(db, err, "user_version");
-        goto rollback;
-    }
-    int v = sqlite3_column_int(st, 0);
-    sqlite3_finalize(st);
-    st = NULL;
-    if (v > N_MIGRATIONS) {
-        rc = VL_FAIL(err, VL_EIO,
+    int rc = VL_OK, v = 0;
+    VL_CHECK(srv_sql_exec(db, "BEGIN IMMEDIATE", err));
+    VL_CHECK(user_version(db, &v, err));
+    if (v > N_MIGRATIONS)
+        VL_FAIL_GOTO(err, VL_EIO,
                      "database schema version %d is newer than this velumd (%d): refusing to "
                      "open it",
                      v, N_MIGRATIONS);
-        goto rollback;
-    }
-    for (int i = v; i < N_MIGRATIONS; i++) {
-        rc = exec(db, migrations[i], err);
-        if (rc != VL_OK)
-            goto rollback;
-    }
+    for (int i = v; i < N_MIGRATIONS; i++)
+        VL_CHECK(srv_sql_exec(db, migrations[i], err));
     if (v < N_MIGRATIONS) {
         char sql[64];
         snprintf(sql, sizeof sql, "PRAGMA user_version=%d", N_MIGRATIONS);
-        rc = exec(db, sql, err);
-        if (rc != VL_OK)
-            goto rollback;
+        VL_CHECK(srv_sql_exec(db, sql, err));
     }
-    CHECK(exec(db, "COMMIT", err));
-    return VL_OK;
-rollback:
-    exec(db, "ROLLBACK", NULL);
+    VL_CHECK(srv_sql_commit(db, err));
 cleanup:
-    sqlite3_finalize(st);
+    if (rc != VL_OK && !sqlite3_get_autocommit(db))
+        srv_sql_exec(db, "ROLLBACK", NULL); /* the first failure is what err reports */
     return rc;
 }
 
@@ -651,26 +725,35 @@ int srv_queue_open(const struct srv_queue_opts *o, struct srv_queue **out, struc
     pthread_cond_init(&q->work_cv, NULL);
     pthread_cond_init(&q->done_cv, NULL);
     if (q->path == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
-    CHECK(conn_open(q->path, 0, &q->w, err));
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
+    VL_CHECK(conn_open(q->path, 0, &q->w, err));
     /* journal_mode=WAL persists in the file; synchronous=FULL makes every COMMIT durable. */
-    CHECK(exec(q->w, "PRAGMA journal_mode=WAL", err));
-    CHECK(exec(q->w, "PRAGMA synchronous=FULL", err));
+    VL_CHECK(srv_sql_exec(q->w, "PRAGMA journal_mode=WAL", err));
+    VL_CHECK(srv_sql_exec(q->w, "PRAGMA synchronous=FULL", err));
     {
         char sql[64];
         snprintf(sql, sizeof sql, "PRAGMA application_id=%d", APP_ID);
-        CHECK(exec(q->w, sql, err));
+        VL_CHECK(srv_sql_exec(q->w, sql, err));
     }
-    CHECK(migrate(q->w, err));
-    CHECK(count_queued(q, &q->n_queued, err));
+    VL_CHECK(migrate(q->w, err));
+    VL_CHECK(count_queued(q, &q->n_queued, err));
     if (pthread_create(&q->thread, NULL, writer_main, q) != 0)
-        FAIL(err, VL_EIO, "cannot start the database writer thread");
+        VL_FAIL_GOTO(err, VL_EIO, "cannot start the database writer thread");
     q->thread_started = 1;
     *out = q;
     return VL_OK;
 cleanup:
     srv_queue_close(q);
-    return rc;
+    return logged(rc, err, __func__);
+}
+
+static void rconn_free(struct rconn *r)
+{
+    sqlite3_finalize(r->get);
+    sqlite3_finalize(r->idem);
+    sqlite3_finalize(r->counts);
+    sqlite3_close(r->db);
+    free(r);
 }
 
 void srv_queue_close(struct srv_queue *q)
@@ -689,15 +772,14 @@ void srv_queue_close(struct srv_queue *q)
     while (q->pool != NULL) {
         struct rconn *r = q->pool;
         q->pool = r->next;
-        sqlite3_finalize(r->get);
-        sqlite3_finalize(r->idem);
-        sqlite3_finalize(r->counts);
-        sqlite3_close(r->db);
-        free(r);
+        rconn_free(r);
     }
     if (q->w != NULL) {
-        /* A clean checkpoint keeps the WAL small between runs. */
-        sqlite3_exec(q->w, "PRAGMA wal_checkpoint(TRUNCATE)", NULL, NULL, NULL);
+        /* A clean checkpoint keeps the WAL small between runs; a failed one only leaves the
+         * WAL for the next open to replay. */
+        struct vl_error e = {0};
+        if (srv_sql_exec(q->w, "PRAGMA wal_checkpoint(TRUNCATE)", &e) != VL_OK)
+            srv_warn("db_checkpoint", "msg=\"%s\"", e.msg);
         sqlite3_close(q->w);
     }
     pthread_cond_destroy(&q->work_cv);
@@ -711,6 +793,7 @@ void srv_queue_close(struct srv_queue *q)
 
 static int rget(struct srv_queue *q, struct rconn **out, struct vl_error *err)
 {
+    int rc = VL_OK;
     pthread_mutex_lock(&q->mu);
     struct rconn *r = q->pool;
     if (r != NULL) {
@@ -721,19 +804,20 @@ static int rget(struct srv_queue *q, struct rconn **out, struct vl_error *err)
     if (r == NULL) {
         r = calloc(1, sizeof *r);
         if (r == NULL)
-            return VL_FAIL(err, VL_ENOMEM, "out of memory");
-        int rc = conn_open(q->path, 1, &r->db, err);
-        if (rc != VL_OK) {
-            free(r);
-            return rc;
-        }
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
+        VL_CHECK(conn_open(q->path, 1, &r->db, err));
     }
     *out = r;
-    return VL_OK;
+    r = NULL;
+cleanup:
+    free(r);
+    return rc;
 }
 
 static void rput(struct srv_queue *q, struct rconn *r)
 {
+    if (r == NULL)
+        return;
     pthread_mutex_lock(&q->mu);
     if (q->pool_n < POOL_MAX) {
         r->next = q->pool;
@@ -742,110 +826,96 @@ static void rput(struct srv_queue *q, struct rconn *r)
         r = NULL;
     }
     pthread_mutex_unlock(&q->mu);
-    if (r != NULL) {
-        sqlite3_finalize(r->get);
-        sqlite3_finalize(r->idem);
-        sqlite3_finalize(r->counts);
-        sqlite3_close(r->db);
-        free(r);
-    }
-}
-
-static int rprep(struct rconn *r, sqlite3_stmt **slot, const char *sql, struct vl_error *err)
-{
-    if (*slot == NULL) {
-        if (sqlite3_prepare_v3(r->db, sql, -1, SQLITE_PREPARE_PERSISTENT, slot, NULL) !=
-            SQLITE_OK)
-            return db_fail(r->db, err, "prepare");
-    }
-    sqlite3_reset(*slot);
-    sqlite3_clear_bindings(*slot);
-    return VL_OK;
+    if (r != NULL)
+        rconn_free(r);
 }
 
 /* The delivery log of j as a JSON array (j->deliveries_json), built by SQLite's JSON1. */
 static int deliveries_of(sqlite3 *db, struct srv_job *j, struct vl_error *err)
 {
-    sqlite3_stmt *st = NULL;
+    struct srv_stmt s;
+    int rc = VL_OK, row = 0;
 #define MS_TIME(c) "CASE WHEN " c " IS NULL THEN NULL ELSE " \
                    "strftime('%Y-%m-%dT%H:%M:%fZ', " c " / 1000.0, 'unixepoch') END"
-    if (sqlite3_prepare_v2(db,
-                           "SELECT json_group_array(json_object('id', seq, 'event', event, "
-                           "'state', state, 'attempts', attempts, 'created_at', "
-                           MS_TIME("created_ms") ", 'last_attempt_at', " MS_TIME("last_ms")
-                           ", 'next_attempt_at', CASE WHEN state = 'pending' THEN "
-                           MS_TIME("next_ms") " ELSE NULL END, 'last_status', last_status, "
-                           "'last_error', last_error)) FROM (SELECT * FROM deliveries "
-                           "WHERE job_id = ?1 ORDER BY seq)",
-                           -1, &st, NULL) != SQLITE_OK)
-        return db_fail(db, err, "deliveries");
+    VL_CHECK(srv_sql_prepare(&s, db, NULL,
+                             "SELECT json_group_array(json_object('id', seq, 'event', event, "
+                             "'state', state, 'attempts', attempts, 'created_at', "
+                             MS_TIME("created_ms") ", 'last_attempt_at', " MS_TIME("last_ms")
+                             ", 'next_attempt_at', CASE WHEN state = 'pending' THEN "
+                             MS_TIME("next_ms") " ELSE NULL END, 'last_status', last_status, "
+                             "'last_error', last_error)) FROM (SELECT * FROM deliveries "
+                             "WHERE job_id = ?1 ORDER BY seq)",
+                             "deliveries", err));
 #undef MS_TIME
-    int rc = VL_OK;
-    if (bind_text(st, 1, j->id) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW) {
-        j->deliveries_json = col_dup(st, 0);
-        if (j->deliveries_json == NULL)
-            rc = VL_FAIL(err, VL_ENOMEM, "out of memory");
-    } else {
-        rc = db_fail(db, err, "deliveries");
-    }
-    sqlite3_finalize(st);
+    srv_sql_text(&s, 1, j->id);
+    VL_CHECK(srv_sql_step(&s, &row, err));
+    if (!row)
+        VL_FAIL_GOTO(err, VL_EIO, "deliveries: no row");
+    srv_sql_need(&s, 0);
+    j->deliveries_json = srv_sql_dup(&s, 0);
+    VL_CHECK(srv_sql_row_ok(&s, err));
+cleanup:
+    srv_sql_close(&s);
     return rc;
 }
 
 int srv_queue_get(struct srv_queue *q, const char *id, struct srv_job **out,
                   struct vl_error *err)
 {
-    int rc = VL_OK;
+    int rc = VL_OK, row = 0;
     struct rconn *r = NULL;
+    struct srv_stmt s = {0};
+    struct srv_job *j = NULL;
     *out = NULL;
     char sql[1024];
     snprintf(sql, sizeof sql, "SELECT " JOB_COLS " FROM jobs WHERE id=?1", "spec_json");
-    CHECK(rget(q, &r, err));
-    CHECK(rprep(r, &r->get, sql, err));
-    bind_text(r->get, 1, id);
-    int s = sqlite3_step(r->get);
-    if (s == SQLITE_ROW) {
-        *out = job_from_row(r->get);
-        if (*out == NULL)
-            rc = VL_FAIL(err, VL_ENOMEM, "out of memory");
-        else if ((*out)->callback_url != NULL)
-            rc = deliveries_of(r->db, *out, err);
-    } else if (s == SQLITE_DONE) {
+    VL_CHECK(rget(q, &r, err));
+    VL_CHECK(srv_sql_prepare(&s, r->db, &r->get, sql, "get job", err));
+    srv_sql_text(&s, 1, id);
+    VL_CHECK(srv_sql_step(&s, &row, err));
+    if (!row) {
         rc = SRV_Q_NOTFOUND;
-    } else {
-        rc = db_fail(r->db, err, "get");
+        goto cleanup;
     }
-    sqlite3_reset(r->get);
+    VL_CHECK(job_from_row(&s, &j, err));
+    if (j->callback_url != NULL)
+        VL_CHECK(deliveries_of(r->db, j, err));
+    *out = j;
+    j = NULL;
 cleanup:
-    if (r != NULL)
-        rput(q, r);
-    return rc;
+    srv_job_free(j);
+    srv_sql_close(&s);
+    rput(q, r);
+    return logged(rc, err, __func__);
 }
 
 int srv_queue_idem_lookup(struct srv_queue *q, const char *key, char id[SRV_ID_LEN + 1],
                           char sha[65], struct vl_error *err)
 {
-    int rc = VL_OK;
+    int rc = VL_OK, row = 0;
     struct rconn *r = NULL;
-    CHECK(rget(q, &r, err));
-    CHECK(rprep(r, &r->idem,
-                "SELECT id, spec_sha256 FROM jobs WHERE idem_key=?1 AND created_ms>=?2", err));
-    bind_text(r->idem, 1, key);
-    sqlite3_bind_int64(r->idem, 2, srv_now_ms() - (int64_t)q->o.idem_ttl * 1000);
-    int s = sqlite3_step(r->idem);
-    if (s == SQLITE_ROW) {
-        snprintf(id, SRV_ID_LEN + 1, "%s", (const char *)sqlite3_column_text(r->idem, 0));
-        snprintf(sha, 65, "%s", (const char *)sqlite3_column_text(r->idem, 1));
-    } else if (s == SQLITE_DONE) {
+    struct srv_stmt s = {0};
+    VL_CHECK(rget(q, &r, err));
+    VL_CHECK(srv_sql_prepare(&s, r->db, &r->idem,
+                             "SELECT id, spec_sha256 FROM jobs WHERE idem_key=?1 AND "
+                             "created_ms>=?2",
+                             "idempotency look-up", err));
+    srv_sql_text(&s, 1, key);
+    srv_sql_int(&s, 2, srv_now_ms() - (int64_t)q->o.idem_ttl * 1000);
+    VL_CHECK(srv_sql_step(&s, &row, err));
+    if (!row) {
         rc = SRV_Q_NOTFOUND;
-    } else {
-        rc = db_fail(r->db, err, "idempotency look-up");
+        goto cleanup;
     }
-    sqlite3_reset(r->idem);
+    srv_sql_need(&s, 0);
+    srv_sql_need(&s, 1);
+    srv_sql_copy(&s, 0, id, SRV_ID_LEN + 1);
+    srv_sql_copy(&s, 1, sha, 65);
+    VL_CHECK(srv_sql_row_ok(&s, err));
 cleanup:
-    if (r != NULL)
-        rput(q, r);
-    return rc;
+    srv_sql_close(&s);
+    rput(q, r);
+    return logged(rc, err, __func__);
 }
 
 int srv_queue_list(struct srv_queue *q, int64_t before, unsigned mask, int limit,
@@ -854,71 +924,103 @@ int srv_queue_list(struct srv_queue *q, int64_t before, unsigned mask, int limit
     return srv_queue_list_sweep(q, NULL, before, mask, limit, out, n, more, err);
 }
 
+/* The WHERE clause after "seq<?1" of a listing: the state mask and the sweep (?3). */
+static void list_where(unsigned mask, int sweep, char *where, size_t cap)
+{
+    size_t wl = 0;
+    where[0] = '\0';
+    if (mask != 0) {
+        wl += (size_t)snprintf(where + wl, cap - wl, " AND state IN (");
+        int first = 1;
+        for (int i = 0; i < SRV_NSTATES; i++) {
+            if (!(mask & (1u << i)))
+                continue;
+            wl += (size_t)snprintf(where + wl, cap - wl, "%s'%s'", first ? "" : ",",
+                                   state_names[i]);
+            first = 0;
+        }
+        wl += (size_t)snprintf(where + wl, cap - wl, ")");
+    }
+    if (sweep)
+        snprintf(where + wl, cap - wl, " AND sweep_id=?3");
+}
+
+/* Reads the rows of a prepared job listing into a growing array: at most max rows (*more set
+ * when another follows; max < 0: no limit). */
+static int read_jobs(struct srv_stmt *s, int max, struct srv_job ***out, int *n, int *more,
+                     struct vl_error *err)
+{
+    int rc = VL_OK, row = 1, cnt = 0, cap = 0;
+    struct srv_job **jobs = NULL;
+    for (;;) {
+        VL_CHECK(srv_sql_step(s, &row, err));
+        if (!row)
+            break;
+        if (cnt == max) {
+            *more = 1;
+            break;
+        }
+        if (cnt == cap) {
+            int nc = cap ? cap * 2 : 64;
+            struct srv_job **nj = realloc(jobs, (size_t)nc * sizeof *nj);
+            if (nj == NULL)
+                VL_FAIL_GOTO(err, VL_ENOMEM, "%s: out of memory", s->what);
+            jobs = nj;
+            cap = nc;
+        }
+        VL_CHECK(job_from_row(s, &jobs[cnt], err));
+        cnt++;
+    }
+    *out = jobs;
+    *n = cnt;
+    jobs = NULL;
+cleanup:
+    srv_jobs_free(jobs, cnt);
+    return rc;
+}
+
 int srv_queue_list_sweep(struct srv_queue *q, const char *sweep, int64_t before, unsigned mask,
                          int limit, struct srv_job ***out, int *n, int *more,
                          struct vl_error *err)
 {
     int rc = VL_OK;
     struct rconn *r = NULL;
-    sqlite3_stmt *st = NULL;
-    struct srv_job **jobs = NULL;
-    int cnt = 0;
+    struct srv_stmt s = {0};
     *out = NULL;
     *n = 0;
     *more = 0;
-    char where[256] = "";
-    size_t wl = 0;
-    if (mask != 0) {
-        wl += (size_t)snprintf(where + wl, sizeof where - wl, " AND state IN (");
-        int first = 1;
-        for (int i = 0; i < SRV_NSTATES; i++) {
-            if (!(mask & (1u << i)))
-                continue;
-            wl += (size_t)snprintf(where + wl, sizeof where - wl, "%s'%s'", first ? "" : ",",
-                                   state_names[i]);
-            first = 0;
-        }
-        wl += (size_t)snprintf(where + wl, sizeof where - wl, ")");
-    }
-    if (sweep != NULL)
-        snprintf(where + wl, sizeof where - wl, " AND sweep_id=?3");
-    char cols[1024], sql[2048];
+    char where[256], cols[1024], sql[2048];
+    list_where(mask, sweep != NULL, where, sizeof where);
     snprintf(cols, sizeof cols, JOB_COLS, "NULL");
     snprintf(sql, sizeof sql, "SELECT %s FROM jobs WHERE seq<?1%s ORDER BY seq DESC LIMIT ?2",
              cols, where);
-    CHECK(rget(q, &r, err));
-    if (sqlite3_prepare_v2(r->db, sql, -1, &st, NULL) != SQLITE_OK)
-        FAIL(err, VL_EIO, "list: %s", sqlite3_errmsg(r->db));
-    int b = sqlite3_bind_int64(st, 1, before > 0 ? before : INT64_MAX);
-    b |= sqlite3_bind_int(st, 2, limit + 1);
+    VL_CHECK(rget(q, &r, err));
+    VL_CHECK(srv_sql_prepare(&s, r->db, NULL, sql, "list", err));
+    srv_sql_int(&s, 1, before > 0 ? before : INT64_MAX);
+    srv_sql_int(&s, 2, (int64_t)limit + 1);
     if (sweep != NULL)
-        b |= bind_text(st, 3, sweep);
-    if (b != SQLITE_OK)
-        FAIL(err, VL_EIO, "list: %s", sqlite3_errmsg(r->db));
-    jobs = calloc((size_t)limit + 1, sizeof *jobs);
-    if (jobs == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
-    int s;
-    while ((s = sqlite3_step(st)) == SQLITE_ROW) {
-        if (cnt == limit) {
-            *more = 1;
-            break;
-        }
-        jobs[cnt] = job_from_row(st);
-        if (jobs[cnt] == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory");
-        cnt++;
-    }
-    if (s != SQLITE_ROW && s != SQLITE_DONE)
-        FAIL(err, VL_EIO, "list: %s", sqlite3_errmsg(r->db));
-    *out = jobs;
-    *n = cnt;
-    jobs = NULL;
+        srv_sql_text(&s, 3, sweep);
+    VL_CHECK(read_jobs(&s, limit, out, n, more, err));
 cleanup:
-    srv_jobs_free(jobs, cnt);
-    sqlite3_finalize(st);
-    if (r != NULL)
-        rput(q, r);
+    srv_sql_close(&s);
+    rput(q, r);
+    return logged(rc, err, __func__);
+}
+
+/* Reads rows of (state, count) into counts. */
+static int read_counts(struct srv_stmt *s, long counts[SRV_NSTATES], struct vl_error *err)
+{
+    int rc = VL_OK, row = 1;
+    for (;;) {
+        VL_CHECK(srv_sql_step(s, &row, err));
+        if (!row)
+            break;
+        enum srv_state k = col_state(s, 0);
+        long c = (long)srv_sql_i64(s, 1);
+        VL_CHECK(srv_sql_row_ok(s, err));
+        counts[k] = c;
+    }
+cleanup:
     return rc;
 }
 
@@ -926,23 +1028,17 @@ int srv_queue_counts(struct srv_queue *q, long counts[SRV_NSTATES], struct vl_er
 {
     int rc = VL_OK;
     struct rconn *r = NULL;
+    struct srv_stmt s = {0};
     for (int i = 0; i < SRV_NSTATES; i++)
         counts[i] = 0;
-    CHECK(rget(q, &r, err));
-    CHECK(rprep(r, &r->counts, "SELECT state, count(*) FROM jobs GROUP BY state", err));
-    int s;
-    while ((s = sqlite3_step(r->counts)) == SQLITE_ROW) {
-        int k = srv_state_from_name((const char *)sqlite3_column_text(r->counts, 0));
-        if (k >= 0)
-            counts[k] = (long)sqlite3_column_int64(r->counts, 1);
-    }
-    if (s != SQLITE_DONE)
-        rc = db_fail(r->db, err, "counts");
-    sqlite3_reset(r->counts);
+    VL_CHECK(rget(q, &r, err));
+    VL_CHECK(srv_sql_prepare(&s, r->db, &r->counts,
+                             "SELECT state, count(*) FROM jobs GROUP BY state", "counts", err));
+    VL_CHECK(read_counts(&s, counts, err));
 cleanup:
-    if (r != NULL)
-        rput(q, r);
-    return rc;
+    srv_sql_close(&s);
+    rput(q, r);
+    return logged(rc, err, __func__);
 }
 
 /* ---- write operations (run on the writer thread) ---- */
@@ -956,16 +1052,77 @@ struct submit_arg {
  * same batch count). */
 static int token_queued(struct srv_queue *q, const char *token, int64_t *n, struct vl_error *err)
 {
-    sqlite3_stmt *st = NULL;
-    int rc = wprep(q, W_TOKEN_COUNT,
-                   "SELECT count(*) FROM jobs WHERE token_name=?1 AND state='queued'", &st, err);
-    if (rc != VL_OK)
-        return rc;
-    if (bind_text(st, 1, token) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW)
-        *n = sqlite3_column_int64(st, 0);
-    else
-        rc = db_fail(q->w, err, "token count");
-    sqlite3_reset(st);
+    int rc = VL_OK;
+    VL_CHECK(one_int(q->w, &q->ws[W_TOKEN_COUNT],
+                     "SELECT count(*) FROM jobs WHERE token_name=?1 AND state='queued'",
+                     "token count", token, n, err));
+cleanup:
+    return rc;
+}
+
+/* The job that holds the submission's idempotency key: SRV_Q_REPLAY or SRV_Q_CONFLICT in
+ * op->outcome (a->existing set) while the key is live; an expired key is taken off its job. */
+static int idem_check(struct srv_queue *q, struct op *op, int64_t now)
+{
+    struct submit_arg *a = op->arg;
+    struct vl_error *err = &op->err;
+    struct srv_stmt s = {0};
+    int rc = VL_OK, row = 0;
+    VL_CHECK(wprep(q, &s, W_IDEM, "SELECT seq, id, spec_sha256, created_ms FROM jobs "
+                                  "WHERE idem_key=?1", "idempotency", err));
+    srv_sql_text(&s, 1, a->s->idem_key);
+    VL_CHECK(srv_sql_step(&s, &row, err));
+    if (!row)
+        goto cleanup;
+    char sha[65];
+    int64_t seq = srv_sql_i64(&s, 0);
+    int64_t created = srv_sql_i64(&s, 3);
+    srv_sql_need(&s, 1);
+    srv_sql_need(&s, 2);
+    srv_sql_copy(&s, 1, a->existing, SRV_ID_LEN + 1);
+    srv_sql_copy(&s, 2, sha, sizeof sha);
+    VL_CHECK(srv_sql_row_ok(&s, err));
+    srv_sql_close(&s);
+    if (created >= now - (int64_t)q->o.idem_ttl * 1000) {
+        op->outcome = strcmp(sha, a->s->spec_sha256) == 0 ? SRV_Q_REPLAY : SRV_Q_CONFLICT;
+        goto cleanup;
+    }
+    a->existing[0] = '\0';
+    /* The key expired: forget it on the old job and accept the new one. */
+    VL_CHECK(wprep(q, &s, W_IDEM_CLEAR, "UPDATE jobs SET idem_key=NULL WHERE seq=?1",
+                   "idempotency", err));
+    srv_sql_int(&s, 1, seq);
+    VL_CHECK(srv_sql_run(&s, err));
+cleanup:
+    srv_sql_close(&s);
+    return rc;
+}
+
+static int insert_job(struct srv_queue *q, const struct srv_submit *j, int64_t now,
+                      struct vl_error *err)
+{
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
+    VL_CHECK(wprep(q, &s, W_INSERT,
+                   "INSERT INTO jobs(id, name, state, spec_json, spec_sha256, idem_key, attempt, "
+                   "max_attempts, created_ms, priority, token_name, callback_url, "
+                   "callback_started) VALUES (?1, ?2, 'queued', ?3, ?4, ?5, 1, ?6, ?7, ?8, ?9, "
+                   "?10, ?11)",
+                   "insert", err));
+    srv_sql_text(&s, 1, j->id);
+    srv_sql_text(&s, 2, j->name ? j->name : "");
+    srv_sql_textn(&s, 3, j->spec_json, j->spec_len);
+    srv_sql_text(&s, 4, j->spec_sha256);
+    srv_sql_text(&s, 5, j->idem_key);
+    srv_sql_int(&s, 6, q->o.max_attempts);
+    srv_sql_int(&s, 7, now);
+    srv_sql_int(&s, 8, j->priority);
+    srv_sql_text(&s, 9, j->token_name);
+    srv_sql_text(&s, 10, j->callback_url);
+    srv_sql_int(&s, 11, j->callback_started);
+    VL_CHECK(srv_sql_run(&s, err));
+cleanup:
+    srv_sql_close(&s);
     return rc;
 }
 
@@ -973,67 +1130,29 @@ static int op_submit(struct srv_queue *q, struct op *op)
 {
     struct submit_arg *a = op->arg;
     const struct srv_submit *s = a->s;
-    sqlite3_stmt *st = NULL;
     int rc = VL_OK;
-    struct vl_error *err = &op->err; /* CHECK adds its frames here */
+    struct vl_error *err = &op->err;
     int64_t now = srv_now_ms();
     if (s->idem_key != NULL) {
-        CHECK(wprep(q, W_IDEM, "SELECT seq, id, spec_sha256, created_ms FROM jobs "
-                               "WHERE idem_key=?1", &st, &op->err));
-        bind_text(st, 1, s->idem_key);
-        int r = sqlite3_step(st);
-        if (r == SQLITE_ROW) {
-            int64_t seq = sqlite3_column_int64(st, 0);
-            int64_t created = sqlite3_column_int64(st, 3);
-            if (created >= now - (int64_t)q->o.idem_ttl * 1000) {
-                snprintf(a->existing, SRV_ID_LEN + 1, "%s",
-                         (const char *)sqlite3_column_text(st, 1));
-                int same = strcmp((const char *)sqlite3_column_text(st, 2), s->spec_sha256) == 0;
-                sqlite3_reset(st);
-                return same ? SRV_Q_REPLAY : SRV_Q_CONFLICT;
-            }
-            sqlite3_reset(st);
-            /* The key expired: forget it on the old job and accept the new one. */
-            CHECK(wprep(q, W_IDEM_CLEAR, "UPDATE jobs SET idem_key=NULL WHERE seq=?1", &st,
-                        &op->err));
-            sqlite3_bind_int64(st, 1, seq);
-            if (sqlite3_step(st) != SQLITE_DONE)
-                FAIL(&op->err, VL_EIO, "idempotency: %s", sqlite3_errmsg(q->w));
-        } else if (r != SQLITE_DONE) {
-            FAIL(&op->err, VL_EIO, "idempotency: %s", sqlite3_errmsg(q->w));
-        }
+        VL_CHECK(idem_check(q, op, now));
+        if (op->outcome != 0)
+            goto cleanup;
     }
-    if (q->n_queued_pending >= q->o.max_queued)
-        return SRV_Q_FULL;
+    if (q->n_queued_pending >= q->o.max_queued) {
+        op->outcome = SRV_Q_FULL;
+        goto cleanup;
+    }
     if (s->token_name != NULL && s->token_cap > 0) {
         int64_t mine = 0;
-        CHECK(token_queued(q, s->token_name, &mine, &op->err));
-        if (mine >= s->token_cap)
-            return SRV_Q_TOKEN_FULL;
+        VL_CHECK(token_queued(q, s->token_name, &mine, err));
+        if (mine >= s->token_cap) {
+            op->outcome = SRV_Q_TOKEN_FULL;
+            goto cleanup;
+        }
     }
-    CHECK(wprep(q, W_INSERT,
-                "INSERT INTO jobs(id, name, state, spec_json, spec_sha256, idem_key, attempt, "
-                "max_attempts, created_ms, priority, token_name, callback_url, "
-                "callback_started) VALUES (?1, ?2, 'queued', ?3, ?4, ?5, 1, ?6, ?7, ?8, ?9, "
-                "?10, ?11)",
-                &st, &op->err));
-    bind_text(st, 1, s->id);
-    bind_text(st, 2, s->name ? s->name : "");
-    sqlite3_bind_text(st, 3, s->spec_json, (int)s->spec_len, SQLITE_TRANSIENT);
-    bind_text(st, 4, s->spec_sha256);
-    bind_text(st, 5, s->idem_key);
-    sqlite3_bind_int(st, 6, q->o.max_attempts);
-    sqlite3_bind_int64(st, 7, now);
-    int b = sqlite3_bind_int(st, 8, s->priority);
-    b |= bind_text(st, 9, s->token_name);
-    b |= bind_text(st, 10, s->callback_url);
-    b |= sqlite3_bind_int(st, 11, s->callback_started);
-    if (b != SQLITE_OK || sqlite3_step(st) != SQLITE_DONE)
-        FAIL(&op->err, VL_EIO, "insert: %s", sqlite3_errmsg(q->w));
+    VL_CHECK(insert_job(q, s, now, err));
     op->dq = 1;
 cleanup:
-    if (st != NULL)
-        sqlite3_reset(st);
     return rc;
 }
 
@@ -1042,7 +1161,7 @@ int srv_queue_submit(struct srv_queue *q, const struct srv_submit *s,
 {
     struct submit_arg a = {s, existing_id};
     existing_id[0] = '\0';
-    return run_op_x(q, op_submit, &a, err, 0);
+    return RUN_OP_CLIENT(q, op_submit, &a, err);
 }
 
 struct srv_queue_ticket {
@@ -1069,20 +1188,10 @@ struct srv_queue_ticket *srv_queue_submit_begin(struct srv_queue *q, const struc
     t->op.patient = 0;
     t->op.notify = notify;
     t->op.ctx = ctx;
-    pthread_mutex_lock(&q->mu);
-    if (q->stop) {
-        pthread_mutex_unlock(&q->mu);
+    if (enqueue(q, &t->op, err) != VL_OK) {
         free(t);
-        VL_FAIL(err, VL_EIO, "queue is closed");
         return NULL;
     }
-    if (q->tail != NULL)
-        q->tail->next = &t->op;
-    else
-        q->head = &t->op;
-    q->tail = &t->op;
-    pthread_cond_signal(&q->work_cv);
-    pthread_mutex_unlock(&q->mu);
     return t;
 }
 
@@ -1093,120 +1202,114 @@ int srv_queue_submit_end(struct srv_queue *q, struct srv_queue_ticket *t,
     while (!t->op.done || !t->op.released)
         pthread_cond_wait(&q->done_cv, &q->mu);
     pthread_mutex_unlock(&q->mu);
-    int rc = t->op.rc;
-    if (rc == VL_EIO || rc == VL_ENOMEM || rc == SRV_Q_BUSY) {
-        if (err != NULL && err->code == VL_OK)
-            *err = t->op.err;
-    }
+    int rc = op_result(&t->op, err, __func__, __LINE__);
     snprintf(existing_id, SRV_ID_LEN + 1, "%s", t->existing);
     free(t);
     return rc;
 }
 
-/* Reads the state of a job by id into *state; SRV_Q_NOTFOUND when absent. */
-static int wstate(struct srv_queue *q, const char *id, enum srv_state *state,
+/* Reads the state of a job by id into *state; *found = 0 when there is none. */
+static int wstate(struct srv_queue *q, const char *id, enum srv_state *state, int *found,
                   struct vl_error *err)
 {
-    sqlite3_stmt *st = NULL;
-    int rc = wprep(q, W_STATE, "SELECT state FROM jobs WHERE id=?1", &st, err);
-    if (rc != VL_OK)
-        return rc;
-    bind_text(st, 1, id);
-    int r = sqlite3_step(st);
-    if (r == SQLITE_ROW) {
-        int k = srv_state_from_name((const char *)sqlite3_column_text(st, 0));
-        *state = k < 0 ? SRV_FAILED : (enum srv_state)k;
-    } else if (r == SQLITE_DONE) {
-        rc = SRV_Q_NOTFOUND;
-    } else {
-        rc = db_fail(q->w, err, "state");
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
+    VL_CHECK(wprep(q, &s, W_STATE, "SELECT state FROM jobs WHERE id=?1", "state", err));
+    srv_sql_text(&s, 1, id);
+    VL_CHECK(srv_sql_step(&s, found, err));
+    if (*found) {
+        *state = col_state(&s, 0);
+        VL_CHECK(srv_sql_row_ok(&s, err));
     }
-    sqlite3_reset(st);
+cleanup:
+    srv_sql_close(&s);
     return rc;
 }
 
-static int step_done(struct srv_queue *q, sqlite3_stmt *st, struct vl_error *err,
-                     const char *what)
+/* Runs the cached update i (sql) with the job id as ?1 and, when ms >= 0, ms as ?2. */
+static int update_id(struct srv_queue *q, enum wstmt i, const char *sql, const char *what,
+                     const char *id, int64_t ms, struct vl_error *err)
 {
-    int r = sqlite3_step(st);
-    sqlite3_reset(st);
-    if (r != SQLITE_DONE && r != SQLITE_ROW)
-        return db_fail(q->w, err, what);
-    return VL_OK;
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
+    VL_CHECK(wprep(q, &s, i, sql, what, err));
+    srv_sql_text(&s, 1, id);
+    if (ms >= 0)
+        srv_sql_int(&s, 2, ms);
+    VL_CHECK(srv_sql_run(&s, err));
+cleanup:
+    srv_sql_close(&s);
+    return rc;
 }
 
 static int op_cancel(struct srv_queue *q, struct op *op)
 {
     const char *id = op->arg;
+    struct vl_error *err = &op->err;
+    enum srv_state st = SRV_QUEUED;
+    int rc = VL_OK, found = 0;
     snprintf(op->changed, sizeof op->changed, "%s", id);
-    enum srv_state s;
-    sqlite3_stmt *st = NULL;
-    int rc = wstate(q, id, &s, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    if (srv_state_terminal(s))
-        return SRV_Q_STATE;
-    if (s == SRV_CANCELING)
-        return SRV_Q_CANCELING;
-    if (s == SRV_QUEUED) {
-        rc = wprep(q, W_CANCEL_Q,
-                   "UPDATE jobs SET state='canceled', finished_ms=?2, cancel_requested=1, "
-                   "row_version=row_version+1 WHERE id=?1",
-                   &st, &op->err);
-        if (rc != VL_OK)
-            return rc;
-        bind_text(st, 1, id);
-        sqlite3_bind_int64(st, 2, srv_now_ms());
-        rc = step_done(q, st, &op->err, "cancel");
-        if (rc == VL_OK) {
-            op->dq = -1;
-            rc = SRV_Q_CANCELED;
-        }
-        return rc;
+    VL_CHECK(wstate(q, id, &st, &found, err));
+    if (!found)
+        op->outcome = SRV_Q_NOTFOUND;
+    else if (srv_state_terminal(st))
+        op->outcome = SRV_Q_STATE;
+    else if (st == SRV_CANCELING)
+        op->outcome = SRV_Q_CANCELING;
+    if (op->outcome != 0)
+        goto cleanup;
+    if (st == SRV_QUEUED) {
+        VL_CHECK(update_id(q, W_CANCEL_Q,
+                           "UPDATE jobs SET state='canceled', finished_ms=?2, cancel_requested=1, "
+                           "row_version=row_version+1 WHERE id=?1",
+                           "cancel", id, srv_now_ms(), err));
+        op->dq = -1;
+        op->outcome = SRV_Q_CANCELED;
+        goto cleanup;
     }
-    rc = wprep(q, W_CANCEL_R,
-               "UPDATE jobs SET state='canceling', cancel_requested=1, "
-               "row_version=row_version+1 WHERE id=?1",
-               &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    bind_text(st, 1, id);
-    rc = step_done(q, st, &op->err, "cancel");
-    return rc == VL_OK ? SRV_Q_CANCELING : rc;
+    VL_CHECK(update_id(q, W_CANCEL_R,
+                       "UPDATE jobs SET state='canceling', cancel_requested=1, "
+                       "row_version=row_version+1 WHERE id=?1",
+                       "cancel", id, -1, err));
+    op->outcome = SRV_Q_CANCELING;
+cleanup:
+    return rc;
 }
 
 int srv_queue_cancel(struct srv_queue *q, const char *id, struct vl_error *err)
 {
-    return run_op_x(q, op_cancel, (void *)id, err, 0);
+    return RUN_OP_CLIENT(q, op_cancel, (void *)id, err);
 }
 
 static int op_delete(struct srv_queue *q, struct op *op)
 {
     const char *id = op->arg;
+    struct vl_error *err = &op->err;
+    enum srv_state st = SRV_QUEUED;
+    int rc = VL_OK, found = 0;
     snprintf(op->changed, sizeof op->changed, "%s", id);
-    enum srv_state s;
-    sqlite3_stmt *st = NULL;
-    int rc = wstate(q, id, &s, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    if (!srv_state_terminal(s))
-        return SRV_Q_STATE;
-    rc = wprep(q, W_DELETE, "DELETE FROM jobs WHERE id=?1", &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    bind_text(st, 1, id);
-    return step_done(q, st, &op->err, "delete");
+    VL_CHECK(wstate(q, id, &st, &found, err));
+    if (!found)
+        op->outcome = SRV_Q_NOTFOUND;
+    else if (!srv_state_terminal(st))
+        op->outcome = SRV_Q_STATE;
+    else
+        VL_CHECK(update_id(q, W_DELETE, "DELETE FROM jobs WHERE id=?1", "delete", id, -1, err));
+cleanup:
+    return rc;
 }
 
 int srv_queue_delete(struct srv_queue *q, const char *id, struct vl_error *err)
 {
-    return run_op_x(q, op_delete, (void *)id, err, 0);
+    return RUN_OP_CLIENT(q, op_delete, (void *)id, err);
 }
 
 static int op_claim(struct srv_queue *q, struct op *op)
 {
     struct srv_job **out = op->arg;
-    sqlite3_stmt *st = NULL;
+    struct vl_error *err = &op->err;
+    struct srv_stmt s = {0};
+    int rc = VL_OK, row = 0;
     char sql[2048], cols[900];
     snprintf(cols, sizeof cols, JOB_COLS, "spec_json");
     snprintf(sql, sizeof sql,
@@ -1218,33 +1321,27 @@ static int op_claim(struct srv_queue *q, struct op *op)
              "ORDER BY priority DESC, seq LIMIT 1) "
              "RETURNING %s",
              cols);
-    int rc = wprep(q, W_CLAIM, sql, &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    sqlite3_bind_int64(st, 1, srv_now_ms());
-    int r = sqlite3_step(st);
-    if (r == SQLITE_ROW) {
-        *out = job_from_row(st);
-        /* Step to completion so the UPDATE is finished before RELEASE. */
-        while (sqlite3_step(st) == SQLITE_ROW) {
-        }
-        sqlite3_reset(st);
-        if (*out == NULL)
-            return VL_FAIL(&op->err, VL_ENOMEM, "out of memory");
-        snprintf(op->changed, sizeof op->changed, "%s", (*out)->id);
-        op->dq = -1;
-        return VL_OK;
+    VL_CHECK(wprep(q, &s, W_CLAIM, sql, "claim", err));
+    srv_sql_int(&s, 1, srv_now_ms());
+    VL_CHECK(srv_sql_step(&s, &row, err));
+    if (!row) {
+        op->outcome = SRV_Q_NOTFOUND;
+        goto cleanup;
     }
-    sqlite3_reset(st);
-    if (r == SQLITE_DONE)
-        return SRV_Q_NOTFOUND;
-    return db_fail(q->w, &op->err, "claim");
+    VL_CHECK(job_from_row(&s, out, err));
+    /* Step to completion so the UPDATE is finished before RELEASE. */
+    VL_CHECK(srv_sql_run(&s, err));
+    snprintf(op->changed, sizeof op->changed, "%s", (*out)->id);
+    op->dq = -1;
+cleanup:
+    srv_sql_close(&s);
+    return rc;
 }
 
 int srv_queue_claim(struct srv_queue *q, struct srv_job **out, struct vl_error *err)
 {
     *out = NULL;
-    int rc = run_op(q, op_claim, out, err);
+    int rc = RUN_OP(q, op_claim, out, err);
     if (rc != VL_OK) {
         srv_job_free(*out);
         *out = NULL;
@@ -1260,23 +1357,26 @@ struct worker_arg {
 static int op_worker(struct srv_queue *q, struct op *op)
 {
     struct worker_arg *a = op->arg;
-    sqlite3_stmt *st = NULL;
-    int rc = wprep(q, W_WORKER,
-                   "UPDATE jobs SET worker_pid=?2, worker_start_ticks=?3 WHERE id=?1", &st,
-                   &op->err);
-    if (rc != VL_OK)
-        return rc;
-    bind_text(st, 1, a->id);
-    sqlite3_bind_int64(st, 2, a->pid);
-    sqlite3_bind_int64(st, 3, a->ticks);
-    return step_done(q, st, &op->err, "worker");
+    struct vl_error *err = &op->err;
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
+    VL_CHECK(wprep(q, &s, W_WORKER,
+                   "UPDATE jobs SET worker_pid=?2, worker_start_ticks=?3 WHERE id=?1", "worker",
+                   err));
+    srv_sql_text(&s, 1, a->id);
+    srv_sql_int(&s, 2, a->pid);
+    srv_sql_int(&s, 3, a->ticks);
+    VL_CHECK(srv_sql_run(&s, err));
+cleanup:
+    srv_sql_close(&s);
+    return rc;
 }
 
 int srv_queue_set_worker(struct srv_queue *q, const char *id, int64_t pid, int64_t start_ticks,
                          struct vl_error *err)
 {
     struct worker_arg a = {id, pid, start_ticks};
-    return run_op(q, op_worker, &a, err);
+    return RUN_OP(q, op_worker, &a, err);
 }
 
 struct progress_arg {
@@ -1289,28 +1389,31 @@ struct progress_arg {
 static int op_progress(struct srv_queue *q, struct op *op)
 {
     struct progress_arg *a = op->arg;
+    struct vl_error *err = &op->err;
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
     snprintf(op->changed, sizeof op->changed, "%s", a->id);
-    sqlite3_stmt *st = NULL;
-    int rc = wprep(q, W_PROGRESS,
+    VL_CHECK(wprep(q, &s, W_PROGRESS,
                    "UPDATE jobs SET progress_fraction=?2, progress_step=?3, "
                    "progress_message=?4, progress_ms=?5, row_version=row_version+1 "
                    "WHERE id=?1 AND state IN ('running','canceling')",
-                   &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    bind_text(st, 1, a->id);
-    sqlite3_bind_double(st, 2, a->fraction);
-    sqlite3_bind_int64(st, 3, a->step);
-    bind_text(st, 4, a->message);
-    sqlite3_bind_int64(st, 5, srv_now_ms());
-    return step_done(q, st, &op->err, "progress");
+                   "progress", err));
+    srv_sql_text(&s, 1, a->id);
+    srv_sql_double(&s, 2, a->fraction);
+    srv_sql_int(&s, 3, a->step);
+    srv_sql_text(&s, 4, a->message);
+    srv_sql_int(&s, 5, srv_now_ms());
+    VL_CHECK(srv_sql_run(&s, err));
+cleanup:
+    srv_sql_close(&s);
+    return rc;
 }
 
 int srv_queue_progress(struct srv_queue *q, const char *id, double fraction, int64_t step,
                        const char *message, struct vl_error *err)
 {
     struct progress_arg a = {id, fraction, step, message};
-    return run_op(q, op_progress, &a, err);
+    return RUN_OP(q, op_progress, &a, err);
 }
 
 struct finish_arg {
@@ -1321,10 +1424,12 @@ struct finish_arg {
 static int op_finish(struct srv_queue *q, struct op *op)
 {
     struct finish_arg *a = op->arg;
-    snprintf(op->changed, sizeof op->changed, "%s", a->id);
     const struct srv_finish *f = a->f;
-    sqlite3_stmt *st = NULL;
-    int rc = wprep(q, W_FINISH,
+    struct vl_error *err = &op->err;
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
+    snprintf(op->changed, sizeof op->changed, "%s", a->id);
+    VL_CHECK(wprep(q, &s, W_FINISH,
                    "UPDATE jobs SET state=?2, failure_kind=?3, failure_detail=?4, "
                    "summary_json=?5, exit_code=?6, exit_signal=?7, finished_ms=?8, "
                    "worker_pid=NULL, worker_start_ticks=NULL, row_version=row_version+1, "
@@ -1333,22 +1438,22 @@ static int op_finish(struct srv_queue *q, struct op *op)
                    "progress_message=CASE WHEN ?2='succeeded' THEN 'finished' "
                    "ELSE progress_message END "
                    "WHERE id=?1 AND state IN ('running','canceling')",
-                   &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    bind_text(st, 1, a->id);
-    bind_text(st, 2, srv_state_name(f->state));
-    bind_text(st, 3, f->failure_kind);
-    bind_text(st, 4, f->failure_detail);
-    bind_text(st, 5, f->summary_json);
+                   "finish", err));
+    srv_sql_text(&s, 1, a->id);
+    srv_sql_text(&s, 2, srv_state_name(f->state));
+    srv_sql_text(&s, 3, f->failure_kind);
+    srv_sql_text(&s, 4, f->failure_detail);
+    srv_sql_text(&s, 5, f->summary_json);
     if (f->has_exit) {
-        sqlite3_bind_int(st, 6, f->exit_code);
-        sqlite3_bind_int(st, 7, f->exit_signal);
+        srv_sql_int(&s, 6, f->exit_code);
+        srv_sql_int(&s, 7, f->exit_signal);
     }
-    sqlite3_bind_int64(st, 8, srv_now_ms());
-    rc = step_done(q, st, &op->err, "finish");
-    if (rc == VL_OK && sqlite3_changes(q->w) == 0)
-        rc = SRV_Q_STATE;
+    srv_sql_int(&s, 8, srv_now_ms());
+    VL_CHECK(srv_sql_run(&s, err));
+    if (sqlite3_changes(q->w) == 0)
+        op->outcome = SRV_Q_STATE;
+cleanup:
+    srv_sql_close(&s);
     return rc;
 }
 
@@ -1356,43 +1461,44 @@ int srv_queue_finish(struct srv_queue *q, const char *id, const struct srv_finis
                      struct vl_error *err)
 {
     struct finish_arg a = {id, f};
-    return run_op(q, op_finish, &a, err);
+    return RUN_OP(q, op_finish, &a, err);
 }
 
 static int op_requeue(struct srv_queue *q, struct op *op)
 {
     const char *id = op->arg;
+    struct vl_error *err = &op->err;
+    enum srv_state st = SRV_QUEUED;
+    int rc = VL_OK, found = 0;
     snprintf(op->changed, sizeof op->changed, "%s", id);
-    enum srv_state s;
-    sqlite3_stmt *st = NULL;
-    int rc = wstate(q, id, &s, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    if (s != SRV_RUNNING && s != SRV_CANCELING)
-        return SRV_Q_STATE;
-    rc = wprep(q, W_REQUEUE,
-               "UPDATE jobs SET state=CASE WHEN state='canceling' THEN 'canceled' "
-               "ELSE 'queued' END, "
-               "started_ms=CASE WHEN state='canceling' THEN started_ms ELSE NULL END, "
-               "finished_ms=CASE WHEN state='canceling' THEN ?2 ELSE NULL END, "
-               "worker_pid=NULL, worker_start_ticks=NULL, backend_job_id=NULL, "
-               "progress_fraction=NULL, "
-               "progress_step=NULL, progress_message=NULL, progress_ms=NULL, "
-               "row_version=row_version+1 WHERE id=?1",
-               &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    bind_text(st, 1, id);
-    sqlite3_bind_int64(st, 2, srv_now_ms());
-    rc = step_done(q, st, &op->err, "requeue");
-    if (rc == VL_OK && s == SRV_RUNNING)
+    VL_CHECK(wstate(q, id, &st, &found, err));
+    if (!found) {
+        op->outcome = SRV_Q_NOTFOUND;
+        goto cleanup;
+    }
+    if (st != SRV_RUNNING && st != SRV_CANCELING) {
+        op->outcome = SRV_Q_STATE;
+        goto cleanup;
+    }
+    VL_CHECK(update_id(q, W_REQUEUE,
+                       "UPDATE jobs SET state=CASE WHEN state='canceling' THEN 'canceled' "
+                       "ELSE 'queued' END, "
+                       "started_ms=CASE WHEN state='canceling' THEN started_ms ELSE NULL END, "
+                       "finished_ms=CASE WHEN state='canceling' THEN ?2 ELSE NULL END, "
+                       "worker_pid=NULL, worker_start_ticks=NULL, backend_job_id=NULL, "
+                       "progress_fraction=NULL, "
+                       "progress_step=NULL, progress_message=NULL, progress_ms=NULL, "
+                       "row_version=row_version+1 WHERE id=?1",
+                       "requeue", id, srv_now_ms(), err));
+    if (st == SRV_RUNNING)
         op->dq = 1;
+cleanup:
     return rc;
 }
 
 int srv_queue_requeue(struct srv_queue *q, const char *id, struct vl_error *err)
 {
-    return run_op(q, op_requeue, (void *)id, err);
+    return RUN_OP(q, op_requeue, (void *)id, err);
 }
 
 struct recover_arg {
@@ -1402,42 +1508,60 @@ struct recover_arg {
     int requeued, lost, canceled, attached;
 };
 
+/* Scans the jobs a dead daemon left running or canceling: counts what recovery does to them
+ * into a and calls the stray callback for each recorded worker. Any error of the scan fails
+ * the recovery (nothing is updated with partial counts). */
+static int recover_scan(struct srv_queue *q, struct recover_arg *a, struct vl_error *err)
+{
+    struct srv_stmt s = {0};
+    int rc = VL_OK, row = 1;
+    struct recover_arg n = *a;
+    VL_CHECK(srv_sql_prepare(&s, q->w, NULL,
+                             "SELECT state, attempt, max_attempts, worker_pid, "
+                             "worker_start_ticks, backend_job_id FROM jobs "
+                             "WHERE state IN ('running','canceling')",
+                             "recovery scan", err));
+    for (;;) {
+        VL_CHECK(srv_sql_step(&s, &row, err));
+        if (!row)
+            break;
+        enum srv_state st = col_state(&s, 0);
+        int attempt = srv_sql_int_col(&s, 1), max = srv_sql_int_col(&s, 2);
+        int64_t pid = srv_sql_i64(&s, 3), ticks = srv_sql_i64(&s, 4);
+        int held = !srv_sql_is_null(&s, 5);
+        VL_CHECK(srv_sql_row_ok(&s, err));
+        if (a->keep_backend && held) {
+            n.attached++;
+            continue;
+        }
+        if (pid > 0 && a->stray != NULL)
+            a->stray(pid, ticks, a->ctx);
+        if (st == SRV_CANCELING)
+            n.canceled++;
+        else if (attempt < max)
+            n.requeued++;
+        else
+            n.lost++;
+    }
+    *a = n;
+cleanup:
+    srv_sql_close(&s);
+    return rc;
+}
+
 static int op_recover(struct srv_queue *q, struct op *op)
 {
     struct recover_arg *a = op->arg;
-    sqlite3_stmt *st = NULL;
+    struct vl_error *err = &op->err;
     int rc = VL_OK;
     op->changed_all = 1;
+    VL_CHECK(recover_scan(q, a, err));
     /* With keep_backend, a job an external scheduler holds (backend_job_id set) is left as it
      * is: the executor re-attaches to it. */
     const char *which = a->keep_backend
                             ? "state IN ('running','canceling') AND backend_job_id IS NULL"
                             : "state IN ('running','canceling')";
     char sql[2048];
-    snprintf(sql, sizeof sql,
-             "SELECT id, state, attempt, max_attempts, worker_pid, worker_start_ticks, "
-             "backend_job_id FROM jobs WHERE state IN ('running','canceling')");
-    if (sqlite3_prepare_v2(q->w, sql, -1, &st, NULL) != SQLITE_OK)
-        return db_fail(q->w, &op->err, "recover");
-    while (sqlite3_step(st) == SQLITE_ROW) {
-        if (a->keep_backend && sqlite3_column_type(st, 6) != SQLITE_NULL) {
-            a->attached++;
-            continue;
-        }
-        int64_t pid = col_i64(st, 4);
-        if (pid > 0 && a->stray != NULL)
-            a->stray(pid, col_i64(st, 5), a->ctx);
-        const char *state = (const char *)sqlite3_column_text(st, 1);
-        int attempt = sqlite3_column_int(st, 2);
-        int max = sqlite3_column_int(st, 3);
-        if (strcmp(state, "canceling") == 0)
-            a->canceled++;
-        else if (attempt < max)
-            a->requeued++;
-        else
-            a->lost++;
-    }
-    sqlite3_finalize(st);
     snprintf(sql, sizeof sql,
              "UPDATE jobs SET "
              " state=CASE WHEN state='canceling' THEN 'canceled'"
@@ -1447,7 +1571,7 @@ static int op_recover(struct srv_queue *q, struct op *op)
              " failure_detail=CASE WHEN state='running' AND attempt>=max_attempts THEN"
              "  'the daemon stopped while the job ran, ' || attempt || ' times' ELSE NULL END,"
              " finished_ms=CASE WHEN state='canceling' OR attempt>=max_attempts"
-             "  THEN CAST((julianday('now')-2440587.5)*86400000.0 AS INTEGER) ELSE NULL END,"
+             "  THEN " NOW_MS " ELSE NULL END,"
              " started_ms=CASE WHEN state='running' AND attempt<max_attempts THEN NULL"
              "  ELSE started_ms END,"
              " attempt=CASE WHEN state='running' AND attempt<max_attempts THEN attempt+1"
@@ -1456,9 +1580,13 @@ static int op_recover(struct srv_queue *q, struct op *op)
              " row_version=row_version+1 "
              "WHERE %s",
              which);
-    rc = exec(q->w, sql, &op->err);
-    if (rc == VL_OK)
-        op->dq = a->requeued;
+    struct srv_stmt s = {0};
+    VL_CHECK(srv_sql_prepare(&s, q->w, NULL, sql, "recovery", err));
+    rc = srv_sql_run(&s, err);
+    srv_sql_close(&s);
+    VL_CHECK(rc);
+    op->dq = a->requeued;
+cleanup:
     return rc;
 }
 
@@ -1475,7 +1603,9 @@ int srv_queue_recover_keep(struct srv_queue *q, int keep_backend,
                            struct vl_error *err)
 {
     struct recover_arg a = {stray, ctx, keep_backend, 0, 0, 0, 0};
-    int rc = run_op(q, op_recover, &a, err);
+    int rc = RUN_OP(q, op_recover, &a, err);
+    if (rc != VL_OK)
+        a.requeued = a.lost = a.canceled = a.attached = 0; /* nothing was changed */
     *requeued = a.requeued;
     *lost = a.lost;
     *canceled = a.canceled;
@@ -1491,19 +1621,21 @@ struct backend_arg {
 static int op_backend(struct srv_queue *q, struct op *op)
 {
     struct backend_arg *a = op->arg;
-    sqlite3_stmt *st = NULL;
+    struct vl_error *err = &op->err;
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
     snprintf(op->changed, sizeof op->changed, "%s", a->id);
-    int rc = wprep(q, W_BACKEND,
+    VL_CHECK(wprep(q, &s, W_BACKEND,
                    "UPDATE jobs SET backend_job_id=?2, row_version=row_version+1 "
                    "WHERE id=?1 AND state IN ('running','canceling')",
-                   &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    bind_text(st, 1, a->id);
-    bind_text(st, 2, a->backend);
-    rc = step_done(q, st, &op->err, "backend");
-    if (rc == VL_OK && sqlite3_changes(q->w) == 0)
-        rc = SRV_Q_STATE;
+                   "backend", err));
+    srv_sql_text(&s, 1, a->id);
+    srv_sql_text(&s, 2, a->backend);
+    VL_CHECK(srv_sql_run(&s, err));
+    if (sqlite3_changes(q->w) == 0)
+        op->outcome = SRV_Q_STATE;
+cleanup:
+    srv_sql_close(&s);
     return rc;
 }
 
@@ -1511,7 +1643,7 @@ int srv_queue_set_backend(struct srv_queue *q, const char *id, const char *backe
                           struct vl_error *err)
 {
     struct backend_arg a = {id, backend_job_id};
-    return run_op(q, op_backend, &a, err);
+    return RUN_OP(q, op_backend, &a, err);
 }
 
 void srv_queue_set_listener(struct srv_queue *q, void (*fn)(const char *id, void *ctx),
@@ -1534,103 +1666,107 @@ void srv_queue_stats(struct srv_queue *q, struct srv_queue_stats *s)
 
 /* ---- sweeps ---- */
 
-/* Prepares sql on the writer connection (a one-off statement, finalized by the caller). */
-static int wprep_once(struct srv_queue *q, const char *sql, sqlite3_stmt **st,
-                      struct vl_error *err)
-{
-    *st = NULL;
-    if (sqlite3_prepare_v2(q->w, sql, -1, st, NULL) != SQLITE_OK)
-        return db_fail(q->w, err, "prepare");
-    return VL_OK;
-}
-
-static int insert_sweep_row(struct srv_queue *q, const struct srv_sweep_submit *s, int64_t now,
+static int insert_sweep_row(struct srv_queue *q, const struct srv_sweep_submit *w, int64_t now,
                             struct vl_error *err)
 {
-    sqlite3_stmt *st = NULL;
-    int rc = wprep_once(q,
-                        "INSERT INTO sweeps(id, name, mode, parameters_json, n_jobs, priority, "
-                        "token_name, created_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-                        &st, err);
-    if (rc != VL_OK)
-        return rc;
-    int b = bind_text(st, 1, s->id);
-    b |= bind_text(st, 2, s->name);
-    b |= bind_text(st, 3, s->mode);
-    b |= bind_text(st, 4, s->parameters_json);
-    b |= sqlite3_bind_int64(st, 5, (sqlite3_int64)s->n);
-    b |= sqlite3_bind_int(st, 6, s->priority);
-    b |= bind_text(st, 7, s->token_name);
-    b |= sqlite3_bind_int64(st, 8, now);
-    if (b != SQLITE_OK || sqlite3_step(st) != SQLITE_DONE)
-        rc = db_fail(q->w, err, "insert sweep");
-    sqlite3_finalize(st);
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
+    VL_CHECK(srv_sql_prepare(&s, q->w, NULL,
+                             "INSERT INTO sweeps(id, name, mode, parameters_json, n_jobs, "
+                             "priority, token_name, created_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, "
+                             "?7, ?8)",
+                             "insert sweep", err));
+    srv_sql_text(&s, 1, w->id);
+    srv_sql_text(&s, 2, w->name);
+    srv_sql_text(&s, 3, w->mode);
+    srv_sql_text(&s, 4, w->parameters_json);
+    srv_sql_int(&s, 5, (int64_t)w->n);
+    srv_sql_int(&s, 6, w->priority);
+    srv_sql_text(&s, 7, w->token_name);
+    srv_sql_int(&s, 8, now);
+    VL_CHECK(srv_sql_run(&s, err));
+cleanup:
+    srv_sql_close(&s);
     return rc;
 }
 
-static int insert_sweep_jobs(struct srv_queue *q, const struct srv_sweep_submit *s, int64_t now,
+/* Binds job k of sweep w to the insert of insert_sweep_jobs. */
+static void bind_sweep_job(struct srv_queue *q, struct srv_stmt *s,
+                           const struct srv_sweep_submit *w, size_t k, int64_t now)
+{
+    const struct srv_sweep_job *j = &w->jobs[k];
+    char name[300];
+    snprintf(name, sizeof name, "%.250s #%zu", w->name, k);
+    srv_sql_text(s, 1, j->id);
+    srv_sql_text(s, 2, name);
+    srv_sql_textn(s, 3, j->spec_json, j->spec_len);
+    srv_sql_text(s, 4, j->spec_sha256);
+    srv_sql_int(s, 5, q->o.max_attempts);
+    srv_sql_int(s, 6, now);
+    srv_sql_int(s, 7, w->priority);
+    srv_sql_text(s, 8, w->token_name);
+    srv_sql_text(s, 9, w->id);
+    srv_sql_int(s, 10, (int64_t)k);
+    srv_sql_text(s, 11, j->values_json);
+    srv_sql_text(s, 12, w->callback_url);
+    srv_sql_int(s, 13, w->callback_started);
+}
+
+static int insert_sweep_jobs(struct srv_queue *q, const struct srv_sweep_submit *w, int64_t now,
                              struct vl_error *err)
 {
-    sqlite3_stmt *st = NULL;
-    int rc = wprep_once(q,
-                        "INSERT INTO jobs(id, name, state, spec_json, spec_sha256, attempt, "
-                        "max_attempts, created_ms, priority, token_name, sweep_id, sweep_index, "
-                        "sweep_values, callback_url, callback_started) VALUES (?1, ?2, 'queued', "
-                        "?3, ?4, 1, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)",
-                        &st, err);
-    for (size_t k = 0; rc == VL_OK && k < s->n; k++) {
-        const struct srv_sweep_job *j = &s->jobs[k];
-        char name[300];
-        snprintf(name, sizeof name, "%.250s #%zu", s->name, k);
-        int b = sqlite3_reset(st); /* the previous step was DONE: SQLITE_OK */
-        b |= bind_text(st, 1, j->id);
-        b |= bind_text(st, 2, name);
-        b |= sqlite3_bind_text(st, 3, j->spec_json, (int)j->spec_len, SQLITE_TRANSIENT);
-        b |= bind_text(st, 4, j->spec_sha256);
-        b |= sqlite3_bind_int(st, 5, q->o.max_attempts);
-        b |= sqlite3_bind_int64(st, 6, now);
-        b |= sqlite3_bind_int(st, 7, s->priority);
-        b |= bind_text(st, 8, s->token_name);
-        b |= bind_text(st, 9, s->id);
-        b |= sqlite3_bind_int64(st, 10, (sqlite3_int64)k);
-        b |= bind_text(st, 11, j->values_json);
-        b |= bind_text(st, 12, s->callback_url);
-        b |= sqlite3_bind_int(st, 13, s->callback_started);
-        if (b != SQLITE_OK || sqlite3_step(st) != SQLITE_DONE)
-            rc = db_fail(q->w, err, "insert sweep job");
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
+    /* one statement, cached for the sweep (slot) and reset for each job */
+    sqlite3_stmt *slot = NULL;
+    for (size_t k = 0; k < w->n; k++) {
+        VL_CHECK(srv_sql_prepare(&s, q->w, &slot,
+                                 "INSERT INTO jobs(id, name, state, spec_json, spec_sha256, "
+                                 "attempt, max_attempts, created_ms, priority, token_name, "
+                                 "sweep_id, sweep_index, sweep_values, callback_url, "
+                                 "callback_started) VALUES (?1, ?2, 'queued', ?3, ?4, 1, ?5, ?6, "
+                                 "?7, ?8, ?9, ?10, ?11, ?12, ?13)",
+                                 "insert sweep job", err));
+        bind_sweep_job(q, &s, w, k, now);
+        VL_CHECK(srv_sql_run(&s, err));
     }
-    sqlite3_finalize(st);
+cleanup:
+    srv_sql_close(&s);
+    sqlite3_finalize(slot);
     return rc;
 }
 
 static int op_submit_sweep(struct srv_queue *q, struct op *op)
 {
-    const struct srv_sweep_submit *s = op->arg;
+    const struct srv_sweep_submit *w = op->arg;
+    struct vl_error *err = &op->err;
     int64_t now = srv_now_ms();
+    int rc = VL_OK;
     op->changed_all = 1;
-    if (q->n_queued_pending + (long)s->n > q->o.max_queued)
-        return SRV_Q_FULL;
-    if (s->token_name != NULL && s->token_cap > 0) {
-        int64_t mine = 0;
-        int rc = token_queued(q, s->token_name, &mine, &op->err);
-        if (rc != VL_OK)
-            return rc;
-        if (mine + (int64_t)s->n > s->token_cap)
-            return SRV_Q_TOKEN_FULL;
+    if (q->n_queued_pending + (long)w->n > q->o.max_queued) {
+        op->outcome = SRV_Q_FULL;
+        goto cleanup;
     }
-    /* any failure below returns VL_EIO, and the writer rolls the whole operation back */
-    int rc = insert_sweep_row(q, s, now, &op->err);
-    if (rc == VL_OK)
-        rc = insert_sweep_jobs(q, s, now, &op->err);
-    if (rc == VL_OK)
-        op->dq = (long)s->n;
+    if (w->token_name != NULL && w->token_cap > 0) {
+        int64_t mine = 0;
+        VL_CHECK(token_queued(q, w->token_name, &mine, err));
+        if (mine + (int64_t)w->n > w->token_cap) {
+            op->outcome = SRV_Q_TOKEN_FULL;
+            goto cleanup;
+        }
+    }
+    /* any failure below fails the operation, and the writer rolls all of it back */
+    VL_CHECK(insert_sweep_row(q, w, now, err));
+    VL_CHECK(insert_sweep_jobs(q, w, now, err));
+    op->dq = (long)w->n;
+cleanup:
     return rc;
 }
 
 int srv_queue_submit_sweep(struct srv_queue *q, const struct srv_sweep_submit *s,
                            struct vl_error *err)
 {
-    return run_op_x(q, op_submit_sweep, (void *)s, err, 0);
+    return RUN_OP_CLIENT(q, op_submit_sweep, (void *)s, err);
 }
 
 void srv_sweep_rec_free(struct srv_sweep_rec *s)
@@ -1647,108 +1783,92 @@ void srv_sweep_rec_free(struct srv_sweep_rec *s)
 static int sweep_counts(sqlite3 *db, const char *id, long counts[SRV_NSTATES],
                         struct vl_error *err)
 {
-    sqlite3_stmt *st = NULL;
-    if (sqlite3_prepare_v2(db, "SELECT state, count(*) FROM jobs WHERE sweep_id=?1 GROUP BY state",
-                           -1, &st, NULL) != SQLITE_OK)
-        return db_fail(db, err, "sweep counts");
-    int s = bind_text(st, 1, id) == SQLITE_OK ? SQLITE_ROW : SQLITE_ERROR;
-    while (s == SQLITE_ROW && (s = sqlite3_step(st)) == SQLITE_ROW) {
-        int k = srv_state_from_name(col_text(st, 0));
-        if (k >= 0)
-            counts[k] = (long)sqlite3_column_int64(st, 1);
-    }
-    sqlite3_finalize(st);
-    return s == SQLITE_DONE ? VL_OK : db_fail(db, err, "sweep counts");
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
+    VL_CHECK(srv_sql_prepare(&s, db, NULL,
+                             "SELECT state, count(*) FROM jobs WHERE sweep_id=?1 GROUP BY state",
+                             "sweep counts", err));
+    srv_sql_text(&s, 1, id);
+    VL_CHECK(read_counts(&s, counts, err));
+cleanup:
+    srv_sql_close(&s);
+    return rc;
+}
+
+/* Reads the sweep row of srv_queue_sweep_get into a new record. */
+static int sweep_from_row(struct srv_stmt *s, struct srv_sweep_rec **out, struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct srv_sweep_rec *w = calloc(1, sizeof *w);
+    if (w == NULL)
+        VL_FAIL_GOTO(err, VL_ENOMEM, "sweep: out of memory");
+    for (int i = 0; i < 4; i++)
+        srv_sql_need(s, i);
+    srv_sql_copy(s, 0, w->id, sizeof w->id);
+    w->name = srv_sql_dup(s, 1);
+    w->mode = srv_sql_dup(s, 2);
+    w->parameters_json = srv_sql_dup(s, 3);
+    w->n_jobs = (long)srv_sql_i64(s, 4);
+    w->priority = srv_sql_int_col(s, 5);
+    w->token_name = srv_sql_dup(s, 6);
+    w->created_ms = srv_sql_i64(s, 7);
+    VL_CHECK(srv_sql_row_ok(s, err));
+    *out = w;
+    w = NULL;
+cleanup:
+    srv_sweep_rec_free(w);
+    return rc;
 }
 
 int srv_queue_sweep_get(struct srv_queue *q, const char *id, struct srv_sweep_rec **out,
                         struct vl_error *err)
 {
-    int rc = VL_OK;
+    int rc = VL_OK, row = 0;
     struct rconn *r = NULL;
-    sqlite3_stmt *st = NULL;
+    struct srv_stmt s = {0};
     struct srv_sweep_rec *w = NULL;
     *out = NULL;
-    CHECK(rget(q, &r, err));
-    if (sqlite3_prepare_v2(r->db, "SELECT id, name, mode, parameters_json, n_jobs, priority, "
-                           "token_name, created_ms FROM sweeps WHERE id=?1", -1, &st,
-                           NULL) != SQLITE_OK)
-        FAIL(err, VL_EIO, "sweep: %s", sqlite3_errmsg(r->db));
-    if (bind_text(st, 1, id) != SQLITE_OK)
-        FAIL(err, VL_EIO, "sweep: %s", sqlite3_errmsg(r->db));
-    int s = sqlite3_step(st);
-    if (s == SQLITE_DONE)
-        FAIL(err, SRV_Q_NOTFOUND, "no such sweep");
-    if (s != SQLITE_ROW)
-        FAIL(err, VL_EIO, "sweep: %s", sqlite3_errmsg(r->db));
-    w = calloc(1, sizeof *w);
-    if (w == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
-    snprintf(w->id, sizeof w->id, "%s", col_text(st, 0));
-    w->name = col_dup(st, 1);
-    w->mode = col_dup(st, 2);
-    w->parameters_json = col_dup(st, 3);
-    w->n_jobs = (long)sqlite3_column_int64(st, 4);
-    w->priority = sqlite3_column_int(st, 5);
-    w->token_name = col_dup(st, 6);
-    w->created_ms = sqlite3_column_int64(st, 7);
-    if (w->name == NULL || w->mode == NULL || w->parameters_json == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
-    CHECK(sweep_counts(r->db, id, w->counts, err));
+    VL_CHECK(rget(q, &r, err));
+    VL_CHECK(srv_sql_prepare(&s, r->db, NULL,
+                             "SELECT id, name, mode, parameters_json, n_jobs, priority, "
+                             "token_name, created_ms FROM sweeps WHERE id=?1",
+                             "sweep", err));
+    srv_sql_text(&s, 1, id);
+    VL_CHECK(srv_sql_step(&s, &row, err));
+    if (!row) {
+        rc = SRV_Q_NOTFOUND;
+        goto cleanup;
+    }
+    VL_CHECK(sweep_from_row(&s, &w, err));
+    VL_CHECK(sweep_counts(r->db, id, w->counts, err));
     *out = w;
     w = NULL;
 cleanup:
     srv_sweep_rec_free(w);
-    sqlite3_finalize(st);
-    if (r != NULL)
-        rput(q, r);
-    return rc;
+    srv_sql_close(&s);
+    rput(q, r);
+    return logged(rc, err, __func__);
 }
 
 int srv_queue_sweep_jobs(struct srv_queue *q, const char *id, struct srv_job ***out, int *n,
                          struct vl_error *err)
 {
-    int rc = VL_OK;
+    int rc = VL_OK, more = 0;
     struct rconn *r = NULL;
-    sqlite3_stmt *st = NULL;
-    struct srv_job **jobs = NULL;
-    int cnt = 0, cap = 0;
+    struct srv_stmt s = {0};
     *out = NULL;
     *n = 0;
     char cols[1024], sql[1400];
     snprintf(cols, sizeof cols, JOB_COLS, "NULL");
     snprintf(sql, sizeof sql, "SELECT %s FROM jobs WHERE sweep_id=?1 ORDER BY sweep_index", cols);
-    CHECK(rget(q, &r, err));
-    if (sqlite3_prepare_v2(r->db, sql, -1, &st, NULL) != SQLITE_OK)
-        FAIL(err, VL_EIO, "sweep jobs: %s", sqlite3_errmsg(r->db));
-    if (bind_text(st, 1, id) != SQLITE_OK)
-        FAIL(err, VL_EIO, "sweep jobs: %s", sqlite3_errmsg(r->db));
-    int s;
-    while ((s = sqlite3_step(st)) == SQLITE_ROW) {
-        if (cnt == cap) {
-            int nc = cap ? cap * 2 : 64;
-            struct srv_job **nj = realloc(jobs, (size_t)nc * sizeof *nj);
-            if (nj == NULL)
-                FAIL(err, VL_ENOMEM, "out of memory");
-            jobs = nj;
-            cap = nc;
-        }
-        jobs[cnt] = job_from_row(st);
-        if (jobs[cnt] == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory");
-        cnt++;
-    }
-    if (s != SQLITE_DONE)
-        FAIL(err, VL_EIO, "sweep jobs: %s", sqlite3_errmsg(r->db));
-    *out = jobs;
-    *n = cnt;
-    jobs = NULL;
+    VL_CHECK(rget(q, &r, err));
+    VL_CHECK(srv_sql_prepare(&s, r->db, NULL, sql, "sweep jobs", err));
+    srv_sql_text(&s, 1, id);
+    VL_CHECK(read_jobs(&s, -1, out, n, &more, err));
 cleanup:
-    srv_jobs_free(jobs, cnt);
-    sqlite3_finalize(st);
-    if (r != NULL)
-        rput(q, r);
-    return rc;
+    srv_sql_close(&s);
+    rput(q, r);
+    return logged(rc, err, __func__);
 }
 
 struct sweep_cancel_arg {
@@ -1757,78 +1877,95 @@ struct sweep_cancel_arg {
     int n_running, n_canceled;
 };
 
+/* Appends a running job's id to a->running. */
+static int add_running(struct sweep_cancel_arg *a, int *cap, const char *id,
+                       struct vl_error *err)
+{
+    if (a->n_running == *cap) {
+        int nc = *cap ? *cap * 2 : 16;
+        char *nr = realloc(a->running, (size_t)nc * (SRV_ID_LEN + 1));
+        if (nr == NULL)
+            return VL_FAIL(err, VL_ENOMEM, "sweep cancel: out of memory");
+        a->running = nr;
+        *cap = nc;
+    }
+    snprintf(a->running + (size_t)a->n_running * (SRV_ID_LEN + 1), SRV_ID_LEN + 1, "%s", id);
+    a->n_running++;
+    return VL_OK;
+}
+
 /* The ids of the sweep's running jobs into a->running. */
 static int sweep_running(struct srv_queue *q, struct sweep_cancel_arg *a, struct vl_error *err)
 {
-    sqlite3_stmt *st = NULL;
-    int rc = wprep_once(q, "SELECT id FROM jobs WHERE sweep_id=?1 AND state='running'", &st, err);
-    if (rc != VL_OK)
-        return rc;
-    int cap = 0;
-    int s = bind_text(st, 1, a->id) == SQLITE_OK ? SQLITE_ROW : SQLITE_ERROR;
-    while (rc == VL_OK && s == SQLITE_ROW && (s = sqlite3_step(st)) == SQLITE_ROW) {
-        if (a->n_running == cap) {
-            cap = cap ? cap * 2 : 16;
-            char *nr = realloc(a->running, (size_t)cap * (SRV_ID_LEN + 1));
-            if (nr == NULL) {
-                rc = VL_FAIL(err, VL_ENOMEM, "out of memory");
-                break;
-            }
-            a->running = nr;
-        }
-        snprintf(a->running + (size_t)a->n_running * (SRV_ID_LEN + 1), SRV_ID_LEN + 1, "%s",
-                 col_text(st, 0));
-        a->n_running++;
+    struct srv_stmt s = {0};
+    int rc = VL_OK, row = 1, cap = 0;
+    VL_CHECK(srv_sql_prepare(&s, q->w, NULL,
+                             "SELECT id FROM jobs WHERE sweep_id=?1 AND state='running'",
+                             "sweep cancel", err));
+    srv_sql_text(&s, 1, a->id);
+    for (;;) {
+        VL_CHECK(srv_sql_step(&s, &row, err));
+        if (!row)
+            break;
+        char id[SRV_ID_LEN + 1];
+        srv_sql_need(&s, 0);
+        srv_sql_copy(&s, 0, id, sizeof id);
+        VL_CHECK(srv_sql_row_ok(&s, err));
+        VL_CHECK(add_running(a, &cap, id, err));
     }
-    if (rc == VL_OK && s != SQLITE_DONE)
-        rc = db_fail(q->w, err, "sweep cancel");
-    sqlite3_finalize(st);
+cleanup:
+    srv_sql_close(&s);
+    return rc;
+}
+
+/* Runs a one-off statement with the sweep id as ?1 and, when ms >= 0, ms as ?2. */
+static int sweep_update(struct srv_queue *q, const char *sql, const char *id, int64_t ms,
+                        struct vl_error *err)
+{
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
+    VL_CHECK(srv_sql_prepare(&s, q->w, NULL, sql, "sweep cancel", err));
+    srv_sql_text(&s, 1, id);
+    if (ms >= 0)
+        srv_sql_int(&s, 2, ms);
+    VL_CHECK(srv_sql_run(&s, err));
+cleanup:
+    srv_sql_close(&s);
     return rc;
 }
 
 static int op_sweep_cancel(struct srv_queue *q, struct op *op)
 {
     struct sweep_cancel_arg *a = op->arg;
-    sqlite3_stmt *st = NULL;
+    struct vl_error *err = &op->err;
+    int rc = VL_OK;
+    int64_t found = 0;
     op->changed_all = 1;
-    int rc = wprep_once(q, "SELECT 1 FROM sweeps WHERE id=?1", &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    int s = bind_text(st, 1, a->id) == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
-    sqlite3_finalize(st);
-    if (s == SQLITE_DONE)
-        return SRV_Q_NOTFOUND;
-    if (s != SQLITE_ROW)
-        return db_fail(q->w, &op->err, "sweep cancel");
-    rc = sweep_running(q, a, &op->err);
-    if (rc == VL_OK)
-        rc = wprep_once(q, "UPDATE jobs SET state='canceled', finished_ms=?2, cancel_requested=1,"
-                        " row_version=row_version+1 WHERE sweep_id=?1 AND state='queued'",
-                        &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    int b = bind_text(st, 1, a->id) | sqlite3_bind_int64(st, 2, srv_now_ms());
-    s = b == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
-    sqlite3_finalize(st);
-    if (s != SQLITE_DONE)
-        return db_fail(q->w, &op->err, "sweep cancel");
+    VL_CHECK(one_int(q->w, NULL, "SELECT count(*) FROM sweeps WHERE id=?1", "sweep cancel",
+                     a->id, &found, err));
+    if (found == 0) {
+        op->outcome = SRV_Q_NOTFOUND;
+        goto cleanup;
+    }
+    VL_CHECK(sweep_running(q, a, err));
+    VL_CHECK(sweep_update(q, "UPDATE jobs SET state='canceled', finished_ms=?2, "
+                          "cancel_requested=1, row_version=row_version+1 "
+                          "WHERE sweep_id=?1 AND state='queued'",
+                          a->id, srv_now_ms(), err));
     a->n_canceled = sqlite3_changes(q->w);
     op->dq = -(long)a->n_canceled;
-    rc = wprep_once(q, "UPDATE jobs SET state='canceling', cancel_requested=1, "
-                    "row_version=row_version+1 WHERE sweep_id=?1 AND state='running'",
-                    &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    s = bind_text(st, 1, a->id) == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
-    sqlite3_finalize(st);
-    return s == SQLITE_DONE ? VL_OK : db_fail(q->w, &op->err, "sweep cancel");
+    VL_CHECK(sweep_update(q, "UPDATE jobs SET state='canceling', cancel_requested=1, "
+                          "row_version=row_version+1 WHERE sweep_id=?1 AND state='running'",
+                          a->id, -1, err));
+cleanup:
+    return rc;
 }
 
 int srv_queue_sweep_cancel(struct srv_queue *q, const char *id, char **running, int *n_running,
                            int *n_canceled, struct vl_error *err)
 {
     struct sweep_cancel_arg a = {id, NULL, 0, 0};
-    int rc = run_op_x(q, op_sweep_cancel, &a, err, 0);
+    int rc = RUN_OP_CLIENT(q, op_sweep_cancel, &a, err);
     if (rc != VL_OK) {
         free(a.running);
         a.running = NULL;
@@ -1845,47 +1982,44 @@ int srv_queue_sweep_cancel(struct srv_queue *q, const char *id, char **running, 
 int srv_queue_finished(struct srv_queue *q, const struct srv_finished_ref *after, int64_t before,
                        int limit, struct srv_finished_ref **out, int *n, struct vl_error *err)
 {
-    int rc = VL_OK;
+    int rc = VL_OK, row = 1, cnt = 0;
     struct rconn *r = NULL;
-    sqlite3_stmt *st = NULL;
+    struct srv_stmt s = {0};
     struct srv_finished_ref *f = NULL;
-    int cnt = 0;
     *out = NULL;
     *n = 0;
-    CHECK(rget(q, &r, err));
-    if (sqlite3_prepare_v2(r->db,
-                           "SELECT id, finished_ms, seq FROM jobs WHERE state IN "
-                           "('succeeded','failed','canceled') AND finished_ms < ?1 AND "
-                           "(finished_ms, seq) > (?2, ?3) ORDER BY finished_ms, seq LIMIT ?4",
-                           -1, &st, NULL) != SQLITE_OK)
-        FAIL(err, VL_EIO, "finished: %s", sqlite3_errmsg(r->db));
-    int b = sqlite3_bind_int64(st, 1, before);
-    b |= sqlite3_bind_int64(st, 2, after->finished_ms);
-    b |= sqlite3_bind_int64(st, 3, after->seq);
-    b |= sqlite3_bind_int(st, 4, limit);
-    if (b != SQLITE_OK)
-        FAIL(err, VL_EIO, "finished: %s", sqlite3_errmsg(r->db));
-    f = calloc((size_t)limit, sizeof *f);
+    VL_CHECK(rget(q, &r, err));
+    VL_CHECK(srv_sql_prepare(&s, r->db, NULL,
+                             "SELECT id, finished_ms, seq FROM jobs WHERE state IN "
+                             "('succeeded','failed','canceled') AND finished_ms < ?1 AND "
+                             "(finished_ms, seq) > (?2, ?3) ORDER BY finished_ms, seq LIMIT ?4",
+                             "finished", err));
+    srv_sql_int(&s, 1, before);
+    srv_sql_int(&s, 2, after->finished_ms);
+    srv_sql_int(&s, 3, after->seq);
+    srv_sql_int(&s, 4, limit);
+    f = calloc(limit > 0 ? (size_t)limit : 1, sizeof *f);
     if (f == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
-    int s = SQLITE_DONE;
-    while (cnt < limit && (s = sqlite3_step(st)) == SQLITE_ROW) {
-        snprintf(f[cnt].id, sizeof f[cnt].id, "%s", col_text(st, 0));
-        f[cnt].finished_ms = sqlite3_column_int64(st, 1);
-        f[cnt].seq = sqlite3_column_int64(st, 2);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "finished: out of memory");
+    while (cnt < limit) {
+        VL_CHECK(srv_sql_step(&s, &row, err));
+        if (!row)
+            break;
+        srv_sql_need(&s, 0);
+        srv_sql_copy(&s, 0, f[cnt].id, sizeof f[cnt].id);
+        f[cnt].finished_ms = srv_sql_i64(&s, 1);
+        f[cnt].seq = srv_sql_i64(&s, 2);
+        VL_CHECK(srv_sql_row_ok(&s, err));
         cnt++;
     }
-    if (cnt < limit && s != SQLITE_DONE)
-        FAIL(err, VL_EIO, "finished: %s", sqlite3_errmsg(r->db));
     *out = f;
     *n = cnt;
     f = NULL;
 cleanup:
     free(f);
-    sqlite3_finalize(st);
-    if (r != NULL)
-        rput(q, r);
-    return rc;
+    srv_sql_close(&s);
+    rput(q, r);
+    return logged(rc, err, __func__);
 }
 
 /* ---- webhook deliveries ---- */
@@ -1902,51 +2036,54 @@ void srv_deliveries_free(struct srv_delivery *d, int n)
     free(d);
 }
 
+static int delivery_from_row(struct srv_stmt *s, struct srv_delivery *x, struct vl_error *err)
+{
+    for (int i = 0; i < 5; i++)
+        srv_sql_need(s, i);
+    x->seq = srv_sql_i64(s, 0);
+    srv_sql_copy(s, 1, x->job_id, sizeof x->job_id);
+    x->event = srv_sql_dup(s, 2);
+    x->url = srv_sql_dup(s, 3);
+    x->body = srv_sql_dup(s, 4);
+    x->attempts = srv_sql_int_col(s, 5);
+    return srv_sql_row_ok(s, err);
+}
+
 int srv_queue_deliveries_due(struct srv_queue *q, int64_t now_ms, int limit,
                              struct srv_delivery **out, int *n, struct vl_error *err)
 {
-    int rc = VL_OK;
+    int rc = VL_OK, row = 1, cnt = 0;
     struct rconn *r = NULL;
-    sqlite3_stmt *st = NULL;
+    struct srv_stmt s = {0};
     struct srv_delivery *d = NULL;
-    int cnt = 0;
     *out = NULL;
     *n = 0;
-    CHECK(rget(q, &r, err));
-    if (sqlite3_prepare_v2(r->db,
-                           "SELECT seq, job_id, event, url, body, attempts FROM deliveries "
-                           "WHERE state = 'pending' AND next_ms <= ?1 ORDER BY next_ms, seq "
-                           "LIMIT ?2",
-                           -1, &st, NULL) != SQLITE_OK)
-        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
-    if ((sqlite3_bind_int64(st, 1, now_ms) | sqlite3_bind_int(st, 2, limit)) != SQLITE_OK)
-        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
-    d = calloc((size_t)limit, sizeof *d);
+    VL_CHECK(rget(q, &r, err));
+    VL_CHECK(srv_sql_prepare(&s, r->db, NULL,
+                             "SELECT seq, job_id, event, url, body, attempts FROM deliveries "
+                             "WHERE state = 'pending' AND next_ms <= ?1 ORDER BY next_ms, seq "
+                             "LIMIT ?2",
+                             "deliveries", err));
+    srv_sql_int(&s, 1, now_ms);
+    srv_sql_int(&s, 2, limit);
+    d = calloc(limit > 0 ? (size_t)limit : 1, sizeof *d);
     if (d == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
-    int s = SQLITE_DONE;
-    while (cnt < limit && (s = sqlite3_step(st)) == SQLITE_ROW) {
-        struct srv_delivery *x = &d[cnt++];
-        x->seq = sqlite3_column_int64(st, 0);
-        snprintf(x->job_id, sizeof x->job_id, "%s", col_text(st, 1));
-        x->event = col_dup(st, 2);
-        x->url = col_dup(st, 3);
-        x->body = col_dup(st, 4);
-        x->attempts = sqlite3_column_int(st, 5);
-        if (x->event == NULL || x->url == NULL || x->body == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "deliveries: out of memory");
+    while (cnt < limit) {
+        VL_CHECK(srv_sql_step(&s, &row, err));
+        if (!row)
+            break;
+        cnt++; /* counted first: a half-read record is freed with the others */
+        VL_CHECK(delivery_from_row(&s, &d[cnt - 1], err));
     }
-    if (cnt < limit && s != SQLITE_DONE)
-        FAIL(err, VL_EIO, "deliveries: %s", sqlite3_errmsg(r->db));
     *out = d;
     *n = cnt;
     d = NULL;
 cleanup:
     srv_deliveries_free(d, cnt);
-    sqlite3_finalize(st);
-    if (r != NULL)
-        rput(q, r);
-    return rc;
+    srv_sql_close(&s);
+    rput(q, r);
+    return logged(rc, err, __func__);
 }
 
 struct delivery_arg {
@@ -1957,48 +2094,57 @@ struct delivery_arg {
     int64_t next_ms;
 };
 
+static int delivery_update(struct srv_queue *q, const struct delivery_arg *a,
+                           struct vl_error *err)
+{
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
+    VL_CHECK(srv_sql_prepare(&s, q->w, NULL,
+                             "UPDATE deliveries SET state = ?2, attempts = attempts + 1, "
+                             "last_ms = ?3, last_status = ?4, last_error = ?5, next_ms = ?6 "
+                             "WHERE seq = ?1 AND state = 'pending'",
+                             "delivery", err));
+    srv_sql_int(&s, 1, a->d->seq);
+    srv_sql_text(&s, 2, a->state);
+    srv_sql_int(&s, 3, srv_now_ms());
+    if (a->status > 0)
+        srv_sql_int(&s, 4, a->status);
+    else
+        srv_sql_null(&s, 4);
+    srv_sql_text(&s, 5, a->error);
+    srv_sql_int(&s, 6, a->next_ms);
+    VL_CHECK(srv_sql_run(&s, err));
+cleanup:
+    srv_sql_close(&s);
+    return rc;
+}
+
 static int op_delivery(struct srv_queue *q, struct op *op)
 {
     struct delivery_arg *a = op->arg;
-    sqlite3_stmt *st = NULL;
+    struct vl_error *err = &op->err;
+    struct srv_stmt s = {0};
+    int rc = VL_OK;
     snprintf(op->changed, sizeof op->changed, "%s", a->d->job_id);
-    int rc = wprep_once(q,
-                        "UPDATE deliveries SET state = ?2, attempts = attempts + 1, last_ms = ?3,"
-                        " last_status = ?4, last_error = ?5, next_ms = ?6 WHERE seq = ?1 AND"
-                        " state = 'pending'",
-                        &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    int b = sqlite3_bind_int64(st, 1, a->d->seq);
-    b |= bind_text(st, 2, a->state);
-    b |= sqlite3_bind_int64(st, 3, srv_now_ms());
-    b |= a->status > 0 ? sqlite3_bind_int(st, 4, a->status) : sqlite3_bind_null(st, 4);
-    b |= bind_text(st, 5, a->error);
-    b |= sqlite3_bind_int64(st, 6, a->next_ms);
-    int s = b == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
-    sqlite3_finalize(st);
-    if (s != SQLITE_DONE)
-        return db_fail(q->w, &op->err, "delivery");
+    VL_CHECK(delivery_update(q, a, err));
     /* the job's resource shows the log: a new version; a removed job's finished delivery
      * goes with it */
-    rc = wprep_once(q,
-                    "UPDATE jobs SET row_version = row_version + 1 WHERE id = ?1", &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    s = bind_text(st, 1, a->d->job_id) == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
-    sqlite3_finalize(st);
-    if (s != SQLITE_DONE)
-        return db_fail(q->w, &op->err, "delivery");
-    rc = wprep_once(q,
-                    "DELETE FROM deliveries WHERE seq = ?1 AND state <> 'pending' AND NOT EXISTS"
-                    " (SELECT 1 FROM jobs WHERE id = ?2)",
-                    &st, &op->err);
-    if (rc != VL_OK)
-        return rc;
-    b = sqlite3_bind_int64(st, 1, a->d->seq) | bind_text(st, 2, a->d->job_id);
-    s = b == SQLITE_OK ? sqlite3_step(st) : SQLITE_ERROR;
-    sqlite3_finalize(st);
-    return s == SQLITE_DONE ? VL_OK : db_fail(q->w, &op->err, "delivery");
+    VL_CHECK(srv_sql_prepare(&s, q->w, NULL,
+                             "UPDATE jobs SET row_version = row_version + 1 WHERE id = ?1",
+                             "delivery", err));
+    srv_sql_text(&s, 1, a->d->job_id);
+    VL_CHECK(srv_sql_run(&s, err));
+    srv_sql_close(&s);
+    VL_CHECK(srv_sql_prepare(&s, q->w, NULL,
+                             "DELETE FROM deliveries WHERE seq = ?1 AND state <> 'pending' AND "
+                             "NOT EXISTS (SELECT 1 FROM jobs WHERE id = ?2)",
+                             "delivery", err));
+    srv_sql_int(&s, 1, a->d->seq);
+    srv_sql_text(&s, 2, a->d->job_id);
+    VL_CHECK(srv_sql_run(&s, err));
+cleanup:
+    srv_sql_close(&s);
+    return rc;
 }
 
 int srv_queue_delivery_result(struct srv_queue *q, const struct srv_delivery *d,
@@ -2006,5 +2152,5 @@ int srv_queue_delivery_result(struct srv_queue *q, const struct srv_delivery *d,
                               struct vl_error *err)
 {
     struct delivery_arg a = {d, state, status, error, next_ms};
-    return run_op(q, op_delivery, &a, err);
+    return RUN_OP(q, op_delivery, &a, err);
 }
