@@ -22,6 +22,7 @@
 #include <unistd.h>
 
 #include "srv_config.h"
+#include "srv_fault.h"
 #include "srv_http.h"
 #include "srv_log.h"
 #include "srv_metrics.h"
@@ -256,6 +257,8 @@ int main(int argc, char **argv)
     int lock_fd = -1;
     int status = 1;
 
+    if (srv_fault_from_env() != 0)
+        return 2;
     /* Keep freed memory in the arenas: with glibc's default trimming, every request's small
      * allocations re-grew a trimmed thread heap (page faults on each request). */
     mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
