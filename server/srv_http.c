@@ -93,6 +93,7 @@ struct req {
     struct vl_scene *sc;
     char *key;
     char id[SRV_ID_LEN + 1];
+    char sha[65]; /* the body's SHA-256: the writer reads it after h_submit has returned */
     char dir[SRV_PATH_BYTES];
 };
 
@@ -752,7 +753,7 @@ static enum MHD_Result h_submit(struct req *r, struct MHD_Connection *c)
                            "Idempotency-Key must be 1 to %d visible ASCII characters",
                            IDEM_KEY_MAX);
     }
-    char sha[65];
+    char *sha = r->sha;
     srv_sha256_hex_of(r->body ? r->body : "", r->len, sha);
     struct vl_error err = {0};
     char existing[SRV_ID_LEN + 1] = "";
