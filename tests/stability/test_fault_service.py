@@ -5,9 +5,10 @@
 1. Burst: 2000 submissions from 16 client threads against max_queued = 40. Every answer is a
    202 or a clean 503 (problem+json type queue-full, Retry-After); no other status, no reset;
    every id that got a 202 is listed by GET /v1/jobs; the database passes integrity_check.
-2. kill -9 of velumd during a burst of submissions, three times on one data folder: every job
-   that got a 202 before the kill is there after the restart (GET 200, spec.json on disk); jobs
-   lost must be 0.
+2. kill -9 of velumd during a burst of submissions from wrk at 64 connections (the rate of
+   bench/service.sh), three times on one data folder; wrk's Lua script records the id of every
+   202: each is there after the restart (listed, GET 200, spec.json on disk); jobs lost must
+   be 0.
 3. 500 slow or idle connections (half send an unfinished header and trickle bytes, half send
    nothing) from ten other loopback addresses (the per-address limit is 256): GET /health from
    127.0.0.1 keeps being answered within its 5 s client timeout, and the silent ones are closed
@@ -192,36 +193,70 @@ def part_burst():
     return len(ans), codes
 
 
+WRK_LUA = r"""
+-- each wrk thread appends the id of every 202 it got to its own file
+local n = 0
+function setup(thread)
+    n = n + 1
+    thread:set("tid", n)
+end
+function init(args)
+    ids = io.open(args[1] .. "." .. tid, "w")
+    local f = io.open(args[2], "r")
+    wrk.body = f:read("*a")
+    f:close()
+    wrk.method = "POST"
+    wrk.headers["Content-Type"] = "application/json"
+end
+function response(status, headers, body)
+    if status == 202 then
+        local id = body:match('"id"%s*:%s*"([a-z0-9]+)"')
+        if id then ids:write(id, "\n") end
+    end
+end
+"""
+
+
 def part_kill9():
-    print("# 2. kill -9 of velumd during a burst, three times")
+    print("# 2. kill -9 of velumd during a burst at 64 connections (wrk), three times")
     data = os.path.join(TMP, "kill9")
+    lua = os.path.join(TMP, "ids.lua")
+    with open(lua, "w") as f:
+        f.write(WRK_LUA)
     lost_total, accepted_total = 0, 0
     for rnd in range(3):
-        d = Daemon(data, "--workers", "1")
-        evt = threading.Event()
-        target = 60 + 40 * rnd
-
-        def on_answer(k):
-            if k == target:
-                d.kill9()
-                evt.set()
-
-        ans = burst(d, 400, 8, on_answer=on_answer, stop_evt=evt)
-        if d.p.poll() is None:
-            d.kill9()
+        d = Daemon(data, "--workers", "1", "--max-queued", "10000000")
+        before = d.list_ids()
+        ids_base = os.path.join(TMP, "ids-%d" % rnd)
+        # the burst runs 4 s; velumd is killed 1.5 + 0.5 * rnd s into it
+        w = subprocess.Popen(["wrk", "-t2", "-c64", "-d4s", "-s", lua,
+                              "http://%s:%d/v1/jobs" % (d.host, d.port), "--", ids_base,
+                              os.path.join(ROOT, "tests", "api", "specs", "quick.json")],
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        dt = 1.5 + 0.5 * rnd
+        time.sleep(dt)
+        d.kill9()
         d.log.close()
-        ids = [json.loads(b)["id"] for st, h, b in ans if st == 202]
-        errors = sum(1 for st, h, b in ans if st is None)
+        out = w.communicate(timeout=60)[0].decode(errors="replace")
+        ids = []
+        for t in (1, 2):
+            if os.path.exists(ids_base + ".%d" % t):
+                ids += open(ids_base + ".%d" % t).read().split()
         d = Daemon(data, "--workers", "1")
         listed = d.list_ids()
         lost = [i for i in ids if i not in listed]
-        gone = [i for i in ids if d.req("GET", "/v1/jobs/" + i)[0] != 200]
+        gone = [i for i in lost[:20] + ids[-20:] if d.req("GET", "/v1/jobs/" + i)[0] != 200]
         nospec = [i for i in ids if not os.path.exists(os.path.join(data, "jobs", i, "spec.json"))]
-        print("   round %d: %d answers before the kill (%d accepted), %d requests cut off; "
-              "%d lost" % (rnd + 1, len(ans), len(ids), errors, len(lost)))
+        print("   round %d: %d accepted (202) in the %.1f s before the kill, %.0f/s; %d lost"
+              % (rnd + 1, len(ids), dt, len(ids) / dt, len(lost)))
+        check("round %d: wrk ran (%s)" % (rnd + 1, out.strip().splitlines()[-1][:60]
+                                          if out.strip() else "no output"),
+              w.returncode == 0 and len(ids) > 0, out[-300:])
         check("round %d: every 202 survives the restart" % (rnd + 1), not lost and not gone,
               (len(lost), len(gone)))
         check("round %d: every 202 has its spec.json" % (rnd + 1), not nospec, len(nospec))
+        check("round %d: no job from before is gone" % (rnd + 1), before <= listed,
+              len(before - listed))
         lost_total += len(lost)
         accepted_total += len(ids)
         d.stop()
@@ -371,6 +406,9 @@ def main():
         if not os.access(tool, os.X_OK):
             print("%s is not built (run make)" % tool)
             return 1
+    if shutil.which("wrk") is None:
+        print("wrk is not installed (config/packages/test.txt)")
+        return 1
     TMP = tempfile.mkdtemp(prefix="velum-fault.")
     try:
         n, codes = part_burst()
