@@ -15,6 +15,7 @@
 #include "srv_queue.h"
 #include "srv_util.h"
 #include "unit.h"
+#include "velum/fault.h"
 
 static char dir[64];
 static char dbpath[128];
@@ -431,12 +432,52 @@ TEST(group_commit)
     srv_rmtree(dir);
 }
 
+/* A recovery whose scan fails part-way (an I/O error on its second row) fails as a whole:
+ * VL_EIO with the trace, no counts, every job still as the dead daemon left it; a later
+ * recovery then does all of it. */
+TEST(recovery_fails_loudly)
+{
+    fresh();
+    struct srv_queue *q = open_q(100, 3);
+    if (q == NULL)
+        return;
+    char a[27], b[27], ex[27];
+    EXPECT(submit(q, "{}", NULL, a, ex) == VL_OK);
+    EXPECT(submit(q, "{}", NULL, b, ex) == VL_OK);
+    struct srv_job *j = NULL;
+    struct vl_error err = {0};
+    for (int i = 0; i < 2; i++) {
+        EXPECT(srv_queue_claim(q, &j, &err) == VL_OK);
+        srv_job_free(j);
+    }
+    srv_queue_close(q);
+    q = open_q(100, 3);
+    if (q == NULL)
+        return;
+    int requeued = -1, lost = -1, canceled = -1;
+    vl_fault_arm(VL_FAULT_SQLITE_STEP, 2); /* the scan's first row is read, the second fails */
+    EXPECT(srv_queue_recover(q, NULL, NULL, &requeued, &lost, &canceled, &err) == VL_EIO);
+    vl_fault_arm(VL_FAULT_SQLITE_STEP, 0);
+    EXPECT(requeued == 0 && lost == 0 && canceled == 0);
+    EXPECT(strstr(err.msg, "recovery scan") != NULL);
+    char trace[256];
+    vl_error_trace(&err, trace, sizeof trace);
+    EXPECT(strstr(trace, "recover_scan:") != NULL && strstr(trace, "srv_queue_recover") != NULL);
+    EXPECT(state_of(q, a) == SRV_RUNNING && state_of(q, b) == SRV_RUNNING);
+    err = (struct vl_error){0};
+    EXPECT(srv_queue_recover(q, NULL, NULL, &requeued, &lost, &canceled, &err) == VL_OK);
+    EXPECT(requeued == 2 && lost == 0 && canceled == 0);
+    EXPECT(state_of(q, a) == SRV_QUEUED && state_of(q, b) == SRV_QUEUED);
+    srv_queue_close(q);
+}
+
 int main(void)
 {
     RUN(submit_get_idempotency);
     RUN(queue_limit_and_claim);
     RUN(pagination);
     RUN(recovery);
+    RUN(recovery_fails_loudly);
     RUN(migrations);
     RUN(priority_order);
     RUN(group_commit);
