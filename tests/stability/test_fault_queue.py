@@ -22,7 +22,7 @@ one at that site fail, as a full disk or a dying disk stays so) and the test che
   - no leak: valgrind memcheck (definite and indirect leaks, invalid accesses) on velumd for the
     first and the last k of every site, and every k with VELUM_FAULT_VALGRIND=all; with
     VELUM_BUILD=build-san (an ASan build of velumd) every faulty run is under LeakSanitizer.
-The number of calls depends a little on timing (the supervisor's and the webhook thread's
+VELUM_FAULT_SITES="sqlite_commit" walks only the sites named. The number of calls depends a little on timing (the supervisor's and the webhook thread's
 polls), so a k near N may land after the last call of a run: such runs are counted apart and
 still checked, and at least 90% of the runs of each site must have fired their fault.
 """
@@ -44,7 +44,7 @@ if not os.path.isabs(BUILD):
 VELUMD = os.path.join(BUILD, "bin", "velumd")
 SOLVE = os.path.join(BUILD, "bin", "velum-solve")
 QUICK = open(os.path.join(ROOT, "tests", "api", "specs", "quick.json"), "rb").read()
-SITES = ["sqlite_prepare", "sqlite_step", "sqlite_commit"]
+SITES = os.environ.get("VELUM_FAULT_SITES", "sqlite_prepare sqlite_step sqlite_commit").split()
 SAN = "build-san" in BUILD
 VALGRIND_ALL = os.environ.get("VELUM_FAULT_VALGRIND") == "all"
 VG = ["valgrind", "--quiet", "--error-exitcode=99", "--leak-check=full",
