@@ -369,7 +369,7 @@ static enum MHD_Result h_submit(struct srv_req *r, struct MHD_Connection *c)
                                "Idempotency-Key must be 1 to %d visible ASCII characters",
                                SRV_IDEM_KEY_MAX);
     }
-    char sha[65];
+    char *sha = r->sha;
     srv_sha256_hex_of(r->body ? r->body : "", r->len, sha);
     struct vl_error err = {0};
     char existing[SRV_ID_LEN + 1] = "";

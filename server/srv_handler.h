@@ -75,6 +75,7 @@ struct srv_req {
     struct vl_scene *sc;
     char *key;
     char id[SRV_ID_LEN + 1];
+    char sha[65]; /* the body's SHA-256: the writer reads it after the submit handler returned */
     char dir[SRV_PATH_BYTES];
 };
 
