@@ -10,7 +10,7 @@
 #    uninterrupted velum-solve run of the same spec (h5same.py; wall_seconds aside).
 # 2. The same after a drain: SIGTERM to the daemon stops the worker (SIGTERM, drain_timeout 1 s)
 #    and requeues the job without counting an attempt; the restart resumes it.
-# 3. A membrane job of one load step (tests/api/specs/mem_ckpt.json, about 500 steps in 3.5 s,
+# 3. A membrane job of one load step (tests/api/specs/mem_ckpt.json, about 1100 steps in 3.9 s,
 #    checkpoint_interval 0.3 s: every checkpoint is inside its relaxation) requeued by a daemon
 #    crash resumes from inside the load step, with the same checks as 1 against an uninterrupted
 #    velum-solve run of its spec.
