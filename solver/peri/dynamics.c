@@ -9,6 +9,7 @@
  * node and the reaction -(bond + contact force) on a prescribed one (prescribed accelerations
  * are zero: edges are fixed, displaced or move at a constant velocity). */
 
+#include "peri_record.h"
 #include "pressure.h"
 #include "velum-internal/check.h"
 #include "velum/peri.h"
@@ -832,6 +833,38 @@ double vl_peri_kinetic_energy(const struct vl_peri_plan *p, const struct vl_peri
         part[ch] = ke_range(p, st->v, ch * VL_PERI_CHUNK, hi);
     }
     return sum_chunks(part, nch) + impactor_kinetic(p, st);
+}
+
+/* The external force record of the last evaluation (peri_record.h): the body force, then the
+ * external force per node (dense mode) or per entry of the sparse set. */
+size_t vl_peri_record_len(const struct vl_peri_plan *p, const struct vl_peri_state *st)
+{
+    const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
+    return 3 + 3 * (x->fe != NULL ? p->n : x->ns);
+}
+
+void vl_peri_record_get(const struct vl_peri_plan *p, const struct vl_peri_state *st, double *out)
+{
+    const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
+    memcpy(out, x->body, sizeof x->body);
+    if (x->fe != NULL) {
+        memcpy(out + 3, x->fe, 3 * p->n * sizeof *x->fe);
+        return;
+    }
+    for (size_t m = 0; m < x->ns; m++)
+        memcpy(out + 3 + 3 * m, &x->s_buf[SP_STRIDE * m + SP_FE], 3 * sizeof *x->s_buf);
+}
+
+void vl_peri_record_set(const struct vl_peri_plan *p, struct vl_peri_state *st, const double *in)
+{
+    struct vl_peri_state_ext *x = ext_of(st);
+    memcpy(x->body, in, sizeof x->body);
+    if (x->fe != NULL) {
+        memcpy(x->fe, in + 3, 3 * p->n * sizeof *x->fe);
+        return;
+    }
+    for (size_t m = 0; m < x->ns; m++)
+        memcpy(&x->s_buf[SP_STRIDE * m + SP_FE], in + 3 + 3 * m, 3 * sizeof *x->s_buf);
 }
 
 /* The entry of node i in the sparse set (it is there). */

@@ -3,12 +3,20 @@
  *
  * Sections: "loop" (struct vl_peri_loop), "scalars" (time, energy accounts, kinetic energy,
  * impactor), "y", "v", "f", and by law "alive", "d", "y_prev", "work", "s_p", "kappa",
- * "yielded"; "history", "times" and the reaction rows. On load the external force record of
- * the last evaluation (which the next step's work integral starts from) is rebuilt by one force
- * evaluation at the restored state with no time advanced; that evaluation must give the saved
- * forces bit for bit, or the checkpoint is refused. */
+ * "yielded"; "record" (the external force record of the last evaluation, which the next step's
+ * work integral starts from: peri_record.h), "stored" (the stored energy at the saved state);
+ * "history", "times" and the reaction rows.
+ *
+ * On load two checks: the stored energy at the restored state (a read-only pass over every bond
+ * and its history) must be bitwise the saved one; and where the law's force evaluation can be
+ * repeated at a state without changing it (elastic, viscoelastic: evaluated with no time
+ * advanced, their history stays), the forces are evaluated again and must give the saved forces
+ * and record bit for bit. A plastic evaluation cannot be repeated: the return map applied again
+ * to a bond that yielded in it moves its plastic stretch by rounding, so the saved forces and
+ * record are used as they are. A checkpoint that fails a check is refused. */
 
 #include "peri_ckpt.h"
+#include "peri_record.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -79,6 +87,7 @@ int vl_peri_ckpt_save(const char *dir, uint64_t hash, const struct vl_peri_plan 
                       const struct vl_peri_ckpt_io *io, struct vl_error *err)
 {
     int rc = VL_OK;
+    double *rec = NULL;
     struct vl_ckpt *c = vl_ckpt_new(hash);
     if (c == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for a checkpoint");
@@ -90,12 +99,20 @@ int vl_peri_ckpt_save(const char *dir, uint64_t hash, const struct vl_peri_plan 
     int na = law_arrays(p, st, a);
     for (int k = 0; k < na; k++)
         VL_CHECK(vl_ckpt_put(c, a[k].name, a[k].p, a[k].bytes, err));
+    rec = vl_malloc_array(vl_peri_record_len(p, st), sizeof *rec);
+    if (rec == NULL)
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for a checkpoint");
+    vl_peri_record_get(p, st, rec);
+    VL_CHECK(vl_ckpt_put(c, "record", rec, vl_peri_record_len(p, st) * sizeof *rec, err));
+    const double stored = vl_peri_strain_energy(p, st);
+    VL_CHECK(vl_ckpt_put(c, "stored", &stored, sizeof stored, err));
     VL_CHECK(vl_ckpt_put(c, "history", *io->rows, *io->n * sizeof **io->rows, err));
     VL_CHECK(vl_ckpt_put(c, "times", io->times, io->frames * sizeof *io->times, err));
     if (io->react->r != NULL)
         VL_CHECK(vl_react_save(io->react->r, c, err));
     VL_CHECK(vl_ckpt_write(c, dir, err));
 cleanup:
+    free(rec);
     vl_ckpt_free(c);
     return rc;
 }
@@ -119,19 +136,56 @@ static int load_history(const struct vl_ckpt *c, const struct vl_peri_ckpt_io *i
     return k > 0 ? vl_ckpt_get(c, "history", *io->rows, size, err) : VL_OK;
 }
 
+/* Does evaluating the forces again at a state leave it as it is (elastic and viscoelastic bonds
+ * with no time advanced), so that the evaluation can check a restored state? */
+static int replayable(const struct vl_peri_plan *p)
+{
+    return !(p->features & VL_PERI_PLASTIC);
+}
+
+/* Evaluates the forces again at the restored state st (no time advanced) and compares them, the
+ * impactor's force, the contact energy and the external force record with the saved ones. */
+static int check_forces(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                        const double *rec, size_t nrec, struct vl_error *err)
+{
+    int rc = VL_OK;
+    double *f = vl_malloc_array(3 * p->n, sizeof *f);
+    double *r2 = vl_malloc_array(nrec, sizeof *r2);
+    if (f == NULL || r2 == NULL)
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
+    memcpy(f, st->f, 3 * p->n * sizeof *f);
+    const double contact = st->contact_energy;
+    double imp_f[3];
+    memcpy(imp_f, st->imp_f, sizeof imp_f);
+    (void)vl_peri_forces(p, st, 0.0);
+    vl_peri_record_get(p, st, r2);
+    if (memcmp(f, st->f, 3 * p->n * sizeof *f) != 0 || memcmp(imp_f, st->imp_f, sizeof imp_f) != 0 ||
+        contact != st->contact_energy || memcmp(rec, r2, nrec * sizeof *rec) != 0)
+        VL_FAIL_GOTO(err, VL_ESPEC, "the forces at the checkpoint's state are not the saved ones");
+cleanup:
+    free(r2);
+    free(f);
+    return rc;
+}
+
 int vl_peri_ckpt_load(const struct vl_ckpt *c, const struct vl_peri_plan *p,
                       struct vl_peri_state *st, struct vl_peri_loop *loop,
                       const struct vl_peri_ckpt_io *io, struct vl_error *err)
 {
     int rc = VL_OK;
-    double *f = NULL;
-    double sc[N_SCALARS];
+    const size_t nrec = vl_peri_record_len(p, st);
+    double *rec = vl_malloc_array(nrec, sizeof *rec);
+    double sc[N_SCALARS], stored;
+    if (rec == NULL)
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     VL_CHECK(vl_ckpt_get(c, "loop", loop, sizeof *loop, err));
     VL_CHECK(vl_ckpt_get(c, "scalars", sc, sizeof sc, err));
     struct arr a[8];
     int na = law_arrays(p, st, a);
     for (int k = 0; k < na; k++)
         VL_CHECK(vl_ckpt_get(c, a[k].name, a[k].p, a[k].bytes, err));
+    VL_CHECK(vl_ckpt_get(c, "record", rec, nrec * sizeof *rec, err));
+    VL_CHECK(vl_ckpt_get(c, "stored", &stored, sizeof stored, err));
     VL_CHECK(load_history(c, io, err));
     VL_CHECK(vl_ckpt_get(c, "times", io->times, io->frames * sizeof *io->times, err));
     if (io->react->r != NULL)
@@ -139,21 +193,14 @@ int vl_peri_ckpt_load(const struct vl_ckpt *c, const struct vl_peri_plan *p,
     if (loop->next_frame > io->frames || loop->step < 0)
         VL_FAIL_GOTO(err, VL_ESPEC, "the checkpoint's counters do not fit this run");
     set_scalars(st, sc);
+    vl_peri_record_set(p, st, rec);
     if (st->intact != NULL)
         vl_peri_alive_changed(p, st);
-    /* the external force record of the last evaluation, and the check of the forces */
-    f = vl_malloc_array(3 * p->n, sizeof *f);
-    if (f == NULL)
-        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
-    memcpy(f, st->f, 3 * p->n * sizeof *f);
-    const double contact = st->contact_energy;
-    double imp_f[3];
-    memcpy(imp_f, st->imp_f, sizeof imp_f);
-    (void)vl_peri_forces(p, st, 0.0);
-    if (memcmp(f, st->f, 3 * p->n * sizeof *f) != 0 || memcmp(imp_f, st->imp_f, sizeof imp_f) != 0 ||
-        contact != st->contact_energy)
-        VL_FAIL_GOTO(err, VL_ESPEC, "the forces at the checkpoint's state are not the saved ones");
+    if (vl_peri_strain_energy(p, st) != stored)
+        VL_FAIL_GOTO(err, VL_ESPEC, "the stored energy at the checkpoint's state is not the saved one");
+    if (replayable(p))
+        VL_CHECK(check_forces(p, st, rec, nrec, err));
 cleanup:
-    free(f);
+    free(rec);
     return rc;
 }

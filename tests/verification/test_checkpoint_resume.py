@@ -3,7 +3,9 @@
 "Checkpoints").
 
 For each scene (peridynamic plates: elastic with a pulled edge and damping, a notched plate that
-tears, viscoelastic bonds with a traction, plastic bonds with a pulled edge; membranes: a disk
+tears, viscoelastic bonds with a traction, plastic bonds with a pulled edge (killed while its
+bonds yield: the resumed run uses the saved forces, which evaluating them again could not give
+bitwise); membranes: a disk
 under pressure in 8 load steps with grid sequencing and directional masses, a twisted annulus
 with viscous damping in 6; 1 and 2 threads, each law at least once with each) the spec asks for a checkpoint at every chance
 (solver.checkpoint_interval 1e-6 s: every history sample, every load point), so the run that is
@@ -27,6 +29,7 @@ import os
 import random
 import shutil
 import signal
+import struct
 import subprocess
 import sys
 import tempfile
@@ -42,7 +45,6 @@ except ImportError as e:  # pragma: no cover
 BUILD = os.environ.get("VELUM_BUILD", "build")
 SOLVE = os.path.join(BUILD, "bin", "velum-solve")
 fails = []
-REFUSED_PLASTIC = "checkpoint not used (the forces at the checkpoint's state are not the saved ones)"
 KILL_WINDOW = 0.4  # seconds after the first checkpoint within which the kill falls
 
 
@@ -93,7 +95,7 @@ def scenes():
     # (name, spec, thread counts): both counts where the threads split real work (the bond
     # loops, the membrane's cells), one elsewhere to keep the test short
     return [("elastic", elastic, (1, 2)), ("notched", notched, (1, 2)),
-            ("viscoelastic", visco, (1,)), ("plastic", plastic, (2,)),
+            ("viscoelastic", visco, (1,)), ("plastic", plastic, (1, 2)),
             ("membrane disk under pressure", disk, (1, 2)),
             ("membrane annulus twisted, viscous", annulus, (1,))]
 
@@ -141,16 +143,44 @@ def log_text(d):
         return f.read()
 
 
-def kill_after_checkpoint(spec_path, out, threads, window):
-    """Starts a run and SIGKILLs it `window` seconds after its first checkpoint appears. True
-    when the kill interrupted it with a checkpoint left to resume from (the exit status says it
-    was killed: a run that ended on its own between the poll and the signal exits 0; and a run
-    killed after it finished its work has already removed its checkpoint)."""
+def checkpoint_time(path):
+    """The time t of a peridynamic checkpoint (the first f64 of its "scalars" section; the file
+    layout is the one velum/checkpoint.h describes), or None when there is none yet."""
+    try:
+        with open(path, "rb") as f:
+            b = f.read()
+    except OSError:
+        return None
+    if len(b) < 24 or b[:8] != b"VELUMCK1":
+        return None
+    (count,) = struct.unpack_from("<Q", b, 16)
+    at = 24
+    for _ in range(count):
+        if at + 48 > len(b):
+            return None
+        name = b[at:at + 32].rstrip(b"\0")
+        (size,) = struct.unpack_from("<Q", b, at + 32)
+        if name == b"scalars":
+            return struct.unpack_from("<d", b, at + 40)[0]
+        at += 40 + size
+    return None
+
+
+def kill_after_checkpoint(spec_path, out, threads, window, min_t=None):
+    """Starts a run and SIGKILLs it `window` seconds after its first checkpoint appears (with
+    min_t: after the first one at a time t >= min_t). True when the kill interrupted it with a
+    checkpoint left to resume from (the exit status says it was killed: a run that ended on its
+    own between the poll and the signal exits 0; and a run killed after it finished its work has
+    already removed its checkpoint)."""
     shutil.rmtree(out, ignore_errors=True)
     p = subprocess.Popen([SOLVE, spec_path, "--out", out, "--quiet", "--threads", str(threads)],
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ck = os.path.join(out, "checkpoint.bin")
-    while not os.path.exists(ck) and p.poll() is None:
+    while p.poll() is None:
+        if min_t is None and os.path.exists(ck):
+            break
+        if min_t is not None and (checkpoint_time(ck) or -1.0) >= min_t:
+            break
         time.sleep(0.005)
     time.sleep(window)
     if p.poll() is None:
@@ -159,31 +189,48 @@ def kill_after_checkpoint(spec_path, out, threads, window):
     return p.returncode == -signal.SIGKILL and os.path.exists(ck)
 
 
+def yield_onset(ref):
+    """The time of the first frame of the uninterrupted run at which bonds have yielded (the
+    plate is pulled at a constant velocity: from then on bonds yield in every step)."""
+    with h5py.File(os.path.join(ref, "result.h5"), "r") as f:
+        sp = np.abs(f["fields/plastic_stretch"][...]).max(axis=1)
+        t = f["time"][...]
+    return float(t[np.argmax(sp > 0)]) if (sp > 0).any() else None
+
+
+def resumed_time(d):
+    with open(os.path.join(d, "report.json")) as f:
+        return json.load(f).get("checkpoint", {}).get("resumed_from", {}).get("time")
+
+
 def killed_and_resumed(name, spec_path, ref, tmp, threads):
     out = os.path.join(tmp, "%s-kill-%d" % (name, threads))
     ck = os.path.join(out, "checkpoint.bin")
     # a random moment first; a run that ends before it is started again and killed sooner, so
     # that every scene is really interrupted (a resume that never happens would pass vacuously)
+    # the plastic plate: after its bonds have begun to yield, so that the checkpoint it resumes
+    # from is one written in a step in which bonds yielded (the plate is pulled at a constant
+    # velocity: from the onset on, bonds yield in every step)
+    min_t = yield_onset(ref) if name == "plastic" else None
     for window in (random.uniform(0.0, KILL_WINDOW), random.uniform(0.0, KILL_WINDOW / 8), 0.0):
-        killed = kill_after_checkpoint(spec_path, out, threads, window)
+        killed = kill_after_checkpoint(spec_path, out, threads, window, min_t)
         if killed:
             break
     check("%s, %d thread(s): the run was killed after a checkpoint" % (name, threads), killed)
     r = run(spec_path, out, threads, "--resume")
     check("%s, %d thread(s): resumed run exits 0" % (name, threads), r.returncode == 0, r.stderr)
     log = log_text(out)
-    if killed and name == "plastic" and REFUSED_PLASTIC in log:
-        # Known defect (docs/results.md, "Checkpoints"): when bonds yielded in the step a
-        # checkpoint was written at, re-evaluating the plastic forces at the restored state
-        # differs from the saved ones by rounding (the return map applied again), so the check
-        # on resume refuses the checkpoint and the run starts over. What is asserted is that
-        # the refusal is this one, named in the log, and (below) that the result is still
-        # bitwise the uninterrupted run's: never a wrong state.
-        print("note %s, %d thread(s): checkpoint refused (plastic forces differ by rounding); "
-              "the run started over" % (name, threads))
-    elif killed:
+    if killed:
         check("%s, %d thread(s): the log says it resumed" % (name, threads),
               "resumed from the checkpoint at step" in log)
+    if killed and name == "plastic":
+        # the case a re-evaluation of the forces could not restore (the return map applied
+        # again moves a yielded bond's plastic stretch by rounding): the checkpoint's saved
+        # forces are used, and the result below must still be bitwise the uninterrupted one
+        onset, t = yield_onset(ref), resumed_time(out)
+        check("plastic, %d thread(s): resumed from a step in which bonds yield" % threads,
+              onset is not None and t is not None and t >= onset,
+              "resumed at t = %s s, bonds yield from t = %s s" % (t, onset))
     bad = same_result(ref, out)
     check("%s, %d thread(s): result.h5 bitwise the uninterrupted run's%s" %
           (name, threads, "" if killed else " (finished before the kill)"), not bad,
@@ -282,7 +329,7 @@ def main():
             check("%s: uninterrupted run exits 0" % name, r.returncode == 0, r.stderr)
             for threads in thread_counts:
                 killed_and_resumed(name, path, ref, tmp, threads)
-            if name in ("elastic", "notched", "membrane disk under pressure"):
+            if name in ("elastic", "notched", "plastic", "membrane disk under pressure"):
                 terminated_and_resumed(name, path, ref, tmp)
             if name == "elastic":
                 refused("truncated", path, ref, tmp, truncate)
