@@ -598,60 +598,80 @@ cleanup:
     return rc;
 }
 
-int vl_peri_run(struct vl_run *r, struct vl_error *err)
+/* ---------------------------------------------------------------- the run */
+
+enum term { T_COMPLETED, T_DIVERGED, T_TIMEOUT, T_CANCELED };
+
+/* One run: what the setup made, the loop's counters and accounts, and how it ended. */
+struct prun {
+    struct vl_run *r;
+    const struct vl_scene *s;
+    struct vl_peri_plan *p;
+    struct vl_peri_state *st;
+    struct vl_h5 *h5;
+    struct history hist;
+    struct outputs o;
+    struct wave wv;
+    struct vl_peri_griffith gr;
+    struct vl_peri_react pr;
+    struct ckpt ck;
+    struct vl_thermal_info thermal;
+    enum term term;
+    int stop; /* the loop ends (term says why) */
+    char detail[256];
+    double t0, t_setup, t_solve, t_out; /* wall clock at the start and after each phase */
+    double T, dt, dt_stable;
+    long steps, step, sample_every, frame_step0;
+    size_t next_frame;
+    double e0, se0, ke, se, bal; /* initial energy; the last sample's energies and balance */
+    double se_step; /* the stored energy the last step's force pass summed, when have_se */
+    int have_se;
+};
+
+/* The plan, the conduction field, the state, the references' trackers, the step and steps. */
+static int run_plan(struct prun *R, struct vl_error *err)
 {
     int rc = VL_OK;
-    const struct vl_scene *s = r->scene;
-    struct vl_peri_plan *p = NULL;
-    struct vl_peri_state *st = NULL;
-    struct vl_h5 *h5 = NULL;
-    struct history hist = {0, 0, NULL};
-    struct outputs o;
-    memset(&o, 0, sizeof o);
-    struct wave wv;
-    memset(&wv, 0, sizeof wv);
-    struct vl_peri_griffith gr;
-    memset(&gr, 0, sizeof gr);
-    struct vl_peri_react pr;
-    memset(&pr, 0, sizeof pr);
-    struct ckpt ck;
-    memset(&ck, 0, sizeof ck);
-    enum { T_COMPLETED, T_DIVERGED, T_TIMEOUT, T_CANCELED } term = T_COMPLETED;
-    static const char *const term_name[] = {"completed", "diverged", "timeout", "canceled"};
-    char detail[256] = "";
-    double t0 = vl_wall_seconds();
-    int threads = r->threads > 0 ? r->threads : 1;
-
-    /* ---- setup */
-    CHECK(vl_peri_plan_new(s, threads, &p, err));
-    struct vl_thermal_info thermal;
-    memset(&thermal, 0, sizeof thermal);
+    const struct vl_scene *s = R->s;
+    CHECK(vl_peri_plan_new(s, R->r->threads > 0 ? R->r->threads : 1, &R->p, err));
+    struct vl_peri_plan *p = R->p;
     if (s->temp.type == VL_TEMP_CONDUCTION) {
         /* the steady conduction field at the nodes, before the first force evaluation */
-        rc = vl_thermal_solve_points(s, p->X, p->n, p->theta, &thermal, err);
+        struct vl_thermal_info *th = &R->thermal;
+        rc = vl_thermal_solve_points(s, p->X, p->n, p->theta, th, err);
         if (rc == VL_ENUMERIC)
-            vl_run_terminate(r, "not_converged", "%s", err->msg);
+            vl_run_terminate(R->r, "not_converged", "%s", err->msg);
         CHECK(rc);
-        vl_log_printf(r->log, "thermal: conduction field %.6g .. %.6g K on a %d x %d grid, %d Newton "
-                      "iterations, relative residual %.3e", thermal.t_min, thermal.t_max,
-                      thermal.grid_cells[0], thermal.grid_cells[1], thermal.newton_iterations,
-                      thermal.residual);
+        vl_log_printf(R->r->log, "thermal: conduction field %.6g .. %.6g K on a %d x %d grid, %d Newton "
+                      "iterations, relative residual %.3e", th->t_min, th->t_max,
+                      th->grid_cells[0], th->grid_cells[1], th->newton_iterations,
+                      th->residual);
     }
-    CHECK(vl_peri_state_new(p, s, &st, err));
-    CHECK(wave_init(&wv, s, p, err));
-    CHECK(vl_peri_griffith_init(&gr, s, p, err));
-    double dt_stable = vl_peri_dt_stable(p);
-    double dt_req = s->solver.dt_auto ? s->solver.safety * dt_stable : s->solver.dt;
+    CHECK(vl_peri_state_new(p, s, &R->st, err));
+    CHECK(wave_init(&R->wv, s, p, err));
+    CHECK(vl_peri_griffith_init(&R->gr, s, p, err));
+    R->dt_stable = vl_peri_dt_stable(p);
+    double dt_req = s->solver.dt_auto ? s->solver.safety * R->dt_stable : s->solver.dt;
     if (!(dt_req > 0.0) || !isfinite(dt_req))
-        FAIL(err, VL_ESPEC, "no usable time step (stable bound %g s)", dt_stable);
-    if (!s->solver.dt_auto && dt_req > dt_stable)
-        FAIL(err, VL_ESPEC, "dt = %g s is above the stable step bound %g s", dt_req, dt_stable);
-    double T = s->solver.end_time;
-    long steps = (long)ceil(T / dt_req - 1e-9);
-    if (steps < 1)
-        steps = 1;
-    double dt = T / (double)steps;
+        FAIL(err, VL_ESPEC, "no usable time step (stable bound %g s)", R->dt_stable);
+    if (!s->solver.dt_auto && dt_req > R->dt_stable)
+        FAIL(err, VL_ESPEC, "dt = %g s is above the stable step bound %g s", dt_req, R->dt_stable);
+    R->T = s->solver.end_time;
+    R->steps = (long)ceil(R->T / dt_req - 1e-9);
+    if (R->steps < 1)
+        R->steps = 1;
+    R->dt = R->T / (double)R->steps;
+cleanup:
+    return rc;
+}
 
+/* The fields and frames the run writes, their buffers, the result file and the reactions. */
+static int run_outputs(struct prun *R, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_scene *s = R->s;
+    const struct vl_peri_plan *p = R->p;
+    struct outputs *o = &R->o;
     unsigned have = VL_FIELD_POSITION | VL_FIELD_DISPLACEMENT | VL_FIELD_VELOCITY;
     if (p->features & VL_PERI_FRACTURE)
         have |= VL_FIELD_DAMAGE;
@@ -659,73 +679,204 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         have |= VL_FIELD_PLASTIC_STRETCH;
     if (p->theta != NULL)
         have |= VL_FIELD_TEMPERATURE;
-    o.fields = s->output.fields & have;
-    o.frames = s->output.frames > 0 ? (size_t)s->output.frames : 1;
+    o->fields = s->output.fields & have;
+    o->frames = s->output.frames > 0 ? (size_t)s->output.frames : 1;
     /* more frames than states (steps + 1, the initial one included): one frame per step, never
      * a frame without a state of its own */
-    if (o.frames > (size_t)steps + 1) {
-        o.frames = (size_t)steps + 1;
-        vl_log_printf(r->log, "output.frames %d exceeds the %ld steps: writing one frame per step "
-                      "(%zu frames)", s->output.frames, steps, o.frames);
+    if (o->frames > (size_t)R->steps + 1) {
+        o->frames = (size_t)R->steps + 1;
+        vl_log_printf(R->r->log, "output.frames %d exceeds the %ld steps: writing one frame per step "
+                      "(%zu frames)", s->output.frames, R->steps, o->frames);
     }
-    o.times = vl_calloc(o.frames, sizeof *o.times);
+    o->times = vl_calloc(o->frames, sizeof *o->times);
     /* the frame scratch: only for fields computed from the state (position and velocity are
      * written straight from it) */
-    if (o.fields & (VL_FIELD_DISPLACEMENT | VL_FIELD_DAMAGE | VL_FIELD_PLASTIC_STRETCH))
-        o.buf = vl_malloc_array(3 * p->n, sizeof *o.buf);
-    o.last_y = vl_malloc_array(3 * p->n, sizeof *o.last_y);
-    o.last_v = vl_malloc_array(3 * p->n, sizeof *o.last_v);
-    if (o.times == NULL ||
-        ((o.fields & (VL_FIELD_DISPLACEMENT | VL_FIELD_DAMAGE | VL_FIELD_PLASTIC_STRETCH)) &&
-         o.buf == NULL) ||
-        o.last_y == NULL || o.last_v == NULL)
+    const int scratch =
+        (o->fields & (VL_FIELD_DISPLACEMENT | VL_FIELD_DAMAGE | VL_FIELD_PLASTIC_STRETCH)) != 0;
+    if (scratch)
+        o->buf = vl_malloc_array(3 * p->n, sizeof *o->buf);
+    o->last_y = vl_malloc_array(3 * p->n, sizeof *o->last_y);
+    o->last_v = vl_malloc_array(3 * p->n, sizeof *o->last_v);
+    if (o->times == NULL || (scratch && o->buf == NULL) || o->last_y == NULL || o->last_v == NULL)
         FAIL(err, VL_ENOMEM, "out of memory for output buffers");
-    CHECK(open_result(r, p, &o, &h5, err));
-    CHECK(vl_peri_react_init(&pr, s, p, o.frames, err));
-    vl_log_printf(r->log, "peridynamic: %zu nodes, %zu directed bonds (%zu removed by notches), "
+    CHECK(open_result(R->r, p, o, &R->h5, err));
+    CHECK(vl_peri_react_init(&R->pr, s, p, o->frames, err));
+    vl_log_printf(R->r->log, "peridynamic: %zu nodes, %zu directed bonds (%zu removed by notches), "
                   "kernel %s, dt %.6g s (stable %.6g s), %ld steps", p->n, p->nb,
-                  p->removed_by_notches, p->kernel_name, dt, dt_stable, steps);
+                  p->removed_by_notches, p->kernel_name, R->dt, R->dt_stable, R->steps);
+cleanup:
+    return rc;
+}
 
+/* The loop's start: the history sampling, the initial energies, and the checkpoint it resumes
+ * from when there is one. */
+static int run_start(struct prun *R, const struct vl_peri_ckpt_io *io, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_scene *s = R->s;
     /* frame k is written at step frame_step(k) */
-    size_t next_frame = 0;
-    long frame_step0 = o.frames >= 2 ? 0 : steps;
-    long n_samples = steps / 10;
+    R->frame_step0 = R->o.frames >= 2 ? 0 : R->steps;
+    long n_samples = R->steps / 10;
     if (n_samples > HISTORY_SAMPLES_MAX)
         n_samples = HISTORY_SAMPLES_MAX;
     if (n_samples < HISTORY_SAMPLES_MIN)
         n_samples = HISTORY_SAMPLES_MIN;
-    long sample_every = steps / n_samples > 0 ? steps / n_samples : 1;
-    double ke0 = vl_peri_kinetic_energy(p, st);
-    double se0 = vl_peri_strain_energy(p, st) + vl_peri_bend_energy(p, st);
-    double e0 = ke0 + se0;
-    double t_setup = vl_wall_seconds();
-    double ke = ke0, se = se0, bal = 0.0;
-    double se_step = 0.0; /* the stored energy the last step's force pass summed, when have_se */
-    int have_se = 0;
-    long step = 0;
-    const struct vl_peri_ckpt_io io = {&hist.rows, &hist.n, &hist.cap, o.times, o.frames, &pr};
-    ck.on = s->solver.checkpoint_interval > 0.0 && !wv.on && !gr.on;
-    if (ck.on)
-        CHECK(ckpt_start(r, p, &st, &h5, &o, &pr, &io, &ck, err));
-    if (ck.resumed) { /* the loop goes on after the checkpoint's sample */
-        step = ck.loop.step;
-        next_frame = (size_t)ck.loop.next_frame;
-        ke = ck.loop.ke;
-        se = ck.loop.se;
-        bal = ck.loop.bal;
+    R->sample_every = R->steps / n_samples > 0 ? R->steps / n_samples : 1;
+    const double ke0 = vl_peri_kinetic_energy(R->p, R->st);
+    R->se0 = vl_peri_strain_energy(R->p, R->st) + vl_peri_bend_energy(R->p, R->st);
+    R->e0 = ke0 + R->se0;
+    R->t_setup = vl_wall_seconds();
+    R->ke = ke0;
+    R->se = R->se0;
+    R->ck.on = s->solver.checkpoint_interval > 0.0 && !R->wv.on && !R->gr.on;
+    if (R->ck.on)
+        CHECK(ckpt_start(R->r, R->p, &R->st, &R->h5, &R->o, &R->pr, io, &R->ck, err));
+    if (R->ck.resumed) { /* the loop goes on after the checkpoint's sample */
+        R->step = R->ck.loop.step;
+        R->next_frame = (size_t)R->ck.loop.next_frame;
+        R->ke = R->ck.loop.ke;
+        R->se = R->ck.loop.se;
+        R->bal = R->ck.loop.bal;
     }
-    int skip_sample = ck.resumed;
-    memcpy(o.last_y, st->y, 3 * p->n * sizeof *st->y);
-    memcpy(o.last_v, st->v, 3 * p->n * sizeof *st->v);
-    o.last_t = ck.resumed ? ck.loop.last_t : 0.0;
+    memcpy(R->o.last_y, R->st->y, 3 * R->p->n * sizeof *R->st->y);
+    memcpy(R->o.last_v, R->st->v, 3 * R->p->n * sizeof *R->st->v);
+    R->o.last_t = R->ck.resumed ? R->ck.loop.last_t : 0.0;
+cleanup:
+    return rc;
+}
 
-    /* ---- solve */
+/* The history sample (and the frame's copy of the state) at this step: energies, balance,
+ * divergence, reactions. Sets R->stop when the run diverged. */
+static int run_sample(struct prun *R, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_peri_plan *p = R->p;
+    struct vl_peri_state *st = R->st;
+    const long step = R->step;
+    vl_peri_sync(p, st); /* the pending half kick: v at st->t */
+    R->ke = st->kinetic;
+    if (step > 0 && ke_diverged(R->ke, st->external_work, R->e0, step, st->t, R->detail,
+                                sizeof R->detail)) {
+        R->term = T_DIVERGED;
+        R->stop = 1;
+        return VL_OK;
+    }
+    /* the step's force pass summed it (bitwise vl_peri_strain_energy's value) */
+    if (step == 0)
+        R->se = R->se0; /* the state the setup summed it for */
+    else
+        R->se = (R->have_se ? R->se_step : vl_peri_strain_energy(p, st)) +
+                vl_peri_bend_energy(p, st);
+    double in = R->e0 + st->external_work;
+    double tot = R->ke + R->se + st->dissipated;
+    double scale = fmax(fmax(fabs(in), R->ke + R->se), fabs(R->e0) + fabs(st->external_work));
+    R->bal = scale > 0.0 ? fabs(tot - in) / scale : 0.0;
+    if (!isfinite(R->se) || !isfinite(R->bal)) {
+        R->term = T_DIVERGED;
+        R->stop = 1;
+        snprintf(R->detail, sizeof R->detail, "non-finite strain energy at step %ld (t = %g s)",
+                 step, st->t);
+        return VL_OK;
+    }
+    struct vl_history_row row = {(double)step, st->t, vl_wall_seconds() - R->t0, R->bal, R->ke,
+                                 R->se, st->external_work, R->dt};
+    if (history_add(&R->hist, &row) != VL_OK || wave_sample(&R->wv, p, st) != VL_OK ||
+        vl_peri_griffith_sample(&R->gr) != VL_OK)
+        FAIL(err, VL_ENOMEM, "out of memory for the history");
+    if (R->pr.r != NULL) {
+        vl_peri_react_eval(&R->pr, R->s, p, st, step);
+        CHECK(vl_react_sample(R->pr.r, err));
+    }
+    if (step > 0) { /* at step 0 the copies before the loop have this state */
+        copy_state(R->o.last_y, st->y, 3 * p->n, p->threads);
+        copy_state(R->o.last_v, st->v, 3 * p->n, p->threads);
+    }
+    R->o.last_t = st->t;
+cleanup:
+    return rc;
+}
+
+/* Every CHECK_WALL_EVERY steps: a cancel (with a last checkpoint where this step has none,
+ * `sampled` saying whether it has), the timeout, the progress line. */
+static int run_control(struct prun *R, int sampled, const struct vl_peri_ckpt_io *io,
+                       struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct vl_peri_state *st = R->st;
+    const long step = R->step;
+    if (R->r->cancel != NULL && *R->r->cancel) {
+        R->term = T_CANCELED;
+        R->stop = 1;
+        snprintf(R->detail, sizeof R->detail, "stopped by a signal at step %ld (t = %g s)", step,
+                 st->t);
+        if (R->ck.on && step > 0 && !sampled) {
+            /* a last checkpoint here, so that a resumed run (a drain) loses nothing: the
+             * pending half kick applied now gives the bits the next step's fused kick would
+             * (vl_peri_step_deferred), and this step's sample, if any, is done */
+            vl_peri_sync(R->p, st);
+            const struct vl_peri_loop lp = {step, R->next_frame, R->ke, R->se, R->bal,
+                                            R->o.last_t, 0};
+            R->ck.last = -INFINITY;
+            CHECK(ckpt_maybe(R->r, R->p, st, R->h5, &R->ck, &lp, io, err));
+        }
+        return VL_OK;
+    }
+    double now = vl_wall_seconds();
+    if (R->s->solver.timeout > 0.0 && now - R->r->t_start > R->s->solver.timeout) {
+        R->term = T_TIMEOUT;
+        R->stop = 1;
+        snprintf(R->detail, sizeof R->detail, "solver.timeout %g s reached at step %ld of %ld "
+                 "(t = %g s)", R->s->solver.timeout, step, R->steps, st->t);
+        return VL_OK;
+    }
+    char msg[96];
+    snprintf(msg, sizeof msg, "t = %.4g s, energy balance %.2e", st->t, R->bal);
+    vl_run_progress(R->r, (double)step / (double)R->steps, step, msg, 0);
+cleanup:
+    return rc;
+}
+
+/* One step. Its second half kick waits for the next step's first pass (or a sample's sync),
+ * which also sums the kinetic energy at this state: checked then. A step that ends at a sample
+ * or a frame (frame_next) also sums the stored energy there. */
+static void run_step(struct prun *R, int frame_next)
+{
+    struct vl_peri_state *st = R->st;
+    const double w_now = st->external_work, t_now = st->t;
+    const long nxt = R->step + 1;
+    R->have_se = (nxt % R->sample_every == 0) || nxt == R->steps || frame_next;
+    const int fresh = R->have_se ? vl_peri_step_deferred_energy(R->p, st, R->dt, &R->se_step)
+                                 : vl_peri_step_deferred(R->p, st, R->dt);
+    R->step++;
+    vl_peri_griffith_step(&R->gr, st, R->step);
+    if (fresh) {
+        R->ke = st->kinetic; /* at step - 1 */
+        if (R->step - 1 > 0 &&
+            ke_diverged(R->ke, w_now, R->e0, R->step - 1, t_now, R->detail, sizeof R->detail)) {
+            R->term = T_DIVERGED;
+            R->stop = 1;
+        }
+    }
+}
+
+/* The step at which frame k is written. */
+static long frame_step(const struct prun *R, size_t k)
+{
+    return R->o.frames >= 2
+               ? (long)llround((double)k * (double)R->steps / (double)(R->o.frames - 1))
+               : R->frame_step0;
+}
+
+/* The time loop: samples, frames, checkpoints, control, steps. */
+static int run_solve(struct prun *R, const struct vl_peri_ckpt_io *io, struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct vl_peri_state *st = R->st;
+    int skip_sample = R->ck.resumed;
     for (;;) {
-        int sample = (step % sample_every == 0) || step == steps;
-        long want = o.frames >= 2
-                        ? (long)llround((double)next_frame * (double)steps / (double)(o.frames - 1))
-                        : frame_step0;
-        int frame_now = next_frame < o.frames && step == want;
+        int sample = (R->step % R->sample_every == 0) || R->step == R->steps;
+        long want = frame_step(R, R->next_frame);
+        int frame_now = R->next_frame < R->o.frames && R->step == want;
         if (skip_sample) { /* a resumed run: this step's sample and frame are in the checkpoint */
             sample = 0;
             frame_now = 0;
@@ -733,263 +884,244 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
         }
         /* after this iteration's frame (if any), the frame the next step may reach */
         long want_next = want;
-        if (frame_now && next_frame + 1 < o.frames)
-            want_next = (long)llround((double)(next_frame + 1) * (double)steps /
-                                      (double)(o.frames - 1));
+        if (frame_now && R->next_frame + 1 < R->o.frames)
+            want_next = frame_step(R, R->next_frame + 1);
         if (sample || frame_now) {
-            vl_peri_sync(p, st); /* the pending half kick: v at st->t */
-            ke = st->kinetic;
-            if (step > 0 && ke_diverged(ke, st->external_work, e0, step, st->t, detail,
-                                        sizeof detail)) {
-                term = T_DIVERGED;
+            CHECK(run_sample(R, err));
+            if (R->stop)
                 break;
-            }
-            /* the step's force pass summed it (bitwise vl_peri_strain_energy's value) */
-            if (step == 0)
-                se = se0; /* the state the setup summed it for */
-            else
-                se = (have_se ? se_step : vl_peri_strain_energy(p, st)) +
-                     vl_peri_bend_energy(p, st);
-            double in = e0 + st->external_work;
-            double tot = ke + se + st->dissipated;
-            double scale = fmax(fmax(fabs(in), ke + se), fabs(e0) + fabs(st->external_work));
-            bal = scale > 0.0 ? fabs(tot - in) / scale : 0.0;
-            if (!isfinite(se) || !isfinite(bal)) {
-                term = T_DIVERGED;
-                snprintf(detail, sizeof detail, "non-finite strain energy at step %ld (t = %g s)",
-                         step, st->t);
-                break;
-            }
-            struct vl_history_row row = {(double)step, st->t, vl_wall_seconds() - t0, bal, ke, se,
-                                         st->external_work, dt};
-            if (history_add(&hist, &row) != VL_OK || wave_sample(&wv, p, st) != VL_OK ||
-                vl_peri_griffith_sample(&gr) != VL_OK)
-                FAIL(err, VL_ENOMEM, "out of memory for the history");
-            if (pr.r != NULL) {
-                vl_peri_react_eval(&pr, s, p, st, step);
-                CHECK(vl_react_sample(pr.r, err));
-            }
-            if (step > 0) { /* at step 0 the copies before the loop have this state */
-                copy_state(o.last_y, st->y, 3 * p->n, p->threads);
-                copy_state(o.last_v, st->v, 3 * p->n, p->threads);
-            }
-            o.last_t = st->t;
         }
         if (frame_now) {
-            CHECK(write_frame(h5, p, st, &o, next_frame, st->y, st->v, err));
-            o.times[next_frame] = st->t;
-            if (pr.r != NULL)
-                vl_react_frame(pr.r, next_frame);
-            next_frame++;
+            CHECK(write_frame(R->h5, R->p, st, &R->o, R->next_frame, st->y, st->v, err));
+            R->o.times[R->next_frame] = st->t;
+            if (R->pr.r != NULL)
+                vl_react_frame(R->pr.r, R->next_frame);
+            R->next_frame++;
         }
-        if (ck.on && (sample || frame_now) && step < steps) {
-            const struct vl_peri_loop lp = {step, next_frame, ke, se, bal, o.last_t, 0};
-            CHECK(ckpt_maybe(r, p, st, h5, &ck, &lp, &io, err));
+        if (R->ck.on && (sample || frame_now) && R->step < R->steps) {
+            const struct vl_peri_loop lp = {R->step, R->next_frame, R->ke, R->se, R->bal,
+                                            R->o.last_t, 0};
+            CHECK(ckpt_maybe(R->r, R->p, st, R->h5, &R->ck, &lp, io, err));
         }
-        if (step >= steps)
+        if (R->step >= R->steps)
             break;
-        if (step % CHECK_WALL_EVERY == 0) {
-            if (r->cancel != NULL && *r->cancel) {
-                term = T_CANCELED;
-                snprintf(detail, sizeof detail, "stopped by a signal at step %ld (t = %g s)",
-                         step, st->t);
-                if (ck.on && step > 0 && !(sample || frame_now)) {
-                    /* a last checkpoint here, so that a resumed run (a drain) loses nothing:
-                     * the pending half kick applied now gives the bits the next step's fused
-                     * kick would (vl_peri_step_deferred), and this step's sample, if any, is
-                     * done */
-                    vl_peri_sync(p, st);
-                    const struct vl_peri_loop lp = {step, next_frame, ke, se, bal, o.last_t, 0};
-                    ck.last = -INFINITY;
-                    CHECK(ckpt_maybe(r, p, st, h5, &ck, &lp, &io, err));
-                }
+        if (R->step % CHECK_WALL_EVERY == 0) {
+            CHECK(run_control(R, sample || frame_now, io, err));
+            if (R->stop)
                 break;
-            }
-            double now = vl_wall_seconds();
-            if (s->solver.timeout > 0.0 && now - r->t_start > s->solver.timeout) {
-                term = T_TIMEOUT;
-                snprintf(detail, sizeof detail, "solver.timeout %g s reached at step %ld of %ld "
-                         "(t = %g s)", s->solver.timeout, step, steps, st->t);
-                break;
-            }
-            char msg[96];
-            snprintf(msg, sizeof msg, "t = %.4g s, energy balance %.2e", st->t, bal);
-            vl_run_progress(r, (double)step / (double)steps, step, msg, 0);
         }
-        /* the step's second half kick waits for the next step's first pass (or a sample's
-         * sync), which also sums the kinetic energy at this state: checked then */
-        /* a step that ends at a sample or a frame also sums the stored energy there */
-        const double w_now = st->external_work, t_now = st->t;
-        const long nxt = step + 1;
-        const int frame_next = (next_frame + (frame_now ? 1 : 0)) < o.frames && nxt == want_next;
-        have_se = (nxt % sample_every == 0) || nxt == steps || frame_next;
-        const int fresh = have_se ? vl_peri_step_deferred_energy(p, st, dt, &se_step)
-                                  : vl_peri_step_deferred(p, st, dt);
-        step++;
-        vl_peri_griffith_step(&gr, st, step);
-        if (fresh) {
-            ke = st->kinetic; /* at step - 1 */
-            if (step - 1 > 0 && ke_diverged(ke, w_now, e0, step - 1, t_now, detail,
-                                            sizeof detail)) {
-                term = T_DIVERGED;
-                break;
-            }
-        }
+        const long nxt = R->step + 1;
+        const int frame_next =
+            (R->next_frame + (frame_now ? 1 : 0)) < R->o.frames && nxt == want_next;
+        run_step(R, frame_next);
+        if (R->stop)
+            break;
     }
-    vl_peri_sync(p, st);
-    double t_solve = vl_wall_seconds();
+    vl_peri_sync(R->p, st);
+    R->t_solve = vl_wall_seconds();
+cleanup:
+    return rc;
+}
 
-    /* ---- output: remaining frames carry the last finite state */
-    int early = term != T_COMPLETED;
-    if (early) {
-        if (!all_finite(o.last_y, 3 * p->n) || !all_finite(o.last_v, 3 * p->n))
+/* The result files: the remaining frames (with the last finite state when the run stopped
+ * early), time, history and reactions, the XDMF views, then result.h5 published, history.csv,
+ * result.xdmf and preview.svg. */
+static int run_write(struct prun *R, struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct outputs *o = &R->o;
+    const struct vl_peri_plan *p = R->p;
+    if (R->term != T_COMPLETED) {
+        if (!all_finite(o->last_y, 3 * p->n) || !all_finite(o->last_v, 3 * p->n))
             FAIL(err, VL_EINTERNAL, "no finite state to write");
-        if (pr.r != NULL)
-            vl_react_fill_frames(pr.r, next_frame);
-        while (next_frame < o.frames) {
-            CHECK(write_frame(h5, p, st, &o, next_frame, o.last_y, o.last_v, err));
-            o.times[next_frame] = o.last_t;
-            next_frame++;
+        if (R->pr.r != NULL)
+            vl_react_fill_frames(R->pr.r, R->next_frame);
+        while (R->next_frame < o->frames) {
+            CHECK(write_frame(R->h5, p, R->st, o, R->next_frame, o->last_y, o->last_v, err));
+            o->times[R->next_frame] = o->last_t;
+            R->next_frame++;
         }
     }
-    size_t df[1] = {o.frames};
-    CHECK(vl_h5_write(h5, "/time", VL_F64, 1, df, o.times, err));
-    if (pr.r != NULL) {
-        CHECK(vl_react_write_history(pr.r, h5, hist.rows, hist.n, err));
-        CHECK(vl_react_write_frames(pr.r, h5, err));
+    size_t df[1] = {o->frames};
+    CHECK(vl_h5_write(R->h5, "/time", VL_F64, 1, df, o->times, err));
+    if (R->pr.r != NULL) {
+        CHECK(vl_react_write_history(R->pr.r, R->h5, R->hist.rows, R->hist.n, err));
+        CHECK(vl_react_write_frames(R->pr.r, R->h5, err));
     } else {
-        CHECK(vl_h5_history(h5, hist.rows, hist.n, err));
+        CHECK(vl_h5_history(R->h5, R->hist.rows, R->hist.n, err));
     }
     /* result.xdmf: its per-frame views go into result.h5 before publishing */
     struct vl_xdmf_field xfl[8];
-    struct vl_xdmf xd = xdmf_describe(p, &o, xfl);
-    CHECK(vl_xdmf_views(h5, &xd, err));
+    struct vl_xdmf xd = xdmf_describe(p, o, xfl);
+    CHECK(vl_xdmf_views(R->h5, &xd, err));
     {
-        struct vl_h5 *h = h5;
-        h5 = NULL;
+        struct vl_h5 *h = R->h5;
+        R->h5 = NULL;
         CHECK(vl_h5_publish(h, err));
     }
-    CHECK(vl_history_csv_write(r->out_dir, hist.rows, hist.n, pr.r, err));
-    CHECK(vl_xdmf_write(r->out_dir, &xd, err));
+    CHECK(vl_history_csv_write(R->r->out_dir, R->hist.rows, R->hist.n, R->pr.r, err));
+    CHECK(vl_xdmf_write(R->r->out_dir, &xd, err));
     {
         /* the reaction curve against time below the map (velum/reactions.h) */
         struct vl_preview_curve curve;
         double *cbuf = NULL;
         char text[3][VL_REACT_TEXT];
         memset(&curve, 0, sizeof curve);
-        rc = pr.r != NULL ? vl_react_curve(pr.r, 1, &curve, &cbuf, text, err) : VL_OK;
+        rc = R->pr.r != NULL ? vl_react_curve(R->pr.r, 1, &curve, &cbuf, text, err) : VL_OK;
         if (rc == VL_OK)
-            rc = write_preview(r, p, st, &o, &curve, err);
+            rc = write_preview(R->r, p, R->st, o, &curve, err);
         free(cbuf);
         CHECK(rc);
     }
-    double t_out = vl_wall_seconds();
+    R->t_out = vl_wall_seconds();
+cleanup:
+    return rc;
+}
 
-    /* ---- report */
-    if (!early)
-        snprintf(detail, sizeof detail, "end time %g s reached after %ld steps", T, steps);
-    vl_run_terminate(r, term_name[term], "%s", detail);
-    json_t *rep = r->report;
-    json_object_set_new(rep, "steps", json_integer(step));
+/* report.json: steps, frames, sizes, energies, stability, damage, bonds. */
+static void report_main(struct prun *R, json_t *rep)
+{
+    const struct vl_scene *s = R->s;
+    const struct vl_peri_plan *p = R->p;
+    const struct vl_peri_state *st = R->st;
+    const struct history *hist = &R->hist;
+    json_object_set_new(rep, "steps", json_integer(R->step));
     json_object_set_new(rep, "frames", json_pack("{s:I, s:I}", "requested",
                                                  (json_int_t)(s->output.frames > 0 ? s->output.frames : 1),
-                                                 "written", (json_int_t)o.frames));
-    if (o.frames < (size_t)(s->output.frames > 0 ? s->output.frames : 1))
+                                                 "written", (json_int_t)R->o.frames));
+    if (R->o.frames < (size_t)(s->output.frames > 0 ? s->output.frames : 1))
         json_object_set_new(json_object_get(rep, "frames"), "note",
                             json_string("output.frames exceeds the steps: one frame per step"));
     json_object_set_new(rep, "nodes", json_integer((json_int_t)p->n));
     json_object_set_new(rep, "dof", json_integer((json_int_t)(3 * p->n)));
     if (s->temp.type == VL_TEMP_CONDUCTION)
-        json_object_set_new(rep, "thermal", vl_thermal_report(&thermal));
-    double last_se = hist.n > 0 ? hist.rows[hist.n - 1].strain_energy : se;
-    double last_ke = hist.n > 0 ? hist.rows[hist.n - 1].kinetic_energy : ke;
-    double last_w = hist.n > 0 ? hist.rows[hist.n - 1].external_work : st->external_work;
-    double last_bal = hist.n > 0 ? hist.rows[hist.n - 1].residual : bal;
+        json_object_set_new(rep, "thermal", vl_thermal_report(&R->thermal));
+    double last_se = hist->n > 0 ? hist->rows[hist->n - 1].strain_energy : R->se;
+    double last_ke = hist->n > 0 ? hist->rows[hist->n - 1].kinetic_energy : R->ke;
+    double last_w = hist->n > 0 ? hist->rows[hist->n - 1].external_work : st->external_work;
+    double last_bal = hist->n > 0 ? hist->rows[hist->n - 1].residual : R->bal;
     json_object_set_new(rep, "energy",
                         json_pack("{s:f, s:f, s:f, s:f, s:f, s:f}", "kinetic", last_ke, "strain",
                                   last_se, "external_work", last_w, "dissipated", st->dissipated,
-                                  "initial", e0, "balance_error", last_bal));
+                                  "initial", R->e0, "balance_error", last_bal));
     if (p->bend != NULL) /* the part of "strain" held by the bending pairs, final state */
         json_object_set_new(json_object_get(rep, "energy"), "bending",
                             json_real(vl_peri_bend_energy(p, st)));
     json_object_set_new(rep, "stability",
-                        json_pack("{s:f, s:f, s:i, s:f}", "dt", dt, "dt_stable", dt_stable,
-                                  "retries", 0, "safety", dt / dt_stable));
+                        json_pack("{s:f, s:f, s:i, s:f}", "dt", R->dt, "dt_stable", R->dt_stable,
+                                  "retries", 0, "safety", R->dt / R->dt_stable));
     json_object_set_new(rep, "damage",
                         json_pack("{s:f, s:I}", "broken_fraction",
                                   vl_peri_broken_fraction(p, st), "bonds_removed_by_notches",
                                   (json_int_t)p->removed_by_notches));
-    double solve_s = t_solve - t_setup;
+    double solve_s = R->t_solve - R->t_setup;
     json_object_set_new(rep, "bonds",
                         json_pack("{s:I, s:s, s:f}", "directed", (json_int_t)p->nb, "kernel",
                                   p->kernel_name, "evaluations_per_second",
-                                  solve_s > 0.0 ? (double)p->nb * (double)step / solve_s : 0.0));
+                                  solve_s > 0.0 ? (double)p->nb * (double)R->step / solve_s : 0.0));
     if (p->bend != NULL)
         json_object_set_new(json_object_get(rep, "bonds"), "bending_pairs",
                             json_integer((json_int_t)p->bend->pairs));
     json_t *h = json_array();
-    size_t stride = hist.n > REPORT_HISTORY_MAX ? (hist.n + REPORT_HISTORY_MAX - 1) / REPORT_HISTORY_MAX
-                                                : 1;
-    for (size_t k = 0; k < hist.n; k += stride)
-        json_array_append_new(h, history_json(&hist.rows[k], &wv, &gr, k));
-    if (hist.n > 0 && (hist.n - 1) % stride != 0)
-        json_array_append_new(h, history_json(&hist.rows[hist.n - 1], &wv, &gr, hist.n - 1));
+    size_t stride = hist->n > REPORT_HISTORY_MAX ? (hist->n + REPORT_HISTORY_MAX - 1) / REPORT_HISTORY_MAX
+                                                 : 1;
+    for (size_t k = 0; k < hist->n; k += stride)
+        json_array_append_new(h, history_json(&hist->rows[k], &R->wv, &R->gr, k));
+    if (hist->n > 0 && (hist->n - 1) % stride != 0)
+        json_array_append_new(h, history_json(&hist->rows[hist->n - 1], &R->wv, &R->gr, hist->n - 1));
     json_object_set_new(rep, "history", h);
-    if (pr.r != NULL && vl_react_samples(pr.r) > 0) {
-        json_t *rj = vl_react_report(pr.r);
-        json_object_set_new(rj, "momentum_rate", json_pack("[f, f, f]", pr.rate[0], pr.rate[1],
-                                                           pr.rate[2]));
-        json_object_set_new(rj, "damping_force", json_pack("[f, f, f]", pr.drag[0], pr.drag[1],
-                                                           pr.drag[2]));
+}
+
+/* report.json: reactions, plan, the references' errors, checkpoints, phases (a finished run's
+ * checkpoint and journal are removed). */
+static int report_rest(struct prun *R, json_t *rep, struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct vl_peri_react *pr = &R->pr;
+    if (pr->r != NULL && vl_react_samples(pr->r) > 0) {
+        json_t *rj = vl_react_report(pr->r);
+        json_object_set_new(rj, "momentum_rate", json_pack("[f, f, f]", pr->rate[0], pr->rate[1],
+                                                           pr->rate[2]));
+        json_object_set_new(rj, "damping_force", json_pack("[f, f, f]", pr->drag[0], pr->drag[1],
+                                                           pr->drag[2]));
         json_object_set_new(rep, "reactions", rj);
     }
-    json_object_set_new(rep, "plan", plan_json(p, st, &o, &wv, &gr));
-    if (wv.on) {
-        json_t *e = wave_error_json(&wv);
+    json_object_set_new(rep, "plan", plan_json(R->p, R->st, &R->o, &R->wv, &R->gr));
+    if (R->wv.on) {
+        json_t *e = wave_error_json(&R->wv);
         if (e != NULL)
             json_object_set_new(rep, "error", e);
         else
-            vl_log_printf(r->log, "wave_speed: the front was tracked at %zu samples (at least %d "
-                          "needed): no error reported", wv.ns, WAVE_SAMPLES);
+            vl_log_printf(R->r->log, "wave_speed: the front was tracked at %zu samples (at least %d "
+                          "needed): no error reported", R->wv.ns, WAVE_SAMPLES);
     }
-    if (gr.on) {
-        json_t *e = vl_peri_griffith_error_json(&gr, o.last_t);
+    if (R->gr.on) {
+        json_t *e = vl_peri_griffith_error_json(&R->gr, R->o.last_t);
         if (e == NULL)
             FAIL(err, VL_ENOMEM, "out of memory for the griffith error");
         json_object_set_new(rep, "error", e);
-        vl_log_printf(r->log, "griffith: %s", json_string_value(json_object_get(e, "detail")));
+        vl_log_printf(R->r->log, "griffith: %s", json_string_value(json_object_get(e, "detail")));
     }
-    if (ck.on) {
-        json_t *cj = json_pack("{s:f, s:I, s:f}", "interval", ck.interval, "written",
-                               (json_int_t)ck.written, "seconds", ck.seconds);
-        if (ck.resumed)
+    const struct ckpt *ck = &R->ck;
+    if (ck->on) {
+        json_t *cj = json_pack("{s:f, s:I, s:f}", "interval", ck->interval, "written",
+                               (json_int_t)ck->written, "seconds", ck->seconds);
+        if (ck->resumed)
             json_object_set_new(cj, "resumed_from", json_pack("{s:I, s:f}", "step",
-                                                              (json_int_t)ck.loop.step, "time",
-                                                              ck.loop.last_t));
+                                                              (json_int_t)ck->loop.step, "time",
+                                                              ck->loop.last_t));
         json_object_set_new(rep, "checkpoint", cj);
-        if (term != T_CANCELED && term != T_TIMEOUT) { /* finished: nothing to go on from */
-            vl_ckpt_remove(r->out_dir);
-            vl_h5_journal_remove(r->out_dir);
+        if (R->term != T_CANCELED && R->term != T_TIMEOUT) { /* finished: nothing to go on from */
+            vl_ckpt_remove(R->r->out_dir);
+            vl_h5_journal_remove(R->r->out_dir);
         }
     }
-    json_object_set_new(rep, "phases", json_pack("{s:f, s:f, s:f}", "setup", t_setup - t0,
-                                                 "solve", t_solve - t_setup, "output",
-                                                 t_out - t_solve));
-    if (term == T_CANCELED)
+    json_object_set_new(rep, "phases", json_pack("{s:f, s:f, s:f}", "setup", R->t_setup - R->t0,
+                                                 "solve", R->t_solve - R->t_setup, "output",
+                                                 R->t_out - R->t_solve));
+cleanup:
+    return rc;
+}
+
+int vl_peri_run(struct vl_run *r, struct vl_error *err)
+{
+    static const char *const term_name[] = {"completed", "diverged", "timeout", "canceled"};
+    int rc = VL_OK;
+    struct prun *R = vl_calloc(1, sizeof *R);
+    if (R == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory");
+    R->r = r;
+    R->s = r->scene;
+    R->t0 = vl_wall_seconds();
+    CHECK(run_plan(R, err));
+    CHECK(run_outputs(R, err));
+    const struct vl_peri_ckpt_io io = {&R->hist.rows, &R->hist.n, &R->hist.cap, R->o.times,
+                                       R->o.frames, &R->pr};
+    CHECK(run_start(R, &io, err));
+    CHECK(run_solve(R, &io, err));
+    CHECK(run_write(R, err));
+    if (R->term == T_COMPLETED)
+        snprintf(R->detail, sizeof R->detail, "end time %g s reached after %ld steps", R->T,
+                 R->steps);
+    vl_run_terminate(r, term_name[R->term], "%s", R->detail);
+    report_main(R, r->report);
+    CHECK(report_rest(R, r->report, err));
+    if (R->term == T_CANCELED)
         rc = VL_ECANCELED;
-    else if (early)
+    else if (R->term != T_COMPLETED)
         rc = VL_ENUMERIC;
 cleanup:
-    vl_h5_abort(h5);
-    wave_free(&wv);
-    vl_peri_griffith_free(&gr);
-    vl_peri_react_free(&pr);
-    free(hist.rows);
-    free(o.times);
-    free(o.buf);
-    free(o.last_y);
-    free(o.last_v);
-    vl_peri_state_free(st);
-    vl_peri_plan_free(p);
+    vl_h5_abort(R->h5);
+    wave_free(&R->wv);
+    vl_peri_griffith_free(&R->gr);
+    vl_peri_react_free(&R->pr);
+    free(R->hist.rows);
+    free(R->o.times);
+    free(R->o.buf);
+    free(R->o.last_y);
+    free(R->o.last_v);
+    vl_peri_state_free(R->st);
+    vl_peri_plan_free(R->p);
+    free(R);
     return rc;
 }
