@@ -880,52 +880,39 @@ static void clamp_free(struct vl_peri_bend_clamp *c)
     free(c);
 }
 
-int vl_peri_bend_clamp_new(struct vl_peri_plan *p, const struct vl_scene *s,
-                           struct vl_error *err)
+/* The clamped boundaries' lines (is_clamp[k], lines[k]), their depths checked; *any when the
+ * scene has one. */
+static int clamp_lines_of(const struct vl_peri_plan *p, const struct vl_scene *s,
+                          struct clamp_line lines[VL_MAX_BCS], int is_clamp[VL_MAX_BCS], int *any,
+                          struct vl_error *err)
 {
     int rc = VL_OK;
-    struct vl_peri_bend_clamp *c = NULL;
-    struct cell_map cm = {0, 0, 0.0, 0.0, NULL};
-    struct map_buf mb = {0, 0, NULL, NULL};
-    double *own = NULL;
-    uint8_t *touch = NULL;
-    struct clamp_line lines[VL_MAX_BCS];
-    int is_clamp[VL_MAX_BCS];
-    int any = 0;
-    memset(lines, 0, sizeof lines);
-    memset(is_clamp, 0, sizeof is_clamp);
-    if (p->bend == NULL)
-        return VL_OK;
-    const double dx = p->spacing;
+    *any = 0;
     for (int k = 0; k < p->n_bcs && k < s->n_bcs; k++) {
         is_clamp[k] = s->bcs[k].clamped != 0;
         if (!is_clamp[k])
             continue;
-        any = 1;
+        *any = 1;
         if (clamp_line_of(p, &s->bcs[k], &lines[k]) != 0)
             FAIL(err, VL_ESPEC, "boundary %d: a clamped edge is one straight or circular edge "
                                 "(left, right, bottom, top, outer, inner), not %s",
                  k, vl_edge_name(s->bcs[k].edge));
-        const double dmin = vl_peri_bend_clamp_min_depth(p->horizon, dx);
+        const double dmin = vl_peri_bend_clamp_min_depth(p->horizon, p->spacing);
         if (s->bcs[k].depth < dmin * (1.0 - 1e-9))
             FAIL(err, VL_ESPEC, "boundary %d: a clamped edge needs depth >= horizon + 1.21 "
                                 "spacing = %g m (got %g)", k, dmin, s->bcs[k].depth);
     }
-    if (!any)
-        return VL_OK;
-    c = vl_calloc(1, sizeof *c);
-    if (c == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
-    c->ghost_of = vl_malloc_array(p->n, sizeof *c->ghost_of);
-    c->weight = vl_malloc_array(p->n, sizeof *c->weight);
-    c->kstab = vl_malloc_array(p->n, sizeof *c->kstab);
-    own = vl_malloc_array(p->n, sizeof *own);
-    touch = vl_calloc(p->n, 1);
-    if (c->ghost_of == NULL || c->weight == NULL || c->kstab == NULL || own == NULL ||
-        touch == NULL || cell_map_new(p, &cm) != 0)
-        FAIL(err, VL_ENOMEM, "out of memory for the clamped edges");
+cleanup:
+    return rc;
+}
 
-    /* hold the nodes on a clamp line; the weights of the pairs; the ghosts */
+/* Holds the nodes on a clamp line, sets the pairs' weights and numbers the ghosts; returns
+ * their count. */
+static size_t clamp_hold(struct vl_peri_plan *p, const struct vl_scene *s,
+                         struct vl_peri_bend_clamp *c, const struct clamp_line *lines,
+                         const int *is_clamp)
+{
+    const double dx = p->spacing;
     const double reach = p->horizon + 1.25 * dx;
     size_t ng = 0;
     for (size_t i = 0; i < p->n; i++) {
@@ -948,7 +935,17 @@ int vl_peri_bend_clamp_new(struct vl_peri_plan *p, const struct vl_scene *s,
                 c->ghost_of[i] = (int32_t)ng++;
         }
     }
-    c->ng = ng;
+    return ng;
+}
+
+/* The ghosts' arrays and maps: each ghost's mirror image interpolated from free plate nodes. */
+static int clamp_maps(const struct vl_peri_plan *p, const struct vl_scene *s,
+                      struct vl_peri_bend_clamp *c, const struct cell_map *cm,
+                      struct map_buf *mb, const struct clamp_line *lines, const int *is_clamp,
+                      struct vl_error *err)
+{
+    int rc = VL_OK;
+    const size_t ng = c->ng;
     c->node = vl_malloc_array(ng ? ng : 1, sizeof *c->node);
     c->moff = vl_malloc_array(ng + 1, sizeof *c->moff);
     c->gy = vl_malloc_array(3 * (ng ? ng : 1), sizeof *c->gy);
@@ -968,24 +965,31 @@ int vl_peri_bend_clamp_new(struct vl_peri_plan *p, const struct vl_scene *s,
             continue;
         int oom = 0;
         c->node[g] = (int32_t)i;
-        if (ghost_map(p, &cm, &lines[p->bc_of[i]], all, nall, i, &mb, &oom) != 0)
+        if (ghost_map(p, cm, &lines[p->bc_of[i]], all, nall, i, mb, &oom) != 0)
             FAIL(err, VL_ESPEC, "clamped edge: no free plate nodes around the mirror image of "
                                 "the node at (%g, %g); the plate is too small or another "
                                 "condition covers it", p->X[2 * i], p->X[2 * i + 1]);
         if (oom)
             FAIL(err, VL_ENOMEM, "out of memory for the clamp map");
-        c->moff[g + 1] = mb.n;
+        c->moff[g + 1] = mb->n;
     }
-    c->msrc = mb.src;
-    c->mc = mb.c;
-    mb.src = NULL;
-    mb.c = NULL;
+    c->msrc = mb->src;
+    c->mc = mb->c;
+    mb->src = NULL;
+    mb->c = NULL;
+cleanup:
+    return rc;
+}
 
-    /* stable-step stiffness: each node's own weighted roles (as vl_peri_bend_node_stiffness),
-     * then a ghost's passed to its sources through the map (Gerschgorin of M^T H M: the row of
-     * a source gains |c| L_g K_g, L_g = sum |c| of the ghost; a row coupled to a ghost is
-     * scaled by the largest L) */
+/* Stable-step stiffness: each node's own weighted roles (as vl_peri_bend_node_stiffness), then
+ * a ghost's passed to its sources through the map (Gerschgorin of M^T H M: the row of a source
+ * gains |c| L_g K_g, L_g = sum |c| of the ghost; a row coupled to a ghost is scaled by the
+ * largest L). own: n doubles, touch: n bytes cleared, both scratch. */
+static void clamp_stiffness(const struct vl_peri_plan *p, struct vl_peri_bend_clamp *c,
+                            double *own, uint8_t *touch)
+{
     const struct vl_peri_bend *b = p->bend;
+    const size_t ng = c->ng;
     for (size_t i = 0; i < p->n; i++) {
         double K = 0.0;
         for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
@@ -1023,6 +1027,41 @@ int vl_peri_bend_clamp_new(struct vl_peri_plan *p, const struct vl_scene *s,
         for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)
             c->kstab[c->msrc[e]] += fabs(c->mc[e]) * Lg * own[c->node[g]];
     }
+}
+
+int vl_peri_bend_clamp_new(struct vl_peri_plan *p, const struct vl_scene *s,
+                           struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct vl_peri_bend_clamp *c = NULL;
+    struct cell_map cm = {0, 0, 0.0, 0.0, NULL};
+    struct map_buf mb = {0, 0, NULL, NULL};
+    double *own = NULL;
+    uint8_t *touch = NULL;
+    struct clamp_line lines[VL_MAX_BCS];
+    int is_clamp[VL_MAX_BCS];
+    int any = 0;
+    memset(lines, 0, sizeof lines);
+    memset(is_clamp, 0, sizeof is_clamp);
+    if (p->bend == NULL)
+        return VL_OK;
+    CHECK(clamp_lines_of(p, s, lines, is_clamp, &any, err));
+    if (!any)
+        return VL_OK;
+    c = vl_calloc(1, sizeof *c);
+    if (c == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory");
+    c->ghost_of = vl_malloc_array(p->n, sizeof *c->ghost_of);
+    c->weight = vl_malloc_array(p->n, sizeof *c->weight);
+    c->kstab = vl_malloc_array(p->n, sizeof *c->kstab);
+    own = vl_malloc_array(p->n, sizeof *own);
+    touch = vl_calloc(p->n, 1);
+    if (c->ghost_of == NULL || c->weight == NULL || c->kstab == NULL || own == NULL ||
+        touch == NULL || cell_map_new(p, &cm) != 0)
+        FAIL(err, VL_ENOMEM, "out of memory for the clamped edges");
+    c->ng = clamp_hold(p, s, c, lines, is_clamp);
+    CHECK(clamp_maps(p, s, c, &cm, &mb, lines, is_clamp, err));
+    clamp_stiffness(p, c, own, touch);
     p->bend->clamp = c;
     c = NULL;
 cleanup:
