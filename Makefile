@@ -44,6 +44,7 @@ SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
             solver/membrane/mem_validate.c solver/membrane/grid.c solver/peri/peri_validate.c \
             solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \
             solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c
+SPEC_SRC += solver/peri/bond_law.c $(wildcard solver/peri/bondlaw_*.c) # the bond law registry
 SPEC_OBJ := $(patsubst %.c,$(BUILD)/obj/nomp/%.o,$(SPEC_SRC)) $(BUILD)/obj/nomp/gen/schema.o
 SPEC_LIB := $(BUILD)/libvelum-spec.a
 CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas
@@ -77,6 +78,19 @@ $(BUILD)/obj/gen/schema.o: $(BUILD)/gen/schema.c | pkg-check
 # The OpenAPI document and the dashboard (server/ui/) embedded in velumd (server/srv_static.c).
 UI_SRC   := $(sort $(wildcard server/ui/*))
 SRV_OBJ  += $(BUILD)/obj/gen/openapi.o $(patsubst server/ui/%,$(BUILD)/obj/gen/ui/%.o,$(UI_SRC))
+
+# The bond law registry's table: one entry per `const struct vl_peri_bond_law vl_peri_bondlaw_NAME =`
+# line of solver/peri/bondlaw_*.c (solver/peri/bond_law.h), so a new bond law is one new file.
+BONDLAW_SRC := $(sort $(wildcard solver/peri/bondlaw_*.c))
+# (made every time, replaced only when it changes: a law file removed must leave the table too)
+$(BUILD)/gen/bondlaw_table.h: bondlaw-table-check
+	@mkdir -p $(@D)
+	@sed -n 's/^const struct vl_peri_bond_law \(vl_peri_bondlaw_[a-z0-9_]*\) = .*/VL_BOND_LAW(\1)/p' \
+	    $(BONDLAW_SRC) > $@.tmp && (cmp -s $@.tmp $@ && rm -f $@.tmp || mv $@.tmp $@)
+.PHONY: bondlaw-table-check
+bondlaw-table-check:
+$(BUILD)/obj/solver/peri/bond_law.o $(BUILD)/obj/nomp/solver/peri/bond_law.o: \
+    $(BUILD)/gen/bondlaw_table.h
 
 $(BUILD)/gen/openapi.c: docs/openapi.json config/embed.sh
 	@mkdir -p $(@D)

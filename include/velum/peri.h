@@ -39,6 +39,7 @@ enum vl_peri_feature {
 struct vl_peri_state;
 struct vl_peri_plan;
 struct vl_peri_fast; /* bonds.c: the regular-lattice pattern family and block map */
+struct vl_peri_bond_law; /* a bond law's registry entry (solver/peri/bond_law.h) */
 
 /* One bond kernel: adds the bond forces of every node to st->f (overwriting it: f is set, not
  * accumulated), advances the bond history by dt (dt = 0: evaluate without advancing time), and
@@ -101,6 +102,8 @@ struct vl_peri_plan {
     double s0;         /* critical stretch (VL_PERI_FRACTURE) */
     double c_inf, c_1, tau; /* SLS: long-term and transient micromoduli, relaxation time */
     double f_y0, H;    /* plastic: yield force density c * yield_stretch, hardening modulus */
+    const struct vl_peri_bond_law *law; /* its registry entry (solver/peri/bond_law.h) */
+    double law_coef[4]; /* a law of the generic kernel: its coefficients (its setup's) */
     double *theta;     /* n node temperatures, kelvin (only when the scene has a temperature) */
     double alpha, theta0;
     vl_peri_kernel kernel;
@@ -143,6 +146,8 @@ struct vl_peri_state {
                              of the last force evaluation, from which the kernels recompute each
                              bond's previous stretch; it trades places with work after each one */
     double *s_p, *kappa;  /* nb each (plastic only); history order: vl_peri_history_map */
+    double *h;            /* a law of the generic kernel with history: nb x its doubles per
+                             bond, bond k's at h + k x that (CSR order); else NULL */
     uint64_t *yielded;    /* plastic with regular blocks: vl_peri_yield_words(plan) words; bit k % 64
                              of word kw i + k / 64 is set once bond k of the block whose new nodes
                              start at node i may have yielded (clear: its s_p and kappa are 0 and the block kernel

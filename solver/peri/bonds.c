@@ -14,6 +14,7 @@
  * one function pointer once (vl_peri_kernel_select). Families are directed CSR: a node's force
  * comes from its own bonds only, so the node loop runs in parallel without atomics. */
 
+#include "bond_law.h"
 #include "velum/peri.h"
 
 #include <math.h>
@@ -907,10 +908,106 @@ vl_peri_kernel vl_peri_kernel_select(unsigned features, const char **name)
     return kernels[t][l][f].fn;
 }
 
+/* ---------------------------------------------------------------- the generic kernel */
+
+/* Node i's bonds under a law that gives its force and energy (bond_law.h), the node loop of
+ * node_force with the law's functions: mode 0 the forces (returns the dissipation), 1 the stored
+ * energy alone (returns it; nothing written), 2 the forces and, to *eout, the stored energy
+ * after them. */
+static double generic_node(const struct vl_peri_plan *p, struct vl_peri_state *st, size_t i,
+                           double dt, int mode, double *eout)
+{
+    const struct vl_peri_bond_law *law = p->law;
+    const size_t nh = (size_t)law->history;
+    const double hh = p->thickness * p->thickness;
+    const double *y = st->y;
+    const int frac = st->alive != NULL;
+    const int therm = (p->features & VL_PERI_THERMAL) != 0;
+    double fx = 0.0, fy = 0.0, fz = 0.0, di = 0.0, ei = 0.0;
+    for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
+        if (frac && !st->alive[k])
+            continue;
+        const size_t j = (size_t)p->nbr[k];
+        const double ex = y[3 * j] - y[3 * i];
+        const double ey = y[3 * j + 1] - y[3 * i + 1];
+        const double ez = y[3 * j + 2] - y[3 * i + 2];
+        const double r = sqrt(ex * ex + ey * ey + ez * ez);
+        const double il = vl_peri_bond_inv_len(p, k);
+        double s = r * il - 1.0;
+        if (therm)
+            s -= p->alpha * (0.5 * (p->theta[i] + p->theta[j]) - p->theta0);
+        const double ew = 0.5 * p->area[j] * vl_peri_bond_beta(p, k) / il; /* energy weight */
+        double *h = nh > 0 ? &st->h[k * nh] : NULL;
+        if (mode == 1) {
+            ei += ew * law->energy(p, s, h);
+            continue;
+        }
+        if (frac && s > p->s0) { /* broken for good: its stored energy is dissipated */
+            st->alive[k] = 0;
+            di += hh * p->area[i] * ew * law->energy(p, s, h);
+            continue;
+        }
+        double dd = 0.0;
+        const double fs = law->force(p, s, dt, h, &dd);
+        di += hh * p->area[i] * ew * dd;
+        if (mode == 2)
+            ei += ew * law->energy(p, s, h);
+        const double g = hh * p->area[i] * p->area[j] * vl_peri_bond_beta(p, k) * fs / r;
+        fx += g * ex;
+        fy += g * ey;
+        fz += g * ez;
+    }
+    if (mode != 1) {
+        st->f[3 * i] = fx;
+        st->f[3 * i + 1] = fy;
+        st->f[3 * i + 2] = fz;
+    }
+    *eout = hh * p->area[i] * ei;
+    return mode == 1 ? *eout : di;
+}
+
+/* Every node in chunks of VL_PERI_CHUNK (threads take whole chunks, the chunk sums added in
+ * order: the same result for any number of threads); mode as generic_node. */
+static double generic_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                             int mode, double *e)
+{
+    const size_t n = p->n;
+    const size_t nch = (n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK;
+    double *part = st->work + 3 * n;
+#pragma omp parallel for schedule(static) num_threads(p->threads)
+    for (size_t c = 0; c < nch; c++) {
+        const size_t hi = (c + 1) * VL_PERI_CHUNK < n ? (c + 1) * VL_PERI_CHUNK : n;
+        double sum = 0.0, es = 0.0;
+        for (size_t i = c * VL_PERI_CHUNK; i < hi; i++) {
+            double ei = 0.0;
+            sum += generic_node(p, st, i, dt, mode, &ei);
+            es += ei;
+        }
+        part[c] = sum;
+        part[nch + c] = es;
+    }
+    double sum = 0.0, es = 0.0;
+    for (size_t c = 0; c < nch; c++) {
+        sum += part[c];
+        es += part[nch + c];
+    }
+    if (e != NULL)
+        *e = es;
+    return sum;
+}
+
+double vl_peri_generic_kernel(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                              double *energy)
+{
+    return generic_chunks(p, st, dt, energy != NULL ? 2 : 0, energy);
+}
+
 /* Stored bond energy (history samples): the energy chunk function of the plan's law. It writes
  * only the state's scratch (the position copy and the chunk sums), never the state itself. */
 static double bond_energy(const struct vl_peri_plan *p, const struct vl_peri_state *st)
 {
+    if (p->law != NULL && p->law->force != NULL)
+        return generic_chunks(p, (struct vl_peri_state *)st, 0.0, 1, NULL);
     int t = (p->features & VL_PERI_THERMAL) ? 1 : 0;
     int f = (p->features & VL_PERI_FRACTURE) ? 1 : 0;
     return run_chunks(p, (struct vl_peri_state *)st, 0.0, 1, f, law_of(p->features), t, NULL);

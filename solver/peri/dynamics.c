@@ -9,6 +9,7 @@
  * node and the reaction -(bond + contact force) on a prescribed one (prescribed accelerations
  * are zero: edges are fixed, displaced or move at a constant velocity). */
 
+#include "bond_law.h"
 #include "peri_record.h"
 #include "pressure.h"
 #include "velum-internal/check.h"
@@ -975,7 +976,8 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
         if (st->alive == NULL)
             FAIL(err, VL_ENOMEM, "out of memory for %zu bond flags", p->nb);
         memset(st->alive, 1, p->nb);
-        if (p->fast != NULL && !(p->features & (VL_PERI_VISCO | VL_PERI_PLASTIC))) {
+        if (p->fast != NULL && !(p->features & (VL_PERI_VISCO | VL_PERI_PLASTIC)) &&
+            p->law->force == NULL) {
             /* elastic bonds: the blocks' summary (their bonds break only in the node loop) */
             st->intact = vl_malloc_array(p->n, 1);
             if (st->intact == NULL)
@@ -1000,6 +1002,11 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
             if (st->yielded == NULL)
                 FAIL(err, VL_ENOMEM, "out of memory for %zu yield flags", nw);
         }
+    }
+    if (p->law->history > 0 && p->law->force != NULL) { /* a generic law's (bond_law.h) */
+        st->h = vl_calloc(p->nb * (size_t)p->law->history, sizeof *st->h);
+        if (st->h == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory for %zu bond histories", p->nb);
     }
     /* initial configuration: affine prestretch, perturbation, velocity; then the edges */
     for (size_t i = 0; i < p->n; i++) {
@@ -1069,6 +1076,7 @@ void vl_peri_state_free(struct vl_peri_state *st)
     for (int l = 0; l < VL_MAX_LOADS; l++)
         free(x->s_of_load[l]);
     free(st->work);
+    free(st->h);
     free(st->yielded);
     free(st->kappa);
     free(st->s_p);

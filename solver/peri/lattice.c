@@ -8,6 +8,7 @@
  * rows centred in the width and height); disks and annuli put them at (i dx, j dx) about the
  * centre and keep those inside the shape. Every node has area dx^2. */
 
+#include "bond_law.h"
 #include "velum-internal/check.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
@@ -751,16 +752,11 @@ static int make_shape(struct vl_peri_plan *p, struct vl_error *err)
     return VL_OK;
 }
 
-int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan **out,
-                     struct vl_error *err)
+/* The plan's sizes, material constants and reference shape from the scene. */
+static int plan_geometry(struct vl_peri_plan *p, const struct vl_scene *s, struct vl_error *err)
 {
     int rc = VL_OK;
-    uint8_t *mask = NULL;
-    struct vl_peri_plan *p = vl_calloc(1, sizeof *p);
-    if (p == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
     const struct vl_peri_material *m = &s->pmat;
-    p->threads = threads > 0 ? threads : 1;
     p->spacing = s->geom.spacing;
     p->horizon = m->horizon;
     p->thickness = m->thickness;
@@ -785,10 +781,16 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
         p->size[1] = s->geom.outer_radius;
         break;
     }
-    CHECK(make_nodes(p, err));
-    CHECK(make_bonds(p, s, err));
+cleanup:
+    return rc;
+}
 
-    /* bond law (physics.md 5.1-5.4) */
+/* The bond law (physics.md 5.1-5.4): micromodulus, fracture, the law's coefficients (its entry
+ * in bond_law.c), the thermal stretch's node temperatures. */
+static int plan_law(struct vl_peri_plan *p, const struct vl_scene *s, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_peri_material *m = &s->pmat;
     double h = p->thickness;
     double d = p->horizon;
     p->c = 9.0 * p->young / (PI * h * d * d * d);
@@ -796,18 +798,12 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
         p->features |= VL_PERI_FRACTURE;
         p->s0 = m->critical_stretch;
     }
-    if (m->has_viscoelastic) {
-        p->features |= VL_PERI_VISCO;
-        p->c_inf = m->relaxed_fraction * p->c;
-        p->c_1 = (1.0 - m->relaxed_fraction) * p->c;
-        p->tau = m->relaxation_time;
-    }
-    if (m->has_plastic) {
-        p->features |= VL_PERI_PLASTIC;
-        p->f_y0 = p->c * m->yield_stretch;
-        /* hardening is the tangent ratio h_t = E_t/E: post-yield slope c H/(c+H) = c h_t */
-        p->H = p->c * m->hardening / (1.0 - m->hardening);
-    }
+    CHECK(vl_peri_bond_law_select(s, &p->law, err)); /* its entry (bond_law.h) */
+    p->features |= p->law->feature;
+    CHECK(p->law->setup(p, s, p->law->member != NULL
+                                  ? json_object_get(json_object_get(s->spec, "material"),
+                                                    p->law->member)
+                                  : NULL, err));
     if (s->temp.type != VL_TEMP_NONE) {
         p->theta = vl_malloc_array(p->n, sizeof *p->theta);
         if (p->theta == NULL)
@@ -819,12 +815,14 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
         if (p->alpha != 0.0)
             p->features |= VL_PERI_THERMAL;
     }
+cleanup:
+    return rc;
+}
 
-    if (m->bending) {
-        CHECK(vl_peri_bend_new(p, m, err)); /* after the fracture flag: pairs die with bonds */
-    }
-
-    /* loads */
+/* The loads (pressure, gravity, tractions) and the impactor with its contact stiffness. */
+static int plan_loads(struct vl_peri_plan *p, const struct vl_scene *s, struct vl_error *err)
+{
+    int rc = VL_OK;
     for (int k = 0; k < s->n_loads; k++) {
         const struct vl_load *ld = &s->loads[k];
         if (ld->type == VL_LOAD_IMPACTOR) {
@@ -858,10 +856,17 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
                                                      impact_speed(s, &s->loads[k]));
         }
     }
+cleanup:
+    return rc;
+}
 
-    /* boundaries: later conditions override earlier ones on shared nodes */
+/* The prescribed edges: later conditions override earlier ones on shared nodes; then the
+ * clamped edges' ghosts (bending.c; no-op without). */
+static int plan_boundaries(struct vl_peri_plan *p, const struct vl_scene *s, struct vl_error *err)
+{
+    int rc = VL_OK;
     p->bc_of = vl_malloc_array(p->n, sizeof *p->bc_of);
-    mask = vl_malloc_array(p->n, 1);
+    uint8_t *mask = vl_malloc_array(p->n, 1);
     if (p->bc_of == NULL || mask == NULL)
         FAIL(err, VL_ENOMEM, "out of memory");
     memset(p->bc_of, -1, p->n);
@@ -881,27 +886,55 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
         }
         p->n_bcs++;
     }
-    CHECK(vl_peri_bend_clamp_new(p, s, err)); /* clamped edges (bending.c); no-op without */
+    free(mask);
+    mask = NULL;
+    CHECK(vl_peri_bend_clamp_new(p, s, err));
+cleanup:
+    free(mask);
+    return rc;
+}
 
-    /* initial condition data */
+/* The initial condition's data and the damping rate. */
+static void plan_initial(struct vl_peri_plan *p, const struct vl_scene *s)
+{
     p->init_stretch[0] = s->initial.stretch[0] > 0.0 ? s->initial.stretch[0] : 1.0;
     p->init_stretch[1] = s->initial.stretch[1] > 0.0 ? s->initial.stretch[1] : 1.0;
     for (int c = 0; c < 3; c++)
         p->init_velocity[c] = s->initial.velocity[c];
     p->perturbation = s->initial.perturbation;
-    {
-        const json_t *so = json_object_get(s->spec, "solver");
-        const json_t *dz = so != NULL ? json_object_get(so, "damping") : NULL;
-        p->damping = json_is_number(dz) ? json_number_value(dz) : 0.0;
-    }
+    const json_t *so = json_object_get(s->spec, "solver");
+    const json_t *dz = so != NULL ? json_object_get(so, "damping") : NULL;
+    p->damping = json_is_number(dz) ? json_number_value(dz) : 0.0;
+}
 
+int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan **out,
+                     struct vl_error *err)
+{
+    int rc = VL_OK;
+    struct vl_peri_plan *p = vl_calloc(1, sizeof *p);
+    if (p == NULL)
+        FAIL(err, VL_ENOMEM, "out of memory");
+    p->threads = threads > 0 ? threads : 1;
+    CHECK(plan_geometry(p, s, err));
+    CHECK(make_nodes(p, err));
+    CHECK(make_bonds(p, s, err));
+    CHECK(plan_law(p, s, err));
+    if (s->pmat.bending) {
+        CHECK(vl_peri_bend_new(p, &s->pmat, err)); /* after the fracture flag: pairs die with bonds */
+    }
+    CHECK(plan_loads(p, s, err));
+    CHECK(plan_boundaries(p, s, err));
+    plan_initial(p, s);
     p->kernel = vl_peri_kernel_select(p->features, &p->kernel_name);
+    if (p->law->force != NULL) { /* a law of the generic kernel (bond_law.h) */
+        p->kernel = vl_peri_generic_kernel;
+        p->kernel_name = p->law->name;
+    }
     if (vl_peri_fast_new(p, &p->fast) != VL_OK)
         FAIL(err, VL_ENOMEM, "out of memory for the regular bond blocks");
     *out = p;
     p = NULL;
 cleanup:
-    free(mask);
     vl_peri_plan_free(p);
     return rc;
 }

@@ -3,7 +3,7 @@
  *
  * Sections: "loop" (struct vl_peri_loop), "scalars" (time, energy accounts, kinetic energy,
  * impactor), "y", "v", "f", and by law "alive", "d", "y_prev", "work", "s_p", "kappa",
- * "yielded"; "record" (the external force record of the last evaluation, which the next step's
+ * "yielded", "law_history"; "record" (the external force record of the last evaluation, which the next step's
  * work integral starts from: peri_record.h), "stored" (the stored energy at the saved state);
  * "history", "times" and the reaction rows.
  *
@@ -16,12 +16,14 @@
  * record are used as they are. A checkpoint that fails a check is refused. */
 
 #include "peri_ckpt.h"
+#include "bond_law.h"
 #include "peri_record.h"
 
 #include <stdlib.h>
 #include <string.h>
 
 #define N_SCALARS 14
+#define MAX_ARRAYS 12 /* y, v, f and the laws' arrays */
 
 static size_t work_len(const struct vl_peri_plan *p)
 {
@@ -60,7 +62,7 @@ struct arr {
 };
 
 static int law_arrays(const struct vl_peri_plan *p, const struct vl_peri_state *st,
-                      struct arr out[8])
+                      struct arr out[MAX_ARRAYS])
 {
     const size_t n3 = 3 * p->n * sizeof(double), nb = p->nb;
     int k = 0;
@@ -77,8 +79,11 @@ static int law_arrays(const struct vl_peri_plan *p, const struct vl_peri_state *
         out[k++] = (struct arr){"s_p", st->s_p, nb * sizeof *st->s_p};
         out[k++] = (struct arr){"kappa", st->kappa, nb * sizeof *st->kappa};
     }
-    if (st->yielded != NULL && k < 8)
+    if (st->yielded != NULL)
         out[k++] = (struct arr){"yielded", st->yielded, vl_peri_yield_words(p) * sizeof(uint64_t)};
+    if (st->h != NULL)
+        out[k++] = (struct arr){"law_history", st->h,
+                                nb * (size_t)p->law->history * sizeof *st->h};
     return k;
 }
 
@@ -95,7 +100,7 @@ int vl_peri_ckpt_save(const char *dir, uint64_t hash, const struct vl_peri_plan 
     scalars(st, sc);
     VL_CHECK(vl_ckpt_put(c, "loop", loop, sizeof *loop, err));
     VL_CHECK(vl_ckpt_put(c, "scalars", sc, sizeof sc, err));
-    struct arr a[8];
+    struct arr a[MAX_ARRAYS];
     int na = law_arrays(p, st, a);
     for (int k = 0; k < na; k++)
         VL_CHECK(vl_ckpt_put(c, a[k].name, a[k].p, a[k].bytes, err));
@@ -136,13 +141,6 @@ static int load_history(const struct vl_ckpt *c, const struct vl_peri_ckpt_io *i
     return k > 0 ? vl_ckpt_get(c, "history", *io->rows, size, err) : VL_OK;
 }
 
-/* Does evaluating the forces again at a state leave it as it is (elastic and viscoelastic bonds
- * with no time advanced), so that the evaluation can check a restored state? */
-static int replayable(const struct vl_peri_plan *p)
-{
-    return !(p->features & VL_PERI_PLASTIC);
-}
-
 /* Evaluates the forces again at the restored state st (no time advanced) and compares them, the
  * impactor's force, the contact energy and the external force record with the saved ones. */
 static int check_forces(const struct vl_peri_plan *p, struct vl_peri_state *st,
@@ -180,7 +178,7 @@ int vl_peri_ckpt_load(const struct vl_ckpt *c, const struct vl_peri_plan *p,
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     VL_CHECK(vl_ckpt_get(c, "loop", loop, sizeof *loop, err));
     VL_CHECK(vl_ckpt_get(c, "scalars", sc, sizeof sc, err));
-    struct arr a[8];
+    struct arr a[MAX_ARRAYS];
     int na = law_arrays(p, st, a);
     for (int k = 0; k < na; k++)
         VL_CHECK(vl_ckpt_get(c, a[k].name, a[k].p, a[k].bytes, err));
@@ -198,7 +196,7 @@ int vl_peri_ckpt_load(const struct vl_ckpt *c, const struct vl_peri_plan *p,
         vl_peri_alive_changed(p, st);
     if (vl_peri_strain_energy(p, st) != stored)
         VL_FAIL_GOTO(err, VL_ESPEC, "the stored energy at the checkpoint's state is not the saved one");
-    if (replayable(p))
+    if (p->law->replayable) /* bond_law.h */
         VL_CHECK(check_forces(p, st, rec, nrec, err));
 cleanup:
     free(rec);

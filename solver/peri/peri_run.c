@@ -6,6 +6,7 @@
  * Termination: completed (end time reached), diverged (non-finite state or energy growth; the
  * last finite state is what gets written), timeout (solver.timeout), canceled (r->cancel). */
 
+#include "bond_law.h"
 #include "griffith.h"
 #include "peri_ckpt.h"
 #include "peri_react.h"
@@ -410,10 +411,7 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
                          const struct vl_peri_griffith *gr)
 {
     json_t *terms = json_array();
-    const char *bond = (p->features & VL_PERI_VISCO)     ? "bond_viscoelastic"
-                       : (p->features & VL_PERI_PLASTIC) ? "bond_plastic"
-                                                         : "bond_elastic";
-    json_array_append_new(terms, json_string(bond));
+    json_array_append_new(terms, json_string(p->law->term));
     if (p->features & VL_PERI_FRACTURE)
         json_array_append_new(terms, json_string("fracture"));
     if (p->features & VL_PERI_THERMAL)
@@ -478,6 +476,7 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
     ARR("plastic_stretch", st->s_p, nb, sizeof *st->s_p);
     ARR("hardening", st->kappa, nb, sizeof *st->kappa);
     ARR("yield_summary", st->yielded, vl_peri_yield_words(p), sizeof *st->yielded);
+    ARR("law_history", st->h, nb * (size_t)p->law->history, sizeof *st->h);
     if (p->bend != NULL) {
         ARR("bending_partner", p->bend->partner, nb, sizeof *p->bend->partner);
         ARR("bending_far", p->bend->far, nb, sizeof *p->bend->far);

@@ -3,6 +3,7 @@
  * lattice size, notches, impactor, the references' fit) and its memory estimate. Needs neither
  * HDF5 nor OpenMP: velumd links it (through libvelum-spec.a) to answer 422 before a job runs. */
 
+#include "bond_law.h"
 #include "griffith.h"
 #include "peri_wave.h"
 #include "velum/peri.h"
@@ -10,6 +11,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #define PI 3.14159265358979323846
 
@@ -278,6 +280,21 @@ static void check_fields(const struct vl_scene *s, struct vl_problems *probs)
                         "state, tension and stretch are membrane fields");
 }
 
+/* One bond law per material (bond_law.h: the members that ask for one). */
+static void check_law(const struct vl_scene *s, struct vl_problems *probs)
+{
+    if (s->pmat.has_viscoelastic && s->pmat.has_plastic) {
+        vl_problems_add(probs, "/material/plastic",
+                        "viscoelastic and plastic bonds cannot be combined in one material");
+        return;
+    }
+    const struct vl_peri_bond_law *law = NULL;
+    struct vl_error e;
+    memset(&e, 0, sizeof e);
+    if (vl_peri_bond_law_select(s, &law, &e) != VL_OK)
+        vl_problems_add(probs, "/material", "%s", e.msg);
+}
+
 void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
 {
     if (s->model != VL_MODEL_PERIDYNAMIC)
@@ -289,9 +306,7 @@ void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
         return; /* the schema reported it */
     double nodes = vl_geometry_area(g) / (dx * dx);
     check_lattice(s, nodes, probs);
-    if (m->has_viscoelastic && m->has_plastic)
-        vl_problems_add(probs, "/material/plastic",
-                        "viscoelastic and plastic bonds cannot be combined in one material");
+    check_law(s, probs);
     check_notches(g, probs);
     check_impactors(s, probs);
     check_step(s, nodes, probs); /* after the others: it builds the lattice only when they pass */
