@@ -9,6 +9,8 @@
  * node and the reaction -(bond + contact force) on a prescribed one (prescribed accelerations
  * are zero: edges are fixed, displaced or move at a constant velocity). */
 
+#include "bond_law.h"
+#include "peri_record.h"
 #include "lattice_region.h"
 #include "pressure.h"
 #include "velum-internal/check.h"
@@ -837,6 +839,38 @@ double vl_peri_kinetic_energy(const struct vl_peri_plan *p, const struct vl_peri
     return sum_chunks(part, nch) + impactor_kinetic(p, st);
 }
 
+/* The external force record of the last evaluation (peri_record.h): the body force, then the
+ * external force per node (dense mode) or per entry of the sparse set. */
+size_t vl_peri_record_len(const struct vl_peri_plan *p, const struct vl_peri_state *st)
+{
+    const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
+    return 3 + 3 * (x->fe != NULL ? p->n : x->ns);
+}
+
+void vl_peri_record_get(const struct vl_peri_plan *p, const struct vl_peri_state *st, double *out)
+{
+    const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
+    memcpy(out, x->body, sizeof x->body);
+    if (x->fe != NULL) {
+        memcpy(out + 3, x->fe, 3 * p->n * sizeof *x->fe);
+        return;
+    }
+    for (size_t m = 0; m < x->ns; m++)
+        memcpy(out + 3 + 3 * m, &x->s_buf[SP_STRIDE * m + SP_FE], 3 * sizeof *x->s_buf);
+}
+
+void vl_peri_record_set(const struct vl_peri_plan *p, struct vl_peri_state *st, const double *in)
+{
+    struct vl_peri_state_ext *x = ext_of(st);
+    memcpy(x->body, in, sizeof x->body);
+    if (x->fe != NULL) {
+        memcpy(x->fe, in + 3, 3 * p->n * sizeof *x->fe);
+        return;
+    }
+    for (size_t m = 0; m < x->ns; m++)
+        memcpy(&x->s_buf[SP_STRIDE * m + SP_FE], in + 3 + 3 * m, 3 * sizeof *x->s_buf);
+}
+
 /* The entry of node i in the sparse set (it is there). */
 static int32_t sparse_find(const struct vl_peri_state_ext *x, int32_t i)
 {
@@ -945,7 +979,8 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
         if (st->alive == NULL)
             FAIL(err, VL_ENOMEM, "out of memory for %zu bond flags", p->nb);
         memset(st->alive, 1, p->nb);
-        if (p->fast != NULL && !(p->features & (VL_PERI_VISCO | VL_PERI_PLASTIC))) {
+        if (p->fast != NULL && !(p->features & (VL_PERI_VISCO | VL_PERI_PLASTIC)) &&
+            p->law->force == NULL) {
             /* elastic bonds: the blocks' summary (their bonds break only in the node loop) */
             st->intact = vl_malloc_array(p->n, 1);
             if (st->intact == NULL)
@@ -970,6 +1005,11 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
             if (st->yielded == NULL)
                 FAIL(err, VL_ENOMEM, "out of memory for %zu yield flags", nw);
         }
+    }
+    if (p->law->history > 0 && p->law->force != NULL) { /* a generic law's (bond_law.h) */
+        st->h = vl_calloc(p->nb * (size_t)p->law->history, sizeof *st->h);
+        if (st->h == NULL)
+            FAIL(err, VL_ENOMEM, "out of memory for %zu bond histories", p->nb);
     }
     /* initial configuration: affine prestretch, perturbation, velocity; then the edges */
     for (size_t i = 0; i < p->n; i++) {
@@ -1039,6 +1079,7 @@ void vl_peri_state_free(struct vl_peri_state *st)
     for (int l = 0; l < VL_MAX_LOADS; l++)
         free(x->s_of_load[l]);
     free(st->work);
+    free(st->h);
     free(st->yielded);
     free(st->kappa);
     free(st->s_p);
