@@ -28,7 +28,7 @@
 #include "srv_log.h"
 #include "srv_router.h"
 #include "srv_util.h"
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/scene.h"
 #include "velum/scene_limits.h"
 
@@ -551,12 +551,12 @@ int srv_http_start(struct srv_app *app, struct srv_http **out, int *port, struct
     h->sha = calloc(SRV_SHA_CACHE, sizeof *h->sha);
     h->jc = calloc(SRV_JOB_CACHE, sizeof *h->jc);
     if (h->sha == NULL || h->jc == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     if (srv_fmt(h->jobs_dir, sizeof h->jobs_dir, "%s/jobs", app->cfg->data_dir) != 0 ||
         srv_fmt(h->trash_dir, sizeof h->trash_dir, "%s/trash", app->cfg->data_dir) != 0)
-        FAIL(err, VL_EIO, "data path too long");
+        VL_FAIL_GOTO(err, VL_EIO, "data path too long");
     if (srv_mkdirs(h->jobs_dir) != 0 || srv_mkdirs(h->trash_dir) != 0)
-        FAIL(err, VL_EIO, "cannot create %s: %s", h->jobs_dir, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot create %s: %s", h->jobs_dir, strerror(errno));
     srv_queue_set_listener(app->q, srv_jobs_cache_invalidate, h);
     h->schema = vl_scene_schema_text();
     h->schema_len = strlen(h->schema);
@@ -569,7 +569,7 @@ int srv_http_start(struct srv_app *app, struct srv_http **out, int *port, struct
     char host[256];
     int p = 0;
     if (srv_config_listen_split(app->cfg->listen, host, sizeof host, &p) != 0)
-        FAIL(err, VL_ESPEC, "bad listen address %s", app->cfg->listen);
+        VL_FAIL_GOTO(err, VL_ESPEC, "bad listen address %s", app->cfg->listen);
     struct sockaddr_storage ss;
     memset(&ss, 0, sizeof ss);
     unsigned flags = MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_ITC | MHD_USE_ERROR_LOG |
@@ -588,7 +588,7 @@ int srv_http_start(struct srv_app *app, struct srv_http **out, int *port, struct
         s4->sin_port = htons((uint16_t)p);
         s4->sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     } else {
-        FAIL(err, VL_ESPEC, "listen address must be a numeric IPv4 or IPv6 address: %s", host);
+        VL_FAIL_GOTO(err, VL_ESPEC, "listen address must be a numeric IPv4 or IPv6 address: %s", host);
     }
     h->d = MHD_start_daemon(
         flags, (uint16_t)p, NULL, NULL, &on_request, h, MHD_OPTION_EXTERNAL_LOGGER, &mhd_log,
@@ -601,8 +601,8 @@ int srv_http_start(struct srv_app *app, struct srv_http **out, int *port, struct
         MHD_OPTION_LISTEN_BACKLOG_SIZE, 1024u, MHD_OPTION_NOTIFY_COMPLETED, &on_completed, h,
         MHD_OPTION_END);
     if (h->d == NULL)
-        FAIL(err, VL_EIO, "cannot listen on %s (address in use or not available)",
-             app->cfg->listen);
+        VL_FAIL_GOTO(err, VL_EIO, "cannot listen on %s (address in use or not available)",
+                     app->cfg->listen);
     const union MHD_DaemonInfo *di = MHD_get_daemon_info(h->d, MHD_DAEMON_INFO_BIND_PORT);
     *port = di != NULL ? (int)di->port : p;
     *out = h;

@@ -21,7 +21,7 @@
 
 #include "srv_log.h"
 #include "srv_proc.h"
-#include "velum-internal/check.h"
+#include "velum/common.h"
 
 extern char **environ;
 
@@ -503,26 +503,26 @@ int srv_slurm_new(const struct srv_slurm_opts *o, struct srv_slurm **out, struct
         return VL_FAIL(err, VL_ENOMEM, "out of memory");
     for (int i = 0; i < C_N; i++) {
         if (find_cmd(o->bin_dir, cmd_names[i], s->path[i], sizeof s->path[i]) != 0)
-            FAIL(err, VL_EIO, "executor slurm: %s not found %s%s (install slurm-client or set "
-                 "slurm_bin)", cmd_names[i], o->bin_dir && o->bin_dir[0] ? "in " : "in PATH",
-                 o->bin_dir && o->bin_dir[0] ? o->bin_dir : "");
+            VL_FAIL_GOTO(err, VL_EIO, "executor slurm: %s not found %s%s (install slurm-client or set "
+                         "slurm_bin)", cmd_names[i], o->bin_dir && o->bin_dir[0] ? "in " : "in PATH",
+                         o->bin_dir && o->bin_dir[0] ? o->bin_dir : "");
     }
     if (srv_fmt(s->partition, sizeof s->partition, "%s", o->partition ? o->partition : "") ||
         srv_fmt(s->account, sizeof s->account, "%s", o->account ? o->account : "") ||
         srv_fmt(s->args_buf, sizeof s->args_buf, "%s", o->sbatch_args ? o->sbatch_args : ""))
-        FAIL(err, VL_ESPEC, "executor slurm: partition, account or sbatch arguments too long");
+        VL_FAIL_GOTO(err, VL_ESPEC, "executor slurm: partition, account or sbatch arguments too long");
     if (o->conf != NULL && o->conf[0] != '\0' &&
         srv_fmt(s->conf_env, sizeof s->conf_env, "SLURM_CONF=%s", o->conf) != 0)
-        FAIL(err, VL_ESPEC, "executor slurm: slurm_conf too long");
+        VL_FAIL_GOTO(err, VL_ESPEC, "executor slurm: slurm_conf too long");
     char *save = NULL;
     for (char *t = strtok_r(s->args_buf, " \t", &save); t != NULL;
          t = strtok_r(NULL, " \t", &save)) {
         if (s->nargs == SRV_SLURM_ARGS_MAX)
-            FAIL(err, VL_ESPEC, "executor slurm: more than %d slurm_sbatch_args",
-                 SRV_SLURM_ARGS_MAX);
+            VL_FAIL_GOTO(err, VL_ESPEC, "executor slurm: more than %d slurm_sbatch_args",
+                         SRV_SLURM_ARGS_MAX);
         if (t[0] != '-')
-            FAIL(err, VL_ESPEC, "executor slurm: slurm_sbatch_args must be options (got %s)",
-                 t);
+            VL_FAIL_GOTO(err, VL_ESPEC, "executor slurm: slurm_sbatch_args must be options (got %s)",
+                         t);
         s->args[s->nargs++] = t;
     }
     s->mem = o->mem;

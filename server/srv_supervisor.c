@@ -27,7 +27,7 @@
 #include "srv_log.h"
 #include "srv_proc.h"
 #include "srv_util.h"
-#include "velum-internal/check.h"
+#include "velum/common.h"
 
 #define LINE_MAX_BYTES 4096
 #define MSG_MAX 256
@@ -1350,20 +1350,20 @@ int srv_supervisor_start(const struct srv_supervisor_opts *o, struct srv_queue *
     s->solver = strdup(o->solver);
     s->limit = o->workers;
     if (s->data_dir == NULL || s->solver == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     s->o.data_dir = s->data_dir;
     s->o.solver = s->solver;
     int attached = 0;
     if (o->slurm) {
-        CHECK(srv_slurm_new(&o->slurm_opts, &s->slurm, err));
+        VL_CHECK(srv_slurm_new(&o->slurm_opts, &s->slurm, err));
         /* DATA/jobs may be a symbolic link to shared storage: the batch scripts name the
          * folder by its resolved path, which is what the nodes mount. */
         char jobs[SRV_PATH_BYTES];
         if (srv_fmt(jobs, sizeof jobs, "%s/jobs", s->data_dir) != 0 || srv_mkdirs(jobs) != 0)
-            FAIL(err, VL_EIO, "cannot create %s/jobs: %s", s->data_dir, strerror(errno));
+            VL_FAIL_GOTO(err, VL_EIO, "cannot create %s/jobs: %s", s->data_dir, strerror(errno));
         s->jobs_root = realpath(jobs, NULL);
         if (s->jobs_root == NULL)
-            FAIL(err, VL_EIO, "cannot resolve %s: %s", jobs, strerror(errno));
+            VL_FAIL_GOTO(err, VL_EIO, "cannot resolve %s: %s", jobs, strerror(errno));
         attached = slurm_attach(s, 0, err);
         if (attached < 0)
             goto cleanup;
@@ -1372,21 +1372,21 @@ int srv_supervisor_start(const struct srv_supervisor_opts *o, struct srv_queue *
     }
     s->w = calloc((size_t)s->o.workers, sizeof *s->w);
     if (s->w == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     for (int i = 0; i < s->o.workers; i++) {
         s->w[i].prog_fd = -1;
         s->w[i].pidfd = -1;
     }
     if (access(s->solver, X_OK) != 0)
-        FAIL(err, VL_EIO, "velum-solve not executable at %s: %s (set solver = in the config)",
-             s->solver, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "velum-solve not executable at %s: %s (set solver = in the config)",
+                     s->solver, strerror(errno));
     if (pipe2(s->wake, O_CLOEXEC | O_NONBLOCK) != 0)
-        FAIL(err, VL_EIO, "pipe: %s", strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "pipe: %s", strerror(errno));
     if (o->slurm && attached > 0 && slurm_attach(s, 1, err) < 0)
         goto cleanup;
     atomic_store(&s->queue_maybe, 1);
     if (pthread_create(&s->thread, NULL, o->slurm ? sup_slurm_main : sup_main, s) != 0)
-        FAIL(err, VL_EIO, "cannot start the supervisor thread");
+        VL_FAIL_GOTO(err, VL_EIO, "cannot start the supervisor thread");
     s->started = 1;
     *out = s;
     return VL_OK;

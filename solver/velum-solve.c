@@ -20,7 +20,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/fault.h"
 #include "velum/job.h"
 #include "velum/output.h"

@@ -14,7 +14,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/checkpoint.h"
 #include "velum/model.h"
 #include "velum/output.h"
@@ -63,8 +63,8 @@ static int run_scene(const struct vl_scene *sc, const struct vl_job_opts *o, jso
     const char *dir = o->out_dir;
     int threads = o->threads;
     struct vl_log *log = NULL;
-    CHECK(mkdir_p(dir, err));
-    CHECK(vl_log_open(dir, o->quiet ? NULL : stderr, &log, err));
+    VL_CHECK(mkdir_p(dir, err));
+    VL_CHECK(vl_log_open(dir, o->quiet ? NULL : stderr, &log, err));
     struct vl_run r = {
         .scene = sc, .out_dir = dir, .job_id = o->job_id, .log = log,
         .progress_fd = o->progress_fd, .progress_tty = !o->quiet && isatty(STDERR_FILENO),
@@ -73,7 +73,7 @@ static int run_scene(const struct vl_scene *sc, const struct vl_job_opts *o, jso
     };
     const struct vl_model_def *model = vl_model_get(sc->model); /* the model registry */
     if (model == NULL || model->run == NULL)
-        FAIL(err, VL_EINTERNAL, "model %d has no run in the registry", (int)sc->model);
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "model %d has no run in the registry", (int)sc->model);
     omp_set_num_threads(threads);
     vl_log_printf(log, "velum-solve %s: %s job \"%s\", %d thread%s", VL_VERSION, model->name,
                   sc->name, threads, threads == 1 ? "" : "s");

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/checkpoint.h"
 #include "velum/output_extra.h"
 #include "velum/reactions.h"
@@ -104,15 +104,15 @@ static int level_save(struct mem *M, struct coarse *C, int depth, struct vl_ckpt
     struct level_state ls;
     level_get(M, C, &ls);
     snprintf(name, sizeof name, "L%d.state", depth);
-    CHECK(vl_ckpt_put(c, name, &ls, sizeof ls, err));
+    VL_CHECK(vl_ckpt_put(c, name, &ls, sizeof ls, err));
     struct level_arr a[6];
     int na = level_arrays(M, C, a);
     for (int k = 0; k < na; k++) {
         snprintf(name, sizeof name, "L%d.%s", depth, a[k].name);
-        CHECK(vl_ckpt_put(c, name, a[k].p, a[k].bytes, err));
+        VL_CHECK(vl_ckpt_put(c, name, a[k].p, a[k].bytes, err));
     }
     if (M->sq.child != NULL)
-        CHECK(level_save(&M->sq.child->m, M->sq.child, depth + 1, c, err));
+        VL_CHECK(level_save(&M->sq.child->m, M->sq.child, depth + 1, c, err));
 cleanup:
     return rc;
 }
@@ -126,10 +126,10 @@ static int level_load(struct mem *M, struct coarse *C, int depth, const struct v
     char name[VL_CKPT_NAME_MAX];
     struct level_state ls;
     snprintf(name, sizeof name, "L%d.state", depth);
-    CHECK(vl_ckpt_get(c, name, &ls, sizeof ls, err));
+    VL_CHECK(vl_ckpt_get(c, name, &ls, sizeof ls, err));
     if (ls.n_samples > MAX_SAMPLES)
-        FAIL(err, VL_ESPEC, "the checkpoint's level %d has %llu samples", depth,
-             (unsigned long long)ls.n_samples);
+        VL_FAIL_GOTO(err, VL_ESPEC, "the checkpoint's level %d has %llu samples", depth,
+                     (unsigned long long)ls.n_samples);
     struct level_state keep;
     level_get(M, C, &keep);
     M->hi.n_samples = (size_t)ls.n_samples; /* the samples' size */
@@ -139,18 +139,18 @@ static int level_load(struct mem *M, struct coarse *C, int depth, const struct v
     for (int k = 0; k < na; k++) {
         snprintf(name, sizeof name, "L%d.%s", depth, a[k].name);
         if (vl_ckpt_size(c, name) != a[k].bytes && !(a[k].bytes == 0))
-            FAIL(err, VL_ESPEC, "the checkpoint's section %s does not fit this run", name);
+            VL_FAIL_GOTO(err, VL_ESPEC, "the checkpoint's section %s does not fit this run", name);
         if (apply && a[k].bytes > 0)
-            CHECK(vl_ckpt_get(c, name, a[k].p, a[k].bytes, err));
+            VL_CHECK(vl_ckpt_get(c, name, a[k].p, a[k].bytes, err));
     }
     if (apply)
         level_set(M, C, &ls);
     if (ls.has_child) {
         struct coarse *D = mem_coarse_level(M, depth, err);
         if (D == NULL)
-            FAIL(err, VL_ESPEC, "the checkpoint has a coarse level %d this run cannot build",
-                 depth + 1);
-        CHECK(level_load(&D->m, D, depth + 1, c, apply, err));
+            VL_FAIL_GOTO(err, VL_ESPEC, "the checkpoint has a coarse level %d this run cannot build",
+                         depth + 1);
+        VL_CHECK(level_load(&D->m, D, depth + 1, c, apply, err));
     } else if (apply && M->sq.child != NULL) {
         mem_coarse_free(M->sq.child); /* the run had dropped its sequencing */
         M->sq.child = NULL;
@@ -190,20 +190,20 @@ static int ckpt_write(struct mem *M, struct mem_ckpt *ck, size_t k, int mid, str
     struct frames *fr = ck->fr;
     const double t0 = vl_wall_seconds();
     struct run_state rs = {k, fr->next, 0, (uint64_t)mid};
-    CHECK(vl_h5_journal_sync(fr->h5, &rs.journal, err));
+    VL_CHECK(vl_h5_journal_sync(fr->h5, &rs.journal, err));
     c = vl_ckpt_new(ck->hash);
     if (c == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for a checkpoint");
-    CHECK(vl_ckpt_put(c, "run", &rs, sizeof rs, err));
-    CHECK(vl_ckpt_put(c, "times", fr->times, fr->F * sizeof *fr->times, err));
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for a checkpoint");
+    VL_CHECK(vl_ckpt_put(c, "run", &rs, sizeof rs, err));
+    VL_CHECK(vl_ckpt_put(c, "times", fr->times, fr->F * sizeof *fr->times, err));
     if (M->rx.react != NULL)
-        CHECK(vl_react_save(M->rx.react, c, err));
-    CHECK(level_save(M, NULL, 0, c, err));
+        VL_CHECK(vl_react_save(M->rx.react, c, err));
+    VL_CHECK(level_save(M, NULL, 0, c, err));
     struct level_arr a[9];
     int na = mid ? mid_arrays(M, ck, a) : 0;
     for (int j = 0; j < na; j++)
-        CHECK(vl_ckpt_put(c, a[j].name, a[j].p, a[j].bytes, err));
-    CHECK(vl_ckpt_write(c, M->run->out_dir, err));
+        VL_CHECK(vl_ckpt_put(c, a[j].name, a[j].p, a[j].bytes, err));
+    VL_CHECK(vl_ckpt_write(c, M->run->out_dir, err));
     ck->written++;
     ck->seconds += vl_wall_seconds() - t0;
     ck->last = vl_wall_seconds();
@@ -239,9 +239,9 @@ static int mid_load(struct mem *M, const struct mem_ckpt *ck, const struct vl_ck
     int na = mid_arrays(M, ck, a);
     for (int j = 0; j < na; j++) {
         if (vl_ckpt_size(c, a[j].name) != a[j].bytes)
-            FAIL(err, VL_ESPEC, "the checkpoint's section %s does not fit this run", a[j].name);
+            VL_FAIL_GOTO(err, VL_ESPEC, "the checkpoint's section %s does not fit this run", a[j].name);
         if (apply)
-            CHECK(vl_ckpt_get(c, a[j].name, a[j].p, a[j].bytes, err));
+            VL_CHECK(vl_ckpt_get(c, a[j].name, a[j].p, a[j].bytes, err));
     }
 cleanup:
     return rc;
@@ -253,22 +253,22 @@ static int mem_try_resume(struct mem *M, struct frames *fr, struct mem_ckpt *ck,
 {
     int rc = VL_OK;
     struct vl_ckpt *c = NULL;
-    CHECK(vl_ckpt_read(M->run->out_dir, ck->hash, &c, err));
-    CHECK(vl_ckpt_get(c, "run", &ck->at, sizeof ck->at, err));
+    VL_CHECK(vl_ckpt_read(M->run->out_dir, ck->hash, &c, err));
+    VL_CHECK(vl_ckpt_get(c, "run", &ck->at, sizeof ck->at, err));
     if (ck->at.frames > fr->F)
-        FAIL(err, VL_ESPEC, "the checkpoint has more frames than this run");
+        VL_FAIL_GOTO(err, VL_ESPEC, "the checkpoint has more frames than this run");
     if (ck->at.mid > 1 || ck->at.k >= ck->n_points || (!ck->at.mid && ck->at.k + 1 >= ck->n_points))
-        FAIL(err, VL_ESPEC, "the checkpoint's load point does not fit this run");
-    CHECK(level_load(M, NULL, 0, c, 0, err));
+        VL_FAIL_GOTO(err, VL_ESPEC, "the checkpoint's load point does not fit this run");
+    VL_CHECK(level_load(M, NULL, 0, c, 0, err));
     if (ck->at.mid)
-        CHECK(mid_load(M, ck, c, 0, err));
-    CHECK(vl_h5_journal_open(fr->h5, ck->at.journal, err));
-    CHECK(vl_ckpt_get(c, "times", fr->times, fr->F * sizeof *fr->times, err));
+        VL_CHECK(mid_load(M, ck, c, 0, err));
+    VL_CHECK(vl_h5_journal_open(fr->h5, ck->at.journal, err));
+    VL_CHECK(vl_ckpt_get(c, "times", fr->times, fr->F * sizeof *fr->times, err));
     if (M->rx.react != NULL)
-        CHECK(vl_react_load(M->rx.react, c, err));
-    CHECK(level_load(M, NULL, 0, c, 1, err));
+        VL_CHECK(vl_react_load(M->rx.react, c, err));
+    VL_CHECK(level_load(M, NULL, 0, c, 1, err));
     if (ck->at.mid)
-        CHECK(mid_load(M, ck, c, 1, err));
+        VL_CHECK(mid_load(M, ck, c, 1, err));
     fr->next = (size_t)ck->at.frames;
 cleanup:
     vl_ckpt_free(c);
@@ -300,14 +300,14 @@ int mem_ckpt_start(struct mem *M, struct frames *fr, struct mem_ckpt *ck,
             return VL_OK;
         }
         if (tr != VL_ESPEC)
-            FAIL(err, tr, "%s", why.msg);
+            VL_FAIL_GOTO(err, tr, "%s", why.msg);
         vl_log_printf(M->run->log, "checkpoint not used (%s): starting over", why.msg);
         /* what the attempt may have restored before it was refused: the frames the journal
          * replayed, the frame times, the reaction rows (the levels are restored last, after
          * every check) */
         vl_h5_abort(fr->h5);
         fr->h5 = NULL;
-        CHECK(mem_open_result(M, fr, err));
+        VL_CHECK(mem_open_result(M, fr, err));
         memset(fr->times, 0, fr->F * sizeof *fr->times);
         if (M->rx.react != NULL) {
             vl_react_free(M->rx.react);
@@ -315,10 +315,10 @@ int mem_ckpt_start(struct mem *M, struct frames *fr, struct mem_ckpt *ck,
             free(M->rx.support);
             free(M->rx.react_scratch);
             M->rx.support = M->rx.react_scratch = NULL;
-            CHECK(mem_react_setup(M, err));
+            VL_CHECK(mem_react_setup(M, err));
         }
     }
-    CHECK(vl_h5_journal_open(fr->h5, 0, err));
+    VL_CHECK(vl_h5_journal_open(fr->h5, 0, err));
 cleanup:
     return rc;
 }

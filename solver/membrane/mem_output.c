@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/fields.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
@@ -24,7 +24,7 @@ int mem_write_frame(struct mem *M, struct frames *fr, struct vl_error *err)
         vl_react_frame(M->rx.react, f);
     }
     const struct vl_field_state fs = {M->N, M->st.x, M->g.X, NULL};
-    CHECK(vl_fields_frame_write_state(fr->h5, fr->fields, f, &fs, fr->disp, err));
+    VL_CHECK(vl_fields_frame_write_state(fr->h5, fr->fields, f, &fs, fr->disp, err));
     if (fr->fields & (VL_FIELD_STATE | VL_FIELD_TENSION | VL_FIELD_STRETCH)) {
         for (size_t c = 0; c < M->g.n_cells; c++) {
             struct vl_mat_eval e;
@@ -36,11 +36,11 @@ int mem_write_frame(struct mem *M, struct frames *fr, struct vl_error *err)
             fr->stretch[2 * c + 1] = e.lam[1];
         }
         if (fr->fields & VL_FIELD_STATE)
-            CHECK(vl_field_frame_write(fr->h5, VL_FIELD_STATE, f, fr->state, err));
+            VL_CHECK(vl_field_frame_write(fr->h5, VL_FIELD_STATE, f, fr->state, err));
         if (fr->fields & VL_FIELD_TENSION)
-            CHECK(vl_field_frame_write(fr->h5, VL_FIELD_TENSION, f, fr->tension, err));
+            VL_CHECK(vl_field_frame_write(fr->h5, VL_FIELD_TENSION, f, fr->tension, err));
         if (fr->fields & VL_FIELD_STRETCH)
-            CHECK(vl_field_frame_write(fr->h5, VL_FIELD_STRETCH, f, fr->stretch, err));
+            VL_CHECK(vl_field_frame_write(fr->h5, VL_FIELD_STRETCH, f, fr->stretch, err));
     }
 cleanup:
     return rc;
@@ -51,20 +51,20 @@ int mem_open_result(struct mem *M, struct frames *fr, struct vl_error *err)
     int rc = VL_OK;
     const struct vl_scene *s = M->s;
     char *spec = NULL;
-    CHECK(vl_h5_open(M->run->out_dir, &fr->h5, err));
+    VL_CHECK(vl_h5_open(M->run->out_dir, &fr->h5, err));
     spec = json_dumps(s->spec, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
     if (spec == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
-    CHECK(vl_h5_attr_string(fr->h5, "format", "velum-result", err));
-    CHECK(vl_h5_attr_int(fr->h5, "format_version", 1, err));
-    CHECK(vl_h5_attr_string(fr->h5, "model", "membrane", err));
-    CHECK(vl_h5_attr_string(fr->h5, "job_id", M->run->job_id, err));
-    CHECK(vl_h5_attr_string(fr->h5, "spec", spec, err));
-    CHECK(vl_h5_attr_string(fr->h5, "velum_version", VL_VERSION, err));
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
+    VL_CHECK(vl_h5_attr_string(fr->h5, "format", "velum-result", err));
+    VL_CHECK(vl_h5_attr_int(fr->h5, "format_version", 1, err));
+    VL_CHECK(vl_h5_attr_string(fr->h5, "model", "membrane", err));
+    VL_CHECK(vl_h5_attr_string(fr->h5, "job_id", M->run->job_id, err));
+    VL_CHECK(vl_h5_attr_string(fr->h5, "spec", spec, err));
+    VL_CHECK(vl_h5_attr_string(fr->h5, "velum_version", VL_VERSION, err));
     size_t d2[2] = {M->N, 2}, dc[2] = {M->g.n_cells, 4};
-    CHECK(vl_h5_write(fr->h5, "/mesh/reference", VL_F64, 2, d2, M->g.X, err));
-    CHECK(vl_h5_write(fr->h5, "/mesh/cells", VL_I32, 2, dc, M->g.cells, err));
-    CHECK(vl_fields_frames_create(fr->h5, fr->fields, fr->F, M->N, M->g.n_cells, err));
+    VL_CHECK(vl_h5_write(fr->h5, "/mesh/reference", VL_F64, 2, d2, M->g.X, err));
+    VL_CHECK(vl_h5_write(fr->h5, "/mesh/cells", VL_I32, 2, dc, M->g.cells, err));
+    VL_CHECK(vl_fields_frames_create(fr->h5, fr->fields, fr->F, M->N, M->g.n_cells, err));
 cleanup:
     free(spec);
     return rc;
@@ -76,42 +76,42 @@ int mem_finish_result(struct mem *M, struct frames *fr, struct vl_error *err)
     struct vl_history_row *rows = NULL;
     double *temp = NULL;
     size_t dF[1] = {fr->F};
-    CHECK(vl_h5_write(fr->h5, "/time", VL_F64, 1, dF, fr->times, err));
+    VL_CHECK(vl_h5_write(fr->h5, "/time", VL_F64, 1, dF, fr->times, err));
     if (fr->fields & VL_FIELD_TEMPERATURE) {
         temp = vl_malloc_array(M->N, sizeof *temp);
         if (temp == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory");
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
         for (size_t i = 0; i < M->N; i++)
             temp[i] = M->ld.theta_node != NULL ? M->ld.theta_node[i]
                                             : vl_scene_temperature_at(M->s, M->g.X + 2 * i, M->ld.theta_start);
-        CHECK(vl_field_write(fr->h5, VL_FIELD_TEMPERATURE, M->N, M->g.n_cells, temp, err));
+        VL_CHECK(vl_field_write(fr->h5, VL_FIELD_TEMPERATURE, M->N, M->g.n_cells, temp, err));
     }
     rows = vl_calloc(M->hi.n_samples, sizeof *rows);
     if (rows == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     for (size_t k = 0; k < M->hi.n_samples; k++) {
         const struct sample *sm = &M->hi.samples[k];
         rows[k] = (struct vl_history_row){sm->step, sm->t, sm->wall, sm->residual, sm->ke,
                                           sm->strain, sm->wext, 1.0};
     }
     if (M->rx.react_oom)
-        FAIL(err, VL_ENOMEM, "out of memory for the reaction history");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the reaction history");
     if (M->rx.react != NULL) {
-        CHECK(vl_react_write_history(M->rx.react, fr->h5, rows, M->hi.n_samples, err));
-        CHECK(vl_react_write_frames(M->rx.react, fr->h5, err));
+        VL_CHECK(vl_react_write_history(M->rx.react, fr->h5, rows, M->hi.n_samples, err));
+        VL_CHECK(vl_react_write_frames(M->rx.react, fr->h5, err));
     } else {
-        CHECK(vl_h5_history(fr->h5, rows, M->hi.n_samples, err));
+        VL_CHECK(vl_h5_history(fr->h5, rows, M->hi.n_samples, err));
     }
     /* result.xdmf: its per-frame views go into result.h5 before publishing */
     struct vl_xdmf_field xf[VL_FIELDS_MAX];
     struct vl_xdmf xd = vl_fields_xdmf(fr->fields, VL_XDMF_QUAD, M->N, M->g.n_cells, fr->F,
                                        fr->times, xf);
-    CHECK(vl_xdmf_views(fr->h5, &xd, err));
+    VL_CHECK(vl_xdmf_views(fr->h5, &xd, err));
     struct vl_h5 *h = fr->h5;
     fr->h5 = NULL;
-    CHECK(vl_h5_publish(h, err));
-    CHECK(vl_history_csv_write(M->run->out_dir, rows, M->hi.n_samples, M->rx.react, err));
-    CHECK(vl_xdmf_write(M->run->out_dir, &xd, err));
+    VL_CHECK(vl_h5_publish(h, err));
+    VL_CHECK(vl_history_csv_write(M->run->out_dir, rows, M->hi.n_samples, M->rx.react, err));
+    VL_CHECK(vl_xdmf_write(M->run->out_dir, &xd, err));
 cleanup:
     free(rows);
     free(temp);
@@ -132,9 +132,9 @@ int mem_write_preview(const struct mem *M, struct vl_error *err)
     int8_t *state = vl_malloc_array(nc, sizeof *state);
     double *dir = vl_malloc_array(2 * nc, sizeof *dir), *ten = vl_malloc_array(nc, sizeof *ten);
     if (M->rx.react != NULL)
-        CHECK(vl_react_curve(M->rx.react, 0, &curve, &cbuf, text, err));
+        VL_CHECK(vl_react_curve(M->rx.react, 0, &curve, &cbuf, text, err));
     if (state == NULL || dir == NULL || ten == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     for (size_t c = 0; c < nc; c++) {
         struct vl_mat_eval e;
         double f1[3], f2[3];
@@ -158,7 +158,7 @@ int mem_write_preview(const struct mem *M, struct vl_error *err)
         .n_nodes = M->N, .n_cells = nc, .x = M->st.x, .cells = M->g.cells, .state = state,
         .dir = dir, .tension = ten, .curve = curve.n > 0 ? &curve : NULL,
     };
-    CHECK(vl_preview_membrane_write(M->run->out_dir, &p, err));
+    VL_CHECK(vl_preview_membrane_write(M->run->out_dir, &p, err));
 cleanup:
     free(cbuf);
     free(state);

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/reactions.h"
 
 #include "mem_internal.h"
@@ -79,12 +79,12 @@ int mem_react_setup(struct mem *M, struct vl_error *err)
     double *f = NULL;
     if (s->n_bcs == 0 && s->n_loads == 0)
         return VL_OK;
-    CHECK(vl_react_new(s, (size_t)s->output.frames, &M->rx.react, err));
+    VL_CHECK(vl_react_new(s, (size_t)s->output.frames, &M->rx.react, err));
     for (size_t i = 0; i < M->N; i++) {
         if (M->ld.bc_of[i] >= 0)
-            CHECK(vl_react_hold(M->rx.react, M->ld.bc_of[i], i, err));
+            VL_CHECK(vl_react_hold(M->rx.react, M->ld.bc_of[i], i, err));
     }
-    CHECK(vl_react_ready(M->rx.react, err));
+    VL_CHECK(vl_react_ready(M->rx.react, err));
     react_load_totals(M);
     int pressure = 0;
     for (int l = 0; l < s->n_loads; l++)
@@ -92,12 +92,12 @@ int mem_react_setup(struct mem *M, struct vl_error *err)
     if (pressure)
         M->rx.react_scratch = mem_take(M, "pressure_resultant_scratch", 3 * M->N, sizeof(double));
     if (pressure && M->rx.react_scratch == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for the reactions of %zu nodes", M->N);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the reactions of %zu nodes", M->N);
     if (s->n_bcs > 0) { /* loads alone hold no node: no support forces to keep */
         M->rx.support = mem_take(M, "support_force", 3 * M->N, sizeof(double));
         f = vl_calloc(3 * M->N, sizeof *f);
         if (M->rx.support == NULL || f == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for the reactions of %zu nodes", M->N);
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the reactions of %zu nodes", M->N);
         vl_mem_forces(&M->g, &M->plan, M->ld.theta_q, M->st.x, mem_pressure_now(M), f, NULL, NULL, NULL, NULL);
     }
     for (size_t i = 0; i < M->N; i++) {
@@ -109,7 +109,7 @@ int mem_react_setup(struct mem *M, struct vl_error *err)
         }
     }
     mem_react_now(M);
-    CHECK(vl_react_point(M->rx.react, err)); /* the start of the load-displacement curve */
+    VL_CHECK(vl_react_point(M->rx.react, err)); /* the start of the load-displacement curve */
 cleanup:
     free(f);
     return rc;

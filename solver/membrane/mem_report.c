@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/reactions.h"
 
 #include "mem_internal.h"

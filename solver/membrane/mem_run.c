@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/checkpoint.h"
 #include "velum/fields.h"
 #include "velum/output_extra.h"
@@ -50,7 +50,7 @@ static int sched_build(struct sched *sc, const struct vl_scene *s, size_t N, str
     sc->xprev = vl_calloc(3 * N, sizeof *sc->xprev);
     sc->xstart = vl_calloc(3 * N, sizeof *sc->xstart);
     if (sc->t == NULL || sc->xprev == NULL || sc->xstart == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     for (int k = 1; k <= L; k++)
         sc->t[ns++] = (double)k / L;
     for (int j = 1; F >= 2 && j < F; j++)
@@ -83,7 +83,7 @@ static int frames_alloc(struct frames *fr, const struct mem *M, struct vl_error 
     if (scratch > 0)
         fr->disp = vl_calloc(scratch, sizeof(double));
     if (!fr->times || (cellf && (!fr->state || !fr->tension || !fr->stretch)) || (scratch > 0 && !fr->disp))
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
 cleanup:
     return rc;
 }
@@ -121,25 +121,25 @@ static int job_start(struct job *J, struct vl_error *err)
     rc = mem_setup(M, err);
     if (rc == VL_ENUMERIC) /* the conduction solve did not converge */
         vl_run_terminate(J->r, "not_converged", "%s", err->msg);
-    CHECK(rc);
+    VL_CHECK(rc);
     log_grid(M);
-    CHECK(sched_build(&J->sc, M->s, M->N, err));
-    CHECK(frames_alloc(&J->fr, M, err));
-    CHECK(mem_open_result(M, &J->fr, err));
+    VL_CHECK(sched_build(&J->sc, M->s, M->N, err));
+    VL_CHECK(frames_alloc(&J->fr, M, err));
+    VL_CHECK(mem_open_result(M, &J->fr, err));
     M->st.t = 0;
     mem_set_temperature(M, 0);
     mem_apply_bcs(M, 0);
-    CHECK(mem_react_setup(M, err));
+    VL_CHECK(mem_react_setup(M, err));
     J->ck.xprev = J->sc.xprev;
     J->ck.xstart = J->sc.xstart;
     J->ck.n_points = J->sc.n;
-    CHECK(mem_ckpt_start(M, &J->fr, &J->ck, err));
+    VL_CHECK(mem_ckpt_start(M, &J->fr, &J->ck, err));
     if (J->ck.on) { /* checkpoints inside the fine level's relaxations too */
         M->hook = mem_ckpt_step;
         M->hook_ctx = &J->ck;
     }
     if (J->fr.F >= 2 && !J->ck.resumed)
-        CHECK(mem_write_frame(M, &J->fr, err));
+        VL_CHECK(mem_write_frame(M, &J->fr, err));
     J->t_setup = vl_wall_seconds() - J->t0;
 cleanup:
     return rc;
@@ -210,7 +210,7 @@ static int point_end(struct job *J, size_t k, struct vl_error *err)
     M->st.wext += mem_dead_work(M, J->sc.xprev);
     if (M->rx.react != NULL) {
         mem_react_now(M);
-        CHECK(vl_react_point(M->rx.react, err));
+        VL_CHECK(vl_react_point(M->rx.react, err));
     }
     vl_log_printf(J->r->log, "load factor %g converged: step %ld, relative residual %.3e, taut/wrinkled/slack %ld/%ld/%ld",
                   M->st.t, M->st.steps, M->st.residual, M->st.stats.states[0], M->st.stats.states[1],
@@ -220,12 +220,12 @@ static int point_end(struct job *J, size_t k, struct vl_error *err)
         double want = (double)fr->next / (double)(fr->F - 1);
         if (fr->next < fr->F && fabs(M->st.t - want) < 1e-9) {
             double to = vl_wall_seconds();
-            CHECK(mem_write_frame(M, fr, err));
+            VL_CHECK(mem_write_frame(M, fr, err));
             J->t_out += vl_wall_seconds() - to;
         }
     }
     if (J->ck.on && k + 1 < J->sc.n)
-        CHECK(mem_ckpt_maybe(M, fr, k, &J->ck, err));
+        VL_CHECK(mem_ckpt_maybe(M, fr, k, &J->ck, err));
 cleanup:
     return rc;
 }
@@ -256,7 +256,7 @@ static int job_points(struct job *J, enum dr_status *st, struct vl_error *err)
         }
         if (*st != DR_CONVERGED)
             break;
-        CHECK(point_end(J, k, err));
+        VL_CHECK(point_end(J, k, err));
     }
 cleanup:
     return rc;
@@ -320,9 +320,9 @@ static int job_finish(struct job *J, enum dr_status st, struct vl_error *err)
     if (rc == VL_OK) {
         double to = vl_wall_seconds();
         if (J->fr.F == 1)
-            CHECK(mem_write_frame(M, &J->fr, err));
-        CHECK(mem_finish_result(M, &J->fr, err));
-        CHECK(mem_write_preview(M, err));
+            VL_CHECK(mem_write_frame(M, &J->fr, err));
+        VL_CHECK(mem_finish_result(M, &J->fr, err));
+        VL_CHECK(mem_write_preview(M, err));
         J->t_out += vl_wall_seconds() - to;
     }
     mem_fill_report(M, J->t_setup, J->t_solve, J->t_out);
@@ -337,14 +337,14 @@ int vl_mem_run(struct vl_run *r, struct vl_error *err)
     int rc = VL_OK;
     struct job *J = vl_calloc(1, sizeof *J);
     if (J == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     J->r = r;
     J->M.s = r->scene;
     J->M.run = r;
     J->t0 = vl_wall_seconds();
     enum dr_status st;
-    CHECK(job_start(J, err));
-    CHECK(job_points(J, &st, err));
+    VL_CHECK(job_start(J, err));
+    VL_CHECK(job_points(J, &st, err));
     rc = job_finish(J, st, err);
 cleanup:
     if (J != NULL) {

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/reactions.h"
 
 #include "mem_internal.h"
@@ -173,7 +173,7 @@ static int setup_arrays(struct mem *M, struct vl_error *err)
         (thermal && (!M->ld.theta_target || !M->ld.theta_q)) ||
         (!M->plan.closed_form_width && !M->st.wcache) ||
         (directional && (!M->ms.mn || !M->ms.nrm || !M->ms.kg || !M->ms.rows_n)))
-        FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", M->N);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu nodes", M->N);
 cleanup:
     return rc;
 }
@@ -192,8 +192,8 @@ static int setup_temperatures(struct mem *M, struct vl_error *err)
         /* the steady conduction field, solved once on this grid, drives every sub-triangle */
         M->ld.theta_node = mem_take(M, "temperature_nodes", M->N, sizeof(double));
         if (M->ld.theta_node == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", M->N);
-        CHECK(vl_thermal_solve_grid(s, &M->g, M->ld.theta_node, &M->ld.thermal, err));
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu nodes", M->N);
+        VL_CHECK(vl_thermal_solve_grid(s, &M->g, M->ld.theta_node, &M->ld.thermal, err));
         vl_thermal_qp_values(&M->g, M->ld.theta_node, M->ld.theta_target);
     }
 cleanup:
@@ -216,7 +216,7 @@ static int setup_boundaries(struct mem *M, struct vl_error *err)
     }
     uint8_t *held = vl_calloc(M->g.n_segs, 1);
     if (held == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for %zu boundary segments", M->g.n_segs);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu boundary segments", M->g.n_segs);
     for (size_t k = 0; k < M->g.n_segs; k++) {
         int16_t ba = M->ld.bc_of[M->g.segs[2 * k]], bb = M->ld.bc_of[M->g.segs[2 * k + 1]];
         held[k] = ba >= 0 && ba == bb;
@@ -248,12 +248,12 @@ int mem_setup(struct mem *M, struct vl_error *err)
 {
     int rc = VL_OK;
     const struct vl_scene *s = M->s;
-    CHECK(vl_mat_plan_init(&M->plan, &s->mat, err));
-    CHECK(vl_mem_grid_build(&s->geom, &M->g, err));
+    VL_CHECK(vl_mat_plan_init(&M->plan, &s->mat, err));
+    VL_CHECK(vl_mem_grid_build(&s->geom, &M->g, err));
     M->N = M->g.n_nodes;
     M->Q = M->g.n_cells * VL_MEM_QP;
-    CHECK(setup_arrays(M, err));
-    CHECK(setup_temperatures(M, err));
+    VL_CHECK(setup_arrays(M, err));
+    VL_CHECK(setup_temperatures(M, err));
     for (size_t q = 0; M->st.wcache != NULL && q < M->Q; q++)
         M->st.wcache[q] = -1;
     rc = setup_boundaries(M, err);
@@ -266,7 +266,7 @@ int mem_setup(struct mem *M, struct vl_error *err)
     M->ms.mass_safety = MASS_SAFETY;
     M->hi.next_sample = 0;
     if (s->reference != VL_REF_NONE) {
-        CHECK(vl_ref_init(&M->hi.ref, s, err));
+        VL_CHECK(vl_ref_init(&M->hi.ref, s, err));
         M->hi.has_ref = 1;
     }
 cleanup:

@@ -3,7 +3,7 @@
  * time-limited subprocess, and the read-back. gmsh runs as its own process group with its
  * output in a log file, so a timeout kills everything it started and a failure can be quoted. */
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/mesh_gmsh.h"
 
 #include <errno.h>
@@ -281,25 +281,25 @@ int vl_gmsh_mesh_region(const struct vl_region *r, const struct vl_gmsh_opts *o,
     char geo[4096], msh[4096];
     memset(m, 0, sizeof *m);
     if (!(o->size > 0.0) || !(o->timeout > 0.0))
-        FAIL(err, VL_ESPEC, "meshing needs a cell size and a time limit above 0");
+        VL_FAIL_GOTO(err, VL_ESPEC, "meshing needs a cell size and a time limit above 0");
     if (snprintf(geo, sizeof geo, "%s/region.geo", o->dir) >= (int)sizeof geo ||
         snprintf(msh, sizeof msh, "%s/region.msh", o->dir) >= (int)sizeof msh)
-        FAIL(err, VL_EIO, "folder name too long: %s", o->dir);
+        VL_FAIL_GOTO(err, VL_EIO, "folder name too long: %s", o->dir);
     text = vl_gmsh_geo(r, o);
     if (text == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for the .geo");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the .geo");
     f = fopen(geo, "w");
     if (f == NULL)
-        FAIL(err, VL_EIO, "cannot write %s: %s", geo, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot write %s: %s", geo, strerror(errno));
     size_t len = strlen(text);
     int bad = fwrite(text, 1, len, f) != len;
     bad |= fclose(f) != 0;
     f = NULL;
     if (bad)
-        FAIL(err, VL_EIO, "cannot write %s", geo);
-    CHECK(vl_gmsh_run(o, geo, msh, err));
-    CHECK(vl_mesh_read_msh_file(msh, o->max_nodes, m, err));
-    CHECK(vl_mesh_check(m, err));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot write %s", geo);
+    VL_CHECK(vl_gmsh_run(o, geo, msh, err));
+    VL_CHECK(vl_mesh_read_msh_file(msh, o->max_nodes, m, err));
+    VL_CHECK(vl_mesh_check(m, err));
 cleanup:
     if (f != NULL)
         fclose(f);

@@ -6,7 +6,7 @@
  * whose readers take a text token (ASCII) or the bytes of an int, a size_t of the file's data
  * size, or a double (binary, little-endian as the file's endianness marker must say). */
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/mesh_msh.h"
 
 #include <errno.h>
@@ -528,22 +528,22 @@ int vl_mesh_read_msh(const char *buf, size_t len, size_t max_nodes, struct vl_me
     struct reader r = {.c = {buf, buf + len, 0, 8, 0}, .max_nodes = max_nodes, .m = m};
     char name[64];
     if (!section(&r.c, name, sizeof name) || strcmp(name, "MeshFormat") != 0)
-        FAIL(err, VL_ESPEC, "not a gmsh .msh file (it does not start with $MeshFormat)");
-    CHECK(read_format(&r, err));
+        VL_FAIL_GOTO(err, VL_ESPEC, "not a gmsh .msh file (it does not start with $MeshFormat)");
+    VL_CHECK(read_format(&r, err));
     if (!end_section(&r.c, name))
-        FAIL(err, VL_ESPEC, "$MeshFormat has no $EndMeshFormat");
+        VL_FAIL_GOTO(err, VL_ESPEC, "$MeshFormat has no $EndMeshFormat");
     while (section(&r.c, name, sizeof name)) {
-        CHECK(dispatch(&r, name, err));
+        VL_CHECK(dispatch(&r, name, err));
         if (!end_section(&r.c, name))
-            FAIL(err, VL_ESPEC, "$%s has no $End%s", name, name);
+            VL_FAIL_GOTO(err, VL_ESPEC, "$%s has no $End%s", name, name);
     }
     if (r.c.bad)
-        FAIL(err, VL_ESPEC, "malformed .msh file near byte %zu", (size_t)(r.c.p - buf));
+        VL_FAIL_GOTO(err, VL_ESPEC, "malformed .msh file near byte %zu", (size_t)(r.c.p - buf));
     if (m->X == NULL || m->cells == NULL)
-        FAIL(err, VL_ESPEC, "the .msh file has no %s section", m->X == NULL ? "$Nodes" : "$Elements");
+        VL_FAIL_GOTO(err, VL_ESPEC, "the .msh file has no %s section", m->X == NULL ? "$Nodes" : "$Elements");
     if (m->n_cells == 0)
-        FAIL(err, VL_ESPEC, "the mesh has no triangles or quadrangles");
-    CHECK(compact(m, err));
+        VL_FAIL_GOTO(err, VL_ESPEC, "the mesh has no triangles or quadrangles");
+    VL_CHECK(compact(m, err));
     orient(m);
 cleanup:
     free(r.curve_group);
@@ -559,18 +559,18 @@ int vl_mesh_read_msh_file(const char *path, size_t max_nodes, struct vl_mesh *m,
     memset(m, 0, sizeof *m);
     FILE *f = fopen(path, "rb");
     if (f == NULL)
-        FAIL(err, VL_EIO, "cannot open %s: %s", path, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot open %s: %s", path, strerror(errno));
     if (fseek(f, 0, SEEK_END) != 0)
-        FAIL(err, VL_EIO, "cannot read %s: %s", path, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot read %s: %s", path, strerror(errno));
     long n = ftell(f);
     if (n < 0 || fseek(f, 0, SEEK_SET) != 0)
-        FAIL(err, VL_EIO, "cannot read %s: %s", path, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot read %s: %s", path, strerror(errno));
     buf = malloc((size_t)n + 1);
     if (buf == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for %s (%ld bytes)", path, n);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %s (%ld bytes)", path, n);
     if (fread(buf, 1, (size_t)n, f) != (size_t)n)
-        FAIL(err, VL_EIO, "cannot read %s", path);
-    CHECK(vl_mesh_read_msh(buf, (size_t)n, max_nodes, m, err));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot read %s", path);
+    VL_CHECK(vl_mesh_read_msh(buf, (size_t)n, max_nodes, m, err));
 cleanup:
     if (f != NULL)
         fclose(f);

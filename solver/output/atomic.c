@@ -2,7 +2,7 @@
 /* output/atomic.c: JSON result files (report.json) written all-or-nothing through
  * vl_file_write_atomic (util/files.c, velum/files.h). */
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
 
@@ -15,21 +15,21 @@ int vl_json_write_atomic(const char *dir, const char *name, const json_t *j,
     char *text = NULL;
 
     if (j == NULL)
-        FAIL(err, VL_EINTERNAL, "vl_json_write_atomic: no JSON value for %s",
-             name != NULL ? name : "(null)");
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "vl_json_write_atomic: no JSON value for %s",
+                     name != NULL ? name : "(null)");
     /* UTF-8 is kept as it is (no JSON_ENSURE_ASCII); 17 digits make every double round-trip.
      * json_dumpb into our own buffer: jansson's allocator may not be free(). */
     size_t flags = JSON_INDENT(1) | JSON_REAL_PRECISION(17) | JSON_ENCODE_ANY;
     size_t len = json_dumpb(j, NULL, 0, flags);
     if (len == 0)
-        FAIL(err, VL_EINTERNAL, "cannot encode %s as JSON", name != NULL ? name : "(null)");
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "cannot encode %s as JSON", name != NULL ? name : "(null)");
     text = malloc(len + 1);
     if (text == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory encoding %s", name != NULL ? name : "(null)");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory encoding %s", name != NULL ? name : "(null)");
     if (json_dumpb(j, text, len, flags) != len)
-        FAIL(err, VL_EINTERNAL, "JSON encoding of %s changed size", name != NULL ? name : "(null)");
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "JSON encoding of %s changed size", name != NULL ? name : "(null)");
     text[len] = '\n';
-    CHECK(vl_file_write_atomic(dir, name, text, len + 1, err));
+    VL_CHECK(vl_file_write_atomic(dir, name, text, len + 1, err));
 cleanup:
     free(text);
     return rc;

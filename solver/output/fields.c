@@ -5,7 +5,7 @@
  * order is the order datasets are created and frames written, and (per-frame fields first) the
  * order of result.xdmf's attributes. */
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/fields.h"
 #include "velum/scene.h"
 
@@ -139,7 +139,7 @@ int vl_fields_frames_create(struct vl_h5 *h, unsigned fields_asked, size_t frame
             continue;
         size_t dims[2];
         int rank = field_dims(f, nodes, cells, dims);
-        CHECK(vl_h5_frames_create(h, f->path, f->type, frames, rank, dims, err));
+        VL_CHECK(vl_h5_frames_create(h, f->path, f->type, frames, rank, dims, err));
     }
 cleanup:
     return rc;
@@ -156,9 +156,9 @@ int vl_fields_frame_write_state(struct vl_h5 *h, unsigned fields_asked, size_t f
             continue;
         const void *data = f->compute(st, scratch);
         if (data == NULL)
-            FAIL(err, VL_EINTERNAL, "output field %s: this run has no state to compute it from",
-                 f->name);
-        CHECK(vl_h5_frame_write(h, f->path, frame, data, err));
+            VL_FAIL_GOTO(err, VL_EINTERNAL, "output field %s: this run has no state to compute it from",
+                         f->name);
+        VL_CHECK(vl_h5_frame_write(h, f->path, frame, data, err));
     }
 cleanup:
     return rc;
@@ -169,8 +169,8 @@ int vl_field_frame_write(struct vl_h5 *h, unsigned bit, size_t frame, const void
 {
     int rc = VL_OK;
     const struct vl_field_def *f;
-    CHECK(def_of(bit, &f, err));
-    CHECK(vl_h5_frame_write(h, f->path, frame, data, err));
+    VL_CHECK(def_of(bit, &f, err));
+    VL_CHECK(vl_h5_frame_write(h, f->path, frame, data, err));
 cleanup:
     return rc;
 }
@@ -180,10 +180,10 @@ int vl_field_write(struct vl_h5 *h, unsigned bit, size_t nodes, size_t cells, co
 {
     int rc = VL_OK;
     const struct vl_field_def *f;
-    CHECK(def_of(bit, &f, err));
+    VL_CHECK(def_of(bit, &f, err));
     size_t dims[2];
     int rank = field_dims(f, nodes, cells, dims);
-    CHECK(vl_h5_write(h, f->path, f->type, rank, dims, data, err));
+    VL_CHECK(vl_h5_write(h, f->path, f->type, rank, dims, data, err));
 cleanup:
     return rc;
 }

@@ -12,7 +12,7 @@
  * read as the fill value (NaN for float64, -1 for integers) rather than as plausible zeros.
  * Numbers are stored little-endian (IEEE f64, i8, i32) whatever the host. */
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/fault.h"
 #include "velum/files.h"
 #include "velum/output.h"
@@ -187,17 +187,17 @@ int vl_h5_open(const char *dir, struct vl_h5 **out, struct vl_error *err)
     char xdmf[VL_OUT_PATH_MAX];
 
     if (out == NULL || dir == NULL || dir[0] == '\0')
-        FAIL(err, VL_EINTERNAL, "vl_h5_open: no directory");
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "vl_h5_open: no directory");
     *out = NULL;
     h = calloc(1, sizeof *h);
     if (h == NULL)
-        FAIL(err, VL_ENOMEM, "vl_h5_open: out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "vl_h5_open: out of memory");
     h->file = H5I_INVALID_HID;
     h->jfd = -1;
     if (!join(h->tmp, sizeof h->tmp, dir, TMP_NAME) ||
         !join(h->final, sizeof h->final, dir, FINAL_NAME) ||
         !join(xdmf, sizeof xdmf, dir, XDMF_NAME) || strlen(dir) >= sizeof h->dir)
-        FAIL(err, VL_EIO, "result directory path too long: %.200s...", dir);
+        VL_FAIL_GOTO(err, VL_EIO, "result directory path too long: %.200s...", dir);
     memcpy(h->dir, dir, strlen(dir) + 1);
 
     /* HDF5 reports through our messages, never on its own. */
@@ -207,26 +207,26 @@ int vl_h5_open(const char *dir, struct vl_h5 **out, struct vl_error *err)
      * (EACCES, ENOENT, ENOSPC, EROFS) better than HDF5's error stack does. */
     int fd = open(h->tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (fd < 0)
-        FAIL(err, VL_EIO, "cannot create %s: %s", h->tmp, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot create %s: %s", h->tmp, strerror(errno));
     close(fd);
 
     /* A result left by an earlier run in this folder does not describe this run: remove it so
      * that a failure here never leaves an old result.h5 (or an XDMF pointing at it) behind. */
     if (unlink(h->final) != 0 && errno != ENOENT)
-        FAIL(err, VL_EIO, "cannot remove old %s: %s", h->final, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot remove old %s: %s", h->final, strerror(errno));
     if (unlink(xdmf) != 0 && errno != ENOENT)
-        FAIL(err, VL_EIO, "cannot remove old %s: %s", xdmf, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot remove old %s: %s", xdmf, strerror(errno));
 
     fapl = H5Pcreate(H5P_FILE_ACCESS);
     if (fapl < 0)
-        FAIL(err, VL_EIO, "cannot create HDF5 file-access properties for %s", h->tmp);
+        VL_FAIL_GOTO(err, VL_EIO, "cannot create HDF5 file-access properties for %s", h->tmp);
     /* STRONG: H5Fclose closes whatever is still open, so the file really is closed. */
     if (H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0)
-        FAIL(err, VL_EIO, "cannot set HDF5 close degree for %s", h->tmp);
+        VL_FAIL_GOTO(err, VL_EIO, "cannot set HDF5 close degree for %s", h->tmp);
 #if H5_VERSION_GE(1, 10, 7)
     /* The temporary is private to this process; locks fail on some shared file systems. */
     if (H5Pset_file_locking(fapl, 0, 1) < 0)
-        FAIL(err, VL_EIO, "cannot disable HDF5 file locking for %s", h->tmp);
+        VL_FAIL_GOTO(err, VL_EIO, "cannot disable HDF5 file locking for %s", h->tmp);
 #endif
     h->file = vl_fault_sim(VL_FAULT_H5_CREATE) ? H5I_INVALID_HID
                                                : H5Fcreate(h->tmp, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
@@ -269,7 +269,7 @@ static int scalar_attr(struct vl_h5 *h, const char *name, hid_t ft, hid_t mt, co
     int rc = VL_OK;
     hid_t sp = H5I_INVALID_HID, at = H5I_INVALID_HID;
 
-    CHECK(attr_replace(h, name, err));
+    VL_CHECK(attr_replace(h, name, err));
     sp = H5Screate(H5S_SCALAR);
     if (sp < 0) {
         rc = h5_fail(h, err, "cannot make dataspace for attribute '%s'", name);
@@ -297,7 +297,7 @@ int vl_h5_attr_string(struct vl_h5 *h, const char *name, const char *value, stru
     int rc = VL_OK;
     hid_t tp = H5I_INVALID_HID;
 
-    CHECK(usable(h, err));
+    VL_CHECK(usable(h, err));
     if (name == NULL || name[0] == '\0' || value == NULL) {
         rc = h5_bad(h, err, "attribute needs a name and a value", name);
         goto cleanup;
@@ -309,7 +309,7 @@ int vl_h5_attr_string(struct vl_h5 *h, const char *name, const char *value, stru
         rc = h5_fail(h, err, "cannot make string type for attribute '%s'", name);
         goto cleanup;
     }
-    CHECK(scalar_attr(h, name, tp, tp, &value, err));
+    VL_CHECK(scalar_attr(h, name, tp, tp, &value, err));
 cleanup:
     if (tp >= 0)
         H5Tclose(tp);
@@ -320,12 +320,12 @@ int vl_h5_attr_int(struct vl_h5 *h, const char *name, long value, struct vl_erro
 {
     int rc = VL_OK;
 
-    CHECK(usable(h, err));
+    VL_CHECK(usable(h, err));
     if (name == NULL || name[0] == '\0') {
         rc = h5_bad(h, err, "attribute needs a name", name);
         goto cleanup;
     }
-    CHECK(scalar_attr(h, name, H5T_STD_I64LE, H5T_NATIVE_LONG, &value, err));
+    VL_CHECK(scalar_attr(h, name, H5T_STD_I64LE, H5T_NATIVE_LONG, &value, err));
 cleanup:
     return rc;
 }
@@ -340,7 +340,7 @@ int vl_h5_write(struct vl_h5 *h, const char *path, enum vl_dtype t, int rank, co
     hsize_t hd[H5_RANK_MAX];
     hsize_t count = 1;
 
-    CHECK(usable(h, err));
+    VL_CHECK(usable(h, err));
     if (!path_valid(path) || !dtype_valid(t) || rank < 1 || rank > H5_RANK_MAX || dims == NULL) {
         rc = h5_bad(h, err, "dataset needs an absolute path, a type and rank 1..4", path);
         goto cleanup;
@@ -388,7 +388,7 @@ int vl_h5_frames_create(struct vl_h5 *h, const char *path, enum vl_dtype t, size
     hsize_t hd[H5_RANK_MAX], chunk[H5_RANK_MAX];
     unsigned long long frame_bytes = dtype_size(t);
 
-    CHECK(usable(h, err));
+    VL_CHECK(usable(h, err));
     if (!path_valid(path) || !dtype_valid(t) || rank < 1 || rank > H5_RANK_MAX - 1 ||
         dims == NULL) {
         rc = h5_bad(h, err, "frame dataset needs an absolute path, a type and rank 1..3", path);
@@ -523,25 +523,25 @@ static int journal_replay(struct vl_h5 *h, int fd, uint64_t length, struct vl_er
         char path[JOURNAL_PATH_MAX];
         if (read_all(fd, head, sizeof head) != 0 || head[0] >= JOURNAL_PATH_MAX ||
             head[2] > length - at || read_all(fd, path, head[0]) != 0)
-            FAIL(err, VL_ESPEC, "the frame journal is cut short at byte %llu", (unsigned long long)at);
+            VL_FAIL_GOTO(err, VL_ESPEC, "the frame journal is cut short at byte %llu", (unsigned long long)at);
         path[head[0]] = '\0';
         free(data);
         data = vl_malloc_array(head[2] > 0 ? head[2] : 1, 1);
         if (data == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for a journalled frame");
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for a journalled frame");
         if (read_all(fd, data, head[2]) != 0 || read_all(fd, &sum, sizeof sum) != 0)
-            FAIL(err, VL_ESPEC, "the frame journal is cut short in frame %llu of %s",
-                 (unsigned long long)head[1], path);
+            VL_FAIL_GOTO(err, VL_ESPEC, "the frame journal is cut short in frame %llu of %s",
+                         (unsigned long long)head[1], path);
         uint64_t want = fnv(head, sizeof head, 1469598103934665603ull);
         want = fnv(path, head[0], want);
         if (fnv(data, head[2], want) != sum)
-            FAIL(err, VL_ESPEC, "the frame journal's entry for frame %llu of %s is corrupt",
-                 (unsigned long long)head[1], path);
-        CHECK(vl_h5_frame_write(h, path, (size_t)head[1], data, err));
+            VL_FAIL_GOTO(err, VL_ESPEC, "the frame journal's entry for frame %llu of %s is corrupt",
+                         (unsigned long long)head[1], path);
+        VL_CHECK(vl_h5_frame_write(h, path, (size_t)head[1], data, err));
         at += sizeof head + head[0] + head[2] + sizeof sum;
     }
     if (at != length)
-        FAIL(err, VL_ESPEC, "the frame journal does not end at the checkpoint's length");
+        VL_FAIL_GOTO(err, VL_ESPEC, "the frame journal does not end at the checkpoint's length");
 cleanup:
     free(data);
     return rc;
@@ -553,14 +553,14 @@ int vl_h5_journal_open(struct vl_h5 *h, uint64_t replay, struct vl_error *err)
     char path[VL_OUT_PATH_MAX];
     int fd = -1;
     if (!join(path, sizeof path, h->dir, JOURNAL_NAME))
-        FAIL(err, VL_EIO, "result directory path too long");
+        VL_FAIL_GOTO(err, VL_EIO, "result directory path too long");
     fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC | (replay == 0 ? O_TRUNC : 0), 0644);
     if (fd < 0)
-        FAIL(err, VL_EIO, "cannot open %s: %s", path, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot open %s: %s", path, strerror(errno));
     if (replay > 0) {
-        CHECK(journal_replay(h, fd, replay, err));
+        VL_CHECK(journal_replay(h, fd, replay, err));
         if (ftruncate(fd, (off_t)replay) != 0 || lseek(fd, (off_t)replay, SEEK_SET) < 0)
-            FAIL(err, VL_EIO, "cannot cut %s back to the checkpoint: %s", path, strerror(errno));
+            VL_FAIL_GOTO(err, VL_EIO, "cannot cut %s back to the checkpoint: %s", path, strerror(errno));
     }
     h->jfd = fd;
     fd = -1;
@@ -596,7 +596,7 @@ int vl_h5_frame_write(struct vl_h5 *h, const char *path, size_t frame, const voi
     hsize_t hd[H5_RANK_MAX], start[H5_RANK_MAX], count[H5_RANK_MAX];
     hsize_t n = 1;
 
-    CHECK(usable(h, err));
+    VL_CHECK(usable(h, err));
     if (!path_valid(path)) {
         rc = h5_bad(h, err, "frame dataset needs an absolute path", path);
         goto cleanup;
@@ -645,7 +645,7 @@ int vl_h5_frame_write(struct vl_h5 *h, const char *path, size_t frame, const voi
         goto cleanup;
     }
     if (h->jfd >= 0)
-        CHECK(journal_append(h, path, frame, data, (size_t)n * H5Tget_size(mtp), err));
+        VL_CHECK(journal_append(h, path, frame, data, (size_t)n * H5Tget_size(mtp), err));
 cleanup:
     if (mtp >= 0)
         H5Tclose(mtp);
@@ -706,14 +706,14 @@ int vl_h5_history_columns(struct vl_h5 *h, const struct vl_history_row *rows, si
     double *buf = NULL;
     const size_t w = HISTORY_MEMBERS + n_extra;
 
-    CHECK(usable(h, err));
+    VL_CHECK(usable(h, err));
     if (n > 0 && (rows == NULL || (n_extra > 0 && extra == NULL))) {
         rc = h5_bad(h, err, "history has no rows", "/history");
         goto cleanup;
     }
     buf = history_packed(rows, n, n_extra, extra);
     if (buf == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for /history");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for /history");
     /* Memory layout: packed native doubles; file layout: packed little-endian doubles. */
     mt = H5Tcreate(H5T_COMPOUND, 8 * w);
     ft = H5Tcreate(H5T_COMPOUND, 8 * w);
@@ -767,7 +767,7 @@ int vl_h5_publish(struct vl_h5 *h, struct vl_error *err)
     if (h == NULL)
         return VL_FAIL(err, VL_EINTERNAL, "vl_h5_publish: NULL handle");
     if (h->failed)
-        FAIL(err, VL_EIO, "%s not published: an earlier write failed", h->final);
+        VL_FAIL_GOTO(err, VL_EIO, "%s not published: an earlier write failed", h->final);
     /* Buffered metadata and raw data reach the file here; a full disk often shows up only now. */
     if (vl_fault_sim(VL_FAULT_H5_CLOSE) || H5Fflush(h->file, H5F_SCOPE_GLOBAL) < 0) {
         rc = h5_fail(h, err, "cannot flush data");
@@ -781,20 +781,20 @@ int vl_h5_publish(struct vl_h5 *h, struct vl_error *err)
     }
     int fd = open(h->tmp, O_RDONLY | O_CLOEXEC);
     if (fd < 0)
-        FAIL(err, VL_EIO, "cannot reopen %s to fsync it: %s", h->tmp, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot reopen %s to fsync it: %s", h->tmp, strerror(errno));
     if (vl_sys_fsync(fd) != 0) {
         int e = errno;
         close(fd);
-        FAIL(err, VL_EIO, "cannot fsync %s: %s", h->tmp, strerror(e));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot fsync %s: %s", h->tmp, strerror(e));
     }
     if (close(fd) != 0)
-        FAIL(err, VL_EIO, "cannot close %s: %s", h->tmp, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot close %s: %s", h->tmp, strerror(errno));
     if (vl_sys_rename(h->tmp, h->final) != 0)
-        FAIL(err, VL_EIO, "cannot rename %s to %s: %s", h->tmp, h->final, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot rename %s to %s: %s", h->tmp, h->final, strerror(errno));
     renamed = 1;
     if (vl_fsync_dir(h->dir) != 0)
-        FAIL(err, VL_EIO, "cannot fsync directory %s after publishing %s: %s", h->dir, h->final,
-             strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot fsync directory %s after publishing %s: %s", h->dir, h->final,
+                     strerror(errno));
 cleanup:
     if (rc != VL_OK) {
         if (h->file >= 0)
@@ -836,7 +836,7 @@ int vl_h5_view(struct vl_h5 *h, const char *path, const char *src, size_t frame,
     hid_t ds = H5I_INVALID_HID;
     hsize_t sd[H5_RANK_MAX], start[H5_RANK_MAX], count[H5_RANK_MAX], vd[H5_RANK_MAX];
 
-    CHECK(usable(h, err));
+    VL_CHECK(usable(h, err));
     if (!path_valid(path) || !path_valid(src)) {
         rc = h5_bad(h, err, "a view needs absolute paths", path);
         goto cleanup;

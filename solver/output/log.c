@@ -11,7 +11,7 @@
  * reported once on stderr, and SIGPIPE/SIGXFSZ raised by a log write (a closed echo pipe, a
  * file-size limit) are held off and discarded instead of killing the process. */
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
 
@@ -43,18 +43,18 @@ int vl_log_open(const char *dir, FILE *echo, struct vl_log **out, struct vl_erro
     struct vl_log *log = NULL;
 
     if (out == NULL || dir == NULL || dir[0] == '\0')
-        FAIL(err, VL_EINTERNAL, "vl_log_open: no directory");
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "vl_log_open: no directory");
     *out = NULL;
     log = calloc(1, sizeof *log);
     if (log == NULL)
-        FAIL(err, VL_ENOMEM, "vl_log_open: out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "vl_log_open: out of memory");
     log->fd = -1;
     int n = snprintf(log->path, sizeof log->path, "%s/%s", dir, LOG_NAME);
     if (n < 0 || (size_t)n >= sizeof log->path)
-        FAIL(err, VL_EIO, "log path too long: %.200s/%s", dir, LOG_NAME);
+        VL_FAIL_GOTO(err, VL_EIO, "log path too long: %.200s/%s", dir, LOG_NAME);
     log->fd = open(log->path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (log->fd < 0)
-        FAIL(err, VL_EIO, "cannot open %s: %s", log->path, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot open %s: %s", log->path, strerror(errno));
     log->echo = echo;
     log->t0 = vl_wall_seconds();
     *out = log;

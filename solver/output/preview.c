@@ -15,7 +15,7 @@
 
 #include "svg.h"
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/preview.h"
 #include "velum/output_extra.h"
 
@@ -233,7 +233,7 @@ static int cells_merged(struct vl_sb *b, const struct vl_preview_membrane *p,
     vl_svg_merge_grid(v, gx, gy);
     double *bin_area = vl_calloc(*gx * *gy * 4, sizeof *bin_area);
     if (bin_area == NULL)
-        FAIL(err, VL_ENOMEM, "membrane preview: no memory for a %zu x %zu grid", *gx, *gy);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "membrane preview: no memory for a %zu x %zu grid", *gx, *gy);
     for (size_t m = 0; m < p->n_cells; m++) {
         if (!g[m].ok)
             continue;
@@ -334,7 +334,7 @@ static int segments_draw(struct vl_sb *b, const struct vl_preview_membrane *p,
     if (*n_cells == 0)
         return VL_OK;
     if (*n_cells > PV_MAX_SEGMENTS)
-        CHECK(seg_blocks_pick(&s, p, g, v, tmax, hpx, err));
+        VL_CHECK(seg_blocks_pick(&s, p, g, v, tmax, hpx, err));
     double width_px = fmin(1.6, fmax(0.5, 0.1 * s.block));
     for (int st = 0; st < 2; st++) {
         segment_path(b, st == 0 ? "tension-taut" : "tension-wrinkled",
@@ -454,15 +454,15 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
     struct mem_stats st = {0};
 
     if (p == NULL)
-        FAIL(err, VL_EINTERNAL, "membrane preview: no input");
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "membrane preview: no input");
     if (p->n_cells > 0 && (p->cells == NULL || p->state == NULL))
-        FAIL(err, VL_EINTERNAL, "membrane preview: %zu cells but no cells or state array",
-             p->n_cells);
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "membrane preview: %zu cells but no cells or state array",
+                     p->n_cells);
     if (p->n_nodes > 0 && p->x == NULL)
-        FAIL(err, VL_EINTERNAL, "membrane preview: %zu nodes but no positions", p->n_nodes);
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "membrane preview: %zu nodes but no positions", p->n_nodes);
     g = vl_calloc(p->n_cells > 0 ? p->n_cells : 1, sizeof *g);
     if (g == NULL)
-        FAIL(err, VL_ENOMEM, "membrane preview: no memory for %zu cells", p->n_cells);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "membrane preview: no memory for %zu cells", p->n_cells);
     cells_measure(p, g, &st);
 
     /* typical cell size h: the side of a square of the mean cell area */
@@ -491,8 +491,8 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
     if (!merged)
         cells_draw(&b, p, g, &v, &st, hpx);
     else
-        CHECK(cells_merged(&b, p, g, &v, &gx, &gy, err));
-    CHECK(segments_draw(&b, p, g, &v, st.tmax, hpx, &n_seg_cells, &n_seg_drawn, err));
+        VL_CHECK(cells_merged(&b, p, g, &v, &gx, &gy, err));
+    VL_CHECK(segments_draw(&b, p, g, &v, st.tmax, hpx, &n_seg_cells, &n_seg_drawn, err));
 
     double lx = PV_MARGIN, ly = legend_top + 12.0;
     legend_states(&b, lx, ly, &st);
@@ -500,7 +500,7 @@ int vl_preview_membrane_write(const char *dir, const struct vl_preview_membrane 
     legend_notes(&b, lx, ly, &st, gx, gy, n_seg_cells, n_seg_drawn);
     if (p->curve != NULL)
         vl_svg_curve_panel(&b, p->curve, curve_top, width);
-    CHECK(vl_svg_finish(&b, dir, "membrane", err));
+    VL_CHECK(vl_svg_finish(&b, dir, "membrane", err));
 cleanup:
     free(g);
     free(b.p);
@@ -645,7 +645,7 @@ static int dots_merged(struct vl_sb *b, const struct vl_preview_damage *p,
     size_t nb = *gx * *gy;
     double *bin = vl_malloc_array(nb, sizeof *bin);
     if (bin == NULL)
-        FAIL(err, VL_ENOMEM, "damage preview: no memory for a %zu x %zu grid", *gx, *gy);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "damage preview: no memory for a %zu x %zu grid", *gx, *gy);
     for (size_t k = 0; k < nb; k++)
         bin[k] = -1.0;
     for (size_t i = 0; i < p->n_nodes; i++) {
@@ -743,16 +743,16 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
     struct dmg d = {0};
 
     if (p == NULL)
-        FAIL(err, VL_EINTERNAL, "damage preview: no input");
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "damage preview: no input");
     size_t n = p->n_nodes;
     if (n > 0 && (p->x == NULL || (p->damage == NULL && p->u == NULL)))
-        FAIL(err, VL_EINTERNAL, "damage preview: %zu nodes but no positions or values", n);
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "damage preview: %zu nodes but no positions or values", n);
     d.by_u = p->damage == NULL;
     d.val = vl_malloc_array(n > 0 ? n : 1, sizeof *d.val);
     d.level = vl_malloc_array(n > 0 ? n : 1, sizeof *d.level);
     d.order = vl_malloc_array(n > 0 ? n : 1, sizeof *d.order);
     if (d.val == NULL || d.level == NULL || d.order == NULL)
-        FAIL(err, VL_ENOMEM, "damage preview: no memory for %zu nodes", n);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "damage preview: no memory for %zu nodes", n);
     damage_values(p, &d);
     damage_levels(n, &d);
 
@@ -781,12 +781,12 @@ int vl_preview_damage_write(const char *dir, const struct vl_preview_damage *p,
     if (!merged)
         dots_draw(&b, p, &v, &d, rpx);
     else
-        CHECK(dots_merged(&b, p, &v, &d, &gx, &gy, err));
+        VL_CHECK(dots_merged(&b, p, &v, &d, &gx, &gy, err));
     colour_bar(&b, &bar);
     damage_notes(&b, bar.top + bar.h + 38.0, &d, gx, gy);
     if (p->curve != NULL)
         vl_svg_curve_panel(&b, p->curve, curve_top, vl_svg_view_width(&v));
-    CHECK(vl_svg_finish(&b, dir, "damage", err));
+    VL_CHECK(vl_svg_finish(&b, dir, "damage", err));
 cleanup:
     free(d.order);
     free(d.level);
@@ -1103,9 +1103,9 @@ int vl_preview_study_write(const char *dir, const struct vl_preview_study *p,
     struct vl_sb b = {.max = PV_MAX_BYTES};
 
     if (p == NULL)
-        FAIL(err, VL_EINTERNAL, "study preview: no input");
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "study preview: no input");
     if (p->n > 0 && (p->wall == NULL || p->error == NULL))
-        FAIL(err, VL_EINTERNAL, "study preview: %zu rows but no wall or error array", p->n);
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "study preview: %zu rows but no wall or error array", p->n);
     struct logaxis ax, ay;
     size_t anchor = 0;
     size_t n_ok = study_axes(p, &ax, &ay, &anchor);
@@ -1116,7 +1116,7 @@ int vl_preview_study_write(const char *dir, const struct vl_preview_study *p,
     study_rows(&b, p, &ax, &ay, n_ok);
     study_legend(&b, p, n_ok);
     study_caption(&b);
-    CHECK(vl_svg_finish(&b, dir, "study", err));
+    VL_CHECK(vl_svg_finish(&b, dir, "study", err));
 cleanup:
     free(b.p);
     return rc;

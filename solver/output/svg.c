@@ -5,7 +5,7 @@
 
 #include "svg.h"
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/files.h"
 
 #include <math.h>

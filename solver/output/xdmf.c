@@ -23,7 +23,7 @@
 
 #include "velum-internal/sbuf.h"
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
 
@@ -93,23 +93,23 @@ static int probe(hid_t file, const char *h5path, const char *path, struct dsinfo
 
     memset(d, 0, sizeof *d);
     if (path == NULL || path[0] != '/')
-        FAIL(err, VL_EINTERNAL, "result.xdmf: dataset path must be absolute (%s)",
-             path != NULL ? path : "(null)");
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "result.xdmf: dataset path must be absolute (%s)",
+                     path != NULL ? path : "(null)");
     htri_t ex = H5Lexists(file, path, H5P_DEFAULT);
     if (ex <= 0)
-        FAIL(err, VL_EINTERNAL, "result.xdmf would reference %s, which %s does not hold", path,
-             h5path);
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "result.xdmf would reference %s, which %s does not hold", path,
+                     h5path);
     ds = H5Dopen2(file, path, H5P_DEFAULT);
     if (ds < 0)
-        FAIL(err, VL_EINTERNAL, "result.xdmf: %s in %s is not a dataset", path, h5path);
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "result.xdmf: %s in %s is not a dataset", path, h5path);
     sp = H5Dget_space(ds);
     tp = H5Dget_type(ds);
     if (sp < 0 || tp < 0)
-        FAIL(err, VL_EIO, "result.xdmf: cannot read the shape of %s in %s", path, h5path);
+        VL_FAIL_GOTO(err, VL_EIO, "result.xdmf: cannot read the shape of %s in %s", path, h5path);
     d->rank = H5Sget_simple_extent_ndims(sp);
     if (d->rank < 1 || d->rank > XDMF_RANK_MAX || H5Sget_simple_extent_dims(sp, d->dims, NULL) < 0)
-        FAIL(err, VL_EINTERNAL, "result.xdmf: %s in %s has rank %d (1..%d expected)", path,
-             h5path, d->rank, XDMF_RANK_MAX);
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "result.xdmf: %s in %s has rank %d (1..%d expected)", path,
+                     h5path, d->rank, XDMF_RANK_MAX);
     H5T_class_t cls = H5Tget_class(tp);
     size_t size = H5Tget_size(tp);
     d->precision = (int)size;
@@ -124,7 +124,7 @@ static int probe(hid_t file, const char *h5path, const char *path, struct dsinfo
         else
             d->numtype = d->is_signed ? "Int" : "UInt";
     } else {
-        FAIL(err, VL_EINTERNAL, "result.xdmf: %s in %s is not a numeric array", path, h5path);
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "result.xdmf: %s in %s is not a numeric array", path, h5path);
     }
 cleanup:
     if (tp >= 0)
@@ -355,25 +355,25 @@ int vl_xdmf_views(struct vl_h5 *h, const struct vl_xdmf *x, struct vl_error *err
     char names[ARR_MAX][XDMF_NAME_MAX + 3];
     char path[VIEW_PATH_MAX];
 
-    CHECK(describe_check(x, err));
+    VL_CHECK(describe_check(x, err));
     int n = arrays_of(x, a, names);
     for (size_t k = 0; k < x->frames; k++)
         for (int i = 0; i < n; i++)
             if (a[i].per_frame) {
                 arr_path(path, sizeof path, &a[i], k);
-                CHECK(vl_h5_view(h, path, a[i].src, k, a[i].comp, err));
+                VL_CHECK(vl_h5_view(h, path, a[i].src, k, a[i].comp, err));
             }
     if (topo_of(x->topology)->cloud) {
         if (x->nodes > (size_t)INT32_MAX)
-            FAIL(err, VL_EINTERNAL, "vl_xdmf_views: %zu nodes do not fit int32 vertex ids",
-                 x->nodes);
+            VL_FAIL_GOTO(err, VL_EINTERNAL, "vl_xdmf_views: %zu nodes do not fit int32 vertex ids",
+                         x->nodes);
         ids = malloc((x->nodes > 0 ? x->nodes : 1) * sizeof *ids);
         if (ids == NULL)
-            FAIL(err, VL_ENOMEM, "vl_xdmf_views: out of memory");
+            VL_FAIL_GOTO(err, VL_ENOMEM, "vl_xdmf_views: out of memory");
         for (size_t i = 0; i < x->nodes; i++)
             ids[i] = (int32_t)i;
         size_t dims[1] = {x->nodes};
-        CHECK(vl_h5_write(h, VERTICES_PATH, VL_I32, 1, dims, ids, err));
+        VL_CHECK(vl_h5_write(h, VERTICES_PATH, VL_I32, 1, dims, ids, err));
     }
 cleanup:
     free(ids);
@@ -418,16 +418,16 @@ static int sources_check(hid_t file, const char *h5path, const struct vl_xdmf *x
     hsize_t gdims[3] = {(hsize_t)x->frames, (hsize_t)x->nodes, 3};
     hsize_t rdims[2] = {(hsize_t)x->nodes, 2};
 
-    CHECK(probe(file, h5path, g, &d, err));
+    VL_CHECK(probe(file, h5path, g, &d, err));
     if (x->geometry_path != NULL)
-        CHECK(expect_shape(&d, g, 3, gdims, err));
+        VL_CHECK(expect_shape(&d, g, 3, gdims, err));
     else
-        CHECK(expect_shape(&d, g, 2, rdims, err));
-    CHECK(type_check(&d, g, VL_F64, err));
+        VL_CHECK(expect_shape(&d, g, 2, rdims, err));
+    VL_CHECK(type_check(&d, g, VL_F64, err));
     for (int i = 0; i < x->n_fields; i++) {
-        CHECK(probe(file, h5path, x->fields[i].path, &d, err));
-        CHECK(field_check(x, &x->fields[i], &d, err));
-        CHECK(type_check(&d, x->fields[i].path, x->fields[i].type, err));
+        VL_CHECK(probe(file, h5path, x->fields[i].path, &d, err));
+        VL_CHECK(field_check(x, &x->fields[i], &d, err));
+        VL_CHECK(type_check(&d, x->fields[i].path, x->fields[i].type, err));
     }
 cleanup:
     return rc;
@@ -444,9 +444,9 @@ static int arr_xml(struct vl_sb *b, hid_t file, const char *h5path, const struct
                        (hsize_t)a->shown};
 
     arr_path(path, sizeof path, a, k);
-    CHECK(probe(file, h5path, path, &d, err));
-    CHECK(expect_shape(&d, path, a->shown > 1 ? 2 : 1, want, err));
-    CHECK(type_check(&d, path, a->type, err));
+    VL_CHECK(probe(file, h5path, path, &d, err));
+    VL_CHECK(expect_shape(&d, path, a->shown > 1 ? 2 : 1, want, err));
+    VL_CHECK(type_check(&d, path, a->type, err));
     if (a->geometry) {
         vl_sb_printf(b, "        <Geometry GeometryType=\"%s\">\n", a->shown == 3 ? "XYZ" : "XY");
         item_hdf(b, "          ", path, &d);
@@ -474,16 +474,16 @@ static int grid_xml(struct vl_sb *b, hid_t file, const char *h5path, const struc
     const char *cpath = conn_shape(x, tk, &crank, cdims);
     char tv[32];
 
-    CHECK(probe(file, h5path, cpath, &conn, err));
-    CHECK(expect_shape(&conn, cpath, crank, cdims, err));
+    VL_CHECK(probe(file, h5path, cpath, &conn, err));
+    VL_CHECK(expect_shape(&conn, cpath, crank, cdims, err));
     if (conn.is_float)
-        FAIL(err, VL_EINTERNAL, "result.xdmf: %s holds floats, not node indices", cpath);
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "result.xdmf: %s holds floats, not node indices", cpath);
     round_trip(tv, sizeof tv, x->times[k]);
     vl_sb_printf(b, "      <Grid Name=\"frame_%zu\" GridType=\"Uniform\">\n", k);
     vl_sb_printf(b, "        <Time Value=\"%s\"/>\n", tv);
     topology_xml(b, x, tk, cpath, &conn);
     for (int i = 0; i < n; i++)
-        CHECK(arr_xml(b, file, h5path, x, &a[i], k, err));
+        VL_CHECK(arr_xml(b, file, h5path, x, &a[i], k, err));
     vl_sb_printf(b, "      </Grid>\n");
 cleanup:
     return rc;
@@ -499,36 +499,36 @@ int vl_xdmf_write(const char *dir, const struct vl_xdmf *x, struct vl_error *err
     char h5path[VL_OUT_PATH_MAX];
 
     if (dir == NULL)
-        FAIL(err, VL_EINTERNAL, "vl_xdmf_write: no directory");
-    CHECK(describe_check(x, err));
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "vl_xdmf_write: no directory");
+    VL_CHECK(describe_check(x, err));
     int n = arrays_of(x, a, names);
     int len = snprintf(h5path, sizeof h5path, "%s/%s", dir, XDMF_H5_NAME);
     if (len < 0 || (size_t)len >= sizeof h5path)
-        FAIL(err, VL_EIO, "path too long: %.200s/%s", dir, XDMF_H5_NAME);
+        VL_FAIL_GOTO(err, VL_EIO, "path too long: %.200s/%s", dir, XDMF_H5_NAME);
 
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
     fapl = H5Pcreate(H5P_FILE_ACCESS);
     if (fapl < 0)
-        FAIL(err, VL_EIO, "cannot create HDF5 file-access properties for %s", h5path);
+        VL_FAIL_GOTO(err, VL_EIO, "cannot create HDF5 file-access properties for %s", h5path);
 #if H5_VERSION_GE(1, 10, 7)
     H5Pset_file_locking(fapl, 0, 1);
 #endif
     file = H5Fopen(h5path, H5F_ACC_RDONLY, fapl);
     if (file < 0)
-        FAIL(err, VL_EINTERNAL, "vl_xdmf_write: cannot open %s (write result.xdmf after "
-             "vl_h5_publish)", h5path);
-    CHECK(sources_check(file, h5path, x, err));
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "vl_xdmf_write: cannot open %s (write result.xdmf after "
+                     "vl_h5_publish)", h5path);
+    VL_CHECK(sources_check(file, h5path, x, err));
 
     vl_sb_printf(&b, "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n");
     vl_sb_printf(&b, "<Xdmf Version=\"3.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n");
     vl_sb_printf(&b, "  <Domain>\n");
     vl_sb_printf(&b, "    <Grid Name=\"velum\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
     for (size_t k = 0; k < x->frames; k++)
-        CHECK(grid_xml(&b, file, h5path, x, a, n, k, err));
+        VL_CHECK(grid_xml(&b, file, h5path, x, a, n, k, err));
     vl_sb_printf(&b, "    </Grid>\n  </Domain>\n</Xdmf>\n");
     if (b.failed)
-        FAIL(err, VL_ENOMEM, "result.xdmf: out of memory (or over %u bytes)", XDMF_BYTES_MAX);
-    CHECK(vl_file_write_atomic(dir, XDMF_NAME, b.p, b.len, err));
+        VL_FAIL_GOTO(err, VL_ENOMEM, "result.xdmf: out of memory (or over %u bytes)", XDMF_BYTES_MAX);
+    VL_CHECK(vl_file_write_atomic(dir, XDMF_NAME, b.p, b.len, err));
 cleanup:
     free(b.p);
     if (file >= 0)

@@ -16,7 +16,7 @@
  * A node gathers the forces of the pairs centred at it and of the pairs it ends, so each pair
  * is evaluated three times but no two threads write the same node. */
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/peri_bending.h"
 
 #include <math.h>
@@ -99,22 +99,22 @@ int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
     const int frac = (p->features & VL_PERI_FRACTURE) != 0;
     struct vl_peri_bend *b = vl_calloc(1, sizeof *b);
     if (b == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     if (p->nb >= (size_t)NONE_IDX)
-        FAIL(err, VL_ESPEC, "%zu directed bonds: bending needs fewer than %u", p->nb,
-             (unsigned)NONE_IDX);
+        VL_FAIL_GOTO(err, VL_ESPEC, "%zu directed bonds: bending needs fewer than %u", p->nb,
+                     (unsigned)NONE_IDX);
     b->D = vl_peri_bend_modulus(m);
     b->C = pair_modulus(b->D, p->spacing, p->horizon);
     b->partner = vl_malloc_array(p->nb, sizeof *b->partner);
     b->far = vl_malloc_array(p->nb, sizeof *b->far);
     if (b->partner == NULL || b->far == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for %zu bending bonds", p->nb);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu bending bonds", p->nb);
     if (frac) {
         b->opp = vl_malloc_array(p->nb, sizeof *b->opp);
         b->rev = vl_malloc_array(p->nb, sizeof *b->rev);
         b->farb = vl_malloc_array(p->nb, sizeof *b->farb);
         if (b->opp == NULL || b->rev == NULL || b->farb == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for %zu bending bonds", p->nb);
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu bending bonds", p->nb);
     }
 
     /* integer lattice coordinates and a dense map from them to node indices */
@@ -129,11 +129,11 @@ int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
     const long gx = lround((xmax - xmin) / dx) + 1;
     const long gy = lround((ymax - ymin) / dx) + 1;
     if (gx <= 0 || gy <= 0 || (double)gx * (double)gy > 8.0 * (double)p->n + 1e6)
-        FAIL(err, VL_ESPEC, "lattice of %ld x %ld cells is too sparse for bending pairs", gx, gy);
+        VL_FAIL_GOTO(err, VL_ESPEC, "lattice of %ld x %ld cells is too sparse for bending pairs", gx, gy);
     grid = vl_malloc_array((size_t)(gx * gy), sizeof *grid);
     cell = vl_malloc_array(p->n, sizeof *cell);
     if (grid == NULL || cell == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for the bending lattice map");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the bending lattice map");
     for (long c = 0; c < gx * gy; c++)
         grid[c] = -1;
     for (size_t i = 0; i < p->n; i++) {
@@ -894,13 +894,13 @@ static int clamp_lines_of(const struct vl_peri_plan *p, const struct vl_scene *s
             continue;
         *any = 1;
         if (clamp_line_of(p, &s->bcs[k], &lines[k]) != 0)
-            FAIL(err, VL_ESPEC, "boundary %d: a clamped edge is one straight or circular edge "
-                                "(left, right, bottom, top, outer, inner), not %s",
-                 k, vl_edge_name(s->bcs[k].edge));
+            VL_FAIL_GOTO(err, VL_ESPEC, "boundary %d: a clamped edge is one straight or circular edge "
+                                        "(left, right, bottom, top, outer, inner), not %s",
+                         k, vl_edge_name(s->bcs[k].edge));
         const double dmin = vl_peri_bend_clamp_min_depth(p->horizon, p->spacing);
         if (s->bcs[k].depth < dmin * (1.0 - 1e-9))
-            FAIL(err, VL_ESPEC, "boundary %d: a clamped edge needs depth >= horizon + 1.21 "
-                                "spacing = %g m (got %g)", k, dmin, s->bcs[k].depth);
+            VL_FAIL_GOTO(err, VL_ESPEC, "boundary %d: a clamped edge needs depth >= horizon + 1.21 "
+                                        "spacing = %g m (got %g)", k, dmin, s->bcs[k].depth);
     }
 cleanup:
     return rc;
@@ -951,7 +951,7 @@ static int clamp_maps(const struct vl_peri_plan *p, const struct vl_scene *s,
     c->gy = vl_malloc_array(3 * (ng ? ng : 1), sizeof *c->gy);
     c->gf = vl_malloc_array(ng ? ng : 1, sizeof *c->gf);
     if (c->node == NULL || c->moff == NULL || c->gy == NULL || c->gf == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for %zu clamp ghosts", ng);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu clamp ghosts", ng);
     c->moff[0] = 0;
     const struct clamp_line *all[VL_MAX_BCS];
     int nall = 0;
@@ -966,11 +966,11 @@ static int clamp_maps(const struct vl_peri_plan *p, const struct vl_scene *s,
         int oom = 0;
         c->node[g] = (int32_t)i;
         if (ghost_map(p, cm, &lines[p->bc_of[i]], all, nall, i, mb, &oom) != 0)
-            FAIL(err, VL_ESPEC, "clamped edge: no free plate nodes around the mirror image of "
-                                "the node at (%g, %g); the plate is too small or another "
-                                "condition covers it", p->X[2 * i], p->X[2 * i + 1]);
+            VL_FAIL_GOTO(err, VL_ESPEC, "clamped edge: no free plate nodes around the mirror image of "
+                                        "the node at (%g, %g); the plate is too small or another "
+                                        "condition covers it", p->X[2 * i], p->X[2 * i + 1]);
         if (oom)
-            FAIL(err, VL_ENOMEM, "out of memory for the clamp map");
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the clamp map");
         c->moff[g + 1] = mb->n;
     }
     c->msrc = mb->src;
@@ -1045,12 +1045,12 @@ int vl_peri_bend_clamp_new(struct vl_peri_plan *p, const struct vl_scene *s,
     memset(is_clamp, 0, sizeof is_clamp);
     if (p->bend == NULL)
         return VL_OK;
-    CHECK(clamp_lines_of(p, s, lines, is_clamp, &any, err));
+    VL_CHECK(clamp_lines_of(p, s, lines, is_clamp, &any, err));
     if (!any)
         return VL_OK;
     c = vl_calloc(1, sizeof *c);
     if (c == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     c->ghost_of = vl_malloc_array(p->n, sizeof *c->ghost_of);
     c->weight = vl_malloc_array(p->n, sizeof *c->weight);
     c->kstab = vl_malloc_array(p->n, sizeof *c->kstab);
@@ -1058,9 +1058,9 @@ int vl_peri_bend_clamp_new(struct vl_peri_plan *p, const struct vl_scene *s,
     touch = vl_calloc(p->n, 1);
     if (c->ghost_of == NULL || c->weight == NULL || c->kstab == NULL || own == NULL ||
         touch == NULL || cell_map_new(p, &cm) != 0)
-        FAIL(err, VL_ENOMEM, "out of memory for the clamped edges");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the clamped edges");
     c->ng = clamp_hold(p, s, c, lines, is_clamp);
-    CHECK(clamp_maps(p, s, c, &cm, &mb, lines, is_clamp, err));
+    VL_CHECK(clamp_maps(p, s, c, &cm, &mb, lines, is_clamp, err));
     clamp_stiffness(p, c, own, touch);
     p->bend->clamp = c;
     c = NULL;

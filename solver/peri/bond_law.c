@@ -4,7 +4,7 @@
 
 #include "bond_law.h"
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 
 #include <string.h>
 

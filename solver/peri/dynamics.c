@@ -13,7 +13,7 @@
 #include "peri_record.h"
 #include "lattice_region.h"
 #include "pressure.h"
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
 
@@ -894,7 +894,7 @@ static int sparse_new(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
     const int dense = x->fe != NULL;
     uint8_t *mark = vl_calloc(n, 1);
     if (mark == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for %zu node flags", n);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu node flags", n);
     for (size_t i = 0; p->n_bcs > 0 && i < n; i++)
         mark[i] = p->bc_of[i] >= 0;
     for (int l = 0; l < p->n_loads && !dense; l++) {
@@ -910,7 +910,7 @@ static int sparse_new(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
     x->s_chunk = vl_calloc(nch + 1, sizeof *x->s_chunk);
     x->s_buf = vl_calloc(ns * SP_STRIDE, sizeof *x->s_buf);
     if (x->s_node == NULL || x->s_chunk == NULL || x->s_buf == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for %zu boundary nodes", ns);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu boundary nodes", ns);
     for (size_t i = 0; i < n; i++) {
         if (mark[i]) {
             x->s_node[x->ns++] = (int32_t)i;
@@ -925,7 +925,7 @@ static int sparse_new(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
             continue;
         x->s_of_load[l] = vl_malloc_array(ld->n_nodes, sizeof *x->s_of_load[l]);
         if (x->s_of_load[l] == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for %zu traction nodes", ld->n_nodes);
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu traction nodes", ld->n_nodes);
         for (size_t m = 0; m < ld->n_nodes; m++)
             x->s_of_load[l][m] = sparse_find(x, ld->nodes[m]);
     }
@@ -944,11 +944,11 @@ static int loads_new(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
     if (x->body_on) {
         x->wfree = vl_calloc(2 * n_chunks(p->n), sizeof *x->wfree);
         if (x->wfree == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for %zu chunk sums", n_chunks(p->n));
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu chunk sums", n_chunks(p->n));
     }
-    CHECK(sparse_new(p, x, err));
+    VL_CHECK(sparse_new(p, x, err));
     if (vl_peri_pressure_new(p, &x->pres) != VL_OK)
-        FAIL(err, VL_ENOMEM, "out of memory for the pressure of %zu nodes", p->n);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the pressure of %zu nodes", p->n);
 cleanup:
     return rc;
 }
@@ -960,7 +960,7 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
     struct vl_peri_state_ext *x = vl_calloc(1, sizeof *x);
     struct vl_peri_state *st = x != NULL ? &x->st : NULL;
     if (x == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     st->n = p->n;
     st->nb = p->nb;
     st->y = vl_malloc_array(3 * p->n, sizeof *st->y);
@@ -972,19 +972,19 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
     st->work = vl_calloc(3 * p->n + 2 * n_chunks(p->n), sizeof *st->work);
     if (st->y == NULL || st->v == NULL || st->f == NULL || (dense_loads(p) && x->fe == NULL) ||
         st->work == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for %zu nodes", p->n);
-    CHECK(loads_new(p, x, err));
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu nodes", p->n);
+    VL_CHECK(loads_new(p, x, err));
     if (p->features & VL_PERI_FRACTURE) {
         st->alive = vl_malloc_array(p->nb, 1);
         if (st->alive == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for %zu bond flags", p->nb);
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu bond flags", p->nb);
         memset(st->alive, 1, p->nb);
         if (p->fast != NULL && !(p->features & (VL_PERI_VISCO | VL_PERI_PLASTIC)) &&
             p->law->force == NULL) {
             /* elastic bonds: the blocks' summary (their bonds break only in the node loop) */
             st->intact = vl_malloc_array(p->n, 1);
             if (st->intact == NULL)
-                FAIL(err, VL_ENOMEM, "out of memory for %zu block flags", p->n);
+                VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu block flags", p->n);
             vl_peri_alive_changed(p, st);
         }
     }
@@ -992,24 +992,24 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
         st->d = vl_malloc_array(p->nb, sizeof *st->d);
         st->y_prev = vl_calloc(3 * p->n + 2 * n_chunks(p->n), sizeof *st->y_prev);
         if (st->d == NULL || st->y_prev == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for %zu bond histories", p->nb);
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu bond histories", p->nb);
     }
     if (p->features & VL_PERI_PLASTIC) {
         st->s_p = vl_calloc(p->nb, sizeof *st->s_p);
         st->kappa = vl_calloc(p->nb, sizeof *st->kappa);
         if (st->s_p == NULL || st->kappa == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for %zu bond histories", p->nb);
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu bond histories", p->nb);
         const size_t nw = vl_peri_yield_words(p);
         if (nw > 0) {
             st->yielded = vl_calloc(nw, sizeof *st->yielded); /* nothing has yielded */
             if (st->yielded == NULL)
-                FAIL(err, VL_ENOMEM, "out of memory for %zu yield flags", nw);
+                VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu yield flags", nw);
         }
     }
     if (p->law->history > 0 && p->law->force != NULL) { /* a generic law's (bond_law.h) */
         st->h = vl_calloc(p->nb * (size_t)p->law->history, sizeof *st->h);
         if (st->h == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for %zu bond histories", p->nb);
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu bond histories", p->nb);
     }
     /* initial configuration: affine prestretch, perturbation, velocity; then the edges */
     for (size_t i = 0; i < p->n; i++) {

@@ -16,7 +16,7 @@
  * solver/reference/peri_refs.c (Griffith with Feddersen's width factor). */
 #include "griffith.h"
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/peri_refs.h"
 
 #include <math.h>
@@ -142,7 +142,7 @@ int vl_peri_griffith_init(struct vl_peri_griffith *g, const struct vl_scene *s,
     if (s->model != VL_MODEL_PERIDYNAMIC || s->reference != VL_REF_GRIFFITH)
         return VL_OK;
     if (!(p->features & VL_PERI_FRACTURE) || s->geom.n_notches != 1)
-        FAIL(err, VL_EINTERNAL, "griffith: the scene has no fracture or not one notch");
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "griffith: the scene has no fracture or not one notch");
     g->on = 1;
     const struct vl_peri_material *m = &s->pmat;
     const struct vl_notch *n = &s->geom.notches[0];
@@ -194,7 +194,7 @@ int vl_peri_griffith_init(struct vl_peri_griffith *g, const struct vl_scene *s,
             g->watch = vl_malloc_array(k_out > 0 ? k_out : 1, sizeof *g->watch);
             g->ext = vl_malloc_array(k_out > 0 ? k_out : 1, sizeof *g->ext);
             if (g->watch == NULL || g->ext == NULL)
-                FAIL(err, VL_ENOMEM, "out of memory for the griffith bonds");
+                VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the griffith bonds");
         }
     }
 cleanup:

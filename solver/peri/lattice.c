@@ -9,7 +9,7 @@
  * centre and keep those inside the shape. Every node has area dx^2. */
 
 #include "bond_law.h"
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
 #include "lattice_region.h"
@@ -444,7 +444,7 @@ static int bonds_from_map(struct vl_peri_plan *p, const struct vl_scene *s,
     int rc = VL_OK;
     int32_t *at = vl_malloc_array((size_t)gw * (size_t)gh, sizeof *at);
     if (at == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for the lattice map");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the lattice map");
     for (size_t q = 0; q < (size_t)gw * (size_t)gh; q++)
         at[q] = -1;
     for (size_t i = 0; i < p->n; i++)
@@ -476,7 +476,7 @@ static int bonds_from_map(struct vl_peri_plan *p, const struct vl_scene *s,
             p->off[i + 1] = total;
         }
         if (pass == 0)
-            CHECK(alloc_bonds(p, total, err));
+            VL_CHECK(alloc_bonds(p, total, err));
     }
     *removed = cut;
 cleanup:
@@ -504,11 +504,11 @@ static int bonds_from_cells(struct vl_peri_plan *p, const struct vl_scene *s,
     int64_t *head = NULL;
     int64_t *next = NULL;
     if (cx > ((size_t)1 << 40) / cy)
-        FAIL(err, VL_ENOMEM, "cell list too large");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "cell list too large");
     head = vl_malloc_array(cx * cy, sizeof *head);
     next = vl_malloc_array(p->n, sizeof *next);
     if (head == NULL || next == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for the cell list");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the cell list");
     for (size_t c = 0; c < cx * cy; c++)
         head[c] = -1;
     for (size_t i = p->n; i-- > 0;) {
@@ -563,7 +563,7 @@ static int bonds_from_cells(struct vl_peri_plan *p, const struct vl_scene *s,
                 sort_family(p, start, total - start);
         }
         if (pass == 0)
-            CHECK(alloc_bonds(p, total, err));
+            VL_CHECK(alloc_bonds(p, total, err));
     }
     *removed = nrem;
 cleanup:
@@ -580,18 +580,18 @@ static int make_bonds(struct vl_peri_plan *p, const struct vl_scene *s, struct v
     long *gi = vl_malloc_array(p->n, sizeof *gi);
     long *gj = vl_malloc_array(p->n, sizeof *gj);
     p->off = vl_calloc(p->n + 1, sizeof *p->off);
-    CHECK(make_stencil(p, &sc, err));
+    VL_CHECK(make_stencil(p, &sc, err));
     if (gi == NULL || gj == NULL || p->off == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for the bond families");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the bond families");
     long gw, gh;
     lattice_index(p, gi, gj, &gw, &gh);
     size_t removed = 0;
     /* the map costs 4 bytes per lattice point of the bounding box: used unless the box is
      * much larger than the sheet */
     if ((double)gw * (double)gh <= 4.0 * (double)p->n + 65536.0)
-        CHECK(bonds_from_map(p, s, &sc, gi, gj, gw, gh, &removed, err));
+        VL_CHECK(bonds_from_map(p, s, &sc, gi, gj, gw, gh, &removed, err));
     else
-        CHECK(bonds_from_cells(p, s, &sc, gi, gj, &removed, err));
+        VL_CHECK(bonds_from_cells(p, s, &sc, gi, gj, &removed, err));
     p->removed_by_notches = removed;
 cleanup:
     stencil_free(&sc);
@@ -784,8 +784,8 @@ static int plan_geometry(struct vl_peri_plan *p, const struct vl_scene *s, struc
     p->shape = s->geom.shape;
     if (!(p->spacing > 0.0) || !(p->horizon > 0.5 * p->spacing) || !(p->thickness > 0.0) ||
         !(p->density > 0.0) || !(p->young > 0.0))
-        FAIL(err, VL_ESPEC, "peridynamic scene needs spacing > 0, horizon > spacing/2 and "
-                            "positive young, density, thickness");
+        VL_FAIL_GOTO(err, VL_ESPEC, "peridynamic scene needs spacing > 0, horizon > spacing/2 and "
+                                    "positive young, density, thickness");
     switch (p->shape) {
     case VL_SHAPE_RECTANGLE:
         p->size[0] = s->geom.width;
@@ -820,16 +820,16 @@ static int plan_law(struct vl_peri_plan *p, const struct vl_scene *s, struct vl_
         p->features |= VL_PERI_FRACTURE;
         p->s0 = m->critical_stretch;
     }
-    CHECK(vl_peri_bond_law_select(s, &p->law, err)); /* its entry (bond_law.h) */
+    VL_CHECK(vl_peri_bond_law_select(s, &p->law, err)); /* its entry (bond_law.h) */
     p->features |= p->law->feature;
-    CHECK(p->law->setup(p, s, p->law->member != NULL
-                                  ? json_object_get(json_object_get(s->spec, "material"),
-                                                    p->law->member)
-                                  : NULL, err));
+    VL_CHECK(p->law->setup(p, s, p->law->member != NULL
+                                     ? json_object_get(json_object_get(s->spec, "material"),
+                                                       p->law->member)
+                                     : NULL, err));
     if (s->temp.type != VL_TEMP_NONE) {
         p->theta = vl_malloc_array(p->n, sizeof *p->theta);
         if (p->theta == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory");
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
         for (size_t i = 0; i < p->n; i++)
             p->theta[i] = vl_scene_temperature_at(s, &p->X[2 * i], m->reference_temperature);
         p->alpha = m->expansion;
@@ -863,11 +863,11 @@ static int plan_loads(struct vl_peri_plan *p, const struct vl_scene *s, struct v
             for (int c = 0; c < 3; c++)
                 pl->g[c] = ld->vec[c];
         } else {
-            CHECK(make_traction(p, ld, pl, err));
+            VL_CHECK(make_traction(p, ld, pl, err));
         }
     }
     if (p->features & VL_PERI_PRESSURE)
-        CHECK(make_shape(p, err));
+        VL_CHECK(make_shape(p, err));
     if (p->features & VL_PERI_IMPACTOR) {
         double mmax = 0.0;
         for (size_t i = 0; i < p->n; i++)
@@ -890,7 +890,7 @@ static int plan_boundaries(struct vl_peri_plan *p, const struct vl_scene *s, str
     p->bc_of = vl_malloc_array(p->n, sizeof *p->bc_of);
     uint8_t *mask = vl_malloc_array(p->n, 1);
     if (p->bc_of == NULL || mask == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     memset(p->bc_of, -1, p->n);
     for (int k = 0; k < s->n_bcs && k < VL_MAX_BCS; k++) {
         const struct vl_bc *bc = &s->bcs[k];
@@ -913,7 +913,7 @@ static int plan_boundaries(struct vl_peri_plan *p, const struct vl_scene *s, str
     }
     free(mask);
     mask = NULL;
-    CHECK(vl_peri_bend_clamp_new(p, s, err));
+    VL_CHECK(vl_peri_bend_clamp_new(p, s, err));
 cleanup:
     free(mask);
     return rc;
@@ -938,17 +938,17 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
     int rc = VL_OK;
     struct vl_peri_plan *p = vl_calloc(1, sizeof *p);
     if (p == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     p->threads = threads > 0 ? threads : 1;
-    CHECK(plan_geometry(p, s, err));
-    CHECK(make_nodes(p, err));
-    CHECK(make_bonds(p, s, err));
-    CHECK(plan_law(p, s, err));
+    VL_CHECK(plan_geometry(p, s, err));
+    VL_CHECK(make_nodes(p, err));
+    VL_CHECK(make_bonds(p, s, err));
+    VL_CHECK(plan_law(p, s, err));
     if (s->pmat.bending) {
-        CHECK(vl_peri_bend_new(p, &s->pmat, err)); /* after the fracture flag: pairs die with bonds */
+        VL_CHECK(vl_peri_bend_new(p, &s->pmat, err)); /* after the fracture flag: pairs die with bonds */
     }
-    CHECK(plan_loads(p, s, err));
-    CHECK(plan_boundaries(p, s, err));
+    VL_CHECK(plan_loads(p, s, err));
+    VL_CHECK(plan_boundaries(p, s, err));
     plan_initial(p, s);
     p->kernel = vl_peri_kernel_select(p->features, &p->kernel_name);
     if (p->law->force != NULL) { /* a law of the generic kernel (bond_law.h) */
@@ -956,7 +956,7 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
         p->kernel_name = p->law->name;
     }
     if (vl_peri_fast_new(p, &p->fast) != VL_OK)
-        FAIL(err, VL_ENOMEM, "out of memory for the regular bond blocks");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the regular bond blocks");
     *out = p;
     p = NULL;
 cleanup:

@@ -11,7 +11,7 @@
 #include "peri_ckpt.h"
 #include "peri_react.h"
 #include "peri_wave.h"
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/fields.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
@@ -110,14 +110,14 @@ static int write_frame(struct vl_h5 *h5, const struct vl_peri_plan *p, struct vl
     int rc = VL_OK;
     size_t n = p->n;
     const struct vl_field_state fs = {n, y, p->X, v};
-    CHECK(vl_fields_frame_write_state(h5, o->fields, frame, &fs, o->buf, err));
+    VL_CHECK(vl_fields_frame_write_state(h5, o->fields, frame, &fs, o->buf, err));
     if (o->fields & VL_FIELD_DAMAGE) {
         vl_peri_damage(p, st, o->buf);
-        CHECK(vl_field_frame_write(h5, VL_FIELD_DAMAGE, frame, o->buf, err));
+        VL_CHECK(vl_field_frame_write(h5, VL_FIELD_DAMAGE, frame, o->buf, err));
     }
     if (o->fields & VL_FIELD_PLASTIC_STRETCH) {
         vl_peri_plastic_field(p, st, o->buf);
-        CHECK(vl_field_frame_write(h5, VL_FIELD_PLASTIC_STRETCH, frame, o->buf, err));
+        VL_CHECK(vl_field_frame_write(h5, VL_FIELD_PLASTIC_STRETCH, frame, o->buf, err));
     }
 cleanup:
     return rc;
@@ -130,21 +130,21 @@ static int open_result(struct vl_run *r, const struct vl_peri_plan *p, struct ou
     struct vl_h5 *h5 = NULL;
     char *spec = NULL;
     size_t n = p->n;
-    CHECK(vl_h5_open(r->out_dir, &h5, err));
+    VL_CHECK(vl_h5_open(r->out_dir, &h5, err));
     spec = json_dumps(r->scene->spec, JSON_COMPACT | JSON_SORT_KEYS);
-    CHECK(vl_h5_attr_string(h5, "format", "velum-result", err));
-    CHECK(vl_h5_attr_int(h5, "format_version", 1, err));
-    CHECK(vl_h5_attr_string(h5, "model", "peridynamic", err));
-    CHECK(vl_h5_attr_string(h5, "job_id", r->job_id != NULL ? r->job_id : "", err));
-    CHECK(vl_h5_attr_string(h5, "spec", spec != NULL ? spec : "{}", err));
-    CHECK(vl_h5_attr_string(h5, "velum_version", VL_VERSION, err));
+    VL_CHECK(vl_h5_attr_string(h5, "format", "velum-result", err));
+    VL_CHECK(vl_h5_attr_int(h5, "format_version", 1, err));
+    VL_CHECK(vl_h5_attr_string(h5, "model", "peridynamic", err));
+    VL_CHECK(vl_h5_attr_string(h5, "job_id", r->job_id != NULL ? r->job_id : "", err));
+    VL_CHECK(vl_h5_attr_string(h5, "spec", spec != NULL ? spec : "{}", err));
+    VL_CHECK(vl_h5_attr_string(h5, "velum_version", VL_VERSION, err));
     size_t d2[2] = {n, 2};
-    CHECK(vl_h5_write(h5, "/mesh/reference", VL_F64, 2, d2, p->X, err));
+    VL_CHECK(vl_h5_write(h5, "/mesh/reference", VL_F64, 2, d2, p->X, err));
     size_t d1[1] = {n};
-    CHECK(vl_h5_write(h5, "/mesh/area", VL_F64, 1, d1, p->area, err));
-    CHECK(vl_fields_frames_create(h5, o->fields, o->frames, n, 0, err));
+    VL_CHECK(vl_h5_write(h5, "/mesh/area", VL_F64, 1, d1, p->area, err));
+    VL_CHECK(vl_fields_frames_create(h5, o->fields, o->frames, n, 0, err));
     if (o->fields & VL_FIELD_TEMPERATURE)
-        CHECK(vl_field_write(h5, VL_FIELD_TEMPERATURE, n, 0, p->theta, err));
+        VL_CHECK(vl_field_write(h5, VL_FIELD_TEMPERATURE, n, 0, p->theta, err));
     *out = h5;
     h5 = NULL;
 cleanup:
@@ -236,7 +236,7 @@ static int wave_init(struct wave *w, const struct vl_scene *s, const struct vl_p
     key = vl_malloc_array(2 * w->n, sizeof *key);
     w->row = vl_malloc_array(w->n, sizeof *w->row);
     if (key == NULL || w->row == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for the wave front row");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the wave front row");
     size_t k = 0;
     for (size_t i = 0; i < p->n; i++) {
         if (fabs(p->X[2 * i + 1] - y_row) <= 1e-9 * p->spacing) {
@@ -482,9 +482,9 @@ static int try_resume(struct vl_run *r, const struct vl_peri_plan *p, struct vl_
 {
     int rc = VL_OK;
     struct vl_ckpt *c = NULL;
-    CHECK(vl_ckpt_read(r->out_dir, ck->hash, &c, err));
-    CHECK(vl_peri_ckpt_load(c, p, st, &ck->loop, io, err));
-    CHECK(vl_h5_journal_open(h5, ck->loop.journal, err));
+    VL_CHECK(vl_ckpt_read(r->out_dir, ck->hash, &c, err));
+    VL_CHECK(vl_peri_ckpt_load(c, p, st, &ck->loop, io, err));
+    VL_CHECK(vl_h5_journal_open(h5, ck->loop.journal, err));
 cleanup:
     vl_ckpt_free(c);
     return rc;
@@ -512,21 +512,21 @@ static int ckpt_start(struct vl_run *r, const struct vl_peri_plan *p, struct vl_
             return VL_OK;
         }
         if (tr == VL_ENOMEM)
-            FAIL(err, VL_ENOMEM, "%s", why.msg);
+            VL_FAIL_GOTO(err, VL_ENOMEM, "%s", why.msg);
         vl_log_printf(r->log, "checkpoint not used (%s): starting over", why.msg);
         /* whatever the attempt restored is discarded */
         vl_peri_state_free(*st);
         *st = NULL;
-        CHECK(vl_peri_state_new(p, s, st, err));
+        VL_CHECK(vl_peri_state_new(p, s, st, err));
         vl_h5_abort(*h5);
         *h5 = NULL;
-        CHECK(open_result(r, p, o, h5, err));
+        VL_CHECK(open_result(r, p, o, h5, err));
         vl_peri_react_free(pr);
-        CHECK(vl_peri_react_init(pr, s, p, o->frames, err));
+        VL_CHECK(vl_peri_react_init(pr, s, p, o->frames, err));
         *io->n = 0;
         memset(o->times, 0, o->frames * sizeof *o->times);
     }
-    CHECK(vl_h5_journal_open(*h5, 0, err));
+    VL_CHECK(vl_h5_journal_open(*h5, 0, err));
 cleanup:
     return rc;
 }
@@ -542,8 +542,8 @@ static int ckpt_maybe(struct vl_run *r, const struct vl_peri_plan *p,
     if (t0 - ck->last < ck->interval)
         return VL_OK;
     struct vl_peri_loop lp = *loop;
-    CHECK(vl_h5_journal_sync(h5, &lp.journal, err));
-    CHECK(vl_peri_ckpt_save(r->out_dir, ck->hash, p, st, &lp, io, err));
+    VL_CHECK(vl_h5_journal_sync(h5, &lp.journal, err));
+    VL_CHECK(vl_peri_ckpt_save(r->out_dir, ck->hash, p, st, &lp, io, err));
     ck->written++;
     ck->seconds += vl_wall_seconds() - t0;
     ck->last = vl_wall_seconds();
@@ -586,7 +586,7 @@ static int run_plan(struct prun *R, struct vl_error *err)
 {
     int rc = VL_OK;
     const struct vl_scene *s = R->s;
-    CHECK(vl_peri_plan_new(s, R->r->threads > 0 ? R->r->threads : 1, &R->p, err));
+    VL_CHECK(vl_peri_plan_new(s, R->r->threads > 0 ? R->r->threads : 1, &R->p, err));
     struct vl_peri_plan *p = R->p;
     if (s->temp.type == VL_TEMP_CONDUCTION) {
         /* the steady conduction field at the nodes, before the first force evaluation */
@@ -594,21 +594,21 @@ static int run_plan(struct prun *R, struct vl_error *err)
         rc = vl_thermal_solve_points(s, p->X, p->n, p->theta, th, err);
         if (rc == VL_ENUMERIC)
             vl_run_terminate(R->r, "not_converged", "%s", err->msg);
-        CHECK(rc);
+        VL_CHECK(rc);
         vl_log_printf(R->r->log, "thermal: conduction field %.6g .. %.6g K on a %d x %d grid, %d Newton "
                       "iterations, relative residual %.3e", th->t_min, th->t_max,
                       th->grid_cells[0], th->grid_cells[1], th->newton_iterations,
                       th->residual);
     }
-    CHECK(vl_peri_state_new(p, s, &R->st, err));
-    CHECK(wave_init(&R->wv, s, p, err));
-    CHECK(vl_peri_griffith_init(&R->gr, s, p, err));
+    VL_CHECK(vl_peri_state_new(p, s, &R->st, err));
+    VL_CHECK(wave_init(&R->wv, s, p, err));
+    VL_CHECK(vl_peri_griffith_init(&R->gr, s, p, err));
     R->dt_stable = vl_peri_dt_stable(p);
     double dt_req = s->solver.dt_auto ? s->solver.safety * R->dt_stable : s->solver.dt;
     if (!(dt_req > 0.0) || !isfinite(dt_req))
-        FAIL(err, VL_ESPEC, "no usable time step (stable bound %g s)", R->dt_stable);
+        VL_FAIL_GOTO(err, VL_ESPEC, "no usable time step (stable bound %g s)", R->dt_stable);
     if (!s->solver.dt_auto && dt_req > R->dt_stable)
-        FAIL(err, VL_ESPEC, "dt = %g s is above the stable step bound %g s", dt_req, R->dt_stable);
+        VL_FAIL_GOTO(err, VL_ESPEC, "dt = %g s is above the stable step bound %g s", dt_req, R->dt_stable);
     R->T = s->solver.end_time;
     R->steps = (long)ceil(R->T / dt_req - 1e-9);
     if (R->steps < 1)
@@ -651,9 +651,9 @@ static int run_outputs(struct prun *R, struct vl_error *err)
     o->last_y = vl_malloc_array(3 * p->n, sizeof *o->last_y);
     o->last_v = vl_malloc_array(3 * p->n, sizeof *o->last_v);
     if (o->times == NULL || (scratch && o->buf == NULL) || o->last_y == NULL || o->last_v == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for output buffers");
-    CHECK(open_result(R->r, p, o, &R->h5, err));
-    CHECK(vl_peri_react_init(&R->pr, s, p, o->frames, err));
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for output buffers");
+    VL_CHECK(open_result(R->r, p, o, &R->h5, err));
+    VL_CHECK(vl_peri_react_init(&R->pr, s, p, o->frames, err));
     vl_log_printf(R->r->log, "peridynamic: %zu nodes, %zu directed bonds (%zu removed by notches), "
                   "kernel %s, dt %.6g s (stable %.6g s), %ld steps", p->n, p->nb,
                   p->removed_by_notches, p->kernel_name, R->dt, R->dt_stable, R->steps);
@@ -683,7 +683,7 @@ static int run_start(struct prun *R, const struct vl_peri_ckpt_io *io, struct vl
     R->se = R->se0;
     R->ck.on = s->solver.checkpoint_interval > 0.0 && !R->wv.on && !R->gr.on;
     if (R->ck.on)
-        CHECK(ckpt_start(R->r, R->p, &R->st, &R->h5, &R->o, &R->pr, io, &R->ck, err));
+        VL_CHECK(ckpt_start(R->r, R->p, &R->st, &R->h5, &R->o, &R->pr, io, &R->ck, err));
     if (R->ck.resumed) { /* the loop goes on after the checkpoint's sample */
         R->step = R->ck.loop.step;
         R->next_frame = (size_t)R->ck.loop.next_frame;
@@ -735,10 +735,10 @@ static int run_sample(struct prun *R, struct vl_error *err)
                                  R->se, st->external_work, R->dt};
     if (history_add(&R->hist, &row) != VL_OK || wave_sample(&R->wv, p, st) != VL_OK ||
         vl_peri_griffith_sample(&R->gr) != VL_OK)
-        FAIL(err, VL_ENOMEM, "out of memory for the history");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the history");
     if (R->pr.r != NULL) {
         vl_peri_react_eval(&R->pr, R->s, p, st, step);
-        CHECK(vl_react_sample(R->pr.r, err));
+        VL_CHECK(vl_react_sample(R->pr.r, err));
     }
     if (step > 0) { /* at step 0 the copies before the loop have this state */
         copy_state(R->o.last_y, st->y, 3 * p->n, p->threads);
@@ -770,7 +770,7 @@ static int run_control(struct prun *R, int sampled, const struct vl_peri_ckpt_io
             const struct vl_peri_loop lp = {step, R->next_frame, R->ke, R->se, R->bal,
                                             R->o.last_t, 0};
             R->ck.last = -INFINITY;
-            CHECK(ckpt_maybe(R->r, R->p, st, R->h5, &R->ck, &lp, io, err));
+            VL_CHECK(ckpt_maybe(R->r, R->p, st, R->h5, &R->ck, &lp, io, err));
         }
         return VL_OK;
     }
@@ -840,12 +840,12 @@ static int run_solve(struct prun *R, const struct vl_peri_ckpt_io *io, struct vl
         if (frame_now && R->next_frame + 1 < R->o.frames)
             want_next = frame_step(R, R->next_frame + 1);
         if (sample || frame_now) {
-            CHECK(run_sample(R, err));
+            VL_CHECK(run_sample(R, err));
             if (R->stop)
                 break;
         }
         if (frame_now) {
-            CHECK(write_frame(R->h5, R->p, st, &R->o, R->next_frame, st->y, st->v, err));
+            VL_CHECK(write_frame(R->h5, R->p, st, &R->o, R->next_frame, st->y, st->v, err));
             R->o.times[R->next_frame] = st->t;
             if (R->pr.r != NULL)
                 vl_react_frame(R->pr.r, R->next_frame);
@@ -854,12 +854,12 @@ static int run_solve(struct prun *R, const struct vl_peri_ckpt_io *io, struct vl
         if (R->ck.on && (sample || frame_now) && R->step < R->steps) {
             const struct vl_peri_loop lp = {R->step, R->next_frame, R->ke, R->se, R->bal,
                                             R->o.last_t, 0};
-            CHECK(ckpt_maybe(R->r, R->p, st, R->h5, &R->ck, &lp, io, err));
+            VL_CHECK(ckpt_maybe(R->r, R->p, st, R->h5, &R->ck, &lp, io, err));
         }
         if (R->step >= R->steps)
             break;
         if (R->step % CHECK_WALL_EVERY == 0) {
-            CHECK(run_control(R, sample || frame_now, io, err));
+            VL_CHECK(run_control(R, sample || frame_now, io, err));
             if (R->stop)
                 break;
         }
@@ -886,34 +886,34 @@ static int run_write(struct prun *R, struct vl_error *err)
     const struct vl_peri_plan *p = R->p;
     if (R->term != T_COMPLETED) {
         if (!all_finite(o->last_y, 3 * p->n) || !all_finite(o->last_v, 3 * p->n))
-            FAIL(err, VL_EINTERNAL, "no finite state to write");
+            VL_FAIL_GOTO(err, VL_EINTERNAL, "no finite state to write");
         if (R->pr.r != NULL)
             vl_react_fill_frames(R->pr.r, R->next_frame);
         while (R->next_frame < o->frames) {
-            CHECK(write_frame(R->h5, p, R->st, o, R->next_frame, o->last_y, o->last_v, err));
+            VL_CHECK(write_frame(R->h5, p, R->st, o, R->next_frame, o->last_y, o->last_v, err));
             o->times[R->next_frame] = o->last_t;
             R->next_frame++;
         }
     }
     size_t df[1] = {o->frames};
-    CHECK(vl_h5_write(R->h5, "/time", VL_F64, 1, df, o->times, err));
+    VL_CHECK(vl_h5_write(R->h5, "/time", VL_F64, 1, df, o->times, err));
     if (R->pr.r != NULL) {
-        CHECK(vl_react_write_history(R->pr.r, R->h5, R->hist.rows, R->hist.n, err));
-        CHECK(vl_react_write_frames(R->pr.r, R->h5, err));
+        VL_CHECK(vl_react_write_history(R->pr.r, R->h5, R->hist.rows, R->hist.n, err));
+        VL_CHECK(vl_react_write_frames(R->pr.r, R->h5, err));
     } else {
-        CHECK(vl_h5_history(R->h5, R->hist.rows, R->hist.n, err));
+        VL_CHECK(vl_h5_history(R->h5, R->hist.rows, R->hist.n, err));
     }
     /* result.xdmf: its per-frame views go into result.h5 before publishing */
     struct vl_xdmf_field xfl[VL_FIELDS_MAX];
     struct vl_xdmf xd = xdmf_describe(p, o, xfl);
-    CHECK(vl_xdmf_views(R->h5, &xd, err));
+    VL_CHECK(vl_xdmf_views(R->h5, &xd, err));
     {
         struct vl_h5 *h = R->h5;
         R->h5 = NULL;
-        CHECK(vl_h5_publish(h, err));
+        VL_CHECK(vl_h5_publish(h, err));
     }
-    CHECK(vl_history_csv_write(R->r->out_dir, R->hist.rows, R->hist.n, R->pr.r, err));
-    CHECK(vl_xdmf_write(R->r->out_dir, &xd, err));
+    VL_CHECK(vl_history_csv_write(R->r->out_dir, R->hist.rows, R->hist.n, R->pr.r, err));
+    VL_CHECK(vl_xdmf_write(R->r->out_dir, &xd, err));
     {
         /* the reaction curve against time below the map (velum/reactions.h) */
         struct vl_preview_curve curve;
@@ -924,7 +924,7 @@ static int run_write(struct prun *R, struct vl_error *err)
         if (rc == VL_OK)
             rc = write_preview(R->r, p, R->st, o, &curve, err);
         free(cbuf);
-        CHECK(rc);
+        VL_CHECK(rc);
     }
     R->t_out = vl_wall_seconds();
 cleanup:
@@ -1011,7 +1011,7 @@ static int report_rest(struct prun *R, json_t *rep, struct vl_error *err)
     if (R->gr.on) {
         json_t *e = vl_peri_griffith_error_json(&R->gr, R->o.last_t);
         if (e == NULL)
-            FAIL(err, VL_ENOMEM, "out of memory for the griffith error");
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the griffith error");
         json_object_set_new(rep, "error", e);
         vl_log_printf(R->r->log, "griffith: %s", json_string_value(json_object_get(e, "detail")));
     }
@@ -1046,19 +1046,19 @@ int vl_peri_run(struct vl_run *r, struct vl_error *err)
     R->r = r;
     R->s = r->scene;
     R->t0 = vl_wall_seconds();
-    CHECK(run_plan(R, err));
-    CHECK(run_outputs(R, err));
+    VL_CHECK(run_plan(R, err));
+    VL_CHECK(run_outputs(R, err));
     const struct vl_peri_ckpt_io io = {&R->hist.rows, &R->hist.n, &R->hist.cap, R->o.times,
                                        R->o.frames, &R->pr};
-    CHECK(run_start(R, &io, err));
-    CHECK(run_solve(R, &io, err));
-    CHECK(run_write(R, err));
+    VL_CHECK(run_start(R, &io, err));
+    VL_CHECK(run_solve(R, &io, err));
+    VL_CHECK(run_write(R, err));
     if (R->term == T_COMPLETED)
         snprintf(R->detail, sizeof R->detail, "end time %g s reached after %ld steps", R->T,
                  R->steps);
     vl_run_terminate(r, term_name[R->term], "%s", R->detail);
     report_main(R, r->report);
-    CHECK(report_rest(R, r->report, err));
+    VL_CHECK(report_rest(R, r->report, err));
     if (R->term == T_CANCELED)
         rc = VL_ECANCELED;
     else if (R->term != T_COMPLETED)

@@ -6,7 +6,7 @@
  * a schema cannot state (geometry consistency, conflicting edges, temperature range, reference
  * fit, study variants) -> the model's own checks, which the model registry names (velum/model.h). Every
  * problem is collected; nothing stops at the first. */
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/scene.h"
 
 #include <limits.h>
@@ -1006,22 +1006,22 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
 
     if (json_depth(doc) > VL_SPEC_MAX_DEPTH) {
         vl_problems_add(probs, "", "nested more than %d levels deep", VL_SPEC_MAX_DEPTH);
-        FAIL(err, VL_ESPEC, "spec too deep");
+        VL_FAIL_GOTO(err, VL_ESPEC, "spec too deep");
     }
     json_error_t schema_error;
     int schema_oom = 0;
     schema = schema_get(&schema_oom, &schema_error);
     if (schema == NULL && schema_oom)
-        FAIL(err, VL_ENOMEM, "out of memory while loading the schema");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory while loading the schema");
     if (schema == NULL)
-        FAIL(err, VL_EINTERNAL, "embedded schema does not parse: %s (line %d)", schema_error.text,
-             schema_error.line);
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "embedded schema does not parse: %s (line %d)", schema_error.text,
+                     schema_error.line);
     s = calloc(1, sizeof *s);
     if (s == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     s->spec = json_deep_copy(doc);
     if (s->spec == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     vl_jschema_validate(schema, schema, s->spec, probs, 1);
     /* Cross-field checks run even when the structure has problems, each one only when every
      * section it reads is structurally sound, so one answer lists every problem it can. The
@@ -1057,11 +1057,11 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
     if (depth == 0 && probs->n == 0)
         check_study(s, probs, depth);
     if (probs->oom)
-        FAIL(err, VL_ENOMEM, "out of memory while validating the spec");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory while validating the spec");
     if (probs->n > 0)
-        FAIL(err, VL_ESPEC, "the spec has %zu problem(s)", probs->n);
+        VL_FAIL_GOTO(err, VL_ESPEC, "the spec has %zu problem(s)", probs->n);
     if (normalize_fields(s) != 0)
-        FAIL(err, VL_ENOMEM, "out of memory");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     if (s->has_study)
         s->study_values = json_object_get(json_object_get(s->spec, "study"), "values");
     *out = s;

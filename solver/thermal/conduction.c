@@ -18,7 +18,7 @@
  * whose Hessian K + diag(4 sigma eps A_i T_i^3) is symmetric positive definite on the free nodes
  * whenever some node is held (fixed temperature) or radiates; so Newton with a backtracking line
  * search on Pi converges from any positive start. */
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/thermal.h"
 
 #include <math.h>
@@ -176,7 +176,7 @@ static int tsys_pattern(struct tsys *S, const struct vl_mem_grid *g, struct vl_e
     /* pattern: free row i holds the free corners of every cell around its node */
     S->ptr = vl_calloc(S->nf + 1, sizeof *S->ptr);
     if (S->ptr == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for the thermal system");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the thermal system");
     size_t cap = 0;
     for (size_t f = 0; f < S->nf; f++) {
         size_t i = (size_t)S->fnode[f];
@@ -185,7 +185,7 @@ static int tsys_pattern(struct tsys *S, const struct vl_mem_grid *g, struct vl_e
     }
     nb = vl_malloc_array(cap + 1, sizeof *nb);
     if (nb == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for the thermal system");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the thermal system");
     /* two passes: count, then fill */
     for (int pass = 0; pass < 2; pass++) {
         size_t nnz = 0;
@@ -219,7 +219,7 @@ static int tsys_pattern(struct tsys *S, const struct vl_mem_grid *g, struct vl_e
             S->jval = vl_calloc(nnz + 1, sizeof *S->jval);
             S->dpos = vl_malloc_array(S->nf + 1, sizeof *S->dpos);
             if (!S->col || !S->kval || !S->jval || !S->dpos)
-                FAIL(err, VL_ENOMEM, "out of memory for the thermal system (%zu entries)", nnz);
+                VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the thermal system (%zu entries)", nnz);
         }
     }
 cleanup:
@@ -253,13 +253,13 @@ static int tsys_ic0_pattern(struct tsys *S, struct vl_error *err)
     int rc = VL_OK;
     S->lptr = vl_calloc(S->nf + 1, sizeof *S->lptr);
     if (S->lptr == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for the thermal preconditioner");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the thermal preconditioner");
     for (size_t f = 0; f < S->nf; f++)
         S->lptr[f + 1] = S->lptr[f] + (S->dpos[f] - S->ptr[f] + 1);
     S->lcol = vl_malloc_array(S->lptr[S->nf] + 1, sizeof *S->lcol);
     S->lval = vl_calloc(S->lptr[S->nf] + 1, sizeof *S->lval);
     if (!S->lcol || !S->lval)
-        FAIL(err, VL_ENOMEM, "out of memory for the thermal preconditioner");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the thermal preconditioner");
     for (size_t f = 0; f < S->nf; f++)
         memcpy(S->lcol + S->lptr[f], S->col + S->ptr[f], (S->lptr[f + 1] - S->lptr[f]) * sizeof *S->lcol);
 cleanup:
@@ -285,12 +285,12 @@ static int tsys_build(struct tsys *S, const struct vl_scene *s, const struct vl_
     S->b = vl_calloc(S->n, sizeof *S->b);
     S->Ke = vl_calloc(g->n_cells * 16, sizeof *S->Ke);
     if (!S->fidx || !S->fnode || !S->Tfix || !S->b || !S->Ke)
-        FAIL(err, VL_ENOMEM, "out of memory for the thermal system (%zu nodes)", S->n);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the thermal system (%zu nodes)", S->n);
     tsys_edges(S, T, g);
     tsys_element_matrices(S, g);
-    CHECK(tsys_pattern(S, g, err));
+    VL_CHECK(tsys_pattern(S, g, err));
     tsys_assemble(S, g);
-    CHECK(tsys_ic0_pattern(S, err));
+    VL_CHECK(tsys_ic0_pattern(S, err));
 cleanup:
     return rc;
 }
@@ -641,10 +641,10 @@ int vl_thermal_solve_grid(const struct vl_scene *s, const struct vl_mem_grid *g,
     info->cells = g->n_cells;
     info->grid_cells[0] = s->geom.cells[0];
     info->grid_cells[1] = s->geom.cells[1];
-    CHECK(tsys_build(&S, s, g, err));
+    VL_CHECK(tsys_build(&S, s, g, err));
     info->conductance = S.kappa;
     if (!newton_alloc(&B, S.n, S.nf))
-        FAIL(err, VL_ENOMEM, "out of memory for the thermal solve (%zu nodes)", S.n);
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the thermal solve (%zu nodes)", S.n);
     double ts = start_temperature(&S, s);
     for (size_t i = 0; i < S.n; i++)
         T[i] = S.fidx[i] < 0 ? S.Tfix[i] : ts;
@@ -880,7 +880,7 @@ int vl_thermal_interpolate(const struct vl_mem_grid *g, const double *Tg, const 
     int rc = VL_OK;
     struct locator L;
     if (loc_build(&L, g) != 0)
-        FAIL(err, VL_ENOMEM, "out of memory for the thermal point locator");
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the thermal point locator");
     for (size_t i = 0; i < n; i++)
         T[i] = loc_value(&L, g, Tg, X + 2 * i);
 cleanup:
@@ -897,12 +897,12 @@ int vl_thermal_solve_points(const struct vl_scene *s, const double *X, size_t n,
     double *Tg = NULL;
     struct vl_scene cs = *s;
     vl_thermal_grid_cells(&s->geom, s->geom.spacing, VL_THERMAL_MAX_NODES, cs.geom.cells);
-    CHECK(vl_mem_grid_build(&cs.geom, &g, err));
+    VL_CHECK(vl_mem_grid_build(&cs.geom, &g, err));
     Tg = vl_malloc_array(g.n_nodes, sizeof *Tg);
     if (Tg == NULL)
-        FAIL(err, VL_ENOMEM, "out of memory for the thermal grid");
-    CHECK(vl_thermal_solve_grid(&cs, &g, Tg, info, err));
-    CHECK(vl_thermal_interpolate(&g, Tg, X, n, T, err));
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the thermal grid");
+    VL_CHECK(vl_thermal_solve_grid(&cs, &g, Tg, info, err));
+    VL_CHECK(vl_thermal_interpolate(&g, Tg, X, n, T, err));
 cleanup:
     free(Tg);
     vl_mem_grid_free(&g);

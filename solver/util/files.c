@@ -4,7 +4,7 @@
  * or the complete new one, never a prefix; a failed write (full disk, file-size limit, no
  * permission) leaves no temporary behind. */
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/fault.h"
 #include "velum/files.h"
 
@@ -94,31 +94,31 @@ int vl_file_write(const char *dir, const char *name, const void *data, size_t le
 
     if (dir == NULL || dir[0] == '\0' || !name_valid(name) || (len > 0 && data == NULL)) {
         errno = EINVAL;
-        FAIL(err, VL_EINTERNAL, "vl_file_write: bad arguments (%s)", name != NULL ? name : "(null)");
+        VL_FAIL_GOTO(err, VL_EINTERNAL, "vl_file_write: bad arguments (%s)", name != NULL ? name : "(null)");
     }
     int n1 = snprintf(tmp, sizeof tmp, "%s/.%s.tmp", dir, name);
     int n2 = snprintf(final, sizeof final, "%s/%s", dir, name);
     if (n1 < 0 || (size_t)n1 >= sizeof tmp || n2 < 0 || (size_t)n2 >= sizeof final) {
         errno = ENAMETOOLONG;
-        FAIL(err, VL_EIO, "path too long: %.200s/%s", dir, name);
+        VL_FAIL_GOTO(err, VL_EIO, "path too long: %.200s/%s", dir, name);
     }
     fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (fd < 0)
-        FAIL(err, VL_EIO, "cannot create %s: %s", tmp, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot create %s: %s", tmp, strerror(errno));
     made = 1;
-    CHECK(write_all(fd, tmp, data, len, err));
+    VL_CHECK(write_all(fd, tmp, data, len, err));
     if ((flags & VL_WRITE_SYNC) && vl_sys_fsync(fd) != 0)
-        FAIL(err, VL_EIO, "cannot fsync %s: %s", tmp, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot fsync %s: %s", tmp, strerror(errno));
     int closed = close(fd);
     fd = -1;
     if (closed != 0)
-        FAIL(err, VL_EIO, "cannot close %s: %s", tmp, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot close %s: %s", tmp, strerror(errno));
     if (vl_sys_rename(tmp, final) != 0)
-        FAIL(err, VL_EIO, "cannot rename %s to %s: %s", tmp, final, strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot rename %s to %s: %s", tmp, final, strerror(errno));
     made = 0;
     if ((flags & VL_WRITE_SYNC) && vl_fsync_dir(dir) != 0)
-        FAIL(err, VL_EIO, "cannot fsync directory %s after writing %s: %s", dir, name,
-             strerror(errno));
+        VL_FAIL_GOTO(err, VL_EIO, "cannot fsync directory %s after writing %s: %s", dir, name,
+                     strerror(errno));
 cleanup:;
     int e = errno;
     if (fd >= 0)

@@ -7,7 +7,7 @@
  * models' result.xdmf files have. Values are compared exactly: displacement is x - (X, 0) in
  * double arithmetic, written as it is. */
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/fields.h"
 #include "velum/output_extra.h"
 #include "velum/scene.h"

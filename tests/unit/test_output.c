@@ -12,7 +12,7 @@
  * `test_output --write-sample DIR` writes a membrane and a peridynamic sample result into
  * DIR/membrane and DIR/peri for tests/verification/test_output_h5.py (h5py, h5dump, xmllint). */
 
-#include "velum-internal/check.h"
+#include "velum/common.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
 
@@ -192,28 +192,28 @@ static int write_membrane(const char *dir, const struct sample *s, struct vl_err
     size_t d_ref[2] = {NN, 2}, d_cells[2] = {NM, 4}, d_f[1] = {NF}, d_n[1] = {NN};
     size_t d_vec[2] = {NN, 3}, d_cell[1] = {NM}, d_ten[2] = {NM, 2};
 
-    CHECK(vl_h5_open(dir, &h, err));
-    CHECK(vl_h5_attr_string(h, "format", "velum-result", err));
-    CHECK(vl_h5_attr_int(h, "format_version", 1, err));
-    CHECK(vl_h5_attr_string(h, "model", "membrane", err));
-    CHECK(vl_h5_attr_string(h, "job_id", "job-0001", err));
-    CHECK(vl_h5_attr_string(h, "spec", SPEC_TEXT, err));
-    CHECK(vl_h5_attr_string(h, "velum_version", VL_VERSION, err));
-    CHECK(vl_h5_write(h, "/mesh/reference", VL_F64, 2, d_ref, s->ref, err));
-    CHECK(vl_h5_write(h, "/mesh/cells", VL_I32, 2, d_cells, s->cells, err));
-    CHECK(vl_h5_write(h, "/time", VL_F64, 1, d_f, s->times, err));
-    CHECK(vl_h5_frames_create(h, "/fields/position", VL_F64, NF, 2, d_vec, err));
-    CHECK(vl_h5_frames_create(h, "/fields/displacement", VL_F64, NF, 2, d_vec, err));
-    CHECK(vl_h5_frames_create(h, "/fields/state", VL_I8, NF, 1, d_cell, err));
-    CHECK(vl_h5_frames_create(h, "/fields/tension", VL_F64, NF, 2, d_ten, err));
+    VL_CHECK(vl_h5_open(dir, &h, err));
+    VL_CHECK(vl_h5_attr_string(h, "format", "velum-result", err));
+    VL_CHECK(vl_h5_attr_int(h, "format_version", 1, err));
+    VL_CHECK(vl_h5_attr_string(h, "model", "membrane", err));
+    VL_CHECK(vl_h5_attr_string(h, "job_id", "job-0001", err));
+    VL_CHECK(vl_h5_attr_string(h, "spec", SPEC_TEXT, err));
+    VL_CHECK(vl_h5_attr_string(h, "velum_version", VL_VERSION, err));
+    VL_CHECK(vl_h5_write(h, "/mesh/reference", VL_F64, 2, d_ref, s->ref, err));
+    VL_CHECK(vl_h5_write(h, "/mesh/cells", VL_I32, 2, d_cells, s->cells, err));
+    VL_CHECK(vl_h5_write(h, "/time", VL_F64, 1, d_f, s->times, err));
+    VL_CHECK(vl_h5_frames_create(h, "/fields/position", VL_F64, NF, 2, d_vec, err));
+    VL_CHECK(vl_h5_frames_create(h, "/fields/displacement", VL_F64, NF, 2, d_vec, err));
+    VL_CHECK(vl_h5_frames_create(h, "/fields/state", VL_I8, NF, 1, d_cell, err));
+    VL_CHECK(vl_h5_frames_create(h, "/fields/tension", VL_F64, NF, 2, d_ten, err));
     for (size_t k = 0; k < NF; k++) {
-        CHECK(vl_h5_frame_write(h, "/fields/position", k, s->pos[k], err));
-        CHECK(vl_h5_frame_write(h, "/fields/displacement", k, s->disp[k], err));
-        CHECK(vl_h5_frame_write(h, "/fields/state", k, s->state[k], err));
-        CHECK(vl_h5_frame_write(h, "/fields/tension", k, s->tension[k], err));
+        VL_CHECK(vl_h5_frame_write(h, "/fields/position", k, s->pos[k], err));
+        VL_CHECK(vl_h5_frame_write(h, "/fields/displacement", k, s->disp[k], err));
+        VL_CHECK(vl_h5_frame_write(h, "/fields/state", k, s->state[k], err));
+        VL_CHECK(vl_h5_frame_write(h, "/fields/tension", k, s->tension[k], err));
     }
-    CHECK(vl_h5_write(h, "/fields/temperature", VL_F64, 1, d_n, s->temperature, err));
-    CHECK(vl_h5_history(h, s->hist, NH, err));
+    VL_CHECK(vl_h5_write(h, "/fields/temperature", VL_F64, 1, d_n, s->temperature, err));
+    VL_CHECK(vl_h5_history(h, s->hist, NH, err));
     struct vl_xdmf x = {.nodes = NN,
                         .cells = NM,
                         .frames = NF,
@@ -222,12 +222,12 @@ static int write_membrane(const char *dir, const struct sample *s, struct vl_err
                         .n_fields = (int)(sizeof membrane_fields / sizeof membrane_fields[0]),
                         .fields = membrane_fields,
                         .geometry_path = "/fields/position"};
-    CHECK(vl_xdmf_views(h, &x, err));
+    VL_CHECK(vl_xdmf_views(h, &x, err));
     rc = vl_h5_publish(h, err);
     h = NULL;
     if (rc != VL_OK)
         goto cleanup;
-    CHECK(vl_xdmf_write(dir, &x, err));
+    VL_CHECK(vl_xdmf_write(dir, &x, err));
 cleanup:
     vl_h5_abort(h);
     return rc;
@@ -255,20 +255,20 @@ static int write_peri(const char *dir, struct vl_error *err)
                 vel[k][n][c] = 0.5 * k - 0.1 * c + 0.01 * n;
         }
     }
-    CHECK(vl_h5_open(dir, &h, err));
-    CHECK(vl_h5_attr_string(h, "format", "velum-result", err));
-    CHECK(vl_h5_attr_int(h, "format_version", 1, err));
-    CHECK(vl_h5_attr_string(h, "model", "peridynamic", err));
-    CHECK(vl_h5_write(h, "/mesh/reference", VL_F64, 2, d_ref, ref, err));
-    CHECK(vl_h5_write(h, "/mesh/area", VL_F64, 1, d_n, area, err));
-    CHECK(vl_h5_write(h, "/time", VL_F64, 1, d_f, times, err));
-    CHECK(vl_h5_frames_create(h, "/fields/damage", VL_F64, NF, 1, d_n, err));
-    CHECK(vl_h5_frames_create(h, "/fields/velocity", VL_F64, NF, 2, d_vec, err));
+    VL_CHECK(vl_h5_open(dir, &h, err));
+    VL_CHECK(vl_h5_attr_string(h, "format", "velum-result", err));
+    VL_CHECK(vl_h5_attr_int(h, "format_version", 1, err));
+    VL_CHECK(vl_h5_attr_string(h, "model", "peridynamic", err));
+    VL_CHECK(vl_h5_write(h, "/mesh/reference", VL_F64, 2, d_ref, ref, err));
+    VL_CHECK(vl_h5_write(h, "/mesh/area", VL_F64, 1, d_n, area, err));
+    VL_CHECK(vl_h5_write(h, "/time", VL_F64, 1, d_f, times, err));
+    VL_CHECK(vl_h5_frames_create(h, "/fields/damage", VL_F64, NF, 1, d_n, err));
+    VL_CHECK(vl_h5_frames_create(h, "/fields/velocity", VL_F64, NF, 2, d_vec, err));
     for (size_t k = 0; k < NF; k++) {
-        CHECK(vl_h5_frame_write(h, "/fields/damage", k, damage[k], err));
-        CHECK(vl_h5_frame_write(h, "/fields/velocity", k, vel[k], err));
+        VL_CHECK(vl_h5_frame_write(h, "/fields/damage", k, damage[k], err));
+        VL_CHECK(vl_h5_frame_write(h, "/fields/velocity", k, vel[k], err));
     }
-    CHECK(vl_h5_history(h, NULL, 0, err));
+    VL_CHECK(vl_h5_history(h, NULL, 0, err));
     static const struct vl_xdmf_field f[] = {
         {"damage", "/fields/damage", VL_XDMF_NODE, 1, VL_F64, 1},
         {"velocity", "/fields/velocity", VL_XDMF_NODE, 3, VL_F64, 1},
@@ -282,12 +282,12 @@ static int write_peri(const char *dir, struct vl_error *err)
                         .n_fields = 3,
                         .fields = f,
                         .geometry_path = NULL};
-    CHECK(vl_xdmf_views(h, &x, err));
+    VL_CHECK(vl_xdmf_views(h, &x, err));
     rc = vl_h5_publish(h, err);
     h = NULL;
     if (rc != VL_OK)
         goto cleanup;
-    CHECK(vl_xdmf_write(dir, &x, err));
+    VL_CHECK(vl_xdmf_write(dir, &x, err));
 cleanup:
     vl_h5_abort(h);
     return rc;
