@@ -184,11 +184,28 @@ def shrink(spec):
             cells[i] //= 2
             changed = True
     else:
-        area = g["width"] * g["height"] if g["shape"] == "rectangle" else math.pi * g["radius"] ** 2
+        area = sheet_area_bound(g)
         while area / g["spacing"] ** 2 > PERI_NODES_MAX:
             g["spacing"] *= 2
             changed = True
     return s if changed else None
+
+
+def sheet_area_bound(g):
+    """An upper bound of the sheet's area (m^2): the rectangle, the disk, or a region's outline's
+    bounding box widened by its arcs' radii (enough to size the lattice below)."""
+    if g["shape"] == "rectangle":
+        return g["width"] * g["height"]
+    if g["shape"] != "region":
+        return math.pi * g["radius"] ** 2
+    xs, ys = [], []
+    for seg in g["outline"]:
+        r = 0.0
+        if seg.get("type") == "arc":
+            r = math.dist(seg["center"], seg["to"])
+        xs += [seg["to"][0] - r, seg["to"][0] + r]
+        ys += [seg["to"][1] - r, seg["to"][1] + r]
+    return (max(xs) - min(xs)) * (max(ys) - min(ys))
 
 
 def cases(tmp, screenshot):
