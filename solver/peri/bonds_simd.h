@@ -22,295 +22,241 @@
         s_;                                                                                     \
     })
 
-/* Forces and bond history of one block; returns the new lanes' dissipation, summed in node order.
- * pel = 1 (plastic bonds, no heat, a block none of whose new lanes' bonds has yielded: s_p =
- * kappa = 0): the bonds are elastic until one yields or breaks, so the elastic loop runs, and a
- * lane whose |eta|^2/|xi|^2 comes near (1 -+ s_y)^2 or (1 + s0)^2 sets *redo and writes nothing
- * (the caller then runs the plastic loop, which decides).
- * With en it also sets *eout to the new lanes' stored energy after the call, the
- * value the energy pass gives bitwise: block_energy()'s when the block stays intact, else the sum
- * of node_energy() over the new lanes (range(), energy = 1, on a block with broken bonds). */
-ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_peri_state *st,
-                                      const struct coef *cf, const struct pattern *fs,
-                                      size_t i0, int lane_lo, const int frac, const int law,
-                                      const int therm, const int pel, int *redo, const int en,
-                                      double *eout)
+/* One regular block for block_force(): the plan, state, coefficients and pattern, the first node
+ * i0 and the first new lane lane_lo. */
+#ifndef VL_PERI_BLK_DEFINED
+#define VL_PERI_BLK_DEFINED
+struct blk {
+    const struct vl_peri_plan *p;
+    struct vl_peri_state *st;
+    const struct coef *cf;
+    const struct pattern *fs;
+    size_t i0;
+    int lane_lo;
+};
+#endif
+
+/* Adds the bond force g eta (g per lane) to the block's sums. */
+ALWAYS_INLINE void ISA(add_force)(v8d g, v8d ex, v8d ey, v8d ez, v8d *fx, v8d *fy, v8d *fz)
 {
-    const size_t K = fs->K;
-    const size_t n = p->n;
-    /* everything the loop reads through a local name (restrict: the loop stores only to the
-     * history, alive flags and yield summary, alias none of it) */
-    const double *restrict X = st->work;
-    const double *restrict Y = st->work + n;
-    const double *restrict Z = st->work + 2 * n;
-    const double *restrict theta = p->theta;
-    const ptrdiff_t *restrict delta = fs->delta;
-    const double *restrict pil = fs->il;
-    const double *restrict pw = fs->w;
-    const double *restrict phalf = fs->half;
-    const double *restrict pwc = fs->wc;
-    const double *restrict pwcil = fs->wcil;
-    const double *restrict pil2 = fs->il2;
-    const double *restrict pwci = fs->wci;
-    const double *restrict pwc1 = fs->wc1;
-    const double *restrict phc1 = fs->hc1;
-    const double *restrict pewc = fs->ewc;
-    const double c = cf->c, s0 = cf->s0, c_inf = cf->c_inf, c_1 = cf->c_1;
-    const double f_y0 = cf->f_y0, Hh = cf->H, Ev = cf->E, Gv = cf->G;
-    const double alpha = cf->alpha, theta0 = cf->theta0;
-    const size_t b0 = p->off[i0]; /* bond k of lane l is b0 + l K + k */
-    uint8_t *alive = st->alive;
-    /* history (vl_peri_history_map): of the m = VB - lane_lo new lanes, block-ordered, bond k of
-     * lane l at hb + m k + l - lane_lo, so that bond k of every lane is one vector at hv + m k
-     * (lanes below lane_lo read and write back what is there: entries of this block's bond k-1,
-     * or of the block before for k = 0, unchanged) */
-    const size_t m = (size_t)(VB - lane_lo);
-    const size_t hq0 = p->off[i0 + (size_t)lane_lo] - (size_t)lane_lo; /* bond k's vector at hq0 + m k */
-    double *h1p = law == LAW_VISCO ? st->d : st->s_p;
-    double *h2p = st->kappa;
-    v8l newl = vzero_l();
-    for (int l = lane_lo; l < VB; l++)
-        newl[l] = -1;
-    const v8d xi = vload(X + i0);
-    const v8d yi = vload(Y + i0);
-    const v8d zi = vload(Z + i0);
-    v8d ti = vzero();
-    if (therm)
-        ti = vload(theta + i0);
-    /* viscoelastic: the positions of the last history step (st->y_prev, the same layout), from
-     * which the previous stretch is recomputed with this loop's own arithmetic (bitwise the
-     * stretch that step computed) */
-    const double *restrict Xp = st->y_prev;
-    v8d xpi = vzero();
-    v8d ypi = vzero();
-    v8d zpi = vzero();
-    if (law == LAW_VISCO) {
-        xpi = vload(Xp + i0);
-        ypi = vload(Xp + n + i0);
-        zpi = vload(Xp + 2 * n + i0);
-    }
-    /* plastic: the block's yield summary, bit k for bond k (vl_peri_yield_words) */
-    uint64_t *yf = NULL;
-    if (law == LAW_PLASTIC)
-        yf = st->yielded + p->fast->kw * (i0 + (size_t)lane_lo);
-    v8d fx = vzero();
-    v8d fy = vzero();
-    v8d fz = vzero();
-    v8d di = vzero();
-    v8d ei = vzero();         /* en: block_energy()'s sum */
-    v8d smax = vzero() - 1.0; /* elastic: the largest stretch of each lane */
-    v8d smin = vzero() + 1e300; /* pel: the smallest */
-    int brk_seen = 0;           /* en, history laws: a bond broke in this call */
-    for (size_t k = 0; k < K; k++) {
-        const ptrdiff_t d = delta[k];
-        const double il = pil[k];
-        const double w = pw[k];
-        const double half = phalf[k];
-        const v8d ex = vload(X + i0 + d) - xi;
-        const v8d ey = vload(Y + i0 + d) - yi;
-        const v8d ez = vload(Z + i0 + d) - zi;
-        const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
-        if (law == LAW_ELASTIC && en) {
-            /* block_energy()'s expressions: |eta| from the force's 1/|eta| (VNORM) */
-            v8d se = VNORM(r2) * pil[k] - 1.0;
-            if (therm)
-                se -= alpha * (0.5 * (ti + vload(theta + i0 + d)) - theta0);
-            ei = VFMA(vset1(pewc[k]), se * se, ei);
-        }
-        if ((law == LAW_ELASTIC || pel) && !therm) {
-            /* force w c s eta / |eta| = w c (1/|xi| - 1/|eta|) eta: one fused step from
-             * 1/|eta|; a breaking bond (|eta|^2/|xi|^2 near (1 + s0)^2 in some lane) sends the
-             * block to the node loop below, so only the largest ratio is tracked here */
-            const v8d ir = VRSQRT_INV(r2);
-            if (frac || pel)
-                smax = VMAX(smax, r2 * pil2[k]);
-            if (pel) {
-                const v8d q = r2 * pil2[k];
-                smin = vsel(q < smin, q, smin);
-            }
-            if (pel && en) {
-                /* block_energy()'s expressions with s_p = 0 (s - 0 is s) */
-                const v8d se = VSQRT(r2) * pil[k] - 1.0;
-                ei = VFMA(vset1(pewc[k]), se * se, ei);
-            }
-            const v8d g = VFNMA(vset1(pwc[k]), ir, vset1(pwcil[k]));
-            fx = VFMA(g, ex, fx);
-            fy = VFMA(g, ey, fy);
-            fz = VFMA(g, ez, fz);
-            continue;
-        }
-        v8d r, ir;
-        if (law == LAW_VISCO) {
-            /* |eta| correctly rounded: the previous stretch below is recomputed the same way
-             * with one instruction (1 / |eta| from rsqrt and a third-order step) */
-            r = VSQRT(r2);
-            ir = 1.0 / r;
-        } else {
-            VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
-        }
-        v8d s = VFMS(r, vset1(il), vset1(1.0));
-        v8d tt = vzero(); /* thermal stretch */
-        if (therm) {
-            tt = alpha * (0.5 * (ti + vload(theta + i0 + d)) - theta0);
-            s -= tt;
-        }
-        if (law == LAW_ELASTIC) {
-            /* thermal: force c s w / r, the stretch tracked as above */
-            if (frac)
-                smax = VMAX(smax, s);
-            const v8d g = pwc[k] * s * ir;
-            fx = VFMA(g, ex, fx);
-            fy = VFMA(g, ey, fy);
-            fz = VFMA(g, ez, fz);
-            continue;
-        }
-        v8l brk = vzero_l();
-        int brk_bits = 0; /* lane l breaks: bit l */
-        if (frac) {
-            brk = s > s0;
-            brk_bits = VBITS(brk);
-        }
-        const int any_brk = brk_bits != 0;
-        v8d fsv;
-        v8d dis = vzero();
-        const size_t hq = hq0 + m * k;
-        /* history of the new lanes (not of a breaking bond) is kept; bonds that break */
-        v8l keep = newl;
-        if (any_brk) {
-            keep &= ~brk;
-            for (int l = lane_lo; l < VB; l++) {
-                if (brk_bits & (1 << l))
-                    alive[b0 + (size_t)l * K + k] = 0;
-            }
-        }
-        if (law == LAW_VISCO) {
-            const v8d px = vload(Xp + i0 + d) - xpi;
-            const v8d py = vload(Xp + n + i0 + d) - ypi;
-            const v8d pz = vload(Xp + 2 * n + i0 + d) - zpi;
-            const v8d rp = VSQRT(VFMA(pz, pz, VFMA(py, py, px * px)));
-            v8d sprev = VFMS(rp, vset1(il), vset1(1.0));
-            if (therm)
-                sprev -= tt;
-            /* the node loop's expressions regrouped (fused, pattern products): d_new = E d +
-             * G ds; viscous dissipation c_1 d ds_b with d at the step midpoint and ds_b = ds -
-             * (d_new - d); force w (c_inf s + c_1 d_new) / |eta| */
-            const v8d dold = vload(h1p + hq);
-            const v8d ds = s - sprev;
-            const v8d dnew = VFMA(vset1(Ev), dold, Gv * ds);
-            dis = phc1[k] * (dold + dnew) * (ds - (dnew - dold));
-            if (any_brk)
-                dis = vsel(brk, half * 0.5 * (c_inf * s * s + c_1 * dnew * dnew), dis);
-            vstore(h1p + hq, vsel(keep, dnew, dold));
-            if (en) {
-                /* block_energy()'s expressions, from the new d (a block whose bond breaks here
-                 * takes node_energy() below, as the energy pass then does) */
-                ei = VFMA(vset1(fs->ewci[k]), s * s, VFMA(vset1(fs->ewc1[k]), dnew * dnew, ei));
-                brk_seen |= any_brk;
-            }
-            v8d g = VFMA(vset1(pwci[k]), s, pwc1[k] * dnew) * ir;
-            if (any_brk)
-                g = vsel(brk, vzero(), g);
-            fx = VFMA(g, ex, fx);
-            fy = VFMA(g, ey, fy);
-            fz = VFMA(g, ez, fz);
-            di += dis;
-            continue;
-        } else {
-            /* return mapping (physics.md 5.4), plastic_map() lane by lane. Bit k of the block's
-             * yield summary clear: no new lane's bond k has yielded, s_p = kappa = 0, and nothing
-             * is loaded. Since H kappa >= 0, no lane yields where |c (s - s_p)| <= f_y0: kappa is
-             * loaded only where one may, and the history stored only where one does. */
-            const uint64_t bit = (uint64_t)1 << (k & 63);
-            const int had = (yf[k >> 6] & bit) != 0;
-            v8d sp = vzero();
-            if (had)
-                sp = vload(h1p + hq);
-            v8d ftr = c * (s - sp);
-            fsv = ftr;
-            v8d spe = sp; /* en: s_p after the call, in the new lanes */
-            if (VANY(vabs(ftr) > f_y0)) {
-                if (!had) {
-                    /* the lanes below lane_lo are other bonds' entries: load them to write
-                     * them back */
-                    sp = vload(h1p + hq);
-                    ftr = c * (s - sp);
-                    fsv = ftr;
-                    spe = sp;
-                }
-                const v8d ka = vload(h2p + hq);
-                const v8d phi = vabs(ftr) - (f_y0 + Hh * ka);
-                const v8l yield = phi > 0.0;
-                if (VANY(yield)) { /* the division only where some lane yields */
-                    const v8d dk = vsel(yield, phi / (c + Hh), vzero());
-                    const v8d spn = vsel(yield, sp + vsel(ftr > 0.0, dk, -dk), sp);
-                    const v8d kan = vsel(yield, ka + dk, ka);
-                    fsv = vsel(yield, c * (s - spn), ftr);
-                    dis = vsel(yield, half * vabs(fsv) * (kan - ka), vzero());
-                    if (VANY(yield & keep)) {
-                        vstore(h1p + hq, vsel(keep, spn, sp));
-                        vstore(h2p + hq, vsel(keep, kan, ka));
-                        yf[k >> 6] |= bit;
-                    }
-                    spe = spn;
-                }
-            }
-            if (en) {
-                /* block_energy()'s expressions, from the new s_p of the new lanes (a block whose
-                 * bond breaks here takes node_energy() below) */
-                v8d se = VSQRT(r2) * il - 1.0;
-                if (therm)
-                    se -= tt;
-                const v8d el = se - spe;
-                ei = VFMA(vset1(pewc[k]), el * el, ei);
-                brk_seen |= any_brk;
-            }
-            if (any_brk) {
-                const v8d e = s - sp;
-                dis = vsel(brk, half * 0.5 * c * e * e, dis);
-            }
-        }
-        if (any_brk)
-            fsv = vsel(brk, vzero(), fsv);
-        const v8d g = w * fsv * ir;
-        fx = VFMA(g, ex, fx);
-        fy = VFMA(g, ey, fy);
-        fz = VFMA(g, ez, fz);
-        di += dis;
-    }
-    double sum = 0.0;
+    *fx = VFMA(g, ex, *fx);
+    *fy = VFMA(g, ey, *fy);
+    *fz = VFMA(g, ez, *fz);
+}
+
+/* Elastic (or pel) bond k without heat: force w c s eta / |eta| = w c (1/|xi| - 1/|eta|) eta,
+ * one fused step from 1/|eta|; a breaking bond (|eta|^2/|xi|^2 near (1 + s0)^2 in some lane)
+ * sends the block to the node loop, so only the largest ratio is tracked (*smax), and with pel the
+ * smallest (*smin). */
+ALWAYS_INLINE void ISA(bond_fast)(const struct pattern *fs, size_t k, v8d r2, v8d ex, v8d ey,
+                                  v8d ez, const int frac, const int pel, const int en, v8d *fx,
+                                  v8d *fy, v8d *fz, v8d *smax, v8d *smin, v8d *ei)
+{
+    const v8d ir = VRSQRT_INV(r2);
+    if (frac || pel)
+        *smax = VMAX(*smax, r2 * fs->il2[k]);
     if (pel) {
-        int any = 0;
-        for (int l = lane_lo; l < VB; l++)
-            any |= smax[l] > cf->yhi || smin[l] < cf->ylo;
-        if (any) {
-            *redo = 1;
-            return 0.0;
+        const v8d q = r2 * fs->il2[k];
+        *smin = vsel(q < *smin, q, *smin);
+    }
+    if (pel && en) {
+        /* block_energy()'s expressions with s_p = 0 (s - 0 is s) */
+        const v8d se = VSQRT(r2) * fs->il[k] - 1.0;
+        *ei = VFMA(vset1(fs->ewc[k]), se * se, *ei);
+    }
+    const v8d g = VFNMA(vset1(fs->wc[k]), ir, vset1(fs->wcil[k]));
+    ISA(add_force)(g, ex, ey, ez, fx, fy, fz);
+}
+
+/* Viscoelastic bond k: d_new = E d + G ds from the history hv (stored back where keep); viscous
+ * dissipation c_1 d ds_b with d at the step midpoint and ds_b = ds - (d_new - d), a breaking bond's
+ * its stored energy (*dis); the force factor w (c_inf s + c_1 d_new) / |eta| (0 where a
+ * bond breaks, to *g). The node loop's expressions regrouped (fused, pattern products). */
+ALWAYS_INLINE void ISA(bond_visco)(const struct pattern *fs, const struct coef *cf, size_t k,
+                                   double *hv, v8d s, v8d sprev, v8d ir, v8l brk, v8l keep,
+                                   const int any_brk, const int en, v8d *ei, v8d *dis, v8d *g)
+{
+    const v8d dold = vload(hv);
+    const v8d ds = s - sprev;
+    const v8d dnew = VFMA(vset1(cf->E), dold, cf->G * ds);
+    *dis = fs->hc1[k] * (dold + dnew) * (ds - (dnew - dold));
+    if (any_brk)
+        *dis = vsel(brk, fs->half[k] * 0.5 * (cf->c_inf * s * s + cf->c_1 * dnew * dnew), *dis);
+    vstore(hv, vsel(keep, dnew, dold));
+    if (en) {
+        /* block_energy()'s expressions, from the new d (a block whose bond breaks here takes
+         * node_energy(), as the energy pass then does) */
+        *ei = VFMA(vset1(fs->ewci[k]), s * s, VFMA(vset1(fs->ewc1[k]), dnew * dnew, *ei));
+    }
+    *g = VFMA(vset1(fs->wci[k]), s, fs->wc1[k] * dnew) * ir;
+    if (any_brk)
+        *g = vsel(brk, vzero(), *g);
+}
+
+/* Plastic bond k: the return mapping (physics.md 5.4), plastic_map() lane by lane, on the history
+ * s_p at hs, kappa at hk (stored back where keep and some lane yields, with bit k of the yield
+ * summary yf); the bond force c (s - s_p) to *fsv_out. Bit k clear: no new lane's bond k has yielded,
+ * s_p = kappa = 0, and nothing is loaded. Since H kappa >= 0, no lane yields where
+ * |c (s - s_p)| <= f_y0: kappa is loaded only where one may, the history stored only where one
+ * does. *sp: s_p before, *spe: after, *dis: the plastic dissipation. */
+ALWAYS_INLINE void ISA(plastic_return)(const struct coef *cf, size_t k, double half, double *hs,
+                                       double *hk, uint64_t *yf, v8d s, v8l keep, v8d *sp_out,
+                                       v8d *spe_out, v8d *dis, v8d *fsv_out)
+{
+    const double c = cf->c, f_y0 = cf->f_y0, Hh = cf->H;
+    const uint64_t bit = (uint64_t)1 << (k & 63);
+    const int had = (yf[k >> 6] & bit) != 0;
+    v8d sp = vzero();
+    if (had)
+        sp = vload(hs);
+    v8d ftr = c * (s - sp);
+    v8d fsv = ftr;
+    v8d spe = sp;
+    if (VANY(vabs(ftr) > f_y0)) {
+        if (!had) {
+            /* the lanes below lane_lo are other bonds' entries: load them to write them back */
+            sp = vload(hs);
+            ftr = c * (s - sp);
+            fsv = ftr;
+            spe = sp;
         }
-    } else if (law == LAW_ELASTIC && frac) {
-        /* a bond of a new lane breaks: nothing was written, so the node loop redoes the new
-         * lanes and does the breaking (rare: once per bond and run) */
-        const double lim = therm ? cf->s0 : cf->brk2;
-        if (VBITS(smax > lim) & (0xff << lane_lo)) { /* some new lane's */
-            double en_nodes = 0.0;
-            for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++) {
-                double e_i = 0.0;
-                sum += node_force(p, st, cf, i, p->off[i0 + (size_t)lane_lo] + (i - i0) -
-                                  (size_t)lane_lo, m, frac, law, therm, en, &e_i);
-                en_nodes += e_i;
+        const v8d ka = vload(hk);
+        const v8d phi = vabs(ftr) - (f_y0 + Hh * ka);
+        const v8l yield = phi > 0.0;
+        if (VANY(yield)) { /* the division only where some lane yields */
+            const v8d dk = vsel(yield, phi / (c + Hh), vzero());
+            const v8d spn = vsel(yield, sp + vsel(ftr > 0.0, dk, -dk), sp);
+            const v8d kan = vsel(yield, ka + dk, ka);
+            fsv = vsel(yield, c * (s - spn), ftr);
+            *dis = vsel(yield, half * vabs(fsv) * (kan - ka), vzero());
+            if (VANY(yield & keep)) {
+                vstore(hs, vsel(keep, spn, sp));
+                vstore(hk, vsel(keep, kan, ka));
+                yf[k >> 6] |= bit;
             }
-            if (st->intact != NULL) /* the block's summary: a bond may have broken */
-                st->intact[i0 + (size_t)lane_lo] =
-                    (uint8_t)all_set(st->alive + b0 + (size_t)lane_lo * K, m * K);
-            if (en) {
-                /* no bond broke after all: the block is still intact, its energy the vectors' */
-                const size_t K_ = fs->K;
-                if (all_set(st->alive + b0 + (size_t)lane_lo * K_, m * K_))
-                    en_nodes = lane_energy_sum(p, cf, ei, i0, lane_lo);
-                *eout = en_nodes;
-            }
-            return sum;
+            spe = spn;
         }
     }
+    *sp_out = sp;
+    *spe_out = spe;
+    *fsv_out = fsv;
+}
+
+/* Plastic bond k past pel: the return mapping, with en the energy terms (block_energy()'s
+ * expressions from the new s_p of the new lanes; a block whose bond breaks here takes
+ * node_energy()), a breaking bond's stored energy as its dissipation and no force; the force
+ * factor w f / |eta| to *g. */
+ALWAYS_INLINE void ISA(bond_plastic)(const struct pattern *fs, const struct coef *cf, size_t k,
+                                     double *hs, double *hk, uint64_t *yf, v8d s, v8d tt, v8d r2,
+                                     v8d ir, v8l brk, v8l keep, const int any_brk,
+                                     const int therm, const int en, v8d *ei, v8d *dis, v8d *g)
+{
+    v8d sp, spe, fsv;
+    ISA(plastic_return)(cf, k, fs->half[k], hs, hk, yf, s, keep, &sp, &spe, dis, &fsv);
+    if (en) {
+        v8d se = VSQRT(r2) * fs->il[k] - 1.0;
+        if (therm)
+            se -= tt;
+        const v8d el = se - spe;
+        *ei = VFMA(vset1(fs->ewc[k]), el * el, *ei);
+    }
+    if (any_brk) {
+        const v8d e = s - sp;
+        *dis = vsel(brk, fs->half[k] * 0.5 * cf->c * e * e, *dis);
+        fsv = vsel(brk, vzero(), fsv);
+    }
+    *g = fs->w[k] * fsv * ir;
+}
+
+/* Which new lanes' bond k (of K, the block's bonds from b0) breaks (s > s0): their alive flags
+ * cleared, *brk set and their history not kept (*keep: the new lanes less those); returns
+ * whether any broke. */
+ALWAYS_INLINE int ISA(bond_breaks)(uint8_t *alive, size_t b0, size_t K, size_t k, int lane_lo,
+                                   v8d s, double s0, v8l newl, const int frac, v8l *brk,
+                                   v8l *keep)
+{
+    *brk = vzero_l();
+    int brk_bits = 0; /* lane l breaks: bit l */
+    if (frac) {
+        *brk = s > s0;
+        brk_bits = VBITS(*brk);
+    }
+    *keep = newl;
+    if (brk_bits != 0) {
+        *keep &= ~*brk;
+        for (int l = lane_lo; l < VB; l++) {
+            if (brk_bits & (1 << l))
+                alive[b0 + (size_t)l * K + k] = 0;
+        }
+    }
+    return brk_bits != 0;
+}
+
+/* pel: whether a new lane's largest or smallest |eta|^2/|xi|^2 leaves (ylo, yhi), where a bond
+ * may yield or break. */
+ALWAYS_INLINE int ISA(pel_redo)(const struct coef *cf, int lane_lo, v8d smax, v8d smin)
+{
+    int any = 0;
+    for (int l = lane_lo; l < VB; l++)
+        any |= smax[l] > cf->yhi || smin[l] < cf->ylo;
+    return any;
+}
+
+/* The stretch of bond k at the last history step (to *sprev), from the positions Xp (st->y_prev, three
+ * blocks of n) with this loop's own arithmetic (bitwise the stretch that step computed). */
+ALWAYS_INLINE void ISA(visco_prev)(const double *restrict Xp, size_t n, size_t i0, ptrdiff_t d,
+                                   v8d xpi, v8d ypi, v8d zpi, double il, v8d *sprev)
+{
+    const v8d px = vload(Xp + i0 + d) - xpi;
+    const v8d py = vload(Xp + n + i0 + d) - ypi;
+    const v8d pz = vload(Xp + 2 * n + i0 + d) - zpi;
+    const v8d rp = VSQRT(VFMA(pz, pz, VFMA(py, py, px * px)));
+    *sprev = VFMS(rp, vset1(il), vset1(1.0));
+}
+
+/* A bond of a new lane of an elastic block may break (smax over its limit): nothing was written,
+ * so the node loop redoes the new lanes and does the breaking (rare: once per bond and run);
+ * returns their dissipation, the energy to *eout with en (the vectors' ei if no bond broke). */
+ALWAYS_INLINE double ISA(block_redo_nodes)(const struct blk *b, const int frac, const int law,
+                                           const int therm, const int en, v8d ei, double *eout)
+{
+    const struct vl_peri_plan *p = b->p;
+    struct vl_peri_state *st = b->st;
+    const size_t i0 = b->i0, K = b->fs->K;
+    const int lane_lo = b->lane_lo;
+    const size_t m = (size_t)(VB - lane_lo);
+    const size_t b0 = p->off[i0];
+    double sum = 0.0;
+    double en_nodes = 0.0;
+    for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++) {
+        double e_i = 0.0;
+        sum += node_force(p, st, b->cf, i, p->off[i0 + (size_t)lane_lo] + (i - i0) -
+                          (size_t)lane_lo, m, frac, law, therm, en, &e_i);
+        en_nodes += e_i;
+    }
+    if (st->intact != NULL) /* the block's summary: a bond may have broken */
+        st->intact[i0 + (size_t)lane_lo] =
+            (uint8_t)all_set(st->alive + b0 + (size_t)lane_lo * K, m * K);
+    if (en) {
+        /* no bond broke after all: the block is still intact, its energy the vectors' */
+        if (all_set(st->alive + b0 + (size_t)lane_lo * K, m * K))
+            en_nodes = lane_energy_sum(p, b->cf, ei, i0, lane_lo);
+        *eout = en_nodes;
+    }
+    return sum;
+}
+
+/* Stores the new lanes' forces and returns their dissipation summed in node order; with en sets
+ * *eout to their stored energy (node_energy() one by one where a bond broke, brk_seen). */
+ALWAYS_INLINE double ISA(block_store)(const struct blk *b, const int frac, const int law,
+                                      const int therm, const int en, v8d fx, v8d fy, v8d fz,
+                                      v8d di, v8d ei, int brk_seen, double *eout)
+{
+    const struct vl_peri_plan *p = b->p;
+    struct vl_peri_state *st = b->st;
+    const size_t i0 = b->i0;
+    const int lane_lo = b->lane_lo;
+    double sum = 0.0;
     if (lane_lo == 0) {
         VSTORE_AOS(st->f + 3 * i0, fx, fy, fz); /* the 24 components in three stores */
         for (int l = 0; l < VB; l++)
@@ -326,15 +272,146 @@ ALWAYS_INLINE double ISA(block_force)(const struct vl_peri_plan *p, struct vl_pe
     }
     if (en && brk_seen) {
         /* the energy pass sums this block's new nodes one by one (it has broken bonds now) */
+        const size_t m = (size_t)(VB - lane_lo);
         double en_nodes = 0.0;
         for (size_t i = i0 + (size_t)lane_lo; i < i0 + VB; i++)
-            en_nodes += node_energy(p, st, cf, i, p->off[i0 + (size_t)lane_lo] + (i - i0 - (size_t)lane_lo),
-                                    m, frac, law, therm);
+            en_nodes += node_energy(p, st, b->cf, i,
+                                    p->off[i0 + (size_t)lane_lo] + (i - i0 - (size_t)lane_lo), m,
+                                    frac, law, therm);
         *eout = en_nodes;
     } else if (en) {
-        *eout = lane_energy_sum(p, cf, ei, i0, lane_lo);
+        *eout = lane_energy_sum(p, b->cf, ei, i0, lane_lo);
     }
     return sum;
+}
+
+/* Forces and bond history of one block; returns the new lanes' dissipation, summed in node order.
+ * pel = 1 (plastic bonds, no heat, a block none of whose new lanes' bonds has yielded: s_p =
+ * kappa = 0): the bonds are elastic until one yields or breaks, so the elastic loop runs, and a
+ * lane whose |eta|^2/|xi|^2 comes near (1 -+ s_y)^2 or (1 + s0)^2 sets *redo and writes nothing
+ * (the caller then runs the plastic loop, which decides).
+ * With en it also sets *eout to the new lanes' stored energy after the call, the
+ * value the energy pass gives bitwise: block_energy()'s when the block stays intact, else the sum
+ * of node_energy() over the new lanes (range(), energy = 1, on a block with broken bonds). */
+ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const int law,
+                                      const int therm, const int pel, const int en, int *redo,
+                                      double *eout)
+{
+    const struct vl_peri_plan *p = b->p;
+    struct vl_peri_state *st = b->st;
+    const struct coef *cf = b->cf;
+    const struct pattern *fs = b->fs;
+    const size_t i0 = b->i0, K = fs->K, n = p->n;
+    const int lane_lo = b->lane_lo;
+    /* the positions through local names (restrict: the loop stores only to the history, alive
+     * flags and yield summary, alias none of it) */
+    const double *restrict X = st->work;
+    const double *restrict Y = st->work + n;
+    const double *restrict Z = st->work + 2 * n;
+    const double *restrict theta = p->theta;
+    const double alpha = cf->alpha, theta0 = cf->theta0;
+    const size_t b0 = p->off[i0]; /* bond k of lane l is b0 + l K + k */
+    /* history (vl_peri_history_map): of the m = VB - lane_lo new lanes, block-ordered, bond k of
+     * lane l at hq0 + m k + l, so that bond k of every lane is one vector at hq0 + m k (lanes
+     * below lane_lo read and write back what is there: entries of this block's bond k-1, or of
+     * the block before for k = 0, unchanged) */
+    const size_t m = (size_t)(VB - lane_lo);
+    const size_t hq0 = p->off[i0 + (size_t)lane_lo] - (size_t)lane_lo;
+    double *h1p = law == LAW_VISCO ? st->d : st->s_p;
+    v8l newl = vzero_l();
+    for (int l = lane_lo; l < VB; l++)
+        newl[l] = -1;
+    const v8d xi = vload(X + i0), yi = vload(Y + i0), zi = vload(Z + i0);
+    const v8d ti = therm ? vload(theta + i0) : vzero();
+    /* viscoelastic: the positions of the last history step (st->y_prev, the same layout) */
+    const double *restrict Xp = st->y_prev;
+    const v8d xpi = law == LAW_VISCO ? vload(Xp + i0) : vzero();
+    const v8d ypi = law == LAW_VISCO ? vload(Xp + n + i0) : vzero();
+    const v8d zpi = law == LAW_VISCO ? vload(Xp + 2 * n + i0) : vzero();
+    /* plastic: the block's yield summary, bit k for bond k (vl_peri_yield_words) */
+    uint64_t *yf = law == LAW_PLASTIC ? st->yielded + p->fast->kw * (i0 + (size_t)lane_lo) : NULL;
+    v8d fx = vzero(), fy = vzero(), fz = vzero();
+    v8d di = vzero();
+    v8d ei = vzero();           /* en: block_energy()'s sum */
+    v8d smax = vzero() - 1.0;   /* elastic: the largest stretch of each lane */
+    v8d smin = vzero() + 1e300; /* pel: the smallest */
+    int brk_seen = 0;           /* en, history laws: a bond broke in this call */
+    for (size_t k = 0; k < K; k++) {
+        const ptrdiff_t d = fs->delta[k];
+        const double il = fs->il[k];
+        const v8d ex = vload(X + i0 + d) - xi;
+        const v8d ey = vload(Y + i0 + d) - yi;
+        const v8d ez = vload(Z + i0 + d) - zi;
+        const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
+        if (law == LAW_ELASTIC && en) {
+            /* block_energy()'s expressions: |eta| from the force's 1/|eta| (VNORM) */
+            v8d se = VNORM(r2) * il - 1.0;
+            if (therm)
+                se -= alpha * (0.5 * (ti + vload(theta + i0 + d)) - theta0);
+            ei = VFMA(vset1(fs->ewc[k]), se * se, ei);
+        }
+        if ((law == LAW_ELASTIC || pel) && !therm) {
+            ISA(bond_fast)(fs, k, r2, ex, ey, ez, frac, pel, en, &fx, &fy, &fz, &smax, &smin,
+                           &ei);
+            continue;
+        }
+        v8d r, ir;
+        if (law == LAW_VISCO) {
+            /* |eta| correctly rounded: the previous stretch is recomputed the same way with one
+             * instruction (1 / |eta| from rsqrt and a third-order step) */
+            r = VSQRT(r2);
+            ir = 1.0 / r;
+        } else {
+            VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
+        }
+        v8d s = VFMS(r, vset1(il), vset1(1.0));
+        v8d tt = vzero(); /* thermal stretch */
+        if (therm) {
+            tt = alpha * (0.5 * (ti + vload(theta + i0 + d)) - theta0);
+            s -= tt;
+        }
+        if (law == LAW_ELASTIC) {
+            /* thermal: force c s w / r, the stretch tracked as above */
+            if (frac)
+                smax = VMAX(smax, s);
+            ISA(add_force)(fs->wc[k] * s * ir, ex, ey, ez, &fx, &fy, &fz);
+            continue;
+        }
+        v8l brk, keep; /* the new lanes' history is kept, not that of a breaking bond */
+        const int any_brk =
+            ISA(bond_breaks)(st->alive, b0, K, k, lane_lo, s, cf->s0, newl, frac, &brk, &keep);
+        v8d dis = vzero();
+        const size_t hq = hq0 + m * k;
+        if (en)
+            brk_seen |= any_brk;
+        if (law == LAW_VISCO) {
+            v8d sprev, g;
+            ISA(visco_prev)(Xp, n, i0, d, xpi, ypi, zpi, il, &sprev);
+            if (therm)
+                sprev -= tt;
+            ISA(bond_visco)(fs, cf, k, h1p + hq, s, sprev, ir, brk, keep, any_brk, en, &ei, &dis,
+                            &g);
+            ISA(add_force)(g, ex, ey, ez, &fx, &fy, &fz);
+            di += dis;
+            continue;
+        }
+        v8d g;
+        ISA(bond_plastic)(fs, cf, k, h1p + hq, st->kappa + hq, yf, s, tt, r2, ir, brk, keep,
+                          any_brk, therm, en, &ei, &dis, &g);
+        ISA(add_force)(g, ex, ey, ez, &fx, &fy, &fz);
+        di += dis;
+    }
+    if (pel) {
+        if (ISA(pel_redo)(cf, lane_lo, smax, smin)) {
+            *redo = 1;
+            return 0.0;
+        }
+    } else if (law == LAW_ELASTIC && frac) {
+        const double lim = therm ? cf->s0 : cf->brk2;
+        if (VBITS(smax > lim) & (0xff << lane_lo)) /* some new lane's */
+            return ISA(block_redo_nodes)(b, frac, law, therm, en, ei, eout);
+    }
+    return ISA(block_store)(b, frac, law, therm, en, fx, fy, fz, di, ei, brk_seen, eout);
 }
 
 /* A single node's force from the lane sums fx, fy, fz (v8d) of its bonds, added in lane order,
@@ -706,6 +783,136 @@ ALWAYS_INLINE double ISA(block_energy)(const struct vl_peri_plan *p,
     return lane_energy_sum(p, cf, ei, i0, lane_lo);
 }
 
+/* Whether the block of node i (first new lane lane_lo, from i0) has all its new lanes' bonds
+ * intact. */
+ALWAYS_INLINE int ISA(block_intact)(const struct vl_peri_plan *p, const struct vl_peri_state *st,
+                                    size_t i, size_t i0, int lane_lo, size_t K, const int frac,
+                                    const int law)
+{
+    if (frac && law == LAW_ELASTIC && st->intact != NULL)
+        return st->intact[i]; /* elastic bonds break only in the node loop, which keeps it */
+    if (!frac)
+        return 1;
+    /* the flags of the block two ahead (VB K bytes, 2 VB K on): in L1 by the time its test runs */
+    const size_t ahead = p->off[i0] + 2 * VB * K;
+    for (size_t q = 0; q < VB * K && ahead + q < p->nb; q += 64)
+        __builtin_prefetch(st->alive + ahead + q);
+    return all_set(st->alive + p->off[i0] + (size_t)lane_lo * K, (size_t)(VB - lane_lo) * K);
+}
+
+/* An intact block's forces (energy = 0, 2; its stored energy to *esum with 2) or stored energy
+ * (energy = 1); returns its dissipation or energy. */
+ALWAYS_INLINE double ISA(range_intact)(const struct blk *b, const int energy, const int frac,
+                                       const int law, const int therm, double *esum)
+{
+    const struct vl_peri_plan *p = b->p;
+    const int en = energy == 2;
+    if (energy == 1)
+        return ISA(block_energy)(p, b->st, b->cf, b->fs, b->i0, b->lane_lo, law, therm);
+    int redo = 0;
+    if (law == LAW_PLASTIC && !therm) {
+        /* no new lane's bond has yielded (the yield summary): the elastic loop */
+        const uint64_t *yw = b->st->yielded + p->fast->kw * (b->i0 + (size_t)b->lane_lo);
+        uint64_t acc = 0;
+        for (size_t q = 0; q < p->fast->kw; q++)
+            acc |= yw[q];
+        if (acc == 0) {
+            double ep = 0.0;
+            const double ds = ISA(block_force)(b, frac, law, therm, 1, en, &redo, &ep);
+            if (!redo) {
+                *esum += ep;
+                return ds;
+            }
+        }
+    }
+    double eb = 0.0;
+    const double ds = ISA(block_force)(b, frac, law, therm, 0, en, &redo, &eb);
+    *esum += eb;
+    return ds;
+}
+
+/* A block with broken bonds: its new nodes [i, i0 + VB) one by one (block-ordered history,
+ * vl_peri_history_map), each node's dissipation added to *sum; their energy is summed over the
+ * block first, as an intact block's is, and added to *sum (energy = 1) or *esum (energy = 2). */
+ALWAYS_INLINE void ISA(range_broken)(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                     const struct coef *cf, size_t i, size_t i0, const int energy,
+                                     const int frac, const int law, const int therm, double *sum,
+                                     double *esum)
+{
+    const int en = energy == 2;
+    const size_t m = (size_t)(VB - (int)(i - i0));
+    double eb = 0.0;
+    for (size_t q = i; q < i0 + VB; q++) {
+        const size_t hb = p->off[i] + (q - i);
+        if (energy == 1) {
+            eb += node_energy(p, st, cf, q, hb, m, frac, law, therm);
+        } else {
+            double e_q = 0.0;
+            *sum += node_force(p, st, cf, q, hb, m, frac, law, therm, en, &e_q);
+            eb += e_q;
+        }
+    }
+    if (energy == 1)
+        *sum += eb;
+    else
+        *esum += eb;
+}
+
+/* A node outside the blocks: with a pattern and all bonds intact its bonds in the lanes, else
+ * the node loop. Returns what range() adds to its sum; with energy = 2 the energy to *esum. */
+ALWAYS_INLINE double ISA(range_node)(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                     const struct coef *cf, size_t i, const int energy,
+                                     const int frac, const int law, const int therm, double *esum)
+{
+    const uint8_t *blk = p->fast != NULL ? p->fast->blk : NULL;
+    const int en = energy == 2;
+    const int vec = VNODE && law == LAW_ELASTIC && !therm && blk != NULL &&
+                    p->fast->pid[i] != 0 &&
+                    (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
+    const int vvec = VNODE && law != LAW_ELASTIC && !therm && blk != NULL &&
+                     p->fast->pid[i] != 0 &&
+                     (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
+    const struct pattern *spat = vec || vvec ? &p->fast->pat[p->fast->pid[i] - 1] : NULL;
+    if (vvec) {
+        double ev = 0.0;
+        int broke = 0;
+        const double dv =
+            law == LAW_VISCO
+                ? ISA(node_vec_visco)(p, st, cf, spat, i, frac, energy != 1, energy != 0, &ev,
+                                      &broke)
+                : ISA(node_vec_plastic)(p, st, cf, spat, i, frac, energy != 1, energy != 0, &ev,
+                                        &broke);
+        if (energy == 1)
+            return ev;
+        if (en && broke) /* the energy pass takes this node's node loop */
+            ev = node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
+        *esum += ev;
+        return dv;
+    }
+    if (energy == 1 && vec)
+        return ISA(node_vec_energy)(p, st, cf, spat, i);
+    if (energy == 1)
+        return node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
+    double sum = 0.0;
+    if (vec) {
+        double ev = 0.0;
+        if (!ISA(node_vec)(p, st, cf, spat, i, frac, en, &ev)) {
+            /* a bond may break: node_force decides; if none did, the energy pass still takes
+             * this node's lanes */
+            double e_i = 0.0;
+            sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm, en, &e_i);
+            if (en && !all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]))
+                ev = e_i;
+        }
+        *esum += ev;
+        return sum;
+    }
+    double e_i = 0.0;
+    sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm, en, &e_i);
+    *esum += e_i;
+    return sum;
+}
+
 /* Nodes [lo, hi) of one chunk, block by block where the block map has one, node by node
  * elsewhere; returns the chunk's dissipation (energy = 0, 2) or stored energy (energy = 1).
  * energy = 2: the forces, and the stored energy after them to *e, made in
@@ -715,132 +922,27 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
                                 const int frac, const int law, const int therm, double *e)
 {
     const uint8_t *blk = p->fast != NULL ? p->fast->blk : NULL;
-    const int en = energy == 2;
     double sum = 0.0;
-    double esum = 0.0; /* en */
+    double esum = 0.0; /* energy = 2 */
     size_t i = lo;
     while (i < hi) {
         if (blk != NULL && blk[i] != 0) {
             const struct pattern *pt = &p->fast->pat[p->fast->pid[i]];
-            const size_t K = pt->K;
             const int lane_lo = blk[i] - 1;
             const size_t i0 = i - (size_t)lane_lo;
-            int intact = 1;
-            if (frac && law == LAW_ELASTIC && st->intact != NULL) {
-                /* elastic bonds break only in the node loop, which keeps the summary */
-                intact = st->intact[i];
-            } else if (frac) {
-                /* the flags of the block two ahead (VB K bytes, 2 VB K on): in L1 by the time
-                 * its test runs */
-                const size_t ahead = p->off[i0] + 2 * VB * K;
-                for (size_t q = 0; q < VB * K && ahead + q < p->nb; q += 64)
-                    __builtin_prefetch(st->alive + ahead + q);
-                intact = all_set(st->alive + p->off[i0] + (size_t)lane_lo * K,
-                                 (size_t)(VB - lane_lo) * K);
+            if (ISA(block_intact)(p, st, i, i0, lane_lo, pt->K, frac, law)) {
+                const struct blk b = {p, st, cf, pt, i0, lane_lo};
+                sum += ISA(range_intact)(&b, energy, frac, law, therm, &esum);
+            } else {
+                ISA(range_broken)(p, st, cf, i, i0, energy, frac, law, therm, &sum, &esum);
             }
-            if (intact) {
-                if (energy == 1) {
-                    sum += ISA(block_energy)(p, st, cf, pt, i0, lane_lo, law, therm);
-                    i = i0 + VB;
-                    continue;
-                }
-                int redo = 0;
-                if (law == LAW_PLASTIC && !therm) {
-                    /* no new lane's bond has yielded (the yield summary): the elastic loop */
-                    const uint64_t *yw = st->yielded + p->fast->kw * i;
-                    uint64_t acc = 0;
-                    for (size_t q = 0; q < p->fast->kw; q++)
-                        acc |= yw[q];
-                    if (acc == 0) {
-                        double ep = 0.0;
-                        const double ds = ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law,
-                                                           therm, 1, &redo, en, &ep);
-                        if (!redo) {
-                            sum += ds;
-                            esum += ep;
-                            i = i0 + VB;
-                            continue;
-                        }
-                    }
-                }
-                double eb = 0.0;
-                sum += ISA(block_force)(p, st, cf, pt, i0, lane_lo, frac, law, therm, 0, &redo, en,
-                                        &eb);
-                esum += eb;
-                i = i0 + VB;
-                continue;
-            }
-            /* a block with broken bonds: its new nodes go one by one (block-ordered history,
-             * vl_peri_history_map); their energy is summed over the block first, as an intact
-             * block's is */
-            const size_t m = (size_t)(VB - lane_lo);
-            double eb = 0.0;
-            for (size_t q = i; q < i0 + VB; q++) {
-                const size_t hb = p->off[i] + (q - i);
-                if (energy == 1) {
-                    eb += node_energy(p, st, cf, q, hb, m, frac, law, therm);
-                } else {
-                    double e_q = 0.0;
-                    sum += node_force(p, st, cf, q, hb, m, frac, law, therm, en, &e_q);
-                    eb += e_q;
-                }
-            }
-            if (energy == 1)
-                sum += eb;
-            else
-                esum += eb;
             i = i0 + VB;
             continue;
         }
-        /* a single node with a pattern and all bonds intact: its bonds in the lanes */
-        const int vec = VNODE && law == LAW_ELASTIC && !therm && blk != NULL &&
-                        p->fast->pid[i] != 0 &&
-                        (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
-        const int vvec = VNODE && law != LAW_ELASTIC && !therm && blk != NULL &&
-                         p->fast->pid[i] != 0 &&
-                         (!frac || all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]));
-        const struct pattern *spat =
-            vec || vvec ? &p->fast->pat[p->fast->pid[i] - 1] : NULL;
-        if (vvec) {
-            double ev = 0.0;
-            int broke = 0;
-            const double dv =
-                law == LAW_VISCO
-                    ? ISA(node_vec_visco)(p, st, cf, spat, i, frac, energy != 1, energy != 0, &ev,
-                                          &broke)
-                    : ISA(node_vec_plastic)(p, st, cf, spat, i, frac, energy != 1, energy != 0,
-                                            &ev, &broke);
-            if (energy == 1) {
-                sum += ev;
-            } else {
-                sum += dv;
-                if (en && broke) /* the energy pass takes this node's node loop */
-                    ev = node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
-                esum += ev;
-            }
-        } else if (energy == 1 && vec) {
-            sum += ISA(node_vec_energy)(p, st, cf, spat, i);
-        } else if (energy == 1) {
-            sum += node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
-        } else if (vec) {
-            double ev = 0.0;
-            if (!ISA(node_vec)(p, st, cf, spat, i, frac, en, &ev)) {
-                /* a bond may break: node_force decides; if none did, the energy pass still
-                 * takes this node's lanes */
-                double e_i = 0.0;
-                sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm, en, &e_i);
-                if (en && !all_set(st->alive + p->off[i], p->off[i + 1] - p->off[i]))
-                    ev = e_i;
-            }
-            esum += ev;
-        } else {
-            double e_i = 0.0;
-            sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm, en, &e_i);
-            esum += e_i;
-        }
+        sum += ISA(range_node)(p, st, cf, i, energy, frac, law, therm, &esum);
         i++;
     }
-    if (en)
+    if (energy == 2)
         *e = esum;
     return sum;
 }
