@@ -68,6 +68,29 @@ ALWAYS_INLINE void ISA(bond_fast)(const struct pattern *fs, size_t k, v8d r2, v8
     ISA(add_force)(g, ex, ey, ez, fx, fy, fz);
 }
 
+/* 1 / |eta| (*ir) from r2 = |eta|^2 and the stretch |eta| / |xi| - 1 less the thermal stretch
+ * (*tt, with therm: alpha ((theta_i + theta_j) / 2 - theta0), theta_j at tj) to *s. */
+ALWAYS_INLINE void ISA(bond_stretch)(v8d r2, double il, v8d ti, const double *tj, double alpha,
+                                     double theta0, const int law, const int therm, v8d *ir,
+                                     v8d *s, v8d *tt)
+{
+    v8d r;
+    if (law == LAW_VISCO) {
+        /* |eta| correctly rounded: the previous stretch is recomputed the same way with one
+         * instruction (1 / |eta| from rsqrt and a third-order step) */
+        r = VSQRT(r2);
+        *ir = 1.0 / r;
+    } else {
+        VRSQRT(r2, r, *ir); /* r = |eta|, ir = 1 / |eta| */
+    }
+    *s = VFMS(r, vset1(il), vset1(1.0));
+    *tt = vzero();
+    if (therm) {
+        *tt = alpha * (0.5 * (ti + vload(tj)) - theta0);
+        *s -= *tt;
+    }
+}
+
 /* Viscoelastic bond k: d_new = E d + G ds from the history hv (stored back where keep); viscous
  * dissipation c_1 d ds_b with d at the step midpoint and ds_b = ds - (d_new - d), a breaking bond's
  * its stored energy (*dis); the force factor w (c_inf s + c_1 d_new) / |eta| (0 where a
@@ -355,21 +378,9 @@ ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const
                            &ei);
             continue;
         }
-        v8d r, ir;
-        if (law == LAW_VISCO) {
-            /* |eta| correctly rounded: the previous stretch is recomputed the same way with one
-             * instruction (1 / |eta| from rsqrt and a third-order step) */
-            r = VSQRT(r2);
-            ir = 1.0 / r;
-        } else {
-            VRSQRT(r2, r, ir); /* r = |eta|, ir = 1 / |eta| */
-        }
-        v8d s = VFMS(r, vset1(il), vset1(1.0));
-        v8d tt = vzero(); /* thermal stretch */
-        if (therm) {
-            tt = alpha * (0.5 * (ti + vload(theta + i0 + d)) - theta0);
-            s -= tt;
-        }
+        v8d ir, s, tt;
+        const double *tj = therm ? theta + i0 + d : NULL; /* theta may be NULL without heat */
+        ISA(bond_stretch)(r2, il, ti, tj, alpha, theta0, law, therm, &ir, &s, &tt);
         if (law == LAW_ELASTIC) {
             /* thermal: force c s w / r, the stretch tracked as above */
             if (frac)
