@@ -34,6 +34,14 @@ struct blk {
     size_t i0;
     int lane_lo;
 };
+
+/* The viscoelastic pattern arrays (struct pattern's hc1, half, wci, wc1, ewci, ewc1) and
+ * coefficients as block_force holds them: the history store may alias the pattern and the
+ * coefficients, so their fields are read once. */
+struct vpat {
+    const double *hc1, *half, *wci, *wc1, *ewci, *ewc1;
+    double E, G, c_inf, c_1;
+};
 #endif
 
 /* Adds the bond force g eta (g per lane) to the block's sums. */
@@ -95,16 +103,16 @@ ALWAYS_INLINE void ISA(bond_stretch)(v8d r2, double il, v8d ti, const double *tj
  * dissipation c_1 d ds_b with d at the step midpoint and ds_b = ds - (d_new - d), a breaking bond's
  * its stored energy (*dis); the force factor w (c_inf s + c_1 d_new) / |eta| (0 where a
  * bond breaks, to *g). The node loop's expressions regrouped (fused, pattern products). */
-ALWAYS_INLINE void ISA(bond_visco)(const struct pattern *fs, const struct coef *cf, size_t k,
+ALWAYS_INLINE void ISA(bond_visco)(const struct vpat *fs, size_t k,
                                    double *hv, v8d s, v8d sprev, v8d ir, v8l brk, v8l keep,
                                    const int any_brk, const int en, v8d *ei, v8d *dis, v8d *g)
 {
     const v8d dold = vload(hv);
     const v8d ds = s - sprev;
-    const v8d dnew = VFMA(vset1(cf->E), dold, cf->G * ds);
+    const v8d dnew = VFMA(vset1(fs->E), dold, fs->G * ds);
     *dis = fs->hc1[k] * (dold + dnew) * (ds - (dnew - dold));
     if (any_brk)
-        *dis = vsel(brk, fs->half[k] * 0.5 * (cf->c_inf * s * s + cf->c_1 * dnew * dnew), *dis);
+        *dis = vsel(brk, fs->half[k] * 0.5 * (fs->c_inf * s * s + fs->c_1 * dnew * dnew), *dis);
     vstore(hv, vsel(keep, dnew, dold));
     if (en) {
         /* block_energy()'s expressions, from the new d (a block whose bond breaks here takes
@@ -341,6 +349,11 @@ ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const
     const size_t m = (size_t)(VB - lane_lo);
     const size_t hq0 = p->off[i0 + (size_t)lane_lo] - (size_t)lane_lo;
     double *h1p = law == LAW_VISCO ? st->d : st->s_p;
+    const ptrdiff_t *restrict delta = fs->delta;
+    const double *restrict pil = fs->il;
+    const struct vpat vp = {fs->hc1,  fs->half, fs->wci, fs->wc1, fs->ewci,
+                            fs->ewc1, cf->E,    cf->G,   cf->c_inf, cf->c_1};
+    const double s0 = cf->s0;
     v8l newl = vzero_l();
     for (int l = lane_lo; l < VB; l++)
         newl[l] = -1;
@@ -360,8 +373,8 @@ ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const
     v8d smin = vzero() + 1e300; /* pel: the smallest */
     int brk_seen = 0;           /* en, history laws: a bond broke in this call */
     for (size_t k = 0; k < K; k++) {
-        const ptrdiff_t d = fs->delta[k];
-        const double il = fs->il[k];
+        const ptrdiff_t d = delta[k];
+        const double il = pil[k];
         const v8d ex = vload(X + i0 + d) - xi;
         const v8d ey = vload(Y + i0 + d) - yi;
         const v8d ez = vload(Z + i0 + d) - zi;
@@ -390,7 +403,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const
         }
         v8l brk, keep; /* the new lanes' history is kept, not that of a breaking bond */
         const int any_brk =
-            ISA(bond_breaks)(st->alive, b0, K, k, lane_lo, s, cf->s0, newl, frac, &brk, &keep);
+            ISA(bond_breaks)(st->alive, b0, K, k, lane_lo, s, s0, newl, frac, &brk, &keep);
         v8d dis = vzero();
         const size_t hq = hq0 + m * k;
         if (en)
@@ -400,7 +413,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const
             ISA(visco_prev)(Xp, n, i0, d, xpi, ypi, zpi, il, &sprev);
             if (therm)
                 sprev -= tt;
-            ISA(bond_visco)(fs, cf, k, h1p + hq, s, sprev, ir, brk, keep, any_brk, en, &ei, &dis,
+            ISA(bond_visco)(&vp, k, h1p + hq, s, sprev, ir, brk, keep, any_brk, en, &ei, &dis,
                             &g);
             ISA(add_force)(g, ex, ey, ez, &fx, &fy, &fz);
             di += dis;
