@@ -128,8 +128,13 @@ static int dr_stop(struct mem *M)
                  sv->max_steps, S->t, S->residual);
         return DR_NOT_CONVERGED;
     }
-    if (*M->run->cancel)
-        return DR_CANCELED; /* a volatile read: checked every step, a cancel is never late */
+    /* A cancel (a volatile read, every step) stops the fine level only: a coarse relaxation (the
+     * grid sequencing's, or a multigrid correction's) runs to its end, so that the fine level's
+     * next step, where the cancel is honoured and the checkpoint written, has exactly the state
+     * an uninterrupted run has there. A correction cut short would be dropped and would turn
+     * the corrections off for the rest of the relaxation: the resumed run would then differ. */
+    if (*M->run->cancel && !M->sq.coarse)
+        return DR_CANCELED;
     if ((S->steps & 15) == 0) {
         if (sv->timeout > 0 && vl_wall_seconds() - M->run->t_start > sv->timeout) {
             snprintf(S->why, sizeof S->why, "wall-time limit of %g s reached at step %ld (relative residual %.3g)",
