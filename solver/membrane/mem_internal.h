@@ -195,6 +195,10 @@ void mem_restore_motion(struct mem *M);
 void mem_set_temperature(struct mem *M, double t);
 int mem_dead_groups(struct mem *M);
 void mem_build_dead_loads(struct mem *M);
+/* Boundary segment k under traction load L: 0 when L does not act on it, else its end nodes
+ * (a, b) and its vector d = X_b - X_a with length len. */
+int mem_traction_segment(const struct vl_mem_grid *g, const struct vl_load *L, size_t k,
+                         int32_t *a, int32_t *b, double d[2], double *len);
 double mem_dead_work(const struct mem *M, const double *x_from);
 
 /* mem_react.c */

@@ -113,6 +113,19 @@ void mem_set_temperature(struct mem *M, double t)
 
 /* Dead nodal loads at full load: tractions per reference length on boundary segments (half to
  * each end) and gravity rho h g on the lumped nodal areas. */
+int mem_traction_segment(const struct vl_mem_grid *g, const struct vl_load *L, size_t k,
+                         int32_t *a, int32_t *b, double d[2], double *len)
+{
+    if (L->edge != VL_EDGE_ALL && g->seg_edge[k] != L->edge)
+        return 0;
+    *a = g->segs[2 * k];
+    *b = g->segs[2 * k + 1];
+    d[0] = g->X[2 * *b] - g->X[2 * *a];
+    d[1] = g->X[2 * *b + 1] - g->X[2 * *a + 1];
+    *len = hypot(d[0], d[1]);
+    return 1;
+}
+
 /* The group of dead loads with this ramp (groups are made by mem_dead_groups()). */
 static double *dead_group(struct mem *M, double ramp)
 {
@@ -151,11 +164,11 @@ void mem_build_dead_loads(struct mem *M)
                             : NULL;
         if (L->type == VL_LOAD_TRACTION) {
             for (size_t k = 0; k < g->n_segs; k++) {
-                if (L->edge != VL_EDGE_ALL && g->seg_edge[k] != L->edge)
+                int32_t a, b;
+                double dd[2], len;
+                if (!mem_traction_segment(g, L, k, &a, &b, dd, &len))
                     continue;
-                int32_t a = g->segs[2 * k], b = g->segs[2 * k + 1];
-                double dx = g->X[2 * b] - g->X[2 * a], dy = g->X[2 * b + 1] - g->X[2 * a + 1];
-                double len = hypot(dx, dy);
+                const double dx = dd[0], dy = dd[1];
                 double t[3];
                 if (L->has_normal) {
                     /* outward normal of a segment with the domain on its left */

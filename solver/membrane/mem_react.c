@@ -23,11 +23,11 @@ static void react_load_totals(struct mem *M)
         t[0] = t[1] = t[2] = 0;
         if (L->type == VL_LOAD_TRACTION) {
             for (size_t k = 0; k < g->n_segs; k++) {
-                if (L->edge != VL_EDGE_ALL && g->seg_edge[k] != L->edge)
+                int32_t a, b;
+                double dd[2], len;
+                if (!mem_traction_segment(g, L, k, &a, &b, dd, &len))
                     continue;
-                int32_t a = g->segs[2 * k], b = g->segs[2 * k + 1];
-                double dx = g->X[2 * b] - g->X[2 * a], dy = g->X[2 * b + 1] - g->X[2 * a + 1];
-                double len = hypot(dx, dy);
+                const double dx = dd[0], dy = dd[1];
                 t[0] += L->has_normal ? L->normal * dy : len * L->vec[0];
                 t[1] += L->has_normal ? -L->normal * dx : len * L->vec[1];
                 t[2] += L->has_normal ? 0 : len * L->vec[2];
