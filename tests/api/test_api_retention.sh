@@ -1,7 +1,8 @@
 #!/bin/sh
 # SPDX-License-Identifier: MIT
-# test_api_retention.sh: removal of finished jobs' data. By age (retention_age 2 s, a pass
-# every 0.2 s): a finished job's row and folder go (then 404), while a job running and one
+# test_api_retention.sh: removal of finished jobs' data. By age (retention_age 6 s, a pass
+# every 0.2 s; the age is long enough that a poll through the validating proxy on a loaded
+# machine still sees the quick job succeeded before it goes): a finished job's row and folder go (then 404), while a job running and one
 # queued the whole time stay, and the metrics count it (reason age) and report the bytes the
 # job folders hold (checked against du's apparent size). By size (retention_max_bytes = 2.5
 # finished job folders): after three quick jobs the oldest one goes, the two newest stay.
@@ -10,7 +11,7 @@
 . "$(dirname "$0")/lib.sh"
 
 D=$TMP/d
-printf 'retention_age = 2s\nretention_interval = 0.2\n' >"$TMP/age.conf"
+printf 'retention_age = 6s\nretention_interval = 0.2\n' >"$TMP/age.conf"
 start_daemon "$D" --workers 1 --config "$TMP/age.conf"
 submit "$SPECS/quick.json"
 Q=$JOB
@@ -23,12 +24,12 @@ submit "$SPECS/quick.json"
 W=$JOB
 check "a job waits queued" [ "$(job_field "$W" .state)" = queued ]
 n=0
-while [ -d "$D/jobs/$Q" ] && [ $n -lt 60 ]; do n=$((n + 1)); sleep 0.1; done
+while [ -d "$D/jobs/$Q" ] && [ $n -lt 120 ]; do n=$((n + 1)); sleep 0.1; done
 check "past the age: the folder is gone" [ ! -d "$D/jobs/$Q" ]
 req GET "/v1/jobs/$Q"
 expect_problem "past the age: the job is gone" 404
 check "the row is gone" [ "$(sqlite3 "$D/velum.db" "SELECT count(*) FROM jobs WHERE id='$Q'")" = 0 ]
-sleep 2.5
+sleep 6.5
 check "the running job is untouched" [ "$(job_field "$S" .state)" = running ]
 check "the queued job is untouched" [ "$(job_field "$W" .state)" = queued ]
 check "their folders stay" [ -d "$D/jobs/$S" ] && [ -d "$D/jobs/$W" ]

@@ -49,7 +49,9 @@ expect "submit the long job" 202
 J=$JOB
 check "job starts" wait_state "$J" running 15
 n=0
-while [ $n -lt 100 ] && [ "$(job_field "$J" '.progress.step')" = 0 ]; do
+# the daemon gives an ETA once the job is past 0.1 % (docs/api.md): on a loaded machine the
+# first progress line can come before that
+while [ $n -lt 300 ] && [ "$(job_field "$J" '.progress.fraction > 0.001')" != true ]; do
     n=$((n + 1))
     sleep 0.1
 done
