@@ -45,20 +45,24 @@ struct vl_mem_grid {
      * energies; the gather through node_ref makes the sums independent of the thread count
      * (vl_mem_directional_rows keeps its sub-triangle normals in cell_force) */
     double *cell_force, *cell_energy;
-    /* curved prescribed edges (vl_mem_grid_arcs; all NULL / 0 until it is called): the
-     * sub-triangles whose edge is a chord of a circular edge with prescribed positions take the
-     * true cell, chord to arc, by Green's theorem: F = sum_k x_k (x) g_k + F0 with F0 = w M,
-     * M the in-plane linear part of the edge's prescribed motion and w = dA / A the segment's
-     * signed area over the true area. cell_arc[c] is -1 or the slot of cell c in arc_F0
-     * (n_cells); arc_F0 holds VL_MEM_QP x 6 entries per slot (the columns f1, f2 of F0 of each
-     * sub-triangle, zero off the arcs). Arc j lies on segment arc_seg[j], in sub-triangle
-     * arc_q[j] of cell arc_cell[j], with weight arc_w[j]. */
+    /* curved prescribed edges (vl_mem_grid_arcs; all NULL / 0 until it is called): a cell with
+     * an edge on a circle with prescribed positions becomes a curved quadrilateral (its bilinear
+     * map plus a blend onto the arc), and its four slots hold four quadrature points instead of
+     * sub-triangles (grad, qp_area, qp_X): F = sum_k x_k (x) g_k + F0 with F0 = sum_e M_e G_e,
+     * M_e the in-plane linear part of edge e's prescribed motion and G_e (2 x 2) the gradient of
+     * the blend. cell_arc[c] is -1 or the slot of cell c in arc_F0 (n_cells); arc_F0 holds
+     * VL_MEM_QP x 6 entries per slot (the columns f1, f2 of F0 at each point). Arc j lies on
+     * segment arc_seg[j], edge arc_q[j] (corner q to q + 1) of cell arc_cell[j]; arc_w holds its
+     * G at each point (VL_MEM_QP x 4, row-major), arc_M its current M (6, as
+     * vl_mem_grid_arc_motion takes it), arc_next the next arc of the same cell (a ring). */
     size_t n_arcs, n_arc_slots;
     int32_t *cell_arc;
     double *arc_F0;
     int32_t *arc_seg, *arc_cell;
     uint8_t *arc_q;
     double *arc_w;
+    double *arc_M;
+    int32_t *arc_next;
 };
 
 /* Builds the grid of the scene's geometry. Owns its arrays (vl_mem_grid_free). */
@@ -68,16 +72,18 @@ void vl_mem_grid_free(struct vl_mem_grid *grid);
 
 /* Exact geometry of curved edges with prescribed positions (docs/membrane.md, "Curved
  * prescribed edges"). For every boundary segment s with prescribed[s] != 0 that is a chord of a
- * circular edge (a disk's outer edge; an annulus's inner and outer edges), the sub-triangle on
- * it is extended to the true cell bounded by the arc: its area becomes A + dA (dA the signed
- * area between chord and arc), its gradients scale by A / (A + dA), and its F gains
- * F0 = dA / (A + dA) M, set by vl_mem_grid_arc_motion (M = identity until then). Nodal areas
+ * circular edge (a disk's outer edge; an annulus's inner and outer edges), the cell on it becomes
+ * a curved quadrilateral bounded by a parabola that holds the circular segment's area: its
+ * bilinear field on the curved cell, integrated by a 4-point degree-3 rule in the cell's four
+ * slots, with F0 from the edge's motion (vl_mem_grid_arc_motion; M = identity until then).
+ * Affine motions give F = M at every point, the areas sum to the true area, a homogeneous stress
+ * leaves no force on free nodes, and the force stays the energy's exact gradient. Nodal areas
  * (loads, masses) stay the polygon's: the segment's material is held by the edge. Call once,
  * after vl_mem_grid_build; rectangles and free edges are left alone. */
 int vl_mem_grid_arcs(const struct vl_geometry *geo, const uint8_t *prescribed,
                      struct vl_mem_grid *grid, struct vl_error *err);
-/* Sets F0 of arc j from the linear part M (3 x 2, column-major: M[0..2] = M e1, M[3..5] =
- * M e2) of its edge's prescribed motion x = M X + b. */
+/* Sets the linear part M (3 x 2, column-major: M[0..2] = M e1, M[3..5] = M e2) of the prescribed
+ * motion x = M X + b of arc j's edge, and F0 of its cell from the motions of all its arcs. */
 void vl_mem_grid_arc_motion(struct vl_mem_grid *grid, size_t j, const double M[6]);
 
 /* Grid sequencing: 1 when the geometry's cells can be halved into a nested coarse grid (every

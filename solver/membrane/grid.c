@@ -35,6 +35,8 @@ void vl_mem_grid_free(struct vl_mem_grid *g)
     free(g->arc_cell);
     free(g->arc_q);
     free(g->arc_w);
+    free(g->arc_M);
+    free(g->arc_next);
     memset(g, 0, sizeof *g);
 }
 

@@ -206,7 +206,7 @@ TEST(vector_cells_match_general)
 }
 
 /* One case of vector_cells_match_general; arcs: the outer edge prescribed, so the rim cells'
- * sub-triangles carry the curved edge's constant part F0 (vl_mem_grid_arcs; a stretch M = 1.02 I
+ * quadrature points carry the curved edge's constant part F0 (vl_mem_grid_arcs; a stretch M = 1.02 I
  * of the edge, so F0 is not the reference's) in both passes. */
 static void vector_cells_case(int arcs)
 {

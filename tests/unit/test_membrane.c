@@ -332,16 +332,19 @@ TEST(prolongation_is_exact_for_affine_fields)
     }
 }
 
-/* Curved prescribed edges (vl_mem_grid_arcs): the sub-triangles take the true area (the disk's
- * pi R^2, the annulus's pi (b^2 - a^2), where the polygon misses (2 pi / n)^2 / 6 of it); an
- * affine motion x = M X + b prescribed on the arcs gives F = M exactly on every sub-triangle,
- * arcs included (Green's theorem over the true cell), so interior forces vanish; and the force
- * stays the exact gradient of the energy with F0 != 0. */
+/* Curved prescribed edges (vl_mem_grid_arcs): the curved cells' quadrature takes the true area
+ * (the disk's pi R^2, the annulus's pi (b^2 - a^2), where the polygon misses (2 pi / n)^2 / 6
+ * of it; the degree-3 rule integrates det J exactly, to rounding); an affine motion x = M X + b
+ * prescribed on the arcs gives F = M exactly at every point, curved cells included
+ * (isoparametric: sum_k X_k (x) g_k + G = I), and the rule integrates grad N exactly, so
+ * interior forces vanish (the patch test); and the force stays the exact gradient of the
+ * energy with F0 != 0. */
 TEST(curved_edges_true_geometry)
 {
-    enum vl_shape shapes[2] = {VL_SHAPE_DISK, VL_SHAPE_ANNULUS};
-    for (int s = 0; s < 2; s++) {
-        struct vl_geometry geo = geometry(shapes[s], 3, 12);
+    /* the third case, an annulus of one ring, has cells with both edges curved */
+    enum vl_shape shapes[3] = {VL_SHAPE_DISK, VL_SHAPE_ANNULUS, VL_SHAPE_ANNULUS};
+    for (int s = 0; s < 3; s++) {
+        struct vl_geometry geo = geometry(shapes[s], s == 2 ? 1 : 3, 12);
         struct vl_mem_grid g;
         struct vl_mat_plan plan;
         struct vl_mem_material m = nh_material();
