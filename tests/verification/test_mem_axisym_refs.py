@@ -28,21 +28,25 @@ the C), and the 422 past the inflation's limit point.
    the test's own: q(lam0) by bisection on the Python shooting on a golden-section search, to
    1e-6 (the C finds the maximum on 200-step shots: ~1e-9; 1e-6 allows for both searches'
    flat optimum, where q moves by ~(d lam)^2).
-3. Studies over geometry.cells [16,64], [32,128], [64,256] with hencky_svk (issue 24's SVK disk:
-   a 0.2 m, E 3 GPa, nu 0.3, h 50 um, 50 Pa), and over [16,64], [32,128] with inflated_disk at
+3. Studies over geometry.cells [8,32] .. [64,256] with hencky_svk (issue 24's SVK disk:
+   a 0.2 m, E 3 GPa, nu 0.3, h 50 um, 50 Pa), and over [8,32] .. [32,128] with inflated_disk at
    p a/(mu h) = 1.0 and 1.5 (the full [4,16]..[64,256] studies are in bench/accuracy.sh,
-   docs/accuracy.md; the inflation's 64x256 row, orders 1.91 and 1.97 there, would add 25 s and
+   docs/accuracy.md; the inflation's 64x256 row, order 1.97 there at both loads, would add 25 s and
    no check the 32x128 row does not make). Asserted: the centre
    deflection's error against the exact value falls > 3x per halving of the cells (order > 1.58:
    the scheme is second order, 4x; a reference with a modelling floor, as `hencky` is, makes the
-   ratio fall towards 1); the inflated disk's observed l2 order >= 1.8 (issue 24; 1.82 and 1.95 measured);
-   hencky_svk's l2 order rises from step to step and is >= 1.7 at the finest. The issue's 1.8 is
-   not reached there (1.79 measured), and not because of the reference or the error measure:
-   nine tenths of l2^2 lie in the outer quarter of the radius, as a step in the deflection at
-   the clamp that the curved-edge term of the clamped rim triangles makes (an O(h) slope error
-   in one strip of cells) and that falls only 3.0x, 3.5x per halving; builds without that term
-   give orders 2.00 here (docs/accuracy.md, "Where the hencky_svk error lives";
-   bench/axisym_error_profile.py prints the profiles).
+   ratio fall towards 1), and every observed l2 order is >= 1.8 (issue 24's requirement for the
+   three finest steps of its [4,16] .. [64,256] study: the test's orders are those steps'). Why
+   1.8 is the bound a second-order scheme must meet here and a defect must fail: the error is
+   e(h) = C h^2 (1 + c h + ...), so the order observed between h and h/2 is
+   2 - log2((1 + c h) / (1 + c h / 2)) = 2 - c h / (2 ln 2) + O(h^2), a deficit that halves with
+   every halving of the cells; the curved rim cell (docs/membrane.md, "Curved prescribed edges")
+   gives 1.70, 1.85, 1.93, 1.96 on [4,16] .. [64,256] (deficits 0.30, 0.15, 0.07, 0.04: the
+   halving), so >= 1.8 holds from [16,64] on with the 16x64 step's margin 0.05 and the later
+   steps' 0.13, 0.16. A defect in a strip of cells, as the one-point curved-edge term of the
+   sub-triangle scheme had (the rim slope scaled by h_T / (h_T + 4 s / 3): relative O(h) in a
+   strip one cell wide), competes with the interior error and showed 1.07, 1.56, 1.79 on the same
+   steps: it fails the bound.
 """
 
 import json
@@ -204,8 +208,9 @@ def check_limit(c):
 def check_studies(c):
     print("3. studies (the full ones: bench/accuracy.sh)")
     svk = svk_spec(50 * 0.2 / (3e9 * 5e-5), 0.3, True)
-    cases = [("hencky_svk", svk, None, [[16, 64], [32, 128], [64, 256]])] + [
-        ("inflated_disk q %g" % q, rubber_spec(q), 1.8, [[16, 64], [32, 128]]) for q in (1.0, 1.5)]
+    cases = [("hencky_svk", svk, 1.8, [[8, 32], [16, 64], [32, 128], [64, 256]])] + [
+        ("inflated_disk q %g" % q, rubber_spec(q), 1.8, [[8, 32], [16, 64], [32, 128]])
+        for q in (1.0, 1.5)]
     specs = []
     for label, spec, _, grids in cases:
         spec["solver"] = {"tolerance": 1e-10, "max_steps": 2000000}
@@ -226,12 +231,8 @@ def check_studies(c):
             c.check(e1 / e2 > 3, "%s: the centre deflection error falls only %.2fx to %s"
                     % (label, e1 / e2, g))
         orders = [row["order"] for row in rows[1:]]
-        if min_order is not None:
-            for o, g in zip(orders, grids[1:]):
-                c.check(o >= min_order, "%s: observed l2 order %.2f < %.1f at %s" % (label, o, min_order, g))
-        else:
-            c.check(orders[1] > orders[0] and orders[1] >= 1.7,
-                    "%s: observed l2 orders %s do not rise to >= 1.7" % (label, orders))
+        for o, g in zip(orders, grids[1:]):
+            c.check(o >= min_order, "%s: observed l2 order %.2f < %.1f at %s" % (label, o, min_order, g))
 
 
 def main():

@@ -16,12 +16,14 @@ the error on [32, 128] now that the clamped edge has its true circular geometry
 (docs/membrane.md, "Curved prescribed edges"), so orders are measured against the SVK value.
 Centre stress sigma(0) = C_sigma E q^(2/3) from Foeppl's shooting is printed for information.
 
-Tolerance: 1 % on [8, 32] and finer (issue 2). The scheme is second order on this smooth problem;
-asserted: observed order > 1.5 between successive grids from [16, 64] on. On the coarser pairs
-the order is printed, not asserted: with the polygon's area deficit gone the leading error is
-small (3e-4 at [8, 32]) and changes sign between [4, 16] and [8, 32] (the interior error and the
-next-order terms cancel there), so an order from those pairs measures the cancellation, not the
-scheme (docs/verification.md has the table). DR tolerance 1e-9: changing it to 1e-10 moves w0 by
+Tolerance: 1 % on [8, 32] and finer (issue 2). The scheme is second order on this smooth problem,
+with the clamped rim in curved cells (docs/membrane.md, "Curved prescribed edges"): asserted, the
+observed order of the centre deflection is above 1.8 between every pair of successive grids from
+[4, 16] on. Why 1.8: an error C h^2 (1 + c h + ...) shows the order 2 - c h / (2 ln 2) + O(h^2)
+between h and h/2, and the measured 2.00-2.03 (docs/verification.md has the table) leave room for
+|c h| up to 0.28 on the coarsest pair, while a first-order defect in a strip of cells (the
+one-point curved-edge term before the curved cells: 2.06, 1.11, 1.80, 1.95 on the same pairs)
+fails it. DR tolerance 1e-9: changing it to 1e-10 moves w0 by
 < 1e-7 (relative).
 """
 
@@ -36,9 +38,9 @@ from test_mem_common import (Checks, failed, hencky_shoot, hencky_svk_shoot, loa
 NUS = (0.3, 0.45)
 GRIDS = {0.3: ([4, 16], [8, 32], [16, 64], [32, 128], [64, 256]), 0.45: ([4, 16], [8, 32], [16, 64], [32, 128])}
 ACCURACY_GRIDS = ([8, 32], [16, 64], [32, 128], [64, 256])  # the 1 % applies from [8, 32] up
-ORDER_FROM = [16, 64]  # orders asserted between successive grids from here on (see above)
+ORDER_FROM = [4, 16]  # orders asserted between successive grids from here on (see above)
 TOL = 0.01
-MIN_ORDER = 1.5
+MIN_ORDER = 1.8
 ANCHOR_W0 = 3.0329498418e-2  # w0/a, SVK, q = 1e-4, nu = 0.3: bench/anchors/fenics/ref_values.json
 
 

@@ -15,18 +15,25 @@ first ratio (4) differs from the others (2), so the second level uses the last t
    `error` = |value - reference| / |reference|.
 2. Accuracy against the SVK shooting (test_mem_common.hencky_svk_shoot, independent of the
    solver), not against the report's reference: that is Foeppl-Hencky, which differs from the SVK
-   membrane the solver models by 2.1e-5 at this load, 200 times the second level's error. The
-   error is C2 h^2 + C4 h^4 + ... (the clamped edge is exact, docs/membrane.md "Curved prescribed
-   edges"); measured at commit ee50ab1 (relative errors of the centre deflection):
-     plain      [8,32] +3.39e-4, [16,64] +1.58e-4, [32,128] +4.52e-5, [64,256] +1.17e-5
-     order 2    pairs ending at 16/32/64 rings: +9.71e-5, +7.73e-6, +5.35e-7 (ratio 14.5 ~ 2^4)
-     first level in the report (p observed 1.75 over the last three rows): -2.52e-6
-     second, 4 rows (q observed 3.63): -9.5e-8; 3 rows (q = 4): +5.6e-8
-   Asserted, each with a margin of about 2 on the measured ratio:
-     |first level| < |finest plain| / 2          (measured 4.6)
-     |second| < |order-2 value of the last pair| / 2.5  (measured 5.6 with 4 rows, 9.6 with 3)
-     |second| < |first level| / 10               (measured 26 and 45)
-     |second| < 2e-7                             (measured 9.5e-8 and 5.6e-8)
+   membrane the solver models by 2.1e-5 at this load, a thousand times the second level's
+   error. Measured at commit e74d991 (the curved rim cell, docs/membrane.md "Curved prescribed
+   edges"; relative errors of the centre deflection):
+     plain      [4,16] +3.07e-3, [8,32] +7.56e-4, [16,64] +1.89e-4, [32,128] +4.72e-5,
+                [64,256] +1.18e-5 (4.0x per halving: C2 h^2 with a small remainder)
+     order 2    pairs ending at 16/32/64 rings: -5.13e-7, +9.74e-8, +2.14e-8 (ratio 4.5 at the
+                end: the remainder after h^2 is not C4 h^4 on these grids)
+     first level in the report (p observed 1.998 over the last three rows): -3.95e-9 (at DR's
+                share, below)
+     second (q = 4 assumed, also with 4 rows: the observed q is outside [3, 5]): +1.64e-8
+   Asserted:
+     |first level| < |finest plain| / 2          (measured 3000)
+     |second| < |order-2 value of the last pair| (measured 1.3): with the order-2 values
+        R0, R1 of one sign and R0 / R1 = rho in (1, 31), S = R1 + (R1 - R0) / 15 has
+        |S| = |R1| |1 - (rho - 1) / 15| < |R1|: the second level can only gain on them. That it
+        gains 10x or more, as it did when the remainder was C4 h^4 (the one-point curved-edge
+        term before e74d991: order-2 values falling 14.5x, second level 26-45x under the first),
+        is a property of the expansion, not of the formulas, and no longer asserted.
+     |second| < 2e-7                             (measured 1.6e-8)
    DR tolerance 1e-10 for every row: going from 1e-9 to 1e-10 moves the finest row by 1e-8 and the
    second level by 4e-10 (relative), so at 1e-10 DR's share is well under 1e-9, a hundredth of the
    smallest error asserted (1e-11 is below the residual's rounding floor at [64,256]: no
@@ -49,8 +56,7 @@ STUDIES = {"four rows": [[8, 32], [16, 64], [32, 128], [64, 256]],
 DR_TOL = 1e-10
 EXACT = 1e-12          # report vs formulas (17 digits written)
 FIRST_OVER_PLAIN = 2.0
-SECOND_OVER_ORDER2 = 2.5
-SECOND_OVER_FIRST = 10.0
+SECOND_OVER_ORDER2 = 1.0
 SECOND_MAX = 2e-7
 
 
@@ -137,8 +143,6 @@ def main():
                 % (name, e_first, FIRST_OVER_PLAIN, e_plain))
         c.check(e_second < e_o2 / SECOND_OVER_ORDER2, "%s: second level %.3e not %g times under the order-2 "
                 "value %.3e" % (name, e_second, SECOND_OVER_ORDER2, e_o2))
-        c.check(e_second < e_first / SECOND_OVER_FIRST, "%s: second level %.3e not %g times under the first "
-                "level %.3e" % (name, e_second, SECOND_OVER_FIRST, e_first))
         c.check(e_second < SECOND_MAX, "%s: second level error %.3e >= %.1e" % (name, e_second, SECOND_MAX))
     c.done()
 
