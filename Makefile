@@ -46,7 +46,8 @@ SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
             solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \
             solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c \
             $(wildcard solver/material/law_*.c) $(wildcard solver/models/*.c) \
-            solver/mesh/outline.c solver/peri/lattice_region.c
+            solver/mesh/outline.c solver/peri/lattice_region.c \
+            solver/mesh/msh.c solver/mesh/mesh_shape.c # imported meshes
 SPEC_SRC += solver/peri/bond_law.c $(wildcard solver/peri/bondlaw_*.c) # the bond law registry
 SPEC_OBJ := $(patsubst %.c,$(BUILD)/obj/nomp/%.o,$(SPEC_SRC)) $(BUILD)/obj/nomp/gen/schema.o
 SPEC_LIB := $(BUILD)/libvelum-spec.a

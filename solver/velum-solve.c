@@ -46,6 +46,18 @@ static void print_error(const struct vl_error *err)
         fprintf(stderr, "velum-solve: %s\n", err->msg);
 }
 
+/* The folder of the spec's path ("." for a bare name), truncated to len. */
+static void spec_folder(const char *path, char *dir, size_t len)
+{
+    const char *slash = strrchr(path, '/');
+    if (slash == NULL)
+        snprintf(dir, len, ".");
+    else if (slash == path)
+        snprintf(dir, len, "/");
+    else
+        snprintf(dir, len, "%.*s", (int)(slash - path), path);
+}
+
 static void usage(void)
 {
     fprintf(stderr,
@@ -227,7 +239,13 @@ int main(int argc, char **argv)
     struct vl_problems probs;
     vl_problems_init(&probs);
     struct vl_scene *sc = NULL;
-    int rc = vl_scene_parse(text, len, &sc, &probs, &err);
+    /* an imported mesh: "file" relative to the spec's folder, "sha256" from meshes/ there
+     * (the layout of a service's job folder) */
+    char dir[4096], store[4096 + 8];
+    spec_folder(spec_path, dir, sizeof dir);
+    snprintf(store, sizeof store, "%s/meshes", dir);
+    struct vl_mesh_source src = {dir, store, 0};
+    int rc = vl_scene_parse_source(text, len, &src, &sc, &probs, &err);
     free(text);
     if (rc == VL_ESPEC) {
         code = print_problems(spec_path, &probs);

@@ -124,6 +124,8 @@ struct vl_peri_plan {
     double origin[2];  /* lattice offset (rectangles: centring of the node rows) */
     const struct vl_region *region; /* region shapes: the scene's outline (borrowed: the scene
                                        outlives its plan); NULL for the built-in shapes */
+    const struct vl_mesh_shape *mesh; /* mesh shapes: the imported mesh (borrowed as region);
+                                         NULL for every other shape */
     double damping;    /* mass-proportional damping rate zeta (1/s); 0 = none */
     int threads;
     struct vl_peri_bend *bend; /* bending pairs (VL_PERI_BENDING only, else NULL); owned */

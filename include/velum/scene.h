@@ -30,11 +30,14 @@
 #define VL_SPEC_MAX_DEPTH 32
 
 enum vl_model { VL_MODEL_MEMBRANE, VL_MODEL_PERIDYNAMIC };
-enum vl_shape { VL_SHAPE_RECTANGLE, VL_SHAPE_DISK, VL_SHAPE_ANNULUS, VL_SHAPE_REGION };
+enum vl_shape { VL_SHAPE_RECTANGLE, VL_SHAPE_DISK, VL_SHAPE_ANNULUS, VL_SHAPE_REGION,
+                VL_SHAPE_MESH };
 /* Edges (node sets of the boundary). VL_EDGE_CORNERS (membrane rectangles) is the four corner
  * nodes, for corner-tensioned sheets; a Velum extension of contract 3. */
 enum vl_edge { VL_EDGE_LEFT, VL_EDGE_RIGHT, VL_EDGE_BOTTOM, VL_EDGE_TOP, VL_EDGE_OUTER,
                VL_EDGE_INNER, VL_EDGE_ALL, VL_EDGE_CORNERS, VL_EDGE_COUNT };
+
+struct vl_mesh_shape; /* velum/mesh_shape.h */
 
 struct vl_notch {
     double from[2], to[2];
@@ -50,6 +53,8 @@ struct vl_geometry {
     int n_notches;
     struct vl_notch notches[VL_MAX_NOTCHES];
     struct vl_region region;          /* region: outline, holes, sizes (velum/region.h) */
+    struct vl_mesh_shape *mesh;       /* mesh: the imported mesh (velum/mesh_shape.h); owned by
+                                         the scene, NULL for every other shape */
 };
 
 /* Membrane constitutive laws (physics.md 1.3), registered in velum/law.h. The constants name
@@ -232,6 +237,20 @@ int vl_scene_parse(const char *text, size_t len, struct vl_scene **out,
 int vl_scene_from_json(const json_t *doc, struct vl_scene **out, struct vl_problems *probs,
                        struct vl_error *err);
 void vl_scene_free(struct vl_scene *s);
+
+/* Where the `mesh` shape's file and sha256 references are looked up (docs/job-spec.md,
+ * "Imported meshes"). Without a source (vl_scene_parse) only inline meshes are read. */
+struct vl_mesh_source {
+    const char *dir;       /* "file" is relative to this folder (the spec's); NULL: "file" is
+                              refused (a service reads no paths of its clients) */
+    const char *store;     /* "sha256": the file <store>/<sha256>.msh; NULL: refused */
+    size_t max_bytes;      /* largest mesh file read (0: VL_MESH_MAX_BYTES) */
+};
+#define VL_MESH_MAX_BYTES (256u << 20)
+/* vl_scene_parse with a mesh source (borrowed; NULL as vl_scene_parse). */
+int vl_scene_parse_source(const char *text, size_t len, const struct vl_mesh_source *src,
+                          struct vl_scene **out, struct vl_problems *probs,
+                          struct vl_error *err);
 
 /* Reference area of the sheet's shape (m^2), notches not subtracted. */
 double vl_geometry_area(const struct vl_geometry *g);

@@ -207,6 +207,7 @@ static double bump(const struct vl_peri_plan *p, size_t i)
         return sin(PI * (r - p->size[0]) / (p->size[1] - p->size[0]));
     }
     case VL_SHAPE_REGION:
+    case VL_SHAPE_MESH:
         return vl_peri_region_bump(p, x, y);
     }
     return 0.0;

@@ -71,6 +71,7 @@ static int inside(enum vl_shape shape, const double size[2], double x, double y)
         return r2 >= size[0] * size[0] && r2 < size[1] * size[1];
     }
     case VL_SHAPE_REGION: /* vl_peri_region_inside (lattice_region.c) */
+    case VL_SHAPE_MESH:
         return 0;
     }
     return 0;
@@ -109,6 +110,7 @@ static double edge_distance(const struct vl_peri_plan *p, enum vl_edge e, double
             return fmin(p->size[1] - r, r - p->size[0]);
         return HUGE_VAL;
     case VL_SHAPE_REGION: /* segments, not edges: vl_peri_region_mask */
+    case VL_SHAPE_MESH:
         return HUGE_VAL;
     }
     return HUGE_VAL;
@@ -148,6 +150,7 @@ static double edge_length(const struct vl_peri_plan *p, enum vl_edge e)
             return 2.0 * PI * p->size[1];
         return 2.0 * PI * (p->size[0] + p->size[1]);
     case VL_SHAPE_REGION:
+    case VL_SHAPE_MESH:
         return vl_peri_region_length(p, 0);
     }
     return 0.0;
@@ -217,7 +220,8 @@ static int crosses(const double a[2], const double b[2], const struct vl_notch *
 
 static int notched(const struct vl_scene *s, const double a[2], const double b[2])
 {
-    if (s->geom.shape == VL_SHAPE_REGION && vl_peri_region_blocks(&s->geom.region, a, b))
+    if ((s->geom.shape == VL_SHAPE_REGION || s->geom.shape == VL_SHAPE_MESH) &&
+        vl_peri_region_blocks(&s->geom, a, b))
         return 1;
     for (int k = 0; k < s->geom.n_notches; k++) {
         const struct vl_notch *n = &s->geom.notches[k];
@@ -239,7 +243,7 @@ static int make_nodes(struct vl_peri_plan *p, struct vl_error *err)
     long i0, i1, j0, j1;
     double ox = 0.0;
     double oy = 0.0;
-    if (p->shape == VL_SHAPE_REGION) {
+    if (vl_peri_region_on(p)) {
         vl_peri_region_box(p, &i0, &i1, &j0, &j1, &ox, &oy);
     } else if (p->shape == VL_SHAPE_RECTANGLE) {
         long nx = lround(p->size[0] / dx);
@@ -271,7 +275,7 @@ static int make_nodes(struct vl_peri_plan *p, struct vl_error *err)
             for (long i = i0; i <= i1; i++) {
                 double x = ox + (double)i * dx;
                 double y = oy + (double)j * dx;
-                if (p->shape == VL_SHAPE_REGION ? !vl_peri_region_inside(p, x, y)
+                if (vl_peri_region_on(p) ? !vl_peri_region_inside(p, x, y)
                                                 : (p->shape != VL_SHAPE_RECTANGLE &&
                                                    !inside(p->shape, p->size, x, y)))
                     continue;
@@ -449,7 +453,8 @@ static int bonds_from_map(struct vl_peri_plan *p, const struct vl_scene *s,
         at[q] = -1;
     for (size_t i = 0; i < p->n; i++)
         at[(size_t)gj[i] * (size_t)gw + (size_t)gi[i]] = (int32_t)i;
-    const int notches = s->geom.n_notches > 0 || s->geom.shape == VL_SHAPE_REGION;
+    const int notches = s->geom.n_notches > 0 || s->geom.shape == VL_SHAPE_REGION ||
+                        s->geom.shape == VL_SHAPE_MESH;
     size_t cut = 0;
     for (int pass = 0; pass < 2; pass++) {
         size_t total = 0;
@@ -546,7 +551,7 @@ static int bonds_from_cells(struct vl_peri_plan *p, const struct vl_scene *s,
                         int32_t c = sc->cls_of[di * di + dj * dj];
                         if (c < 0)
                             continue;
-                        if ((s->geom.n_notches > 0 || p->region != NULL) && notched(s, xi, &p->X[2 * j])) {
+                        if ((s->geom.n_notches > 0 || vl_peri_region_on(p)) && notched(s, xi, &p->X[2 * j])) {
                             nrem++;
                             continue;
                         }
@@ -703,7 +708,7 @@ static int make_traction(struct vl_peri_plan *p, const struct vl_load *ld, struc
     uint8_t *mask = vl_calloc(p->n, 1);
     if (mask == NULL)
         return VL_FAIL(err, VL_ENOMEM, "out of memory");
-    size_t m = p->region != NULL ? vl_peri_region_mask(p, ld->segment, 0.0, mask)
+    size_t m = vl_peri_region_on(p) ? vl_peri_region_mask(p, ld->segment, 0.0, mask)
                                  : vl_peri_edge_mask(p, ld->edge, 0.0, mask);
     pl->n_nodes = m;
     pl->nodes = vl_malloc_array(m, sizeof *pl->nodes);
@@ -713,7 +718,7 @@ static int make_traction(struct vl_peri_plan *p, const struct vl_load *ld, struc
         return VL_FAIL(err, VL_ENOMEM, "out of memory");
     }
     double L = m == 0           ? 0.0
-               : p->region != NULL ? vl_peri_region_length(p, ld->segment) / (double)m
+               : vl_peri_region_on(p) ? vl_peri_region_length(p, ld->segment) / (double)m
                                    : edge_length(p, ld->edge) / (double)m;
     size_t k = 0;
     for (size_t i = 0; i < p->n; i++) {
@@ -722,7 +727,7 @@ static int make_traction(struct vl_peri_plan *p, const struct vl_load *ld, struc
         pl->nodes[k] = (int32_t)i;
         if (ld->has_normal) {
             double nrm[2];
-            if (p->region != NULL)
+            if (vl_peri_region_on(p))
                 vl_peri_region_normal(p, ld->segment, p->X[2 * i], p->X[2 * i + 1], nrm);
             else
                 edge_normal(p, ld->edge, p->X[2 * i], p->X[2 * i + 1], nrm);
@@ -801,6 +806,9 @@ static int plan_geometry(struct vl_peri_plan *p, const struct vl_scene *s, struc
         break;
     case VL_SHAPE_REGION:
         p->region = &s->geom.region;
+        break;
+    case VL_SHAPE_MESH:
+        p->mesh = s->geom.mesh;
         break;
     }
 cleanup:
@@ -901,7 +909,7 @@ static int plan_boundaries(struct vl_peri_plan *p, const struct vl_scene *s, str
         pb->angle = bc->angle;
         pb->period = bc->period;
         memset(mask, 0, p->n);
-        if (p->region != NULL)
+        if (vl_peri_region_on(p))
             vl_peri_region_mask(p, bc->segment, bc->depth, mask);
         else
             vl_peri_edge_mask(p, bc->edge, bc->depth, mask);

@@ -1,5 +1,7 @@
 /* SPDX-License-Identifier: MIT */
-/* peri/lattice_region.h: the peridynamic lattice on a `region` shape (lattice.c's hooks). */
+/* peri/lattice_region.h: the peridynamic lattice on a `region` shape or an imported `mesh`
+ * (lattice.c's hooks). On a mesh, a segment is a physical curve group (1 + its index; 0 = the
+ * whole boundary) and the outline is the mesh's boundary (velum/mesh_shape.h). */
 #ifndef VELUM_PERI_LATTICE_REGION_H
 #define VELUM_PERI_LATTICE_REGION_H
 
@@ -12,13 +14,15 @@
  * the outline: cell centres ((i + 1/2) dx), so an outline along multiples of dx, the common
  * case, has no node on it and a sheet symmetric about an axis through the origin has a
  * symmetric lattice. */
+/* Is the plan's shape a region or a mesh (the shapes these hooks serve)? */
+int vl_peri_region_on(const struct vl_peri_plan *p);
 void vl_peri_region_box(const struct vl_peri_plan *p, long *i0, long *i1, long *j0, long *j1,
                         double *ox, double *oy);
 /* Is (x, y) a node of the sheet (inside the outline, outside the holes)? */
 int vl_peri_region_inside(const struct vl_peri_plan *p, double x, double y);
 /* Does the bond a-b leave the sheet (cross the outline or a hole)? Such bonds are absent, as
  * across a notch: a hole narrower than the horizon, or a re-entrant corner, is not bridged. */
-int vl_peri_region_blocks(const struct vl_region *r, const double a[2], const double b[2]);
+int vl_peri_region_blocks(const struct vl_geometry *g, const double a[2], const double b[2]);
 /* Nodes of a segment (1 + index; 0 = every segment): distance below max(depth, spacing). Sets
  * mask[i] = 1 for those, returns how many it set. */
 size_t vl_peri_region_mask(const struct vl_peri_plan *p, int segment, double depth,

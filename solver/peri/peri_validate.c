@@ -7,6 +7,7 @@
 #include "griffith.h"
 #include "peri_wave.h"
 #include "velum/mesh.h"
+#include "velum/mesh_shape.h"
 #include "velum/peri.h"
 #include "velum/run.h"
 
@@ -33,6 +34,8 @@ static int point_inside(const struct vl_geometry *g, double x, double y)
         return r2 > g->inner_radius * g->inner_radius && r2 < g->outer_radius * g->outer_radius;
     case VL_SHAPE_REGION:
         return vl_outline_inside(&g->region, x, y);
+    case VL_SHAPE_MESH:
+        return vl_mesh_shape_inside(g->mesh, x, y);
     }
     return 0;
 }
@@ -50,6 +53,10 @@ static int over_sheet(const struct vl_geometry *g, double x, double y, double R)
     case VL_SHAPE_REGION: {
         double lo[2], hi[2];
         vl_outline_bbox(&g->region, lo, hi);
+        return x > lo[0] - R && x < hi[0] + R && y > lo[1] - R && y < hi[1] + R;
+    }
+    case VL_SHAPE_MESH: {
+        const double *lo = g->mesh->lo, *hi = g->mesh->hi;
         return x > lo[0] - R && x < hi[0] + R && y > lo[1] - R && y < hi[1] + R;
     }
     }

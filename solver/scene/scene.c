@@ -17,7 +17,9 @@
 #include <string.h>
 
 #include "jschema.h"
+#include "scene_mesh.h"
 #include "scene_region.h"
+#include "velum/mesh_shape.h"
 #include "velum/model.h"
 #include "velum/reference.h"
 
@@ -158,8 +160,8 @@ static void read_layer(const json_t *o, struct vl_layer *L)
 
 static void read_geometry(const json_t *g, struct vl_geometry *G)
 {
-    static const char *const shapes[] = {"rectangle", "disk", "annulus", "region"};
-    G->shape = (enum vl_shape)lookup(str(g, "shape"), shapes, 4);
+    static const char *const shapes[] = {"rectangle", "disk", "annulus", "region", "mesh"};
+    G->shape = (enum vl_shape)lookup(str(g, "shape"), shapes, 5);
     G->width = num(g, "width", 0);
     G->height = num(g, "height", 0);
     G->radius = num(g, "radius", 0);
@@ -880,8 +882,8 @@ static void check_reference(const struct vl_scene *s, struct vl_problems *p)
     }
 }
 
-static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *probs,
-                     struct vl_error *err, int depth);
+static int parse_doc(json_t *doc, const struct vl_mesh_source *src, struct vl_scene **out,
+                     struct vl_problems *probs, struct vl_error *err, int depth);
 
 /* 1 when none of the first n problems lies in one of the top-level sections keys (NULL-ended);
  * a problem at the root ("") taints everything. */
@@ -932,7 +934,7 @@ static void check_study(const struct vl_scene *s, struct vl_problems *p, int dep
         vl_problems_init(&inner);
         struct vl_scene *sub = NULL;
         struct vl_error e = {0};
-        int rc = parse_doc(variant, &sub, &inner, &e, depth + 1);
+        int rc = parse_doc(variant, NULL, &sub, &inner, &e, depth + 1);
         if (rc == VL_ESPEC) {
             for (size_t k = 0; k < inner.n; k++)
                 vl_problems_add(p, ptr, "with %s = this value: %s: %s", path,
@@ -996,8 +998,8 @@ bad:
 }
 
 /* Takes a reference to doc. */
-static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *probs,
-                     struct vl_error *err, int depth)
+static int parse_doc(json_t *doc, const struct vl_mesh_source *src, struct vl_scene **out,
+                     struct vl_problems *probs, struct vl_error *err, int depth)
 {
     int rc = VL_OK;
     struct vl_scene *s = NULL;
@@ -1037,8 +1039,12 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
     extract(s);
     if (sections_clean(probs, n_struct, k_geometry))
         check_geometry(s, probs);
+    if (sections_clean(probs, n_struct, k_geometry) && s->geom.shape == VL_SHAPE_MESH)
+        VL_CHECK(vl_scene_mesh_load(s, src, probs, err)); /* the imported mesh (scene_mesh.c) */
     if (sections_clean(probs, n_struct, k_edges) && s->geom.shape == VL_SHAPE_REGION)
         vl_scene_region_check(s, probs); /* segments, their names, the outline (scene_region.c) */
+    else if (s->geom.shape == VL_SHAPE_MESH && sections_clean(probs, n_struct, k_edges))
+        vl_scene_mesh_check(s, probs); /* groups named by conditions and loads */
     else if (sections_clean(probs, n_struct, k_edges))
         check_edges(s, probs);
     if (sections_clean(probs, n_struct, k_clamp))
@@ -1077,11 +1083,18 @@ cleanup:
 int vl_scene_from_json(const json_t *doc, struct vl_scene **out, struct vl_problems *probs,
                        struct vl_error *err)
 {
-    return parse_doc((json_t *)doc, out, probs, err, 0);
+    return parse_doc((json_t *)doc, NULL, out, probs, err, 0);
 }
 
 int vl_scene_parse(const char *text, size_t len, struct vl_scene **out,
                    struct vl_problems *probs, struct vl_error *err)
+{
+    return vl_scene_parse_source(text, len, NULL, out, probs, err);
+}
+
+int vl_scene_parse_source(const char *text, size_t len, const struct vl_mesh_source *src,
+                          struct vl_scene **out, struct vl_problems *probs,
+                          struct vl_error *err)
 {
     *out = NULL;
     if (len > VL_SPEC_MAX_BYTES) {
@@ -1119,7 +1132,7 @@ int vl_scene_parse(const char *text, size_t len, struct vl_scene **out,
         json_decref(doc);
         return VL_FAIL(err, VL_ESPEC, "spec is not an object");
     }
-    int rc = parse_doc(doc, out, probs, err, 0);
+    int rc = parse_doc(doc, src, out, probs, err, 0);
     json_decref(doc);
     return rc;
 }
@@ -1129,6 +1142,7 @@ void vl_scene_free(struct vl_scene *s)
     if (s == NULL)
         return;
     json_decref(s->spec);
+    vl_scene_mesh_free(s);
     free(s);
 }
 
@@ -1144,6 +1158,8 @@ double vl_geometry_area(const struct vl_geometry *g)
         return pi * (g->outer_radius * g->outer_radius - g->inner_radius * g->inner_radius);
     case VL_SHAPE_REGION:
         return vl_region_area(&g->region);
+    case VL_SHAPE_MESH:
+        return g->mesh != NULL ? g->mesh->area : 0.0;
     }
     return 0.0;
 }

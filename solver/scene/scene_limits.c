@@ -8,9 +8,17 @@
 
 #include "velum/model.h"
 
+#include "scene_mesh.h"
+
 double vl_scene_memory_estimate(const struct vl_scene *s, const char **pointer)
 {
     const struct vl_model_def *model = vl_model_get(s->model);
     *pointer = model->size_pointer;
-    return VL_RUN_BASE_BYTES + model->bytes_estimate(s);
+    if (s->geom.shape != VL_SHAPE_MESH)
+        return VL_RUN_BASE_BYTES + model->bytes_estimate(s);
+    double mesh = vl_scene_mesh_bytes(s); /* an imported mesh: its own arrays too */
+    double run = model->bytes_estimate(s);
+    if (mesh > run)
+        *pointer = "/geometry/mesh";
+    return VL_RUN_BASE_BYTES + run + mesh;
 }

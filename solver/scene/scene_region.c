@@ -6,6 +6,8 @@
 
 #include "scene_region.h"
 
+#include "scene_mesh.h"
+
 #include "velum/mesh.h"
 
 #include <math.h>
@@ -299,6 +301,8 @@ void vl_scene_region_check(struct vl_scene *s, struct vl_problems *p)
 
 const char *vl_scene_bc_edge_name(const struct vl_scene *s, int b)
 {
+    if (s->geom.shape == VL_SHAPE_MESH)
+        return vl_scene_mesh_bc_name(s, b);
     if (s->geom.shape != VL_SHAPE_REGION)
         return vl_edge_name(s->bcs[b].edge);
     int k = s->bcs[b].segment;
