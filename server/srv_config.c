@@ -22,6 +22,7 @@ void srv_config_defaults(struct srv_config *c)
     c->executor = SRV_EXEC_LOCAL;
     c->max_queued = SRV_DEFAULT_MAX_QUEUED;
     c->max_body = SRV_DEFAULT_MAX_BODY;
+    c->max_mesh = SRV_DEFAULT_MAX_MESH;
     c->http_threads = 0;
     c->conn_limit = SRV_DEFAULT_CONN_LIMIT;
     c->per_ip_limit = SRV_DEFAULT_PER_IP_LIMIT;
@@ -337,6 +338,11 @@ int srv_config_set(struct srv_config *c, const char *key, const char *value, str
         if (parse_size(v, &s) != 0 || s < 1024 || s > SRV_MAX_BODY_LIMIT)
             BAD("expected a size from 1K to 1G");
         c->max_body = s;
+    } else if (strcmp(key, "max_mesh_bytes") == 0) {
+        uint64_t s;
+        if (parse_size(v, &s) != 0 || s < 1024 || s > SRV_MAX_BODY_LIMIT)
+            BAD("expected a size from 1K to 1G");
+        c->max_mesh = s;
     } else if (strcmp(key, "http_threads") == 0) {
         if (parse_long(v, 0, SRV_MAX_HTTP_THREADS, &l) != 0)
             BAD("expected an integer 0..256 (0 = auto)");
@@ -450,6 +456,7 @@ static const char *flag_key(const char *flag)
         {"--listen", "listen"},         {"--data", "data"},
         {"--workers", "workers"},       {"--executor", "executor"},
         {"--max-queued", "max_queued"}, {"--max-body", "max_body"},
+        {"--max-mesh-bytes", "max_mesh_bytes"},
         {"--token-file", "token_file"}, {"--log-format", "log_format"},
         {"--tokens-file", "tokens_file"},
         {"--log-level", "log_level"},   {"--solver", "solver"},

@@ -18,6 +18,7 @@
 #define SRV_DEFAULT_DATA "./var"
 #define SRV_DEFAULT_MAX_QUEUED 10000
 #define SRV_DEFAULT_MAX_BODY (1u << 20)
+#define SRV_DEFAULT_MAX_MESH (64u << 20) /* an uploaded mesh (PUT /v1/meshes/{sha256}) */
 #define SRV_DEFAULT_MAX_ATTEMPTS 3
 #define SRV_DEFAULT_CONN_LIMIT 1024
 #define SRV_DEFAULT_PER_IP_LIMIT 256
@@ -53,6 +54,7 @@ struct srv_config {
     enum srv_executor executor;
     long max_queued;
     uint64_t max_body;         /* bytes */
+    uint64_t max_mesh;         /* bytes of an uploaded mesh (max_mesh_bytes) */
     int http_threads;          /* 0 = auto */
     int conn_limit, per_ip_limit, conn_timeout;
     char token_file[SRV_PATH_MAX]; /* "" = no authentication */

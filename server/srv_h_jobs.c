@@ -404,7 +404,8 @@ static enum MHD_Result h_submit(struct srv_req *r, struct MHD_Connection *c)
     made_dir = 1;
     /* not fsynced: the database holds the spec, and the supervisor rewrites a missing or
      * different spec.json (durably) before it starts the job */
-    if (vl_file_write(dir, "spec.json", r->body, r->len, 0, &ferr) != VL_OK) {
+    if (vl_file_write(dir, "spec.json", r->body, r->len, 0, &ferr) != VL_OK ||
+        srv_meshes_copy(r->h, sc, dir, &ferr) != VL_OK) {
         vl_error_frame(&ferr, VL_EIO, __func__, __LINE__);
         ret = srv_server_error(r, c, "spec.json", &ferr);
         goto done;

@@ -121,6 +121,7 @@ static int sweep_write(struct srv_http *h, struct sweep_build *b, struct vl_erro
                            b->ids[k], strerror(errno));
         b->made_dirs = k + 1;
         VL_CHECK(vl_file_write(dir, "spec.json", b->specs[k], b->jobs[k].spec_len, 0, err));
+        VL_CHECK(srv_meshes_copy_text(h, b->specs[k], b->jobs[k].spec_len, dir, err));
     }
 cleanup:
     return rc;

@@ -133,6 +133,21 @@ json_t *srv_time_or_null(int64_t ms);
 /* FNV-1a of a string (the caches' slot). */
 uint64_t srv_path_hash(const char *s);
 
+/* ---- imported meshes (srv_h_meshes.c) ---- */
+
+/* vl_scene_parse with the service's mesh store as the source of "sha256" meshes ("file" is
+ * refused: the service reads no paths of its clients). */
+int srv_meshes_parse_spec(struct srv_http *h, const char *text, size_t len,
+                          struct vl_scene **out, struct vl_problems *probs,
+                          struct vl_error *err);
+/* Gives the job folder job_dir its own copy of the stored mesh sc names (job_dir/meshes/
+ * <sha256>.msh, a hard link where it can be); nothing for other scenes. */
+int srv_meshes_copy(struct srv_http *h, const struct vl_scene *sc, const char *job_dir,
+                    struct vl_error *err);
+/* The same for a spec's text (validated before: a sweep's variants). */
+int srv_meshes_copy_text(struct srv_http *h, const char *text, size_t len, const char *job_dir,
+                         struct vl_error *err);
+
 /* ---- the job-resource cache (srv_h_jobs.c) ---- */
 
 /* Drops id's cached resource (NULL: all); the queue's writer calls it after a commit. */

@@ -286,7 +286,7 @@ int srv_check_spec(struct srv_http *h, const char *text, size_t len, struct vl_s
                       struct vl_problems *probs, struct vl_error *err)
 {
     struct vl_scene *sc = NULL;
-    int rc = vl_scene_parse(text, len, &sc, probs, err);
+    int rc = srv_meshes_parse_spec(h, text, len, &sc, probs, err); /* srv_h_meshes.c */
     uint64_t limit = h->app->cfg->memory_limit;
     if (rc == VL_OK && limit > 0) {
         /* a run that cannot fit the workers' memory limit is refused now, not queued to fail
@@ -351,6 +351,14 @@ static enum MHD_Result unauthorized(struct srv_req *r, struct MHD_Connection *c)
     return srv_respond(r, c, 401, resp);
 }
 
+/* The largest body a route reads: max_mesh for an uploaded mesh, else max_body. */
+static uint64_t body_limit(const struct srv_req *r)
+{
+    const struct srv_route *rt = r->m.route;
+    return rt != NULL && (rt->flags & SRV_ROUTE_RAW) ? r->h->app->cfg->max_mesh
+                                                      : r->h->app->cfg->max_body;
+}
+
 static enum MHD_Result dispatch(struct srv_req *r, struct MHD_Connection *c, const char *method)
 {
     const struct srv_match *m = &r->m;
@@ -374,7 +382,7 @@ static enum MHD_Result dispatch(struct srv_req *r, struct MHD_Connection *c, con
     if (r->upload && r->too_big)
         return srv_problem(r, c, 413, "payload-too-large", "Request body too large",
                            "the body is over the limit of %llu bytes",
-                           (unsigned long long)r->h->app->cfg->max_body);
+                           (unsigned long long)body_limit(r));
     return m->route->handler(r, c);
 }
 
@@ -384,6 +392,7 @@ static enum MHD_Result dispatch(struct srv_req *r, struct MHD_Connection *c, con
 static int early_refusal(struct srv_req *r, struct MHD_Connection *c, const char *method,
                          enum MHD_Result *ret)
 {
+    int raw = (r->m.route->flags & SRV_ROUTE_RAW) != 0;
     if (!authorized(r, c)) {
         *ret = unauthorized(r, c);
         return 1;
@@ -391,7 +400,7 @@ static int early_refusal(struct srv_req *r, struct MHD_Connection *c, const char
     if (!role_ok(r, c, method, ret))
         return 1;
     const char *ct = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Content-Type");
-    if (!srv_is_json_type(ct)) {
+    if (!raw && !srv_is_json_type(ct)) {
         *ret = srv_problem(r, c, 415, "unsupported-media-type", "Unsupported media type",
                            "send the job spec as Content-Type: application/json (got %s)",
                            ct ? ct : "none");
@@ -401,10 +410,10 @@ static int early_refusal(struct srv_req *r, struct MHD_Connection *c, const char
     if (cl != NULL) {
         char *end = NULL;
         unsigned long long n = strtoull(cl, &end, 10);
-        if (end != cl && n > r->h->app->cfg->max_body) {
+        if (end != cl && n > body_limit(r)) {
             *ret = srv_problem(r, c, 413, "payload-too-large", "Request body too large",
                                "the body is %llu bytes; the limit is %llu bytes", n,
-                               (unsigned long long)r->h->app->cfg->max_body);
+                               (unsigned long long)body_limit(r));
             return 1;
         }
     }
@@ -426,7 +435,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         r->t0 = srv_mono();
         *ctx = r;
         srv_route_match(url, method, &r->m);
-        r->upload = r->m.method_ok && (r->m.route->flags & SRV_ROUTE_BODY) != 0;
+        r->upload = r->m.method_ok &&
+                    (r->m.route->flags & (SRV_ROUTE_BODY | SRV_ROUTE_RAW)) != 0;
         if (r->upload) {
             enum MHD_Result ret;
             if (early_refusal(r, c, method, &ret))
@@ -446,7 +456,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         if (!r->upload || r->too_big) {
             return r->seen > DRAIN_CEILING ? MHD_NO : MHD_YES;
         }
-        if (r->len + n > h->app->cfg->max_body) {
+        if (r->len + n > body_limit(r)) {
             r->too_big = 1;
             free(r->body);
             r->body = NULL;

@@ -30,6 +30,8 @@ typedef enum MHD_Result (*srv_handler_fn)(struct srv_req *r, struct MHD_Connecti
 enum {
     SRV_ROUTE_BODY = 1u, /* the request carries a JSON body (read up to max_body) */
     SRV_ROUTE_REST = 2u, /* the last parameter takes the rest of the path */
+    SRV_ROUTE_RAW = 4u,  /* the request carries a body of any media type, read up to max_mesh
+                            (an uploaded mesh) */
 };
 
 struct srv_route {
