@@ -628,6 +628,7 @@ const char *srv_config_usage(void)
 {
     return "usage: velumd [--config FILE] [--listen ADDR:PORT] [--data DIR] [--workers N]\n"
            "              [--executor local|slurm] [--max-queued N] [--max-body SIZE]\n"
+           "              [--max-mesh-bytes SIZE]\n"
            "              [--token-file FILE] [--tokens-file FILE]\n"
            "              [--log-format logfmt|json] [--log-level info|debug]\n"
            "              [--solver PATH] [--http-threads N] [--job-timeout SECONDS]\n"

@@ -46,6 +46,7 @@ LAYERS = {
     "include/velum/mesh.h": "laws",
     "include/velum/mesh_msh.h": "laws",
     "include/velum/mesh_gmsh.h": "laws",
+    "include/velum/mesh_shape.h": "laws",
     "solver/mesh/": "laws",
     "include/velum/membrane.h": "models",
     "include/velum/peri.h": "models",
@@ -112,6 +113,11 @@ KNOWN = {
     ("solver/scene/scene_region.c", "include/velum/mesh.h"):
         "the spec reader checks a region's outline (crossings, holes inside) with the mesh "
         "layer's geometry, as it asks the models for their checks; needs a validation registry",
+    ("solver/scene/scene_mesh.c", "include/velum/mesh_shape.h"):
+        "the spec reader reads and checks an imported mesh (geometry.mesh) with the mesh layer, "
+        "as it checks a region's outline; needs a validation registry",
+    ("solver/scene/scene.c", "include/velum/mesh_shape.h"):
+        "the area of an imported mesh's sheet (vl_geometry_area) is the mesh layer's sum",
     ("solver/peri/peri_run.c", "include/velum/output.h"):
         "the peridynamic run loop writes result.h5 and result.xdmf itself",
     ("solver/peri/peri_run.c", "include/velum/preview.h"):
