@@ -3,7 +3,7 @@
 # test_openapi_proxy.sh: the daemon's requests and answers against docs/openapi.json, checked by
 # Prism (npm @stoplight/prism-cli, `prism proxy`, validating requests and responses). The API
 # tests of VELUM_PROXY_TESTS (default: basic, auth, jobs, security and the service suites:
-# priority, roles, sweeps, retention, webhooks, history: every route, status and
+# priority, roles, sweeps, retention, webhooks, history; meshes: every route, status and
 # problem type they reach) run unchanged with VELUM_PROXY=1, so that lib.sh puts a Prism in front
 # of every daemon they start and sends their requests through it (lib.sh's proxy_route says
 # which few go straight to the daemon and why); each must still pass. Then the routes those
@@ -16,7 +16,7 @@
 . "$(dirname "$0")/npm.sh"
 need_npm
 
-TESTS=${VELUM_PROXY_TESTS:-test_api_basic test_api_auth test_api_jobs test_security test_api_priority test_api_roles test_api_sweeps test_api_retention test_api_webhooks test_api_history}
+TESTS=${VELUM_PROXY_TESTS:-test_api_basic test_api_auth test_api_jobs test_security test_api_priority test_api_roles test_api_sweeps test_api_retention test_api_webhooks test_api_history test_api_meshes}
 # The suites run VELUM_PROXY_JOBS at a time (default 3): each has its own daemon, proxy, ports
 # and temporary folder, and most of their time is Prism starting and answering (waiting, not
 # CPU), so three lanes take about a third of the time of one on two cores.
