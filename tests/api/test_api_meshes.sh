@@ -11,7 +11,8 @@
 # file path, an unknown group, or a membrane on a mesh are 422 with the pointer; inline msh and
 # msh_base64 validate; a job on the stored mesh runs, its folder holds its own copy of the mesh,
 # and its result.h5 holds the clipped lattice: the nodes of velum-solve's built-in rectangle of
-# the same size, bitwise; a mesh over the memory limit is 422 at /geometry/mesh.
+# the same size, bitwise; the jobs of a sweep on it get their own copies and succeed; a mesh
+# over the memory limit is 422 at /geometry/mesh.
 . "$(dirname "$0")/lib.sh"
 
 command -v gmsh >/dev/null || { echo "gmsh is not installed (config/packages/test.txt)"; exit 77; }
@@ -199,6 +200,18 @@ for k in ('mesh/reference', 'mesh/area', 'fields/position', 'fields/displacement
     assert numpy.array_equal(a[k][()], b[k][()]), k
 assert a['mesh/reference'].shape[0] == 800, a['mesh/reference'].shape
 " "$TMP/mesh.h5" "$TMP/rect/result.h5"
+# ---- a sweep over the stored mesh: every job gets its own copy
+jq -n --slurpfile b "$TMP/job.json" '{name: "mesh sweep", base: $b[0],
+    parameters: [{pointer: "/material/young", values: [2.0e9, 3.0e9]}]}' >"$TMP/sweep.json"
+req POST /v1/sweeps -H "$A" -H 'Content-Type: application/json' --data-binary "@$TMP/sweep.json"
+expect "a sweep on the stored mesh" 202
+SWEEP=$(jf .id)
+req GET "/v1/jobs?sweep=$SWEEP" -H "$R"
+for j in $(jf '.jobs[].id'); do
+    check "sweep job $j has its own copy" cmp -s "$M/plate.msh" "$D/jobs/$j/meshes/$SHA.msh"
+    check "sweep job $j succeeds" wait_as_ok "$j"
+done
+check "the sweep made two jobs" [ "$(jf '.jobs | length')" = 2 ]
 stop_daemon
 
 # ---- a mesh over the memory limit (the run's base and this mesh's arrays)

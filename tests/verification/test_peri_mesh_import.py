@@ -100,6 +100,31 @@ def rectangle(tmp):
               % (rgot.get("nodes"), rref.get("nodes"), nb[0], nb[1]))
 
 
+def traction(tmp):
+    """A normal traction on the group right against the built-in right edge: the same nodes get
+    the same forces up to the rounding of the group's length (a sum of chord lengths, 1e-16
+    relative each) and so the same motion up to that rounding grown by a few hundred steps of a
+    linear, stable integrator: displacements equal to 1e-9 of their largest value."""
+    base = {"name": "pulled", "model": "peridynamic",
+            "geometry": {"shape": "rectangle", "width": 0.02, "height": 0.01, "spacing": 0.0005},
+            "material": {"law": "bond_based", "young": 2.0e9, "density": 1200,
+                         "thickness": 1.0e-4},
+            "boundary": [{"edge": "left", "type": "fixed"}],
+            "loads": [{"type": "traction", "edge": "right", "normal": 200.0}],
+            "solver": {"end_time": 2e-5},
+            "output": {"fields": ["displacement"], "frames": 2}}
+    ref, _ = run(base, tmp, "pull_rect")
+    spec = json.loads(json.dumps(base))
+    spec["geometry"] = {"shape": "mesh", "mesh": {"file": "plate.msh"}, "spacing": 0.0005}
+    got, _ = run(spec, tmp, "pull_mesh")
+    a, b = ref["fields/displacement"][-1], got["fields/displacement"][-1]
+    scale = np.abs(a).max()
+    err = np.abs(a - b).max() / scale
+    check("a traction on the group right pulls as on the built-in edge",
+          scale > 0 and err <= 1e-9 and a[:, 0].max() > 0,
+          "max |u_mesh - u_rect| / max |u| = %.3g (largest u_x %.3g m)" % (err, a[:, 0].max()))
+
+
 def coupon_geo(path, lc):
     """The example's outline and hole as a gmsh .geo with one physical curve per segment."""
     ex = json.load(open(EXAMPLE))
@@ -230,6 +255,7 @@ def main():
         return 77
     with tempfile.TemporaryDirectory() as tmp:
         rectangle(tmp)
+        traction(tmp)
         coupon(tmp)
         bad_inputs(tmp)
     print("all checks passed" if not fails else "%d check(s) failed" % len(fails))
