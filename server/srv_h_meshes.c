@@ -12,6 +12,7 @@
 #include "srv_handler.h"
 
 #include <errno.h>
+#include <stdio.h>
 #include <fcntl.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -56,6 +57,32 @@ static json_t *summary(const char *sha, size_t bytes, const struct vl_mesh *m)
                      groups);
 }
 
+/* Writes dir/name durably and atomically under a name of its own first, so that two uploads
+ * of the same mesh at once never share a temporary: each renames its whole file into place. */
+static int put_file(const char *dir, const char *name, const char *data, size_t len,
+                    struct vl_error *err)
+{
+    char id[SRV_ID_LEN + 1], own[SRV_ID_LEN + 16], from[SRV_PATH_BYTES + 96],
+        to[SRV_PATH_BYTES + 96];
+    if (srv_id_new(id) != 0)
+        return VL_FAIL(err, VL_EIO, "cannot make a name for the upload");
+    snprintf(own, sizeof own, "up-%s", id);
+    if (srv_fmt(from, sizeof from, "%s/%s", dir, own) != 0 ||
+        srv_fmt(to, sizeof to, "%s/%s", dir, name) != 0)
+        return VL_FAIL(err, VL_EIO, "mesh path too long");
+    int rc = vl_file_write_atomic(dir, own, data, len, err);
+    if (rc != VL_OK)
+        return rc;
+    if (rename(from, to) != 0) {
+        int e = errno;
+        unlink(from);
+        return VL_FAIL(err, VL_EIO, "cannot rename %s to %s: %s", from, to, strerror(e));
+    }
+    if (vl_fsync_dir(dir) != 0)
+        return VL_FAIL(err, VL_EIO, "cannot fsync %s: %s", dir, strerror(errno));
+    return VL_OK;
+}
+
 /* Checks and stores the body as the mesh sha (its hash, checked by the caller). 201 when new,
  * 200 when it was there already, 422 for a file that is not a mesh Velum takes. */
 static enum MHD_Result store(struct srv_req *r, struct MHD_Connection *c, const char *sha)
@@ -86,7 +113,7 @@ static enum MHD_Result store(struct srv_req *r, struct MHD_Connection *c, const 
     snprintf(name, sizeof name, "%s.msh", sha);
     snprintf(path, sizeof path, "%s/%s", dir, name);
     int had = stat(path, &st) == 0 && (uint64_t)st.st_size == r->len;
-    if (!had && vl_file_write_atomic(dir, name, body, r->len, &err) != VL_OK) {
+    if (!had && put_file(dir, name, body, r->len, &err) != VL_OK) {
         ret = srv_server_error(r, c, "mesh store", &err);
         goto done;
     }

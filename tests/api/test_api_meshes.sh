@@ -5,8 +5,9 @@
 # binary .msh 4.1, physical curves bottom, right, top, left), a finer one over the upload limit,
 # one in format 2.2, one of two squares apart, one with a named line inside the sheet, one with
 # a triangle turned over. Checked: PUT /v1/meshes/{sha256} stores (201), again is idempotent
-# (200), a body under another hash is 422 hash-mismatch, bad files are 422 invalid-mesh naming
-# what is wrong, a body over max_mesh_bytes is 413, GET/HEAD find it (404 otherwise), POST
+# (200), six uploads of one mesh at once leave it whole, a body under another hash is 422
+# hash-mismatch, bad files are 422 invalid-mesh naming what is wrong, a body over
+# max_mesh_bytes is 413, GET/HEAD find it (404 otherwise), POST
 # answers the hash, a read token may look but not upload (403); specs naming an unknown hash, a
 # file path, an unknown group, or a membrane on a mesh are 422 with the pointer; inline msh and
 # msh_base64 validate; a job on the stored mesh runs, its folder holds its own copy of the mesh,
@@ -122,6 +123,19 @@ done
 check "fine.msh is over 64 KiB" [ "$(wc -c <"$M/fine.msh")" -gt 65536 ]
 req PUT "/v1/meshes/$(sha "$M/fine.msh")" -H "$A" -H "$O" --data-binary "@$M/fine.msh"
 expect_problem "a mesh over max_mesh_bytes" 413
+plate_geo 0.003 >"$M/coarse.geo"
+gmsh -2 -format msh41 "$M/coarse.geo" -o "$M/coarse.msh" >/dev/null
+SHA_C=$(sha "$M/coarse.msh")
+pids=""
+for k in 1 2 3 4 5 6; do # one mesh uploaded six times at once: each renames a whole file in
+    curl -s -o /dev/null -w '%{http_code}\n' -X PUT -H "$A" -H "$O" --data-binary "@$M/coarse.msh" \
+        "$DBASE/v1/meshes/$SHA_C" >"$TMP/put.$k" &
+    pids="$pids $!"
+done
+wait $pids
+check "six concurrent uploads of one mesh: 201 or 200 each" sh -c "cat $TMP/put.* | grep -cE '^20[01]$' | grep -qx 6"
+check "the stored file is the mesh, whole" cmp -s "$M/coarse.msh" "$D/meshes/$SHA_C.msh"
+check "no upload's own file is left in the store" [ -z "$(ls -A "$D/meshes" | grep -v '\.msh$')" ]
 req GET "/v1/meshes/$SHA" -H "$R"
 expect "GET a stored mesh" 200
 check "GET says its size" [ "$(jf .bytes)" = "$(wc -c <"$M/plate.msh")" ]
