@@ -28,6 +28,7 @@
 #define VL_MAX_STUDY_VALUES 16
 #define VL_SPEC_MAX_BYTES (1u << 20)
 #define VL_SPEC_MAX_DEPTH 32
+#define VL_MESH_PATH_MAX 4096 /* folders of a mesh source (struct vl_mesh_source) */
 
 enum vl_model { VL_MODEL_MEMBRANE, VL_MODEL_PERIDYNAMIC };
 enum vl_shape { VL_SHAPE_RECTANGLE, VL_SHAPE_DISK, VL_SHAPE_ANNULUS, VL_SHAPE_REGION,
@@ -226,6 +227,11 @@ struct vl_scene {
     int has_study;
     char study_parameter[256];
     json_t *study_values; /* borrowed from spec */
+    /* shape mesh: the source its mesh was read from (copies of struct vl_mesh_source's paths,
+     * "" for none), so that a study's variants read the same mesh (vl_scene_variant_parse) */
+    char mesh_dir[VL_MESH_PATH_MAX], mesh_store[VL_MESH_PATH_MAX];
+    int mesh_has_source;
+    size_t mesh_max_bytes;
 };
 
 /* Parses and validates a spec. On success (VL_OK) *out owns a new scene (free with
@@ -247,6 +253,11 @@ struct vl_mesh_source {
     size_t max_bytes;      /* largest mesh file read (0: VL_MESH_MAX_BYTES) */
 };
 #define VL_MESH_MAX_BYTES (256u << 20)
+/* A study variant of parent (the spec variant, borrowed), parsed with the mesh source parent was
+ * parsed with; as vl_scene_from_json otherwise. */
+int vl_scene_variant_parse(const struct vl_scene *parent, const json_t *variant,
+                           struct vl_scene **out, struct vl_problems *probs,
+                           struct vl_error *err);
 /* vl_scene_parse with a mesh source (borrowed; NULL as vl_scene_parse). */
 int vl_scene_parse_source(const char *text, size_t len, const struct vl_mesh_source *src,
                           struct vl_scene **out, struct vl_problems *probs,

@@ -277,7 +277,7 @@ static int run_study(const struct vl_scene *sc, const struct vl_job_opts *o, jso
         struct vl_problems probs;
         vl_problems_init(&probs);
         struct vl_scene *sub = NULL;
-        rc = variant ? vl_scene_from_json(variant, &sub, &probs, err)
+        rc = variant ? vl_scene_variant_parse(sc, variant, &sub, &probs, err)
                      : VL_FAIL(err, VL_EINTERNAL, "study variant %zu failed", i);
         vl_problems_free(&probs);
         json_decref(variant);

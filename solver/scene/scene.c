@@ -904,7 +904,8 @@ static int sections_clean(const struct vl_problems *p, size_t n, const char *con
 }
 
 /* Each study value must give a valid spec; its problems are reported under /study/values/i. */
-static void check_study(const struct vl_scene *s, struct vl_problems *p, int depth)
+static void check_study(const struct vl_scene *s, const struct vl_mesh_source *src,
+                        struct vl_problems *p, int depth)
 {
     if (!s->has_study)
         return;
@@ -934,7 +935,7 @@ static void check_study(const struct vl_scene *s, struct vl_problems *p, int dep
         vl_problems_init(&inner);
         struct vl_scene *sub = NULL;
         struct vl_error e = {0};
-        int rc = parse_doc(variant, NULL, &sub, &inner, &e, depth + 1);
+        int rc = parse_doc(variant, src, &sub, &inner, &e, depth + 1);
         if (rc == VL_ESPEC) {
             for (size_t k = 0; k < inner.n; k++)
                 vl_problems_add(p, ptr, "with %s = this value: %s: %s", path,
@@ -997,6 +998,20 @@ bad:
     return NULL;
 }
 
+/* Remembers where the scene's mesh references are read (a path that does not fit is kept
+ * empty: the reference is then refused as without a source). */
+static void keep_source(struct vl_scene *s, const struct vl_mesh_source *src)
+{
+    if (src == NULL)
+        return;
+    s->mesh_has_source = 1;
+    s->mesh_max_bytes = src->max_bytes;
+    if (src->dir != NULL && strlen(src->dir) < sizeof s->mesh_dir)
+        snprintf(s->mesh_dir, sizeof s->mesh_dir, "%s", src->dir);
+    if (src->store != NULL && strlen(src->store) < sizeof s->mesh_store)
+        snprintf(s->mesh_store, sizeof s->mesh_store, "%s", src->store);
+}
+
 /* Takes a reference to doc. */
 static int parse_doc(json_t *doc, const struct vl_mesh_source *src, struct vl_scene **out,
                      struct vl_problems *probs, struct vl_error *err, int depth)
@@ -1024,6 +1039,7 @@ static int parse_doc(json_t *doc, const struct vl_mesh_source *src, struct vl_sc
     s->spec = json_deep_copy(doc);
     if (s->spec == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
+    keep_source(s, src);
     vl_jschema_validate(schema, schema, s->spec, probs, 1);
     /* Cross-field checks run even when the structure has problems, each one only when every
      * section it reads is structurally sound, so one answer lists every problem it can. The
@@ -1061,7 +1077,7 @@ static int parse_doc(json_t *doc, const struct vl_mesh_source *src, struct vl_sc
             model->validate(s, probs); /* the model's own checks (velum/model.h) */
     }
     if (depth == 0 && probs->n == 0)
-        check_study(s, probs, depth);
+        check_study(s, src, probs, depth);
     if (probs->oom)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory while validating the spec");
     if (probs->n > 0)
@@ -1078,6 +1094,17 @@ cleanup:
     vl_problems_sort(probs);
     vl_scene_free(s);
     return rc;
+}
+
+int vl_scene_variant_parse(const struct vl_scene *parent, const json_t *variant,
+                           struct vl_scene **out, struct vl_problems *probs,
+                           struct vl_error *err)
+{
+    struct vl_mesh_source src = {parent->mesh_dir[0] ? parent->mesh_dir : NULL,
+                                 parent->mesh_store[0] ? parent->mesh_store : NULL,
+                                 parent->mesh_max_bytes};
+    return parse_doc((json_t *)variant, parent->mesh_has_source ? &src : NULL, out, probs, err,
+                     0);
 }
 
 int vl_scene_from_json(const json_t *doc, struct vl_scene **out, struct vl_problems *probs,

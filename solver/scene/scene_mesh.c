@@ -331,8 +331,6 @@ void vl_scene_mesh_check(struct vl_scene *s, struct vl_problems *p)
         const json_t *l = json_array_get(loads, (size_t)i);
         s->loads[i].segment = resolve(M, json_string_value(json_object_get(l, "edge")), ptr, p);
     }
-    if (json_object_get(s->spec, "study") != NULL)
-        vl_problems_add(p, "/study", "a study on an imported mesh is not supported yet");
 }
 
 const char *vl_scene_mesh_bc_name(const struct vl_scene *s, int b)

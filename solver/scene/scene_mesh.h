@@ -17,8 +17,8 @@ int vl_scene_mesh_load(struct vl_scene *s, const struct vl_mesh_source *src,
 void vl_scene_mesh_free(struct vl_scene *s);
 
 /* The checks of a mesh scene that a schema cannot state: every edge a boundary condition or a
- * traction names is a physical curve group of the mesh (or "all"), one condition per group; no
- * study. Sets the segment (1 + group, 0 = all) of every condition and load. Call only for
+ * traction names is a physical curve group of the mesh (or "all"), one condition per group.
+ * Sets the segment (1 + group, 0 = all) of every condition and load. Call only for
  * VL_SHAPE_MESH, after vl_scene_mesh_load. */
 void vl_scene_mesh_check(struct vl_scene *s, struct vl_problems *p);
 

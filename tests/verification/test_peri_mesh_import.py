@@ -125,6 +125,26 @@ def traction(tmp):
           "max |u_mesh - u_rect| / max |u| = %.3g (largest u_x %.3g m)" % (err, a[:, 0].max()))
 
 
+def study(tmp):
+    """A study over the spacing on the plate's mesh file: each variant reads the same mesh (the
+    parent's source) and has the built-in rectangle's node count for its spacing,
+    (0.02 / dx) (0.01 / dx)."""
+    spec = {"name": "mesh study", "model": "peridynamic",
+            "geometry": {"shape": "mesh", "mesh": {"file": "plate.msh"}, "spacing": 0.001},
+            "material": {"law": "bond_based", "young": 2.0e9, "density": 1200,
+                         "thickness": 1.0e-4},
+            "boundary": [{"edge": "left", "type": "fixed"},
+                         {"edge": "right", "type": "velocity", "value": [1, 0, 0]}],
+            "solver": {"end_time": 2e-6},
+            "output": {"fields": ["displacement"], "frames": 2},
+            "study": {"parameter": "geometry.spacing", "values": [0.001, 0.0005]}}
+    last, rep = run(spec, tmp, "study")
+    first = h5py.File(os.path.join(tmp, "study", "study", "00", "result.h5"), "r")
+    n = (first["mesh/reference"].shape[0], last["mesh/reference"].shape[0])
+    check("a study over the spacing on a mesh file", n == (200, 800),
+          "nodes %s for spacings 0.001 and 0.0005 m (expected (200, 800))" % (n,))
+
+
 def coupon_geo(path, lc):
     """The example's outline and hole as a gmsh .geo with one physical curve per segment."""
     ex = json.load(open(EXAMPLE))
@@ -256,6 +276,7 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         rectangle(tmp)
         traction(tmp)
+        study(tmp)
         coupon(tmp)
         bad_inputs(tmp)
     print("all checks passed" if not fails else "%d check(s) failed" % len(fails))
