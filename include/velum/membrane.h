@@ -17,6 +17,7 @@
 #include <stdint.h>
 
 #include "velum/material.h"
+#include "velum/mesh_msh.h"
 #include "velum/scene.h"
 
 #define VL_MEM_QP 4 /* sub-triangles (integration points) per cell */
@@ -59,6 +60,9 @@ struct vl_mem_grid {
     int32_t *arc_seg, *arc_cell;
     uint8_t *arc_q;
     double *arc_w;
+    /* grids of meshes (vl_mem_grid_from_mesh; NULL on structured grids): the named segment of
+     * each boundary segment, an index into the caller's names, -1 for none */
+    int32_t *seg_name;
 };
 
 /* Builds the grid of the scene's geometry. Owns its arrays (vl_mem_grid_free). */
@@ -79,6 +83,51 @@ int vl_mem_grid_arcs(const struct vl_geometry *geo, const uint8_t *prescribed,
 /* Sets F0 of arc j from the linear part M (3 x 2, column-major: M[0..2] = M e1, M[3..5] =
  * M e2) of its edge's prescribed motion x = M X + b. */
 void vl_mem_grid_arc_motion(struct vl_mem_grid *grid, size_t j, const double M[6]);
+
+/* Grids of unstructured meshes (docs/membrane.md, "Meshes"): every cell of m a quadrilateral
+ * (counter-clockwise, convex), with the same four crossed sub-triangles as the structured
+ * grids, so every law, load and kernel runs on it unchanged. The boundary segments are the
+ * cell edges on no other cell, the domain on their left; each takes the named segment of the
+ * mesh line on it: seg_name[k] is the index i of names[i] equal to the line's group name (-1
+ * when the line is in no group or its name is not listed; names NULL: the mesh's group index
+ * itself). Every boundary node is on VL_EDGE_ALL. VL_EINVAL when m has triangles (split them
+ * first: vl_mem_levels_build), VL_EINTERNAL on an inverted cell. Owns its arrays. */
+int vl_mem_grid_from_mesh(const struct vl_mesh *m, const char *const *names, int n_names,
+                          struct vl_mem_grid *g, struct vl_error *err);
+
+/* A nested hierarchy of quadrilateral meshes for grid sequencing and multigrid on meshes: level
+ * 0 the coarsest, each finer level its parent with every quadrilateral split into four (edge
+ * midpoints and the centre); new nodes on a region's arcs are put on the arc. */
+struct vl_mem_levels {
+    int n;                /* levels */
+    struct vl_mesh *mesh; /* n meshes, all quadrilaterals; owned */
+    int32_t **parent;     /* parent[l], l >= 1: per node of level l the cell of level l - 1 that
+                             holds it (parent[0] NULL); owned */
+    double gmsh_seconds;  /* wall time of the gmsh run (vl_mem_levels_region), s */
+    size_t msh_bytes;     /* size of the .msh gmsh wrote, bytes */
+};
+
+/* Builds n_split + 1 levels from base (borrowed; any triangles and quadrilaterals): level 0 is
+ * base itself when it has only quadrilaterals, else base split once (triangles into three
+ * quadrilaterals through the centroid and the edge midpoints, quadrilaterals into four). r
+ * (may be NULL) names the mesh groups' curves: a new node on a line of a group named like an
+ * arc of r is moved onto the arc. Free with vl_mem_levels_free (also after a failure). */
+int vl_mem_levels_build(const struct vl_mesh *base, const struct vl_region *r, int n_split,
+                        struct vl_mem_levels *lv, struct vl_error *err);
+/* Meshes region r with gmsh so that the finest of the levels has cells of about `size` (the
+ * region's refinements scaled alike): the coarsest level is gmsh's all-quadrilateral mesh at
+ * size 2^L size, with L such that it keeps about 64 cells or more (at most 5 splits), and the
+ * finer ones split from it. timeout: seconds gmsh may take. */
+int vl_mem_levels_region(const struct vl_region *r, double size, double timeout,
+                         struct vl_mem_levels *lv, struct vl_error *err);
+void vl_mem_levels_free(struct vl_mem_levels *lv);
+
+/* Prolongation weights from level l - 1 (grid gc) to level l (grid gf), as
+ * vl_mem_grid_prolong_weights: each fine node is interpolated bilinearly in its parent cell
+ * (affine displacements carry over exactly, also on nodes moved onto arcs). */
+void vl_mem_levels_prolong_weights(const struct vl_mem_levels *lv, int l,
+                                   const struct vl_mem_grid *gf, const struct vl_mem_grid *gc,
+                                   int32_t *idx, double *w);
 
 /* Grid sequencing: 1 when the geometry's cells can be halved into a nested coarse grid (every
  * coarse node is a fine node). vl_mem_grid_prolong interpolates nodal displacements uc of the

@@ -18,11 +18,12 @@ struct vl_gmsh_opts {
     int binary;          /* 1: have gmsh write binary .msh (0: ASCII) */
     double timeout;      /* seconds of wall time gmsh may take (> 0) */
     size_t max_nodes;    /* the reader's node limit */
+    int subdivide;       /* 1: split every cell into quadrangles (all quads, half the size) */
 };
 
 /* The .geo text of region r meshed with o's size and r's refinements: one point per segment
  * end and arc centre, arcs in pieces of at most a quarter turn (gmsh's Circle needs less than
- * half), one Physical Curve per segment under its name. Returns a new string (caller frees) or
+ * half), one Physical Curve per segment under its name, refinement points embedded as nodes. Returns a new string (caller frees) or
  * NULL when memory runs out. */
 char *vl_gmsh_geo(const struct vl_region *r, const struct vl_gmsh_opts *o);
 

@@ -7,6 +7,8 @@
  * from the square to the circle, so no cell is degenerate at the centre. */
 #include "velum/membrane.h"
 
+#include "grid_internal.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -35,10 +37,11 @@ void vl_mem_grid_free(struct vl_mem_grid *g)
     free(g->arc_cell);
     free(g->arc_q);
     free(g->arc_w);
+    free(g->seg_name);
     memset(g, 0, sizeof *g);
 }
 
-static int alloc_grid(struct vl_mem_grid *g, size_t nn, size_t nc, size_t ns)
+int vl_mem_grid_alloc(struct vl_mem_grid *g, size_t nn, size_t nc, size_t ns)
 {
     g->n_nodes = nn;
     g->n_cells = nc;
@@ -254,44 +257,9 @@ static int cell_geometry(struct vl_mem_grid *g, size_t c)
     return 0;
 }
 
-int vl_mem_grid_build(const struct vl_geometry *geo, struct vl_mem_grid *g, struct vl_error *err)
+int vl_mem_grid_finish(struct vl_mem_grid *g, struct vl_error *err)
 {
-    memset(g, 0, sizeof *g);
-    size_t n1 = (size_t)geo->cells[0], n2 = (size_t)geo->cells[1];
-    size_t nn, nc, ns;
-    switch (geo->shape) {
-    case VL_SHAPE_RECTANGLE:
-        nn = (n1 + 1) * (n2 + 1);
-        nc = n1 * n2;
-        ns = 2 * (n1 + n2);
-        g->size = hypot(geo->width, geo->height);
-        break;
-    case VL_SHAPE_ANNULUS:
-        nn = (n1 + 1) * n2;
-        nc = n1 * n2;
-        ns = 2 * n2;
-        g->size = 2 * geo->outer_radius;
-        break;
-    case VL_SHAPE_DISK:
-    default:
-        if (n2 % 4 != 0 || n2 < 4)
-            return VL_FAIL(err, VL_EINTERNAL, "disk needs a multiple of 4 cells around");
-        nn = (n2 / 4 + 1) * (n2 / 4 + 1) + n1 * n2;
-        nc = (n2 / 4) * (n2 / 4) + n1 * n2;
-        ns = n2;
-        g->size = 2 * geo->radius;
-        break;
-    }
-    if (!alloc_grid(g, nn, nc, ns)) {
-        vl_mem_grid_free(g);
-        return VL_FAIL(err, VL_ENOMEM, "out of memory for a grid of %zu nodes", nn);
-    }
-    if (geo->shape == VL_SHAPE_RECTANGLE)
-        build_rectangle(g, geo);
-    else if (geo->shape == VL_SHAPE_ANNULUS)
-        build_annulus(g, geo);
-    else
-        build_disk(g, geo);
+    const size_t nn = g->n_nodes, nc = g->n_cells;
     /* node -> (cell, corner) incidence, counting sort by node: refs stay in cell order */
     for (size_t r = 0; r < 4 * nc; r++)
         g->node_ptr[g->cells[r] + 1]++;
@@ -310,6 +278,50 @@ int vl_mem_grid_build(const struct vl_geometry *geo, struct vl_mem_grid *g, stru
         }
     }
     return VL_OK;
+}
+
+int vl_mem_grid_build(const struct vl_geometry *geo, struct vl_mem_grid *g, struct vl_error *err)
+{
+    memset(g, 0, sizeof *g);
+    size_t n1 = (size_t)geo->cells[0], n2 = (size_t)geo->cells[1];
+    size_t nn, nc, ns;
+    switch (geo->shape) {
+    case VL_SHAPE_RECTANGLE:
+        nn = (n1 + 1) * (n2 + 1);
+        nc = n1 * n2;
+        ns = 2 * (n1 + n2);
+        g->size = hypot(geo->width, geo->height);
+        break;
+    case VL_SHAPE_ANNULUS:
+        nn = (n1 + 1) * n2;
+        nc = n1 * n2;
+        ns = 2 * n2;
+        g->size = 2 * geo->outer_radius;
+        break;
+    case VL_SHAPE_REGION:
+        return VL_FAIL(err, VL_EINTERNAL, "a region's grid comes from its mesh "
+                                          "(vl_mem_levels_region)");
+    case VL_SHAPE_DISK:
+    default:
+        if (n2 % 4 != 0 || n2 < 4)
+            return VL_FAIL(err, VL_EINTERNAL, "disk needs a multiple of 4 cells around");
+        nn = (n2 / 4 + 1) * (n2 / 4 + 1) + n1 * n2;
+        nc = (n2 / 4) * (n2 / 4) + n1 * n2;
+        ns = n2;
+        g->size = 2 * geo->radius;
+        break;
+    }
+    if (!vl_mem_grid_alloc(g, nn, nc, ns)) {
+        vl_mem_grid_free(g);
+        return VL_FAIL(err, VL_ENOMEM, "out of memory for a grid of %zu nodes", nn);
+    }
+    if (geo->shape == VL_SHAPE_RECTANGLE)
+        build_rectangle(g, geo);
+    else if (geo->shape == VL_SHAPE_ANNULUS)
+        build_annulus(g, geo);
+    else
+        build_disk(g, geo);
+    return vl_mem_grid_finish(g, err);
 }
 
 /* Curved prescribed edges. A sub-triangle T (area A) on a chord ab of a circular edge stands
@@ -632,4 +644,10 @@ void vl_mem_grid_prolong_weights(const struct vl_geometry *fine, const struct vl
 {
     struct weights_ctx c = {idx, w};
     each_fine_node(fine, gf, gc, visit_weights, &c);
+}
+
+void vl_mem_grid_point_weights(const struct vl_mem_grid *gc, size_t cell, const double X[2],
+                               int32_t idx[4], double w[4])
+{
+    weights(gc, cell, X, idx, w);
 }

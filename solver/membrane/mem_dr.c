@@ -330,7 +330,11 @@ static void dr_progress(struct mem *M)
     char msg[128];
     double done = log(fmax(M->st.residual, s->solver.tolerance)) / log(s->solver.tolerance);
     double fraction;
-    if (M->sq.coarse) {
+    if (M->sq.coarse && M->lv != NULL) {
+        snprintf(msg, sizeof msg, "grid sequencing on %zu cells, relative residual %.2e",
+                 M->g.n_cells, M->st.residual);
+        fraction = 0.1 * fmin(1, fmax(0, done));
+    } else if (M->sq.coarse) {
         snprintf(msg, sizeof msg, "grid sequencing %d x %d, relative residual %.2e",
                  s->geom.cells[0], s->geom.cells[1], M->st.residual);
         fraction = 0.1 * fmin(1, fmax(0, done));

@@ -152,6 +152,10 @@ struct mem {
     struct mem_seq sq;
     struct dr_loop dr;
     json_t *arrays; /* what setup allocated, name -> bytes (report.plan.arrays) */
+    /* a region's meshes (grid_mesh.c): the nested levels, shared by the chain's levels and
+       owned by the fine one (lv_owned), and this level's place in them */
+    struct vl_mem_levels *lv;
+    int lv_owned, level;
     mem_step_hook hook;
     void *hook_ctx;
 };
@@ -217,6 +221,15 @@ void mem_maybe_sample(struct mem *M);
  * relaxation whose state (struct mem_state, struct dr_loop, the masses) is already set. */
 enum dr_status mem_dr_solve(struct mem *M);
 enum dr_status mem_dr_loop(struct mem *M);
+
+/* mem_levels.c: the grid of a level (a structured grid, or a level of the region's meshes,
+ * meshed with gmsh on the fine level's first setup), the level below's place, and the
+ * prolongation of nodal values from the level below (C = M->sq.child) */
+int mem_grid_setup(struct mem *M, struct vl_error *err);
+void mem_coarse_grid(const struct mem *M, struct coarse *C);
+void mem_prolong_weights(const struct mem *M, struct coarse *C);
+void mem_prolong(const struct mem *M, const struct coarse *C, const double *uc, double *uf);
+void mem_levels_teardown(struct mem *M);
 
 /* mem_seq.c */
 void mem_coarse_free(struct coarse *C);

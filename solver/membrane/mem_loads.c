@@ -116,8 +116,12 @@ void mem_set_temperature(struct mem *M, double t)
 int mem_traction_segment(const struct vl_mem_grid *g, const struct vl_load *L, size_t k,
                          int32_t *a, int32_t *b, double d[2], double *len)
 {
-    if (L->edge != VL_EDGE_ALL && g->seg_edge[k] != L->edge)
+    if (g->seg_name != NULL) { /* a mesh of a region: the load's named segment, or all */
+        if (L->segment != 0 && g->seg_name[k] != L->segment - 1)
+            return 0;
+    } else if (L->edge != VL_EDGE_ALL && g->seg_edge[k] != L->edge) {
         return 0;
+    }
     *a = g->segs[2 * k];
     *b = g->segs[2 * k + 1];
     d[0] = g->X[2 * *b] - g->X[2 * *a];

@@ -88,8 +88,9 @@ struct coarse *mem_coarse_level(struct mem *M, int depth, struct vl_error *err)
         return M->sq.child;
     /* the fine grid always takes a coarse level when it can; coarse levels only while the
      * next one keeps about COARSE_MIN_CELLS cells */
-    if (!vl_mem_grid_can_coarsen(&M->s->geom) ||
-        (depth > 0 && (depth > 8 || (long)M->s->geom.cells[0] * M->s->geom.cells[1] / 4 < COARSE_MIN_CELLS)))
+    if (M->lv != NULL ? M->level == 0 /* a region's meshes: the levels gmsh's mesh allows */
+                      : (!vl_mem_grid_can_coarsen(&M->s->geom) ||
+                         (depth > 0 && (depth > 8 || (long)M->s->geom.cells[0] * M->s->geom.cells[1] / 4 < COARSE_MIN_CELLS))))
         return NULL;
     struct coarse *C = vl_calloc(1, sizeof *C);
     if (C == NULL)
@@ -103,6 +104,7 @@ struct coarse *mem_coarse_level(struct mem *M, int depth, struct vl_error *err)
     C->m.run = M->run;
     C->m.sq.coarse = 1;
     C->first = 1;
+    mem_coarse_grid(M, C);
     if (mem_setup(&C->m, err) != VL_OK) {
         mem_coarse_free(C);
         return NULL;
@@ -120,7 +122,7 @@ struct coarse *mem_coarse_level(struct mem *M, int depth, struct vl_error *err)
         mem_coarse_free(C);
         return NULL;
     }
-    vl_mem_grid_prolong_weights(&M->s->geom, &M->g, &C->m.g, C->pidx, C->pw);
+    mem_prolong_weights(M, C);
     for (size_t j = 0; j < C->m.N; j++)
         C->inj[j] = -1;
     for (size_t i = 0; i < M->N; i++) {
@@ -286,7 +288,7 @@ enum dr_status mem_coarse_start(struct mem *M, int depth, int first, struct vl_e
                 du[k] += 0.25 * (c->st.x[k] - C->xstart[k]);
         }
     }
-    vl_mem_grid_prolong(&M->s->geom, &M->g, &c->g, du, uf);
+    mem_prolong(M, C, du, uf);
     for (size_t i = 0; i < M->N; i++) {
         for (int d = 0; d < 3; d++) {
             size_t k = 3 * i + (size_t)d;
@@ -299,14 +301,17 @@ enum dr_status mem_coarse_start(struct mem *M, int depth, int first, struct vl_e
             du[3 * j] = c->ms.mn[j] / c->ms.m[j];
             du[3 * j + 1] = du[3 * j + 2] = 0;
         }
-        vl_mem_grid_prolong(&M->s->geom, &M->g, &c->g, du, uf);
+        mem_prolong(M, C, du, uf);
         for (size_t i = 0; i < M->N; i++)
             M->ms.mn[i] = uf[3 * i];
         M->ms.mn_start = MN_RATIO;
     }
     free(du);
     free(uf);
-    if (first)
+    if (M->lv != NULL)
+        vl_log_printf(M->run->log, "grid sequencing: mesh level %d (%zu cells) relaxed at load factor %g in %ld steps",
+                      c->level, c->g.n_cells, c->st.t, c->st.steps - steps0);
+    else if (first)
         vl_log_printf(M->run->log, "grid sequencing: %d x %d relaxed in %ld steps", C->s.geom.cells[0],
                       C->s.geom.cells[1], c->st.steps);
     else

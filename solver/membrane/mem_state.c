@@ -200,6 +200,24 @@ cleanup:
     return rc;
 }
 
+/* On a mesh of a region: the nodes of the boundary segments on each condition's named segment
+ * (or on every one: "all"); a later condition wins at the ends two segments share. */
+static void region_boundaries(struct mem *M)
+{
+    const struct vl_scene *s = M->s;
+    const struct vl_mem_grid *g = &M->g;
+    for (size_t i = 0; i < M->N; i++)
+        M->ld.bc_of[i] = -1;
+    for (int b = 0; b < s->n_bcs; b++) {
+        for (size_t k = 0; k < g->n_segs; k++) {
+            if (s->bcs[b].segment != 0 && g->seg_name[k] != s->bcs[b].segment - 1)
+                continue;
+            M->ld.bc_of[g->segs[2 * k]] = (int16_t)b;
+            M->ld.bc_of[g->segs[2 * k + 1]] = (int16_t)b;
+        }
+    }
+}
+
 /* The boundary condition of each node; curved edges held by one condition along the whole
  * segment take their true geometry (vl_mem_grid_arcs; after the conduction solve, which keeps
  * the polygon). */
@@ -207,11 +225,15 @@ static int setup_boundaries(struct mem *M, struct vl_error *err)
 {
     int rc = VL_OK;
     const struct vl_scene *s = M->s;
-    for (size_t i = 0; i < M->N; i++) {
-        M->ld.bc_of[i] = -1;
-        for (int b = 0; b < s->n_bcs; b++) {
-            if (M->g.edge_mask[i] & (1u << s->bcs[b].edge))
-                M->ld.bc_of[i] = (int16_t)b; /* a later condition wins at shared corners */
+    if (M->g.seg_name != NULL) {
+        region_boundaries(M);
+    } else {
+        for (size_t i = 0; i < M->N; i++) {
+            M->ld.bc_of[i] = -1;
+            for (int b = 0; b < s->n_bcs; b++) {
+                if (M->g.edge_mask[i] & (1u << s->bcs[b].edge))
+                    M->ld.bc_of[i] = (int16_t)b; /* a later condition wins at shared corners */
+            }
         }
     }
     uint8_t *held = vl_calloc(M->g.n_segs, 1);
@@ -249,7 +271,7 @@ int mem_setup(struct mem *M, struct vl_error *err)
     int rc = VL_OK;
     const struct vl_scene *s = M->s;
     VL_CHECK(vl_mat_plan_init(&M->plan, &s->mat, err));
-    VL_CHECK(vl_mem_grid_build(&s->geom, &M->g, err));
+    VL_CHECK(mem_grid_setup(M, err));
     M->N = M->g.n_nodes;
     M->Q = M->g.n_cells * VL_MEM_QP;
     VL_CHECK(setup_arrays(M, err));
@@ -277,6 +299,7 @@ void mem_teardown(struct mem *M)
 {
     mem_coarse_free(M->sq.child);
     M->sq.child = NULL;
+    mem_levels_teardown(M);
     vl_mem_grid_free(&M->g);
     free(M->st.x);
     free(M->st.v);

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* membrane/mem_validate.c: the membrane's own validation (beyond the schema and scene checks):
  * grid constraints, reachable tolerances and the memory the run will need. */
+#include <math.h>
 #include <stdio.h>
 
 #include "velum/membrane.h"
@@ -8,11 +9,35 @@
 
 #define MEM_BYTES_LIMIT (16.0 * 1024 * 1024 * 1024) /* a single membrane job's working set */
 
+/* Cells of a region's mesh at its size (quadrilaterals of about size^2), with the refinements'
+ * bands: the area within distance + 4 sizes of each refined segment or point (where the size
+ * grows back to the target) at the finer size. An estimate from above for the memory check. */
+static double region_cells(const struct vl_region *r)
+{
+    double h = r->size;
+    if (!(h > 0))
+        return 0;
+    double cells = 1.5 * vl_region_area(r) / (h * h);
+    for (int i = 0; i < r->n_refine; i++) {
+        const struct vl_refine *f = &r->refine[i];
+        double d = f->distance + 4 * h;
+        double band = f->segment >= 0 ? 2 * d * vl_segment_length(&r->seg[f->segment]) + M_PI * d * d
+                                      : M_PI * d * d;
+        if (f->size > 0)
+            cells += 1.5 * band / (f->size * f->size);
+    }
+    return cells;
+}
+
 double vl_mem_bytes_estimate(const struct vl_geometry *g)
 {
     double n1 = g->cells[0], n2 = g->cells[1];
     double nodes, cells;
-    if (g->shape == VL_SHAPE_RECTANGLE) {
+    if (g->shape == VL_SHAPE_REGION) {
+        /* the finer levels add a third to the finest; nodes about as many as cells */
+        cells = region_cells(&g->region) * 4.0 / 3.0;
+        nodes = cells;
+    } else if (g->shape == VL_SHAPE_RECTANGLE) {
         nodes = (n1 + 1) * (n2 + 1);
         cells = n1 * n2;
     } else if (g->shape == VL_SHAPE_ANNULUS) {
@@ -38,7 +63,7 @@ void vl_mem_validate(const struct vl_scene *s, struct vl_problems *probs)
                         "%g is below what double precision can reach (1e-14)", s->solver.tolerance);
     double bytes = vl_mem_bytes_estimate(g);
     if (bytes > MEM_BYTES_LIMIT)
-        vl_problems_add(probs, "/geometry/cells", "needs about %.1f GiB of memory; the limit is %.0f GiB",
+        vl_problems_add(probs, g->shape == VL_SHAPE_REGION ? "/geometry/size" : "/geometry/cells", "needs about %.1f GiB of memory; the limit is %.0f GiB",
                         bytes / (1024.0 * 1024 * 1024), MEM_BYTES_LIMIT / (1024.0 * 1024 * 1024));
     if (s->output.frames > 1 && s->output.frames - 1 > 100 * s->solver.load_steps && s->output.frames > 200)
         vl_problems_add(probs, "/output/frames", "more frames than useful load points");

@@ -106,6 +106,8 @@ static void geo_fields(struct buf *b, const struct vl_region *r, const struct vl
             int p = (*pt)++;
             put(b, "Point(%d) = {%.17g, %.17g, 0};\n", p, f->point[0], f->point[1]);
             put(b, "Field[%d].PointsList = {%d};\n", 2 * i + 1, p);
+            /* the point is a node of the mesh (and of every mesh split from it) */
+            put(b, "Point{%d} In Surface{1};\n", p);
         }
         put(b, "Field[%d].NumPointsPerCurve = 100;\n", 2 * i + 1);
         /* the size holds within distance, then grows linearly to the target over 4 target sizes */
@@ -164,6 +166,10 @@ char *vl_gmsh_geo(const struct vl_region *r, const struct vl_gmsh_opts *o)
      * algorithm (Mesh.Algorithm = 8) crashes on a plate with a hole in Debian's gmsh 4.8.4. */
     if (o->quads)
         put(&b, "Mesh.Algorithm = 6;\nMesh.RecombinationAlgorithm = 1;\nMesh.RecombineAll = 1;\n");
+    /* all quadrangles: gmsh splits every cell (quads in four, triangles in three) and puts the
+     * new boundary nodes on the curves, so the cells are about half o->size */
+    if (o->subdivide)
+        put(&b, "Mesh.SubdivisionAlgorithm = 1;\n");
     put(&b, "Mesh.MshFileVersion = 4.1;\nMesh.Binary = %d;\nGeneral.NumThreads = 1;\n",
         o->binary ? 1 : 0);
     if (b.oom) {

@@ -515,7 +515,7 @@ static void check_geometry(const struct vl_scene *s, struct vl_problems *p)
         vl_problems_add(p, "/geometry/inner_radius", "must be < outer_radius (%g)",
                         G->outer_radius);
     if (s->model == VL_MODEL_MEMBRANE) {
-        if (G->shape != VL_SHAPE_RECTANGLE && G->cells[1] < 4)
+        if ((G->shape == VL_SHAPE_DISK || G->shape == VL_SHAPE_ANNULUS) && G->cells[1] < 4)
             vl_problems_add(p, "/geometry/cells/1",
                             "a disk or annulus needs at least 4 cells around");
         if (G->shape == VL_SHAPE_DISK && G->cells[0] < 2)
@@ -728,7 +728,8 @@ static int count_loads(const struct vl_scene *s, enum vl_load_type t)
 /* A disk with its outer edge fixed, no temperature and one load. */
 static int clamped_disk(const struct vl_scene *s)
 {
-    return s->geom.shape == VL_SHAPE_DISK && s->n_bcs == 1 && s->bcs[0].type == VL_BC_FIXED &&
+    const int disk = s->geom.shape == VL_SHAPE_DISK || vl_scene_region_axisym(s) == VL_SHAPE_DISK;
+    return disk && s->n_bcs == 1 && s->bcs[0].type == VL_BC_FIXED &&
            s->temp.type == VL_TEMP_NONE && s->n_loads == 1;
 }
 
@@ -804,7 +805,9 @@ static void check_reference(const struct vl_scene *s, struct vl_problems *p)
                                     "the same stretch [s, s], no loads and uniform or no temperature");
         break;
     case VL_REF_LAME_ANNULUS: {
-        int ok = membrane && s->geom.shape == VL_SHAPE_ANNULUS && s->n_bcs == 0 && s->n_loads == 2 &&
+        int ok = membrane &&
+                 (s->geom.shape == VL_SHAPE_ANNULUS || vl_scene_region_axisym(s) == VL_SHAPE_ANNULUS) &&
+                 s->n_bcs == 0 && s->n_loads == 2 &&
                  s->temp.type == VL_TEMP_NONE;
         int in = 0, outer = 0;
         for (int i = 0; ok && i < 2; i++) {

@@ -283,6 +283,59 @@ static size_t count_segments(const json_t *g)
     return n;
 }
 
+/* The chain's one full circle about the origin: its radius, or 0 when chain c is anything else. */
+static double origin_circle(const struct vl_region *R, int c)
+{
+    int k = R->chain_first[c];
+    if (R->chain_first[c + 1] != k + 1 || R->seg[k].kind != VL_SEGMENT_ARC)
+        return 0.0;
+    const struct vl_segment *S = &R->seg[k];
+    if (fabs(fabs(S->sweep) - 2.0 * PI) > 1e-12 || hypot(S->center[0], S->center[1]) > R->tol)
+        return 0.0;
+    return S->radius;
+}
+
+enum vl_shape vl_scene_region_axisym(const struct vl_scene *s)
+{
+    const struct vl_region *R = &s->geom.region;
+    if (s->geom.shape != VL_SHAPE_REGION || R->n_chains < 1 || R->n_chains > 2)
+        return VL_SHAPE_REGION;
+    for (int c = 0; c < R->n_chains; c++) {
+        if (!(origin_circle(R, c) > 0))
+            return VL_SHAPE_REGION;
+    }
+    return R->n_chains == 1 ? VL_SHAPE_DISK : VL_SHAPE_ANNULUS;
+}
+
+/* A membrane region that is a disk or an annulus about the origin takes the built-in shape's
+ * radii and edge names (outer: the outline's circle, inner: the hole's), so the references of
+ * those shapes (hencky_svk, lame_annulus, ...) check and measure it as they do the built-in
+ * grids. */
+static void axisym_edges(struct vl_scene *s)
+{
+    struct vl_geometry *G = &s->geom;
+    const struct vl_region *R = &G->region;
+    enum vl_shape a = vl_scene_region_axisym(s);
+    if (s->model != VL_MODEL_MEMBRANE || a == VL_SHAPE_REGION)
+        return;
+    if (a == VL_SHAPE_DISK) {
+        G->radius = origin_circle(R, 0);
+    } else {
+        G->outer_radius = origin_circle(R, 0);
+        G->inner_radius = origin_circle(R, 1);
+    }
+    for (int i = 0; i < s->n_bcs; i++) {
+        int k = s->bcs[i].segment;
+        s->bcs[i].edge = k <= 0 ? VL_EDGE_ALL : R->seg[k - 1].chain == 0 ? VL_EDGE_OUTER : VL_EDGE_INNER;
+    }
+    for (int i = 0; i < s->n_loads; i++) {
+        int k = s->loads[i].segment;
+        if (s->loads[i].type == VL_LOAD_TRACTION)
+            s->loads[i].edge = k <= 0 ? VL_EDGE_ALL
+                                      : R->seg[k - 1].chain == 0 ? VL_EDGE_OUTER : VL_EDGE_INNER;
+    }
+}
+
 void vl_scene_region_check(struct vl_scene *s, struct vl_problems *p)
 {
     const struct vl_region *R = &s->geom.region;
@@ -295,6 +348,7 @@ void vl_scene_region_check(struct vl_scene *s, struct vl_problems *p)
     check_names(R, p);
     check_conditions(s, p);
     vl_outline_check(R, p);
+    axisym_edges(s);
 }
 
 const char *vl_scene_bc_edge_name(const struct vl_scene *s, int b)

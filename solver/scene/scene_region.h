@@ -17,4 +17,9 @@ void vl_scene_region_read(const json_t *g, struct vl_region *R);
  * segment of every condition and load. Call only for VL_SHAPE_REGION. */
 void vl_scene_region_check(struct vl_scene *s, struct vl_problems *p);
 
+/* VL_SHAPE_DISK for a region that is one full circle about the origin, VL_SHAPE_ANNULUS for two
+ * (the outline's and one hole's), else VL_SHAPE_REGION. A membrane region of either kind takes
+ * the built-in shape's radii and edge names (outer, inner) in vl_scene_region_check. */
+enum vl_shape vl_scene_region_axisym(const struct vl_scene *s);
+
 #endif

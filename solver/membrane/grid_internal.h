@@ -1,0 +1,23 @@
+/* SPDX-License-Identifier: MIT */
+/* membrane/grid_internal.h: what the structured grids (grid.c) and the grids of meshes
+ * (grid_mesh.c) share: allocation and the geometry every grid derives from its nodes and cells. */
+#ifndef VELUM_GRID_INTERNAL_H
+#define VELUM_GRID_INTERNAL_H
+
+#include "velum/membrane.h"
+
+/* Allocates (zeroed) the arrays of a grid of nn nodes, nc cells and ns boundary segments and
+ * sets the counts; 0 when memory runs out (free with vl_mem_grid_free). */
+int vl_mem_grid_alloc(struct vl_mem_grid *g, size_t nn, size_t nc, size_t ns);
+
+/* With X, cells, segs, seg_edge and edge_mask set: the node-to-cell incidence, the
+ * sub-triangles' gradients, areas and centroids, the nodal areas and h_min. Frees g and returns
+ * VL_EINTERNAL on an inverted sub-triangle. */
+int vl_mem_grid_finish(struct vl_mem_grid *g, struct vl_error *err);
+
+/* Bilinear weights w of the reference point X in cell `cell` of gc and the cell's nodes idx
+ * (Newton on the cell's bilinear map; a point on a corner gets weight 1 there). */
+void vl_mem_grid_point_weights(const struct vl_mem_grid *gc, size_t cell, const double X[2],
+                               int32_t idx[4], double w[4]);
+
+#endif
