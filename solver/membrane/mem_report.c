@@ -16,7 +16,7 @@ static size_t grid_bytes(const struct vl_mem_grid *g)
 {
     size_t nn = g->n_nodes, nc = g->n_cells;
     return nn * (2 * 8 + 8 + 1 + 4) + nc * (16 + 8 + VL_MEM_QP * (8 * 8 + 8 + 16) + 4 * 4 + 13 * 8) +
-           g->n_segs * (8 + 1);
+           g->n_segs * (8 + 1 + (g->seg_name != NULL ? 4 : 0));
 }
 
 static json_t *history_json(const struct mem *M)
@@ -71,6 +71,23 @@ static void report_error(const struct mem *M, json_t *R)
     json_object_set_new(e, "linf", isfinite(linf) ? json_real(linf) : json_null());
 }
 
+/* report.plan.mesh of a region: gmsh's time and .msh size, the cells of every level and the
+ * bytes the levels' meshes hold (also in plan.arrays as "meshes"). */
+static json_t *plan_mesh(const struct vl_mem_levels *lv, json_int_t *bytes)
+{
+    json_t *cells = json_array();
+    *bytes = 0;
+    for (int l = 0; l < lv->n; l++) {
+        const struct vl_mesh *m = &lv->mesh[l];
+        json_array_append_new(cells, json_integer((json_int_t)m->n_cells));
+        *bytes += (json_int_t)(m->n_nodes * (2 * sizeof(double) + (l > 0 ? sizeof(int32_t) : 0)) +
+                               m->n_cells * 4 * sizeof(int32_t) + m->n_edges * 3 * sizeof(int32_t));
+    }
+    return json_pack("{s:s, s:f, s:I, s:i, s:o, s:I}", "mesher", "gmsh", "gmsh_seconds",
+                     lv->gmsh_seconds, "msh_bytes", (json_int_t)lv->msh_bytes, "levels", lv->n,
+                     "cells", cells, "bytes", *bytes);
+}
+
 /* report.plan: which force terms and which arrays this scene needed. */
 static void report_plan(const struct mem *M, json_t *R)
 {
@@ -94,6 +111,12 @@ static void report_plan(const struct mem *M, json_t *R)
     }
     json_t *arrays = json_deep_copy(M->arrays);
     json_object_set_new(arrays, "grid", json_integer((json_int_t)grid_bytes(&M->g)));
+    json_t *mesh = NULL;
+    if (M->lv != NULL) {
+        json_int_t mb;
+        mesh = plan_mesh(M->lv, &mb);
+        json_object_set_new(arrays, "meshes", json_integer(mb));
+    }
     json_int_t bytes = 0;
     const char *key;
     json_t *v;
@@ -103,6 +126,8 @@ static void report_plan(const struct mem *M, json_t *R)
                                              vl_law_name(M->s->mat.law), "layers", M->s->mat.n_layers,
                                              "damping", M->s->solver.damping == VL_DAMP_KINETIC ? "kinetic" : "viscous",
                                              "arrays", arrays, "bytes", bytes));
+    if (mesh != NULL)
+        json_object_set_new(json_object_get(R, "plan"), "mesh", mesh);
 }
 
 void mem_fill_report(struct mem *M, double setup, double solve, double output)
