@@ -1,0 +1,143 @@
+# SPDX-License-Identifier: MIT
+"""test_mem_region.py: membranes on gmsh meshes of a `region` (docs/membrane.md, "Meshes")
+against independent references, with observed orders.
+
+1. Hencky's clamped disk as a region (one full-circle arc "rim", fixed) under a follower pressure,
+   SVK, against `reference: {"solution": "hencky_svk"}` (the finite-strain axisymmetric
+   equilibrium by RK4 shooting, solver/reference/axisym_refs.c). Cell sizes a/5 to a/40: the
+   meshes are nested splits of one gmsh mesh (the rim's new nodes on the circle), and a refinement
+   point at the centre makes the centre a node. The scheme (linear sub-triangles, the rim a
+   polygon) is second order: asserted, the displacement field's relative l2 error falls with
+   observed order >= 1.8 between successive meshes from a/10 on (issue 19's bar); the centre
+   deflection's order is pre-asymptotic (1.6 to 1.75 here, rising) and asserted > 1.5, the bar of
+   test_mem_hencky.py for the structured disk. Error per degree of freedom: for a second-order
+   2-D method error x nodes is constant, so the mesh at a/20 must have l2 x nodes within 1.5x of
+   the structured disk [32, 128]'s (issue 19). The step counts over the refinements are printed.
+2. A rectangle 1 x 0.5 m as a region against the built-in rectangle: both fixed on every edge
+   under a pressure of 5 Pa. The structured grids [16, 8] to [64, 32] give the limit w* by
+   Richardson extrapolation (their observed order, about 2); the region's centre deflection at
+   sizes 1/16 to 1/64 must converge to it (error order > 1.5 on both pairs) and its own
+   Richardson limit must agree with w* to within a quarter of its finest error (the same limit,
+   not just close).
+"""
+
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from test_mem_common import Checks, failed, observed_order, solve_many, np  # noqa: E402
+
+A = 0.05
+HENCKY_SIZES = (A / 5, A / 10, A / 20, A / 40)
+L2_ORDER = 1.8
+W0_ORDER = 1.5
+PER_DOF = 1.5
+
+
+def hencky_region(h):
+    return {"name": "region disk, hencky_svk", "model": "membrane",
+            "geometry": {"shape": "region", "size": h,
+                         "outline": [{"type": "arc", "name": "rim", "to": [A, 0], "center": [0, 0]}],
+                         "refine": [{"point": [0, 0], "size": h, "distance": 0}]},
+            "material": {"law": "saint_venant_kirchhoff", "young": 1.0e6, "poisson": 0.3,
+                         "thickness": 1.0e-3},
+            "loads": [{"type": "pressure", "value": 2.0}],
+            "boundary": [{"edge": "rim", "type": "fixed"}],
+            "reference": {"solution": "hencky_svk"},
+            "solver": {"tolerance": 1e-9, "max_steps": 400000},
+            "output": {"fields": ["position"], "frames": 1}}
+
+
+def hencky_disk(cells):
+    s = hencky_region(A / 10)
+    s["geometry"] = {"shape": "disk", "radius": A, "cells": cells}
+    s["boundary"] = [{"edge": "outer", "type": "fixed"}]
+    return s
+
+
+def rectangle(geometry):
+    return {"name": "clamped rectangle under pressure", "model": "membrane", "geometry": geometry,
+            "material": {"law": "saint_venant_kirchhoff", "young": 1.0e6, "poisson": 0.3,
+                         "thickness": 1.0e-3},
+            "loads": [{"type": "pressure", "value": 5.0}],
+            "boundary": [{"edge": "all", "type": "fixed"}],
+            "solver": {"tolerance": 1e-9, "max_steps": 400000},
+            "output": {"fields": ["position"], "frames": 1}}
+
+
+def rect_region(h):
+    return rectangle({"shape": "region", "size": h,
+                      "outline": [{"name": "bottom", "to": [1, 0]}, {"name": "right", "to": [1, 0.5]},
+                                  {"name": "top", "to": [0, 0.5]}, {"name": "left", "to": [0, 0]}],
+                      "refine": [{"point": [0.5, 0.25], "size": h, "distance": 0}]})
+
+
+def centre_w(r, c):
+    X = r.X
+    i = int(np.argmin(np.hypot(X[:, 0] - c[0], X[:, 1] - c[1])))
+    return r.x[i, 2], math.hypot(X[i, 0] - c[0], X[i, 1] - c[1])
+
+
+def check_hencky(c, regions, disk):
+    print("%-10s %6s %6s %6s %8s %12s %12s" % ("size", "cells", "nodes", "steps", "work", "err w0", "l2"))
+    rows = []
+    for h, r in zip(HENCKY_SIZES, regions):
+        if failed(c, r):
+            return
+        e = r.report["error"]
+        q = e["quantities"]
+        _, off = centre_w(r, (0, 0))
+        c.check(off < 1e-12, "size %g: the centre is a node (nearest at %g)" % (h, off))
+        c.check(r.report["plan"]["mesh"]["levels"] >= 1, "size %g: report.plan.mesh" % h)
+        work = r.steps + r.report["sequencing"]["coarse_work_fine_steps"]
+        rows.append((h, r.report["nodes"], q["centre_deflection"], e["l2"]))
+        print("a/%-8g %6d %6d %6d %8.0f %12.4e %12.4e" % (A / h, r.report["cells"], r.report["nodes"],
+                                                       r.steps, work, q["centre_deflection"], e["l2"]))
+    for k in range(1, len(rows) - 1):
+        p_l2 = observed_order(rows[k][3], rows[k + 1][3])
+        p_w = observed_order(rows[k][2], rows[k + 1][2])
+        print("a/%g -> a/%g: order l2 %.3f, centre deflection %.3f" % (A / rows[k][0], A / rows[k + 1][0], p_l2, p_w))
+        c.check(p_l2 >= L2_ORDER, "hencky_svk region: l2 order %.3f >= %g" % (p_l2, L2_ORDER))
+        c.check(p_w > W0_ORDER, "hencky_svk region: centre deflection order %.3f > %g" % (p_w, W0_ORDER))
+    if failed(c, disk):
+        return
+    mesh_cost = rows[2][3] * rows[2][1]
+    disk_cost = disk.report["error"]["l2"] * disk.report["nodes"]
+    print("l2 x nodes: region a/20 %.4g, structured disk [32, 128] %.4g" % (mesh_cost, disk_cost))
+    c.check(mesh_cost <= PER_DOF * disk_cost, "error per degree of freedom within %gx of the structured disk" % PER_DOF)
+
+
+def check_rectangle(c, structured, regions):
+    if any(failed(c, r) for r in structured + regions):
+        return
+    ws = [centre_w(r, (0.5, 0.25))[0] for r in structured]
+    wr = [centre_w(r, (0.5, 0.25))[0] for r in regions]
+    p_s = observed_order(ws[0], ws[1], ws[2])
+    w_star = ws[2] + (ws[2] - ws[1]) / (2 ** p_s - 1)
+    p_r = observed_order(wr[0], wr[1], wr[2])
+    wr_star = wr[2] + (wr[2] - wr[1]) / (2 ** p_r - 1)
+    print("rectangle: structured w0 %s (order %.3f, limit %.9g)" % (["%.9g" % w for w in ws], p_s, w_star))
+    print("rectangle: region     w0 %s (order %.3f, limit %.9g)" % (["%.9g" % w for w in wr], p_r, wr_star))
+    err = [abs(w - w_star) for w in wr]
+    for k in range(2):
+        p = observed_order(err[k], err[k + 1])
+        c.check(p > W0_ORDER, "rectangle region: error order %.3f > %g (size 1/%d -> 1/%d)" % (p, W0_ORDER, 16 << k, 32 << k))
+    c.check(abs(wr_star - w_star) <= 0.25 * err[2],
+            "rectangle region's limit %.9g agrees with the rectangle's %.9g within a quarter of its finest error %.3g"
+            % (wr_star, w_star, err[2]))
+
+
+def main():
+    c = Checks("test_mem_region")
+    specs = [hencky_region(h) for h in HENCKY_SIZES] + [hencky_disk([32, 128])]
+    specs += [rectangle({"shape": "rectangle", "width": 1.0, "height": 0.5, "cells": [n, n // 2]}) for n in (16, 32, 64)]
+    specs += [rect_region(1.0 / n) for n in (16, 32, 64)]
+    res = solve_many(specs)
+    check_hencky(c, res[:4], res[4])
+    check_rectangle(c, res[5:8], res[8:11])
+    c.done()
+
+
+if __name__ == "__main__":
+    main()
