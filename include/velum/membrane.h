@@ -116,10 +116,12 @@ int vl_mem_levels_build(const struct vl_mesh *base, const struct vl_region *r, i
                         struct vl_mem_levels *lv, struct vl_error *err);
 /* Meshes region r with gmsh so that the finest of the levels has cells of about `size` (the
  * region's refinements scaled alike): the coarsest level is gmsh's all-quadrilateral mesh at
- * size 2^L size, with L such that it keeps about 64 cells or more (at most 5 splits), and the
- * finer ones split from it. timeout: seconds gmsh may take. */
+ * size 2^L size, with L such that it keeps about 64 cells or more and its cells within half a
+ * quarter turn of every arc (at most 5 splits), and the finer ones split from it. timeout:
+ * seconds gmsh may take. dir: the folder for region.geo, region.msh and gmsh.log, which stay
+ * there (NULL: a temporary folder, removed). */
 int vl_mem_levels_region(const struct vl_region *r, double size, double timeout,
-                         struct vl_mem_levels *lv, struct vl_error *err);
+                         const char *dir, struct vl_mem_levels *lv, struct vl_error *err);
 void vl_mem_levels_free(struct vl_mem_levels *lv);
 
 /* Prolongation weights from level l - 1 (grid gc) to level l (grid gf), as

@@ -432,49 +432,59 @@ static void remove_dir(const char *dir)
     rmdir(dir);
 }
 
-int vl_mem_levels_region(const struct vl_region *r, double size, double timeout,
-                         struct vl_mem_levels *lv, struct vl_error *err)
+/* The gmsh run into dir and the levels from its mesh. */
+static int levels_in(const struct vl_region *r, double size, double timeout, const char *dir,
+                     struct vl_mem_levels *lv, struct vl_error *err)
 {
     int rc = VL_OK;
     struct vl_mesh base;
     memset(&base, 0, sizeof base);
-    memset(lv, 0, sizeof *lv);
-    char dir[4096];
-    const char *tmp = getenv("TMPDIR");
-    if (snprintf(dir, sizeof dir, "%s/velum-gmsh-XXXXXX", tmp && tmp[0] ? tmp : "/tmp") >=
-        (int)sizeof dir)
-        return VL_FAIL(err, VL_EIO, "TMPDIR too long");
-    if (mkdtemp(dir) == NULL)
-        return VL_FAIL(err, VL_EIO, "cannot make a folder for gmsh in %s: %s",
-                       tmp && tmp[0] ? tmp : "/tmp", strerror(errno));
-    struct vl_region *rc_region = vl_malloc_array(1, sizeof *rc_region);
-    if (rc_region == NULL)
-        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
+    struct vl_region *scaled = vl_malloc_array(1, sizeof *scaled);
+    if (scaled == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory");
     int L = region_splits(r, size);
     /* gmsh's subdivision halves its size: ask for twice the coarsest level's cells */
     double scale = pow(2.0, L + 1);
-    *rc_region = *r;
-    for (int i = 0; i < rc_region->n_refine; i++)
-        rc_region->refine[i].size *= scale;
+    *scaled = *r;
+    for (int i = 0; i < scaled->n_refine; i++)
+        scaled->refine[i].size *= scale;
     struct vl_gmsh_opts o = {.dir = dir, .size = size * scale, .quads = 1, .subdivide = 1,
                              .timeout = timeout, .max_nodes = MESH_MAX_NODES};
     double t0 = vl_wall_seconds();
-    rc = vl_gmsh_mesh_region(rc_region, &o, &base, err);
-    lv->gmsh_seconds = vl_wall_seconds() - t0;
+    rc = vl_gmsh_mesh_region(scaled, &o, &base, err);
+    double secs = vl_wall_seconds() - t0;
     if (rc != VL_OK)
         goto cleanup;
+    size_t bytes = 0;
     char msh[4200];
     struct stat st;
     if (snprintf(msh, sizeof msh, "%s/region.msh", dir) < (int)sizeof msh && stat(msh, &st) == 0)
-        lv->msh_bytes = (size_t)st.st_size;
-    double secs = lv->gmsh_seconds;
-    size_t bytes = lv->msh_bytes;
+        bytes = (size_t)st.st_size;
     VL_CHECK(vl_mem_levels_build(&base, r, L, lv, err));
     lv->gmsh_seconds = secs;
     lv->msh_bytes = bytes;
 cleanup:
-    free(rc_region);
+    free(scaled);
     vl_mesh_free(&base);
-    remove_dir(dir);
+    return rc;
+}
+
+int vl_mem_levels_region(const struct vl_region *r, double size, double timeout,
+                         const char *dir, struct vl_mem_levels *lv, struct vl_error *err)
+{
+    memset(lv, 0, sizeof *lv);
+    if (dir != NULL)
+        return levels_in(r, size, timeout, dir, lv, err);
+    char tmp_dir[4096];
+    const char *tmp = getenv("TMPDIR");
+    if (tmp == NULL || tmp[0] == '\0')
+        tmp = "/tmp";
+    if (snprintf(tmp_dir, sizeof tmp_dir, "%s/velum-gmsh-XXXXXX", tmp) >= (int)sizeof tmp_dir)
+        return VL_FAIL(err, VL_EIO, "TMPDIR too long");
+    if (mkdtemp(tmp_dir) == NULL)
+        return VL_FAIL(err, VL_EIO, "cannot make a folder for gmsh in %s: %s", tmp,
+                       strerror(errno));
+    int rc = levels_in(r, size, timeout, tmp_dir, lv, err);
+    remove_dir(tmp_dir);
     return rc;
 }

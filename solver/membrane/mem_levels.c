@@ -24,7 +24,8 @@ static int levels_setup(struct mem *M, struct vl_error *err)
     if (M->lv == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     M->lv_owned = 1;
-    VL_CHECK(vl_mem_levels_region(&s->geom.region, s->geom.region.size, timeout, M->lv, err));
+    VL_CHECK(vl_mem_levels_region(&s->geom.region, s->geom.region.size, timeout, M->run->out_dir,
+                                  M->lv, err));
     M->level = M->lv->n - 1;
 cleanup:
     return rc;

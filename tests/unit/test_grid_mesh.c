@@ -134,7 +134,7 @@ TEST(gmsh_disk_levels_put_rim_nodes_on_the_circle)
     if (s == NULL)
         return;
     struct vl_mem_levels lv;
-    EXPECT(vl_mem_levels_region(&s->geom.region, 0.05, 60, &lv, &err) == VL_OK);
+    EXPECT(vl_mem_levels_region(&s->geom.region, 0.05, 60, NULL, &lv, &err) == VL_OK);
     EXPECT(lv.n >= 3);
     EXPECT(lv.gmsh_seconds > 0 && lv.msh_bytes > 0);
     const char *names[] = {"rim"};
