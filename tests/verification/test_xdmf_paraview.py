@@ -177,7 +177,15 @@ def shrink(spec):
     s = json.loads(json.dumps(spec))
     g = s["geometry"]
     changed = False
-    if s["model"] == "membrane":
+    if s["model"] == "membrane" and g["shape"] == "region":
+        # a region's mesh: cells of about size^2 over the sheet, coarsened by doubling the size
+        area = sheet_area_bound(g)
+        while area / g["size"] ** 2 > MEM_CELLS_MAX:
+            g["size"] *= 2
+            for f in g.get("refine", []):
+                f["size"] *= 2
+            changed = True
+    elif s["model"] == "membrane":
         cells = g["cells"]
         while cells[0] * cells[1] > MEM_CELLS_MAX and max(cells) >= 8:
             i = 0 if cells[0] >= cells[1] else 1
