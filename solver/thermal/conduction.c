@@ -915,6 +915,8 @@ static int edge_fits(enum vl_shape shape, enum vl_edge e)
 {
     if (e == VL_EDGE_ALL)
         return 1;
+    if (shape == VL_SHAPE_REGION)
+        return 0;
     if (shape == VL_SHAPE_RECTANGLE)
         return e == VL_EDGE_LEFT || e == VL_EDGE_RIGHT || e == VL_EDGE_BOTTOM || e == VL_EDGE_TOP;
     if (shape == VL_SHAPE_DISK)
@@ -929,7 +931,8 @@ static int validate_edges(const struct vl_scene *s, struct vl_problems *probs)
     const struct vl_temperature *T = &s->temp;
     static const char *const fits[] = {"a rectangle's edges are left, right, bottom, top and all",
                                        "a disk's edges are outer and all",
-                                       "an annulus's edges are inner, outer and all"};
+                                       "an annulus's edges are inner, outer and all",
+                                       "a region's thermal edge is all (named segments: not yet)"};
     int owner[VL_EDGE_COUNT];
     int fixed = 0;
     for (int e = 0; e < VL_EDGE_COUNT; e++)
@@ -982,6 +985,8 @@ static void validate_cells(const struct vl_scene *s, int cells[2])
  * thermal stretch range of every layer. */
 static void validate_field(const struct vl_scene *s, struct vl_problems *probs)
 {
+    if (s->geom.shape == VL_SHAPE_REGION)
+        return; /* meshed when the job runs (gmsh): the run's own solve reports a bad field */
     struct vl_scene cs = *s;
     validate_cells(s, cs.geom.cells);
     struct vl_mem_grid g;

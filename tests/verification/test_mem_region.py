@@ -19,6 +19,13 @@ against independent references, with observed orders.
    sizes 1/16 to 1/64 must converge to it (error order > 1.5 on both pairs) and its own
    Richardson limit must agree with w* to within a quarter of its finest error (the same limit,
    not just close).
+3. Heat conduction on the same cells (solver/thermal/conduction.c on the region's grid): a disk
+   region of conductance k h with its rim at 300 K and a uniform source q has T = 300 + q (a^2 -
+   r^2) / (4 k h); the nodal max error relative to the rise must fall with order > 1.5 (the
+   linear sub-triangles are second order, the rim a polygon; measured 1.7 to 1.75). A square
+   region with a round hole, insulated, in sunlight that both faces radiate away, is at the
+   radiative equilibrium T^4 = alpha S cos(theta) / (sigma (eps_f + eps_b)) + T_sky^4 everywhere, to the
+   Newton tolerance (1e-10 of the residual; 1e-8 relative in T asserted).
 """
 
 import math
@@ -128,14 +135,74 @@ def check_rectangle(c, structured, regions):
             % (wr_star, w_star, err[2]))
 
 
+K, H, Q, TE = 0.2, 1.0e-3, 50.0, 300.0
+HEAT_SIZES = (A / 5, A / 10, A / 20, A / 40)
+SIGMA = 5.670374419e-8
+
+
+def heat_spec(geometry, bc, temperature):
+    return {"name": "conduction on a region", "model": "membrane", "geometry": geometry,
+            "material": {"law": "saint_venant_kirchhoff", "young": 1.0e6, "poisson": 0.3,
+                         "thickness": H, "expansion": 1e-5, "conductivity": K},
+            "temperature": temperature, "boundary": [bc], "solver": {"tolerance": 1e-9},
+            "output": {"fields": ["position", "temperature"], "frames": 1}}
+
+
+def heated_disk(h):
+    g = hencky_region(h)["geometry"]
+    return heat_spec(g, {"edge": "rim", "type": "fixed"},
+                     {"type": "conduction", "source": Q,
+                      "edges": [{"edge": "all", "type": "temperature", "value": TE}]})
+
+
+def sunlit_plate():
+    g = {"shape": "region", "size": 0.01,
+         "outline": [{"name": "bottom", "to": [0.1, 0]}, {"name": "right", "to": [0.1, 0.1]},
+                     {"name": "top", "to": [0, 0.1]}, {"name": "left", "to": [0, 0]}],
+         "holes": [[{"name": "hole", "type": "arc", "center": [0.05, 0.05], "to": [0.07, 0.05]}]]}
+    return heat_spec(g, {"edge": "all", "type": "fixed"},
+                     {"type": "conduction", "solar_flux": 1361.0, "sun_angle": 30.0,
+                      "absorptivity": 0.12, "emissivity_front": 0.04, "emissivity_back": 0.6,
+                      "ambient": 3.0})
+
+
+def temperature(r):
+    return np.asarray(r.fields["temperature"]).reshape(-1)[-len(r.X):]
+
+
+def check_heat(c, disks, sunlit):
+    errs = []
+    rise = Q * A * A / (4 * K * H)
+    for h, r in zip(HEAT_SIZES, disks):
+        if failed(c, r):
+            return
+        R = np.hypot(r.X[:, 0], r.X[:, 1])
+        e = float(np.max(np.abs(temperature(r) - (TE + Q * (A * A - R * R) / (4 * K * H))))) / rise
+        errs.append(e)
+        print("conduction a/%g: %d nodes, max error %.4e of the rise %.4g K" % (A / h, len(r.X), e, rise))
+    for k in range(len(errs) - 1):
+        p = observed_order(errs[k], errs[k + 1])
+        c.check(p > W0_ORDER, "conduction on a region: order %.3f > %g (a/%g -> a/%g)"
+                % (p, W0_ORDER, A / HEAT_SIZES[k], A / HEAT_SIZES[k + 1]))
+    if failed(c, sunlit):
+        return
+    t_eq = (0.12 * 1361.0 * math.cos(math.radians(30.0)) / (SIGMA * 0.64) + 3.0 ** 4) ** 0.25
+    T = temperature(sunlit)
+    dev = float(np.max(np.abs(T / t_eq - 1)))
+    print("sunlit plate with a hole: T %.9g .. %.9g K, radiative equilibrium %.9g K" % (T.min(), T.max(), t_eq))
+    c.check(dev < 1e-8, "sunlit insulated region at the radiative equilibrium (max deviation %.2e)" % dev)
+
+
 def main():
     c = Checks("test_mem_region")
     specs = [hencky_region(h) for h in HENCKY_SIZES] + [hencky_disk([32, 128])]
     specs += [rectangle({"shape": "rectangle", "width": 1.0, "height": 0.5, "cells": [n, n // 2]}) for n in (16, 32, 64)]
     specs += [rect_region(1.0 / n) for n in (16, 32, 64)]
+    specs += [heated_disk(h) for h in HEAT_SIZES] + [sunlit_plate()]
     res = solve_many(specs)
     check_hencky(c, res[:4], res[4])
     check_rectangle(c, res[5:8], res[8:11])
+    check_heat(c, res[11:15], res[15])
     c.done()
 
 
