@@ -26,14 +26,18 @@ against independent references, with observed orders.
    region with a round hole, insulated, in sunlight that both faces radiate away, is at the
    radiative equilibrium T^4 = alpha S cos(theta) / (sigma (eps_f + eps_b)) + T_sky^4 everywhere, to the
    Newton tolerance (1e-10 of the residual; 1e-8 relative in T asserted).
+4. Without a gmsh on the PATH a membrane region ends with exit 4 and an error that says so.
 """
 
+import json
 import math
 import os
+import subprocess
 import sys
+import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from test_mem_common import Checks, failed, observed_order, solve_many, np  # noqa: E402
+from test_mem_common import Checks, failed, observed_order, solve_many, solver_path, np  # noqa: E402
 
 A = 0.05
 HENCKY_SIZES = (A / 5, A / 10, A / 20, A / 40)
@@ -193,6 +197,18 @@ def check_heat(c, disks, sunlit):
     c.check(dev < 1e-8, "sunlit insulated region at the radiative equilibrium (max deviation %.2e)" % dev)
 
 
+def check_no_gmsh(c):
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "spec.json")
+        with open(path, "w") as f:
+            json.dump(hencky_region(A / 5), f)
+        env = dict(os.environ, PATH=tmp)
+        p = subprocess.run([solver_path(), path, "--out", os.path.join(tmp, "out"), "--quiet"],
+                           capture_output=True, text=True, env=env)
+    c.check(p.returncode == 4 and "cannot run gmsh" in p.stderr,
+            "no gmsh: exit %d (4), stderr %r names gmsh" % (p.returncode, p.stderr[-200:]))
+
+
 def main():
     c = Checks("test_mem_region")
     specs = [hencky_region(h) for h in HENCKY_SIZES] + [hencky_disk([32, 128])]
@@ -203,6 +219,7 @@ def main():
     check_hencky(c, res[:4], res[4])
     check_rectangle(c, res[5:8], res[8:11])
     check_heat(c, res[11:15], res[15])
+    check_no_gmsh(c)
     c.done()
 
 
