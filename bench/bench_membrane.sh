@@ -1,27 +1,35 @@
 #!/bin/sh
 # SPDX-License-Identifier: MIT
 # bench_membrane.sh: dynamic relaxation cost against grid size (issue 6) on the Lame annulus
-# (tension-field wrinkling, physics.md B7) and Hencky's disk (B6): nodes along a side, steps to
-# converge (fine grid, and on the coarser grids of the sequencing), wall time of the solve
-# (median of 3 below 20 k nodes, one run above), ns per node-step, and the true error against
-# the analytic reference. Steps should grow about linearly with the nodes along a side.
+# (tension-field wrinkling, physics.md B7), Hencky's disk (B6) and a square sheet pulled at its
+# four corners (wrinkled along the edges; no reference): nodes along a side, steps to converge
+# (fine grid, and on the coarser grids of the sequencing), the work in fine-grid steps (fine steps
+# plus the coarse levels' cell-steps over the fine grid's cells; issue 20 asks for at most 1.2x
+# per doubling on the wrinkled sheets), wall time of the solve (median of 3 below 20 k nodes, one
+# run above), ns per node-step, and the true error against the analytic reference.
 # BENCH_LARGE=1 adds the 512^2-node grids (minutes each).
 set -eu
 cd "$(dirname "$0")/.."
 BUILD=${VELUM_BUILD:-build}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-sizes="16,64 32,128 64,256 128,512"
-[ "${BENCH_LARGE:-0}" = 1 ] && sizes="$sizes 256,1024"
-for problem in lame hencky; do
-    if [ $problem = lame ]; then
+polar="16,64 32,128 64,256 128,512"
+square="32,32 64,64 128,128 256,256"
+[ "${BENCH_LARGE:-0}" = 1 ] && polar="$polar 256,1024" && square="$square 512,512"
+for problem in lame hencky corners; do
+    sizes=$polar
+    if [ $problem = corners ]; then
+        sizes=$square
+        spec=bench/specs/corner_square.json
+        echo "membrane DR, square sheet 1 x 1 pulled at its corners (stretch 1.002, SVK), tolerance 1e-9, 1 thread"
+    elif [ $problem = lame ]; then
         spec=bench/specs/lame_annulus.json
         echo "membrane DR, Lame annulus (R_in 0.1, R_out 0.47, T_in/T_out = 4, SVK), tolerance 1e-9, 1 thread"
     else
         spec=bench/specs/hencky_disk.json
         echo "membrane DR, Hencky disk (SVK, nu 0.3, q a/(E h) = 1e-4, dead load), tolerance 1e-10, 1 thread"
     fi
-    printf '  %-10s %8s %7s %8s %8s %10s %9s %10s\n' cells nodes side steps coarse wall_s ns/n-step l2_error
+    printf '  %-10s %8s %7s %8s %8s %8s %10s %9s %10s\n' cells nodes side steps coarse work wall_s ns/n-step l2_error
     for c in $sizes; do
         /usr/bin/python3 - "$spec" "$c" "$tmp/spec.json" <<'PY'
 import json, sys
@@ -31,7 +39,8 @@ PY
         walls=""
         reps=3
         n1=${c%,*}
-        [ "$n1" -ge 64 ] && reps=1
+        n2=${c#*,}
+        [ $((n1 * n2)) -ge 16384 ] && reps=1
         i=0
         while [ $i -lt $reps ]; do
             "$BUILD/bin/velum-solve" "$tmp/spec.json" --out "$tmp/out" --quiet
@@ -42,9 +51,10 @@ PY
 import json, math, statistics, sys
 r = json.load(open(sys.argv[1])); walls = [float(w) for w in sys.argv[3:]]
 w = statistics.median(walls); n1, n2 = map(int, sys.argv[2].split(","))
-nodes = r["nodes"]; side = math.sqrt(nodes)
-print("  %-10s %8d %7.0f %8d %8d %10.3f %9.1f %10.2e" % ("%dx%d" % (n1, n2), nodes, side, r["steps"],
-      r["sequencing"]["coarse_steps"], w, 1e9 * w / (nodes * r["steps"]), r["error"]["l2"]))
+nodes = r["nodes"]; side = math.sqrt(nodes); sq = r["sequencing"]
+l2 = "%10.2e" % r["error"]["l2"] if "error" in r else "%10s" % "-"
+print("  %-10s %8d %7.0f %8d %8d %8.0f %10.3f %9.1f %s" % ("%dx%d" % (n1, n2), nodes, side, r["steps"],
+      sq["coarse_steps"], r["steps"] + sq.get("coarse_work_fine_steps", 0), w, 1e9 * w / (nodes * r["steps"]), l2))
 PY
     done
 done
