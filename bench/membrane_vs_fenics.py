@@ -273,6 +273,11 @@ ours_b = family(GRIDS[:5] if QUICK else GRIDS, nh, press, height, H, tol_plain)
 ours_b8 = family(GRIDS8[:4] if QUICK else GRIDS8, nh, press, height, H, tol_plain)
 ours_b16 = family(GRIDS16[:4] if QUICK else GRIDS16, nh, press, height, H, tol_plain)
 ours_b3 = family(GRIDS[2:4] if QUICK else GRIDS[2:5], nh, press, height, H, tol_plain, 3, "velum 3 steps")
+# three load steps on B's best family: [n,4n] stops above 1e-4 (its error is set by the cells
+# around), so only [n,16n] covers the levels down to 1e-5 in three steps as well; every load
+# point relaxes to the same tolerance (the load-displacement curve's points are results)
+ours_b3_16 = family(GRIDS16[2:4] if QUICK else GRIDS16[2:5], nh, press, height, H, tol_plain, 3,
+                    "velum 3 steps")
 tight_b = family(GRIDS[:5], nh, press, height, H, tol)
 rich_b = richardson(tight_b, H)
 romb_b = romberg(tight_b, H)
@@ -290,13 +295,14 @@ for d, small, large in ((1, "4,8,16,32,64", "128,160"), (2, "4,8,16", "32")):
                               err=t["err"]))
 print()
 table("B. inflation of a neo-Hookean disk to p a/(mu h) = 1.5 (error of the centre height); velum one load "
-      "step unless named, FEniCS three", ours_b + ours_b8 + ours_b16 + ours_b3 + rich_b + romb_b + rich_b16 + romb_b16 + fen_b)
+      "step unless named, FEniCS three", ours_b + ours_b8 + ours_b16 + ours_b3 + ours_b3_16 + rich_b + romb_b + rich_b16 + romb_b16 + fen_b)
 p1b = [r for r in fen_b if "P1" in r["name"]]
 p2b = [r for r in fen_b if "P2" in r["name"]]
 compare("velum DR", ours_b, p1b)
 compare("velum DR [n,8n]", ours_b8, p1b)
 compare("velum DR [n,16n]", ours_b16, p1b)
 compare("velum DR, 3 load steps", ours_b3, p1b)
+compare("velum DR [n,16n], 3 load steps", ours_b3_16, p1b)
 compare("velum DR + Richardson", rich_b, p1b)
 compare("velum DR + Richardson", rich_b, p2b, "FEniCS P2")
 compare("velum DR + Richardson, 3 grids", romb_b, p1b)
