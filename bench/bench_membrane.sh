@@ -5,7 +5,7 @@
 # four corners (wrinkled along the edges; no reference): nodes along a side, steps to converge
 # (fine grid, and on the coarser grids of the sequencing), the work in fine-grid steps (fine steps
 # plus the coarse levels' cell-steps over the fine grid's cells; issue 20 asks for at most 1.2x
-# per doubling on the wrinkled sheets), wall time of the solve (median of 3 below 20 k nodes, one
+# per doubling on the wrinkled sheets), wall time of the solve (median of 3 below 16,384 cells, one
 # run above), ns per node-step, and the true error against the analytic reference.
 # BENCH_LARGE=1 adds the 512^2-node grids (minutes each).
 set -eu
