@@ -276,8 +276,7 @@ ours_b3 = family(GRIDS[2:4] if QUICK else GRIDS[2:5], nh, press, height, H, tol_
 # three load steps on B's best family: [n,4n] stops above 1e-4 (its error is set by the cells
 # around), so only [n,16n] covers the levels down to 1e-5 in three steps as well; every load
 # point relaxes to the same tolerance (the load-displacement curve's points are results)
-ours_b3_16 = family(GRIDS16[2:4] if QUICK else GRIDS16[2:5], nh, press, height, H, tol_plain, 3,
-                    "velum 3 steps")
+ours_b3_16 = family(GRIDS16[:4] if QUICK else GRIDS16, nh, press, height, H, tol_plain, 3, "velum 3 steps")
 tight_b = family(GRIDS[:5], nh, press, height, H, tol)
 rich_b = richardson(tight_b, H)
 romb_b = romberg(tight_b, H)
