@@ -25,7 +25,13 @@ struct vl_run; /* velum/run.h: one solver run */
 
 struct vl_model_def {
     const char *name; /* the spec's "model" value (the schema lists the same names) */
-    enum vl_model id; /* its constant of scene.h */
+    /* Its constant of scene.h when another module must recognise the model; VL_MODEL_NONE for
+     * any other, which the registry then numbers (vl_model_id_at). */
+    enum vl_model id;
+    /* Reads the spec's "material" section (schema-checked, defaults filled in; geometry already
+     * read into s->geom) into the scene's typed structs; NULL when the model reads its material
+     * from s->spec itself. The spec reader reads no model's material. */
+    void (*read_material)(struct vl_scene *s, const json_t *material);
     /* The model's own checks after the schema and the spec reader's cross-field checks passed
      * (stable steps, memory ceilings, a conduction field solved once): adds every problem. */
     void (*validate)(const struct vl_scene *s, struct vl_problems *probs);
@@ -46,14 +52,24 @@ struct vl_model_def {
     int (*run)(struct vl_run *r, struct vl_error *err);
 };
 
-/* The registered model of id, or NULL. Static storage. */
+/* The registered model of id (a constant of scene.h or a number vl_model_id_at gave), or NULL.
+ * Static storage. */
 const struct vl_model_def *vl_model_get(enum vl_model id);
 
-/* The registered model of a spec name, or NULL. */
+/* The registered model of a spec name, or NULL; and its id (VL_MODEL_NONE for no model). */
 const struct vl_model_def *vl_model_lookup(const char *name);
+enum vl_model vl_model_id(const char *name);
 
 /* The number of registered models and the k-th of them (0 <= k < count), in table order. */
 int vl_model_count(void);
 const struct vl_model_def *vl_model_at(int k);
+/* The id of the k-th registered model: its own, or the number it is given after
+ * VL_MODEL_PERIDYNAMIC (k counting the models without a constant, in table order). */
+enum vl_model vl_model_id_at(int k);
+
+/* Typed readers for a model's material reader over the schema-checked document: a number (dflt
+ * when absent or not a number) and a string (NULL when absent). */
+double vl_spec_num(const json_t *o, const char *key, double dflt);
+const char *vl_spec_str(const json_t *o, const char *key);
 
 #endif

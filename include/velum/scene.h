@@ -29,7 +29,10 @@
 #define VL_SPEC_MAX_BYTES (1u << 20)
 #define VL_SPEC_MAX_DEPTH 32
 
-enum vl_model { VL_MODEL_MEMBRANE, VL_MODEL_PERIDYNAMIC };
+/* Models, registered in velum/model.h. The constants name the models other modules must
+ * recognise; any other registered model is numbered after VL_MODEL_PERIDYNAMIC. VL_MODEL_NONE: no
+ * such model (and, in a registry entry, no constant). */
+enum vl_model { VL_MODEL_NONE = -1, VL_MODEL_MEMBRANE, VL_MODEL_PERIDYNAMIC };
 enum vl_shape { VL_SHAPE_RECTANGLE, VL_SHAPE_DISK, VL_SHAPE_ANNULUS, VL_SHAPE_REGION };
 /* Edges (node sets of the boundary). VL_EDGE_CORNERS (membrane rectangles) is the four corner
  * nodes, for corner-tensioned sheets; a Velum extension of contract 3. */

@@ -4,7 +4,9 @@
  * The table is build/gen/model_table.h, one VL_MODEL_ENTRY(vl_model_NAME) per `const struct
  * vl_model_def vl_model_NAME = ` definition of solver/models/ *.c (the Makefile writes it), in
  * file-name order. The spec layer holds the interface and the lookups; the entries live with the
- * models, one layer up, and are linked in: the spec reader names no model. */
+ * models, one layer up, and are linked in: the spec reader names no model. Models with an id of
+ * scene.h keep it; the others are numbered VL_MODEL_PERIDYNAMIC + 1 + k (k counting them in table
+ * order), as the law registry numbers its laws. */
 
 #include <string.h>
 
@@ -32,10 +34,22 @@ const struct vl_model_def *vl_model_at(int k)
     return k >= 0 && k < N_MODELS ? table[k] : NULL;
 }
 
+enum vl_model vl_model_id_at(int k)
+{
+    if (k < 0 || k >= N_MODELS)
+        return VL_MODEL_NONE;
+    if (table[k]->id != VL_MODEL_NONE)
+        return table[k]->id;
+    int extra = 0;
+    for (int i = 0; i < k; i++)
+        extra += table[i]->id == VL_MODEL_NONE;
+    return (enum vl_model)(VL_MODEL_PERIDYNAMIC + 1 + extra);
+}
+
 const struct vl_model_def *vl_model_get(enum vl_model id)
 {
-    for (int k = 0; k < N_MODELS; k++) {
-        if (table[k]->id == id)
+    for (int k = 0; id != VL_MODEL_NONE && k < N_MODELS; k++) {
+        if (vl_model_id_at(k) == id)
             return table[k];
     }
     return NULL;
@@ -48,4 +62,24 @@ const struct vl_model_def *vl_model_lookup(const char *name)
             return table[k];
     }
     return NULL;
+}
+
+enum vl_model vl_model_id(const char *name)
+{
+    for (int k = 0; name != NULL && k < N_MODELS; k++) {
+        if (strcmp(name, table[k]->name) == 0)
+            return vl_model_id_at(k);
+    }
+    return VL_MODEL_NONE;
+}
+
+double vl_spec_num(const json_t *o, const char *key, double dflt)
+{
+    const json_t *v = json_object_get(o, key);
+    return json_is_number(v) ? json_number_value(v) : dflt;
+}
+
+const char *vl_spec_str(const json_t *o, const char *key)
+{
+    return json_string_value(json_object_get(o, key));
 }

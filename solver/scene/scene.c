@@ -141,21 +141,6 @@ static int json_depth(const json_t *j)
 
 /* --- typed extraction --- */
 
-static void read_layer(const json_t *o, struct vl_layer *L)
-{
-    L->law = vl_law_lookup(str(o, "law")); /* the law registry (velum/law.h) */
-    L->shear_modulus = num(o, "shear_modulus", 0);
-    L->c1 = num(o, "c1", 0);
-    L->c2 = num(o, "c2", 0);
-    L->young = num(o, "young", 0);
-    L->poisson = num(o, "poisson", 0);
-    L->thickness = num(o, "thickness", 0);
-    L->density = num(o, "density", 1000);
-    L->expansion = num(o, "expansion", 0);
-    L->reference_temperature = num(o, "reference_temperature", 293.15);
-    L->conductivity = num(o, "conductivity", 0);
-}
-
 static void read_geometry(const json_t *g, struct vl_geometry *G)
 {
     static const char *const shapes[] = {"rectangle", "disk", "annulus", "region"};
@@ -181,39 +166,6 @@ static void read_geometry(const json_t *g, struct vl_geometry *G)
     }
     if (G->shape == VL_SHAPE_REGION)
         vl_scene_region_read(g, &G->region);
-}
-
-static void read_peri_material(const json_t *m, const struct vl_geometry *G,
-                               struct vl_peri_material *P)
-{
-    P->young = num(m, "young", 0);
-    P->density = num(m, "density", 0);
-    P->thickness = num(m, "thickness", 0);
-    P->horizon_factor = num(m, "horizon_factor", 3.015);
-    P->horizon = num(m, "horizon", P->horizon_factor * G->spacing);
-    if (json_object_get(m, "horizon") != NULL && G->spacing > 0)
-        P->horizon_factor = P->horizon / G->spacing;
-    P->has_critical_stretch = json_object_get(m, "critical_stretch") != NULL;
-    P->has_fracture_energy = json_object_get(m, "fracture_energy") != NULL;
-    P->fracture_energy = num(m, "fracture_energy", 0);
-    P->critical_stretch = num(m, "critical_stretch", 0);
-    if (P->has_fracture_energy && P->young > 0 && P->horizon > 0) {
-        /* physics.md 5.2: s0 = sqrt(4 pi G0 / (9 E delta)) (plane stress) */
-        P->critical_stretch = sqrt(4.0 * M_PI * P->fracture_energy / (9.0 * P->young * P->horizon));
-    }
-    const json_t *ve = json_object_get(m, "viscoelastic");
-    P->has_viscoelastic = ve != NULL;
-    P->relaxed_fraction = num(ve, "relaxed_fraction", 1);
-    P->relaxation_time = num(ve, "relaxation_time", 0);
-    const json_t *pl = json_object_get(m, "plastic");
-    P->has_plastic = pl != NULL;
-    P->yield_stretch = num(pl, "yield_stretch", 0);
-    P->hardening = num(pl, "hardening", 0);
-    P->expansion = num(m, "expansion", 0);
-    P->reference_temperature = num(m, "reference_temperature", 293.15);
-    P->conductivity = num(m, "conductivity", 0);
-    P->bending = json_is_true(json_object_get(m, "bending"));
-    P->bending_modulus = num(m, "bending_modulus", 0);
 }
 
 static void read_temperature(const json_t *t, struct vl_temperature *T)
@@ -327,32 +279,11 @@ static void extract(struct vl_scene *s)
 {
     const json_t *d = s->spec;
     const struct vl_model_def *model = vl_model_lookup(str(d, "model"));
-    s->model = model != NULL ? model->id : VL_MODEL_MEMBRANE; /* the schema reported others */
+    s->model = vl_model_id(str(d, "model")); /* VL_MODEL_NONE: the schema reported it */
     snprintf(s->name, sizeof s->name, "%s", str(d, "name") ? str(d, "name") : "");
     read_geometry(json_object_get(d, "geometry"), &s->geom);
-    const json_t *m = json_object_get(d, "material");
-    if (s->model == VL_MODEL_MEMBRANE) {
-        s->mat.wrinkling = json_is_true(json_object_get(m, "wrinkling"));
-        const char *law = str(m, "law");
-        if (law != NULL && strcmp(law, "laminate") == 0) {
-            s->mat.law = VL_LAW_LAMINATE;
-            const json_t *layers = json_object_get(m, "layers");
-            size_t i;
-            const json_t *l;
-            json_array_foreach(layers, i, l) {
-                if (i >= VL_MAX_LAYERS)
-                    break;
-                read_layer(l, &s->mat.layers[i]);
-                s->mat.n_layers = (int)i + 1;
-            }
-        } else {
-            read_layer(m, &s->mat.layers[0]);
-            s->mat.law = s->mat.layers[0].law;
-            s->mat.n_layers = 1;
-        }
-    } else {
-        read_peri_material(m, &s->geom, &s->pmat);
-    }
+    if (model != NULL && model->read_material != NULL) /* the model reads its own material */
+        model->read_material(s, json_object_get(d, "material"));
     read_temperature(json_object_get(d, "temperature"), &s->temp);
     size_t i;
     const json_t *v;

@@ -49,12 +49,17 @@ TEST(entries_complete)
         EXPECT(m->name != NULL && m->validate != NULL && m->bytes_estimate != NULL &&
                m->size_pointer != NULL && m->fields != NULL && m->run != NULL);
         EXPECT((m->clamp_min_depth == NULL) == (m->clamp_default_depth == NULL));
-        EXPECT(vl_model_get(m->id) == m);
+        enum vl_model id = vl_model_id_at(k);
+        EXPECT(id != VL_MODEL_NONE && (m->id == VL_MODEL_NONE || m->id == id));
+        EXPECT(vl_model_get(id) == m);
         EXPECT(vl_model_lookup(m->name) == m);
+        EXPECT(vl_model_id(m->name) == id);
         for (int j = 0; j < k; j++)
-            EXPECT(vl_model_at(j)->id != m->id);
+            EXPECT(vl_model_id_at(j) != id);
     }
     EXPECT(vl_model_lookup("no_such_model") == NULL && vl_model_lookup(NULL) == NULL);
+    EXPECT(vl_model_id("no_such_model") == VL_MODEL_NONE && vl_model_id(NULL) == VL_MODEL_NONE);
+    EXPECT(vl_model_get(VL_MODEL_NONE) == NULL && vl_model_id_at(vl_model_count()) == VL_MODEL_NONE);
 }
 
 static const char *const specs[] = {
