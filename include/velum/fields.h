@@ -14,6 +14,7 @@
 #include <stddef.h>
 
 #include "velum/common.h"
+#include "velum/field_list.h"
 #include "velum/output.h"
 
 #define VL_FIELDS_MAX 16 /* entries of the registry (a run's result.xdmf attributes fit) */
@@ -36,8 +37,16 @@ enum vl_field_xdmf {
     VL_FIELD_XDMF_GEOMETRY   /* the grids' Geometry (position), not an attribute */
 };
 
+/* Which scenes have a field. */
+enum vl_field_scenes {
+    VL_FIELD_BY_MODEL, /* the model says (its fields()), or, for temperature, the scene's field */
+    VL_FIELD_EVERY,    /* every scene can write it, when asked for */
+    VL_FIELD_DEFAULT   /* every scene writes it unless output.fields says otherwise */
+};
+
 struct vl_field_def {
-    unsigned bit;               /* enum vl_field (velum/scene.h) */
+    unsigned bit;               /* its enum vl_field constant (velum/scene.h), or 0 when no other
+                                   module names it: then vl_field_bit_at gives it one */
     const char *name;           /* in output.fields, and the XDMF attribute's name */
     const char *path;           /* dataset in result.h5 */
     enum vl_dtype type;
@@ -48,12 +57,15 @@ struct vl_field_def {
     vl_field_compute compute;   /* NULL: the model hands the values over */
     int scratch;                /* doubles per node that compute fills (0: it points into st);
                                    at most VL_FIELD_SCRATCH_MAX */
+    enum vl_field_scenes scenes;
+    const char *missing;        /* why a scene lacks it (NULL: "the scene does not have this
+                                   physics") */
 };
 
 /* The registry in the order fields are created, written and listed: entry i for i < count. */
 size_t vl_field_count(void);
 const struct vl_field_def *vl_field_at(size_t i);
-/* The entry of one enum vl_field bit, or NULL. */
+/* The entry of one field bit (vl_field_bit_at), or NULL. */
 const struct vl_field_def *vl_field_get(unsigned bit);
 /* Its result.h5 path ("?" for an unknown bit). */
 const char *vl_field_path(unsigned bit);

@@ -182,7 +182,9 @@ struct vl_solver {
     double checkpoint_interval; /* seconds of wall time between checkpoints; 0 = none */
 };
 
-/* Output fields (bit flags). */
+/* Output fields (bit flags): the constants of the fields other modules name. The output-field
+ * registry (velum/fields.h) is the list of fields; it gives a field without a constant a bit of
+ * its own (vl_field_bit_at). */
 enum vl_field {
     VL_FIELD_POSITION = 1 << 0,
     VL_FIELD_DISPLACEMENT = 1 << 1,

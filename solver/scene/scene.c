@@ -18,6 +18,7 @@
 
 #include "jschema.h"
 #include "scene_region.h"
+#include "velum/field_list.h"
 #include "velum/model.h"
 #include "velum/reference.h"
 
@@ -242,31 +243,10 @@ static void read_bc(const json_t *b, struct vl_bc *B)
     B->period = num(b, "period", 0);
 }
 
-static const char *const field_names[] = {"position", "displacement", "velocity", "state",
-                                          "tension", "stretch", "temperature", "damage",
-                                          "plastic_stretch"};
-#define N_FIELDS ((int)(sizeof field_names / sizeof field_names[0]))
-
-/* enum vl_field bit i is field_names[i]. */
-static unsigned field_bit(const char *name)
-{
-    int i = lookup(name, field_names, N_FIELDS);
-    return i < 0 ? 0u : 1u << i;
-}
-
-static const char *field_name(unsigned bit)
-{
-    for (int i = 0; i < N_FIELDS; i++) {
-        if (bit == 1u << i)
-            return field_names[i];
-    }
-    return "?";
-}
-
 /* The fields a scene has (the default of output.fields). */
 static unsigned scene_fields(const struct vl_scene *s)
 {
-    unsigned f = VL_FIELD_POSITION | VL_FIELD_DISPLACEMENT;
+    unsigned f = vl_fields_default(); /* the output-field registry (velum/field_list.h) */
     if (s->temp.type != VL_TEMP_NONE)
         f |= VL_FIELD_TEMPERATURE;
     const struct vl_model_def *model = vl_model_get(s->model);
@@ -338,7 +318,7 @@ static void extract(struct vl_scene *s)
     const json_t *fields = json_object_get(out, "fields");
     if (fields != NULL) {
         json_array_foreach(fields, i, v)
-            s->output.fields |= field_bit(json_string_value(v));
+            s->output.fields |= vl_field_lookup(json_string_value(v));
     } else {
         s->output.fields = scene_fields(s);
     }
@@ -362,8 +342,9 @@ static int normalize_fields(struct vl_scene *s)
     json_t *arr = json_array();
     if (arr == NULL)
         return -1;
-    for (unsigned b = 1; b <= VL_FIELD_PLASTIC_STRETCH; b <<= 1) {
-        if ((s->output.fields & b) && json_array_append_new(arr, json_string(field_name(b))) != 0) {
+    unsigned b;
+    for (size_t i = 0; (b = vl_field_bit_at(i)) != 0; i++) {
+        if ((s->output.fields & b) && json_array_append_new(arr, json_string(vl_field_name(b))) != 0) {
             json_decref(arr);
             return -1;
         }
@@ -606,23 +587,14 @@ static void check_temperature(const struct vl_scene *s, struct vl_problems *p)
 
 static void check_output(const struct vl_scene *s, struct vl_problems *p)
 {
-    unsigned has = scene_fields(s);
-    /* displacement and position are always available; state needs wrinkling; the rest must
-     * belong to the scene's physics */
+    /* the fields every scene has, and those the model or the temperature field gives; the
+     * registry says why a scene lacks any other */
+    unsigned has = scene_fields(s) | vl_fields_every();
     unsigned extra = s->output.fields & ~has;
-    for (unsigned b = 1; b <= VL_FIELD_PLASTIC_STRETCH; b <<= 1) {
-        if (!(extra & b))
-            continue;
-        const char *why = "the scene does not have this physics";
-        if (b == VL_FIELD_TEMPERATURE)
-            why = "the scene has no temperature field";
-        else if (b == VL_FIELD_STATE)
-            why = "wrinkling is off, so every cell is taut";
-        else if (b == VL_FIELD_DAMAGE)
-            why = "the material has no fracture (critical_stretch or fracture_energy)";
-        else if (b == VL_FIELD_PLASTIC_STRETCH)
-            why = "the material has no plastic bonds";
-        vl_problems_add(p, "/output/fields", "%s: %s", field_name(b), why);
+    unsigned b;
+    for (size_t i = 0; (b = vl_field_bit_at(i)) != 0; i++) {
+        if (extra & b)
+            vl_problems_add(p, "/output/fields", "%s: %s", vl_field_name(b), vl_field_missing(b));
     }
 }
 

@@ -57,6 +57,7 @@ LAYERS = {
     "solver/thermal/": "models",
     "solver/models/": "models",
     "include/velum/model.h": "spec",
+    "include/velum/field_list.h": "spec",
     "include/velum/output.h": "output",
     "include/velum/output_extra.h": "output",
     "include/velum/preview.h": "output",

@@ -1,8 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /* test_fields.c: unit tests of the output-field registry (velum/fields.h).
  *
- * The table is checked against the contract (every enum vl_field bit has exactly one entry, its
- * dataset is /fields/NAME), the writers are run into a real result.h5 under /tmp and read back
+ * The table is checked against the contract (every field bit has exactly one entry, its
+ * dataset is /fields/NAME, its name looks up its bit), the writers are run into a real result.h5 under /tmp and read back
  * with the HDF5 C API, and the result.xdmf description is checked for the attribute order both
  * models' result.xdmf files have. Values are compared exactly: displacement is x - (X, 0) in
  * double arithmetic, written as it is. */
@@ -24,7 +24,7 @@ static unsigned bits_end(void)
 {
     unsigned top = 0;
     for (size_t i = 0; i < vl_field_count(); i++)
-        top = vl_field_at(i)->bit > top ? vl_field_at(i)->bit : top;
+        top = vl_field_bit_at(i) > top ? vl_field_bit_at(i) : top;
     return top << 1;
 }
 
@@ -33,18 +33,30 @@ TEST(table_matches_the_contract)
     unsigned seen = 0;
     for (size_t i = 0; i < vl_field_count(); i++) {
         const struct vl_field_def *f = vl_field_at(i);
+        const unsigned bit = vl_field_bit_at(i);
         char path[64];
         snprintf(path, sizeof path, "/fields/%s", f->name);
-        EXPECT(f->bit != 0 && (f->bit & (f->bit - 1)) == 0); /* one bit */
-        EXPECT(!(seen & f->bit));
-        seen |= f->bit;
+        EXPECT(bit != 0 && (bit & (bit - 1)) == 0); /* one bit */
+        EXPECT(f->bit == 0 || f->bit == bit);
+        EXPECT(!(seen & bit));
+        seen |= bit;
         EXPECT(strcmp(f->path, path) == 0);
         EXPECT(f->components >= 1 && f->components <= 3);
         EXPECT(f->scratch >= 0 && f->scratch <= f->components && f->scratch <= VL_FIELD_SCRATCH_MAX);
         EXPECT(f->compute == NULL || f->per_frame);
-        EXPECT(vl_field_get(f->bit) == f);
-        EXPECT(strcmp(vl_field_path(f->bit), f->path) == 0);
+        EXPECT(vl_field_get(bit) == f);
+        EXPECT(strcmp(vl_field_path(bit), f->path) == 0);
+        /* the names the spec reader asks for (velum/field_list.h) */
+        EXPECT(vl_field_lookup(f->name) == bit);
+        EXPECT(strcmp(vl_field_name(bit), f->name) == 0);
+        EXPECT(vl_field_missing(bit) != NULL && vl_field_missing(bit)[0] != '\0');
+        EXPECT(!(vl_fields_default() & bit) || (vl_fields_every() & bit));
     }
+    EXPECT(vl_field_bit_at(vl_field_count()) == 0 && vl_field_lookup("no_such_field") == 0);
+    EXPECT(vl_field_lookup(NULL) == 0 && strcmp(vl_field_name(0), "?") == 0);
+    /* output.fields' default: position and displacement, which every scene has */
+    EXPECT(vl_fields_default() == (VL_FIELD_POSITION | VL_FIELD_DISPLACEMENT));
+    EXPECT((vl_fields_every() & vl_fields_default()) == vl_fields_default());
     /* every enum vl_field bit up to the highest, each once (velum/scene.h numbers them from 0) */
     EXPECT(seen == bits_end() - 1u);
     EXPECT(seen & VL_FIELD_PLASTIC_STRETCH);
