@@ -40,9 +40,10 @@ LIB      := $(BUILD)/libvelum.a
 # calls), with what they build to check a scene (the peridynamic lattice for the exact stable
 # step, the conduction field on the membrane grid). Compiled without OpenMP (validation builds
 # with one thread, so serially) and linked without HDF5: tests/specs/test_velumd_link.sh checks.
-# VL_SPEC_ONLY leaves the model registry's run entries NULL (velum/model.h).
+# VL_SPEC_ONLY leaves the model registry's run entries NULL (velum/model.h). A model's validation
+# is its entry file (solver/models/) or solver/<model>/*_validate.c, both picked up by wildcard.
 SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
-            solver/membrane/mem_validate.c solver/membrane/grid.c solver/peri/peri_validate.c \
+            $(wildcard solver/*/*_validate.c) solver/membrane/grid.c \
             solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \
             solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c \
             $(wildcard solver/material/law_*.c) $(wildcard solver/models/*.c) \
