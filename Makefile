@@ -79,17 +79,21 @@ $(BUILD)/gen/schema.c: solver/scene/job-spec.schema.json config/embed.sh
 # The membrane law registry's table: one entry per `const struct vl_law_def vl_law_NAME = ` line of
 # solver/material/law_*.c (velum/law.h), so a new law is one new file.
 LAW_SRC  := $(sort $(filter-out solver/material/law_registry.c,$(wildcard solver/material/law_*.c)))
-$(BUILD)/gen/law_table.h: $(LAW_SRC) Makefile
+# (made every time, replaced only when it changes, as the bond law table below: a file removed
+# must leave the table too)
+$(BUILD)/gen/law_table.h: bondlaw-table-check
 	@mkdir -p $(@D)
-	sed -n 's/^const struct vl_law_def \(vl_law_[a-z0-9_]*\) = .*/VL_LAW_ENTRY(\1)/p' $(LAW_SRC) > $@
+	@sed -n 's/^const struct vl_law_def \(vl_law_[a-z0-9_]*\) = .*/VL_LAW_ENTRY(\1)/p' $(LAW_SRC) \
+	    > $@.tmp && (cmp -s $@.tmp $@ && rm -f $@.tmp || mv $@.tmp $@)
 $(BUILD)/obj/solver/material/law_registry.o $(BUILD)/obj/nomp/solver/material/law_registry.o: \
     $(BUILD)/gen/law_table.h
 
 # The model registry's table, the same way from solver/models/*.c (velum/model.h).
 MODEL_SRC := $(sort $(wildcard solver/models/*.c))
-$(BUILD)/gen/model_table.h: $(MODEL_SRC) Makefile
+$(BUILD)/gen/model_table.h: bondlaw-table-check
 	@mkdir -p $(@D)
-	sed -n 's/^const struct vl_model_def \(vl_model_[a-z0-9_]*\) = .*/VL_MODEL_ENTRY(\1)/p' $(MODEL_SRC) > $@
+	@sed -n 's/^const struct vl_model_def \(vl_model_[a-z0-9_]*\) = .*/VL_MODEL_ENTRY(\1)/p' \
+	    $(MODEL_SRC) > $@.tmp && (cmp -s $@.tmp $@ && rm -f $@.tmp || mv $@.tmp $@)
 $(BUILD)/obj/solver/scene/model_registry.o $(BUILD)/obj/nomp/solver/scene/model_registry.o: \
     $(BUILD)/gen/model_table.h
 
