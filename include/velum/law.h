@@ -75,6 +75,10 @@ void vl_law_neo_hookean_add(double mu, const struct vl_layer *L, double l1, doub
                             double theta, struct vl_mat_w *acc);
 void vl_law_neo_hookean_taut(double mu, const struct vl_layer *L, double theta,
                              struct vl_mat_taut *t);
+/* Its modulus_h at the layer's shear modulus (4 mu h) and its closed-form natural width, which
+ * a law whose modulus only scales W (entropic) shares. */
+double vl_law_neo_hookean_modulus_h(const struct vl_layer *L);
+double vl_law_neo_hookean_width(const struct vl_layer *L, double l1, double lt);
 
 /* Finite and positive. */
 static inline int vl_law_pos(double x)

@@ -23,19 +23,6 @@ static void energy(const struct vl_layer *L, double l1, double l2, double theta,
     vl_law_neo_hookean_add(modulus_at(L, theta), L, l1, l2, theta, acc);
 }
 
-/* at the reference temperature: 4 mu0 h, as neo-Hookean */
-static double modulus_h(const struct vl_layer *L)
-{
-    return 4.0 * L->shear_modulus * L->thickness;
-}
-
-/* the neo-Hookean width: mu scales W, not where dW/dl2 vanishes */
-static double width(const struct vl_layer *L, double l1, double lt)
-{
-    (void)L;
-    return lt * sqrt(lt / l1);
-}
-
 static int taut(const struct vl_layer *L, double theta, struct vl_mat_taut *t)
 {
     double mu = L->shear_modulus;
@@ -49,7 +36,7 @@ const struct vl_law_def vl_law_entropic = {
     .id = VL_LAW_ENTROPIC,
     .check = check,
     .energy = energy,
-    .modulus_h = modulus_h,
-    .width = width,
+    .modulus_h = vl_law_neo_hookean_modulus_h, /* at the reference temperature: 4 mu0 h */
+    .width = vl_law_neo_hookean_width, /* mu scales W, not where dW/dl2 vanishes */
     .taut = taut,
 };

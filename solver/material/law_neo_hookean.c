@@ -53,13 +53,13 @@ static void energy(const struct vl_layer *L, double l1, double l2, double theta,
 }
 
 /* incompressible: E = 3 mu, nu = 1/2, so E h / (1 - nu^2) = 4 mu h */
-static double modulus_h(const struct vl_layer *L)
+double vl_law_neo_hookean_modulus_h(const struct vl_layer *L)
 {
     return 4.0 * L->shear_modulus * L->thickness;
 }
 
 /* dW/dl2 = 0 at b = a^-1/2: w = lt^3/2 l1^-1/2 (physics.md 2.2) */
-static double width(const struct vl_layer *L, double l1, double lt)
+double vl_law_neo_hookean_width(const struct vl_layer *L, double l1, double lt)
 {
     (void)L;
     return lt * sqrt(lt / l1);
@@ -76,7 +76,7 @@ const struct vl_law_def vl_law_neo_hookean = {
     .id = VL_LAW_NEO_HOOKEAN,
     .check = check,
     .energy = energy,
-    .modulus_h = modulus_h,
-    .width = width,
+    .modulus_h = vl_law_neo_hookean_modulus_h,
+    .width = vl_law_neo_hookean_width,
     .taut = taut,
 };
