@@ -37,18 +37,15 @@ import sys
 import tempfile
 import time
 
-ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-BUILD = os.environ.get("VELUM_BUILD", os.path.join(ROOT, "build"))
-if not os.path.isabs(BUILD):
-    BUILD = os.path.join(ROOT, BUILD)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from faultwalk import ROOT, VALGRIND_ALL, VG, build_dir, finish, read_counts, walk  # noqa: E402
+
+BUILD = build_dir()
 VELUMD = os.path.join(BUILD, "bin", "velumd")
 SOLVE = os.path.join(BUILD, "bin", "velum-solve")
 QUICK = open(os.path.join(ROOT, "tests", "api", "specs", "quick.json"), "rb").read()
 SITES = os.environ.get("VELUM_FAULT_SITES", "sqlite_prepare sqlite_step sqlite_commit").split()
 SAN = "build-san" in BUILD
-VALGRIND_ALL = os.environ.get("VELUM_FAULT_VALGRIND") == "all"
-VG = ["valgrind", "--quiet", "--error-exitcode=99", "--leak-check=full",
-      "--errors-for-leak-kinds=definite,indirect"]
 TERMINAL = ("succeeded", "failed", "canceled")
 
 
@@ -219,12 +216,6 @@ def check_exit(tag, rc, log, fired, fails):
                          % (tag, lines[:2] or log[-400:]))
 
 
-def read_counts(path):
-    if not os.path.exists(path):
-        return {}
-    return dict((l.split()[0], int(l.split()[1])) for l in open(path))
-
-
 def main():
     for tool in (VELUMD, SOLVE):
         if not os.access(tool, os.X_OK):
@@ -247,12 +238,9 @@ def main():
         counts = read_counts(counts_path)
         print("calls per site in a normal run: %s"
               % " ".join("%s=%d" % (s, counts.get(s, 0)) for s in SITES))
-        for site in SITES:
-            n = counts.get(site, 0)
-            if n == 0:
-                fails.append("site %s is never reached" % site)
+        for site, n, ks in walk(SITES, counts, fails):
             fired = 0
-            for k in range(1, n + 1):
+            for k in ks:
                 tag = "%s:%d" % (site, k)
                 run_dir = os.path.join(tmp, "run")
                 shutil.rmtree(run_dir, ignore_errors=True)
@@ -277,15 +265,9 @@ def main():
                 fails.append("%s: the fault fired in only %d of %d runs" % (site, fired, n))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    for f in fails[:40]:
-        print("FAIL " + f)
-    if fails:
-        print("%d failures in %d runs" % (len(fails), runs))
-        return 1
-    print("ok   %d faulty runs (%d under %s): clean errors with traces, no lost job, "
-          "integrity ok, no leak" % (runs, vg_runs if not SAN else runs,
-                                     "LeakSanitizer" if SAN else "valgrind"))
-    return 0
+    return finish(fails, runs, "%d faulty runs (%d under %s): clean errors with traces, no lost "
+                  "job, integrity ok, no leak" % (runs, vg_runs if not SAN else runs,
+                                                  "LeakSanitizer" if SAN else "valgrind"))
 
 
 if __name__ == "__main__":

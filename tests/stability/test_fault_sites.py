@@ -29,10 +29,10 @@ import subprocess
 import sys
 import tempfile
 
-ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-BUILD = os.environ.get("VELUM_BUILD", os.path.join(ROOT, "build"))
-if not os.path.isabs(BUILD):
-    BUILD = os.path.join(ROOT, BUILD)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from faultwalk import ROOT, VALGRIND_ALL, VG, build_dir, finish, read_counts, walk  # noqa: E402
+
+BUILD = build_dir()
 SOLVE = os.path.join(BUILD, "bin", "velum-solve")
 sys.path.insert(0, os.path.join(ROOT, "tests", "identity"))
 import compare_results  # noqa: E402
@@ -41,9 +41,6 @@ SCENES = [("membrane", os.path.join(ROOT, "tests", "stability", "specs", "scene_
           ("peridynamic", os.path.join(ROOT, "tests", "stability", "specs",
                                        "scene_peri_one_percent_bonds.json"), {"alloc": 7})]
 SITES = ["alloc", "h5_create", "h5_write", "h5_close", "file_write", "file_fsync", "file_rename"]
-VALGRIND_ALL = os.environ.get("VELUM_FAULT_VALGRIND") == "all"
-VG = ["valgrind", "--quiet", "--error-exitcode=99", "--leak-check=full",
-      "--errors-for-leak-kinds=definite,indirect"]
 
 
 def run(spec, out, env_extra, valgrind=False):
@@ -95,13 +92,9 @@ def main():
             if p.returncode != 0:
                 fails.append("%s: the normal run exits %d: %s" % (model, p.returncode, p.stderr[-300:]))
                 continue
-            counts = dict((l.split()[0], int(l.split()[1])) for l in open(counts_path))
+            counts = read_counts(counts_path)
             print("%s: calls per site %s" % (model, " ".join("%s=%d" % (s, counts[s]) for s in SITES)))
-            for site in SITES:
-                n = counts[site]
-                if n == 0:
-                    fails.append("%s: site %s is never reached" % (model, site))
-                ks = sorted(set(range(1, n + 1, strides.get(site, 1))) | {n})
+            for site, n, ks in walk(SITES, counts, fails, strides, model + ": "):
                 for k in ks:
                     tag = "%s %s:%d" % (model, site, k)
                     out = os.path.join(tmp, "%s-%s-%d" % (model, site, k))
@@ -122,14 +115,8 @@ def main():
                     shutil.rmtree(out, ignore_errors=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    for f in fails[:40]:
-        print("FAIL " + f)
-    if fails:
-        print("%d failures in %d runs" % (len(fails), runs))
-        return 1
-    print("ok   %d faulty runs (%d under valgrind): exit 4 with a traced message, no temporary, "
-          "no partial file, no leak" % (runs, vg_runs))
-    return 0
+    return finish(fails, runs, "%d faulty runs (%d under valgrind): exit 4 with a traced message, "
+                  "no temporary, no partial file, no leak" % (runs, vg_runs))
 
 
 if __name__ == "__main__":
