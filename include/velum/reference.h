@@ -56,7 +56,7 @@ void vl_ref_axisym_tension(const struct vl_ref *ref, const double X[2], double t
 /* The reference profile at n_points radii R = a k / (n_points - 1) (radius, radial displacement,
  * deflection, meridional and hoop Cauchy tensions, centre stretch, tolerance, and for
  * inflated_disk the branch and the first pressure maximum) for report.json; NULL for the other
- * references. The caller owns the result. */
+ * references, and for these when it ran out of memory. The caller owns the result. */
 json_t *vl_ref_profile_json(const struct vl_ref *ref, int n_points);
 
 /* inflated_disk: mu h of the layer (Mooney-Rivlin: mu = 2 (c1 + c2)); and whether the follower

@@ -16,6 +16,7 @@
 #include <signal.h>
 
 #include "velum/common.h"
+#include "velum/jsonb.h"
 #include "velum/scene.h"
 
 struct vl_log; /* output.h: the run's log (run.h stays below the output layer) */
@@ -34,6 +35,8 @@ struct vl_run {
     double fraction_max;            /* progress never goes backwards: the largest fraction sent */
     long steps_total;               /* steps of every level (grid sequencing), for progress */
     json_t *report;                 /* owned by velum-solve; the run adds keys */
+    struct vl_jb jb;                /* every key set into report goes through it (velum/jsonb.h);
+                                       the job checks it once after the run */
     int resume;                     /* 1: go on from out_dir's checkpoint when it fits */
 };
 

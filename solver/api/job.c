@@ -16,6 +16,7 @@
 
 #include "velum/common.h"
 #include "velum/checkpoint.h"
+#include "velum/jsonb.h"
 #include "velum/model.h"
 #include "velum/output.h"
 #include "velum/output_extra.h"
@@ -79,19 +80,23 @@ static int run_scene(const struct vl_scene *sc, const struct vl_job_opts *o, jso
                   sc->name, threads, threads == 1 ? "" : "s");
     double c0 = vl_cpu_seconds();
     double w0 = vl_wall_seconds();
-    json_object_set_new(report, "velum_version", json_string(VL_VERSION));
-    json_object_set_new(report, "model", json_string(model->name));
+    vl_jb_set(&r.jb, report, "velum_version", json_string(VL_VERSION));
+    vl_jb_set(&r.jb, report, "model", json_string(model->name));
     rc = model->run(&r, err);
     if (rc != VL_OK && rc != VL_ECANCELED)
         drop_orphan_journal(dir);
-    json_object_set_new(report, "wall_seconds", json_real(vl_wall_seconds() - w0));
-    json_object_set_new(report, "cpu_seconds", json_real(vl_cpu_seconds() - c0));
-    json_object_set_new(report, "threads", json_integer(threads));
+    vl_jb_set(&r.jb, report, "wall_seconds", json_real(vl_wall_seconds() - w0));
+    vl_jb_set(&r.jb, report, "cpu_seconds", json_real(vl_cpu_seconds() - c0));
+    vl_jb_set(&r.jb, report, "threads", json_integer(threads));
+    /* a key the run could not set: report.json would lack it, so the run fails as out of memory
+     * (unless it failed already) */
+    if (r.jb.failed && rc != VL_EIO && rc != VL_ENOMEM && rc != VL_EINTERNAL)
+        rc = vl_jb_check(&r.jb, "report.json", err);
     if (rc == VL_ECANCELED && json_object_get(report, "termination") == NULL)
         vl_run_terminate(&r, "canceled", "stopped by a signal");
     if ((rc == VL_EIO || rc == VL_ENOMEM || rc == VL_EINTERNAL) &&
         json_object_get(report, "termination") == NULL) {
-        json_object_set_new(report, "termination",
+        vl_jb_set(&r.jb, report, "termination",
                             json_pack("{s:s, s:s}", "reason", "error", "detail", err->msg));
         char trace[VL_ERR_FRAMES * 48];
         vl_log_printf(log, "error: %s (at %s)", err->msg, vl_error_trace(err, trace, sizeof trace));
@@ -168,7 +173,7 @@ static int romberg_rows(const json_t *rows, size_t m, double Q[4], double h[4], 
  * with four rows, q observed over the three R when it lies in [STUDY_Q_MIN, STUDY_Q_MAX]. q = 4
  * is an assumption about the expansion, not a measurement; `basis` says which q was used. Returns
  * a new object, or NULL when the rows do not qualify. */
-static json_t *romberg(const json_t *rows)
+static json_t *romberg(const json_t *rows, struct vl_jb *jb)
 {
     size_t n = json_array_size(rows);
     if (n < 3)
@@ -201,14 +206,14 @@ static json_t *romberg(const json_t *rows)
     double S = R[nr - 1] + (R[nr - 1] - R[nr - 2]) / (pow(r[m - 2], q) - 1);
     json_t *first = json_array();
     for (size_t k = 0; k < nr; k++)
-        json_array_append_new(first, json_real(R[k]));
+        vl_jb_append(jb, first, json_real(R[k]));
     json_t *sec = json_pack("{s:f, s:[f, f], s:s, s:o, s:I}", "value", S, "orders_used", 2.0, q,
                             "basis", basis, "first_level", first, "rows_used", (json_int_t)m);
-    json_object_set_new(sec, "order_observed", isfinite(q_obs) ? json_real(q_obs) : json_null());
+    vl_jb_set(jb, sec, "order_observed", isfinite(q_obs) ? json_real(q_obs) : json_null());
     const json_t *ref = json_object_get(json_array_get(rows, n - 1), "quantity_reference");
     if (json_is_number(ref) && json_number_value(ref) != 0) {
         double Rf = json_number_value(ref);
-        json_object_set_new(sec, "error", json_real(fabs(S - Rf) / fabs(Rf)));
+        vl_jb_set(jb, sec, "error", json_real(fabs(S - Rf) / fabs(Rf)));
     }
     return sec;
 }
@@ -216,8 +221,8 @@ static json_t *romberg(const json_t *rows)
 /* Richardson extrapolation of the headline quantity over the last two rows of a study that
  * refines a grid: Q = Q1 + (Q1 - Q0) / (r^p - 1), r = h0 / h1 (h from row_h_grid: the cell counts of a geometry.cells study, else dof^-1/2), with p the
  * order observed over the last three rows when it lies in [1, 3], else the scheme's formal
- * order 2. NULL when the rows carry no quantity. */
-static json_t *richardson(const json_t *rows)
+ * order 2. NULL when the rows carry no quantity (a failed setter is recorded in jb). */
+static json_t *richardson(const json_t *rows, struct vl_jb *jb)
 {
     size_t n = json_array_size(rows);
     if (n < 2)
@@ -250,15 +255,17 @@ static json_t *richardson(const json_t *rows)
     double Q = Q1 + (Q1 - Q0) / (pow(h0 / h1, p) - 1);
     json_t *ex = json_pack("{s:O, s:f, s:f, s:s}", "quantity", json_object_get(r1, "quantity"),
                            "value", Q, "order_used", p, "basis", basis);
+    if (ex == NULL)
+        vl_jb_fail(jb, "extrapolated");
     const json_t *ref = json_object_get(r1, "quantity_reference");
     if (json_is_number(ref) && json_number_value(ref) != 0) {
         double R = json_number_value(ref);
-        json_object_set_new(ex, "reference", json_real(R));
-        json_object_set_new(ex, "error", json_real(fabs(Q - R) / fabs(R)));
+        vl_jb_set(jb, ex, "reference", json_real(R));
+        vl_jb_set(jb, ex, "error", json_real(fabs(Q - R) / fabs(R)));
     }
-    json_t *sec = romberg(rows);
+    json_t *sec = romberg(rows, jb);
     if (sec != NULL)
-        json_object_set_new(ex, "second", sec);
+        vl_jb_set(jb, ex, "second", sec);
     return ex;
 }
 
@@ -267,6 +274,7 @@ static json_t *richardson(const json_t *rows)
 static int run_study(const struct vl_scene *sc, const struct vl_job_opts *o, json_t *report,
                      struct vl_error *err)
 {
+    struct vl_jb jb = {0};
     int rc = VL_OK;
     const char *dir = o->out_dir;
     json_t *rows = json_array();
@@ -312,7 +320,7 @@ static int run_study(const struct vl_scene *sc, const struct vl_job_opts *o, jso
             double e1 = json_number_value(e);
             double h0 = row_h(prev), h1 = row_h(row);
             if (e0 > 0 && e1 > 0 && h0 > 0 && h1 > 0 && h0 != h1)
-                json_object_set_new(row, "order", json_real(log(e0 / e1) / log(h0 / h1)));
+                vl_jb_set(&jb, row, "order", json_real(log(e0 / e1) / log(h0 / h1)));
         }
         /* the reference's headline quantity (error.quantities.NAME_value), for extrapolation */
         const json_t *qs = json_object_get(json_object_get(sub_report, "error"), "quantities");
@@ -325,23 +333,25 @@ static int run_study(const struct vl_scene *sc, const struct vl_job_opts *o, jso
                 snprintf(name, sizeof name, "%.*s", (int)(len - 6), qk);
                 char refkey[160];
                 snprintf(refkey, sizeof refkey, "%s_reference", name);
-                json_object_set_new(row, "quantity", json_string(name));
-                json_object_set_new(row, "quantity_value", json_real(json_number_value(qv)));
+                vl_jb_set(&jb, row, "quantity", json_string(name));
+                vl_jb_set(&jb, row, "quantity_value", json_real(json_number_value(qv)));
                 const json_t *rv = json_object_get(qs, refkey);
                 if (json_is_number(rv))
-                    json_object_set_new(row, "quantity_reference", json_real(json_number_value(rv)));
+                    vl_jb_set(&jb, row, "quantity_reference", json_real(json_number_value(rv)));
                 break;
             }
         }
-        json_array_append_new(rows, row);
+        vl_jb_append(&jb, rows, row);
         json_decref(sub_report);
         vl_scene_free(sub);
     }
     json_t *study = json_pack("{s:s, s:O}", "parameter", sc->study_parameter, "rows", rows);
-    json_t *ex = richardson(rows);
+    json_t *ex = richardson(rows, &jb);
     if (ex != NULL)
-        json_object_set_new(study, "extrapolated", ex);
-    json_object_set_new(report, "study", study);
+        vl_jb_set(&jb, study, "extrapolated", ex);
+    vl_jb_set(&jb, report, "study", study);
+    if (rc == VL_OK)
+        rc = vl_jb_check(&jb, "report.json's study", err);
     if (rc == VL_OK) {
         /* preview.svg of a study: the work-precision plot (error against wall time) */
         size_t nr = json_array_size(rows);

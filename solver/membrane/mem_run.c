@@ -298,11 +298,11 @@ static void job_checkpoint_report(struct job *J, enum dr_status st)
     json_t *cj = json_pack("{s:f, s:I, s:f}", "interval", ck->interval, "written",
                            (json_int_t)ck->written, "seconds", ck->seconds);
     if (ck->resumed)
-        json_object_set_new(cj, "resumed_from",
+        vl_jb_set(&r->jb, cj, "resumed_from",
                             json_pack("{s:I, s:I, s:f, s:b}", "step", (json_int_t)ck->step,
                                       "load_step", (json_int_t)ck->at.k + 1, "load_factor",
                                       J->sc.t[ck->at.k], "within_load_step", (int)ck->at.mid));
-    json_object_set_new(r->report, "checkpoint", cj);
+    vl_jb_set(&r->jb, r->report, "checkpoint", cj);
     if (st != DR_CANCELED && st != DR_TIMEOUT) { /* finished: nothing to go on from */
         vl_ckpt_remove(r->out_dir);
         vl_h5_journal_remove(r->out_dir);

@@ -123,8 +123,10 @@ void mem_update_masses(struct mem *M, int fresh)
 void *mem_take(struct mem *M, const char *name, size_t n, size_t size)
 {
     void *p = vl_calloc(n, size);
-    if (p != NULL)
-        json_object_set_new(M->arrays, name, json_integer((json_int_t)(n * size)));
+    if (p != NULL && json_object_set_new(M->arrays, name, json_integer((json_int_t)(n * size))) != 0) {
+        free(p); /* a ledger without the array would misreport report.plan: fail as no memory */
+        p = NULL;
+    }
     return p;
 }
 

@@ -92,7 +92,7 @@ void vl_run_terminate(struct vl_run *r, const char *reason, const char *fmt, ...
     va_start(ap, fmt);
     vsnprintf(detail, sizeof detail, fmt, ap);
     va_end(ap);
-    json_object_set_new(r->report, "termination",
+    vl_jb_set(&r->jb, r->report, "termination",
                         json_pack("{s:s, s:s}", "reason", reason, "detail", detail));
     vl_log_printf(r->log, "termination: %s: %s", reason, detail);
 }

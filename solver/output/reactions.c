@@ -8,6 +8,7 @@
 
 #include "velum/reactions.h"
 #include "velum/checkpoint.h"
+#include "velum/jsonb.h"
 #include "velum/output_extra.h"
 
 #include <math.h>
@@ -491,12 +492,13 @@ static json_t *vec3(const double *v)
 
 json_t *vl_react_report(const struct vl_react *r)
 {
+    struct vl_jb jb = {0};
     static const char *const lnames[] = {"pressure", "traction", "gravity", "impactor"};
     const double *row = r->n_rows > 0 ? r->rows + (r->n_rows - 1) * r->width : r->now;
     json_t *bcs = json_array(), *loads = json_array();
     for (int b = 0; b < r->n_bcs; b++) {
         const double *o = row + column(r, b, 0, 0);
-        json_array_append_new(bcs, json_pack("{s:i, s:s, s:s, s:I, s:o, s:o, s:o}", "index", b,
+        vl_jb_append(&jb, bcs, json_pack("{s:i, s:s, s:s, s:I, s:o, s:o, s:o}", "index", b,
                                              "edge", r->edge[b], "type",
                                              bc_type_name(r, b), "nodes",
                                              (json_int_t)(r->first[b + 1] - r->first[b]),
@@ -504,12 +506,12 @@ json_t *vl_react_report(const struct vl_react *r)
                                              "displacement", vec3(o + 6)));
     }
     for (int l = 0; l < r->n_loads; l++)
-        json_array_append_new(loads, json_pack("{s:i, s:s, s:o}", "index", l, "type",
+        vl_jb_append(&jb, loads, json_pack("{s:i, s:s, s:o}", "index", l, "type",
                                                lnames[r->ltype[l]], "force",
                                                vec3(row + column(r, -1 - l, 0, 0))));
     double bal = isfinite(row[2]) ? row[2] : -1.0;
-    return json_pack("{s:o, s:o, s:f, s:f, s:f}", "boundaries", bcs, "loads", loads,
-                     "balance_error", bal, "time", row[0], "step", row[1]);
+    return vl_jb_take(&jb, json_pack("{s:o, s:o, s:f, s:f, s:f}", "boundaries", bcs, "loads",
+                                     loads, "balance_error", bal, "time", row[0], "step", row[1]));
 }
 
 /* ---- history.csv ----------------------------------------------------------------------------- */

@@ -17,6 +17,7 @@
 #include "griffith.h"
 
 #include "velum/common.h"
+#include "velum/jsonb.h"
 #include "velum/peri_refs.h"
 
 #include <math.h>
@@ -247,6 +248,7 @@ int vl_peri_griffith_sample(struct vl_peri_griffith *g)
 
 json_t *vl_peri_griffith_error_json(const struct vl_peri_griffith *g, double end_time)
 {
+    struct vl_jb jb = {0};
     json_t *q = json_pack("{s:f, s:f, s:f, s:f, s:f, s:f, s:I}", "critical_stress_reference",
                           g->sigma_ref, "critical_stress_infinite_plate", g->sigma_inf,
                           "width_factor", g->width_factor, "fracture_energy", g->g0,
@@ -265,15 +267,16 @@ json_t *vl_peri_griffith_error_json(const struct vl_peri_griffith *g, double end
                          "quantities", q, "detail", detail, "source", vl_ref_griffith_source);
     }
     double e = fabs(g->sigma_grown / g->sigma_ref - 1.0);
-    json_object_set_new(q, "critical_stress", json_real(e));
-    json_object_set_new(q, "critical_stress_value", json_real(g->sigma_grown));
-    json_object_set_new(q, "growth_time", json_real(g->t_grown));
-    json_object_set_new(q, "growth_step", json_integer((json_int_t)g->step_grown));
-    json_object_set_new(q, "growth_past_tip", json_real(g->ext_grown));
+    vl_jb_set(&jb, q, "critical_stress", json_real(e));
+    vl_jb_set(&jb, q, "critical_stress_value", json_real(g->sigma_grown));
+    vl_jb_set(&jb, q, "growth_time", json_real(g->t_grown));
+    vl_jb_set(&jb, q, "growth_step", json_integer((json_int_t)g->step_grown));
+    vl_jb_set(&jb, q, "growth_past_tip", json_real(g->ext_grown));
     char detail[256];
     snprintf(detail, sizeof detail, "the crack grew at t = %g s (a bond %g m past a tip broke): "
              "remote stress %g Pa against sigma_c = %g Pa", g->t_grown, g->ext_grown,
              g->sigma_grown, g->sigma_ref);
-    return json_pack("{s:s, s:f, s:f, s:o, s:s, s:s}", "reference", "griffith", "l2", e, "linf",
-                     e, "quantities", q, "detail", detail, "source", vl_ref_griffith_source);
+    return vl_jb_take(&jb, json_pack("{s:s, s:f, s:f, s:o, s:s, s:s}", "reference", "griffith",
+                                     "l2", e, "linf", e, "quantities", q, "detail", detail,
+                                     "source", vl_ref_griffith_source));
 }

@@ -347,14 +347,15 @@ static json_t *wave_error_json(const struct wave *w)
 static json_t *history_json(const struct vl_history_row *w, const struct wave *wv,
                             const struct vl_peri_griffith *gr, size_t k)
 {
+    struct vl_jb jb = {0};
     json_t *row = json_pack("{s:f, s:I, s:f, s:f, s:f}", "wall_seconds", w->wall_seconds, "step",
                             (json_int_t)w->step, "time", w->time, "residual", w->residual,
                             "balance_error", w->residual);
     if (wv->on && k < wv->n_err && isfinite(wv->err[k]))
-        json_object_set_new(row, "error", json_real(wv->err[k]));
+        vl_jb_set(&jb, row, "error", json_real(wv->err[k]));
     if (gr->on && k < gr->n_err && isfinite(gr->err[k]))
-        json_object_set_new(row, "error", json_real(gr->err[k]));
-    return row;
+        vl_jb_set(&jb, row, "error", json_real(gr->err[k]));
+    return vl_jb_take(&jb, row);
 }
 
 /* report.plan: the force terms this scene used and every array the run allocated (name ->
@@ -364,33 +365,34 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
                          const struct outputs *o, const struct wave *w,
                          const struct vl_peri_griffith *gr)
 {
+    struct vl_jb jb = {0};
     json_t *terms = json_array();
-    json_array_append_new(terms, json_string(p->law->term));
+    vl_jb_append(&jb, terms, json_string(p->law->term));
     if (p->features & VL_PERI_FRACTURE)
-        json_array_append_new(terms, json_string("fracture"));
+        vl_jb_append(&jb, terms, json_string("fracture"));
     if (p->features & VL_PERI_THERMAL)
-        json_array_append_new(terms, json_string("thermal_stretch"));
+        vl_jb_append(&jb, terms, json_string("thermal_stretch"));
     static const char *const load_name[] = {"pressure", "traction", "gravity", "impactor"};
     for (int l = 0; l < p->n_loads; l++) {
         int dup = 0;
         for (int k = 0; k < l; k++)
             dup |= p->loads[k].type == p->loads[l].type;
         if (!dup)
-            json_array_append_new(terms, json_string(load_name[p->loads[l].type]));
+            vl_jb_append(&jb, terms, json_string(load_name[p->loads[l].type]));
     }
     if (p->features & VL_PERI_IMPACTOR)
-        json_array_append_new(terms, json_string("contact"));
+        vl_jb_append(&jb, terms, json_string("contact"));
     if (p->damping > 0.0)
-        json_array_append_new(terms, json_string("damping"));
+        vl_jb_append(&jb, terms, json_string("damping"));
     if (p->bend != NULL)
-        json_array_append_new(terms, json_string("bending"));
+        vl_jb_append(&jb, terms, json_string("bending"));
 
     json_t *a = json_object();
     size_t n = p->n, nb = p->nb;
 #define ARR(name, ptr, count, size)                                                              \
     do {                                                                                        \
         if ((ptr) != NULL)                                                                      \
-            json_object_set_new(a, name, json_integer((json_int_t)((count) * (size))));         \
+            vl_jb_set(&jb, a, name, json_integer((json_int_t)((count) * (size))));         \
     } while (0)
     ARR("reference", p->X, 2 * n, sizeof *p->X);
     ARR("area", p->area, n, sizeof *p->area);
@@ -409,7 +411,7 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
     for (int l = 0; l < p->n_loads; l++)
         tn += p->loads[l].nodes != NULL ? p->loads[l].n_nodes : 0;
     if (tn > 0)
-        json_object_set_new(a, "traction_nodes",
+        vl_jb_set(&jb, a, "traction_nodes",
                             json_integer((json_int_t)(tn * (sizeof(int32_t) + 3 * sizeof(double)))));
     /* position: y and the bond kernels' scratch (its structure-of-arrays copy, chunk sums) */
     ARR("position", st->y, 1,
@@ -419,7 +421,7 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
     ARR("force", st->f, 3 * n, sizeof *st->f);
     /* dynamics.c keeps the external force and the step's displacement (6 n doubles) with it */
     if (vl_peri_state_scratch_bytes(p, st) > 0)
-        json_object_set_new(a, "external_force_and_step",
+        vl_jb_set(&jb, a, "external_force_and_step",
                             json_integer((json_int_t)vl_peri_state_scratch_bytes(p, st)));
     ARR("bond_alive", st->alive, nb, sizeof *st->alive);
     ARR("block_intact", st->intact, n, sizeof *st->intact);
@@ -458,8 +460,8 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
     json_t *v;
     json_object_foreach(a, key, v)
         bytes += json_integer_value(v);
-    return json_pack("{s:o, s:s, s:o, s:I}", "terms", terms, "kernel", p->kernel_name, "arrays",
-                     a, "bytes", bytes);
+    return vl_jb_take(&jb, json_pack("{s:o, s:s, s:o, s:I}", "terms", terms, "kernel",
+                                     p->kernel_name, "arrays", a, "bytes", bytes));
 }
 
 /* ---------------------------------------------------------------- checkpoints */
@@ -938,51 +940,51 @@ static void report_main(struct prun *R, json_t *rep)
     const struct vl_peri_plan *p = R->p;
     const struct vl_peri_state *st = R->st;
     const struct history *hist = &R->hist;
-    json_object_set_new(rep, "steps", json_integer(R->step));
-    json_object_set_new(rep, "frames", json_pack("{s:I, s:I}", "requested",
+    vl_jb_set(&R->r->jb, rep, "steps", json_integer(R->step));
+    vl_jb_set(&R->r->jb, rep, "frames", json_pack("{s:I, s:I}", "requested",
                                                  (json_int_t)(s->output.frames > 0 ? s->output.frames : 1),
                                                  "written", (json_int_t)R->o.frames));
     if (R->o.frames < (size_t)(s->output.frames > 0 ? s->output.frames : 1))
-        json_object_set_new(json_object_get(rep, "frames"), "note",
+        vl_jb_set(&R->r->jb, json_object_get(rep, "frames"), "note",
                             json_string("output.frames exceeds the steps: one frame per step"));
-    json_object_set_new(rep, "nodes", json_integer((json_int_t)p->n));
-    json_object_set_new(rep, "dof", json_integer((json_int_t)(3 * p->n)));
+    vl_jb_set(&R->r->jb, rep, "nodes", json_integer((json_int_t)p->n));
+    vl_jb_set(&R->r->jb, rep, "dof", json_integer((json_int_t)(3 * p->n)));
     if (s->temp.type == VL_TEMP_CONDUCTION)
-        json_object_set_new(rep, "thermal", vl_thermal_report(&R->thermal));
+        vl_jb_set(&R->r->jb, rep, "thermal", vl_thermal_report(&R->thermal));
     double last_se = hist->n > 0 ? hist->rows[hist->n - 1].strain_energy : R->se;
     double last_ke = hist->n > 0 ? hist->rows[hist->n - 1].kinetic_energy : R->ke;
     double last_w = hist->n > 0 ? hist->rows[hist->n - 1].external_work : st->external_work;
     double last_bal = hist->n > 0 ? hist->rows[hist->n - 1].residual : R->bal;
-    json_object_set_new(rep, "energy",
+    vl_jb_set(&R->r->jb, rep, "energy",
                         json_pack("{s:f, s:f, s:f, s:f, s:f, s:f}", "kinetic", last_ke, "strain",
                                   last_se, "external_work", last_w, "dissipated", st->dissipated,
                                   "initial", R->e0, "balance_error", last_bal));
     if (p->bend != NULL) /* the part of "strain" held by the bending pairs, final state */
-        json_object_set_new(json_object_get(rep, "energy"), "bending",
+        vl_jb_set(&R->r->jb, json_object_get(rep, "energy"), "bending",
                             json_real(vl_peri_bend_energy(p, st)));
-    json_object_set_new(rep, "stability",
+    vl_jb_set(&R->r->jb, rep, "stability",
                         json_pack("{s:f, s:f, s:i, s:f}", "dt", R->dt, "dt_stable", R->dt_stable,
                                   "retries", 0, "safety", R->dt / R->dt_stable));
-    json_object_set_new(rep, "damage",
+    vl_jb_set(&R->r->jb, rep, "damage",
                         json_pack("{s:f, s:I}", "broken_fraction",
                                   vl_peri_broken_fraction(p, st), "bonds_removed_by_notches",
                                   (json_int_t)p->removed_by_notches));
     double solve_s = R->t_solve - R->t_setup;
-    json_object_set_new(rep, "bonds",
+    vl_jb_set(&R->r->jb, rep, "bonds",
                         json_pack("{s:I, s:s, s:f}", "directed", (json_int_t)p->nb, "kernel",
                                   p->kernel_name, "evaluations_per_second",
                                   solve_s > 0.0 ? (double)p->nb * (double)R->step / solve_s : 0.0));
     if (p->bend != NULL)
-        json_object_set_new(json_object_get(rep, "bonds"), "bending_pairs",
+        vl_jb_set(&R->r->jb, json_object_get(rep, "bonds"), "bending_pairs",
                             json_integer((json_int_t)p->bend->pairs));
     json_t *h = json_array();
     size_t stride = hist->n > REPORT_HISTORY_MAX ? (hist->n + REPORT_HISTORY_MAX - 1) / REPORT_HISTORY_MAX
                                                  : 1;
     for (size_t k = 0; k < hist->n; k += stride)
-        json_array_append_new(h, history_json(&hist->rows[k], &R->wv, &R->gr, k));
+        vl_jb_append(&R->r->jb, h, history_json(&hist->rows[k], &R->wv, &R->gr, k));
     if (hist->n > 0 && (hist->n - 1) % stride != 0)
-        json_array_append_new(h, history_json(&hist->rows[hist->n - 1], &R->wv, &R->gr, hist->n - 1));
-    json_object_set_new(rep, "history", h);
+        vl_jb_append(&R->r->jb, h, history_json(&hist->rows[hist->n - 1], &R->wv, &R->gr, hist->n - 1));
+    vl_jb_set(&R->r->jb, rep, "history", h);
 }
 
 /* report.json: reactions, plan, the references' errors, checkpoints, phases (a finished run's
@@ -993,17 +995,17 @@ static int report_rest(struct prun *R, json_t *rep, struct vl_error *err)
     struct vl_peri_react *pr = &R->pr;
     if (pr->r != NULL && vl_react_samples(pr->r) > 0) {
         json_t *rj = vl_react_report(pr->r);
-        json_object_set_new(rj, "momentum_rate", json_pack("[f, f, f]", pr->rate[0], pr->rate[1],
+        vl_jb_set(&R->r->jb, rj, "momentum_rate", json_pack("[f, f, f]", pr->rate[0], pr->rate[1],
                                                            pr->rate[2]));
-        json_object_set_new(rj, "damping_force", json_pack("[f, f, f]", pr->drag[0], pr->drag[1],
+        vl_jb_set(&R->r->jb, rj, "damping_force", json_pack("[f, f, f]", pr->drag[0], pr->drag[1],
                                                            pr->drag[2]));
-        json_object_set_new(rep, "reactions", rj);
+        vl_jb_set(&R->r->jb, rep, "reactions", rj);
     }
-    json_object_set_new(rep, "plan", plan_json(R->p, R->st, &R->o, &R->wv, &R->gr));
+    vl_jb_set(&R->r->jb, rep, "plan", plan_json(R->p, R->st, &R->o, &R->wv, &R->gr));
     if (R->wv.on) {
         json_t *e = wave_error_json(&R->wv);
         if (e != NULL)
-            json_object_set_new(rep, "error", e);
+            vl_jb_set(&R->r->jb, rep, "error", e);
         else
             vl_log_printf(R->r->log, "wave_speed: the front was tracked at %zu samples (at least %d "
                           "needed): no error reported", R->wv.ns, WAVE_SAMPLES);
@@ -1012,7 +1014,7 @@ static int report_rest(struct prun *R, json_t *rep, struct vl_error *err)
         json_t *e = vl_peri_griffith_error_json(&R->gr, R->o.last_t);
         if (e == NULL)
             VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the griffith error");
-        json_object_set_new(rep, "error", e);
+        vl_jb_set(&R->r->jb, rep, "error", e);
         vl_log_printf(R->r->log, "griffith: %s", json_string_value(json_object_get(e, "detail")));
     }
     const struct ckpt *ck = &R->ck;
@@ -1020,16 +1022,16 @@ static int report_rest(struct prun *R, json_t *rep, struct vl_error *err)
         json_t *cj = json_pack("{s:f, s:I, s:f}", "interval", ck->interval, "written",
                                (json_int_t)ck->written, "seconds", ck->seconds);
         if (ck->resumed)
-            json_object_set_new(cj, "resumed_from", json_pack("{s:I, s:f}", "step",
+            vl_jb_set(&R->r->jb, cj, "resumed_from", json_pack("{s:I, s:f}", "step",
                                                               (json_int_t)ck->loop.step, "time",
                                                               ck->loop.last_t));
-        json_object_set_new(rep, "checkpoint", cj);
+        vl_jb_set(&R->r->jb, rep, "checkpoint", cj);
         if (R->term != T_CANCELED && R->term != T_TIMEOUT) { /* finished: nothing to go on from */
             vl_ckpt_remove(R->r->out_dir);
             vl_h5_journal_remove(R->r->out_dir);
         }
     }
-    json_object_set_new(rep, "phases", json_pack("{s:f, s:f, s:f}", "setup", R->t_setup - R->t0,
+    vl_jb_set(&R->r->jb, rep, "phases", json_pack("{s:f, s:f, s:f}", "setup", R->t_setup - R->t0,
                                                  "solve", R->t_solve - R->t_setup, "output",
                                                  R->t_out - R->t_solve));
 cleanup:

@@ -31,6 +31,8 @@
  * point a bisection on q for the clamp) and its first maximum refined by golden section. */
 #include "velum/reference.h"
 
+#include "velum/jsonb.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -480,6 +482,7 @@ void vl_ref_axisym_tension(const struct vl_ref *ref, const double X[2], double t
 
 json_t *vl_ref_profile_json(const struct vl_ref *ref, int n_points)
 {
+    struct vl_jb jb = {0};
     if (ref->kind != VL_REF_HENCKY_SVK && ref->kind != VL_REF_INFLATED_DISK)
         return NULL;
     json_t *R = json_array(), *ur = json_array(), *w = json_array(), *tm = json_array(),
@@ -489,22 +492,22 @@ json_t *vl_ref_profile_json(const struct vl_ref *ref, int n_points)
         double X[2] = {a * k / (n_points - 1.0), 0}, u[3], m, h;
         vl_ref_axisym_displacement(ref, X, u);
         ax_tension(ref, X[0], &m, &h);
-        json_array_append_new(R, json_real(X[0]));
-        json_array_append_new(ur, json_real(u[0]));
-        json_array_append_new(w, json_real(u[2]));
-        json_array_append_new(tm, json_real(m));
-        json_array_append_new(th, json_real(h));
+        vl_jb_append(&jb, R, json_real(X[0]));
+        vl_jb_append(&jb, ur, json_real(u[0]));
+        vl_jb_append(&jb, w, json_real(u[2]));
+        vl_jb_append(&jb, tm, json_real(m));
+        vl_jb_append(&jb, th, json_real(h));
     }
     json_t *o = json_pack("{s:o, s:o, s:o, s:o, s:o, s:f, s:f, s:[i, i]}", "radius", R,
                           "radial_displacement", ur, "deflection", w, "tension_meridional", tm,
                           "tension_hoop", th, "centre_stretch", ref->p[9], "tolerance",
                           ref->tolerance, "steps", AX_STEPS, 2 * AX_STEPS);
     if (ref->kind == VL_REF_INFLATED_DISK) {
-        json_object_set_new(o, "branch", json_string(ref->branch));
-        json_object_set_new(o, "pressure_maximum",
+        vl_jb_set(&jb, o, "branch", json_string(ref->branch));
+        vl_jb_set(&jb, o, "pressure_maximum",
                             isnan(ref->p[11]) ? json_null() : json_real(ref->p[11]));
-        json_object_set_new(o, "pressure_maximum_centre_stretch",
+        vl_jb_set(&jb, o, "pressure_maximum_centre_stretch",
                             isnan(ref->p[12]) ? json_null() : json_real(ref->p[12]));
     }
-    return o;
+    return vl_jb_take(&jb, o);
 }

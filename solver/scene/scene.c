@@ -284,7 +284,7 @@ static void extract(struct vl_scene *s)
         if (B->clamped && json_object_get(v, "depth") == NULL && s->geom.spacing > 0 &&
             s->pmat.horizon > 0 && model != NULL && model->clamp_default_depth != NULL) {
             B->depth = model->clamp_default_depth(s, B);
-            json_object_set_new((json_t *)v, "depth", json_real(B->depth));
+            json_object_set_new((json_t *)v, "depth", json_real(B->depth)); /* checked: parse_doc */
         }
     }
     const json_t *ini = json_object_get(d, "initial");
@@ -350,6 +350,19 @@ static int normalize_fields(struct vl_scene *s)
         }
     }
     return json_object_set_new(out, "fields", arr);
+}
+
+/* 1 when every clamped edge has its depth in the normalized spec: given, or the default extract
+ * writes there (a valid scene's clamped edges all have one; a failed write would lose it). */
+static int clamp_depths_written(const struct vl_scene *s)
+{
+    size_t i;
+    const json_t *v;
+    json_array_foreach(json_object_get(s->spec, "boundary"), i, v) {
+        if (i < (size_t)s->n_bcs && s->bcs[i].clamped && json_object_get(v, "depth") == NULL)
+            return 0;
+    }
+    return 1;
 }
 
 /* --- cross-field checks --- */
@@ -963,7 +976,7 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory while validating the spec");
     if (probs->n > 0)
         VL_FAIL_GOTO(err, VL_ESPEC, "the spec has %zu problem(s)", probs->n);
-    if (normalize_fields(s) != 0)
+    if (normalize_fields(s) != 0 || !clamp_depths_written(s))
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     if (s->has_study)
         s->study_values = json_object_get(json_object_get(s->spec, "study"), "values");

@@ -19,6 +19,7 @@
  * whenever some node is held (fixed temperature) or radiates; so Newton with a backtracking line
  * search on Pi converges from any positive start. */
 #include "velum/common.h"
+#include "velum/jsonb.h"
 #include "velum/thermal.h"
 
 #include <math.h>
@@ -1041,27 +1042,28 @@ void vl_thermal_validate(const struct vl_scene *s, struct vl_problems *probs)
 
 json_t *vl_thermal_report(const struct vl_thermal_info *i)
 {
+    struct vl_jb jb = {0};
     json_t *o = json_object();
     if (o == NULL)
         return NULL;
-    json_object_set_new(o, "method", json_string("newton"));
-    json_object_set_new(o, "linear_solver", json_string("pcg_ic0"));
-    json_object_set_new(o, "converged", json_boolean(i->converged));
-    json_object_set_new(o, "iterations", json_integer(i->newton_iterations));
-    json_object_set_new(o, "linear_iterations", json_integer((json_int_t)i->cg_iterations));
-    json_object_set_new(o, "residual", json_real(isfinite(i->residual) ? i->residual : -1.0));
-    json_object_set_new(o, "tolerance", json_real(i->tolerance));
-    json_object_set_new(o, "min", json_real(isfinite(i->t_min) ? i->t_min : 0.0));
-    json_object_set_new(o, "max", json_real(isfinite(i->t_max) ? i->t_max : 0.0));
-    json_object_set_new(o, "conductance", json_real(i->conductance));
-    json_object_set_new(o, "nodes", json_integer((json_int_t)i->nodes));
-    json_object_set_new(o, "cells", json_pack("[i, i]", i->grid_cells[0], i->grid_cells[1]));
-    json_object_set_new(o, "seconds", json_real(i->seconds));
-    json_object_set_new(o, "balance", json_pack("{s:f, s:f, s:f, s:f, s:f}", "absorbed", i->absorbed,
+    vl_jb_set(&jb, o, "method", json_string("newton"));
+    vl_jb_set(&jb, o, "linear_solver", json_string("pcg_ic0"));
+    vl_jb_set(&jb, o, "converged", json_boolean(i->converged));
+    vl_jb_set(&jb, o, "iterations", json_integer(i->newton_iterations));
+    vl_jb_set(&jb, o, "linear_iterations", json_integer((json_int_t)i->cg_iterations));
+    vl_jb_set(&jb, o, "residual", json_real(isfinite(i->residual) ? i->residual : -1.0));
+    vl_jb_set(&jb, o, "tolerance", json_real(i->tolerance));
+    vl_jb_set(&jb, o, "min", json_real(isfinite(i->t_min) ? i->t_min : 0.0));
+    vl_jb_set(&jb, o, "max", json_real(isfinite(i->t_max) ? i->t_max : 0.0));
+    vl_jb_set(&jb, o, "conductance", json_real(i->conductance));
+    vl_jb_set(&jb, o, "nodes", json_integer((json_int_t)i->nodes));
+    vl_jb_set(&jb, o, "cells", json_pack("[i, i]", i->grid_cells[0], i->grid_cells[1]));
+    vl_jb_set(&jb, o, "seconds", json_real(i->seconds));
+    vl_jb_set(&jb, o, "balance", json_pack("{s:f, s:f, s:f, s:f, s:f}", "absorbed", i->absorbed,
                                                 "emitted", i->emitted, "edge_flux", i->edge_flux,
                                                 "edge_reaction", i->edge_reaction,
                                                 "relative_error", i->balance));
     if (!i->converged)
-        json_object_set_new(o, "detail", json_string(i->why));
-    return o;
+        vl_jb_set(&jb, o, "detail", json_string(i->why));
+    return vl_jb_take(&jb, o);
 }

@@ -32,6 +32,7 @@ LAYERS = {
     "include/velum/fault.h": "core",
     "include/velum/files.h": "core",
     "include/velum/version.h": "core",
+    "include/velum/jsonb.h": "core",
     "solver/util/": "core",
     "include/velum/scene.h": "spec",
     "include/velum/scene_limits.h": "spec",
