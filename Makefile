@@ -40,15 +40,17 @@ LIB      := $(BUILD)/libvelum.a
 # calls), with what they build to check a scene (the peridynamic lattice for the exact stable
 # step, the conduction field on the membrane grid). Compiled without OpenMP (validation builds
 # with one thread, so serially) and linked without HDF5: tests/specs/test_velumd_link.sh checks.
-# VL_SPEC_ONLY leaves the model registry's run entries NULL (velum/model.h).
+# VL_SPEC_ONLY leaves the model registry's run entries NULL (velum/model.h). A model's validation
+# is its entry file (solver/models/) or solver/<model>/*_validate.c, both picked up by wildcard.
 SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
-            solver/membrane/mem_validate.c solver/membrane/grid.c solver/peri/peri_validate.c \
+            $(wildcard solver/*/*_validate.c) solver/membrane/grid.c \
             solver/peri/lattice.c solver/peri/bending.c solver/peri/bonds.c solver/peri/griffith.c \
             solver/reference/peri_refs.c solver/reference/axisym_refs.c solver/thermal/conduction.c \
             $(wildcard solver/material/law_*.c) $(wildcard solver/models/*.c) \
             solver/mesh/outline.c solver/peri/lattice_region.c \
             solver/mesh/msh.c solver/mesh/mesh_shape.c # imported meshes
 SPEC_SRC += solver/peri/bond_law.c $(wildcard solver/peri/bondlaw_*.c) # the bond law registry
+SPEC_SRC += solver/output/fields.c # the output-field registry's names (no HDF5: fields_h5.c)
 SPEC_OBJ := $(patsubst %.c,$(BUILD)/obj/nomp/%.o,$(SPEC_SRC)) $(BUILD)/obj/nomp/gen/schema.o
 SPEC_LIB := $(BUILD)/libvelum-spec.a
 CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas -DVL_SPEC_ONLY
@@ -78,17 +80,21 @@ $(BUILD)/gen/schema.c: solver/scene/job-spec.schema.json config/embed.sh
 # The membrane law registry's table: one entry per `const struct vl_law_def vl_law_NAME = ` line of
 # solver/material/law_*.c (velum/law.h), so a new law is one new file.
 LAW_SRC  := $(sort $(filter-out solver/material/law_registry.c,$(wildcard solver/material/law_*.c)))
-$(BUILD)/gen/law_table.h: $(LAW_SRC) Makefile
+# (made every time, replaced only when it changes, as the bond law table below: a file removed
+# must leave the table too)
+$(BUILD)/gen/law_table.h: bondlaw-table-check
 	@mkdir -p $(@D)
-	sed -n 's/^const struct vl_law_def \(vl_law_[a-z0-9_]*\) = .*/VL_LAW_ENTRY(\1)/p' $(LAW_SRC) > $@
+	@sed -n 's/^const struct vl_law_def \(vl_law_[a-z0-9_]*\) = .*/VL_LAW_ENTRY(\1)/p' $(LAW_SRC) \
+	    > $@.tmp && (cmp -s $@.tmp $@ && rm -f $@.tmp || mv $@.tmp $@)
 $(BUILD)/obj/solver/material/law_registry.o $(BUILD)/obj/nomp/solver/material/law_registry.o: \
     $(BUILD)/gen/law_table.h
 
 # The model registry's table, the same way from solver/models/*.c (velum/model.h).
 MODEL_SRC := $(sort $(wildcard solver/models/*.c))
-$(BUILD)/gen/model_table.h: $(MODEL_SRC) Makefile
+$(BUILD)/gen/model_table.h: bondlaw-table-check
 	@mkdir -p $(@D)
-	sed -n 's/^const struct vl_model_def \(vl_model_[a-z0-9_]*\) = .*/VL_MODEL_ENTRY(\1)/p' $(MODEL_SRC) > $@
+	@sed -n 's/^const struct vl_model_def \(vl_model_[a-z0-9_]*\) = .*/VL_MODEL_ENTRY(\1)/p' \
+	    $(MODEL_SRC) > $@.tmp && (cmp -s $@.tmp $@ && rm -f $@.tmp || mv $@.tmp $@)
 $(BUILD)/obj/solver/scene/model_registry.o $(BUILD)/obj/nomp/solver/scene/model_registry.o: \
     $(BUILD)/gen/model_table.h
 

@@ -30,7 +30,10 @@
 #define VL_SPEC_MAX_DEPTH 32
 #define VL_MESH_PATH_MAX 4096 /* folders of a mesh source (struct vl_mesh_source) */
 
-enum vl_model { VL_MODEL_MEMBRANE, VL_MODEL_PERIDYNAMIC };
+/* Models, registered in velum/model.h. The constants name the models other modules must
+ * recognise; any other registered model is numbered after VL_MODEL_PERIDYNAMIC. VL_MODEL_NONE: no
+ * such model (and, in a registry entry, no constant). */
+enum vl_model { VL_MODEL_NONE = -1, VL_MODEL_MEMBRANE, VL_MODEL_PERIDYNAMIC };
 enum vl_shape { VL_SHAPE_RECTANGLE, VL_SHAPE_DISK, VL_SHAPE_ANNULUS, VL_SHAPE_REGION,
                 VL_SHAPE_MESH };
 /* Edges (node sets of the boundary). VL_EDGE_CORNERS (membrane rectangles) is the four corner
@@ -185,7 +188,9 @@ struct vl_solver {
     double checkpoint_interval; /* seconds of wall time between checkpoints; 0 = none */
 };
 
-/* Output fields (bit flags). */
+/* Output fields (bit flags): the constants of the fields other modules name. The output-field
+ * registry (velum/fields.h) is the list of fields; it gives a field without a constant a bit of
+ * its own (vl_field_bit_at). */
 enum vl_field {
     VL_FIELD_POSITION = 1 << 0,
     VL_FIELD_DISPLACEMENT = 1 << 1,

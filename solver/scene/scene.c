@@ -19,6 +19,7 @@
 #include "jschema.h"
 #include "scene_mesh.h"
 #include "scene_region.h"
+#include "velum/field_list.h"
 #include "velum/mesh_shape.h"
 #include "velum/model.h"
 #include "velum/reference.h"
@@ -143,21 +144,6 @@ static int json_depth(const json_t *j)
 
 /* --- typed extraction --- */
 
-static void read_layer(const json_t *o, struct vl_layer *L)
-{
-    L->law = vl_law_lookup(str(o, "law")); /* the law registry (velum/law.h) */
-    L->shear_modulus = num(o, "shear_modulus", 0);
-    L->c1 = num(o, "c1", 0);
-    L->c2 = num(o, "c2", 0);
-    L->young = num(o, "young", 0);
-    L->poisson = num(o, "poisson", 0);
-    L->thickness = num(o, "thickness", 0);
-    L->density = num(o, "density", 1000);
-    L->expansion = num(o, "expansion", 0);
-    L->reference_temperature = num(o, "reference_temperature", 293.15);
-    L->conductivity = num(o, "conductivity", 0);
-}
-
 static void read_geometry(const json_t *g, struct vl_geometry *G)
 {
     static const char *const shapes[] = {"rectangle", "disk", "annulus", "region", "mesh"};
@@ -183,39 +169,6 @@ static void read_geometry(const json_t *g, struct vl_geometry *G)
     }
     if (G->shape == VL_SHAPE_REGION)
         vl_scene_region_read(g, &G->region);
-}
-
-static void read_peri_material(const json_t *m, const struct vl_geometry *G,
-                               struct vl_peri_material *P)
-{
-    P->young = num(m, "young", 0);
-    P->density = num(m, "density", 0);
-    P->thickness = num(m, "thickness", 0);
-    P->horizon_factor = num(m, "horizon_factor", 3.015);
-    P->horizon = num(m, "horizon", P->horizon_factor * G->spacing);
-    if (json_object_get(m, "horizon") != NULL && G->spacing > 0)
-        P->horizon_factor = P->horizon / G->spacing;
-    P->has_critical_stretch = json_object_get(m, "critical_stretch") != NULL;
-    P->has_fracture_energy = json_object_get(m, "fracture_energy") != NULL;
-    P->fracture_energy = num(m, "fracture_energy", 0);
-    P->critical_stretch = num(m, "critical_stretch", 0);
-    if (P->has_fracture_energy && P->young > 0 && P->horizon > 0) {
-        /* physics.md 5.2: s0 = sqrt(4 pi G0 / (9 E delta)) (plane stress) */
-        P->critical_stretch = sqrt(4.0 * M_PI * P->fracture_energy / (9.0 * P->young * P->horizon));
-    }
-    const json_t *ve = json_object_get(m, "viscoelastic");
-    P->has_viscoelastic = ve != NULL;
-    P->relaxed_fraction = num(ve, "relaxed_fraction", 1);
-    P->relaxation_time = num(ve, "relaxation_time", 0);
-    const json_t *pl = json_object_get(m, "plastic");
-    P->has_plastic = pl != NULL;
-    P->yield_stretch = num(pl, "yield_stretch", 0);
-    P->hardening = num(pl, "hardening", 0);
-    P->expansion = num(m, "expansion", 0);
-    P->reference_temperature = num(m, "reference_temperature", 293.15);
-    P->conductivity = num(m, "conductivity", 0);
-    P->bending = json_is_true(json_object_get(m, "bending"));
-    P->bending_modulus = num(m, "bending_modulus", 0);
 }
 
 static void read_temperature(const json_t *t, struct vl_temperature *T)
@@ -292,31 +245,10 @@ static void read_bc(const json_t *b, struct vl_bc *B)
     B->period = num(b, "period", 0);
 }
 
-static const char *const field_names[] = {"position", "displacement", "velocity", "state",
-                                          "tension", "stretch", "temperature", "damage",
-                                          "plastic_stretch"};
-#define N_FIELDS ((int)(sizeof field_names / sizeof field_names[0]))
-
-/* enum vl_field bit i is field_names[i]. */
-static unsigned field_bit(const char *name)
-{
-    int i = lookup(name, field_names, N_FIELDS);
-    return i < 0 ? 0u : 1u << i;
-}
-
-static const char *field_name(unsigned bit)
-{
-    for (int i = 0; i < N_FIELDS; i++) {
-        if (bit == 1u << i)
-            return field_names[i];
-    }
-    return "?";
-}
-
 /* The fields a scene has (the default of output.fields). */
 static unsigned scene_fields(const struct vl_scene *s)
 {
-    unsigned f = VL_FIELD_POSITION | VL_FIELD_DISPLACEMENT;
+    unsigned f = vl_fields_default(); /* the output-field registry (velum/field_list.h) */
     if (s->temp.type != VL_TEMP_NONE)
         f |= VL_FIELD_TEMPERATURE;
     const struct vl_model_def *model = vl_model_get(s->model);
@@ -329,32 +261,11 @@ static void extract(struct vl_scene *s)
 {
     const json_t *d = s->spec;
     const struct vl_model_def *model = vl_model_lookup(str(d, "model"));
-    s->model = model != NULL ? model->id : VL_MODEL_MEMBRANE; /* the schema reported others */
+    s->model = vl_model_id(str(d, "model")); /* VL_MODEL_NONE: the schema reported it */
     snprintf(s->name, sizeof s->name, "%s", str(d, "name") ? str(d, "name") : "");
     read_geometry(json_object_get(d, "geometry"), &s->geom);
-    const json_t *m = json_object_get(d, "material");
-    if (s->model == VL_MODEL_MEMBRANE) {
-        s->mat.wrinkling = json_is_true(json_object_get(m, "wrinkling"));
-        const char *law = str(m, "law");
-        if (law != NULL && strcmp(law, "laminate") == 0) {
-            s->mat.law = VL_LAW_LAMINATE;
-            const json_t *layers = json_object_get(m, "layers");
-            size_t i;
-            const json_t *l;
-            json_array_foreach(layers, i, l) {
-                if (i >= VL_MAX_LAYERS)
-                    break;
-                read_layer(l, &s->mat.layers[i]);
-                s->mat.n_layers = (int)i + 1;
-            }
-        } else {
-            read_layer(m, &s->mat.layers[0]);
-            s->mat.law = s->mat.layers[0].law;
-            s->mat.n_layers = 1;
-        }
-    } else {
-        read_peri_material(m, &s->geom, &s->pmat);
-    }
+    if (model != NULL && model->read_material != NULL) /* the model reads its own material */
+        model->read_material(s, json_object_get(d, "material"));
     read_temperature(json_object_get(d, "temperature"), &s->temp);
     size_t i;
     const json_t *v;
@@ -375,7 +286,7 @@ static void extract(struct vl_scene *s)
         if (B->clamped && json_object_get(v, "depth") == NULL && s->geom.spacing > 0 &&
             s->pmat.horizon > 0 && model != NULL && model->clamp_default_depth != NULL) {
             B->depth = model->clamp_default_depth(s, B);
-            json_object_set_new((json_t *)v, "depth", json_real(B->depth));
+            json_object_set_new((json_t *)v, "depth", json_real(B->depth)); /* checked: parse_doc */
         }
     }
     const json_t *ini = json_object_get(d, "initial");
@@ -409,7 +320,7 @@ static void extract(struct vl_scene *s)
     const json_t *fields = json_object_get(out, "fields");
     if (fields != NULL) {
         json_array_foreach(fields, i, v)
-            s->output.fields |= field_bit(json_string_value(v));
+            s->output.fields |= vl_field_lookup(json_string_value(v));
     } else {
         s->output.fields = scene_fields(s);
     }
@@ -433,13 +344,27 @@ static int normalize_fields(struct vl_scene *s)
     json_t *arr = json_array();
     if (arr == NULL)
         return -1;
-    for (unsigned b = 1; b <= VL_FIELD_PLASTIC_STRETCH; b <<= 1) {
-        if ((s->output.fields & b) && json_array_append_new(arr, json_string(field_name(b))) != 0) {
+    unsigned b;
+    for (size_t i = 0; (b = vl_field_bit_at(i)) != 0; i++) {
+        if ((s->output.fields & b) && json_array_append_new(arr, json_string(vl_field_name(b))) != 0) {
             json_decref(arr);
             return -1;
         }
     }
     return json_object_set_new(out, "fields", arr);
+}
+
+/* 1 when every clamped edge has its depth in the normalized spec: given, or the default extract
+ * writes there (a valid scene's clamped edges all have one; a failed write would lose it). */
+static int clamp_depths_written(const struct vl_scene *s)
+{
+    size_t i;
+    const json_t *v;
+    json_array_foreach(json_object_get(s->spec, "boundary"), i, v) {
+        if (i < (size_t)s->n_bcs && s->bcs[i].clamped && json_object_get(v, "depth") == NULL)
+            return 0;
+    }
+    return 1;
 }
 
 /* --- cross-field checks --- */
@@ -677,23 +602,14 @@ static void check_temperature(const struct vl_scene *s, struct vl_problems *p)
 
 static void check_output(const struct vl_scene *s, struct vl_problems *p)
 {
-    unsigned has = scene_fields(s);
-    /* displacement and position are always available; state needs wrinkling; the rest must
-     * belong to the scene's physics */
+    /* the fields every scene has, and those the model or the temperature field gives; the
+     * registry says why a scene lacks any other */
+    unsigned has = scene_fields(s) | vl_fields_every();
     unsigned extra = s->output.fields & ~has;
-    for (unsigned b = 1; b <= VL_FIELD_PLASTIC_STRETCH; b <<= 1) {
-        if (!(extra & b))
-            continue;
-        const char *why = "the scene does not have this physics";
-        if (b == VL_FIELD_TEMPERATURE)
-            why = "the scene has no temperature field";
-        else if (b == VL_FIELD_STATE)
-            why = "wrinkling is off, so every cell is taut";
-        else if (b == VL_FIELD_DAMAGE)
-            why = "the material has no fracture (critical_stretch or fracture_energy)";
-        else if (b == VL_FIELD_PLASTIC_STRETCH)
-            why = "the material has no plastic bonds";
-        vl_problems_add(p, "/output/fields", "%s: %s", field_name(b), why);
+    unsigned b;
+    for (size_t i = 0; (b = vl_field_bit_at(i)) != 0; i++) {
+        if (extra & b)
+            vl_problems_add(p, "/output/fields", "%s: %s", vl_field_name(b), vl_field_missing(b));
     }
 }
 
@@ -1085,7 +1001,7 @@ static int parse_doc(json_t *doc, const struct vl_mesh_source *src, struct vl_sc
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory while validating the spec");
     if (probs->n > 0)
         VL_FAIL_GOTO(err, VL_ESPEC, "the spec has %zu problem(s)", probs->n);
-    if (normalize_fields(s) != 0)
+    if (normalize_fields(s) != 0 || !clamp_depths_written(s))
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     if (s->has_study)
         s->study_values = json_object_get(json_object_get(s->spec, "study"), "values");
