@@ -83,7 +83,10 @@ static json_t *plan_mesh(const struct vl_mem_levels *lv, json_int_t *bytes)
     *bytes = 0;
     for (int l = 0; l < lv->n; l++) {
         const struct vl_mesh *m = &lv->mesh[l];
-        json_array_append_new(cells, json_integer((json_int_t)m->n_cells));
+        if (json_array_append_new(cells, json_integer((json_int_t)m->n_cells)) != 0) {
+            json_decref(cells);
+            return NULL; /* the caller's vl_jb_set records the missing key */
+        }
         *bytes += (json_int_t)(m->n_nodes * (2 * sizeof(double) + (l > 0 ? sizeof(int32_t) : 0)) +
                                m->n_cells * 4 * sizeof(int32_t) + m->n_edges * 3 * sizeof(int32_t));
     }
