@@ -48,6 +48,7 @@ SPEC_SRC := $(wildcard solver/util/*.c) $(wildcard solver/scene/*.c) \
             $(wildcard solver/material/law_*.c) $(wildcard solver/models/*.c) \
             solver/mesh/outline.c solver/peri/lattice_region.c
 SPEC_SRC += solver/peri/bond_law.c $(wildcard solver/peri/bondlaw_*.c) # the bond law registry
+SPEC_SRC += solver/peri/pressure.c # the elastic kernels make the follower pressure's normal
 SPEC_OBJ := $(patsubst %.c,$(BUILD)/obj/nomp/%.o,$(SPEC_SRC)) $(BUILD)/obj/nomp/gen/schema.o
 SPEC_LIB := $(BUILD)/libvelum-spec.a
 CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas -DVL_SPEC_ONLY

@@ -159,6 +159,8 @@ struct vl_peri_state {
     double contact_energy;            /* penalty energy of the last force evaluation */
     double kinetic;   /* kinetic energy after the last vl_peri_step (vl_peri_kinetic_energy's sum,
                          made in the second half kick); set by vl_peri_state_new */
+    double *press_n;  /* follower pressure with a kernel that makes it (pressure.h): n x 3, each
+                         node's F e1 x F e2 at the last force evaluation; borrowed, else NULL */
     int work_current; /* 1 while work's position copy is the one vl_peri_step's drift just wrote
                          (the force kernel then skips the copy); only vl_peri_step sets it */
 };

@@ -15,6 +15,7 @@
  * comes from its own bonds only, so the node loop runs in parallel without atomics. */
 
 #include "bond_law.h"
+#include "pressure.h"
 #include "velum/peri.h"
 
 #include <math.h>
@@ -255,6 +256,9 @@ struct pattern {
     double *hc1;       /* K: half c_1 0.5 (viscous dissipation c_1 d ds_b of one directed bond) */
     double *ewc;       /* K: 0.5 c ew (elastic and plastic: the energy term ewc s^2) */
     double *ewci, *ewc1; /* K: 0.5 c_inf ew, 0.5 c_1 ew (viscoelastic: ewci s^2 + ewc1 d^2) */
+    double *pg1, *pg2; /* K, follower pressure only (else NULL): the family's least-squares F
+                          as F e1 = sum pg1 eta, F e2 = sum pg2 eta, pg = beta A_j K^-1 xi
+                          (pressure.h; K^-1 of the node it was taken from) */
     size_t rep;        /* the node it was taken from */
 };
 
@@ -362,6 +366,8 @@ typedef double (*chunk_fn)(const struct vl_peri_plan *p, struct vl_peri_state *s
 /* lanes x[i + idx[l]] (one vgatherqpd); VNODE: single nodes run their bonds in the lanes */
 #define VGATHER(x, idx) ((v8d)_mm512_i64gather_pd((__m512i)(idx), (x), 8))
 #define VNODE 1
+/* the pressure's six sums in the force loop (32 vector registers hold them) */
+#define VPRESS_FUSED 1
 /* f[0..24) = x0 y0 z0 x1 y1 z1 ... x7 y7 z7 from the lanes of x, y, z: two two-source permutes
  * per store (the same values as 24 scalar stores) */
 #define VSTORE_AOS(f, x, y, z)                                                                  \
@@ -487,6 +493,8 @@ static void pattern_free(struct pattern *pt)
     free(pt->ewc);
     free(pt->ewci);
     free(pt->ewc1);
+    free(pt->pg1);
+    free(pt->pg2);
 }
 
 void vl_peri_fast_free(struct vl_peri_fast *fs)
@@ -519,6 +527,28 @@ static int same_family(const struct vl_peri_plan *p, size_t r, size_t i)
             return 0;
     }
     return 1;
+}
+
+/* The pressure coefficients of node r's pattern: F = A K^-1 with A = sum w eta (x) xi is
+ * F e1 = sum w (K^-1 xi)_x eta, F e2 = sum w (K^-1 xi)_y eta (w = beta A_j). */
+static int pattern_pressure(const struct vl_peri_plan *p, size_t r, struct pattern *pt)
+{
+    const size_t Kp = (pt->K + VB - 1) / VB * VB;
+    pt->pg1 = vl_calloc(Kp, sizeof *pt->pg1);
+    pt->pg2 = vl_calloc(Kp, sizeof *pt->pg2);
+    if (pt->pg1 == NULL || pt->pg2 == NULL)
+        return VL_ENOMEM;
+    const double *ki = p->Kinv + 3 * r;
+    for (size_t k = 0; k < pt->K; k++) {
+        const size_t q = p->off[r] + k;
+        const size_t j = (size_t)p->nbr[q];
+        const double w = vl_peri_bond_beta(p, q) * p->area[j];
+        const double xx = p->X[2 * j] - p->X[2 * r];
+        const double xy = p->X[2 * j + 1] - p->X[2 * r + 1];
+        pt->pg1[k] = w * (ki[0] * xx + ki[1] * xy);
+        pt->pg2[k] = w * (ki[1] * xx + ki[2] * xy);
+    }
+    return VL_OK;
 }
 
 /* The pattern of node r's family. */
@@ -572,13 +602,14 @@ static int pattern_new(const struct vl_peri_plan *p, size_t r, struct pattern *p
     }
     for (size_t k = K; k < Kp; k++)
         pt->delta[k] = pt->delta[0]; /* a real neighbour: finite 1/|eta|, zero weight */
-    return VL_OK;
+    return (p->features & VL_PERI_PRESSURE) ? pattern_pressure(p, r, pt) : VL_OK;
 }
 
 /* Bytes of a pattern's arrays. */
 static size_t pattern_bytes(const struct pattern *pt)
 {
-    return (pt->K + VB - 1) / VB * VB * (sizeof(ptrdiff_t) + 13 * sizeof(double));
+    const size_t nd = 13 + (pt->pg1 != NULL ? 2 : 0);
+    return (pt->K + VB - 1) / VB * VB * (sizeof(ptrdiff_t) + nd * sizeof(double));
 }
 
 /* The pattern of node r's family in *q: an existing one, else (add) a new one while there is
@@ -800,15 +831,18 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
     const size_t nch = (n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK;
     const int isa = p->fast != NULL ? p->fast->isa : 0;
     chunk_fn fn = f_e_base;
+    /* the elastic kernels make the follower pressure's F e1 x F e2 where the state asks */
+    const int press = st->press_n != NULL && law == LAW_ELASTIC && !therm && energy != 1;
+    const int pe = energy == 2;
 #ifdef VL_PERI_X86
     if (isa == 2)
-        fn = table_avx512[energy][therm][law][frac];
+        fn = press ? ptable_avx512[pe][frac] : table_avx512[energy][therm][law][frac];
     else if (isa == 1)
-        fn = table_avx2[energy][therm][law][frac];
+        fn = press ? ptable_avx2[pe][frac] : table_avx2[energy][therm][law][frac];
     else
-        fn = table_base[energy][therm][law][frac];
+        fn = press ? ptable_base[pe][frac] : table_base[energy][therm][law][frac];
 #else
-    fn = table_base[energy][therm][law][frac];
+    fn = press ? ptable_base[pe][frac] : table_base[energy][therm][law][frac];
 #endif
     double *part = st->work + 3 * n; /* chunk results, then (energy 2) the chunks' energies */
     /* the copy: unless vl_peri_step's drift has just written it (force kernels only); the
@@ -897,6 +931,12 @@ static const struct {
      {{k_visco_th, "viscoelastic+thermal"}, {k_visco_frac_th, "viscoelastic+fracture+thermal"}},
      {{k_plastic_th, "plastic+thermal"}, {k_plastic_frac_th, "plastic+fracture+thermal"}}},
 };
+
+int vl_peri_kernel_pressure(const struct vl_peri_plan *p)
+{
+    return (p->features & VL_PERI_PRESSURE) &&
+           (p->kernel == k_elastic || p->kernel == k_elastic_frac);
+}
 
 vl_peri_kernel vl_peri_kernel_select(unsigned features, const char **name)
 {

@@ -14,6 +14,7 @@
 #define VMSTORE(a, nv, v) vmstore_generic(a, nv, v)
 #define VSTORE_AOS(f, x, y, z) vstore_aos_generic(f, x, y, z)
 #define VNODE 0
+#define VPRESS_FUSED 0
 #define VRSQRT(x, r_, ir_)                                                                      \
     do {                                                                                        \
         (r_) = VSQRT(x);                                                                        \

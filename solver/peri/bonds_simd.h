@@ -2,7 +2,7 @@
 /* peri/bonds_simd.h: the regular-block bond loops of bonds.c, included by bonds.c once per
  * instruction set (AVX-512, AVX2, the baseline; the last two through bonds_generic.h) with
  * ISA(name), VANY, VBITS, VSQRT, VRSQRT, VRSQRT_INV, VNORM, VFMA, VFMS, VFNMA, VMAX, VGATHER,
- * VMLOAD, VMSTORE, VSTORE_AOS and VNODE defined; it undefines them at its end, so the next
+ * VMLOAD, VMSTORE, VSTORE_AOS, VNODE and VPRESS_FUSED defined; it undefines them at its end, so the next
  * instantiation defines its own. Not a public header and not compiled alone.
  *
  * A block is VB consecutive regular nodes [i0, i0 + VB): every one has the block's pattern family
@@ -42,7 +42,97 @@ struct vpat {
     const double *hc1, *half, *wci, *wc1, *ewci, *ewc1;
     double E, G, c_inf, c_1;
 };
+
+/* Follower pressure in the bond pass: the lanes' F e1 (a1) and F e2 (a2), sums of pg eta. */
+struct pacc {
+    v8d s[6]; /* F e1's x, y, z, then F e2's */
+};
 #endif
+
+/* Adds bond k's share g1 eta, g2 eta to the lanes' F e1, F e2. */
+ALWAYS_INLINE void ISA(press_add)(v8d g1, v8d g2, v8d ex, v8d ey, v8d ez, struct pacc *a)
+{
+    a->s[0] = VFMA(g1, ex, a->s[0]);
+    a->s[1] = VFMA(g1, ey, a->s[1]);
+    a->s[2] = VFMA(g1, ez, a->s[2]);
+    a->s[3] = VFMA(g2, ex, a->s[3]);
+    a->s[4] = VFMA(g2, ey, a->s[4]);
+    a->s[5] = VFMA(g2, ez, a->s[5]);
+}
+
+/* The lanes' F e1 and F e2 of a block in a loop of its own after its force loop (VPRESS_FUSED
+ * 0: with sixteen vector registers the force loop has none left for six more sums), four lanes
+ * at a time in vectors of four (the native width there, fourteen registers): eta as the force
+ * loop makes it, g eta + a as VFMA does. */
+ALWAYS_INLINE void ISA(press_loops)(const struct blk *b, struct pacc *a)
+{
+    typedef double v4d __attribute__((vector_size(4 * sizeof(double))));
+    const size_t n = b->p->n, i0 = b->i0, K = b->fs->K;
+    const double *restrict X = b->st->work;
+    const double *restrict Y = b->st->work + n;
+    const double *restrict Z = b->st->work + 2 * n;
+    const ptrdiff_t *restrict delta = b->fs->delta;
+    const double *restrict pg1 = b->fs->pg1, *restrict pg2 = b->fs->pg2;
+    for (size_t h = 0; h < VB; h += 4) {
+        v4d xi, yi, zi;
+        memcpy(&xi, X + i0 + h, sizeof xi);
+        memcpy(&yi, Y + i0 + h, sizeof yi);
+        memcpy(&zi, Z + i0 + h, sizeof zi);
+        v4d s1x = {0.0, 0.0, 0.0, 0.0}, s1y = s1x, s1z = s1x, s2x = s1x, s2y = s1x, s2z = s1x;
+        for (size_t k = 0; k < K; k++) {
+            const size_t j = (size_t)((ptrdiff_t)(i0 + h) + delta[k]);
+            const v4d g1 = {pg1[k], pg1[k], pg1[k], pg1[k]};
+            const v4d g2 = {pg2[k], pg2[k], pg2[k], pg2[k]};
+            v4d ex, ey, ez;
+            memcpy(&ex, X + j, sizeof ex);
+            memcpy(&ey, Y + j, sizeof ey);
+            memcpy(&ez, Z + j, sizeof ez);
+            ex -= xi;
+            ey -= yi;
+            ez -= zi;
+            s1x = g1 * ex + s1x;
+            s1y = g1 * ey + s1y;
+            s1z = g1 * ez + s1z;
+            s2x = g2 * ex + s2x;
+            s2y = g2 * ey + s2y;
+            s2z = g2 * ez + s2z;
+        }
+        for (int l = 0; l < 4; l++) {
+            const size_t q = h + (size_t)l;
+            a->s[0][q] = s1x[l];
+            a->s[1][q] = s1y[l];
+            a->s[2][q] = s1z[l];
+            a->s[3][q] = s2x[l];
+            a->s[4][q] = s2y[l];
+            a->s[5][q] = s2z[l];
+        }
+    }
+}
+
+/* The new lanes' F e1 x F e2 to st->press_n. */
+ALWAYS_INLINE void ISA(press_store)(const struct blk *b, const struct pacc *a)
+{
+    const v8d cx = a->s[1] * a->s[5] - a->s[2] * a->s[4];
+    const v8d cy = a->s[2] * a->s[3] - a->s[0] * a->s[5];
+    const v8d cz = a->s[0] * a->s[4] - a->s[1] * a->s[3];
+    double *pn = b->st->press_n + 3 * b->i0;
+    if (b->lane_lo == 0) {
+        VSTORE_AOS(pn, cx, cy, cz);
+        return;
+    }
+    for (int l = b->lane_lo; l < VB; l++) {
+        pn[3 * l] = cx[l];
+        pn[3 * l + 1] = cy[l];
+        pn[3 * l + 2] = cz[l];
+    }
+}
+
+/* The new lanes' F e1 x F e2 one node at a time (a block that the node loop did). */
+ALWAYS_INLINE void ISA(press_nodes)(const struct blk *b)
+{
+    for (size_t i = b->i0 + (size_t)b->lane_lo; i < b->i0 + VB; i++)
+        vl_peri_pressure_node(b->p, b->st, i, b->st->press_n + 3 * i);
+}
 
 /* Adds the bond force g eta (g per lane) to the block's sums. */
 ALWAYS_INLINE void ISA(add_force)(v8d g, v8d ex, v8d ey, v8d ez, v8d *fx, v8d *fy, v8d *fz)
@@ -323,10 +413,11 @@ ALWAYS_INLINE double ISA(block_store)(const struct blk *b, const int frac, const
  * (the caller then runs the plastic loop, which decides).
  * With en it also sets *eout to the new lanes' stored energy after the call, the
  * value the energy pass gives bitwise: block_energy()'s when the block stays intact, else the sum
- * of node_energy() over the new lanes (range(), energy = 1, on a block with broken bonds). */
+ * of node_energy() over the new lanes (range(), energy = 1, on a block with broken bonds).
+ * press (elastic, no heat): the new lanes' F e1 x F e2 to st->press_n as well. */
 ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const int law,
-                                      const int therm, const int pel, const int en, int *redo,
-                                      double *eout)
+                                      const int therm, const int pel, const int en,
+                                      const int press, int *redo, double *eout)
 {
     const struct vl_peri_plan *p = b->p;
     struct vl_peri_state *st = b->st;
@@ -372,6 +463,7 @@ ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const
     v8d smax = vzero() - 1.0;   /* elastic: the largest stretch of each lane */
     v8d smin = vzero() + 1e300; /* pel: the smallest */
     int brk_seen = 0;           /* en, history laws: a bond broke in this call */
+    struct pacc pa = {{vzero(), vzero(), vzero(), vzero(), vzero(), vzero()}};
     for (size_t k = 0; k < K; k++) {
         const ptrdiff_t d = delta[k];
         const double il = pil[k];
@@ -387,6 +479,8 @@ ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const
             ei = VFMA(vset1(fs->ewc[k]), se * se, ei);
         }
         if ((law == LAW_ELASTIC || pel) && !therm) {
+            if (press && VPRESS_FUSED)
+                ISA(press_add)(vset1(fs->pg1[k]), vset1(fs->pg2[k]), ex, ey, ez, &pa);
             ISA(bond_fast)(fs, k, r2, ex, ey, ez, frac, pel, en, &fx, &fy, &fz, &smax, &smin,
                            &ei);
             continue;
@@ -432,9 +526,17 @@ ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const
         }
     } else if (law == LAW_ELASTIC && frac) {
         const double lim = therm ? cf->s0 : cf->brk2;
-        if (VBITS(smax > lim) & (0xff << lane_lo)) /* some new lane's */
-            return ISA(block_redo_nodes)(b, frac, law, therm, en, ei, eout);
+        if (VBITS(smax > lim) & (0xff << lane_lo)) { /* some new lane's */
+            const double ds = ISA(block_redo_nodes)(b, frac, law, therm, en, ei, eout);
+            if (press)
+                ISA(press_nodes)(b);
+            return ds;
+        }
     }
+    if (press && !VPRESS_FUSED)
+        ISA(press_loops)(b, &pa);
+    if (press)
+        ISA(press_store)(b, &pa);
     return ISA(block_store)(b, frac, law, therm, en, fx, fy, fz, di, ei, brk_seen, eout);
 }
 
@@ -468,11 +570,12 @@ ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const
  * the blocks' expressions per bond (w c (1/|xi| - 1/|eta|) eta from 1/|eta|), the lanes summed
  * at the end. Returns 0 without writing the force when some bond may break (|eta|^2/|xi|^2
  * above brk2, as in a block): node_force then decides. The padded bonds past K (zero weights)
- * add zeros. With en, *eout gets node_vec_energy()'s value (also when it returns 0). */
+ * add zeros. With en, *eout gets node_vec_energy()'s value (also when it returns 0). press:
+ * also node i's F e1 x F e2 (the lanes' sums of pg eta) to st->press_n where it returns 1. */
 ALWAYS_INLINE int ISA(node_vec_lanes)(const struct vl_peri_plan *p,
                                       const struct vl_peri_state *st, const struct coef *cf,
                                       const struct pattern *fs, size_t i, const int frac,
-                                      double *f, const int en, double *eout)
+                                      double *f, const int press, const int en, double *eout)
 {
     const int forces = f != NULL; /* else the energy alone */
     const size_t n = p->n;
@@ -487,6 +590,7 @@ ALWAYS_INLINE int ISA(node_vec_lanes)(const struct vl_peri_plan *p,
     v8d fz = vzero();
     v8d smax = vzero() - 1.0;
     v8d ei = vzero();
+    struct pacc pa = {{vzero(), vzero(), vzero(), vzero(), vzero(), vzero()}};
     for (size_t k = 0; k < fs->K; k += VB) {
         v8l d;
         memcpy(&d, fs->delta + k, sizeof d);
@@ -500,6 +604,8 @@ ALWAYS_INLINE int ISA(node_vec_lanes)(const struct vl_peri_plan *p,
         }
         if (!forces)
             continue;
+        if (press)
+            ISA(press_add)(vload(fs->pg1 + k), vload(fs->pg2 + k), ex, ey, ez, &pa);
         const v8d ir = VRSQRT_INV(r2);
         if (frac)
             smax = VMAX(smax, r2 * vload(fs->il2 + k));
@@ -520,14 +626,29 @@ ALWAYS_INLINE int ISA(node_vec_lanes)(const struct vl_peri_plan *p,
             return 0;
     }
     node_lane_force(f, i, fx, fy, fz);
+    if (press) {
+        double a[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+        for (int l = 0; l < VB; l++) {
+            a[0] += pa.s[0][l];
+            a[1] += pa.s[1][l];
+            a[2] += pa.s[2][l];
+            a[3] += pa.s[3][l];
+            a[4] += pa.s[4][l];
+            a[5] += pa.s[5][l];
+        }
+        double *pn = st->press_n + 3 * i;
+        pn[0] = a[1] * a[5] - a[2] * a[4];
+        pn[1] = a[2] * a[3] - a[0] * a[5];
+        pn[2] = a[0] * a[4] - a[1] * a[3];
+    }
     return 1;
 }
 
 ALWAYS_INLINE int ISA(node_vec)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                 const struct coef *cf, const struct pattern *fs, size_t i,
-                                const int frac, const int en, double *eout)
+                                const int frac, const int press, const int en, double *eout)
 {
-    return ISA(node_vec_lanes)(p, st, cf, fs, i, frac, st->f, en, eout);
+    return ISA(node_vec_lanes)(p, st, cf, fs, i, frac, st->f, press, en, eout);
 }
 
 /* Elastic stored energy (no temperature) of node i outside the blocks whose family is pattern
@@ -538,7 +659,7 @@ ALWAYS_INLINE double ISA(node_vec_energy)(const struct vl_peri_plan *p,
                                           const struct pattern *fs, size_t i)
 {
     double e = 0.0;
-    ISA(node_vec_lanes)(p, st, cf, fs, i, 0, NULL, 1, &e);
+    ISA(node_vec_lanes)(p, st, cf, fs, i, 0, NULL, 0, 1, &e);
     return e;
 }
 
@@ -827,7 +948,8 @@ ALWAYS_INLINE int ISA(block_intact)(const struct vl_peri_plan *p, const struct v
 /* An intact block's forces (energy = 0, 2; its stored energy to *esum with 2) or stored energy
  * (energy = 1); returns its dissipation or energy. */
 ALWAYS_INLINE double ISA(range_intact)(const struct blk *b, const int energy, const int frac,
-                                       const int law, const int therm, double *esum)
+                                       const int law, const int therm, const int press,
+                                       double *esum)
 {
     const struct vl_peri_plan *p = b->p;
     const int en = energy == 2;
@@ -842,7 +964,7 @@ ALWAYS_INLINE double ISA(range_intact)(const struct blk *b, const int energy, co
             acc |= yw[q];
         if (acc == 0) {
             double ep = 0.0;
-            const double ds = ISA(block_force)(b, frac, law, therm, 1, en, &redo, &ep);
+            const double ds = ISA(block_force)(b, frac, law, therm, 1, en, 0, &redo, &ep);
             if (!redo) {
                 *esum += ep;
                 return ds;
@@ -850,7 +972,7 @@ ALWAYS_INLINE double ISA(range_intact)(const struct blk *b, const int energy, co
         }
     }
     double eb = 0.0;
-    const double ds = ISA(block_force)(b, frac, law, therm, 0, en, &redo, &eb);
+    const double ds = ISA(block_force)(b, frac, law, therm, 0, en, press, &redo, &eb);
     *esum += eb;
     return ds;
 }
@@ -860,8 +982,8 @@ ALWAYS_INLINE double ISA(range_intact)(const struct blk *b, const int energy, co
  * block first, as an intact block's is, and added to *sum (energy = 1) or *esum (energy = 2). */
 ALWAYS_INLINE void ISA(range_broken)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                      const struct coef *cf, size_t i, size_t i0, const int energy,
-                                     const int frac, const int law, const int therm, double *sum,
-                                     double *esum)
+                                     const int frac, const int law, const int therm,
+                                     const int press, double *sum, double *esum)
 {
     const int en = energy == 2;
     const size_t m = (size_t)(VB - (int)(i - i0));
@@ -874,6 +996,8 @@ ALWAYS_INLINE void ISA(range_broken)(const struct vl_peri_plan *p, struct vl_per
             double e_q = 0.0;
             *sum += node_force(p, st, cf, q, hb, m, frac, law, therm, en, &e_q);
             eb += e_q;
+            if (press)
+                vl_peri_pressure_node(p, st, q, st->press_n + 3 * q);
         }
     }
     if (energy == 1)
@@ -886,7 +1010,8 @@ ALWAYS_INLINE void ISA(range_broken)(const struct vl_peri_plan *p, struct vl_per
  * the node loop. Returns what range() adds to its sum; with energy = 2 the energy to *esum. */
 ALWAYS_INLINE double ISA(range_node)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                      const struct coef *cf, size_t i, const int energy,
-                                     const int frac, const int law, const int therm, double *esum)
+                                     const int frac, const int law, const int therm,
+                                     const int press, double *esum)
 {
     const uint8_t *blk = p->fast != NULL ? p->fast->blk : NULL;
     const int en = energy == 2;
@@ -918,9 +1043,12 @@ ALWAYS_INLINE double ISA(range_node)(const struct vl_peri_plan *p, struct vl_per
     if (energy == 1)
         return node_energy(p, st, cf, i, p->off[i], 1, frac, law, therm);
     double sum = 0.0;
+    int pdone = 0; /* press: the lanes made its F e1 x F e2 */
     if (vec) {
         double ev = 0.0;
-        if (!ISA(node_vec)(p, st, cf, spat, i, frac, en, &ev)) {
+        if (ISA(node_vec)(p, st, cf, spat, i, frac, press, en, &ev)) {
+            pdone = 1;
+        } else {
             /* a bond may break: node_force decides; if none did, the energy pass still takes
              * this node's lanes */
             double e_i = 0.0;
@@ -929,11 +1057,13 @@ ALWAYS_INLINE double ISA(range_node)(const struct vl_peri_plan *p, struct vl_per
                 ev = e_i;
         }
         *esum += ev;
-        return sum;
+    } else {
+        double e_i = 0.0;
+        sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm, en, &e_i);
+        *esum += e_i;
     }
-    double e_i = 0.0;
-    sum += node_force(p, st, cf, i, p->off[i], 1, frac, law, therm, en, &e_i);
-    *esum += e_i;
+    if (press && !pdone)
+        vl_peri_pressure_node(p, st, i, st->press_n + 3 * i);
     return sum;
 }
 
@@ -943,7 +1073,8 @@ ALWAYS_INLINE double ISA(range_node)(const struct vl_peri_plan *p, struct vl_per
  * the same order as energy = 1 makes it (a block's new lanes summed first, then added). */
 ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                 const struct coef *cf, size_t lo, size_t hi, const int energy,
-                                const int frac, const int law, const int therm, double *e)
+                                const int frac, const int law, const int therm, const int press,
+                                double *e)
 {
     const uint8_t *blk = p->fast != NULL ? p->fast->blk : NULL;
     double sum = 0.0;
@@ -956,14 +1087,15 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
             const size_t i0 = i - (size_t)lane_lo;
             if (ISA(block_intact)(p, st, i, i0, lane_lo, pt->K, frac, law)) {
                 const struct blk b = {p, st, cf, pt, i0, lane_lo};
-                sum += ISA(range_intact)(&b, energy, frac, law, therm, &esum);
+                sum += ISA(range_intact)(&b, energy, frac, law, therm, press, &esum);
             } else {
-                ISA(range_broken)(p, st, cf, i, i0, energy, frac, law, therm, &sum, &esum);
+                ISA(range_broken)(p, st, cf, i, i0, energy, frac, law, therm, press, &sum,
+                                  &esum);
             }
             i = i0 + VB;
             continue;
         }
-        sum += ISA(range_node)(p, st, cf, i, energy, frac, law, therm, &esum);
+        sum += ISA(range_node)(p, st, cf, i, energy, frac, law, therm, press, &esum);
         i++;
     }
     if (energy == 2)
@@ -971,12 +1103,13 @@ ALWAYS_INLINE double ISA(range)(const struct vl_peri_plan *p, struct vl_peri_sta
     return sum;
 }
 
-#define ISA_KERNEL(name, energy, frac, law, therm)                                               \
+#define ISA_KERNEL_P(name, energy, frac, law, therm, press)                                      \
     static double ISA(name)(const struct vl_peri_plan *p, struct vl_peri_state *st,             \
                             const struct coef *cf, size_t lo, size_t hi, double *e)              \
     {                                                                                            \
-        return ISA(range)(p, st, cf, lo, hi, energy, frac, law, therm, e);                       \
+        return ISA(range)(p, st, cf, lo, hi, energy, frac, law, therm, press, e);                \
     }
+#define ISA_KERNEL(name, energy, frac, law, therm) ISA_KERNEL_P(name, energy, frac, law, therm, 0)
 ISA_KERNEL(f_e, 0, 0, LAW_ELASTIC, 0)
 ISA_KERNEL(f_ef, 0, 1, LAW_ELASTIC, 0)
 ISA_KERNEL(f_v, 0, 0, LAW_VISCO, 0)
@@ -1013,7 +1146,13 @@ ISA_KERNEL(fe_p, 2, 0, LAW_PLASTIC, 0)
 ISA_KERNEL(fe_pf, 2, 1, LAW_PLASTIC, 0)
 ISA_KERNEL(fe_pt, 2, 0, LAW_PLASTIC, 1)
 ISA_KERNEL(fe_pft, 2, 1, LAW_PLASTIC, 1)
+/* the elastic kernels that make the follower pressure's F e1 x F e2 too */
+ISA_KERNEL_P(f_e_pr, 0, 0, LAW_ELASTIC, 0, 1)
+ISA_KERNEL_P(f_ef_pr, 0, 1, LAW_ELASTIC, 0, 1)
+ISA_KERNEL_P(fe_e_pr, 2, 0, LAW_ELASTIC, 0, 1)
+ISA_KERNEL_P(fe_ef_pr, 2, 1, LAW_ELASTIC, 0, 1)
 #undef ISA_KERNEL
+#undef ISA_KERNEL_P
 
 /* [energy][thermal][law][fracture]; energy 2: the forces and the stored energy in one pass */
 static const chunk_fn ISA(table)[3][2][3][2] = {
@@ -1024,6 +1163,9 @@ static const chunk_fn ISA(table)[3][2][3][2] = {
     {{{ISA(fe_e), ISA(fe_ef)}, {ISA(fe_v), ISA(fe_vf)}, {ISA(fe_p), ISA(fe_pf)}},
      {{ISA(fe_et), ISA(fe_eft)}, {ISA(fe_vt), ISA(fe_vft)}, {ISA(fe_pt), ISA(fe_pft)}}},
 };
+/* [energy 2][fracture]: the elastic kernels with the pressure's cross product */
+static const chunk_fn ISA(ptable)[2][2] = {{ISA(f_e_pr), ISA(f_ef_pr)},
+                                          {ISA(fe_e_pr), ISA(fe_ef_pr)}};
 
 #undef lane_energy_sum
 #undef node_lane_energy
@@ -1043,4 +1185,5 @@ static const chunk_fn ISA(table)[3][2][3][2] = {
 #undef VMSTORE
 #undef VSTORE_AOS
 #undef VNODE
+#undef VPRESS_FUSED
 #undef ISA

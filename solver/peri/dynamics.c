@@ -949,6 +949,7 @@ static int loads_new(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
     VL_CHECK(sparse_new(p, x, err));
     if (vl_peri_pressure_new(p, &x->pres) != VL_OK)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the pressure of %zu nodes", p->n);
+    x->st.press_n = vl_peri_pressure_cross(x->pres);
 cleanup:
     return rc;
 }

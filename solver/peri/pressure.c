@@ -1,6 +1,9 @@
 /* SPDX-License-Identifier: MIT */
 /* peri/pressure.c: the follower pressure of a peridynamic sheet (pressure.h).
  *
+ * Where the bond kernel makes each node's F e1 x F e2 (the elastic kernels), the pass here only
+ * scales it by p A_i and adds it; otherwise it computes F itself as below.
+ *
  * The per-node sums are A = sum w eta (x) xi over the node's intact bonds (and with fracture
  * K = sum w xi (x) xi, whose inverse otherwise is the plan's reference one). A run of eight
  * consecutive nodes whose families are node i's shifted (bond k of node i + l joins it to
@@ -26,6 +29,8 @@ struct vl_peri_pressure {
                        eight neighbours lie in one lattice row (their w and reference y
                        difference are the same in every lane) */
     size_t n_run;   /* n / LANES */
+    double *cross;  /* 3 n where the bond kernel makes F e1 x F e2 (vl_peri_kernel_pressure):
+                     each node's, from its last evaluation; xs and run are then not needed */
     size_t bytes;
 };
 
@@ -70,6 +75,16 @@ int vl_peri_pressure_new(const struct vl_peri_plan *p, struct vl_peri_pressure *
     struct vl_peri_pressure *pr = vl_calloc(1, sizeof *pr);
     if (pr == NULL)
         return VL_ENOMEM;
+    if (vl_peri_kernel_pressure(p)) {
+        pr->cross = vl_calloc(3 * p->n, sizeof *pr->cross);
+        if (pr->cross == NULL) {
+            vl_peri_pressure_free(pr);
+            return VL_ENOMEM;
+        }
+        pr->bytes = 3 * p->n * sizeof *pr->cross;
+        *out = pr;
+        return VL_OK;
+    }
     pr->n_run = p->n / LANES;
     pr->xs = vl_malloc_array(2 * p->n, sizeof *pr->xs);
     pr->run = vl_calloc(pr->n_run > 0 ? pr->n_run : 1, 1);
@@ -102,7 +117,13 @@ void vl_peri_pressure_free(struct vl_peri_pressure *pr)
         return;
     free(pr->xs);
     free(pr->run);
+    free(pr->cross);
     free(pr);
+}
+
+double *vl_peri_pressure_cross(struct vl_peri_pressure *pr)
+{
+    return pr != NULL ? pr->cross : NULL;
 }
 
 size_t vl_peri_pressure_bytes(const struct vl_peri_pressure *pr)
@@ -116,16 +137,16 @@ struct sums {
     double k[3];
 };
 
-/* Node i's force from its sums: F = A K^-1, p (F e1 x F e2) A_i to f and fe. */
-static void node_force(const struct vl_peri_plan *p, struct vl_peri_state *st, size_t i,
-                       const struct sums *s, double pressure, double *fe)
+/* Node i's F e1 x F e2 from its sums (F = A K^-1) to c; 0 when its intact bonds do not span
+ * the plane (fracture: K singular), leaving c unset. */
+static int node_cross(const struct vl_peri_plan *p, size_t i, const struct sums *s, double c[3])
 {
     double ixx, ixy, iyy;
     if (p->features & VL_PERI_FRACTURE) {
         const double kxx = s->k[0], kxy = s->k[1], kyy = s->k[2];
         double det = kxx * kyy - kxy * kxy;
         if (!(det > 1e-12 * kxx * kyy) || !(det > 0.0))
-            return; /* too few intact bonds for a gradient */
+            return 0; /* too few intact bonds for a gradient */
         ixx = kyy / det;
         ixy = -kxy / det;
         iyy = kxx / det;
@@ -135,20 +156,37 @@ static void node_force(const struct vl_peri_plan *p, struct vl_peri_state *st, s
         iyy = p->Kinv[3 * i + 2];
     }
     double f1[3], f2[3];
-    for (int c = 0; c < 3; c++) {
-        f1[c] = s->a[c][0] * ixx + s->a[c][1] * ixy;
-        f2[c] = s->a[c][0] * ixy + s->a[c][1] * iyy;
+    for (int q = 0; q < 3; q++) {
+        f1[q] = s->a[q][0] * ixx + s->a[q][1] * ixy;
+        f2[q] = s->a[q][0] * ixy + s->a[q][1] * iyy;
     }
-    double sc = pressure * p->area[i];
-    double nx = sc * (f1[1] * f2[2] - f1[2] * f2[1]);
-    double ny = sc * (f1[2] * f2[0] - f1[0] * f2[2]);
-    double nz = sc * (f1[0] * f2[1] - f1[1] * f2[0]);
+    c[0] = f1[1] * f2[2] - f1[2] * f2[1];
+    c[1] = f1[2] * f2[0] - f1[0] * f2[2];
+    c[2] = f1[0] * f2[1] - f1[1] * f2[0];
+    return 1;
+}
+
+/* Node i's force p A_i c (c = F e1 x F e2) added to f and fe. */
+static void add_node(const struct vl_peri_plan *p, struct vl_peri_state *st, size_t i,
+                     const double c[3], double pressure, double *fe)
+{
+    const double sc = pressure * p->area[i];
+    const double nx = sc * c[0], ny = sc * c[1], nz = sc * c[2];
     st->f[3 * i] += nx;
     st->f[3 * i + 1] += ny;
     st->f[3 * i + 2] += nz;
     fe[3 * i] += nx;
     fe[3 * i + 1] += ny;
     fe[3 * i + 2] += nz;
+}
+
+/* Node i's force from its sums: F = A K^-1, p (F e1 x F e2) A_i to f and fe. */
+static void node_force(const struct vl_peri_plan *p, struct vl_peri_state *st, size_t i,
+                       const struct sums *s, double pressure, double *fe)
+{
+    double c[3];
+    if (node_cross(p, i, s, c))
+        add_node(p, st, i, c, pressure, fe);
 }
 
 /* Node i's sums, one bond at a time. */
@@ -175,6 +213,18 @@ static void node_sums(const struct vl_peri_plan *p, const struct vl_peri_state *
             s->k[1] += w * xx * xy;
             s->k[2] += w * xy * xy;
         }
+    }
+}
+
+void vl_peri_pressure_node(const struct vl_peri_plan *p, const struct vl_peri_state *st,
+                           size_t i, double c[3])
+{
+    struct sums s;
+    node_sums(p, st, i, &s);
+    if (!node_cross(p, i, &s, c)) {
+        c[0] = 0.0;
+        c[1] = 0.0;
+        c[2] = 0.0;
     }
 }
 
@@ -289,6 +339,12 @@ static int all_alive(const uint8_t *a, size_t m)
 void vl_peri_pressure_add(const struct vl_peri_plan *p, const struct vl_peri_pressure *pr,
                           struct vl_peri_state *st, double pressure, double *fe)
 {
+    if (pr != NULL && pr->cross != NULL) { /* the kernel made F e1 x F e2 */
+#pragma omp parallel for schedule(static) num_threads(p->threads)
+        for (size_t i = 0; i < p->n; i++)
+            add_node(p, st, i, pr->cross + 3 * i, pressure, fe);
+        return;
+    }
     const int frac = (p->features & VL_PERI_FRACTURE) != 0;
     /* the kernels' copy of the positions (bonds.c): the viscoelastic ones leave it in y_prev */
     const double *soa = (p->features & VL_PERI_VISCO) ? st->y_prev

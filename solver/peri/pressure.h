@@ -2,8 +2,13 @@
 /* peri/pressure.h (private to solver/peri): the follower pressure of a peridynamic sheet
  * (physics.md 5.1): per node the least-squares deformation gradient over its intact bonds,
  * F = [sum w eta (x) xi][sum w xi (x) xi]^-1 (w = beta A_j), and the force p (F e1 x F e2) A_i.
- * Runs of eight nodes whose families are one pattern shifted (the lattice interior, rows cut by
- * an edge) sum their bonds in vector lanes, the arithmetic of the per-node loop in its order. */
+ * The elastic kernels without heat make F e1 x F e2 in their bond pass (vl_peri_kernel_pressure):
+ * a regular block's lanes as F e1 = sum w (K^-1 xi)_x eta, F e2 = sum w (K^-1 xi)_y eta with the
+ * pattern's coefficients (six multiply-adds a bond on the eta the force uses; the same F, rounded
+ * otherwise), any other node with vl_peri_pressure_node; the pressure then only scales and adds.
+ * For the other kernels it takes its own pass: runs of eight nodes whose families are one pattern
+ * shifted (the lattice interior, rows cut by an edge) sum their bonds in vector lanes, the
+ * arithmetic of the per-node loop in its order. */
 #ifndef VELUM_PERI_PRESSURE_H
 #define VELUM_PERI_PRESSURE_H
 
@@ -15,6 +20,17 @@ struct vl_peri_pressure; /* the reference coordinates by component and the runs 
 int vl_peri_pressure_new(const struct vl_peri_plan *p, struct vl_peri_pressure **out);
 void vl_peri_pressure_free(struct vl_peri_pressure *pr); /* NULL allowed */
 size_t vl_peri_pressure_bytes(const struct vl_peri_pressure *pr);
+
+/* Whether the plan's bond kernel makes every node's F e1 x F e2 in its pass (bonds.c: the
+ * elastic kernels without heat), into the state's press_n; then vl_peri_pressure_add only
+ * scales and adds it. */
+int vl_peri_kernel_pressure(const struct vl_peri_plan *p);
+/* The array the kernel fills (3 n; set as st->press_n), or NULL where it makes none. */
+double *vl_peri_pressure_cross(struct vl_peri_pressure *pr);
+/* Node i's F e1 x F e2 over its intact bonds, one bond at a time (0 where they do not span the
+ * plane): the kernels' value for a node outside their blocks. */
+void vl_peri_pressure_node(const struct vl_peri_plan *p, const struct vl_peri_state *st,
+                           size_t i, double c[3]);
 
 /* Adds the follower pressure `pressure` (Pa) at the state's positions to st->f and to fe
  * (n x 3, the external force). The kernels have run: their structure-of-arrays copy of the

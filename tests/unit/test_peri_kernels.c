@@ -17,7 +17,11 @@
  *   vl_peri_strain_energy computes after the step (summed in the force pass for every law, also
  *   where bonds break during it), and its steps are bitwise vl_peri_step_deferred's; the deferred
  *   steps (the pending half kick, its kinetic energy and the drift in one pass) give bitwise
- *   vl_peri_step's positions, velocities and kinetic energies. */
+ *   vl_peri_step's positions, velocities and kinetic energies.
+ * - Follower pressure made in the bond pass (the elastic kernels' F e1 x F e2 from pattern
+ *   coefficients, pressure.h) against the pressure's own one-node-at-a-time least squares,
+ *   forced by wrapping the same kernel in another function: see
+ *   kernel_pressure_matches_node_sums. */
 #include "unit.h"
 
 #include <stdlib.h>
@@ -410,11 +414,111 @@ TEST(step_energy_matches_energy_pass)
     free(s);
 }
 
+/* The elastic kernel behind a function pointer the pressure does not know: the pressure then
+ * takes its own pass (the least-squares sums of pressure.c, one node or one run of eight lanes
+ * at a time), on the same bond forces bitwise. */
+static vl_peri_kernel elastic_kernel;
+static double unfused_kernel(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                             double *energy)
+{
+    return elastic_kernel(p, st, dt, energy);
+}
+
+static void break_line(const struct vl_peri_plan *p, struct vl_peri_state *st)
+{
+    for (size_t i = 0; i < p->n; i++) {
+        for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
+            const size_t j = (size_t)p->nbr[k];
+            const double yi = p->X[2 * i + 1] - 0.02, yj = p->X[2 * j + 1] - 0.02;
+            const double xm = 0.5 * (p->X[2 * i] + p->X[2 * j]);
+            if (yi * yj < 0.0 && xm > 0.012 && xm < 0.02)
+                st->alive[k] = 0;
+        }
+    }
+    vl_peri_alive_changed(p, st);
+}
+
+/* A pressurised plate (1 kPa, a bump and a shear so that the normals vary node to node; with
+ * fracture, a notch of broken bonds) run both ways. The two compute F = A K^-1 with the same
+ * bonds in another order: F e1 = sum (beta A_j (K^-1 xi)_x) eta against (sum beta A_j eta xi^T)
+ * K^-1. Per node that is ~28 rounded terms whose magnitudes sum to a few times |F e1| ~ 1, so
+ * the normals differ by ~28 x 4 x 2^-53 ~ 1e-14 relative; 1e-11 of p A_i on the first force
+ * leaves a margin for it, while a wrong or missing coefficient (one bond of 28) is off by
+ * ~1e-2 of p A_i. Over 300 steps the motions then agree to round-off grown by the dynamics:
+ * 1e-8 of the largest displacement. */
+static void check_pressure(struct vl_scene *s, const char *what)
+{
+    struct vl_peri_plan *pf = NULL, *pu = NULL;
+    struct vl_peri_state *sf = NULL, *su = NULL;
+    struct vl_error err = {0};
+    EXPECT(vl_peri_plan_new(s, 1, &pf, &err) == VL_OK);
+    EXPECT(vl_peri_plan_new(s, 1, &pu, &err) == VL_OK);
+    elastic_kernel = pu->kernel;
+    pu->kernel = unfused_kernel;
+    EXPECT(vl_peri_state_new(pf, s, &sf, &err) == VL_OK);
+    EXPECT(vl_peri_state_new(pu, s, &su, &err) == VL_OK);
+    EXPECT(sf->press_n != NULL && su->press_n == NULL);
+    if (sf->alive != NULL) {
+        /* a crack of broken bonds inside blocks: bonds across y = 0.02 m for x in (0.012,
+         * 0.02) m, then the forces again */
+        break_line(pf, sf);
+        break_line(pu, su);
+        vl_peri_forces(pf, sf, 0.0);
+        vl_peri_forces(pu, su, 0.0);
+    }
+    const double pa = s->loads[0].value * pf->area[0];
+    double worst = 0.0;
+    for (size_t q = 0; q < 3 * pf->n; q++)
+        worst = fmax(worst, fabs(sf->f[q] - su->f[q]) / pa);
+    const double dt = 0.5 * vl_peri_dt_stable(pf);
+    for (int step = 0; step < 300; step++) {
+        vl_peri_step(pf, sf, dt);
+        vl_peri_step(pu, su, dt);
+    }
+    double umax = 0.0, dmax = 0.0;
+    for (size_t i = 0; i < pf->n; i++) {
+        for (int c = 0; c < 3; c++) {
+            const double X = c < 2 ? pf->X[2 * i + c] : 0.0;
+            umax = fmax(umax, fabs(su->y[3 * i + c] - X));
+            dmax = fmax(dmax, fabs(sf->y[3 * i + c] - su->y[3 * i + c]));
+        }
+    }
+    printf("  pressure %s: first force %.2e of p A, after 300 steps %.2e of the largest "
+           "displacement %.3e m\n", what, worst, dmax / umax, umax);
+    EXPECT(worst <= 1e-11);
+    EXPECT(umax > 0.0 && dmax <= 1e-8 * umax);
+    vl_peri_state_free(sf);
+    vl_peri_state_free(su);
+    vl_peri_plan_free(pf);
+    vl_peri_plan_free(pu);
+}
+
+TEST(kernel_pressure_matches_node_sums)
+{
+    struct vl_scene *s = scene_plate(0.03, 0.0005, 3.015); /* 60 x 60 nodes */
+    s->n_loads = 1;
+    s->loads[0].type = VL_LOAD_PRESSURE;
+    s->loads[0].value = 1000.0;
+    s->initial.stretch[0] = 1.002;
+    s->initial.stretch[1] = 0.999;
+    check_pressure(s, "elastic");
+    s->pmat.has_critical_stretch = 1;
+    s->pmat.critical_stretch = 3e-3;
+    s->geom.n_notches = 1;
+    s->geom.notches[0].from[0] = 0.0;
+    s->geom.notches[0].from[1] = 0.015;
+    s->geom.notches[0].to[0] = 0.01;
+    s->geom.notches[0].to[1] = 0.015;
+    check_pressure(s, "elastic+fracture, notched");
+    free(s);
+}
+
 int main(void)
 {
     RUN(fast_kernel_matches_reference_loop);
     RUN(block_history_matches_node_loop);
     RUN(threads_give_the_same_result);
     RUN(step_energy_matches_energy_pass);
+    RUN(kernel_pressure_matches_node_sums);
     UNIT_END();
 }
