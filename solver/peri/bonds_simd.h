@@ -109,9 +109,12 @@ ALWAYS_INLINE void ISA(press_loops)(const struct blk *b, struct pacc *a)
     }
 }
 
-/* The new lanes' F e1 x F e2 to st->press_n. */
-ALWAYS_INLINE void ISA(press_store)(const struct blk *b, const struct pacc *a)
+/* The new lanes' F e1 x F e2 to st->press_n (their sums made here first where VPRESS_FUSED is
+ * 0). */
+ALWAYS_INLINE void ISA(press_store)(const struct blk *b, struct pacc *a)
 {
+    if (!VPRESS_FUSED)
+        ISA(press_loops)(b, a);
     const v8d cx = a->s[1] * a->s[5] - a->s[2] * a->s[4];
     const v8d cy = a->s[2] * a->s[3] - a->s[0] * a->s[5];
     const v8d cz = a->s[0] * a->s[4] - a->s[1] * a->s[3];
@@ -337,9 +340,11 @@ ALWAYS_INLINE void ISA(visco_prev)(const double *restrict Xp, size_t n, size_t i
 
 /* A bond of a new lane of an elastic block may break (smax over its limit): nothing was written,
  * so the node loop redoes the new lanes and does the breaking (rare: once per bond and run);
- * returns their dissipation, the energy to *eout with en (the vectors' ei if no bond broke). */
+ * returns their dissipation, the energy to *eout with en (the vectors' ei if no bond broke);
+ * press: their F e1 x F e2 too, one node at a time after their bonds. */
 ALWAYS_INLINE double ISA(block_redo_nodes)(const struct blk *b, const int frac, const int law,
-                                           const int therm, const int en, v8d ei, double *eout)
+                                           const int therm, const int en, const int press,
+                                           v8d ei, double *eout)
 {
     const struct vl_peri_plan *p = b->p;
     struct vl_peri_state *st = b->st;
@@ -364,6 +369,8 @@ ALWAYS_INLINE double ISA(block_redo_nodes)(const struct blk *b, const int frac, 
             en_nodes = lane_energy_sum(p, b->cf, ei, i0, lane_lo);
         *eout = en_nodes;
     }
+    if (press)
+        ISA(press_nodes)(b);
     return sum;
 }
 
@@ -526,15 +533,9 @@ ALWAYS_INLINE double ISA(block_force)(const struct blk *b, const int frac, const
         }
     } else if (law == LAW_ELASTIC && frac) {
         const double lim = therm ? cf->s0 : cf->brk2;
-        if (VBITS(smax > lim) & (0xff << lane_lo)) { /* some new lane's */
-            const double ds = ISA(block_redo_nodes)(b, frac, law, therm, en, ei, eout);
-            if (press)
-                ISA(press_nodes)(b);
-            return ds;
-        }
+        if (VBITS(smax > lim) & (0xff << lane_lo)) /* some new lane's */
+            return ISA(block_redo_nodes)(b, frac, law, therm, en, press, ei, eout);
     }
-    if (press && !VPRESS_FUSED)
-        ISA(press_loops)(b, &pa);
     if (press)
         ISA(press_store)(b, &pa);
     return ISA(block_store)(b, frac, law, therm, en, fx, fy, fz, di, ei, brk_seen, eout);
