@@ -123,7 +123,8 @@ struct vl_temperature {
     struct vl_temp_edge edges[VL_MAX_TEMP_EDGES];
 };
 
-enum vl_load_type { VL_LOAD_PRESSURE, VL_LOAD_TRACTION, VL_LOAD_GRAVITY, VL_LOAD_IMPACTOR };
+enum vl_load_type { VL_LOAD_PRESSURE, VL_LOAD_TRACTION, VL_LOAD_GRAVITY, VL_LOAD_IMPACTOR,
+                     VL_LOAD_POINT };
 
 struct vl_load {
     enum vl_load_type type;
@@ -135,6 +136,8 @@ struct vl_load {
     int segment;         /* traction on a region: 1 + index of the named segment, 0 = all */
     double radius, mass, position[3], velocity[3]; /* impactor */
     double ramp;         /* 0 = none; seconds (peridynamic) or fraction of the load steps */
+    double point[2];     /* point: the force vec (N) acts on the node nearest point ... */
+    double tolerance;    /* ... which must lie within tolerance (m; velum/conditions.h) */
 };
 
 enum vl_bc_type { VL_BC_FIXED, VL_BC_DISPLACE, VL_BC_ROTATE, VL_BC_STRETCH, VL_BC_VELOCITY };
@@ -151,6 +154,14 @@ struct vl_bc {
     int clamped;     /* "clamped" (peridynamic with bending): held like a fixed edge (type is
                         VL_BC_FIXED); the clamp line lies `depth` inside the edge and the
                         bending pairs see the plate's mirror image beyond it (docs/bending.md) */
+    /* Where the condition acts and on what (velum/conditions.h resolves it on a grid or lattice;
+     * docs/job-spec.md "Boundary"): */
+    unsigned components; /* prescribed components, bit c for x, y, z; 7 (all) by default */
+    int has_range;       /* from/to: only the part of the edge between range[0] and range[1] */
+    double range[2];     /* rectangle: the coordinate along the edge (m); disk, annulus: the polar
+                            angle (degrees), counter-clockwise from range[0] to range[1] */
+    int at_point;        /* a point condition: the node nearest point, within tolerance (m) */
+    double point[2], tolerance;
 };
 
 struct vl_initial {

@@ -81,6 +81,10 @@ struct mem_loads {
     int n_dead;
     double dead_ramp[VL_MAX_LOADS];
     int16_t *bc_of;   /* index of the boundary condition prescribing each node, -1 free */
+    int16_t *bc_c;    /* 3N: the condition prescribing each component, -1 free; only in a scene
+                         with partial conditions or point loads (velum/conditions.h); NULL: a
+                         node's bc_of holds all three */
+    long point_node[VL_MAX_LOADS]; /* a point load's node (-1 for other loads) */
     double area_max;  /* largest nodal area (the scale of a nodal pressure force) */
     double theta_start;
     double *theta_target, *theta_q;
@@ -191,6 +195,11 @@ void mem_update_masses(struct mem *M, int fresh);
 double mem_load_mult(double t, double ramp);
 double mem_pressure_now(const struct mem *M);
 void mem_apply_bcs(struct mem *M, double t);
+/* Whether component d of node i is prescribed. */
+static inline int mem_held(const struct mem *M, size_t i, int d)
+{
+    return M->ld.bc_c != NULL ? M->ld.bc_c[3 * i + (size_t)d] >= 0 : M->ld.bc_of[i] >= 0;
+}
 void mem_restore_motion(struct mem *M);
 void mem_set_temperature(struct mem *M, double t);
 int mem_dead_groups(struct mem *M);

@@ -98,8 +98,20 @@ void mem_apply_bcs(struct mem *M, double t)
     for (size_t i = 0; i < M->N; i++) {
         if (M->ld.bc_of[i] < 0)
             continue;
-        bc_position(&M->s->bcs[M->ld.bc_of[i]], M->g.X + 2 * i, t, M->st.x + 3 * i);
-        M->st.v[3 * i] = M->st.v[3 * i + 1] = M->st.v[3 * i + 2] = 0;
+        if (M->ld.bc_c == NULL) {
+            bc_position(&M->s->bcs[M->ld.bc_of[i]], M->g.X + 2 * i, t, M->st.x + 3 * i);
+            M->st.v[3 * i] = M->st.v[3 * i + 1] = M->st.v[3 * i + 2] = 0;
+            continue;
+        }
+        for (int d = 0; d < 3; d++) { /* each prescribed component from its own condition */
+            const int16_t b = M->ld.bc_c[3 * i + (size_t)d];
+            if (b < 0)
+                continue;
+            double x[3];
+            bc_position(&M->s->bcs[b], M->g.X + 2 * i, t, x);
+            M->st.x[3 * i + (size_t)d] = x[d];
+            M->st.v[3 * i + (size_t)d] = 0;
+        }
     }
 }
 
@@ -142,7 +154,7 @@ int mem_dead_groups(struct mem *M)
     M->ld.n_dead = 0;
     for (int l = 0; l < M->s->n_loads; l++) {
         const struct vl_load *L = &M->s->loads[l];
-        if (L->type != VL_LOAD_TRACTION && L->type != VL_LOAD_GRAVITY)
+        if (L->type != VL_LOAD_TRACTION && L->type != VL_LOAD_GRAVITY && L->type != VL_LOAD_POINT)
             continue;
         int seen = 0;
         for (int k = 0; k < M->ld.n_dead; k++)
@@ -159,7 +171,8 @@ void mem_build_dead_loads(struct mem *M)
     const struct vl_mem_grid *g = &M->g;
     for (int l = 0; l < s->n_loads; l++) {
         const struct vl_load *L = &s->loads[l];
-        double *fdead = (L->type == VL_LOAD_TRACTION || L->type == VL_LOAD_GRAVITY)
+        double *fdead = (L->type == VL_LOAD_TRACTION || L->type == VL_LOAD_GRAVITY ||
+                         L->type == VL_LOAD_POINT)
                             ? dead_group(M, L->ramp)
                             : NULL;
         if (L->type == VL_LOAD_TRACTION) {
@@ -188,6 +201,9 @@ void mem_build_dead_loads(struct mem *M)
                 for (int d = 0; d < 3; d++)
                     fdead[3 * i + (size_t)d] += M->plan.rho_h * g->node_area[i] * L->vec[d];
             }
+        } else if (L->type == VL_LOAD_POINT && M->ld.point_node[l] >= 0) {
+            for (int d = 0; d < 3; d++) /* a force at one node (velum/conditions.h) */
+                fdead[3 * (size_t)M->ld.point_node[l] + (size_t)d] += L->vec[d];
         }
     }
 }

@@ -32,6 +32,9 @@ static void react_load_totals(struct mem *M)
                 t[1] += L->has_normal ? -L->normal * dx : len * L->vec[1];
                 t[2] += L->has_normal ? 0 : len * L->vec[2];
             }
+        } else if (L->type == VL_LOAD_POINT) {
+            for (int d = 0; d < 3; d++)
+                t[d] = L->vec[d];
         } else if (L->type == VL_LOAD_GRAVITY) {
             double area = 0;
             for (size_t i = 0; i < M->N; i++)
@@ -48,9 +51,19 @@ void mem_react_now(struct mem *M)
 {
     const int32_t *nodes;
     double *force;
-    size_t nh = vl_react_held(M->rx.react, &nodes, &force, NULL);
+    const size_t *first;
+    size_t nh = vl_react_held(M->rx.react, &nodes, &force, &first);
     for (size_t k = 0; k < nh; k++)
         memcpy(force + 3 * k, M->rx.support + 3 * (size_t)nodes[k], 3 * sizeof(double));
+    for (int b = 0; M->ld.bc_c != NULL && b < M->s->n_bcs; b++) {
+        /* a node two conditions share in different components: each its own components */
+        for (size_t k = first[b]; k < first[b + 1]; k++) {
+            for (int d = 0; d < 3; d++) {
+                if (M->ld.bc_c[3 * (size_t)nodes[k] + (size_t)d] != b)
+                    force[3 * k + (size_t)d] = 0.0;
+            }
+        }
+    }
     double loads[3 * VL_MAX_LOADS];
     for (int l = 0; l < M->s->n_loads; l++) {
         const struct vl_load *L = &M->s->loads[l];
@@ -81,8 +94,15 @@ int mem_react_setup(struct mem *M, struct vl_error *err)
         return VL_OK;
     VL_CHECK(vl_react_new(s, (size_t)s->output.frames, &M->rx.react, err));
     for (size_t i = 0; i < M->N; i++) {
-        if (M->ld.bc_of[i] >= 0)
+        if (M->ld.bc_c != NULL) { /* every condition that holds a component of the node */
+            const int16_t *c = M->ld.bc_c + 3 * i;
+            for (int d = 0; d < 3; d++) {
+                if (c[d] >= 0 && (d == 0 || c[d] != c[0]) && (d < 2 || c[2] != c[1]))
+                    VL_CHECK(vl_react_hold(M->rx.react, c[d], i, err));
+            }
+        } else if (M->ld.bc_of[i] >= 0) {
             VL_CHECK(vl_react_hold(M->rx.react, M->ld.bc_of[i], i, err));
+        }
     }
     VL_CHECK(vl_react_ready(M->rx.react, err));
     react_load_totals(M);
@@ -102,6 +122,10 @@ int mem_react_setup(struct mem *M, struct vl_error *err)
     }
     for (size_t i = 0; i < M->N; i++) {
         for (int d = 0; M->ld.bc_of[i] >= 0 && d < 3; d++) {
+            if (!mem_held(M, i, d)) {
+                M->rx.support[3 * i + (size_t)d] = 0.0;
+                continue;
+            }
             double fd = 0;
             for (int k = 0; k < M->ld.n_dead; k++)
                 fd += mem_load_mult(M->st.t, M->ld.dead_ramp[k]) * M->ld.fdead[(size_t)k * 3 * M->N + 3 * i + (size_t)d];

@@ -110,7 +110,8 @@ void mem_fill_report(struct mem *M, double setup, double solve, double output)
     json_t *R = M->run->report;
     long free_dof = 0;
     for (size_t i = 0; i < M->N; i++)
-        free_dof += M->ld.bc_of[i] < 0 ? 3 : 0;
+        for (int d = 0; d < 3; d++)
+            free_dof += !mem_held(M, i, d);
     json_object_set_new(R, "steps", json_integer(M->st.steps));
     json_object_set_new(R, "nodes", json_integer((json_int_t)M->N));
     json_object_set_new(R, "cells", json_integer((json_int_t)M->g.n_cells));

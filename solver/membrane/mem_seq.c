@@ -98,6 +98,10 @@ struct coarse *mem_coarse_level(struct mem *M, int depth, struct vl_error *err)
     C->s.geom.cells[0] /= 2;
     C->s.geom.cells[1] /= 2;
     C->s.reference = VL_REF_NONE;
+    for (int b = 0; b < C->s.n_bcs; b++) /* a point takes the coarse grid's nearest node */
+        C->s.bcs[b].tolerance = HUGE_VAL;
+    for (int l = 0; l < C->s.n_loads; l++)
+        C->s.loads[l].tolerance = HUGE_VAL;
     C->s.solver.tolerance = fmax(M->s->solver.tolerance, COARSE_TOL);
     C->m.s = &C->s;
     C->m.run = M->run;
@@ -198,8 +202,10 @@ int mem_fas_cycle(struct mem *M)
         C->tau[k] = -c->st.r[k];
     restrict_add(C, M->N, M->st.r, C->tau); /* + R^T r_h */
     for (size_t j = 0; j < c->N; j++) {
-        if (c->ld.bc_of[j] >= 0)
-            C->tau[3 * j] = C->tau[3 * j + 1] = C->tau[3 * j + 2] = 0;
+        for (int d = 0; d < 3; d++) {
+            if (mem_held(c, j, d))
+                C->tau[3 * j + (size_t)d] = 0;
+        }
     }
     c->sq.ftau = C->tau;
     mem_residual(c, 0);

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "velum/common.h"
+#include "velum/conditions.h"
 #include "velum/reactions.h"
 
 #include "mem_internal.h"
@@ -39,19 +40,19 @@ void mem_residual(struct mem *M, int bound)
             if (M->sq.ftau != NULL)
                 ri[d] += M->sq.ftau[3 * i + (size_t)d];
         }
-        if (M->ld.bc_of[i] >= 0) {
-            if (M->rx.support != NULL) {
-                for (int d = 0; d < 3; d++)
+        const int held = M->ld.bc_of[i] >= 0;
+        for (int d = 0; d < 3; d++) {
+            if (held && mem_held(M, i, d)) {
+                /* a prescribed component: its support force, and no residual */
+                if (M->rx.support != NULL)
                     M->rx.support[3 * i + (size_t)d] = -ri[d];
-            }
-            for (int d = 0; d < 3; d++) {
                 if (fabs(ri[d]) > react)
                     react = fabs(ri[d]);
                 ri[d] = 0;
+                continue;
             }
-            continue;
-        }
-        for (int d = 0; d < 3; d++) {
+            if (held && M->rx.support != NULL) /* a free component of a partly held node */
+                M->rx.support[3 * i + (size_t)d] = 0.0;
             double a = fabs(ri[d]);
             sum += a;
             if (a > rmax)
@@ -137,7 +138,8 @@ static int setup_arrays(struct mem *M, struct vl_error *err)
     size_t n3 = 3 * M->N;
     int dead = 0;
     for (int l = 0; l < s->n_loads; l++)
-        dead |= s->loads[l].type == VL_LOAD_TRACTION || s->loads[l].type == VL_LOAD_GRAVITY;
+        dead |= s->loads[l].type == VL_LOAD_TRACTION || s->loads[l].type == VL_LOAD_GRAVITY ||
+                s->loads[l].type == VL_LOAD_POINT;
     const int viscous = s->solver.damping == VL_DAMP_VISCOUS;
     const int thermal = s->temp.type != VL_TEMP_NONE;
     M->arrays = json_object();
@@ -200,6 +202,41 @@ cleanup:
     return rc;
 }
 
+/* Condition b's edge holds node i (velum/conditions.h): the grid's edge membership. */
+static int on_edge(void *ctx, const struct vl_scene *s, int b, size_t i)
+{
+    const struct mem *M = ctx;
+    return (M->g.edge_mask[i] & (1u << s->bcs[b].edge)) != 0;
+}
+
+/* The conditions of each node component and the point loads' nodes (a scene with partial
+ * conditions or point loads); bc_of[i] is then the last condition holding any component. */
+static int resolve_partial(struct mem *M, struct vl_error *err)
+{
+    const struct vl_scene *s = M->s;
+    M->ld.bc_c = mem_take(M, "boundary_components", 3 * M->N, sizeof(int16_t));
+    if (M->ld.bc_c == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory for %zu nodes' conditions", M->N);
+    struct vl_problems probs;
+    vl_problems_init(&probs);
+    vl_cond_resolve(s, M->g.X, M->N, on_edge, M, M->ld.bc_c, &probs);
+    vl_cond_point_loads(s, M->g.X, M->N, M->ld.point_node, &probs);
+    for (size_t i = 0; i < M->N; i++) {
+        const int16_t *c = M->ld.bc_c + 3 * i;
+        M->ld.bc_of[i] = c[0] > c[1] ? (c[0] > c[2] ? c[0] : c[2]) : (c[1] > c[2] ? c[1] : c[2]);
+    }
+    return vl_cond_result(&probs, err);
+}
+
+/* Whether node i has all three components from condition b (a curved edge's arc needs it). */
+static int fully_held(const struct mem *M, size_t i, int16_t b)
+{
+    if (M->ld.bc_c == NULL)
+        return 1;
+    const int16_t *c = M->ld.bc_c + 3 * i;
+    return c[0] == b && c[1] == b && c[2] == b;
+}
+
 /* The boundary condition of each node; curved edges held by one condition along the whole
  * segment take their true geometry (vl_mem_grid_arcs; after the conduction solve, which keeps
  * the polygon). */
@@ -207,19 +244,26 @@ static int setup_boundaries(struct mem *M, struct vl_error *err)
 {
     int rc = VL_OK;
     const struct vl_scene *s = M->s;
-    for (size_t i = 0; i < M->N; i++) {
-        M->ld.bc_of[i] = -1;
-        for (int b = 0; b < s->n_bcs; b++) {
-            if (M->g.edge_mask[i] & (1u << s->bcs[b].edge))
-                M->ld.bc_of[i] = (int16_t)b; /* a later condition wins at shared corners */
+    for (int l = 0; l < VL_MAX_LOADS; l++)
+        M->ld.point_node[l] = -1;
+    if (vl_cond_scene_partial(s)) {
+        VL_CHECK(resolve_partial(M, err));
+    } else {
+        for (size_t i = 0; i < M->N; i++) {
+            M->ld.bc_of[i] = -1;
+            for (int b = 0; b < s->n_bcs; b++) {
+                if (M->g.edge_mask[i] & (1u << s->bcs[b].edge))
+                    M->ld.bc_of[i] = (int16_t)b; /* a later condition wins at shared corners */
+            }
         }
     }
     uint8_t *held = vl_calloc(M->g.n_segs, 1);
     if (held == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu boundary segments", M->g.n_segs);
     for (size_t k = 0; k < M->g.n_segs; k++) {
-        int16_t ba = M->ld.bc_of[M->g.segs[2 * k]], bb = M->ld.bc_of[M->g.segs[2 * k + 1]];
-        held[k] = ba >= 0 && ba == bb;
+        const size_t a = (size_t)M->g.segs[2 * k], b = (size_t)M->g.segs[2 * k + 1];
+        int16_t ba = M->ld.bc_of[a], bb = M->ld.bc_of[b];
+        held[k] = ba >= 0 && ba == bb && fully_held(M, a, ba) && fully_held(M, b, ba);
     }
     rc = vl_mem_grid_arcs(&s->geom, held, &M->g, err);
     free(held);
@@ -291,6 +335,7 @@ void mem_teardown(struct mem *M)
     free(M->ms.kg);
     free(M->ms.rows_n);
     free(M->ld.bc_of);
+    free(M->ld.bc_c);
     free(M->ld.theta_target);
     free(M->ld.theta_node);
     free(M->ld.theta_q);

@@ -18,6 +18,7 @@
 
 #include "jschema.h"
 #include "scene_region.h"
+#include "velum/conditions.h"
 #include "velum/model.h"
 #include "velum/reference.h"
 
@@ -257,8 +258,8 @@ static void read_temperature(const json_t *t, struct vl_temperature *T)
 
 static void read_load(const json_t *l, struct vl_load *L)
 {
-    static const char *const types[] = {"pressure", "traction", "gravity", "impactor"};
-    L->type = (enum vl_load_type)lookup(str(l, "type"), types, 4);
+    static const char *const types[] = {"pressure", "traction", "gravity", "impactor", "point"};
+    L->type = (enum vl_load_type)lookup(str(l, "type"), types, 5);
     const json_t *v = json_object_get(l, "value");
     if (json_is_number(v))
         L->value = json_number_value(v);
@@ -273,6 +274,7 @@ static void read_load(const json_t *l, struct vl_load *L)
     vec(l, "position", L->position, 3);
     vec(l, "velocity", L->velocity, 3);
     L->ramp = num(l, "ramp", 0);
+    vl_cond_read_load(l, L); /* a point load's point and tolerance */
 }
 
 static void read_bc(const json_t *b, struct vl_bc *B)
@@ -288,6 +290,7 @@ static void read_bc(const json_t *b, struct vl_bc *B)
     B->angle = num(b, "angle", 0);
     B->depth = num(b, "depth", 0);
     B->period = num(b, "period", 0);
+    vl_cond_read_bc(b, B); /* components, from/to, point (scene_conditions.c) */
 }
 
 static const char *const field_names[] = {"position", "displacement", "velocity", "state",
@@ -534,6 +537,8 @@ static void check_edges(const struct vl_scene *s, struct vl_problems *p)
         owner[e] = -1;
     for (int i = 0; i < s->n_bcs; i++) {
         enum vl_edge e = s->bcs[i].edge;
+        if (vl_cond_partial(&s->bcs[i]))
+            continue; /* checked node by node where the grid is built (velum/conditions.h) */
         char ptr[64];
         snprintf(ptr, sizeof ptr, "/boundary/%d/edge", i);
         if (owner[e] >= 0) {
@@ -1041,6 +1046,8 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
         vl_scene_region_check(s, probs); /* segments, their names, the outline (scene_region.c) */
     else if (sections_clean(probs, n_struct, k_edges))
         check_edges(s, probs);
+    if (sections_clean(probs, n_struct, k_edges))
+        vl_cond_check(s, probs); /* components, from/to, points (scene_conditions.c) */
     if (sections_clean(probs, n_struct, k_clamp))
         check_clamped(s, probs);
     if (sections_clean(probs, n_struct, k_temp))

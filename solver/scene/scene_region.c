@@ -5,6 +5,7 @@
  * segments. The geometry proper (crossings, containment) is the mesh layer's vl_outline_check. */
 
 #include "scene_region.h"
+#include "velum/conditions.h"
 
 #include "velum/mesh.h"
 
@@ -236,8 +237,12 @@ static void check_conditions(struct vl_scene *s, struct vl_problems *p)
     for (int i = 0; i < s->n_bcs; i++) {
         snprintf(ptr, sizeof ptr, "/boundary/%d/edge", i);
         const char *name = json_string_value(json_object_get(json_array_get(bcs, (size_t)i), "edge"));
+        if (s->bcs[i].at_point)
+            continue; /* a node, not a segment (velum/conditions.h) */
         s->bcs[i].segment = resolve(R, name, ptr, p);
         for (int j = 0; j < i && s->bcs[i].segment >= 0; j++) {
+            if (vl_cond_partial(&s->bcs[i]) || vl_cond_partial(&s->bcs[j]))
+                continue; /* node by node where the lattice is built */
             int a = s->bcs[i].segment;
             int b = s->bcs[j].segment;
             if (a == b || a == 0 || b == 0) {
@@ -299,6 +304,8 @@ void vl_scene_region_check(struct vl_scene *s, struct vl_problems *p)
 
 const char *vl_scene_bc_edge_name(const struct vl_scene *s, int b)
 {
+    if (s->bcs[b].at_point)
+        return "point";
     if (s->geom.shape != VL_SHAPE_REGION)
         return vl_edge_name(s->bcs[b].edge);
     int k = s->bcs[b].segment;
