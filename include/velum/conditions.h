@@ -73,6 +73,10 @@ void vl_cond_point_loads(const struct vl_scene *s, const double *X, size_t n, lo
  * first problem ("pointer: message"). Frees probs either way. */
 int vl_cond_result(struct vl_problems *probs, struct vl_error *err);
 
+/* The problem of a failed resolution back from its error (vl_cond_result's "pointer: message")
+ * into probs (validation that builds the lattice). */
+void vl_cond_problem(const struct vl_error *e, struct vl_problems *probs);
+
 /* Whether s has a partial condition or a point load (what needs vl_cond_resolve's masks). */
 int vl_cond_scene_partial(const struct vl_scene *s);
 

@@ -116,6 +116,8 @@ struct vl_peri_plan {
     int n_bcs;
     struct vl_peri_bc bcs[VL_MAX_BCS];
     int8_t *bc_of;     /* n: index into bcs, or -1 for a free node; owned */
+    int8_t *bc_c;      /* 3n: the condition of each component, -1 free; only with partial
+                          conditions (velum/conditions.h), NULL: bc_of holds all three; owned */
     struct vl_peri_impactor imp;
     /* initial state */
     double init_stretch[2], init_velocity[3], perturbation;

@@ -2,6 +2,9 @@
 /* membrane/mem_validate.c: the membrane's own validation (beyond the schema and scene checks):
  * grid constraints, reachable tolerances and the memory the run will need. */
 #include <stdio.h>
+#include <stdlib.h>
+
+#include "velum/conditions.h"
 
 #include "velum/membrane.h"
 #include "velum/run.h"
@@ -27,6 +30,34 @@ double vl_mem_bytes_estimate(const struct vl_geometry *g)
     return nodes * 8.0 * (2 + 3 * 7 + 2) + cells * (16.0 + 8.0 * (1 + 4 * 16) + 40);
 }
 
+static int on_edge(void *ctx, const struct vl_scene *s, int b, size_t i)
+{
+    const struct vl_mem_grid *g = ctx;
+    return (g->edge_mask[i] & (1u << s->bcs[b].edge)) != 0;
+}
+
+/* Partial conditions and point loads, resolved on the grid the run will build (mem_state.c
+ * does the same): points that miss every node, components two conditions fight over. */
+static void check_conditions(const struct vl_scene *s, struct vl_problems *probs)
+{
+    struct vl_mem_grid g;
+    struct vl_error e = {0};
+    if (vl_mem_grid_build(&s->geom, &g, &e) != VL_OK) {
+        vl_problems_add(probs, "/geometry", "%s", e.msg);
+        return;
+    }
+    int16_t *comp = vl_malloc_array(3 * g.n_nodes, sizeof *comp);
+    long node[VL_MAX_LOADS];
+    if (comp == NULL) {
+        probs->oom = 1;
+    } else {
+        vl_cond_resolve(s, g.X, g.n_nodes, on_edge, &g, comp, probs);
+        vl_cond_point_loads(s, g.X, g.n_nodes, node, probs);
+    }
+    free(comp);
+    vl_mem_grid_free(&g);
+}
+
 void vl_mem_validate(const struct vl_scene *s, struct vl_problems *probs)
 {
     const struct vl_geometry *g = &s->geom;
@@ -40,6 +71,8 @@ void vl_mem_validate(const struct vl_scene *s, struct vl_problems *probs)
     if (bytes > MEM_BYTES_LIMIT)
         vl_problems_add(probs, "/geometry/cells", "needs about %.1f GiB of memory; the limit is %.0f GiB",
                         bytes / (1024.0 * 1024 * 1024), MEM_BYTES_LIMIT / (1024.0 * 1024 * 1024));
+    if (probs->n == 0 && vl_cond_scene_partial(s))
+        check_conditions(s, probs);
     if (s->output.frames > 1 && s->output.frames - 1 > 100 * s->solver.load_steps && s->output.frames > 200)
         vl_problems_add(probs, "/output/frames", "more frames than useful load points");
 }

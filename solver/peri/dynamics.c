@@ -189,6 +189,32 @@ static void bc_motion(const struct vl_peri_plan *p, const struct vl_peri_bc *bc,
     }
 }
 
+/* Whether component c of a held node i is prescribed (every one without bc_c). */
+static inline int held_c(const struct vl_peri_plan *p, size_t i, int c)
+{
+    return p->bc_c == NULL || p->bc_c[3 * i + (size_t)c] >= 0;
+}
+
+/* Held node i's motion at t into y, v: each prescribed component from its own condition (all
+ * three from bc_of[i] without bc_c); a free component keeps what y, v hold. */
+static void held_motion(const struct vl_peri_plan *p, size_t i, double t, double y[3],
+                        double v[3])
+{
+    if (p->bc_c == NULL) {
+        bc_motion(p, &p->bcs[p->bc_of[i]], i, t, y, v);
+        return;
+    }
+    for (int c = 0; c < 3; c++) {
+        const int b = p->bc_c[3 * i + (size_t)c];
+        if (b < 0)
+            continue;
+        double yb[3], vb[3];
+        bc_motion(p, &p->bcs[b], i, t, yb, vb);
+        y[c] = yb[c];
+        v[c] = vb[c];
+    }
+}
+
 /* Smooth out-of-plane shape of the initial perturbation: 1 at the middle, 0 at the rim (with
  * zero slope there on disks). */
 static double bump(const struct vl_peri_plan *p, size_t i)
@@ -348,6 +374,8 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
             continue;
         double *fe = fe_at(x, i, m);
         for (int c = 0; c < 3; c++) {
+            if (!held_c(p, i, c))
+                continue; /* a free component of a partly held node keeps its loads */
             if (x->body_on) /* add_gravity's fe and f: 0 + g, and f + g */
                 fe[c] = (0.0 + x->body[c]) - (st->f[3 * i + c] + x->body[c]);
             else
@@ -509,15 +537,20 @@ static double kick(const struct vl_peri_plan *p, struct vl_peri_state *st, doubl
             v[q] = v[q] + h0 * f[q];
         for (size_t m = m0; m < m1; m++) {
             const size_t i = (size_t)x->s_node[m];
-            if (p->bc_of[i] >= 0)
-                memcpy(&v[3 * i], &x->s_buf[SP_STRIDE * m + SP_KSAVE], 3 * sizeof *v);
+            for (int c = 0; p->bc_of[i] >= 0 && c < 3; c++) {
+                if (held_c(p, i, c))
+                    v[3 * i + c] = x->s_buf[SP_STRIDE * m + SP_KSAVE + c];
+            }
         }
         return ke_range(p, v, lo, hi);
     }
     for (size_t i = lo; i < hi; i++) {
-        if (!(p->n_bcs > 0 && p->bc_of[i] >= 0)) {
+        const int held = p->n_bcs > 0 && p->bc_of[i] >= 0;
+        if (!held || p->bc_c != NULL) {
             const double h = h0 > 0.0 ? h0 : 0.5 * dt / p->mass[i];
             for (int c = 0; c < 3; c++) {
+                if (held && held_c(p, i, c))
+                    continue;
                 double vc = v[3 * i + c] + h * f[3 * i + c];
                 v[3 * i + c] = zeta > 0.0 ? vc / (1.0 + 0.5 * zeta * dt) : vc;
             }
@@ -540,8 +573,10 @@ static void held_before(const struct vl_peri_plan *p, struct vl_peri_state_ext *
         if (p->bc_of[i] < 0)
             continue;
         double *b = &x->s_buf[SP_STRIDE * m];
-        bc_motion(p, &p->bcs[p->bc_of[i]], i, t_new, b + SP_Y, b + SP_V);
+        held_motion(p, i, t_new, b + SP_Y, b + SP_V);
         for (int c = 0; c < 3; c++) {
+            if (!held_c(p, i, c))
+                continue; /* a free component drifts (held_after) */
             b[SP_DY + c] = b[SP_Y + c] - st->y[3 * i + c];
             if (zero_f) { /* with a body force g: -g, and -g + g = +0 */
                 b[SP_SAVE + c] = st->f[3 * i + c];
@@ -569,6 +604,10 @@ static void held_after(const struct vl_peri_plan *p, struct vl_peri_state_ext *x
             continue;
         }
         for (int c = 0; c < 3; c++) {
+            if (!held_c(p, i, c)) { /* a free component of a partly held node: its drift */
+                b[SP_DY + c] = dt * st->v[3 * i + c];
+                continue;
+            }
             if (x->body_on) { /* the lanes counted the body's work on this node: take it out */
                 const double d = dt * st->v[3 * i + c];
                 w[0] -= x->body[c] * d;
@@ -696,10 +735,13 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
     } else {
         *ke = pend > 0.0 ? kick(p, st, pend, mu > 0.0 ? 0.5 * pend / mu : 0.0, lo, hi) : 0.0;
         for (size_t i = lo; i < hi; i++) {
-            if (p->n_bcs > 0 && p->bc_of[i] >= 0)
+            const int held = p->n_bcs > 0 && p->bc_of[i] >= 0;
+            if (held && p->bc_c == NULL)
                 continue; /* held_after sets it */
             const double h = h0 > 0.0 ? h0 : 0.5 * dt / p->mass[i];
             for (int c = 0; c < 3; c++) {
+                if (held && held_c(p, i, c))
+                    continue; /* ... and a partly held node's prescribed components */
                 double vc = zeta > 0.0 ? keep * v[3 * i + c] + h * f[3 * i + c]
                                        : v[3 * i + c] + h * f[3 * i + c];
                 double d = dt * vc;
@@ -1019,7 +1061,7 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
         for (int c = 0; c < 3; c++)
             st->v[3 * i + c] = p->init_velocity[c];
         if (p->n_bcs > 0 && p->bc_of[i] >= 0)
-            bc_motion(p, &p->bcs[p->bc_of[i]], i, 0.0, &st->y[3 * i], &st->v[3 * i]);
+            held_motion(p, i, 0.0, &st->y[3 * i], &st->v[3 * i]);
     }
     if (s->initial.curvature != 0.0)
         vl_peri_bend_roll(p, s->initial.curvature, st->y); /* a sheet rolled to a cylinder */

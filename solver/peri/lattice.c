@@ -10,6 +10,7 @@
 
 #include "bond_law.h"
 #include "velum/common.h"
+#include "velum/conditions.h"
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
 #include "lattice_region.h"
@@ -739,6 +740,29 @@ static int make_traction(struct vl_peri_plan *p, const struct vl_load *ld, struc
     return VL_OK;
 }
 
+/* Point load k of s: a traction of one node (the dynamics and reactions treat it as one). */
+static int make_point(struct vl_peri_plan *p, const struct vl_scene *s, int k,
+                      struct vl_peri_load *pl, struct vl_error *err)
+{
+    struct vl_problems probs;
+    vl_problems_init(&probs);
+    long node[VL_MAX_LOADS];
+    vl_cond_point_loads(s, p->X, p->n, node, &probs);
+    int rc = vl_cond_result(&probs, err);
+    if (rc != VL_OK)
+        return rc;
+    pl->type = VL_LOAD_TRACTION;
+    pl->n_nodes = 1;
+    pl->nodes = vl_malloc_array(1, sizeof *pl->nodes);
+    pl->force = vl_malloc_array(3, sizeof *pl->force);
+    if (pl->nodes == NULL || pl->force == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory");
+    pl->nodes[0] = (int32_t)node[k];
+    for (int c = 0; c < 3; c++)
+        pl->force[c] = s->loads[k].vec[c];
+    return VL_OK;
+}
+
 /* Inverse reference shape tensor per node: [sum_j beta A_j xi (x) xi]^-1 (pressure). */
 static int make_shape(struct vl_peri_plan *p, struct vl_error *err)
 {
@@ -862,6 +886,8 @@ static int plan_loads(struct vl_peri_plan *p, const struct vl_scene *s, struct v
         } else if (ld->type == VL_LOAD_GRAVITY) {
             for (int c = 0; c < 3; c++)
                 pl->g[c] = ld->vec[c];
+        } else if (ld->type == VL_LOAD_POINT) {
+            VL_CHECK(make_point(p, s, k, pl, err));
         } else {
             VL_CHECK(make_traction(p, ld, pl, err));
         }
@@ -882,8 +908,58 @@ cleanup:
     return rc;
 }
 
-/* The prescribed edges: later conditions override earlier ones on shared nodes; then the
- * clamped edges' ghosts (bending.c; no-op without). */
+/* The node mask of condition b, for vl_cond_resolve's questions (asked b by b, i in order). */
+struct edge_ctx {
+    const struct vl_peri_plan *p;
+    uint8_t *mask;
+    int b; /* the condition mask holds, -1 none */
+};
+
+static int on_edge(void *ctx, const struct vl_scene *s, int b, size_t i)
+{
+    struct edge_ctx *c = ctx;
+    if (c->b != b) {
+        const struct vl_bc *bc = &s->bcs[b];
+        memset(c->mask, 0, c->p->n);
+        if (c->p->region != NULL)
+            vl_peri_region_mask(c->p, bc->segment, bc->depth, c->mask);
+        else
+            vl_peri_edge_mask(c->p, bc->edge, bc->depth, c->mask);
+        c->b = b;
+    }
+    return c->mask[i];
+}
+
+/* Conditions with components, from/to or points (velum/conditions.h): each node component's
+ * condition; bc_of[i] the last one holding any component of node i. */
+static int plan_partial(struct vl_peri_plan *p, const struct vl_scene *s, uint8_t *mask,
+                        struct vl_error *err)
+{
+    p->bc_c = vl_malloc_array(3 * p->n, sizeof *p->bc_c);
+    int16_t *comp = vl_malloc_array(3 * p->n, sizeof *comp);
+    if (p->bc_c == NULL || comp == NULL) {
+        free(comp);
+        return VL_FAIL(err, VL_ENOMEM, "out of memory for %zu nodes' conditions", p->n);
+    }
+    struct vl_problems probs;
+    vl_problems_init(&probs);
+    struct edge_ctx c = {p, mask, -1};
+    vl_cond_resolve(s, p->X, p->n, on_edge, &c, comp, &probs);
+    for (size_t i = 0; i < p->n; i++) {
+        int8_t last = -1;
+        for (int k = 0; k < 3; k++) {
+            p->bc_c[3 * i + (size_t)k] = (int8_t)comp[3 * i + (size_t)k];
+            if (comp[3 * i + (size_t)k] > last)
+                last = (int8_t)comp[3 * i + (size_t)k];
+        }
+        p->bc_of[i] = last;
+    }
+    free(comp);
+    return vl_cond_result(&probs, err);
+}
+
+/* The prescribed edges: later conditions override earlier ones on shared nodes (partial ones:
+ * velum/conditions.h); then the clamped edges' ghosts (bending.c; no-op without). */
 static int plan_boundaries(struct vl_peri_plan *p, const struct vl_scene *s, struct vl_error *err)
 {
     int rc = VL_OK;
@@ -892,6 +968,7 @@ static int plan_boundaries(struct vl_peri_plan *p, const struct vl_scene *s, str
     if (p->bc_of == NULL || mask == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     memset(p->bc_of, -1, p->n);
+    const int partial = vl_cond_scene_partial(s);
     for (int k = 0; k < s->n_bcs && k < VL_MAX_BCS; k++) {
         const struct vl_bc *bc = &s->bcs[k];
         struct vl_peri_bc *pb = &p->bcs[p->n_bcs];
@@ -900,6 +977,9 @@ static int plan_boundaries(struct vl_peri_plan *p, const struct vl_scene *s, str
             pb->value[c] = bc->value[c];
         pb->angle = bc->angle;
         pb->period = bc->period;
+        p->n_bcs++;
+        if (partial)
+            continue;
         memset(mask, 0, p->n);
         if (p->region != NULL)
             vl_peri_region_mask(p, bc->segment, bc->depth, mask);
@@ -907,10 +987,11 @@ static int plan_boundaries(struct vl_peri_plan *p, const struct vl_scene *s, str
             vl_peri_edge_mask(p, bc->edge, bc->depth, mask);
         for (size_t i = 0; i < p->n; i++) {
             if (mask[i])
-                p->bc_of[i] = (int8_t)p->n_bcs;
+                p->bc_of[i] = (int8_t)(p->n_bcs - 1);
         }
-        p->n_bcs++;
     }
+    if (partial)
+        VL_CHECK(plan_partial(p, s, mask, err));
     free(mask);
     mask = NULL;
     VL_CHECK(vl_peri_bend_clamp_new(p, s, err));
@@ -919,7 +1000,6 @@ cleanup:
     return rc;
 }
 
-/* The initial condition's data and the damping rate. */
 static void plan_initial(struct vl_peri_plan *p, const struct vl_scene *s)
 {
     p->init_stretch[0] = s->initial.stretch[0] > 0.0 ? s->initial.stretch[0] : 1.0;
@@ -974,6 +1054,7 @@ void vl_peri_plan_free(struct vl_peri_plan *p)
     }
     vl_peri_fast_free(p->fast);
     free(p->bc_of);
+    free(p->bc_c);
     free(p->Kinv);
     free(p->theta);
     free(p->bond_class);

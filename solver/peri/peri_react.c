@@ -37,8 +37,15 @@ int vl_peri_react_init(struct vl_peri_react *pr, const struct vl_scene *s,
         return VL_OK;
     VL_CHECK(vl_react_new(s, frames, &pr->r, err));
     for (size_t i = 0; p->n_bcs > 0 && i < p->n; i++) {
-        if (p->bc_of[i] >= 0)
+        if (p->bc_c != NULL) { /* every condition that holds a component of the node */
+            const int8_t *c = p->bc_c + 3 * i;
+            for (int d = 0; d < 3; d++) {
+                if (c[d] >= 0 && (d == 0 || c[d] != c[0]) && (d < 2 || c[2] != c[1]))
+                    VL_CHECK(vl_react_hold(pr->r, c[d], i, err));
+            }
+        } else if (p->bc_of[i] >= 0) {
             VL_CHECK(vl_react_hold(pr->r, p->bc_of[i], i, err));
+        }
     }
     VL_CHECK(vl_react_ready(pr->r, err));
     double mass = 0.0;
@@ -165,25 +172,35 @@ void vl_peri_react_eval(struct vl_peri_react *pr, const struct vl_scene *s,
         return;
     const int32_t *nodes;
     double *force;
-    const size_t nh = vl_react_held(pr->r, &nodes, &force, NULL);
+    const size_t *first;
+    (void)vl_react_held(pr->r, &nodes, &force, &first);
     double rate[3] = {0.0, 0.0, 0.0}, drag[3] = {0.0, 0.0, 0.0}, body[3];
     vl_peri_body_force(st, body); /* gravity fused as a body force is not in st->f */
     /* the free nodes' m a (f, and the damping force -zeta m v), then the held nodes' */
     for (size_t i = 0; i < p->n; i++) {
-        if (p->n_bcs > 0 && p->bc_of[i] >= 0)
+        const int held = p->n_bcs > 0 && p->bc_of[i] >= 0;
+        if (held && p->bc_c == NULL)
             continue;
         for (int c = 0; c < 3; c++) {
+            if (held && p->bc_c[3 * i + (size_t)c] >= 0)
+                continue; /* a prescribed component of a partly held node: below */
             rate[c] += st->f[3 * i + (size_t)c] + body[c];
             drag[c] -= p->damping * p->mass[i] * st->v[3 * i + (size_t)c];
         }
     }
-    for (size_t k = 0; k < nh; k++) {
-        const size_t i = (size_t)nodes[k];
-        double a[3];
-        bc_accel(&p->bcs[p->bc_of[i]], st->t, a);
-        for (int c = 0; c < 3; c++) {
-            force[3 * k + (size_t)c] = p->mass[i] * a[c] - (st->f[3 * i + (size_t)c] + body[c]);
-            rate[c] += p->mass[i] * a[c];
+    for (int b = 0; b < p->n_bcs; b++) {
+        for (size_t k = first[b]; k < first[b + 1]; k++) {
+            const size_t i = (size_t)nodes[k];
+            double a[3];
+            bc_accel(&p->bcs[b], st->t, a);
+            for (int c = 0; c < 3; c++) {
+                if (p->bc_c != NULL && p->bc_c[3 * i + (size_t)c] != b) {
+                    force[3 * k + (size_t)c] = 0.0; /* a component this condition leaves free */
+                    continue;
+                }
+                force[3 * k + (size_t)c] = p->mass[i] * a[c] - (st->f[3 * i + (size_t)c] + body[c]);
+                rate[c] += p->mass[i] * a[c];
+            }
         }
     }
     double loads[3 * VL_MAX_LOADS];

@@ -403,6 +403,7 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
     ARR("bond_length_classes", p->class_inv_len, p->n_class,
         sizeof *p->class_inv_len + sizeof *p->class_beta);
     ARR("boundary_index", p->bc_of, n, sizeof *p->bc_of);
+    ARR("boundary_components", p->bc_c, 3 * n, sizeof *p->bc_c);
     ARR("temperature", p->theta, n, sizeof *p->theta);
     ARR("pressure_shape", p->Kinv, 3 * n, sizeof *p->Kinv);
     size_t tn = 0;

@@ -6,6 +6,7 @@
 #include "bond_law.h"
 #include "griffith.h"
 #include "peri_wave.h"
+#include "velum/conditions.h"
 #include "velum/mesh.h"
 #include "velum/peri.h"
 #include "velum/run.h"
@@ -251,8 +252,11 @@ static void check_step(const struct vl_scene *s, double nodes, struct vl_problem
     if (nodes <= VALIDATE_BUILD_MAX_NODES && probs->n == 0) {
         struct vl_peri_plan *p = NULL;
         struct vl_error e = {0};
-        if (vl_peri_plan_new(s, 1, &p, &e) == VL_OK)
+        const int rc = vl_peri_plan_new(s, 1, &p, &e);
+        if (rc == VL_OK)
             dt_stable = vl_peri_dt_stable(p);
+        else if (rc == VL_ESPEC) /* a condition's resolution on the lattice (velum/conditions.h) */
+            vl_cond_problem(&e, probs);
         vl_peri_plan_free(p);
     }
     if (!s->solver.dt_auto && s->solver.dt > dt_stable)

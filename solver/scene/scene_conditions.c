@@ -324,3 +324,15 @@ int vl_cond_result(struct vl_problems *probs, struct vl_error *err)
     vl_problems_free(probs);
     return rc;
 }
+
+void vl_cond_problem(const struct vl_error *e, struct vl_problems *probs)
+{
+    const char *sep = strstr(e->msg, ": ");
+    if (e->msg[0] != '/' || sep == NULL) {
+        vl_problems_add(probs, "/boundary", "%s", e->msg);
+        return;
+    }
+    char ptr[64];
+    snprintf(ptr, sizeof ptr, "%.*s", (int)(sep - e->msg), e->msg);
+    vl_problems_add(probs, ptr, "%s", sep + 2);
+}

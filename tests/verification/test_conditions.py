@@ -1,0 +1,257 @@
+# SPDX-License-Identifier: MIT
+"""test_conditions.py: conditions where users put them (docs/job-spec.md, "Boundary"): per
+component, on part of an edge, at a point, and point loads, for both models.
+
+1. Membrane quarter model. A neo-Hookean square 0.2 m wide, clamped on its four edges, under
+   pressure (16 x 16 cells), against its quarter (8 x 8 cells) with rollers on the two cut edges
+   (left: x fixed, bottom: y fixed). The quarter's nodes are the full grid's nodes of one quadrant,
+   so the two discrete problems have the same solution there and differ only by the relaxation's
+   error. That error is measured, not assumed: each model runs at tolerance 1e-10 and at 1e-12,
+   and the difference between its two runs is its error at 1e-10 (the error at 1e-12 is 100 times
+   smaller). DR's error is proportional to the final residual, so the models' errors at 1e-12 are
+   about those at 1e-10 scaled by the ratio of the reported residuals; the quadrant difference at
+   1e-12 must lie within twice the sum of those (the factor 2 for the proportionality being an
+   estimate). A roller that held the wrong component, or the corner that two rollers share, shows
+   as a difference of the size of the deflection (about 0.04 m).
+2. The same quarter: each roller's reaction has exactly zero force in the components it leaves
+   free (they carry no support force), and the reactions balance the pressure's resultant to the
+   relaxation's residual: |sum R + F| <= (free components) x residual x force_scale, the largest
+   the free nodes' residual forces can sum to.
+3. Membrane point load on the clamped square, at its centre node: the load's reported force is
+   the applied one, and the reactions balance it to the same residual bound as 2; a point at the
+   centre of a cell, 0.71 of a cell from its nodes (beyond the default tolerance of half a cell),
+   is an error at /loads/0/point.
+4. Peridynamic half plate. A plate pulled at both ends (x only, y free) against its half with a
+   symmetry roller (x fixed) on the cut. A bond-based lattice has no exact symmetry plane: the
+   half model lacks the bonds that cross the cut, a softer strip one horizon wide (a surface
+   effect), so the two differ by an amount of order horizon / length. The test checks that the
+   difference is that effect and nothing else: with the horizon tied to the spacing (3.015
+   spacings), halving the spacing must halve the difference (observed order of the largest
+   displacement difference at least 0.7; measured 0.94).
+5. Part of an edge: a velocity on left between from and to (a peridynamic plate) holds exactly
+   the lattice nodes within one spacing of x = 0 whose y lies in [from, to], counted here from
+   /mesh/reference; on a membrane disk, a fixed arc from 30 to 120 degrees holds the rim nodes
+   whose polar angle lies in that range.
+6. Peridynamic point load on a free plate: the load's reported force is the applied one and the
+   balance holds to 1e-10 (the rounding bound of test_reactions_peri.py's check 3).
+
+Exit 0 pass, 1 fail, 77 skip."""
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+try:
+    import h5py
+    import numpy as np
+except ImportError as e:  # pragma: no cover
+    print("h5py/numpy not available: %s" % e)
+    sys.exit(77)
+
+BUILD = os.environ.get("VELUM_BUILD", "build")
+SOLVE = os.path.join(BUILD, "bin", "velum-solve")
+fails = []
+
+
+def check(name, ok, detail):
+    print(("ok   " if ok else "FAIL ") + name + ": " + detail)
+    if not ok:
+        fails.append(name)
+
+
+def run(spec, tmp, name, expect_ok=True):
+    path = os.path.join(tmp, name + ".json")
+    with open(path, "w") as f:
+        json.dump(spec, f)
+    out = os.path.join(tmp, name)
+    p = subprocess.run([SOLVE, path, "--out", out, "--quiet"], capture_output=True, text=True)
+    if not expect_ok:
+        return p
+    if p.returncode != 0:
+        print(p.stdout, p.stderr)
+        sys.exit(1)
+    with open(os.path.join(out, "report.json")) as f:
+        rep = json.load(f)
+    h5 = h5py.File(os.path.join(out, "result.h5"), "r")
+    return rep, h5
+
+
+def membrane(width, cells, boundary, loads, tol):
+    return {"model": "membrane",
+            "geometry": {"shape": "rectangle", "width": width, "height": width,
+                         "cells": [cells, cells]},
+            "material": {"law": "neo_hookean", "shear_modulus": 4.0e5, "thickness": 1.0e-3,
+                         "density": 950},
+            "loads": loads, "boundary": boundary,
+            "solver": {"tolerance": tol, "load_steps": 2, "max_steps": 400000},
+            "output": {"frames": 2}}
+
+
+QUARTER_BC = [{"edge": "left", "type": "fixed", "components": ["x"]},
+              {"edge": "bottom", "type": "fixed", "components": ["y"]},
+              {"edge": "right", "type": "fixed"}, {"edge": "top", "type": "fixed"}]
+PRESSURE = [{"type": "pressure", "value": 2000.0}]
+
+
+def fields(h5):
+    return h5["/mesh/reference"][...], h5["/fields/displacement"][-1]
+
+
+def balance_bound(rep, n_free):
+    return n_free * rep["residual"] * rep["reactions"]["force_scale"]
+
+
+def quarter_model(tmp):
+    runs = {}
+    for tol in (1e-10, 1e-12):
+        runs["full", tol] = run(membrane(0.2, 16, [{"edge": "all", "type": "fixed"}], PRESSURE,
+                                         tol), tmp, "full%g" % tol)
+        runs["quarter", tol] = run(membrane(0.1, 8, QUARTER_BC, PRESSURE, tol), tmp,
+                                   "quarter%g" % tol)
+    Xf, _ = fields(runs["full", 1e-10][1])
+    Xq, _ = fields(runs["quarter", 1e-10][1])
+    idx = np.array([np.argmin(np.hypot(*(Xf - (x + 0.1)).T)) for x in Xq])
+    assert np.max(np.hypot(*(Xf[idx] - Xq - 0.1).T)) < 1e-12
+    u = {k: fields(v[1])[1] for k, v in runs.items()}
+    res = {k: v[0]["residual"] for k, v in runs.items()}
+    e_full = np.abs(u["full", 1e-10] - u["full", 1e-12]).max()
+    e_quarter = np.abs(u["quarter", 1e-10] - u["quarter", 1e-12]).max()
+    bound = 2 * (e_full * res["full", 1e-12] / res["full", 1e-10] +
+                 e_quarter * res["quarter", 1e-12] / res["quarter", 1e-10])
+    diff = np.abs(u["full", 1e-12][idx] - u["quarter", 1e-12]).max()
+    diff10 = np.abs(u["full", 1e-10][idx] - u["quarter", 1e-10]).max()
+    check("quarter = full quadrant", diff <= bound,
+          "max |u_full - u_quarter| %.3g m at tol 1e-12 (%.3g at 1e-10) <= %.3g m, the models' "
+          "own relaxation errors (deflection %.3g m)" % (diff, diff10, bound,
+                                                         np.abs(u["quarter", 1e-12]).max()))
+    rep, h5 = runs["quarter", 1e-12]
+    R = [h5["/reactions/%d/force" % b][-1] for b in range(4)]
+    check("rollers carry no force in their free components",
+          R[0][1] == 0 and R[0][2] == 0 and R[1][0] == 0 and R[1][2] == 0,
+          "left %s, bottom %s" % (R[0], R[1]))
+    F = h5["/reactions/loads/0/force"][-1]
+    miss = np.abs(np.sum(R, axis=0) + F).max()
+    n_free = rep["dof"]
+    check("quarter reactions balance the pressure", miss <= balance_bound(rep, n_free),
+          "|sum R + F| = %.3g N <= %d free dof x residual x force scale = %.3g N" %
+          (miss, n_free, balance_bound(rep, n_free)))
+
+
+def point_load(tmp):
+    F = [0.0, 0.0, 5.0]
+    spec = membrane(0.2, 16, [{"edge": "all", "type": "fixed"}],
+                    [{"type": "point", "point": [0.1, 0.1], "value": F}], 1e-10)
+    rep, h5 = run(spec, tmp, "mpoint")
+    load = h5["/reactions/loads/0/force"][-1]
+    R = h5["/reactions/0/force"][-1]
+    check("membrane point load's force", np.array_equal(load, F), "%s" % load)
+    miss = np.abs(R + load).max()
+    check("membrane reactions balance the point load", miss <= balance_bound(rep, rep["dof"]),
+          "|R + F| = %.3g N <= %.3g N" % (miss, balance_bound(rep, rep["dof"])))
+    spec["loads"][0]["point"] = [0.1 + 0.5 * 0.2 / 16, 0.1 + 0.5 * 0.2 / 16]
+    p = run(spec, tmp, "mpoint_miss", expect_ok=False)
+    check("a point load that misses every node is an error", p.returncode != 0 and
+          "/loads/0/point" in p.stderr, p.stderr.strip().splitlines()[-1] if p.stderr else "")
+
+
+def peri_plate(width, dx, boundary, loads=None, end=4.0e-5):
+    return {"model": "peridynamic",
+            "geometry": {"shape": "rectangle", "width": width, "height": 0.02, "spacing": dx},
+            "material": {"law": "bond_based", "young": 2.0e9, "density": 1200,
+                         "thickness": 1.0e-3},
+            "boundary": boundary, "loads": loads or [],
+            "solver": {"end_time": end},
+            "output": {"fields": ["position", "velocity"], "frames": 3}}
+
+
+def half_plate(tmp):
+    diffs = []
+    for dx in (1e-3, 5e-4):
+        # centred node rows: width 0.04 + dx puts a row on the full plate's mid-line, which the
+        # half plate's first row (0.02 + dx wide) stands for
+        grip = {"type": "velocity", "value": [0.5, 0, 0], "depth": 2 * dx, "components": ["x"]}
+        full = peri_plate(0.04 + dx, dx, [dict(grip, edge="left", value=[-0.5, 0, 0]),
+                                          dict(grip, edge="right")])
+        half = peri_plate(0.02 + dx, dx, [{"edge": "left", "type": "fixed",
+                                           "components": ["x"]}, dict(grip, edge="right")])
+        _, hf = run(full, tmp, "pfull%g" % dx)
+        _, hh = run(half, tmp, "phalf%g" % dx)
+        Xf, Xh = hf["/mesh/reference"][...], hh["/mesh/reference"][...]
+        uf = hf["/fields/position"][-1][:, :2] - Xf
+        uh = hh["/fields/position"][-1][:, :2] - Xh
+        idx = np.array([np.argmin(np.hypot(*(Xf - (x + [0.02, 0])).T)) for x in Xh])
+        assert np.max(np.hypot(*(Xf[idx] - Xh - [0.02, 0]).T)) < 1e-12
+        diffs.append(np.abs(uf[idx] - uh).max())
+        mid = np.abs(Xf[:, 0] - (0.02 + dx / 2)) < 1e-9
+        check("full plate's mid-line stays put in x (dx %g)" % dx,
+              np.abs(uf[mid, 0]).max() < 1e-12 * np.abs(uf).max() + 1e-18,
+              "max |u_x| %.3g m" % np.abs(uf[mid, 0]).max())
+    order = math.log2(diffs[0] / diffs[1])
+    check("half plate -> full plate as the horizon shrinks", order >= 0.7,
+          "max difference %.3g, %.3g m at spacing 1, 0.5 mm: order %.2f" %
+          (diffs[0], diffs[1], order))
+
+
+def partial_edges(tmp):
+    dx, lo, hi = 1e-3, 0.005, 0.012
+    spec = peri_plate(0.04, dx, [{"edge": "left", "type": "velocity", "value": [-0.5, 0, 0],
+                                  "from": lo, "to": hi}], end=1e-6)
+    rep, h5 = run(spec, tmp, "ppart")
+    X = h5["/mesh/reference"][...]
+    expect = int(np.sum((X[:, 0] < dx) & (X[:, 1] >= lo) & (X[:, 1] <= hi)))
+    got = rep["reactions"]["boundaries"][0]["nodes"]
+    check("from/to on a lattice edge", got == expect and expect > 0,
+          "%d nodes held, %d with y in [%g, %g] m" % (got, expect, lo, hi))
+    disk = {"model": "membrane", "geometry": {"shape": "disk", "radius": 0.05, "cells": [4, 32]},
+            "material": {"law": "neo_hookean", "shear_modulus": 4.0e5, "thickness": 1.0e-3,
+                         "density": 950},
+            "loads": [{"type": "pressure", "value": 100.0}],
+            "boundary": [{"edge": "outer", "type": "fixed"},
+                         {"edge": "outer", "type": "displace", "value": [0, 0, 0.001],
+                          "from": 30, "to": 120}],
+            "solver": {"tolerance": 1e-8, "load_steps": 1}, "output": {"frames": 2}}
+    p = run(disk, tmp, "disk_conflict", expect_ok=False)
+    check("a displaced arc inside a fixed rim is a conflict naming both", p.returncode != 0 and
+          "/boundary/1" in p.stderr and "/boundary/0" in p.stderr,
+          p.stderr.strip().splitlines()[-1] if p.stderr else "")
+    disk["boundary"] = [{"edge": "outer", "type": "fixed", "from": 30, "to": 120}]
+    disk["loads"] = []  # a sheet held on an arc alone has no equilibrium under pressure
+    rep, h5 = run(disk, tmp, "disk_arc")
+    X = h5["/mesh/reference"][...]
+    r = np.hypot(X[:, 0], X[:, 1])
+    a = np.degrees(np.arctan2(X[:, 1], X[:, 0])) % 360
+    expect = int(np.sum((np.abs(r - 0.05) < 1e-9) & (a >= 30 - 1e-6) & (a <= 120 + 1e-6)))
+    got = rep["reactions"]["boundaries"][0]["nodes"]
+    check("from/to on a disk's rim (degrees)", got == expect and expect > 0,
+          "%d nodes held, %d rim nodes in [30, 120] degrees" % (got, expect))
+
+
+def peri_point(tmp):
+    F = [0.0, 3.0, 0.0]
+    spec = peri_plate(0.04, 1e-3, [], [{"type": "point", "point": [0.0205, 0.0095], "value": F}],
+                      end=1e-5)
+    rep, h5 = run(spec, tmp, "ppoint")
+    load = h5["/reactions/loads/0/force"][-1]
+    bal = h5["/reactions/balance"][...]
+    check("peridynamic point load's force and balance",
+          np.array_equal(load, F) and np.nanmax(bal) < 1e-10,
+          "force %s, balance %.3g" % (load, np.nanmax(bal)))
+
+
+def main():
+    if not os.access(SOLVE, os.X_OK):
+        print("%s is not built" % SOLVE)
+        return 77
+    with tempfile.TemporaryDirectory() as tmp:
+        quarter_model(tmp)
+        point_load(tmp)
+        half_plate(tmp)
+        partial_edges(tmp)
+        peri_point(tmp)
+    return 1 if fails else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
