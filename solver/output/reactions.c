@@ -307,7 +307,8 @@ int vl_react_curve(const struct vl_react *r, int against_time, struct vl_preview
     int bb = 0, dd = 0, moves = 0;
     double best = -1.0;
     /* the largest force component of a moving boundary (its own load-displacement curve), else
-     * of any (a support's reaction against the load factor or time) */
+     * of any (a support's reaction against the load factor or time); a component that moves
+     * without force is one the boundary leaves free (a roller's), not its curve */
     for (int pass = 0; pass < 2 && best < 0.0; pass++) {
         for (int b = 0; b < r->n_bcs; b++) {
             for (int d = 0; d < 3; d++) {
@@ -315,7 +316,7 @@ int vl_react_curve(const struct vl_react *r, int against_time, struct vl_preview
                 for (size_t k = 1; k < n && !against_time; k++)
                     mv |= rows[k * r->width + column(r, b, 2, d)] != rows[column(r, b, 2, d)];
                 double f = fabs(last[column(r, b, 0, d)]);
-                if ((mv || pass == 1) && f > best) {
+                if (((mv && f > 0.0) || pass == 1) && f > best) {
                     best = f;
                     bb = b;
                     dd = d;

@@ -1,0 +1,115 @@
+# SPDX-License-Identifier: MIT
+"""test_peri_kalthoff.py: the Kalthoff-Winkler plate (config/examples/kalthoff_winkler.json), a
+velocity on part of an edge.
+
+A maraging-steel plate 200 x 100 mm with two edge notches 50 mm long, 50 mm apart, struck on the
+left edge between the notches at 32 m/s (a velocity in x on left from y = 25 to 75 mm, three
+spacings deep; y free), 1 mm spacing, 90 us. Kalthoff and Winkler's experiments show a crack
+leaving each notch tip at about 70 degrees to the notch, away from the struck part (Kalthoff
+2000, Int. J. Fract. 101; Silling 2003 reproduced it with peridynamics).
+
+1. The run is stable: completed, every node's position finite, the energy balance of report.json
+   within 1 % (the explicit integrator's own check; measured 0.15 %).
+2. Only the struck part moves at first: at the first frame the held nodes' x velocity is 32 m/s
+   and no node outside the band y in [25, 75] mm within 3 mm of the edge has it.
+3. The two cracks mirror each other about the plate's mid-line (the problem is symmetric; the
+   lattice and the struck band are too): the damaged node sets agree within one spacing.
+4. The crack angle: a least-squares line through the notch tip and the nodes with damage > 0.35
+   at 4 to 40 mm from the tip. The crack is a band about two spacings wide, so its line is known
+   to within about 2 dx over the fitted length l; the angle is held to
+   70 deg +- atan(2 dx / l) (about 5 degrees here) and must leave the tip away from the blow.
+
+Exit 0 pass, 1 fail, 77 skip."""
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+try:
+    import h5py
+    import numpy as np
+except ImportError as e:  # pragma: no cover
+    print("h5py/numpy not available: %s" % e)
+    sys.exit(77)
+
+TOP = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BUILD = os.environ.get("VELUM_BUILD", "build")
+SOLVE = os.path.join(TOP, BUILD, "bin", "velum-solve")
+EXAMPLE = os.path.join(TOP, "config", "examples", "kalthoff_winkler.json")
+EXPERIMENT_DEG = 70.0
+fails = []
+
+
+def check(name, ok, detail):
+    print(("ok   " if ok else "FAIL ") + name + ": " + detail)
+    if not ok:
+        fails.append(name)
+
+
+def crack_angle(X, D, tip, sign, dx):
+    """Angle (degrees from +x) of the crack from tip, y measured away from the struck band."""
+    r = np.hypot(X[:, 0] - tip[0], X[:, 1] - tip[1])
+    dy = sign * (X[:, 1] - tip[1])
+    m = (D > 0.35) & (r > 4 * dx) & (r < 40 * dx) & (dy > -2 * dx) & (X[:, 0] > tip[0] - 2 * dx)
+    if m.sum() < 5:
+        return None, 0.0, m
+    u, w = X[m, 0] - tip[0], dy[m]
+    # the line through the tip x = k y (a crack steeper than 45 degrees): k by least squares
+    k = np.sum(u * w) / np.sum(w * w)
+    return math.degrees(math.atan2(1.0, k)), float(r[m].max() - r[m].min()), m
+
+
+def main():
+    if not os.access(SOLVE, os.X_OK):
+        print("%s is not built" % SOLVE)
+        return 77
+    with open(EXAMPLE) as f:
+        spec = json.load(f)
+    dx = spec["geometry"]["spacing"]
+    with tempfile.TemporaryDirectory() as tmp:
+        p = subprocess.run([SOLVE, EXAMPLE, "--out", tmp, "--quiet"], capture_output=True,
+                           text=True)
+        if p.returncode != 0:
+            print(p.stdout, p.stderr)
+            return 1
+        with open(os.path.join(tmp, "report.json")) as f:
+            rep = json.load(f)
+        with h5py.File(os.path.join(tmp, "result.h5"), "r") as h5:
+            X = h5["/mesh/reference"][...]
+            Y = h5["/fields/position"][...]
+            V = h5["/fields/velocity"][...]
+            D = h5["/fields/damage"][-1]
+    bal = rep["energy"]["balance_error"]
+    check("stable", rep["termination"]["reason"] == "completed" and np.all(np.isfinite(Y)) and
+          abs(bal) < 0.01, "%s, energy balance error %.3g" % (rep["termination"]["reason"], bal))
+    band = (X[:, 0] < 3 * dx) & (X[:, 1] >= 0.025) & (X[:, 1] <= 0.075)
+    v0 = V[1][:, 0]
+    check("only the band between the notches is struck",
+          np.allclose(v0[band], 32.0, rtol=0, atol=1e-12) and
+          not np.any(np.isclose(v0[~band], 32.0, rtol=0, atol=1e-9)),
+          "%d nodes at 32 m/s, the band has %d" % (int(np.sum(np.isclose(v0, 32.0))),
+                                                  int(band.sum())))
+    H = spec["geometry"]["height"]
+    upper = (D > 0.35) & (X[:, 1] > H / 2)
+    lower = (D > 0.35) & (X[:, 1] < H / 2)
+    mirror = np.column_stack([X[lower, 0], H - X[lower, 1]])
+    gap = max(np.min(np.hypot(*(X[upper] - q).T)) for q in mirror) if lower.any() else 1.0
+    check("the cracks mirror each other", upper.sum() == lower.sum() and gap < dx,
+          "%d and %d damaged nodes, farthest mirror image %.3g m" %
+          (upper.sum(), lower.sum(), gap))
+    for name, tip, sign in (("upper", (0.05, 0.075), 1), ("lower", (0.05, 0.025), -1)):
+        ang, length, m = crack_angle(X, D, tip, sign, dx)
+        if ang is None:
+            check("%s crack" % name, False, "no crack from the notch tip")
+            continue
+        tol = math.degrees(math.atan(2 * dx / length))
+        check("%s crack angle" % name, abs(ang - EXPERIMENT_DEG) <= tol,
+              "%.1f deg over %.1f mm (%d nodes); experiments %.0f +- %.1f deg" %
+              (ang, 1e3 * length, int(m.sum()), EXPERIMENT_DEG, tol))
+    return 1 if fails else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
