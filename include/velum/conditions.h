@@ -42,11 +42,14 @@ double vl_cond_default_tolerance(const struct vl_scene *s);
 
 /* Fills the default tolerance of every point condition and point load into s and its
  * normalized spec, then checks what the scene alone decides (components only on fixed,
- * displace and velocity conditions; from/to on a straight or circular edge of a built-in shape,
- * within the edge). */
+ * displace and velocity conditions; from/to on a straight or circular edge of a built-in shape
+ * or on one segment of a region, within it). Call after the region's segment names are resolved
+ * (vl_scene_region_check). */
 void vl_cond_check(struct vl_scene *s, struct vl_problems *p);
 
-/* Whether a node at reference X on condition B's edge lies within its from/to (1 without). */
+/* Whether a node at reference X on condition B's edge lies within its from/to (1 without):
+ * rectangle edges by the coordinate along them, circles by the polar angle in degrees
+ * (counter-clockwise), a region's segment by the arc length from its start to X's foot on it. */
 int vl_cond_in_range(const struct vl_scene *s, const struct vl_bc *B, const double X[2]);
 
 /* The index of the node of X (n x 2) nearest P, and its distance in *dist; -1 when n = 0. */

@@ -108,8 +108,17 @@ static void check_range(const struct vl_scene *s, int i, struct vl_problems *p)
     char ptr[64];
     snprintf(ptr, sizeof ptr, "/boundary/%d/from", i);
     if (g->shape == VL_SHAPE_REGION) {
-        vl_problems_add(p, ptr, "from/to are for the edges of a rectangle, disk or annulus; on a "
-                                "region, split the segment and name the part");
+        if (B->segment <= 0) {
+            vl_problems_add(p, ptr, "from/to are for one segment, not all");
+            return;
+        }
+        const struct vl_segment *S = &g->region.seg[B->segment - 1];
+        const double L = vl_segment_length(S);
+        if (!(B->range[0] < B->range[1]) || B->range[0] < -RANGE_EPS * L ||
+            B->range[1] > L * (1 + RANGE_EPS))
+            vl_problems_add(p, ptr, "from %g m and to %g m must satisfy 0 <= from < to <= %g m "
+                                    "(the arc length along segment %s from its start)",
+                            B->range[0], B->range[1], L, S->name);
         return;
     }
     if (g->shape == VL_SHAPE_RECTANGLE) {
@@ -188,10 +197,29 @@ static double polar_degrees(const double X[2])
     return a < 0 ? a + 360.0 : a;
 }
 
+/* The arc length from segment S's start to the foot of X on it (a line's projection; an arc's
+ * angle about its centre, measured in the arc's direction). */
+static double segment_parameter(const struct vl_segment *S, const double X[2])
+{
+    if (S->kind != VL_SEGMENT_ARC) {
+        const double d[2] = {S->to[0] - S->from[0], S->to[1] - S->from[1]};
+        return ((X[0] - S->from[0]) * d[0] + (X[1] - S->from[1]) * d[1]) / hypot(d[0], d[1]);
+    }
+    const double phi = atan2(X[1] - S->center[1], X[0] - S->center[0]);
+    double delta = S->sweep > 0 ? phi - S->angle0 : S->angle0 - phi;
+    delta = fmod(delta + 4 * PI, 2 * PI);
+    return delta * S->radius;
+}
+
 int vl_cond_in_range(const struct vl_scene *s, const struct vl_bc *B, const double X[2])
 {
     if (!B->has_range)
         return 1;
+    if (s->geom.shape == VL_SHAPE_REGION) {
+        const struct vl_segment *S = &s->geom.region.seg[B->segment - 1];
+        const double u = segment_parameter(S, X), eps = RANGE_EPS * vl_segment_length(S);
+        return u >= B->range[0] - eps && u <= B->range[1] + eps;
+    }
     if (s->geom.shape == VL_SHAPE_RECTANGLE) {
         const double L = rect_edge_length(&s->geom, B->edge), eps = RANGE_EPS * L;
         const double u = (B->edge == VL_EDGE_LEFT || B->edge == VL_EDGE_RIGHT) ? X[1] : X[0];

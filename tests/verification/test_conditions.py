@@ -30,8 +30,11 @@ component, on part of an edge, at a point, and point loads, for both models.
    displacement difference at least 0.7; measured 0.94).
 5. Part of an edge: a velocity on left between from and to (a peridynamic plate) holds exactly
    the lattice nodes within one spacing of x = 0 whose y lies in [from, to], counted here from
-   /mesh/reference; on a membrane disk, a fixed arc from 30 to 120 degrees holds the rim nodes
-   whose polar angle lies in that range.
+   /mesh/reference; on a region (tests/specs/valid/region_rounded_plate_two_holes.json) the arc
+   length along a line segment and along a clockwise circular hole selects the nodes within a
+   spacing of them whose foot lies in the range; on a membrane disk, a fixed arc from 30 to 120
+   degrees holds the rim nodes whose polar angle lies in that range; a displaced arc inside a
+   fixed rim is a conflict naming both conditions.
 6. Peridynamic point load on a free plate: the load's reported force is the applied one and the
    balance holds to 1e-10 (the rounding bound of test_reactions_peri.py's check 3).
 
@@ -50,8 +53,9 @@ except ImportError as e:  # pragma: no cover
     print("h5py/numpy not available: %s" % e)
     sys.exit(77)
 
+TOP = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BUILD = os.environ.get("VELUM_BUILD", "build")
-SOLVE = os.path.join(BUILD, "bin", "velum-solve")
+SOLVE = os.path.join(TOP, BUILD, "bin", "velum-solve")
 fails = []
 
 
@@ -204,6 +208,30 @@ def partial_edges(tmp):
     got = rep["reactions"]["boundaries"][0]["nodes"]
     check("from/to on a lattice edge", got == expect and expect > 0,
           "%d nodes held, %d with y in [%g, %g] m" % (got, expect, lo, hi))
+    with open(os.path.join(TOP, "tests", "specs", "valid",
+                           "region_rounded_plate_two_holes.json")) as f:
+        region = json.load(f)
+    dxr = region["geometry"]["spacing"]
+    region["loads"] = []
+    region["boundary"] = [
+        {"edge": "right", "type": "velocity", "value": [1.0, 0, 0], "from": 0.018, "to": 0.028},
+        {"edge": "round", "type": "fixed", "components": ["z"], "from": 0.0,
+         "to": 0.5 * math.pi * 0.003}]
+    rep, h5 = run(region, tmp, "region_part")
+    X = h5["/mesh/reference"][...]
+    # right runs from (0.02, -0.018) up to (0.02, 0.02): arc length 0.018..0.028 is y in [0, 0.01]
+    expect = int(np.sum((0.02 - X[:, 0] < dxr) & (X[:, 1] >= -1e-12) & (X[:, 1] <= 0.01 + 1e-12)))
+    got = rep["reactions"]["boundaries"][0]["nodes"]
+    check("from/to on a region's line segment (arc length)", got == expect and expect > 0,
+          "%d nodes held, %d within a spacing of x = 0.02 m with y in [0, 0.01] m" % (got, expect))
+    # round: a clockwise circle of radius 3 mm about (-0.008, 0) from (-0.005, 0): its first
+    # quarter is the polar angle 0 down to -90 degrees about the centre
+    r = np.hypot(X[:, 0] + 0.008, X[:, 1])
+    phi = np.degrees(np.arctan2(X[:, 1], X[:, 0] + 0.008))
+    expect = int(np.sum((r - 0.003 < dxr) & (phi <= 1e-9) & (phi >= -90 - 1e-9)))
+    got = rep["reactions"]["boundaries"][1]["nodes"]
+    check("from/to on a region's arc (arc length, clockwise)", got == expect and expect > 0,
+          "%d nodes held, %d within a spacing of the hole in its first quarter" % (got, expect))
     disk = {"model": "membrane", "geometry": {"shape": "disk", "radius": 0.05, "cells": [4, 32]},
             "material": {"law": "neo_hookean", "shear_modulus": 4.0e5, "thickness": 1.0e-3,
                          "density": 950},
