@@ -995,6 +995,11 @@ static int plan_boundaries(struct vl_peri_plan *p, const struct vl_scene *s, str
     free(mask);
     mask = NULL;
     VL_CHECK(vl_peri_bend_clamp_new(p, s, err));
+    for (size_t i = 0; p->bc_c != NULL && i < p->n; i++) {
+        int8_t *c = p->bc_c + 3 * i; /* the nodes a clamp's band added: held in every component */
+        if (p->bc_of[i] >= 0 && c[0] < 0 && c[1] < 0 && c[2] < 0)
+            c[0] = c[1] = c[2] = p->bc_of[i];
+    }
 cleanup:
     free(mask);
     return rc;

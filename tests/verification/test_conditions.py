@@ -37,6 +37,11 @@ component, on part of an edge, at a point, and point loads, for both models.
    fixed rim is a conflict naming both conditions.
 6. Peridynamic point load on a free plate: the load's reported force is the applied one and the
    balance holds to 1e-10 (the rounding bound of test_reactions_peri.py's check 3).
+7. A point condition on a node that a whole-edge condition already holds in place (both fixed,
+   which the conflict rule allows) moves the run onto the per-component paths without changing
+   what is held: every position, tension and velocity must be bitwise the same as without it
+   (a membrane; a peridynamic plate with a clamp, pressure, damping and a moving grip; one
+   undamped under gravity, the integrator's other path).
 
 Exit 0 pass, 1 fail, 77 skip."""
 import json
@@ -268,6 +273,46 @@ def peri_point(tmp):
           "force %s, balance %.3g" % (load, np.nanmax(bal)))
 
 
+def same_fields(h1, h2, names):
+    return all(np.array_equal(h1["/fields/" + n][...], h2["/fields/" + n][...]) for n in names)
+
+
+def redundant(tmp):
+    """A point condition on a node its whole-edge condition already holds in place changes
+    nothing: the per-component paths give the whole-edge paths' numbers bit for bit."""
+    spec = membrane(0.2, 16, [{"edge": "all", "type": "fixed"}], PRESSURE, 1e-10)
+    _, a = run(spec, tmp, "mem_plain")
+    spec["boundary"].append({"point": [0.2, 0.1], "type": "fixed", "components": ["z"]})
+    _, b = run(spec, tmp, "mem_redundant")
+    check("membrane: a redundant point condition changes no bit",
+          same_fields(a, b, ["position", "tension", "state"]), "positions, tensions, states")
+    clamp = {"model": "peridynamic",
+             "geometry": {"shape": "rectangle", "width": 0.03, "height": 0.01, "spacing": 0.001},
+             "material": {"law": "bond_based", "young": 1e9, "density": 1000,
+                          "thickness": 0.0005, "bending": True},
+             "loads": [{"type": "pressure", "value": 10}],
+             "boundary": [{"edge": "left", "type": "clamped", "depth": 0.0045},
+                          {"edge": "right", "type": "velocity", "value": [0.1, 0, 0],
+                           "depth": 0.002}],
+             "solver": {"end_time": 1e-05, "damping": 100},
+             "output": {"fields": ["position", "velocity"], "frames": 3}}
+    _, a = run(clamp, tmp, "peri_plain")
+    clamp["boundary"].append({"point": [0.0005, 0.0005], "type": "fixed", "components": ["x"]})
+    _, b = run(clamp, tmp, "peri_redundant")
+    check("peridynamic (clamp, pressure): a redundant point condition changes no bit",
+          same_fields(a, b, ["position", "velocity"]), "positions, velocities")
+    plain = peri_plate(0.03, 1e-3, [{"edge": "left", "type": "fixed", "depth": 0.002},
+                                    {"edge": "right", "type": "velocity", "value": [0.5, 0, 0],
+                                     "depth": 0.002}],
+                       [{"type": "gravity", "value": [0, 0, -9.81]}], end=2e-5)
+    _, a = run(plain, tmp, "peri_plain_gravity")
+    plain["boundary"].append({"point": [0.0015, 0.0105], "type": "fixed",
+                              "components": ["y", "z"]})
+    _, b = run(plain, tmp, "peri_redundant_gravity")
+    check("peridynamic (undamped, gravity): a redundant point condition changes no bit",
+          same_fields(a, b, ["position", "velocity"]), "positions, velocities")
+
+
 def main():
     if not os.access(SOLVE, os.X_OK):
         print("%s is not built" % SOLVE)
@@ -278,6 +323,7 @@ def main():
         half_plate(tmp)
         partial_edges(tmp)
         peri_point(tmp)
+        redundant(tmp)
     return 1 if fails else 0
 
 
