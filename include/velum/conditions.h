@@ -32,6 +32,10 @@ void vl_cond_read_bc(const json_t *b, struct vl_bc *B);
 /* Reads point and tolerance of a point load l into L. */
 void vl_cond_read_load(const json_t *l, struct vl_load *L);
 
+/* The components B prescribes, bit c for x, y, z (a condition made in code with components 0
+ * prescribes all three, as one read from a spec without the key). */
+unsigned vl_cond_components(const struct vl_bc *B);
+
 /* Whether B uses components, from/to or a point (the node-level conflict rule applies). */
 int vl_cond_partial(const struct vl_bc *B);
 

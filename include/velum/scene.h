@@ -156,7 +156,8 @@ struct vl_bc {
                         bending pairs see the plate's mirror image beyond it (docs/bending.md) */
     /* Where the condition acts and on what (velum/conditions.h resolves it on a grid or lattice;
      * docs/job-spec.md "Boundary"): */
-    unsigned components; /* prescribed components, bit c for x, y, z; 7 (all) by default */
+    unsigned components; /* prescribed components, bit c for x, y, z; 7 (all) by default, and 0
+                            reads as 7 (vl_cond_components) */
     int has_range;       /* from/to: only the part of the edge between range[0] and range[1] */
     double range[2];     /* rectangle: the coordinate along the edge (m); disk, annulus: the polar
                             angle (degrees), counter-clockwise from range[0] to range[1] */

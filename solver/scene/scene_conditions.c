@@ -53,9 +53,14 @@ void vl_cond_read_load(const json_t *l, struct vl_load *L)
     L->tolerance = num_or(l, "tolerance", 0.0);
 }
 
+unsigned vl_cond_components(const struct vl_bc *B)
+{
+    return B->components == 0u ? 7u : B->components;
+}
+
 int vl_cond_partial(const struct vl_bc *B)
 {
-    return B->components != 7u || B->has_range || B->at_point;
+    return vl_cond_components(B) != 7u || B->has_range || B->at_point;
 }
 
 int vl_cond_scene_partial(const struct vl_scene *s)
@@ -163,7 +168,7 @@ void vl_cond_check(struct vl_scene *s, struct vl_problems *p)
         struct vl_bc *B = &s->bcs[i];
         if (B->at_point)
             B->tolerance = default_tolerance(s, "boundary", i, B->tolerance);
-        if (B->components != 7u &&
+        if (vl_cond_components(B) != 7u &&
             !(B->type == VL_BC_FIXED || B->type == VL_BC_DISPLACE || B->type == VL_BC_VELOCITY)) {
             snprintf(ptr, sizeof ptr, "/boundary/%d/components", i);
             vl_problems_add(p, ptr, "components are for fixed, displace and velocity conditions "
@@ -171,7 +176,7 @@ void vl_cond_check(struct vl_scene *s, struct vl_problems *p)
         }
         const size_t nc = json_array_size(json_object_get(
             json_array_get(json_object_get(s->spec, "boundary"), (size_t)i), "components"));
-        if (nc > (size_t)__builtin_popcount(B->components)) {
+        if (nc > (size_t)__builtin_popcount(vl_cond_components(B))) {
             snprintf(ptr, sizeof ptr, "/boundary/%d/components", i);
             vl_problems_add(p, ptr, "a component is listed twice");
         }
@@ -280,7 +285,7 @@ static void claim(const struct vl_scene *s, int b, size_t i, const double *X, in
                   uint32_t *reported, struct vl_problems *probs)
 {
     for (int c = 0; c < 3; c++) {
-        if (!(s->bcs[b].components & (1u << c)))
+        if (!(vl_cond_components(&s->bcs[b]) & (1u << c)))
             continue;
         int16_t *o = &comp_of[3 * i + (size_t)c];
         if (*o >= 0 && *o != b && !may_override(s, *o, b)) {
