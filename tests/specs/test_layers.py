@@ -36,6 +36,7 @@ LAYERS = {
     "include/velum/scene.h": "spec",
     "include/velum/scene_limits.h": "spec",
     "include/velum/region.h": "spec",
+    "include/velum/conditions.h": "spec",
     "solver/scene/": "spec",
     "include/velum/material.h": "laws",
     "include/velum/law.h": "laws",
