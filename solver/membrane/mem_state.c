@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "velum/common.h"
+#include "velum/conditions.h"
 #include "velum/reactions.h"
 
 #include "mem_internal.h"
@@ -39,19 +40,19 @@ void mem_residual(struct mem *M, int bound)
             if (M->sq.ftau != NULL)
                 ri[d] += M->sq.ftau[3 * i + (size_t)d];
         }
-        if (M->ld.bc_of[i] >= 0) {
-            if (M->rx.support != NULL) {
-                for (int d = 0; d < 3; d++)
+        const int held = M->ld.bc_of[i] >= 0;
+        for (int d = 0; d < 3; d++) {
+            if (held && mem_held(M, i, d)) {
+                /* a prescribed component: its support force, and no residual */
+                if (M->rx.support != NULL)
                     M->rx.support[3 * i + (size_t)d] = -ri[d];
-            }
-            for (int d = 0; d < 3; d++) {
                 if (fabs(ri[d]) > react)
                     react = fabs(ri[d]);
                 ri[d] = 0;
+                continue;
             }
-            continue;
-        }
-        for (int d = 0; d < 3; d++) {
+            if (held && M->rx.support != NULL) /* a free component of a partly held node */
+                M->rx.support[3 * i + (size_t)d] = 0.0;
             double a = fabs(ri[d]);
             sum += a;
             if (a > rmax)
@@ -139,7 +140,8 @@ static int setup_arrays(struct mem *M, struct vl_error *err)
     size_t n3 = 3 * M->N;
     int dead = 0;
     for (int l = 0; l < s->n_loads; l++)
-        dead |= s->loads[l].type == VL_LOAD_TRACTION || s->loads[l].type == VL_LOAD_GRAVITY;
+        dead |= s->loads[l].type == VL_LOAD_TRACTION || s->loads[l].type == VL_LOAD_GRAVITY ||
+                s->loads[l].type == VL_LOAD_POINT;
     const int viscous = s->solver.damping == VL_DAMP_VISCOUS;
     const int thermal = s->temp.type != VL_TEMP_NONE;
     M->arrays = json_object();
@@ -220,6 +222,70 @@ static void region_boundaries(struct mem *M)
     }
 }
 
+/* Condition b's edge holds node i (velum/conditions.h): the grid's edge membership, or on a
+ * mesh's grid the nodes of the condition's named segment (on_seg, set by resolve_partial). */
+struct edge_ctx {
+    const struct mem *M;
+    const uint8_t *on_seg; /* n_bcs x N, NULL on structured grids */
+};
+
+static int on_edge(void *ctx, const struct vl_scene *s, int b, size_t i)
+{
+    const struct edge_ctx *e = ctx;
+    if (e->on_seg != NULL)
+        return e->on_seg[(size_t)b * e->M->N + i];
+    return (e->M->g.edge_mask[i] & (1u << s->bcs[b].edge)) != 0;
+}
+
+/* On a mesh's grid: which nodes lie on each condition's named segment ("all": every one). */
+static uint8_t *segment_nodes(const struct mem *M)
+{
+    const struct vl_scene *s = M->s;
+    const struct vl_mem_grid *g = &M->g;
+    uint8_t *on = vl_calloc((size_t)(s->n_bcs > 0 ? s->n_bcs : 1) * M->N, 1);
+    for (int b = 0; on != NULL && b < s->n_bcs; b++) {
+        for (size_t k = 0; k < g->n_segs; k++) {
+            if (s->bcs[b].segment != 0 && g->seg_name[k] != s->bcs[b].segment - 1)
+                continue;
+            on[(size_t)b * M->N + (size_t)g->segs[2 * k]] = 1;
+            on[(size_t)b * M->N + (size_t)g->segs[2 * k + 1]] = 1;
+        }
+    }
+    return on;
+}
+
+/* The conditions of each node component and the point loads' nodes (a scene with partial
+ * conditions or point loads); bc_of[i] is then the last condition holding any component. */
+static int resolve_partial(struct mem *M, struct vl_error *err)
+{
+    const struct vl_scene *s = M->s;
+    M->ld.bc_c = mem_take(M, "boundary_components", 3 * M->N, sizeof(int16_t));
+    if (M->ld.bc_c == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory for %zu nodes' conditions", M->N);
+    struct edge_ctx e = {M, NULL};
+    if (M->g.seg_name != NULL && (e.on_seg = segment_nodes(M)) == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory for %zu nodes' segments", M->N);
+    struct vl_problems probs;
+    vl_problems_init(&probs);
+    vl_cond_resolve(s, M->g.X, M->N, on_edge, &e, M->ld.bc_c, &probs);
+    free((void *)e.on_seg);
+    vl_cond_point_loads(s, M->g.X, M->N, M->ld.point_node, &probs);
+    for (size_t i = 0; i < M->N; i++) {
+        const int16_t *c = M->ld.bc_c + 3 * i;
+        M->ld.bc_of[i] = c[0] > c[1] ? (c[0] > c[2] ? c[0] : c[2]) : (c[1] > c[2] ? c[1] : c[2]);
+    }
+    return vl_cond_result(&probs, err);
+}
+
+/* Whether node i has all three components from condition b (a curved edge's arc needs it). */
+static int fully_held(const struct mem *M, size_t i, int16_t b)
+{
+    if (M->ld.bc_c == NULL)
+        return 1;
+    const int16_t *c = M->ld.bc_c + 3 * i;
+    return c[0] == b && c[1] == b && c[2] == b;
+}
+
 /* The boundary condition of each node; curved edges held by one condition along the whole
  * segment take their true geometry (vl_mem_grid_arcs; after the conduction solve, which keeps
  * the polygon). */
@@ -227,7 +293,11 @@ static int setup_boundaries(struct mem *M, struct vl_error *err)
 {
     int rc = VL_OK;
     const struct vl_scene *s = M->s;
-    if (M->g.seg_name != NULL) {
+    for (int l = 0; l < VL_MAX_LOADS; l++)
+        M->ld.point_node[l] = -1;
+    if (vl_cond_scene_partial(s)) {
+        VL_CHECK(resolve_partial(M, err));
+    } else if (M->g.seg_name != NULL) {
         region_boundaries(M);
     } else {
         for (size_t i = 0; i < M->N; i++) {
@@ -242,8 +312,9 @@ static int setup_boundaries(struct mem *M, struct vl_error *err)
     if (held == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu boundary segments", M->g.n_segs);
     for (size_t k = 0; k < M->g.n_segs; k++) {
-        int16_t ba = M->ld.bc_of[M->g.segs[2 * k]], bb = M->ld.bc_of[M->g.segs[2 * k + 1]];
-        held[k] = ba >= 0 && ba == bb;
+        const size_t a = (size_t)M->g.segs[2 * k], b = (size_t)M->g.segs[2 * k + 1];
+        int16_t ba = M->ld.bc_of[a], bb = M->ld.bc_of[b];
+        held[k] = ba >= 0 && ba == bb && fully_held(M, a, ba) && fully_held(M, b, ba);
     }
     rc = vl_mem_grid_arcs(&s->geom, held, &M->g, err);
     free(held);
@@ -316,6 +387,7 @@ void mem_teardown(struct mem *M)
     free(M->ms.kg);
     free(M->ms.rows_n);
     free(M->ld.bc_of);
+    free(M->ld.bc_c);
     free(M->ld.theta_target);
     free(M->ld.theta_node);
     free(M->ld.theta_q);
