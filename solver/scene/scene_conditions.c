@@ -91,6 +91,8 @@ double vl_cond_default_tolerance(const struct vl_scene *s)
         return 0.5 * (g->outer_radius - g->inner_radius) / n1;
     case VL_SHAPE_REGION:
         return 0.5 * g->region.size;
+    case VL_SHAPE_MESH: /* peridynamic only: returned above */
+        break;
     }
     return 0.0;
 }
@@ -112,6 +114,12 @@ static void check_range(const struct vl_scene *s, int i, struct vl_problems *p)
     const struct vl_geometry *g = &s->geom;
     char ptr[64];
     snprintf(ptr, sizeof ptr, "/boundary/%d/from", i);
+    if (g->shape == VL_SHAPE_MESH) {
+        vl_problems_add(p, ptr, "from/to are not available on an imported mesh's groups (their "
+                                "lines have no parameter): make the part a physical group of "
+                                "its own");
+        return;
+    }
     if (g->shape == VL_SHAPE_REGION) {
         if (B->segment <= 0) {
             vl_problems_add(p, ptr, "from/to are for one segment, not all");
