@@ -96,7 +96,9 @@ void vl_mem_validate(const struct vl_scene *s, struct vl_problems *probs)
     if (bytes > MEM_BYTES_LIMIT)
         vl_problems_add(probs, g->shape == VL_SHAPE_REGION ? "/geometry/size" : "/geometry/cells", "needs about %.1f GiB of memory; the limit is %.0f GiB",
                         bytes / (1024.0 * 1024 * 1024), MEM_BYTES_LIMIT / (1024.0 * 1024 * 1024));
-    if (probs->n == 0 && vl_cond_scene_partial(s))
+    /* a region's grid comes from gmsh, which validation does not run: its partial conditions
+     * and point loads are resolved when the run starts, with the same pointers */
+    if (probs->n == 0 && vl_cond_scene_partial(s) && g->shape != VL_SHAPE_REGION)
         check_conditions(s, probs);
     if (s->output.frames > 1 && s->output.frames - 1 > 100 * s->solver.load_steps && s->output.frames > 200)
         vl_problems_add(probs, "/output/frames", "more frames than useful load points");

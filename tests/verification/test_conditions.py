@@ -42,6 +42,18 @@ component, on part of an edge, at a point, and point loads, for both models.
    what is held: every position, tension and velocity must be bitwise the same as without it
    (a membrane; a peridynamic plate with a clamp, pressure, damping and a moving grip; one
    undamped under gravity, the integrator's other path).
+8. Rollers on a membrane region (a unit square meshed by gmsh): left x fixed, bottom y fixed,
+   the right edge displaced by 1 % in x only and the top by 0.5 % in y only, a point holding z at
+   the origin. The exact state is the homogeneous biaxial stretch (1.01, 1.005), taut in both
+   directions, which the cells represent exactly (the patch test): every node at u = (0.01 x,
+   0.005 y), so the rollers' nodes slide along their edges by exactly that much; the right
+   edge's reaction is the first Piola stress lambda_x S_xx times thickness times height, with
+   the SVK law's S = E/(1 - nu^2) (E_xx + nu E_yy, E_yy + nu E_xx), and the top's likewise.
+   (Uniaxial stretch would not do: with the top free, the relaxed energy leaves any lateral
+   contraction beyond the natural width free of cost.) Only the relaxation errs: the run at
+   tolerance 1e-12 must lie within the difference between the runs at 1e-10 and 1e-12 (that
+   difference is the 1e-10 run's error; the 1e-12 run's is about a hundredth of it), plus
+   rounding.
 
 Exit 0 pass, 1 fail, 77 skip."""
 import json
@@ -313,6 +325,47 @@ def redundant(tmp):
           same_fields(a, b, ["position", "velocity"]), "positions, velocities")
 
 
+def region_rollers(tmp):
+    young, nu, h, sx, sy = 8.0e8, 0.43, 2.0e-4, 0.01, 0.005
+    runs = []
+    for tol in (1e-10, 1e-12):
+        spec = {"model": "membrane",
+                "geometry": {"shape": "region", "size": 0.05,
+                             "outline": [{"name": "bottom", "to": [1, 0]},
+                                         {"name": "right", "to": [1, 1]},
+                                         {"name": "top", "to": [0, 1]},
+                                         {"name": "left", "to": [0, 0]}]},
+                "material": {"law": "saint_venant_kirchhoff", "young": young, "poisson": nu,
+                             "thickness": h},
+                "boundary": [{"edge": "left", "type": "fixed", "components": ["x"]},
+                             {"edge": "bottom", "type": "fixed", "components": ["y"]},
+                             {"edge": "right", "type": "displace", "value": [sx, 0, 0],
+                              "components": ["x"]},
+                             {"edge": "top", "type": "displace", "value": [0, sy, 0],
+                              "components": ["y"]},
+                             {"point": [0, 0], "type": "fixed", "components": ["z"]}],
+                "solver": {"tolerance": tol}, "output": {"frames": 1}}
+        rep, h5 = run(spec, tmp, "region_rollers_%g" % tol)
+        X, u = fields(h5)
+        exact = np.column_stack([sx * X[:, 0], sy * X[:, 1], 0 * X[:, 0]])
+        runs.append((u - exact, h5["/reactions/2/force"][-1][0], h5["/reactions/3/force"][-1][1],
+                     X))
+    exx, eyy = ((1 + sx) ** 2 - 1) / 2, ((1 + sy) ** 2 - 1) / 2
+    c = young / (1 - nu * nu)
+    fx, fy = (1 + sx) * c * (exx + nu * eyy) * h, (1 + sy) * c * (eyy + nu * exx) * h
+    X = runs[1][3]
+    slide = (np.abs(X[:, 0]) < 1e-12) | (np.abs(X[:, 1]) < 1e-12)
+    du = np.max(np.abs(runs[0][0] - runs[1][0])) + 1e-13 * sx
+    err = np.max(np.abs(runs[1][0]))
+    check("region rollers: the affine biaxial state, rollers sliding", err <= du and slide.sum() > 0,
+          "largest |u - u_exact| %.2e m, bound %.2e m (%d roller nodes)" % (err, du, slide.sum()))
+    for name, k, f in (("right", 1, fx), ("top", 2, fy)):
+        df = abs(runs[0][k] - runs[1][k]) + 1e-12 * f
+        ferr = abs(abs(runs[1][k]) - f)
+        check("region rollers: the %s edge's reaction" % name, ferr <= df,
+              "%.9e N vs exact %.9e N, error %.2e, bound %.2e" % (abs(runs[1][k]), f, ferr, df))
+
+
 def main():
     if not os.access(SOLVE, os.X_OK):
         print("%s is not built" % SOLVE)
@@ -324,6 +377,7 @@ def main():
         partial_edges(tmp)
         peri_point(tmp)
         redundant(tmp)
+        region_rollers(tmp)
     return 1 if fails else 0
 
 
