@@ -54,6 +54,7 @@ struct vl_geometry {
     double inner_radius, outer_radius; /* annulus */
     int cells[2];                     /* membrane: [n1, n2] */
     double spacing;                   /* peridynamic lattice spacing */
+    int splits;                       /* mesh, membrane: splits of every cell into four */
     int n_notches;
     struct vl_notch notches[VL_MAX_NOTCHES];
     struct vl_region region;          /* region: outline, holes, sizes (velum/region.h) */

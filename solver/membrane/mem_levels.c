@@ -7,16 +7,35 @@
 #include <string.h>
 
 #include "velum/common.h"
+#include "velum/mesh_shape.h"
 
 #include "mem_internal.h"
 
 #define GMSH_TIMEOUT 300.0 /* seconds gmsh may take on a region (less when the run has less) */
+
+/* The levels of an imported mesh: the mesh itself (split once into quadrilaterals if it has
+ * triangles) and `splits` levels split from it. */
+static int levels_mesh(struct mem *M, struct vl_error *err)
+{
+    int rc = VL_OK;
+    const struct vl_geometry *g = &M->s->geom;
+    M->lv = vl_calloc(1, sizeof *M->lv);
+    if (M->lv == NULL)
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
+    M->lv_owned = 1;
+    VL_CHECK(vl_mem_levels_build(&g->mesh->m, NULL, g->splits, M->lv, err));
+    M->level = M->lv->n - 1;
+cleanup:
+    return rc;
+}
 
 /* The region's meshes, on the fine level's first setup. */
 static int levels_setup(struct mem *M, struct vl_error *err)
 {
     int rc = VL_OK;
     const struct vl_scene *s = M->s;
+    if (s->geom.shape == VL_SHAPE_MESH)
+        return levels_mesh(M, err);
     double timeout = GMSH_TIMEOUT;
     if (s->solver.timeout > 0 && s->solver.timeout < timeout)
         timeout = s->solver.timeout;
@@ -35,10 +54,12 @@ int mem_grid_setup(struct mem *M, struct vl_error *err)
 {
     int rc = VL_OK;
     const struct vl_scene *s = M->s;
-    if (s->geom.shape != VL_SHAPE_REGION)
+    if (s->geom.shape != VL_SHAPE_REGION && s->geom.shape != VL_SHAPE_MESH)
         return vl_mem_grid_build(&s->geom, &M->g, err);
     if (M->lv == NULL)
         VL_CHECK(levels_setup(M, err));
+    if (s->geom.shape == VL_SHAPE_MESH) /* segment k of the grid: the mesh's group index */
+        return vl_mem_grid_from_mesh(&M->lv->mesh[M->level], NULL, 0, &M->g, err);
     const struct vl_region *r = &s->geom.region;
     const char *names[VL_REGION_MAX_SEGMENTS];
     for (int k = 0; k < r->n_segments; k++)

@@ -77,7 +77,7 @@ static void report_error(const struct mem *M, json_t *R)
 
 /* report.plan.mesh of a region: gmsh's time and .msh size, the cells of every level and the
  * bytes the levels' meshes hold (also in plan.arrays as "meshes"). */
-static json_t *plan_mesh(const struct vl_mem_levels *lv, json_int_t *bytes)
+static json_t *plan_mesh(const struct vl_mem_levels *lv, int imported, json_int_t *bytes)
 {
     json_t *cells = json_array();
     *bytes = 0;
@@ -90,7 +90,7 @@ static json_t *plan_mesh(const struct vl_mem_levels *lv, json_int_t *bytes)
         *bytes += (json_int_t)(m->n_nodes * (2 * sizeof(double) + (l > 0 ? sizeof(int32_t) : 0)) +
                                m->n_cells * 4 * sizeof(int32_t) + m->n_edges * 3 * sizeof(int32_t));
     }
-    return json_pack("{s:s, s:f, s:I, s:i, s:o, s:I}", "mesher", "gmsh", "gmsh_seconds",
+    return json_pack("{s:s, s:f, s:I, s:i, s:o, s:I}", "mesher", imported ? "imported" : "gmsh", "gmsh_seconds",
                      lv->gmsh_seconds, "msh_bytes", (json_int_t)lv->msh_bytes, "levels", lv->n,
                      "cells", cells, "bytes", *bytes);
 }
@@ -121,7 +121,7 @@ static void report_plan(const struct mem *M, json_t *R)
     json_t *mesh = NULL;
     if (M->lv != NULL) {
         json_int_t mb;
-        mesh = plan_mesh(M->lv, &mb);
+        mesh = plan_mesh(M->lv, M->s->geom.shape == VL_SHAPE_MESH, &mb);
         vl_jb_set(&M->run->jb, arrays, "meshes", json_integer(mb));
     }
     json_int_t bytes = 0;

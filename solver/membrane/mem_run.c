@@ -105,12 +105,15 @@ static void log_grid(const struct mem *M)
         vl_log_printf(M->run->log, "thermal: conduction field %.6g .. %.6g K, %d Newton iterations (%ld CG), relative residual %.3e",
                       M->ld.thermal.t_min, M->ld.thermal.t_max, M->ld.thermal.newton_iterations,
                       M->ld.thermal.cg_iterations, M->ld.thermal.residual);
-    if (M->lv != NULL)
+    if (M->lv != NULL && s->geom.shape == VL_SHAPE_REGION)
         vl_log_printf(M->run->log, "mesh: gmsh meshed the region in %.3f s (%zu bytes of .msh, %zu cells); %d nested levels",
                       M->lv->gmsh_seconds, M->lv->msh_bytes, M->lv->mesh[0].n_cells, M->lv->n);
+    else if (M->lv != NULL)
+        vl_log_printf(M->run->log, "mesh: the imported mesh as %zu quadrilaterals, %d nested levels",
+                      M->lv->mesh[0].n_cells, M->lv->n);
     vl_log_printf(M->run->log, "grid: %zu nodes, %zu cells (%s, %d x %d), law %s (%d layer%s), wrinkling %s",
                   M->N, M->g.n_cells, s->geom.shape == VL_SHAPE_RECTANGLE ? "rectangle" :
-                  s->geom.shape == VL_SHAPE_DISK ? "disk" : s->geom.shape == VL_SHAPE_REGION ? "region" : "annulus", s->geom.cells[0], s->geom.cells[1],
+                  s->geom.shape == VL_SHAPE_DISK ? "disk" : s->geom.shape == VL_SHAPE_REGION ? "region" : s->geom.shape == VL_SHAPE_MESH ? "mesh" : "annulus", s->geom.cells[0], s->geom.cells[1],
                   vl_law_name(s->mat.law), s->mat.n_layers, s->mat.n_layers == 1 ? "" : "s",
                   s->mat.wrinkling ? "on" : "off");
 }

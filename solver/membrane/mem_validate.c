@@ -8,6 +8,7 @@
 #include "velum/conditions.h"
 
 #include "velum/membrane.h"
+#include "velum/mesh_shape.h"
 #include "velum/run.h"
 
 #define MEM_BYTES_LIMIT (16.0 * 1024 * 1024 * 1024) /* a single membrane job's working set */
@@ -40,6 +41,13 @@ double vl_mem_bytes_estimate(const struct vl_geometry *g)
         /* the finer levels add a third to the finest; nodes about as many as cells */
         cells = region_cells(&g->region) * 4.0 / 3.0;
         nodes = cells;
+    } else if (g->shape == VL_SHAPE_MESH) {
+        /* an imported mesh split `splits` times (triangles into three quadrilaterals first);
+         * the coarser levels add a third */
+        const struct vl_mesh *m = g->mesh != NULL ? &g->mesh->m : NULL;
+        cells = m != NULL ? ((double)m->n_quad + 3.0 * (double)m->n_tri) * pow(4.0, g->splits) : 0;
+        cells *= 4.0 / 3.0;
+        nodes = cells + (m != NULL ? (double)m->n_nodes : 0);
     } else if (g->shape == VL_SHAPE_RECTANGLE) {
         nodes = (n1 + 1) * (n2 + 1);
         cells = n1 * n2;
@@ -94,11 +102,12 @@ void vl_mem_validate(const struct vl_scene *s, struct vl_problems *probs)
                         "%g is below what double precision can reach (1e-14)", s->solver.tolerance);
     double bytes = vl_mem_bytes_estimate(g);
     if (bytes > MEM_BYTES_LIMIT)
-        vl_problems_add(probs, g->shape == VL_SHAPE_REGION ? "/geometry/size" : "/geometry/cells", "needs about %.1f GiB of memory; the limit is %.0f GiB",
+        vl_problems_add(probs, g->shape == VL_SHAPE_REGION ? "/geometry/size" : g->shape == VL_SHAPE_MESH ? "/geometry/splits" : "/geometry/cells", "needs about %.1f GiB of memory; the limit is %.0f GiB",
                         bytes / (1024.0 * 1024 * 1024), MEM_BYTES_LIMIT / (1024.0 * 1024 * 1024));
     /* a region's grid comes from gmsh, which validation does not run: its partial conditions
      * and point loads are resolved when the run starts, with the same pointers */
-    if (probs->n == 0 && vl_cond_scene_partial(s) && g->shape != VL_SHAPE_REGION)
+    if (probs->n == 0 && vl_cond_scene_partial(s) && g->shape != VL_SHAPE_REGION &&
+        g->shape != VL_SHAPE_MESH)
         check_conditions(s, probs);
     if (s->output.frames > 1 && s->output.frames - 1 > 100 * s->solver.load_steps && s->output.frames > 200)
         vl_problems_add(probs, "/output/frames", "more frames than useful load points");

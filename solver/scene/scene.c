@@ -158,6 +158,7 @@ static void read_geometry(const json_t *g, struct vl_geometry *G)
     for (int i = 0; i < 2; i++)
         G->cells[i] = (int)clamp_count(json_number_value(json_array_get(cells, (size_t)i)), 0, INT_MAX);
     G->spacing = num(g, "spacing", 0);
+    G->splits = (int)num(g, "splits", 0);
     const json_t *notches = json_object_get(g, "notches");
     size_t i;
     const json_t *n;

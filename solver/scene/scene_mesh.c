@@ -6,6 +6,7 @@
  * problem at the JSON Pointer of what is wrong. */
 
 #include "scene_mesh.h"
+#include "velum/conditions.h"
 
 #include "velum/mesh_shape.h"
 
@@ -310,10 +311,14 @@ void vl_scene_mesh_check(struct vl_scene *s, struct vl_problems *p)
     char ptr[64];
     for (int i = 0; i < s->n_bcs; i++) {
         snprintf(ptr, sizeof ptr, "/boundary/%d/edge", i);
+        if (s->bcs[i].at_point)
+            continue; /* a node, not a group (velum/conditions.h) */
         const json_t *b = json_array_get(bcs, (size_t)i);
         int a = resolve(M, json_string_value(json_object_get(b, "edge")), ptr, p);
         s->bcs[i].segment = a;
         for (int j = 0; j < i && a >= 0; j++) {
+            if (vl_cond_partial(&s->bcs[i]) || vl_cond_partial(&s->bcs[j]))
+                continue; /* node by node where the grid or lattice is built */
             int o = s->bcs[j].segment;
             if (a == o || a == 0 || o == 0) { /* a group line in two groups is not seen here */
                 vl_problems_add(p, ptr, "%s %s %s, which already has a condition (/boundary/%d)",

@@ -9,7 +9,8 @@
 # hash-mismatch, bad files are 422 invalid-mesh naming what is wrong, a body over
 # max_mesh_bytes is 413, GET/HEAD find it (404 otherwise), POST
 # answers the hash, a read token may look but not upload (403); specs naming an unknown hash, a
-# file path, an unknown group, or a membrane on a mesh are 422 with the pointer; inline msh and
+# file path, an unknown group, or a membrane mesh split more than 5 times are 422 with the
+# pointer; a membrane job on the stored mesh runs; inline msh and
 # msh_base64 validate; a job on the stored mesh runs, its folder holds its own copy of the mesh,
 # and its result.h5 holds the clipped lattice: the nodes of velum-solve's built-in rectangle of
 # the same size, bitwise; the jobs of a sweep on it get their own copies and succeed; a mesh
@@ -176,13 +177,14 @@ submit "$TMP/group.json" -H "$A"
 expect_problem "a condition on a group the mesh lacks" 422
 names_pointer "unknown group" /boundary/0/edge
 cat >"$TMP/membrane.json" <<EOF
-{"model": "membrane", "geometry": {"shape": "mesh", "mesh": {"sha256": "$SHA"}},
+{"model": "membrane", "geometry": {"shape": "mesh", "mesh": {"sha256": "$SHA"}, "splits": 1},
  "material": {"law": "neo_hookean", "shear_modulus": 1e5, "thickness": 1e-4},
  "boundary": [{"edge": "all", "type": "fixed"}], "loads": [{"type": "pressure", "value": 10}]}
 EOF
-submit "$TMP/membrane.json" -H "$A"
-expect_problem "a membrane on a mesh" 422
-names_pointer "membrane on a mesh" /geometry/shape
+sed 's|"splits": 1|"splits": 6|' "$TMP/membrane.json" >"$TMP/membrane6.json"
+submit "$TMP/membrane6.json" -H "$A"
+expect_problem "a membrane on a mesh split more than 5 times" 422
+names_pointer "too many splits" /geometry/splits
 check "nothing bad was queued" [ "$(ls "$D/jobs" 2>/dev/null | wc -l)" = 0 ]
 spec "$(jq -Rs '{msh: .}' "$M/plate.msh")" >"$TMP/inline.json"
 req POST /v1/validate -H "$A" -H 'Content-Type: application/json' --data-binary "@$TMP/inline.json"
@@ -214,6 +216,17 @@ for k in ('mesh/reference', 'mesh/area', 'fields/position', 'fields/displacement
     assert numpy.array_equal(a[k][()], b[k][()]), k
 assert a['mesh/reference'].shape[0] == 800, a['mesh/reference'].shape
 " "$TMP/mesh.h5" "$TMP/rect/result.h5"
+# ---- a membrane job on the stored mesh: the mesh's cells, split once
+submit "$TMP/membrane.json" -H "$A"
+expect "submit a membrane job on the stored mesh" 202
+check "the membrane mesh job succeeds" wait_as_ok "$JOB"
+req GET "/v1/jobs/$JOB/result" -H "$R"
+cp "$TMP/body" "$TMP/mem.h5"
+check "its result holds quadrilateral cells" /usr/bin/python3 -c "
+import h5py, sys
+cells = h5py.File(sys.argv[1])['mesh/cells'].shape
+assert cells[1] == 4 and cells[0] >= 16, cells
+" "$TMP/mem.h5"
 # ---- a sweep over the stored mesh: every job gets its own copy
 jq -n --slurpfile b "$TMP/job.json" '{name: "mesh sweep", base: $b[0],
     parameters: [{pointer: "/material/young", values: [2.0e9, 3.0e9]}]}' >"$TMP/sweep.json"
