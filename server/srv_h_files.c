@@ -108,19 +108,138 @@ static enum MHD_Result h_files(struct srv_req *r, struct MHD_Connection *c)
     for (size_t i = 0; i < N_FILE_KINDS; i++) {
         struct stat st;
         int fd = open_job_file(r->h, j->id, file_kinds[i].name, &st);
-        if (fd < 0)
-            continue;
         char hex[65];
-        int ok = file_sha(r->h, j->id, file_kinds[i].name, fd, &st, hex) == 0;
-        close(fd);
-        if (!ok)
-            continue; /* a file that shrank while hashed (a log being rewritten) */
+        if (fd >= 0) {
+            int ok = file_sha(r->h, j->id, file_kinds[i].name, fd, &st, hex) == 0;
+            close(fd);
+            if (!ok)
+                continue; /* a file that shrank while hashed (a log being rewritten) */
+        } else if (strcmp(file_kinds[i].name, "spec.json") == 0 && j->spec_json != NULL) {
+            /* spec.json before the claim makes the folder: the row's spec */
+            snprintf(hex, sizeof hex, "%.64s", j->spec_sha256);
+            st.st_size = (off_t)strlen(j->spec_json);
+        } else {
+            continue;
+        }
         json_array_append_new(arr, json_pack("{s:s, s:I, s:s, s:s}", "name", file_kinds[i].name,
                                              "size", (json_int_t)st.st_size, "sha256", hex,
                                              "content_type", file_kinds[i].ctype));
     }
     srv_job_free(j);
     return srv_send_json(r, c, 200, json_pack("{s:o}", "files", arr));
+}
+
+/* What a file download sends: an open file (fd >= 0) or a buffer, with its validators. */
+struct content {
+    int fd;
+    char *buf; /* when fd < 0: the bytes (owned by the caller) */
+    uint64_t size;
+    time_t mtime;
+    char etag[96];
+};
+
+/* spec.json of a job that no worker has claimed yet: the job folder is made at claim, so the
+ * spec is the row's (the bytes submitted, hash spec_sha256). Returns 1 and fills *out (a copy
+ * of the spec in out->buf), or 0 when name is another file or there is no spec. */
+static int spec_from_row(const struct srv_job *j, const char *name, struct content *out)
+{
+    if (strcmp(name, "spec.json") != 0 || j->spec_json == NULL)
+        return 0;
+    size_t n = strlen(j->spec_json);
+    out->fd = -1;
+    out->buf = malloc(n + 1);
+    if (out->buf == NULL)
+        return 0;
+    memcpy(out->buf, j->spec_json, n + 1);
+    out->size = n;
+    out->mtime = (time_t)(j->created_ms / 1000);
+    snprintf(out->etag, sizeof out->etag, "\"%.64s\"", j->spec_sha256);
+    return 1;
+}
+
+/* The response of a download with body b: 304 on a matching If-None-Match, 206 for a
+ * satisfiable Range, 416 for one past the end, else 200. Closes b->fd when it is not sent. */
+static enum MHD_Result send_content(struct srv_req *r, struct MHD_Connection *c,
+                                    const struct file_kind *k, const char *name,
+                                    const struct content *b)
+{
+    uint64_t size = b->size;
+    const char *etag = b->etag;
+    int fd = b->fd;
+    char lm[SRV_HTTP_DATE_LEN];
+    srv_http_date(b->mtime, lm);
+    const char *inm = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "If-None-Match");
+    if (srv_etag_match_weak(inm, etag)) {
+        if (fd >= 0)
+            close(fd);
+        struct MHD_Response *resp =
+            MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
+        if (resp != NULL) {
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_LAST_MODIFIED, lm);
+        }
+        return srv_respond(r, c, 304, resp);
+    }
+    const char *range = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Range");
+    const char *ifr = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "If-Range");
+    uint64_t a = 0, z = 0;
+    enum srv_range_result rr = SRV_RANGE_NONE;
+    if (range != NULL && srv_if_range_ok(ifr, etag, b->mtime))
+        rr = srv_range_parse(range, size, &a, &z);
+    struct MHD_Response *resp = NULL;
+    unsigned status = 200;
+    char cr[96];
+    if (rr == SRV_RANGE_UNSATISFIABLE) {
+        if (fd >= 0)
+            close(fd);
+        json_t *o = json_pack("{s:s, s:s, s:i, s:s}", "type",
+                              SRV_PROBLEM_BASE "range-not-satisfiable", "title",
+                              "Range not satisfiable", "status", 416, "detail",
+                              "the requested range starts past the end of the file");
+        resp = srv_json_response(o, "application/problem+json");
+        snprintf(cr, sizeof cr, "bytes */%llu", (unsigned long long)size);
+        if (resp != NULL) {
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_RANGE, cr);
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_ACCEPT_RANGES, "bytes");
+        }
+        return srv_respond(r, c, 416, resp);
+    }
+    if (size == 0) {
+        if (fd >= 0)
+            close(fd);
+        resp = MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
+    } else if (rr == SRV_RANGE_OK) {
+        status = 206;
+        if (fd >= 0)
+            resp = MHD_create_response_from_fd_at_offset64(z - a + 1, fd, a);
+        else
+            resp = MHD_create_response_from_buffer(z - a + 1, b->buf + a, MHD_RESPMEM_MUST_COPY);
+        snprintf(cr, sizeof cr, "bytes %llu-%llu/%llu", (unsigned long long)a,
+                 (unsigned long long)z, (unsigned long long)size);
+        if (resp != NULL)
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_RANGE, cr);
+        else if (fd >= 0)
+            close(fd);
+    } else if (fd >= 0) {
+        resp = MHD_create_response_from_fd64(size, fd);
+        if (resp == NULL)
+            close(fd);
+    } else {
+        resp = MHD_create_response_from_buffer(size, b->buf, MHD_RESPMEM_MUST_COPY);
+    }
+    if (resp == NULL)
+        return MHD_NO;
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, k->ctype);
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_ACCEPT_RANGES, "bytes");
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_LAST_MODIFIED, lm);
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache");
+    if (strcmp(name, "result.h5") == 0) {
+        char cd[192];
+        snprintf(cd, sizeof cd, "attachment; filename=\"%s.h5\"", r->m.id);
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_DISPOSITION, cd);
+    }
+    return srv_respond(r, c, status, resp);
 }
 
 /* GET|HEAD of one of the job's files; need_success: only once the job succeeded (result,
@@ -145,8 +264,16 @@ static enum MHD_Result send_file(struct srv_req *r, struct MHD_Connection *c, co
         return ret;
     }
     struct stat st;
-    int fd = open_job_file(r->h, j->id, name, &st);
-    if (fd < 0) {
+    struct content body = {.fd = open_job_file(r->h, j->id, name, &st)};
+    if (body.fd >= 0) {
+        body.size = (uint64_t)st.st_size;
+        body.mtime = st.st_mtim.tv_sec;
+        snprintf(body.etag, sizeof body.etag, "\"%llx-%llx-%llx\"",
+                 (unsigned long long)st.st_ino, (unsigned long long)body.size,
+                 (unsigned long long)mtime_ns(&st));
+    } else if (spec_from_row(j, name, &body)) {
+        /* not claimed yet: no folder, the row's spec (copied into body) is the file */
+    } else {
         if (strcmp(name, "log.txt") == 0) {
             /* Nothing written yet: an empty log, not an error. */
             struct MHD_Response *resp = srv_text_response("", 0, k->ctype);
@@ -164,75 +291,9 @@ static enum MHD_Result send_file(struct srv_req *r, struct MHD_Connection *c, co
         return ret;
     }
     srv_job_free(j);
-    uint64_t size = (uint64_t)st.st_size;
-    char etag[96], lm[SRV_HTTP_DATE_LEN];
-    snprintf(etag, sizeof etag, "\"%llx-%llx-%llx\"", (unsigned long long)st.st_ino,
-             (unsigned long long)size, (unsigned long long)mtime_ns(&st));
-    srv_http_date(st.st_mtim.tv_sec, lm);
-    const char *inm = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "If-None-Match");
-    if (srv_etag_match_weak(inm, etag)) {
-        close(fd);
-        struct MHD_Response *resp =
-            MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
-        if (resp != NULL) {
-            MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
-            MHD_add_response_header(resp, MHD_HTTP_HEADER_LAST_MODIFIED, lm);
-        }
-        return srv_respond(r, c, 304, resp);
-    }
-    const char *range = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Range");
-    const char *ifr = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "If-Range");
-    uint64_t a = 0, b = 0;
-    enum srv_range_result rr = SRV_RANGE_NONE;
-    if (range != NULL && srv_if_range_ok(ifr, etag, st.st_mtim.tv_sec))
-        rr = srv_range_parse(range, size, &a, &b);
-    struct MHD_Response *resp = NULL;
-    unsigned status = 200;
-    char cr[96];
-    if (rr == SRV_RANGE_UNSATISFIABLE) {
-        close(fd);
-        json_t *o = json_pack("{s:s, s:s, s:i, s:s}", "type",
-                              SRV_PROBLEM_BASE "range-not-satisfiable", "title",
-                              "Range not satisfiable", "status", 416, "detail",
-                              "the requested range starts past the end of the file");
-        resp = srv_json_response(o, "application/problem+json");
-        snprintf(cr, sizeof cr, "bytes */%llu", (unsigned long long)size);
-        if (resp != NULL) {
-            MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_RANGE, cr);
-            MHD_add_response_header(resp, MHD_HTTP_HEADER_ACCEPT_RANGES, "bytes");
-        }
-        return srv_respond(r, c, 416, resp);
-    }
-    if (size == 0) {
-        close(fd);
-        resp = MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
-    } else if (rr == SRV_RANGE_OK) {
-        status = 206;
-        resp = MHD_create_response_from_fd_at_offset64(b - a + 1, fd, a);
-        snprintf(cr, sizeof cr, "bytes %llu-%llu/%llu", (unsigned long long)a,
-                 (unsigned long long)b, (unsigned long long)size);
-        if (resp != NULL)
-            MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_RANGE, cr);
-        else
-            close(fd);
-    } else {
-        resp = MHD_create_response_from_fd64(size, fd);
-        if (resp == NULL)
-            close(fd);
-    }
-    if (resp == NULL)
-        return MHD_NO;
-    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, k->ctype);
-    MHD_add_response_header(resp, MHD_HTTP_HEADER_ACCEPT_RANGES, "bytes");
-    MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
-    MHD_add_response_header(resp, MHD_HTTP_HEADER_LAST_MODIFIED, lm);
-    MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache");
-    if (strcmp(name, "result.h5") == 0) {
-        char cd[192];
-        snprintf(cd, sizeof cd, "attachment; filename=\"%s.h5\"", r->m.id);
-        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_DISPOSITION, cd);
-    }
-    return srv_respond(r, c, status, resp);
+    ret = send_content(r, c, k, name, &body);
+    free(body.buf);
+    return ret;
 }
 
 /* GET /v1/jobs/{id}/history?format=csv: the history table the solver wrote as history.csv

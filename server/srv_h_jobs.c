@@ -351,8 +351,6 @@ static enum MHD_Result h_submit(struct srv_req *r, struct MHD_Connection *c)
     enum MHD_Result ret = MHD_NO;
     struct vl_scene *sc = NULL;
     struct srv_job *j = NULL;
-    char dir[SRV_PATH_BYTES];
-    int made_dir = 0;
     if (atomic_load(&app->draining)) {
         atomic_fetch_add(&app->m->rejected_draining, 1);
         return srv_problem_retry(r, c, "draining", "The service is shutting down", NULL,
@@ -394,27 +392,13 @@ static enum MHD_Result h_submit(struct srv_req *r, struct MHD_Connection *c)
         ret = srv_server_error(r, c, "id generation", NULL);
         goto done;
     }
-    struct vl_error ferr = {0};
-    if (srv_fmt(dir, sizeof dir, "%s/%s", r->h->jobs_dir, id) != 0 || mkdir(dir, 0755) != 0) {
-        VL_FAIL(&ferr, VL_EIO, "cannot create the job folder %s/%s: %s", r->h->jobs_dir, id,
-                strerror(errno));
-        ret = srv_server_error(r, c, "job folder", &ferr);
-        goto done;
-    }
-    made_dir = 1;
-    /* not fsynced: the database holds the spec, and the supervisor rewrites a missing or
-     * different spec.json (durably) before it starts the job */
-    if (vl_file_write(dir, "spec.json", r->body, r->len, 0, &ferr) != VL_OK) {
-        vl_error_frame(&ferr, VL_EIO, __func__, __LINE__);
-        ret = srv_server_error(r, c, "spec.json", &ferr);
-        goto done;
-    }
-    /* Hand the insert to the writer and suspend the connection instead of parking this
+    /* No job folder yet: the row holds the spec, durable with its group's commit, and the
+     * supervisor makes the folder and its spec.json when it claims the job (ensure_spec).
+     * Hand the insert to the writer and suspend the connection instead of parking this
      * HTTP thread: every submission in flight joins the same group commit, and the thread
      * serves other connections meanwhile. submit_committed() resumes it; MHD then calls
      * on_request again, which answers in h_submit_end() (r->resume). */
     snprintf(r->id, sizeof r->id, "%s", id);
-    snprintf(r->dir, sizeof r->dir, "%s", dir);
     if (key != NULL && (r->key = strdup(key)) == NULL) {
         ret = srv_server_error(r, c, "submit", NULL);
         goto done;
@@ -438,8 +422,6 @@ static enum MHD_Result h_submit(struct srv_req *r, struct MHD_Connection *c)
     ret = srv_server_error(r, c, "submit", &err);
     goto done;
 done:
-    if (made_dir)
-        srv_rmtree(dir);
     srv_job_free(j);
     vl_scene_free(sc);
     return ret;
@@ -469,7 +451,6 @@ static enum MHD_Result h_submit_end(struct srv_req *r, struct MHD_Connection *c)
     struct vl_error err = {0};
     char existing[SRV_ID_LEN + 1] = "";
     const char *id = r->id;
-    int made_dir = 1;
     int rc = srv_queue_submit_end(app->q, r->ticket, existing, &err);
     r->ticket = NULL;
     vl_scene_free(r->sc);
@@ -510,7 +491,6 @@ static enum MHD_Result h_submit_end(struct srv_req *r, struct MHD_Connection *c)
         ret = srv_server_error(r, c, "submit", &err);
         goto done;
     }
-    made_dir = 0;
     atomic_fetch_add(&app->m->submitted, 1);
     srv_supervisor_wake(app->sup);
     rc = srv_queue_get(app->q, id, &j, &err);
@@ -527,8 +507,6 @@ replay:
 conflict:
     ret = answer_existing(r, c, existing, 1, &j);
 done:
-    if (made_dir)
-        srv_rmtree(r->dir);
     srv_job_free(j);
     return ret;
 }

@@ -76,7 +76,6 @@ struct srv_req {
     char *key;
     char id[SRV_ID_LEN + 1];
     char sha[65]; /* the body's SHA-256: the writer reads it after the submit handler returned */
-    char dir[SRV_PATH_BYTES];
 };
 
 /* ---- responses (srv_http.c) ---- */

@@ -482,11 +482,10 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **ctx,
         return;
     if (r->ticket != NULL) {
         /* closed while its submission was in flight (the daemon stopping): wait for the
-         * writer; a committed job stays queued, a failed one leaves no folder */
+         * writer; a committed job stays queued (its folder is made at claim) */
         char existing[SRV_ID_LEN + 1];
         struct vl_error err = {0};
-        if (srv_queue_submit_end(h->app->q, r->ticket, existing, &err) != VL_OK)
-            srv_rmtree(r->dir);
+        (void)srv_queue_submit_end(h->app->q, r->ticket, existing, &err);
     }
     vl_scene_free(r->sc);
     free(r->key);

@@ -194,8 +194,9 @@ void srv_supervisor_cancel(struct srv_supervisor *s, const char *id)
     srv_supervisor_wake(s);
 }
 
-/* Makes sure JOBDIR/spec.json holds exactly the queued spec (it was written before the job
- * was queued without an fsync; the database copy is the durable one). */
+/* Makes sure JOBDIR/spec.json holds exactly the queued spec. A submission makes no folder (the
+ * row's copy of the spec is the durable one), so the first claim makes the folder and writes
+ * the file; a later attempt finds it and checks it against the row's hash. */
 static int ensure_spec(const char *dir, const struct srv_job *j)
 {
     char path[SRV_PATH_BYTES + 32];
@@ -209,10 +210,14 @@ static int ensure_spec(const char *dir, const struct srv_job *j)
         free(text);
         if (strcmp(sha, j->spec_sha256) == 0)
             return 0;
+        srv_warn("spec_rewritten", "id=%s note=\"spec.json differed from the queued spec\"",
+                 j->id);
+    } else if (errno != ENOENT) {
+        srv_warn("spec_rewritten", "id=%s note=\"spec.json was unreadable: %s\"", j->id,
+                 strerror(errno));
     }
     if (srv_mkdirs(dir) != 0)
         return -1;
-    srv_warn("spec_rewritten", "id=%s note=\"spec.json was missing or different\"", j->id);
     return srv_write_file(dir, "spec.json", j->spec_json, strlen(j->spec_json), 1);
 }
 

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: MIT
 # test_api_basic.sh: every endpoint and status code of docs/api.md that does not need
 # a long job: service endpoints, validation (200/400/413/415/422), submission (202, Location,
-# spec.json on disk), idempotent replay and conflict, 405 with Allow, 404 for unknown paths,
+# spec.json served), idempotent replay and conflict, 405 with Allow, 404 for unknown paths,
 # ids and traversal attempts, listing with keyset pagination and filters (400 on bad
 # parameters), weak ETag / 304, the finished job's files (sha256 checked against the bytes
 # downloaded), result downloads (200, 206, 416, If-Range, HEAD, strong ETag, Last-Modified),
@@ -52,12 +52,16 @@ Q1=$JOB
 check "Location header" [ "$(hdr Location)" = "/v1/jobs/$Q1" ]
 check "submitted job is queued" [ "$(jf .state)" = queued ]
 check "id is 26 base32 characters" sh -c "echo $Q1 | grep -Eq '^[a-z2-7]{26}$'"
-check "spec.json written before queueing" cmp -s "$D/jobs/$Q1/spec.json" "$SPECS/quick.json"
 check "links" [ "$(jf .links.result)" = "/v1/jobs/$Q1/result" ]
 check "spec_sha256 is the body's" [ "$(jf .spec_sha256)" = "$(sha256sum "$SPECS/quick.json" | cut -d' ' -f1)" ]
 submit "$SPECS/invalid.json"
 expect_problem "submit invalid spec" 422
-check "an invalid spec is never queued" [ "$(ls "$D/jobs" | wc -l)" = 1 ]
+req GET "/v1/jobs/$Q1/files/spec.json"
+expect "spec.json" 200
+check "spec.json is the body submitted" cmp -s "$TMP/body" "$SPECS/quick.json"
+req GET /v1/jobs
+check "an invalid spec is never queued" [ "$(jq '.jobs | length' "$TMP/body")" = 1 ]
+check "no folder but the valid job's" [ "$(ls "$D/jobs" | grep -vc "^$Q1\$")" = 0 ]
 req POST /v1/jobs -H 'Content-Type: application/json' --data-binary '[1,2'
 expect_problem "submit bad JSON" 400
 req POST /v1/jobs -H 'Content-Type: application/xml' --data-binary '<spec/>'
@@ -132,6 +136,7 @@ expect "stale If-None-Match" 200
 req GET "/v1/jobs/$Q1/files"
 expect "files" 200
 cp "$TMP/body" "$TMP/files.json"
+check "the claim wrote spec.json into the job folder" cmp -s "$D/jobs/$Q1/spec.json" "$SPECS/quick.json"
 for n in spec.json log.txt report.json result.h5 result.xdmf; do
     check "files lists $n" [ "$(jq --arg n $n '[.files[] | select(.name == $n)] | length' "$TMP/files.json")" = 1 ]
 done

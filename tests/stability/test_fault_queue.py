@@ -16,7 +16,7 @@ one at that site fail, as a full disk or a dying disk stays so) and the test che
     failure hit its start (opening or recovering the database); no signal; when the fault
     fired, the log has a db_error line with the message and its trace ("srv_sql_...:N <- ...");
   - no lost job: after a restart without faults, every submission that was answered 202 is
-    there (GET 200, its spec.json on disk), and so are the seed's two jobs;
+    there (GET 200, its spec.json served), and so are the seed's two jobs;
   - the database is whole: PRAGMA integrity_check answers ok (after the faulty run, before the
     restart);
   - no leak: valgrind memcheck (definite and indirect leaks, invalid accesses) on velumd for the
@@ -194,8 +194,8 @@ def verify(run_dir, seed_ids, accepted, tag, fails):
         if st != 200:
             fails.append("%s: job %s (%s) answered %d after the restart"
                          % (tag, i, "seed" if i in seed_ids else "202", st))
-        elif i in accepted and not os.path.exists(os.path.join(run_dir, "jobs", i, "spec.json")):
-            fails.append("%s: job %s has no spec.json" % (tag, i))
+        elif i in accepted and d.req("GET", "/v1/jobs/%s/files/spec.json" % i)[2] != QUICK:
+            fails.append("%s: job %s does not serve its spec.json" % (tag, i))
     if d.stop() != 0:
         fails.append("%s: the clean velumd after the faulty run did not stop cleanly" % tag)
 

@@ -7,8 +7,8 @@
    every id that got a 202 is listed by GET /v1/jobs; the database passes integrity_check.
 2. kill -9 of velumd during a burst of submissions from wrk at 64 connections (the rate of
    bench/service.sh), three times on one data folder; wrk's Lua script records the id of every
-   202: each is there after the restart (listed, GET 200, spec.json on disk); jobs lost must
-   be 0.
+   202: each is there after the restart (listed, GET 200, its spec in its committed row, byte
+   for byte, and served as files/spec.json); jobs lost must be 0.
 3. 500 slow or idle connections (half send an unfinished header and trickle bytes, half send
    nothing) from ten other loopback addresses (the per-address limit is 256): GET /health from
    127.0.0.1 keeps being answered within its 5 s client timeout, and the silent ones are closed
@@ -184,8 +184,9 @@ def part_burst():
           "%d missing" % len(missing))
     check("no job that was refused exists", len(listed) == len(ids), (len(listed), len(ids)))
     folders = set(os.listdir(os.path.join(d.data, "jobs")))
-    check("one job folder per accepted job", folders == set(ids),
-          (len(folders), len(ids)))
+    # a folder is made when a worker claims its job: none for a refused submission
+    check("job folders only for accepted jobs", folders <= set(ids),
+          (len(folders - set(ids)), len(ids)))
     d.stop()
     db = sqlite3.connect(os.path.join(d.data, "velum.db"))
     check("integrity_check ok", db.execute("PRAGMA integrity_check").fetchone()[0] == "ok")
@@ -217,6 +218,24 @@ end
 """
 
 
+def spec_lost(d, data, ids):
+    """The ids among ids whose committed row does not hold the submitted spec byte for byte
+    (a submission makes no job folder: the row is the spec's durable copy), plus those of a
+    sample whose files/spec.json is not that spec."""
+    db = sqlite3.connect("file:%s?mode=ro" % os.path.join(data, "velum.db"), uri=True,
+                         timeout=30)
+    try:
+        rows = dict(db.execute("SELECT id, spec_json FROM jobs").fetchall())
+    finally:
+        db.close()
+    want = QUICK.decode()
+    bad = [i for i in ids if rows.get(i) != want]
+    for i in ids[:10] + ids[-10:]:
+        if d.req("GET", "/v1/jobs/%s/files/spec.json" % i)[2] != QUICK:
+            bad.append(i + " (files/spec.json)")
+    return bad
+
+
 def part_kill9():
     print("# 2. kill -9 of velumd during a burst at 64 connections (wrk), three times")
     data = os.path.join(TMP, "kill9")
@@ -246,7 +265,7 @@ def part_kill9():
         listed = d.list_ids()
         lost = [i for i in ids if i not in listed]
         gone = [i for i in lost[:20] + ids[-20:] if d.req("GET", "/v1/jobs/" + i)[0] != 200]
-        nospec = [i for i in ids if not os.path.exists(os.path.join(data, "jobs", i, "spec.json"))]
+        nospec = spec_lost(d, data, ids)
         print("   round %d: %d accepted (202) in the %.1f s before the kill, %.0f/s; %d lost"
               % (rnd + 1, len(ids), dt, len(ids) / dt, len(lost)))
         check("round %d: wrk ran (%s)" % (rnd + 1, out.strip().splitlines()[-1][:60]
@@ -254,7 +273,8 @@ def part_kill9():
               w.returncode == 0 and len(ids) > 0, out[-300:])
         check("round %d: every 202 survives the restart" % (rnd + 1), not lost and not gone,
               (len(lost), len(gone)))
-        check("round %d: every 202 has its spec.json" % (rnd + 1), not nospec, len(nospec))
+        check("round %d: every 202 has its spec (row and files/spec.json)" % (rnd + 1), not nospec,
+              nospec[:5])
         check("round %d: no job from before is gone" % (rnd + 1), before <= listed,
               len(before - listed))
         lost_total += len(lost)
@@ -394,7 +414,7 @@ def part_busy():
     listed = d.list_ids()
     check("exactly the accepted jobs exist", listed == set(ids), (len(listed), len(ids)))
     folders = set(os.listdir(os.path.join(d.data, "jobs")))
-    check("no job folder left by the refused submission", folders == set(ids), folders - set(ids))
+    check("no job folder left by the refused submission", folders <= set(ids), folders - set(ids))
     d.stop()
     out = open(d.data + ".log").read()
     check("the daemon logged the busy database", "event=db_busy" in out)
