@@ -7,14 +7,34 @@
 #include "jschema.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #define JS_MAX_DEPTH 64
 
+/* The keywords of one subschema, looked up once. */
+struct kw {
+    const json_t *node; /* the subschema (the key of the table) */
+    const json_t *xmsg, *ref, *ref_target, *type, *enum_, *konst, *dflt;
+    const json_t *minimum, *xminimum, *maximum, *xmaximum;
+    const json_t *min_items, *max_items, *min_length, *max_length;
+    const json_t *props, *req, *addl, *items;
+    const json_t *all_of, *any_of, *one_of, *not_, *if_, *then_, *else_;
+};
+
+/* A compiled schema: the keywords of every object of the document, in an open-addressing table
+ * keyed by the object's address (the document is immutable while the table lives). */
+struct vl_jschema {
+    const json_t *root;
+    size_t mask; /* slots - 1, a power of two minus one */
+    struct kw *slots;
+};
+
 struct js {
     const json_t *root;
+    const struct vl_jschema *tab; /* NULL: look the keywords up at each visit */
     struct vl_problems *probs;
     int depth;
 };
@@ -62,6 +82,122 @@ static const json_t *resolve_ref(const json_t *root, const char *ref)
             return NULL;
     }
     return node;
+}
+
+/* The keywords of schema, looked up in the object itself. */
+static void kw_fill(struct kw *k, const json_t *root, const json_t *schema)
+{
+    memset(k, 0, sizeof *k);
+    k->node = schema;
+    k->xmsg = json_object_get(schema, "x-message");
+    k->ref = json_object_get(schema, "$ref");
+    if (json_is_string(k->ref))
+        k->ref_target = resolve_ref(root, json_string_value(k->ref));
+    k->type = json_object_get(schema, "type");
+    k->enum_ = json_object_get(schema, "enum");
+    k->konst = json_object_get(schema, "const");
+    k->dflt = json_object_get(schema, "default");
+    k->minimum = json_object_get(schema, "minimum");
+    k->xminimum = json_object_get(schema, "exclusiveMinimum");
+    k->maximum = json_object_get(schema, "maximum");
+    k->xmaximum = json_object_get(schema, "exclusiveMaximum");
+    k->min_items = json_object_get(schema, "minItems");
+    k->max_items = json_object_get(schema, "maxItems");
+    k->min_length = json_object_get(schema, "minLength");
+    k->max_length = json_object_get(schema, "maxLength");
+    k->props = json_object_get(schema, "properties");
+    k->req = json_object_get(schema, "required");
+    k->addl = json_object_get(schema, "additionalProperties");
+    k->items = json_object_get(schema, "items");
+    k->all_of = json_object_get(schema, "allOf");
+    k->any_of = json_object_get(schema, "anyOf");
+    k->one_of = json_object_get(schema, "oneOf");
+    k->not_ = json_object_get(schema, "not");
+    k->if_ = json_object_get(schema, "if");
+    k->then_ = json_object_get(schema, "then");
+    k->else_ = json_object_get(schema, "else");
+}
+
+static size_t kw_hash(const json_t *p, size_t mask)
+{
+    return (size_t)(((uint64_t)(uintptr_t)p * 0x9E3779B97F4A7C15ull) >> 29) & mask;
+}
+
+/* The keywords of schema: from the compiled table when schema is one of its objects, else
+ * looked up now into *tmp. */
+static const struct kw *kw_of(const struct js *c, const json_t *schema, struct kw *tmp)
+{
+    const struct vl_jschema *t = c->tab;
+    if (t != NULL) {
+        for (size_t h = kw_hash(schema, t->mask);; h = (h + 1) & t->mask) {
+            if (t->slots[h].node == schema)
+                return &t->slots[h];
+            if (t->slots[h].node == NULL)
+                break;
+        }
+    }
+    kw_fill(tmp, c->root, schema);
+    return tmp;
+}
+
+static size_t count_objects(const json_t *v)
+{
+    size_t n = 0, i;
+    const char *key;
+    const json_t *e;
+    if (json_is_object(v)) {
+        n++;
+        json_object_foreach((json_t *)v, key, e)
+            n += count_objects(e);
+    } else if (json_is_array(v)) {
+        json_array_foreach(v, i, e)
+            n += count_objects(e);
+    }
+    return n;
+}
+
+static void insert_objects(struct vl_jschema *t, const json_t *v)
+{
+    size_t i;
+    const char *key;
+    const json_t *e;
+    if (json_is_object(v)) {
+        size_t h = kw_hash(v, t->mask);
+        while (t->slots[h].node != NULL && t->slots[h].node != v)
+            h = (h + 1) & t->mask;
+        if (t->slots[h].node == NULL)
+            kw_fill(&t->slots[h], t->root, v);
+        json_object_foreach((json_t *)v, key, e)
+            insert_objects(t, e);
+    } else if (json_is_array(v)) {
+        json_array_foreach(v, i, e)
+            insert_objects(t, e);
+    }
+}
+
+struct vl_jschema *vl_jschema_compile(const json_t *root)
+{
+    size_t n = count_objects(root), cap = 16;
+    while (cap < 2 * n)
+        cap *= 2;
+    struct vl_jschema *t = malloc(sizeof *t);
+    struct kw *slots = calloc(cap, sizeof *slots);
+    if (t == NULL || slots == NULL) {
+        free(t);
+        free(slots);
+        return NULL;
+    }
+    *t = (struct vl_jschema){.root = root, .mask = cap - 1, .slots = slots};
+    insert_objects(t, root);
+    return t;
+}
+
+void vl_jschema_free(struct vl_jschema *t)
+{
+    if (t == NULL)
+        return;
+    free(t->slots);
+    free(t);
 }
 
 static int is_integer(const json_t *v)
@@ -177,7 +313,7 @@ static int check_enum(struct js *c, const json_t *en, const json_t *inst, const 
     return 0;
 }
 
-static int check_numeric(struct js *c, const json_t *schema, const json_t *inst, const char *ptr,
+static int check_numeric(struct js *c, const struct kw *kw, const json_t *inst, const char *ptr,
                          int collect)
 {
     if (!json_is_number(inst))
@@ -186,22 +322,22 @@ static int check_numeric(struct js *c, const json_t *schema, const json_t *inst,
     int ok = 1;
     char msg[96];
     const json_t *k;
-    if ((k = json_object_get(schema, "minimum")) != NULL && !(v >= json_number_value(k))) {
+    if ((k = kw->minimum) != NULL && !(v >= json_number_value(k))) {
         snprintf(msg, sizeof msg, "must be >= %g", json_number_value(k));
         report(c, collect, ptr, msg);
         ok = 0;
     }
-    if ((k = json_object_get(schema, "exclusiveMinimum")) != NULL && !(v > json_number_value(k))) {
+    if ((k = kw->xminimum) != NULL && !(v > json_number_value(k))) {
         snprintf(msg, sizeof msg, "must be > %g", json_number_value(k));
         report(c, collect, ptr, msg);
         ok = 0;
     }
-    if ((k = json_object_get(schema, "maximum")) != NULL && !(v <= json_number_value(k))) {
+    if ((k = kw->maximum) != NULL && !(v <= json_number_value(k))) {
         snprintf(msg, sizeof msg, "must be <= %g", json_number_value(k));
         report(c, collect, ptr, msg);
         ok = 0;
     }
-    if ((k = json_object_get(schema, "exclusiveMaximum")) != NULL && !(v < json_number_value(k))) {
+    if ((k = kw->xmaximum) != NULL && !(v < json_number_value(k))) {
         snprintf(msg, sizeof msg, "must be < %g", json_number_value(k));
         report(c, collect, ptr, msg);
         ok = 0;
@@ -219,7 +355,7 @@ static size_t utf8_length(const char *s)
     return n;
 }
 
-static int check_sizes(struct js *c, const json_t *schema, const json_t *inst, const char *ptr,
+static int check_sizes(struct js *c, const struct kw *kw, const json_t *inst, const char *ptr,
                        int collect)
 {
     int ok = 1;
@@ -227,14 +363,14 @@ static int check_sizes(struct js *c, const json_t *schema, const json_t *inst, c
     const json_t *k;
     if (json_is_array(inst)) {
         size_t n = json_array_size(inst);
-        if ((k = json_object_get(schema, "minItems")) != NULL &&
+        if ((k = kw->min_items) != NULL &&
             n < (size_t)json_integer_value(k)) {
             snprintf(msg, sizeof msg, "must have at least %lld items",
                      (long long)json_integer_value(k));
             report(c, collect, ptr, msg);
             ok = 0;
         }
-        if ((k = json_object_get(schema, "maxItems")) != NULL &&
+        if ((k = kw->max_items) != NULL &&
             n > (size_t)json_integer_value(k)) {
             snprintf(msg, sizeof msg, "must have at most %lld items",
                      (long long)json_integer_value(k));
@@ -244,14 +380,14 @@ static int check_sizes(struct js *c, const json_t *schema, const json_t *inst, c
     }
     if (json_is_string(inst)) {
         size_t n = utf8_length(json_string_value(inst));
-        if ((k = json_object_get(schema, "minLength")) != NULL &&
+        if ((k = kw->min_length) != NULL &&
             n < (size_t)json_integer_value(k)) {
             snprintf(msg, sizeof msg, "must be at least %lld characters long",
                      (long long)json_integer_value(k));
             report(c, collect, ptr, msg);
             ok = 0;
         }
-        if ((k = json_object_get(schema, "maxLength")) != NULL &&
+        if ((k = kw->max_length) != NULL &&
             n > (size_t)json_integer_value(k)) {
             snprintf(msg, sizeof msg, "must be at most %lld characters long",
                      (long long)json_integer_value(k));
@@ -262,15 +398,15 @@ static int check_sizes(struct js *c, const json_t *schema, const json_t *inst, c
     return ok;
 }
 
-static int check_object(struct js *c, const json_t *schema, json_t *inst, const char *ptr,
+static int check_object(struct js *c, const struct kw *kw, json_t *inst, const char *ptr,
                         int collect, int fill)
 {
     if (!json_is_object(inst))
         return 1;
     int ok = 1;
-    const json_t *props = json_object_get(schema, "properties");
-    const json_t *req = json_object_get(schema, "required");
-    const json_t *addl = json_object_get(schema, "additionalProperties");
+    const json_t *props = kw->props;
+    const json_t *req = kw->req;
+    const json_t *addl = kw->addl;
     const char *key;
     const json_t *sub;
     size_t i;
@@ -289,7 +425,8 @@ static int check_object(struct js *c, const json_t *schema, json_t *inst, const 
     json_object_foreach((json_t *)props, key, sub) {
         json_t *v = json_object_get(inst, key);
         if (v == NULL && fill && json_is_object(sub)) {
-            const json_t *def = json_object_get(sub, "default");
+            struct kw tmp;
+            const json_t *def = kw_of(c, sub, &tmp)->dflt;
             if (def != NULL) {
                 /* a default that cannot be filled in is out of memory, never a smaller spec */
                 if (json_object_set_new(inst, key, json_deep_copy(def)) != 0) {
@@ -336,10 +473,10 @@ static int check_object(struct js *c, const json_t *schema, json_t *inst, const 
     return ok;
 }
 
-static int check_array(struct js *c, const json_t *schema, json_t *inst, const char *ptr,
+static int check_array(struct js *c, const struct kw *kw, json_t *inst, const char *ptr,
                        int collect, int fill)
 {
-    const json_t *items = json_object_get(schema, "items");
+    const json_t *items = kw->items;
     if (!json_is_array(inst) || items == NULL)
         return 1;
     int ok = 1;
@@ -360,7 +497,7 @@ static int check_array(struct js *c, const json_t *schema, json_t *inst, const c
     return ok;
 }
 
-static int check_combinators(struct js *c, const json_t *schema, json_t *inst, const char *ptr,
+static int check_combinators(struct js *c, const struct kw *kw, json_t *inst, const char *ptr,
                              int collect, int fill)
 {
     int ok = 1;
@@ -368,7 +505,7 @@ static int check_combinators(struct js *c, const json_t *schema, json_t *inst, c
     size_t i;
     const json_t *sub;
 
-    if ((k = json_object_get(schema, "allOf")) != NULL) {
+    if ((k = kw->all_of) != NULL) {
         json_array_foreach(k, i, sub) {
             if (!check(c, sub, inst, ptr, collect, fill)) {
                 ok = 0;
@@ -377,7 +514,7 @@ static int check_combinators(struct js *c, const json_t *schema, json_t *inst, c
             }
         }
     }
-    if ((k = json_object_get(schema, "anyOf")) != NULL) {
+    if ((k = kw->any_of) != NULL) {
         int any = 0;
         json_array_foreach(k, i, sub) {
             if (check(c, sub, inst, ptr, 0, 0)) {
@@ -390,7 +527,7 @@ static int check_combinators(struct js *c, const json_t *schema, json_t *inst, c
             report(c, collect, ptr, "must match one of the alternatives");
         }
     }
-    if ((k = json_object_get(schema, "oneOf")) != NULL) {
+    if ((k = kw->one_of) != NULL) {
         int n = 0;
         json_array_foreach(k, i, sub) {
             if (check(c, sub, inst, ptr, 0, 0))
@@ -401,18 +538,18 @@ static int check_combinators(struct js *c, const json_t *schema, json_t *inst, c
             report(c, collect, ptr, "must match exactly one of the alternatives");
         }
     }
-    if ((k = json_object_get(schema, "not")) != NULL) {
+    if ((k = kw->not_) != NULL) {
         if (check(c, k, inst, ptr, 0, 0)) {
             ok = 0;
             report(c, collect, ptr, "is not allowed");
         }
     }
-    if ((k = json_object_get(schema, "if")) != NULL) {
+    if ((k = kw->if_) != NULL) {
         const json_t *branch;
         if (check(c, k, inst, ptr, 0, 0))
-            branch = json_object_get(schema, "then");
+            branch = kw->then_;
         else
-            branch = json_object_get(schema, "else");
+            branch = kw->else_;
         if (branch != NULL && !check(c, branch, inst, ptr, collect, fill))
             ok = 0;
     }
@@ -434,7 +571,9 @@ static int check(struct js *c, const json_t *schema, json_t *inst, const char *p
         report(c, collect, ptr, "is nested too deeply");
         return 0;
     }
-    const json_t *xmsg = json_object_get(schema, "x-message");
+    struct kw tmp;
+    const struct kw *kw = kw_of(c, schema, &tmp);
+    const json_t *xmsg = kw->xmsg;
     if (xmsg != NULL && collect) {
         /* One clear message for the whole subschema; defaults are still filled on success. */
         if (check(c, schema, inst, ptr, 0, 0)) {
@@ -448,8 +587,8 @@ static int check(struct js *c, const json_t *schema, json_t *inst, const char *p
     c->depth++;
     int ok = 1;
     const json_t *k;
-    if ((k = json_object_get(schema, "$ref")) != NULL) {
-        const json_t *target = resolve_ref(c->root, json_string_value(k));
+    if (kw->ref != NULL) {
+        const json_t *target = kw->ref_target;
         if (target == NULL) {
             report(c, collect, ptr, "schema error: unresolvable $ref");
             ok = 0;
@@ -458,29 +597,29 @@ static int check(struct js *c, const json_t *schema, json_t *inst, const char *p
         }
     }
     if (ok || collect) {
-        if ((k = json_object_get(schema, "type")) != NULL && !check_type(c, k, inst, ptr, collect)) {
+        if ((k = kw->type) != NULL && !check_type(c, k, inst, ptr, collect)) {
             c->depth--;
             return 0; /* the other keywords would only repeat the type error */
         }
     }
-    if ((k = json_object_get(schema, "enum")) != NULL && !check_enum(c, k, inst, ptr, collect))
+    if ((k = kw->enum_) != NULL && !check_enum(c, k, inst, ptr, collect))
         ok = 0;
-    if ((k = json_object_get(schema, "const")) != NULL && !json_same(k, inst)) {
+    if ((k = kw->konst) != NULL && !json_same(k, inst)) {
         char item[96], msg[128];
         describe(k, item, sizeof item);
         snprintf(msg, sizeof msg, "must be %s", item);
         report(c, collect, ptr, msg);
         ok = 0;
     }
-    if ((ok || collect) && !check_numeric(c, schema, inst, ptr, collect))
+    if ((ok || collect) && !check_numeric(c, kw, inst, ptr, collect))
         ok = 0;
-    if ((ok || collect) && !check_sizes(c, schema, inst, ptr, collect))
+    if ((ok || collect) && !check_sizes(c, kw, inst, ptr, collect))
         ok = 0;
-    if ((ok || collect) && !check_object(c, schema, inst, ptr, collect, fill))
+    if ((ok || collect) && !check_object(c, kw, inst, ptr, collect, fill))
         ok = 0;
-    if ((ok || collect) && !check_array(c, schema, inst, ptr, collect, fill))
+    if ((ok || collect) && !check_array(c, kw, inst, ptr, collect, fill))
         ok = 0;
-    if ((ok || collect) && !check_combinators(c, schema, inst, ptr, collect, fill))
+    if ((ok || collect) && !check_combinators(c, kw, inst, ptr, collect, fill))
         ok = 0;
     c->depth--;
     return ok;
@@ -489,6 +628,13 @@ static int check(struct js *c, const json_t *schema, json_t *inst, const char *p
 int vl_jschema_validate(const json_t *root, const json_t *schema, json_t *inst,
                         struct vl_problems *probs, int fill)
 {
-    struct js c = {.root = root, .probs = probs, .depth = 0};
+    struct js c = {.root = root, .tab = NULL, .probs = probs, .depth = 0};
     return check(&c, schema, inst, "", 1, fill);
+}
+
+int vl_jschema_check(const struct vl_jschema *t, json_t *inst, struct vl_problems *probs,
+                     int fill)
+{
+    struct js c = {.root = t->root, .tab = t, .probs = probs, .depth = 0};
+    return check(&c, t->root, inst, "", 1, fill);
 }

@@ -19,4 +19,15 @@
 int vl_jschema_validate(const json_t *root, const json_t *schema, json_t *inst,
                         struct vl_problems *probs, int fill);
 
+/* A schema document compiled for validation: the keywords of each of its subschemas looked up
+ * once, not at every visit. root must stay alive and unchanged while the compiled form is used.
+ * Returns NULL when out of memory (vl_jschema_validate still works then). */
+struct vl_jschema;
+struct vl_jschema *vl_jschema_compile(const json_t *root);
+void vl_jschema_free(struct vl_jschema *t);
+/* vl_jschema_validate(root, root, inst, probs, fill) with the compiled root: the same result
+ * and the same problems. */
+int vl_jschema_check(const struct vl_jschema *t, json_t *inst, struct vl_problems *probs,
+                     int fill);
+
 #endif

@@ -36,14 +36,19 @@ const char *vl_scene_schema_text(void)
  * retried by the next parse instead of failing every later one (tests/unit/test_fault_alloc). */
 static pthread_mutex_t schema_mu = PTHREAD_MUTEX_INITIALIZER;
 static json_t *schema_doc;
+static struct vl_jschema *schema_compiled; /* its keyword table (jschema.h); NULL until built */
 
-/* The schema (borrowed, static), or NULL with *oom set when the load ran out of memory. */
-static json_t *schema_get(int *oom, json_error_t *jerr)
+/* The schema (borrowed, static), or NULL with *oom set when the load ran out of memory; *tab
+ * its compiled form, or NULL when that ran out of memory (validation then reads the document). */
+static json_t *schema_get(int *oom, json_error_t *jerr, const struct vl_jschema **tab)
 {
     pthread_mutex_lock(&schema_mu);
     if (schema_doc == NULL)
         schema_doc = json_loads(vl_schema_text_data, 0, jerr);
+    if (schema_doc != NULL && schema_compiled == NULL)
+        schema_compiled = vl_jschema_compile(schema_doc);
     json_t *d = schema_doc;
+    *tab = schema_compiled;
     pthread_mutex_unlock(&schema_mu);
     *oom = d == NULL && (json_error_code(jerr) == json_error_out_of_memory || jerr->text[0] == '\0');
     return d;
@@ -881,7 +886,7 @@ static void check_reference(const struct vl_scene *s, struct vl_problems *p)
 }
 
 static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *probs,
-                     struct vl_error *err, int depth);
+                     struct vl_error *err, int depth, int take);
 
 /* 1 when none of the first n problems lies in one of the top-level sections keys (NULL-ended);
  * a problem at the root ("") taints everything. */
@@ -932,7 +937,7 @@ static void check_study(const struct vl_scene *s, struct vl_problems *p, int dep
         vl_problems_init(&inner);
         struct vl_scene *sub = NULL;
         struct vl_error e = {0};
-        int rc = parse_doc(variant, &sub, &inner, &e, depth + 1);
+        int rc = parse_doc(variant, &sub, &inner, &e, depth + 1, 0);
         if (rc == VL_ESPEC) {
             for (size_t k = 0; k < inner.n; k++)
                 vl_problems_add(p, ptr, "with %s = this value: %s: %s", path,
@@ -995,9 +1000,10 @@ bad:
     return NULL;
 }
 
-/* Takes a reference to doc. */
+/* The scene of doc, which is copied (defaults are filled into the scene's own document); with
+ * take, doc is the caller's own, read by no one else, and becomes the scene's without a copy. */
 static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *probs,
-                     struct vl_error *err, int depth)
+                     struct vl_error *err, int depth, int take)
 {
     int rc = VL_OK;
     struct vl_scene *s = NULL;
@@ -1010,7 +1016,8 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
     }
     json_error_t schema_error;
     int schema_oom = 0;
-    schema = schema_get(&schema_oom, &schema_error);
+    const struct vl_jschema *schema_tab = NULL;
+    schema = schema_get(&schema_oom, &schema_error, &schema_tab);
     if (schema == NULL && schema_oom)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory while loading the schema");
     if (schema == NULL)
@@ -1019,10 +1026,13 @@ static int parse_doc(json_t *doc, struct vl_scene **out, struct vl_problems *pro
     s = calloc(1, sizeof *s);
     if (s == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
-    s->spec = json_deep_copy(doc);
+    s->spec = take ? json_incref(doc) : json_deep_copy(doc);
     if (s->spec == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
-    vl_jschema_validate(schema, schema, s->spec, probs, 1);
+    if (schema_tab != NULL)
+        vl_jschema_check(schema_tab, s->spec, probs, 1);
+    else
+        vl_jschema_validate(schema, schema, s->spec, probs, 1);
     /* Cross-field checks run even when the structure has problems, each one only when every
      * section it reads is structurally sound, so one answer lists every problem it can. The
      * extraction tolerates missing keys (it reads zeros and NULL names). */
@@ -1077,7 +1087,7 @@ cleanup:
 int vl_scene_from_json(const json_t *doc, struct vl_scene **out, struct vl_problems *probs,
                        struct vl_error *err)
 {
-    return parse_doc((json_t *)doc, out, probs, err, 0);
+    return parse_doc((json_t *)doc, out, probs, err, 0, 0);
 }
 
 int vl_scene_parse(const char *text, size_t len, struct vl_scene **out,
@@ -1119,7 +1129,7 @@ int vl_scene_parse(const char *text, size_t len, struct vl_scene **out,
         json_decref(doc);
         return VL_FAIL(err, VL_ESPEC, "spec is not an object");
     }
-    int rc = parse_doc(doc, out, probs, err, 0);
+    int rc = parse_doc(doc, out, probs, err, 0, 1);
     json_decref(doc);
     return rc;
 }
