@@ -1226,20 +1226,28 @@ cleanup:
     return rc;
 }
 
-/* Runs the cached update i (sql) with the job id as ?1 and, when ms >= 0, ms as ?2. */
-static int update_id(struct srv_queue *q, enum wstmt i, const char *sql, const char *what,
-                     const char *id, int64_t ms, struct vl_error *err)
+/* Runs a statement that yields no row, keyed by text as ?1 and, when ms >= 0, with ms as ?2:
+ * cached in *slot, or prepared for this one use when slot is NULL. */
+static int run_keyed(sqlite3 *db, sqlite3_stmt **slot, const char *sql, const char *what,
+                     const char *text, int64_t ms, struct vl_error *err)
 {
     struct srv_stmt s = {0};
     int rc = VL_OK;
-    VL_CHECK(wprep(q, &s, i, sql, what, err));
-    srv_sql_text(&s, 1, id);
+    VL_CHECK(srv_sql_prepare(&s, db, slot, sql, what, err));
+    srv_sql_text(&s, 1, text);
     if (ms >= 0)
         srv_sql_int(&s, 2, ms);
     VL_CHECK(srv_sql_run(&s, err));
 cleanup:
     srv_sql_close(&s);
     return rc;
+}
+
+/* Runs the writer's cached statement i (sql) with the job id as ?1 and, when ms >= 0, ms as ?2. */
+static int update_id(struct srv_queue *q, enum wstmt i, const char *sql, const char *what,
+                     const char *id, int64_t ms, struct vl_error *err)
+{
+    return run_keyed(q->w, &q->ws[i], sql, what, id, ms, err);
 }
 
 static int op_cancel(struct srv_queue *q, struct op *op)
@@ -1922,16 +1930,7 @@ cleanup:
 static int sweep_update(struct srv_queue *q, const char *sql, const char *id, int64_t ms,
                         struct vl_error *err)
 {
-    struct srv_stmt s = {0};
-    int rc = VL_OK;
-    VL_CHECK(srv_sql_prepare(&s, q->w, NULL, sql, "sweep cancel", err));
-    srv_sql_text(&s, 1, id);
-    if (ms >= 0)
-        srv_sql_int(&s, 2, ms);
-    VL_CHECK(srv_sql_run(&s, err));
-cleanup:
-    srv_sql_close(&s);
-    return rc;
+    return run_keyed(q->w, NULL, sql, "sweep cancel", id, ms, err);
 }
 
 static int op_sweep_cancel(struct srv_queue *q, struct op *op)
@@ -1979,13 +1978,47 @@ int srv_queue_sweep_cancel(struct srv_queue *q, const char *id, char **running, 
 
 /* ---- retention ---- */
 
+/* Reads up to limit rows of s into a new array of elem-byte records (*out, *n), each filled by
+ * from_row. On failure *out still holds the *n records begun (the last maybe half-read) for
+ * the caller to free. */
+static int read_rows(struct srv_stmt *s, size_t elem, int limit,
+                     int (*from_row)(struct srv_stmt *s, void *rec, struct vl_error *err),
+                     void **out, int *n, struct vl_error *err)
+{
+    int rc = VL_OK, row = 1;
+    *n = 0;
+    char *a = calloc(limit > 0 ? (size_t)limit : 1, elem);
+    *out = a;
+    if (a == NULL)
+        return VL_FAIL(err, VL_ENOMEM, "%s: out of memory", s->what);
+    while (*n < limit) {
+        VL_CHECK(srv_sql_step(s, &row, err));
+        if (!row)
+            break;
+        (*n)++; /* counted first: a half-read record is freed with the others */
+        VL_CHECK(from_row(s, a + (size_t)(*n - 1) * elem, err));
+    }
+cleanup:
+    return rc;
+}
+
+static int finished_from_row(struct srv_stmt *s, void *rec, struct vl_error *err)
+{
+    struct srv_finished_ref *f = rec;
+    srv_sql_need(s, 0);
+    srv_sql_copy(s, 0, f->id, sizeof f->id);
+    f->finished_ms = srv_sql_i64(s, 1);
+    f->seq = srv_sql_i64(s, 2);
+    return srv_sql_row_ok(s, err);
+}
+
 int srv_queue_finished(struct srv_queue *q, const struct srv_finished_ref *after, int64_t before,
                        int limit, struct srv_finished_ref **out, int *n, struct vl_error *err)
 {
-    int rc = VL_OK, row = 1, cnt = 0;
+    int rc = VL_OK, cnt = 0;
     struct rconn *r = NULL;
     struct srv_stmt s = {0};
-    struct srv_finished_ref *f = NULL;
+    void *f = NULL;
     *out = NULL;
     *n = 0;
     VL_CHECK(rget(q, &r, err));
@@ -1998,20 +2031,8 @@ int srv_queue_finished(struct srv_queue *q, const struct srv_finished_ref *after
     srv_sql_int(&s, 2, after->finished_ms);
     srv_sql_int(&s, 3, after->seq);
     srv_sql_int(&s, 4, limit);
-    f = calloc(limit > 0 ? (size_t)limit : 1, sizeof *f);
-    if (f == NULL)
-        VL_FAIL_GOTO(err, VL_ENOMEM, "finished: out of memory");
-    while (cnt < limit) {
-        VL_CHECK(srv_sql_step(&s, &row, err));
-        if (!row)
-            break;
-        srv_sql_need(&s, 0);
-        srv_sql_copy(&s, 0, f[cnt].id, sizeof f[cnt].id);
-        f[cnt].finished_ms = srv_sql_i64(&s, 1);
-        f[cnt].seq = srv_sql_i64(&s, 2);
-        VL_CHECK(srv_sql_row_ok(&s, err));
-        cnt++;
-    }
+    VL_CHECK(read_rows(&s, sizeof(struct srv_finished_ref), limit, finished_from_row, &f, &cnt,
+                       err));
     *out = f;
     *n = cnt;
     f = NULL;
@@ -2036,8 +2057,9 @@ void srv_deliveries_free(struct srv_delivery *d, int n)
     free(d);
 }
 
-static int delivery_from_row(struct srv_stmt *s, struct srv_delivery *x, struct vl_error *err)
+static int delivery_from_row(struct srv_stmt *s, void *rec, struct vl_error *err)
 {
+    struct srv_delivery *x = rec;
     for (int i = 0; i < 5; i++)
         srv_sql_need(s, i);
     x->seq = srv_sql_i64(s, 0);
@@ -2052,10 +2074,10 @@ static int delivery_from_row(struct srv_stmt *s, struct srv_delivery *x, struct 
 int srv_queue_deliveries_due(struct srv_queue *q, int64_t now_ms, int limit,
                              struct srv_delivery **out, int *n, struct vl_error *err)
 {
-    int rc = VL_OK, row = 1, cnt = 0;
+    int rc = VL_OK, cnt = 0;
     struct rconn *r = NULL;
     struct srv_stmt s = {0};
-    struct srv_delivery *d = NULL;
+    void *d = NULL;
     *out = NULL;
     *n = 0;
     VL_CHECK(rget(q, &r, err));
@@ -2066,16 +2088,7 @@ int srv_queue_deliveries_due(struct srv_queue *q, int64_t now_ms, int limit,
                              "deliveries", err));
     srv_sql_int(&s, 1, now_ms);
     srv_sql_int(&s, 2, limit);
-    d = calloc(limit > 0 ? (size_t)limit : 1, sizeof *d);
-    if (d == NULL)
-        VL_FAIL_GOTO(err, VL_ENOMEM, "deliveries: out of memory");
-    while (cnt < limit) {
-        VL_CHECK(srv_sql_step(&s, &row, err));
-        if (!row)
-            break;
-        cnt++; /* counted first: a half-read record is freed with the others */
-        VL_CHECK(delivery_from_row(&s, &d[cnt - 1], err));
-    }
+    VL_CHECK(read_rows(&s, sizeof(struct srv_delivery), limit, delivery_from_row, &d, &cnt, err));
     *out = d;
     *n = cnt;
     d = NULL;
@@ -2129,12 +2142,8 @@ static int op_delivery(struct srv_queue *q, struct op *op)
     VL_CHECK(delivery_update(q, a, err));
     /* the job's resource shows the log: a new version; a removed job's finished delivery
      * goes with it */
-    VL_CHECK(srv_sql_prepare(&s, q->w, NULL,
-                             "UPDATE jobs SET row_version = row_version + 1 WHERE id = ?1",
-                             "delivery", err));
-    srv_sql_text(&s, 1, a->d->job_id);
-    VL_CHECK(srv_sql_run(&s, err));
-    srv_sql_close(&s);
+    VL_CHECK(run_keyed(q->w, NULL, "UPDATE jobs SET row_version = row_version + 1 WHERE id = ?1",
+                       "delivery", a->d->job_id, -1, err));
     VL_CHECK(srv_sql_prepare(&s, q->w, NULL,
                              "DELETE FROM deliveries WHERE seq = ?1 AND state <> 'pending' AND "
                              "NOT EXISTS (SELECT 1 FROM jobs WHERE id = ?2)",
