@@ -156,28 +156,50 @@ static void sb_add(struct sbuf *b, const char *fmt, ...)
     }
 }
 
+/* "# HELP name help" and "# TYPE name type": the head of a metric family. */
+static void metric_head(struct sbuf *b, const char *name, const char *type, const char *help)
+{
+    sb_add(b, "# HELP %s %s\n# TYPE %s %s\n", name, help, name, type);
+}
+
+/* A metric family of one unlabelled integer sample. */
+static void metric_u(struct sbuf *b, const char *name, const char *type, const char *help,
+                     unsigned long long v)
+{
+    metric_head(b, name, type, help);
+    sb_add(b, "%s %llu\n", name, v);
+}
+
+/* A metric family with one integer sample per value names[i] of one label. */
+static void metric_by(struct sbuf *b, const char *name, const char *type, const char *help,
+                      const char *label, const char *const *names, const unsigned long long *v,
+                      int n)
+{
+    metric_head(b, name, type, help);
+    for (int i = 0; i < n; i++)
+        sb_add(b, "%s{%s=\"%s\"} %llu\n", name, label, names[i], v[i]);
+}
+
 /* The metrics of retention and webhooks. */
 static void metrics_extensions(struct sbuf *b, struct srv_metrics *m)
 {
-    sb_add(b, "# HELP velum_data_bytes Bytes in the job folders (DATA/jobs), as last measured "
-               "by the retention pass.\n# TYPE velum_data_bytes gauge\nvelum_data_bytes %llu\n",
-           (unsigned long long)atomic_load(&m->data_bytes));
-    sb_add(b, "# HELP velum_jobs_removed_total Finished jobs whose data was removed.\n"
-               "# TYPE velum_jobs_removed_total counter\n"
-               "velum_jobs_removed_total{reason=\"age\"} %llu\n"
-               "velum_jobs_removed_total{reason=\"size\"} %llu\n"
-               "velum_jobs_removed_total{reason=\"delete\"} %llu\n",
-           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_AGE]),
-           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_SIZE]),
-           (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_DELETE]));
-    sb_add(b, "# HELP velum_webhook_attempts_total Webhook delivery attempts by outcome.\n"
-               "# TYPE velum_webhook_attempts_total counter\n"
-               "velum_webhook_attempts_total{result=\"delivered\"} %llu\n"
-               "velum_webhook_attempts_total{result=\"retry\"} %llu\n"
-               "velum_webhook_attempts_total{result=\"failed\"} %llu\n",
-           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_DELIVERED]),
-           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_RETRY]),
-           (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_FAILED]));
+    metric_u(b, "velum_data_bytes", "gauge",
+             "Bytes in the job folders (DATA/jobs), as last measured by the retention pass.",
+             (unsigned long long)atomic_load(&m->data_bytes));
+    static const char *const reasons[] = {"age", "size", "delete"};
+    unsigned long long removed[] = {
+        (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_AGE]),
+        (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_SIZE]),
+        (unsigned long long)atomic_load(&m->removed[SRV_REMOVED_DELETE])};
+    metric_by(b, "velum_jobs_removed_total", "counter", "Finished jobs whose data was removed.",
+              "reason", reasons, removed, 3);
+    static const char *const results[] = {"delivered", "retry", "failed"};
+    unsigned long long hooks[] = {
+        (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_DELIVERED]),
+        (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_RETRY]),
+        (unsigned long long)atomic_load(&m->webhooks[SRV_WEBHOOK_FAILED])};
+    metric_by(b, "velum_webhook_attempts_total", "counter",
+              "Webhook delivery attempts by outcome.", "result", results, hooks, 3);
 }
 
 /* The HTTP metrics: requests by status code and the latency histogram. */
@@ -225,40 +247,36 @@ static enum MHD_Result h_metrics(struct srv_req *r, struct MHD_Connection *c)
     sb_add(&b, "# HELP velum_start_time_seconds When this velumd started (Unix time).\n"
                "# TYPE velum_start_time_seconds gauge\nvelum_start_time_seconds %.3f\n",
            (double)app->started_ms / 1000.0);
-    sb_add(&b, "# HELP velum_draining 1 while the daemon drains on SIGTERM.\n"
-               "# TYPE velum_draining gauge\nvelum_draining %d\n",
-           atomic_load(&app->draining) ? 1 : 0);
+    metric_u(&b, "velum_draining", "gauge", "1 while the daemon drains on SIGTERM.",
+             atomic_load(&app->draining) ? 1 : 0);
     if (ok) {
-        sb_add(&b, "# HELP velum_jobs Jobs in the database by state.\n# TYPE velum_jobs gauge\n");
-        for (int i = 0; i < SRV_NSTATES; i++)
-            sb_add(&b, "velum_jobs{state=\"%s\"} %ld\n", srv_state_name((enum srv_state)i),
-                   counts[i]);
+        const char *states[SRV_NSTATES];
+        unsigned long long v[SRV_NSTATES];
+        for (int i = 0; i < SRV_NSTATES; i++) {
+            states[i] = srv_state_name((enum srv_state)i);
+            v[i] = (unsigned long long)counts[i];
+        }
+        metric_by(&b, "velum_jobs", "gauge", "Jobs in the database by state.", "state", states,
+                  v, SRV_NSTATES);
     }
-    sb_add(&b, "# HELP velum_queue_capacity Most jobs that may be queued.\n"
-               "# TYPE velum_queue_capacity gauge\nvelum_queue_capacity %ld\n",
-           app->cfg->max_queued);
-    sb_add(&b, "# HELP velum_workers Worker slots.\n# TYPE velum_workers gauge\n"
-               "velum_workers %d\n", app->cfg->workers);
-    sb_add(&b, "# HELP velum_workers_busy Workers running a job now.\n"
-               "# TYPE velum_workers_busy gauge\nvelum_workers_busy %d\n",
-           atomic_load(&m->workers_busy));
-    sb_add(&b, "# HELP velum_jobs_submitted_total Jobs accepted (202, not counting replays).\n"
-               "# TYPE velum_jobs_submitted_total counter\nvelum_jobs_submitted_total %llu\n",
-           (unsigned long long)atomic_load(&m->submitted));
-    sb_add(&b, "# HELP velum_jobs_replayed_total Idempotent replays answered.\n"
-               "# TYPE velum_jobs_replayed_total counter\nvelum_jobs_replayed_total %llu\n",
-           (unsigned long long)atomic_load(&m->replayed));
-    sb_add(&b, "# HELP velum_jobs_rejected_total Submissions refused.\n"
-               "# TYPE velum_jobs_rejected_total counter\n"
-               "velum_jobs_rejected_total{reason=\"invalid\"} %llu\n"
-               "velum_jobs_rejected_total{reason=\"queue_full\"} %llu\n"
-               "velum_jobs_rejected_total{reason=\"draining\"} %llu\n",
-           (unsigned long long)atomic_load(&m->rejected_invalid),
-           (unsigned long long)atomic_load(&m->rejected_full),
-           (unsigned long long)atomic_load(&m->rejected_draining));
-    sb_add(&b, "# HELP velum_jobs_started_total Worker processes started.\n"
-               "# TYPE velum_jobs_started_total counter\nvelum_jobs_started_total %llu\n",
-           (unsigned long long)atomic_load(&m->started));
+    metric_u(&b, "velum_queue_capacity", "gauge", "Most jobs that may be queued.",
+             (unsigned long long)app->cfg->max_queued);
+    metric_u(&b, "velum_workers", "gauge", "Worker slots.", (unsigned long long)app->cfg->workers);
+    metric_u(&b, "velum_workers_busy", "gauge", "Workers running a job now.",
+             (unsigned long long)atomic_load(&m->workers_busy));
+    metric_u(&b, "velum_jobs_submitted_total", "counter",
+             "Jobs accepted (202, not counting replays).",
+             (unsigned long long)atomic_load(&m->submitted));
+    metric_u(&b, "velum_jobs_replayed_total", "counter", "Idempotent replays answered.",
+             (unsigned long long)atomic_load(&m->replayed));
+    static const char *const rejected[] = {"invalid", "queue_full", "draining"};
+    unsigned long long nrej[] = {(unsigned long long)atomic_load(&m->rejected_invalid),
+                                 (unsigned long long)atomic_load(&m->rejected_full),
+                                 (unsigned long long)atomic_load(&m->rejected_draining)};
+    metric_by(&b, "velum_jobs_rejected_total", "counter", "Submissions refused.", "reason",
+              rejected, nrej, 3);
+    metric_u(&b, "velum_jobs_started_total", "counter", "Worker processes started.",
+             (unsigned long long)atomic_load(&m->started));
     sb_add(&b, "# HELP velum_jobs_finished_total Jobs finished by state and failure kind.\n"
                "# TYPE velum_jobs_finished_total counter\n");
     static const char *fs[3] = {"succeeded", "failed", "canceled"};
@@ -276,24 +294,19 @@ static enum MHD_Result h_metrics(struct srv_req *r, struct MHD_Connection *c)
                "velum_job_run_seconds_count %llu\n",
            (double)atomic_load(&m->job_seconds_us) / 1e6,
            (unsigned long long)atomic_load(&m->job_count));
-    sb_add(&b, "# HELP velum_worker_spawn_failures_total Workers that could not be started.\n"
-               "# TYPE velum_worker_spawn_failures_total counter\n"
-               "velum_worker_spawn_failures_total %llu\n",
-           (unsigned long long)atomic_load(&m->spawn_failures));
-    sb_add(&b, "# HELP velum_stray_workers_killed_total Workers of a dead daemon killed at start.\n"
-               "# TYPE velum_stray_workers_killed_total counter\n"
-               "velum_stray_workers_killed_total %llu\n",
-           (unsigned long long)atomic_load(&m->strays_killed));
+    metric_u(&b, "velum_worker_spawn_failures_total", "counter",
+             "Workers that could not be started.",
+             (unsigned long long)atomic_load(&m->spawn_failures));
+    metric_u(&b, "velum_stray_workers_killed_total", "counter",
+             "Workers of a dead daemon killed at start.",
+             (unsigned long long)atomic_load(&m->strays_killed));
     metrics_extensions(&b, m);
     struct srv_queue_stats qs;
     srv_queue_stats(app->q, &qs);
-    sb_add(&b, "# HELP velum_db_write_transactions_total Write transactions committed.\n"
-               "# TYPE velum_db_write_transactions_total counter\n"
-               "velum_db_write_transactions_total %llu\n"
-               "# HELP velum_db_write_operations_total Write operations (several per group "
-               "commit).\n# TYPE velum_db_write_operations_total counter\n"
-               "velum_db_write_operations_total %llu\n",
-           (unsigned long long)qs.batches, (unsigned long long)qs.ops);
+    metric_u(&b, "velum_db_write_transactions_total", "counter", "Write transactions committed.",
+             (unsigned long long)qs.batches);
+    metric_u(&b, "velum_db_write_operations_total", "counter",
+             "Write operations (several per group commit).", (unsigned long long)qs.ops);
     metrics_http(&b, m);
     if (b.oom) {
         free(b.p);
