@@ -36,20 +36,22 @@ static json_t *links(const char *id)
                      b[2], "result", b[3], "report", b[4], "log", b[5]);
 }
 
+/* The progress object; NULL when out of memory. */
 static json_t *progress_json(const struct srv_job *j, int full)
 {
+    int ok = 1;
     json_t *p = json_object();
     double f = j->has_progress ? j->fraction : (j->state == SRV_SUCCEEDED ? 1.0 : 0.0);
-    json_object_set_new(p, "fraction", json_real(f));
-    if (!full)
-        return p;
-    json_object_set_new(p, "step", json_integer(j->has_progress ? j->step : 0));
+    srv_json_set(p, "fraction", json_real(f), &ok);
+    if (!full || !ok)
+        goto done;
+    srv_json_set(p, "step", json_integer(j->has_progress ? j->step : 0), &ok);
     const char *msg = j->message;
     if (msg == NULL)
         msg = j->state == SRV_QUEUED ? "queued" : "";
-    json_object_set_new(p, "message", json_string(msg));
-    json_object_set_new(p, "updated_at",
-                        srv_time_or_null(j->progress_ms > 0 ? j->progress_ms : j->created_ms));
+    srv_json_set(p, "message", json_string(msg), &ok);
+    srv_json_set(p, "updated_at",
+                 srv_time_or_null(j->progress_ms > 0 ? j->progress_ms : j->created_ms), &ok);
     /* ETA as of updated_at, from the rate so far: elapsed * (1 - f) / f. It depends on the
      * stored row only, so it changes exactly when the ETag does. */
     json_t *eta = json_null();
@@ -58,7 +60,12 @@ static json_t *progress_json(const struct srv_job *j, int full)
         double elapsed = (double)(j->progress_ms - j->started_ms) / 1000.0;
         eta = json_real(elapsed * (1 - f) / f);
     }
-    json_object_set_new(p, "eta_seconds", eta);
+    srv_json_set(p, "eta_seconds", eta, &ok);
+done:
+    if (!ok) {
+        json_decref(p);
+        return NULL;
+    }
     return p;
 }
 
@@ -70,56 +77,62 @@ static json_t *failure_json(const struct srv_job *j)
                      j->failure_detail ? j->failure_detail : "");
 }
 
-/* Full resource (full = 1) or list summary. */
+/* Full resource (full = 1) or list summary; NULL when out of memory. */
 static json_t *job_json(const struct srv_job *j, int full)
 {
+    int ok = 1;
     json_t *o = json_object();
-    json_object_set_new(o, "id", json_string(j->id));
-    json_object_set_new(o, "name", json_string(j->name ? j->name : ""));
-    json_object_set_new(o, "state", json_string(srv_state_name(j->state)));
-    json_object_set_new(o, "terminal", json_boolean(srv_state_terminal(j->state)));
-    json_object_set_new(o, "attempt", json_integer(j->attempt));
-    json_object_set_new(o, "created_at", srv_time_or_null(j->created_ms));
-    json_object_set_new(o, "started_at", srv_time_or_null(j->started_ms));
-    json_object_set_new(o, "finished_at", srv_time_or_null(j->finished_ms));
-    json_object_set_new(o, "progress", progress_json(j, full));
-    json_object_set_new(o, "failure", failure_json(j));
-    json_object_set_new(o, "priority", json_integer(j->priority));
-    json_object_set_new(o, "token_name",
-                        j->token_name ? json_string(j->token_name) : json_null());
-    json_object_set_new(o, "sweep_id", j->sweep_id ? json_string(j->sweep_id) : json_null());
+    srv_json_set(o, "id", json_string(j->id), &ok);
+    srv_json_set(o, "name", json_string(j->name ? j->name : ""), &ok);
+    srv_json_set(o, "state", json_string(srv_state_name(j->state)), &ok);
+    srv_json_set(o, "terminal", json_boolean(srv_state_terminal(j->state)), &ok);
+    srv_json_set(o, "attempt", json_integer(j->attempt), &ok);
+    srv_json_set(o, "created_at", srv_time_or_null(j->created_ms), &ok);
+    srv_json_set(o, "started_at", srv_time_or_null(j->started_ms), &ok);
+    srv_json_set(o, "finished_at", srv_time_or_null(j->finished_ms), &ok);
+    srv_json_set(o, "progress", progress_json(j, full), &ok);
+    srv_json_set(o, "failure", failure_json(j), &ok);
+    srv_json_set(o, "priority", json_integer(j->priority), &ok);
+    srv_json_set(o, "token_name", j->token_name ? json_string(j->token_name) : json_null(),
+                 &ok);
+    srv_json_set(o, "sweep_id", j->sweep_id ? json_string(j->sweep_id) : json_null(), &ok);
     if (full && j->callback_url != NULL) {
         json_error_t je;
         json_t *log = j->deliveries_json ? json_loads(j->deliveries_json, 0, &je) : NULL;
         json_t *events = json_array();
-        if (j->callback_started)
-            json_array_append_new(events, json_string("started"));
-        json_array_append_new(events, json_string("finished"));
-        json_object_set_new(o, "callback",
-                            json_pack("{s:s, s:o}", "url", j->callback_url, "events", events));
-        json_object_set_new(o, "deliveries", log ? log : json_array());
+        if (j->callback_started && json_array_append_new(events, json_string("started")) != 0)
+            ok = 0;
+        if (json_array_append_new(events, json_string("finished")) != 0)
+            ok = 0;
+        srv_json_set(o, "callback",
+                     json_pack("{s:s, s:o}", "url", j->callback_url, "events", events), &ok);
+        srv_json_set(o, "deliveries", log ? log : json_array(), &ok);
     }
     if (j->sweep_id != NULL)
-        json_object_set_new(o, "sweep_index", json_integer(j->sweep_index));
+        srv_json_set(o, "sweep_index", json_integer(j->sweep_index), &ok);
     if (full) {
-        json_object_set_new(o, "max_attempts", json_integer(j->max_attempts));
+        srv_json_set(o, "max_attempts", json_integer(j->max_attempts), &ok);
         json_error_t je;
-        json_object_set_new(o, "spec_sha256", json_string(j->spec_sha256));
+        srv_json_set(o, "spec_sha256", json_string(j->spec_sha256), &ok);
         json_t *sum = j->summary_json ? json_loads(j->summary_json, 0, &je) : NULL;
-        json_object_set_new(o, "summary", sum ? sum : json_null());
+        srv_json_set(o, "summary", sum ? sum : json_null(), &ok);
         json_t *ex = json_null();
         if (j->has_exit) {
             ex = json_object();
-            json_object_set_new(ex, "code", j->exit_code >= 0 ? json_integer(j->exit_code)
-                                                              : json_null());
-            json_object_set_new(ex, "signal", j->exit_signal > 0 ? json_integer(j->exit_signal)
-                                                                 : json_null());
+            srv_json_set(ex, "code",
+                         j->exit_code >= 0 ? json_integer(j->exit_code) : json_null(), &ok);
+            srv_json_set(ex, "signal",
+                         j->exit_signal > 0 ? json_integer(j->exit_signal) : json_null(), &ok);
         }
-        json_object_set_new(o, "exit", ex);
+        srv_json_set(o, "exit", ex, &ok);
     }
     if (j->backend_job_id != NULL) /* executor slurm: the Slurm job id */
-        json_object_set_new(o, "slurm_job_id", json_string(j->backend_job_id));
-    json_object_set_new(o, "links", links(j->id));
+        srv_json_set(o, "slurm_job_id", json_string(j->backend_job_id), &ok);
+    srv_json_set(o, "links", links(j->id), &ok);
+    if (!ok) {
+        json_decref(o);
+        return NULL;
+    }
     return o;
 }
 
@@ -582,8 +595,12 @@ static enum MHD_Result h_list(struct srv_req *r, struct MHD_Connection *c)
         VL_OK)
         return srv_server_error(r, c, "list", &err);
     json_t *arr = json_array();
-    for (int i = 0; i < n; i++)
-        json_array_append_new(arr, job_json(jobs[i], 0));
+    for (int i = 0; i < n && arr != NULL; i++) {
+        if (json_array_append_new(arr, job_json(jobs[i], 0)) != 0) {
+            json_decref(arr); /* a job missing from a page would be skipped for good */
+            arr = NULL;
+        }
+    }
     char next[96] = "";
     if (more && n > 0) {
         char raw[64];

@@ -63,13 +63,20 @@ static enum MHD_Result send_static(struct srv_req *r, struct MHD_Connection *c, 
     return srv_respond(r, c, fresh ? 304 : 200, resp);
 }
 
+/* The job counts by state into counts (*ok: they could be read) and as a JSON object (NULL when
+ * out of memory). */
 static json_t *counts_json(struct srv_app *app, long counts[SRV_NSTATES], int *ok)
 {
     struct vl_error err = {0};
     *ok = srv_queue_counts(app->q, counts, &err) == VL_OK;
+    int built = 1;
     json_t *o = json_object();
     for (int i = 0; i < SRV_NSTATES; i++)
-        json_object_set_new(o, srv_state_name((enum srv_state)i), json_integer(counts[i]));
+        srv_json_set(o, srv_state_name((enum srv_state)i), json_integer(counts[i]), &built);
+    if (!built) {
+        json_decref(o);
+        return NULL;
+    }
     return o;
 }
 
@@ -103,20 +110,31 @@ static enum MHD_Result h_service_info(struct srv_req *r, struct MHD_Connection *
         "limits", limits, "counts", cj, "schema", "/v1/schemas/job-spec.json", "draining",
         atomic_load(&app->draining) != 0, "auth", cfg->n_tokens > 0 ? "bearer" : "none",
         "started_at", started);
-    json_object_set_new(o, "job_states",
-                        json_pack("[s,s,s,s,s,s]", "queued", "running", "canceling", "succeeded",
-                                  "failed", "canceled"));
-    json_object_set_new(o, "failure_kinds",
-                        json_pack("[s,s,s,s,s,s,s]", "diverged", "not_converged", "timeout",
-                                  "out_of_memory", "crashed", "lost", "system_error"));
+    srv_json_set(o, "job_states",
+                 json_pack("[s,s,s,s,s,s]", "queued", "running", "canceling", "succeeded",
+                           "failed", "canceled"),
+                 &ok);
+    srv_json_set(o, "failure_kinds",
+                 json_pack("[s,s,s,s,s,s,s]", "diverged", "not_converged", "timeout",
+                           "out_of_memory", "crashed", "lost", "system_error"),
+                 &ok);
+    if (!ok) {
+        json_decref(o);
+        o = NULL; /* answered as out of memory: never an info without its lists */
+    }
     return srv_send_json(r, c, 200, o);
 }
 
 static enum MHD_Result h_health(struct srv_req *r, struct MHD_Connection *c)
 {
+    int ok = 1;
     json_t *o = json_pack("{s:s}", "status", "ok");
     if (atomic_load(&r->h->app->draining))
-        json_object_set_new(o, "draining", json_true());
+        srv_json_set(o, "draining", json_true(), &ok);
+    if (!ok) {
+        json_decref(o);
+        o = NULL;
+    }
     return srv_send_json(r, c, 200, o);
 }
 

@@ -130,10 +130,11 @@ static json_t *sweep_json(const struct srv_sweep_rec *w)
 {
     json_error_t je;
     json_t *params = json_loads(w->parameters_json, 0, &je);
+    int ok = 1;
     json_t *counts = json_object();
     long stored = 0, done = 0;
     for (int i = 0; i < SRV_NSTATES; i++) {
-        json_object_set_new(counts, srv_state_name((enum srv_state)i), json_integer(w->counts[i]));
+        srv_json_set(counts, srv_state_name((enum srv_state)i), json_integer(w->counts[i]), &ok);
         stored += w->counts[i];
         if (srv_state_terminal((enum srv_state)i))
             done += w->counts[i];
@@ -149,9 +150,15 @@ static json_t *sweep_json(const struct srv_sweep_rec *w)
                           "created_at", srv_time_or_null(w->created_ms), "jobs",
                           (json_int_t)w->n_jobs,
                           "counts", counts, "terminal", done == stored);
-    json_object_set_new(o, "parameters", params ? params : json_array());
-    json_object_set_new(o, "links", json_pack("{s:s, s:s, s:s, s:s}", "self", b[0], "table",
-                                              b[1], "cancel", b[2], "jobs", b[3]));
+    srv_json_set(o, "parameters", params ? params : json_array(), &ok);
+    srv_json_set(o, "links",
+                 json_pack("{s:s, s:s, s:s, s:s}", "self", b[0], "table", b[1], "cancel", b[2],
+                           "jobs", b[3]),
+                 &ok);
+    if (!ok) {
+        json_decref(o);
+        return NULL;
+    }
     return o;
 }
 
@@ -350,7 +357,12 @@ static enum MHD_Result h_sweep_table(struct srv_req *r, struct MHD_Connection *c
     if (table == NULL)
         return MHD_NO;
     if (!wants_csv(c)) {
-        json_object_set_new(table, "sweep_id", json_string(r->m.id));
+        int ok = 1;
+        srv_json_set(table, "sweep_id", json_string(r->m.id), &ok);
+        if (!ok) {
+            json_decref(table);
+            return MHD_NO;
+        }
         return srv_send_json(r, c, 200, table);
     }
     size_t len = 0;

@@ -366,8 +366,9 @@ json_t *srv_sweep_params_json(const struct srv_sweep_plan *p)
 
 /* ---- the results table ---- */
 
-/* Adds the numeric and string leaves of v under prefix to row (and their names to cols). */
-static void flatten(json_t *row, json_t *cols, const char *prefix, json_t *v, int depth)
+/* Adds the numeric and string leaves of v under prefix to row (and their names to cols); a
+ * failed insert clears *ok. */
+static void flatten(json_t *row, json_t *cols, const char *prefix, json_t *v, int depth, int *ok)
 {
     if (json_is_object(v) && depth < FLATTEN_DEPTH) {
         const char *k;
@@ -375,18 +376,18 @@ static void flatten(json_t *row, json_t *cols, const char *prefix, json_t *v, in
         json_object_foreach(v, k, x) {
             char name[256];
             if (srv_fmt(name, sizeof name, "%s.%s", prefix, k) == 0)
-                flatten(row, cols, name, x, depth + 1);
+                flatten(row, cols, name, x, depth + 1, ok);
         }
         return;
     }
     if (!json_is_number(v) && !json_is_string(v))
         return;
-    json_object_set(row, prefix, v);
-    json_object_set_new(cols, prefix, json_true());
+    srv_json_set(row, prefix, json_incref(v), ok);
+    srv_json_set(cols, prefix, json_true(), ok);
 }
 
 /* The headline numbers of a job's report.json into row. */
-static void headline(json_t *row, json_t *cols, const char *jobs_dir, const char *id)
+static void headline(json_t *row, json_t *cols, const char *jobs_dir, const char *id, int *ok)
 {
     static const char *keys[] = {"residual", "error", "damage", "states"};
     char path[SRV_PATH_BYTES + 64];
@@ -401,7 +402,7 @@ static void headline(json_t *row, json_t *cols, const char *jobs_dir, const char
     for (size_t i = 0; json_is_object(rep) && i < sizeof keys / sizeof keys[0]; i++) {
         json_t *v = json_object_get(rep, keys[i]);
         if (v != NULL)
-            flatten(row, cols, keys[i], v, 1);
+            flatten(row, cols, keys[i], v, 1, ok);
     }
     json_decref(rep);
 }
@@ -439,44 +440,47 @@ static json_t *column_list(json_t *params, json_t *extra)
     return cols;
 }
 
-/* One row: index, id, parameter values, state and the summary's numbers. */
-static json_t *table_row(const struct srv_job *j, json_t *params)
+/* One row: index, id, parameter values, state and the summary's numbers (a failed insert
+ * clears *ok). */
+static json_t *table_row(const struct srv_job *j, json_t *params, int *ok)
 {
     json_t *row = json_object();
     json_error_t je;
-    json_object_set_new(row, "index", json_integer(j->sweep_index));
-    json_object_set_new(row, "job_id", json_string(j->id));
+    srv_json_set(row, "index", json_integer(j->sweep_index), ok);
+    srv_json_set(row, "job_id", json_string(j->id), ok);
     json_t *vals = j->sweep_values ? json_loads(j->sweep_values, 0, &je) : NULL;
     size_t i;
     json_t *p;
     json_array_foreach(params, i, p) {
         json_t *v = json_array_get(vals, i);
-        json_object_set(row, json_string_value(json_object_get(p, "pointer")),
-                        v ? v : json_null());
+        srv_json_set(row, json_string_value(json_object_get(p, "pointer")),
+                     v ? json_incref(v) : json_null(), ok);
     }
     json_decref(vals);
-    json_object_set_new(row, "state", json_string(srv_state_name(j->state)));
-    json_object_set_new(row, "failure_kind",
-                        j->failure_kind ? json_string(j->failure_kind) : json_null());
+    srv_json_set(row, "state", json_string(srv_state_name(j->state)), ok);
+    srv_json_set(row, "failure_kind",
+                 j->failure_kind ? json_string(j->failure_kind) : json_null(), ok);
     json_t *sum = j->summary_json ? json_loads(j->summary_json, 0, &je) : NULL;
     json_t *ws = json_object_get(sum, "wall_seconds"), *st = json_object_get(sum, "steps");
     json_t *term = json_object_get(json_object_get(sum, "termination"), "reason");
-    json_object_set(row, "wall_seconds", ws ? ws : json_null());
-    json_object_set(row, "steps", st ? st : json_null());
-    json_object_set(row, "termination", term ? term : json_null());
+    srv_json_set(row, "wall_seconds", ws ? json_incref(ws) : json_null(), ok);
+    srv_json_set(row, "steps", st ? json_incref(st) : json_null(), ok);
+    srv_json_set(row, "termination", term ? json_incref(term) : json_null(), ok);
     json_decref(sum);
     return row;
 }
 
 json_t *srv_sweep_table(struct srv_job *const *jobs, int n, json_t *params, const char *jobs_dir)
 {
+    int ok = 1;
     json_t *rows = json_array();
     json_t *extra = json_object();
     for (int k = 0; k < n; k++) {
-        json_t *row = table_row(jobs[k], params);
+        json_t *row = table_row(jobs[k], params, &ok);
         if (srv_state_terminal(jobs[k]->state))
-            headline(row, extra, jobs_dir, jobs[k]->id);
-        json_array_append_new(rows, row);
+            headline(row, extra, jobs_dir, jobs[k]->id, &ok);
+        if (json_array_append_new(rows, row) != 0)
+            ok = 0;
     }
     json_t *cols = column_list(params, extra);
     json_decref(extra);
@@ -488,8 +492,13 @@ json_t *srv_sweep_table(struct srv_job *const *jobs, int n, json_t *params, cons
         json_t *name;
         json_array_foreach(cols, c, name) {
             if (json_object_get(row, json_string_value(name)) == NULL)
-                json_object_set_new(row, json_string_value(name), json_null());
+                srv_json_set(row, json_string_value(name), json_null(), &ok);
         }
+    }
+    if (!ok) {
+        json_decref(cols);
+        json_decref(rows);
+        return NULL;
     }
     return json_pack("{s:o, s:o}", "columns", cols, "rows", rows);
 }

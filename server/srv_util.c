@@ -327,3 +327,10 @@ void srv_problem_add(json_t *errors, const char *key, const char *value, const c
     va_end(ap);
     json_array_append_new(errors, json_pack("{s:s, s:s}", key, value, "message", msg));
 }
+
+void srv_json_set(json_t *o, const char *key, json_t *v, int *ok)
+{
+    /* json_object_set_new drops v itself when o is NULL or the insert fails */
+    if (v == NULL || json_object_set_new(o, key, v) != 0)
+        *ok = 0;
+}

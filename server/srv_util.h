@@ -63,6 +63,12 @@ int srv_read_file(const char *path, size_t max, char **out, size_t *len);
 /* snprintf that returns 0, or -1 when the output was truncated or failed. */
 int srv_fmt(char *buf, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 
+/* json_object_set_new(o, key, v) that records a failure in *ok (sets it to 0; never back to 1):
+ * v NULL (its constructor ran out of memory or was given bad UTF-8), o NULL, or the insert
+ * failing. v is stolen either way. A builder sets every key, then fails as a whole when !*ok,
+ * so that a key never goes missing from an answer. */
+void srv_json_set(json_t *o, const char *key, json_t *v, int *ok);
+
 /* Appends {"<key>": value, "message": printf(fmt, ...)} to the problem list errors (the items of
  * a 422's errors[]: key "pointer" for a place in the body, "parameter" for a query parameter).
  * The message is cut at 511 bytes; a failed append leaves the list as it was. */
