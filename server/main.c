@@ -88,10 +88,14 @@ struct data_paths {
  * folder. Returns 0, or -1 after logging why not. */
 static int data_paths(struct srv_config *cfg, struct data_paths *dp)
 {
-    if (srv_mkdirs(cfg->data_dir) != 0 ||
-        absolutize(cfg->data_dir, sizeof cfg->data_dir) != 0) {
-        srv_error("startup_failed", "reason=\"cannot create data folder %s: %s\"", cfg->data_dir,
-                  strerror(errno));
+    struct vl_error e = {0};
+    if (srv_mkdirs(cfg->data_dir, &e) != VL_OK) {
+        srv_error("startup_failed", "reason=\"%s\"", e.msg);
+        return -1;
+    }
+    if (absolutize(cfg->data_dir, sizeof cfg->data_dir) != 0) {
+        srv_error("startup_failed", "reason=\"cannot resolve the data folder %s: %s\"",
+                  cfg->data_dir, strerror(errno));
         return -1;
     }
     if (cfg->solver[0] != '/' && absolutize(cfg->solver, sizeof cfg->solver) != 0) {
@@ -189,8 +193,9 @@ static void announce(const struct srv_config *cfg, int port, const char *addr_pa
     srv_config_listen_split(cfg->listen, host, sizeof host, &p0);
     int v6 = strchr(host, ':') != NULL;
     snprintf(line, sizeof line, "%s%s%s:%d\n", v6 ? "[" : "", host, v6 ? "]" : "", port);
-    if (srv_write_file(cfg->data_dir, "velumd.addr", line, strlen(line), 0) != 0)
-        srv_warn("addr_file", "msg=\"cannot write %s\"", addr_path);
+    struct vl_error e = {0};
+    if (srv_write_file(cfg->data_dir, "velumd.addr", line, strlen(line), 0, &e) != VL_OK)
+        srv_warn("addr_file", "msg=\"cannot write %s: %s\"", addr_path, e.msg);
     srv_info("listening", "addr=%s%s%s port=%d data=\"%s\" workers=%d http_threads=%d "
              "auth=%s version=%s pid=%d",
              v6 ? "[" : "", host, v6 ? "]" : "", port, cfg->data_dir, cfg->workers,

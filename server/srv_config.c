@@ -477,8 +477,9 @@ int srv_config_parse_args(struct srv_config *c, int argc, char **argv, int *help
             return VL_FAIL(err, VL_ESPEC, "--config needs a file");
         char *text = NULL;
         size_t len = 0;
-        if (srv_read_file(argv[i + 1], 1u << 20, &text, &len) != 0)
-            return VL_FAIL(err, VL_ESPEC, "cannot read %s: %s", argv[i + 1], strerror(errno));
+        struct vl_error e = {0};
+        if (srv_read_file(argv[i + 1], 1u << 20, &text, &len, &e) != VL_OK)
+            return VL_FAIL(err, VL_ESPEC, "--config: %s", e.msg);
         int rc = srv_config_parse_text(c, text, argv[i + 1], err);
         free(text);
         if (rc != VL_OK)
@@ -531,9 +532,9 @@ static int read_tokens_file(struct srv_config *c, struct vl_error *err)
         return VL_OK;
     char *text = NULL;
     size_t len = 0;
-    if (srv_read_file(c->tokens_file, 1u << 20, &text, &len) != 0)
-        return VL_FAIL(err, VL_ESPEC, "cannot read tokens file %s: %s", c->tokens_file,
-                       strerror(errno));
+    struct vl_error e = {0};
+    if (srv_read_file(c->tokens_file, 1u << 20, &text, &len, &e) != VL_OK)
+        return VL_FAIL(err, VL_ESPEC, "tokens file: %s", e.msg);
     int rc = srv_auth_parse(text, c->tokens_file, c->tokens, &c->n_tokens, err);
     free(text);
     if (rc == VL_OK && c->n_tokens == 0)
@@ -548,9 +549,10 @@ static int read_webhook_secret(struct srv_config *c, struct vl_error *err)
         return VL_OK;
     char *text = NULL;
     size_t len = 0;
-    if (srv_read_file(c->webhook_secret_file, sizeof c->webhook_secret - 1, &text, &len) != 0)
-        return VL_FAIL(err, VL_ESPEC, "cannot read webhook secret file %s: %s",
-                       c->webhook_secret_file, strerror(errno));
+    struct vl_error e = {0};
+    if (srv_read_file(c->webhook_secret_file, sizeof c->webhook_secret - 1, &text, &len, &e) !=
+        VL_OK)
+        return VL_FAIL(err, VL_ESPEC, "webhook secret file: %s", e.msg);
     while (len > 0 && (text[len - 1] == '\n' || text[len - 1] == '\r' || text[len - 1] == ' ' ||
                        text[len - 1] == '\t'))
         text[--len] = '\0';
@@ -592,9 +594,9 @@ int srv_config_finish(struct srv_config *c, const char *argv0, struct vl_error *
     if (c->token_file[0] != '\0') {
         char *text = NULL;
         size_t len = 0;
-        if (srv_read_file(c->token_file, sizeof c->token - 1, &text, &len) != 0)
-            return VL_FAIL(err, VL_ESPEC, "cannot read token file %s: %s", c->token_file,
-                           strerror(errno));
+        struct vl_error e = {0};
+        if (srv_read_file(c->token_file, sizeof c->token - 1, &text, &len, &e) != VL_OK)
+            return VL_FAIL(err, VL_ESPEC, "token file: %s", e.msg);
         while (len > 0 && (text[len - 1] == '\n' || text[len - 1] == '\r' ||
                            text[len - 1] == ' ' || text[len - 1] == '\t'))
             text[--len] = '\0';

@@ -401,8 +401,8 @@ static enum MHD_Result h_submit(struct srv_req *r, struct MHD_Connection *c)
     if (sc == NULL)
         return ret;
     char id[SRV_ID_LEN + 1];
-    if (srv_id_new(id) != 0) {
-        ret = srv_server_error(r, c, "id generation", NULL);
+    if (srv_id_new(id, &err) != VL_OK) {
+        ret = srv_server_error(r, c, "id generation", &err);
         goto done;
     }
     /* No job folder yet: the row holds the spec, durable with its group's commit, and the

@@ -35,7 +35,7 @@ static void sweep_build_free(struct srv_http *h, struct sweep_build *b, int remo
     for (size_t k = 0; remove_dirs && k < b->made_dirs; k++) {
         char dir[SRV_PATH_BYTES];
         if (srv_fmt(dir, sizeof dir, "%s/%s", h->jobs_dir, b->ids[k]) == 0)
-            srv_rmtree(dir);
+            (void)srv_rmtree(dir, NULL); /* best effort: the refusal is what is answered */
     }
     for (size_t k = 0; k < b->n; k++) {
         if (b->specs != NULL)
@@ -85,8 +85,10 @@ static int sweep_expand(struct srv_http *h, const struct srv_sweep_plan *p, stru
         b->values[k] = json_dumps(vals, JSON_COMPACT | JSON_REAL_PRECISION(17));
         json_decref(spec);
         json_decref(vals);
-        if (b->specs[k] == NULL || b->values[k] == NULL || srv_id_new(b->ids[k]) != 0)
+        if (b->specs[k] == NULL || b->values[k] == NULL)
             return VL_ENOMEM;
+        if (srv_id_new(b->ids[k], NULL) != VL_OK)
+            return VL_ENOMEM; /* answered as the 500 of a failed allocation, as before */
         size_t len = strlen(b->specs[k]);
         struct vl_scene *sc = NULL;
         struct vl_problems probs;
@@ -274,8 +276,8 @@ static enum MHD_Result h_sweep_submit(struct srv_req *r, struct MHD_Connection *
     }
     char id[SRV_ID_LEN + 1];
     struct vl_error err = {0};
-    if (srv_id_new(id) != 0) {
-        ret = srv_server_error(r, c, "id generation", NULL);
+    if (srv_id_new(id, &err) != VL_OK) {
+        ret = srv_server_error(r, c, "id generation", &err);
         goto done;
     }
     if (sweep_write(r->h, &b, &err) != VL_OK) {

@@ -554,8 +554,8 @@ int srv_http_start(struct srv_app *app, struct srv_http **out, int *port, struct
     if (srv_fmt(h->jobs_dir, sizeof h->jobs_dir, "%s/jobs", app->cfg->data_dir) != 0 ||
         srv_fmt(h->trash_dir, sizeof h->trash_dir, "%s/trash", app->cfg->data_dir) != 0)
         VL_FAIL_GOTO(err, VL_EIO, "data path too long");
-    if (srv_mkdirs(h->jobs_dir) != 0 || srv_mkdirs(h->trash_dir) != 0)
-        VL_FAIL_GOTO(err, VL_EIO, "cannot create %s: %s", h->jobs_dir, strerror(errno));
+    VL_CHECK(srv_mkdirs(h->jobs_dir, err));
+    VL_CHECK(srv_mkdirs(h->trash_dir, err));
     srv_queue_set_listener(app->q, srv_jobs_cache_invalidate, h);
     h->schema = vl_scene_schema_text();
     h->schema_len = strlen(h->schema);

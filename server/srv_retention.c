@@ -74,14 +74,13 @@ int srv_job_remove(struct srv_queue *q, struct srv_metrics *m, const char *data_
         return rc;
     /* The row is gone: the folder goes out of sight first (rename), then is removed. */
     char src[SRV_PATH_BYTES], dst[SRV_PATH_BYTES + 64], rnd[SRV_ID_LEN + 1];
-    if (srv_id_new(rnd) != 0)
+    if (srv_id_new(rnd, NULL) != VL_OK)
         snprintf(rnd, sizeof rnd, "x");
     if (srv_fmt(src, sizeof src, "%s/jobs/%s", data_dir, id) == 0 &&
         srv_fmt(dst, sizeof dst, "%s/trash/%s.%s", data_dir, id, rnd) == 0) {
-        if (rename(src, dst) == 0)
-            srv_rmtree(dst);
-        else
-            srv_rmtree(src);
+        struct vl_error e = {0};
+        if ((rename(src, dst) == 0 ? srv_rmtree(dst, &e) : srv_rmtree(src, &e)) != VL_OK)
+            srv_warn("job_folder_left", "id=%s msg=\"%s\"", id, e.msg);
     }
     if (reason >= 0 && reason < SRV_REMOVED_N)
         atomic_fetch_add(&m->removed[reason], 1);

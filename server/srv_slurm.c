@@ -615,7 +615,7 @@ int srv_slurm_write_script(const struct srv_slurm_job *j)
         errno = EINVAL;
         goto done;
     }
-    rc = srv_write_file(j->dir, "slurm.sh", b, strlen(b), 1);
+    rc = srv_write_file(j->dir, "slurm.sh", b, strlen(b), 1, NULL) == VL_OK ? 0 : -1;
 done:
     free(b);
     return rc;

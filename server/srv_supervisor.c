@@ -197,28 +197,33 @@ void srv_supervisor_cancel(struct srv_supervisor *s, const char *id)
 /* Makes sure JOBDIR/spec.json holds exactly the queued spec. A submission makes no folder (the
  * row's copy of the spec is the durable one), so the first claim makes the folder and writes
  * the file; a later attempt finds it and checks it against the row's hash. */
-static int ensure_spec(const char *dir, const struct srv_job *j)
+static int ensure_spec(const char *dir, const struct srv_job *j, struct vl_error *err)
 {
+    int rc = VL_OK;
     char path[SRV_PATH_BYTES + 32];
     if (srv_fmt(path, sizeof path, "%s/spec.json", dir) != 0)
-        return -1;
-    char *text = NULL;
-    size_t len = 0;
-    if (srv_read_file(path, SPEC_MAX, &text, &len) == 0) {
-        char sha[65];
-        srv_sha256_hex_of(text, len, sha);
-        free(text);
-        if (strcmp(sha, j->spec_sha256) == 0)
-            return 0;
-        srv_warn("spec_rewritten", "id=%s note=\"spec.json differed from the queued spec\"",
-                 j->id);
-    } else if (errno != ENOENT) {
-        srv_warn("spec_rewritten", "id=%s note=\"spec.json was unreadable: %s\"", j->id,
-                 strerror(errno));
+        return VL_FAIL(err, VL_EIO, "job folder path too long");
+    struct stat st;
+    if (stat(path, &st) == 0) {
+        char *text = NULL;
+        size_t len = 0;
+        struct vl_error e = {0};
+        if (srv_read_file(path, SPEC_MAX, &text, &len, &e) == VL_OK) {
+            char sha[65];
+            srv_sha256_hex_of(text, len, sha);
+            free(text);
+            if (strcmp(sha, j->spec_sha256) == 0)
+                return VL_OK;
+            srv_warn("spec_rewritten", "id=%s note=\"spec.json differed from the queued spec\"",
+                     j->id);
+        } else {
+            srv_warn("spec_rewritten", "id=%s note=\"%s\"", j->id, e.msg);
+        }
     }
-    if (srv_mkdirs(dir) != 0)
-        return -1;
-    return srv_write_file(dir, "spec.json", j->spec_json, strlen(j->spec_json), 1);
+    VL_CHECK(srv_mkdirs(dir, err));
+    VL_CHECK(srv_write_file(dir, "spec.json", j->spec_json, strlen(j->spec_json), 1, err));
+cleanup:
+    return rc;
 }
 
 /* Files of an earlier attempt that must not be mistaken for this one's. */
@@ -337,9 +342,9 @@ static int spawn(struct srv_supervisor *s, struct worker *w, const struct srv_jo
         srv_fmt(errpath, sizeof errpath, "%s/stderr.txt", w->dir) != 0) {
         return VL_FAIL(err, VL_EIO, "job folder path too long");
     }
-    if (ensure_spec(w->dir, j) != 0) {
-        return VL_FAIL(err, VL_EIO, "cannot write spec.json: %s", strerror(errno));
-    }
+    rc = ensure_spec(w->dir, j, err);
+    if (rc != VL_OK)
+        return vl_error_frame(err, rc, __func__, __LINE__);
     remove_stale(w->dir);
     char *argv[13], ckpt[SRV_PATH_BYTES + 32];
     worker_argv(s, w, j, spec, threads, ckpt, argv);
@@ -485,8 +490,8 @@ static char *read_summary(const char *dir, char *reason, size_t rcap, char *deta
         return NULL;
     char *text = NULL;
     size_t len = 0;
-    if (srv_read_file(path, REPORT_MAX, &text, &len) != 0)
-        return NULL;
+    if (srv_read_file(path, REPORT_MAX, &text, &len, NULL) != VL_OK)
+        return NULL; /* no report: the caller classifies the run without it */
     json_error_t je;
     json_t *r = json_loadb(text, len, 0, &je);
     free(text);
@@ -976,7 +981,7 @@ static int read_exit_status(const char *dir)
     char *text = NULL;
     size_t len = 0;
     if (srv_fmt(p, sizeof p, "%s/exit_status", dir) != 0 ||
-        srv_read_file(p, 64, &text, &len) != 0)
+        srv_read_file(p, 64, &text, &len, NULL) != VL_OK)
         return -1;
     char *end = NULL;
     long v = strtol(text, &end, 10);
@@ -1042,8 +1047,9 @@ static int slurm_submit(struct srv_supervisor *s, struct worker *w, const struct
         slurm_fail_start(s, j->id, "job folder path too long");
         return -1;
     }
-    if (ensure_spec(w->dir, j) != 0) {
-        snprintf(msg, sizeof msg, "cannot write spec.json: %s", strerror(errno));
+    struct vl_error e = {0};
+    if (ensure_spec(w->dir, j, &e) != VL_OK) {
+        snprintf(msg, sizeof msg, "%s", e.msg);
         slurm_fail_start(s, j->id, msg);
         return -1;
     }
@@ -1364,8 +1370,9 @@ int srv_supervisor_start(const struct srv_supervisor_opts *o, struct srv_queue *
         /* DATA/jobs may be a symbolic link to shared storage: the batch scripts name the
          * folder by its resolved path, which is what the nodes mount. */
         char jobs[SRV_PATH_BYTES];
-        if (srv_fmt(jobs, sizeof jobs, "%s/jobs", s->data_dir) != 0 || srv_mkdirs(jobs) != 0)
-            VL_FAIL_GOTO(err, VL_EIO, "cannot create %s/jobs: %s", s->data_dir, strerror(errno));
+        if (srv_fmt(jobs, sizeof jobs, "%s/jobs", s->data_dir) != 0)
+            VL_FAIL_GOTO(err, VL_EIO, "data path too long: %s/jobs", s->data_dir);
+        VL_CHECK(srv_mkdirs(jobs, err));
         s->jobs_root = realpath(jobs, NULL);
         if (s->jobs_root == NULL)
             VL_FAIL_GOTO(err, VL_EIO, "cannot resolve %s: %s", jobs, strerror(errno));

@@ -394,8 +394,8 @@ static void headline(json_t *row, json_t *cols, const char *jobs_dir, const char
     char *text = NULL;
     size_t len = 0;
     if (srv_fmt(path, sizeof path, "%s/%s/report.json", jobs_dir, id) != 0 ||
-        srv_read_file(path, REPORT_MAX_BYTES, &text, &len) != 0)
-        return;
+        srv_read_file(path, REPORT_MAX_BYTES, &text, &len, NULL) != VL_OK)
+        return; /* not written (yet): the row has no headline numbers */
     json_error_t je;
     json_t *rep = json_loadb(text, len, 0, &je);
     free(text);

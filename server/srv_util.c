@@ -19,7 +19,7 @@
 
 static const char b32[] = "abcdefghijklmnopqrstuvwxyz234567";
 
-int srv_id_new(char out[SRV_ID_LEN + 1])
+int srv_id_new(char out[SRV_ID_LEN + 1], struct vl_error *err)
 {
     unsigned char r[17];
     size_t got = 0;
@@ -28,7 +28,8 @@ int srv_id_new(char out[SRV_ID_LEN + 1])
         if (n < 0 && errno == EINTR)
             continue;
         if (n <= 0)
-            return -1;
+            return VL_FAIL(err, VL_EIO, "the kernel's random source failed: %s",
+                           n < 0 ? strerror(errno) : "no bytes");
         got += (size_t)n;
     }
     r[16] = 0;
@@ -194,7 +195,8 @@ int srv_ct_equal(const void *a, size_t alen, const void *b, size_t blen)
     return diff == 0;
 }
 
-int srv_mkdirs(const char *path)
+/* mkdir -p: 0, or -1 with errno. */
+static int mkdirs_errno(const char *path)
 {
     char buf[4096];
     size_t n = strlen(path);
@@ -249,18 +251,28 @@ static int rmtree_at(int dfd, const char *name)
     return rc;
 }
 
-int srv_rmtree(const char *path)
+int srv_mkdirs(const char *path, struct vl_error *err)
 {
-    return rmtree_at(AT_FDCWD, path);
+    if (mkdirs_errno(path) != 0)
+        return VL_FAIL(err, VL_EIO, "cannot create the folder %s: %s", path, strerror(errno));
+    return VL_OK;
 }
 
-int srv_write_file(const char *dir, const char *name, const void *data, size_t len, int sync)
+int srv_rmtree(const char *path, struct vl_error *err)
 {
-    struct vl_error e = {0}; /* errno says why; the caller words the message */
-    return vl_file_write(dir, name, data, len, sync ? VL_WRITE_SYNC : 0, &e) == VL_OK ? 0 : -1;
+    if (rmtree_at(AT_FDCWD, path) != 0)
+        return VL_FAIL(err, VL_EIO, "cannot remove %s: %s", path, strerror(errno));
+    return VL_OK;
 }
 
-int srv_read_file(const char *path, size_t max, char **out, size_t *len)
+int srv_write_file(const char *dir, const char *name, const void *data, size_t len, int sync,
+                   struct vl_error *err)
+{
+    return vl_file_write(dir, name, data, len, sync ? VL_WRITE_SYNC : 0, err);
+}
+
+/* Reads path whole (see srv_read_file): 0, or -1 with errno. */
+static int read_errno(const char *path, size_t max, char **out, size_t *len)
 {
     *out = NULL;
     *len = 0;
@@ -305,6 +317,17 @@ int srv_read_file(const char *path, size_t max, char **out, size_t *len)
     *out = buf;
     *len = off;
     return 0;
+}
+
+int srv_read_file(const char *path, size_t max, char **out, size_t *len, struct vl_error *err)
+{
+    if (read_errno(path, max, out, len) == 0)
+        return VL_OK;
+    if (errno == ENOMEM)
+        return VL_FAIL(err, VL_ENOMEM, "out of memory reading %s", path);
+    if (errno == EFBIG)
+        return VL_FAIL(err, VL_EIO, "%s is larger than %zu bytes", path, max);
+    return VL_FAIL(err, VL_EIO, "cannot read %s: %s", path, strerror(errno));
 }
 
 int srv_fmt(char *buf, size_t cap, const char *fmt, ...)

@@ -12,14 +12,16 @@
 
 #include <jansson.h>
 
+#include "velum/common.h"
+
 /* Room for a path under the data folder. */
 #define SRV_PATH_BYTES 2048
 
 /* A job id: 128 random bits from getrandom(2) in lowercase RFC 4648 base32, no padding. */
 #define SRV_ID_LEN 26
-/* Writes a new id into out (SRV_ID_LEN + 1 bytes). Returns 0, or -1 when the kernel's random
- * source failed. */
-int srv_id_new(char out[SRV_ID_LEN + 1]);
+/* Writes a new id into out (SRV_ID_LEN + 1 bytes). Returns VL_OK, or VL_EIO when the kernel's
+ * random source failed. */
+int srv_id_new(char out[SRV_ID_LEN + 1], struct vl_error *err);
 /* 1 when s has the exact shape of an id (length and alphabet); used to reject anything else
  * before it touches the database or the file system. */
 int srv_id_valid(const char *s);
@@ -48,17 +50,22 @@ int srv_b64url_decode(const char *s, size_t len, void *out, size_t cap);
  * both, then a constant-time compare of the digests). Returns 1 when equal. */
 int srv_ct_equal(const void *a, size_t alen, const void *b, size_t blen);
 
-/* mkdir -p with mode 0755. Returns 0 or -1 with errno. */
-int srv_mkdirs(const char *path);
-/* Removes a folder tree (no symlink is followed). Returns 0 or -1 with errno. */
-int srv_rmtree(const char *path);
+/* The file-system helpers return VL_OK or a VL_E* code with the reason (path and errno text) in
+ * err (which may be NULL), as every function of the daemon does (docs/dev/house.md, "Errors").
+ * The parsers and srv_fmt below answer -1 for "not of this shape" or "did not fit", which is
+ * the caller's to word. */
+
+/* mkdir -p with mode 0755; VL_EIO when a part cannot be made or is not a folder. */
+int srv_mkdirs(const char *path, struct vl_error *err);
+/* Removes a folder tree (no symlink is followed); a missing one is removed already. */
+int srv_rmtree(const char *path, struct vl_error *err);
 /* Writes (data, len) to dir/name through a temporary name and rename (vl_file_write of
- * velum/files.h, the solver's own); when sync, fsyncs the file and then the directory. Returns 0
- * or -1 with errno. */
-int srv_write_file(const char *dir, const char *name, const void *data, size_t len, int sync);
-/* Reads a whole file up to max bytes into a new NUL-terminated buffer (caller frees).
- * Returns 0, or -1 with errno (EFBIG when larger than max). */
-int srv_read_file(const char *path, size_t max, char **out, size_t *len);
+ * velum/files.h, the solver's own); when sync, fsyncs the file and then the directory. */
+int srv_write_file(const char *dir, const char *name, const void *data, size_t len, int sync,
+                   struct vl_error *err);
+/* Reads a whole file up to max bytes into a new NUL-terminated buffer (caller frees): VL_EIO
+ * when it cannot be read or is larger than max, VL_ENOMEM. */
+int srv_read_file(const char *path, size_t max, char **out, size_t *len, struct vl_error *err);
 
 /* snprintf that returns 0, or -1 when the output was truncated or failed. */
 int srv_fmt(char *buf, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));

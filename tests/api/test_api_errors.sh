@@ -27,8 +27,8 @@ check "the job fails at its claim" wait_state "$F" failed 60
 check "failure kind system_error" [ "$(job_field "$F" .failure.kind)" = system_error ]
 LINE=$(grep 'event=spawn_failed' "$D.log" | tail -n 1)
 check "one spawn_failed line in the log" [ -n "$LINE" ]
-check "it gives the reason with the errno text" sh -c "echo '$LINE' | grep -q 'reason=\"cannot write spec.json: Not a directory\"'"
-check "it shows the trace" sh -c "echo '$LINE' | grep -q 'trace=\"spawn:[0-9]* <- local_start:[0-9]*\"'"
+check "it gives the reason with the path and errno text" sh -c "echo '$LINE' | grep -q 'reason=\"cannot create the folder $D/jobs/$F: Not a directory\"'"
+check "it shows the trace" sh -c "echo '$LINE' | grep -q 'trace=\"srv_mkdirs:[0-9]* <- ensure_spec:[0-9]* <- spawn:[0-9]* <- local_start:[0-9]*\"'"
 rm -f "$D/jobs"
 mv "$D/jobs.away" "$D/jobs"
 submit "$SPECS/quick.json"

@@ -121,7 +121,7 @@ TEST(shipped_defaults)
      * default it claims to show. */
     char *text = NULL;
     size_t len = 0;
-    EXPECT(srv_read_file("config/velumd.conf", 1u << 20, &text, &len) == 0);
+    EXPECT(srv_read_file("config/velumd.conf", 1u << 20, &text, &len, NULL) == VL_OK);
     if (text == NULL)
         return;
     char *out = calloc(len + 1, 1);

@@ -100,8 +100,8 @@ TEST(media_and_bearer)
 TEST(ids_and_b64)
 {
     char a[SRV_ID_LEN + 1], b[SRV_ID_LEN + 1];
-    EXPECT(srv_id_new(a) == 0);
-    EXPECT(srv_id_new(b) == 0);
+    EXPECT(srv_id_new(a, NULL) == VL_OK);
+    EXPECT(srv_id_new(b, NULL) == VL_OK);
     EXPECT(strlen(a) == SRV_ID_LEN);
     EXPECT(srv_id_valid(a) && srv_id_valid(b));
     EXPECT(strcmp(a, b) != 0);

@@ -23,7 +23,7 @@ static char dbpath[128];
 static void fresh(void)
 {
     if (dir[0] != '\0')
-        srv_rmtree(dir);
+        srv_rmtree(dir, NULL);
     snprintf(dir, sizeof dir, "/tmp/velum-q-XXXXXX");
     if (mkdtemp(dir) == NULL)
         abort();
@@ -48,7 +48,7 @@ static int submit(struct srv_queue *q, const char *spec, const char *key, char i
     memset(&s, 0, sizeof s);
     char sha[65];
     srv_sha256_hex_of(spec, strlen(spec), sha);
-    if (srv_id_new(id) != 0)
+    if (srv_id_new(id, NULL) != VL_OK)
         return -1;
     s.id = id;
     s.name = "t";
@@ -67,7 +67,7 @@ static int submit_prio(struct srv_queue *q, int priority, char id[27])
     memset(&s, 0, sizeof s);
     char sha[65], ex[27];
     srv_sha256_hex_of("{}", 2, sha);
-    if (srv_id_new(id) != 0)
+    if (srv_id_new(id, NULL) != VL_OK)
         return -1;
     s.id = id;
     s.name = "p";
@@ -429,7 +429,7 @@ TEST(group_commit)
     EXPECT(q != NULL && srv_queue_counts(q, counts, &err) == VL_OK);
     EXPECT(counts[SRV_QUEUED] == 1600);
     srv_queue_close(q);
-    srv_rmtree(dir);
+    srv_rmtree(dir, NULL);
 }
 
 /* A recovery whose scan fails part-way (an I/O error on its second row) fails as a whole:

@@ -151,7 +151,7 @@ TEST(script)
     snprintf(argv_path, sizeof argv_path, "%s/argv.txt", dir);
     char *text = NULL;
     size_t len = 0;
-    EXPECT(srv_read_file(argv_path, 1 << 16, &text, &len) == 0);
+    EXPECT(srv_read_file(argv_path, 1 << 16, &text, &len, NULL) == VL_OK);
     char want[4096];
     snprintf(want, sizeof want,
              "%s/spec.json\n--out\n%s\n--progress-file\n%s/progress.jsonl\n--job-id\n"
@@ -162,7 +162,7 @@ TEST(script)
         fprintf(stderr, "argv.txt:\n%s---\nexpected:\n%s", text, want);
     free(text);
     snprintf(st_path, sizeof st_path, "%s/exit_status", dir);
-    EXPECT(srv_read_file(st_path, 64, &text, &len) == 0 && strcmp(text, "3\n") == 0);
+    EXPECT(srv_read_file(st_path, 64, &text, &len, NULL) == VL_OK && strcmp(text, "3\n") == 0);
     free(text);
     /* A newline in a path is refused: the script would not be one command per line. */
     char bad[600];
@@ -202,7 +202,7 @@ TEST(config_keys)
     /* Every "# slurm_... = value" line of the shipped file, uncommented, gives the defaults. */
     char *conf = NULL;
     size_t len = 0;
-    EXPECT(srv_read_file("config/velumd.conf", 1 << 20, &conf, &len) == 0);
+    EXPECT(srv_read_file("config/velumd.conf", 1 << 20, &conf, &len, NULL) == VL_OK);
     struct srv_config d, e;
     srv_config_defaults(&d);
     srv_config_defaults(&e);

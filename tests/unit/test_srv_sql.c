@@ -37,7 +37,7 @@ static sqlite3 *open_db(void)
 static void close_db(sqlite3 *db)
 {
     sqlite3_close(db);
-    srv_rmtree(dir);
+    srv_rmtree(dir, NULL);
 }
 
 static int insert(sqlite3 *db, sqlite3_stmt **slot, const char *id, int64_t n, const char *s,
