@@ -50,7 +50,7 @@ req DELETE "/v1/jobs/$S1"
 expect_problem "delete a running job" 409
 
 # the one worker is busy: two more wait, the third is refused
-submit "$SPECS/slow.json"
+direct submit "$SPECS/slow.json" # its spec.json's bytes are checked below
 expect "submit job 2 (queued)" 202
 S2=$JOB
 submit "$SPECS/slow.json"
@@ -65,17 +65,20 @@ check "service-info counts" [ "$(jf '.counts.running')/$(jf '.counts.queued')" =
 
 # a queued job's spec.json: no folder until a worker claims it; the row's spec is served
 check "a queued job has no folder yet" [ ! -e "$D/jobs/$S2" ]
-req GET "/v1/jobs/$S2/files"
+direct req GET "/v1/jobs/$S2/files"
 expect "files of a queued job" 200
-check "files of a queued job: spec.json with the body's sha256" [ "$(jq -r '.files[] | select(.name == "spec.json") | .sha256' "$TMP/body")" = "$(sha256sum "$SPECS/slow.json" | cut -d' ' -f1)" ]
-check "files of a queued job: spec.json's size" [ "$(jq -r '.files[] | select(.name == "spec.json") | .size' "$TMP/body")" = "$(wc -c <"$SPECS/slow.json" | tr -d ' ')" ]
-req GET "/v1/jobs/$S2/files/spec.json"
+cp "$TMP/body" "$TMP/files-queued.json"
+req GET "/v1/jobs/$S2/files"
+expect "files of a queued job (through the proxy, if any)" 200
+check "files of a queued job: spec.json with the body's sha256" [ "$(jq -r '.files[] | select(.name == "spec.json") | .sha256' "$TMP/files-queued.json")" = "$(sha256sum "$SPECS/slow.json" | cut -d' ' -f1)" ]
+check "files of a queued job: spec.json's size" [ "$(jq -r '.files[] | select(.name == "spec.json") | .size' "$TMP/files-queued.json")" = "$(wc -c <"$SPECS/slow.json" | tr -d ' ')" ]
+direct req GET "/v1/jobs/$S2/files/spec.json"
 expect "spec.json of a queued job" 200
 check "spec.json of a queued job is the body submitted" cmp -s "$TMP/body" "$SPECS/slow.json"
 ET=$(hdr ETag)
 req GET "/v1/jobs/$S2/files/spec.json" -H "If-None-Match: $ET"
 expect "spec.json of a queued job, If-None-Match" 304
-req GET "/v1/jobs/$S2/files/spec.json" -H 'Range: bytes=0-9'
+direct req GET "/v1/jobs/$S2/files/spec.json" -H 'Range: bytes=0-9'
 expect "spec.json of a queued job, Range" 206
 check "Range of the row's spec: the first 10 bytes" [ "$(cat "$TMP/body")" = "$(head -c 10 "$SPECS/slow.json")" ]
 req GET "/v1/jobs/$S2/files/log.txt"
