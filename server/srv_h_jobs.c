@@ -36,20 +36,22 @@ static json_t *links(const char *id)
                      b[2], "result", b[3], "report", b[4], "log", b[5]);
 }
 
+/* The progress object; NULL when out of memory. */
 static json_t *progress_json(const struct srv_job *j, int full)
 {
+    int ok = 1;
     json_t *p = json_object();
     double f = j->has_progress ? j->fraction : (j->state == SRV_SUCCEEDED ? 1.0 : 0.0);
-    json_object_set_new(p, "fraction", json_real(f));
-    if (!full)
-        return p;
-    json_object_set_new(p, "step", json_integer(j->has_progress ? j->step : 0));
+    srv_json_set(p, "fraction", json_real(f), &ok);
+    if (!full || !ok)
+        goto done;
+    srv_json_set(p, "step", json_integer(j->has_progress ? j->step : 0), &ok);
     const char *msg = j->message;
     if (msg == NULL)
         msg = j->state == SRV_QUEUED ? "queued" : "";
-    json_object_set_new(p, "message", json_string(msg));
-    json_object_set_new(p, "updated_at",
-                        srv_time_or_null(j->progress_ms > 0 ? j->progress_ms : j->created_ms));
+    srv_json_set(p, "message", json_string(msg), &ok);
+    srv_json_set(p, "updated_at",
+                 srv_time_or_null(j->progress_ms > 0 ? j->progress_ms : j->created_ms), &ok);
     /* ETA as of updated_at, from the rate so far: elapsed * (1 - f) / f. It depends on the
      * stored row only, so it changes exactly when the ETag does. */
     json_t *eta = json_null();
@@ -58,7 +60,12 @@ static json_t *progress_json(const struct srv_job *j, int full)
         double elapsed = (double)(j->progress_ms - j->started_ms) / 1000.0;
         eta = json_real(elapsed * (1 - f) / f);
     }
-    json_object_set_new(p, "eta_seconds", eta);
+    srv_json_set(p, "eta_seconds", eta, &ok);
+done:
+    if (!ok) {
+        json_decref(p);
+        return NULL;
+    }
     return p;
 }
 
@@ -70,56 +77,62 @@ static json_t *failure_json(const struct srv_job *j)
                      j->failure_detail ? j->failure_detail : "");
 }
 
-/* Full resource (full = 1) or list summary. */
+/* Full resource (full = 1) or list summary; NULL when out of memory. */
 static json_t *job_json(const struct srv_job *j, int full)
 {
+    int ok = 1;
     json_t *o = json_object();
-    json_object_set_new(o, "id", json_string(j->id));
-    json_object_set_new(o, "name", json_string(j->name ? j->name : ""));
-    json_object_set_new(o, "state", json_string(srv_state_name(j->state)));
-    json_object_set_new(o, "terminal", json_boolean(srv_state_terminal(j->state)));
-    json_object_set_new(o, "attempt", json_integer(j->attempt));
-    json_object_set_new(o, "created_at", srv_time_or_null(j->created_ms));
-    json_object_set_new(o, "started_at", srv_time_or_null(j->started_ms));
-    json_object_set_new(o, "finished_at", srv_time_or_null(j->finished_ms));
-    json_object_set_new(o, "progress", progress_json(j, full));
-    json_object_set_new(o, "failure", failure_json(j));
-    json_object_set_new(o, "priority", json_integer(j->priority));
-    json_object_set_new(o, "token_name",
-                        j->token_name ? json_string(j->token_name) : json_null());
-    json_object_set_new(o, "sweep_id", j->sweep_id ? json_string(j->sweep_id) : json_null());
+    srv_json_set(o, "id", json_string(j->id), &ok);
+    srv_json_set(o, "name", json_string(j->name ? j->name : ""), &ok);
+    srv_json_set(o, "state", json_string(srv_state_name(j->state)), &ok);
+    srv_json_set(o, "terminal", json_boolean(srv_state_terminal(j->state)), &ok);
+    srv_json_set(o, "attempt", json_integer(j->attempt), &ok);
+    srv_json_set(o, "created_at", srv_time_or_null(j->created_ms), &ok);
+    srv_json_set(o, "started_at", srv_time_or_null(j->started_ms), &ok);
+    srv_json_set(o, "finished_at", srv_time_or_null(j->finished_ms), &ok);
+    srv_json_set(o, "progress", progress_json(j, full), &ok);
+    srv_json_set(o, "failure", failure_json(j), &ok);
+    srv_json_set(o, "priority", json_integer(j->priority), &ok);
+    srv_json_set(o, "token_name", j->token_name ? json_string(j->token_name) : json_null(),
+                 &ok);
+    srv_json_set(o, "sweep_id", j->sweep_id ? json_string(j->sweep_id) : json_null(), &ok);
     if (full && j->callback_url != NULL) {
         json_error_t je;
         json_t *log = j->deliveries_json ? json_loads(j->deliveries_json, 0, &je) : NULL;
         json_t *events = json_array();
-        if (j->callback_started)
-            json_array_append_new(events, json_string("started"));
-        json_array_append_new(events, json_string("finished"));
-        json_object_set_new(o, "callback",
-                            json_pack("{s:s, s:o}", "url", j->callback_url, "events", events));
-        json_object_set_new(o, "deliveries", log ? log : json_array());
+        if (j->callback_started && json_array_append_new(events, json_string("started")) != 0)
+            ok = 0;
+        if (json_array_append_new(events, json_string("finished")) != 0)
+            ok = 0;
+        srv_json_set(o, "callback",
+                     json_pack("{s:s, s:o}", "url", j->callback_url, "events", events), &ok);
+        srv_json_set(o, "deliveries", log ? log : json_array(), &ok);
     }
     if (j->sweep_id != NULL)
-        json_object_set_new(o, "sweep_index", json_integer(j->sweep_index));
+        srv_json_set(o, "sweep_index", json_integer(j->sweep_index), &ok);
     if (full) {
-        json_object_set_new(o, "max_attempts", json_integer(j->max_attempts));
+        srv_json_set(o, "max_attempts", json_integer(j->max_attempts), &ok);
         json_error_t je;
-        json_object_set_new(o, "spec_sha256", json_string(j->spec_sha256));
+        srv_json_set(o, "spec_sha256", json_string(j->spec_sha256), &ok);
         json_t *sum = j->summary_json ? json_loads(j->summary_json, 0, &je) : NULL;
-        json_object_set_new(o, "summary", sum ? sum : json_null());
+        srv_json_set(o, "summary", sum ? sum : json_null(), &ok);
         json_t *ex = json_null();
         if (j->has_exit) {
             ex = json_object();
-            json_object_set_new(ex, "code", j->exit_code >= 0 ? json_integer(j->exit_code)
-                                                              : json_null());
-            json_object_set_new(ex, "signal", j->exit_signal > 0 ? json_integer(j->exit_signal)
-                                                                 : json_null());
+            srv_json_set(ex, "code",
+                         j->exit_code >= 0 ? json_integer(j->exit_code) : json_null(), &ok);
+            srv_json_set(ex, "signal",
+                         j->exit_signal > 0 ? json_integer(j->exit_signal) : json_null(), &ok);
         }
-        json_object_set_new(o, "exit", ex);
+        srv_json_set(o, "exit", ex, &ok);
     }
     if (j->backend_job_id != NULL) /* executor slurm: the Slurm job id */
-        json_object_set_new(o, "slurm_job_id", json_string(j->backend_job_id));
-    json_object_set_new(o, "links", links(j->id));
+        srv_json_set(o, "slurm_job_id", json_string(j->backend_job_id), &ok);
+    srv_json_set(o, "links", links(j->id), &ok);
+    if (!ok) {
+        json_decref(o);
+        return NULL;
+    }
     return o;
 }
 
@@ -327,6 +340,24 @@ static int submit_options(struct srv_req *r, struct MHD_Connection *c, struct su
 static void submit_committed(void *ctx);
 static enum MHD_Result h_submit_end(struct srv_req *r, struct MHD_Connection *c);
 
+/* A submission that stored no job removes the folder it made for its mesh copy. */
+static void drop_folder(struct srv_req *r)
+{
+    char dir[SRV_PATH_BYTES];
+    struct vl_error e = {0};
+    if (srv_fmt(dir, sizeof dir, "%s/%s", r->h->jobs_dir, r->id) == 0 &&
+        srv_rmtree(dir, &e) != VL_OK)
+        srv_warn("job_folder_left", "id=%s note=\"%s\"", r->id, e.msg);
+    r->made_dir = 0;
+}
+
+/* Whether the spec names a mesh uploaded to the store (geometry.mesh.sha256). */
+static int names_stored_mesh(const struct vl_scene *sc)
+{
+    const json_t *m = json_object_get(json_object_get(sc->spec, "geometry"), "mesh");
+    return sc->geom.shape == VL_SHAPE_MESH && json_object_get(m, "sha256") != NULL;
+}
+
 /* A submission whose Idempotency-Key names an existing job: the job again (202, a replay) when
  * the body is the same, else 422 idempotency-key-reused. *j holds the job fetched, if any. */
 static enum MHD_Result answer_existing(struct srv_req *r, struct MHD_Connection *c,
@@ -352,7 +383,6 @@ static enum MHD_Result h_submit(struct srv_req *r, struct MHD_Connection *c)
     struct vl_scene *sc = NULL;
     struct srv_job *j = NULL;
     char dir[SRV_PATH_BYTES];
-    int made_dir = 0;
     if (atomic_load(&app->draining)) {
         atomic_fetch_add(&app->m->rejected_draining, 1);
         return srv_problem_retry(r, c, "draining", "The service is shutting down", NULL,
@@ -390,32 +420,29 @@ static enum MHD_Result h_submit(struct srv_req *r, struct MHD_Connection *c)
     if (sc == NULL)
         return ret;
     char id[SRV_ID_LEN + 1];
-    if (srv_id_new(id) != 0) {
-        ret = srv_server_error(r, c, "id generation", NULL);
+    if (srv_id_new(id, &err) != VL_OK) {
+        ret = srv_server_error(r, c, "id generation", &err);
         goto done;
     }
-    struct vl_error ferr = {0};
-    if (srv_fmt(dir, sizeof dir, "%s/%s", r->h->jobs_dir, id) != 0 || mkdir(dir, 0755) != 0) {
-        VL_FAIL(&ferr, VL_EIO, "cannot create the job folder %s/%s: %s", r->h->jobs_dir, id,
-                strerror(errno));
-        ret = srv_server_error(r, c, "job folder", &ferr);
-        goto done;
-    }
-    made_dir = 1;
-    /* not fsynced: the database holds the spec, and the supervisor rewrites a missing or
-     * different spec.json (durably) before it starts the job */
-    if (vl_file_write(dir, "spec.json", r->body, r->len, 0, &ferr) != VL_OK ||
-        srv_meshes_copy(r->h, sc, dir, &ferr) != VL_OK) {
-        vl_error_frame(&ferr, VL_EIO, __func__, __LINE__);
-        ret = srv_server_error(r, c, "spec.json", &ferr);
-        goto done;
+    /* No job folder yet: the row holds the spec, durable with its group's commit, and the
+     * supervisor makes the folder and its spec.json when it claims the job (ensure_spec). A
+     * job on a stored mesh gets its folder now, with its own copy of the mesh
+     * (srv_h_meshes.c), so that what the store holds later cannot change the job. */
+    if (names_stored_mesh(sc)) {
+        if (srv_fmt(dir, sizeof dir, "%s/%s", r->h->jobs_dir, id) != 0 ||
+            srv_mkdirs(dir, &err) != VL_OK || (r->made_dir = 1, 0) ||
+            srv_meshes_copy(r->h, sc, dir, &err) != VL_OK) {
+            if (err.code == VL_OK)
+                VL_FAIL(&err, VL_EIO, "job folder path too long");
+            ret = srv_server_error(r, c, "job folder", &err);
+            goto done;
+        }
     }
     /* Hand the insert to the writer and suspend the connection instead of parking this
      * HTTP thread: every submission in flight joins the same group commit, and the thread
      * serves other connections meanwhile. submit_committed() resumes it; MHD then calls
      * on_request again, which answers in h_submit_end() (r->resume). */
     snprintf(r->id, sizeof r->id, "%s", id);
-    snprintf(r->dir, sizeof r->dir, "%s", dir);
     if (key != NULL && (r->key = strdup(key)) == NULL) {
         ret = srv_server_error(r, c, "submit", NULL);
         goto done;
@@ -439,8 +466,8 @@ static enum MHD_Result h_submit(struct srv_req *r, struct MHD_Connection *c)
     ret = srv_server_error(r, c, "submit", &err);
     goto done;
 done:
-    if (made_dir)
-        srv_rmtree(dir);
+    if (r->made_dir)
+        drop_folder(r);
     srv_job_free(j);
     vl_scene_free(sc);
     return ret;
@@ -470,7 +497,6 @@ static enum MHD_Result h_submit_end(struct srv_req *r, struct MHD_Connection *c)
     struct vl_error err = {0};
     char existing[SRV_ID_LEN + 1] = "";
     const char *id = r->id;
-    int made_dir = 1;
     int rc = srv_queue_submit_end(app->q, r->ticket, existing, &err);
     r->ticket = NULL;
     vl_scene_free(r->sc);
@@ -511,7 +537,7 @@ static enum MHD_Result h_submit_end(struct srv_req *r, struct MHD_Connection *c)
         ret = srv_server_error(r, c, "submit", &err);
         goto done;
     }
-    made_dir = 0;
+    r->made_dir = 0; /* the job is stored: its folder stays */
     atomic_fetch_add(&app->m->submitted, 1);
     srv_supervisor_wake(app->sup);
     rc = srv_queue_get(app->q, id, &j, &err);
@@ -528,8 +554,8 @@ replay:
 conflict:
     ret = answer_existing(r, c, existing, 1, &j);
 done:
-    if (made_dir)
-        srv_rmtree(r->dir);
+    if (r->made_dir)
+        drop_folder(r);
     srv_job_free(j);
     return ret;
 }
@@ -605,8 +631,12 @@ static enum MHD_Result h_list(struct srv_req *r, struct MHD_Connection *c)
         VL_OK)
         return srv_server_error(r, c, "list", &err);
     json_t *arr = json_array();
-    for (int i = 0; i < n; i++)
-        json_array_append_new(arr, job_json(jobs[i], 0));
+    for (int i = 0; i < n && arr != NULL; i++) {
+        if (json_array_append_new(arr, job_json(jobs[i], 0)) != 0) {
+            json_decref(arr); /* a job missing from a page would be skipped for good */
+            arr = NULL;
+        }
+    }
     char next[96] = "";
     if (more && n > 0) {
         char raw[64];

@@ -64,8 +64,8 @@ static int put_file(const char *dir, const char *name, const char *data, size_t 
 {
     char id[SRV_ID_LEN + 1], own[SRV_ID_LEN + 16], from[SRV_PATH_BYTES + 96],
         to[SRV_PATH_BYTES + 96];
-    if (srv_id_new(id) != 0)
-        return VL_FAIL(err, VL_EIO, "cannot make a name for the upload");
+    if (srv_id_new(id, err) != VL_OK)
+        return vl_error_frame(err, VL_EIO, __func__, __LINE__);
     snprintf(own, sizeof own, "up-%s", id);
     if (srv_fmt(from, sizeof from, "%s/%s", dir, own) != 0 ||
         srv_fmt(to, sizeof to, "%s/%s", dir, name) != 0)
@@ -105,8 +105,9 @@ static enum MHD_Result store(struct srv_req *r, struct MHD_Connection *c, const 
     }
     char dir[SRV_PATH_BYTES], name[SRV_SHA256_HEX_LEN + 8], path[SRV_PATH_BYTES + 80];
     struct stat st;
-    if (store_dir(r->h, dir, sizeof dir) != 0 || srv_mkdirs(dir) != 0) {
-        VL_FAIL(&err, VL_EIO, "cannot create the mesh store %s: %s", dir, strerror(errno));
+    if (store_dir(r->h, dir, sizeof dir) != 0 || srv_mkdirs(dir, &err) != VL_OK) {
+        if (err.code == VL_OK)
+            VL_FAIL(&err, VL_EIO, "mesh store path too long");
         ret = srv_server_error(r, c, "mesh store", &err);
         goto done;
     }

@@ -35,7 +35,7 @@ static void sweep_build_free(struct srv_http *h, struct sweep_build *b, int remo
     for (size_t k = 0; remove_dirs && k < b->made_dirs; k++) {
         char dir[SRV_PATH_BYTES];
         if (srv_fmt(dir, sizeof dir, "%s/%s", h->jobs_dir, b->ids[k]) == 0)
-            srv_rmtree(dir);
+            (void)srv_rmtree(dir, NULL); /* best effort: the refusal is what is answered */
     }
     for (size_t k = 0; k < b->n; k++) {
         if (b->specs != NULL)
@@ -85,8 +85,10 @@ static int sweep_expand(struct srv_http *h, const struct srv_sweep_plan *p, stru
         b->values[k] = json_dumps(vals, JSON_COMPACT | JSON_REAL_PRECISION(17));
         json_decref(spec);
         json_decref(vals);
-        if (b->specs[k] == NULL || b->values[k] == NULL || srv_id_new(b->ids[k]) != 0)
+        if (b->specs[k] == NULL || b->values[k] == NULL)
             return VL_ENOMEM;
+        if (srv_id_new(b->ids[k], NULL) != VL_OK)
+            return VL_ENOMEM; /* answered as the 500 of a failed allocation, as before */
         size_t len = strlen(b->specs[k]);
         struct vl_scene *sc = NULL;
         struct vl_problems probs;
@@ -131,10 +133,11 @@ static json_t *sweep_json(const struct srv_sweep_rec *w)
 {
     json_error_t je;
     json_t *params = json_loads(w->parameters_json, 0, &je);
+    int ok = 1;
     json_t *counts = json_object();
     long stored = 0, done = 0;
     for (int i = 0; i < SRV_NSTATES; i++) {
-        json_object_set_new(counts, srv_state_name((enum srv_state)i), json_integer(w->counts[i]));
+        srv_json_set(counts, srv_state_name((enum srv_state)i), json_integer(w->counts[i]), &ok);
         stored += w->counts[i];
         if (srv_state_terminal((enum srv_state)i))
             done += w->counts[i];
@@ -150,9 +153,15 @@ static json_t *sweep_json(const struct srv_sweep_rec *w)
                           "created_at", srv_time_or_null(w->created_ms), "jobs",
                           (json_int_t)w->n_jobs,
                           "counts", counts, "terminal", done == stored);
-    json_object_set_new(o, "parameters", params ? params : json_array());
-    json_object_set_new(o, "links", json_pack("{s:s, s:s, s:s, s:s}", "self", b[0], "table",
-                                              b[1], "cancel", b[2], "jobs", b[3]));
+    srv_json_set(o, "parameters", params ? params : json_array(), &ok);
+    srv_json_set(o, "links",
+                 json_pack("{s:s, s:s, s:s, s:s}", "self", b[0], "table", b[1], "cancel", b[2],
+                           "jobs", b[3]),
+                 &ok);
+    if (!ok) {
+        json_decref(o);
+        return NULL;
+    }
     return o;
 }
 
@@ -268,8 +277,8 @@ static enum MHD_Result h_sweep_submit(struct srv_req *r, struct MHD_Connection *
     }
     char id[SRV_ID_LEN + 1];
     struct vl_error err = {0};
-    if (srv_id_new(id) != 0) {
-        ret = srv_server_error(r, c, "id generation", NULL);
+    if (srv_id_new(id, &err) != VL_OK) {
+        ret = srv_server_error(r, c, "id generation", &err);
         goto done;
     }
     if (sweep_write(r->h, &b, &err) != VL_OK) {
@@ -351,7 +360,12 @@ static enum MHD_Result h_sweep_table(struct srv_req *r, struct MHD_Connection *c
     if (table == NULL)
         return MHD_NO;
     if (!wants_csv(c)) {
-        json_object_set_new(table, "sweep_id", json_string(r->m.id));
+        int ok = 1;
+        srv_json_set(table, "sweep_id", json_string(r->m.id), &ok);
+        if (!ok) {
+            json_decref(table);
+            return MHD_NO;
+        }
         return srv_send_json(r, c, 200, table);
     }
     size_t len = 0;

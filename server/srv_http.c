@@ -492,11 +492,10 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **ctx,
         return;
     if (r->ticket != NULL) {
         /* closed while its submission was in flight (the daemon stopping): wait for the
-         * writer; a committed job stays queued, a failed one leaves no folder */
+         * writer; a committed job stays queued (its folder is made at claim) */
         char existing[SRV_ID_LEN + 1];
         struct vl_error err = {0};
-        if (srv_queue_submit_end(h->app->q, r->ticket, existing, &err) != VL_OK)
-            srv_rmtree(r->dir);
+        (void)srv_queue_submit_end(h->app->q, r->ticket, existing, &err);
     }
     vl_scene_free(r->sc);
     free(r->key);
@@ -565,8 +564,8 @@ int srv_http_start(struct srv_app *app, struct srv_http **out, int *port, struct
     if (srv_fmt(h->jobs_dir, sizeof h->jobs_dir, "%s/jobs", app->cfg->data_dir) != 0 ||
         srv_fmt(h->trash_dir, sizeof h->trash_dir, "%s/trash", app->cfg->data_dir) != 0)
         VL_FAIL_GOTO(err, VL_EIO, "data path too long");
-    if (srv_mkdirs(h->jobs_dir) != 0 || srv_mkdirs(h->trash_dir) != 0)
-        VL_FAIL_GOTO(err, VL_EIO, "cannot create %s: %s", h->jobs_dir, strerror(errno));
+    VL_CHECK(srv_mkdirs(h->jobs_dir, err));
+    VL_CHECK(srv_mkdirs(h->trash_dir, err));
     srv_queue_set_listener(app->q, srv_jobs_cache_invalidate, h);
     h->schema = vl_scene_schema_text();
     h->schema_len = strlen(h->schema);
