@@ -40,6 +40,18 @@ if [ $unit_only -eq 0 ]; then
     done
 fi
 
+# The longest tests start first, so that the lanes end together instead of one lane running
+# a long test alone at the end (their order in the list is otherwise by directory and name).
+first="api/test_openapi_proxy.sh api/test_api_resume.sh verification/test_peri_bending_wrinkle.py
+fuzz/test_fuzz_smoke.sh stability/test_fault_queue.py examples/test_examples.py
+verification/test_checkpoint_resume.py verification/test_xdmf_paraview.py"
+: >"$list.first"
+for f in $first; do
+    grep "^$f " "$list" >>"$list.first"
+done
+grep -v -F -f "$list.first" "$list" >>"$list.first"
+mv "$list.first" "$list"
+
 run_one() { # index name kind path: runs the test, prints its line, leaves its outcome in res.I
     i=$1; name=$2; kind=$3; path=$4
     log=$logdir/$(echo "$name" | tr '/ ' '__').log
