@@ -113,6 +113,8 @@ enum vl_temp_type { VL_TEMP_NONE, VL_TEMP_UNIFORM, VL_TEMP_LINEAR, VL_TEMP_RADIA
  * flux into the sheet per unit edge length (W/m); unlisted edges are insulated. */
 struct vl_temp_edge {
     enum vl_edge edge;
+    int segment;  /* region: 1 + index of the named segment, mesh: 1 + index of the physical
+                     group, 0 = all (edge is then unused), -1 = a name the shape does not have */
     int is_flux;  /* 0: fixed temperature, 1: fixed flux */
     double value; /* K or W/m */
 };

@@ -210,6 +210,8 @@ static void read_temperature(const json_t *t, struct vl_temperature *T)
                 break;
             int k = lookup(str(e, "edge"), edge_names, VL_EDGE_COUNT);
             T->edges[i].edge = k < 0 ? VL_EDGE_ALL : (enum vl_edge)k;
+            /* a region's or mesh's named segment: resolved by scene_region.c, scene_mesh.c */
+            T->edges[i].segment = k == VL_EDGE_ALL ? 0 : -1;
             T->edges[i].is_flux = str(e, "type") != NULL && strcmp(str(e, "type"), "flux") == 0;
             T->edges[i].value = num(e, "value", 0);
             T->n_edges = (int)i + 1;

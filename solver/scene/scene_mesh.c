@@ -336,6 +336,12 @@ void vl_scene_mesh_check(struct vl_scene *s, struct vl_problems *p)
         const json_t *l = json_array_get(loads, (size_t)i);
         s->loads[i].segment = resolve(M, json_string_value(json_object_get(l, "edge")), ptr, p);
     }
+    const json_t *tedges = json_object_get(json_object_get(s->spec, "temperature"), "edges");
+    for (int i = 0; s->temp.type == VL_TEMP_CONDUCTION && i < s->temp.n_edges; i++) {
+        snprintf(ptr, sizeof ptr, "/temperature/edges/%d/edge", i);
+        const json_t *e = json_array_get(tedges, (size_t)i);
+        s->temp.edges[i].segment = resolve(M, json_string_value(json_object_get(e, "edge")), ptr, p);
+    }
 }
 
 const char *vl_scene_mesh_bc_name(const struct vl_scene *s, int b)

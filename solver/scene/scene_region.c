@@ -267,6 +267,12 @@ static void check_conditions(struct vl_scene *s, struct vl_problems *p)
         const char *name = json_string_value(json_object_get(json_array_get(loads, (size_t)i), "edge"));
         s->loads[i].segment = resolve(R, name, ptr, p);
     }
+    const json_t *tedges = json_object_get(json_object_get(s->spec, "temperature"), "edges");
+    for (int i = 0; s->temp.type == VL_TEMP_CONDUCTION && i < s->temp.n_edges; i++) {
+        snprintf(ptr, sizeof ptr, "/temperature/edges/%d/edge", i);
+        const char *name = json_string_value(json_object_get(json_array_get(tedges, (size_t)i), "edge"));
+        s->temp.edges[i].segment = resolve(R, name, ptr, p); /* one per segment: conduction.c */
+    }
     const json_t *ref = json_object_get(json_object_get(s->spec, "geometry"), "refine");
     for (int i = 0; i < R->n_refine; i++) {
         const char *name = json_string_value(json_object_get(json_array_get(ref, (size_t)i), "segment"));

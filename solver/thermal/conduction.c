@@ -20,6 +20,7 @@
  * search on Pi converges from any positive start. */
 #include "velum/common.h"
 #include "velum/jsonb.h"
+#include "velum/mesh_shape.h"
 #include "velum/thermal.h"
 
 #include <math.h>
@@ -117,9 +118,50 @@ static size_t csr_find(const struct tsys *S, size_t i, int32_t j)
     return lo;
 }
 
-/* Fixed-temperature edges hold their nodes (the later condition wins); fixed-flux edges load
- * theirs; the free nodes are numbered. */
-static void tsys_edges(struct tsys *S, const struct vl_temperature *T, const struct vl_mem_grid *g)
+/* Whether thermal condition e acts on boundary segment k of a mesh's grid: its named segment
+ * (seg_name, the region's segment or the mesh's group index), or every segment for all. */
+static int on_segment(const struct vl_temp_edge *e, const struct vl_mem_grid *g, size_t k)
+{
+    return e->segment == 0 || (e->segment > 0 && g->seg_name[k] == e->segment - 1);
+}
+
+/* On a mesh's grid: the nodes of the boundary segments of each fixed-temperature condition are
+ * held (a later condition wins at the node two segments share); each segment of a fixed-flux
+ * condition loads its two nodes as on the structured grids. */
+static void tsys_segment_edges(struct tsys *S, const struct vl_temperature *T,
+                               const struct vl_mem_grid *g)
+{
+    for (size_t i = 0; i < S->n; i++)
+        S->fidx[i] = 0;
+    for (int e = 0; e < T->n_edges; e++) {
+        for (size_t k = 0; k < g->n_segs && !T->edges[e].is_flux; k++) {
+            if (!on_segment(&T->edges[e], g, k))
+                continue;
+            for (int end = 0; end < 2; end++) {
+                S->fidx[g->segs[2 * k + (size_t)end]] = -1;
+                S->Tfix[g->segs[2 * k + (size_t)end]] = T->edges[e].value;
+            }
+        }
+    }
+    for (size_t k = 0; k < g->n_segs; k++) {
+        int which = -1;
+        for (int e = 0; e < T->n_edges; e++) {
+            if (on_segment(&T->edges[e], g, k))
+                which = e;
+        }
+        if (which < 0 || !T->edges[which].is_flux)
+            continue;
+        int32_t a = g->segs[2 * k], c = g->segs[2 * k + 1];
+        double len = hypot(g->X[2 * c] - g->X[2 * a], g->X[2 * c + 1] - g->X[2 * a + 1]);
+        S->b[a] += 0.5 * T->edges[which].value * len;
+        S->b[c] += 0.5 * T->edges[which].value * len;
+    }
+}
+
+/* On a structured grid: fixed-temperature edges hold their nodes (the later condition wins);
+ * fixed-flux edges load theirs. */
+static void tsys_builtin_edges(struct tsys *S, const struct vl_temperature *T,
+                               const struct vl_mem_grid *g)
 {
     /* fixed-temperature edges: a node on any of them is held (the later condition wins) */
     for (size_t i = 0; i < S->n; i++) {
@@ -145,6 +187,16 @@ static void tsys_edges(struct tsys *S, const struct vl_temperature *T, const str
         S->b[a] += 0.5 * T->edges[which].value * len;
         S->b[c] += 0.5 * T->edges[which].value * len;
     }
+}
+
+/* The edge conditions (on the named segments of a mesh's grid, else on the built-in edges);
+ * the free nodes are numbered. */
+static void tsys_edges(struct tsys *S, const struct vl_temperature *T, const struct vl_mem_grid *g)
+{
+    if (g->seg_name != NULL)
+        tsys_segment_edges(S, T, g);
+    else
+        tsys_builtin_edges(S, T, g);
     for (size_t i = 0; i < S->n; i++) {
         if (S->fidx[i] == 0) {
             S->fnode[S->nf] = (int32_t)i;
@@ -916,13 +968,48 @@ static int edge_fits(enum vl_shape shape, enum vl_edge e)
 {
     if (e == VL_EDGE_ALL)
         return 1;
-    if (shape == VL_SHAPE_REGION)
-        return 0;
     if (shape == VL_SHAPE_RECTANGLE)
         return e == VL_EDGE_LEFT || e == VL_EDGE_RIGHT || e == VL_EDGE_BOTTOM || e == VL_EDGE_TOP;
     if (shape == VL_SHAPE_DISK)
         return e == VL_EDGE_OUTER;
     return e == VL_EDGE_INNER || e == VL_EDGE_OUTER;
+}
+
+/* Name of a region's segment or a mesh's group: 1 + index, 0 for all. */
+static const char *segment_label(const struct vl_scene *s, int k)
+{
+    if (k <= 0)
+        return "all";
+    if (s->geom.shape == VL_SHAPE_MESH)
+        return s->geom.mesh != NULL ? s->geom.mesh->m.group_name[k - 1] : "?";
+    return s->geom.region.seg[k - 1].name;
+}
+
+/* The thermal edge conditions of a region or a mesh: one per named segment, and all alone (the
+ * rules of the built-in edges); an unknown name is reported where the scene resolves it. */
+static int validate_segment_edges(const struct vl_scene *s, struct vl_problems *probs)
+{
+    const struct vl_temperature *T = &s->temp;
+    int fixed = 0;
+    for (int i = 0; i < T->n_edges; i++) {
+        int a = T->edges[i].segment;
+        char ptr[64];
+        snprintf(ptr, sizeof ptr, "/temperature/edges/%d/edge", i);
+        for (int j = 0; j < i && a >= 0; j++) {
+            int b = T->edges[j].segment;
+            if (b < 0 || (a != b && a != 0 && b != 0))
+                continue;
+            if (a == 0)
+                vl_problems_add(probs, ptr, "all conflicts with the other thermal edge conditions");
+            else
+                vl_problems_add(probs, ptr, "%s %s already has a thermal condition "
+                                "(/temperature/edges/%d)", b == 0 ? "edge" : "segment",
+                                segment_label(s, b), j);
+            break;
+        }
+        fixed |= !T->edges[i].is_flux;
+    }
+    return fixed;
 }
 
 /* The thermal edge conditions: each on an edge of the shape, one per edge; returns whether
@@ -932,8 +1019,9 @@ static int validate_edges(const struct vl_scene *s, struct vl_problems *probs)
     const struct vl_temperature *T = &s->temp;
     static const char *const fits[] = {"a rectangle's edges are left, right, bottom, top and all",
                                        "a disk's edges are outer and all",
-                                       "an annulus's edges are inner, outer and all",
-                                       "a region's thermal edge is all (named segments: not yet)"};
+                                       "an annulus's edges are inner, outer and all"};
+    if (s->geom.shape == VL_SHAPE_REGION || s->geom.shape == VL_SHAPE_MESH)
+        return validate_segment_edges(s, probs);
     int owner[VL_EDGE_COUNT];
     int fixed = 0;
     for (int e = 0; e < VL_EDGE_COUNT; e++)

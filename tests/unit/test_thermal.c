@@ -3,7 +3,7 @@
  * patch test on every grid shape (the crossed sub-triangles reproduce affine fields exactly),
  * nodal radiative equilibrium from a far start, the energy balance with flux edges, affine
  * exactness of the sub-triangle values and of the point interpolation, the grid at a spacing,
- * and validation of ill-posed scenes. */
+ * validation of ill-posed scenes, and a region's named segments on the grid of a mesh. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -267,6 +267,88 @@ TEST(validation_of_ill_posed_scenes)
     vl_scene_free(s);
 }
 
+/* A region's named segments on the grid of a hand-made mesh (3 x 1 unit quadrilaterals, the
+ * boundary lines in groups named as the region's segments): left held at 200 K with right at
+ * 500 K, then right a flux of 0.6 W/m; both profiles are affine, so exact to round-off, and the
+ * top and bottom (insulated) keep their free nodes. */
+static void region_strip(const char *right, double (*exact)(double))
+{
+    char json[1400];
+    snprintf(json, sizeof json,
+             "{\"model\":\"membrane\",\"geometry\":{\"shape\":\"region\",\"size\":1.0,\"outline\":["
+             "{\"name\":\"bottom\",\"to\":[3,0]},{\"name\":\"right\",\"to\":[3,1]},"
+             "{\"name\":\"top\",\"to\":[0,1]},{\"name\":\"left\",\"to\":[0,0]}]},"
+             "\"material\":{\"law\":\"neo_hookean\",\"shear_modulus\":1e5,\"thickness\":1e-3,\"conductivity\":2.0},"
+             "\"temperature\":{\"type\":\"conduction\",\"tolerance\":1e-13,\"edges\":["
+             "{\"edge\":\"left\",\"type\":\"temperature\",\"value\":200},%s]}}", right);
+    struct vl_scene *s = parse(json, NULL);
+    EXPECT(s != NULL);
+    if (s == NULL)
+        return;
+    EXPECT(s->temp.edges[0].segment == 4 && s->temp.edges[1].segment == 2);
+    struct vl_mesh m;
+    memset(&m, 0, sizeof m);
+    m.n_nodes = 8;
+    m.n_cells = m.n_quad = 3;
+    m.n_edges = 8;
+    m.n_groups = 4;
+    m.X = malloc(16 * sizeof *m.X);
+    m.cells = malloc(12 * sizeof *m.cells);
+    m.edges = malloc(16 * sizeof *m.edges);
+    m.edge_group = malloc(8 * sizeof *m.edge_group);
+    EXPECT(m.X && m.cells && m.edges && m.edge_group);
+    for (int i = 0; i < 4 && m.X && m.cells; i++) { /* nodes i (y = 0) and 4 + i (y = 1) */
+        m.X[2 * i] = m.X[2 * (4 + i)] = i;
+        m.X[2 * i + 1] = 0.0;
+        m.X[2 * (4 + i) + 1] = 1.0;
+        if (i < 3) {
+            const int32_t c[4] = {i, i + 1, 5 + i, 4 + i};
+            memcpy(m.cells + 4 * i, c, sizeof c);
+        }
+    }
+    /* groups: 0 bottom, 1 right, 2 top, 3 left (the region's segment order) */
+    const int32_t lines[16] = {0, 1, 1, 2, 2, 3, 3, 7, 7, 6, 6, 5, 5, 4, 4, 0};
+    const int32_t group[8] = {0, 0, 0, 1, 2, 2, 2, 3};
+    for (int k = 0; k < 4; k++)
+        snprintf(m.group_name[k], sizeof m.group_name[k], "%s", s->geom.region.seg[k].name);
+    if (m.edges && m.edge_group) {
+        memcpy(m.edges, lines, sizeof lines);
+        memcpy(m.edge_group, group, sizeof group);
+    }
+    const char *names[4];
+    for (int k = 0; k < 4; k++)
+        names[k] = s->geom.region.seg[k].name;
+    struct vl_mem_grid g;
+    struct vl_error err = {0};
+    EXPECT(vl_mem_grid_from_mesh(&m, names, 4, &g, &err) == VL_OK);
+    double *T = calloc(g.n_nodes, sizeof *T);
+    struct vl_thermal_info info;
+    EXPECT(T != NULL && vl_thermal_solve_grid(s, &g, T, &info, &err) == VL_OK);
+    for (size_t i = 0; T != NULL && i < g.n_nodes; i++)
+        EXPECT_NEAR(T[i], exact(g.X[2 * i]), 1e-9);
+    EXPECT(info.converged);
+    free(T);
+    vl_mem_grid_free(&g);
+    vl_mesh_free(&m);
+    vl_scene_free(s);
+}
+
+static double fixed_profile(double x)
+{
+    return 200.0 + 100.0 * x;
+}
+
+static double flux_profile(double x)
+{
+    return 200.0 + 0.6 * x / 2e-3; /* q x / (k h) */
+}
+
+TEST(region_segments_on_a_mesh_grid)
+{
+    region_strip("{\"edge\":\"right\",\"type\":\"temperature\",\"value\":500}", fixed_profile);
+    region_strip("{\"edge\":\"right\",\"type\":\"flux\",\"value\":0.6}", flux_profile);
+}
+
 int main(void)
 {
     RUN(uniform_dirichlet_and_affine_qp_values);
@@ -276,5 +358,6 @@ int main(void)
     RUN(interpolation_affine_and_bounded);
     RUN(grid_cells_at_spacing);
     RUN(validation_of_ill_posed_scenes);
+    RUN(region_segments_on_a_mesh_grid);
     UNIT_END();
 }
