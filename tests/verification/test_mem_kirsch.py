@@ -17,7 +17,10 @@ relative size and the Cauchy tension (per deformed length) is the linear one to 
    sheet by pi a^2 / (4 L^2) sigma (L the half side; for a circular boundary of radius b the
    same argument gives Lame's exact b^2/(b^2 - a^2)), 4.9e-4 here; the reference is multiplied by
    (1 + pi a^2/(4 L^2)), and the uncertainty of that estimate (the centre of a square is not its
-   mean) is of its own size, 5e-4, far below the 1% asked.
+   mean) is of its own size, 5e-4, far below the 1% asked. The estimate is checked: the same
+   hole mesh (a/32) on a square of half side 20 a must shift the ring-mean error by
+   (pi/4) a^2 (1/(20 a)^2 - 1/(40 a)^2) = 1.47e-3 to within half of that (measured 1.64e-3,
+   a coefficient of 0.88 for pi/4 = 0.785).
    Meshes: cells of a/8, a/16, a/32 within 16 cells of the hole (gmsh meshes of their own, not
    nested: the region's splits are bounded by the far-field size, docs/membrane.md "Meshes").
    A cell-constant tension of linear sub-triangles on an irregular mesh samples the gradient to
@@ -59,14 +62,14 @@ BAR = 0.01       # issue 19: within 1% at the finest mesh
 RMS_ORDER = 0.5
 
 
-def spec(h, tx, ty):
+def spec(h, tx, ty, half=HALF):
     sides = (("left", tx), ("right", tx), ("bottom", ty), ("top", ty))
     return {"name": "kirsch plate, hole cells %g" % h, "model": "membrane",
             "geometry": {"shape": "region", "size": FAR,
-                         "outline": [{"name": "bottom", "to": [HALF, -HALF]},
-                                     {"name": "right", "to": [HALF, HALF]},
-                                     {"name": "top", "to": [-HALF, HALF]},
-                                     {"name": "left", "to": [-HALF, -HALF]}],
+                         "outline": [{"name": "bottom", "to": [half, -half]},
+                                     {"name": "right", "to": [half, half]},
+                                     {"name": "top", "to": [-half, half]},
+                                     {"name": "left", "to": [-half, -half]}],
                          "holes": [[{"name": "hole", "type": "arc", "center": [0, 0], "to": [A, 0]}]],
                          "refine": [{"segment": "hole", "size": h, "distance": 16 * h}]},
             "material": {"law": "saint_venant_kirchhoff", "young": 1.0e6, "poisson": 0.3,
@@ -90,6 +93,23 @@ def centroids(r):
     cr = x * y1 - x1 * y
     area = cr.sum(axis=1) / 2
     return np.stack([((x + x1) * cr).sum(axis=1), ((y + y1) * cr).sum(axis=1)], axis=1) / (6 * area[:, None])
+
+
+def ring_mean_error(r):
+    """Mean over the hole's cells of the relative error against infinite-plate Kirsch."""
+    idx, cen = hole_cells(r)
+    rc = np.hypot(cen[:, 0], cen[:, 1])
+    return float(np.mean(r.tension[idx, 0] / (SIGMA * H * (1 + A * A / rc ** 2)) - 1))
+
+
+def check_finite_size(c, near, far):
+    if failed(c, near) or failed(c, far):
+        return
+    shift = ring_mean_error(near) - ring_mean_error(far)
+    est = math.pi / 4 * A * A * (1 / (HALF / 2) ** 2 - 1 / HALF ** 2)
+    print("finite size: ring-mean error shift from half side 40 a to 20 a %.4e, estimate %.4e"
+          " (coefficient %.3f, pi/4 %.3f)" % (shift, est, shift / est * math.pi / 4, math.pi / 4))
+    c.check(abs(shift / est - 1) < 0.5, "finite-size shift %.3e within half of the estimate %.3e" % (shift, est))
 
 
 def check_equibiaxial(c, runs):
@@ -151,8 +171,10 @@ def check_uniaxial(c, r, sx, sy):
 def main():
     c = Checks("test_mem_kirsch")
     specs = [spec(h, SIGMA, SIGMA) for h in HOLE_SIZES] + [spec(A / 8, SIGMA, 0.1 * SIGMA)]
+    specs += [spec(HOLE_SIZES[-1], SIGMA, SIGMA, half=HALF / 2)]
     res = solve_many(specs[::-1])[::-1]
     check_equibiaxial(c, res[:3])
+    check_finite_size(c, res[4], res[2])
     check_uniaxial(c, res[3], SIGMA, 0.1 * SIGMA)
     c.done()
 
