@@ -200,6 +200,13 @@ double mem_load_mult(double t, double ramp);
 double mem_pressure_now(const struct mem *M);
 void mem_apply_bcs(struct mem *M, double t);
 /* Whether component d of node i is prescribed. */
+/* On a mesh's grid: whether boundary segment k lies on the named segment `segment` of a
+ * condition or load (1 + its index; 0 = all). */
+static inline int mem_seg_on(const struct vl_mem_grid *g, size_t k, int segment)
+{
+    return segment == 0 || g->seg_name[k] == segment - 1;
+}
+
 static inline int mem_held(const struct mem *M, size_t i, int d)
 {
     return M->ld.bc_c != NULL ? M->ld.bc_c[3 * i + (size_t)d] >= 0 : M->ld.bc_of[i] >= 0;

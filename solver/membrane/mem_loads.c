@@ -129,7 +129,7 @@ int mem_traction_segment(const struct vl_mem_grid *g, const struct vl_load *L, s
                          int32_t *a, int32_t *b, double d[2], double *len)
 {
     if (g->seg_name != NULL) { /* a mesh of a region: the load's named segment, or all */
-        if (L->segment != 0 && g->seg_name[k] != L->segment - 1)
+        if (!mem_seg_on(g, k, L->segment))
             return 0;
     } else if (L->edge != VL_EDGE_ALL && g->seg_edge[k] != L->edge) {
         return 0;

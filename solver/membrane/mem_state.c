@@ -214,7 +214,7 @@ static void region_boundaries(struct mem *M)
         M->ld.bc_of[i] = -1;
     for (int b = 0; b < s->n_bcs; b++) {
         for (size_t k = 0; k < g->n_segs; k++) {
-            if (s->bcs[b].segment != 0 && g->seg_name[k] != s->bcs[b].segment - 1)
+            if (!mem_seg_on(g, k, s->bcs[b].segment))
                 continue;
             M->ld.bc_of[g->segs[2 * k]] = (int16_t)b;
             M->ld.bc_of[g->segs[2 * k + 1]] = (int16_t)b;
@@ -245,7 +245,7 @@ static uint8_t *segment_nodes(const struct mem *M)
     uint8_t *on = vl_calloc((size_t)(s->n_bcs > 0 ? s->n_bcs : 1) * M->N, 1);
     for (int b = 0; on != NULL && b < s->n_bcs; b++) {
         for (size_t k = 0; k < g->n_segs; k++) {
-            if (s->bcs[b].segment != 0 && g->seg_name[k] != s->bcs[b].segment - 1)
+            if (!mem_seg_on(g, k, s->bcs[b].segment))
                 continue;
             on[(size_t)b * M->N + (size_t)g->segs[2 * k]] = 1;
             on[(size_t)b * M->N + (size_t)g->segs[2 * k + 1]] = 1;

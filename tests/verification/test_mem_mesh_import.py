@@ -21,50 +21,35 @@ meshes"), against the region path and against an exact state.
 
 Exit 0 pass, 1 fail, 77 skip."""
 import json
-import math
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
 
-try:
-    import h5py
-    import numpy as np
-except ImportError as e:  # pragma: no cover
-    print("h5py/numpy not available: %s" % e)
-    sys.exit(77)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from test_mem_common import Checks, h5py, np, solve, solver_path  # noqa: E402
 
-TOP = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-BUILD = os.environ.get("VELUM_BUILD", "build")
-SOLVE = os.path.join(TOP, BUILD, "bin", "velum-solve")
-fails = []
+C = Checks("test_mem_mesh_import")
 
 
 def check(name, ok, detail):
     print(("ok   " if ok else "FAIL ") + name + ": " + detail)
-    if not ok:
-        fails.append(name)
+    C.check(ok, name + ": " + detail)
 
 
 def run(spec, tmp, name):
-    path = os.path.join(tmp, name + ".json")
-    with open(path, "w") as f:
-        json.dump(spec, f)
+    """The run's report, its result.h5 (open) and its folder (kept for region.msh)."""
     out = os.path.join(tmp, name)
-    p = subprocess.run([SOLVE, path, "--out", out, "--quiet"], capture_output=True, text=True)
-    if p.returncode != 0:
-        print(p.stdout, p.stderr)
-        sys.exit(1)
-    with open(os.path.join(out, "report.json")) as f:
-        return json.load(f), h5py.File(os.path.join(out, "result.h5"), "r"), out
+    r = solve(spec, name, keep=out)
+    return r.report, h5py.File(os.path.join(out, "result.h5"), "r"), out
 
 
 def validate(spec, tmp, name):
     path = os.path.join(tmp, name + ".json")
     with open(path, "w") as f:
         json.dump(spec, f)
-    p = subprocess.run([SOLVE, "--validate", path], capture_output=True, text=True)
+    p = subprocess.run([solver_path(), "--validate", path], capture_output=True, text=True)
     return p.returncode, p.stdout + p.stderr
 
 
@@ -187,9 +172,7 @@ def validation(tmp, msh):
 
 
 def main():
-    if not os.access(SOLVE, os.X_OK):
-        print("%s is not built" % SOLVE)
-        return 77
+    solver_path()  # skips when velum-solve is not built
     if shutil.which("gmsh") is None:
         print("gmsh is not installed (config/packages)")
         return 77
@@ -197,8 +180,7 @@ def main():
         region_vs_import(tmp)
         msh = triangles_on_rollers(tmp)
         validation(tmp, msh)
-    print("%d check(s) failed" % len(fails) if fails else "all checks passed")
-    return 1 if fails else 0
+    C.done()
 
 
 if __name__ == "__main__":

@@ -26,29 +26,19 @@ Exit 0 pass, 1 fail, 77 skip."""
 import json
 import math
 import os
-import subprocess
 import sys
-import tempfile
 
-try:
-    import h5py
-    import numpy as np
-except ImportError as e:  # pragma: no cover
-    print("h5py/numpy not available: %s" % e)
-    sys.exit(77)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from test_mem_common import ROOT, Checks, np, solve  # noqa: E402
 
-TOP = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-BUILD = os.environ.get("VELUM_BUILD", "build")
-SOLVE = os.path.join(TOP, BUILD, "bin", "velum-solve")
-EXAMPLE = os.path.join(TOP, "config", "examples", "solar_sail_quadrant.json")
+EXAMPLE = os.path.join(ROOT, "config", "examples", "solar_sail_quadrant.json")
 SIGMA = 5.670374419e-8  # Stefan-Boltzmann, W/(m^2 K^4), CODATA 2018 (exact in SI)
-fails = []
+C = Checks("test_sail_quadrant")
 
 
 def check(name, ok, detail):
     print(("ok   " if ok else "FAIL ") + name + ": " + detail)
-    if not ok:
-        fails.append(name)
+    C.check(ok, name + ": " + detail)
 
 
 def major_directions(X, x, cells):
@@ -82,26 +72,12 @@ def check_fans(spec, X, x, cells, state):
 
 
 def main():
-    if not os.access(SOLVE, os.X_OK):
-        print("%s is not built" % SOLVE)
-        return 77
     with open(EXAMPLE) as f:
         spec = json.load(f)
     th = spec["temperature"]
-    with tempfile.TemporaryDirectory() as tmp:
-        p = subprocess.run([SOLVE, EXAMPLE, "--out", tmp, "--quiet"], capture_output=True,
-                           text=True)
-        if p.returncode != 0:
-            print(p.stdout, p.stderr)
-            return 1
-        with open(os.path.join(tmp, "report.json")) as f:
-            rep = json.load(f)
-        with h5py.File(os.path.join(tmp, "result.h5"), "r") as h5:
-            X = h5["/mesh/reference"][:, :2]
-            x = h5["/fields/position"][-1][:, :2]
-            cells = h5["/mesh/cells"][...]
-            state = h5["/fields/state"][-1]
-            T = h5["/fields/temperature"][...]
+    r = solve(spec, "solar_sail_quadrant")
+    rep, cells, state = r.report, r.cells, r.state
+    X, x, T = r.X[:, :2], r.x[:, :2], r.fields["temperature"]
     check("converged", rep["termination"]["reason"] == "converged", rep["termination"]["detail"])
     q = th["absorptivity"] * th["solar_flux"] * math.cos(math.radians(th.get("sun_angle", 0.0)))
     eps = th["emissivity_front"] + th["emissivity_back"]
@@ -117,7 +93,7 @@ def main():
     check("reactions balance", net <= bound,
           "net %.3g N of %.3g N at a corner (bound %.3g N)" % (net, scale, bound))
     check_fans(spec, X, x, cells, state)
-    return 1 if fails else 0
+    C.done()
 
 
 if __name__ == "__main__":
