@@ -53,6 +53,7 @@ SPEC_SRC += solver/peri/bond_law.c $(wildcard solver/peri/bondlaw_*.c) # the bon
 SPEC_SRC += solver/output/fields.c # the output-field registry's names (no HDF5: fields_h5.c)
 SPEC_SRC += solver/peri/pressure.c # the elastic kernels make the follower pressure's normal
 SPEC_SRC += solver/peri/bending_clamp.c # the clamps: default depths, checks, the lattice's ghosts
+SPEC_SRC += solver/mesh/sheet.c # a geometry's sheet: inside tests and box distances
 SPEC_OBJ := $(patsubst %.c,$(BUILD)/obj/nomp/%.o,$(SPEC_SRC)) $(BUILD)/obj/nomp/gen/schema.o
 SPEC_LIB := $(BUILD)/libvelum-spec.a
 CFLAGS_SPEC = $(filter-out -fopenmp,$(CFLAGS_ALL)) -Wno-unknown-pragmas -DVL_SPEC_ONLY

@@ -11,6 +11,7 @@
 #include "velum/mesh.h"
 #include "velum/mesh_shape.h"
 #include "velum/run.h"
+#include "velum/sheet.h"
 
 #include "grid_internal.h"
 
@@ -137,7 +138,8 @@ struct mesh_nearest {
     double at[2];  /* its node */
 };
 
-static double box_distance(const double *const c[4], int nv, const double P[2])
+/* Distance from P to the box of the nv corners c. */
+static double corners_distance(const double *const c[4], int nv, const double P[2])
 {
     double lo[2] = {c[0][0], c[0][1]}, hi[2] = {c[0][0], c[0][1]};
     for (int q = 1; q < nv; q++) {
@@ -146,8 +148,7 @@ static double box_distance(const double *const c[4], int nv, const double P[2])
             hi[k] = fmax(hi[k], c[q][k]);
         }
     }
-    return hypot(fmax(0.0, fmax(lo[0] - P[0], P[0] - hi[0])),
-                 fmax(0.0, fmax(lo[1] - P[1], P[1] - hi[1])));
+    return vl_box_distance(lo, hi, P);
 }
 
 static void near_node(struct mesh_nearest *N, const double X[2])
@@ -165,7 +166,7 @@ static void near_node(struct mesh_nearest *N, const double X[2])
  * side q - 1). */
 static void near_cell(struct mesh_nearest *N, const double *const c[4], int nv, int depth)
 {
-    if (box_distance(c, nv, N->P) >= N->d)
+    if (corners_distance(c, nv, N->P) >= N->d)
         return;
     for (int q = 0; q < nv; q++)
         near_node(N, c[q]);

@@ -14,6 +14,7 @@
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
 #include "lattice_region.h"
+#include "velum/sheet.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -71,7 +72,7 @@ static int inside(enum vl_shape shape, const double size[2], double x, double y)
         double r2 = x * x + y * y;
         return r2 >= size[0] * size[0] && r2 < size[1] * size[1];
     }
-    case VL_SHAPE_REGION: /* vl_peri_region_inside (lattice_region.c) */
+    case VL_SHAPE_REGION: /* vl_sheet_inside (vl_peri_lattice_node) */
     case VL_SHAPE_MESH:
         return 0;
     }
@@ -237,38 +238,61 @@ static int notched(const struct vl_scene *s, const double a[2], const double b[2
     return 0;
 }
 
-/* Places the lattice nodes (two passes: count, then fill). */
-static int make_nodes(struct vl_peri_plan *p, struct vl_error *err)
+void vl_peri_lattice_frame(const struct vl_geometry *g, long box[4], double origin[2])
 {
-    double dx = p->spacing;
-    long i0, i1, j0, j1;
-    double ox = 0.0;
-    double oy = 0.0;
-    if (vl_peri_region_on(p)) {
-        vl_peri_region_box(p, &i0, &i1, &j0, &j1, &ox, &oy);
-    } else if (p->shape == VL_SHAPE_RECTANGLE) {
-        long nx = lround(p->size[0] / dx);
-        long ny = lround(p->size[1] / dx);
+    const double dx = g->spacing;
+    if (g->shape == VL_SHAPE_REGION || g->shape == VL_SHAPE_MESH) {
+        vl_peri_region_frame(g, box, origin);
+    } else if (g->shape == VL_SHAPE_RECTANGLE) {
+        long nx = lround(g->width / dx);
+        long ny = lround(g->height / dx);
         if (nx < 1)
             nx = 1;
         if (ny < 1)
             ny = 1;
-        ox = 0.5 * (p->size[0] - (double)nx * dx) + 0.5 * dx;
-        oy = 0.5 * (p->size[1] - (double)ny * dx) + 0.5 * dx;
-        i0 = 0;
-        i1 = nx - 1;
-        j0 = 0;
-        j1 = ny - 1;
+        origin[0] = 0.5 * (g->width - (double)nx * dx) + 0.5 * dx;
+        origin[1] = 0.5 * (g->height - (double)ny * dx) + 0.5 * dx;
+        box[0] = 0;
+        box[1] = nx - 1;
+        box[2] = 0;
+        box[3] = ny - 1;
     } else {
-        double R = p->shape == VL_SHAPE_DISK ? p->size[0] : p->size[1];
+        double R = g->shape == VL_SHAPE_DISK ? g->radius : g->outer_radius;
         long k = (long)ceil(R / dx) + 1;
-        i0 = -k;
-        i1 = k;
-        j0 = -k;
-        j1 = k;
+        box[0] = box[2] = -k;
+        box[1] = box[3] = k;
+        origin[0] = origin[1] = 0.0;
     }
-    p->origin[0] = ox;
-    p->origin[1] = oy;
+}
+
+int vl_peri_lattice_node(const struct vl_geometry *g, double x, double y)
+{
+    switch (g->shape) {
+    case VL_SHAPE_RECTANGLE: /* every point of the frame's box */
+        return 1;
+    case VL_SHAPE_DISK: {
+        const double size[2] = {g->radius, 0.0};
+        return inside(g->shape, size, x, y);
+    }
+    case VL_SHAPE_ANNULUS: {
+        const double size[2] = {g->inner_radius, g->outer_radius};
+        return inside(g->shape, size, x, y);
+    }
+    case VL_SHAPE_REGION:
+    case VL_SHAPE_MESH:
+        return vl_sheet_inside(g, x, y);
+    }
+    return 0;
+}
+
+/* Places the lattice nodes of geometry g (two passes: count, then fill). */
+static int make_nodes(struct vl_peri_plan *p, const struct vl_geometry *g, struct vl_error *err)
+{
+    double dx = p->spacing;
+    long box[4];
+    vl_peri_lattice_frame(g, box, p->origin);
+    const long i0 = box[0], i1 = box[1], j0 = box[2], j1 = box[3];
+    const double ox = p->origin[0], oy = p->origin[1];
     size_t n = 0;
     for (int pass = 0; pass < 2; pass++) {
         n = 0;
@@ -276,9 +300,7 @@ static int make_nodes(struct vl_peri_plan *p, struct vl_error *err)
             for (long i = i0; i <= i1; i++) {
                 double x = ox + (double)i * dx;
                 double y = oy + (double)j * dx;
-                if (vl_peri_region_on(p) ? !vl_peri_region_inside(p, x, y)
-                                                : (p->shape != VL_SHAPE_RECTANGLE &&
-                                                   !inside(p->shape, p->size, x, y)))
+                if (!vl_peri_lattice_node(g, x, y))
                     continue;
                 if (pass == 1) {
                     p->X[2 * n] = x;
@@ -1034,7 +1056,7 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     p->threads = threads > 0 ? threads : 1;
     VL_CHECK(plan_geometry(p, s, err));
-    VL_CHECK(make_nodes(p, err));
+    VL_CHECK(make_nodes(p, &s->geom, err));
     VL_CHECK(make_bonds(p, s, err));
     VL_CHECK(plan_law(p, s, err));
     if (s->pmat.bending) {

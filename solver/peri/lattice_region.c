@@ -11,10 +11,11 @@
 
 #include "velum/mesh.h"
 #include "velum/mesh_shape.h"
+#include "velum/sheet.h"
 
 #include <math.h>
 
-/* Lattice cells vl_peri_region_nearest looks at, at most: rings about a point until its
+/* Lattice cells vl_peri_lattice_nearest looks at, at most: rings about a point until its
  * nearest node is certain (a few for a point in or near the sheet) */
 #define REGION_NEAREST_TESTS (1L << 20)
 
@@ -44,27 +45,35 @@ static void index_box(const double lo[2], const double hi[2], double dx, long b[
     b[3] = (long)ceil(hi[1] / dx) + 1;
 }
 
-void vl_peri_region_box(const struct vl_peri_plan *p, long *i0, long *i1, long *j0, long *j1,
-                        double *ox, double *oy)
+/* The box of the sheet's nodes: the mesh's nodes' or the outline's. */
+static void geometry_bbox(const struct vl_geometry *g, double lo[2], double hi[2])
+{
+    if (g->shape == VL_SHAPE_MESH) {
+        for (int c = 0; c < 2; c++) {
+            lo[c] = g->mesh->lo[c];
+            hi[c] = g->mesh->hi[c];
+        }
+        return;
+    }
+    vl_outline_bbox(&g->region, lo, hi);
+}
+
+void vl_peri_region_frame(const struct vl_geometry *g, long box[4], double origin[2])
 {
     double lo[2], hi[2];
-    long b[4];
-    shape_bbox(p, lo, hi);
-    index_box(lo, hi, p->spacing, b);
-    *ox = 0.5 * p->spacing;
-    *oy = 0.5 * p->spacing;
-    *i0 = b[0];
-    *i1 = b[1];
-    *j0 = b[2];
-    *j1 = b[3];
+    geometry_bbox(g, lo, hi);
+    index_box(lo, hi, g->spacing, box);
+    origin[0] = 0.5 * g->spacing;
+    origin[1] = 0.5 * g->spacing;
 }
 
 /* ---------------------------------------------------------------- a point's nearest node */
 
-/* The search of vl_peri_region_nearest: the geometry, its index box, the best node so far. */
+/* The search of vl_peri_lattice_nearest: the geometry, its lattice's frame, the best node so
+ * far. */
 struct ring_search {
     const struct vl_geometry *g;
-    double dx, ox;
+    double dx, o[2];
     long box[4]; /* i0, i1, j0, j1 */
     const double *P;
     double d, at[2];
@@ -74,10 +83,9 @@ struct ring_search {
 /* Node (i, j) of the lattice, if it is one (the test make_nodes asks, lattice.c). */
 static void ring_node(struct ring_search *R, long i, long j)
 {
-    const double x = R->ox + (double)i * R->dx, y = R->ox + (double)j * R->dx;
+    const double x = R->o[0] + (double)i * R->dx, y = R->o[1] + (double)j * R->dx;
     R->tests++;
-    const int in = R->g->shape == VL_SHAPE_MESH ? vl_mesh_shape_inside(R->g->mesh, x, y)
-                                                 : vl_outline_inside(&R->g->region, x, y);
+    const int in = vl_peri_lattice_node(R->g, x, y);
     const double d = hypot(x - R->P[0], y - R->P[1]);
     if (in && d < R->d) {
         R->d = d;
@@ -109,8 +117,10 @@ static void ring(struct ring_search *R, long ic, long jc, long k)
 /* How near P a node outside the square of cells ic +- k, jc +- k can be. */
 static double ring_bound(const struct ring_search *R, long ic, long jc, long k)
 {
-    const double xl = R->ox + (double)(ic - k - 1) * R->dx, xh = R->ox + (double)(ic + k + 1) * R->dx;
-    const double yl = R->ox + (double)(jc - k - 1) * R->dx, yh = R->ox + (double)(jc + k + 1) * R->dx;
+    const double xl = R->o[0] + (double)(ic - k - 1) * R->dx;
+    const double xh = R->o[0] + (double)(ic + k + 1) * R->dx;
+    const double yl = R->o[1] + (double)(jc - k - 1) * R->dx;
+    const double yh = R->o[1] + (double)(jc + k + 1) * R->dx;
     return fmax(0.0, fmin(fmin(R->P[0] - xl, xh - R->P[0]), fmin(R->P[1] - yl, yh - R->P[1])));
 }
 
@@ -119,26 +129,42 @@ static long clamp_index(double f, long lo, long hi)
     return f < (double)lo ? lo : f > (double)hi ? hi : lround(f);
 }
 
-double vl_peri_region_nearest(void *ctx, const double P[2], double tol, double at[2])
+/* The box every node of g lies in: a built-in shape's own, a region's outline's, a mesh's. */
+static void sheet_box(const struct vl_geometry *g, double lo[2], double hi[2])
+{
+    switch (g->shape) {
+    case VL_SHAPE_RECTANGLE:
+        lo[0] = lo[1] = 0.0;
+        hi[0] = g->width;
+        hi[1] = g->height;
+        return;
+    case VL_SHAPE_DISK:
+    case VL_SHAPE_ANNULUS: {
+        const double R = g->shape == VL_SHAPE_DISK ? g->radius : g->outer_radius;
+        lo[0] = lo[1] = -R;
+        hi[0] = hi[1] = R;
+        return;
+    }
+    case VL_SHAPE_REGION:
+    case VL_SHAPE_MESH:
+        geometry_bbox(g, lo, hi);
+        return;
+    }
+}
+
+double vl_peri_lattice_nearest(void *ctx, const double P[2], double tol, double at[2])
 {
     const struct vl_geometry *g = ctx;
-    struct ring_search R = {.g = g, .dx = g->spacing, .ox = 0.5 * g->spacing, .P = P,
-                            .d = HUGE_VAL};
+    struct ring_search R = {.g = g, .dx = g->spacing, .P = P, .d = HUGE_VAL};
     double lo[2], hi[2];
-    if (g->shape == VL_SHAPE_MESH) {
-        lo[0] = g->mesh->lo[0], lo[1] = g->mesh->lo[1];
-        hi[0] = g->mesh->hi[0], hi[1] = g->mesh->hi[1];
-    } else {
-        vl_outline_bbox(&g->region, lo, hi);
-    }
+    sheet_box(g, lo, hi);
     /* every node lies in the sheet's box: a point farther than its tolerance from it misses */
-    const double out = hypot(fmax(0.0, fmax(lo[0] - P[0], P[0] - hi[0])),
-                             fmax(0.0, fmax(lo[1] - P[1], P[1] - hi[1])));
+    const double out = vl_box_distance(lo, hi, P);
     if (out > tol)
         return -out;
-    index_box(lo, hi, R.dx, R.box);
-    const long ic = clamp_index((P[0] - R.ox) / R.dx, R.box[0], R.box[1]);
-    const long jc = clamp_index((P[1] - R.ox) / R.dx, R.box[2], R.box[3]);
+    vl_peri_lattice_frame(g, R.box, R.o);
+    const long ic = clamp_index((P[0] - R.o[0]) / R.dx, R.box[0], R.box[1]);
+    const long jc = clamp_index((P[1] - R.o[1]) / R.dx, R.box[2], R.box[3]);
     for (long k = 0;; k++) {
         ring(&R, ic, jc, k);
         const double bound = ring_bound(&R, ic, jc, k);

@@ -13,6 +13,7 @@
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
 #include "velum/run.h"
+#include "velum/sheet.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -24,24 +25,6 @@
 #define VALIDATE_BUILD_MAX_NODES 50000.0 /* validation builds lattices up to this size */
 
 /* ---------------------------------------------------------------- validation */
-
-static int point_inside(const struct vl_geometry *g, double x, double y)
-{
-    double r2 = x * x + y * y;
-    switch (g->shape) {
-    case VL_SHAPE_RECTANGLE:
-        return x > 0.0 && x < g->width && y > 0.0 && y < g->height;
-    case VL_SHAPE_DISK:
-        return r2 < g->radius * g->radius;
-    case VL_SHAPE_ANNULUS:
-        return r2 > g->inner_radius * g->inner_radius && r2 < g->outer_radius * g->outer_radius;
-    case VL_SHAPE_REGION:
-        return vl_outline_inside(&g->region, x, y);
-    case VL_SHAPE_MESH:
-        return vl_mesh_shape_inside(g->mesh, x, y);
-    }
-    return 0;
-}
 
 /* Largest |x|, |y| extent of the sheet about the origin frame (for impactor checks). */
 static int over_sheet(const struct vl_geometry *g, double x, double y, double R)
@@ -208,7 +191,7 @@ static void check_notches(const struct vl_geometry *g, struct vl_problems *probs
         int in = 0;
         for (int q = 0; q <= 64 && !in; q++) {
             double t = q / 64.0;
-            in = point_inside(g, n->from[0] + t * (n->to[0] - n->from[0]),
+            in = vl_sheet_inside(g, n->from[0] + t * (n->to[0] - n->from[0]),
                               n->from[1] + t * (n->to[1] - n->from[1]));
         }
         char ptr[64];
@@ -332,10 +315,9 @@ void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
     check_impactors(s, probs);
     vl_peri_bend_clamp_check(s, probs); /* clamps on regions and meshes (bending.c) */
     check_step(s, nodes, probs); /* after the others: it builds the lattice only when they pass */
-    /* a lattice too large to build here: the points of a region's or a mesh's without it */
-    if (nodes > VALIDATE_BUILD_MAX_NODES && probs->n == 0 &&
-        (g->shape == VL_SHAPE_REGION || g->shape == VL_SHAPE_MESH))
-        vl_cond_check_points(s, vl_peri_region_nearest, (void *)g, probs);
+    /* a lattice too large to build here: its points' nearest nodes without it */
+    if (nodes > VALIDATE_BUILD_MAX_NODES && probs->n == 0)
+        vl_cond_check_points(s, vl_peri_lattice_nearest, (void *)g, probs);
     check_fields(s, probs);
     if (s->reference == VL_REF_WAVE_SPEED)
         check_wave_speed(s, probs);

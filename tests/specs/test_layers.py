@@ -50,6 +50,7 @@ LAYERS = {
     "include/velum/mesh_msh.h": "laws",
     "include/velum/mesh_gmsh.h": "laws",
     "include/velum/mesh_shape.h": "laws",
+    "include/velum/sheet.h": "laws",
     "solver/mesh/": "laws",
     "include/velum/membrane.h": "models",
     "include/velum/peri.h": "models",
