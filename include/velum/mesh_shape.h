@@ -20,6 +20,10 @@ struct vl_mesh_shape {
     int32_t *bnd;          /* 2 node indices per boundary edge, in its cell's (counter-clockwise)
                               order, so the sheet lies to the left; owned */
     double *group_length;  /* m->n_groups lengths, m; owned */
+    double *line_s;        /* per group line: the length of its group's chain before it, m (NAN
+                              when its group is not one chain); owned */
+    uint8_t *group_chain;  /* per group: 1 when its lines, as they run, are one open chain (no
+                              branch, no second piece, not closed); owned */
     double length;         /* the whole boundary, m */
     double area;           /* sum of the cells' areas, m^2 */
     double lo[2], hi[2];   /* box of the nodes */
@@ -50,6 +54,10 @@ int vl_mesh_shape_crosses(const struct vl_mesh_shape *s, const double a[2], cons
  * *edge gets that line (an index into m.edges for a group, into bnd for -1; -1 when none). */
 double vl_mesh_shape_distance(const struct vl_mesh_shape *s, int g, double x, double y,
                               double radius, long *edge);
+/* The arc length along group g, one open chain (group_chain), from the chain's start (the
+ * node where the boundary, run with the sheet on its left, enters the group) to the foot of
+ * (x, y) on its nearest line, m; NAN when g is not one chain. */
+double vl_mesh_shape_parameter(const struct vl_mesh_shape *s, int g, double x, double y);
 /* Outward unit normal of line e of group g (-1: boundary edge e), as vl_mesh_shape_distance
  * names it. */
 void vl_mesh_shape_normal(const struct vl_mesh_shape *s, int g, long e, double n[2]);

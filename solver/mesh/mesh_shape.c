@@ -130,6 +130,109 @@ static int measures(struct vl_mesh_shape *s, struct vl_error *err)
     return VL_OK;
 }
 
+/* ---------------------------------------------------------------- chains */
+
+/* A group line by one of its nodes, for the walk along a group. */
+struct node_line {
+    int32_t node;
+    uint32_t line;
+};
+
+static int nl_cmp(const void *x, const void *y)
+{
+    const struct node_line *a = x, *b = y;
+    if (a->node != b->node)
+        return a->node < b->node ? -1 : 1;
+    return (a->line > b->line) - (a->line < b->line);
+}
+
+/* Index in v (n, sorted) of the entry of node, or -1. */
+static long nl_find(const struct node_line *v, size_t n, int32_t node)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (v[mid].node < node)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < n && v[lo].node == node ? (long)lo : -1;
+}
+
+/* The k lines of one group (their indices in lines) as one open chain: no node starts or ends
+ * two of them, one node starts a line and ends none, and the walk from it meets them all. Then
+ * line_s of each is the length of the chain before it and the group is marked one chain. */
+static int chain_group(struct vl_mesh_shape *s, const uint32_t *lines, size_t k,
+                       struct node_line *st, struct node_line *en)
+{
+    const int32_t *E = s->m.edges;
+    for (size_t i = 0; i < k; i++) {
+        st[i] = (struct node_line){E[2 * lines[i]], lines[i]};
+        en[i] = (struct node_line){E[2 * lines[i] + 1], lines[i]};
+    }
+    qsort(st, k, sizeof *st, nl_cmp);
+    qsort(en, k, sizeof *en, nl_cmp);
+    long first = -1;
+    for (size_t i = 0; i < k; i++) {
+        if (i > 0 && (st[i].node == st[i - 1].node || en[i].node == en[i - 1].node))
+            return 0; /* a branch */
+        if (nl_find(en, k, st[i].node) < 0) {
+            if (first >= 0)
+                return 0; /* two pieces */
+            first = (long)st[i].line;
+        }
+    }
+    if (first < 0)
+        return 0; /* a closed loop: no start */
+    double acc = 0.0;
+    size_t seen = 0;
+    for (long l = first; l >= 0 && seen < k; seen++) {
+        s->line_s[l] = acc;
+        acc += seg_len(s->m.X, &E[2 * l]);
+        const long next = nl_find(st, k, E[2 * l + 1]);
+        l = next >= 0 ? (long)st[next].line : -1;
+    }
+    return seen == k;
+}
+
+/* line_s and group_chain of every group (velum/mesh_shape.h). */
+static int chains(struct vl_mesh_shape *s, struct vl_error *err)
+{
+    const struct vl_mesh *m = &s->m;
+    const size_t ng = (size_t)m->n_groups, ne = m->n_edges;
+    size_t *first = vl_calloc(ng + 2, sizeof *first);
+    uint32_t *lines = vl_malloc_array(ne + 1, sizeof *lines);
+    struct node_line *st = vl_malloc_array(ne + 1, sizeof *st);
+    struct node_line *en = vl_malloc_array(ne + 1, sizeof *en);
+    s->line_s = vl_malloc_array(ne + 1, sizeof *s->line_s);
+    s->group_chain = vl_calloc(ng + 1, 1);
+    int rc = VL_OK;
+    if (first == NULL || lines == NULL || st == NULL || en == NULL || s->line_s == NULL ||
+        s->group_chain == NULL)
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the mesh's groups");
+    for (size_t e = 0; e < ne; e++) { /* the lines of each group together, in line order */
+        s->line_s[e] = NAN;
+        first[(size_t)m->edge_group[e] + 2]++;
+    }
+    for (size_t g = 0; g < ng; g++)
+        first[g + 2] += first[g + 1];
+    for (size_t e = 0; e < ne; e++)
+        lines[first[(size_t)m->edge_group[e] + 1]++] = (uint32_t)e;
+    for (size_t g = 0; g < ng; g++) {
+        const size_t k = first[g + 1] - first[g];
+        s->group_chain[g] = k > 0 && chain_group(s, lines + first[g], k, st, en);
+        for (size_t i = first[g]; i < first[g + 1] && !s->group_chain[g]; i++)
+            s->line_s[lines[i]] = NAN;
+    }
+cleanup:
+    free(first);
+    free(lines);
+    free(st);
+    free(en);
+    return rc;
+}
+
 /* ---------------------------------------------------------------- buckets */
 
 static int col_of(const struct vl_mesh_shape *s, const struct vl_mesh_buckets *B, double x)
@@ -206,6 +309,7 @@ int vl_mesh_shape_build(struct vl_mesh *m, struct vl_mesh_shape *s, struct vl_er
     memset(m, 0, sizeof *m);
     VL_CHECK(boundary(s, err));
     VL_CHECK(measures(s, err));
+    VL_CHECK(chains(s, err));
     VL_CHECK(buckets(s, s->bnd, s->n_bnd, &s->bb, err));
     VL_CHECK(buckets(s, s->m.edges, s->m.n_edges, &s->gb, err));
 cleanup:
@@ -219,6 +323,8 @@ void vl_mesh_shape_free(struct vl_mesh_shape *s)
     vl_mesh_free(&s->m);
     free(s->bnd);
     free(s->group_length);
+    free(s->line_s);
+    free(s->group_chain);
     free(s->bb.first);
     free(s->bb.item);
     free(s->gb.first);
@@ -360,4 +466,23 @@ void vl_mesh_shape_normal(const struct vl_mesh_shape *s, int g, long e, double n
         n[0] = (q[1] - p[1]) / L;
         n[1] = -(q[0] - p[0]) / L;
     }
+}
+
+double vl_mesh_shape_parameter(const struct vl_mesh_shape *s, int g, double x, double y)
+{
+    if (g < 0 || g >= s->m.n_groups || !s->group_chain[g])
+        return NAN;
+    const double diag = hypot(s->hi[0] - s->lo[0], s->hi[1] - s->lo[1]);
+    double r = s->gb.cell > 0.0 ? s->gb.cell : HUGE_VAL;
+    long e = -1;
+    /* a radius that doubles until a line lies within it: that line is the nearest */
+    while (vl_mesh_shape_distance(s, g, x, y, r, &e) == HUGE_VAL && r < HUGE_VAL)
+        r = r > diag ? HUGE_VAL : 2.0 * r;
+    if (e < 0)
+        return NAN;
+    const double *p = &s->m.X[2 * s->m.edges[2 * e]], *q = &s->m.X[2 * s->m.edges[2 * e + 1]];
+    const double dx = q[0] - p[0], dy = q[1] - p[1], L2 = dx * dx + dy * dy;
+    double t = L2 > 0.0 ? ((x - p[0]) * dx + (y - p[1]) * dy) / L2 : 0.0;
+    t = t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t;
+    return s->line_s[e] + t * sqrt(L2);
 }

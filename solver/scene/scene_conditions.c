@@ -104,6 +104,37 @@ static double rect_edge_length(const struct vl_geometry *g, enum vl_edge e)
     return 0.0;
 }
 
+/* from/to on condition i of a mesh: one group that is one open chain, within its length; not
+ * on a clamp (its line is fitted to the whole group). */
+static void check_mesh_range(const struct vl_scene *s, int i, const char *ptr,
+                             struct vl_problems *p)
+{
+    const struct vl_bc *B = &s->bcs[i];
+    double L = 0.0;
+    if (B->segment <= 0) {
+        vl_problems_add(p, ptr, "from/to are for one group, not all");
+        return;
+    }
+    const int part = vl_scene_mesh_group_part(s, B->segment - 1, &L);
+    const char *name = vl_scene_mesh_bc_name(s, i);
+    if (part < 0)
+        return; /* no mesh, or no such group: reported where it is read */
+    if (B->clamped) {
+        vl_problems_add(p, ptr, "a clamp holds a whole group of a mesh (its clamp line is fitted "
+                                "to the group): make the part a physical group of its own");
+    } else if (part == 0) {
+        vl_problems_add(p, ptr, "from/to measure the arc length along a group from its start, "
+                                "and the lines of group %s are not one open chain (closed, "
+                                "branched or in pieces): make the part a physical group of its "
+                                "own", name);
+    } else if (!(B->range[0] < B->range[1]) || B->range[0] < -RANGE_EPS * L ||
+               B->range[1] > L * (1 + RANGE_EPS)) {
+        vl_problems_add(p, ptr, "from %g m and to %g m must satisfy 0 <= from < to <= %g m (the "
+                                "arc length along group %s from its start)",
+                        B->range[0], B->range[1], L, name);
+    }
+}
+
 /* from/to on condition i: a straight or circular edge of a built-in shape, within it. */
 static void check_range(const struct vl_scene *s, int i, struct vl_problems *p)
 {
@@ -112,9 +143,7 @@ static void check_range(const struct vl_scene *s, int i, struct vl_problems *p)
     char ptr[64];
     snprintf(ptr, sizeof ptr, "/boundary/%d/from", i);
     if (g->shape == VL_SHAPE_MESH) {
-        vl_problems_add(p, ptr, "from/to are not available on an imported mesh's groups (their "
-                                "lines have no parameter): make the part a physical group of "
-                                "its own");
+        check_mesh_range(s, i, ptr, p);
         return;
     }
     if (g->shape == VL_SHAPE_REGION) {
@@ -233,6 +262,12 @@ int vl_cond_in_range(const struct vl_scene *s, const struct vl_bc *B, const doub
     if (s->geom.shape == VL_SHAPE_REGION) {
         const struct vl_segment *S = &s->geom.region.seg[B->segment - 1];
         const double u = segment_parameter(S, X), eps = RANGE_EPS * vl_segment_length(S);
+        return u >= B->range[0] - eps && u <= B->range[1] + eps;
+    }
+    if (s->geom.shape == VL_SHAPE_MESH) {
+        double L = 0.0;
+        vl_scene_mesh_group_part(s, B->segment - 1, &L);
+        const double u = vl_scene_mesh_parameter(s, B->segment - 1, X), eps = RANGE_EPS * L;
         return u >= B->range[0] - eps && u <= B->range[1] + eps;
     }
     if (s->geom.shape == VL_SHAPE_RECTANGLE) {

@@ -308,3 +308,17 @@ double vl_scene_mesh_bytes(const struct vl_scene *s)
     return 16.0 * (double)M->m.n_nodes + 16.0 * (double)M->m.n_cells +
            12.0 * (double)(M->n_bnd + M->m.n_edges) * 3.0;
 }
+
+int vl_scene_mesh_group_part(const struct vl_scene *s, int g, double *length)
+{
+    const struct vl_mesh_shape *M = s->geom.mesh;
+    if (M == NULL || g < 0 || g >= M->m.n_groups)
+        return -1;
+    *length = M->group_length[g];
+    return M->group_chain[g] ? 1 : 0;
+}
+
+double vl_scene_mesh_parameter(const struct vl_scene *s, int g, const double X[2])
+{
+    return s->geom.mesh != NULL ? vl_mesh_shape_parameter(s->geom.mesh, g, X[0], X[1]) : NAN;
+}

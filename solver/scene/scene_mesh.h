@@ -29,6 +29,14 @@ const char *vl_scene_mesh_bc_name(const struct vl_scene *s, int b);
  * without a mesh): the mesh split `splits` times, once more first when it has triangles. */
 double vl_scene_mesh_cell_side(const struct vl_scene *s);
 
+/* Whether group g (0-based) of the scene's mesh is one open chain of lines, which from/to
+ * measure along (1; 0 when it is closed, branched or in pieces; -1 without a mesh or such a
+ * group), with its length in *length (m). */
+int vl_scene_mesh_group_part(const struct vl_scene *s, int g, double *length);
+/* The arc length along group g from its chain's start to the foot of X on it, m
+ * (velum/mesh_shape.h's vl_mesh_shape_parameter; NAN when it is not one chain). */
+double vl_scene_mesh_parameter(const struct vl_scene *s, int g, const double X[2]);
+
 /* Bytes the imported mesh holds in a run (0 without one). */
 double vl_scene_mesh_bytes(const struct vl_scene *s);
 

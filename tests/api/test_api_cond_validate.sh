@@ -6,6 +6,7 @@
 #
 # POST /v1/jobs answers 422 problem+json, with the pointer and the message the run would give,
 # for: two conditions fighting over a corner node of a membrane's imported mesh (the node named),
+# two parts (from/to) of one mesh group that share a node, from/to on a group that is a closed loop,
 # a point condition on a node of a mesh's group that another condition holds, two conditions
 # fighting at a region's vertex, two parts of one region segment that touch (gmsh's nodes there
 # are unknown before the job runs), a point beside a peridynamic rectangle too large to build at
@@ -40,6 +41,10 @@ refused "$S/mesh_membrane_groups_fight.json" /boundary/1 \
     "component x of the node at (0, 0) m" "/boundary/0 prescribes too"
 refused "$S/mesh_membrane_point_fights_group.json" /boundary/1 \
     "component z of the node at (1, 0.375) m" "/boundary/0 prescribes too"
+refused "$S/mesh_membrane_ranges_fight.json" /boundary/2 \
+    "component z of the node at (0.5, 0) m" "/boundary/1 prescribes too"
+refused "$S/mesh_range_closed_group.json" /boundary/0/from \
+    "lines of group rim are not one open chain"
 refused "$S/region_membrane_vertex_fight.json" /boundary/1 \
     "component x of the node at (0.2, 0) m" "/boundary/0 prescribes too"
 refused "$S/region_membrane_parts_touch.json" /boundary/2 \
@@ -56,7 +61,7 @@ expect "list the jobs" 200
 check "nothing refused was queued (no job listed)" [ "$(jf '.jobs | length')" = 0 ]
 
 # the valid neighbours of the refused ones are accepted (validation only)
-for v in region_membrane_parts_apart mesh_membrane_components_apart; do
+for v in region_membrane_parts_apart mesh_membrane_components_apart mesh_membrane_range_parts; do
     req POST /v1/validate -H 'Content-Type: application/json' \
         --data-binary "@$ROOT/tests/specs/valid/$v.json"
     expect "$v validates" 200

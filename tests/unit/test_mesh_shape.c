@@ -3,7 +3,8 @@
  * unit squares (quadrilaterals), a sheet with a re-entrant corner at (1, 1): area, boundary
  * length, group lengths, the inside test on both sides of every edge, crossings (a segment
  * through the corner touches it), distances to a group within and beyond a radius, and outward
- * normals of group lines written in the opposite sense to their cells. Every expected value is
+ * normals of group lines written in the opposite sense to their cells, and the arc length along
+ * each group from its start as the boundary runs (from/to on a group). Every expected value is
  * the exact geometry of the L. */
 #include "unit.h"
 
@@ -108,10 +109,28 @@ TEST(distances_and_normals)
     vl_mesh_shape_free(&s);
 }
 
+/* Both groups are one open chain, turned to run as the boundary does (counter-clockwise): bottom
+ * from (0, 0) in +x; notch from (2, 1) to the corner (1, 1), then up to (1, 2). */
+TEST(chains)
+{
+    struct vl_mesh_shape s;
+    EXPECT(build(&s) == VL_OK);
+    int b = vl_mesh_shape_group(&s, "bottom"), n = vl_mesh_shape_group(&s, "notch");
+    EXPECT(s.group_chain[b] && s.group_chain[n]);
+    EXPECT_NEAR(vl_mesh_shape_parameter(&s, b, 1.7, -0.3), 1.7, 1e-15);
+    EXPECT_NEAR(vl_mesh_shape_parameter(&s, b, 0.25, 0.5), 0.25, 1e-15);
+    EXPECT_NEAR(vl_mesh_shape_parameter(&s, n, 1.5, 1.2), 0.5, 1e-15);
+    EXPECT_NEAR(vl_mesh_shape_parameter(&s, n, 0.8, 1.5), 1.5, 1e-15);
+    EXPECT_NEAR(vl_mesh_shape_parameter(&s, n, 1.0, 1.0), 1.0, 1e-15); /* the corner */
+    EXPECT(isnan(vl_mesh_shape_parameter(&s, 7, 0.5, 0.5))); /* no such group */
+    vl_mesh_shape_free(&s);
+}
+
 int main(void)
 {
     RUN(measures);
     RUN(inside_and_crossings);
     RUN(distances_and_normals);
+    RUN(chains);
     UNIT_END();
 }
