@@ -27,22 +27,21 @@
 
 /* ---------------------------------------------------------------- a reduced node set */
 
-/* Nodes (X, 2 per node) and, per edge condition b, which of them lie on its edge or segment. */
+/* Nodes (X, 2 per node) and, per node, the edge conditions whose edge or segment it lies on
+ * (bit b for condition b: VL_MAX_BCS fits). */
+_Static_assert(VL_MAX_BCS <= 32, "a node's conditions are one 32-bit mask");
 struct reduced {
     size_t n, cap;
     double *X;
-    uint8_t *on;   /* n_bcs rows of cap bytes */
-    int n_bcs;
-    int oom;
+    uint32_t *on;
 };
 
-static int reduced_init(struct reduced *R, const struct vl_scene *s, size_t cap)
+static int reduced_init(struct reduced *R, size_t cap)
 {
     memset(R, 0, sizeof *R);
     R->cap = cap > 0 ? cap : 1;
-    R->n_bcs = s->n_bcs > 0 ? s->n_bcs : 1;
     R->X = vl_malloc_array(2 * R->cap, sizeof *R->X);
-    R->on = vl_calloc((size_t)R->n_bcs * R->cap, 1);
+    R->on = vl_calloc(R->cap, sizeof *R->on);
     return R->X != NULL && R->on != NULL;
 }
 
@@ -63,7 +62,7 @@ static int reduced_on(void *ctx, const struct vl_scene *s, int b, size_t i)
 {
     (void)s;
     const struct reduced *R = ctx;
-    return R->on[(size_t)b * R->cap + i];
+    return (R->on[i] >> b) & 1u;
 }
 
 /* The resolution of the run (vl_cond_resolve) on the reduced nodes: conflicts into probs. */
@@ -224,10 +223,10 @@ static void mark_edge(const struct vl_scene *s, struct reduced *R, int group, si
         const int seg = s->bcs[b].segment;
         if (s->bcs[b].at_point || !(seg == 0 || (group >= 0 && seg == group + 1)))
             continue;
-        uint8_t *row = R->on + (size_t)b * R->cap;
-        row[ia] = row[ib] = 1;
+        R->on[ia] |= 1u << b;
+        R->on[ib] |= 1u << b;
         for (size_t i = lo; i < hi; i++)
-            row[i] = 1;
+            R->on[i] |= 1u << b;
     }
 }
 
@@ -275,7 +274,7 @@ static void mesh_conflicts(const struct vl_scene *s, struct mesh_nearest *N,
     struct reduced R;
     int *group = vl_malloc_array(S->n_bnd > 0 ? S->n_bnd : 1, sizeof *group);
     size_t *slot = vl_malloc_array(S->m.n_nodes > 0 ? S->m.n_nodes : 1, sizeof *slot);
-    if (!reduced_init(&R, s, cap) || group == NULL || slot == NULL) {
+    if (!reduced_init(&R, cap) || group == NULL || slot == NULL) {
         probs->oom = 1;
     } else if (!boundary_groups(S, group)) {
         probs->oom = 1;
@@ -343,7 +342,7 @@ static void mark_segment(const struct vl_scene *s, struct reduced *R, int k, siz
     for (int b = 0; b < s->n_bcs; b++) {
         const int seg = s->bcs[b].segment;
         if (!s->bcs[b].at_point && (seg == 0 || seg == k + 1))
-            R->on[(size_t)b * R->cap + i] = 1;
+            R->on[i] |= 1u << b;
     }
 }
 
@@ -400,7 +399,7 @@ static unsigned fought(const struct vl_scene *s, int a, int b)
 static int share_node(const struct vl_scene *s, const struct reduced *R, int a, int b)
 {
     for (size_t i = 0; i < R->n; i++) {
-        if (R->on[(size_t)a * R->cap + i] && R->on[(size_t)b * R->cap + i] &&
+        if (((R->on[i] >> a) & 1u) && ((R->on[i] >> b) & 1u) &&
             vl_cond_in_range(s, &s->bcs[a], R->X + 2 * i) &&
             vl_cond_in_range(s, &s->bcs[b], R->X + 2 * i))
             return 1;
@@ -449,7 +448,7 @@ static void check_overlaps(const struct vl_scene *s, const struct reduced *R,
 static void region_conflicts(const struct vl_scene *s, struct vl_problems *probs)
 {
     struct reduced R;
-    if (!reduced_init(&R, s, (size_t)s->geom.region.n_segments + (size_t)s->n_bcs)) {
+    if (!reduced_init(&R, (size_t)s->geom.region.n_segments + (size_t)s->n_bcs)) {
         probs->oom = 1;
     } else {
         region_nodes(s, &R);
