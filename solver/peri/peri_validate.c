@@ -6,6 +6,7 @@
 #include "bond_law.h"
 #include "griffith.h"
 #include "lattice_region.h"
+#include "peri_cond_validate.h"
 #include "peri_wave.h"
 #include "velum/conditions.h"
 #include "velum/mesh.h"
@@ -318,6 +319,9 @@ void vl_peri_validate(const struct vl_scene *s, struct vl_problems *probs)
     /* a lattice too large to build here: its points' nearest nodes without it */
     if (nodes > VALIDATE_BUILD_MAX_NODES && probs->n == 0)
         vl_cond_check_points(s, vl_peri_lattice_nearest, (void *)g, probs);
+    /* and what its conditions fight over, on the nodes of their bands (peri_cond_validate.c) */
+    if (nodes > VALIDATE_BUILD_MAX_NODES && probs->n == 0 && vl_cond_scene_partial(s))
+        vl_peri_validate_large_conditions(s, probs);
     check_fields(s, probs);
     if (s->reference == VL_REF_WAVE_SPEED)
         check_wave_speed(s, probs);

@@ -10,7 +10,8 @@
 # a point condition on a node of a mesh's group that another condition holds, two conditions
 # fighting at a region's vertex, two parts of one region segment that touch (gmsh's nodes there
 # are unknown before the job runs), a point beside a peridynamic rectangle too large to build at
-# validation; nothing is queued. Then a peridynamic region in sunlight (conduction on gmsh's mesh
+# validation, two conditions fighting over a node of such a lattice (a rectangle's corner, parts
+# of a region's segment); nothing is queued, and the valid neighbours of these validate. Then a peridynamic region in sunlight (conduction on gmsh's mesh
 # of the region, interpolated to the lattice) runs to success, and result.h5 read back with h5py
 # holds /fields/temperature at every node equal to the radiative equilibrium
 # T^4 = T_amb^4 + a S / (sigma (e_f + e_b)) of the sheet, which has no thermal edge conditions.
@@ -55,13 +56,18 @@ refused "$S/cond_peri_large_rectangle_point_misses.json" /boundary/1/point \
     "no node lies within 0.0005 m of (0.6, 0.1) m" "every node is at least 0.1 m away"
 refused "$S/cond_peri_large_annulus_point_in_hole.json" /loads/0/point \
     "the nearest is (0, -0.05) m, 0.05 m away"
+refused "$S/cond_peri_large_rectangle_fight.json" /boundary/1 \
+    "component x of the node at (0.0005, 0.0005) m" "/boundary/0 prescribes too"
+refused "$S/region_peri_large_parts_fight.json" /boundary/2 \
+    "component z of the node at (5e-05, -0.01995) m" "/boundary/1 prescribes too"
 check "nothing refused was queued (no job folder)" [ "$(ls "$D/jobs" 2>/dev/null | wc -l)" = 0 ]
 req GET /v1/jobs
 expect "list the jobs" 200
 check "nothing refused was queued (no job listed)" [ "$(jf '.jobs | length')" = 0 ]
 
 # the valid neighbours of the refused ones are accepted (validation only)
-for v in region_membrane_parts_apart mesh_membrane_components_apart mesh_membrane_range_parts; do
+for v in region_membrane_parts_apart mesh_membrane_components_apart mesh_membrane_range_parts \
+    peri_large_partial_conditions; do
     req POST /v1/validate -H 'Content-Type: application/json' \
         --data-binary "@$ROOT/tests/specs/valid/$v.json"
     expect "$v validates" 200
