@@ -10,9 +10,10 @@
  *   cc -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -Wall -Wextra -Werror -fopenmp -Iinclude \
  *      bench/mem_tangent.c build/libvelum.a -ljansson -L/usr/lib/x86_64-linux-gnu/hdf5/serial \
  *      -lhdf5 -lm -o /tmp/mem_tangent
- *   OMP_NUM_THREADS=1 /tmp/mem_tangent SPEC OUT [EPS]
+ *   OMP_NUM_THREADS=1 /tmp/mem_tangent SPEC OUT [EPS [start]]
  *
- * EPS is the perturbation in metres (default 1e-9). OUT (native byte order): int64 N; double
+ * EPS is the perturbation in metres (default 1e-9); with "start" the state is the fine level's
+ * start (the coarse chain relaxed and prolonged) instead of its converged state. OUT (native byte order): int64 N; double
  * X[N][2] (reference), x[N][3] (converged), r[N][3] (its residual), m[N] (DR's masses); uint8
  * held[N][3]; int64 C; int32 cells[C][4]; then records {int32 row, int32 col, double K} to the
  * end of the file, rows and columns 2 i + d for node i, component d (x or y). Prints the solve's
@@ -164,8 +165,9 @@ static int dump(struct mem *M, const char *out, double eps)
     return ok ? 0 : 1;
 }
 
-/* One load point at full load, as velum-solve relaxes it. */
-static int relax(struct mem *M, struct vl_error *err)
+/* One load point at full load, as velum-solve relaxes it; at_start: only up to the fine level's
+ * start (the coarse chain relaxed and prolonged). */
+static int relax(struct mem *M, int at_start, struct vl_error *err)
 {
     if (mem_setup(M, err) != VL_OK)
         return 1;
@@ -174,6 +176,10 @@ static int relax(struct mem *M, struct vl_error *err)
     mem_apply_bcs(M, 1);
     if (M->s->solver.sequencing && mem_coarse_start(M, 0, 1, err) == DR_CANCELED)
         return 1;
+    if (at_start) {
+        fprintf(stderr, "start: coarse steps %ld\n", M->sq.coarse_steps);
+        return 0;
+    }
     enum dr_status st = mem_dr_solve(M);
     fprintf(stderr, "solve: status %d, steps %ld, coarse steps %ld, work %.1f, taut/wrinkled/slack %ld/%ld/%ld\n",
             (int)st, M->st.steps, M->sq.coarse_steps, (double)M->st.steps + M->sq.coarse_work / (double)M->g.n_cells,
@@ -184,7 +190,7 @@ static int relax(struct mem *M, struct vl_error *err)
 int main(int argc, char **argv)
 {
     if (argc < 3) {
-        fprintf(stderr, "usage: mem_tangent SPEC OUT [EPS]\n");
+        fprintf(stderr, "usage: mem_tangent SPEC OUT [EPS [start]]\n");
         return 2;
     }
     size_t n = 0;
@@ -212,7 +218,7 @@ int main(int argc, char **argv)
     struct mem M = {0};
     M.s = s;
     M.run = &run;
-    int rc = relax(&M, &err);
+    int rc = relax(&M, argc > 4 && strcmp(argv[4], "start") == 0, &err);
     if (rc == 0)
         rc = dump(&M, argv[2], argc > 3 ? atof(argv[3]) : 1e-9);
     mem_teardown(&M);

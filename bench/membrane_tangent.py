@@ -22,8 +22,15 @@ TOL (b random, orthogonal to the rigid motions on a sheet without supports) with
 
 Levels coarsen until at most COARSE_DOFS unknowns remain, which are solved directly.
 
+With --newton, the files come in pairs, START CONVERGED (mem_tangent ... start, and the same spec
+converged): one exact Newton step from the start, u = K_start^-1 r_start (a direct solve; on a
+free sheet with three unknowns pinned and the rigid motions projected out of u), and the distance
+to the converged state before and after it (after an exact rigid fit on a free sheet), and after
+the best fraction of the step.
+
     python3 bench/membrane_tangent.py annulus K_16x64.bin K_32x128.bin [--methods jacobi,mg-line]
     python3 bench/membrane_tangent.py square K_32.bin ...
+    python3 bench/membrane_tangent.py annulus --newton S_16x64.bin K_16x64.bin ...
 
 Needs numpy and scipy (config/packages/bench.txt)."""
 import argparse
@@ -223,12 +230,62 @@ def problem(path, shape):
     return A, b, m2, n1, n2, per
 
 
+def rigid_modes(x):
+    Z = np.zeros((2 * len(x), 3))
+    Z[0::2, 0] = Z[1::2, 1] = 1
+    Z[0::2, 2], Z[1::2, 2] = -x[:, 1], x[:, 0]
+    return np.linalg.qr(Z)[0]
+
+
+def distance(y, x, free):
+    """|y - x| over the nodes (n x 2 each), after the best rigid motion of y on a free sheet."""
+    if not free:
+        return np.linalg.norm(y - x)
+    yc, xc = y - y.mean(0), x - x.mean(0)
+    U, _, Vt = np.linalg.svd(yc.T @ xc)
+    return np.linalg.norm(yc @ (U @ Vt) - xc)
+
+
+def newton_step(start, converged):
+    S, C = load(start), load(converged)
+    b = open(start, "rb").read()
+    r = np.frombuffer(b, np.float64, 3 * S["n"], 8 + 40 * S["n"]).reshape(-1, 3)[:, :2].reshape(-1).copy()
+    held = S["held"][:, :2].reshape(-1) > 0
+    free = not held.any()
+    pin = held.copy()
+    if free:  # pin a translation and the rotation: node 0 and the y of the node a quarter on
+        pin[[0, 1, 2 * (S["n"] // 4) + 1]] = True
+    keep = sp.diags((~pin).astype(float))
+    K = 0.5 * (S["K"] + S["K"].T)
+    r[pin] = 0
+    u = spl.spsolve((keep @ K @ keep + sp.diags(pin.astype(float))).tocsc(), r)
+    xs, xc = S["x"][:, :2], C["x"][:, :2]
+    if free:
+        Q = rigid_modes(xs)
+        u -= Q @ (Q.T @ u)
+    e = (xs - xc).reshape(-1)
+    alpha = -(e @ u) / (u @ u)
+    d0 = distance(xs, xc, free)
+    d1 = distance(xs + u.reshape(-1, 2), xc, free)
+    da = distance(xs + alpha * u.reshape(-1, 2), xc, free)
+    return d0, d1, alpha, da
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("shape", choices=["annulus", "square"])
     ap.add_argument("files", nargs="+")
     ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--newton", action="store_true", help="files in pairs START CONVERGED: one Newton step")
     a = ap.parse_args()
+    if a.newton:
+        print("one Newton step from the start: distance to the converged state (m)")
+        print("  %-22s %10s %10s %8s %8s %10s" % ("start", "before", "after", "ratio", "best a", "ratio"))
+        for start, converged in zip(a.files[0::2], a.files[1::2]):
+            d0, d1, alpha, da = newton_step(start, converged)
+            print("  %-22s %10.3e %10.3e %8.2f %8.3f %10.3f" % (start.split("/")[-1], d0, d1, d1 / d0, alpha, da / d0),
+                  flush=True)
+        return
     names = a.methods.split(",")
     print("PCG iterations to %g (none: more than %d)" % (TOL, MAXIT))
     print("  %-22s %9s " % ("file", "grid") + " ".join("%9s" % n for n in names))
