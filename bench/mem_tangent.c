@@ -10,10 +10,13 @@
  *   cc -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -Wall -Wextra -Werror -fopenmp -Iinclude \
  *      bench/mem_tangent.c build/libvelum.a -ljansson -L/usr/lib/x86_64-linux-gnu/hdf5/serial \
  *      -lhdf5 -lm -o /tmp/mem_tangent
- *   OMP_NUM_THREADS=1 /tmp/mem_tangent SPEC OUT [EPS [start]]
+ *   OMP_NUM_THREADS=1 /tmp/mem_tangent SPEC OUT [EPS [start|converged [serve]]]
  *
  * EPS is the perturbation in metres (default 1e-9); with "start" the state is the fine level's
- * start (the coarse chain relaxed and prolonged) instead of its converged state. OUT (native byte order): int64 N; double
+ * start (the coarse chain relaxed and prolonged) instead of its converged state. With "serve",
+ * after writing OUT it evaluates residuals for another process: it reads positions x[N][3] from
+ * stdin and writes r[N][3] and the relative residual (the convergence measure of velum-solve),
+ * doubles in native byte order, until stdin ends (bench/membrane_tangent.py --npcg). OUT (native byte order): int64 N; double
  * X[N][2] (reference), x[N][3] (converged), r[N][3] (its residual), m[N] (DR's masses); uint8
  * held[N][3]; int64 C; int32 cells[C][4]; then records {int32 row, int32 col, double K} to the
  * end of the file, rows and columns 2 i + d for node i, component d (x or y). Prints the solve's
@@ -165,6 +168,18 @@ static int dump(struct mem *M, const char *out, double eps)
     return ok ? 0 : 1;
 }
 
+/* Residuals at the positions read from stdin, written to stdout, until stdin ends. */
+static void serve(struct mem *M)
+{
+    while (fread(M->st.x, sizeof(double), 3 * M->N, stdin) == 3 * M->N) {
+        mem_residual(M, 0);
+        fwrite(M->st.r, sizeof(double), 3 * M->N, stdout);
+        fwrite(&M->st.residual, sizeof(double), 1, stdout);
+        if (fflush(stdout) != 0)
+            break;
+    }
+}
+
 /* One load point at full load, as velum-solve relaxes it; at_start: only up to the fine level's
  * start (the coarse chain relaxed and prolonged). */
 static int relax(struct mem *M, int at_start, struct vl_error *err)
@@ -177,7 +192,8 @@ static int relax(struct mem *M, int at_start, struct vl_error *err)
     if (M->s->solver.sequencing && mem_coarse_start(M, 0, 1, err) == DR_CANCELED)
         return 1;
     if (at_start) {
-        fprintf(stderr, "start: coarse steps %ld\n", M->sq.coarse_steps);
+        fprintf(stderr, "start: coarse steps %ld, coarse work %.1f fine steps\n", M->sq.coarse_steps,
+                M->sq.coarse_work / (double)M->g.n_cells);
         return 0;
     }
     enum dr_status st = mem_dr_solve(M);
@@ -221,6 +237,8 @@ int main(int argc, char **argv)
     int rc = relax(&M, argc > 4 && strcmp(argv[4], "start") == 0, &err);
     if (rc == 0)
         rc = dump(&M, argv[2], argc > 3 ? atof(argv[3]) : 1e-9);
+    if (rc == 0 && argc > 5 && strcmp(argv[5], "serve") == 0)
+        serve(&M);
     mem_teardown(&M);
     vl_log_close(log);
     char path[64];

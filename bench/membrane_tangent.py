@@ -28,12 +28,22 @@ free sheet with three unknowns pinned and the rigid motions projected out of u),
 to the converged state before and after it (after an exact rigid fit on a free sheet), and after
 the best fraction of the step.
 
+With --npcg TANGENT SPEC (mem_tangent built as MEM_TANGENT, default /tmp/mem_tangent): a nonlinear
+preconditioned CG on the true residual from the fine level's start, the preconditioner one
+V-cycle (--methods, first name) of the tangent in TANGENT (by default the start's own, which
+mem_tangent writes to TANGENT.start): each iteration takes the model's step length along the
+search direction, corrects it by the secant of the residual there (two force evaluations), and
+takes the Polak-Ribiere direction; it stops at the spec's relative residual 1e-9 (velum-solve's
+measure). Prints the iterations, force evaluations and residual history.
+
     python3 bench/membrane_tangent.py annulus K_16x64.bin K_32x128.bin [--methods jacobi,mg-line]
     python3 bench/membrane_tangent.py square K_32.bin ...
     python3 bench/membrane_tangent.py annulus --newton S_16x64.bin K_16x64.bin ...
 
 Needs numpy and scipy (config/packages/bench.txt)."""
 import argparse
+import os
+import subprocess
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spl
@@ -271,13 +281,94 @@ def newton_step(start, converged):
     return d0, d1, alpha, da
 
 
+class Residuals:
+    """mem_tangent ... start serve: the start's tangent written to path, then residuals on demand."""
+
+    def __init__(self, spec, path):
+        exe = os.environ.get("MEM_TANGENT", "/tmp/mem_tangent")
+        self.p = subprocess.Popen([exe, spec, path, "1e-9", "start", "serve"], stdin=subprocess.PIPE,
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=dict(os.environ, OMP_NUM_THREADS="1"))
+        line = "-"
+        while line and not line.startswith("tangent"):
+            line = self.p.stderr.readline().decode()
+        self.start = load(path)
+        self.calls = 0
+
+    def __call__(self, u):
+        """The in-plane residual (2 per node) and the relative residual at in-plane positions u."""
+        n = self.start["n"]
+        x = self.start["x"].copy()
+        x[:, :2] = u.reshape(n, 2)
+        self.p.stdin.write(x.tobytes())
+        self.p.stdin.flush()
+        a = np.frombuffer(self.p.stdout.read(8 * (3 * n + 1)), np.float64)
+        self.calls += 1
+        return a[:3 * n].reshape(n, 3)[:, :2].reshape(-1).copy(), a[3 * n]
+
+    def close(self):
+        self.p.stdin.close()
+        self.p.wait()
+
+
+def npcg(spec, tangent, shape, method, tol=1e-9, maxit=400):
+    R = Residuals(spec, tangent + ".start")
+    prec_file = tangent if os.path.exists(tangent) else tangent + ".start"
+    D = R.start
+    n = D["n"]
+    A, _, m2, n1, n2, per = problem(prec_file, shape)
+    i, j, _, _, _ = index_grid(D, shape)
+    Pn = sp.csr_matrix((np.ones(n), (np.arange(n), i * n2 + j)), shape=(n, n1 * n2))
+    P2 = sp.kron(Pn, sp.identity(2), format="csr")
+    B = preconditioner(A, m2, n1, n2, per, method)
+    K = P2 @ A @ P2.T
+    held = D["held"][:, :2].reshape(-1) > 0
+    u = D["x"][:, :2].reshape(-1).copy()
+
+    def prec(r):
+        z = P2 @ B(P2.T @ r)
+        z[held] = 0
+        if not held.any():  # the free sheet's rigid motions stay out of the search
+            Q = rigid_modes(u.reshape(n, 2))
+            z -= Q @ (Q.T @ z)
+        return z
+
+    r, res = R(u)
+    hist = [res]
+    z = prec(r)
+    p, rz = z.copy(), r @ z
+    it = 0
+    while res >= tol and it < maxit:
+        it += 1
+        a0 = (p @ r) / (p @ (K @ p))
+        r1, _ = R(u + a0 * p)
+        den = p @ r - p @ r1
+        u = u + (a0 * (p @ r) / den if den > 0 else a0) * p
+        rn, res = R(u)
+        hist.append(res)
+        zn = prec(rn)
+        beta = max(0.0, (zn @ (rn - r)) / rz)
+        r, z, rz = rn, zn, rn @ zn
+        p = z + beta * p
+    R.close()
+    return it, R.calls - 1, hist, u
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("shape", choices=["annulus", "square"])
     ap.add_argument("files", nargs="+")
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--newton", action="store_true", help="files in pairs START CONVERGED: one Newton step")
+    ap.add_argument("--npcg", action="store_true", help="files in pairs TANGENT SPEC: nonlinear PCG")
     a = ap.parse_args()
+    if a.npcg:
+        print("nonlinear PCG from the fine level's start, %s V-cycle" % a.methods.split(",")[0])
+        for tangent, spec in zip(a.files[0::2], a.files[1::2]):
+            it, calls, hist, _ = npcg(spec, tangent, a.shape, a.methods.split(",")[0])
+            print("  %-22s iterations %4d, force evaluations %4d, relative residual %s" % (
+                spec.split("/")[-1], it, calls, " ".join("%.1e" % h for h in hist[::max(1, len(hist) // 8)] + hist[-1:])),
+                flush=True)
+        return
     if a.newton:
         print("one Newton step from the start: distance to the converged state (m)")
         print("  %-22s %10s %10s %8s %8s %10s" % ("start", "before", "after", "ratio", "best a", "ratio"))
