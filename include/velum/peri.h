@@ -201,6 +201,10 @@ void vl_peri_plan_free(struct vl_peri_plan *p); /* NULL allowed */
 size_t vl_peri_edge_mask(const struct vl_peri_plan *p, enum vl_edge edge, double depth,
                          uint8_t *mask);
 
+/* The nodes' bounding box in the reference: lo = (least x, least y), hi = (largest x, largest y)
+ * (HUGE_VAL and -HUGE_VAL without nodes). */
+void vl_peri_plan_bbox(const struct vl_peri_plan *p, double lo[2], double hi[2]);
+
 /* The bond kernel specialised for a feature set (only the law bits matter: fracture, visco,
  * plastic, thermal); *name gets a static description. */
 vl_peri_kernel vl_peri_kernel_select(unsigned features, const char **name);

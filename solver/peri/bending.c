@@ -117,13 +117,9 @@ int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
 
     /* integer lattice coordinates and a dense map from them to node indices */
     const double dx = p->spacing;
-    double xmin = HUGE_VAL, ymin = HUGE_VAL, xmax = -HUGE_VAL, ymax = -HUGE_VAL;
-    for (size_t i = 0; i < p->n; i++) {
-        xmin = fmin(xmin, p->X[2 * i]);
-        xmax = fmax(xmax, p->X[2 * i]);
-        ymin = fmin(ymin, p->X[2 * i + 1]);
-        ymax = fmax(ymax, p->X[2 * i + 1]);
-    }
+    double lo[2], hi[2];
+    vl_peri_plan_bbox(p, lo, hi);
+    const double xmin = lo[0], ymin = lo[1], xmax = hi[0], ymax = hi[1];
     const long gx = lround((xmax - xmin) / dx) + 1;
     const long gy = lround((ymax - ymin) / dx) + 1;
     if (gx <= 0 || gy <= 0 || (double)gx * (double)gy > 8.0 * (double)p->n + 1e6)

@@ -677,13 +677,9 @@ struct cell_map {
 static int cell_map_new(const struct vl_peri_plan *p, struct cell_map *cm)
 {
     const double dx = p->spacing;
-    double xmin = HUGE_VAL, ymin = HUGE_VAL, xmax = -HUGE_VAL, ymax = -HUGE_VAL;
-    for (size_t i = 0; i < p->n; i++) {
-        xmin = fmin(xmin, p->X[2 * i]);
-        xmax = fmax(xmax, p->X[2 * i]);
-        ymin = fmin(ymin, p->X[2 * i + 1]);
-        ymax = fmax(ymax, p->X[2 * i + 1]);
-    }
+    double lo[2], hi[2];
+    vl_peri_plan_bbox(p, lo, hi);
+    const double xmin = lo[0], ymin = lo[1], xmax = hi[0], ymax = hi[1];
     cm->gx = lround((xmax - xmin) / dx) + 1;
     cm->gy = lround((ymax - ymin) / dx) + 1;
     cm->xmin = xmin;

@@ -117,6 +117,18 @@ static double edge_distance(const struct vl_peri_plan *p, enum vl_edge e, double
     return HUGE_VAL;
 }
 
+void vl_peri_plan_bbox(const struct vl_peri_plan *p, double lo[2], double hi[2])
+{
+    lo[0] = lo[1] = HUGE_VAL;
+    hi[0] = hi[1] = -HUGE_VAL;
+    for (size_t i = 0; i < p->n; i++) {
+        for (int c = 0; c < 2; c++) {
+            lo[c] = fmin(lo[c], p->X[2 * i + c]);
+            hi[c] = fmax(hi[c], p->X[2 * i + c]);
+        }
+    }
+}
+
 size_t vl_peri_edge_mask(const struct vl_peri_plan *p, enum vl_edge edge, double depth,
                          uint8_t *mask)
 {
@@ -423,15 +435,12 @@ static int alloc_bonds(struct vl_peri_plan *p, size_t total, struct vl_error *er
 /* Integer lattice coordinates of the nodes (from the lattice's lower left corner). */
 static void lattice_index(const struct vl_peri_plan *p, long *gi, long *gj, long *gw, long *gh)
 {
-    double xmin = HUGE_VAL, ymin = HUGE_VAL;
-    for (size_t i = 0; i < p->n; i++) {
-        xmin = fmin(xmin, p->X[2 * i]);
-        ymin = fmin(ymin, p->X[2 * i + 1]);
-    }
+    double lo[2], hi[2];
+    vl_peri_plan_bbox(p, lo, hi);
     long w = 0, h = 0;
     for (size_t i = 0; i < p->n; i++) {
-        gi[i] = lround((p->X[2 * i] - xmin) / p->spacing);
-        gj[i] = lround((p->X[2 * i + 1] - ymin) / p->spacing);
+        gi[i] = lround((p->X[2 * i] - lo[0]) / p->spacing);
+        gj[i] = lround((p->X[2 * i + 1] - lo[1]) / p->spacing);
         w = gi[i] + 1 > w ? gi[i] + 1 : w;
         h = gj[i] + 1 > h ? gj[i] + 1 : h;
     }
@@ -498,13 +507,9 @@ static int bonds_from_cells(struct vl_peri_plan *p, const struct vl_scene *s,
 {
     int rc = VL_OK;
     double cut = p->horizon + 0.5 * p->spacing;
-    double xmin = HUGE_VAL, ymin = HUGE_VAL, xmax = -HUGE_VAL, ymax = -HUGE_VAL;
-    for (size_t i = 0; i < p->n; i++) {
-        xmin = fmin(xmin, p->X[2 * i]);
-        xmax = fmax(xmax, p->X[2 * i]);
-        ymin = fmin(ymin, p->X[2 * i + 1]);
-        ymax = fmax(ymax, p->X[2 * i + 1]);
-    }
+    double lo[2], hi[2];
+    vl_peri_plan_bbox(p, lo, hi);
+    const double xmin = lo[0], ymin = lo[1], xmax = hi[0], ymax = hi[1];
     size_t cx = (size_t)floor((xmax - xmin) / cut) + 1;
     size_t cy = (size_t)floor((ymax - ymin) / cut) + 1;
     int64_t *head = NULL;
