@@ -158,11 +158,8 @@ ALWAYS_INLINE int ISA(elastic_vec_lanes)(const struct vl_peri_plan *p,
     v8d ei = vzero();
     struct pacc pa = {{vzero(), vzero(), vzero(), vzero(), vzero(), vzero()}};
     for (size_t k = 0; k < fs->K; k += VB) {
-        v8l d;
-        memcpy(&d, fs->delta + k, sizeof d);
-        const v8d ex = VGATHER(X, d) - xi;
-        const v8d ey = VGATHER(Y, d) - yi;
-        const v8d ez = VGATHER(Z, d) - zi;
+        v8d ex, ey, ez;
+        ISA(node_lane_eta)(X, Y, Z, fs->delta + k, xi, yi, zi, &ex, &ey, &ez);
         const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
         if (en) { /* the energy pass's expressions */
             const v8d s = VNORM(r2) * vload(fs->il + k) - 1.0;

@@ -231,11 +231,8 @@ ALWAYS_INLINE double ISA(plastic_node_lanes)(const struct vl_peri_plan *p,
         v8l valid = vzero_l();
         for (int l = 0; l < nv; l++)
             valid[l] = -1;
-        v8l d;
-        memcpy(&d, fs->delta + k, sizeof d);
-        const v8d ex = VGATHER(X, d) - xi;
-        const v8d ey = VGATHER(Y, d) - yi;
-        const v8d ez = VGATHER(Z, d) - zi;
+        v8d ex, ey, ez;
+        ISA(node_lane_eta)(X, Y, Z, fs->delta + k, xi, yi, zi, &ex, &ey, &ez);
         const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
         const v8d sp = nv == VB ? vload(sph + k) : VMLOAD(sph + k, nv);
         if (!forces) { /* block_energy()'s expressions */
@@ -294,16 +291,8 @@ ALWAYS_INLINE double ISA(plastic_node_lanes)(const struct vl_peri_plan *p,
             ei = VFMA(vload(fs->ewc + k), el * el, ei);
         }
     }
-    if (en || !forces)
-        *eout = node_lane_energy(p, cf, ei, i);
-    *broke = brk_any;
-    if (!forces)
-        return 0.0;
-    node_lane_force(st->f, i, fx, fy, fz);
-    double sd = 0.0;
-    for (int l = 0; l < VB; l++)
-        sd += di[l];
-    return sd;
+    return ISA(node_lanes_end)(p, st, cf, i, fx, fy, fz, di, ei, brk_any, forces, en, eout,
+                               broke);
 }
 
 

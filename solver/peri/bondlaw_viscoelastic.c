@@ -256,11 +256,8 @@ ALWAYS_INLINE double ISA(viscoelastic_node_lanes)(const struct vl_peri_plan *p,
     int brk_any = 0;
     for (size_t k = 0; k < K; k += VB) {
         const int nv = K - k < VB ? (int)(K - k) : VB; /* real bonds in these lanes */
-        v8l d;
-        memcpy(&d, fs->delta + k, sizeof d);
-        const v8d ex = VGATHER(X, d) - xi;
-        const v8d ey = VGATHER(Y, d) - yi;
-        const v8d ez = VGATHER(Z, d) - zi;
+        v8d ex, ey, ez;
+        ISA(node_lane_eta)(X, Y, Z, fs->delta + k, xi, yi, zi, &ex, &ey, &ez);
         const v8d r = VSQRT(VFMA(ez, ez, VFMA(ey, ey, ex * ex)));
         const v8d il = vload(fs->il + k);
         const v8d dold = nv == VB ? vload(dh + k) : VMLOAD(dh + k, nv);
@@ -270,9 +267,8 @@ ALWAYS_INLINE double ISA(viscoelastic_node_lanes)(const struct vl_peri_plan *p,
             continue;
         }
         const v8d ir = 1.0 / r;
-        const v8d px = VGATHER(Xp, d) - xpi;
-        const v8d py = VGATHER(Yp, d) - ypi;
-        const v8d pz = VGATHER(Zp, d) - zpi;
+        v8d px, py, pz;
+        ISA(node_lane_eta)(Xp, Yp, Zp, fs->delta + k, xpi, ypi, zpi, &px, &py, &pz);
         const v8d sprev = VFMS(VSQRT(VFMA(pz, pz, VFMA(py, py, px * px))), il, vset1(1.0));
         const v8d ds = s - sprev;
         const v8d dnew = VFMA(vset1(Ev), dold, Gv * ds);
@@ -311,16 +307,8 @@ ALWAYS_INLINE double ISA(viscoelastic_node_lanes)(const struct vl_peri_plan *p,
             ei = VFMA(vload(fs->ewci + k), s * s, VFMA(vload(fs->ewc1 + k), dnew * dnew, ei));
         }
     }
-    if (en || !forces)
-        *eout = node_lane_energy(p, cf, ei, i);
-    *broke = brk_any;
-    if (!forces)
-        return 0.0;
-    node_lane_force(st->f, i, fx, fy, fz);
-    double sd = 0.0;
-    for (int l = 0; l < VB; l++)
-        sd += di[l];
-    return sd;
+    return ISA(node_lanes_end)(p, st, cf, i, fx, fy, fz, di, ei, brk_any, forces, en, eout,
+                               broke);
 }
 
 #else

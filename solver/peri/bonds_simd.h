@@ -319,6 +319,41 @@ ALWAYS_INLINE int ISA(bond_breaks)(uint8_t *alive, size_t b0, size_t K, size_t k
         (cf)->hh * (p)->area[i] * s_;                                                           \
     })
 
+/* Node i's bond vectors eta in the lanes of its VB bonds at delta (the laws' single-node lanes):
+ * the neighbours' positions gathered from X, Y, Z (the rows from node i's) less node i's xi, yi,
+ * zi (in every lane). */
+ALWAYS_INLINE void ISA(node_lane_eta)(const double *X, const double *Y, const double *Z,
+                                      const ptrdiff_t *delta, v8d xi, v8d yi, v8d zi, v8d *ex,
+                                      v8d *ey, v8d *ez)
+{
+    v8l d;
+    memcpy(&d, delta, sizeof d);
+    *ex = VGATHER(X, d) - xi;
+    *ey = VGATHER(Y, d) - yi;
+    *ez = VGATHER(Z, d) - zi;
+}
+
+/* The end of a history law's single-node lanes (plastic, viscoelastic) from their lane sums:
+ * with en, or without forces, the stored energy from ei to *eout; *broke = brk_any; with forces,
+ * node i's force from fx, fy, fz to st->f. Returns the dissipation di summed in lane order (0
+ * without forces). */
+ALWAYS_INLINE double ISA(node_lanes_end)(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                         const struct coef *cf, size_t i, v8d fx, v8d fy, v8d fz,
+                                         v8d di, v8d ei, int brk_any, const int forces,
+                                         const int en, double *eout, int *broke)
+{
+    if (en || !forces)
+        *eout = node_lane_energy(p, cf, ei, i);
+    *broke = brk_any;
+    if (!forces)
+        return 0.0;
+    node_lane_force(st->f, i, fx, fy, fz);
+    double sd = 0.0;
+    for (int l = 0; l < VB; l++)
+        sd += di[l];
+    return sd;
+}
+
 /* The laws' lane sections, for this instruction set */
 #define VL_BONDS_LANES
 #include "bondlaw_fast_files.h"
