@@ -134,7 +134,7 @@ static int faults_from_env(void)
 {
     const char *arm = getenv("VELUM_FAULT");
     if (arm != NULL && arm[0] != '\0' && vl_fault_arm_text(arm) != 0) {
-        fprintf(stderr, "velum-solve: VELUM_FAULT=%s is not SITE:K (K >= 1)\n", arm);
+        fprintf(stderr, "velum-solve: VELUM_FAULT=%s is not SITE:K[,SITE:K...] (K >= 1)\n", arm);
         return -1;
     }
     g_fault_counts = getenv("VELUM_FAULT_COUNTS");

@@ -19,9 +19,13 @@ enum vl_fault_site {
     VL_FAULT_FILE_RENAME = 7, /* rename() of a temporary onto its final name */
     VL_FAULT_SQLITE_PREPARE = 8, /* sqlite3_prepare of a statement of velumd's job store */
     VL_FAULT_SQLITE_STEP = 9,    /* sqlite3_step of such a statement (fails as SQLITE_IOERR) */
-    VL_FAULT_SQLITE_COMMIT = 10  /* COMMIT of the job store's writer (the fsync of a group) */
+    VL_FAULT_SQLITE_COMMIT = 10, /* COMMIT of the job store's writer (the fsync of a group) */
+    VL_FAULT_H5_DIRECT = 11      /* a frame's direct chunk write (H5Dwrite_chunk) being possible:
+                                  * armed, the frame goes through H5Dwrite instead, the path of
+                                  * a dataset with a filter, other chunks or a file type other
+                                  * than memory's (a path taken, not a failure) */
 };
-#define VL_FAULT_SITES 11 /* sites are 1 .. VL_FAULT_SITES - 1 */
+#define VL_FAULT_SITES 12 /* sites are 1 .. VL_FAULT_SITES - 1 */
 
 /* Counts a call at site; nonzero when this call is to fail (the armed call and every later one
  * at that site, as a full disk or exhausted memory stays so). Thread-safe. */
@@ -35,12 +39,14 @@ void vl_fault_arm(enum vl_fault_site site, long k);
 long vl_fault_calls(enum vl_fault_site site);
 
 /* The site's name ("alloc", "h5_create", "h5_write", "h5_close", "file_write", "file_fsync",
- * "file_rename", "sqlite_prepare", "sqlite_step", "sqlite_commit"); NULL for no site. vl_fault_site_named gives the site of a name, 0 for none. */
+ * "file_rename", "sqlite_prepare", "sqlite_step", "sqlite_commit", "h5_direct"); NULL for no
+ * site. vl_fault_site_named gives the site of a name, 0 for none. */
 const char *vl_fault_name(int site);
 int vl_fault_site_named(const char *name);
 
-/* Reads "SITE:K" (for example "h5_write:3") and arms that site; returns 0, or -1 when the text
- * names no site or K is not a positive integer. */
+/* Reads "SITE:K" (for example "h5_write:3"), or several of them separated by commas
+ * ("h5_direct:1,h5_write:3"), and arms those sites; returns 0, or -1 (nothing armed) when an
+ * item names no site or its K is not a positive integer. */
 int vl_fault_arm_text(const char *text);
 
 #endif

@@ -595,6 +595,8 @@ void vl_h5_journal_remove(const char *dir)
  * allocated and filled at every frame, at the run's peak. */
 static int frame_direct(hid_t ds, hid_t ftp, hid_t mtp, int rank, const hsize_t *hd)
 {
+    if (vl_fault_sim(VL_FAULT_H5_DIRECT))
+        return 0; /* armed: the H5Dwrite path, for the test of that path */
     hsize_t chunk[H5_RANK_MAX];
     hid_t dcpl = H5Dget_create_plist(ds);
     int ok = dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_nfilters(dcpl) == 0 &&

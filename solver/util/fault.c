@@ -12,7 +12,7 @@ static atomic_long armed[VL_FAULT_SITES]; /* 0: never fail */
 
 static const char *const names[VL_FAULT_SITES] = {
     NULL,         "alloc",          "h5_create",   "h5_write",     "h5_close",     "file_write",
-    "file_fsync", "file_rename", "sqlite_prepare", "sqlite_step", "sqlite_commit"};
+    "file_fsync", "file_rename", "sqlite_prepare", "sqlite_step", "sqlite_commit", "h5_direct"};
 
 int vl_fault_sim(enum vl_fault_site site)
 {
@@ -51,19 +51,38 @@ int vl_fault_site_named(const char *name)
     return 0;
 }
 
-int vl_fault_arm_text(const char *text)
+/* One "SITE:K" item of text ending at *end (a comma or the end): its site and K, or -1. */
+static int parse_item(const char *text, const char **end, int *site, long *k)
 {
-    const char *colon = text != NULL ? strchr(text, ':') : NULL;
+    const char *colon = strchr(text, ':');
     if (colon == NULL || colon - text >= 32)
         return -1;
     char name[32];
     memcpy(name, text, (size_t)(colon - text));
     name[colon - text] = '\0';
-    int site = vl_fault_site_named(name);
-    char *end = NULL;
-    long k = strtol(colon + 1, &end, 10);
-    if (site == 0 || end == colon + 1 || *end != '\0' || k <= 0)
+    *site = vl_fault_site_named(name);
+    char *e = NULL;
+    *k = strtol(colon + 1, &e, 10);
+    if (*site == 0 || e == colon + 1 || (*e != '\0' && *e != ',') || *k <= 0)
         return -1;
-    vl_fault_arm((enum vl_fault_site)site, k);
+    *end = e;
+    return 0;
+}
+
+int vl_fault_arm_text(const char *text)
+{
+    int site[VL_FAULT_SITES];
+    long k[VL_FAULT_SITES];
+    int n = 0;
+    if (text == NULL)
+        return -1;
+    for (const char *t = text; t != NULL; n++) {
+        const char *end = NULL;
+        if (n == VL_FAULT_SITES || parse_item(t, &end, &site[n], &k[n]) != 0)
+            return -1;
+        t = *end == ',' ? end + 1 : NULL;
+    }
+    for (int i = 0; i < n; i++)
+        vl_fault_arm((enum vl_fault_site)site[i], k[i]);
     return 0;
 }
