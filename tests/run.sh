@@ -57,6 +57,7 @@ run_one() { # index name kind path: runs the test, prints its line, leaves its o
     i=$1; name=$2; kind=$3; path=$4
     log=$logdir/$(echo "$name" | tr '/ ' '__').log
     t0=$(date +%s.%N)
+    times >"$log.cpu" # the lane's children's CPU so far (second line), the test's is the rise
     case $kind in
         py) /usr/bin/python3 "$path" </dev/null >"$log" 2>&1 ;;
         sh) sh "$path" </dev/null >"$log" 2>&1 ;;
@@ -65,15 +66,18 @@ run_one() { # index name kind path: runs the test, prints its line, leaves its o
     rc=$?
     t1=$(date +%s.%N)
     dt=$(echo "$t1 $t0" | awk '{printf "%.1f", $1-$2}')
+    times >>"$log.cpu"
+    cpu=$(awk 'NR % 2 == 0 { gsub(/[ms]/, " "); c[NR] = $1 * 60 + $2 + $3 * 60 + $4 }
+               END { printf "%.1f", c[4] - c[2] }' "$log.cpu")
     if [ $rc -eq 0 ]; then
-        out=pass; line="PASS  $name (${dt}s)"
+        out=pass; line="PASS  $name (${dt}s, cpu ${cpu}s)"
     elif [ $rc -eq 77 ] && [ "${CI:-}" = true ]; then
         out=fail; line="FAIL  $name: skipped under CI=true: $(tail -n 1 "$log")"
     elif [ $rc -eq 77 ]; then
         out=skip; line="SKIP  $name: $(tail -n 1 "$log")"
     else
         out=fail
-        line="FAIL  $name (rc $rc, ${dt}s)
+        line="FAIL  $name (rc $rc, ${dt}s, cpu ${cpu}s)
 $(tail -n 25 "$log" | sed 's/^/      /')"
     fi
     echo "$out $name" >"$logdir/queue/res.$i"
