@@ -46,9 +46,10 @@ def material(h):
             "horizon_factor": M, "bending": True}
 
 
-def plate(n, boundary, depth_rows=4.5, dx=DX):
+def plate(n, boundary, depth_rows=4.5, dx=DX, periods=14.0):
     """A rectangle a = n dx wide and a + depth high, clamped as given; a cantilever's lowest
-    frequency (3.516 / a^2 sqrt(D / rho h)) halved for the partial clamp's softer mode."""
+    frequency (3.516 / a^2 sqrt(D / rho h)) halved for the partial clamp's softer mode, damped
+    for `periods` / omega1 (bending_common.static_solver)."""
     a = n * dx
     h = a / 20
     D = modulus(E, h)
@@ -58,7 +59,7 @@ def plate(n, boundary, depth_rows=4.5, dx=DX):
             "geometry": {"shape": "rectangle", "width": a, "height": a + depth_rows * dx,
                          "spacing": dx},
             "material": material(h), "loads": [{"type": "pressure", "value": q}],
-            "boundary": boundary, "solver": static_solver(om1, 40.0),
+            "boundary": boundary, "solver": static_solver(om1, periods),
             "output": {"fields": ["displacement"], "frames": 1}}
     return spec
 
@@ -69,14 +70,13 @@ def same(r0, X0, u0, r1, X1, u1):
 
 
 def whole_span(tmp, n=16):
-    """Bit for bit needs no static state: a tenth of the way there."""
+    """Bit for bit needs no static state: 4 periods."""
     a = n * DX
-    full = plate(n, [{"edge": "bottom", "type": "clamped"}])
-    span = plate(n, [{"edge": "bottom", "type": "clamped", "from": 0, "to": a}])
+    full = plate(n, [{"edge": "bottom", "type": "clamped"}], periods=4.0)
+    span = plate(n, [{"edge": "bottom", "type": "clamped", "from": 0, "to": a}], periods=4.0)
     halves = plate(n, [{"edge": "bottom", "type": "clamped", "from": 0, "to": a / 2},
-                       {"edge": "bottom", "type": "clamped", "from": a / 2, "to": a}])
-    for sp in (full, span, halves):
-        sp["solver"]["end_time"] *= 0.1
+                       {"edge": "bottom", "type": "clamped", "from": a / 2, "to": a}],
+                   periods=4.0)
     r0, X0, u0 = run(full, tmp, "full")
     r1, X1, u1 = run(span, tmp, "span")
     r2, X2, u2 = run(halves, tmp, "halves")
@@ -89,6 +89,8 @@ def whole_span(tmp, n=16):
 
 
 def region_routes(tmp, n=16):
+    """14 periods: the static check's kinetic/strain < 1e-4 is met by 1e-12 (e^-28, the energy
+    of the slowest mode), and the other two compare runs or sides at the same time."""
     a = n * DX
     # a whole number of spacings high, so a region's lattice is the rectangle's
     spec = plate(n, [{"edge": "bottom", "type": "clamped", "from": a / 4, "to": 3 * a / 4}], 5)
@@ -133,7 +135,7 @@ def disk(na, boundary, centre=None):
     return {"model": "peridynamic", "geometry": geo, "material": material(h),
             "loads": [{"type": "pressure", "value": 0.01 * h * 64 * D / a ** 4}],
             "boundary": [dict(b, depth=5 * dx) for b in boundary],
-            "solver": static_solver(om1, 28.0), "output": {"fields": ["displacement"], "frames": 1}}
+            "solver": static_solver(om1), "output": {"fields": ["displacement"], "frames": 1}}
 
 
 def disks(tmp, na=16):
@@ -141,7 +143,8 @@ def disks(tmp, na=16):
     disk's lattice is, nodes at whole spacings from the centre); clamped from 0 to 90 degrees it
     deflects as the region disk about a node-centred point clamped on the arc length 0 to
     R pi/2 of its rim from the arc's start: the same lattice shifted by half a cell, so to 1e-9
-    (test_peri_clamp_region.py's allowance for the whole rim)."""
+    (test_peri_clamp_region.py's allowance for the whole rim). Both compare at the same time, so
+    the 14 periods of static_solver serve (measured 2e-15 and 2e-16)."""
     dx = 0.1 / na
     R = 0.1 + 5 * dx
     r0, X0, u0 = run(disk(na, [{"edge": "outer", "type": "clamped", "from": -45, "to": 45}]),
@@ -178,6 +181,12 @@ def order3(h, w):
     return 0.5 * (lo + hi)
 
 
+# 10 periods: the corner deflections of a 10- and a 14-period run agree to 3e-5 of w (k = 6, 8,
+# 10: 0.9, 2.9, 4.1e-5; the slowest mode's (1 + 10) e^-10 = 5e-4 bounds it), 300 times below the
+# 1.3e-2 of w between the two changes compared; a 14- and a 40-period run agreed to 6e-7
+PERIODS_CONV = 10.0
+
+
 def convergence(tmp):
     """Depth D fixed, dx = D / (k + 1/2), so the clamp line is a node row and the clamp's ends
     are node columns at every k; the sheet is 4D wide and 4D high (the plate 4D x 3D beyond the
@@ -190,15 +199,12 @@ def convergence(tmp):
         dx = D / (k + 0.5)
         n = round(4 * D / dx)
         spec = plate(n, [{"edge": "bottom", "type": "clamped", "depth": D, "from": D,
-                          "to": 3 * D}], depth_rows=0, dx=dx)
+                          "to": 3 * D}], depth_rows=0, dx=dx, periods=PERIODS_CONV)
         a = 4 * D
         h = a / 20
         Dm = modulus(E, h)
         spec["geometry"]["height"] = 4 * D
         spec["loads"][0]["value"] = 0.01 * h * 8 * Dm / (3 * D) ** 4
-        # bending_common's 14 periods, not plate()'s 40: the corner deflections of a 14- and
-        # a 40-period run agree to 6e-7 of w, far below the 2.5e-2 changes compared here
-        spec["solver"]["end_time"] *= 14.0 / 40.0
         rep, X, u = run(spec, tmp, "conv%d" % k)
         ke = rep["energy"]["kinetic"] / rep["energy"]["strain"]
         top = np.isclose(X[:, 1], X[:, 1].max())
