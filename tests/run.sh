@@ -40,12 +40,13 @@ if [ $unit_only -eq 0 ]; then
     done
 fi
 
-# The longest tests start first, so that the lanes end together instead of one lane running
-# a long test alone at the end (their order in the list is otherwise by directory and name).
+# The longest tests start first, longest first (by their CPU times in the lines below), so that
+# the lanes end together instead of one lane running a long test alone at the end (their order
+# in the list is otherwise by directory and name).
 first="api/test_openapi_proxy.sh api/test_api_resume.sh verification/test_peri_bending_wrinkle.py
-fuzz/test_fuzz_smoke.sh stability/test_fault_queue.py examples/test_examples.py
-verification/test_checkpoint_resume.py verification/test_xdmf_paraview.py
-verification/test_peri_clamp_partial.py"
+verification/test_checkpoint_resume.py fuzz/test_fuzz_smoke.sh
+verification/test_peri_clamp_partial.py stability/test_fault_queue.py examples/test_examples.py
+verification/test_xdmf_paraview.py"
 : >"$list.first"
 for f in $first; do
     grep "^$f " "$list" >>"$list.first"
@@ -80,7 +81,7 @@ run_one() { # index name kind path: runs the test, prints its line, leaves its o
         line="FAIL  $name (rc $rc, ${dt}s, cpu ${cpu}s)
 $(tail -n 25 "$log" | sed 's/^/      /')"
     fi
-    echo "$out $name" >"$logdir/queue/res.$i"
+    echo "$out $name $cpu" >"$logdir/queue/res.$i"
     echo "$line"
 }
 
@@ -101,12 +102,13 @@ done
 lane
 wait
 
-pass=0; fail=0; skip=0; failed=""
+pass=0; fail=0; skip=0; failed=""; cpus=""
 total=$(wc -l <"$list")
 i=1
 while [ $i -le "$total" ]; do
     if [ -f "$logdir/queue/res.$i" ]; then
-        read -r out name <"$logdir/queue/res.$i"
+        read -r out name cpu <"$logdir/queue/res.$i"
+        cpus="$cpus $cpu"
     else
         out=fail; name="(test $i ended without an outcome)"
     fi
@@ -117,6 +119,7 @@ while [ $i -le "$total" ]; do
     esac
     i=$((i+1))
 done
+echo "$cpus" | awk '{ for (i = 1; i <= NF; i++) s += $i; printf "CPU time of the tests: %.1f s\n", s }'
 [ -n "$failed" ] && echo "failed:$failed"
 if [ $skip -gt 0 ]; then
     echo "$pass passed, $fail failed, $skip skipped"
