@@ -40,12 +40,13 @@ if [ $unit_only -eq 0 ]; then
     done
 fi
 
-# The longest tests start first, so that the lanes end together instead of one lane running
-# a long test alone at the end (their order in the list is otherwise by directory and name).
+# The longest tests start first, longest first (by their CPU times in the lines below), so that
+# the lanes end together instead of one lane running a long test alone at the end (their order
+# in the list is otherwise by directory and name).
 first="api/test_openapi_proxy.sh api/test_api_resume.sh verification/test_peri_bending_wrinkle.py
-fuzz/test_fuzz_smoke.sh stability/test_fault_queue.py examples/test_examples.py
-verification/test_checkpoint_resume.py verification/test_xdmf_paraview.py
-verification/test_peri_clamp_partial.py"
+verification/test_checkpoint_resume.py fuzz/test_fuzz_smoke.sh
+verification/test_peri_clamp_partial.py stability/test_fault_queue.py examples/test_examples.py
+verification/test_xdmf_paraview.py"
 : >"$list.first"
 for f in $first; do
     grep "^$f " "$list" >>"$list.first"
@@ -57,6 +58,7 @@ run_one() { # index name kind path: runs the test, prints its line, leaves its o
     i=$1; name=$2; kind=$3; path=$4
     log=$logdir/$(echo "$name" | tr '/ ' '__').log
     t0=$(date +%s.%N)
+    times >"$log.cpu" # the lane's children's CPU so far (second line), the test's is the rise
     case $kind in
         py) /usr/bin/python3 "$path" </dev/null >"$log" 2>&1 ;;
         sh) sh "$path" </dev/null >"$log" 2>&1 ;;
@@ -65,18 +67,21 @@ run_one() { # index name kind path: runs the test, prints its line, leaves its o
     rc=$?
     t1=$(date +%s.%N)
     dt=$(echo "$t1 $t0" | awk '{printf "%.1f", $1-$2}')
+    times >>"$log.cpu"
+    cpu=$(awk 'NR % 2 == 0 { gsub(/[ms]/, " "); c[NR] = $1 * 60 + $2 + $3 * 60 + $4 }
+               END { printf "%.1f", c[4] - c[2] }' "$log.cpu")
     if [ $rc -eq 0 ]; then
-        out=pass; line="PASS  $name (${dt}s)"
+        out=pass; line="PASS  $name (${dt}s, cpu ${cpu}s)"
     elif [ $rc -eq 77 ] && [ "${CI:-}" = true ]; then
         out=fail; line="FAIL  $name: skipped under CI=true: $(tail -n 1 "$log")"
     elif [ $rc -eq 77 ]; then
         out=skip; line="SKIP  $name: $(tail -n 1 "$log")"
     else
         out=fail
-        line="FAIL  $name (rc $rc, ${dt}s)
+        line="FAIL  $name (rc $rc, ${dt}s, cpu ${cpu}s)
 $(tail -n 25 "$log" | sed 's/^/      /')"
     fi
-    echo "$out $name" >"$logdir/queue/res.$i"
+    echo "$out $name $cpu" >"$logdir/queue/res.$i"
     echo "$line"
 }
 
@@ -97,12 +102,13 @@ done
 lane
 wait
 
-pass=0; fail=0; skip=0; failed=""
+pass=0; fail=0; skip=0; failed=""; cpus=""
 total=$(wc -l <"$list")
 i=1
 while [ $i -le "$total" ]; do
     if [ -f "$logdir/queue/res.$i" ]; then
-        read -r out name <"$logdir/queue/res.$i"
+        read -r out name cpu <"$logdir/queue/res.$i"
+        cpus="$cpus $cpu"
     else
         out=fail; name="(test $i ended without an outcome)"
     fi
@@ -113,6 +119,7 @@ while [ $i -le "$total" ]; do
     esac
     i=$((i+1))
 done
+echo "$cpus" | awk '{ for (i = 1; i <= NF; i++) s += $i; printf "CPU time of the tests: %.1f s\n", s }'
 [ -n "$failed" ] && echo "failed:$failed"
 if [ $skip -gt 0 ]; then
     echo "$pass passed, $fail failed, $skip skipped"
