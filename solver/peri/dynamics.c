@@ -256,32 +256,69 @@ static double bump(const struct vl_peri_plan *p, size_t i)
     return 0.0;
 }
 
+/* Node i's penalty contact with the sphere of centre c: 1 and the factor g = k (R - r) / r of its
+ * force g (y_i - c) and the separation d = y_i - c, where 0 < r = |d| < R; else 0. */
+static inline int contact_at(const double *y, size_t i, const double c[3], double R, double k,
+                             double d[3], double *g, double *pen)
+{
+    d[0] = y[3 * i] - c[0];
+    d[1] = y[3 * i + 1] - c[1];
+    d[2] = y[3 * i + 2] - c[2];
+    const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    if (r2 >= R * R || r2 <= 0.0)
+        return 0;
+    const double r = sqrt(r2);
+    *pen = R - r;
+    *g = k * *pen / r;
+    return 1;
+}
+
 /* Penalty contact of the rigid sphere: node i inside the sphere is pushed out along the radius
- * with k (R - |y_i - x_c|); the sphere gets the opposite force. */
+ * with k (R - |y_i - x_c|); the sphere gets the opposite force. The search and the nodes' forces
+ * run over the chunks on every thread (the chunks the kernel gave the same thread, whose y and f
+ * are in its cache), each chunk counting its nodes in contact (into the chunk sums' scratch,
+ * free after the kernel); then the sphere's force and the penalty energy are summed on one
+ * thread in node order over the chunks that have any (the same terms in the same order for any
+ * thread count: the same bits). */
 static void add_contact(const struct vl_peri_plan *p, struct vl_peri_state *st)
 {
     const double R = p->imp.radius;
     const double k = p->imp.k_contact;
     const double *c = st->imp_x;
+    const double *restrict y = st->y;
+    double *restrict f = st->f;
+    const size_t n = p->n;
+    const size_t nch = n_chunks(n);
+    double *hits = st->work + 3 * n;
+#pragma omp parallel for schedule(static) num_threads(p->threads)
+    for (size_t ch = 0; ch < nch; ch++) {
+        const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
+        size_t m = 0;
+        for (size_t i = ch * VL_PERI_CHUNK; i < hi; i++) {
+            double d[3], g, pen;
+            if (!contact_at(y, i, c, R, k, d, &g, &pen))
+                continue;
+            f[3 * i] += g * d[0];
+            f[3 * i + 1] += g * d[1];
+            f[3 * i + 2] += g * d[2];
+            m++;
+        }
+        hits[ch] = (double)m;
+    }
     double fx = 0.0, fy = 0.0, fz = 0.0, en = 0.0;
-    /* one thread, in node order: the sphere's force is the same for any thread count */
-    for (size_t i = 0; i < p->n; i++) {
-        double dx = st->y[3 * i] - c[0];
-        double dy = st->y[3 * i + 1] - c[1];
-        double dz = st->y[3 * i + 2] - c[2];
-        double r2 = dx * dx + dy * dy + dz * dz;
-        if (r2 >= R * R || r2 <= 0.0)
-            continue;
-        double r = sqrt(r2);
-        double pen = R - r;
-        double g = k * pen / r;
-        st->f[3 * i] += g * dx;
-        st->f[3 * i + 1] += g * dy;
-        st->f[3 * i + 2] += g * dz;
-        fx -= g * dx;
-        fy -= g * dy;
-        fz -= g * dz;
-        en += 0.5 * k * pen * pen;
+    for (size_t ch = 0; ch < nch; ch++) {
+        const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
+        const size_t mc = (size_t)hits[ch];
+        for (size_t i = ch * VL_PERI_CHUNK, m = 0; m < mc && i < hi; i++) {
+            double d[3], g, pen;
+            if (!contact_at(y, i, c, R, k, d, &g, &pen))
+                continue;
+            fx -= g * d[0];
+            fy -= g * d[1];
+            fz -= g * d[2];
+            en += 0.5 * k * pen * pen;
+            m++;
+        }
     }
     st->imp_f[0] += fx;
     st->imp_f[1] += fy;

@@ -140,8 +140,14 @@ static void check_threads(struct vl_scene *s, const char *what)
     if (s1->s_p != NULL)
         same &= memcmp(s1->s_p, s2->s_p, nb * sizeof(double)) == 0 &&
                 memcmp(s1->kappa, s2->kappa, nb * sizeof(double)) == 0;
-    printf("  %s: 1 and 2 threads %s (broken fraction %.3f)\n", what,
-           same ? "bitwise equal" : "DIFFER", vl_peri_broken_fraction(p1, s1));
+    /* the impactor: its motion, the force on it and the penalty energy (zero without one) */
+    same &= memcmp(s1->imp_x, s2->imp_x, sizeof s1->imp_x) == 0 &&
+            memcmp(s1->imp_v, s2->imp_v, sizeof s1->imp_v) == 0 &&
+            memcmp(s1->imp_f, s2->imp_f, sizeof s1->imp_f) == 0 &&
+            s1->contact_energy == s2->contact_energy;
+    printf("  %s: 1 and 2 threads %s (broken fraction %.3f, contact energy %.3g J)\n", what,
+           same ? "bitwise equal" : "DIFFER", vl_peri_broken_fraction(p1, s1),
+           s1->contact_energy);
     EXPECT(same);
     vl_peri_state_free(s1);
     vl_peri_state_free(s2);
@@ -167,6 +173,40 @@ static void set_plastic(struct vl_scene *s)
     s->pmat.hardening = 0.1;
 }
 
+/* Whether, at some step of `steps` (1 thread), nodes of two chunks touched the impactor at once
+ * (the nodes within its radius of its centre, as the force pass saw them: after a step, y and
+ * the centre are those of the step's force evaluation); prints the sphere's speed at the end. */
+static int contact_spans_chunks(struct vl_scene *s, int steps)
+{
+    struct vl_peri_plan *p = NULL;
+    struct vl_peri_state *st = NULL;
+    struct vl_error err = {0};
+    EXPECT(vl_peri_plan_new(s, 1, &p, &err) == VL_OK);
+    EXPECT(vl_peri_state_new(p, s, &st, &err) == VL_OK);
+    const double dt = 0.8 * vl_peri_dt_stable(p), R = p->imp.radius;
+    int both = 0;
+    size_t most = 0;
+    for (int k = 0; k < steps; k++) {
+        vl_peri_step(p, st, dt);
+        size_t in[2] = {0, 0};
+        for (size_t i = 0; i < p->n; i++) {
+            double r2 = 0.0;
+            for (int c = 0; c < 3; c++)
+                r2 += (st->y[3 * i + c] - st->imp_x[c]) * (st->y[3 * i + c] - st->imp_x[c]);
+            if (r2 < R * R && i / VL_PERI_CHUNK < 2)
+                in[i / VL_PERI_CHUNK]++;
+        }
+        both |= in[0] > 0 && in[1] > 0;
+        most = in[0] + in[1] > most ? in[0] + in[1] : most;
+    }
+    printf("  impactor: at most %zu nodes in contact, in two chunks at once: %s; sphere's speed "
+           "%.2f m/s at the end (50 at the start)\n", most, both ? "yes" : "no",
+           -st->imp_v[2]);
+    vl_peri_state_free(st);
+    vl_peri_plan_free(p);
+    return both;
+}
+
 TEST(threads_give_the_same_result)
 {
     struct vl_scene *s = scene_plate(0.02, 0.0005, 3.015);
@@ -180,6 +220,25 @@ TEST(threads_give_the_same_result)
     check_threads(s, "viscoelastic+fracture");
     set_plastic(s);
     check_threads(s, "plastic+fracture");
+    free(s);
+    /* an impactor whose contact spans two chunks of nodes (the 41 x 41 lattice's first chunk
+     * ends in row 24; the sphere of 4 spacings covers rows 20-29 at x 15-20 mm), each chunk on
+     * its own thread, with gravity (which the impactor keeps out of the fused body force) */
+    s = scene_plate(0.02, 0.0005, 3.015);
+    struct vl_load *imp = &s->loads[s->n_loads++];
+    imp->type = VL_LOAD_IMPACTOR;
+    imp->radius = 0.002;
+    imp->mass = 0.01;
+    imp->position[0] = 0.0175;
+    imp->position[1] = 0.0122;
+    imp->position[2] = 0.002 + 5e-5;
+    imp->velocity[2] = -50.0;
+    EXPECT(contact_spans_chunks(s, 200));
+    check_threads(s, "elastic+impactor");
+    struct vl_load *g = &s->loads[s->n_loads++];
+    g->type = VL_LOAD_GRAVITY;
+    g->vec[2] = -9.81;
+    check_threads(s, "elastic+impactor+gravity");
     free(s);
 }
 
