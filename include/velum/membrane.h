@@ -67,6 +67,10 @@ struct vl_mem_grid {
     /* grids of meshes (vl_mem_grid_from_mesh; NULL on structured grids): the named segment of
      * each boundary segment, an index into the caller's names, -1 for none */
     int32_t *seg_name;
+    /* 1 on grids of meshes (vl_mem_grid_bilinear): every cell is a bilinear quadrilateral whose
+     * four slots hold the points of the curved cells' rule, not sub-triangles; 0 on the
+     * structured grids (whose curved cells alone are bilinear, cell_arc) */
+    int bilinear;
 };
 
 /* Builds the grid of the scene's geometry. Owns its arrays (vl_mem_grid_free). */
@@ -84,6 +88,9 @@ void vl_mem_grid_free(struct vl_mem_grid *grid);
  * leaves no force on free nodes, and the force stays the energy's exact gradient. Nodal areas
  * (loads, masses) stay the polygon's: the segment's material is held by the edge. Call once,
  * after vl_mem_grid_build; rectangles and free edges are left alone. */
+/* The bilinear shape functions N[4] of a cell's corners at its quadrature point q, on a grid
+ * with bilinear cells (vl_mem_grid_bilinear; the points of the curved cells' rule). */
+void vl_mem_grid_qp_shape(int q, double N[4]);
 int vl_mem_grid_arcs(const struct vl_geometry *geo, const uint8_t *prescribed,
                      struct vl_mem_grid *grid, struct vl_error *err);
 /* Sets the linear part M (3 x 2, column-major: M[0..2] = M e1, M[3..5] = M e2) of the prescribed

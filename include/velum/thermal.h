@@ -71,7 +71,8 @@ int vl_thermal_solve_grid(const struct vl_scene *s, const struct vl_mem_grid *g,
 
 /* Sub-triangle temperatures of grid g from nodal ones (linear in each sub-triangle, the centroid
  * value being the mean of the cell's corners): theta_q has n_cells * VL_MEM_QP entries, the value
- * at each sub-triangle's centroid. */
+ * at each sub-triangle's centroid; on a grid of bilinear cells (g->bilinear) the bilinear
+ * interpolation at each quadrature point. */
 void vl_thermal_qp_values(const struct vl_mem_grid *g, const double *T, double *theta_q);
 
 /* The grid cells of a membrane-like grid of the scene's shape at spacing h (about one cell per

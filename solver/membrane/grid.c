@@ -209,6 +209,20 @@ static void build_disk(struct vl_mem_grid *g, const struct vl_geometry *geo)
 #undef RING
 }
 
+#define R6 0.40824829046386302 /* 1 / sqrt(6) */
+const double vl_mem_qpt[VL_MEM_QP][2] = {{0.5, 0.5 - R6}, {0.5 + R6, 0.5}, {0.5, 0.5 + R6},
+                                         {0.5 - R6, 0.5}};
+#undef R6
+
+void vl_mem_grid_qp_shape(int q, double N[4])
+{
+    double xi = vl_mem_qpt[q][0], eta = vl_mem_qpt[q][1];
+    N[0] = (1 - xi) * (1 - eta);
+    N[1] = xi * (1 - eta);
+    N[2] = xi * eta;
+    N[3] = (1 - xi) * eta;
+}
+
 /* Sub-triangle q of cell c: corners (q, q+1) and the centroid. Fills grad, area, centroid. */
 static int cell_geometry(struct vl_mem_grid *g, size_t c)
 {

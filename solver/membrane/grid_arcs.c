@@ -36,6 +36,8 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "grid_internal.h"
+
 /* The signed area between the chord Xa Xb and the circle of radius R about the origin: positive
  * where the arc bulges out of the polygon (an outer edge), negative where into it (an annulus's
  * inner edge). */
@@ -80,11 +82,6 @@ static int32_t segment_cell(const struct vl_mem_grid *g, size_t s, int *edge)
     return cell;
 }
 
-/* The quadrature points (xi, eta) of a curved cell, point q nearest edge q. */
-static const double R6 = 0.40824829046386302; /* 1 / sqrt(6) */
-static const double QPT[VL_MEM_QP][2] = {{0.5, 0.5 - R6}, {0.5 + R6, 0.5}, {0.5, 0.5 + R6},
-                                         {0.5 - R6, 0.5}};
-
 /* The blend b_e = L_e 4 t (1 - t) of edge e at (xi, eta) and its gradient db[2]. */
 static double edge_blend(int e, double xi, double eta, double db[2])
 {
@@ -111,7 +108,7 @@ struct curved_cell {
 static int curved_point(struct vl_mem_grid *g, size_t c, int q, const struct curved_cell *cc)
 {
     const int32_t *n = g->cells + 4 * c;
-    double xi = QPT[q][0], eta = QPT[q][1];
+    double xi = vl_mem_qpt[q][0], eta = vl_mem_qpt[q][1]; /* grid_internal.h */
     const double dN[4][2] = {{-(1 - eta), -(1 - xi)}, {1 - eta, -xi}, {eta, xi}, {-eta, 1 - xi}};
     const double N[4] = {(1 - xi) * (1 - eta), xi * (1 - eta), xi * eta, (1 - xi) * eta};
     double X[2] = {0, 0}, J[2][2] = {{0, 0}, {0, 0}}, D[4][2][2];
@@ -247,6 +244,24 @@ static int curve_cells(struct vl_mem_grid *g, const double (*m)[2], struct vl_er
         for (int q = 0; q < VL_MEM_QP; q++) {
             if (curved_point(g, c, q, &cc) != 0)
                 return VL_FAIL(err, VL_EINTERNAL, "cell %zu is inverted on its curved edge", c);
+            area += g->qp_area[c * VL_MEM_QP + (size_t)q];
+        }
+        g->cell_area[c] = area;
+    }
+    return VL_OK;
+}
+
+/* Every cell of g as a bilinear quadrilateral (a curved cell without curved edges): the four
+ * points of the degree-3 rule replace its sub-triangles. */
+int vl_mem_grid_bilinear(struct vl_mem_grid *g, struct vl_error *err)
+{
+    struct curved_cell cc = {.n = 0};
+    g->bilinear = 1;
+    for (size_t c = 0; c < g->n_cells; c++) {
+        double area = 0;
+        for (int q = 0; q < VL_MEM_QP; q++) {
+            if (curved_point(g, c, q, &cc) != 0)
+                return VL_FAIL(err, VL_EINTERNAL, "cell %zu is inverted", c);
             area += g->qp_area[c * VL_MEM_QP + (size_t)q];
         }
         g->cell_area[c] = area;

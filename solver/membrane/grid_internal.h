@@ -14,6 +14,15 @@ int vl_mem_grid_alloc(struct vl_mem_grid *g, size_t nn, size_t nc, size_t ns);
  * sub-triangles' gradients, areas and centroids, the nodal areas and h_min. Frees g and returns
  * VL_EINTERNAL on an inverted sub-triangle. */
 int vl_mem_grid_finish(struct vl_mem_grid *g, struct vl_error *err);
+/* The quadrature points (xi, eta) of a bilinear cell, point q nearest edge q (corner q to
+ * q + 1): the degree-3 rule (1/2, 1/2 -+ r), (1/2 +- r, 1/2), r = 1/sqrt(6), weights 1/4. */
+extern const double vl_mem_qpt[VL_MEM_QP][2];
+
+/* Every cell of g as a bilinear quadrilateral (grid_arcs.c; a curved cell without curved
+ * edges): gradients, areas and positions of the rule's four points in the cell's four slots,
+ * the cell areas, and g->bilinear = 1; nodal areas and h_min stay the sub-triangles'. On an
+ * inverted point (det J <= 0) VL_EINTERNAL. */
+int vl_mem_grid_bilinear(struct vl_mem_grid *g, struct vl_error *err);
 
 /* Bilinear weights w of the reference point X in cell `cell` of gc and the cell's nodes idx
  * (Newton on the cell's bilinear map; a point on a corner gets weight 1 there). */

@@ -5,8 +5,9 @@
  * A gmsh mesh of a region (all quadrilaterals: Frontal-Delaunay triangles recombined and split
  * by gmsh) is the coarsest level; each finer level splits every quadrilateral into four through
  * its edge midpoints and its centre, with the new nodes on a region's arcs moved onto the arc.
- * The cells keep the four crossed sub-triangles of the structured grids, so forces, laws and
- * loads are the same code. Grid sequencing and the FAS corrections prolong bilinearly in the
+ * Every cell is a bilinear quadrilateral integrated by the curved cells' four-point rule of
+ * degree 3 in its four slots (vl_mem_grid_bilinear), so forces, laws and loads are the same
+ * code as on the structured grids (whose cells keep their crossed sub-triangles). Grid sequencing and the FAS corrections prolong bilinearly in the
  * parent cell of each fine node, as on the structured grids. */
 #include "velum/membrane.h"
 
@@ -203,6 +204,8 @@ int vl_mem_grid_from_mesh(const struct vl_mesh *m, const char *const *names, int
     }
     g->size = hypot(hi[0] - lo[0], hi[1] - lo[1]);
     rc = vl_mem_grid_finish(g, err); /* frees g on failure */
+    if (rc == VL_OK)
+        rc = vl_mem_grid_bilinear(g, err);
 cleanup:
     if (rc != VL_OK)
         vl_mem_grid_free(g);

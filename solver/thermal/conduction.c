@@ -733,6 +733,18 @@ cleanup:
 
 void vl_thermal_qp_values(const struct vl_mem_grid *g, const double *T, double *theta_q)
 {
+    if (g->bilinear) { /* bilinear cells: the nodal field interpolated at each point */
+        double N[VL_MEM_QP][4];
+        for (int q = 0; q < VL_MEM_QP; q++)
+            vl_mem_grid_qp_shape(q, N[q]);
+        for (size_t c = 0; c < g->n_cells; c++) {
+            const int32_t *nd = g->cells + 4 * c;
+            for (int q = 0; q < VL_MEM_QP; q++)
+                theta_q[c * VL_MEM_QP + (size_t)q] = N[q][0] * T[nd[0]] + N[q][1] * T[nd[1]] +
+                                                     N[q][2] * T[nd[2]] + N[q][3] * T[nd[3]];
+        }
+        return;
+    }
     for (size_t c = 0; c < g->n_cells; c++) {
         const int32_t *nd = g->cells + 4 * c;
         double tc = 0.25 * (T[nd[0]] + T[nd[1]] + T[nd[2]] + T[nd[3]]);

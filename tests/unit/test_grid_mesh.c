@@ -3,7 +3,7 @@
  * (velum/membrane.h, solver/membrane/grid_mesh.c): a hand-made mesh of a quadrilateral and two
  * triangles split into all-quadrilateral levels (areas kept exactly, nested nodes, bilinear
  * prolongation exact for affine fields, boundary segments with their group names and lengths,
- * triangles refused by the grid builder), and a disk meshed by the real gmsh whose finer levels
+ * triangles refused by the grid builder), bilinear cells that pass the patch test, and a disk meshed by the real gmsh whose finer levels
  * put their new rim nodes on the circle. */
 #include "unit.h"
 #include "velum/membrane.h"
@@ -159,9 +159,68 @@ TEST(gmsh_disk_levels_put_rim_nodes_on_the_circle)
     vl_scene_free(s);
 }
 
+/* The cells of a mesh grid are bilinear with the four-point rule (vl_mem_grid_bilinear), also on
+ * the kites and trapezoids the triangles' splits leave: an affine motion gives its F at every
+ * point, the points' weights are the shape functions at qp_X, the areas are the cells', and
+ * sum_q A_q g_kq vanishes at every interior node (a homogeneous stress leaves no force). */
+TEST(mesh_cells_are_bilinear_and_pass_the_patch_test)
+{
+    struct vl_mesh base;
+    struct vl_mem_levels lv;
+    struct vl_error err = {0};
+    square(&base);
+    EXPECT(vl_mem_levels_build(&base, NULL, 1, &lv, &err) == VL_OK);
+    struct vl_mem_grid g;
+    EXPECT(vl_mem_grid_from_mesh(&lv.mesh[1], NULL, 0, &g, &err) == VL_OK);
+    EXPECT(g.bilinear == 1);
+    const double M[3][2] = {{1.1, 0.3}, {-0.2, 0.9}, {0.05, -0.4}}, b[3] = {0.7, -0.1, 0.2};
+    double *x = malloc(3 * g.n_nodes * sizeof *x), *sum = calloc(2 * g.n_nodes, sizeof *sum);
+    for (size_t i = 0; i < g.n_nodes; i++) {
+        for (int d = 0; d < 3; d++)
+            x[3 * i + (size_t)d] = M[d][0] * g.X[2 * i] + M[d][1] * g.X[2 * i + 1] + b[d];
+    }
+    double worst_F = 0, worst_X = 0, worst_A = 0, worst_sum = 0;
+    for (size_t c = 0; c < g.n_cells; c++) {
+        double area = 0;
+        for (int q = 0; q < VL_MEM_QP; q++) {
+            size_t iq = c * VL_MEM_QP + (size_t)q;
+            double f1[3], f2[3], N[4], X[2] = {0, 0};
+            vl_mem_qp_F(&g, c, q, x, f1, f2);
+            for (int d = 0; d < 3; d++)
+                worst_F = fmax(worst_F, fmax(fabs(f1[d] - M[d][0]), fabs(f2[d] - M[d][1])));
+            vl_mem_grid_qp_shape(q, N);
+            for (int k = 0; k < 4; k++) {
+                int32_t n = g.cells[4 * c + (size_t)k];
+                X[0] += N[k] * g.X[2 * n];
+                X[1] += N[k] * g.X[2 * n + 1];
+                sum[2 * n] += g.qp_area[iq] * g.grad[iq * 8 + 2 * (size_t)k];
+                sum[2 * n + 1] += g.qp_area[iq] * g.grad[iq * 8 + 2 * (size_t)k + 1];
+            }
+            worst_X = fmax(worst_X, hypot(X[0] - g.qp_X[2 * iq], X[1] - g.qp_X[2 * iq + 1]));
+            area += g.qp_area[iq];
+        }
+        worst_A = fmax(worst_A, fabs(area - g.cell_area[c]));
+    }
+    for (size_t i = 0; i < g.n_nodes; i++) {
+        if (g.edge_mask[i] == 0)
+            worst_sum = fmax(worst_sum, hypot(sum[2 * i], sum[2 * i + 1]));
+    }
+    EXPECT(worst_F < 1e-13);
+    EXPECT(worst_X < 1e-15);
+    EXPECT(worst_A < 1e-15);
+    EXPECT(worst_sum < 1e-15);
+    EXPECT_NEAR(grid_area(&g), 1.0, 1e-14);
+    free(x);
+    free(sum);
+    vl_mem_grid_free(&g);
+    vl_mem_levels_free(&lv);
+    vl_mesh_free(&base);
+}
+
 int main(void)
 {
     RUN(split_levels_nest_and_keep_names);
+    RUN(mesh_cells_are_bilinear_and_pass_the_patch_test);
     RUN(gmsh_disk_levels_put_rim_nodes_on_the_circle);
     UNIT_END();
 }

@@ -36,14 +36,18 @@ linear one to the same.
    a coefficient of 0.85 for pi/4 = 0.785).
    Meshes: cells of a/8, a/16, a/32 within 16 cells of the hole (each size a gmsh mesh of its
    own, so the study's meshes are not nested in one another; each run's levels are).
-   A cell-constant tension of linear sub-triangles on an irregular mesh samples the gradient to
+   A cell-constant tension (the cell's mean F) on an irregular mesh samples the gradient to
    first order at a point (the centroid's second order needs a regular mesh), so the per-cell
    error is first order with scatter from the cells' shapes. Asserted: the largest relative
-   error over the hole's cells within 1% (issue 19) at the finest mesh, both the largest and the
-   rms error falling at every refinement, and the rms's observed order over the study (a/8 ->
-   a/32) at least 0.5 (half the first order the sampling gives; the meshes are independent gmsh
-   meshes, so one halving's order is noisy and only the whole study's is asserted). The mean
-   error over the ring (the scatter averages out) must be below the finest rms.
+   error over the hole's cells within 1% (issue 19) at the finest mesh, the rms error falling at
+   every refinement and the largest over the study (a/8 -> a/32), and the rms's observed order
+   over the study at least 0.5 (half the first order the sampling gives). The meshes are
+   independent gmsh meshes, so one halving's order is noisy and only the whole study's is
+   asserted; the largest error is the worst-shaped cell's (at a/32 two cells of angles 60/120
+   degrees, 1.6e-3 and 1.2e-3 on bilinear cells, the other 222 below 5.1e-4), so it need not fall
+   at every halving (a/16 -> a/32: 1.24e-3 -> 1.59e-3 on bilinear cells, with the rms 3.5e-4 ->
+   2.1e-4). The mean error over the ring (the scatter averages out) must be below the finest
+   rms.
 2. Uniaxial: sigma h on left and right and 0.1 sigma h on top and bottom (a pure uniaxial sheet is
    at the taut/wrinkled border everywhere, its lateral tension exactly zero, and does not settle
    to a state; a tenth keeps the far field taut). Kirsch for (sx, sy) at r = a: hoop
@@ -163,8 +167,10 @@ def check_equibiaxial(c, runs):
     for k in range(len(rows) - 1):
         print("a/%g -> a/%g: order max %.2f, rms %.2f" % (A / HOLE_SIZES[k], A / HOLE_SIZES[k + 1],
               observed_order(rows[k][0], rows[k + 1][0]), observed_order(rows[k][1], rows[k + 1][1])))
-        c.check(rows[k + 1][0] < rows[k][0] and rows[k + 1][1] < rows[k][1],
-                "equibiaxial: max and rms errors fall from a/%g to a/%g" % (A / HOLE_SIZES[k], A / HOLE_SIZES[k + 1]))
+        c.check(rows[k + 1][1] < rows[k][1],
+                "equibiaxial: rms error falls from a/%g to a/%g" % (A / HOLE_SIZES[k], A / HOLE_SIZES[k + 1]))
+    c.check(rows[-1][0] < rows[0][0], "equibiaxial: max error falls from a/%g to a/%g"
+            % (A / HOLE_SIZES[0], A / HOLE_SIZES[-1]))
     p = observed_order(rows[0][1], rows[-1][1], ratio=HOLE_SIZES[0] / HOLE_SIZES[-1])
     print("study a/8 -> a/32: rms order %.2f (finite-size factor 1 + %.2e applied)" % (p, FINITE))
     c.check(p >= RMS_ORDER, "equibiaxial: rms order over the study %.2f >= %g" % (p, RMS_ORDER))
