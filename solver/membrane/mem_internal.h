@@ -234,6 +234,10 @@ void mem_build_dead_loads(struct mem *M);
  * (a, b) and its vector d = X_b - X_a with length len. */
 int mem_traction_segment(const struct vl_mem_grid *g, const struct vl_load *L, size_t k,
                          int32_t *a, int32_t *b, double d[2], double *len);
+/* The length a traction acts over on boundary segment k of chord length len: on an arc of a
+ * region the arc's own, so that the arc's loads total the traction times its true length (the
+ * chords alone fall short by (pi/n)^2/6 on a circle of n of them); else len. */
+double mem_traction_length(const struct mem *M, size_t k, double len);
 double mem_dead_work(const struct mem *M, const double *x_from);
 
 /* mem_react.c */

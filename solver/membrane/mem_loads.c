@@ -142,6 +142,18 @@ int mem_traction_segment(const struct vl_mem_grid *g, const struct vl_load *L, s
     return 1;
 }
 
+double mem_traction_length(const struct mem *M, size_t k, double len)
+{
+    const struct vl_geometry *geo = &M->s->geom;
+    if (geo->shape != VL_SHAPE_REGION || M->g.seg_name == NULL || M->g.seg_name[k] < 0)
+        return len;
+    const struct vl_segment *seg = &geo->region.seg[M->g.seg_name[k]];
+    if (seg->kind != VL_SEGMENT_ARC)
+        return len;
+    /* the chord of an arc of radius R subtends 2 asin(len / 2R) */
+    return 2 * asin(fmin(1.0, len / (2 * seg->radius))) * seg->radius;
+}
+
 /* The group of dead loads with this ramp (groups are made by mem_dead_groups()). */
 static double *dead_group(struct mem *M, double ramp)
 {
@@ -186,7 +198,7 @@ void mem_build_dead_loads(struct mem *M)
                 if (!mem_traction_segment(g, L, k, &a, &b, dd, &len))
                     continue;
                 const double dx = dd[0], dy = dd[1];
-                double t[3];
+                double t[3], w = mem_traction_length(M, k, len);
                 if (L->has_normal) {
                     /* outward normal of a segment with the domain on its left */
                     t[0] = L->normal * dy / len;
@@ -196,8 +208,8 @@ void mem_build_dead_loads(struct mem *M)
                     memcpy(t, L->vec, sizeof t);
                 }
                 for (int d = 0; d < 3; d++) {
-                    fdead[3 * (size_t)a + (size_t)d] += 0.5 * len * t[d];
-                    fdead[3 * (size_t)b + (size_t)d] += 0.5 * len * t[d];
+                    fdead[3 * (size_t)a + (size_t)d] += 0.5 * w * t[d];
+                    fdead[3 * (size_t)b + (size_t)d] += 0.5 * w * t[d];
                 }
             }
         } else if (L->type == VL_LOAD_GRAVITY) {

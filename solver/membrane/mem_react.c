@@ -28,9 +28,11 @@ static void react_load_totals(struct mem *M)
                 if (!mem_traction_segment(g, L, k, &a, &b, dd, &len))
                     continue;
                 const double dx = dd[0], dy = dd[1];
-                t[0] += L->has_normal ? L->normal * dy : len * L->vec[0];
-                t[1] += L->has_normal ? -L->normal * dx : len * L->vec[1];
-                t[2] += L->has_normal ? 0 : len * L->vec[2];
+                /* w / len is exactly 1 off the arcs of regions (mem_traction_length) */
+                const double w = mem_traction_length(M, k, len), s = w / len;
+                t[0] += L->has_normal ? L->normal * dy * s : w * L->vec[0];
+                t[1] += L->has_normal ? -L->normal * dx * s : w * L->vec[1];
+                t[2] += L->has_normal ? 0 : w * L->vec[2];
             }
         } else if (L->type == VL_LOAD_POINT) {
             for (int d = 0; d < 3; d++)
