@@ -30,23 +30,24 @@ a region to the wrinkled area, which moves by whole cells: not used.
    cell is slack, every wrinkled cell's lateral tension is exactly 0, and the state map agrees
    with L_svk: a cell whose nodes all lie more than its own diameter inside L is wrinkled, one
    whose nodes lie more than its diameter outside is taut (also on the graded meshes of 2.).
-2. Where the error is: a uniform region's error x nodes is 22 at every size, 37-54x the polar
+2. Where the error is: a uniform region's error x nodes is 13 at every size, 22-31x the polar
    annulus's, because the hole (radius 2.5 to 10 cells), where sigma_rr ~ 1/r is steepest, is
    resolved as coarsely as the rim, while the polar grid's cells grow as r (4.7x smaller at the
    hole). Graded like it (GRADED: `inner` refined to h, target size h b / a; fewer nodes than
-   the uniform 0.02), every one of four such meshes must have a smaller L error than the uniform
-   0.02 mesh: if the error were spread over the annulus, a mesh with fewer nodes could not beat
-   one finer everywhere (measured 3x to 43x smaller).
+   the uniform 0.02), every one of eight such meshes must have a smaller L error than the
+   uniform 0.02 mesh: if the error were spread over the annulus, a mesh with fewer nodes could
+   not beat one finer everywhere (measured 2.8x to 225x smaller).
 3. Error per degree of freedom against the structured annuli [8, 32] to [32, 128] (same
    estimator, same tolerance): for second-order 2-D methods error x nodes is constant; printed
    for the graded meshes over the 16x64 annulus (about their nodes), for both fits. Issue 19 asks
    for within 1.5x; not met robustly, so printed, not asserted: with the clear fit the graded
-   meshes give 0.47, 8.1, 0.88, 1.67 (rms 4.2), with the all-taut fit 6 to 21. The spread is
-   the mesh's: gmsh's coarse mesh is split once, and its cell shapes near the hole set the error
-   constant of the whole family. On the taut annulus (inner traction 0.15 N/m, no wrinkles) the
-   fitted B of A + B/R^2, A - B/R^2 per node is 2.2-3.4x the polar grid's on the same graded
-   meshes, always low: the gap is the irregular quadrilaterals' accuracy near the hole against
-   cells aligned with r and theta, not the wrinkling or the fit (docs/accuracy.md, "Regions").
+   meshes give 0.57, 5.24, 0.11, 0.63, 0.50, 4.77, 0.05, 1.04 (rms 2.56; six of eight within
+   1.5x, the two outliers the only meshes with 96 segments on the rim), with the all-taut fit
+   2.2 to 15.5. The spread is the mesh's: gmsh's coarse mesh is split once, and its cell shapes
+   set the error constant of the whole family. On the taut annulus (inner traction 0.15 N/m,
+   no wrinkles) the fitted B of A + B/R^2, A - B/R^2 per node is 0.93-2.25x the polar grid's
+   on the same eight meshes (1.8-3.4x with the crossed sub-triangles the mesh cells had
+   before), always low (docs/accuracy.md, "Region cells and arc loads").
 
 DR tolerance 1e-6, not the structured test's 1e-8: at 0.02 the residual stalls between 1e-8 and
 5e-8 from step 2,000 to 11,000 on the region (10,978 steps to 1e-8 against 1,016 to 1e-6: the
@@ -67,8 +68,9 @@ from test_mem_common import (Checks, failed, lame_wrinkle_radius, lame_wrinkle_r
 SIZES = (0.04, 0.02, 0.01)
 # the hole refined to h and the target size h b / a: gmsh's growth back over 8 target sizes then
 # spans the annulus (8 x 0.047 = 0.376 m, b - a = 0.37 m), so the cells grow about as r, as the
-# polar grid's do; four such meshes (sizes a few per cent apart) show the spread between meshes
-GRADED = ((0.047, 0.01), (0.045, 0.01), (0.05, 0.01), (0.047, 0.0105))
+# polar grid's do; eight such meshes (sizes a few per cent apart) show the spread between meshes
+GRADED = ((0.047, 0.01), (0.045, 0.01), (0.05, 0.01), (0.047, 0.0105),
+          (0.048, 0.01), (0.044, 0.0092), (0.052, 0.011), (0.047, 0.0095))
 GRIDS = ([8, 32], [16, 64], [32, 128])
 TOL = 1e-6
 MIN_ORDER = 1.8
@@ -197,7 +199,7 @@ def main():
 
     def cost(i, k):
         return rows[i][k] * res[i].report["nodes"]
-    print("error x nodes of L, region / annulus 16x64 (issue 19 asks <= 1.5; not met, see the docstring):")
+    print("error x nodes of L, region / annulus 16x64 (issue 19 asks <= 1.5; not met robustly, see the docstring):")
     for k, name in ((1, "clear fit"), (2, "all-taut fit")):
         ratios = [cost(i, k) / cost(ref, k) for i in range(gi, n_reg)]
         print("  %-12s graded meshes %s, rms %.2f; uniform %g / annulus 32x128: %.1f" % (
