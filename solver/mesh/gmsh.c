@@ -355,6 +355,63 @@ static void geo_fields(struct buf *b, const struct vl_region *r, const struct vl
     put(b, "};\nBackground Field = %d;\n", 2 * r->n_refine + 1);
 }
 
+/* Does any refinement's field reach arc k (ask for less than o->size somewhere on it)? A
+ * refinement's size holds within its distance and grows to o->size over o->grow beyond it; the
+ * arc is sampled at a quarter of o->size against a refined segment, exactly against a point. */
+static int arc_refined(const struct vl_region *r, const struct vl_gmsh_opts *o, int k)
+{
+    const struct vl_segment *s = &r->seg[k];
+    double grow = o->grow > 0 ? o->grow : 4.0 * o->size;
+    int samples = 2 + (int)ceil(vl_segment_length(s) / (0.25 * o->size));
+    for (int i = 0; i < r->n_refine; i++) {
+        const struct vl_refine *f = &r->refine[i];
+        double reach = f->distance + grow;
+        if (f->segment == k)
+            return 1;
+        if (f->segment < 0) {
+            if (vl_outline_distance(r, k, f->point[0], f->point[1]) < reach)
+                return 1;
+            continue;
+        }
+        for (int j = 0; j < samples; j++) {
+            double a = s->angle0 + s->sweep * j / (samples - 1);
+            double x = s->center[0] + s->radius * cos(a), y = s->center[1] + s->radius * sin(a);
+            if (vl_outline_distance(r, f->segment, x, y) < reach)
+                return 1;
+        }
+    }
+    return 0;
+}
+
+/* Segment counts of the arcs that no refinement reaches (the size is o->size all along them):
+ * Transfinite Curve with the nearest whole number of cells to each piece's length over the
+ * size. gmsh's own count rounds up, and up again to an even number next to its recombination,
+ * so a quarter turn of 4.1 sizes got 6 cells: a rim up to half finer than the sheet beside it,
+ * whose band of transition cells cost the Lame annulus's wrinkle radius up to 5x per node
+ * (docs/accuracy.md, "Region cells and arc loads"). A refined arc keeps gmsh's count (its extra
+ * cells are where resolution was asked for: Kirsch's hole loses accuracy with the nearest
+ * count), and so does an arc broken at node points. */
+static void geo_arc_counts(struct buf *b, const struct vl_region *r, const struct vl_gmsh_opts *o,
+                           const int *first_curve, const int *n_curves)
+{
+    for (int k = 0; k < r->n_segments; k++) {
+        const struct vl_segment *s = &r->seg[k];
+        int pieces = arc_pieces(s);
+        if (s->kind != VL_SEGMENT_ARC || n_curves[k] != pieces || arc_refined(r, o, k))
+            continue;
+        /* at least one cell per eighth of a turn, as gmsh gives: with a quarter turn on one
+         * chord a split's new node moves by 0.29 R onto the arc and can invert its cells */
+        long n = lround(vl_segment_length(s) / pieces / o->size);
+        long n_min = (long)ceil(fabs(s->sweep) / pieces / (0.25 * PI) - 1e-9);
+        if (n < n_min)
+            n = n_min;
+        put(b, "Transfinite Curve{");
+        for (int q = 0; q < pieces; q++)
+            put(b, "%s%d", q ? ", " : "", first_curve[k] + q);
+        put(b, "} = %ld;\n", n + 1);
+    }
+}
+
 char *vl_gmsh_geo(const struct vl_region *r, const struct vl_gmsh_opts *o)
 {
     struct buf b = {0};
@@ -390,6 +447,8 @@ char *vl_gmsh_geo(const struct vl_region *r, const struct vl_gmsh_opts *o)
         put(&b, ", %d", k);
     put(&b, "};\n");
     geo_fields(&b, r, o, first_curve, n_curves, N, &pt);
+    if (o->quads)
+        geo_arc_counts(&b, r, o, first_curve, n_curves);
     for (int i = 0; i < N->n; i++) { /* the conditions' points inside the sheet */
         int fresh = 0;
         if (N->p[i].kind == VL_PLACE_INSIDE && N->p[i].id == 0) {

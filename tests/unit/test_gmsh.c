@@ -2,7 +2,7 @@
 /* test_gmsh.c: the mesh layer with the real gmsh program (velum/mesh_gmsh.h) and the .msh 4.1
  * reader and checks (velum/mesh_msh.h): a square with a circular hole meshed in triangles (ASCII)
  * and recombined quadrangles (binary) read back with every segment's group on its true curve;
- * a refinement near the hole; gmsh's timeout, a missing program and a failing one as clear
+ * a refinement near the hole; an unrefined arc's segment count; gmsh's timeout, a missing program and a failing one as clear
  * errors; and hand-written files that are another version, inverted, disconnected, or have a
  * group inside the mesh. */
 #include "unit.h"
@@ -250,6 +250,46 @@ TEST(refinement_points_are_patch_centres)
     EXPECT(system(cmd) == 0);
 }
 
+/* An arc that no refinement reaches gets the nearest whole number of cells per piece (a quarter
+ * turn of 4.1 sizes: 4, where gmsh alone gave 6), written as Transfinite Curve and kept by gmsh;
+ * a refined arc keeps gmsh's own count (no Transfinite line). */
+TEST(unrefined_arcs_get_the_nearest_count)
+{
+    char dir[] = "/tmp/velum-gmsh-XXXXXX";
+    EXPECT(mkdtemp(dir) != NULL);
+    struct vl_scene *s = plate();
+    EXPECT(s != NULL);
+    if (s == NULL)
+        return;
+    struct vl_region *R = &s->geom.region;
+    const double h = 0.5 * PI * RH / 4.1;
+    struct vl_gmsh_opts o = opts(dir, h);
+    o.quads = o.subdivide = 1;
+    char *geo = vl_gmsh_geo(R, &o);
+    EXPECT(geo != NULL && strstr(geo, "Transfinite Curve{5, 6, 7, 8} = 5;") != NULL);
+    free(geo);
+    struct vl_mesh m;
+    struct vl_error err = {0};
+    int rc = vl_gmsh_mesh_region(R, &o, &m, &err);
+    EXPECT(rc == VL_OK);
+    if (rc == VL_OK) {
+        size_t on_hole = 0;
+        for (size_t e = 0; e < m.n_edges; e++)
+            on_hole += m.edge_group[e] == group(&m, "h");
+        EXPECT(on_hole == 2 * 16); /* gmsh's subdivision halves each of the 16 */
+        vl_mesh_free(&m);
+    }
+    R->n_refine = 1;
+    R->refine[0] = (struct vl_refine){.segment = vl_region_segment(R, "h"), .size = h};
+    geo = vl_gmsh_geo(R, &o);
+    EXPECT(geo != NULL && strstr(geo, "Transfinite Curve") == NULL);
+    free(geo);
+    vl_scene_free(s);
+    char cmd[128];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    EXPECT(system(cmd) == 0);
+}
+
 TEST(gmsh_failures_are_errors)
 {
     char dir[] = "/tmp/velum-gmsh-XXXXXX";
@@ -350,6 +390,7 @@ int main(void)
     RUN(triangles_ascii_and_quads_binary);
     RUN(points_become_nodes);
     RUN(refinement_points_are_patch_centres);
+    RUN(unrefined_arcs_get_the_nearest_count);
     RUN(gmsh_failures_are_errors);
     RUN(bad_meshes_are_named);
     UNIT_END();
