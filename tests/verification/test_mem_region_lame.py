@@ -25,29 +25,32 @@ and 2.1e-4). The solver's own report.error wrinkle_radius needs rings of cells a
 a region to the wrinkled area, which moves by whole cells: not used.
 
 1. Sizes 0.04, 0.02, 0.01 m are nested splits of one gmsh mesh. The scheme is second order: the
-   L error must fall with observed order >= 1.8 on both pairs (issue 19's bar; measured 1.94 and
-   2.01), and the finest be within 1 % of L_svk and of the linear L (test_mem_lame.py's bar). No
+   L error must fall with observed order >= 1.8 on both pairs (issue 19's bar; measured 2.06 and
+   1.99), and the finest be within 1 % of L_svk and of the linear L (test_mem_lame.py's bar). No
    cell is slack, every wrinkled cell's lateral tension is exactly 0, and the state map agrees
    with L_svk: a cell whose nodes all lie more than its own diameter inside L is wrinkled, one
    whose nodes lie more than its diameter outside is taut (also on the graded meshes of 2.).
-2. Where the error is: a uniform region's error x nodes is 13 at every size, 22-31x the polar
-   annulus's, because the hole (radius 2.5 to 10 cells), where sigma_rr ~ 1/r is steepest, is
+2. Where the error is: a uniform region's error x nodes is 11-12 at every size, 18-27x the
+   polar annulus's, because the hole (radius 2.5 to 10 cells), where sigma_rr ~ 1/r is steepest, is
    resolved as coarsely as the rim, while the polar grid's cells grow as r (4.7x smaller at the
    hole). Graded like it (GRADED: `inner` refined to h, target size h b / a; fewer nodes than
    the uniform 0.02), every one of eight such meshes must have a smaller L error than the
    uniform 0.02 mesh: if the error were spread over the annulus, a mesh with fewer nodes could
-   not beat one finer everywhere (measured 2.8x to 225x smaller).
+   not beat one finer everywhere (measured 13x to 210x smaller).
 3. Error per degree of freedom against the structured annuli [8, 32] to [32, 128] (same
-   estimator, same tolerance): for second-order 2-D methods error x nodes is constant; printed
-   for the graded meshes over the 16x64 annulus (about their nodes), for both fits. Issue 19 asks
-   for within 1.5x; not met robustly, so printed, not asserted: with the clear fit the graded
-   meshes give 0.57, 5.24, 0.11, 0.63, 0.50, 4.77, 0.05, 1.04 (rms 2.56; six of eight within
-   1.5x, the two outliers the only meshes with 96 segments on the rim), with the all-taut fit
-   2.2 to 15.5. The spread is the mesh's: gmsh's coarse mesh is split once, and its cell shapes
-   set the error constant of the whole family. On the taut annulus (inner traction 0.15 N/m,
-   no wrinkles) the fitted B of A + B/R^2, A - B/R^2 per node is 0.93-2.25x the polar grid's
-   on the same eight meshes (1.8-3.4x with the crossed sub-triangles the mesh cells had
-   before), always low (docs/accuracy.md, "Region cells and arc loads").
+   estimator, same tolerance): for second-order 2-D methods error x nodes is constant; compared
+   for the graded meshes with the 16x64 annulus (about their nodes). Issue 19 asks for within
+   1.5x. On one mesh L's error is a signed sum of its cells' contributions whose cancellation
+   differs between meshes a few per cent apart in size (the ratios scatter from 0.05 to 1.04 over
+   these eight), so the family's rms ratio is what a user can expect per degree of freedom, and
+   that is asserted <= 1.5 (measured 0.57 with the clear fit; each ratio printed, and the
+   all-taut fit's, 2.2 to 15.9, which rewards the polar grid's ring-aligned interface band).
+   Measured before the rim's segment count was gmsh's own (rounded up, then to even): two meshes
+   of eight got 96 rim segments instead of 64 and 5.2x and 4.8x (rms 2.56); with the crossed
+   sub-triangles the mesh cells had before and the tractions on the chords, rms 3.62. On the taut
+   annulus (inner traction 0.15 N/m, no wrinkles) the fitted B of A + B/R^2, A - B/R^2 per node
+   is 0.93-2.25x the polar grid's on these meshes (1.8-3.4x with the crossed sub-triangles),
+   always low (docs/accuracy.md, "Region cells and arc loads").
 
 DR tolerance 1e-6, not the structured test's 1e-8: at 0.02 the residual stalls between 1e-8 and
 5e-8 from step 2,000 to 11,000 on the region (10,978 steps to 1e-8 against 1,016 to 1e-6: the
@@ -74,6 +77,7 @@ GRADED = ((0.047, 0.01), (0.045, 0.01), (0.05, 0.01), (0.047, 0.0105),
 GRIDS = ([8, 32], [16, 64], [32, 128])
 TOL = 1e-6
 MIN_ORDER = 1.8
+PER_DOF = 1.5  # issue 19: error per degree of freedom within 1.5x of the structured grid's
 TOL_FINE = 0.01
 
 
@@ -199,12 +203,15 @@ def main():
 
     def cost(i, k):
         return rows[i][k] * res[i].report["nodes"]
-    print("error x nodes of L, region / annulus 16x64 (issue 19 asks <= 1.5; not met robustly, see the docstring):")
+    print("error x nodes of L, region / annulus 16x64 (issue 19: <= %g, the rms over the graded meshes):" % PER_DOF)
+    rms = {}
     for k, name in ((1, "clear fit"), (2, "all-taut fit")):
         ratios = [cost(i, k) / cost(ref, k) for i in range(gi, n_reg)]
+        rms[k] = math.sqrt(sum(x * x for x in ratios) / len(ratios))
         print("  %-12s graded meshes %s, rms %.2f; uniform %g / annulus 32x128: %.1f" % (
-            name, " ".join("%.2f" % x for x in ratios), math.sqrt(sum(x * x for x in ratios) / len(ratios)),
-            SIZES[2], cost(2, k) / cost(n_reg + 2, k)))
+            name, " ".join("%.2f" % x for x in ratios), rms[k], SIZES[2], cost(2, k) / cost(n_reg + 2, k)))
+    c.check(rms[1] <= PER_DOF, "graded regions: rms of L's error x nodes over the 16x64 annulus's %.2f <= %g"
+            % (rms[1], PER_DOF))
     c.done()
 
 
