@@ -2,9 +2,9 @@
 /* test_gmsh.c: the mesh layer with the real gmsh program (velum/mesh_gmsh.h) and the .msh 4.1
  * reader and checks (velum/mesh_msh.h): a square with a circular hole meshed in triangles (ASCII)
  * and recombined quadrangles (binary) read back with every segment's group on its true curve;
- * a refinement near the hole; an unrefined arc's segment count; gmsh's timeout, a missing program and a failing one as clear
- * errors; and hand-written files that are another version, inverted, disconnected, or have a
- * group inside the mesh. */
+ * a refinement near the hole; an unrefined arc's segment count; gmsh's timeout, a missing
+ * program and a failing one as clear errors; and hand-written files that are another version,
+ * inverted, disconnected, or have a group inside the mesh. */
 #include "unit.h"
 #include "velum/mesh_gmsh.h"
 #include "velum/mesh_msh.h"

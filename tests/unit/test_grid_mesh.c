@@ -3,8 +3,8 @@
  * (velum/membrane.h, solver/membrane/grid_mesh.c): a hand-made mesh of a quadrilateral and two
  * triangles split into all-quadrilateral levels (areas kept exactly, nested nodes, bilinear
  * prolongation exact for affine fields, boundary segments with their group names and lengths,
- * triangles refused by the grid builder), bilinear cells that pass the patch test, and a disk meshed by the real gmsh whose finer levels
- * put their new rim nodes on the circle. */
+ * triangles refused by the grid builder), bilinear cells that pass the patch test, and a disk
+ * meshed by the real gmsh whose finer levels put their new rim nodes on the circle. */
 #include "unit.h"
 #include "velum/membrane.h"
 #include "velum/scene.h"
