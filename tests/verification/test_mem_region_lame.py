@@ -43,7 +43,7 @@ a region to the wrinkled area, which moves by whole cells: not used.
    1.5x. On one mesh L's error is a signed sum of its cells' contributions whose cancellation
    differs between meshes a few per cent apart in size (the ratios scatter from 0.05 to 1.04 over
    these eight), so the family's rms ratio is what a user can expect per degree of freedom, and
-   that is asserted <= 1.5 (measured 0.57 with the clear fit; each ratio printed, and the
+   that is asserted <= 1.5, as is each mesh's own ratio (measured rms 0.57, largest 1.04, with the clear fit; each ratio printed, and the
    all-taut fit's, 2.2 to 15.9, which rewards the polar grid's ring-aligned interface band).
    Measured before the rim's segment count was gmsh's own (rounded up, then to even): two meshes
    of eight got 96 rim segments instead of 64 and 5.2x and 4.8x (rms 2.56); with the crossed
@@ -212,6 +212,11 @@ def main():
             name, " ".join("%.2f" % x for x in ratios), rms[k], SIZES[2], cost(2, k) / cost(n_reg + 2, k)))
     c.check(rms[1] <= PER_DOF, "graded regions: rms of L's error x nodes over the 16x64 annulus's %.2f <= %g"
             % (rms[1], PER_DOF))
+    # the issue's bar also holds mesh by mesh on this family (its largest ratio 1.04)
+    for i in range(gi, n_reg):
+        ratio = cost(i, 1) / cost(ref, 1)
+        c.check(ratio <= PER_DOF, "%s: L's error x nodes over the 16x64 annulus's %.2f <= %g"
+                % (labels[i], ratio, PER_DOF))
     c.done()
 
 
