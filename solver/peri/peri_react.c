@@ -170,6 +170,41 @@ static void load_totals(const struct vl_peri_react *pr, const struct vl_scene *s
     }
 }
 
+/* The free nodes' m a: the sums over them of f + body (the body force the steps add to f) and
+ * of the damping force -zeta m v, in node order, a component a prescribed one skipped. Undamped,
+ * each drag term is 0 x v = +-0 (v is finite at a row: the run's divergence check comes first),
+ * and the drag stays +0: then only the force sums are made, one add chain per component. */
+static void free_rates(const struct vl_peri_plan *p, const struct vl_peri_state *st,
+                       const double body[3], double rate[3], double drag[3])
+{
+    const double *f = st->f;
+    if (p->damping == 0.0 && p->bc_c == NULL) {
+        double r0 = rate[0], r1 = rate[1], r2 = rate[2];
+        for (size_t i = 0; i < p->n; i++) {
+            if (p->n_bcs > 0 && p->bc_of[i] >= 0)
+                continue; /* a held node: below */
+            r0 += f[3 * i] + body[0];
+            r1 += f[3 * i + 1] + body[1];
+            r2 += f[3 * i + 2] + body[2];
+        }
+        rate[0] = r0;
+        rate[1] = r1;
+        rate[2] = r2;
+        return;
+    }
+    for (size_t i = 0; i < p->n; i++) {
+        const int held = p->n_bcs > 0 && p->bc_of[i] >= 0;
+        if (held && p->bc_c == NULL)
+            continue;
+        for (int c = 0; c < 3; c++) {
+            if (held && p->bc_c[3 * i + (size_t)c] >= 0)
+                continue; /* a prescribed component of a partly held node: below */
+            rate[c] += f[3 * i + (size_t)c] + body[c];
+            drag[c] -= p->damping * p->mass[i] * st->v[3 * i + (size_t)c];
+        }
+    }
+}
+
 void vl_peri_react_eval(struct vl_peri_react *pr, const struct vl_scene *s,
                         const struct vl_peri_plan *p, const struct vl_peri_state *st, long step)
 {
@@ -181,18 +216,7 @@ void vl_peri_react_eval(struct vl_peri_react *pr, const struct vl_scene *s,
     (void)vl_react_held(pr->r, &nodes, &force, &first);
     double rate[3] = {0.0, 0.0, 0.0}, drag[3] = {0.0, 0.0, 0.0}, body[3];
     vl_peri_body_force(st, body); /* gravity fused as a body force is not in st->f */
-    /* the free nodes' m a (f, and the damping force -zeta m v), then the held nodes' */
-    for (size_t i = 0; i < p->n; i++) {
-        const int held = p->n_bcs > 0 && p->bc_of[i] >= 0;
-        if (held && p->bc_c == NULL)
-            continue;
-        for (int c = 0; c < 3; c++) {
-            if (held && p->bc_c[3 * i + (size_t)c] >= 0)
-                continue; /* a prescribed component of a partly held node: below */
-            rate[c] += st->f[3 * i + (size_t)c] + body[c];
-            drag[c] -= p->damping * p->mass[i] * st->v[3 * i + (size_t)c];
-        }
-    }
+    free_rates(p, st, body, rate, drag);
     for (int b = 0; b < p->n_bcs; b++) {
         for (size_t k = first[b]; k < first[b + 1]; k++) {
             const size_t i = (size_t)nodes[k];
