@@ -715,40 +715,151 @@ static void held_after(const struct vl_peri_plan *p, struct vl_peri_state_ext *x
     }
 }
 
+static inline void v2_store(double *a, v2d x)
+{
+    memcpy(a, &x, sizeof x);
+}
+
+/* One pair of lanes of the body drift (body_pass) at r: B the body force on these two
+ * components at the step's start, Bn at its end (`two`: they differ). */
+static inline __attribute__((always_inline)) void
+body_pair(double *restrict y, double *restrict v, const double *restrict f, size_t r, v2d B,
+          v2d Bn, double hk, double h0, double dt, const int pend, const int two, v2d *acc,
+          v2d *wo, v2d *wn)
+{
+    const v2d fq = v2_load(f + r) + B;
+    v2d vk = v2_load(v + r);
+    if (pend) {
+        vk = vk + hk * fq;
+        *acc += vk * vk;
+    }
+    const v2d vc = vk + h0 * fq;
+    const v2d d = dt * vc;
+    v2_store(v + r, vc);
+    v2_store(y + r, v2_load(y + r) + d);
+    *wo += B * d;
+    if (two)
+        *wn += Bn * d;
+}
+
+/* One vector of eight components at q (3 lo + 8 t) with phase ph = t % 3, as four pairs: pair j
+ * holds lanes 2j, 2j+1, whose body force is the pattern B[(2 ph + 2 j) % 3] = (b[k],
+ * b[(k + 1) % 3]). */
+static inline __attribute__((always_inline)) void
+body_v8(double *restrict y, double *restrict v, const double *restrict f, size_t q, int ph,
+        const v2d Bo[3], const v2d Bn[3], double hk, double h0, double dt, const int pend,
+        const int two, v2d acc[4], v2d wo[4], v2d wn[4])
+{
+#define BODY_PAIR(j)                                                                            \
+    body_pair(y, v, f, q + 2 * (j), Bo[(2 * ph + 2 * (j)) % 3], Bn[(2 * ph + 2 * (j)) % 3], hk, \
+              h0, dt, pend, two, &acc[j], &wo[j], &wn[j])
+    BODY_PAIR(0);
+    BODY_PAIR(1);
+    BODY_PAIR(2);
+    BODY_PAIR(3);
+#undef BODY_PAIR
+}
+
+/* drift_lanes' pass with a body force (body_fused; no dy kept, no fe): f + bo where f is read
+ * (the order the force evaluation added it: the same motion bits), and w[0], w[1] get the work
+ * sums bo . dy and bn . dy over [lo, hi) in eight lanes of consecutive components, then the rest
+ * one at a time, then the lanes in order (dot_lanes' order). Eight-wide vectors go through the
+ * stack on the baseline target this file is built for, so the lanes are four pairs, three
+ * vectors of eight (eight nodes) at a time: each pair's body pattern is then a constant. With
+ * one body force at both ends (no ramp) the end sum is the start's, bit for bit. */
+static inline __attribute__((always_inline)) void
+body_pass(struct vl_peri_state *st, double dt, double h0, double mu, double pend, size_t lo,
+          size_t hi, double *ke, const double bo[3], const double bn[3], double w[2],
+          const int pd, const int two)
+{
+    double *restrict y = st->y;
+    double *restrict v = st->v;
+    const double *restrict f = st->f;
+    const double hk = pd ? 0.5 * pend / mu : 0.0;
+    v2d Bo[3], Bn[3];
+    for (int k = 0; k < 3; k++) {
+        Bo[k] = (v2d){bo[k], bo[(k + 1) % 3]};
+        Bn[k] = (v2d){bn[k], bn[(k + 1) % 3]};
+    }
+    v2d acc[4], wo[4], wn[4];
+    for (int j = 0; j < 4; j++)
+        acc[j] = wo[j] = wn[j] = (v2d){0.0, 0.0};
+    size_t q = 3 * lo;
+    const size_t e = 3 * hi;
+    for (; q + 24 <= e; q += 24) {
+        body_v8(y, v, f, q, 0, Bo, Bn, hk, h0, dt, pd, two, acc, wo, wn);
+        body_v8(y, v, f, q + 8, 1, Bo, Bn, hk, h0, dt, pd, two, acc, wo, wn);
+        body_v8(y, v, f, q + 16, 2, Bo, Bn, hk, h0, dt, pd, two, acc, wo, wn);
+    }
+    for (int ph = 0; q + 8 <= e; q += 8, ph++)
+        body_v8(y, v, f, q, ph, Bo, Bn, hk, h0, dt, pd, two, acc, wo, wn);
+    double sum = 0.0, so = 0.0, sn = 0.0;
+    for (; q < e; q++) { /* the rest, one component at a time */
+        const double fq = f[q] + bo[q % 3];
+        double vk = v[q];
+        if (pd) {
+            vk = vk + hk * fq;
+            sum += vk * vk;
+        }
+        const double vc = vk + h0 * fq;
+        const double d = dt * vc;
+        v[q] = vc;
+        y[q] += d;
+        so += bo[q % 3] * d;
+        if (two)
+            sn += bn[q % 3] * d;
+    }
+    for (int l = 0; l < 8; l++) {
+        sum += acc[l / 2][l % 2];
+        so += wo[l / 2][l % 2];
+        if (two)
+            sn += wn[l / 2][l % 2];
+    }
+    *ke = pd ? 0.5 * mu * sum : 0.0;
+    w[0] = so;
+    w[1] = two ? sn : so;
+}
+
+/* body_pass for the pending kick's and the ramp's cases. */
+static void drift_body(struct vl_peri_state *st, double dt, double h0, double mu, double pend,
+                       size_t lo, size_t hi, double *ke, const double bo[3], const double bn[3],
+                       double w[2])
+{
+    const int two = memcmp(bo, bn, 3 * sizeof *bo) != 0;
+    if (pend > 0.0 && two)
+        body_pass(st, dt, h0, mu, pend, lo, hi, ke, bo, bn, w, 1, 1);
+    else if (pend > 0.0)
+        body_pass(st, dt, h0, mu, pend, lo, hi, ke, bo, bn, w, 1, 0);
+    else if (two)
+        body_pass(st, dt, h0, mu, pend, lo, hi, ke, bo, bn, w, 0, 1);
+    else
+        body_pass(st, dt, h0, mu, pend, lo, hi, ke, bo, bn, w, 0, 0);
+}
+
 /* The drift's pass over [lo, hi) when every node has one mass and nothing is damped: first the
  * pending kick (pend > 0: its kinetic energy to *ke), then v += h0 f, dy = dt v, y += dy; every
  * node alike (the prescribed ones are set after it). The expressions of the per-node loop of
  * drift() and of kick() / ke_range() in their order (eight components at a time from 3 lo, then
- * one at a time), so the same bits. body (body_fused): f is f + bo, and w[0], w[1] get the sums
- * of bo . dy and bn . dy. */
+ * one at a time), so the same bits. fw not NULL: w[0] gets the sum of fw . dy (and wend: w[1]
+ * the last step's end sum); a body force takes drift_body. */
 static inline __attribute__((always_inline)) void
 drift_lanes(struct vl_peri_state *st, double dt, double h0, double mu, double pend, size_t lo,
-            size_t hi, double *restrict dy, double *ke, const int body, const double bo[3],
-            const double bn[3], double w[2], const double *restrict fw, const int wend)
+            size_t hi, double *restrict dy, double *ke, double w[2], const double *restrict fw,
+            const int wend)
 {
     double *restrict y = st->y;
     double *restrict v = st->v;
     const double *restrict f = st->f;
     size_t q = 3 * lo;
     const size_t e = 3 * hi;
-    v8d P[3], Po[3], Pn[3];
     const v8d z8 = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-    v8d wo = z8, wn = z8, wf = z8, we = z8;
-    double so = 0.0, sn = 0.0, sf = 0.0, se = 0.0;
+    v8d wf = z8, we = z8;
+    double sf = 0.0, se = 0.0;
     const v8d pd = {pend, pend, pend, pend, pend, pend, pend, pend};
-    if (body) {
-        body_lanes(bo, Po);
-        body_lanes(bn, Pn);
-    }
-    for (int ph = 0; ph < 3; ph++)
-        P[ph] = body ? Po[ph] : z8;
-#define FQ(vq, sq) (body ? (vq) + P[ph] : (vq))
-#define FS(fq) (body ? (fq) + bo[q % 3] : (fq))
     const double hk = pend > 0.0 ? 0.5 * pend / mu : 0.0;
     v8d acc = z8;
-    int ph = 0;
-    for (; q + 8 <= e; q += 8, ph = ph == 2 ? 0 : ph + 1) {
-        const v8d fq = FQ(V8_LOAD(f + q), q);
+    for (; q + 8 <= e; q += 8) {
+        const v8d fq = V8_LOAD(f + q);
         v8d vk = V8_LOAD(v + q);
         if (wend) /* the last step's end: dot_lanes(fw, v, pend)'s terms */
             we += V8_LOAD(fw + q) * (pd * vk);
@@ -762,16 +873,12 @@ drift_lanes(struct vl_peri_state *st, double dt, double h0, double mu, double pe
         V8_STORE(y + q, V8_LOAD(y + q) + d);
         if (dy != NULL)
             V8_STORE(dy + q, d);
-        if (body) {
-            wo += Po[ph] * d;
-            wn += Pn[ph] * d;
-        }
         if (fw != NULL)
             wf += V8_LOAD(fw + q) * d;
     }
     double sum = 0.0;
     for (; q < e; q++) {
-        const double fq = FS(f[q]);
+        const double fq = f[q];
         double vk = v[q];
         if (wend)
             se += fw[q] * (pend * vk);
@@ -785,26 +892,12 @@ drift_lanes(struct vl_peri_state *st, double dt, double h0, double mu, double pe
         y[q] += d;
         if (dy != NULL)
             dy[q] = d;
-        if (body) {
-            so += bo[q % 3] * d;
-            sn += bn[q % 3] * d;
-        }
         if (fw != NULL)
             sf += fw[q] * d;
     }
-#undef FQ
-#undef FS
     for (int l = 0; l < 8; l++)
         sum += acc[l];
     *ke = pend > 0.0 ? 0.5 * mu * sum : 0.0;
-    if (body) {
-        for (int l = 0; l < 8; l++) {
-            so += wo[l];
-            sn += wn[l];
-        }
-        w[0] = so;
-        w[1] = sn;
-    }
     if (fw != NULL) { /* dot_lanes' order: the rest, then the lanes */
         for (int l = 0; l < 8; l++) {
             sf += wf[l];
@@ -838,16 +931,16 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
     held_before(p, x, t_new, plain && pend > 0.0, lo);
     if (plain && x->body_on) { /* body_fused implies plain */
         body_at(p, t_new, bn);
-        drift_lanes(st, dt, h0, mu, pend, lo, hi, dy, ke, 1, x->body, bn, w, NULL, 0);
+        drift_body(st, dt, h0, mu, pend, lo, hi, ke, x->body, bn, w);
     } else if (plain && x->wlanes && x->w_state == 2) { /* and the last step's end sum */
-        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, 0, NULL, NULL, w, x->fe, 1);
+        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, w, x->fe, 1);
         x->wfree[lo / VL_PERI_CHUNK] = w[0];
         x->wfree[n_chunks(n) + lo / VL_PERI_CHUNK] = w[1];
     } else if (plain && x->wlanes) { /* the old fe . dy to wfree, no dy kept */
-        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, 0, NULL, NULL, w, x->fe, 0);
+        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, w, x->fe, 0);
         x->wfree[lo / VL_PERI_CHUNK] = w[0];
     } else if (plain) {
-        drift_lanes(st, dt, h0, mu, pend, lo, hi, dy, ke, 0, NULL, NULL, NULL, NULL, 0);
+        drift_lanes(st, dt, h0, mu, pend, lo, hi, dy, ke, NULL, NULL, 0);
     } else {
         *ke = pend > 0.0 ? kick(p, st, pend, mu > 0.0 ? 0.5 * pend / mu : 0.0, lo, hi) : 0.0;
         for (size_t i = lo; i < hi; i++) {
