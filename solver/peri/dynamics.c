@@ -60,6 +60,14 @@ struct vl_peri_state_ext {
      * st->press_n (press_k, pressure.h), and press_n is the dense external force (fe points to
      * it, no dy: wlanes) */
     int kfe;
+    /* the same with prescribed nodes (or damping, or masses per node): the kernel puts the
+     * pressure force into f and press_n, press_n is the dense external force (fe points to it)
+     * and each prescribed node's entry becomes its reaction, as fe's did; the pressure force it
+     * replaces is kept in the sparse set's SP_FE (the reaction rows' total). The step's
+     * displacement is kept per node in dyk, the work summed as in dense mode: the same bits,
+     * without the pressure's own pass. */
+    int kfh;
+    double *dyk;
     /* a step's external work w is added to st->external_work at the next step's drift or at
      * vl_peri_sync (so that after a deferred step it is the work at the state st->kinetic is
      * at): w_state 0 none; 1 w_step is w; 2 (kfe) w_step is its start half, and its end half,
@@ -292,7 +300,7 @@ static void add_contact(const struct vl_peri_plan *p, struct vl_peri_state *st)
 size_t vl_peri_state_scratch_bytes(const struct vl_peri_plan *p, const struct vl_peri_state *st)
 {
     const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
-    size_t b = x->fe != NULL && !x->kfe ? 6 * p->n * sizeof(double) : 0;
+    size_t b = x->kfe ? 0 : (x->kfh ? 3 : x->fe != NULL ? 6 : 0) * p->n * sizeof(double);
     b += x->ns * (sizeof *x->s_node + SP_STRIDE * sizeof *x->s_buf);
     b += vl_peri_pressure_bytes(x->pres);
     if (x->s_chunk != NULL)
@@ -367,7 +375,7 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
                      double *stored)
 {
     struct vl_peri_state_ext *x = ext_of(st);
-    if (x->kfe) { /* the pressure's force made by the kernel (vl_peri_pressure_apply) */
+    if (x->kfe || x->kfh) { /* the pressure's force made by the kernel (vl_peri_pressure_apply) */
         const struct vl_peri_load *l0 = &p->loads[0];
         const double a = ramp_factor(l0->ramp, st->t);
         st->press_p = a * l0->pressure;
@@ -377,7 +385,7 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
     if (p->bend != NULL)
         vl_peri_bend_forces(p, st); /* bond-pair bending (bending.c) */
     /* the clear in the pressure's pass, or (kfe) in the kernel */
-    const int pset = x->kfe || pressure_sets(p, x, st->t);
+    const int pset = x->kfe || x->kfh || pressure_sets(p, x, st->t);
     if (has_external(p) && !pset)
         clear_external(p, x);
     st->imp_f[0] = 0.0;
@@ -388,7 +396,7 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
         const struct vl_peri_load *ld = &p->loads[l];
         double a = ramp_factor(ld->ramp, st->t);
         if (ld->type == VL_LOAD_PRESSURE) {
-            if (x->kfe)
+            if (x->kfe || x->kfh)
                 continue; /* the kernel added it */
             if (l == 0 && pset)
                 vl_peri_pressure_set(p, x->pres, st, a * ld->pressure, x->fe);
@@ -414,6 +422,8 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
         if (p->bc_of[i] < 0)
             continue;
         double *fe = fe_at(x, i, m);
+        if (x->kfh) /* the pressure force on it, which the reaction replaces in press_n */
+            memcpy(&x->s_buf[SP_STRIDE * m + SP_FE], fe, 3 * sizeof *fe);
         for (int c = 0; c < 3; c++) {
             if (!held_c(p, i, c))
                 continue; /* a free component of a partly held node keeps its loads */
@@ -446,7 +456,10 @@ static void ext_parts(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
     const size_t nch = n_chunks(n);
     const double *fe = x->fe;
     /* wlanes: dy = dt v (the drift's d = dt vc, and v = vc); else the kept dy, scaled by 1 */
-    const double *dy = x->wlanes ? x->st.v : x->fe != NULL ? x->fe + 3 * n : NULL;
+    const double *dy = x->wlanes  ? x->st.v
+                       : x->kfh   ? x->dyk
+                       : x->fe != NULL ? x->fe + 3 * n
+                                       : NULL;
     const double s = x->wlanes ? dt : 1.0;
 #pragma omp parallel for schedule(static) num_threads(p->threads)
     for (size_t c = 0; c < nch; c++) {
@@ -1002,7 +1015,7 @@ static int step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st,
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
     const size_t n = p->n;
     /* the step's displacement per node: dense mode only (else the sparse set keeps it) */
-    double *dy = x->fe != NULL && !x->kfe ? x->fe + 3 * n : NULL;
+    double *dy = x->kfh ? x->dyk : x->fe != NULL && !x->kfe ? x->fe + 3 * n : NULL;
     /* the bond kernels read positions from their structure-of-arrays copy: the drift writes it */
     double *soa = p->fast != NULL ? st->work : NULL;
     const double t_new = st->t + dt;
@@ -1142,6 +1155,38 @@ void vl_peri_record_set(const struct vl_peri_plan *p, struct vl_peri_state *st, 
         memcpy(&x->s_buf[SP_STRIDE * m + SP_FE], in + 3 + 3 * m, 3 * sizeof *x->s_buf);
 }
 
+int vl_peri_pressure_total(const struct vl_peri_plan *p, const struct vl_peri_state *st,
+                           double pressure, double out[3])
+{
+    const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
+    if (!x->kfh)
+        return vl_peri_pressure_resultant(p, st, pressure, out);
+    /* press_n in node order (vl_peri_pressure_resultant's sums), each prescribed node's entry
+     * from the sparse set (press_n holds its reaction) */
+    double r0 = 0.0, r1 = 0.0, r2 = 0.0;
+    const double *pn = st->press_n;
+    size_t i = 0;
+    for (size_t m = 0; m <= x->ns; m++) {
+        const size_t end = m < x->ns ? (size_t)x->s_node[m] : p->n;
+        for (; i < end; i++) {
+            r0 += pn[3 * i];
+            r1 += pn[3 * i + 1];
+            r2 += pn[3 * i + 2];
+        }
+        if (m == x->ns)
+            break;
+        const double *b = &x->s_buf[SP_STRIDE * m + SP_FE];
+        r0 += b[0];
+        r1 += b[1];
+        r2 += b[2];
+        i++;
+    }
+    out[0] = r0;
+    out[1] = r1;
+    out[2] = r2;
+    return 1;
+}
+
 /* The entry of node i in the sparse set (it is there). */
 static int32_t sparse_find(const struct vl_peri_state_ext *x, int32_t i)
 {
@@ -1231,6 +1276,16 @@ static int loads_new(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
              p->loads[0].type == VL_LOAD_PRESSURE && p->bend == NULL &&
              !(p->features & VL_PERI_IMPACTOR);
     if (x->kfe) { /* press_n is the external force, and no dy is kept (wlanes) */
+        free(x->fe);
+        x->fe = x->st.press_n;
+    }
+    x->kfh = !x->kfe && x->fe != NULL && x->st.press_n != NULL && p->n_loads == 1 &&
+             p->loads[0].type == VL_LOAD_PRESSURE && p->bend == NULL &&
+             !(p->features & VL_PERI_IMPACTOR);
+    if (x->kfh) { /* press_n is the external force, dyk the step's displacement */
+        x->dyk = vl_calloc(3 * p->n, sizeof *x->dyk);
+        if (x->dyk == NULL)
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu node displacements", p->n);
         free(x->fe);
         x->fe = x->st.press_n;
     }
@@ -1355,8 +1410,9 @@ void vl_peri_state_free(struct vl_peri_state *st)
     if (st == NULL)
         return;
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
-    if (!x->kfe)
+    if (!x->kfe && !x->kfh)
         free(x->fe);
+    free(x->dyk);
     free(x->wfree);
     vl_peri_pressure_free(x->pres);
     free(x->s_node);

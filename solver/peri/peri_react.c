@@ -81,7 +81,7 @@ void vl_peri_react_free(struct vl_peri_react *pr)
 static void pressure_resultant(const struct vl_peri_plan *p, const struct vl_peri_state *st,
                                double pr, double out[3])
 {
-    if (vl_peri_pressure_resultant(p, st, pr, out))
+    if (vl_peri_pressure_total(p, st, pr, out))
         return;
     const int frac = (p->features & VL_PERI_FRACTURE) != 0;
     out[0] = out[1] = out[2] = 0.0;

@@ -61,6 +61,11 @@ static inline void vl_peri_pressure_apply(const struct vl_peri_plan *p, struct v
 int vl_peri_pressure_resultant(const struct vl_peri_plan *p, const struct vl_peri_state *st,
                                double pressure, double out[3]);
 
+/* vl_peri_pressure_resultant where a force evaluation's pressure force may have been replaced,
+ * on prescribed nodes, by their reaction (dynamics.c: it keeps those nodes' pressure force). */
+int vl_peri_pressure_total(const struct vl_peri_plan *p, const struct vl_peri_state *st,
+                           double pressure, double out[3]);
+
 /* Adds the follower pressure `pressure` (Pa) at the state's positions to st->f and to fe
  * (n x 3, the external force). The kernels have run: their structure-of-arrays copy of the
  * positions is read where the plan has one. */
