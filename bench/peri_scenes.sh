@@ -150,7 +150,8 @@ if len(threads) > 1:
         if a and b:
             print("  %-12s %.2f" % (sc, b / a))
 print()
-print("targets (issue 20): elastic features (%s) <= 1.15 x bare; pressure <= 1.3; x LAMMPS >= 20;"
+print("targets (issue 20): elastic features (%s) <= 1.15 x bare; pressure, press_held <= 1.3;"
+      " x LAMMPS >= 20;"
       % ", ".join(sorted(ELASTIC)))
 print("peak RSS of the elastic-brittle plate (fracture row, 1 thread) <= 486 B/node")
 for t in threads:
@@ -158,7 +159,7 @@ for t in threads:
         rb = paired(("velum", "bare"), ("velum", sc), t)
         if rb is None or sc == "bare":
             continue
-        lim = 1.15 if sc in ELASTIC else 1.3 if sc == "pressure" else None
+        lim = 1.15 if sc in ELASTIC else 1.3 if sc in ("pressure", "press_held") else None
         if lim:
             print("  %-12s %d th: %.3f x bare (<= %.2f) %s" % (sc, t, rb, lim,
                   "met" if rb <= lim else "missed"))
