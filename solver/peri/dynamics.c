@@ -28,7 +28,16 @@
  * of tractions. The steps treat every node as free in their vector passes and then set these
  * nodes alone (their prescribed motion, their displacement, their external force): a boundary
  * on a few nodes costs a pass over those nodes, not a branch per node or a pass over all. */
-enum { SP_FE = 0, SP_DY = 3, SP_Y = 6, SP_V = 9, SP_SAVE = 12, SP_KSAVE = 15, SP_STRIDE = 18 };
+enum {
+    SP_FE = 0,
+    SP_DY = 3,
+    SP_Y = 6,
+    SP_V = 9,
+    SP_SAVE = 12,
+    SP_KSAVE = 15,
+    SP_FW = 18, /* kfe: the external force taken out of the drift's lanes (held_out) */
+    SP_STRIDE = 21
+};
 
 struct vl_peri_state_ext {
     struct vl_peri_state st;
@@ -51,21 +60,21 @@ struct vl_peri_state_ext {
     double *wfree;  /* 2 x chunks: each chunk's sum of body . dy of its free nodes at the step's
                        start, then at its end; wlanes: each chunk's fe . dy at the start, then
                        (kfe) its fe . dt v at the last step's end */
-    /* dense mode without a sparse set, undamped, one mass (every node drifts by dt v in the
-     * lanes): the drift sums the old fe . dy in its pass, the new one takes dy as dt v, and the
-     * dense dy is not kept (the same products in the same lanes: the same bits) */
+    /* dense mode without a sparse set (or kfe's prescribed nodes), undamped, one mass (every
+     * node drifts by dt v in the lanes): the drift sums the old fe . dy in its pass, the new one
+     * takes dy as dt v, and the dense dy is not kept (the same products in the same lanes: the
+     * same bits). kfe's prescribed components are left out of the lanes and their fe . dy, with
+     * the prescribed displacement, added after them (held_out, held_dot: an order of its own) */
     int wlanes;
     /* the pressure alone, on a kernel that makes F e1 x F e2, wlanes, no bending pass between the
      * kernel and the loads, no impactor: the kernel puts the pressure force into f and into
      * st->press_n (press_k, pressure.h), and press_n is the dense external force (fe points to
-     * it, no dy: wlanes) */
+     * it, no dy: wlanes); a prescribed node's entry becomes its reaction, as fe's did, and the
+     * pressure force it replaces is kept in the sparse set's SP_FE (the reaction rows' total) */
     int kfe;
-    /* the same with prescribed nodes (or damping, or masses per node): the kernel puts the
-     * pressure force into f and press_n, press_n is the dense external force (fe points to it)
-     * and each prescribed node's entry becomes its reaction, as fe's did; the pressure force it
-     * replaces is kept in the sparse set's SP_FE (the reaction rows' total). The step's
-     * displacement is kept per node in dyk, the work summed as in dense mode: the same bits,
-     * without the pressure's own pass. */
+    /* the same where the drift cannot sum the work (damping, masses per node): press_n is the
+     * external force as in kfe, the step's displacement is kept per node in dyk and the work
+     * summed as in dense mode: the same bits, without the pressure's own pass */
     int kfh;
     double *dyk;
     /* a step's external work w is added to st->external_work at the next step's drift or at
@@ -422,7 +431,7 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
         if (p->bc_of[i] < 0)
             continue;
         double *fe = fe_at(x, i, m);
-        if (x->kfh) /* the pressure force on it, which the reaction replaces in press_n */
+        if (x->kfe || x->kfh) /* its pressure force, which the reaction replaces in press_n */
             memcpy(&x->s_buf[SP_STRIDE * m + SP_FE], fe, 3 * sizeof *fe);
         for (int c = 0; c < 3; c++) {
             if (!held_c(p, i, c))
@@ -444,6 +453,10 @@ double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, do
 }
 
 static double dot_lanes(const double *a, const double *b, double s, size_t lo, size_t hi);
+static void held_out(const struct vl_peri_plan *p, struct vl_peri_state_ext *x, size_t lo,
+                     int out);
+static double held_dot(const struct vl_peri_plan *p, const struct vl_peri_state_ext *x,
+                       size_t lo);
 
 /* Each chunk's sum of F_ext . dy to part[c]. Dense mode: its components in eight lanes
  * (dot_lanes), dy kept per node or (wlanes) dt v. Sparse mode: F_ext is zero off the sparse set,
@@ -466,7 +479,14 @@ static void ext_parts(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
         double sc = 0.0;
         if (fe != NULL) {
             size_t hi = (c + 1) * VL_PERI_CHUNK < n ? (c + 1) * VL_PERI_CHUNK : n;
+            const int hs = x->wlanes && x->ns > 0; /* kfe's held nodes: added apart */
+            if (hs)
+                held_out(p, x, c * VL_PERI_CHUNK, 1);
             sc = dot_lanes(fe, dy, s, 3 * c * VL_PERI_CHUNK, 3 * hi);
+            if (hs) {
+                sc += held_dot(p, x, c * VL_PERI_CHUNK);
+                held_out(p, x, c * VL_PERI_CHUNK, 0);
+            }
         } else {
             size_t m0, m1;
             chunk_entries(x, c * VL_PERI_CHUNK, &m0, &m1);
@@ -921,6 +941,49 @@ drift_lanes(struct vl_peri_state *st, double dt, double h0, double mu, double pe
     }
 }
 
+/* wlanes with prescribed nodes (kfe): out = 1 takes the held components' external force out
+ * of fe (saved, 0 in its place) for a lanes' work sum of the chunk at lo, so that they add
+ * nothing there (0 x a finite d is +-0); out = 0 puts it back. */
+static void held_out(const struct vl_peri_plan *p, struct vl_peri_state_ext *x, size_t lo,
+                     int out)
+{
+    size_t m0, m1;
+    chunk_entries(x, lo, &m0, &m1);
+    for (size_t m = m0; m < m1; m++) {
+        const size_t i = (size_t)x->s_node[m];
+        double *b = &x->s_buf[SP_STRIDE * m];
+        for (int c = 0; c < 3; c++) {
+            if (!held_c(p, i, c))
+                continue;
+            if (out) {
+                b[SP_FW + c] = x->fe[3 * i + (size_t)c];
+                x->fe[3 * i + (size_t)c] = 0.0;
+            } else {
+                x->fe[3 * i + (size_t)c] = b[SP_FW + c];
+            }
+        }
+    }
+}
+
+/* ... and their share of that work, sum fe . dy over the chunk's held components in node order
+ * (dy the prescribed displacement of the step the sparse set holds). */
+static double held_dot(const struct vl_peri_plan *p, const struct vl_peri_state_ext *x,
+                       size_t lo)
+{
+    size_t m0, m1;
+    chunk_entries(x, lo, &m0, &m1);
+    double w = 0.0;
+    for (size_t m = m0; m < m1; m++) {
+        const size_t i = (size_t)x->s_node[m];
+        const double *b = &x->s_buf[SP_STRIDE * m];
+        for (int c = 0; c < 3; c++) {
+            if (held_c(p, i, c))
+                w += b[SP_FW + c] * b[SP_DY + c];
+        }
+    }
+    return w;
+}
+
 /* The drift of nodes [lo, hi): first the previous step's pending second half kick when pend > 0
  * (its kinetic energy to *ke, else 0), then v += (dt/2m) f (damping: v *= keep first),
  * dy = dt v, y += dy; prescribed nodes take their motion. Writes the kernels' structure-of-
@@ -941,17 +1004,25 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
     double damp_work = 0.0;
     const int plain = zeta == 0.0 && h0 > 0.0;
     double bn[3] = {0.0, 0.0, 0.0}, w[2] = {0.0, 0.0};
+    /* kfe's held nodes: out of the lanes' work sums, their share added apart (the last step's
+     * end sum before their displacement is the new step's) */
+    const int hs = x->wlanes && x->ns > 0;
+    double we = 0.0;
+    if (hs) {
+        held_out(p, x, lo, 1);
+        we = x->w_state == 2 ? held_dot(p, x, lo) : 0.0;
+    }
     held_before(p, x, t_new, plain && pend > 0.0, lo);
     if (plain && x->body_on) { /* body_fused implies plain */
         body_at(p, t_new, bn);
         drift_body(st, dt, h0, mu, pend, lo, hi, ke, x->body, bn, w);
     } else if (plain && x->wlanes && x->w_state == 2) { /* and the last step's end sum */
         drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, w, x->fe, 1);
-        x->wfree[lo / VL_PERI_CHUNK] = w[0];
-        x->wfree[n_chunks(n) + lo / VL_PERI_CHUNK] = w[1];
+        x->wfree[lo / VL_PERI_CHUNK] = hs ? w[0] + held_dot(p, x, lo) : w[0];
+        x->wfree[n_chunks(n) + lo / VL_PERI_CHUNK] = hs ? w[1] + we : w[1];
     } else if (plain && x->wlanes) { /* the old fe . dy to wfree, no dy kept */
         drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, w, x->fe, 0);
-        x->wfree[lo / VL_PERI_CHUNK] = w[0];
+        x->wfree[lo / VL_PERI_CHUNK] = hs ? w[0] + held_dot(p, x, lo) : w[0];
     } else if (plain) {
         drift_lanes(st, dt, h0, mu, pend, lo, hi, dy, ke, NULL, NULL, 0);
     } else {
@@ -977,6 +1048,8 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
         }
     }
     held_after(p, x, dt, plain && pend > 0.0, lo, dy, bn, w);
+    if (hs)
+        held_out(p, x, lo, 0);
     if (x->body_on) {
         x->wfree[lo / VL_PERI_CHUNK] = w[0];
         x->wfree[n_chunks(n) + lo / VL_PERI_CHUNK] = w[1];
@@ -1159,7 +1232,7 @@ int vl_peri_pressure_total(const struct vl_peri_plan *p, const struct vl_peri_st
                            double pressure, double out[3])
 {
     const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
-    if (!x->kfh)
+    if (!(x->kfe || x->kfh) || x->ns == 0)
         return vl_peri_pressure_resultant(p, st, pressure, out);
     /* press_n in node order (vl_peri_pressure_resultant's sums), each prescribed node's entry
      * from the sparse set (press_n holds its reaction) */
@@ -1263,25 +1336,26 @@ static int loads_new(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
             VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu chunk sums", n_chunks(p->n));
     }
     VL_CHECK(sparse_new(p, x, err));
-    x->wlanes = dense_loads(p) && x->ns == 0 && p->damping == 0.0 && p->mass_uniform > 0.0;
+    if (vl_peri_pressure_new(p, &x->pres) != VL_OK)
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the pressure of %zu nodes", p->n);
+    x->st.press_n = vl_peri_pressure_cross(x->pres);
+    /* the pressure alone, made by the kernel: kfe where the drift's lanes sum its work, else kfh */
+    const int kp = x->st.press_n != NULL && p->n_loads == 1 &&
+                   p->loads[0].type == VL_LOAD_PRESSURE && p->bend == NULL &&
+                   !(p->features & VL_PERI_IMPACTOR);
+    x->wlanes = dense_loads(p) && (x->ns == 0 || kp) && p->damping == 0.0 &&
+                p->mass_uniform > 0.0;
     if (x->wlanes) { /* and the end sums of kfe (below) */
         x->wfree = vl_calloc(2 * n_chunks(p->n), sizeof *x->wfree);
         if (x->wfree == NULL)
             VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu chunk sums", n_chunks(p->n));
     }
-    if (vl_peri_pressure_new(p, &x->pres) != VL_OK)
-        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the pressure of %zu nodes", p->n);
-    x->st.press_n = vl_peri_pressure_cross(x->pres);
-    x->kfe = x->wlanes && x->st.press_n != NULL && p->n_loads == 1 &&
-             p->loads[0].type == VL_LOAD_PRESSURE && p->bend == NULL &&
-             !(p->features & VL_PERI_IMPACTOR);
+    x->kfe = x->wlanes && kp;
     if (x->kfe) { /* press_n is the external force, and no dy is kept (wlanes) */
         free(x->fe);
         x->fe = x->st.press_n;
     }
-    x->kfh = !x->kfe && x->fe != NULL && x->st.press_n != NULL && p->n_loads == 1 &&
-             p->loads[0].type == VL_LOAD_PRESSURE && p->bend == NULL &&
-             !(p->features & VL_PERI_IMPACTOR);
+    x->kfh = !x->kfe && x->fe != NULL && kp;
     if (x->kfh) { /* press_n is the external force, dyk the step's displacement */
         x->dyk = vl_calloc(3 * p->n, sizeof *x->dyk);
         if (x->dyk == NULL)

@@ -5,7 +5,7 @@
 For each scene (peridynamic plates: elastic with a pulled edge and damping, a notched plate that
 tears, viscoelastic bonds with a traction, plastic bonds with a pulled edge (killed while its
 bonds yield: the resumed run uses the saved forces, which evaluating them again could not give
-bitwise), a free plate under a ramped follower pressure alone; membranes: a disk
+bitwise), a free plate under a ramped follower pressure alone and with held edges; membranes: a disk
 under pressure in 8 load steps with grid sequencing and directional masses, a twisted annulus
 with viscous damping in 6, and two of one load step, which can only resume from inside their
 relaxation: a disk under pressure and a twisted annulus that wrinkles, both with grid sequencing,
@@ -86,6 +86,10 @@ def scenes():
     pressure["solver"].pop("damping")
     pressure["initial"] = {"perturbation": 1e-4}
     pressure["loads"] = [{"type": "pressure", "value": 1e3, "ramp": 1e-4}]
+    # the same with the plate's held edges: the kernel's pressure force is the external force
+    # there too, each held node's entry its reaction (kept in the record as before)
+    pheld = json.loads(json.dumps(pressure))
+    pheld["boundary"] = plate()["boundary"]
     disk = {"model": "membrane",
             "geometry": {"shape": "disk", "radius": 0.05, "cells": [16, 64]},
             "material": {"law": "neo_hookean", "shear_modulus": 4.0e5, "thickness": 1.0e-4},
@@ -124,6 +128,7 @@ def scenes():
     return [("elastic", elastic, (1, 2)), ("notched", notched, (1, 2)),
             ("viscoelastic", visco, (1,)), ("plastic", plastic, (1, 2)),
             ("pressure alone", pressure, (1, 2)),
+            ("pressure, held edges", pheld, (1, 2)),
             ("membrane disk under pressure", disk, (1, 2)),
             ("membrane annulus twisted, viscous", annulus, (1,)),
             ("membrane disk, one load step", disk1, (1, 2)),
