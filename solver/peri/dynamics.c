@@ -28,16 +28,10 @@
  * of tractions. The steps treat every node as free in their vector passes and then set these
  * nodes alone (their prescribed motion, their displacement, their external force): a boundary
  * on a few nodes costs a pass over those nodes, not a branch per node or a pass over all. */
-enum {
-    SP_FE = 0,
-    SP_DY = 3,
-    SP_Y = 6,
-    SP_V = 9,
-    SP_SAVE = 12,
-    SP_KSAVE = 15,
-    SP_FW = 18, /* kfe: the external force taken out of the drift's lanes (held_out) */
-    SP_STRIDE = 21
-};
+enum { SP_FE = 0, SP_DY = 3, SP_Y = 6, SP_V = 9, SP_SAVE = 12, SP_KSAVE = 15, SP_STRIDE = 18 };
+/* kfe's drift and its sync's end sum, never during a kick: the held components' external force
+ * taken out of the lanes (held_out) */
+enum { SP_FW = SP_KSAVE };
 
 struct vl_peri_state_ext {
     struct vl_peri_state st;
