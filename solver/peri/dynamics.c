@@ -29,6 +29,9 @@
  * nodes alone (their prescribed motion, their displacement, their external force): a boundary
  * on a few nodes costs a pass over those nodes, not a branch per node or a pass over all. */
 enum { SP_FE = 0, SP_DY = 3, SP_Y = 6, SP_V = 9, SP_SAVE = 12, SP_KSAVE = 15, SP_STRIDE = 18 };
+/* kfe's drift and its sync's end sum, never during a kick: the held components' external force
+ * taken out of the lanes (held_out) */
+enum { SP_FW = SP_KSAVE };
 
 struct vl_peri_state_ext {
     struct vl_peri_state st;
@@ -51,15 +54,23 @@ struct vl_peri_state_ext {
     double *wfree;  /* 2 x chunks: each chunk's sum of body . dy of its free nodes at the step's
                        start, then at its end; wlanes: each chunk's fe . dy at the start, then
                        (kfe) its fe . dt v at the last step's end */
-    /* dense mode without a sparse set, undamped, one mass (every node drifts by dt v in the
-     * lanes): the drift sums the old fe . dy in its pass, the new one takes dy as dt v, and the
-     * dense dy is not kept (the same products in the same lanes: the same bits) */
+    /* dense mode without a sparse set (or kfe's prescribed nodes), undamped, one mass (every
+     * node drifts by dt v in the lanes): the drift sums the old fe . dy in its pass, the new one
+     * takes dy as dt v, and the dense dy is not kept (the same products in the same lanes: the
+     * same bits). kfe's prescribed components are left out of the lanes and their fe . dy, with
+     * the prescribed displacement, added after them (held_out, held_dot: an order of its own) */
     int wlanes;
     /* the pressure alone, on a kernel that makes F e1 x F e2, wlanes, no bending pass between the
      * kernel and the loads, no impactor: the kernel puts the pressure force into f and into
      * st->press_n (press_k, pressure.h), and press_n is the dense external force (fe points to
-     * it, no dy: wlanes) */
+     * it, no dy: wlanes); a prescribed node's entry becomes its reaction, as fe's did, and the
+     * pressure force it replaces is kept in the sparse set's SP_FE (the reaction rows' total) */
     int kfe;
+    /* the same where the drift cannot sum the work (damping, masses per node): press_n is the
+     * external force as in kfe, the step's displacement is kept per node in dyk and the work
+     * summed as in dense mode: the same bits, without the pressure's own pass */
+    int kfh;
+    double *dyk;
     /* a step's external work w is added to st->external_work at the next step's drift or at
      * vl_peri_sync (so that after a deferred step it is the work at the state st->kinetic is
      * at): w_state 0 none; 1 w_step is w; 2 (kfe) w_step is its start half, and its end half,
@@ -329,7 +340,7 @@ static void add_contact(const struct vl_peri_plan *p, struct vl_peri_state *st)
 size_t vl_peri_state_scratch_bytes(const struct vl_peri_plan *p, const struct vl_peri_state *st)
 {
     const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
-    size_t b = x->fe != NULL && !x->kfe ? 6 * p->n * sizeof(double) : 0;
+    size_t b = x->kfe ? 0 : (x->kfh ? 3 : x->fe != NULL ? 6 : 0) * p->n * sizeof(double);
     b += x->ns * (sizeof *x->s_node + SP_STRIDE * sizeof *x->s_buf);
     b += vl_peri_pressure_bytes(x->pres);
     if (x->s_chunk != NULL)
@@ -404,7 +415,7 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
                      double *stored)
 {
     struct vl_peri_state_ext *x = ext_of(st);
-    if (x->kfe) { /* the pressure's force made by the kernel (vl_peri_pressure_apply) */
+    if (x->kfe || x->kfh) { /* the pressure's force made by the kernel (vl_peri_pressure_apply) */
         const struct vl_peri_load *l0 = &p->loads[0];
         const double a = ramp_factor(l0->ramp, st->t);
         st->press_p = a * l0->pressure;
@@ -414,7 +425,7 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
     if (p->bend != NULL)
         vl_peri_bend_forces(p, st); /* bond-pair bending (bending.c) */
     /* the clear in the pressure's pass, or (kfe) in the kernel */
-    const int pset = x->kfe || pressure_sets(p, x, st->t);
+    const int pset = x->kfe || x->kfh || pressure_sets(p, x, st->t);
     if (has_external(p) && !pset)
         clear_external(p, x);
     st->imp_f[0] = 0.0;
@@ -425,7 +436,7 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
         const struct vl_peri_load *ld = &p->loads[l];
         double a = ramp_factor(ld->ramp, st->t);
         if (ld->type == VL_LOAD_PRESSURE) {
-            if (x->kfe)
+            if (x->kfe || x->kfh)
                 continue; /* the kernel added it */
             if (l == 0 && pset)
                 vl_peri_pressure_set(p, x->pres, st, a * ld->pressure, x->fe);
@@ -451,6 +462,8 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
         if (p->bc_of[i] < 0)
             continue;
         double *fe = fe_at(x, i, m);
+        if (x->kfe || x->kfh) /* its pressure force, which the reaction replaces in press_n */
+            memcpy(&x->s_buf[SP_STRIDE * m + SP_FE], fe, 3 * sizeof *fe);
         for (int c = 0; c < 3; c++) {
             if (!held_c(p, i, c))
                 continue; /* a free component of a partly held node keeps its loads */
@@ -471,6 +484,10 @@ double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, do
 }
 
 static double dot_lanes(const double *a, const double *b, double s, size_t lo, size_t hi);
+static void held_out(const struct vl_peri_plan *p, struct vl_peri_state_ext *x, size_t lo,
+                     int out);
+static double held_dot(const struct vl_peri_plan *p, const struct vl_peri_state_ext *x,
+                       size_t lo);
 
 /* Each chunk's sum of F_ext . dy to part[c]. Dense mode: its components in eight lanes
  * (dot_lanes), dy kept per node or (wlanes) dt v. Sparse mode: F_ext is zero off the sparse set,
@@ -483,14 +500,24 @@ static void ext_parts(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
     const size_t nch = n_chunks(n);
     const double *fe = x->fe;
     /* wlanes: dy = dt v (the drift's d = dt vc, and v = vc); else the kept dy, scaled by 1 */
-    const double *dy = x->wlanes ? x->st.v : x->fe != NULL ? x->fe + 3 * n : NULL;
+    const double *dy = x->wlanes  ? x->st.v
+                       : x->kfh   ? x->dyk
+                       : x->fe != NULL ? x->fe + 3 * n
+                                       : NULL;
     const double s = x->wlanes ? dt : 1.0;
 #pragma omp parallel for schedule(static) num_threads(p->threads)
     for (size_t c = 0; c < nch; c++) {
         double sc = 0.0;
         if (fe != NULL) {
             size_t hi = (c + 1) * VL_PERI_CHUNK < n ? (c + 1) * VL_PERI_CHUNK : n;
+            const int hs = x->wlanes && x->ns > 0; /* kfe's held nodes: added apart */
+            if (hs)
+                held_out(p, x, c * VL_PERI_CHUNK, 1);
             sc = dot_lanes(fe, dy, s, 3 * c * VL_PERI_CHUNK, 3 * hi);
+            if (hs) {
+                sc += held_dot(p, x, c * VL_PERI_CHUNK);
+                held_out(p, x, c * VL_PERI_CHUNK, 0);
+            }
         } else {
             size_t m0, m1;
             chunk_entries(x, c * VL_PERI_CHUNK, &m0, &m1);
@@ -752,40 +779,151 @@ static void held_after(const struct vl_peri_plan *p, struct vl_peri_state_ext *x
     }
 }
 
+static inline void v2_store(double *a, v2d x)
+{
+    memcpy(a, &x, sizeof x);
+}
+
+/* One pair of lanes of the body drift (body_pass) at r: B the body force on these two
+ * components at the step's start, Bn at its end (`two`: they differ). */
+static inline __attribute__((always_inline)) void
+body_pair(double *restrict y, double *restrict v, const double *restrict f, size_t r, v2d B,
+          v2d Bn, double hk, double h0, double dt, const int pend, const int two, v2d *acc,
+          v2d *wo, v2d *wn)
+{
+    const v2d fq = v2_load(f + r) + B;
+    v2d vk = v2_load(v + r);
+    if (pend) {
+        vk = vk + hk * fq;
+        *acc += vk * vk;
+    }
+    const v2d vc = vk + h0 * fq;
+    const v2d d = dt * vc;
+    v2_store(v + r, vc);
+    v2_store(y + r, v2_load(y + r) + d);
+    *wo += B * d;
+    if (two)
+        *wn += Bn * d;
+}
+
+/* One vector of eight components at q (3 lo + 8 t) with phase ph = t % 3, as four pairs: pair j
+ * holds lanes 2j, 2j+1, whose body force is the pattern B[(2 ph + 2 j) % 3] = (b[k],
+ * b[(k + 1) % 3]). */
+static inline __attribute__((always_inline)) void
+body_v8(double *restrict y, double *restrict v, const double *restrict f, size_t q, int ph,
+        const v2d Bo[3], const v2d Bn[3], double hk, double h0, double dt, const int pend,
+        const int two, v2d acc[4], v2d wo[4], v2d wn[4])
+{
+#define BODY_PAIR(j)                                                                            \
+    body_pair(y, v, f, q + 2 * (j), Bo[(2 * ph + 2 * (j)) % 3], Bn[(2 * ph + 2 * (j)) % 3], hk, \
+              h0, dt, pend, two, &acc[j], &wo[j], &wn[j])
+    BODY_PAIR(0);
+    BODY_PAIR(1);
+    BODY_PAIR(2);
+    BODY_PAIR(3);
+#undef BODY_PAIR
+}
+
+/* drift_lanes' pass with a body force (body_fused; no dy kept, no fe): f + bo where f is read
+ * (the order the force evaluation added it: the same motion bits), and w[0], w[1] get the work
+ * sums bo . dy and bn . dy over [lo, hi) in eight lanes of consecutive components, then the rest
+ * one at a time, then the lanes in order (dot_lanes' order). Eight-wide vectors go through the
+ * stack on the baseline target this file is built for, so the lanes are four pairs, three
+ * vectors of eight (eight nodes) at a time: each pair's body pattern is then a constant. With
+ * one body force at both ends (no ramp) the end sum is the start's, bit for bit. */
+static inline __attribute__((always_inline)) void
+body_pass(struct vl_peri_state *st, double dt, double h0, double mu, double pend, size_t lo,
+          size_t hi, double *ke, const double bo[3], const double bn[3], double w[2],
+          const int pd, const int two)
+{
+    double *restrict y = st->y;
+    double *restrict v = st->v;
+    const double *restrict f = st->f;
+    const double hk = pd ? 0.5 * pend / mu : 0.0;
+    v2d Bo[3], Bn[3];
+    for (int k = 0; k < 3; k++) {
+        Bo[k] = (v2d){bo[k], bo[(k + 1) % 3]};
+        Bn[k] = (v2d){bn[k], bn[(k + 1) % 3]};
+    }
+    v2d acc[4], wo[4], wn[4];
+    for (int j = 0; j < 4; j++)
+        acc[j] = wo[j] = wn[j] = (v2d){0.0, 0.0};
+    size_t q = 3 * lo;
+    const size_t e = 3 * hi;
+    for (; q + 24 <= e; q += 24) {
+        body_v8(y, v, f, q, 0, Bo, Bn, hk, h0, dt, pd, two, acc, wo, wn);
+        body_v8(y, v, f, q + 8, 1, Bo, Bn, hk, h0, dt, pd, two, acc, wo, wn);
+        body_v8(y, v, f, q + 16, 2, Bo, Bn, hk, h0, dt, pd, two, acc, wo, wn);
+    }
+    for (int ph = 0; q + 8 <= e; q += 8, ph++)
+        body_v8(y, v, f, q, ph, Bo, Bn, hk, h0, dt, pd, two, acc, wo, wn);
+    double sum = 0.0, so = 0.0, sn = 0.0;
+    for (; q < e; q++) { /* the rest, one component at a time */
+        const double fq = f[q] + bo[q % 3];
+        double vk = v[q];
+        if (pd) {
+            vk = vk + hk * fq;
+            sum += vk * vk;
+        }
+        const double vc = vk + h0 * fq;
+        const double d = dt * vc;
+        v[q] = vc;
+        y[q] += d;
+        so += bo[q % 3] * d;
+        if (two)
+            sn += bn[q % 3] * d;
+    }
+    for (int l = 0; l < 8; l++) {
+        sum += acc[l / 2][l % 2];
+        so += wo[l / 2][l % 2];
+        if (two)
+            sn += wn[l / 2][l % 2];
+    }
+    *ke = pd ? 0.5 * mu * sum : 0.0;
+    w[0] = so;
+    w[1] = two ? sn : so;
+}
+
+/* body_pass for the pending kick's and the ramp's cases. */
+static void drift_body(struct vl_peri_state *st, double dt, double h0, double mu, double pend,
+                       size_t lo, size_t hi, double *ke, const double bo[3], const double bn[3],
+                       double w[2])
+{
+    const int two = memcmp(bo, bn, 3 * sizeof *bo) != 0;
+    if (pend > 0.0 && two)
+        body_pass(st, dt, h0, mu, pend, lo, hi, ke, bo, bn, w, 1, 1);
+    else if (pend > 0.0)
+        body_pass(st, dt, h0, mu, pend, lo, hi, ke, bo, bn, w, 1, 0);
+    else if (two)
+        body_pass(st, dt, h0, mu, pend, lo, hi, ke, bo, bn, w, 0, 1);
+    else
+        body_pass(st, dt, h0, mu, pend, lo, hi, ke, bo, bn, w, 0, 0);
+}
+
 /* The drift's pass over [lo, hi) when every node has one mass and nothing is damped: first the
  * pending kick (pend > 0: its kinetic energy to *ke), then v += h0 f, dy = dt v, y += dy; every
  * node alike (the prescribed ones are set after it). The expressions of the per-node loop of
  * drift() and of kick() / ke_range() in their order (eight components at a time from 3 lo, then
- * one at a time), so the same bits. body (body_fused): f is f + bo, and w[0], w[1] get the sums
- * of bo . dy and bn . dy. */
+ * one at a time), so the same bits. fw not NULL: w[0] gets the sum of fw . dy (and wend: w[1]
+ * the last step's end sum); a body force takes drift_body. */
 static inline __attribute__((always_inline)) void
 drift_lanes(struct vl_peri_state *st, double dt, double h0, double mu, double pend, size_t lo,
-            size_t hi, double *restrict dy, double *ke, const int body, const double bo[3],
-            const double bn[3], double w[2], const double *restrict fw, const int wend)
+            size_t hi, double *restrict dy, double *ke, double w[2], const double *restrict fw,
+            const int wend)
 {
     double *restrict y = st->y;
     double *restrict v = st->v;
     const double *restrict f = st->f;
     size_t q = 3 * lo;
     const size_t e = 3 * hi;
-    v8d P[3], Po[3], Pn[3];
     const v8d z8 = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-    v8d wo = z8, wn = z8, wf = z8, we = z8;
-    double so = 0.0, sn = 0.0, sf = 0.0, se = 0.0;
+    v8d wf = z8, we = z8;
+    double sf = 0.0, se = 0.0;
     const v8d pd = {pend, pend, pend, pend, pend, pend, pend, pend};
-    if (body) {
-        body_lanes(bo, Po);
-        body_lanes(bn, Pn);
-    }
-    for (int ph = 0; ph < 3; ph++)
-        P[ph] = body ? Po[ph] : z8;
-#define FQ(vq, sq) (body ? (vq) + P[ph] : (vq))
-#define FS(fq) (body ? (fq) + bo[q % 3] : (fq))
     const double hk = pend > 0.0 ? 0.5 * pend / mu : 0.0;
     v8d acc = z8;
-    int ph = 0;
-    for (; q + 8 <= e; q += 8, ph = ph == 2 ? 0 : ph + 1) {
-        const v8d fq = FQ(V8_LOAD(f + q), q);
+    for (; q + 8 <= e; q += 8) {
+        const v8d fq = V8_LOAD(f + q);
         v8d vk = V8_LOAD(v + q);
         if (wend) /* the last step's end: dot_lanes(fw, v, pend)'s terms */
             we += V8_LOAD(fw + q) * (pd * vk);
@@ -799,16 +937,12 @@ drift_lanes(struct vl_peri_state *st, double dt, double h0, double mu, double pe
         V8_STORE(y + q, V8_LOAD(y + q) + d);
         if (dy != NULL)
             V8_STORE(dy + q, d);
-        if (body) {
-            wo += Po[ph] * d;
-            wn += Pn[ph] * d;
-        }
         if (fw != NULL)
             wf += V8_LOAD(fw + q) * d;
     }
     double sum = 0.0;
     for (; q < e; q++) {
-        const double fq = FS(f[q]);
+        const double fq = f[q];
         double vk = v[q];
         if (wend)
             se += fw[q] * (pend * vk);
@@ -822,26 +956,12 @@ drift_lanes(struct vl_peri_state *st, double dt, double h0, double mu, double pe
         y[q] += d;
         if (dy != NULL)
             dy[q] = d;
-        if (body) {
-            so += bo[q % 3] * d;
-            sn += bn[q % 3] * d;
-        }
         if (fw != NULL)
             sf += fw[q] * d;
     }
-#undef FQ
-#undef FS
     for (int l = 0; l < 8; l++)
         sum += acc[l];
     *ke = pend > 0.0 ? 0.5 * mu * sum : 0.0;
-    if (body) {
-        for (int l = 0; l < 8; l++) {
-            so += wo[l];
-            sn += wn[l];
-        }
-        w[0] = so;
-        w[1] = sn;
-    }
     if (fw != NULL) { /* dot_lanes' order: the rest, then the lanes */
         for (int l = 0; l < 8; l++) {
             sf += wf[l];
@@ -850,6 +970,49 @@ drift_lanes(struct vl_peri_state *st, double dt, double h0, double mu, double pe
         w[0] = sf;
         w[1] = se;
     }
+}
+
+/* wlanes with prescribed nodes (kfe): out = 1 takes the held components' external force out
+ * of fe (saved, 0 in its place) for a lanes' work sum of the chunk at lo, so that they add
+ * nothing there (0 x a finite d is +-0); out = 0 puts it back. */
+static void held_out(const struct vl_peri_plan *p, struct vl_peri_state_ext *x, size_t lo,
+                     int out)
+{
+    size_t m0, m1;
+    chunk_entries(x, lo, &m0, &m1);
+    for (size_t m = m0; m < m1; m++) {
+        const size_t i = (size_t)x->s_node[m];
+        double *b = &x->s_buf[SP_STRIDE * m];
+        for (int c = 0; c < 3; c++) {
+            if (!held_c(p, i, c))
+                continue;
+            if (out) {
+                b[SP_FW + c] = x->fe[3 * i + (size_t)c];
+                x->fe[3 * i + (size_t)c] = 0.0;
+            } else {
+                x->fe[3 * i + (size_t)c] = b[SP_FW + c];
+            }
+        }
+    }
+}
+
+/* ... and their share of that work, sum fe . dy over the chunk's held components in node order
+ * (dy the prescribed displacement of the step the sparse set holds). */
+static double held_dot(const struct vl_peri_plan *p, const struct vl_peri_state_ext *x,
+                       size_t lo)
+{
+    size_t m0, m1;
+    chunk_entries(x, lo, &m0, &m1);
+    double w = 0.0;
+    for (size_t m = m0; m < m1; m++) {
+        const size_t i = (size_t)x->s_node[m];
+        const double *b = &x->s_buf[SP_STRIDE * m];
+        for (int c = 0; c < 3; c++) {
+            if (held_c(p, i, c))
+                w += b[SP_FW + c] * b[SP_DY + c];
+        }
+    }
+    return w;
 }
 
 /* The drift of nodes [lo, hi): first the previous step's pending second half kick when pend > 0
@@ -872,19 +1035,27 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
     double damp_work = 0.0;
     const int plain = zeta == 0.0 && h0 > 0.0;
     double bn[3] = {0.0, 0.0, 0.0}, w[2] = {0.0, 0.0};
+    /* kfe's held nodes: out of the lanes' work sums, their share added apart (the last step's
+     * end sum before their displacement is the new step's) */
+    const int hs = x->wlanes && x->ns > 0;
+    double we = 0.0;
+    if (hs) {
+        held_out(p, x, lo, 1);
+        we = x->w_state == 2 ? held_dot(p, x, lo) : 0.0;
+    }
     held_before(p, x, t_new, plain && pend > 0.0, lo);
     if (plain && x->body_on) { /* body_fused implies plain */
         body_at(p, t_new, bn);
-        drift_lanes(st, dt, h0, mu, pend, lo, hi, dy, ke, 1, x->body, bn, w, NULL, 0);
+        drift_body(st, dt, h0, mu, pend, lo, hi, ke, x->body, bn, w);
     } else if (plain && x->wlanes && x->w_state == 2) { /* and the last step's end sum */
-        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, 0, NULL, NULL, w, x->fe, 1);
-        x->wfree[lo / VL_PERI_CHUNK] = w[0];
-        x->wfree[n_chunks(n) + lo / VL_PERI_CHUNK] = w[1];
+        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, w, x->fe, 1);
+        x->wfree[lo / VL_PERI_CHUNK] = hs ? w[0] + held_dot(p, x, lo) : w[0];
+        x->wfree[n_chunks(n) + lo / VL_PERI_CHUNK] = hs ? w[1] + we : w[1];
     } else if (plain && x->wlanes) { /* the old fe . dy to wfree, no dy kept */
-        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, 0, NULL, NULL, w, x->fe, 0);
-        x->wfree[lo / VL_PERI_CHUNK] = w[0];
+        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, w, x->fe, 0);
+        x->wfree[lo / VL_PERI_CHUNK] = hs ? w[0] + held_dot(p, x, lo) : w[0];
     } else if (plain) {
-        drift_lanes(st, dt, h0, mu, pend, lo, hi, dy, ke, 0, NULL, NULL, NULL, NULL, 0);
+        drift_lanes(st, dt, h0, mu, pend, lo, hi, dy, ke, NULL, NULL, 0);
     } else {
         *ke = pend > 0.0 ? kick(p, st, pend, mu > 0.0 ? 0.5 * pend / mu : 0.0, lo, hi) : 0.0;
         for (size_t i = lo; i < hi; i++) {
@@ -908,6 +1079,8 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
         }
     }
     held_after(p, x, dt, plain && pend > 0.0, lo, dy, bn, w);
+    if (hs)
+        held_out(p, x, lo, 0);
     if (x->body_on) {
         x->wfree[lo / VL_PERI_CHUNK] = w[0];
         x->wfree[n_chunks(n) + lo / VL_PERI_CHUNK] = w[1];
@@ -946,7 +1119,7 @@ static int step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st,
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
     const size_t n = p->n;
     /* the step's displacement per node: dense mode only (else the sparse set keeps it) */
-    double *dy = x->fe != NULL && !x->kfe ? x->fe + 3 * n : NULL;
+    double *dy = x->kfh ? x->dyk : x->fe != NULL && !x->kfe ? x->fe + 3 * n : NULL;
     /* the bond kernels read positions from their structure-of-arrays copy: the drift writes it */
     double *soa = p->fast != NULL ? st->work : NULL;
     const double t_new = st->t + dt;
@@ -1086,6 +1259,38 @@ void vl_peri_record_set(const struct vl_peri_plan *p, struct vl_peri_state *st, 
         memcpy(&x->s_buf[SP_STRIDE * m + SP_FE], in + 3 + 3 * m, 3 * sizeof *x->s_buf);
 }
 
+int vl_peri_pressure_total(const struct vl_peri_plan *p, const struct vl_peri_state *st,
+                           double pressure, double out[3])
+{
+    const struct vl_peri_state_ext *x = (const struct vl_peri_state_ext *)st;
+    if (!(x->kfe || x->kfh) || x->ns == 0)
+        return vl_peri_pressure_resultant(p, st, pressure, out);
+    /* press_n in node order (vl_peri_pressure_resultant's sums), each prescribed node's entry
+     * from the sparse set (press_n holds its reaction) */
+    double r0 = 0.0, r1 = 0.0, r2 = 0.0;
+    const double *pn = st->press_n;
+    size_t i = 0;
+    for (size_t m = 0; m <= x->ns; m++) {
+        const size_t end = m < x->ns ? (size_t)x->s_node[m] : p->n;
+        for (; i < end; i++) {
+            r0 += pn[3 * i];
+            r1 += pn[3 * i + 1];
+            r2 += pn[3 * i + 2];
+        }
+        if (m == x->ns)
+            break;
+        const double *b = &x->s_buf[SP_STRIDE * m + SP_FE];
+        r0 += b[0];
+        r1 += b[1];
+        r2 += b[2];
+        i++;
+    }
+    out[0] = r0;
+    out[1] = r1;
+    out[2] = r2;
+    return 1;
+}
+
 /* The entry of node i in the sparse set (it is there). */
 static int32_t sparse_find(const struct vl_peri_state_ext *x, int32_t i)
 {
@@ -1162,19 +1367,30 @@ static int loads_new(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
             VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu chunk sums", n_chunks(p->n));
     }
     VL_CHECK(sparse_new(p, x, err));
-    x->wlanes = dense_loads(p) && x->ns == 0 && p->damping == 0.0 && p->mass_uniform > 0.0;
+    if (vl_peri_pressure_new(p, &x->pres) != VL_OK)
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the pressure of %zu nodes", p->n);
+    x->st.press_n = vl_peri_pressure_cross(x->pres);
+    /* the pressure alone, made by the kernel: kfe where the drift's lanes sum its work, else kfh */
+    const int kp = x->st.press_n != NULL && p->n_loads == 1 &&
+                   p->loads[0].type == VL_LOAD_PRESSURE && p->bend == NULL &&
+                   !(p->features & VL_PERI_IMPACTOR);
+    x->wlanes = dense_loads(p) && (x->ns == 0 || kp) && p->damping == 0.0 &&
+                p->mass_uniform > 0.0;
     if (x->wlanes) { /* and the end sums of kfe (below) */
         x->wfree = vl_calloc(2 * n_chunks(p->n), sizeof *x->wfree);
         if (x->wfree == NULL)
             VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu chunk sums", n_chunks(p->n));
     }
-    if (vl_peri_pressure_new(p, &x->pres) != VL_OK)
-        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the pressure of %zu nodes", p->n);
-    x->st.press_n = vl_peri_pressure_cross(x->pres);
-    x->kfe = x->wlanes && x->st.press_n != NULL && p->n_loads == 1 &&
-             p->loads[0].type == VL_LOAD_PRESSURE && p->bend == NULL &&
-             !(p->features & VL_PERI_IMPACTOR);
+    x->kfe = x->wlanes && kp;
     if (x->kfe) { /* press_n is the external force, and no dy is kept (wlanes) */
+        free(x->fe);
+        x->fe = x->st.press_n;
+    }
+    x->kfh = !x->kfe && x->fe != NULL && kp;
+    if (x->kfh) { /* press_n is the external force, dyk the step's displacement */
+        x->dyk = vl_calloc(3 * p->n, sizeof *x->dyk);
+        if (x->dyk == NULL)
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu node displacements", p->n);
         free(x->fe);
         x->fe = x->st.press_n;
     }
@@ -1299,8 +1515,9 @@ void vl_peri_state_free(struct vl_peri_state *st)
     if (st == NULL)
         return;
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
-    if (!x->kfe)
+    if (!x->kfe && !x->kfh)
         free(x->fe);
+    free(x->dyk);
     free(x->wfree);
     vl_peri_pressure_free(x->pres);
     free(x->s_node);
