@@ -19,16 +19,17 @@
 
 static const char b32[] = "abcdefghijklmnopqrstuvwxyz234567";
 
-/* The kernel's random bytes, fetched 32 ids at a time per thread (one getrandom call instead
- * of one per id); each byte is used once. */
+/* The kernel's random bytes, fetched about 50 ids at a time per thread (one getrandom call
+ * instead of one per id); each byte is used once. */
 #define ID_POOL 512
+#define ID_RANDOM 10 /* 80 bits: the 16 characters after the time */
+#define ID_TIME_CHARS 10 /* 50 bits, of which the milliseconds use 48 */
 static _Thread_local unsigned char id_pool[ID_POOL];
 static _Thread_local size_t id_pool_left;
 
-int srv_id_new(char out[SRV_ID_LEN + 1], struct vl_error *err)
+static int id_random(unsigned char r[ID_RANDOM], struct vl_error *err)
 {
-    unsigned char r[17];
-    if (id_pool_left < 16) {
+    if (id_pool_left < ID_RANDOM) {
         size_t got = 0;
         while (got < ID_POOL) {
             ssize_t n = getrandom(id_pool + got, ID_POOL - got, 0);
@@ -41,22 +42,37 @@ int srv_id_new(char out[SRV_ID_LEN + 1], struct vl_error *err)
         }
         id_pool_left = ID_POOL;
     }
-    memcpy(r, id_pool + ID_POOL - id_pool_left, 16);
-    memset(id_pool + ID_POOL - id_pool_left, 0, 16);
-    id_pool_left -= 16;
-    r[16] = 0;
-    /* 128 bits = 25 full 5-bit groups + 3 bits. */
+    memcpy(r, id_pool + ID_POOL - id_pool_left, ID_RANDOM);
+    memset(id_pool + ID_POOL - id_pool_left, 0, ID_RANDOM);
+    id_pool_left -= ID_RANDOM;
+    return VL_OK;
+}
+
+/* The creation time first: ids made close in time share their leading characters, so the
+ * jobs table's index on id takes a group commit's new ids into one or two pages (with 128
+ * random bits every new id went to a random page of the index: one more page written to the
+ * WAL, and later to the database, per submission). */
+int srv_id_new(char out[SRV_ID_LEN + 1], struct vl_error *err)
+{
+    unsigned char r[ID_RANDOM];
+    if (id_random(r, err) != VL_OK)
+        return VL_EIO;
+    uint64_t t = (uint64_t)srv_now_ms() & ((UINT64_C(1) << 48) - 1);
+    for (int k = 0; k < ID_TIME_CHARS; k++)
+        out[k] = b32[(t >> (5 * (ID_TIME_CHARS - 1 - k))) & 31u];
+    /* 80 bits = 16 groups of 5 */
     unsigned acc = 0;
     int bits = 0;
-    size_t o = 0;
-    for (size_t i = 0; i < 17 && o < SRV_ID_LEN; i++) {
+    size_t o = ID_TIME_CHARS;
+    for (size_t i = 0; i < ID_RANDOM; i++) {
         acc = (acc << 8) | r[i];
         bits += 8;
-        while (bits >= 5 && o < SRV_ID_LEN) {
+        while (bits >= 5) {
             out[o++] = b32[(acc >> (bits - 5)) & 31u];
             bits -= 5;
         }
     }
+    memset(r, 0, sizeof r);
     out[SRV_ID_LEN] = '\0';
     return 0;
 }

@@ -18,7 +18,8 @@
 /* Room for a path under the data folder. */
 #define SRV_PATH_BYTES 2048
 
-/* A job id: 128 random bits from getrandom(2) in lowercase RFC 4648 base32, no padding. */
+/* A job id in lowercase RFC 4648 base32, no padding: 10 characters of the creation time (Unix
+ * milliseconds, 48 bits) and 16 of 80 random bits from getrandom(2). */
 #define SRV_ID_LEN 26
 /* Writes a new id into out (SRV_ID_LEN + 1 bytes). Returns VL_OK, or VL_EIO when the kernel's
  * random source failed. */

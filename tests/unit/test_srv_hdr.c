@@ -106,7 +106,8 @@ TEST(ids_and_b64)
     EXPECT(srv_id_valid(a) && srv_id_valid(b));
     EXPECT(strcmp(a, b) != 0);
     /* across several refills of the per-thread pool of random bytes (32 ids each): every id
-     * well formed and none repeated (a repeat of 128 random bits would be a reused byte) */
+     * well formed and none repeated (a repeat of 80 random bits within a millisecond would be a
+     * reused byte) */
     static char many[200][SRV_ID_LEN + 1];
     int distinct = 1;
     for (int i = 0; i < 200; i++) {
@@ -115,6 +116,17 @@ TEST(ids_and_b64)
             distinct = distinct && strcmp(many[i], many[k]) != 0;
     }
     EXPECT(distinct);
+    /* the first 10 characters are the creation time in Unix milliseconds (50 bits), so that
+     * ids made close in time share their leading characters (the id index's locality) */
+    int64_t t0 = srv_now_ms();
+    char c[SRV_ID_LEN + 1];
+    EXPECT(srv_id_new(c, NULL) == VL_OK);
+    int64_t t1 = srv_now_ms();
+    static const char alpha[] = "abcdefghijklmnopqrstuvwxyz234567";
+    int64_t t = 0;
+    for (int k = 0; k < 10; k++)
+        t = t * 32 + (int64_t)(strchr(alpha, c[k]) - alpha);
+    EXPECT(t >= t0 && t <= t1);
     EXPECT(!srv_id_valid("../../etc/passwd"));
     EXPECT(!srv_id_valid("ABCDEFGHIJKLMNOPQRSTUVWXYZ"));
     EXPECT(!srv_id_valid(""));
