@@ -12,6 +12,7 @@
 #include <limits.h>
 #include <math.h>
 #include <pthread.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -786,6 +787,22 @@ static void keep_source(struct vl_scene *s, const struct vl_mesh_source *src)
 /* The scene of doc, which is copied (defaults are filled into the scene's own document); with
  * take, doc is the caller's own, read by no one else, and becomes the scene's without a copy.
  * src: where mesh references are read (NULL: none). */
+/* A new scene, zeroed except its region's segment array (40 KiB of its 61): that array is
+ * read only for a region shape, whose reader (vl_scene_region_read) zeroes the whole region
+ * before it fills it, and only up to n_segments. Zeroing all of it was a third of the memset
+ * of every submission, on a spec with a region or not. */
+static struct vl_scene *scene_new(void)
+{
+    struct vl_scene *s = malloc(sizeof *s);
+    if (s == NULL)
+        return NULL;
+    size_t a = offsetof(struct vl_scene, geom.region.seg);
+    size_t b = a + sizeof s->geom.region.seg;
+    memset(s, 0, a);
+    memset((char *)s + b, 0, sizeof *s - b);
+    return s;
+}
+
 static int parse_doc(json_t *doc, const struct vl_mesh_source *src, struct vl_scene **out,
                      struct vl_problems *probs, struct vl_error *err, int depth, int take)
 {
@@ -807,7 +824,7 @@ static int parse_doc(json_t *doc, const struct vl_mesh_source *src, struct vl_sc
     if (schema == NULL)
         VL_FAIL_GOTO(err, VL_EINTERNAL, "embedded schema does not parse: %s (line %d)", schema_error.text,
                      schema_error.line);
-    s = calloc(1, sizeof *s);
+    s = scene_new();
     if (s == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
     s->spec = take ? json_incref(doc) : json_deep_copy(doc);
