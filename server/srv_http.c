@@ -34,7 +34,12 @@
 #include "velum/scene_limits.h"
 
 #define DRAIN_CEILING (64ull << 20) /* past the limit, discard at most this much, then drop */
-#define CONN_MEMORY (64u * 1024u)
+/* libmicrohttpd's memory per connection: the request line, headers and read buffer, and the
+ * answer's headers. It zeroes all of it when each request ends (and half of it as the read
+ * buffer), so its size is a per-request cost: 16 KiB holds any request line and headers a
+ * client sends here (a longer one is refused with 414 or 431), and a body streams through the
+ * read buffer in pieces whatever its size. */
+#define CONN_MEMORY (16u * 1024u)
 
 /* ---- response helpers ---- */
 
