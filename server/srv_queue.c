@@ -6,6 +6,7 @@
 #include "srv_queue.h"
 #include "srv_log.h"
 #include "srv_sql.h"
+#include "srv_walbuf.h"
 
 #include <errno.h>
 #include <pthread.h>
@@ -669,7 +670,8 @@ static int conn_open(const char *path, int readonly, sqlite3 **out, struct vl_er
     int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX;
     if (!readonly)
         flags |= SQLITE_OPEN_CREATE;
-    if (sqlite3_open_v2(path, &db, flags, NULL) != SQLITE_OK)
+    /* the writer's WAL frames go out in one write per commit (srv_walbuf.h) */
+    if (sqlite3_open_v2(path, &db, flags, readonly ? NULL : srv_walbuf_vfs()) != SQLITE_OK)
         VL_FAIL_GOTO(err, VL_EIO, "cannot open %s: %s", path,
                      db ? sqlite3_errmsg(db) : "out of memory");
     if (sqlite3_busy_timeout(db, BUSY_TIMEOUT_MS) != SQLITE_OK ||
