@@ -95,6 +95,7 @@ struct jnode {
     const struct jnode *items;
     struct jlist all_of, any_of, one_of;
     const struct jnode *not_, *if_, *then_, *else_;
+    int disc; /* a condition on one member alone (mark_discriminators) */
 };
 
 /* Compiled schema memory comes from a chain of blocks freed together. */
@@ -436,6 +437,34 @@ static void compile_node(struct vl_jschema *t, struct jnode *n, const json_t *s)
     n->else_ = (k = json_object_get(s, "else")) != NULL ? node_of(t, k) : NULL;
 }
 
+/* 1 when n has no keyword outside mask (bits: 1 properties, 2 required, 4 const, 8 enum). */
+static int only_keywords(const struct jnode *n, unsigned mask)
+{
+    if (n->kind != N_SCHEMA || n->xmsg != NULL || n->has_ref || n->type != NULL ||
+        n->bounds != 0 || n->addl != NULL || n->items != NULL || n->all_of.present ||
+        n->any_of.present || n->one_of.present || n->not_ != NULL || n->if_ != NULL ||
+        n->then_ != NULL || n->else_ != NULL)
+        return 0;
+    return ((mask & 1) || (!n->has_props && n->n_props == 0)) && ((mask & 2) || n->n_req == 0) &&
+           ((mask & 4) || n->konst == NULL) && ((mask & 8) || n->enum_ == NULL);
+}
+
+/* Marks the `if` schemas that test one member against a const or an enum and nothing else
+ * ({"properties": {"type": {"const": "arc"}}, "required": ["type"]}: 31 of the schema's 41),
+ * which cond_holds() answers from one look-up of that member instead of a walk. Needs every
+ * node compiled. */
+static void mark_discriminators(struct vl_jschema *t)
+{
+    for (size_t h = 0; h <= t->mask; h++) {
+        struct jnode *n = t->addr[h] != NULL ? t->node[h] : NULL;
+        if (n == NULL || !only_keywords(n, 3) || n->n_props != 1 ||
+            (n->n_req != 0 && !(n->n_req == 1 && n->req[0].prop == 0)))
+            continue;
+        const struct jnode *m = n->props[0].sub;
+        n->disc = only_keywords(m, 12) && (m->konst != NULL) != (m->enum_ != NULL);
+    }
+}
+
 struct vl_jschema *vl_jschema_compile(const json_t *root)
 {
     size_t n = count_objects(root), cap = 16;
@@ -461,6 +490,7 @@ struct vl_jschema *vl_jschema_compile(const json_t *root)
         vl_jschema_free(t);
         return NULL;
     }
+    mark_discriminators(t);
     return t;
 }
 
@@ -855,6 +885,34 @@ static int check_array(struct js *c, const struct jnode *n, json_t *inst, const 
 
 /* ---- combinators ---- */
 
+/* check(c, x, inst, ptr, 0, 0) for an `if` schema x: for a discriminator, the same answer
+ * from the member itself (properties and required ignore a non-object; an absent member
+ * passes unless required; then the member's const or enum; the depth limits as check()
+ * would meet them, on x and then on the member's schema). */
+static int cond_holds(struct js *c, const struct jnode *x, json_t *inst, const struct jptr *ptr)
+{
+    if (!x->disc)
+        return check(c, x, inst, ptr, 0, 0);
+    if (c->depth >= JS_MAX_DEPTH)
+        return 0;
+    if (!json_is_object(inst))
+        return 1;
+    const struct jprop *p = &x->props[0];
+    const json_t *v = json_object_getn(inst, p->key, p->len);
+    if (v == NULL)
+        return x->n_req == 0;
+    if (c->depth + 1 >= JS_MAX_DEPTH)
+        return 0;
+    const struct jnode *m = p->sub;
+    if (m->konst != NULL)
+        return json_same(m->konst, v);
+    for (size_t i = 0; i < m->n_enum; i++) {
+        if (json_same(m->enum_v[i], v))
+            return 1;
+    }
+    return 0;
+}
+
 static int check_combinators(struct js *c, const struct jnode *n, json_t *inst,
                              const struct jptr *ptr, int collect, int fill)
 {
@@ -889,7 +947,7 @@ static int check_combinators(struct js *c, const struct jnode *n, json_t *inst,
         report(c, collect, ptr, "is not allowed");
     }
     if (n->if_ != NULL) {
-        const struct jnode *branch = check(c, n->if_, inst, ptr, 0, 0) ? n->then_ : n->else_;
+        const struct jnode *branch = cond_holds(c, n->if_, inst, ptr) ? n->then_ : n->else_;
         if (branch != NULL && !check(c, branch, inst, ptr, collect, fill))
             ok = 0;
     }
