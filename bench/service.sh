@@ -9,7 +9,8 @@
 # /proc, which a loaded machine changes much less than the rate) and the submissions per
 # write transaction (one fsync each, from /metrics). Then the medians per build. wrk from
 # Debian (config/packages/bench.txt). Prints; never fails on speed. The instructions per
-# submission, which the machine's load does not change: bench/service_profile.sh.
+# submission, which the machine's load does not change: bench/service_profile.sh; the system
+# calls per submission: bench/service_syscalls.sh.
 #   sh bench/service.sh                          # this tree's build
 #   sh bench/service.sh ../base/build build      # A/B, side by side in the same run
 set -u
