@@ -6,7 +6,10 @@
  * group commit of n pages made 2n system calls before its fsync. This VFS (the default one
  * otherwise) gathers the consecutive writes to a WAL file and writes them out in one call
  * before anything else is done with that file: before the sync of every COMMIT, so what the
- * fsync makes durable is unchanged, and before any read, so SQLite reads what it wrote. */
+ * fsync makes durable is unchanged, and before any read, so SQLite reads what it wrote.
+ * It relies on that sync: a connection opened through it must run with synchronous=FULL (or
+ * EXTRA), as the job store's writer does. With NORMAL a WAL commit is not synced, and readers
+ * on other connections could be told of frames still in the buffer. */
 #ifndef SRV_WALBUF_H
 #define SRV_WALBUF_H
 
