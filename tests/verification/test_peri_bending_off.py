@@ -8,7 +8,10 @@ apart (fracture) run three ways: the material without the key, with "bending": f
     path: no pairs, no loop; round-off cannot differ), and so are energies and steps;
   * neither plan lists a bending term or array, and their bytes are equal;
   * with bending the plan gains exactly the term "bending" and the arrays bending_partner and
-    bending_far (4 bytes per directed bond each), and the drum deflects less (it is stiffer)."""
+    bending_far (4 bytes per directed bond each), and the drum deflects less (it is stiffer);
+    the one other array that changes is external_force_and_step, by 3 doubles a node: without
+    bending the bond kernel makes the drum's pressure force, with it the pressure has its own
+    pass, which keeps the nodes' pressure forces (3 doubles each) apart from the bonds'."""
 import copy, os, sys, tempfile
 import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -60,11 +63,17 @@ with tempfile.TemporaryDirectory() as tmp:
             p2 = r2["plan"]
             extra = sorted(set(p2["arrays"]) - set(p0["arrays"]))
             nb = r2["bonds"]["directed"]
+            changed = sorted(k for k in p0["arrays"] if p2["arrays"][k] != p0["arrays"][k])
+            ext = "external_force_and_step"
+            grown = p2["arrays"][ext] - p0["arrays"][ext]
             check("drum with bending: its term and arrays only",
                   sorted(set(p2["terms"]) - set(p0["terms"])) == ["bending"] and
                   extra == ["bending_far", "bending_partner"] and
-                  p2["bytes"] - p0["bytes"] == 8 * nb,
-                  "extra %s, +%d bytes for %d bonds" % (extra, p2["bytes"] - p0["bytes"], nb))
+                  p2["arrays"]["bending_far"] + p2["arrays"]["bending_partner"] == 8 * nb and
+                  changed in ([], [ext]) and grown in (0, 24 * r2["nodes"]) and
+                  p2["bytes"] - p0["bytes"] == 8 * nb + grown,
+                  "extra %s, +%d bytes for %d bonds, %s +%d bytes for %d nodes"
+                  % (extra, p2["bytes"] - p0["bytes"], nb, ext, grown, r2["nodes"]))
             c = np.argmin(np.hypot(X0[:, 0], X0[:, 1]))
             check("drum with bending is stiffer", 0 < u2[c, 2] < u0[c, 2],
                   "centre w %.4g m -> %.4g m" % (u0[c, 2], u2[c, 2]))
