@@ -27,9 +27,12 @@ leaving each notch tip at about 70 degrees to the notch, away from the struck pa
    edge.
 6. At the issue's 16.5 m/s (the edge velocity of the finite-element literature) the crack in this
    model starts at the same angle but stops after about 11 mm (docs/examples.md and
-   docs/dev/kalthoff.md say why): the example at 16.5 m/s, 0.5 mm spacing, 60 us (the crack has
-   stopped by 48 us): a crack leaves each notch tip, and its angle over its length l is
-   70 deg +- atan(2 dx / l), as in 4 (measured 68.5 deg over 9.1 mm, +- 6.3 deg).
+   docs/dev/kalthoff.md say why): the example config/examples/kalthoff_winkler_16.json as
+   shipped (the same plate at 16.5 m/s, 0.5 mm spacing, 50 us: the crack has stopped by 44 us)
+   is the same plate as kalthoff_winkler.json but for the velocity, the spacing and the times; a
+   crack leaves each notch tip, and its angle over its fitted length l is 70 deg +- atan(2 dx / l),
+   as in 4 (measured 68.5 deg over 9.1 mm, +- 6.3 deg; at 1 mm spacing the fit has 8 nodes over
+   5.3 mm, 58.8 +- 20.6 deg, which resolves nothing, hence 0.5 mm).
 
 tests/verification/kalthoff_study.py runs the variants of docs/dev/kalthoff.md with the
 measures defined here (crack_length, crack_path).
@@ -53,6 +56,7 @@ from peri_common import check, fails, solve, solver_path  # noqa: E402
 
 TOP = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 EXAMPLE = os.path.join(TOP, "config", "examples", "kalthoff_winkler.json")
+EXAMPLE_16 = os.path.join(TOP, "config", "examples", "kalthoff_winkler_16.json")
 EXPERIMENT_DEG = 70.0
 
 
@@ -137,14 +141,22 @@ def check_angles(label, X, D, dx):
               (ang, 1e3 * length, int(m.sum()), EXPERIMENT_DEG, tol))
 
 
-def check_slow(spec):
-    """The example at 16.5 m/s on a 0.5 mm lattice for 60 us: the crack's starting angle."""
-    s = json.loads(json.dumps(spec))
-    dx = 0.0005
-    s["geometry"]["spacing"] = dx
-    s["boundary"][0]["value"] = [16.5, 0, 0]
-    s["solver"]["end_time"] = 6.0e-5
-    s["output"]["frames"] = 2
+def check_16(spec):
+    """The example kalthoff_winkler_16.json as shipped: the plate of `spec` at 16.5 m/s on a
+    0.5 mm lattice; the crack's starting angle."""
+    with open(EXAMPLE_16) as f:
+        s = json.load(f)
+    dx = s["geometry"]["spacing"]
+    differ = [k for k in ("model", "material") if s[k] != spec[k]]
+    if dict(s["geometry"], spacing=None) != dict(spec["geometry"], spacing=None):
+        differ.append("geometry (other than its spacing)")
+    if len(s["boundary"]) != 1 or dict(s["boundary"][0], value=None) != \
+            dict(spec["boundary"][0], value=None):
+        differ.append("boundary (other than its velocity)")
+    v = s["boundary"][0]["value"]
+    check("16.5 m/s: the example is kalthoff_winkler.json's plate struck at 16.5 m/s",
+          not differ and v == [16.5, 0, 0], "velocity %s, spacing %g m; differs in: %s" %
+          (v, dx, ", ".join(differ) or "nothing else"))
     with tempfile.TemporaryDirectory() as tmp:
         with solve(s, tmp, "slow").h5() as h5:
             X = h5["/mesh/reference"][...]
@@ -188,7 +200,7 @@ def main():
           (upper.sum(), lower.sum(), gap))
     check_angles("", X, D, dx)
     check_edges(X, D, dx, H)
-    check_slow(spec)
+    check_16(spec)
     return 1 if fails else 0
 
 
