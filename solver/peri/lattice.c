@@ -944,15 +944,9 @@ cleanup:
 }
 
 /* The node mask of condition b, for vl_cond_resolve's questions (asked b by b, i in order). */
-struct edge_ctx {
-    const struct vl_peri_plan *p;
-    uint8_t *mask;
-    int b; /* the condition mask holds, -1 none */
-};
-
-static int on_edge(void *ctx, const struct vl_scene *s, int b, size_t i)
+int vl_peri_cond_on_edge(void *ctx, const struct vl_scene *s, int b, size_t i)
 {
-    struct edge_ctx *c = ctx;
+    struct vl_peri_edge_masks *c = ctx;
     if (c->b != b) {
         const struct vl_bc *bc = &s->bcs[b];
         memset(c->mask, 0, c->p->n);
@@ -978,8 +972,8 @@ static int plan_partial(struct vl_peri_plan *p, const struct vl_scene *s, uint8_
     }
     struct vl_problems probs;
     vl_problems_init(&probs);
-    struct edge_ctx c = {p, mask, -1};
-    vl_cond_resolve(s, p->X, p->n, on_edge, &c, comp, &probs);
+    struct vl_peri_edge_masks c = {p, mask, -1};
+    vl_cond_resolve(s, p->X, p->n, vl_peri_cond_on_edge, &c, comp, &probs);
     for (size_t i = 0; i < p->n; i++) {
         int8_t last = -1;
         for (int k = 0; k < 3; k++) {

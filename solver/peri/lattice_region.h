@@ -49,4 +49,14 @@ double vl_peri_lattice_nearest(void *ctx, const double P[2], double tol, double 
 /* Smooth out-of-plane shape of an initial perturbation: 1 far inside, 0 on the boundary. */
 double vl_peri_region_bump(const struct vl_peri_plan *p, double x, double y);
 
+/* Condition b's node mask for vl_cond_resolve (velum/conditions.h), built when b changes (asked
+ * b by b): the run's edge or segment band of depth bc->depth. ctx is a struct vl_peri_edge_masks
+ * whose mask holds p->n bytes and whose b starts at -1. */
+struct vl_peri_edge_masks {
+    const struct vl_peri_plan *p;
+    uint8_t *mask;
+    int b; /* the condition mask holds, -1 none */
+};
+int vl_peri_cond_on_edge(void *ctx, const struct vl_scene *s, int b, size_t i);
+
 #endif

@@ -193,28 +193,6 @@ static double *band_nodes(struct band *B, size_t *n)
     return X;
 }
 
-/* The run's masks of condition b on the listed nodes (lattice.c's on_edge). */
-struct band_masks {
-    const struct vl_peri_plan *p;
-    uint8_t *mask;
-    int b;
-};
-
-static int band_on_edge(void *ctx, const struct vl_scene *s, int b, size_t i)
-{
-    struct band_masks *c = ctx;
-    if (c->b != b) {
-        const struct vl_bc *bc = &s->bcs[b];
-        memset(c->mask, 0, c->p->n);
-        if (vl_peri_region_on(c->p))
-            vl_peri_region_mask(c->p, bc->segment, bc->depth, c->mask);
-        else
-            vl_peri_edge_mask(c->p, bc->edge, bc->depth, c->mask);
-        c->b = b;
-    }
-    return c->mask[i];
-}
-
 /* A plan holding only what the masks read: the shape, its sizes, the spacing, the nodes. */
 static void band_plan(const struct vl_geometry *g, double *X, size_t n, struct vl_peri_plan *p)
 {
@@ -254,8 +232,8 @@ void vl_peri_validate_large_conditions(const struct vl_scene *s, struct vl_probl
         probs->oom = 1;
     } else if (!B.over) { /* over: too many cells to list; left to the run */
         band_plan(g, X, n, p);
-        struct band_masks c = {p, mask, -1};
-        vl_cond_resolve(s, X, n, band_on_edge, &c, comp, probs);
+        struct vl_peri_edge_masks c = {p, mask, -1}; /* the run's masks, on the listed nodes */
+        vl_cond_resolve(s, X, n, vl_peri_cond_on_edge, &c, comp, probs);
     }
     free(B.ij);
     free(X);
