@@ -25,34 +25,7 @@ TICK=$(getconf CLK_TCK)
 
 # Stops the daemon of this run (SIGTERM, then SIGKILL) and the workers it started, by pid: they
 # run in their own process groups, whose ids the database records.
-stop_daemon() {
-    [ -n "$DPID" ] || return 0
-    kill -TERM "$DPID" 2>/dev/null
-    i=0
-    while kill -0 "$DPID" 2>/dev/null && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
-    kill -9 "$DPID" 2>/dev/null
-    wait "$DPID" 2>/dev/null
-    for p in $(cat "$T/workers" 2>/dev/null); do
-        kill -9 -- "-$p" 2>/dev/null
-        kill -9 "$p" 2>/dev/null
-    done
-    rm -f "$T/workers"
-    DPID=""
-}
-cleanup() {
-    stop_daemon
-    rm -rf "$T"
-}
-trap cleanup EXIT
-trap 'exit 1' INT TERM
-
-cat > "$T/post.lua" <<LUA
-local f = io.open("tests/api/specs/quick.json", "r")
-wrk.body = f:read("*a")
-f:close()
-wrk.method = "POST"
-wrk.headers["Content-Type"] = "application/json"
-LUA
+. bench/service_common.sh  # stop_daemon, cleanup and its traps, $T/post.lua
 
 cpu_ticks() { # utime + stime of a process, in clock ticks
     sed 's/^.*) //' "/proc/$1/stat" | awk '{print $12 + $13}'

@@ -27,34 +27,7 @@ KINDS="epoll_ctl epoll_wait write read recvfrom sendmsg sendto pwrite64 pread64 
 EV="task-clock,raw_syscalls:sys_enter"
 for k in $KINDS; do EV="$EV,syscalls:sys_enter_$k"; done
 
-stop_daemon() {
-    [ -n "$DPID" ] || return 0
-    kill -TERM "$DPID" 2>/dev/null
-    i=0
-    while kill -0 "$DPID" 2>/dev/null && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
-    kill -9 "$DPID" 2>/dev/null
-    wait "$DPID" 2>/dev/null
-    for p in $(cat "$T/workers" 2>/dev/null); do
-        kill -9 -- "-$p" 2>/dev/null
-        kill -9 "$p" 2>/dev/null
-    done
-    rm -f "$T/workers"
-    DPID=""
-}
-cleanup() {
-    stop_daemon
-    rm -rf "$T"
-}
-trap cleanup EXIT
-trap 'exit 1' INT TERM
-
-cat >"$T/post.lua" <<LUA
-local f = io.open("tests/api/specs/quick.json", "r")
-wrk.body = f:read("*a")
-f:close()
-wrk.method = "POST"
-wrk.headers["Content-Type"] = "application/json"
-LUA
+. bench/service_common.sh  # stop_daemon, cleanup and its traps, $T/post.lua
 
 jobs_count() { sqlite3 "$1/velum.db" "SELECT count(*) FROM jobs" 2>/dev/null; }
 
