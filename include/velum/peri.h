@@ -195,6 +195,14 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
                      struct vl_error *err);
 void vl_peri_plan_free(struct vl_peri_plan *p); /* NULL allowed */
 
+/* The chunks [first, *end) of VL_PERI_CHUNK nodes (first returned) that the calling thread of
+ * the current parallel region works on: one contiguous run per thread, the runs in thread order, split where the
+ * directed bonds before a chunk come nearest an equal share per thread (the bond loop is most of
+ * a chunk's work). Every chunk loop of a step uses it, so each thread finds the y and f of its
+ * chunks in its own cache; results never depend on it (sums are per chunk, in chunk order).
+ * Outside a parallel region (or without OpenMP): every chunk. */
+size_t vl_peri_thread_chunks(const struct vl_peri_plan *p, size_t *end);
+
 /* Nodes of an edge: a node belongs to `edge` when its distance to that edge of the reference
  * shape is below max(depth, spacing). Sets mask[i] = 1 for those nodes (mask: n bytes, not
  * cleared first) and returns how many it set. */

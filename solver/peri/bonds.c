@@ -829,16 +829,17 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
     const double *restrict y = st->y;
 #pragma omp parallel num_threads(p->threads)
     {
+        size_t c1, c0 = vl_peri_thread_chunks(p, &c1); /* the same chunks as the drift's */
         if (copy) {
-#pragma omp for schedule(static)
-            for (size_t i = 0; i < n; i++) {
+            const size_t i1 = c1 * VL_PERI_CHUNK < n ? c1 * VL_PERI_CHUNK : n;
+            for (size_t i = c0 * VL_PERI_CHUNK; i < i1; i++) {
                 X[i] = y[3 * i];
                 Y[i] = y[3 * i + 1];
                 Z[i] = y[3 * i + 2];
             }
+#pragma omp barrier /* the chunks read their neighbours' positions */
         }
-#pragma omp for schedule(static)
-        for (size_t c = 0; c < nch; c++) {
+        for (size_t c = c0; c < c1; c++) {
             size_t lo = c * VL_PERI_CHUNK;
             size_t hi = lo + VL_PERI_CHUNK < n ? lo + VL_PERI_CHUNK : n;
             part[c] = fn(p, st, &cf, lo, hi, &part[nch + c]);
@@ -1024,8 +1025,8 @@ static double generic_chunks(const struct vl_peri_plan *p, struct vl_peri_state 
     const size_t n = p->n;
     const size_t nch = (n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK;
     double *part = st->work + 3 * n;
-#pragma omp parallel for schedule(static) num_threads(p->threads)
-    for (size_t c = 0; c < nch; c++) {
+#pragma omp parallel num_threads(p->threads) /* each thread its chunks */
+    for (size_t ce, c = vl_peri_thread_chunks(p, &ce); c < ce; c++) {
         const size_t hi = (c + 1) * VL_PERI_CHUNK < n ? (c + 1) * VL_PERI_CHUNK : n;
         double sum = 0.0, es = 0.0;
         for (size_t i = c * VL_PERI_CHUNK; i < hi; i++) {

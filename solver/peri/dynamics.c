@@ -301,8 +301,8 @@ static void add_contact(const struct vl_peri_plan *p, struct vl_peri_state *st)
     const size_t n = p->n;
     const size_t nch = n_chunks(n);
     double *hits = st->work + 3 * n;
-#pragma omp parallel for schedule(static) num_threads(p->threads)
-    for (size_t ch = 0; ch < nch; ch++) {
+#pragma omp parallel num_threads(p->threads) /* each thread its chunks */
+    for (size_t e, ch = vl_peri_thread_chunks(p, &e); ch < e; ch++) {
         const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
         size_t m = 0;
         for (size_t i = ch * VL_PERI_CHUNK; i < hi; i++) {
@@ -497,7 +497,6 @@ static void ext_parts(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
                       double *part)
 {
     const size_t n = p->n;
-    const size_t nch = n_chunks(n);
     const double *fe = x->fe;
     /* wlanes: dy = dt v (the drift's d = dt vc, and v = vc); else the kept dy, scaled by 1 */
     const double *dy = x->wlanes  ? x->st.v
@@ -505,8 +504,8 @@ static void ext_parts(const struct vl_peri_plan *p, struct vl_peri_state_ext *x,
                        : x->fe != NULL ? x->fe + 3 * n
                                        : NULL;
     const double s = x->wlanes ? dt : 1.0;
-#pragma omp parallel for schedule(static) num_threads(p->threads)
-    for (size_t c = 0; c < nch; c++) {
+#pragma omp parallel num_threads(p->threads) /* each thread its chunks */
+    for (size_t e, c = vl_peri_thread_chunks(p, &e); c < e; c++) {
         double sc = 0.0;
         if (fe != NULL) {
             size_t hi = (c + 1) * VL_PERI_CHUNK < n ? (c + 1) * VL_PERI_CHUNK : n;
@@ -1131,8 +1130,8 @@ static int step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st,
         for (int c = 0; c < 3; c++)
             st->imp_v[c] += 0.5 * pend * st->imp_f[c] / p->imp.mass;
     }
-#pragma omp parallel for schedule(static) num_threads(p->threads)
-    for (size_t ch = 0; ch < nch; ch++) {
+#pragma omp parallel num_threads(p->threads) /* each thread its chunks */
+    for (size_t e, ch = vl_peri_thread_chunks(p, &e); ch < e; ch++) {
         const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
         part[ch] = drift(p, st, dt, t_new, h0, pend, ch * VL_PERI_CHUNK, hi, dy, soa,
                          &part[nch + ch]);
@@ -1195,8 +1194,8 @@ void vl_peri_sync(const struct vl_peri_plan *p, struct vl_peri_state *st)
         x->w_step += 0.5 * sum_chunks(part, nch);
     }
     work_done(st);
-#pragma omp parallel for schedule(static) num_threads(p->threads)
-    for (size_t ch = 0; ch < nch; ch++) {
+#pragma omp parallel num_threads(p->threads) /* each thread its chunks */
+    for (size_t e, ch = vl_peri_thread_chunks(p, &e); ch < e; ch++) {
         const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
         part[nch + ch] = kick(p, st, dt, h0, ch * VL_PERI_CHUNK, hi);
     }
@@ -1219,8 +1218,8 @@ double vl_peri_kinetic_energy(const struct vl_peri_plan *p, const struct vl_peri
     const size_t n = p->n;
     const size_t nch = n_chunks(n);
     double *part = st->work + 3 * n; /* scratch, not state */
-#pragma omp parallel for schedule(static) num_threads(p->threads)
-    for (size_t ch = 0; ch < nch; ch++) {
+#pragma omp parallel num_threads(p->threads) /* each thread its chunks */
+    for (size_t e, ch = vl_peri_thread_chunks(p, &e); ch < e; ch++) {
         const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
         part[ch] = ke_range(p, st->v, ch * VL_PERI_CHUNK, hi);
     }

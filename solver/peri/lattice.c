@@ -17,6 +17,9 @@
 #include "velum/sheet.h"
 
 #include <math.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <stdlib.h>
 #include <string.h>
 
@@ -1076,6 +1079,45 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
 cleanup:
     vl_peri_plan_free(p);
     return rc;
+}
+
+/* The first chunk of thread t of nt: the chunk boundary whose bonds before it come nearest
+ * t / nt of all (ties to the lower), by bisection over the monotone offsets. */
+static size_t split_at(const struct vl_peri_plan *p, size_t t, size_t nt)
+{
+    const size_t n = p->n, nch = (n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK;
+    if (t == 0 || nch == 0)
+        return 0;
+    if (t >= nt)
+        return nch;
+    const double target = (double)p->off[n] * (double)t / (double)nt;
+    size_t lo = 0, hi = nch; /* off at chunk lo < target <= off at chunk hi */
+    while (hi - lo > 1) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if ((double)p->off[mid * VL_PERI_CHUNK] < target)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    const double below = target - (double)p->off[lo * VL_PERI_CHUNK];
+    const double above = (hi < nch ? (double)p->off[hi * VL_PERI_CHUNK] : (double)p->off[n]) - target;
+    return above < below ? hi : lo;
+}
+
+size_t vl_peri_thread_chunks(const struct vl_peri_plan *p, size_t *end)
+{
+    size_t t = 0, nt = 1;
+#ifdef _OPENMP
+    t = (size_t)omp_get_thread_num();
+    nt = (size_t)omp_get_num_threads();
+#endif
+    if (p->off[p->n] == 0) { /* no bonds: whole chunks in equal numbers */
+        const size_t nch = (p->n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK;
+        *end = nch * (t + 1) / nt;
+        return nch * t / nt;
+    }
+    *end = split_at(p, t + 1, nt);
+    return split_at(p, t, nt);
 }
 
 void vl_peri_plan_free(struct vl_peri_plan *p)
