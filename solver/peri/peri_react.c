@@ -11,7 +11,8 @@
  * node's least-squares deformation gradient (as the force pass makes it), the impactor's contact
  * force from the sphere's. So the balance R + F + drag - dP/dt = F - sum f_i checks that the bond,
  * bending and contact forces are internal (sum to zero) and that the loads put on the nodes
- * what they total. Costs O(n) per row; rows are made at history samples and frames only. */
+ * what they total. Costs O(n) per row (the free nodes' sum on the run's threads); rows are made at
+ * history samples and frames only. */
 
 #include "peri_react.h"
 #include "pressure.h"
@@ -49,6 +50,9 @@ int vl_peri_react_init(struct vl_peri_react *pr, const struct vl_scene *s,
         }
     }
     VL_CHECK(vl_react_ready(pr->r, err));
+    pr->part = vl_calloc(6 * ((p->n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK) + 1, sizeof *pr->part);
+    if (pr->part == NULL)
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the reaction sums");
     double mass = 0.0;
     for (size_t i = 0; i < p->n; i++)
         mass += p->mass[i];
@@ -71,6 +75,8 @@ void vl_peri_react_free(struct vl_peri_react *pr)
 {
     vl_react_free(pr->r);
     pr->r = NULL;
+    free(pr->part);
+    pr->part = NULL;
 }
 
 /* The resultant of the follower pressure pr on the sheet: sum over nodes of
@@ -170,37 +176,59 @@ static void load_totals(const struct vl_peri_react *pr, const struct vl_scene *s
     }
 }
 
-/* The free nodes' m a: the sums over them of f + body (the body force the steps add to f) and
- * of the damping force -zeta m v, in node order, a component a prescribed one skipped. Undamped,
- * each drag term is 0 x v = +-0 (v is finite at a row: the run's divergence check comes first),
- * and the drag stays +0: then only the force sums are made, one add chain per component. */
-static void free_rates(const struct vl_peri_plan *p, const struct vl_peri_state *st,
-                       const double body[3], double rate[3], double drag[3])
+/* The free nodes' m a over the chunk [lo, hi): the sums over them of f + body (the body force
+ * the steps add to f) to o[0..2] and of the damping force -zeta m v to o[3..5], in node order, a
+ * component a prescribed one skipped. Undamped, each drag term is 0 x v = +-0 (v is finite at a
+ * row: the run's divergence check comes first), and the drag stays +0: then only the force sums
+ * are made, one add chain per component. */
+static void free_chunk(const struct vl_peri_plan *p, const struct vl_peri_state *st,
+                       const double body[3], size_t lo, size_t hi, double o[6])
 {
     const double *f = st->f;
+    o[0] = o[1] = o[2] = o[3] = o[4] = o[5] = 0.0;
     if (p->damping == 0.0 && p->bc_c == NULL) {
-        double r0 = rate[0], r1 = rate[1], r2 = rate[2];
-        for (size_t i = 0; i < p->n; i++) {
+        double r0 = 0.0, r1 = 0.0, r2 = 0.0;
+        for (size_t i = lo; i < hi; i++) {
             if (p->n_bcs > 0 && p->bc_of[i] >= 0)
-                continue; /* a held node: below */
+                continue; /* a held node: vl_peri_react_eval */
             r0 += f[3 * i] + body[0];
             r1 += f[3 * i + 1] + body[1];
             r2 += f[3 * i + 2] + body[2];
         }
-        rate[0] = r0;
-        rate[1] = r1;
-        rate[2] = r2;
+        o[0] = r0;
+        o[1] = r1;
+        o[2] = r2;
         return;
     }
-    for (size_t i = 0; i < p->n; i++) {
+    for (size_t i = lo; i < hi; i++) {
         const int held = p->n_bcs > 0 && p->bc_of[i] >= 0;
         if (held && p->bc_c == NULL)
             continue;
         for (int c = 0; c < 3; c++) {
             if (held && p->bc_c[3 * i + (size_t)c] >= 0)
                 continue; /* a prescribed component of a partly held node: below */
-            rate[c] += f[3 * i + (size_t)c] + body[c];
-            drag[c] -= p->damping * p->mass[i] * st->v[3 * i + (size_t)c];
+            o[c] += f[3 * i + (size_t)c] + body[c];
+            o[3 + c] -= p->damping * p->mass[i] * st->v[3 * i + (size_t)c];
+        }
+    }
+}
+
+/* The free nodes' m a (rate) and damping force (drag): per chunk of VL_PERI_CHUNK nodes, each
+ * thread over the chunks the step gave it (their f is in its cache), then the chunks' sums in
+ * chunk order: the same bits for any number of threads. */
+static void free_rates(const struct vl_peri_plan *p, const struct vl_peri_state *st,
+                       const double body[3], double *part, double rate[3], double drag[3])
+{
+    const size_t n = p->n, nch = (n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK;
+#pragma omp parallel num_threads(p->threads) /* each thread its chunks */
+    for (size_t e, c = vl_peri_thread_chunks(p, &e); c < e; c++) {
+        const size_t hi = (c + 1) * VL_PERI_CHUNK < n ? (c + 1) * VL_PERI_CHUNK : n;
+        free_chunk(p, st, body, c * VL_PERI_CHUNK, hi, part + 6 * c);
+    }
+    for (size_t c = 0; c < nch; c++) {
+        for (int d = 0; d < 3; d++) {
+            rate[d] += part[6 * c + (size_t)d];
+            drag[d] += part[6 * c + 3 + (size_t)d];
         }
     }
 }
@@ -216,7 +244,7 @@ void vl_peri_react_eval(struct vl_peri_react *pr, const struct vl_scene *s,
     (void)vl_react_held(pr->r, &nodes, &force, &first);
     double rate[3] = {0.0, 0.0, 0.0}, drag[3] = {0.0, 0.0, 0.0}, body[3];
     vl_peri_body_force(st, body); /* gravity fused as a body force is not in st->f */
-    free_rates(p, st, body, rate, drag);
+    free_rates(p, st, body, pr->part, rate, drag);
     for (int b = 0; b < p->n_bcs; b++) {
         for (size_t k = first[b]; k < first[b + 1]; k++) {
             const size_t i = (size_t)nodes[k];

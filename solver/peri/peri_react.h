@@ -14,6 +14,8 @@ struct vl_peri_react {
     double load_full[VL_MAX_LOADS][3];  /* traction and gravity totals at full load */
     double rate[3];                     /* the last row's rate of momentum (N) */
     double drag[3];                     /* ... and the damping force -zeta sum m v (N) */
+    double *part;                       /* scratch: 6 per chunk of VL_PERI_CHUNK nodes, its
+                                           free nodes' force and drag sums */
 };
 
 /* Sets up pr for plan p of scene s (pr->r stays NULL without boundaries and loads). */

@@ -12,7 +12,8 @@
  * - Threads: the same scene with 1 and 2 threads gives bitwise the same positions, velocities,
  *   energies and bond history (fracture and viscoelastic bonds included): each node's force is
  *   computed by one thread from its own bonds, and every sum over nodes is made per fixed chunk
- *   of VL_PERI_CHUNK nodes and added in chunk order.
+ *   of VL_PERI_CHUNK nodes and added in chunk order; so are the reaction rows (each held node's
+ *   support force, the rate of momentum and the drag) of scenes with held edges and loads.
  * - Stored energy made in the step: vl_peri_step_deferred_energy's value is bitwise the one
  *   vl_peri_strain_energy computes after the step (summed in the force pass for every law, also
  *   where bonds break during it), and its steps are bitwise vl_peri_step_deferred's; the deferred
@@ -28,6 +29,7 @@
 
 #include "velum/peri.h"
 #include "peri_fixture.h"
+#include "../../solver/peri/peri_react.h"
 
 static struct vl_scene *scene_plate(double W, double dx, double m)
 {
@@ -122,6 +124,34 @@ static void run_threads(struct vl_scene *s, int threads, int steps, struct vl_pe
               (*sp)->dissipated;
 }
 
+/* Whether the reaction rows of two runs of s (1 and 2 threads) at their last step are bitwise
+ * equal: every held node's support force, the rate of momentum and the drag. */
+static int same_reactions(struct vl_scene *s, const struct vl_peri_plan *p1,
+                          const struct vl_peri_state *s1, const struct vl_peri_plan *p2,
+                          const struct vl_peri_state *s2)
+{
+    struct vl_peri_react r1, r2;
+    struct vl_error err = {0};
+    EXPECT(vl_peri_react_init(&r1, s, p1, 0, &err) == VL_OK);
+    EXPECT(vl_peri_react_init(&r2, s, p2, 0, &err) == VL_OK);
+    EXPECT(r1.r != NULL && r2.r != NULL);
+    vl_peri_react_eval(&r1, s, p1, s1, 200);
+    vl_peri_react_eval(&r2, s, p2, s2, 200);
+    const int32_t *n1, *n2;
+    double *f1, *f2;
+    const size_t *b1, *b2;
+    size_t held = vl_react_held(r1.r, &n1, &f1, &b1);
+    int same = held == vl_react_held(r2.r, &n2, &f2, &b2) &&
+               memcmp(f1, f2, 3 * held * sizeof *f1) == 0 &&
+               memcmp(r1.rate, r2.rate, sizeof r1.rate) == 0 &&
+               memcmp(r1.drag, r2.drag, sizeof r1.drag) == 0;
+    printf("  reactions: %zu held nodes, rate of momentum (%.6g, %.6g, %.6g) N, 1 and 2 threads "
+           "%s\n", held, r1.rate[0], r1.rate[1], r1.rate[2], same ? "bitwise equal" : "DIFFER");
+    vl_peri_react_free(&r1);
+    vl_peri_react_free(&r2);
+    return same;
+}
+
 static void check_threads(struct vl_scene *s, const char *what)
 {
     struct vl_peri_plan *p1 = NULL, *p2 = NULL;
@@ -145,6 +175,8 @@ static void check_threads(struct vl_scene *s, const char *what)
             memcmp(s1->imp_v, s2->imp_v, sizeof s1->imp_v) == 0 &&
             memcmp(s1->imp_f, s2->imp_f, sizeof s1->imp_f) == 0 &&
             s1->contact_energy == s2->contact_energy;
+    if (s->n_bcs > 0 || s->n_loads > 0)
+        same &= same_reactions(s, p1, s1, p2, s2);
     printf("  %s: 1 and 2 threads %s (broken fraction %.3f, contact energy %.3g J)\n", what,
            same ? "bitwise equal" : "DIFFER", vl_peri_broken_fraction(p1, s1),
            s1->contact_energy);
@@ -239,6 +271,25 @@ TEST(threads_give_the_same_result)
     g->type = VL_LOAD_GRAVITY;
     g->vec[2] = -9.81;
     check_threads(s, "elastic+impactor+gravity");
+    free(s);
+    /* reaction rows, whose free-node sums run on both threads: a fixed left edge under gravity
+     * (whole nodes held), then the left edge held in x and y only and the right edge pulled (a
+     * prescribed component beside a free one); the edges cross both chunks */
+    s = scene_plate(0.02, 0.0005, 3.015);
+    s->n_bcs = 1;
+    s->bcs[0].edge = VL_EDGE_LEFT;
+    s->bcs[0].type = VL_BC_FIXED;
+    g = &s->loads[s->n_loads++];
+    g->type = VL_LOAD_GRAVITY;
+    g->vec[2] = -9.81;
+    check_threads(s, "elastic, fixed edge, gravity");
+    s->n_loads = 0;
+    s->n_bcs = 2;
+    s->bcs[0].components = 3u;
+    s->bcs[1].edge = VL_EDGE_RIGHT;
+    s->bcs[1].type = VL_BC_VELOCITY;
+    s->bcs[1].value[0] = 2.0;
+    check_threads(s, "elastic, edge held in x and y, pulled edge");
     free(s);
 }
 
