@@ -1099,8 +1099,9 @@ static size_t split_at(const struct vl_peri_plan *p, size_t t, size_t nt)
         else
             hi = mid;
     }
+    const size_t at_hi = hi < nch ? p->off[hi * VL_PERI_CHUNK] : p->off[n];
     const double below = target - (double)p->off[lo * VL_PERI_CHUNK];
-    const double above = (hi < nch ? (double)p->off[hi * VL_PERI_CHUNK] : (double)p->off[n]) - target;
+    const double above = (double)at_hi - target;
     return above < below ? hi : lo;
 }
 
