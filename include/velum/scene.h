@@ -199,6 +199,7 @@ struct vl_solver {
     double timeout; /* 0 = none */
     int sequencing; /* membrane: grid sequencing of the first load step (default 1) */
     int directional_masses; /* membrane: normal/tangent fictitious masses (default 1) */
+    int nonlinear_cg; /* membrane: method "nonlinear_cg" (default 0: dynamic relaxation) */
     double damping_rate; /* peridynamic: mass-proportional damping zeta, 1/s (default 0) */
     double checkpoint_interval; /* seconds of wall time between checkpoints; 0 = none */
 };

@@ -8,6 +8,7 @@
 #include "velum/common.h"
 
 #include "mem_internal.h"
+#include "mem_ncg.h"
 
 /* a = M^-1 r at node i (tangent part over m, normal part over m_n). */
 static inline void accel(const struct mem *M, size_t i, const double *r, double a[3])
@@ -381,5 +382,9 @@ enum dr_status mem_dr_loop(struct mem *M)
 enum dr_status mem_dr_solve(struct mem *M)
 {
     dr_begin(M);
+    if (mem_ncg_applies(M)) { /* solver.method "nonlinear_cg": DR finishes what it leaves */
+        mem_ncg_solve(M);
+        dr_begin(M);
+    }
     return mem_dr_loop(M);
 }

@@ -12,6 +12,8 @@
  *   mem_dr.c      one dynamic relaxation at a load factor
  *   mem_seq.c     grid sequencing and FAS corrections (the coarse levels)
  *   mem_krylov.c  the secant subspace step of a relaxation on a wrinkled sheet
+ *   mem_ncg.c     the nonlinear preconditioned CG relaxation (solver.method "nonlinear_cg"),
+ *                 with mem_lmg.c's line multigrid as its preconditioner
  *   mem_output.c  result.h5 frames, result.xdmf, preview.svg
  *   mem_report.c  report.json
  *   mem_ckpt.c    checkpoints and resume
@@ -152,6 +154,15 @@ struct mem_krylov {
     struct mem_krylov_at c;
 };
 
+/* What the nonlinear preconditioned CG relaxations of a level did (mem_ncg.c), summed over its
+ * relaxations: iterations, force evaluations (tangent assemblies included), assemblies, V-cycles,
+ * relaxations it finished and those it left to dynamic relaxation, and the CPU seconds of its
+ * force evaluations and of its preconditioner (assembly factorisations and V-cycles). */
+struct mem_ncg_stats {
+    long iterations, evaluations, assemblies, cycles, finished, handed_over;
+    double eval_cpu, prec_cpu;
+};
+
 /* Called at the top of every step of the fine level's relaxation (mem_dr_loop) while set: a
  * nonzero return stops the relaxation with DR_FAILED (the error is the hook's to keep). */
 typedef int (*mem_step_hook)(struct mem *M, void *ctx);
@@ -170,6 +181,7 @@ struct mem {
     struct mem_seq sq;
     struct dr_loop dr;
     struct mem_krylov kr;
+    struct mem_ncg_stats nc;
     json_t *arrays; /* what setup allocated, name -> bytes (report.plan.arrays) */
     /* a region's meshes (grid_mesh.c): the nested levels, shared by the chain's levels and
        owned by the fine one (lv_owned), and this level's place in them */

@@ -324,6 +324,7 @@ static void extract(struct vl_scene *s)
     s->solver.timeout = num(so, "timeout", 0);
     s->solver.checkpoint_interval = num(so, "checkpoint_interval", 120);
     s->solver.sequencing = !json_is_false(json_object_get(so, "sequencing"));
+    s->solver.nonlinear_cg = str(so, "method") && strcmp(str(so, "method"), "nonlinear_cg") == 0;
     s->solver.directional_masses = !(str(so, "masses") && strcmp(str(so, "masses"), "isotropic") == 0);
     s->solver.damping_rate = json_is_number(json_object_get(so, "damping")) ? num(so, "damping", 0) : 0;
 

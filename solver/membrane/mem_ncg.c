@@ -1,0 +1,501 @@
+/* SPDX-License-Identifier: MIT */
+/* membrane/mem_ncg.c: the nonlinear preconditioned conjugate gradient relaxation (mem_ncg.h).
+ *
+ * Dynamic relaxation on a wrinkled sheet needs a number of steps that grows with the grid: in
+ * the wrinkled zone the relaxed energy is stiff only along the tension, so modes that turn the
+ * tension fibres rigidly (u_theta = r g(theta) on a wrinkled annulus) are nearly free, and no
+ * diagonal mass and no coarse grid sees them (docs/dev/membrane-history.md). Lines along the
+ * fibres do: a multigrid cycle with block-line Gauss-Seidel smoothing along the structured
+ * grid's first index (the annulus' radius; on a rectangle along both indices) and Galerkin
+ * coarse levels (mem_lmg.c) preconditions the tangent in a bounded number of iterations.
+ *
+ * The tangent K = -dr/dx of the in-plane components is assembled once per relaxation at its
+ * start by one-sided differences of the residual: the nodes coloured (index modulo 3 along
+ * each axis, a cyclic colouring around a periodic one) so that no two of a colour lie in one
+ * node's 3 x 3 neighbourhood, one force evaluation per colour and component; then symmetrised
+ * (K is the Hessian of an energy; the differences are not exactly symmetric), prescribed
+ * components as identity rows. Each iteration takes the model's step along the search
+ * direction p, a0 = (p . r) / (p . K p), corrects it by the secant of the true residual there
+ * (a = a0 (p . r) / (p . r - p . r(x + a0 p))), and takes the Polak-Ribiere direction from the
+ * preconditioned residual: two force evaluations per iteration. On a sheet without in-plane
+ * supports the rigid in-plane motions are projected out of the preconditioned residual. */
+#include "mem_ncg.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mem_lmg.h"
+#include "velum/output.h"
+
+#define NCG_EPS 1e-9        /* the difference step, in units of the sheet's diameter */
+#define NCG_MAX_ITER 2000   /* iterations at most per relaxation */
+#define NCG_STALL_WINDOW 40 /* a stall: the residual not halved over this many iterations */
+#define NCG_MAX_COLOURS 5   /* around a periodic index */
+
+/* The structured grid's index map: node (a, b) of the multigrid's ordering (b na + a) is grid
+ * node id[b na + a]. */
+struct ncg {
+    struct mem *M;
+    int na, nb, per, free_sheet;
+    size_t n;
+    int32_t *id;
+    uint8_t *held; /* 2 n: a prescribed in-plane component */
+    int colour_a[3], *colour_b, n_colour_b;
+    double *A;                     /* 36 n: the tangent's stencil */
+    double *r, *z, *p, *q, *t, *x0; /* 2 n each (x0: 3 N) */
+    struct mem_lmg G;
+};
+
+int mem_ncg_applies(const struct mem *M)
+{
+    const struct vl_geometry *g = &M->s->geom;
+    if (!M->s->solver.nonlinear_cg || M->sq.ftau != NULL || M->lv != NULL || M->g.cell_arc != NULL ||
+        !(g->shape == VL_SHAPE_RECTANGLE || g->shape == VL_SHAPE_ANNULUS) || mem_pressure_now(M) != 0)
+        return 0;
+    if (g->shape == VL_SHAPE_ANNULUS && g->cells[1] < 8)
+        return 0;
+    for (size_t i = 0; i < M->N; i++)
+        if (M->st.x[3 * i + 2] != 0 || M->st.r[3 * i + 2] != 0)
+            return 0;
+    return 1;
+}
+
+/* A cyclic colouring of n indices in which indices at most two apart differ. */
+static int colour_cycle(int n, int *c)
+{
+    int used = 0;
+    for (int b = 0; b < n; b++)
+        c[b] = -1;
+    for (int b = 0; b < n; b++) {
+        int taken = 0;
+        for (int d = -2; d <= 2; d++) {
+            int o = c[((b + d) % n + n) % n];
+            if (d != 0 && o >= 0)
+                taken |= 1 << o;
+        }
+        int k = 0;
+        while (taken >> k & 1)
+            k++;
+        if (k >= NCG_MAX_COLOURS)
+            return -1;
+        c[b] = k;
+        if (k + 1 > used)
+            used = k + 1;
+    }
+    return used;
+}
+
+static void ncg_free(struct ncg *C)
+{
+    free(C->id);
+    free(C->held);
+    free(C->colour_b);
+    free(C->A);
+    free(C->r);
+    free(C->x0);
+    mem_lmg_free(&C->G);
+}
+
+/* A sheet without in-plane supports: its tangent is singular up to the rigid in-plane motions,
+ * so the preconditioner's operator pins both components of node 0 and, of the node a quarter
+ * of the way around (an annulus) or at the end of the first line (a rectangle), the component
+ * a rotation about node 0 moves most (held 2: pinned for the preconditioner only). */
+static void pin_gauge(struct ncg *C)
+{
+    const double *X = C->M->g.X;
+    size_t k1 = C->per ? (size_t)(C->nb / 4) * (size_t)C->na : (size_t)C->na - 1;
+    double dx = X[2 * (size_t)C->id[k1]] - X[2 * (size_t)C->id[0]];
+    double dy = X[2 * (size_t)C->id[k1] + 1] - X[2 * (size_t)C->id[0] + 1];
+    C->held[0] = C->held[1] = 2;
+    C->held[2 * k1 + (fabs(dx) > fabs(dy) ? 1 : 0)] = 2;
+}
+
+/* The index map, the prescribed components, the colouring and the work arrays. */
+static int ncg_init(struct ncg *C, struct mem *M)
+{
+    const struct vl_geometry *g = &M->s->geom;
+    memset(C, 0, sizeof *C);
+    C->M = M;
+    const int ann = g->shape == VL_SHAPE_ANNULUS;
+    C->na = g->cells[0] + 1;
+    C->nb = ann ? g->cells[1] : g->cells[1] + 1;
+    C->per = ann;
+    C->n = (size_t)C->na * (size_t)C->nb;
+    if (C->n != M->N)
+        return VL_EINTERNAL;
+    C->id = vl_malloc_array(C->n, sizeof *C->id);
+    C->held = vl_calloc(2 * C->n, 1);
+    C->colour_b = vl_malloc_array((size_t)C->nb, sizeof *C->colour_b);
+    C->A = vl_malloc_array(36 * C->n, sizeof *C->A);
+    C->r = vl_malloc_array(10 * C->n, sizeof *C->r);
+    C->x0 = vl_malloc_array(3 * C->n, sizeof *C->x0);
+    if (C->id == NULL || C->held == NULL || C->colour_b == NULL || C->A == NULL || C->r == NULL || C->x0 == NULL)
+        return VL_ENOMEM;
+    C->z = C->r + 2 * C->n;
+    C->p = C->r + 4 * C->n;
+    C->q = C->r + 6 * C->n;
+    C->t = C->r + 8 * C->n;
+    C->free_sheet = 1;
+    for (int b = 0; b < C->nb; b++) {
+        for (int a = 0; a < C->na; a++) {
+            size_t k = (size_t)b * C->na + a;
+            C->id[k] = ann ? (int32_t)(a * C->nb + b) : (int32_t)k; /* grid.c's numbering */
+            for (int e = 0; e < 2; e++) {
+                C->held[2 * k + e] = M->ld.bc_of[C->id[k]] >= 0 && mem_held(M, (size_t)C->id[k], e);
+                if (C->held[2 * k + e])
+                    C->free_sheet = 0;
+            }
+        }
+    }
+    if (C->free_sheet)
+        pin_gauge(C);
+    for (int a = 0; a < 3; a++)
+        C->colour_a[a] = a;
+    if (C->per) {
+        C->n_colour_b = colour_cycle(C->nb, C->colour_b);
+    } else {
+        for (int b = 0; b < C->nb; b++)
+            C->colour_b[b] = b % 3;
+        C->n_colour_b = 3;
+    }
+    return C->n_colour_b > 0 ? VL_OK : VL_EINTERNAL;
+}
+
+/* Node index of (a + da, b + db), or -1 outside the grid. */
+static inline long ncg_nbr(const struct ncg *C, size_t k, int s)
+{
+    int a = (int)(k % (size_t)C->na) + s % 3 - 1, b = (int)(k / (size_t)C->na) + s / 3 - 1;
+    if (a < 0 || a >= C->na)
+        return -1;
+    if (C->per)
+        b = (b + C->nb) % C->nb;
+    else if (b < 0 || b >= C->nb)
+        return -1;
+    return (long)b * C->na + a;
+}
+
+/* The in-plane components of M->st.r into r (the multigrid's order). */
+static void gather(const struct ncg *C, double *r)
+{
+    for (size_t k = 0; k < C->n; k++) {
+        r[2 * k] = C->M->st.r[3 * (size_t)C->id[k]];
+        r[2 * k + 1] = C->M->st.r[3 * (size_t)C->id[k] + 1];
+    }
+}
+
+/* The residual at M->st.x (one step), gathered into r. */
+static void evaluate(struct ncg *C, double *r)
+{
+    struct mem *M = C->M;
+    double t0 = vl_cpu_seconds();
+    mem_residual(M, 0);
+    M->st.steps++;
+    M->nc.evaluations++;
+    gather(C, r);
+    M->nc.eval_cpu += vl_cpu_seconds() - t0;
+}
+
+/* M->st.x = base + alpha p on the in-plane components. */
+static void move(struct ncg *C, const double *base, double alpha, const double *p)
+{
+    double *x = C->M->st.x;
+    memcpy(x, base, 3 * C->n * sizeof *x);
+    for (size_t k = 0; k < C->n; k++) {
+        x[3 * (size_t)C->id[k]] += alpha * p[2 * k];
+        x[3 * (size_t)C->id[k] + 1] += alpha * p[2 * k + 1];
+    }
+}
+
+static inline int colour_of(const struct ncg *C, size_t k)
+{
+    return C->colour_a[k % (size_t)C->na % 3] * C->n_colour_b + C->colour_b[k / (size_t)C->na];
+}
+
+/* The column of component d of the nodes of colour c: K[k][s][e][d] = -(r - r0) / eps. */
+static void difference_column(struct ncg *C, int c, int d, const double *r0, double eps)
+{
+    double *x = C->M->st.x;
+    memcpy(x, C->x0, 3 * C->n * sizeof *x);
+    for (size_t k = 0; k < C->n; k++)
+        if (colour_of(C, k) == c && C->held[2 * k + (size_t)d] != 1)
+            x[3 * (size_t)C->id[k] + (size_t)d] += eps;
+    evaluate(C, C->t);
+    for (size_t k = 0; k < C->n; k++) {
+        for (int s = 0; s < 9; s++) {
+            long j = ncg_nbr(C, k, s);
+            if (j < 0 || colour_of(C, (size_t)j) != c || C->held[2 * (size_t)j + (size_t)d] == 1)
+                continue;
+            for (int e = 0; e < 2; e++)
+                C->A[36 * k + 4 * (size_t)s + 2 * (size_t)e + (size_t)d] = -(C->t[2 * k + (size_t)e] - r0[2 * k + (size_t)e]) / eps;
+        }
+    }
+}
+
+/* K's stencil at M->st.x (whose residual r0 holds), symmetrised, prescribed components as
+ * identity rows; M->st.x is restored, M->st.r left at a shifted state. */
+static void assemble(struct ncg *C, const double *r0)
+{
+    memcpy(C->x0, C->M->st.x, 3 * C->n * sizeof *C->x0);
+    memset(C->A, 0, 36 * C->n * sizeof *C->A);
+    const double eps = NCG_EPS * C->M->g.size;
+    for (int c = 0; c < 3 * C->n_colour_b; c++)
+        for (int d = 0; d < 2; d++)
+            difference_column(C, c, d, r0, eps);
+    memcpy(C->M->st.x, C->x0, 3 * C->n * sizeof *C->x0);
+    for (size_t k = 0; k < C->n; k++) { /* the pairs (k, s) and (j, 8 - s) once each */
+        for (int s = 0; s <= 4; s++) {
+            long j = ncg_nbr(C, k, s);
+            if (j < 0)
+                continue;
+            double *B = C->A + 36 * k + 4 * (size_t)s, *T = C->A + 36 * (size_t)j + 4 * (size_t)(8 - s);
+            double m01 = 0.5 * (B[1] + T[2]), m10 = 0.5 * (B[2] + T[1]);
+            double m00 = 0.5 * (B[0] + T[0]), m11 = 0.5 * (B[3] + T[3]);
+            B[0] = T[0] = m00;
+            B[3] = T[3] = m11;
+            B[1] = T[2] = m01;
+            B[2] = T[1] = m10;
+        }
+        for (int e = 0; e < 2; e++) {
+            if (C->held[2 * k + (size_t)e] != 1)
+                continue;
+            for (int s = 0; s < 9; s++)
+                C->A[36 * k + 4 * (size_t)s + 2 * (size_t)e] = C->A[36 * k + 4 * (size_t)s + 2 * (size_t)e + 1] = 0;
+            C->A[36 * k + 16 + 3 * (size_t)e] = 1;
+        }
+    }
+}
+
+/* y = K x over the stencil. */
+static void matvec(const struct ncg *C, const double *x, double *y)
+{
+    for (size_t k = 0; k < C->n; k++) {
+        double y0 = 0, y1 = 0;
+        for (int s = 0; s < 9; s++) {
+            long j = ncg_nbr(C, k, s);
+            if (j < 0)
+                continue;
+            const double *B = C->A + 36 * k + 4 * (size_t)s, *xj = x + 2 * (size_t)j;
+            y0 += B[0] * xj[0] + B[1] * xj[1];
+            y1 += B[2] * xj[0] + B[3] * xj[1];
+        }
+        y[2 * k] = y0;
+        y[2 * k + 1] = y1;
+    }
+}
+
+/* The preconditioner's hierarchy from K with the pinned components (held 2) as identity rows
+ * and zero columns (a copy: K itself stays the tangent for the step lengths). */
+static int build_preconditioner(struct ncg *C)
+{
+    double *P = vl_malloc_array(36 * C->n, sizeof *P);
+    if (P == NULL)
+        return VL_ENOMEM;
+    memcpy(P, C->A, 36 * C->n * sizeof *P);
+    for (size_t k = 0; k < C->n; k++) {
+        for (int s = 0; s < 9; s++) {
+            long j = ncg_nbr(C, k, s);
+            for (int d = 0; j >= 0 && d < 2; d++) {
+                if (C->held[2 * (size_t)j + (size_t)d] != 2)
+                    continue;
+                P[36 * k + 4 * (size_t)s + (size_t)d] = P[36 * k + 4 * (size_t)s + 2 + (size_t)d] = 0;
+            }
+        }
+        for (int e = 0; e < 2; e++) {
+            if (C->held[2 * k + (size_t)e] != 2)
+                continue;
+            for (int s = 0; s < 9; s++)
+                P[36 * k + 4 * (size_t)s + 2 * (size_t)e] = P[36 * k + 4 * (size_t)s + 2 * (size_t)e + 1] = 0;
+            P[36 * k + 16 + 3 * (size_t)e] = 1;
+        }
+    }
+    int rc = mem_lmg_build(&C->G, C->na, C->nb, C->per, P);
+    free(P);
+    return rc;
+}
+
+static double dot(const double *a, const double *b, size_t n)
+{
+    double s = 0;
+    for (size_t i = 0; i < n; i++)
+        s += a[i] * b[i];
+    return s;
+}
+
+/* Removes the rigid in-plane motions at the current positions from z (2 n). */
+static void project_rigid(const struct ncg *C, double *z)
+{
+    const double *x = C->M->st.x;
+    double xc = 0, yc = 0, tx = 0, ty = 0, rot = 0, rr = 0;
+    for (size_t k = 0; k < C->n; k++) {
+        xc += x[3 * (size_t)C->id[k]] / (double)C->n;
+        yc += x[3 * (size_t)C->id[k] + 1] / (double)C->n;
+    }
+    for (size_t k = 0; k < C->n; k++) {
+        double dx = x[3 * (size_t)C->id[k]] - xc, dy = x[3 * (size_t)C->id[k] + 1] - yc;
+        tx += z[2 * k];
+        ty += z[2 * k + 1];
+        rot += -dy * z[2 * k] + dx * z[2 * k + 1];
+        rr += dx * dx + dy * dy;
+    }
+    for (size_t k = 0; k < C->n; k++) {
+        double dx = x[3 * (size_t)C->id[k]] - xc, dy = x[3 * (size_t)C->id[k] + 1] - yc;
+        z[2 * k] -= tx / (double)C->n - rot / rr * dy;
+        z[2 * k + 1] -= ty / (double)C->n + rot / rr * dx;
+    }
+}
+
+/* z = the preconditioned residual r: one V-cycle, prescribed components zero. */
+static void precondition(struct ncg *C, const double *r, double *z)
+{
+    double t0 = vl_cpu_seconds();
+    mem_lmg_apply(&C->G, r, z);
+    for (size_t i = 0; i < 2 * C->n; i++)
+        if (C->held[i])
+            z[i] = 0;
+    if (C->free_sheet)
+        project_rigid(C, z);
+    C->M->nc.cycles++;
+    C->M->nc.prec_cpu += vl_cpu_seconds() - t0;
+}
+
+/* One iteration from M->st.x = C->x0 (residual r, preconditioned z, direction p): the secant
+ * step along p, then r, z, p the next ones. Returns 1 when the residual is below the tolerance
+ * (at the trial point or the new iterate), 0 to go on, -1 when p is no descent direction even
+ * after a restart or a residual is not finite. */
+static int step(struct ncg *C, double *rz)
+{
+    struct mem *M = C->M;
+    const size_t n2 = 2 * C->n;
+    const double tol = M->s->solver.tolerance;
+    double pr = dot(C->p, C->r, n2);
+    matvec(C, C->p, C->q);
+    double pkp = dot(C->p, C->q, n2);
+    for (int restart = 0; !(pr > 0 && pkp > 0); restart++) {
+        /* restart along the preconditioned residual, and where the cycle is no descent
+         * direction (the tangent is indefinite to rounding where sub-triangles switch state),
+         * along the Jacobi-scaled residual */
+        if (restart == 2)
+            return -1;
+        for (size_t i = 0; i < n2; i++)
+            C->p[i] = restart == 0 ? C->z[i] : C->r[i] / fabs(C->A[36 * (i / 2) + 16 + 3 * (i % 2)]);
+        pr = dot(C->p, C->r, n2);
+        matvec(C, C->p, C->q);
+        pkp = dot(C->p, C->q, n2);
+    }
+    const double a0 = pr / pkp;
+    memcpy(C->x0, M->st.x, 3 * C->n * sizeof *C->x0);
+    move(C, C->x0, a0, C->p);
+    evaluate(C, C->t);
+    if (!isfinite(M->st.residual))
+        return -1;
+    if (M->st.residual < tol)
+        return 1;
+    const double den = pr - dot(C->p, C->t, n2);
+    if (!M->sq.coarse && getenv("NCG_DEBUG")) fprintf(stderr, "ncg it res %.3e pr %.3e pkp %.3e den/a0 %.3e\n", M->st.residual, pr, pkp, den / a0);
+    const double a = den > 0 ? a0 * pr / den : a0;
+    move(C, C->x0, a, C->p);
+    evaluate(C, C->t);
+    if (!isfinite(M->st.residual))
+        return -1;
+    M->nc.iterations++;
+    if (M->st.residual < tol)
+        return 1;
+    precondition(C, C->t, C->q);
+    double beta = (dot(C->q, C->t, n2) - dot(C->q, C->r, n2)) / *rz;
+    if (!(beta > 0))
+        beta = 0;
+    memcpy(C->r, C->t, n2 * sizeof *C->r);
+    memcpy(C->z, C->q, n2 * sizeof *C->z);
+    *rz = dot(C->r, C->z, n2);
+    for (size_t i = 0; i < n2; i++)
+        C->p[i] = C->z[i] + beta * C->p[i];
+    return 0;
+}
+
+/* The iterations from M->st.x (residual in C->r) until the tolerance, a stall, a failure or a
+ * cancel; M->st.x ends at the last iterate, or back at xs (the start) when that is worse. */
+static enum dr_status iterate(struct ncg *C, const double *xs, double res_start)
+{
+    struct mem *M = C->M;
+    double hist[NCG_STALL_WINDOW];
+    precondition(C, C->r, C->z);
+    memcpy(C->p, C->z, 2 * C->n * sizeof *C->p);
+    double rz = dot(C->r, C->z, 2 * C->n);
+    int rc = 0;
+    for (long it = 0; rc == 0 && it < NCG_MAX_ITER; it++) {
+        if (*M->run->cancel)
+            break;
+        if (it >= NCG_STALL_WINDOW && !(M->st.residual < 0.5 * hist[it % NCG_STALL_WINDOW]))
+            break;
+        hist[it % NCG_STALL_WINDOW] = M->st.residual;
+        rc = step(C, &rz);
+    }
+    if (getenv("NCG_DEBUG"))
+        fprintf(stderr, "ncg exit rc %d res %g coarse %d\n", rc, M->st.residual, M->sq.coarse);
+    if (rc == 1)
+        return DR_CONVERGED;
+    if (!(M->st.residual <= res_start)) {
+        memcpy(M->st.x, xs, 3 * C->n * sizeof *xs);
+        mem_residual(M, 0);
+    }
+    return DR_NOT_CONVERGED;
+}
+
+enum dr_status mem_ncg_solve(struct mem *M)
+{
+    struct ncg C;
+    memset(&C, 0, sizeof C);
+    enum dr_status st = DR_NOT_CONVERGED;
+    double *xs = vl_malloc_array(3 * M->N, sizeof *xs);
+    if (xs != NULL && ncg_init(&C, M) == VL_OK) {
+        memcpy(xs, M->st.x, 3 * M->N * sizeof *xs);
+        const double res_start = M->st.residual;
+        gather(&C, C.r); /* the caller evaluated the residual at the start */
+        if (M->st.residual < M->s->solver.tolerance) {
+            st = DR_CONVERGED;
+        } else {
+            assemble(&C, C.r);
+            double t0 = vl_cpu_seconds();
+            int rc = build_preconditioner(&C);
+            M->nc.prec_cpu += vl_cpu_seconds() - t0;
+            M->nc.assemblies++;
+            evaluate(&C, C.r); /* back at the start */
+            if (getenv("NCG_DEBUG") && !M->sq.coarse) {
+                for (size_t i = 0; i < 2 * C.n; i++)
+                    C.p[i] = C.held[i] == 1 ? 0 : sin(0.37 * (double)i + 0.2);
+                matvec(&C, C.p, C.q);
+                memcpy(C.x0, M->st.x, 3 * C.n * sizeof *C.x0);
+                double h = 1e-9 * M->g.size;
+                move(&C, C.x0, h, C.p);
+                evaluate(&C, C.t);
+                double e = 0, m = 0, pkp = 0;
+                for (size_t i = 0; i < 2 * C.n; i++) {
+                    double d = -(C.t[i] - C.r[i]) / h;
+                    e = fmax(e, fabs(d - C.q[i]));
+                    m = fmax(m, fabs(d));
+                    pkp += C.p[i] * d;
+                }
+                fprintf(stderr, "tangent check: |Kv - dr| %g of %g, vKv %g\n", e, m, pkp);
+                mem_lmg_apply(&C.G, C.r, C.z);
+                fprintf(stderr, "r.Br %g r.r %g levels %d\n", dot(C.r, C.z, 2 * C.n), dot(C.r, C.r, 2 * C.n), C.G.n_levels);
+                memcpy(M->st.x, C.x0, 3 * C.n * sizeof *C.x0);
+                evaluate(&C, C.r);
+            }
+            if (rc == VL_OK)
+                st = iterate(&C, xs, res_start);
+        }
+        if (st == DR_CONVERGED)
+            M->nc.finished++;
+        else
+            M->nc.handed_over++;
+        if (!M->sq.coarse)
+            vl_log_printf(M->run->log, "nonlinear CG %s at relative residual %.3g: %ld iterations, %ld force evaluations, %ld V-cycles (%.3g s force, %.3g s preconditioner CPU)",
+                          st == DR_CONVERGED ? "converged" : "handed over to DR", M->st.residual,
+                          M->nc.iterations, M->nc.evaluations, M->nc.cycles, M->nc.eval_cpu, M->nc.prec_cpu);
+    }
+    ncg_free(&C);
+    free(xs);
+    return st;
+}

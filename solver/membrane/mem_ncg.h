@@ -1,0 +1,21 @@
+/* SPDX-License-Identifier: MIT */
+/* membrane/mem_ncg.h: the nonlinear preconditioned conjugate gradient relaxation of a flat
+ * structured sheet (solver.method "nonlinear_cg", docs/membrane.md). */
+#ifndef VELUM_MEM_NCG_H
+#define VELUM_MEM_NCG_H
+
+#include "mem_internal.h"
+
+/* Whether the method applies to M's relaxation at M->st.x: the scene asks for it, the grid is a
+ * structured rectangle or annulus, the level carries no multigrid defect force, there is no
+ * follower pressure, and the sheet and its residual lie in the plane. */
+int mem_ncg_applies(const struct mem *M);
+
+/* Relaxes M at M->st.t from M->st.x (the boundary conditions and temperature set, the residual
+ * evaluated there) until the relative residual is below the tolerance: DR_CONVERGED; otherwise
+ * (a stall, a failed factorisation, a cancel) DR_NOT_CONVERGED with M->st.x at the last accepted
+ * iterate (never worse than the start) for dynamic relaxation to finish. Every force evaluation
+ * counts as a step (M->st.steps); what it did is added to M->nc. */
+enum dr_status mem_ncg_solve(struct mem *M);
+
+#endif
