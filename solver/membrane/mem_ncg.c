@@ -17,12 +17,13 @@
  * components as identity rows. Each iteration takes the model's step along the search
  * direction p, a0 = (p . r) / (p . K p), corrects it by the secant of the true residual there
  * (a = a0 (p . r) / (p . r - p . r(x + a0 p))), and takes the Polak-Ribiere direction from the
- * preconditioned residual: two force evaluations per iteration. On a sheet without in-plane
- * supports the rigid in-plane motions are projected out of the preconditioned residual. */
+ * preconditioned residual: two force evaluations per iteration. A round that stalls (the
+ * residual not halved in NCG_STALL_WINDOW iterations) after gaining a decade takes a new tangent
+ * where it stands. On a sheet without in-plane supports one node's translation is held
+ * (pin_gauge). */
 #include "mem_ncg.h"
 
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -33,6 +34,8 @@
 #define NCG_MAX_ITER 2000   /* iterations at most per relaxation */
 #define NCG_STALL_WINDOW 40 /* a stall: the residual not halved over this many iterations */
 #define NCG_MAX_COLOURS 5   /* around a periodic index */
+#define NCG_MAX_ROUNDS 8    /* tangents at most per relaxation */
+#define NCG_ROUND_GAIN 0.1  /* a round that stalls gets a new tangent if it gained this */
 
 /* The structured grid's index map: node (a, b) of the multigrid's ordering (b na + a) is grid
  * node id[b na + a]. */
@@ -98,18 +101,15 @@ static void ncg_free(struct ncg *C)
     mem_lmg_free(&C->G);
 }
 
-/* A sheet without in-plane supports: its tangent is singular up to the rigid in-plane motions,
- * so the preconditioner's operator pins both components of node 0 and, of the node a quarter
- * of the way around (an annulus) or at the end of the first line (a rectangle), the component
- * a rotation about node 0 moves most (held 2: pinned for the preconditioner only). */
+/* A sheet without in-plane supports: its tangent is singular along the in-plane translations
+ * (the loads balance), so the iteration holds both components of node 0 (held 2: they take no
+ * step). The sheet's rotation is not pinned: dead loads do not turn with the sheet, so the
+ * rotation that balances their moment is part of the answer (pinning it leaves that moment's
+ * residual at the pinned nodes). At the answer the pinned node's residual is zero too: the
+ * residuals sum to the loads' resultant, zero. */
 static void pin_gauge(struct ncg *C)
 {
-    const double *X = C->M->g.X;
-    size_t k1 = C->per ? (size_t)(C->nb / 4) * (size_t)C->na : (size_t)C->na - 1;
-    double dx = X[2 * (size_t)C->id[k1]] - X[2 * (size_t)C->id[0]];
-    double dy = X[2 * (size_t)C->id[k1] + 1] - X[2 * (size_t)C->id[0] + 1];
     C->held[0] = C->held[1] = 2;
-    C->held[2 * k1 + (fabs(dx) > fabs(dy) ? 1 : 0)] = 2;
 }
 
 /* The index map, the prescribed components, the colouring and the work arrays. */
@@ -323,29 +323,6 @@ static double dot(const double *a, const double *b, size_t n)
     return s;
 }
 
-/* Removes the rigid in-plane motions at the current positions from z (2 n). */
-static void project_rigid(const struct ncg *C, double *z)
-{
-    const double *x = C->M->st.x;
-    double xc = 0, yc = 0, tx = 0, ty = 0, rot = 0, rr = 0;
-    for (size_t k = 0; k < C->n; k++) {
-        xc += x[3 * (size_t)C->id[k]] / (double)C->n;
-        yc += x[3 * (size_t)C->id[k] + 1] / (double)C->n;
-    }
-    for (size_t k = 0; k < C->n; k++) {
-        double dx = x[3 * (size_t)C->id[k]] - xc, dy = x[3 * (size_t)C->id[k] + 1] - yc;
-        tx += z[2 * k];
-        ty += z[2 * k + 1];
-        rot += -dy * z[2 * k] + dx * z[2 * k + 1];
-        rr += dx * dx + dy * dy;
-    }
-    for (size_t k = 0; k < C->n; k++) {
-        double dx = x[3 * (size_t)C->id[k]] - xc, dy = x[3 * (size_t)C->id[k] + 1] - yc;
-        z[2 * k] -= tx / (double)C->n - rot / rr * dy;
-        z[2 * k + 1] -= ty / (double)C->n + rot / rr * dx;
-    }
-}
-
 /* z = the preconditioned residual r: one V-cycle, prescribed components zero. */
 static void precondition(struct ncg *C, const double *r, double *z)
 {
@@ -354,8 +331,6 @@ static void precondition(struct ncg *C, const double *r, double *z)
     for (size_t i = 0; i < 2 * C->n; i++)
         if (C->held[i])
             z[i] = 0;
-    if (C->free_sheet)
-        project_rigid(C, z);
     C->M->nc.cycles++;
     C->M->nc.prec_cpu += vl_cpu_seconds() - t0;
 }
@@ -372,10 +347,10 @@ static int step(struct ncg *C, double *rz)
     double pr = dot(C->p, C->r, n2);
     matvec(C, C->p, C->q);
     double pkp = dot(C->p, C->q, n2);
-    for (int restart = 0; !(pr > 0 && pkp > 0); restart++) {
-        /* restart along the preconditioned residual, and where the cycle is no descent
-         * direction (the tangent is indefinite to rounding where sub-triangles switch state),
-         * along the Jacobi-scaled residual */
+    for (int restart = 0; !(pkp > 0 && isfinite(pr)); restart++) {
+        /* (the line search goes either way along p: a0 < 0 where p . r < 0) without positive
+         * curvature along p, restart along the preconditioned residual, then along the
+         * Jacobi-scaled residual */
         if (restart == 2)
             return -1;
         for (size_t i = 0; i < n2; i++)
@@ -393,7 +368,6 @@ static int step(struct ncg *C, double *rz)
     if (M->st.residual < tol)
         return 1;
     const double den = pr - dot(C->p, C->t, n2);
-    if (!M->sq.coarse && getenv("NCG_DEBUG")) fprintf(stderr, "ncg it res %.3e pr %.3e pkp %.3e den/a0 %.3e\n", M->st.residual, pr, pkp, den / a0);
     const double a = den > 0 ? a0 * pr / den : a0;
     move(C, C->x0, a, C->p);
     evaluate(C, C->t);
@@ -432,8 +406,6 @@ static enum dr_status iterate(struct ncg *C, const double *xs, double res_start)
         hist[it % NCG_STALL_WINDOW] = M->st.residual;
         rc = step(C, &rz);
     }
-    if (getenv("NCG_DEBUG"))
-        fprintf(stderr, "ncg exit rc %d res %g coarse %d\n", rc, M->st.residual, M->sq.coarse);
     if (rc == 1)
         return DR_CONVERGED;
     if (!(M->st.residual <= res_start)) {
@@ -441,6 +413,19 @@ static enum dr_status iterate(struct ncg *C, const double *xs, double res_start)
         mem_residual(M, 0);
     }
     return DR_NOT_CONVERGED;
+}
+
+/* One round: the tangent at M->st.x (its residual in C->r), its hierarchy, the iterations. */
+static enum dr_status round_(struct ncg *C, const double *xs, double res_start)
+{
+    struct mem *M = C->M;
+    assemble(C, C->r);
+    double t0 = vl_cpu_seconds();
+    int rc = build_preconditioner(C);
+    M->nc.prec_cpu += vl_cpu_seconds() - t0;
+    M->nc.assemblies++;
+    evaluate(C, C->r); /* back at the round's start */
+    return rc == VL_OK ? iterate(C, xs, res_start) : DR_FAILED;
 }
 
 enum dr_status mem_ncg_solve(struct mem *M)
@@ -453,49 +438,27 @@ enum dr_status mem_ncg_solve(struct mem *M)
         memcpy(xs, M->st.x, 3 * M->N * sizeof *xs);
         const double res_start = M->st.residual;
         gather(&C, C.r); /* the caller evaluated the residual at the start */
-        if (M->st.residual < M->s->solver.tolerance) {
+        if (M->st.residual < M->s->solver.tolerance)
             st = DR_CONVERGED;
-        } else {
-            assemble(&C, C.r);
-            double t0 = vl_cpu_seconds();
-            int rc = build_preconditioner(&C);
-            M->nc.prec_cpu += vl_cpu_seconds() - t0;
-            M->nc.assemblies++;
-            evaluate(&C, C.r); /* back at the start */
-            if (getenv("NCG_DEBUG") && !M->sq.coarse) {
-                for (size_t i = 0; i < 2 * C.n; i++)
-                    C.p[i] = C.held[i] == 1 ? 0 : sin(0.37 * (double)i + 0.2);
-                matvec(&C, C.p, C.q);
-                memcpy(C.x0, M->st.x, 3 * C.n * sizeof *C.x0);
-                double h = 1e-9 * M->g.size;
-                move(&C, C.x0, h, C.p);
-                evaluate(&C, C.t);
-                double e = 0, m = 0, pkp = 0;
-                for (size_t i = 0; i < 2 * C.n; i++) {
-                    double d = -(C.t[i] - C.r[i]) / h;
-                    e = fmax(e, fabs(d - C.q[i]));
-                    m = fmax(m, fabs(d));
-                    pkp += C.p[i] * d;
-                }
-                fprintf(stderr, "tangent check: |Kv - dr| %g of %g, vKv %g\n", e, m, pkp);
-                mem_lmg_apply(&C.G, C.r, C.z);
-                fprintf(stderr, "r.Br %g r.r %g levels %d\n", dot(C.r, C.z, 2 * C.n), dot(C.r, C.r, 2 * C.n), C.G.n_levels);
-                memcpy(M->st.x, C.x0, 3 * C.n * sizeof *C.x0);
-                evaluate(&C, C.r);
-            }
-            if (rc == VL_OK)
-                st = iterate(&C, xs, res_start);
+        /* a new tangent where a round stalled but gained a decade: the state moved far enough
+         * from where the last one was taken (a sheet whose wrinkles still form) */
+        for (int k = 0; st == DR_NOT_CONVERGED && k < NCG_MAX_ROUNDS; k++) {
+            double before = M->st.residual;
+            st = round_(&C, xs, res_start);
+            if (!(M->st.residual < NCG_ROUND_GAIN * before) || *M->run->cancel)
+                break;
+            gather(&C, C.r);
         }
         if (st == DR_CONVERGED)
             M->nc.finished++;
         else
             M->nc.handed_over++;
         if (!M->sq.coarse)
-            vl_log_printf(M->run->log, "nonlinear CG %s at relative residual %.3g: %ld iterations, %ld force evaluations, %ld V-cycles (%.3g s force, %.3g s preconditioner CPU)",
+            vl_log_printf(M->run->log, "nonlinear CG %s at relative residual %.3g: %ld iterations, %ld force evaluations, %ld V-cycles, %ld tangents (%.3g s force, %.3g s preconditioner CPU)",
                           st == DR_CONVERGED ? "converged" : "handed over to DR", M->st.residual,
-                          M->nc.iterations, M->nc.evaluations, M->nc.cycles, M->nc.eval_cpu, M->nc.prec_cpu);
+                          M->nc.iterations, M->nc.evaluations, M->nc.cycles, M->nc.assemblies, M->nc.eval_cpu, M->nc.prec_cpu);
     }
     ncg_free(&C);
     free(xs);
-    return st;
+    return st == DR_CONVERGED ? DR_CONVERGED : DR_NOT_CONVERGED;
 }

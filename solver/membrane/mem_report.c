@@ -188,6 +188,18 @@ void mem_fill_report(struct mem *M, double setup, double solve, double output)
                                                    (json_int_t)M->sq.corrections,
                                                    "coarse_work_fine_steps",
                                                    M->g.n_cells ? M->sq.coarse_work / (double)M->g.n_cells : 0.0));
+    if (M->s->solver.nonlinear_cg) {
+        /* the fine level's nonlinear CG (its coarse levels' are in the coarse work); the
+         * preconditioner's CPU time in units of the mean force evaluation's */
+        const struct mem_ncg_stats *nc = &M->nc;
+        double per_eval = nc->evaluations > 0 ? nc->eval_cpu / (double)nc->evaluations : 0.0;
+        vl_jb_set(&M->run->jb, R, "nonlinear_cg",
+                  json_pack("{s:I, s:I, s:I, s:I, s:I, s:I, s:f}", "iterations", (json_int_t)nc->iterations,
+                            "force_evaluations", (json_int_t)nc->evaluations, "tangents",
+                            (json_int_t)nc->assemblies, "v_cycles", (json_int_t)nc->cycles, "finished",
+                            (json_int_t)nc->finished, "handed_over", (json_int_t)nc->handed_over,
+                            "preconditioner_fine_steps", per_eval > 0 ? nc->prec_cpu / per_eval : 0.0));
+    }
     report_plan(M, R);
 }
 
