@@ -9,7 +9,9 @@
 # run above), ns per node-step, and the true error against the analytic reference; after each
 # problem's table, the growth of the work per doubling of the cells along a side.
 # BENCH_LARGE=1 adds the 512^2-node grids (minutes each); BENCH_POLAR and BENCH_SQUARE replace
-# the lists of cells (e.g. BENCH_POLAR="8,32 16,64").
+# the lists of cells (e.g. BENCH_POLAR="8,32 16,64"). BENCH_METHOD=nonlinear_cg runs every spec with
+# that solver.method (docs/membrane.md) and adds the fine level's preconditioner work (its CPU
+# time in mean force evaluations, report.nonlinear_cg.preconditioner_fine_steps) to the work.
 set -eu
 cd "$(dirname "$0")/.."
 BUILD=${VELUM_BUILD:-build}
@@ -34,9 +36,10 @@ for problem in lame hencky corners; do
     printf '  %-10s %8s %7s %8s %8s %8s %10s %9s %10s\n' cells nodes side steps coarse work wall_s ns/n-step l2_error
     : > "$tmp/works"
     for c in $sizes; do
-        /usr/bin/python3 - "$spec" "$c" "$tmp/spec.json" <<'PY'
+        /usr/bin/python3 - "$spec" "$c" "$tmp/spec.json" "${BENCH_METHOD:-dynamic_relaxation}" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1])); s["geometry"]["cells"] = [int(v) for v in sys.argv[2].split(",")]
+if sys.argv[4] != "dynamic_relaxation": s["solver"]["method"] = sys.argv[4]
 json.dump(s, open(sys.argv[3], "w"))
 PY
         walls=""
@@ -56,9 +59,10 @@ r = json.load(open(sys.argv[1])); walls = [float(w) for w in sys.argv[4:]]
 w = statistics.median(walls); n1, n2 = map(int, sys.argv[2].split(","))
 nodes = r["nodes"]; side = math.sqrt(nodes); sq = r["sequencing"]
 l2 = "%10.2e" % r["error"]["l2"] if "error" in r else "%10s" % "-"
+work = r["steps"] + sq.get("coarse_work_fine_steps", 0) + r.get("nonlinear_cg", {}).get("preconditioner_fine_steps", 0)
 print("  %-10s %8d %7.0f %8d %8d %8.0f %10.3f %9.1f %s" % ("%dx%d" % (n1, n2), nodes, side, r["steps"],
-      sq["coarse_steps"], r["steps"] + sq.get("coarse_work_fine_steps", 0), w, 1e9 * w / (nodes * r["steps"]), l2))
-open(sys.argv[3], "a").write("%.6g\n" % (r["steps"] + sq.get("coarse_work_fine_steps", 0)))
+      sq["coarse_steps"], work, w, 1e9 * w / (nodes * r["steps"]), l2))
+open(sys.argv[3], "a").write("%.6g\n" % work)
 PY
     done
     /usr/bin/python3 - "$tmp/works" <<'PY'

@@ -1,0 +1,96 @@
+# SPDX-License-Identifier: MIT
+"""test_mem_ncg.py: solver.method "nonlinear_cg" (solver/membrane/mem_ncg.c) reaches the answer
+dynamic relaxation reaches, on the wrinkled Lame annulus (physics.md B7), grids [16, 64] and
+[32, 128], tolerance 1e-9 (the bench's, bench/specs/lame_annulus.json; specs/mem_lame.json with
+the tolerance tightened so that both solvers' answers are far inside the grid error).
+
+Per grid, one run with each method (same spec otherwise):
+  - the nonlinear CG finishes the fine relaxation itself (report.nonlinear_cg: finished 1,
+    handed_over 0) to the same relative residual 1e-9;
+  - the wrinkle radius L (test_mem_lame.analyse: where the ring-mean hoop tension of the taut
+    rings extrapolates to zero) agrees with DR's within a tenth of the grid's own error |L_DR -
+    L_svk| (L_svk the finite-strain SVK shooting reference): two states converged to the same
+    residual differ by what the tolerance leaves, which must be far below the discretisation
+    error (measured: 1e-7 of L against grid errors of 4e-4 and 1e-4), and a solver that stopped
+    early or at another state would not;
+  - the positions agree within 1e-4 of the largest displacement, after the mean translation is
+    removed (the method holds one node's translation of the free sheet, DR lets it drift): DR's
+    own converged state at 1e-9 is about 1e-5 of the displacement from a run to 3e-11
+    (docs/dev/membrane-history.md), so 1e-4 leaves a factor 10 for the two solvers' sum and fails
+    for any state off by a visible amount (measured 4.7e-6 on both grids);
+  - the state map is the same cell for cell, except in the ring of cells the wrinkle radius cuts;
+  - its force evaluations at [32, 128] are at most 1.5 times those at [16, 64] (measured 92 and
+    84: the preconditioner makes the count nearly independent of the grid; DR's steps double),
+    and fewer than a third of DR's fine steps on each grid (measured 84 against 712, 92 against
+    1203): counts, not times, so the check is the same on a loaded machine.
+"""
+
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from test_mem_common import (Checks, failed, lame_wrinkle_radius_svk, load_spec, variant,  # noqa: E402
+                             solve_many, np)
+from test_mem_lame import analyse  # noqa: E402
+
+GRIDS = ([16, 64], [32, 128])
+TOLERANCE = 1e-9
+L_SHARE = 0.1  # |L_NCG - L_DR| at most this share of the grid error |L_DR - L_svk|
+X_SHARE = 1e-4  # position difference over the largest displacement
+GROWTH = 1.5  # force evaluations per grid doubling, at most
+DR_SHARE = 1 / 3.0  # force evaluations against DR's fine steps, at most
+
+
+def main():
+    c = Checks("test_mem_ncg")
+    base = variant(load_spec("mem_lame.json"), **{"solver.tolerance": TOLERANCE})
+    g, m = base["geometry"], base["material"]
+    L_svk = lame_wrinkle_radius_svk(g["inner_radius"], g["outer_radius"], base["loads"][0]["normal"],
+                                    base["loads"][1]["normal"], m["young"], m["poisson"], m["thickness"])
+    specs, labels = [], []
+    for cells in GRIDS:
+        for method in ("dynamic_relaxation", "nonlinear_cg"):
+            specs.append(variant(base, **{"geometry.cells": list(cells), "solver.method": method}))
+            labels.append("Lame %s %s" % (cells, method))
+    results = solve_many(specs, labels, workers=1)
+    evals = []
+    print("%-10s %8s %8s %12s %12s %10s %10s" % ("grid", "DR steps", "NCG f.e.", "L DR", "L NCG", "|dL|/err",
+                                                 "|dx|/|u|"))
+    for k, cells in enumerate(GRIDS):
+        dr, ncg = results[2 * k], results[2 * k + 1]
+        if failed(c, dr) or failed(c, ncg):
+            continue
+        nc = ncg.report.get("nonlinear_cg", {})
+        c.check(nc.get("finished") == 1 and nc.get("handed_over") == 0,
+                "%s: the nonlinear CG did not finish the relaxation itself (%s)" % (cells, nc))
+        c.check(ncg.residual < TOLERANCE and dr.residual < TOLERANCE,
+                "%s: residuals %.3g (NCG), %.3g (DR) not below %g" % (cells, ncg.residual, dr.residual, TOLERANCE))
+        a_dr, a_ncg = analyse(dr, specs[2 * k]), analyse(ncg, specs[2 * k + 1])
+        grid_err = abs(a_dr["L"] - L_svk)
+        dL = abs(a_ncg["L"] - a_dr["L"])
+        u = np.max(np.linalg.norm(dr.x[:, :2] - dr.X[:, :2], axis=1))
+        dx = (ncg.x[:, :2] - ncg.x[:, :2].mean(axis=0)) - (dr.x[:, :2] - dr.x[:, :2].mean(axis=0))
+        dxr = np.max(np.linalg.norm(dx, axis=1)) / u
+        print("%-10s %8d %8d %12.9f %12.9f %10.3e %10.3e" % (cells, dr.steps, nc.get("force_evaluations", -1),
+                                                           a_dr["L"], a_ncg["L"], dL / grid_err, dxr))
+        c.check(dL <= L_SHARE * grid_err, "%s: wrinkle radius %.9f (NCG) vs %.9f (DR): %.3g of the grid error"
+                % (cells, a_ncg["L"], a_dr["L"], dL / grid_err))
+        c.check(dxr <= X_SHARE, "%s: positions differ by %.3g of the largest displacement" % (cells, dxr))
+        rows_cut = [q for q in a_dr["rows"] if abs(q["R"] - L_svk) < a_dr["dr"]]
+        cut = np.zeros(len(dr.state), bool)
+        Rc = np.hypot(dr.X[:, 0], dr.X[:, 1])[dr.cells].mean(axis=1)
+        for q in rows_cut:
+            cut |= np.abs(Rc - q["R"]) < a_dr["dr"] / 2
+        c.check(np.array_equal(dr.state[~cut], ncg.state[~cut]),
+                "%s: %d cells away from the wrinkle radius change state" % (cells, int(np.sum(dr.state[~cut] != ncg.state[~cut]))))
+        fe = nc.get("force_evaluations", 0)
+        evals.append(fe)
+        c.check(fe <= DR_SHARE * dr.steps, "%s: %d force evaluations against DR's %d steps" % (cells, fe, dr.steps))
+    if len(evals) == 2:
+        c.check(evals[1] <= GROWTH * evals[0], "force evaluations grew %d -> %d (more than %.1fx per doubling)"
+                % (evals[0], evals[1], GROWTH))
+    c.done()
+
+
+if __name__ == "__main__":
+    main()
