@@ -38,8 +38,10 @@ struct mem_lmg {
     size_t nd; /* the coarsest level's unknowns */
 };
 
-/* Builds the hierarchy from the fine stencil A (36 na nb doubles, copied). VL_OK, VL_ENOMEM, or
- * VL_EINVAL when a line's block-tridiagonal factorisation or the coarse LU meets a zero pivot. */
+/* Builds the hierarchy from the fine stencil A (36 na nb doubles, copied) into G, which holds
+ * nothing (zeroed, or freed by mem_lmg_free). VL_OK, VL_ENOMEM, or VL_ENUMERIC when a line's
+ * block-tridiagonal factorisation or the coarse LU meets a zero pivot; G is to be freed in
+ * every case. */
 int mem_lmg_build(struct mem_lmg *G, int na, int nb, int per, const double *A);
 /* z = one V-cycle applied to r (2 n unknowns each, the fine level's). */
 void mem_lmg_apply(struct mem_lmg *G, const double *r, double *z);

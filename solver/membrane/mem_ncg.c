@@ -310,6 +310,7 @@ static int build_preconditioner(struct ncg *C)
             P[36 * k + 16 + 3 * (size_t)e] = 1;
         }
     }
+    mem_lmg_free(&C->G); /* the last round's */
     int rc = mem_lmg_build(&C->G, C->na, C->nb, C->per, P);
     free(P);
     return rc;
