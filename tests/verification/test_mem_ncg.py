@@ -23,6 +23,10 @@ Per grid, one run with each method (same spec otherwise):
     84: the preconditioner makes the count nearly independent of the grid; DR's steps double),
     and fewer than a third of DR's fine steps on each grid (measured 84 against 712, 92 against
     1203): counts, not times, so the check is the same on a loaded machine.
+
+Where the method does not apply it changes nothing: Hencky's disk (specs/mem_hencky.json, a disk
+grid loaded out of plane) with "nonlinear_cg" takes DR's steps and ends at DR's positions bit for
+bit, with no nonlinear CG iteration in its report.
 """
 
 import os
@@ -86,6 +90,15 @@ def main():
         fe = nc.get("force_evaluations", 0)
         evals.append(fe)
         c.check(fe <= DR_SHARE * dr.steps, "%s: %d force evaluations against DR's %d steps" % (cells, fe, dr.steps))
+    disk = load_spec("mem_hencky.json")
+    d_dr, d_ncg = solve_many([disk, variant(disk, **{"solver.method": "nonlinear_cg"})],
+                             ["Hencky DR", "Hencky nonlinear_cg"], workers=1)
+    if not (failed(c, d_dr) or failed(c, d_ncg)):
+        c.check(d_ncg.steps == d_dr.steps and np.array_equal(d_ncg.x, d_dr.x),
+                "Hencky disk: nonlinear_cg changed the run (%d steps against %d)" % (d_ncg.steps, d_dr.steps))
+        c.check(d_ncg.report.get("nonlinear_cg", {}).get("iterations") == 0,
+                "Hencky disk: nonlinear CG iterations on a grid it does not apply to")
+        print("Hencky disk (not applicable): %d steps with either method" % d_dr.steps)
     if len(evals) == 2:
         c.check(evals[1] <= GROWTH * evals[0], "force evaluations grew %d -> %d (more than %.1fx per doubling)"
                 % (evals[0], evals[1], GROWTH))
