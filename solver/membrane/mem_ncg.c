@@ -28,7 +28,6 @@
 #include <string.h>
 
 #include "mem_lmg.h"
-#include "velum/output.h"
 
 #define NCG_EPS 1e-9        /* the difference step, in units of the sheet's diameter */
 #define NCG_MAX_ITER 2000   /* iterations at most per relaxation */
@@ -454,10 +453,6 @@ enum dr_status mem_ncg_solve(struct mem *M)
             M->nc.finished++;
         else
             M->nc.handed_over++;
-        if (!M->sq.coarse)
-            vl_log_printf(M->run->log, "nonlinear CG %s at relative residual %.3g: %ld iterations, %ld force evaluations, %ld V-cycles, %ld tangents (%.3g s force, %.3g s preconditioner CPU)",
-                          st == DR_CONVERGED ? "converged" : "handed over to DR", M->st.residual,
-                          M->nc.iterations, M->nc.evaluations, M->nc.cycles, M->nc.assemblies, M->nc.eval_cpu, M->nc.prec_cpu);
     }
     ncg_free(&C);
     free(xs);
