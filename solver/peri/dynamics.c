@@ -972,6 +972,20 @@ drift_lanes(struct vl_peri_state *st, double dt, double h0, double mu, double pe
     }
 }
 
+/* drift_lanes' wlanes pass (fe . dy summed, no dy kept; wend: and the last step's end sum),
+ * built for the machine's vector width: the baseline's eight-lane sums are four SSE2 registers
+ * each and spill. The same element-wise operations in the same order (ISO C contracts no
+ * multiply-add), so the same bits whichever version runs. */
+__attribute__((target_clones("avx512f", "avx2", "default"))) static void
+drift_wlanes(struct vl_peri_state *st, double dt, double h0, double mu, double pend, size_t lo,
+             size_t hi, double *ke, double w[2], const double *restrict fw, int wend)
+{
+    if (wend)
+        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, w, fw, 1);
+    else
+        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, w, fw, 0);
+}
+
 /* wlanes with prescribed nodes (kfe): out = 1 takes the held components' external force out
  * of fe (saved, 0 in its place) for a lanes' work sum of the chunk at lo, so that they add
  * nothing there (0 x a finite d is +-0); out = 0 puts it back. */
@@ -1048,11 +1062,11 @@ static double drift(const struct vl_peri_plan *p, struct vl_peri_state *st, doub
         body_at(p, t_new, bn);
         drift_body(st, dt, h0, mu, pend, lo, hi, ke, x->body, bn, w);
     } else if (plain && x->wlanes && x->w_state == 2) { /* and the last step's end sum */
-        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, w, x->fe, 1);
+        drift_wlanes(st, dt, h0, mu, pend, lo, hi, ke, w, x->fe, 1);
         x->wfree[lo / VL_PERI_CHUNK] = hs ? w[0] + held_dot(p, x, lo) : w[0];
         x->wfree[n_chunks(n) + lo / VL_PERI_CHUNK] = hs ? w[1] + we : w[1];
     } else if (plain && x->wlanes) { /* the old fe . dy to wfree, no dy kept */
-        drift_lanes(st, dt, h0, mu, pend, lo, hi, NULL, ke, w, x->fe, 0);
+        drift_wlanes(st, dt, h0, mu, pend, lo, hi, ke, w, x->fe, 0);
         x->wfree[lo / VL_PERI_CHUNK] = hs ? w[0] + held_dot(p, x, lo) : w[0];
     } else if (plain) {
         drift_lanes(st, dt, h0, mu, pend, lo, hi, dy, ke, NULL, NULL, 0);
