@@ -196,17 +196,20 @@ ALWAYS_INLINE void ISA(press_nodes)(const struct blk *b)
 }
 
 /* A single node's F e1 x F e2 to pn from the lanes' sums of its bonds' pg eta (a, summed in lane
- * order). */
+ * order). The sums are read as whole vectors first: lane reads of pa itself keep it in memory,
+ * and then the bond loop's six sums go through the stack at every bond. */
 ALWAYS_INLINE void ISA(press_lanes_store)(const struct pacc *pa, double *pn)
 {
+    const v8d s0 = pa->s[0], s1 = pa->s[1], s2 = pa->s[2];
+    const v8d s3 = pa->s[3], s4 = pa->s[4], s5 = pa->s[5];
     double a[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     for (int l = 0; l < VB; l++) {
-        a[0] += pa->s[0][l];
-        a[1] += pa->s[1][l];
-        a[2] += pa->s[2][l];
-        a[3] += pa->s[3][l];
-        a[4] += pa->s[4][l];
-        a[5] += pa->s[5][l];
+        a[0] += s0[l];
+        a[1] += s1[l];
+        a[2] += s2[l];
+        a[3] += s3[l];
+        a[4] += s4[l];
+        a[5] += s5[l];
     }
     pn[0] = a[1] * a[5] - a[2] * a[4];
     pn[1] = a[2] * a[3] - a[0] * a[5];
