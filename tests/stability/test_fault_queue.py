@@ -22,9 +22,16 @@ one at that site fail, as a full disk or a dying disk stays so) and the test che
   - no leak: valgrind memcheck (definite and indirect leaks, invalid accesses) on velumd for the
     first and the last k of every site, and every k with VELUM_FAULT_VALGRIND=all; with
     VELUM_BUILD=build-san (an ASan build of velumd) every faulty run is under LeakSanitizer.
-VELUM_FAULT_SITES="sqlite_commit" walks only the sites named. The number of calls depends a little on timing (the supervisor's and the webhook thread's
-polls), so a k near N may land after the last call of a run: such runs are counted apart and
-still checked, and at least 90% of the runs of each site must have fired their fault.
+VELUM_FAULT_SITES="sqlite_commit" walks only the sites named.
+
+The number of calls would depend on timing in two ways. A running job's progress is written
+(a commit) at most once per progress_interval: velumd runs with progress_interval = 60 s, so a
+quick job's progress is written once, as its worker ends, and the commits are the same in every
+run. The webhook thread looks for due deliveries every 0.2 s (a prepare and a step each time)
+for as long as velumd runs, so a run that takes longer makes more of those calls, and a k near N
+may lie beyond the calls a faulty run has made by the time its jobs are finished: a faulty run
+is kept running after its scenario until its fault has fired (the log's db_error line) or
+velumd has exited. So every k is reached, and the fault must fire in every run of every site.
 """
 import http.client
 import json
@@ -47,6 +54,10 @@ QUICK = open(os.path.join(ROOT, "tests", "api", "specs", "quick.json"), "rb").re
 SITES = os.environ.get("VELUM_FAULT_SITES", "sqlite_prepare sqlite_step sqlite_commit").split()
 SAN = "build-san" in BUILD
 TERMINAL = ("succeeded", "failed", "canceled")
+# a running job's progress is written at most once per progress_interval, so the commits of a
+# run would grow with the time its jobs take; at 60 s (the most) a quick job's progress is
+# written once, when its worker ends, and the commits of a run are the same in every run
+CONF = "progress_interval = 60\n"
 
 
 class Daemon:
@@ -58,8 +69,11 @@ class Daemon:
         self.logpath = data + ".log"
         self.log = open(self.logpath, "ab")
         env = dict(os.environ, **(env_extra or {}))
+        conf = data + ".conf"
+        with open(conf, "w") as f:
+            f.write(CONF)
         cmd = [VELUMD, "--data", data, "--listen", "127.0.0.1:0", "--solver", SOLVE,
-               "--workers", "1"]
+               "--workers", "1", "--config", conf]
         self.p = subprocess.Popen((VG if valgrind else []) + cmd, stdout=self.log,
                                   stderr=self.log, env=env)
         self.port = None
@@ -154,6 +168,17 @@ def wait_terminal(d, ids, limit):
         time.sleep(0.1)
 
 
+def wait_fired(d, limit):
+    """Waits until the log shows a database error (the armed call came and failed) or velumd
+    has exited, for at most limit seconds: the webhook thread's polls reach any k of the normal
+    run's count within a few seconds."""
+    t0 = time.time()
+    while time.time() - t0 < limit and d.p.poll() is None:
+        if "event=db_error" in open(d.logpath, errors="replace").read():
+            return
+        time.sleep(0.05)
+
+
 def scenario(run_dir, seed_ids, env, valgrind, tag, fails):
     """One run of velumd on a copy of the seed. Returns (exit status, ids answered 202)."""
     d = Daemon(run_dir, env, valgrind)
@@ -168,6 +193,8 @@ def scenario(run_dir, seed_ids, env, valgrind, tag, fails):
         st, ct, b = d.req("GET", "/v1/jobs/" + seed_ids[0])
         answer_ok(tag, "job read", st, ct, b, 200, fails)
         wait_terminal(d, accepted + [seed_ids[1]], 60 if valgrind else 20)
+        if "VELUM_FAULT" in env:
+            wait_fired(d, 60 if valgrind else 20)
     except (OSError, http.client.HTTPException) as e:
         fails.append("%s: the connection failed (%s): did velumd crash?" % (tag, e))
     return d.stop(), accepted
@@ -255,14 +282,15 @@ def main():
                 rc, acc = scenario(run_dir, seed_ids, env, vg, tag, fails)
                 runs += 1
                 vg_runs += vg
-                hit = read_counts(cpath).get(site, n) >= k
+                hit = read_counts(cpath).get(site, 0) >= k
                 fired += hit
                 log = open(run_dir + ".log", errors="replace").read()
                 check_exit(tag, rc, log, hit, fails)
                 verify(run_dir, seed_ids, acc, tag, fails)
-            print("%s: %d runs, the fault fired in %d" % (site, n, fired))
-            if n > 0 and fired < 0.9 * n:
-                fails.append("%s: the fault fired in only %d of %d runs" % (site, fired, n))
+            print("%s: %d runs, the fault fired in %d" % (site, len(ks), fired))
+            if fired != len(ks):
+                fails.append("%s: the fault fired in only %d of %d runs (a k of the normal "
+                             "run's count never came)" % (site, fired, len(ks)))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return finish(fails, runs, "%d faulty runs (%d under %s): clean errors with traces, no lost "
