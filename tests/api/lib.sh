@@ -284,27 +284,35 @@ submit_refused() {
     done
 }
 # wait_state ID STATE SECONDS: polls until the job is in STATE.
-wait_state() {
-    n=0
-    limit=$(($3 * 10))
-    while [ $n -lt $limit ]; do
-        s=$(curl -s "$BASE/v1/jobs/$1" | jq -r .state)
-        [ "$s" = "$2" ] && return 0
-        n=$((n + 1))
-        sleep 0.1
-    done
-    echo "job $1 is $s, not $2, after $3 s"
-    return 1
-}
+wait_state() { wait_field "$1" .state "$2" "$3"; }
 # job_field ID JQ: prints a field of the job resource.
 job_field() { curl -s "$BASE/v1/jobs/$1" | jq -r "$2"; }
+# wait_field ID JQ VALUE SECONDS: polls (SECONDS x 10 looks, 0.1 s apart) until job_field ID JQ
+# prints VALUE.
+wait_field() {
+    wf_n=0
+    while [ $wf_n -lt $(($4 * 10)) ]; do
+        wf_v=$(job_field "$1" "$2")
+        [ "$wf_v" = "$3" ] && return 0
+        wf_n=$((wf_n + 1))
+        sleep 0.1
+    done
+    echo "job $1: $2 is $wf_v, not $3, after $4 s"
+    return 1
+}
 # worker_pid ID: the pid of the job's velum-solve (from the process table); recorded for
-# cleanup.
+# cleanup. The job is "running" from its claim, before the worker has exec'd velum-solve, so
+# this looks for up to 10 s.
 worker_pid() {
-    for p in $(pgrep -f "velum-solve .*--job-id $1" 2>/dev/null); do
-        echo "$p" >>"$TMP/worker-pids"
-        echo "$p"
-        return 0
+    wp_n=0
+    while [ $wp_n -lt 100 ]; do
+        for p in $(pgrep -f "velum-solve .*--job-id $1" 2>/dev/null); do
+            echo "$p" >>"$TMP/worker-pids"
+            echo "$p"
+            return 0
+        done
+        wp_n=$((wp_n + 1))
+        sleep 0.1
     done
     return 1
 }

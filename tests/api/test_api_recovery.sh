@@ -58,8 +58,14 @@ submit "$SPECS/slow.json"
 C=$JOB
 check "C runs" wait_state "$C" running 10
 ATT=$(job_field "$C" .attempt)
+DRAINS=$(grep -c 'event=draining' "$D.log")
 kill -TERM "$DPID"
-sleep 0.3
+# velumd logs event=draining as it starts refusing submissions (for drain_timeout and longer)
+n=0
+while [ "$(grep -c 'event=draining' "$D.log")" -le "$DRAINS" ] && [ $n -lt 100 ]; do
+    n=$((n + 1))
+    sleep 0.1
+done
 submit "$SPECS/quick.json"
 expect_problem "submit while draining" 503
 check "draining problem type" [ "$(jf .type)" = "urn:velum:problem:draining" ]

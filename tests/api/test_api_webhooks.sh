@@ -54,7 +54,8 @@ check "started, then succeeded" [ "$(events "$TMP/r1.log")" = "job.started job.s
 check "every signature verifies" [ "$(jq -s 'all(.signature_ok)' "$TMP/r1.log")" = true ]
 check "JSON bodies, to the path" [ "$(jq -rs 'map(.content_type + " " + .path) | unique | join(",")' "$TMP/r1.log")" = "application/json /hook" ]
 check "the body names job and state" [ "$(jq -r 'select(.event == "job.succeeded") | .body | fromjson | .job_id + "/" + .state + "/" + .job' "$TMP/r1.log")" = "$J/succeeded//v1/jobs/$J" ]
-sleep 0.3
+# the receiver logs before it answers: the results are recorded after the lines arrive
+wait_field "$J" '[.deliveries[].state] | join(",")' delivered,delivered 10
 req GET "/v1/jobs/$J"
 check "the resource lists both deliveries, delivered on the first attempt" [ "$(jq -c '[.deliveries[] | [.event, .state, .attempts, .last_status]]' "$TMP/body")" = '[["job.started","delivered",1,204],["job.succeeded","delivered",1,204]]' ]
 check "delivery ids as sent" [ "$(jq -c '[.deliveries[].id | tostring]' "$TMP/body")" = "$(jq -sc 'map(.delivery)' "$TMP/r1.log")" ]
@@ -66,7 +67,7 @@ req POST "/v1/jobs?callback_url=http://127.0.0.1:$RPORT/x" -H 'Content-Type: app
 J2=$(jf .id)
 check "three attempts reach the failing receiver" wait_lines "$TMP/r2.log" 3 10
 check "answered 500, 500, 204 with one delivery id" [ "$(jq -sc '[map(.answered), (map(.delivery) | unique | length)]' "$TMP/r2.log")" = '[[500,500,204],1]' ]
-sleep 0.3
+wait_field "$J2" '.deliveries[0].state' delivered 10
 check "the log shows 3 attempts, delivered" [ "$(job_field "$J2" '.deliveries[0].state + "/" + (.deliveries[0].attempts | tostring)')" = delivered/3 ]
 kill "$RPID"
 
@@ -78,7 +79,7 @@ wait "$RPID" 2>/dev/null
 req POST "/v1/jobs?callback_url=http://localhost:$PORT3/down" -H 'Content-Type: application/json' --data-binary "@$SPECS/quick.json"
 J3=$(jf .id)
 check "the job succeeds while the receiver is down" wait_state "$J3" succeeded 20
-sleep 1
+wait_field "$J3" '.deliveries[0].attempts >= 2' true 10
 req GET "/v1/jobs/$J3"
 check "pending, retried, refused" [ "$(jq -r '.deliveries[0].state' "$TMP/body")" = pending ] && [ "$(jq '.deliveries[0].attempts' "$TMP/body")" -ge 2 ]
 check "the error says the connection was refused" sh -c "jq -r '.deliveries[0].last_error' '$TMP/body' | grep -q 'Connection refused'"
@@ -86,7 +87,7 @@ rm -f "$TMP/r3.log"
 receiver "$TMP/r3.log" "$TMP/r3.port" --port "$PORT3"
 check "once up, the event arrives" wait_lines "$TMP/r3.log" 1 10
 check "it is job.succeeded of that job" [ "$(jq -r '.body | fromjson | .job_id' "$TMP/r3.log")" = "$J3" ]
-sleep 0.3
+wait_field "$J3" '.deliveries[0].state' delivered 10
 check "the log then says delivered" [ "$(job_field "$J3" '.deliveries[0].state')" = delivered ]
 
 # a sweep's callback: every job's event, with the sweep id
