@@ -13,8 +13,9 @@
    nothing) from ten other loopback addresses (the per-address limit is 256): GET /health from
    127.0.0.1 keeps being answered within its 5 s client timeout, and the silent ones are closed
    by the daemon after its connection timeout (connection_timeout = 3 s here), freeing their slots.
-4. SQLite busy: another process holds the write lock (BEGIN IMMEDIATE). For 2 s: a submission
-   waits and then gets its 202. For 8 s (past the 5 s busy timeout): a submission gets 503
+4. SQLite busy: another process holds the write lock (BEGIN IMMEDIATE). For 2 s from the
+   submission: it waits and then gets its 202, answered after the lock was released. For 8 s
+   and until it has been answered (past the 5 s busy timeout): a submission gets 503
    database-busy with Retry-After and leaves no job and no job folder; reads (/health, the job
    resource) are answered meanwhile; a job that finishes while the lock is held is recorded as
    succeeded once it is released (not stuck in running).
@@ -328,11 +329,13 @@ def part_slow():
     check("/health answered every time within 5 s", answered == 20, answered)
     st, _, b = d.req("GET", "/v1/service-info")
     check("service-info answered with the connections open", st == 200)
-    # connection_timeout = 3: what stays silent is closed by the daemon, freeing its slot
-    time.sleep(4.5)
+    # connection_timeout = 3: what stays silent is closed by the daemon, freeing its slot; each
+    # is waited for until 3 + 15 s from now (the daemon's timeout, then room for a loaded
+    # machine), so only one that stays open that long counts as not closed
+    deadline = time.time() + 3 + 15
     closed = 0
     for s in socks[1::2]:
-        s.settimeout(1.0)
+        s.settimeout(max(0.01, deadline - time.time()))
         try:
             closed += s.recv(1) == b""
         except (socket.timeout, OSError) as e:
@@ -347,11 +350,21 @@ def part_slow():
     return answered, worst
 
 
-def lock_db(path, seconds, ready):
+def lock_db(path, seconds, ready, start=None, until=None, times=None):
+    """Takes the write lock of the database at path (then sets ready) and holds it for `seconds`
+    (counted from when the event start is set, with start), then until the event until is set
+    (with until); each wait on an event is at most 60 s. times["released"]: when the lock was
+    given up."""
     db = sqlite3.connect(path, isolation_level=None, timeout=10)
     db.execute("BEGIN IMMEDIATE")
     ready.set()
+    if start is not None:
+        start.wait(60)
     time.sleep(seconds)
+    if until is not None:
+        until.wait(60)
+    if times is not None:
+        times["released"] = time.time()
     db.execute("COMMIT")
     db.close()
 
@@ -360,17 +373,20 @@ def part_busy():
     print("# 4. another process holds the database write lock")
     d = Daemon(os.path.join(TMP, "busy"), "--workers", "1")
     dbp = os.path.join(d.data, "velum.db")
-    # short lock: the submission waits for it
-    ready = threading.Event()
-    t = threading.Thread(target=lock_db, args=(dbp, 2, ready))
+    # short lock: held for 2 s from when the submission is sent; it waits, and its answer comes
+    # after the lock was released
+    ready, sent = threading.Event(), threading.Event()
+    times = {}
+    t = threading.Thread(target=lock_db, args=(dbp, 2, ready, sent, None, times))
     t.start()
     ready.wait()
+    sent.set()
     t0 = time.time()
     st, h, b = d.req("POST", "/v1/jobs", QUICK, {"Content-Type": "application/json"})
-    waited = time.time() - t0
+    t1 = time.time()
     t.join()
-    check("2 s lock: the submission waits and gets 202 (waited %.1f s)" % waited,
-          st == 202 and waited > 1.0, (st, waited))
+    check("2 s lock: the submission waits and gets 202 (waited %.1f s)" % (t1 - t0),
+          st == 202 and t1 >= times["released"], (st, t1 - times["released"]))
     ids = [json.loads(b)["id"]] if st == 202 else []
     # a job running when the long lock starts
     st, h, b = d.req("POST", "/v1/jobs", MEDIUM, {"Content-Type": "application/json"})
@@ -381,8 +397,10 @@ def part_busy():
         if time.time() - t0 > 30:
             break
         time.sleep(0.05)
-    ready = threading.Event()
-    t = threading.Thread(target=lock_db, args=(dbp, 8, ready))
+    # long lock: at least 8 s, and held until the submission has been answered and the reads
+    # below are done, so that the submission meets the 5 s busy timeout however late it is sent
+    ready, answered = threading.Event(), threading.Event()
+    t = threading.Thread(target=lock_db, args=(dbp, 8, ready, None, answered))
     t.start()
     ready.wait()
     was = json.loads(d.req("GET", "/v1/jobs/" + run_id)[2])["state"]
@@ -398,6 +416,7 @@ def part_busy():
     js = d.req("GET", "/v1/jobs/" + run_id, timeout=5)[0]
     check("reads answered during the lock (/health %s in %.2f s, job %s)" % (hs, hdt, js),
           hs == 200 and js == 200)
+    answered.set()
     t.join()
     t0 = time.time()
     state = None
