@@ -34,8 +34,9 @@
  *     block_begin(L, ls)                a block's values, read once (struct lanes_law)
  *     block_bond(L, ls, k, d, ex, ey, ez, r2, frac, therm, pel, en, a)
  *         bond k of the VB lanes of a block (eta, |eta|^2): force, dissipation, energy into the
- *         sums a (struct lacc), its history and breaking (bond_stretch, bond_breaks, bond_fast
- *         are the template's building blocks)
+ *         sums a (struct lacc), its history and breaking (bond_stretch, bond_breaks, bond_fast,
+ *         and for a law with history hist_bond_begin and lacc_add, are the template's building
+ *         blocks; its node_lanes has node_rows, node_rows_eta, lacc_add and node_lanes_end)
  *     block_end(L, a, frac, therm, pel) 0 the block stands, 1 nothing written (pel: run it again
  *                                       past the linear phase), 2 the node loop redoes it
  *     block_linear(b)                   whether the block is in its linear phase

@@ -208,36 +208,26 @@ ALWAYS_INLINE double ISA(plastic_node_lanes)(const struct vl_peri_plan *p,
                                              double *eout, int *broke)
 {
     (void)press;
-    const size_t n = p->n;
     const size_t K = fs->K;
-    const double *X = st->work + i;
-    const double *Y = st->work + n + i;
-    const double *Z = st->work + 2 * n + i;
+    struct node_rows at;
+    ISA(node_rows)(st->work, p->n, i, &at);
     double *sph = st->s_p + p->off[i];
     double *kah = st->kappa + p->off[i];
     uint8_t *al = frac ? st->alive + p->off[i] : NULL;
     const double c = cf->c, s0 = cf->s0, f_y0 = cf->f_y0, Hh = cf->H;
-    const v8d xi = vset1(X[0]);
-    const v8d yi = vset1(Y[0]);
-    const v8d zi = vset1(Z[0]);
-    v8d fx = vzero();
-    v8d fy = vzero();
-    v8d fz = vzero();
-    v8d di = vzero();
-    v8d ei = vzero();
-    int brk_any = 0;
+    struct lacc a = {{vzero(), vzero(), vzero(), vzero(), vzero()}, 0}; /* LA_FX .. LA_EI */
     for (size_t k = 0; k < K; k += VB) {
         const int nv = K - k < VB ? (int)(K - k) : VB; /* real bonds in these lanes */
         v8l valid = vzero_l();
         for (int l = 0; l < nv; l++)
             valid[l] = -1;
         v8d ex, ey, ez;
-        ISA(node_lane_eta)(X, Y, Z, fs->delta + k, xi, yi, zi, &ex, &ey, &ez);
+        ISA(node_rows_eta)(&at, fs->delta + k, &ex, &ey, &ez);
         const v8d r2 = VFMA(ez, ez, VFMA(ey, ey, ex * ex));
         const v8d sp = nv == VB ? vload(sph + k) : VMLOAD(sph + k, nv);
         if (!forces) { /* block_energy()'s expressions */
             const v8d el = (VSQRT(r2) * vload(fs->il + k) - 1.0) - sp;
-            ei = VFMA(vload(fs->ewc + k), el * el, ei);
+            a.v[LA_EI] = VFMA(vload(fs->ewc + k), el * el, a.v[LA_EI]);
             continue;
         }
         v8d r, ir;
@@ -272,7 +262,7 @@ ALWAYS_INLINE double ISA(plastic_node_lanes)(const struct vl_peri_plan *p,
             }
         }
         if (brk_bits) {
-            brk_any = 1;
+            a.brk_seen = 1;
             for (int l = 0; l < nv; l++) {
                 if (brk_bits & (1 << l))
                     al[k + (size_t)l] = 0;
@@ -282,17 +272,13 @@ ALWAYS_INLINE double ISA(plastic_node_lanes)(const struct vl_peri_plan *p,
             fsv = vsel(brk, vzero(), fsv);
         }
         const v8d g = vload(fs->w + k) * fsv * ir;
-        fx = VFMA(g, ex, fx);
-        fy = VFMA(g, ey, fy);
-        fz = VFMA(g, ez, fz);
-        di += dis;
+        ISA(lacc_add)(&a, g, ex, ey, ez, dis);
         if (en) { /* the energy pass's terms (a bond that broke is left out below) */
             const v8d el = (VSQRT(r2) * vload(fs->il + k) - 1.0) - spe;
-            ei = VFMA(vload(fs->ewc + k), el * el, ei);
+            a.v[LA_EI] = VFMA(vload(fs->ewc + k), el * el, a.v[LA_EI]);
         }
     }
-    return ISA(node_lanes_end)(p, st, cf, i, fx, fy, fz, di, ei, brk_any, forces, en, eout,
-                               broke);
+    return ISA(node_lanes_end)(p, st, cf, i, &a, forces, en, eout, broke);
 }
 
 
@@ -307,22 +293,16 @@ ALWAYS_INLINE void ISA(plastic_block_bond)(const struct lanes *L, const struct l
         ISA(bond_fast)(fs, k, r2, ex, ey, ez, frac, 1, en, a);
         return;
     }
-    const double il = L->il[k];
     v8d ir, s, tt;
-    const double *tj = therm ? L->theta + L->i0 + d : NULL; /* theta may be NULL without heat */
-    ISA(bond_stretch)(r2, il, ti, tj, L->alpha, L->theta0, 0, therm, &ir, &s, &tt);
     v8l brk, keep; /* the new lanes' history is kept, not that of a breaking bond */
-    const int any_brk = ISA(bond_breaks)(L->alive, L->b0, L->K, k, L->lane_lo, s, L->s0,
-                                         newl, frac, &brk, &keep);
+    const int any_brk = ISA(hist_bond_begin)(L, k, d, r2, ti, newl, frac, therm, 0, en, a, &ir,
+                                             &s, &tt, &brk, &keep);
     v8d dis = vzero();
     const size_t hq = L->hq0 + L->m * k;
-    if (en)
-        a->brk_seen |= any_brk;
     v8d g;
     ISA(plastic_update)(fs, L->cf, k, ls->h0 + hq, ls->h1 + hq, ls->bits, s, tt, r2, ir, brk,
                         keep, any_brk, therm, en, &a->v[LA_EI], &dis, &g);
-    ISA(add_force)(g, ex, ey, ez, &a->v[LA_FX], &a->v[LA_FY], &a->v[LA_FZ]);
-    a->v[LA_DI] += dis;
+    ISA(lacc_add)(a, g, ex, ey, ez, dis);
 }
 
 /* 1 (nothing written: the caller runs the return map) where the linear phase's block comes near

@@ -159,26 +159,20 @@ ALWAYS_INLINE void ISA(viscoelastic_block_bond)(const struct lanes *L, const str
                                                 struct lacc *a)
 {
     (void)pel;
-    const double il = L->il[k];
     /* |eta| correctly rounded (exact): the previous stretch is recomputed the same way */
     v8d ir, s, tt;
-    const double *tj = therm ? L->theta + L->i0 + d : NULL; /* theta may be NULL without heat */
-    ISA(bond_stretch)(r2, il, ti, tj, L->alpha, L->theta0, 1, therm, &ir, &s, &tt);
     v8l brk, keep; /* the new lanes' history is kept, not that of a breaking bond */
-    const int any_brk = ISA(bond_breaks)(L->alive, L->b0, L->K, k, L->lane_lo, s, L->s0,
-                                         newl, frac, &brk, &keep);
+    const int any_brk = ISA(hist_bond_begin)(L, k, d, r2, ti, newl, frac, therm, 1, en, a, &ir,
+                                             &s, &tt, &brk, &keep);
     v8d dis = vzero();
     const size_t hq = L->hq0 + L->m * k;
-    if (en)
-        a->brk_seen |= any_brk;
     v8d sprev, g;
-    ISA(visco_prev)(ls->q, L->n, L->i0, d, ls->v[0], ls->v[1], ls->v[2], il, &sprev);
+    ISA(visco_prev)(ls->q, L->n, L->i0, d, ls->v[0], ls->v[1], ls->v[2], L->il[k], &sprev);
     if (therm)
         sprev -= tt;
     ISA(visco_update)(ls, k, ls->h0 + hq, s, sprev, ir, brk, keep, any_brk, en, &a->v[LA_EI],
                       &dis, &g);
-    ISA(add_force)(g, ex, ey, ez, &a->v[LA_FX], &a->v[LA_FY], &a->v[LA_FZ]);
-    a->v[LA_DI] += dis;
+    ISA(lacc_add)(a, g, ex, ey, ez, dis);
 }
 
 ALWAYS_INLINE int ISA(viscoelastic_block_end)(const struct lanes *L, const struct lacc *a,
@@ -231,44 +225,30 @@ ALWAYS_INLINE double ISA(viscoelastic_node_lanes)(const struct vl_peri_plan *p,
                                                   const int press, double *eout, int *broke)
 {
     (void)press;
-    const size_t n = p->n;
     const size_t K = fs->K;
-    const double *X = st->work + i;
-    const double *Y = st->work + n + i;
-    const double *Z = st->work + 2 * n + i;
-    const double *Xp = st->y_prev + i;
-    const double *Yp = st->y_prev + n + i;
-    const double *Zp = st->y_prev + 2 * n + i;
+    struct node_rows at, prev; /* the positions now and at the last step */
+    ISA(node_rows)(st->work, p->n, i, &at);
+    ISA(node_rows)(st->y_prev, p->n, i, &prev);
     double *dh = st->d + p->off[i];
     uint8_t *al = frac ? st->alive + p->off[i] : NULL;
     const double s0 = cf->s0, c_inf = cf->c_inf, c_1 = cf->c_1, Ev = cf->E, Gv = cf->G;
-    const v8d xi = vset1(X[0]);
-    const v8d yi = vset1(Y[0]);
-    const v8d zi = vset1(Z[0]);
-    const v8d xpi = vset1(Xp[0]);
-    const v8d ypi = vset1(Yp[0]);
-    const v8d zpi = vset1(Zp[0]);
-    v8d fx = vzero();
-    v8d fy = vzero();
-    v8d fz = vzero();
-    v8d di = vzero();
-    v8d ei = vzero();
-    int brk_any = 0;
+    struct lacc a = {{vzero(), vzero(), vzero(), vzero(), vzero()}, 0}; /* LA_FX .. LA_EI */
     for (size_t k = 0; k < K; k += VB) {
         const int nv = K - k < VB ? (int)(K - k) : VB; /* real bonds in these lanes */
         v8d ex, ey, ez;
-        ISA(node_lane_eta)(X, Y, Z, fs->delta + k, xi, yi, zi, &ex, &ey, &ez);
+        ISA(node_rows_eta)(&at, fs->delta + k, &ex, &ey, &ez);
         const v8d r = VSQRT(VFMA(ez, ez, VFMA(ey, ey, ex * ex)));
         const v8d il = vload(fs->il + k);
         const v8d dold = nv == VB ? vload(dh + k) : VMLOAD(dh + k, nv);
         const v8d s = VFMS(r, il, vset1(1.0));
         if (!forces) { /* block_energy()'s expressions */
-            ei = VFMA(vload(fs->ewci + k), s * s, VFMA(vload(fs->ewc1 + k), dold * dold, ei));
+            a.v[LA_EI] = VFMA(vload(fs->ewci + k), s * s,
+                              VFMA(vload(fs->ewc1 + k), dold * dold, a.v[LA_EI]));
             continue;
         }
         const v8d ir = 1.0 / r;
         v8d px, py, pz;
-        ISA(node_lane_eta)(Xp, Yp, Zp, fs->delta + k, xpi, ypi, zpi, &px, &py, &pz);
+        ISA(node_rows_eta)(&prev, fs->delta + k, &px, &py, &pz);
         const v8d sprev = VFMS(VSQRT(VFMA(pz, pz, VFMA(py, py, px * px))), il, vset1(1.0));
         const v8d ds = s - sprev;
         const v8d dnew = VFMA(vset1(Ev), dold, Gv * ds);
@@ -281,7 +261,7 @@ ALWAYS_INLINE double ISA(viscoelastic_node_lanes)(const struct vl_peri_plan *p,
             brk_bits = VBITS(brk) & ((1 << nv) - 1);
         }
         if (brk_bits) {
-            brk_any = 1;
+            a.brk_seen = 1;
             for (int l = 0; l < nv; l++) {
                 if (brk_bits & (1 << l))
                     al[k + (size_t)l] = 0;
@@ -298,17 +278,14 @@ ALWAYS_INLINE double ISA(viscoelastic_node_lanes)(const struct vl_peri_plan *p,
         } else {
             VMSTORE(dh + k, nv, dnew);
         }
-        fx = VFMA(g, ex, fx);
-        fy = VFMA(g, ey, fy);
-        fz = VFMA(g, ez, fz);
-        di += dis;
+        ISA(lacc_add)(&a, g, ex, ey, ez, dis);
         if (en) { /* the energy pass's terms, from the new d (a bond that broke is left out
                      below: the energy then comes from node_energy) */
-            ei = VFMA(vload(fs->ewci + k), s * s, VFMA(vload(fs->ewc1 + k), dnew * dnew, ei));
+            a.v[LA_EI] = VFMA(vload(fs->ewci + k), s * s,
+                              VFMA(vload(fs->ewc1 + k), dnew * dnew, a.v[LA_EI]));
         }
     }
-    return ISA(node_lanes_end)(p, st, cf, i, fx, fy, fz, di, ei, brk_any, forces, en, eout,
-                               broke);
+    return ISA(node_lanes_end)(p, st, cf, i, &a, forces, en, eout, broke);
 }
 
 #else

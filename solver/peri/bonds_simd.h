@@ -86,6 +86,14 @@ struct lacc {
 struct pacc {
     v8d s[6]; /* F e1's x, y, z, then F e2's */
 };
+
+/* A history law's single-node lanes (plastic, viscoelastic): node i's rows x[0..2] of a
+ * position array of three blocks of n (st->work, st->y_prev) and its position c[0..2] in every
+ * lane (node_rows, node_rows_eta). An array, as struct lacc's (GCC 12). */
+struct node_rows {
+    const double *x[3];
+    v8d c[3];
+};
 #endif
 
 /* Adds bond k's share g1 eta, g2 eta to the lanes' F e1, F e2. */
@@ -221,6 +229,15 @@ ALWAYS_INLINE void ISA(add_force)(v8d g, v8d ex, v8d ey, v8d ez, v8d *fx, v8d *f
     *fz = VFMA(g, ez, *fz);
 }
 
+/* Adds a history law's VB bonds (plastic, viscoelastic: a block's bond k, or a single node's VB
+ * bonds): their force factors g along eta (ex, ey, ez) and their dissipation dis to the sums a
+ * (a->v[LA_FX .. LA_DI]). */
+ALWAYS_INLINE void ISA(lacc_add)(struct lacc *a, v8d g, v8d ex, v8d ey, v8d ez, v8d dis)
+{
+    ISA(add_force)(g, ex, ey, ez, &a->v[LA_FX], &a->v[LA_FY], &a->v[LA_FZ]);
+    a->v[LA_DI] += dis;
+}
+
 /* The linear bond f = c s of bond k without heat (the elastic law; the plastic law's linear
  * phase, pel): force w c s eta / |eta| = w c (1/|xi| - 1/|eta|) eta, one fused step from 1/|eta|;
  * a breaking bond (|eta|^2/|xi|^2 near (1 + s0)^2 in some lane) sends the block to the node loop,
@@ -294,6 +311,24 @@ ALWAYS_INLINE int ISA(bond_breaks)(uint8_t *alive, size_t b0, size_t K, size_t k
     return brk_bits != 0;
 }
 
+/* The start of a history law's bond k of a block (plastic, viscoelastic): its stretch *s, 1 / |eta|
+ * *ir and thermal stretch *tt (bond_stretch, exact as there), the new lanes that break *brk and
+ * those whose history is kept *keep (bond_breaks; with en, a->brk_seen when one breaks). Returns
+ * whether a lane breaks. */
+ALWAYS_INLINE int ISA(hist_bond_begin)(const struct lanes *L, size_t k, ptrdiff_t d, v8d r2,
+                                       v8d ti, v8l newl, const int frac, const int therm,
+                                       const int exact, const int en, struct lacc *a, v8d *ir,
+                                       v8d *s, v8d *tt, v8l *brk, v8l *keep)
+{
+    const double *tj = therm ? L->theta + L->i0 + d : NULL; /* theta may be NULL without heat */
+    ISA(bond_stretch)(r2, L->il[k], ti, tj, L->alpha, L->theta0, exact, therm, ir, s, tt);
+    const int any_brk = ISA(bond_breaks)(L->alive, L->b0, L->K, k, L->lane_lo, *s, L->s0, newl,
+                                         frac, brk, keep);
+    if (en)
+        a->brk_seen |= any_brk;
+    return any_brk;
+}
+
 /* A single node's force from the lane sums fx, fy, fz (v8d) of its bonds, added in lane order,
  * stored to f (the laws' single-node lanes). */
 #define node_lane_force(f, i, fx, fy, fz)                                                       \
@@ -333,24 +368,41 @@ ALWAYS_INLINE void ISA(node_lane_eta)(const double *X, const double *Y, const do
     *ez = VGATHER(Z, d) - zi;
 }
 
-/* The end of a history law's single-node lanes (plastic, viscoelastic) from their lane sums:
- * with en, or without forces, the stored energy from ei to *eout; *broke = brk_any; with forces,
- * node i's force from fx, fy, fz to st->f. Returns the dissipation di summed in lane order (0
- * without forces). */
+/* Node i's rows of the positions P (three blocks of n: st->work, st->y_prev) and its position
+ * in every lane, for a history law's single-node lanes. */
+ALWAYS_INLINE void ISA(node_rows)(const double *P, size_t n, size_t i, struct node_rows *r)
+{
+    for (int c = 0; c < 3; c++) {
+        r->x[c] = P + (size_t)c * n + i;
+        r->c[c] = vset1(r->x[c][0]);
+    }
+}
+
+/* The bond vectors eta of node_rows r's VB bonds at delta (node_lane_eta). */
+ALWAYS_INLINE void ISA(node_rows_eta)(const struct node_rows *r, const ptrdiff_t *delta,
+                                      v8d *ex, v8d *ey, v8d *ez)
+{
+    ISA(node_lane_eta)(r->x[0], r->x[1], r->x[2], delta, r->c[0], r->c[1], r->c[2], ex, ey, ez);
+}
+
+/* The end of a history law's single-node lanes (plastic, viscoelastic) from their lane sums a
+ * (a->v[LA_FX .. LA_EI], and a->brk_seen: a bond broke): with en, or without forces, the stored
+ * energy to *eout; *broke = a->brk_seen; with forces, node i's force to st->f. Returns the
+ * dissipation summed in lane order (0 without forces). */
 ALWAYS_INLINE double ISA(node_lanes_end)(const struct vl_peri_plan *p, struct vl_peri_state *st,
-                                         const struct coef *cf, size_t i, v8d fx, v8d fy, v8d fz,
-                                         v8d di, v8d ei, int brk_any, const int forces,
-                                         const int en, double *eout, int *broke)
+                                         const struct coef *cf, size_t i, const struct lacc *a,
+                                         const int forces, const int en, double *eout,
+                                         int *broke)
 {
     if (en || !forces)
-        *eout = node_lane_energy(p, cf, ei, i);
-    *broke = brk_any;
+        *eout = node_lane_energy(p, cf, a->v[LA_EI], i);
+    *broke = a->brk_seen;
     if (!forces)
         return 0.0;
-    node_lane_force(st->f, i, fx, fy, fz);
+    node_lane_force(st->f, i, a->v[LA_FX], a->v[LA_FY], a->v[LA_FZ]);
     double sd = 0.0;
     for (int l = 0; l < VB; l++)
-        sd += di[l];
+        sd += a->v[LA_DI][l];
     return sd;
 }
 
