@@ -25,7 +25,7 @@ TICK=$(getconf CLK_TCK)
 
 # Stops the daemon of this run (SIGTERM, then SIGKILL) and the workers it started, by pid: they
 # run in their own process groups, whose ids the database records.
-. bench/service_common.sh  # stop_daemon, cleanup and its traps, $T/post.lua
+. bench/service_common.sh  # stop_daemon, cleanup, $T/post.lua, daemon_base, alternate_runs
 
 cpu_ticks() { # utime + stime of a process, in clock ticks
     sed 's/^.*) //' "/proc/$1/stat" | awk '{print $12 + $13}'
@@ -50,9 +50,7 @@ one_run() { # BUILD RUN: one daemon, both figures; appends a line to $T/results
     "$b/bin/velumd" --data "$data" --listen 127.0.0.1:0 --solver "$b/bin/velum-solve" \
         --workers 2 --max-queued 10000000 ${VELUMD_ARGS:-} >"$T/velumd.log" 2>&1 &
     DPID=$!
-    i=0
-    while [ ! -s "$data/velumd.addr" ] && [ $i -lt 100 ]; do sleep 0.1; i=$((i + 1)); done
-    BASE="http://$(cat "$data/velumd.addr")"
+    BASE=$(daemon_base "$data")
     # two long jobs keep both workers busy while we measure
     ID=$(curl -s -X POST -H 'Content-Type: application/json' \
         --data-binary @tests/api/specs/slow.json "$BASE/v1/jobs" |
@@ -88,13 +86,7 @@ one_run() { # BUILD RUN: one daemon, both figures; appends a line to $T/results
 
 echo "velumd service, loopback, wrk -t2 -c64 -d${SECS}s, two jobs running, $RUNS runs per build"
 echo "($(nproc) cores, shared; load average at start: $(cut -d' ' -f1-3 /proc/loadavg))"
-r=1
-while [ $r -le "$RUNS" ]; do
-    for b in "$@"; do
-        one_run "$b" "$r"
-    done
-    r=$((r + 1))
-done
+alternate_runs "$@"
 echo "load average at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "medians of $RUNS runs:"
 for b in "$@"; do

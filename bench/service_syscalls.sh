@@ -27,7 +27,7 @@ KINDS="epoll_ctl epoll_wait write read recvfrom sendmsg sendto pwrite64 pread64 
 EV="task-clock,raw_syscalls:sys_enter"
 for k in $KINDS; do EV="$EV,syscalls:sys_enter_$k"; done
 
-. bench/service_common.sh  # stop_daemon, cleanup and its traps, $T/post.lua
+. bench/service_common.sh  # stop_daemon, cleanup, $T/post.lua, daemon_base, alternate_runs
 
 jobs_count() { sqlite3 "$1/velum.db" "SELECT count(*) FROM jobs" 2>/dev/null; }
 
@@ -38,9 +38,7 @@ one_run() { # BUILD RUN: appends "build run load rate p99 us/sub all/sub kind=n 
     "$b/bin/velumd" --data "$data" --listen 127.0.0.1:0 --solver "$b/bin/velum-solve" \
         --workers 2 --max-queued 10000000 >"$T/velumd.log" 2>&1 &
     DPID=$!
-    i=0
-    while [ ! -s "$data/velumd.addr" ] && [ $i -lt 100 ]; do sleep 0.1; i=$((i + 1)); done
-    base="http://$(cat "$data/velumd.addr")"
+    base=$(daemon_base "$data")
     for k in 1 2; do
         curl -s -X POST -H 'Content-Type: application/json' \
             --data-binary @tests/api/specs/slow.json "$base/v1/jobs" >/dev/null
@@ -76,13 +74,7 @@ one_run() { # BUILD RUN: appends "build run load rate p99 us/sub all/sub kind=n 
 
 echo "velumd system calls per submission: wrk -t2 -c64 -d${SECS}s POST, two jobs running," \
     "$RUNS runs per build ($(nproc) cores, shared)"
-r=1
-while [ $r -le "$RUNS" ]; do
-    for b in "$@"; do
-        one_run "$b" "$r"
-    done
-    r=$((r + 1))
-done
+alternate_runs "$@"
 echo "medians of $RUNS runs:"
 for b in "$@"; do
     awk -v b="$b" '$1 == b' "$T/raw" | /usr/bin/python3 -c '
