@@ -154,6 +154,20 @@ static int curved_point(struct vl_mem_grid *g, size_t c, int q, const struct cur
     return 0;
 }
 
+/* Every quadrature point of cell c (curved_point) and the cell's area, the sum of theirs, to
+ * g->cell_area[c]; -1 where the cell is inverted at one of them. */
+static int cell_points(struct vl_mem_grid *g, size_t c, const struct curved_cell *cc)
+{
+    double area = 0;
+    for (int q = 0; q < VL_MEM_QP; q++) {
+        if (curved_point(g, c, q, cc) != 0)
+            return -1;
+        area += g->qp_area[c * VL_MEM_QP + (size_t)q];
+    }
+    g->cell_area[c] = area;
+    return 0;
+}
+
 /* Gathers the curved edges of arc j's cell (the ring of arcs through arc_next). */
 static void gather_cell(const struct vl_mem_grid *g, size_t j, struct curved_cell *cc,
                         const double (*m)[2])
@@ -240,13 +254,8 @@ static int curve_cells(struct vl_mem_grid *g, const double (*m)[2], struct vl_er
             first &= cc.arc[e] > j;
         if (!first)
             continue;
-        double area = 0;
-        for (int q = 0; q < VL_MEM_QP; q++) {
-            if (curved_point(g, c, q, &cc) != 0)
-                return VL_FAIL(err, VL_EINTERNAL, "cell %zu is inverted on its curved edge", c);
-            area += g->qp_area[c * VL_MEM_QP + (size_t)q];
-        }
-        g->cell_area[c] = area;
+        if (cell_points(g, c, &cc) != 0)
+            return VL_FAIL(err, VL_EINTERNAL, "cell %zu is inverted on its curved edge", c);
     }
     return VL_OK;
 }
@@ -258,13 +267,8 @@ int vl_mem_grid_bilinear(struct vl_mem_grid *g, struct vl_error *err)
     struct curved_cell cc = {.n = 0};
     g->bilinear = 1;
     for (size_t c = 0; c < g->n_cells; c++) {
-        double area = 0;
-        for (int q = 0; q < VL_MEM_QP; q++) {
-            if (curved_point(g, c, q, &cc) != 0)
-                return VL_FAIL(err, VL_EINTERNAL, "cell %zu is inverted", c);
-            area += g->qp_area[c * VL_MEM_QP + (size_t)q];
-        }
-        g->cell_area[c] = area;
+        if (cell_points(g, c, &cc) != 0)
+            return VL_FAIL(err, VL_EINTERNAL, "cell %zu is inverted", c);
     }
     return VL_OK;
 }
