@@ -24,20 +24,26 @@
 #include "velum/peri.h"
 #include "velum/scene.h"
 
-/* The bending data of a plan (owned by the plan, freed by vl_peri_bend_free). Every array has
- * one entry per directed bond of the plan (same order as p->nbr). */
+/* The bending data of a plan (owned by the plan, freed by vl_peri_bend_free). Every array but
+ * win has one entry per directed bond of the plan (same order as p->nbr). */
 struct vl_peri_bend {
     double D;          /* bending modulus, N m */
     double C;          /* pair modulus 2 D / (dx^3 M4), N / m^2 */
     size_t pairs;      /* bond pairs (each counted once, at its centre node) */
-    int32_t *partner;  /* centre role: node k opposite to bond i->j when this bond is the
-                        * first of its pair, else -1 */
-    int32_t *far;      /* end role of bond n->m: node q with X_q = 2 X_m - X_n when m has both
-                        * bonds m->n and m->q, else -1 */
+    int32_t *partner;  /* bond index of i->k, the bond opposite to this bond i->j (X_k =
+                        * 2 X_i - X_j), or -1; the pair is stored at its first bond (the one
+                        * with partner[k] > k) */
+    int32_t *far;      /* end role of bond n->m: the bond index of m->n when m also has the
+                        * bond m->q opposite to it (the pair centred at m that n ends), else -1 */
     uint32_t *opp;     /* fracture only: bond index of i->k (the partner's bond) */
     uint32_t *rev;     /* fracture only: bond index of m->n */
     uint32_t *farb;    /* fracture only: bond index of m->q */
     struct vl_peri_bend_clamp *clamp; /* clamped edges (vl_peri_bend_clamp_new); NULL without */
+    size_t reach;      /* largest |m - n| over the bonds n->m */
+    size_t window;     /* slots of one force window: the most bonds of the nodes within reach
+                        * of one node (bonds of nodes n - reach .. n + reach) */
+    double *win;       /* threads x window slots of 6 doubles (bending.c: each pair's forces,
+                        * computed once a step, until every node that gathers them has) */
 };
 
 /* Clamped edges (boundary type "clamped", docs/bending.md "Boundaries"). The clamp line lies

@@ -3,18 +3,19 @@
  * include/velum/peri_bending.h for the energy and its calibration).
  *
  * Pairs. On the square lattice the bond opposite to i->j is i->k with X_k = 2 X_i - X_j; a
- * pair exists when both bonds do (edges and notches remove pairs, as they remove bonds). Each
- * pair is stored once, at its first bond (partner[]), and every bond n->m also knows the node
- * q = 2 X_m - X_n of the pair centred at m in which n is an end (far[]). Both arrays are
- * int32 per directed bond (8 bytes per bond); fracture adds three bond indices (12 bytes) so
- * that a pair dies with either of its bonds.
+ * pair exists when both bonds do (edges and notches remove pairs, as they remove bonds). Every
+ * bond knows its opposite bond (partner[]), the pair is stored at the first of the two, and
+ * every bond n->m also knows the bond m->n of the pair centred at m in which n is an end
+ * (far[]). Both arrays are int32 per directed bond (8 bytes per bond); fracture adds three bond
+ * indices (12 bytes) so that a pair dies with either of its bonds.
  *
  * Forces. U = k_p |d|^2 / 2 with d = a^ - b^, a = y_j - y_i, b = y_i - y_k, so
  *   dU/da = k_p (d - (d.a^) a^)/|a| = k_p g_a,   dU/db = -k_p (d - (d.b^) b^)/|b| = -k_p g_b
  * (written without the cancellation of 1 - cos psi), and the forces are
  *   F_j = -dU/da = -k_p g_a,   F_k = dU/db = -k_p g_b,   F_i = -(F_j + F_k) = k_p (g_a + g_b).
- * A node gathers the forces of the pairs centred at it and of the pairs it ends, so each pair
- * is evaluated three times but no two threads write the same node. */
+ * A node gathers the forces of the pairs centred at it and of the pairs it ends, so no two
+ * threads write the same node; each pair is evaluated once (bend_range: its forces wait in the
+ * thread's force window until the three nodes have gathered them). */
 
 #include "velum/common.h"
 #include "velum/peri_bending.h"
@@ -28,6 +29,7 @@
 #define NONE_IDX UINT32_MAX
 #define ENERGY_CHUNK 1024 /* nodes per partial sum of the energy */
 #define ENERGY_PARTS 256  /* partial sums per parallel sweep */
+#define SLOT 6            /* doubles of a bond's slot in the force window */
 
 double vl_peri_bend_modulus(const struct vl_peri_material *m)
 {
@@ -88,6 +90,30 @@ static uint32_t find_bond(const struct vl_peri_plan *p, size_t i, int32_t q)
     return NONE_IDX;
 }
 
+/* The force window of each thread (bend_sweep): reach, the largest node distance of a bond, and
+ * window, the most bonds of 2 reach + 1 consecutive nodes. */
+static int make_window(const struct vl_peri_plan *p, struct vl_peri_bend *b)
+{
+    size_t R = 0;
+    for (size_t i = 0; i < p->n; i++) {
+        for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
+            const size_t j = (size_t)p->nbr[k];
+            const size_t d = j > i ? j - i : i - j;
+            R = d > R ? d : R;
+        }
+    }
+    size_t W = 1;
+    for (size_t i = 0; i < p->n; i++) {
+        const size_t lo = i > R ? i - R : 0;
+        const size_t hi = p->n - i > R + 1 ? i + R + 1 : p->n;
+        W = p->off[hi] - p->off[lo] > W ? p->off[hi] - p->off[lo] : W;
+    }
+    b->reach = R;
+    b->window = W;
+    b->win = vl_malloc_array((size_t)p->threads * W, SLOT * sizeof *b->win);
+    return b->win == NULL ? -1 : 0;
+}
+
 int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
                      struct vl_error *err)
 {
@@ -98,9 +124,9 @@ int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
     struct vl_peri_bend *b = vl_calloc(1, sizeof *b);
     if (b == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
-    if (p->nb >= (size_t)NONE_IDX)
-        VL_FAIL_GOTO(err, VL_ESPEC, "%zu directed bonds: bending needs fewer than %u", p->nb,
-                     (unsigned)NONE_IDX);
+    if (p->nb > (size_t)INT32_MAX)
+        VL_FAIL_GOTO(err, VL_ESPEC, "%zu directed bonds: bending needs at most %ld", p->nb,
+                     (long)INT32_MAX);
     b->D = vl_peri_bend_modulus(m);
     b->C = pair_modulus(b->D, p->spacing, p->horizon);
     b->partner = vl_malloc_array(p->nb, sizeof *b->partner);
@@ -151,11 +177,8 @@ int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
             uint32_t ko = NONE_IDX;
             if (ox >= 0 && ox < gx && oy >= 0 && oy < gy && grid[oy * gx + ox] >= 0)
                 ko = find_bond(p, i, grid[oy * gx + ox]);
-            b->partner[k] = -1;
-            if (ko != NONE_IDX && (size_t)ko > k) {
-                b->partner[k] = p->nbr[ko];
-                pairs++;
-            }
+            b->partner[k] = ko != NONE_IDX ? (int32_t)ko : -1;
+            pairs += ko != NONE_IDX && (size_t)ko > k;
             if (frac)
                 b->opp[k] = ko;
             /* end role: the pair centred at j whose other end is j + xi */
@@ -165,7 +188,7 @@ int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
             uint32_t kf = NONE_IDX;
             if (fx >= 0 && fx < gx && fy >= 0 && fy < gy && grid[fy * gx + fx] >= 0)
                 kf = find_bond(p, j, grid[fy * gx + fx]);
-            b->far[k] = (kr != NONE_IDX && kf != NONE_IDX) ? p->nbr[kf] : -1;
+            b->far[k] = (kr != NONE_IDX && kf != NONE_IDX) ? (int32_t)kr : -1;
             if (frac) {
                 b->rev[k] = kr;
                 b->farb[k] = kf;
@@ -173,6 +196,8 @@ int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
         }
     }
     b->pairs = pairs;
+    if (make_window(p, b) != 0)
+        VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for the bending force window");
     p->bend = b;
     p->features |= VL_PERI_BENDING;
     b = NULL;
@@ -193,6 +218,7 @@ void vl_peri_bend_free(struct vl_peri_bend *b)
     free(b->opp);
     free(b->far);
     free(b->partner);
+    free(b->win);
     free(b);
 }
 
@@ -233,54 +259,6 @@ static inline void grad_b(const struct pair_geo *g, double out[3])
         out[c] = (g->d[c] - db * g->bu[c]) * g->ib;
 }
 
-/* The gather loop, specialised on fracture (constant argument). */
-static inline __attribute__((always_inline)) void bend_loop(const struct vl_peri_plan *p,
-                                                            struct vl_peri_state *st,
-                                                            const int frac)
-{
-    const struct vl_peri_bend *b = p->bend;
-    const double *y = st->y;
-    double *f = st->f;
-    const uint8_t *alive = st->alive;
-#pragma omp parallel for schedule(static) num_threads(p->threads)
-    for (size_t n = 0; n < p->n; n++) {
-        double fx = 0.0, fy = 0.0, fz = 0.0;
-        for (size_t k = p->off[n]; k < p->off[n + 1]; k++) {
-            const size_t m = (size_t)p->nbr[k];
-            /* n as the centre of the pair (m, n, q) */
-            const int32_t q = b->partner[k];
-            if (q >= 0 && (!frac || (alive[k] && alive[b->opp[k]]))) {
-                struct pair_geo g;
-                double ga[3], gb[3];
-                pair_geometry(&y[3 * m], &y[3 * n], &y[3 * (size_t)q], &g);
-                grad_a(&g, ga);
-                grad_b(&g, gb);
-                const double kp = pair_k(p, n, m, (size_t)q, k);
-                /* F_i = k (g_a + g_b) */
-                fx += kp * (ga[0] + gb[0]);
-                fy += kp * (ga[1] + gb[1]);
-                fz += kp * (ga[2] + gb[2]);
-            }
-            /* n as the end j of the pair (n, m, r) centred at m */
-            const int32_t r = b->far[k];
-            if (r >= 0 && (!frac || (alive[b->rev[k]] && alive[b->farb[k]]))) {
-                struct pair_geo g;
-                double ga[3];
-                pair_geometry(&y[3 * n], &y[3 * m], &y[3 * (size_t)r], &g);
-                grad_a(&g, ga);
-                const double kp = pair_k(p, m, n, (size_t)r, k);
-                /* F_j = -dU/da = -k g_a */
-                fx -= kp * ga[0];
-                fy -= kp * ga[1];
-                fz -= kp * ga[2];
-            }
-        }
-        f[3 * n] += fx;
-        f[3 * n + 1] += fy;
-        f[3 * n + 2] += fz;
-    }
-}
-
 /* The ghosts' positions in the pairs: held in plane, w the image of the plate. */
 static void clamp_ghosts(const struct vl_peri_bend_clamp *c, const double *y)
 {
@@ -295,92 +273,177 @@ static void clamp_ghosts(const struct vl_peri_bend_clamp *c, const double *y)
     }
 }
 
-/* Position of node i in the pairs: its own, or its ghost's. */
+/* Position of node i in the pairs: its own, or its ghost's (clamped edges, c not NULL). */
 static inline const double *clamp_pos(const struct vl_peri_bend_clamp *c, const double *y,
                                       size_t i)
 {
+    if (c == NULL)
+        return &y[3 * i];
     const int32_t g = c->ghost_of[i];
     return g >= 0 ? &c->gy[3 * (size_t)g] : &y[3 * i];
 }
 
-/* The gather loop with clamped edges: every pair weighted by its centre's weight, ghosts at
- * their image positions; a ghost's z force is kept in gf and passed to the plate nodes by the
- * transpose of the map afterwards (serially, in ghost order: no thread dependence). */
-static inline __attribute__((always_inline)) void bend_loop_clamp(const struct vl_peri_plan *p,
-                                                                  struct vl_peri_state *st,
-                                                                  const int frac)
+/* A thread's force window: the slots of bonds base .. base + 2 size - 1, slot of bond b at
+ * (b - base) mod size. The bonds in use at any time span at most size (vl_peri_bend.window). */
+struct window {
+    double *s;
+    size_t size, base;
+};
+
+static inline double *win_slot(const struct window *w, size_t b)
+{
+    size_t i = b - w->base;
+    if (i >= w->size)
+        i -= w->size;
+    return &w->s[SLOT * i];
+}
+
+/* The pairs centred at node i, each evaluated once: for a pair stored at bond b1 = i->j with
+ * opposite b2 = i->k, slot b1 gets F_i (c) and -F_j (e), slot b2 gets -F_k (e). The end k's own
+ * geometry would be the mirror of this one, whose g_a is g_b bit for bit (every difference and
+ * product only changes sign), and its k_p is the pair's k_p of bond b2's class. A pair that is
+ * off (broken bond, centre of weight 0) gets zero forces. */
+static inline __attribute__((always_inline)) void centre_pairs(
+    const struct vl_peri_plan *p, const struct vl_peri_state *st, const int frac,
+    const struct vl_peri_bend_clamp *c, size_t i, const struct window *w)
 {
     const struct vl_peri_bend *b = p->bend;
-    const struct vl_peri_bend_clamp *c = b->clamp;
     const double *y = st->y;
-    double *f = st->f;
-    const uint8_t *alive = st->alive;
-    const double *wt = c->weight;
-    clamp_ghosts(c, y);
-#pragma omp parallel for schedule(static) num_threads(p->threads)
-    for (size_t n = 0; n < p->n; n++) {
-        double fx = 0.0, fy = 0.0, fz = 0.0;
-        const double *yn = clamp_pos(c, y, n);
-        for (size_t k = p->off[n]; k < p->off[n + 1]; k++) {
-            const size_t m = (size_t)p->nbr[k];
-            const double *ym = clamp_pos(c, y, m);
-            const int32_t q = b->partner[k];
-            if (q >= 0 && wt[n] > 0.0 && (!frac || (alive[k] && alive[b->opp[k]]))) {
-                struct pair_geo g;
-                double ga[3], gb[3];
-                pair_geometry(ym, yn, clamp_pos(c, y, (size_t)q), &g);
-                grad_a(&g, ga);
-                grad_b(&g, gb);
-                const double kp = wt[n] * pair_k(p, n, m, (size_t)q, k);
-                fx += kp * (ga[0] + gb[0]);
-                fy += kp * (ga[1] + gb[1]);
-                fz += kp * (ga[2] + gb[2]);
-            }
-            const int32_t r = b->far[k];
-            if (r >= 0 && wt[m] > 0.0 && (!frac || (alive[b->rev[k]] && alive[b->farb[k]]))) {
-                struct pair_geo g;
-                double ga[3];
-                pair_geometry(yn, ym, clamp_pos(c, y, (size_t)r), &g);
-                grad_a(&g, ga);
-                const double kp = wt[m] * pair_k(p, m, n, (size_t)r, k);
-                fx -= kp * ga[0];
-                fy -= kp * ga[1];
-                fz -= kp * ga[2];
-            }
+    const double *yi = clamp_pos(c, y, i);
+    const double wi = c != NULL ? c->weight[i] : 1.0;
+    for (size_t b1 = p->off[i]; b1 < p->off[i + 1]; b1++) {
+        if (b->partner[b1] <= (int32_t)b1)
+            continue; /* no pair, or stored at its other bond */
+        const size_t b2 = (size_t)b->partner[b1];
+        double *s1 = win_slot(w, b1);
+        double *s2 = win_slot(w, b2);
+        if ((c != NULL && !(wi > 0.0)) || (frac && !(st->alive[b1] && st->alive[b2]))) {
+            memset(s1, 0, SLOT * sizeof *s1);
+            memset(s2 + 3, 0, 3 * sizeof *s2);
+            continue;
         }
-        const int32_t gn = c->ghost_of[n];
+        const size_t j = (size_t)p->nbr[b1], k = (size_t)p->nbr[b2];
+        struct pair_geo g;
+        double ga[3], gb[3];
+        pair_geometry(clamp_pos(c, y, j), yi, clamp_pos(c, y, k), &g);
+        grad_a(&g, ga);
+        grad_b(&g, gb);
+        double kp = pair_k(p, i, j, k, b1);
+        double kq = pair_k(p, i, k, j, b2);
+        if (c != NULL) {
+            kp = wi * kp;
+            kq = wi * kq;
+        }
+        for (int d = 0; d < 3; d++) {
+            s1[d] = kp * (ga[d] + gb[d]); /* F_i = k (g_a + g_b) */
+            s1[3 + d] = kp * ga[d];       /* F_j = -k g_a */
+            s2[3 + d] = kq * gb[d];       /* F_k = -k g_b */
+        }
+    }
+}
+
+/* Node n's force, gathered in its bond order: the pair centred at n stored at the bond, then
+ * the pair centred at the bond's other end m that n ends (at m's bond m->n). */
+static inline void gather(const struct vl_peri_plan *p, size_t n, const struct window *w,
+                          double out[3])
+{
+    const struct vl_peri_bend *b = p->bend;
+    double fx = 0.0, fy = 0.0, fz = 0.0;
+    for (size_t k = p->off[n]; k < p->off[n + 1]; k++) {
+        if (b->partner[k] > (int32_t)k) {
+            const double *s = win_slot(w, k);
+            fx += s[0];
+            fy += s[1];
+            fz += s[2];
+        }
+        if (b->far[k] >= 0) {
+            const double *s = win_slot(w, (size_t)b->far[k]) + 3;
+            fx -= s[0];
+            fy -= s[1];
+            fz -= s[2];
+        }
+    }
+    out[0] = fx;
+    out[1] = fy;
+    out[2] = fz;
+}
+
+/* Nodes n0 .. n1 - 1 in one window: node n gathers once the pairs centred within reach of it are
+ * in (those up to n + reach), so each pair is evaluated once per window (twice when two
+ * threads' nodes gather it) and a node's sum keeps its order. With clamped edges a ghost's z
+ * force goes to gf (passed on to the plate afterwards), a pair counts with its centre's weight,
+ * and ghosts sit at their image positions. */
+static inline __attribute__((always_inline)) void bend_range(const struct vl_peri_plan *p,
+                                                             struct vl_peri_state *st,
+                                                             const int frac,
+                                                             const struct vl_peri_bend_clamp *c,
+                                                             size_t n0, size_t n1, double *slots)
+{
+    const struct vl_peri_bend *b = p->bend;
+    const size_t R = b->reach;
+    size_t next = n0 > R ? n0 - R : 0; /* the next centre to evaluate */
+    struct window w = {slots, b->window, p->off[next]};
+    for (size_t n = n0; n < n1; n++) {
+        const size_t lo = n > R ? n - R : 0;
+        const size_t hi = p->n - n > R + 1 ? n + R + 1 : p->n;
+        while (p->off[lo] >= w.base + w.size)
+            w.base += w.size;
+        for (; next < hi; next++)
+            centre_pairs(p, st, frac, c, next, &w);
+        double fn[3];
+        gather(p, n, &w, fn);
+        const int32_t gn = c != NULL ? c->ghost_of[n] : -1;
         if (gn >= 0) {
-            c->gf[gn] = fz; /* held in plane: only w is a degree of freedom (of the plate) */
+            c->gf[gn] = fn[2]; /* held in plane: only w is a degree of freedom (of the plate) */
         } else {
-            f[3 * n] += fx;
-            f[3 * n + 1] += fy;
-            f[3 * n + 2] += fz;
+            st->f[3 * n] += fn[0];
+            st->f[3 * n + 1] += fn[1];
+            st->f[3 * n + 2] += fn[2];
         }
     }
-    for (size_t g = 0; g < c->ng; g++) {
-        for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)
-            f[3 * (size_t)c->msrc[e] + 2] += c->mc[e] * c->gf[g];
+}
+
+/* The bending forces, specialised on fracture and clamps (constant arguments): one node range
+ * and window per thread. */
+static inline __attribute__((always_inline)) void bend_sweep(const struct vl_peri_plan *p,
+                                                             struct vl_peri_state *st,
+                                                             const int frac, const int clamped)
+{
+    const struct vl_peri_bend *b = p->bend;
+    const struct vl_peri_bend_clamp *c = clamped ? b->clamp : NULL;
+    if (clamped)
+        clamp_ghosts(c, st->y);
+    const size_t nt = (size_t)p->threads;
+#pragma omp parallel for schedule(static, 1) num_threads(p->threads)
+    for (size_t t = 0; t < nt; t++)
+        bend_range(p, st, frac, c, p->n * t / nt, p->n * (t + 1) / nt,
+                   &b->win[SLOT * b->window * t]);
+    if (clamped) {
+        for (size_t g = 0; g < c->ng; g++) {
+            for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)
+                st->f[3 * (size_t)c->msrc[e] + 2] += c->mc[e] * c->gf[g];
+        }
     }
-}
-
-static void bend_clamp_plain(const struct vl_peri_plan *p, struct vl_peri_state *st)
-{
-    bend_loop_clamp(p, st, 0);
-}
-
-static void bend_clamp_fracture(const struct vl_peri_plan *p, struct vl_peri_state *st)
-{
-    bend_loop_clamp(p, st, 1);
 }
 
 static void bend_plain(const struct vl_peri_plan *p, struct vl_peri_state *st)
 {
-    bend_loop(p, st, 0);
+    bend_sweep(p, st, 0, 0);
 }
 
 static void bend_fracture(const struct vl_peri_plan *p, struct vl_peri_state *st)
 {
-    bend_loop(p, st, 1);
+    bend_sweep(p, st, 1, 0);
+}
+
+static void bend_clamp_plain(const struct vl_peri_plan *p, struct vl_peri_state *st)
+{
+    bend_sweep(p, st, 0, 1);
+}
+
+static void bend_clamp_fracture(const struct vl_peri_plan *p, struct vl_peri_state *st)
+{
+    bend_sweep(p, st, 1, 1);
 }
 
 void vl_peri_bend_forces(const struct vl_peri_plan *p, struct vl_peri_state *st)
@@ -420,10 +483,11 @@ double vl_peri_bend_energy(const struct vl_peri_plan *p, const struct vl_peri_st
             double ec = 0.0;
             for (size_t n = c * ENERGY_CHUNK; n < hi; n++) {
                 for (size_t k = p->off[n]; k < p->off[n + 1]; k++) {
-                    const int32_t q = b->partner[k];
-                    if (q < 0 || (frac && !(st->alive[k] && st->alive[b->opp[k]])))
+                    const int32_t ko = b->partner[k];
+                    if (ko <= (int32_t)k || (frac && !(st->alive[k] && st->alive[ko])))
                         continue;
                     const size_t m = (size_t)p->nbr[k];
+                    const int32_t q = p->nbr[ko];
                     struct pair_geo g;
                     if (cl == NULL) {
                         pair_geometry(&st->y[3 * m], &st->y[3 * n], &st->y[3 * (size_t)q], &g);
@@ -458,10 +522,10 @@ double vl_peri_bend_node_stiffness(const struct vl_peri_plan *p, size_t i)
         const size_t m = (size_t)p->nbr[k];
         const double il = vl_peri_bond_inv_len(p, k);
         const double il2 = il * il;
-        if (b->partner[k] >= 0)
-            K += 4.0 * pair_k(p, i, m, (size_t)b->partner[k], k) * il2;
+        if (b->partner[k] > (int32_t)k)
+            K += 4.0 * pair_k(p, i, m, (size_t)p->nbr[b->partner[k]], k) * il2;
         if (b->far[k] >= 0)
-            K += 2.0 * pair_k(p, m, i, (size_t)b->far[k], k) * il2;
+            K += 2.0 * pair_k(p, m, i, pair_far_node(p, k), k) * il2;
     }
     return K;
 }

@@ -886,9 +886,9 @@ static void clamp_used(const struct vl_peri_plan *p, const struct vl_peri_bend_c
         if (!(c->weight[n] > 0.0))
             continue;
         for (size_t k = p->off[n]; k < p->off[n + 1]; k++) {
-            const int32_t q = b->partner[k];
-            if (q < 0)
+            if (b->partner[k] <= (int32_t)k)
                 continue;
+            const int32_t q = p->nbr[b->partner[k]];
             const int32_t gm = c->ghost_of[p->nbr[k]], gq = c->ghost_of[q];
             if (gm >= 0)
                 used[gm] = 1;
@@ -992,13 +992,13 @@ static void clamp_stiffness(const struct vl_peri_plan *p, struct vl_peri_bend_cl
             const size_t m = (size_t)p->nbr[k];
             const double il = vl_peri_bond_inv_len(p, k);
             const double il2 = il * il;
-            const int32_t q = b->partner[k];
+            const int32_t q = b->partner[k] > (int32_t)k ? p->nbr[b->partner[k]] : -1;
             if (q >= 0 && c->weight[i] > 0.0) {
                 K += c->weight[i] * 4.0 * pair_k(p, i, m, (size_t)q, k) * il2;
                 if (c->ghost_of[m] >= 0 || c->ghost_of[q] >= 0)
                     touch[i] = 1;
             }
-            const int32_t r = b->far[k];
+            const int32_t r = b->far[k] >= 0 ? (int32_t)pair_far_node(p, k) : -1;
             if (r >= 0 && c->weight[m] > 0.0) {
                 K += c->weight[m] * 2.0 * pair_k(p, m, i, (size_t)r, k) * il2;
                 if (c->ghost_of[m] >= 0 || c->ghost_of[r] >= 0)

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
-/* peri/bending_pair.h: the bond pair's stiffness, shared by the bending forces (bending.c) and
- * the clamps' stable-step stiffness (bending_clamp.c), so both read one formula. */
+/* peri/bending_pair.h: the bond pair's stiffness and far node, shared by the bending forces
+ * (bending.c) and the clamps' stable-step stiffness (bending_clamp.c), so both read one
+ * formula. */
 #ifndef VELUM_PERI_BENDING_PAIR_H
 #define VELUM_PERI_BENDING_PAIR_H
 
@@ -15,6 +16,13 @@ static inline double pair_k(const struct vl_peri_plan *p, size_t centre, size_t 
 {
     return p->bend->C * p->area[centre] * 0.5 * (p->area[e1] + p->area[e2]) *
            vl_peri_bond_beta(p, bond) * vl_peri_bond_inv_len(p, bond);
+}
+
+/* The far node q of bond k = n->m's end role (X_q = 2 X_m - X_n; b->far[k] >= 0): the other end
+ * of m's bond m->n's pair. */
+static inline size_t pair_far_node(const struct vl_peri_plan *p, size_t k)
+{
+    return (size_t)p->nbr[p->bend->partner[p->bend->far[k]]];
 }
 
 #endif

@@ -139,7 +139,7 @@ TEST(pairs_and_calibration)
     size_t nbonds = p->off[centre + 1] - p->off[centre];
     size_t pairs = 0, ends = 0;
     for (size_t k = p->off[centre]; k < p->off[centre + 1]; k++) {
-        pairs += p->bend->partner[k] >= 0;
+        pairs += p->bend->partner[k] > (int32_t)k;
         ends += p->bend->far[k] >= 0;
     }
     long full = 0;
