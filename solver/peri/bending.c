@@ -213,13 +213,8 @@ void vl_peri_bend_free(struct vl_peri_bend *b)
     if (b == NULL)
         return;
     vl_peri_bend_clamp_free(b->clamp);
-    free(b->farb);
-    free(b->rev);
-    free(b->opp);
-    free(b->far);
-    free(b->partner);
-    free(b->win);
-    free(b);
+    void *const arrays[] = {b->partner, b->far, b->opp, b->rev, b->farb, b->win};
+    bend_block_free(b, arrays, sizeof arrays / sizeof *arrays);
 }
 
 /* The pair's geometry: unit vectors and reciprocal lengths of a and b, d = a^ - b^. */

@@ -801,16 +801,9 @@ void vl_peri_bend_clamp_free(struct vl_peri_bend_clamp *c)
 {
     if (c == NULL)
         return;
-    free(c->ghost_of);
-    free(c->node);
-    free(c->moff);
-    free(c->msrc);
-    free(c->mc);
-    free(c->weight);
-    free(c->kstab);
-    free(c->gy);
-    free(c->gf);
-    free(c);
+    void *const arrays[] = {c->ghost_of, c->node, c->moff, c->msrc, c->mc,
+                            c->weight, c->kstab, c->gy, c->gf};
+    bend_block_free(c, arrays, sizeof arrays / sizeof *arrays);
 }
 
 /* The clamped boundaries' lines (is_clamp[k], lines[k]), their depths checked; *any when the

@@ -1,11 +1,12 @@
 /* SPDX-License-Identifier: MIT */
 /* peri/bending_pair.h: the bond pair's stiffness and far node, shared by the bending forces
  * (bending.c) and the clamps' stable-step stiffness (bending_clamp.c), so both read one
- * formula. */
+ * formula; and the one body of their free functions. */
 #ifndef VELUM_PERI_BENDING_PAIR_H
 #define VELUM_PERI_BENDING_PAIR_H
 
 #include <stddef.h>
+#include <stdlib.h>
 
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
@@ -23,6 +24,14 @@ static inline double pair_k(const struct vl_peri_plan *p, size_t centre, size_t 
 static inline size_t pair_far_node(const struct vl_peri_plan *p, size_t k)
 {
     return (size_t)p->nbr[p->bend->partner[p->bend->far[k]]];
+}
+
+/* Frees the n arrays of a bending block (NULL entries allowed), then the block itself. */
+static inline void bend_block_free(void *block, void *const *arrays, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        free(arrays[i]);
+    free(block);
 }
 
 #endif
