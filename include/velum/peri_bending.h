@@ -35,9 +35,6 @@ struct vl_peri_bend {
                         * with partner[k] > k) */
     int32_t *far;      /* end role of bond n->m: the bond index of m->n when m also has the
                         * bond m->q opposite to it (the pair centred at m that n ends), else -1 */
-    uint32_t *opp;     /* fracture only: bond index of i->k (the partner's bond) */
-    uint32_t *rev;     /* fracture only: bond index of m->n */
-    uint32_t *farb;    /* fracture only: bond index of m->q */
     struct vl_peri_bend_clamp *clamp; /* clamped edges (vl_peri_bend_clamp_new); NULL without */
     size_t reach;      /* largest |m - n| over the bonds n->m */
     size_t window;     /* slots of one force window: the most bonds of the nodes within reach

@@ -6,8 +6,8 @@
  * pair exists when both bonds do (edges and notches remove pairs, as they remove bonds). Every
  * bond knows its opposite bond (partner[]), the pair is stored at the first of the two, and
  * every bond n->m also knows the bond m->n of the pair centred at m in which n is an end
- * (far[]). Both arrays are int32 per directed bond (8 bytes per bond); fracture adds three bond
- * indices (12 bytes) so that a pair dies with either of its bonds.
+ * (far[]). Both arrays are int32 per directed bond (8 bytes per bond); with fracture a pair
+ * dies with either of its bonds, both of which partner[] names.
  *
  * Forces. U = k_p |d|^2 / 2 with d = a^ - b^, a = y_j - y_i, b = y_i - y_k, so
  *   dU/da = k_p (d - (d.a^) a^)/|a| = k_p g_a,   dU/db = -k_p (d - (d.b^) b^)/|b| = -k_p g_b
@@ -120,7 +120,6 @@ int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
     int rc = VL_OK;
     int32_t *grid = NULL;
     int64_t *cell = NULL;
-    const int frac = (p->features & VL_PERI_FRACTURE) != 0;
     struct vl_peri_bend *b = vl_calloc(1, sizeof *b);
     if (b == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory");
@@ -133,13 +132,6 @@ int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
     b->far = vl_malloc_array(p->nb, sizeof *b->far);
     if (b->partner == NULL || b->far == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu bending bonds", p->nb);
-    if (frac) {
-        b->opp = vl_malloc_array(p->nb, sizeof *b->opp);
-        b->rev = vl_malloc_array(p->nb, sizeof *b->rev);
-        b->farb = vl_malloc_array(p->nb, sizeof *b->farb);
-        if (b->opp == NULL || b->rev == NULL || b->farb == NULL)
-            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu bending bonds", p->nb);
-    }
 
     /* integer lattice coordinates and a dense map from them to node indices */
     const double dx = p->spacing;
@@ -179,8 +171,6 @@ int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
                 ko = find_bond(p, i, grid[oy * gx + ox]);
             b->partner[k] = ko != NONE_IDX ? (int32_t)ko : -1;
             pairs += ko != NONE_IDX && (size_t)ko > k;
-            if (frac)
-                b->opp[k] = ko;
             /* end role: the pair centred at j whose other end is j + xi */
             long fx = 2 * (ci + dj_x) - ci;
             long fy = 2 * (cj + dj_y) - cj;
@@ -189,10 +179,6 @@ int vl_peri_bend_new(struct vl_peri_plan *p, const struct vl_peri_material *m,
             if (fx >= 0 && fx < gx && fy >= 0 && fy < gy && grid[fy * gx + fx] >= 0)
                 kf = find_bond(p, j, grid[fy * gx + fx]);
             b->far[k] = (kr != NONE_IDX && kf != NONE_IDX) ? (int32_t)kr : -1;
-            if (frac) {
-                b->rev[k] = kr;
-                b->farb[k] = kf;
-            }
         }
     }
     b->pairs = pairs;
@@ -213,7 +199,7 @@ void vl_peri_bend_free(struct vl_peri_bend *b)
     if (b == NULL)
         return;
     vl_peri_bend_clamp_free(b->clamp);
-    void *const arrays[] = {b->partner, b->far, b->opp, b->rev, b->farb, b->win};
+    void *const arrays[] = {b->partner, b->far, b->win};
     bend_block_free(b, arrays, sizeof arrays / sizeof *arrays);
 }
 

@@ -439,9 +439,6 @@ static json_t *plan_json(const struct vl_peri_plan *p, const struct vl_peri_stat
     if (p->bend != NULL) {
         ARR("bending_partner", p->bend->partner, nb, sizeof *p->bend->partner);
         ARR("bending_far", p->bend->far, nb, sizeof *p->bend->far);
-        ARR("bending_opposite_bond", p->bend->opp, nb, sizeof *p->bend->opp);
-        ARR("bending_reverse_bond", p->bend->rev, nb, sizeof *p->bend->rev);
-        ARR("bending_far_bond", p->bend->farb, nb, sizeof *p->bend->farb);
         /* each thread's force window: 6 doubles for each of the bonds within reach of a node */
         ARR("bending_window", p->bend->win, (size_t)p->threads * p->bend->window,
             6 * sizeof *p->bend->win);

@@ -60,8 +60,8 @@ static double bond_bytes(const struct vl_peri_material *m)
         b += 8.0; /* d (the previous stretch comes from the previous positions, per node) */
     if (m->has_plastic)
         b += 16.0;
-    if (m->bending) /* partner and far nodes; fracture: three bond indices more */
-        b += (m->has_critical_stretch || m->has_fracture_energy) ? 20.0 : 8.0;
+    if (m->bending) /* the opposite bond and the end role's bond */
+        b += 8.0;
     return b;
 }
 
