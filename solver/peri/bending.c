@@ -240,6 +240,71 @@ static inline void grad_b(const struct pair_geo *g, double out[3])
         out[c] = (g->d[c] - db * g->bu[c]) * g->ib;
 }
 
+/* Four pairs at once (bending_pair4.h), in the widest instruction set this machine runs that
+ * keeps the scalar arithmetic: AVX2 or the baseline (SSE2, the compiler's lowering of v4d). */
+typedef double v4d __attribute__((vector_size(32)));
+typedef void (*pair4_fn)(const double *const pj[4], const double *yi, const double *const pk[4],
+                         const double kp[4], const double kq[4], double *const s1[4],
+                         double *const s2[4]);
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#pragma GCC push_options
+#pragma GCC target("avx2")
+#define PAIR4 pair4_avx2
+#define VSQRT4(x)                                                                               \
+    __extension__({                                                                             \
+        v4d x_ = (x);                                                                           \
+        __m256d h_;                                                                             \
+        memcpy(&h_, &x_, sizeof x_);                                                            \
+        h_ = _mm256_sqrt_pd(h_);                                                                \
+        memcpy(&x_, &h_, sizeof x_);                                                            \
+        x_;                                                                                     \
+    })
+#include "bending_pair4.h"
+#undef PAIR4
+#undef VSQRT4
+#pragma GCC pop_options
+#endif
+
+#define PAIR4 pair4_base
+#define VSQRT4(x)                                                                               \
+    __extension__({                                                                             \
+        v4d x_ = (x);                                                                           \
+        for (int q_ = 0; q_ < 4; q_++)                                                          \
+            x_[q_] = sqrt(x_[q_]);                                                              \
+        x_;                                                                                     \
+    })
+#include "bending_pair4.h"
+#undef PAIR4
+#undef VSQRT4
+
+static pair4_fn pair4_select(void)
+{
+#if defined(__x86_64__) && defined(__GNUC__)
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx2"))
+        return pair4_avx2;
+#endif
+    return pair4_base;
+}
+
+/* One pair alone: the scalar twin of a pair4 lane. */
+static inline void pair1(const double *yj, const double *yi, const double *yk, double kp,
+                         double kq, double *s1, double *s2)
+{
+    struct pair_geo g;
+    double ga[3], gb[3];
+    pair_geometry(yj, yi, yk, &g);
+    grad_a(&g, ga);
+    grad_b(&g, gb);
+    for (int d = 0; d < 3; d++) {
+        s1[d] = kp * (ga[d] + gb[d]); /* F_i = k (g_a + g_b) */
+        s1[3 + d] = kp * ga[d];       /* F_j = -k g_a */
+        s2[3 + d] = kq * gb[d];       /* F_k = -k g_b */
+    }
+}
+
 /* The ghosts' positions in the pairs: held in plane, w the image of the plate. */
 static void clamp_ghosts(const struct vl_peri_bend_clamp *c, const double *y)
 {
@@ -286,41 +351,42 @@ static inline double *win_slot(const struct window *w, size_t b)
  * off (broken bond, centre of weight 0) gets zero forces. */
 static inline __attribute__((always_inline)) void centre_pairs(
     const struct vl_peri_plan *p, const struct vl_peri_state *st, const int frac,
-    const struct vl_peri_bend_clamp *c, size_t i, const struct window *w)
+    const struct vl_peri_bend_clamp *c, size_t i, const struct window *w, pair4_fn pair4)
 {
     const struct vl_peri_bend *b = p->bend;
     const double *y = st->y;
     const double *yi = clamp_pos(c, y, i);
     const double wi = c != NULL ? c->weight[i] : 1.0;
+    const double *pj[4], *pk[4];
+    double kp[4], kq[4], *s1[4], *s2[4];
+    int nq = 0;
     for (size_t b1 = p->off[i]; b1 < p->off[i + 1]; b1++) {
         if (b->partner[b1] <= (int32_t)b1)
             continue; /* no pair, or stored at its other bond */
         const size_t b2 = (size_t)b->partner[b1];
-        double *s1 = win_slot(w, b1);
-        double *s2 = win_slot(w, b2);
+        s1[nq] = win_slot(w, b1);
+        s2[nq] = win_slot(w, b2);
         if ((c != NULL && !(wi > 0.0)) || (frac && !(st->alive[b1] && st->alive[b2]))) {
-            memset(s1, 0, SLOT * sizeof *s1);
-            memset(s2 + 3, 0, 3 * sizeof *s2);
+            memset(s1[nq], 0, SLOT * sizeof *s1[nq]);
+            memset(s2[nq] + 3, 0, 3 * sizeof *s2[nq]);
             continue;
         }
         const size_t j = (size_t)p->nbr[b1], k = (size_t)p->nbr[b2];
-        struct pair_geo g;
-        double ga[3], gb[3];
-        pair_geometry(clamp_pos(c, y, j), yi, clamp_pos(c, y, k), &g);
-        grad_a(&g, ga);
-        grad_b(&g, gb);
-        double kp = pair_k(p, i, j, k, b1);
-        double kq = pair_k(p, i, k, j, b2);
+        pj[nq] = clamp_pos(c, y, j);
+        pk[nq] = clamp_pos(c, y, k);
+        kp[nq] = pair_k(p, i, j, k, b1);
+        kq[nq] = pair_k(p, i, k, j, b2);
         if (c != NULL) {
-            kp = wi * kp;
-            kq = wi * kq;
+            kp[nq] = wi * kp[nq];
+            kq[nq] = wi * kq[nq];
         }
-        for (int d = 0; d < 3; d++) {
-            s1[d] = kp * (ga[d] + gb[d]); /* F_i = k (g_a + g_b) */
-            s1[3 + d] = kp * ga[d];       /* F_j = -k g_a */
-            s2[3 + d] = kq * gb[d];       /* F_k = -k g_b */
+        if (++nq == 4) {
+            pair4(pj, yi, pk, kp, kq, s1, s2);
+            nq = 0;
         }
     }
+    for (int q = 0; q < nq; q++)
+        pair1(pj[q], yi, pk[q], kp[q], kq[q], s1[q], s2[q]);
 }
 
 /* Node n's force, gathered in its bond order: the pair centred at n stored at the bond, then
@@ -358,7 +424,8 @@ static inline __attribute__((always_inline)) void bend_range(const struct vl_per
                                                              struct vl_peri_state *st,
                                                              const int frac,
                                                              const struct vl_peri_bend_clamp *c,
-                                                             size_t n0, size_t n1, double *slots)
+                                                             size_t n0, size_t n1, double *slots,
+                                                             pair4_fn pair4)
 {
     const struct vl_peri_bend *b = p->bend;
     const size_t R = b->reach;
@@ -370,7 +437,7 @@ static inline __attribute__((always_inline)) void bend_range(const struct vl_per
         while (p->off[lo] >= w.base + w.size)
             w.base += w.size;
         for (; next < hi; next++)
-            centre_pairs(p, st, frac, c, next, &w);
+            centre_pairs(p, st, frac, c, next, &w, pair4);
         double fn[3];
         gather(p, n, &w, fn);
         const int32_t gn = c != NULL ? c->ghost_of[n] : -1;
@@ -395,10 +462,11 @@ static inline __attribute__((always_inline)) void bend_sweep(const struct vl_per
     if (clamped)
         clamp_ghosts(c, st->y);
     const size_t nt = (size_t)p->threads;
+    const pair4_fn pair4 = pair4_select();
 #pragma omp parallel for schedule(static, 1) num_threads(p->threads)
     for (size_t t = 0; t < nt; t++)
         bend_range(p, st, frac, c, p->n * t / nt, p->n * (t + 1) / nt,
-                   &b->win[SLOT * b->window * t]);
+                   &b->win[SLOT * b->window * t], pair4);
     if (clamped) {
         for (size_t g = 0; g < c->ng; g++) {
             for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)
