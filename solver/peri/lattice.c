@@ -1062,7 +1062,7 @@ int vl_peri_plan_new(const struct vl_scene *s, int threads, struct vl_peri_plan 
     VL_CHECK(make_bonds(p, s, err));
     VL_CHECK(plan_law(p, s, err));
     if (s->pmat.bending) {
-        VL_CHECK(vl_peri_bend_new(p, &s->pmat, err)); /* after the fracture flag: pairs die with bonds */
+        VL_CHECK(vl_peri_bend_new(p, &s->pmat, err)); /* pairs of bond indices, after make_bonds */
     }
     VL_CHECK(plan_loads(p, s, err));
     VL_CHECK(plan_boundaries(p, s, err));
