@@ -249,8 +249,8 @@ typedef void (*pair4_fn)(const double *const pj[4], const double *yi, const doub
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
-#pragma GCC push_options
-#pragma GCC target("avx2")
+/* the function attribute, not #pragma GCC target: clang (the fuzz build) honours only this */
+#define PAIR4_ATTR __attribute__((target("avx2")))
 #define PAIR4 pair4_avx2
 #define VSQRT4(x)                                                                               \
     __extension__({                                                                             \
@@ -263,10 +263,11 @@ typedef void (*pair4_fn)(const double *const pj[4], const double *yi, const doub
     })
 #include "bending_pair4.h"
 #undef PAIR4
+#undef PAIR4_ATTR
 #undef VSQRT4
-#pragma GCC pop_options
 #endif
 
+#define PAIR4_ATTR
 #define PAIR4 pair4_base
 #define VSQRT4(x)                                                                               \
     __extension__({                                                                             \
@@ -277,6 +278,7 @@ typedef void (*pair4_fn)(const double *const pj[4], const double *yi, const doub
     })
 #include "bending_pair4.h"
 #undef PAIR4
+#undef PAIR4_ATTR
 #undef VSQRT4
 
 static pair4_fn pair4_select(void)

@@ -1,14 +1,14 @@
 /* SPDX-License-Identifier: MIT */
 /* peri/bending_pair4.h: four bond pairs at once, for bending.c, which includes it once per
- * instruction set with PAIR4 naming the function and VSQRT4 the lane-wise square root. The
- * operations and their order are those of pair_geometry, grad_a and grad_b (bending.c), so each
- * lane is the scalar result bit for bit: no fused multiply-add, and square root and division
- * are correctly rounded in every instruction set. Lane q is the pair with ends pj[q], pk[q]
- * around the centre at yi; it writes F_i to s1[q][0..2], -F_j to s1[q][3..5] and -F_k to
- * s2[q][3..5] (centre_pairs). */
-static void PAIR4(const double *const pj[4], const double *yi, const double *const pk[4],
-                  const double kp[4], const double kq[4], double *const s1[4],
-                  double *const s2[4])
+ * instruction set with PAIR4 naming the function, PAIR4_ATTR its target attribute and VSQRT4
+ * the lane-wise square root. The operations and their order are those of pair_geometry, grad_a
+ * and grad_b (bending.c), so each lane is the scalar result bit for bit: no fused multiply-add,
+ * and square root and division are correctly rounded in every instruction set. Lane q is the
+ * pair with ends pj[q], pk[q] around the centre at yi; it writes F_i to s1[q][0..2], -F_j to
+ * s1[q][3..5] and -F_k to s2[q][3..5] (centre_pairs). */
+PAIR4_ATTR static void PAIR4(const double *const pj[4], const double *yi,
+                             const double *const pk[4], const double kp[4], const double kq[4],
+                             double *const s1[4], double *const s2[4])
 {
     v4d a[3], bv[3], au[3], bu[3], d[3];
     for (int c = 0; c < 3; c++) {
