@@ -16,8 +16,9 @@
  * (K is the Hessian of an energy; the differences are not exactly symmetric), prescribed
  * components as identity rows. Each iteration takes the model's step along the search
  * direction p, a0 = (p . r) / (p . K p), corrects it by the secant of the true residual there
- * (a = a0 (p . r) / (p . r - p . r(x + a0 p))), and takes the Polak-Ribiere direction from the
- * preconditioned residual: two force evaluations per iteration. A round that stalls (the
+ * (a = a0 (p . r) / (p . r - p . r(x + a0 p))), refines it by regula falsi while p . r there is
+ * above NCG_LINE_TOL of the start's (refine), and takes the Polak-Ribiere direction from the
+ * preconditioned residual: two to six force evaluations per iteration. A round that stalls (the
  * residual not halved in NCG_STALL_WINDOW iterations) after gaining a decade takes a new tangent
  * where it stands. On a sheet without in-plane supports one node's translation is held
  * (pin_gauge). */
@@ -35,6 +36,8 @@
 #define NCG_MAX_COLOURS 5   /* around a periodic index */
 #define NCG_MAX_ROUNDS 8    /* tangents at most per relaxation */
 #define NCG_ROUND_GAIN 0.1  /* a round that stalls gets a new tangent if it gained this */
+#define NCG_LINE_TOL 0.1    /* the line search ends at p . r below this of its start's */
+#define NCG_LINE_MAX 4      /* refinements of the secant step at most */
 
 /* The structured grid's index map: node (a, b) of the multigrid's ordering (b na + a) is grid
  * node id[b na + a]. */
@@ -335,6 +338,43 @@ static void precondition(struct ncg *C, const double *r, double *z)
     C->M->nc.prec_cpu += vl_cpu_seconds() - t0;
 }
 
+/* The step along p refined while the directional residual at the step, p . r(x0 + a p), is
+ * above NCG_LINE_TOL of the start's (pr): regula falsi (Illinois) on the bracket [a, hi] where
+ * p . r changes sign. The energy along p is convex and, where sub-triangles turn from wrinkled
+ * to taut beyond the model's step, soft first and stiff later, so the chord's root a falls
+ * short of the minimum and the secant alone takes too short a step. hi = a0, the model's step,
+ * with prh = p . r(x0 + a0 p); where a0 falls short too (prh > 0) the secant extrapolates.
+ * M->st.x and C->t end at the last step. Returns -1 when a residual is not finite. */
+static int refine(struct ncg *C, double pr, double hi, double prh, double a)
+{
+    const size_t n2 = 2 * C->n;
+    double lo = 0, prl = pr, pra = dot(C->p, C->t, n2);
+    int side = 0;
+    for (int k = 0; k < NCG_LINE_MAX && fabs(pra) > NCG_LINE_TOL * pr &&
+                    C->M->st.residual >= C->M->s->solver.tolerance; k++) {
+        if (pra > 0) { /* the minimum beyond a */
+            lo = a, prl = pra;
+            if (side == 1)
+                prh *= 0.5;
+            side = 1;
+        } else {
+            hi = a, prh = pra;
+            if (side == -1)
+                prl *= 0.5;
+            side = -1;
+        }
+        if (!(prl > prh)) /* p . r not falling along p: no secant */
+            break;
+        a = lo + (hi - lo) * prl / (prl - prh);
+        move(C, C->x0, a, C->p);
+        evaluate(C, C->t);
+        if (!isfinite(C->M->st.residual))
+            return -1;
+        pra = dot(C->p, C->t, n2);
+    }
+    return 0;
+}
+
 /* One iteration from M->st.x = C->x0 (residual r, preconditioned z, direction p): the secant
  * step along p, then r, z, p the next ones. Returns 1 when the residual is below the tolerance
  * (at the trial point or the new iterate), 0 to go on, -1 when p is no descent direction even
@@ -372,6 +412,8 @@ static int step(struct ncg *C, double *rz)
     move(C, C->x0, a, C->p);
     evaluate(C, C->t);
     if (!isfinite(M->st.residual))
+        return -1;
+    if (den > 0 && refine(C, pr, a0, pr - den, a) < 0)
         return -1;
     M->nc.iterations++;
     if (M->st.residual < tol)
