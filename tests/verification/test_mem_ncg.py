@@ -24,6 +24,13 @@ Per grid, one run with each method (same spec otherwise):
     and fewer than a third of DR's fine steps on each grid (measured 84 against 712, 92 against
     1203): counts, not times, so the check is the same on a loaded machine.
 
+The corner-loaded square (1 x 1, SVK, corners stretched 1.002, bench/specs/corner_square.json)
+at [32, 32], tolerance 1e-9: the nonlinear CG finishes it itself (finished 1, handed_over 0;
+before the line search refined the secant step it stalled near 1e-3 and handed over to DR), its
+positions agree with DR's within the same 1e-4 of the largest displacement (measured 1.7e-9: the
+corners are prescribed, no gauge) and the state map is the same cell for cell (measured: all
+1024). Its step count is not checked: it grows with the grid (docs/dev/membrane-history.md).
+
 Where the method does not apply it changes nothing: Hencky's disk (specs/mem_hencky.json, a disk
 grid loaded out of plane) with "nonlinear_cg" takes DR's steps and ends at DR's positions bit for
 bit, with no nonlinear CG iteration in its report.
@@ -43,6 +50,31 @@ L_SHARE = 0.1  # |L_NCG - L_DR| at most this share of the grid error |L_DR - L_s
 X_SHARE = 1e-4  # position difference over the largest displacement
 GROWTH = 1.5  # force evaluations per grid doubling, at most
 DR_SHARE = 1 / 3.0  # force evaluations against DR's fine steps, at most
+
+
+SQUARE = {"model": "membrane", "name": "corner-loaded square",
+          "geometry": {"shape": "rectangle", "width": 1.0, "height": 1.0, "cells": [32, 32]},
+          "material": {"law": "saint_venant_kirchhoff", "young": 1e6, "poisson": 0.3, "thickness": 1e-3},
+          "boundary": [{"edge": "corners", "type": "stretch", "value": [1.002, 1.002]}],
+          "solver": {"tolerance": TOLERANCE, "max_steps": 1000000}}
+
+
+def check_square(c):
+    """The corner-loaded square: the nonlinear CG finishes it at DR's state."""
+    dr, ncg = solve_many([SQUARE, variant(SQUARE, **{"solver.method": "nonlinear_cg"})],
+                         ["square DR", "square nonlinear_cg"], workers=1)
+    if failed(c, dr) or failed(c, ncg):
+        return
+    nc = ncg.report.get("nonlinear_cg", {})
+    c.check(nc.get("finished") == 1 and nc.get("handed_over") == 0,
+            "square: the nonlinear CG did not finish the relaxation itself (%s)" % nc)
+    c.check(ncg.residual < TOLERANCE, "square: residual %.3g not below %g" % (ncg.residual, TOLERANCE))
+    u = np.max(np.linalg.norm(dr.x[:, :2] - dr.X[:, :2], axis=1))
+    dxr = np.max(np.linalg.norm(ncg.x[:, :2] - dr.x[:, :2], axis=1)) / u
+    c.check(dxr <= X_SHARE, "square: positions differ by %.3g of the largest displacement" % dxr)
+    c.check(np.array_equal(dr.state, ncg.state),
+            "square: %d cells change state" % int(np.sum(dr.state != ncg.state)))
+    print("square [32, 32]: DR %d steps, NCG %d force evaluations, |dx|/|u| %.3e" % (dr.steps, ncg.steps, dxr))
 
 
 def main():
@@ -90,6 +122,7 @@ def main():
         fe = nc.get("force_evaluations", 0)
         evals.append(fe)
         c.check(fe <= DR_SHARE * dr.steps, "%s: %d force evaluations against DR's %d steps" % (cells, fe, dr.steps))
+    check_square(c)
     disk = load_spec("mem_hencky.json")
     d_dr, d_ncg = solve_many([disk, variant(disk, **{"solver.method": "nonlinear_cg"})],
                              ["Hencky DR", "Hencky nonlinear_cg"], workers=1)
