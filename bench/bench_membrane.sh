@@ -20,18 +20,20 @@ trap 'rm -rf "$tmp"' EXIT
 polar=${BENCH_POLAR:-"16,64 32,128 64,256 128,512"}
 square=${BENCH_SQUARE:-"32,32 64,64 128,128 256,256"}
 [ "${BENCH_LARGE:-0}" = 1 ] && polar="$polar 256,1024" && square="$square 512,512"
+label=DR
+[ "${BENCH_METHOD:-dynamic_relaxation}" = nonlinear_cg ] && label="nonlinear CG (solver.method nonlinear_cg)"
 for problem in lame hencky corners; do
     sizes=$polar
     if [ $problem = corners ]; then
         sizes=$square
         spec=bench/specs/corner_square.json
-        echo "membrane DR, square sheet 1 x 1 pulled at its corners (stretch 1.002, SVK), tolerance 1e-9, 1 thread"
+        echo "membrane $label, square sheet 1 x 1 pulled at its corners (stretch 1.002, SVK), tolerance 1e-9, 1 thread"
     elif [ $problem = lame ]; then
         spec=bench/specs/lame_annulus.json
-        echo "membrane DR, Lame annulus (R_in 0.1, R_out 0.47, T_in/T_out = 4, SVK), tolerance 1e-9, 1 thread"
+        echo "membrane $label, Lame annulus (R_in 0.1, R_out 0.47, T_in/T_out = 4, SVK), tolerance 1e-9, 1 thread"
     else
         spec=bench/specs/hencky_disk.json
-        echo "membrane DR, Hencky disk (SVK, nu 0.3, q a/(E h) = 1e-4, dead load), tolerance 1e-10, 1 thread"
+        echo "membrane $label, Hencky disk (SVK, nu 0.3, q a/(E h) = 1e-4, dead load), tolerance 1e-10, 1 thread"
     fi
     printf '  %-10s %8s %7s %8s %8s %8s %10s %9s %10s\n' cells nodes side steps coarse work wall_s ns/n-step l2_error
     : > "$tmp/works"
