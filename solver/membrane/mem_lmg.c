@@ -404,25 +404,31 @@ void mem_lmg_apply(struct mem_lmg *G, const double *r, double *z)
     memcpy(z, L->x, 2 * L->n * sizeof *z);
 }
 
-void mem_lmg_matvec(const struct mem_lmg *G, const double *x, double *y)
+void mem_lmg_stencil_matvec(int na, int nb, int per, const double *A, const double *x, double *y)
 {
-    const struct lmg_level *L = &G->lv[0];
-    for (int b = 0; b < L->nb; b++) {
-        for (int a = 0; a < L->na; a++) {
-            size_t k = (size_t)b * L->na + a;
+    const struct lmg_level L = {.na = na, .nb = nb, .per = per, .A = (double *)A};
+    for (int b = 0; b < L.nb; b++) {
+        for (int a = 0; a < L.na; a++) {
+            size_t k = (size_t)b * L.na + a;
             double *yk = y + 2 * k;
             yk[0] = yk[1] = 0;
             for (int s = 0; s < 9; s++) {
-                long j = nbr(L, a, b, s % 3 - 1, s / 3 - 1);
+                long j = nbr(&L, a, b, s % 3 - 1, s / 3 - 1);
                 if (j >= 0) {
                     double t[2];
-                    mv2(L->A + 36 * k + 4 * (size_t)s, x + 2 * j, t);
+                    mv2(L.A + 36 * k + 4 * (size_t)s, x + 2 * j, t);
                     yk[0] += t[0];
                     yk[1] += t[1];
                 }
             }
         }
     }
+}
+
+void mem_lmg_matvec(const struct mem_lmg *G, const double *x, double *y)
+{
+    const struct lmg_level *L = &G->lv[0];
+    mem_lmg_stencil_matvec(L->na, L->nb, L->per, L->A, x, y);
 }
 
 void mem_lmg_free(struct mem_lmg *G)

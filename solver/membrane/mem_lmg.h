@@ -45,6 +45,8 @@ struct mem_lmg {
 int mem_lmg_build(struct mem_lmg *G, int na, int nb, int per, const double *A);
 /* z = one V-cycle applied to r (2 n unknowns each, the fine level's). */
 void mem_lmg_apply(struct mem_lmg *G, const double *r, double *z);
+/* y = A x for a stencil A laid out as above on an na x nb grid (b periodic where per). */
+void mem_lmg_stencil_matvec(int na, int nb, int per, const double *A, const double *x, double *y);
 /* y = A x on the fine level. */
 void mem_lmg_matvec(const struct mem_lmg *G, const double *x, double *y);
 void mem_lmg_free(struct mem_lmg *G);

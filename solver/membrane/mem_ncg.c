@@ -47,7 +47,7 @@ struct ncg {
     size_t n;
     int32_t *id;
     uint8_t *held; /* 2 n: a prescribed in-plane component */
-    int colour_a[3], *colour_b, n_colour_b;
+    int *colour_b, n_colour_b; /* along a the colour is a % 3 */
     double *A;                     /* 36 n: the tangent's stencil */
     double *r, *z, *p, *q, *t, *x0; /* 2 n each (x0: 3 N) */
     struct mem_lmg G;
@@ -153,8 +153,6 @@ static int ncg_init(struct ncg *C, struct mem *M)
     }
     if (C->free_sheet)
         pin_gauge(C);
-    for (int a = 0; a < 3; a++)
-        C->colour_a[a] = a;
     if (C->per) {
         C->n_colour_b = colour_cycle(C->nb, C->colour_b);
     } else {
@@ -212,7 +210,15 @@ static void move(struct ncg *C, const double *base, double alpha, const double *
 
 static inline int colour_of(const struct ncg *C, size_t k)
 {
-    return C->colour_a[k % (size_t)C->na % 3] * C->n_colour_b + C->colour_b[k / (size_t)C->na];
+    return (int)(k % (size_t)C->na % 3) * C->n_colour_b + C->colour_b[k / (size_t)C->na];
+}
+
+/* Row e of node k of the stencil A an identity row (a prescribed or pinned component). */
+static void identity_row(double *A, size_t k, int e)
+{
+    for (int s = 0; s < 9; s++)
+        A[36 * k + 4 * (size_t)s + 2 * (size_t)e] = A[36 * k + 4 * (size_t)s + 2 * (size_t)e + 1] = 0;
+    A[36 * k + 16 + 3 * (size_t)e] = 1;
 }
 
 /* The column of component d of the nodes of colour c: K[k][s][e][d] = -(r - r0) / eps. */
@@ -259,32 +265,16 @@ static void assemble(struct ncg *C, const double *r0)
             B[1] = T[2] = m01;
             B[2] = T[1] = m10;
         }
-        for (int e = 0; e < 2; e++) {
-            if (C->held[2 * k + (size_t)e] != 1)
-                continue;
-            for (int s = 0; s < 9; s++)
-                C->A[36 * k + 4 * (size_t)s + 2 * (size_t)e] = C->A[36 * k + 4 * (size_t)s + 2 * (size_t)e + 1] = 0;
-            C->A[36 * k + 16 + 3 * (size_t)e] = 1;
-        }
+        for (int e = 0; e < 2; e++)
+            if (C->held[2 * k + (size_t)e] == 1)
+                identity_row(C->A, k, e);
     }
 }
 
 /* y = K x over the stencil. */
 static void matvec(const struct ncg *C, const double *x, double *y)
 {
-    for (size_t k = 0; k < C->n; k++) {
-        double y0 = 0, y1 = 0;
-        for (int s = 0; s < 9; s++) {
-            long j = ncg_nbr(C, k, s);
-            if (j < 0)
-                continue;
-            const double *B = C->A + 36 * k + 4 * (size_t)s, *xj = x + 2 * (size_t)j;
-            y0 += B[0] * xj[0] + B[1] * xj[1];
-            y1 += B[2] * xj[0] + B[3] * xj[1];
-        }
-        y[2 * k] = y0;
-        y[2 * k + 1] = y1;
-    }
+    mem_lmg_stencil_matvec(C->na, C->nb, C->per, C->A, x, y);
 }
 
 /* The preconditioner's hierarchy from K with the pinned components (held 2) as identity rows
@@ -304,13 +294,9 @@ static int build_preconditioner(struct ncg *C)
                 P[36 * k + 4 * (size_t)s + (size_t)d] = P[36 * k + 4 * (size_t)s + 2 + (size_t)d] = 0;
             }
         }
-        for (int e = 0; e < 2; e++) {
-            if (C->held[2 * k + (size_t)e] != 2)
-                continue;
-            for (int s = 0; s < 9; s++)
-                P[36 * k + 4 * (size_t)s + 2 * (size_t)e] = P[36 * k + 4 * (size_t)s + 2 * (size_t)e + 1] = 0;
-            P[36 * k + 16 + 3 * (size_t)e] = 1;
-        }
+        for (int e = 0; e < 2; e++)
+            if (C->held[2 * k + (size_t)e] == 2)
+                identity_row(P, k, e);
     }
     mem_lmg_free(&C->G); /* the last round's */
     int rc = mem_lmg_build(&C->G, C->na, C->nb, C->per, P);
