@@ -90,7 +90,7 @@ static uint32_t find_bond(const struct vl_peri_plan *p, size_t i, int32_t q)
     return NONE_IDX;
 }
 
-/* The force window of each thread (bend_sweep): reach, the largest node distance of a bond, and
+/* The force window of each thread (vl_peri_bend_forces): reach, the largest node distance of a bond, and
  * window, the most bonds of 2 reach + 1 consecutive nodes. */
 static int make_window(const struct vl_peri_plan *p, struct vl_peri_bend *b)
 {
@@ -453,63 +453,47 @@ static inline __attribute__((always_inline)) void bend_range(const struct vl_per
     }
 }
 
-/* The bending forces, specialised on fracture and clamps (constant arguments): one node range
- * and window per thread. */
-static inline __attribute__((always_inline)) void bend_sweep(const struct vl_peri_plan *p,
-                                                             struct vl_peri_state *st,
-                                                             const int frac, const int clamped)
+/* bend_range with fracture and clamps as constants, so that each case compiles to its own loop.
+ * The choice is made here, inside the parallel region: the compiler outlines the region's body
+ * before it inlines anything, so constants passed to the function around the region would reach
+ * the body only as run-time values. */
+static inline __attribute__((always_inline)) void bend_range_kind(
+    const struct vl_peri_plan *p, struct vl_peri_state *st, const int frac,
+    const struct vl_peri_bend_clamp *c, size_t n0, size_t n1, double *slots, pair4_fn pair4)
+{
+    if (c == NULL) {
+        if (frac)
+            bend_range(p, st, 1, NULL, n0, n1, slots, pair4);
+        else
+            bend_range(p, st, 0, NULL, n0, n1, slots, pair4);
+    } else {
+        if (frac)
+            bend_range(p, st, 1, c, n0, n1, slots, pair4);
+        else
+            bend_range(p, st, 0, c, n0, n1, slots, pair4);
+    }
+}
+
+void vl_peri_bend_forces(const struct vl_peri_plan *p, struct vl_peri_state *st)
 {
     const struct vl_peri_bend *b = p->bend;
-    const struct vl_peri_bend_clamp *c = clamped ? b->clamp : NULL;
-    if (clamped)
+    if (b == NULL)
+        return;
+    const struct vl_peri_bend_clamp *c = b->clamp;
+    const int frac = (p->features & VL_PERI_FRACTURE) != 0;
+    if (c != NULL)
         clamp_ghosts(c, st->y);
     const size_t nt = (size_t)p->threads;
     const pair4_fn pair4 = pair4_select();
 #pragma omp parallel for schedule(static, 1) num_threads(p->threads)
     for (size_t t = 0; t < nt; t++)
-        bend_range(p, st, frac, c, p->n * t / nt, p->n * (t + 1) / nt,
-                   &b->win[SLOT * b->window * t], pair4);
-    if (clamped) {
+        bend_range_kind(p, st, frac, c, p->n * t / nt, p->n * (t + 1) / nt,
+                        &b->win[SLOT * b->window * t], pair4);
+    if (c != NULL) {
         for (size_t g = 0; g < c->ng; g++) {
             for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)
                 st->f[3 * (size_t)c->msrc[e] + 2] += c->mc[e] * c->gf[g];
         }
-    }
-}
-
-static void bend_plain(const struct vl_peri_plan *p, struct vl_peri_state *st)
-{
-    bend_sweep(p, st, 0, 0);
-}
-
-static void bend_fracture(const struct vl_peri_plan *p, struct vl_peri_state *st)
-{
-    bend_sweep(p, st, 1, 0);
-}
-
-static void bend_clamp_plain(const struct vl_peri_plan *p, struct vl_peri_state *st)
-{
-    bend_sweep(p, st, 0, 1);
-}
-
-static void bend_clamp_fracture(const struct vl_peri_plan *p, struct vl_peri_state *st)
-{
-    bend_sweep(p, st, 1, 1);
-}
-
-void vl_peri_bend_forces(const struct vl_peri_plan *p, struct vl_peri_state *st)
-{
-    if (p->bend == NULL)
-        return;
-    if (p->bend->clamp != NULL) {
-        if (p->features & VL_PERI_FRACTURE)
-            bend_clamp_fracture(p, st);
-        else
-            bend_clamp_plain(p, st);
-    } else if (p->features & VL_PERI_FRACTURE) {
-        bend_fracture(p, st);
-    } else {
-        bend_plain(p, st);
     }
 }
 
