@@ -141,7 +141,8 @@ struct vl_peri_state {
                           body force a m g itself as it reads f) */
     double *work;      /* kernel scratch: positions as x[n], y[n], z[n], then two sums per chunk
                           of VL_PERI_CHUNK nodes (every chunk's first, then every chunk's
-                          second); owned */
+                          second; after the kernel, the bending pass's energy takes the
+                          first); owned */
     uint8_t *alive;    /* nb (fracture only); cleared by the kernels alone (a bond breaks for
                           good): code that clears a flag itself calls vl_peri_alive_changed */
     uint8_t *intact;   /* elastic fracture with regular blocks: n; at a block's first new node (the
@@ -161,6 +162,8 @@ struct vl_peri_state {
     double imp_x[3], imp_v[3], imp_f[3]; /* impactor centre, velocity, force on it */
     double external_work, dissipated; /* accumulated, joules */
     double contact_energy;            /* penalty energy of the last force evaluation */
+    double bend_energy; /* bending energy at the end of the last vl_peri_step_deferred_energy
+                           (its force pass's sum, bitwise vl_peri_bend_energy's); 0 without */
     double kinetic;   /* kinetic energy after the last vl_peri_step (vl_peri_kinetic_energy's sum,
                          made in the second half kick); set by vl_peri_state_new */
     double *press_n;  /* follower pressure with a kernel that makes it (pressure.h): n x 3, each
@@ -284,8 +287,9 @@ void vl_peri_step(const struct vl_peri_plan *p, struct vl_peri_state *st, double
  * of the previous step (the same sums, added in the same order). */
 int vl_peri_step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt);
 /* vl_peri_step_deferred, which also sets *stored to the stored energy at the step's end (the
- * force evaluation's own sum): bitwise what vl_peri_strain_energy would return after it. For the
- * steps that precede an energy sample (velum-solve's history). */
+ * force evaluation's own sum): bitwise what vl_peri_strain_energy would return after it; and
+ * st->bend_energy to vl_peri_bend_energy's value there. For the steps that precede an energy
+ * sample (velum-solve's history). */
 int vl_peri_step_deferred_energy(const struct vl_peri_plan *p, struct vl_peri_state *st,
                                  double dt, double *stored);
 void vl_peri_sync(const struct vl_peri_plan *p, struct vl_peri_state *st); /* then st->kinetic */

@@ -110,6 +110,11 @@ void vl_peri_bend_clamp_check(const struct vl_scene *s, struct vl_problems *prob
  * force is gathered from the pairs it belongs to (as centre or as an end), so the node loop
  * runs in parallel without atomics. No-op when p->bend is NULL. */
 void vl_peri_bend_forces(const struct vl_peri_plan *p, struct vl_peri_state *st);
+/* vl_peri_bend_forces; energy not NULL: also the bending energy at these positions to *energy,
+ * summed from the pairs as the forces evaluate them (bitwise vl_peri_bend_energy's value). Uses
+ * st->work's chunk sums as scratch: call it after the bond kernel. */
+void vl_peri_bend_forces_energy(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                double *energy);
 
 /* Bending energy of the current state, joules (0 when p->bend is NULL). */
 double vl_peri_bend_energy(const struct vl_peri_plan *p, const struct vl_peri_state *st);

@@ -15,7 +15,13 @@
  *   F_j = -dU/da = -k_p g_a,   F_k = dU/db = -k_p g_b,   F_i = -(F_j + F_k) = k_p (g_a + g_b).
  * A node gathers the forces of the pairs centred at it and of the pairs it ends, so no two
  * threads write the same node; each pair is evaluated once (bend_range: its forces wait in the
- * thread's force window until the three nodes have gathered them). */
+ * thread's force window until the three nodes have gathered them).
+ *
+ * Energy. U summed over the pairs in chunks of ENERGY_CHUNK nodes (by centre, in node and bond
+ * order), the chunk sums added in chunk order: the total does not depend on the thread count.
+ * A force pass asked for it (vl_peri_bend_forces_energy: a step before a history sample) sums
+ * each pair's U from the d of its forces into the same chunk sums, so the energy costs no
+ * second pass over the pairs and has vl_peri_bend_energy's bits. */
 
 #include "velum/common.h"
 #include "velum/peri_bending.h"
@@ -27,7 +33,7 @@
 #include <string.h>
 
 #define NONE_IDX UINT32_MAX
-#define ENERGY_CHUNK 1024 /* nodes per partial sum of the energy */
+#define ENERGY_CHUNK VL_PERI_CHUNK /* nodes per partial sum of the energy (st->work's sums) */
 #define ENERGY_PARTS 256  /* partial sums per parallel sweep */
 #define SLOT 6            /* doubles of a bond's slot in the force window */
 
@@ -90,7 +96,7 @@ static uint32_t find_bond(const struct vl_peri_plan *p, size_t i, int32_t q)
     return NONE_IDX;
 }
 
-/* The force window of each thread (vl_peri_bend_forces): reach, the largest node distance of a bond, and
+/* The force window of each thread (bend_sweep): reach, the largest node distance of a bond, and
  * window, the most bonds of 2 reach + 1 consecutive nodes. */
 static int make_window(const struct vl_peri_plan *p, struct vl_peri_bend *b)
 {
@@ -263,6 +269,11 @@ typedef void (*pair4_fn)(const double *const pj[4], const double *yi, const doub
     })
 #include "bending_pair4.h"
 #undef PAIR4
+#define PAIR4 pair4_avx2_d2
+#define PAIR4_D2
+#include "bending_pair4.h"
+#undef PAIR4_D2
+#undef PAIR4
 #undef PAIR4_ATTR
 #undef VSQRT4
 #endif
@@ -278,22 +289,28 @@ typedef void (*pair4_fn)(const double *const pj[4], const double *yi, const doub
     })
 #include "bending_pair4.h"
 #undef PAIR4
+#define PAIR4 pair4_base_d2
+#define PAIR4_D2
+#include "bending_pair4.h"
+#undef PAIR4_D2
+#undef PAIR4
 #undef PAIR4_ATTR
 #undef VSQRT4
 
-static pair4_fn pair4_select(void)
+/* d2: the variant that also writes each pair's |d|^2 (the energy's sweep). */
+static pair4_fn pair4_select(int d2)
 {
 #if defined(__x86_64__) && defined(__GNUC__)
     __builtin_cpu_init();
     if (__builtin_cpu_supports("avx2"))
-        return pair4_avx2;
+        return d2 ? pair4_avx2_d2 : pair4_avx2;
 #endif
-    return pair4_base;
+    return d2 ? pair4_base_d2 : pair4_base;
 }
 
-/* One pair alone: the scalar twin of a pair4 lane. */
+/* One pair alone: the scalar twin of a pair4 lane (d2: of a PAIR4_D2 one). */
 static inline void pair1(const double *yj, const double *yi, const double *yk, double kp,
-                         double kq, double *s1, double *s2)
+                         double kq, double *s1, double *s2, const int d2)
 {
     struct pair_geo g;
     double ga[3], gb[3];
@@ -305,6 +322,8 @@ static inline void pair1(const double *yj, const double *yi, const double *yk, d
         s1[3 + d] = kp * ga[d];       /* F_j = -k g_a */
         s2[3 + d] = kq * gb[d];       /* F_k = -k g_b */
     }
+    if (d2)
+        s2[0] = g.d[0] * g.d[0] + g.d[1] * g.d[1] + g.d[2] * g.d[2];
 }
 
 /* The ghosts' positions in the pairs: held in plane, w the image of the plate. */
@@ -331,6 +350,38 @@ static inline const double *clamp_pos(const struct vl_peri_bend_clamp *c, const 
     return g >= 0 ? &c->gy[3 * (size_t)g] : &y[3 * i];
 }
 
+/* The pairs centred at nodes lo .. hi - 1 added to the running energy sum e, in node and bond
+ * order: the sum of a chunk (vl_peri_bend_energy) or of a chunk's first nodes (bend_range). */
+static double nodes_energy(const struct vl_peri_plan *p, const struct vl_peri_state *st,
+                           size_t lo, size_t hi, double e)
+{
+    const struct vl_peri_bend *b = p->bend;
+    const int frac = (p->features & VL_PERI_FRACTURE) != 0;
+    const struct vl_peri_bend_clamp *cl = b->clamp;
+    for (size_t n = lo; n < hi; n++) {
+        for (size_t k = p->off[n]; k < p->off[n + 1]; k++) {
+            const int32_t ko = b->partner[k];
+            if (ko <= (int32_t)k || (frac && !(st->alive[k] && st->alive[ko])))
+                continue;
+            const size_t m = (size_t)p->nbr[k];
+            const int32_t q = p->nbr[ko];
+            struct pair_geo g;
+            if (cl == NULL) {
+                pair_geometry(&st->y[3 * m], &st->y[3 * n], &st->y[3 * (size_t)q], &g);
+            } else {
+                if (!(cl->weight[n] > 0.0))
+                    continue;
+                pair_geometry(clamp_pos(cl, st->y, m), clamp_pos(cl, st->y, n),
+                              clamp_pos(cl, st->y, (size_t)q), &g);
+            }
+            const double d2 = g.d[0] * g.d[0] + g.d[1] * g.d[1] + g.d[2] * g.d[2];
+            const double wc = cl == NULL ? 1.0 : cl->weight[n];
+            e += 0.5 * wc * pair_k(p, n, m, (size_t)q, k) * d2;
+        }
+    }
+    return e;
+}
+
 /* A thread's force window: the slots of bonds base .. base + 2 size - 1, slot of bond b at
  * (b - base) mod size. The bonds in use at any time span at most size (vl_peri_bend.window). */
 struct window {
@@ -350,17 +401,20 @@ static inline double *win_slot(const struct window *w, size_t b)
  * opposite b2 = i->k, slot b1 gets F_i (c) and -F_j (e), slot b2 gets -F_k (e). The end k's own
  * geometry would be the mirror of this one, whose g_a is g_b bit for bit (every difference and
  * product only changes sign), and its k_p is the pair's k_p of bond b2's class. A pair that is
- * off (broken bond, centre of weight 0) gets zero forces. */
+ * off (broken bond, centre of weight 0) gets zero forces. e not NULL (pair4 a PAIR4_D2 variant):
+ * each pair's energy is also added to *e, in bond order, as nodes_energy adds it from the |d|^2
+ * that pair4 or pair1 leave in slot b2's unused first double. */
 static inline __attribute__((always_inline)) void centre_pairs(
     const struct vl_peri_plan *p, const struct vl_peri_state *st, const int frac,
-    const struct vl_peri_bend_clamp *c, size_t i, const struct window *w, pair4_fn pair4)
+    const struct vl_peri_bend_clamp *c, size_t i, const struct window *w, pair4_fn pair4,
+    double *e)
 {
     const struct vl_peri_bend *b = p->bend;
     const double *y = st->y;
     const double *yi = clamp_pos(c, y, i);
     const double wi = c != NULL ? c->weight[i] : 1.0;
     const double *pj[4], *pk[4];
-    double kp[4], kq[4], *s1[4], *s2[4];
+    double kp[4], kq[4], k0[4], *s1[4], *s2[4];
     int nq = 0;
     for (size_t b1 = p->off[i]; b1 < p->off[i + 1]; b1++) {
         if (b->partner[b1] <= (int32_t)b1)
@@ -378,17 +432,23 @@ static inline __attribute__((always_inline)) void centre_pairs(
         pk[nq] = clamp_pos(c, y, k);
         kp[nq] = pair_k(p, i, j, k, b1);
         kq[nq] = pair_k(p, i, k, j, b2);
+        k0[nq] = kp[nq]; /* the energy's k_p, before the weight */
         if (c != NULL) {
             kp[nq] = wi * kp[nq];
             kq[nq] = wi * kq[nq];
         }
         if (++nq == 4) {
             pair4(pj, yi, pk, kp, kq, s1, s2);
+            for (int q = 0; e != NULL && q < 4; q++)
+                *e += 0.5 * wi * k0[q] * s2[q][0];
             nq = 0;
         }
     }
-    for (int q = 0; q < nq; q++)
-        pair1(pj[q], yi, pk[q], kp[q], kq[q], s1[q], s2[q]);
+    for (int q = 0; q < nq; q++) {
+        pair1(pj[q], yi, pk[q], kp[q], kq[q], s1[q], s2[q], e != NULL);
+        if (e != NULL)
+            *e += 0.5 * wi * k0[q] * s2[q][0];
+    }
 }
 
 /* Node n's force, gathered in its bond order: the pair centred at n stored at the bond, then
@@ -417,29 +477,53 @@ static inline void gather(const struct vl_peri_plan *p, size_t n, const struct w
     out[2] = fz;
 }
 
+/* The energy's chunks of a thread with nodes n0 .. n1 - 1 (bend_range): the chunks whose last
+ * node is one of them, so that every chunk has one thread; their centres are [*lo, *hi). */
+static void energy_chunks(size_t n, size_t n0, size_t n1, size_t *lo, size_t *hi)
+{
+    *lo = n0 / ENERGY_CHUNK * ENERGY_CHUNK;
+    *hi = n0 >= n1 ? *lo : n1 >= n ? n : n1 / ENERGY_CHUNK * ENERGY_CHUNK;
+}
+
 /* Nodes n0 .. n1 - 1 in one window: node n gathers once the pairs centred within reach of it are
  * in (those up to n + reach), so each pair is evaluated once per window (twice when two
  * threads' nodes gather it) and a node's sum keeps its order. With clamped edges a ghost's z
  * force goes to gf (passed on to the plate afterwards), a pair counts with its centre's weight,
- * and ghosts sit at their image positions. */
-static inline __attribute__((always_inline)) void bend_range(const struct vl_peri_plan *p,
-                                                             struct vl_peri_state *st,
-                                                             const int frac,
-                                                             const struct vl_peri_bend_clamp *c,
-                                                             size_t n0, size_t n1, double *slots,
-                                                             pair4_fn pair4)
+ * and ghosts sit at their image positions. energy (pair4 then a PAIR4_D2 variant): the sums of
+ * the thread's energy chunks (energy_chunks) to part[], from the pairs the window evaluates and,
+ * for a chunk's nodes before the window's first centre, from nodes_energy. */
+static inline __attribute__((always_inline)) void bend_range(
+    const struct vl_peri_plan *p, struct vl_peri_state *st, const int frac,
+    const struct vl_peri_bend_clamp *c, size_t n0, size_t n1, double *slots, pair4_fn pair4,
+    const int energy, double *part)
 {
     const struct vl_peri_bend *b = p->bend;
     const size_t R = b->reach;
     size_t next = n0 > R ? n0 - R : 0; /* the next centre to evaluate */
     struct window w = {slots, b->window, p->off[next]};
+    size_t e_lo = 0, e_hi = 0;
+    double e = 0.0; /* the running sum of the chunk of centre `next` */
+    if (energy) {
+        energy_chunks(p->n, n0, n1, &e_lo, &e_hi);
+        if (e_lo < next && e_lo < e_hi)
+            e = nodes_energy(p, st, e_lo, next, 0.0);
+    }
     for (size_t n = n0; n < n1; n++) {
         const size_t lo = n > R ? n - R : 0;
         const size_t hi = p->n - n > R + 1 ? n + R + 1 : p->n;
         while (p->off[lo] >= w.base + w.size)
             w.base += w.size;
-        for (; next < hi; next++)
-            centre_pairs(p, st, frac, c, next, &w, pair4);
+        for (; next < hi; next++) {
+            if (!energy || next < e_lo || next >= e_hi) {
+                centre_pairs(p, st, frac, c, next, &w, pair4, NULL);
+                continue;
+            }
+            centre_pairs(p, st, frac, c, next, &w, pair4, &e);
+            if ((next + 1) % ENERGY_CHUNK == 0 || next + 1 == p->n) {
+                part[next / ENERGY_CHUNK] = e;
+                e = 0.0;
+            }
+        }
         double fn[3];
         gather(p, n, &w, fn);
         const int32_t gn = c != NULL ? c->ghost_of[n] : -1;
@@ -453,48 +537,81 @@ static inline __attribute__((always_inline)) void bend_range(const struct vl_per
     }
 }
 
-/* bend_range with fracture and clamps as constants, so that each case compiles to its own loop.
- * The choice is made here, inside the parallel region: the compiler outlines the region's body
- * before it inlines anything, so constants passed to the function around the region would reach
- * the body only as run-time values. */
+/* bend_range with fracture, clamps and energy as constants, so that each case compiles to its
+ * own loop. The choice is made here, inside the parallel region: the compiler outlines the
+ * region's body before it inlines anything, so constants passed to the function around the
+ * region would reach the body only as run-time values. */
 static inline __attribute__((always_inline)) void bend_range_kind(
     const struct vl_peri_plan *p, struct vl_peri_state *st, const int frac,
-    const struct vl_peri_bend_clamp *c, size_t n0, size_t n1, double *slots, pair4_fn pair4)
+    const struct vl_peri_bend_clamp *c, size_t n0, size_t n1, double *slots, pair4_fn pair4,
+    const int energy, double *part)
 {
-    if (c == NULL) {
+    if (c == NULL && !energy) {
         if (frac)
-            bend_range(p, st, 1, NULL, n0, n1, slots, pair4);
+            bend_range(p, st, 1, NULL, n0, n1, slots, pair4, 0, part);
         else
-            bend_range(p, st, 0, NULL, n0, n1, slots, pair4);
+            bend_range(p, st, 0, NULL, n0, n1, slots, pair4, 0, part);
+    } else if (c == NULL) {
+        if (frac)
+            bend_range(p, st, 1, NULL, n0, n1, slots, pair4, 1, part);
+        else
+            bend_range(p, st, 0, NULL, n0, n1, slots, pair4, 1, part);
+    } else if (!energy) {
+        if (frac)
+            bend_range(p, st, 1, c, n0, n1, slots, pair4, 0, part);
+        else
+            bend_range(p, st, 0, c, n0, n1, slots, pair4, 0, part);
     } else {
         if (frac)
-            bend_range(p, st, 1, c, n0, n1, slots, pair4);
+            bend_range(p, st, 1, c, n0, n1, slots, pair4, 1, part);
         else
-            bend_range(p, st, 0, c, n0, n1, slots, pair4);
+            bend_range(p, st, 0, c, n0, n1, slots, pair4, 1, part);
     }
 }
 
-void vl_peri_bend_forces(const struct vl_peri_plan *p, struct vl_peri_state *st)
+/* The bending forces: one node range and window per thread. e_out not NULL: the energy to
+ * *e_out, its chunk sums in st->work's first chunk sums (free once the bond kernel has summed
+ * its own), added in chunk order. */
+static void bend_sweep(const struct vl_peri_plan *p, struct vl_peri_state *st, double *e_out)
 {
     const struct vl_peri_bend *b = p->bend;
-    if (b == NULL)
-        return;
     const struct vl_peri_bend_clamp *c = b->clamp;
     const int frac = (p->features & VL_PERI_FRACTURE) != 0;
+    const int energy = e_out != NULL;
     if (c != NULL)
         clamp_ghosts(c, st->y);
+    double *part = st->work + 3 * p->n;
     const size_t nt = (size_t)p->threads;
-    const pair4_fn pair4 = pair4_select();
+    const pair4_fn pair4 = pair4_select(energy);
 #pragma omp parallel for schedule(static, 1) num_threads(p->threads)
     for (size_t t = 0; t < nt; t++)
         bend_range_kind(p, st, frac, c, p->n * t / nt, p->n * (t + 1) / nt,
-                        &b->win[SLOT * b->window * t], pair4);
+                        &b->win[SLOT * b->window * t], pair4, energy, part);
     if (c != NULL) {
         for (size_t g = 0; g < c->ng; g++) {
             for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)
                 st->f[3 * (size_t)c->msrc[e] + 2] += c->mc[e] * c->gf[g];
         }
     }
+    if (energy) {
+        const size_t nc = (p->n + ENERGY_CHUNK - 1) / ENERGY_CHUNK;
+        double e = 0.0;
+        for (size_t ch = 0; ch < nc; ch++)
+            e += part[ch];
+        *e_out = e;
+    }
+}
+
+void vl_peri_bend_forces_energy(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                                double *energy)
+{
+    if (p->bend != NULL)
+        bend_sweep(p, st, energy);
+}
+
+void vl_peri_bend_forces(const struct vl_peri_plan *p, struct vl_peri_state *st)
+{
+    vl_peri_bend_forces_energy(p, st, NULL);
 }
 
 double vl_peri_bend_energy(const struct vl_peri_plan *p, const struct vl_peri_state *st)
@@ -502,10 +619,8 @@ double vl_peri_bend_energy(const struct vl_peri_plan *p, const struct vl_peri_st
     const struct vl_peri_bend *b = p->bend;
     if (b == NULL)
         return 0.0;
-    const int frac = (p->features & VL_PERI_FRACTURE) != 0;
-    const struct vl_peri_bend_clamp *cl = b->clamp;
-    if (cl != NULL)
-        clamp_ghosts(cl, st->y);
+    if (b->clamp != NULL)
+        clamp_ghosts(b->clamp, st->y);
     /* fixed chunks summed in order: the total does not depend on the thread count */
     const size_t nc = (p->n + ENERGY_CHUNK - 1) / ENERGY_CHUNK;
     double part[ENERGY_PARTS];
@@ -515,29 +630,7 @@ double vl_peri_bend_energy(const struct vl_peri_plan *p, const struct vl_peri_st
 #pragma omp parallel for schedule(static) num_threads(p->threads)
         for (size_t c = c0; c < c1; c++) {
             const size_t hi = (c + 1) * ENERGY_CHUNK < p->n ? (c + 1) * ENERGY_CHUNK : p->n;
-            double ec = 0.0;
-            for (size_t n = c * ENERGY_CHUNK; n < hi; n++) {
-                for (size_t k = p->off[n]; k < p->off[n + 1]; k++) {
-                    const int32_t ko = b->partner[k];
-                    if (ko <= (int32_t)k || (frac && !(st->alive[k] && st->alive[ko])))
-                        continue;
-                    const size_t m = (size_t)p->nbr[k];
-                    const int32_t q = p->nbr[ko];
-                    struct pair_geo g;
-                    if (cl == NULL) {
-                        pair_geometry(&st->y[3 * m], &st->y[3 * n], &st->y[3 * (size_t)q], &g);
-                    } else {
-                        if (!(cl->weight[n] > 0.0))
-                            continue;
-                        pair_geometry(clamp_pos(cl, st->y, m), clamp_pos(cl, st->y, n),
-                                      clamp_pos(cl, st->y, (size_t)q), &g);
-                    }
-                    const double d2 = g.d[0] * g.d[0] + g.d[1] * g.d[1] + g.d[2] * g.d[2];
-                    const double wc = cl == NULL ? 1.0 : cl->weight[n];
-                    ec += 0.5 * wc * pair_k(p, n, m, (size_t)q, k) * d2;
-                }
-            }
-            part[c - c0] = ec;
+            part[c - c0] = nodes_energy(p, st, c * ENERGY_CHUNK, hi, 0.0);
         }
         for (size_t c = c0; c < c1; c++)
             e += part[c - c0];

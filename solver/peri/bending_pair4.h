@@ -5,7 +5,9 @@
  * and grad_b (bending.c), so each lane is the scalar result bit for bit: no fused multiply-add,
  * and square root and division are correctly rounded in every instruction set. Lane q is the
  * pair with ends pj[q], pk[q] around the centre at yi; it writes F_i to s1[q][0..2], -F_j to
- * s1[q][3..5] and -F_k to s2[q][3..5] (centre_pairs). */
+ * s1[q][3..5] and -F_k to s2[q][3..5] (centre_pairs); with PAIR4_D2 defined also |d|^2 to
+ * s2[q][0] (a slot that no gather reads: the energy's sweep), summed as vl_peri_bend_energy
+ * sums it. */
 PAIR4_ATTR static void PAIR4(const double *const pj[4], const double *yi,
                              const double *const pk[4], const double kp[4], const double kq[4],
                              double *const s1[4], double *const s2[4])
@@ -25,6 +27,11 @@ PAIR4_ATTR static void PAIR4(const double *const pj[4], const double *yi,
         bu[c] = bv[c] * ib;
         d[c] = au[c] - bu[c];
     }
+#ifdef PAIR4_D2
+    const v4d dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    for (int q = 0; q < 4; q++)
+        s2[q][0] = dd[q];
+#endif
     const v4d da = d[0] * au[0] + d[1] * au[1] + d[2] * au[2];
     const v4d db = d[0] * bu[0] + d[1] * bu[1] + d[2] * bu[2];
     const v4d vp = {kp[0], kp[1], kp[2], kp[3]};

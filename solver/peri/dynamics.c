@@ -410,7 +410,7 @@ static int pressure_sets(const struct vl_peri_plan *p, const struct vl_peri_stat
 }
 
 /* vl_peri_forces; stored not NULL: also the stored energy after it (bonds and contact, bitwise
- * vl_peri_strain_energy) to *stored. */
+ * vl_peri_strain_energy) to *stored, and the bending energy to st->bend_energy. */
 static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
                      double *stored)
 {
@@ -422,8 +422,8 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
         st->press_k = l0->pressure != 0.0 && a > 0.0 ? 2 : 1;
     }
     double diss = p->kernel(p, st, dt, stored);
-    if (p->bend != NULL)
-        vl_peri_bend_forces(p, st); /* bond-pair bending (bending.c) */
+    if (p->bend != NULL) /* bond-pair bending (bending.c), with its energy where stored is asked */
+        vl_peri_bend_forces_energy(p, st, stored != NULL ? &st->bend_energy : NULL);
     /* the clear in the pressure's pass, or (kfe) in the kernel */
     const int pset = x->kfe || x->kfh || pressure_sets(p, x, st->t);
     if (has_external(p) && !pset)

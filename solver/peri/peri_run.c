@@ -724,12 +724,14 @@ static int run_sample(struct prun *R, struct vl_error *err)
         R->stop = 1;
         return VL_OK;
     }
-    /* the step's force pass summed it (bitwise vl_peri_strain_energy's value) */
+    /* the step's force pass summed both (bitwise vl_peri_strain_energy's and
+     * vl_peri_bend_energy's values) */
     if (step == 0)
         R->se = R->se0; /* the state the setup summed it for */
+    else if (R->have_se)
+        R->se = R->se_step + st->bend_energy;
     else
-        R->se = (R->have_se ? R->se_step : vl_peri_strain_energy(p, st)) +
-                vl_peri_bend_energy(p, st);
+        R->se = vl_peri_strain_energy(p, st) + vl_peri_bend_energy(p, st);
     double in = R->e0 + st->external_work;
     double tot = R->ke + R->se + st->dissipated;
     double scale = fmax(fmax(fabs(in), R->ke + R->se), fabs(R->e0) + fabs(st->external_work));
@@ -970,9 +972,10 @@ static void report_main(struct prun *R, json_t *rep)
                         json_pack("{s:f, s:f, s:f, s:f, s:f, s:f}", "kinetic", last_ke, "strain",
                                   last_se, "external_work", last_w, "dissipated", st->dissipated,
                                   "initial", R->e0, "balance_error", last_bal));
-    if (p->bend != NULL) /* the part of "strain" held by the bending pairs, final state */
+    if (p->bend != NULL) /* the part of "strain" held by the bending pairs, final state (the
+                          * last step's sum when it made one: no step came after it) */
         vl_jb_set(&R->r->jb, json_object_get(rep, "energy"), "bending",
-                            json_real(vl_peri_bend_energy(p, st)));
+                            json_real(R->have_se ? st->bend_energy : vl_peri_bend_energy(p, st)));
     vl_jb_set(&R->r->jb, rep, "stability",
                         json_pack("{s:f, s:f, s:i, s:f}", "dt", R->dt, "dt_stable", R->dt_stable,
                                   "retries", 0, "safety", R->dt / R->dt_stable));

@@ -3,10 +3,16 @@
  * bending energy (central differences on a bent, randomly perturbed sheet, with and without
  * fracture), Newton's third law, zero force and energy under rigid motion, the pairs of an
  * interior node (half its bonds), the lattice calibration constant, the stable step shortened by
- * the bending stiffness, and no bending data without the key. */
+ * the bending stiffness, and no bending data without the key; the energy a force pass sums
+ * (vl_peri_bend_forces_energy) bitwise the separate sum's at any thread count, with the forces
+ * unchanged, on plain, fractured, clamped and clamped fractured sheets. */
 #include "unit.h"
 
 #include <stdlib.h>
+#include <string.h>
+
+#include "velum/problems.h"
+#include "velum/scene.h"
 
 #include "velum/peri.h"
 #include "velum/peri_bending.h"
@@ -168,10 +174,82 @@ TEST(pairs_and_calibration)
     free(s);
 }
 
+/* A 90 x 50 sheet (5 chunks of VL_PERI_CHUNK nodes, so that 3 threads split chunks), bent and
+ * perturbed; clamped: its left and right edges clamped; broken: one bond in 97 broken. */
+#define ENERGY_SPEC                                                                              \
+    "{\"model\": \"peridynamic\", \"geometry\": {\"shape\": \"rectangle\", \"width\": 0.09,"         \
+    " \"height\": 0.05, \"spacing\": 0.001}, \"material\": {\"law\": \"bond_based\","                \
+    " \"young\": 1e9, \"density\": 1000, \"thickness\": 0.0005, \"bending\": true%s},"               \
+    " \"boundary\": [%s], \"solver\": {\"end_time\": 1e-6}}"
+#define ENERGY_CLAMPS                                                                            \
+    "{\"edge\": \"left\", \"type\": \"clamped\"}, {\"edge\": \"right\", \"type\": \"clamped\"}"
+
+static void check_force_pass_energy(int clamped, int broken)
+{
+    char text[1024];
+    snprintf(text, sizeof text, ENERGY_SPEC, broken ? ", \"critical_stretch\": 0.5" : "",
+             clamped ? ENERGY_CLAMPS : "");
+    struct vl_scene *s = NULL;
+    struct vl_problems probs;
+    struct vl_error err = {0};
+    vl_problems_init(&probs);
+    EXPECT(vl_scene_parse(text, strlen(text), &s, &probs, &err) == VL_OK);
+    vl_problems_free(&probs);
+    double e1 = 0.0;
+    for (int threads = 1; threads <= 4; threads++) {
+        struct vl_peri_plan *p = NULL;
+        struct vl_peri_state *st = NULL;
+        EXPECT(vl_peri_plan_new(s, threads, &p, &err) == VL_OK);
+        EXPECT(vl_peri_state_new(p, s, &st, &err) == VL_OK);
+        EXPECT(p->n > 4 * VL_PERI_CHUNK && (p->bend->clamp != NULL) == clamped);
+        if (broken) {
+            for (size_t k = 0; k < p->nb; k += 97)
+                st->alive[k] = 0;
+            vl_peri_alive_changed(p, st);
+        }
+        srand(5);
+        for (size_t i = 0; i < p->n; i++) {
+            const double x = p->X[2 * i];
+            st->y[3 * i + 2] = 20.0 * x * x;
+            for (int c = 0; c < 3; c++)
+                st->y[3 * i + c] += 2e-5 * ((double)rand() / RAND_MAX - 0.5);
+        }
+        double *f0 = malloc(3 * p->n * sizeof *f0);
+        bend_force(p, st, f0);
+        const double e_sep = vl_peri_bend_energy(p, st);
+        memset(st->f, 0, 3 * p->n * sizeof *st->f);
+        double e = -1.0;
+        vl_peri_bend_forces_energy(p, st, &e);
+        EXPECT(e > 0.0 && memcmp(&e, &e_sep, sizeof e) == 0);
+        EXPECT(memcmp(f0, st->f, 3 * p->n * sizeof *f0) == 0);
+        if (threads == 1)
+            e1 = e;
+        EXPECT(memcmp(&e, &e1, sizeof e) == 0); /* fixed chunks: no thread-count dependence */
+        free(f0);
+        vl_peri_state_free(st);
+        vl_peri_plan_free(p);
+    }
+    vl_scene_free(s);
+}
+
+TEST(force_pass_energy)
+{
+    check_force_pass_energy(0, 0);
+    check_force_pass_energy(0, 1);
+}
+
+TEST(force_pass_energy_clamped)
+{
+    check_force_pass_energy(1, 0);
+    check_force_pass_energy(1, 1);
+}
+
 int main(void)
 {
     RUN(forces_are_gradients);
     RUN(forces_are_gradients_with_fracture);
     RUN(pairs_and_calibration);
+    RUN(force_pass_energy);
+    RUN(force_pass_energy_clamped);
     UNIT_END();
 }
