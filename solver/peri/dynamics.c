@@ -783,6 +783,25 @@ static inline void v2_store(double *a, v2d x)
     memcpy(a, &x, sizeof x);
 }
 
+/* One component q of a drift's scalar tail (body_pass, drift_lanes), fq its force: the pending
+ * kick (pd: v += hk fq, its v^2 added to *sum), then v += h0 fq and y += dt v; returns the
+ * displacement dt v. The vector bodies' expressions, one lane. */
+static inline __attribute__((always_inline)) double
+drift_tail(double *restrict y, double *restrict v, size_t q, double fq, double hk, double h0,
+           double dt, const int pd, double *sum)
+{
+    double vk = v[q];
+    if (pd) {
+        vk = vk + hk * fq;
+        *sum += vk * vk;
+    }
+    const double vc = vk + h0 * fq;
+    const double d = dt * vc;
+    v[q] = vc;
+    y[q] += d;
+    return d;
+}
+
 /* One pair of lanes of the body drift (body_pass) at r: B the body force on these two
  * components at the step's start, Bn at its end (`two`: they differ). */
 static inline __attribute__((always_inline)) void
@@ -858,16 +877,7 @@ body_pass(struct vl_peri_state *st, double dt, double h0, double mu, double pend
         body_v8(y, v, f, q, ph, Bo, Bn, hk, h0, dt, pd, two, acc, wo, wn);
     double sum = 0.0, so = 0.0, sn = 0.0;
     for (; q < e; q++) { /* the rest, one component at a time */
-        const double fq = f[q] + bo[q % 3];
-        double vk = v[q];
-        if (pd) {
-            vk = vk + hk * fq;
-            sum += vk * vk;
-        }
-        const double vc = vk + h0 * fq;
-        const double d = dt * vc;
-        v[q] = vc;
-        y[q] += d;
+        const double d = drift_tail(y, v, q, f[q] + bo[q % 3], hk, h0, dt, pd, &sum);
         so += bo[q % 3] * d;
         if (two)
             sn += bn[q % 3] * d;
@@ -941,18 +951,9 @@ drift_lanes(struct vl_peri_state *st, double dt, double h0, double mu, double pe
     }
     double sum = 0.0;
     for (; q < e; q++) {
-        const double fq = f[q];
-        double vk = v[q];
         if (wend)
-            se += fw[q] * (pend * vk);
-        if (pend > 0.0) {
-            vk = vk + hk * fq;
-            sum += vk * vk;
-        }
-        const double vc = vk + h0 * fq;
-        const double d = dt * vc;
-        v[q] = vc;
-        y[q] += d;
+            se += fw[q] * (pend * v[q]);
+        const double d = drift_tail(y, v, q, f[q], hk, h0, dt, pend > 0.0, &sum);
         if (dy != NULL)
             dy[q] = d;
         if (fw != NULL)
