@@ -6,16 +6,18 @@
 #    initial velocity; its fraction is simulated time / end_time, so it grows at the solver's
 #    step rate). The job resource is polled once a second for about 8 s: progress.fraction must
 #    rise strictly between distinct updates and stay in (0, 1), progress.step must rise with it,
-#    progress.message must be non-empty, and progress.eta_seconds must move forward. The ETA is
-#    elapsed x (1 - f) / f from the rate so far, so at a steady rate it falls by exactly the wall
-#    time between two updates; other sessions share this machine and change the rate, so the
-#    test asks that from the first to the last sample it fell by at least half the wall time
-#    between them (a rate that halved in the middle of the window would still pass; an ETA that
-#    stands still or grows fails). Between two updates the ETA may grow: a stall of the solver
-#    (another process took the core) lowers the rate so far, which is what an honest estimate
-#    does, so instead each ETA is checked against the estimator itself, elapsed x (1 - f) / f
-#    recomputed from started_at, updated_at and the fraction served. Then the job is canceled
-#    (202, then canceled) and deleted.
+#    progress.message must be non-empty. The ETA is the rate so far, elapsed x (1 - f) / f: each
+#    one is checked against that estimator recomputed from the job's own numbers (started_at,
+#    updated_at, the fraction served), and those numbers against what the test saw itself, so
+#    that nothing depends on how fast the solver runs (other sessions share this machine: a
+#    stall lowers the rate so far and raises an honest ETA, and an earlier check that the ETA
+#    fell by half the wall time over the window could fail on a sharp load change). The
+#    fraction is the job's steps: step / fraction is the run's step count in every update (to
+#    the 6 digits the fraction is sent with). started_at lies between the submission and the first sight of "running".
+#    Each updated_at lies between the test's clock before the poll that still showed the update
+#    before it and after the first poll that showed it (the daemon stamps a progress update
+#    when it stores it, on this machine's clock). Then the job is canceled (202, then canceled)
+#    and deleted.
 # 2. velum-solve without a terminal (stderr to a file): no carriage return anywhere, whole lines
 #    "[ t s] progress N% step M: message" at most one per 3-s window of the run, at least one in
 #    every window the run spans, with N and M rising, the same lines in log.txt.
@@ -44,10 +46,12 @@ sed 's/"end_time": 5.0e-1/"end_time": 1.2e-2/' "$TMP/long.json" >"$TMP/short.jso
 # ---- 1. the job resource while the daemon runs the job ---------------------------------------
 D=$TMP/d
 start_daemon "$D" --workers 1 --cancel-grace 3
+t_submit=$(date +%s.%N)
 submit "$TMP/long.json"
 expect "submit the long job" 202
 J=$JOB
 check "job starts" wait_state "$J" running 15
+t_running=$(date +%s.%N)
 n=0
 # the daemon gives an ETA once the job is past 0.1 % (docs/api.md): on a loaded machine the
 # first progress line can come before that
@@ -58,10 +62,14 @@ done
 : >"$TMP/samples"
 k=0
 while [ $k -lt 9 ] && [ "$(job_field "$J" .state)" = running ]; do
-    curl -s "$BASE/v1/jobs/$J" |
-        jq -c '{state, f: .progress.fraction, step: .progress.step, msg: .progress.message,
-                eta: .progress.eta_seconds, at: .progress.updated_at, started: .started_at}' \
-            >>"$TMP/samples"
+    # the test's clock just before and just after the poll (seconds, as updated_at's)
+    pa=$(date +%s.%N)
+    curl -s "$BASE/v1/jobs/$J" >"$TMP/poll"
+    pb=$(date +%s.%N)
+    jq -c --argjson pa "$pa" --argjson pb "$pb" \
+        '{state, f: .progress.fraction, step: .progress.step, msg: .progress.message,
+          eta: .progress.eta_seconds, at: .progress.updated_at, started: .started_at,
+          pa: $pa, pb: $pb}' "$TMP/poll" >>"$TMP/samples"
     k=$((k + 1))
     sleep 1
 done
@@ -79,15 +87,28 @@ check "step rises strictly" \
     [ "$(jq '[range(1; length) as $i | .[$i].step > .[$i - 1].step] | all' "$TMP/updates")" = true ]
 check "message non-empty" [ "$(jq 'all(.msg | type == "string" and length > 0)' "$TMP/updates")" = true ]
 check "eta_seconds is a number while running" [ "$(jq 'all(.eta | type == "number" and . >= 0)' "$TMP/updates")" = true ]
-# wall seconds between updates from updated_at (RFC 3339 with milliseconds)
-jq 'def secs: (sub("\\.(?<ms>[0-9]+)Z$"; "Z") | fromdateiso8601) +
-                ((capture("\\.(?<ms>[0-9]+)Z$").ms | tonumber) / 1000);
-    [.[] | .t = (.at | secs) | .s = (.started | secs)]' "$TMP/updates" >"$TMP/timed"
+# updated_at and started_at in seconds (RFC 3339 with milliseconds), every sample in poll order
+jq -s 'def secs: (sub("\\.(?<ms>[0-9]+)Z$"; "Z") | fromdateiso8601) +
+                   ((capture("\\.(?<ms>[0-9]+)Z$").ms | tonumber) / 1000);
+       [.[] | .t = (.at | secs) | .s = (.started | secs)]' "$TMP/samples" >"$TMP/polls"
+# distinct updates, each with the first poll that showed it and the poll before that
+jq '[range(0; length) as $i | select($i == 0 or .[$i].at != .[$i - 1].at) |
+     .[$i] + {before: (if $i > 0 then .[$i - 1].pa else null end)}]' "$TMP/polls" >"$TMP/timed"
 span=$(jq '.[-1].t - .[0].t' "$TMP/timed")
-drop=$(jq '.[0].eta - .[-1].eta' "$TMP/timed")
-echo "ETA fell by $drop s over $span s of updates"
-check "ETA falls by at least half the wall time between first and last update" \
-    [ "$(jq '(.[0].eta - .[-1].eta) >= 0.5 * (.[-1].t - .[0].t) and (.[-1].t - .[0].t) > 0' "$TMP/timed")" = true ]
+echo "updates over $span s (ETA first $(jq '.[0].eta' "$TMP/timed") s, last $(jq '.[-1].eta' "$TMP/timed") s)"
+check "updates span some wall time ($span s)" [ "$(jq '.[-1].t > .[0].t' "$TMP/timed")" = true ]
+# f = step / steps in the solver, sent to the daemon with 6 significant digits (relative error
+# at most 5e-6), so step / f is the run's step count within 5e-6 in every update: any two agree
+# within 1e-5 of the larger
+check "fraction = step / the run's step count, one count in every update" \
+    [ "$(jq '[.[] | .step / .f] | min > 0 and (max - min) <= 1e-5 * max' "$TMP/timed")" = true ]
+# started_at in [submission, first "running"], updated_at in [before, first showing], each
+# widened by 1 ms: the daemon's times are whole milliseconds, rounded down
+check "started_at between the submission and the first running state" \
+    [ "$(jq --argjson a "$t_submit" --argjson b "$t_running" \
+             'all(.s >= $a - 0.001 and .s <= $b + 0.001)' "$TMP/timed")" = true ]
+check "each updated_at between the poll before it and the first poll that showed it" \
+    [ "$(jq 'all(.t <= .pb + 0.001 and (.before == null or .t >= .before - 0.001))' "$TMP/timed")" = true ]
 # the documented estimator, recomputed from the resource: (updated_at - started_at) x (1 - f) / f
 # (both times in milliseconds, f as served; 1e-6 relative + 2 ms for the printing)
 check "eta_seconds = elapsed x (1 - f) / f from started_at and updated_at" \
