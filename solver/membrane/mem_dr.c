@@ -8,6 +8,7 @@
 #include "velum/common.h"
 
 #include "mem_internal.h"
+#include "mem_hybrid.h"
 #include "mem_ncg.h"
 
 /* a = M^-1 r at node i (tangent part over m, normal part over m_n). */
@@ -373,18 +374,23 @@ enum dr_status mem_dr_loop(struct mem *M)
             return (enum dr_status)st;
         if (dr_fas(M))
             continue;
+        if (M->settle != NULL && M->settle(M, M->settle_ctx))
+            return DR_NOT_CONVERGED;
         mem_maybe_sample(M);
         if ((M->st.steps & 255) == 0)
             dr_progress(M);
     }
 }
 
+void mem_dr_begin(struct mem *M)
+{
+    dr_begin(M);
+}
+
 enum dr_status mem_dr_solve(struct mem *M)
 {
     dr_begin(M);
-    if (mem_ncg_applies(M)) { /* solver.method "nonlinear_cg": DR finishes what it leaves */
-        mem_ncg_solve(M);
-        dr_begin(M);
-    }
+    if (mem_ncg_applies(M)) /* solver.method "nonlinear_cg": DR, then the nonlinear CG */
+        return mem_hybrid_solve(M);
     return mem_dr_loop(M);
 }

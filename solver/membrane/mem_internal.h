@@ -156,10 +156,11 @@ struct mem_krylov {
 
 /* What the nonlinear preconditioned CG relaxations of a level did (mem_ncg.c), summed over its
  * relaxations: iterations, force evaluations (tangent assemblies included), assemblies, V-cycles,
- * relaxations it finished and those it left to dynamic relaxation, and the CPU seconds of its
- * force evaluations and of its preconditioner (assembly factorisations and V-cycles). */
+ * relaxations it finished and those it left to dynamic relaxation, the switches from dynamic
+ * relaxation to it (mem_hybrid.c), and the CPU seconds of its force evaluations and of its
+ * preconditioner (assembly factorisations and V-cycles). */
 struct mem_ncg_stats {
-    long iterations, evaluations, assemblies, cycles, finished, handed_over;
+    long iterations, evaluations, assemblies, cycles, finished, handed_over, switches;
     double eval_cpu, prec_cpu;
 };
 
@@ -189,6 +190,11 @@ struct mem {
     int lv_owned, level;
     mem_step_hook hook;
     void *hook_ctx;
+    /* called after every completed step of this level's relaxation (mem_dr_loop) while set: a
+     * nonzero return ends the relaxation there with DR_NOT_CONVERGED, the residual evaluated at
+     * M->st.x (the switch from DR to the nonlinear CG, mem_hybrid.c) */
+    mem_step_hook settle;
+    void *settle_ctx;
 };
 
 /* One level of the grid sequencing below a finer one (mem_seq.c). */
@@ -268,6 +274,7 @@ void mem_maybe_sample(struct mem *M);
  * relaxation whose state (struct mem_state, struct dr_loop, the masses) is already set. */
 enum dr_status mem_dr_solve(struct mem *M);
 enum dr_status mem_dr_loop(struct mem *M);
+void mem_dr_begin(struct mem *M); /* a relaxation's start at rest, as mem_dr_solve's */
 
 /* mem_krylov.c: mem_krylov_rest is called where the relaxation is at rest (velocity zero, the
  * residual evaluated at M->st.x); it records the state and, when the step applies, moves

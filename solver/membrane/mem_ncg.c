@@ -51,6 +51,8 @@ struct ncg {
     double *A;                     /* 36 n: the tangent's stencil */
     double *r, *z, *p, *q, *t, *x0; /* 2 n each (x0: 3 N) */
     struct mem_lmg G;
+    struct mem_ncg_opts o; /* the caller's (mem_ncg_run) */
+    int ended;             /* o.after ended the relaxation */
 };
 
 int mem_ncg_applies(const struct mem *M)
@@ -247,7 +249,7 @@ static void assemble(struct ncg *C, const double *r0)
 {
     memcpy(C->x0, C->M->st.x, 3 * C->n * sizeof *C->x0);
     memset(C->A, 0, 36 * C->n * sizeof *C->A);
-    const double eps = NCG_EPS * C->M->g.size;
+    const double eps = (C->o.eps > 0 ? C->o.eps : NCG_EPS) * C->M->g.size;
     for (int c = 0; c < 3 * C->n_colour_b; c++)
         for (int d = 0; d < 2; d++)
             difference_column(C, c, d, r0, eps);
@@ -433,6 +435,10 @@ static enum dr_status iterate(struct ncg *C, const double *xs, double res_start)
             break;
         hist[it % NCG_STALL_WINDOW] = M->st.residual;
         rc = step(C, &rz);
+        if (rc == 0 && C->o.after != NULL && C->o.after(M, C->o.ctx)) {
+            C->ended = 1;
+            break;
+        }
     }
     if (rc == 1)
         return DR_CONVERGED;
@@ -458,11 +464,18 @@ static enum dr_status round_(struct ncg *C, const double *xs, double res_start)
 
 enum dr_status mem_ncg_solve(struct mem *M)
 {
+    return mem_ncg_run(M, NULL);
+}
+
+enum dr_status mem_ncg_run(struct mem *M, const struct mem_ncg_opts *o)
+{
     struct ncg C;
     memset(&C, 0, sizeof C);
     enum dr_status st = DR_NOT_CONVERGED;
     double *xs = vl_malloc_array(3 * M->N, sizeof *xs);
     if (xs != NULL && ncg_init(&C, M) == VL_OK) {
+        if (o != NULL)
+            C.o = *o;
         memcpy(xs, M->st.x, 3 * M->N * sizeof *xs);
         const double res_start = M->st.residual;
         gather(&C, C.r); /* the caller evaluated the residual at the start */
@@ -473,7 +486,7 @@ enum dr_status mem_ncg_solve(struct mem *M)
         for (int k = 0; st == DR_NOT_CONVERGED && k < NCG_MAX_ROUNDS; k++) {
             double before = M->st.residual;
             st = round_(&C, xs, res_start);
-            if (!(M->st.residual < NCG_ROUND_GAIN * before) || *M->run->cancel)
+            if (!(M->st.residual < NCG_ROUND_GAIN * before) || *M->run->cancel || C.ended)
                 break;
             gather(&C, C.r);
         }

@@ -18,4 +18,17 @@ int mem_ncg_applies(const struct mem *M);
  * counts as a step (M->st.steps); what it did is added to M->nc. */
 enum dr_status mem_ncg_solve(struct mem *M);
 
+/* What a caller of mem_ncg_run may change (zeroed: mem_ncg_solve's defaults): eps, the tangent's
+ * difference step in units of the sheet's diameter (0: the default); after, called after every
+ * iteration that did not converge (NULL: never), ends the relaxation there when it returns
+ * nonzero (DR_NOT_CONVERGED, M->st.x at that iterate, its residual evaluated). */
+struct mem_ncg_opts {
+    double eps;
+    int (*after)(struct mem *M, void *ctx);
+    void *ctx;
+};
+
+/* mem_ncg_solve with the options o (NULL: none). */
+enum dr_status mem_ncg_run(struct mem *M, const struct mem_ncg_opts *o);
+
 #endif

@@ -194,10 +194,11 @@ void mem_fill_report(struct mem *M, double setup, double solve, double output)
         const struct mem_ncg_stats *nc = &M->nc;
         double per_eval = nc->evaluations > 0 ? nc->eval_cpu / (double)nc->evaluations : 0.0;
         vl_jb_set(&M->run->jb, R, "nonlinear_cg",
-                  json_pack("{s:I, s:I, s:I, s:I, s:I, s:I, s:f}", "iterations", (json_int_t)nc->iterations,
+                  json_pack("{s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:f}", "iterations", (json_int_t)nc->iterations,
                             "force_evaluations", (json_int_t)nc->evaluations, "tangents",
                             (json_int_t)nc->assemblies, "v_cycles", (json_int_t)nc->cycles, "finished",
                             (json_int_t)nc->finished, "handed_over", (json_int_t)nc->handed_over,
+                            "switches", (json_int_t)nc->switches,
                             "preconditioner_fine_steps", per_eval > 0 ? nc->prec_cpu / per_eval : 0.0));
     }
     report_plan(M, R);
