@@ -8,15 +8,18 @@
  * cells), the model is wrong by the stiffness of every sub-triangle that changed, and the
  * iteration crawls; dynamic relaxation crosses those changes at no extra cost per step. So each
  * relaxation runs DR until the state counts (the force pass's taut, wrinkled and slack tallies,
- * free at every step) have moved by at most HY_FRAC of the sub-triangles over HY_QUIET windows
- * of HY_WINDOW steps in a row, and then the nonlinear CG from that state, with a tangent whose
- * difference step HY_EPS is small enough that few sub-triangles switch state inside it. A CG
- * round that stops gaining (the residual not down by HY_SLOW_GAIN over HY_SLOW iterations) goes
- * back to DR, which switches again when the counts have settled anew (HY_ROUNDS switches at
- * most, then DR alone). The measurements behind every constant: docs/dev/membrane-history.md,
+ * free at every step) have moved by at most HY_SETTLE sqrt(sub-triangles) in each of HY_QUIET
+ * windows of HY_WINDOW steps in a row (the sub-triangles that still switch lie along the
+ * boundaries of the wrinkled zones, whose length in cells grows like the square root of their
+ * number), and then the nonlinear CG from that state, with a tangent whose difference step
+ * HY_EPS is small enough that few sub-triangles switch state inside it. A CG round that stops
+ * gaining (the residual not down by HY_SLOW_GAIN over HY_SLOW iterations) goes back to DR, which
+ * switches again when the counts have settled anew, by half as much (HY_ROUNDS switches at most,
+ * then DR alone). The measurements behind every constant: docs/dev/membrane-history.md,
  * "Wrinkled sheets, the corner square (seventh round)". */
 #include "mem_hybrid.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -24,11 +27,13 @@
 
 #define HY_WINDOW 10     /* DR steps between two looks at the state counts */
 #define HY_QUIET 2       /* looks in a row that must find the counts settled */
-#define HY_FRAC 1e-3     /* settled: the counts moved by at most this share of the sub-triangles */
+#define HY_SETTLE 0.25   /* settled: the counts moved by at most this times the square root of
+                            the number of sub-triangles (halved after every round that did not
+                            converge) */
 #define HY_EPS 1e-11     /* the tangent's difference step, in units of the sheet's diameter */
 #define HY_SLOW 10       /* CG iterations over which ... */
 #define HY_SLOW_GAIN 0.1 /* ... the residual must fall by this factor, or DR takes over again */
-#define HY_ROUNDS 3      /* switches to the CG at most per relaxation */
+#define HY_ROUNDS 4      /* switches to the CG at most per relaxation */
 
 struct hybrid {
     long counts[3]; /* the state counts at the last look */
@@ -36,6 +41,7 @@ struct hybrid {
     int have;       /* counts hold a look */
     int quiet;      /* looks in a row that found them settled */
     int fired;      /* the settle test ended DR */
+    double settle;  /* the counts' largest move that counts as settled */
     long it;        /* CG iterations of this round */
     double hist[HY_SLOW]; /* their residuals, cyclic */
 };
@@ -49,7 +55,7 @@ static int settled(struct mem *M, void *ctx)
     H->last = M->dr.local;
     const long *n = M->st.stats.states;
     long moved = labs(n[0] - H->counts[0]) + labs(n[1] - H->counts[1]) + labs(n[2] - H->counts[2]);
-    H->quiet = H->have && (double)moved <= HY_FRAC * (double)M->Q ? H->quiet + 1 : 0;
+    H->quiet = H->have && (double)moved <= H->settle ? H->quiet + 1 : 0;
     memcpy(H->counts, n, sizeof H->counts);
     H->have = 1;
     H->fired = H->quiet >= HY_QUIET;
@@ -75,6 +81,7 @@ enum dr_status mem_hybrid_solve(struct mem *M)
     for (int round = 0;; round++) {
         memset(&H, 0, sizeof H);
         H.last = M->dr.local;
+        H.settle = ldexp(HY_SETTLE * sqrt((double)M->Q), -round);
         M->settle = round < HY_ROUNDS ? settled : NULL;
         M->settle_ctx = &H;
         st = mem_dr_loop(M);
