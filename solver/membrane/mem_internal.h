@@ -14,6 +14,7 @@
  *   mem_krylov.c  the secant subspace step of a relaxation on a wrinkled sheet
  *   mem_ncg.c     the nonlinear preconditioned CG relaxation (solver.method "nonlinear_cg"),
  *                 with mem_lmg.c's line multigrid as its preconditioner
+ *   mem_hybrid.c  that method's relaxation: DR until the state counts settle, then the CG
  *   mem_output.c  result.h5 frames, result.xdmf, preview.svg
  *   mem_report.c  report.json
  *   mem_ckpt.c    checkpoints and resume
