@@ -18,7 +18,10 @@
  * direction p, a0 = (p . r) / (p . K p), corrects it by the secant of the true residual there
  * (a = a0 (p . r) / (p . r - p . r(x + a0 p))), refines it by regula falsi while p . r there is
  * above NCG_LINE_TOL of the start's (refine), and takes the Polak-Ribiere direction from the
- * preconditioned residual: two to six force evaluations per iteration. A round that stalls (the
+ * preconditioned residual. Where the secant's step is within a factor 2 of the model's (the
+ * tangent right along p to that share, as in the iteration's tail) it is taken with the chord's
+ * residual, r + (a / a0) (r(x + a0 p) - r), without a force evaluation (chord_step): one to six
+ * force evaluations per iteration. A round that stalls (the
  * residual not halved in NCG_STALL_WINDOW iterations) after gaining a decade takes a new tangent
  * where it stands. On a sheet without in-plane supports one node's translation is held
  * (pin_gauge). */
@@ -38,6 +41,7 @@
 #define NCG_ROUND_GAIN 0.1  /* a round that stalls gets a new tangent if it gained this */
 #define NCG_LINE_TOL 0.1    /* the line search ends at p . r below this of its start's */
 #define NCG_LINE_MAX 4      /* refinements of the secant step at most */
+#define NCG_CHORD_BAND 0.5  /* a secant step within [a0 / 2, 2 a0] takes the chord's residual */
 
 /* The structured grid's index map: node (a, b) of the multigrid's ordering (b na + a) is grid
  * node id[b na + a]. */
@@ -51,6 +55,8 @@ struct ncg {
     double *A;                     /* 36 n: the tangent's stencil */
     double *r, *z, *p, *q, *t, *x0; /* 2 n each (x0: 3 N) */
     struct mem_lmg G;
+    long states[3]; /* the taut, wrinkled, slack counts before the last evaluation */
+    int chord; /* M->st.x is an iterate whose residual (C->r) is the chord's, not evaluated */
 };
 
 int mem_ncg_applies(const struct mem *M)
@@ -190,6 +196,7 @@ static void evaluate(struct ncg *C, double *r)
 {
     struct mem *M = C->M;
     double t0 = vl_cpu_seconds();
+    memcpy(C->states, M->st.stats.states, sizeof C->states);
     mem_residual(M, 0);
     M->st.steps++;
     M->nc.evaluations++;
@@ -361,6 +368,61 @@ static int refine(struct ncg *C, double pr, double hi, double prh, double a)
     return 0;
 }
 
+/* The secant step a = w a0 taken without a force evaluation: the residual there is the chord's,
+ * r + w (r(x0 + a0 p) - r) (C->t; exact where r is linear along p), its norm M->st.residual
+ * (mem_state.c's: the largest component over the force scale of the last evaluation). The chord
+ * differs from r(x0 + a p) by what r bends between 0 and a0, which the next trial evaluation
+ * (a true residual) feeds back; an answer is only taken on an evaluated residual: where the
+ * chord's is below the tolerance, r is evaluated there. Returns as step does. */
+static int chord_step(struct ncg *C, double a, double w)
+{
+    struct mem *M = C->M;
+    double rmax = 0;
+    for (size_t i = 0; i < 2 * C->n; i++) {
+        C->t[i] = C->r[i] + w * (C->t[i] - C->r[i]);
+        if (fabs(C->t[i]) > rmax)
+            rmax = fabs(C->t[i]);
+    }
+    move(C, C->x0, a, C->p);
+    M->st.residual = rmax / M->st.fscale;
+    C->chord = 1;
+    if (M->st.residual < M->s->solver.tolerance) {
+        evaluate(C, C->t);
+        C->chord = 0;
+        if (!isfinite(M->st.residual))
+            return -1;
+        if (M->st.residual < M->s->solver.tolerance)
+            return 1;
+    }
+    return 0;
+}
+
+/* The step along p from C->x0 where the trial point's residual r(x0 + a0 p) is in C->t and its
+ * directional part p . r there is prh: the secant's root a, taken with the chord's residual
+ * where a is within NCG_CHORD_BAND of a0 (the tangent right along p to that share) and the trial
+ * point's taut, wrinkled and slack counts are those of the evaluation before it (the relaxed
+ * energy is smooth within a state map, so r is near linear along p where no sub-triangle
+ * switches: the iteration's tail on the annulus; where wrinkles still form, as on the corner
+ * square, the counts move and the step is evaluated); otherwise evaluated there and refined.
+ * M->st.x and C->t end at the step. Returns as step. */
+static int line_step(struct ncg *C, double pr, double a0, double prh)
+{
+    struct mem *M = C->M;
+    const double den = pr - prh;
+    const double a = den > 0 ? a0 * pr / den : a0;
+    if (den > 0 && a > NCG_CHORD_BAND * a0 && a < a0 / NCG_CHORD_BAND &&
+        memcmp(M->st.stats.states, C->states, sizeof C->states) == 0)
+        return chord_step(C, a, a / a0);
+    C->chord = 0;
+    move(C, C->x0, a, C->p);
+    evaluate(C, C->t);
+    if (!isfinite(M->st.residual))
+        return -1;
+    if (den > 0 && refine(C, pr, a0, prh, a) < 0)
+        return -1;
+    return M->st.residual < M->s->solver.tolerance;
+}
+
 /* One iteration from M->st.x = C->x0 (residual r, preconditioned z, direction p): the secant
  * step along p, then r, z, p the next ones. Returns 1 when the residual is below the tolerance
  * (at the trial point or the new iterate), 0 to go on, -1 when p is no descent direction even
@@ -389,20 +451,16 @@ static int step(struct ncg *C, double *rz)
     memcpy(C->x0, M->st.x, 3 * C->n * sizeof *C->x0);
     move(C, C->x0, a0, C->p);
     evaluate(C, C->t);
+    C->chord = 0;
     if (!isfinite(M->st.residual))
         return -1;
     if (M->st.residual < tol)
         return 1;
-    const double den = pr - dot(C->p, C->t, n2);
-    const double a = den > 0 ? a0 * pr / den : a0;
-    move(C, C->x0, a, C->p);
-    evaluate(C, C->t);
-    if (!isfinite(M->st.residual))
-        return -1;
-    if (den > 0 && refine(C, pr, a0, pr - den, a) < 0)
+    int rc = line_step(C, pr, a0, dot(C->p, C->t, n2));
+    if (rc < 0)
         return -1;
     M->nc.iterations++;
-    if (M->st.residual < tol)
+    if (rc == 1)
         return 1;
     precondition(C, C->t, C->q);
     double beta = (dot(C->q, C->t, n2) - dot(C->q, C->r, n2)) / *rz;
@@ -436,6 +494,10 @@ static enum dr_status iterate(struct ncg *C, const double *xs, double res_start)
     }
     if (rc == 1)
         return DR_CONVERGED;
+    if (C->chord) { /* the last iterate's own residual, for the comparison and the caller */
+        evaluate(C, C->r);
+        C->chord = 0;
+    }
     if (!(M->st.residual <= res_start)) {
         memcpy(M->st.x, xs, 3 * C->n * sizeof *xs);
         mem_residual(M, 0);
