@@ -32,6 +32,7 @@
 #include <string.h>
 
 #include "mem_lmg.h"
+#include "velum/output.h"
 
 #define NCG_EPS 1e-9        /* the difference step, in units of the sheet's diameter */
 #define NCG_MAX_ITER 2000   /* iterations at most per relaxation */
@@ -41,6 +42,8 @@
 #define NCG_ROUND_GAIN 0.1  /* a round that stalls gets a new tangent if it gained this */
 #define NCG_LINE_TOL 0.1    /* the line search ends at p . r below this of its start's */
 #define NCG_LINE_MAX 4      /* refinements of the secant step at most */
+#define NCG_STR_(x) #x
+#define NCG_STR(x) NCG_STR_(x)
 #define NCG_CHORD_BAND 0.5  /* a secant step within [a0 / 2, 2 a0] takes the chord's residual */
 
 /* The structured grid's index map: node (a, b) of the multigrid's ordering (b na + a) is grid
@@ -57,6 +60,7 @@ struct ncg {
     struct mem_lmg G;
     long states[3]; /* the taut, wrinkled, slack counts before the last evaluation */
     int chord; /* M->st.x is an iterate whose residual (C->r) is the chord's, not evaluated */
+    const char *why; /* why the relaxation goes to DR (the log line of mem_ncg_solve) */
 };
 
 int mem_ncg_applies(const struct mem *M)
@@ -131,8 +135,10 @@ static int ncg_init(struct ncg *C, struct mem *M)
     C->nb = ann ? g->cells[1] : g->cells[1] + 1;
     C->per = ann;
     C->n = (size_t)C->na * (size_t)C->nb;
+    C->why = "set-up failed: the grid is not the structured grid it names";
     if (C->n != M->N)
         return VL_EINTERNAL;
+    C->why = "set-up failed: out of memory for its arrays";
     C->id = vl_malloc_array(C->n, sizeof *C->id);
     C->held = vl_calloc(2 * C->n, 1);
     C->colour_b = vl_malloc_array((size_t)C->nb, sizeof *C->colour_b);
@@ -166,6 +172,7 @@ static int ncg_init(struct ncg *C, struct mem *M)
             C->colour_b[b] = b % 3;
         C->n_colour_b = 3;
     }
+    C->why = C->n_colour_b > 0 ? NULL : "set-up failed: no colouring of the periodic index";
     return C->n_colour_b > 0 ? VL_OK : VL_EINTERNAL;
 }
 
@@ -439,8 +446,10 @@ static int step(struct ncg *C, double *rz)
         /* (the line search goes either way along p: a0 < 0 where p . r < 0) without positive
          * curvature along p, restart along the preconditioned residual, then along the
          * Jacobi-scaled residual */
-        if (restart == 2)
+        if (restart == 2) {
+            C->why = "no direction of positive curvature, even after two restarts";
             return -1;
+        }
         for (size_t i = 0; i < n2; i++)
             C->p[i] = restart == 0 ? C->z[i] : C->r[i] / fabs(C->A[36 * (i / 2) + 16 + 3 * (i % 2)]);
         pr = dot(C->p, C->r, n2);
@@ -484,13 +493,21 @@ static enum dr_status iterate(struct ncg *C, const double *xs, double res_start)
     memcpy(C->p, C->z, 2 * C->n * sizeof *C->p);
     double rz = dot(C->r, C->z, 2 * C->n);
     int rc = 0;
+    C->why = "the iteration limit of " NCG_STR(NCG_MAX_ITER) " iterations";
     for (long it = 0; rc == 0 && it < NCG_MAX_ITER; it++) {
-        if (*M->run->cancel)
+        if (*M->run->cancel) {
+            C->why = "cancelled";
             break;
-        if (it >= NCG_STALL_WINDOW && !(M->st.residual < 0.5 * hist[it % NCG_STALL_WINDOW]))
+        }
+        if (it >= NCG_STALL_WINDOW && !(M->st.residual < 0.5 * hist[it % NCG_STALL_WINDOW])) {
+            C->why = "a stall: the residual not halved in " NCG_STR(NCG_STALL_WINDOW) " iterations";
             break;
+        }
         hist[it % NCG_STALL_WINDOW] = M->st.residual;
+        C->why = NULL;
         rc = step(C, &rz);
+        if (rc == -1 && C->why == NULL)
+            C->why = "a residual not finite";
     }
     if (rc == 1)
         return DR_CONVERGED;
@@ -515,7 +532,20 @@ static enum dr_status round_(struct ncg *C, const double *xs, double res_start)
     M->nc.prec_cpu += vl_cpu_seconds() - t0;
     M->nc.assemblies++;
     evaluate(C, C->r); /* back at the round's start */
-    return rc == VL_OK ? iterate(C, xs, res_start) : DR_FAILED;
+    if (rc == VL_OK)
+        return iterate(C, xs, res_start);
+    C->why = rc == VL_ENOMEM     ? "set-up failed: out of memory for the multigrid hierarchy"
+             : rc == VL_ENUMERIC ? "set-up failed: a zero pivot in the multigrid hierarchy's factorisations"
+                                 : "set-up failed: the multigrid hierarchy";
+    return DR_FAILED;
+}
+
+/* The log line of a relaxation left to dynamic relaxation: the grid, how far it came, and why. */
+static void log_hand_over(const struct mem *M, long iterations, const char *why)
+{
+    vl_log_printf(M->run->log,
+                  "nonlinear CG: %d x %d grid handed over to dynamic relaxation after %ld iterations at relative residual %.3e (%s)",
+                  M->s->geom.cells[0], M->s->geom.cells[1], iterations, M->st.residual, why);
 }
 
 enum dr_status mem_ncg_solve(struct mem *M)
@@ -523,7 +553,10 @@ enum dr_status mem_ncg_solve(struct mem *M)
     struct ncg C;
     memset(&C, 0, sizeof C);
     enum dr_status st = DR_NOT_CONVERGED;
+    const long it0 = M->nc.iterations;
     double *xs = vl_malloc_array(3 * M->N, sizeof *xs);
+    if (xs == NULL)
+        C.why = "set-up failed: out of memory for its arrays";
     if (xs != NULL && ncg_init(&C, M) == VL_OK) {
         memcpy(xs, M->st.x, 3 * M->N * sizeof *xs);
         const double res_start = M->st.residual;
@@ -539,10 +572,12 @@ enum dr_status mem_ncg_solve(struct mem *M)
                 break;
             gather(&C, C.r);
         }
-        if (st == DR_CONVERGED)
-            M->nc.finished++;
-        else
-            M->nc.handed_over++;
+    }
+    if (st == DR_CONVERGED) {
+        M->nc.finished++;
+    } else { /* a set-up that failed counts as a relaxation handed over */
+        M->nc.handed_over++;
+        log_hand_over(M, M->nc.iterations - it0, C.why != NULL ? C.why : "no reason recorded");
     }
     ncg_free(&C);
     free(xs);
