@@ -23,8 +23,8 @@
  * residual, r + (a / a0) (r(x + a0 p) - r), without a force evaluation (chord_step): one to six
  * force evaluations per iteration. A round that stalls (the
  * residual not halved in NCG_STALL_WINDOW iterations) after gaining a decade takes a new tangent
- * where it stands. On a sheet without in-plane supports one node's translation is held
- * (pin_gauge). */
+ * where it stands. On a sheet without in-plane supports the search directions carry no mean
+ * translation (build_preconditioner). */
 #include "mem_ncg.h"
 
 #include <math.h>
@@ -44,6 +44,7 @@
 #define NCG_LINE_MAX 4      /* refinements of the secant step at most */
 #define NCG_STR_(x) #x
 #define NCG_STR(x) NCG_STR_(x)
+#define NCG_GAUGE_SHIFT 1e-4 /* a free sheet's preconditioner shift, of K's mean diagonal */
 #define NCG_CHORD_BAND 0.5  /* a secant step within [a0 / 2, 2 a0] takes the chord's residual */
 
 /* The structured grid's index map: node (a, b) of the multigrid's ordering (b na + a) is grid
@@ -113,16 +114,6 @@ static void ncg_free(struct ncg *C)
     mem_lmg_free(&C->G);
 }
 
-/* A sheet without in-plane supports: its tangent is singular along the in-plane translations
- * (the loads balance), so the iteration holds both components of node 0 (held 2: they take no
- * step). The sheet's rotation is not pinned: dead loads do not turn with the sheet, so the
- * rotation that balances their moment is part of the answer (pinning it leaves that moment's
- * residual at the pinned nodes). At the answer the pinned node's residual is zero too: the
- * residuals sum to the loads' resultant, zero. */
-static void pin_gauge(struct ncg *C)
-{
-    C->held[0] = C->held[1] = 2;
-}
 
 /* The index map, the prescribed components, the colouring and the work arrays. */
 static int ncg_init(struct ncg *C, struct mem *M)
@@ -163,8 +154,6 @@ static int ncg_init(struct ncg *C, struct mem *M)
             }
         }
     }
-    if (C->free_sheet)
-        pin_gauge(C);
     if (C->per) {
         C->n_colour_b = colour_cycle(C->nb, C->colour_b);
     } else {
@@ -241,13 +230,13 @@ static void difference_column(struct ncg *C, int c, int d, const double *r0, dou
     double *x = C->M->st.x;
     memcpy(x, C->x0, 3 * C->n * sizeof *x);
     for (size_t k = 0; k < C->n; k++)
-        if (colour_of(C, k) == c && C->held[2 * k + (size_t)d] != 1)
+        if (colour_of(C, k) == c && !C->held[2 * k + (size_t)d])
             x[3 * (size_t)C->id[k] + (size_t)d] += eps;
     evaluate(C, C->t);
     for (size_t k = 0; k < C->n; k++) {
         for (int s = 0; s < 9; s++) {
             long j = ncg_nbr(C, k, s);
-            if (j < 0 || colour_of(C, (size_t)j) != c || C->held[2 * (size_t)j + (size_t)d] == 1)
+            if (j < 0 || colour_of(C, (size_t)j) != c || C->held[2 * (size_t)j + (size_t)d])
                 continue;
             for (int e = 0; e < 2; e++)
                 C->A[36 * k + 4 * (size_t)s + 2 * (size_t)e + (size_t)d] = -(C->t[2 * k + (size_t)e] - r0[2 * k + (size_t)e]) / eps;
@@ -280,7 +269,7 @@ static void assemble(struct ncg *C, const double *r0)
             B[2] = T[1] = m10;
         }
         for (int e = 0; e < 2; e++)
-            if (C->held[2 * k + (size_t)e] == 1)
+            if (C->held[2 * k + (size_t)e])
                 identity_row(C->A, k, e);
     }
 }
@@ -291,26 +280,28 @@ static void matvec(const struct ncg *C, const double *x, double *y)
     mem_lmg_stencil_matvec(C->na, C->nb, C->per, C->A, x, y);
 }
 
-/* The preconditioner's hierarchy from K with the pinned components (held 2) as identity rows
- * and zero columns (a copy: K itself stays the tangent for the step lengths). */
+/* The preconditioner's hierarchy from K, on a sheet without in-plane supports K + s I with s
+ * NCG_GAUGE_SHIFT of K's mean diagonal (a copy: K itself stays the tangent for the step
+ * lengths). Such a sheet's tangent is singular along the in-plane translations (the loads
+ * balance, so the residuals sum to zero); the shift makes the coarsest level's LU regular, and
+ * precondition takes the mean translation out of each cycle's result. (Holding one node
+ * instead, as before, leaves that node's residual equal to minus the sum of all the others',
+ * which the iteration does not see: it held the tail of the iteration at the finer grids.) */
 static int build_preconditioner(struct ncg *C)
 {
     double *P = vl_malloc_array(36 * C->n, sizeof *P);
     if (P == NULL)
         return VL_ENOMEM;
     memcpy(P, C->A, 36 * C->n * sizeof *P);
-    for (size_t k = 0; k < C->n; k++) {
-        for (int s = 0; s < 9; s++) {
-            long j = ncg_nbr(C, k, s);
-            for (int d = 0; j >= 0 && d < 2; d++) {
-                if (C->held[2 * (size_t)j + (size_t)d] != 2)
-                    continue;
-                P[36 * k + 4 * (size_t)s + (size_t)d] = P[36 * k + 4 * (size_t)s + 2 + (size_t)d] = 0;
-            }
+    if (C->free_sheet) {
+        double d = 0;
+        for (size_t k = 0; k < C->n; k++)
+            d += fabs(C->A[36 * k + 16]) + fabs(C->A[36 * k + 19]);
+        d *= NCG_GAUGE_SHIFT / (2.0 * (double)C->n);
+        for (size_t k = 0; k < C->n; k++) {
+            P[36 * k + 16] += d;
+            P[36 * k + 19] += d;
         }
-        for (int e = 0; e < 2; e++)
-            if (C->held[2 * k + (size_t)e] == 2)
-                identity_row(P, k, e);
     }
     mem_lmg_free(&C->G); /* the last round's */
     int rc = mem_lmg_build(&C->G, C->na, C->nb, C->per, P);
@@ -326,7 +317,8 @@ static double dot(const double *a, const double *b, size_t n)
     return s;
 }
 
-/* z = the preconditioned residual r: one V-cycle, prescribed components zero. */
+/* z = the preconditioned residual r: one V-cycle, prescribed components zero, on a sheet
+ * without in-plane supports without mean translation. */
 static void precondition(struct ncg *C, const double *r, double *z)
 {
     double t0 = vl_cpu_seconds();
@@ -334,6 +326,14 @@ static void precondition(struct ncg *C, const double *r, double *z)
     for (size_t i = 0; i < 2 * C->n; i++)
         if (C->held[i])
             z[i] = 0;
+    if (C->free_sheet) { /* no translation: the tangent's null space */
+        double m0 = 0, m1 = 0;
+        for (size_t k = 0; k < C->n; k++)
+            m0 += z[2 * k], m1 += z[2 * k + 1];
+        m0 /= (double)C->n, m1 /= (double)C->n;
+        for (size_t k = 0; k < C->n; k++)
+            z[2 * k] -= m0, z[2 * k + 1] -= m1;
+    }
     C->M->nc.cycles++;
     C->M->nc.prec_cpu += vl_cpu_seconds() - t0;
 }

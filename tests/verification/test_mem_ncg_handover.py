@@ -5,10 +5,10 @@ and why: one line "nonlinear CG: NA x NB grid handed over to dynamic relaxation 
 iterations at relative residual R (REASON)" per relaxation handed over.
 
 Two ways to force a hand-over on the wrinkled Lame annulus (bench/specs/lame_annulus.json):
-  - a stall: the tolerance 1e-14 (the lowest the spec accepts) on the [16, 64] grid is below the
-    round-off floor of the residual there (both solvers stall near 2e-11 to 3e-11: DR reaches 3e-11 in
-    3000 steps), so the iteration stops when the residual is not halved in 40 iterations and
-    DR runs to the step limit (exit 3, termination not_converged). The fine grid's line must
+  - a stall: the tolerance 1e-14 (the lowest the spec accepts) on the [8, 32] grid is below the
+    round-off floor of the residual there (both solvers stall near 1e-11: DR ends at 1.2e-11
+    after 3000 steps), so the iteration stops when the residual is not halved in 40 iterations
+    and DR runs to the step limit (exit 3, termination not_converged). The fine grid's line must
     name the stall, give the iterations of report.nonlinear_cg and a residual above the
     tolerance, and report.nonlinear_cg must count the relaxation as handed over, not finished;
   - an allocation failure (VELUM_FAULT=alloc:K, docs/dev/house.md) on the [8, 32] grid, for
@@ -72,11 +72,11 @@ def run(spec, tmp, env=None):
 
 def check_stall(c, tmp):
     tol = 1e-14
-    rc, lines, report = run(annulus([16, 64], **{"solver.tolerance": tol, "solver.max_steps": 400}), tmp)
+    rc, lines, report = run(annulus([8, 32], **{"solver.tolerance": tol, "solver.max_steps": 3000}), tmp)
     c.check(rc == 3, "stall: exit %d, expected 3 (not converged at the step limit)" % rc)
     c.check(all(ln[0] != "unparsed" for ln in lines), "stall: a hand-over line out of format: %s" % lines)
-    fine = [ln for ln in lines if ln[0] == "16" and ln[1] == "64"]
-    c.check(len(fine) == 1, "stall: %d hand-over lines of the 16 x 64 grid (one expected): %s" % (len(fine), lines))
+    fine = [ln for ln in lines if ln[0] == "8" and ln[1] == "32"]
+    c.check(len(fine) == 1, "stall: %d hand-over lines of the 8 x 32 grid (one expected): %s" % (len(fine), lines))
     if report is None or len(fine) != 1:
         return
     nc = report.get("nonlinear_cg", {})
