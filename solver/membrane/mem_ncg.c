@@ -114,7 +114,6 @@ static void ncg_free(struct ncg *C)
     mem_lmg_free(&C->G);
 }
 
-
 /* The index map, the prescribed components, the colouring and the work arrays. */
 static int ncg_init(struct ncg *C, struct mem *M)
 {
