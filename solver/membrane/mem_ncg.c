@@ -61,6 +61,7 @@ struct ncg {
     struct mem_lmg G;
     long states[3]; /* the taut, wrinkled, slack counts before the last evaluation */
     int chord; /* M->st.x is an iterate whose residual (C->r) is the chord's, not evaluated */
+    int chord_before; /* the iteration before took the chord's residual */
     const char *why; /* why the relaxation goes to DR (the log line of mem_ncg_solve) */
 };
 
@@ -472,8 +473,12 @@ static int step(struct ncg *C, double *rz)
         return 1;
     precondition(C, C->t, C->q);
     double beta = (dot(C->q, C->t, n2) - dot(C->q, C->r, n2)) / *rz;
-    if (!(beta > 0))
+    /* the first chord step after evaluated ones: the state map has settled, and the directions
+     * built while sub-triangles switched are conjugate for an operator that no longer holds,
+     * so the iteration restarts along the preconditioned residual */
+    if (!(beta > 0) || (C->chord && !C->chord_before))
         beta = 0;
+    C->chord_before = C->chord;
     memcpy(C->r, C->t, n2 * sizeof *C->r);
     memcpy(C->z, C->q, n2 * sizeof *C->z);
     *rz = dot(C->r, C->z, n2);
@@ -492,6 +497,7 @@ static enum dr_status iterate(struct ncg *C, const double *xs, double res_start)
     memcpy(C->p, C->z, 2 * C->n * sizeof *C->p);
     double rz = dot(C->r, C->z, 2 * C->n);
     int rc = 0;
+    C->chord_before = 0;
     C->why = "the iteration limit of " NCG_STR(NCG_MAX_ITER) " iterations";
     for (long it = 0; rc == 0 && it < NCG_MAX_ITER; it++) {
         if (*M->run->cancel) {
