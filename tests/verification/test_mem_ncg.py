@@ -19,10 +19,13 @@ Per grid, one run with each method (same spec otherwise):
     (docs/dev/membrane-history.md), so 1e-4 leaves a factor 10 for the two solvers' sum and fails
     for any state off by a visible amount (measured 4.7e-6 on both grids);
   - the state map is the same cell for cell, except in the ring of cells the wrinkle radius cuts;
-  - its force evaluations at [32, 128] are at most 1.5 times those at [16, 64] (measured 92 and
-    84: the preconditioner makes the count nearly independent of the grid; DR's steps double),
-    and fewer than a third of DR's fine steps on each grid (measured 84 against 712, 92 against
-    1203): counts, not times, so the check is the same on a loaded machine.
+  - its force evaluations at [32, 128] are at most 1.5 times those at [16, 64] (measured 54 and
+    44: the preconditioner makes the count nearly independent of the grid; DR's steps double),
+    and fewer than a tenth of DR's fine steps on each grid (measured 44 against 712, 54 against
+    1203, shares 0.062 and 0.045; a method that evaluates both points of every line search, as
+    before the chord step of docs/dev/membrane-history.md's seventh round, took 84 and 92, 0.118
+    and 0.076, so a tenth fails the 16x64 grid if that step stops firing): counts, not times,
+    so the check is the same on a loaded machine.
 
 The corner-loaded square (1 x 1, SVK, corners stretched 1.002, bench/specs/corner_square.json)
 at [32, 32], tolerance 1e-9: the nonlinear CG finishes it itself (finished 1, handed_over 0;
@@ -49,7 +52,7 @@ TOLERANCE = 1e-9
 L_SHARE = 0.1  # |L_NCG - L_DR| at most this share of the grid error |L_DR - L_svk|
 X_SHARE = 1e-4  # position difference over the largest displacement
 GROWTH = 1.5  # force evaluations per grid doubling, at most
-DR_SHARE = 1 / 3.0  # force evaluations against DR's fine steps, at most
+DR_SHARE = 0.1  # force evaluations against DR's fine steps, at most
 
 
 SQUARE = {"model": "membrane", "name": "corner-loaded square",
