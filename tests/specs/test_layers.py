@@ -105,6 +105,8 @@ KNOWN = {
         "the membrane checkpoint saves and restores the reaction recorder's rows",
     ("solver/membrane/mem_seq.c", "include/velum/output.h"):
         "the grid sequencing logs its levels through the output module's log",
+    ("solver/membrane/mem_ncg.c", "include/velum/output.h"):
+        "the nonlinear CG logs each relaxation it hands over to DR through the output module's log",
     ("solver/membrane/mem_history.c", "include/velum/reactions.h"):
         "the membrane run hands its held nodes' residuals to the output module's reaction "
         "recorder, which writes /reactions",
