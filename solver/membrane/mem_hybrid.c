@@ -76,7 +76,8 @@ static int slow(struct mem *M, void *ctx)
 enum dr_status mem_hybrid_solve(struct mem *M)
 {
     struct hybrid H;
-    const struct mem_ncg_opts o = {HY_EPS, slow, &H};
+    const struct mem_ncg_opts o = {HY_EPS, slow, &H,
+                                   "slow progress: back to dynamic relaxation until the states settle"};
     enum dr_status st;
     for (int round = 0;; round++) {
         memset(&H, 0, sizeof H);

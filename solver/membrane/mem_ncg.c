@@ -18,10 +18,13 @@
  * direction p, a0 = (p . r) / (p . K p), corrects it by the secant of the true residual there
  * (a = a0 (p . r) / (p . r - p . r(x + a0 p))), refines it by regula falsi while p . r there is
  * above NCG_LINE_TOL of the start's (refine), and takes the Polak-Ribiere direction from the
- * preconditioned residual: two to six force evaluations per iteration. A round that stalls (the
+ * preconditioned residual. Where the secant's step is within a factor 2 of the model's (the
+ * tangent right along p to that share, as in the iteration's tail) it is taken with the chord's
+ * residual, r + (a / a0) (r(x + a0 p) - r), without a force evaluation (chord_step): one to six
+ * force evaluations per iteration. A round that stalls (the
  * residual not halved in NCG_STALL_WINDOW iterations) after gaining a decade takes a new tangent
- * where it stands. On a sheet without in-plane supports one node's translation is held
- * (pin_gauge). */
+ * where it stands. On a sheet without in-plane supports the search directions carry no mean
+ * translation (build_preconditioner). */
 #include "mem_ncg.h"
 
 #include <math.h>
@@ -29,6 +32,7 @@
 #include <string.h>
 
 #include "mem_lmg.h"
+#include "velum/output.h"
 
 #define NCG_EPS 1e-9        /* the difference step, in units of the sheet's diameter */
 #define NCG_MAX_ITER 2000   /* iterations at most per relaxation */
@@ -38,6 +42,10 @@
 #define NCG_ROUND_GAIN 0.1  /* a round that stalls gets a new tangent if it gained this */
 #define NCG_LINE_TOL 0.1    /* the line search ends at p . r below this of its start's */
 #define NCG_LINE_MAX 4      /* refinements of the secant step at most */
+#define NCG_STR_(x) #x
+#define NCG_STR(x) NCG_STR_(x)
+#define NCG_GAUGE_SHIFT 1e-4 /* a free sheet's preconditioner shift, of K's mean diagonal */
+#define NCG_CHORD_BAND 0.5  /* a secant step within [a0 / 2, 2 a0] takes the chord's residual */
 
 /* The structured grid's index map: node (a, b) of the multigrid's ordering (b na + a) is grid
  * node id[b na + a]. */
@@ -53,6 +61,10 @@ struct ncg {
     struct mem_lmg G;
     struct mem_ncg_opts o; /* the caller's (mem_ncg_run) */
     int ended;             /* o.after ended the relaxation */
+    long states[3]; /* the taut, wrinkled, slack counts before the last evaluation */
+    int chord; /* M->st.x is an iterate whose residual (C->r) is the chord's, not evaluated */
+    int chord_before; /* the iteration before took the chord's residual */
+    const char *why; /* why the relaxation goes to DR (the log line of mem_ncg_run) */
 };
 
 int mem_ncg_applies(const struct mem *M)
@@ -105,17 +117,6 @@ static void ncg_free(struct ncg *C)
     mem_lmg_free(&C->G);
 }
 
-/* A sheet without in-plane supports: its tangent is singular along the in-plane translations
- * (the loads balance), so the iteration holds both components of node 0 (held 2: they take no
- * step). The sheet's rotation is not pinned: dead loads do not turn with the sheet, so the
- * rotation that balances their moment is part of the answer (pinning it leaves that moment's
- * residual at the pinned nodes). At the answer the pinned node's residual is zero too: the
- * residuals sum to the loads' resultant, zero. */
-static void pin_gauge(struct ncg *C)
-{
-    C->held[0] = C->held[1] = 2;
-}
-
 /* The index map, the prescribed components, the colouring and the work arrays. */
 static int ncg_init(struct ncg *C, struct mem *M)
 {
@@ -127,8 +128,10 @@ static int ncg_init(struct ncg *C, struct mem *M)
     C->nb = ann ? g->cells[1] : g->cells[1] + 1;
     C->per = ann;
     C->n = (size_t)C->na * (size_t)C->nb;
+    C->why = "set-up failed: the grid is not the structured grid it names";
     if (C->n != M->N)
         return VL_EINTERNAL;
+    C->why = "set-up failed: out of memory for its arrays";
     C->id = vl_malloc_array(C->n, sizeof *C->id);
     C->held = vl_calloc(2 * C->n, 1);
     C->colour_b = vl_malloc_array((size_t)C->nb, sizeof *C->colour_b);
@@ -153,8 +156,6 @@ static int ncg_init(struct ncg *C, struct mem *M)
             }
         }
     }
-    if (C->free_sheet)
-        pin_gauge(C);
     if (C->per) {
         C->n_colour_b = colour_cycle(C->nb, C->colour_b);
     } else {
@@ -162,6 +163,7 @@ static int ncg_init(struct ncg *C, struct mem *M)
             C->colour_b[b] = b % 3;
         C->n_colour_b = 3;
     }
+    C->why = C->n_colour_b > 0 ? NULL : "set-up failed: no colouring of the periodic index";
     return C->n_colour_b > 0 ? VL_OK : VL_EINTERNAL;
 }
 
@@ -192,6 +194,7 @@ static void evaluate(struct ncg *C, double *r)
 {
     struct mem *M = C->M;
     double t0 = vl_cpu_seconds();
+    memcpy(C->states, M->st.stats.states, sizeof C->states);
     mem_residual(M, 0);
     M->st.steps++;
     M->nc.evaluations++;
@@ -229,13 +232,13 @@ static void difference_column(struct ncg *C, int c, int d, const double *r0, dou
     double *x = C->M->st.x;
     memcpy(x, C->x0, 3 * C->n * sizeof *x);
     for (size_t k = 0; k < C->n; k++)
-        if (colour_of(C, k) == c && C->held[2 * k + (size_t)d] != 1)
+        if (colour_of(C, k) == c && !C->held[2 * k + (size_t)d])
             x[3 * (size_t)C->id[k] + (size_t)d] += eps;
     evaluate(C, C->t);
     for (size_t k = 0; k < C->n; k++) {
         for (int s = 0; s < 9; s++) {
             long j = ncg_nbr(C, k, s);
-            if (j < 0 || colour_of(C, (size_t)j) != c || C->held[2 * (size_t)j + (size_t)d] == 1)
+            if (j < 0 || colour_of(C, (size_t)j) != c || C->held[2 * (size_t)j + (size_t)d])
                 continue;
             for (int e = 0; e < 2; e++)
                 C->A[36 * k + 4 * (size_t)s + 2 * (size_t)e + (size_t)d] = -(C->t[2 * k + (size_t)e] - r0[2 * k + (size_t)e]) / eps;
@@ -268,7 +271,7 @@ static void assemble(struct ncg *C, const double *r0)
             B[2] = T[1] = m10;
         }
         for (int e = 0; e < 2; e++)
-            if (C->held[2 * k + (size_t)e] == 1)
+            if (C->held[2 * k + (size_t)e])
                 identity_row(C->A, k, e);
     }
 }
@@ -279,26 +282,28 @@ static void matvec(const struct ncg *C, const double *x, double *y)
     mem_lmg_stencil_matvec(C->na, C->nb, C->per, C->A, x, y);
 }
 
-/* The preconditioner's hierarchy from K with the pinned components (held 2) as identity rows
- * and zero columns (a copy: K itself stays the tangent for the step lengths). */
+/* The preconditioner's hierarchy from K, on a sheet without in-plane supports K + s I with s
+ * NCG_GAUGE_SHIFT of K's mean diagonal (a copy: K itself stays the tangent for the step
+ * lengths). Such a sheet's tangent is singular along the in-plane translations (the loads
+ * balance, so the residuals sum to zero); the shift makes the coarsest level's LU regular, and
+ * precondition takes the mean translation out of each cycle's result. (Holding one node
+ * instead, as before, leaves that node's residual equal to minus the sum of all the others',
+ * which the iteration does not see: it held the tail of the iteration at the finer grids.) */
 static int build_preconditioner(struct ncg *C)
 {
     double *P = vl_malloc_array(36 * C->n, sizeof *P);
     if (P == NULL)
         return VL_ENOMEM;
     memcpy(P, C->A, 36 * C->n * sizeof *P);
-    for (size_t k = 0; k < C->n; k++) {
-        for (int s = 0; s < 9; s++) {
-            long j = ncg_nbr(C, k, s);
-            for (int d = 0; j >= 0 && d < 2; d++) {
-                if (C->held[2 * (size_t)j + (size_t)d] != 2)
-                    continue;
-                P[36 * k + 4 * (size_t)s + (size_t)d] = P[36 * k + 4 * (size_t)s + 2 + (size_t)d] = 0;
-            }
+    if (C->free_sheet) {
+        double d = 0;
+        for (size_t k = 0; k < C->n; k++)
+            d += fabs(C->A[36 * k + 16]) + fabs(C->A[36 * k + 19]);
+        d *= NCG_GAUGE_SHIFT / (2.0 * (double)C->n);
+        for (size_t k = 0; k < C->n; k++) {
+            P[36 * k + 16] += d;
+            P[36 * k + 19] += d;
         }
-        for (int e = 0; e < 2; e++)
-            if (C->held[2 * k + (size_t)e] == 2)
-                identity_row(P, k, e);
     }
     mem_lmg_free(&C->G); /* the last round's */
     int rc = mem_lmg_build(&C->G, C->na, C->nb, C->per, P);
@@ -314,7 +319,8 @@ static double dot(const double *a, const double *b, size_t n)
     return s;
 }
 
-/* z = the preconditioned residual r: one V-cycle, prescribed components zero. */
+/* z = the preconditioned residual r: one V-cycle, prescribed components zero, on a sheet
+ * without in-plane supports without mean translation. */
 static void precondition(struct ncg *C, const double *r, double *z)
 {
     double t0 = vl_cpu_seconds();
@@ -322,6 +328,14 @@ static void precondition(struct ncg *C, const double *r, double *z)
     for (size_t i = 0; i < 2 * C->n; i++)
         if (C->held[i])
             z[i] = 0;
+    if (C->free_sheet) { /* no translation: the tangent's null space */
+        double m0 = 0, m1 = 0;
+        for (size_t k = 0; k < C->n; k++)
+            m0 += z[2 * k], m1 += z[2 * k + 1];
+        m0 /= (double)C->n, m1 /= (double)C->n;
+        for (size_t k = 0; k < C->n; k++)
+            z[2 * k] -= m0, z[2 * k + 1] -= m1;
+    }
     C->M->nc.cycles++;
     C->M->nc.prec_cpu += vl_cpu_seconds() - t0;
 }
@@ -363,6 +377,61 @@ static int refine(struct ncg *C, double pr, double hi, double prh, double a)
     return 0;
 }
 
+/* The secant step a = w a0 taken without a force evaluation: the residual there is the chord's,
+ * r + w (r(x0 + a0 p) - r) (C->t; exact where r is linear along p), its norm M->st.residual
+ * (mem_state.c's: the largest component over the force scale of the last evaluation). The chord
+ * differs from r(x0 + a p) by what r bends between 0 and a0, which the next trial evaluation
+ * (a true residual) feeds back; an answer is only taken on an evaluated residual: where the
+ * chord's is below the tolerance, r is evaluated there. Returns as step does. */
+static int chord_step(struct ncg *C, double a, double w)
+{
+    struct mem *M = C->M;
+    double rmax = 0;
+    for (size_t i = 0; i < 2 * C->n; i++) {
+        C->t[i] = C->r[i] + w * (C->t[i] - C->r[i]);
+        if (fabs(C->t[i]) > rmax)
+            rmax = fabs(C->t[i]);
+    }
+    move(C, C->x0, a, C->p);
+    M->st.residual = rmax / M->st.fscale;
+    C->chord = 1;
+    if (M->st.residual < M->s->solver.tolerance) {
+        evaluate(C, C->t);
+        C->chord = 0;
+        if (!isfinite(M->st.residual))
+            return -1;
+        if (M->st.residual < M->s->solver.tolerance)
+            return 1;
+    }
+    return 0;
+}
+
+/* The step along p from C->x0 where the trial point's residual r(x0 + a0 p) is in C->t and its
+ * directional part p . r there is prh: the secant's root a, taken with the chord's residual
+ * where a is within NCG_CHORD_BAND of a0 (the tangent right along p to that share) and the trial
+ * point's taut, wrinkled and slack counts are those of the evaluation before it (the relaxed
+ * energy is smooth within a state map, so r is near linear along p where no sub-triangle
+ * switches: the iteration's tail on the annulus; where wrinkles still form, as on the corner
+ * square, the counts move and the step is evaluated); otherwise evaluated there and refined.
+ * M->st.x and C->t end at the step. Returns as step. */
+static int line_step(struct ncg *C, double pr, double a0, double prh)
+{
+    struct mem *M = C->M;
+    const double den = pr - prh;
+    const double a = den > 0 ? a0 * pr / den : a0;
+    if (den > 0 && a > NCG_CHORD_BAND * a0 && a < a0 / NCG_CHORD_BAND &&
+        memcmp(M->st.stats.states, C->states, sizeof C->states) == 0)
+        return chord_step(C, a, a / a0);
+    C->chord = 0;
+    move(C, C->x0, a, C->p);
+    evaluate(C, C->t);
+    if (!isfinite(M->st.residual))
+        return -1;
+    if (den > 0 && refine(C, pr, a0, prh, a) < 0)
+        return -1;
+    return M->st.residual < M->s->solver.tolerance;
+}
+
 /* One iteration from M->st.x = C->x0 (residual r, preconditioned z, direction p): the secant
  * step along p, then r, z, p the next ones. Returns 1 when the residual is below the tolerance
  * (at the trial point or the new iterate), 0 to go on, -1 when p is no descent direction even
@@ -379,8 +448,10 @@ static int step(struct ncg *C, double *rz)
         /* (the line search goes either way along p: a0 < 0 where p . r < 0) without positive
          * curvature along p, restart along the preconditioned residual, then along the
          * Jacobi-scaled residual */
-        if (restart == 2)
+        if (restart == 2) {
+            C->why = "no direction of positive curvature, even after two restarts";
             return -1;
+        }
         for (size_t i = 0; i < n2; i++)
             C->p[i] = restart == 0 ? C->z[i] : C->r[i] / fabs(C->A[36 * (i / 2) + 16 + 3 * (i % 2)]);
         pr = dot(C->p, C->r, n2);
@@ -391,25 +462,25 @@ static int step(struct ncg *C, double *rz)
     memcpy(C->x0, M->st.x, 3 * C->n * sizeof *C->x0);
     move(C, C->x0, a0, C->p);
     evaluate(C, C->t);
+    C->chord = 0;
     if (!isfinite(M->st.residual))
         return -1;
     if (M->st.residual < tol)
         return 1;
-    const double den = pr - dot(C->p, C->t, n2);
-    const double a = den > 0 ? a0 * pr / den : a0;
-    move(C, C->x0, a, C->p);
-    evaluate(C, C->t);
-    if (!isfinite(M->st.residual))
-        return -1;
-    if (den > 0 && refine(C, pr, a0, pr - den, a) < 0)
+    int rc = line_step(C, pr, a0, dot(C->p, C->t, n2));
+    if (rc < 0)
         return -1;
     M->nc.iterations++;
-    if (M->st.residual < tol)
+    if (rc == 1)
         return 1;
     precondition(C, C->t, C->q);
     double beta = (dot(C->q, C->t, n2) - dot(C->q, C->r, n2)) / *rz;
-    if (!(beta > 0))
+    /* the first chord step after evaluated ones: the state map has settled, and the directions
+     * built while sub-triangles switched are conjugate for an operator that no longer holds,
+     * so the iteration restarts along the preconditioned residual */
+    if (!(beta > 0) || (C->chord && !C->chord_before))
         beta = 0;
+    C->chord_before = C->chord;
     memcpy(C->r, C->t, n2 * sizeof *C->r);
     memcpy(C->z, C->q, n2 * sizeof *C->z);
     *rz = dot(C->r, C->z, n2);
@@ -428,20 +499,34 @@ static enum dr_status iterate(struct ncg *C, const double *xs, double res_start)
     memcpy(C->p, C->z, 2 * C->n * sizeof *C->p);
     double rz = dot(C->r, C->z, 2 * C->n);
     int rc = 0;
+    C->chord_before = 0;
+    C->why = "the iteration limit of " NCG_STR(NCG_MAX_ITER) " iterations";
     for (long it = 0; rc == 0 && it < NCG_MAX_ITER; it++) {
-        if (*M->run->cancel)
+        if (*M->run->cancel) {
+            C->why = "cancelled";
             break;
-        if (it >= NCG_STALL_WINDOW && !(M->st.residual < 0.5 * hist[it % NCG_STALL_WINDOW]))
+        }
+        if (it >= NCG_STALL_WINDOW && !(M->st.residual < 0.5 * hist[it % NCG_STALL_WINDOW])) {
+            C->why = "a stall: the residual not halved in " NCG_STR(NCG_STALL_WINDOW) " iterations";
             break;
+        }
         hist[it % NCG_STALL_WINDOW] = M->st.residual;
+        C->why = NULL;
         rc = step(C, &rz);
+        if (rc == -1 && C->why == NULL)
+            C->why = "a residual not finite";
         if (rc == 0 && C->o.after != NULL && C->o.after(M, C->o.ctx)) {
+            C->why = C->o.why != NULL ? C->o.why : "the caller's progress test";
             C->ended = 1;
             break;
         }
     }
     if (rc == 1)
         return DR_CONVERGED;
+    if (C->chord) { /* the last iterate's own residual, for the comparison and the caller */
+        evaluate(C, C->r);
+        C->chord = 0;
+    }
     if (!(M->st.residual <= res_start)) {
         memcpy(M->st.x, xs, 3 * C->n * sizeof *xs);
         mem_residual(M, 0);
@@ -459,12 +544,20 @@ static enum dr_status round_(struct ncg *C, const double *xs, double res_start)
     M->nc.prec_cpu += vl_cpu_seconds() - t0;
     M->nc.assemblies++;
     evaluate(C, C->r); /* back at the round's start */
-    return rc == VL_OK ? iterate(C, xs, res_start) : DR_FAILED;
+    if (rc == VL_OK)
+        return iterate(C, xs, res_start);
+    C->why = rc == VL_ENOMEM     ? "set-up failed: out of memory for the multigrid hierarchy"
+             : rc == VL_ENUMERIC ? "set-up failed: a zero pivot in the multigrid hierarchy's factorisations"
+                                 : "set-up failed: the multigrid hierarchy";
+    return DR_FAILED;
 }
 
-enum dr_status mem_ncg_solve(struct mem *M)
+/* The log line of a relaxation left to dynamic relaxation: the grid, how far it came, and why. */
+static void log_hand_over(const struct mem *M, long iterations, const char *why)
 {
-    return mem_ncg_run(M, NULL);
+    vl_log_printf(M->run->log,
+                  "nonlinear CG: %d x %d grid handed over to dynamic relaxation after %ld iterations at relative residual %.3e (%s)",
+                  M->s->geom.cells[0], M->s->geom.cells[1], iterations, M->st.residual, why);
 }
 
 enum dr_status mem_ncg_run(struct mem *M, const struct mem_ncg_opts *o)
@@ -472,7 +565,10 @@ enum dr_status mem_ncg_run(struct mem *M, const struct mem_ncg_opts *o)
     struct ncg C;
     memset(&C, 0, sizeof C);
     enum dr_status st = DR_NOT_CONVERGED;
+    const long it0 = M->nc.iterations;
     double *xs = vl_malloc_array(3 * M->N, sizeof *xs);
+    if (xs == NULL)
+        C.why = "set-up failed: out of memory for its arrays";
     if (xs != NULL && ncg_init(&C, M) == VL_OK) {
         if (o != NULL)
             C.o = *o;
@@ -490,10 +586,12 @@ enum dr_status mem_ncg_run(struct mem *M, const struct mem_ncg_opts *o)
                 break;
             gather(&C, C.r);
         }
-        if (st == DR_CONVERGED)
-            M->nc.finished++;
-        else
-            M->nc.handed_over++;
+    }
+    if (st == DR_CONVERGED) {
+        M->nc.finished++;
+    } else { /* a set-up that failed counts as a relaxation handed over */
+        M->nc.handed_over++;
+        log_hand_over(M, M->nc.iterations - it0, C.why != NULL ? C.why : "no reason recorded");
     }
     ncg_free(&C);
     free(xs);

@@ -11,24 +11,24 @@
  * follower pressure, and the sheet and its residual lie in the plane. */
 int mem_ncg_applies(const struct mem *M);
 
-/* Relaxes M at M->st.t from M->st.x (the boundary conditions and temperature set, the residual
- * evaluated there) until the relative residual is below the tolerance: DR_CONVERGED; otherwise
- * (a stall, a failed factorisation, a cancel) DR_NOT_CONVERGED with M->st.x at the last accepted
- * iterate (never worse than the start) for dynamic relaxation to finish. Every force evaluation
- * counts as a step (M->st.steps); what it did is added to M->nc. */
-enum dr_status mem_ncg_solve(struct mem *M);
-
-/* What a caller of mem_ncg_run may change (zeroed: mem_ncg_solve's defaults): eps, the tangent's
- * difference step in units of the sheet's diameter (0: the default); after, called after every
- * iteration that did not converge (NULL: never), ends the relaxation there when it returns
- * nonzero (DR_NOT_CONVERGED, M->st.x at that iterate, its residual evaluated). */
+/* What a caller of mem_ncg_run may change (zeroed: the defaults): eps, the tangent's difference
+ * step in units of the sheet's diameter (0: the default); after, called after every iteration
+ * that did not converge (NULL: never), ends the relaxation there when it returns nonzero
+ * (DR_NOT_CONVERGED, M->st.x at that iterate, its residual evaluated); why, the reason the
+ * hand-over's log line then gives. */
 struct mem_ncg_opts {
     double eps;
     int (*after)(struct mem *M, void *ctx);
     void *ctx;
+    const char *why;
 };
 
-/* mem_ncg_solve with the options o (NULL: none). */
+/* Relaxes M at M->st.t from M->st.x (the boundary conditions and temperature set, the residual
+ * evaluated there) with the options o (NULL: none) until the relative residual is below the
+ * tolerance: DR_CONVERGED; otherwise (a stall, a failed set-up, o->after, a cancel)
+ * DR_NOT_CONVERGED with M->st.x at the last accepted iterate (never worse than the start) for
+ * dynamic relaxation to finish, and one log line saying why. Every force evaluation counts as a
+ * step (M->st.steps); what it did is added to M->nc. */
 enum dr_status mem_ncg_run(struct mem *M, const struct mem_ncg_opts *o);
 
 #endif

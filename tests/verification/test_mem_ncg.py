@@ -14,15 +14,20 @@ Per grid, one run with each method (same spec otherwise):
     error (measured: 1e-7 of L against grid errors of 4e-4 and 1e-4), and a solver that stopped
     early or at another state would not;
   - the positions agree within 1e-4 of the largest displacement, after the mean translation is
-    removed (the method holds one node's translation of the free sheet, DR lets it drift): DR's
+    removed (the free sheet's translation is a gauge: the method takes it out of its directions,
+    DR lets it drift): DR's
     own converged state at 1e-9 is about 1e-5 of the displacement from a run to 3e-11
     (docs/dev/membrane-history.md), so 1e-4 leaves a factor 10 for the two solvers' sum and fails
     for any state off by a visible amount (measured 4.7e-6 on both grids);
   - the state map is the same cell for cell, except in the ring of cells the wrinkle radius cuts;
-  - its force evaluations at [32, 128] are at most 1.5 times those at [16, 64] (measured 92 and
-    84: the preconditioner makes the count nearly independent of the grid; DR's steps double),
-    and fewer than a third of DR's fine steps on each grid (measured 84 against 712, 92 against
-    1203): counts, not times, so the check is the same on a loaded machine.
+  - its fine steps (every fine force evaluation: DR's before the switch, the tangent's and the
+    conjugate gradient's) grow at most 1.2 times from [16, 64] to [32, 128], the issue's bound
+    per grid doubling (measured 65 and 72; DR's steps grow 1.7 times), and the conjugate
+    gradient's own force evaluations are fewer than a tenth of DR's fine steps on each grid
+    (measured 34 against 712, 41 against 1203; a method that evaluates both points of every
+    line search, as before the chord step of docs/dev/membrane-history.md's seventh round, took
+    84 and 92, 0.118 and 0.076, so a tenth fails the 16x64 grid if that step stops firing):
+    counts, not times, so the check is the same on a loaded machine.
 
 The corner-loaded square (1 x 1, SVK, corners stretched 1.002, bench/specs/corner_square.json)
 at [32, 32], tolerance 1e-9: the nonlinear CG finishes it itself (finished 1, handed_over 0;
@@ -48,8 +53,8 @@ GRIDS = ([16, 64], [32, 128])
 TOLERANCE = 1e-9
 L_SHARE = 0.1  # |L_NCG - L_DR| at most this share of the grid error |L_DR - L_svk|
 X_SHARE = 1e-4  # position difference over the largest displacement
-GROWTH = 1.5  # force evaluations per grid doubling, at most
-DR_SHARE = 1 / 3.0  # force evaluations against DR's fine steps, at most
+GROWTH = 1.2  # fine steps per grid doubling, at most (issue 20's bound)
+DR_SHARE = 0.1  # force evaluations against DR's fine steps, at most
 
 
 SQUARE = {"model": "membrane", "name": "corner-loaded square",
@@ -90,7 +95,7 @@ def main():
             labels.append("Lame %s %s" % (cells, method))
     results = solve_many(specs, labels, workers=1)
     evals = []
-    print("%-10s %8s %8s %12s %12s %10s %10s" % ("grid", "DR steps", "NCG f.e.", "L DR", "L NCG", "|dL|/err",
+    print("%-10s %8s %8s %8s %12s %12s %10s %10s" % ("grid", "DR steps", "steps", "NCG f.e.", "L DR", "L NCG", "|dL|/err",
                                                  "|dx|/|u|"))
     for k, cells in enumerate(GRIDS):
         dr, ncg = results[2 * k], results[2 * k + 1]
@@ -107,7 +112,7 @@ def main():
         u = np.max(np.linalg.norm(dr.x[:, :2] - dr.X[:, :2], axis=1))
         dx = (ncg.x[:, :2] - ncg.x[:, :2].mean(axis=0)) - (dr.x[:, :2] - dr.x[:, :2].mean(axis=0))
         dxr = np.max(np.linalg.norm(dx, axis=1)) / u
-        print("%-10s %8d %8d %12.9f %12.9f %10.3e %10.3e" % (cells, dr.steps, nc.get("force_evaluations", -1),
+        print("%-10s %8d %8d %8d %12.9f %12.9f %10.3e %10.3e" % (cells, dr.steps, ncg.steps, nc.get("force_evaluations", -1),
                                                            a_dr["L"], a_ncg["L"], dL / grid_err, dxr))
         c.check(dL <= L_SHARE * grid_err, "%s: wrinkle radius %.9f (NCG) vs %.9f (DR): %.3g of the grid error"
                 % (cells, a_ncg["L"], a_dr["L"], dL / grid_err))
@@ -120,7 +125,7 @@ def main():
         c.check(np.array_equal(dr.state[~cut], ncg.state[~cut]),
                 "%s: %d cells away from the wrinkle radius change state" % (cells, int(np.sum(dr.state[~cut] != ncg.state[~cut]))))
         fe = nc.get("force_evaluations", 0)
-        evals.append(fe)
+        evals.append(ncg.steps)
         c.check(fe <= DR_SHARE * dr.steps, "%s: %d force evaluations against DR's %d steps" % (cells, fe, dr.steps))
     check_square(c)
     disk = load_spec("mem_hencky.json")
@@ -133,7 +138,7 @@ def main():
                 "Hencky disk: nonlinear CG iterations on a grid it does not apply to")
         print("Hencky disk (not applicable): %d steps with either method" % d_dr.steps)
     if len(evals) == 2:
-        c.check(evals[1] <= GROWTH * evals[0], "force evaluations grew %d -> %d (more than %.1fx per doubling)"
+        c.check(evals[1] <= GROWTH * evals[0], "fine steps grew %d -> %d (more than %.1fx per doubling)"
                 % (evals[0], evals[1], GROWTH))
     c.done()
 
