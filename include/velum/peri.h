@@ -202,6 +202,9 @@ void vl_peri_plan_free(struct vl_peri_plan *p); /* NULL allowed */
  * chunks in its own cache; results never depend on it (sums are per chunk, in chunk order).
  * Outside a parallel region (or without OpenMP): every chunk. */
 size_t vl_peri_thread_chunks(const struct vl_peri_plan *p, size_t *end);
+/* The nodes [first, *end) of those chunks (first returned): passes that go node by node, not
+ * chunk by chunk (bending, follower pressure), take the same nodes as the chunk loops. */
+size_t vl_peri_thread_nodes(const struct vl_peri_plan *p, size_t *end);
 
 /* Nodes of an edge: a node belongs to `edge` when its distance to that edge of the reference
  * shape is below max(depth, spacing). Sets mask[i] = 1 for those nodes (mask: n bytes, not

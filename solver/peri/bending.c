@@ -23,6 +23,9 @@
 #include "bending_pair.h"
 
 #include <math.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <stdlib.h>
 #include <string.h>
 
@@ -463,12 +466,16 @@ static inline __attribute__((always_inline)) void bend_sweep(const struct vl_per
     const struct vl_peri_bend_clamp *c = clamped ? b->clamp : NULL;
     if (clamped)
         clamp_ghosts(c, st->y);
-    const size_t nt = (size_t)p->threads;
     const pair4_fn pair4 = pair4_select();
-#pragma omp parallel for schedule(static, 1) num_threads(p->threads)
-    for (size_t t = 0; t < nt; t++)
-        bend_range(p, st, frac, c, p->n * t / nt, p->n * (t + 1) / nt,
-                   &b->win[SLOT * b->window * t], pair4);
+    /* each thread the nodes of its chunks (vl_peri_thread_chunks), as the bond kernel before */
+#pragma omp parallel num_threads(p->threads)
+    {
+        size_t t = 0, n1, n0 = vl_peri_thread_nodes(p, &n1);
+#ifdef _OPENMP
+        t = (size_t)omp_get_thread_num();
+#endif
+        bend_range(p, st, frac, c, n0, n1, &b->win[SLOT * b->window * t], pair4);
+    }
     if (clamped) {
         for (size_t g = 0; g < c->ng; g++) {
             for (size_t e = c->moff[g]; e < c->moff[g + 1]; e++)

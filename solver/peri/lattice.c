@@ -1121,6 +1121,13 @@ size_t vl_peri_thread_chunks(const struct vl_peri_plan *p, size_t *end)
     return split_at(p, t, nt);
 }
 
+size_t vl_peri_thread_nodes(const struct vl_peri_plan *p, size_t *end)
+{
+    size_t c1, c0 = vl_peri_thread_chunks(p, &c1);
+    *end = c1 * VL_PERI_CHUNK < p->n ? c1 * VL_PERI_CHUNK : p->n;
+    return c0 * VL_PERI_CHUNK < p->n ? c0 * VL_PERI_CHUNK : p->n;
+}
+
 void vl_peri_plan_free(struct vl_peri_plan *p)
 {
     if (p == NULL)

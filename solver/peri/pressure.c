@@ -363,8 +363,8 @@ void vl_peri_pressure_set(const struct vl_peri_plan *p, const struct vl_peri_pre
                           struct vl_peri_state *st, double pressure, double *fe)
 {
     const double *c = pr->cross;
-#pragma omp parallel for schedule(static) num_threads(p->threads)
-    for (size_t i = 0; i < p->n; i++)
+#pragma omp parallel num_threads(p->threads) /* each thread its chunks' nodes */
+    for (size_t e, i = vl_peri_thread_nodes(p, &e); i < e; i++)
         node_add(p, st, i, c + 3 * i, pressure, fe, 1);
 }
 
@@ -381,8 +381,8 @@ void vl_peri_pressure_add(const struct vl_peri_plan *p, const struct vl_peri_pre
                           struct vl_peri_state *st, double pressure, double *fe)
 {
     if (pr != NULL && pr->cross != NULL) { /* the kernel made F e1 x F e2 */
-#pragma omp parallel for schedule(static) num_threads(p->threads)
-        for (size_t i = 0; i < p->n; i++)
+#pragma omp parallel num_threads(p->threads) /* each thread its chunks' nodes */
+        for (size_t e, i = vl_peri_thread_nodes(p, &e); i < e; i++)
             add_node(p, st, i, pr->cross + 3 * i, pressure, fe);
         return;
     }
@@ -392,11 +392,12 @@ void vl_peri_pressure_add(const struct vl_peri_plan *p, const struct vl_peri_pre
                         : p->fast != NULL             ? st->work
                                                       : NULL;
     const size_t n_run = pr != NULL && soa != NULL ? pr->n_run : 0;
-    const size_t n = p->n;
+    /* each thread the nodes of its chunks (the runs of LANES nodes never cross a chunk's end) */
 #pragma omp parallel num_threads(p->threads)
     {
-#pragma omp for schedule(static)
-        for (size_t g = 0; g < n_run; g++) {
+        size_t n1, n0 = vl_peri_thread_nodes(p, &n1);
+        const size_t g1 = n1 / LANES < n_run ? n1 / LANES : n_run;
+        for (size_t g = n0 / LANES; g < g1; g++) {
             const size_t i = LANES * g;
             struct sums s[LANES];
             if (pr->run[g]) {
@@ -410,8 +411,7 @@ void vl_peri_pressure_add(const struct vl_peri_plan *p, const struct vl_peri_pre
             for (size_t l = 0; l < LANES; l++)
                 node_force(p, st, i + l, &s[l], pressure, fe);
         }
-#pragma omp for schedule(static)
-        for (size_t i = LANES * n_run; i < n; i++) {
+        for (size_t i = LANES * n_run > n0 ? LANES * n_run : n0; i < n1; i++) {
             struct sums s;
             node_sums(p, st, i, &s);
             node_force(p, st, i, &s, pressure, fe);
