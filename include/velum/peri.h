@@ -206,6 +206,26 @@ size_t vl_peri_thread_chunks(const struct vl_peri_plan *p, size_t *end);
  * chunk by chunk (bending, follower pressure), take the same nodes as the chunk loops. */
 size_t vl_peri_thread_nodes(const struct vl_peri_plan *p, size_t *end);
 
+/* Chunk claims for a chunk loop whose threads may not all run at once (a core shared with other
+ * work, a thread woken late): each thread takes the chunks of its own vl_peri_thread_chunks run
+ * in order, then the chunks that the other runs' threads have not reached yet, so the loop ends
+ * when the work is done, not when the slowest thread is. Only for loops whose chunks are
+ * independent (each writes its own nodes and its own chunk result): the results do not depend
+ * on which thread takes a chunk. vl_peri_claims_init before the parallel region (the claims are
+ * shared by it); in it, `for (size_t k = 0, c; (c = vl_peri_claim(cl, &k)) != VL_PERI_NO_CHUNK;)`
+ * with k the thread's own. Any team size is served (a thread goes through every run). */
+#define VL_PERI_CLAIM_RUNS 64 /* runs of claims (plans with more threads share them) */
+#define VL_PERI_NO_CHUNK ((size_t)-1)
+struct vl_peri_claims {
+    struct {
+        _Alignas(64) size_t next; /* a cache line per run: its thread claims without sharing */
+        size_t end;
+    } run[VL_PERI_CLAIM_RUNS];
+    size_t nr;
+};
+void vl_peri_claims_init(const struct vl_peri_plan *p, struct vl_peri_claims *cl);
+size_t vl_peri_claim(struct vl_peri_claims *cl, size_t *k);
+
 /* Nodes of an edge: a node belongs to `edge` when its distance to that edge of the reference
  * shape is below max(depth, spacing). Sets mask[i] = 1 for those nodes (mask: n bytes, not
  * cleared first) and returns how many it set. */

@@ -827,9 +827,11 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
     double *restrict Y = st->work + n;
     double *restrict Z = st->work + 2 * n;
     const double *restrict y = st->y;
+    struct vl_peri_claims cl; /* the same chunks as the drift's first, then the others' left */
+    vl_peri_claims_init(p, &cl);
 #pragma omp parallel num_threads(p->threads)
     {
-        size_t c1, c0 = vl_peri_thread_chunks(p, &c1); /* the same chunks as the drift's */
+        size_t c1, c0 = vl_peri_thread_chunks(p, &c1);
         if (copy) {
             const size_t i1 = c1 * VL_PERI_CHUNK < n ? c1 * VL_PERI_CHUNK : n;
             for (size_t i = c0 * VL_PERI_CHUNK; i < i1; i++) {
@@ -839,7 +841,7 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
             }
 #pragma omp barrier /* the chunks read their neighbours' positions */
         }
-        for (size_t c = c0; c < c1; c++) {
+        for (size_t k = 0, c; (c = vl_peri_claim(&cl, &k)) != VL_PERI_NO_CHUNK;) {
             size_t lo = c * VL_PERI_CHUNK;
             size_t hi = lo + VL_PERI_CHUNK < n ? lo + VL_PERI_CHUNK : n;
             part[c] = fn(p, st, &cf, lo, hi, &part[nch + c]);

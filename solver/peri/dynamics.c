@@ -1144,8 +1144,10 @@ static int step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st,
         for (int c = 0; c < 3; c++)
             st->imp_v[c] += 0.5 * pend * st->imp_f[c] / p->imp.mass;
     }
-#pragma omp parallel num_threads(p->threads) /* each thread its chunks */
-    for (size_t e, ch = vl_peri_thread_chunks(p, &e); ch < e; ch++) {
+    struct vl_peri_claims cl; /* its chunks, then the others' left (lattice.c) */
+    vl_peri_claims_init(p, &cl);
+#pragma omp parallel num_threads(p->threads)
+    for (size_t k = 0, ch; (ch = vl_peri_claim(&cl, &k)) != VL_PERI_NO_CHUNK;) {
         const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
         part[ch] = drift(p, st, dt, t_new, h0, pend, ch * VL_PERI_CHUNK, hi, dy, soa,
                          &part[nch + ch]);
@@ -1208,8 +1210,10 @@ void vl_peri_sync(const struct vl_peri_plan *p, struct vl_peri_state *st)
         x->w_step += 0.5 * sum_chunks(part, nch);
     }
     work_done(st);
-#pragma omp parallel num_threads(p->threads) /* each thread its chunks */
-    for (size_t e, ch = vl_peri_thread_chunks(p, &e); ch < e; ch++) {
+    struct vl_peri_claims cl; /* its chunks, then the others' left (lattice.c) */
+    vl_peri_claims_init(p, &cl);
+#pragma omp parallel num_threads(p->threads)
+    for (size_t k = 0, ch; (ch = vl_peri_claim(&cl, &k)) != VL_PERI_NO_CHUNK;) {
         const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
         part[nch + ch] = kick(p, st, dt, h0, ch * VL_PERI_CHUNK, hi);
     }

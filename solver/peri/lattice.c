@@ -1105,13 +1105,9 @@ static size_t split_at(const struct vl_peri_plan *p, size_t t, size_t nt)
     return above < below ? hi : lo;
 }
 
-size_t vl_peri_thread_chunks(const struct vl_peri_plan *p, size_t *end)
+/* The chunks [first, *end) of run t of nt (first returned). */
+static size_t run_of(const struct vl_peri_plan *p, size_t t, size_t nt, size_t *end)
 {
-    size_t t = 0, nt = 1;
-#ifdef _OPENMP
-    t = (size_t)omp_get_thread_num();
-    nt = (size_t)omp_get_num_threads();
-#endif
     if (p->off[p->n] == 0) { /* no bonds: whole chunks in equal numbers */
         const size_t nch = (p->n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK;
         *end = nch * (t + 1) / nt;
@@ -1119,6 +1115,41 @@ size_t vl_peri_thread_chunks(const struct vl_peri_plan *p, size_t *end)
     }
     *end = split_at(p, t + 1, nt);
     return split_at(p, t, nt);
+}
+
+size_t vl_peri_thread_chunks(const struct vl_peri_plan *p, size_t *end)
+{
+    size_t t = 0, nt = 1;
+#ifdef _OPENMP
+    t = (size_t)omp_get_thread_num();
+    nt = (size_t)omp_get_num_threads();
+#endif
+    return run_of(p, t, nt, end);
+}
+
+void vl_peri_claims_init(const struct vl_peri_plan *p, struct vl_peri_claims *cl)
+{
+    const size_t nt = p->threads > 0 ? (size_t)p->threads : 1;
+    cl->nr = nt < VL_PERI_CLAIM_RUNS ? nt : VL_PERI_CLAIM_RUNS;
+    for (size_t r = 0; r < cl->nr; r++)
+        cl->run[r].next = run_of(p, r, cl->nr, &cl->run[r].end);
+}
+
+size_t vl_peri_claim(struct vl_peri_claims *cl, size_t *k)
+{
+    size_t t = 0;
+#ifdef _OPENMP
+    t = (size_t)omp_get_thread_num();
+#endif
+    for (; *k < cl->nr; ++*k) { /* its own run first, then the next ones */
+        const size_t r = (t + *k) % cl->nr;
+        size_t c;
+#pragma omp atomic capture
+        c = cl->run[r].next++;
+        if (c < cl->run[r].end)
+            return c;
+    }
+    return VL_PERI_NO_CHUNK;
 }
 
 size_t vl_peri_thread_nodes(const struct vl_peri_plan *p, size_t *end)

@@ -22,9 +22,15 @@
  * - Follower pressure made in the bond pass (the elastic kernels' F e1 x F e2 from pattern
  *   coefficients, pressure.h) against the pressure's own one-node-at-a-time least squares,
  *   forced by wrapping the same kernel in another function: see
- *   kernel_pressure_matches_node_sums. */
+ *   kernel_pressure_matches_node_sums.
+ * - Chunk claims (vl_peri_claim: a thread that finishes its run takes the chunks the others have
+ *   not reached): every chunk is taken once, by any team size, and all by thread 0 when thread 1
+ *   comes late (claims_take_every_chunk_once). */
 #include "unit.h"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <stdlib.h>
 
 #include "velum/peri.h"
@@ -699,6 +705,81 @@ TEST(kernel_pressure_force_matches_pressure_pass)
     free(s);
 }
 
+/* Each chunk of a claims loop is taken exactly once: by 2 threads as they come, by a team of 1
+ * (every run), and by thread 0 alone, from its vl_peri_thread_chunks run's first, when thread 1
+ * starts only after thread 0 has found no chunk left (which chunks each thread takes otherwise
+ * depends on timing). */
+#define EXPECT_SAY(cond, ...)                                                                   \
+    do {                                                                                        \
+        if (!(cond))                                                                            \
+            fprintf(stderr, __VA_ARGS__);                                                       \
+        EXPECT(cond);                                                                           \
+    } while (0)
+
+static void claims_case(const struct vl_peri_plan *p, int team, int late, const char *what)
+{
+    const size_t nch = (p->n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK;
+    int *by = calloc(nch, sizeof *by); /* claims per chunk, tagged 1 + thread */
+    size_t taken[2] = {0, 0}, first[2] = {VL_PERI_NO_CHUNK, VL_PERI_NO_CHUNK}, own[2] = {0, 0};
+    int done = 0, bad = 0;
+    struct vl_peri_claims cl;
+    vl_peri_claims_init(p, &cl);
+#pragma omp parallel num_threads(team) reduction(+ : bad)
+    {
+        int t = 0;
+#ifdef _OPENMP
+        t = omp_get_thread_num();
+#endif
+        size_t e;
+        own[t] = vl_peri_thread_chunks(p, &e);
+        if (late && t == 1) {
+            for (int d = 0; !d;) {
+#pragma omp atomic read
+                d = done;
+            }
+        }
+        for (size_t k = 0, c; (c = vl_peri_claim(&cl, &k)) != VL_PERI_NO_CHUNK;) {
+            bad += c >= nch || by[c] != 0;
+            if (c < nch)
+                by[c] = 1 + t;
+            if (first[t] == VL_PERI_NO_CHUNK)
+                first[t] = c;
+            taken[t]++;
+        }
+        if (t == 0) {
+#pragma omp atomic write
+            done = 1;
+        }
+    }
+    size_t missing = 0;
+    for (size_t c = 0; c < nch; c++)
+        missing += by[c] == 0;
+    EXPECT_SAY(bad == 0 && missing == 0, "%s: %d chunks taken twice or out of range, %zu never\n",
+               what, bad, missing);
+    EXPECT_SAY(taken[0] + taken[1] == nch, "%s: %zu + %zu chunks taken of %zu\n", what, taken[0],
+               taken[1], nch);
+    if (late) /* thread 0 alone: its own run first, then run 1's */
+        EXPECT_SAY(taken[0] == nch && taken[1] == 0 && first[0] == own[0],
+                   "%s: thread 0 took %zu of %zu, from %zu (its run from %zu)\n", what, taken[0],
+                   nch, first[0], own[0]);
+    free(by);
+}
+
+TEST(claims_take_every_chunk_once)
+{
+    struct vl_scene *s = scene_plate(0.02, 2e-4, 3.015); /* 101 x 101 nodes, 10 chunks */
+    struct vl_peri_plan *p = NULL;
+    struct vl_error err = {0};
+    EXPECT(vl_peri_plan_new(s, 2, &p, &err) == VL_OK);
+    if (p != NULL) {
+        claims_case(p, 2, 0, "2 threads");
+        claims_case(p, 1, 0, "a team of 1");
+        claims_case(p, 2, 1, "thread 1 late");
+    }
+    vl_peri_plan_free(p);
+    free(s);
+}
+
 int main(void)
 {
     RUN(fast_kernel_matches_reference_loop);
@@ -707,5 +788,6 @@ int main(void)
     RUN(step_energy_matches_energy_pass);
     RUN(kernel_pressure_matches_node_sums);
     RUN(kernel_pressure_force_matches_pressure_pass);
+    RUN(claims_take_every_chunk_once);
     UNIT_END();
 }
