@@ -2,10 +2,12 @@
 # SPDX-License-Identifier: MIT
 # compare_trees.sh: bitwise identity of two velum builds (issue 18: a refactoring keeps behaviour
 # exactly). Runs every example (config/examples/*.json), every stability scene
-# (tests/stability/specs/*.json) and the bench plate (bench/peri_plate_spec.py, each law, fewer
-# steps than the bench) through both builds' velum-solve with the same spec files and thread
-# count, then compares each pair of outputs with tests/identity/compare_results.py: every result.h5
-# dataset and attribute bitwise, every report.json value except wall/CPU times, and the exit status.
+# (tests/stability/specs/*.json), the identity-only scenes (tests/identity/specs/*.json:
+# peridynamic bending across several of the threads' node chunks) and the bench plate
+# (bench/peri_plate_spec.py, each law, fewer steps than the bench) through both builds'
+# velum-solve with the same spec files and thread count, then compares each pair of outputs
+# with tests/identity/compare_results.py: every result.h5 dataset and attribute bitwise, every
+# report.json value except wall/CPU times, and the exit status.
 # Every spec of the corpus (tests/specs/{valid,invalid,semantic}/*.json) also goes through both
 # builds' `velum-solve --validate`: exit status, the normalized spec and the problem list must be
 # byte-identical.
@@ -97,6 +99,9 @@ for f in "$ROOT"/config/examples/*.json; do
 done
 for f in "$ROOT"/tests/stability/specs/*.json; do
     printf 'stability/%s\t%s\n' "$(basename "$f" .json)" "$f" >>"$SCENES"
+done
+for f in "$ROOT"/tests/identity/specs/*.json; do
+    printf 'identity/%s\t%s\n' "$(basename "$f" .json)" "$f" >>"$SCENES"
 done
 mkdir -p "$WORK/specs"
 for law in pmb ves eps; do
