@@ -84,7 +84,7 @@ static int all_finite(const double *a, size_t n, size_t *where)
 
 /* Starts a relaxation at M->st.t from M->st.x: at rest, at the prescribed positions and
  * temperatures, with fresh masses. */
-static void dr_begin(struct mem *M)
+void mem_dr_begin(struct mem *M)
 {
     struct dr_loop *L = &M->dr;
     const size_t n3 = 3 * M->N;
@@ -382,14 +382,9 @@ enum dr_status mem_dr_loop(struct mem *M)
     }
 }
 
-void mem_dr_begin(struct mem *M)
-{
-    dr_begin(M);
-}
-
 enum dr_status mem_dr_solve(struct mem *M)
 {
-    dr_begin(M);
+    mem_dr_begin(M);
     if (mem_ncg_applies(M)) /* solver.method "nonlinear_cg": DR, then the nonlinear CG */
         return mem_hybrid_solve(M);
     return mem_dr_loop(M);

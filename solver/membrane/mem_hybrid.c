@@ -11,8 +11,8 @@
  * free at every step) have moved by at most HY_SETTLE sqrt(sub-triangles) in each of HY_QUIET
  * windows of HY_WINDOW steps in a row (the sub-triangles that still switch lie along the
  * boundaries of the wrinkled zones, whose length in cells grows like the square root of their
- * number), and then the nonlinear CG from that state, with a tangent whose difference step
- * HY_EPS is small enough that few sub-triangles switch state inside it. A CG round that stops
+ * number), and then the nonlinear CG from that state (its tangent's difference step small
+ * enough that few sub-triangles switch state inside it, mem_ncg.c). A CG round that stops
  * gaining (the residual not down by HY_SLOW_GAIN over HY_SLOW iterations) goes back to DR, which
  * switches again when the counts have settled anew, by half as much (HY_ROUNDS switches at most,
  * then DR alone). The measurements behind every constant: docs/dev/membrane-history.md,
@@ -30,7 +30,6 @@
 #define HY_SETTLE 0.25   /* settled: the counts moved by at most this times the square root of
                             the number of sub-triangles (halved after every round that did not
                             converge) */
-#define HY_EPS 1e-11     /* the tangent's difference step, in units of the sheet's diameter */
 #define HY_SLOW 10       /* CG iterations over which ... */
 #define HY_SLOW_GAIN 0.1 /* ... the residual must fall by this factor, or DR takes over again */
 #define HY_ROUNDS 4      /* switches to the CG at most per relaxation */
@@ -76,7 +75,7 @@ static int slow(struct mem *M, void *ctx)
 enum dr_status mem_hybrid_solve(struct mem *M)
 {
     struct hybrid H;
-    const struct mem_ncg_opts o = {HY_EPS, slow, &H,
+    const struct mem_ncg_opts o = {slow, &H,
                                    "slow progress: back to dynamic relaxation until the states settle"};
     enum dr_status st;
     for (int round = 0;; round++) {

@@ -34,7 +34,8 @@
 #include "mem_lmg.h"
 #include "velum/output.h"
 
-#define NCG_EPS 1e-9        /* the difference step, in units of the sheet's diameter */
+#define NCG_EPS 1e-11       /* the difference step, in units of the sheet's diameter: small
+                               enough that few sub-triangles switch state inside it */
 #define NCG_MAX_ITER 2000   /* iterations at most per relaxation */
 #define NCG_STALL_WINDOW 40 /* a stall: the residual not halved over this many iterations */
 #define NCG_MAX_COLOURS 5   /* around a periodic index */
@@ -218,7 +219,7 @@ static inline int colour_of(const struct ncg *C, size_t k)
     return (int)(k % (size_t)C->na % 3) * C->n_colour_b + C->colour_b[k / (size_t)C->na];
 }
 
-/* Row e of node k of the stencil A an identity row (a prescribed or pinned component). */
+/* Row e of node k of the stencil A an identity row (a prescribed component). */
 static void identity_row(double *A, size_t k, int e)
 {
     for (int s = 0; s < 9; s++)
@@ -252,7 +253,7 @@ static void assemble(struct ncg *C, const double *r0)
 {
     memcpy(C->x0, C->M->st.x, 3 * C->n * sizeof *C->x0);
     memset(C->A, 0, 36 * C->n * sizeof *C->A);
-    const double eps = (C->o.eps > 0 ? C->o.eps : NCG_EPS) * C->M->g.size;
+    const double eps = NCG_EPS * C->M->g.size;
     for (int c = 0; c < 3 * C->n_colour_b; c++)
         for (int d = 0; d < 2; d++)
             difference_column(C, c, d, r0, eps);

@@ -11,13 +11,11 @@
  * follower pressure, and the sheet and its residual lie in the plane. */
 int mem_ncg_applies(const struct mem *M);
 
-/* What a caller of mem_ncg_run may change (zeroed: the defaults): eps, the tangent's difference
- * step in units of the sheet's diameter (0: the default); after, called after every iteration
+/* What a caller of mem_ncg_run may add (zeroed: nothing): after, called after every iteration
  * that did not converge (NULL: never), ends the relaxation there when it returns nonzero
  * (DR_NOT_CONVERGED, M->st.x at that iterate, its residual evaluated); why, the reason the
  * hand-over's log line then gives. */
 struct mem_ncg_opts {
-    double eps;
     int (*after)(struct mem *M, void *ctx);
     void *ctx;
     const char *why;
