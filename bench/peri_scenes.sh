@@ -11,8 +11,13 @@
 # bare (time of bare / time of the scene, so 1.15 means 15 % slower) and to LAMMPS, the median
 # peak RSS (/usr/bin/time, setup included) per node, and 2 threads against 1. Reports, never
 # fails on speed; the targets (issue 20) are printed beside the figures.
+# The machine's own two-core ceiling beside the two-thread ratio: in each repetition, right after
+# a scene's one-thread run, two one-thread runs of it at once, pinned one to each of the first two
+# CPUs (taskset); (rate_a + rate_b) / rate_alone is what two cores give on that scene when each
+# runs as it does while the other is busy (shared caches, memory, clocks, the host), the most a
+# two-thread team could reach.
 # Environment: N (400), STEPS (200), REPS (3), THREADS ("1 2"; LAMMPS: MPI ranks), SCENES (all),
-# NO_LAMMPS=1 skips LAMMPS, VELUM_BUILD (build).
+# NO_LAMMPS=1 skips LAMMPS, NO_PAIR=1 skips the ceiling runs, VELUM_BUILD (build).
 set -u
 cd "$(dirname "$0")/.."
 BUILD=${VELUM_BUILD:-build}
@@ -61,6 +66,24 @@ print(r["bonds"]["evaluations_per_second"], r["phases"]["solve"], sys.argv[2], r
 PY
 }
 
+# two one-thread runs of a scene at once, one pinned to each of CPUs 0 and 1 -> "rate_a rate_b"
+pair_run() { # scene
+    $PY bench/peri_scene_spec.py "$1" "$N" "$STEPS" >"$tmp/pspec.json"
+    rm -rf "$tmp/pa" "$tmp/pb"
+    taskset -c 0 "$SOLVE" "$tmp/pspec.json" --out "$tmp/pa" --quiet --threads 1 >/dev/null 2>&1 &
+    pa=$!
+    taskset -c 1 "$SOLVE" "$tmp/pspec.json" --out "$tmp/pb" --quiet --threads 1 >/dev/null 2>&1
+    wait "$pa" || return
+    $PY - "$tmp/pa/report.json" "$tmp/pb/report.json" <<'PY'
+import json, sys
+print(*(json.load(open(f))["bonds"]["evaluations_per_second"] for f in sys.argv[1:]))
+PY
+}
+PAIR=0
+if [ "${NO_PAIR:-0}" != 1 ] && [ "$(nproc)" -ge 2 ] && command -v taskset >/dev/null 2>&1; then
+    case " $THREADS " in *" 1 "*) PAIR=1 ;; esac
+fi
+
 # one LAMMPS run -> "rate loop_s peak_kB atoms bonds"
 lammps_run() { # np model scene s00
     np=$1
@@ -91,6 +114,10 @@ for t in $THREADS; do
         for sc in $SCENES; do
             set -- $(velum_run "$sc" "$t")
             [ $# -ge 6 ] && echo "velum $sc $t $rep $*" >>"$tmp/rows"
+            if [ "$PAIR" = 1 ] && [ "$t" = 1 ]; then
+                set -- $(pair_run "$sc")
+                [ $# -ge 2 ] && echo "pair $sc $t $rep $*" >>"$tmp/rows"
+            fi
             tw=$(twin "$sc")
             if [ -n "$LMP" ] && [ -n "$tw" ]; then
                 set -- $(lammps_run "$t" $tw)
@@ -106,9 +133,11 @@ rows = [l.split() for l in open(sys.argv[1])]
 scenes = sys.argv[2].split()
 feat = dict(l.split("\t", 1) for l in subprocess.run(
     [sys.executable, "bench/peri_scene_spec.py"], capture_output=True, text=True).stdout.splitlines())
-rate, peak, nodes, kern = {}, {}, {}, {}
+rate, peak, nodes, kern, pair = {}, {}, {}, {}, {}
 for r in rows:
     code, sc, t, rep = r[0], r[1], int(r[2]), int(r[3])
+    if code == "pair":
+        pair[(sc, rep)] = float(r[4]) + float(r[5]); continue
     rate[(code, sc, t, rep)] = float(r[4])
     peak[(code, sc, t, rep)] = float(r[6])
     if code == "velum":
@@ -144,11 +173,18 @@ for t in threads:
 if len(threads) > 1:
     t1, t2 = threads[0], threads[-1]
     print()
-    print("%d threads / %d thread (ratio of the medians; target >= 1.85 at 160k nodes)" % (t2, t1))
+    print("%d threads / %d thread (ratio of the medians; target >= 1.85 at 160k nodes); ceiling: two"
+          " one-thread runs at once, one per CPU,\n(rate_a + rate_b) / the one-thread rate of the same"
+          " repetition, median; share: the ratio / the ceiling" % (t2, t1))
     for sc in scenes:
         a, b = med("velum", sc, t1), med("velum", sc, t2)
-        if a and b:
-            print("  %-12s %.2f" % (sc, b / a))
+        if not (a and b):
+            continue
+        q = [pair[(sc, k)] / rate[("velum", sc, t1, k)] for k in reps("velum", sc, t1)
+             if (sc, k) in pair]
+        cl = st.median(q) if q else None
+        print("  %-12s %.2f%s" % (sc, b / a, "   ceiling %.2f   share %.3f" % (cl, b / a / cl)
+                                 if cl else ""))
 print()
 print("targets (issue 20): elastic features (%s) <= 1.15 x bare; pressure, press_held <= 1.3;"
       " x LAMMPS >= 20;"
