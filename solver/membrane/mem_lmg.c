@@ -372,6 +372,18 @@ int mem_lmg_build(struct mem_lmg *G, int na, int nb, int per, const double *A)
     return coarse_factor(G);
 }
 
+int mem_lmg_refresh_fine(struct mem_lmg *G, const double *A)
+{
+    struct lmg_level *L = &G->lv[0];
+    memcpy(L->A, A, 36 * L->n * sizeof *A);
+    if (G->n_levels == 1)
+        return coarse_factor(G);
+    int rc = factor_lines(L, 0, L->la);
+    if (rc == VL_OK && L->lb != NULL)
+        rc = factor_lines(L, 1, L->lb);
+    return rc;
+}
+
 static void residual_all(struct lmg_level *L)
 {
     for (int b = 0; b < L->nb; b++)

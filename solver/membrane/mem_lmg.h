@@ -43,6 +43,9 @@ struct mem_lmg {
  * block-tridiagonal factorisation or the coarse LU meets a zero pivot; G is to be freed in
  * every case. */
 int mem_lmg_build(struct mem_lmg *G, int na, int nb, int per, const double *A);
+/* The fine level of a built G taken from the stencil A (its line factorisations, or the dense
+ * LU of a one-level G), the coarse levels left as they are. Returns as mem_lmg_build. */
+int mem_lmg_refresh_fine(struct mem_lmg *G, const double *A);
 /* z = one V-cycle applied to r (2 n unknowns each, the fine level's). */
 void mem_lmg_apply(struct mem_lmg *G, const double *r, double *z);
 /* y = A x for a stencil A laid out as above on an na x nb grid (b periodic where per). */

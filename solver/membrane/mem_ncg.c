@@ -9,12 +9,12 @@
  * grid's first index (the annulus' radius; on a rectangle along both indices) and Galerkin
  * coarse levels (mem_lmg.c) preconditions the tangent in a bounded number of iterations.
  *
- * The tangent K = -dr/dx of the in-plane components is assembled once per relaxation at its
- * start by one-sided differences of the residual: the nodes coloured (index modulo 3 along
- * each axis, a cyclic colouring around a periodic one) so that no two of a colour lie in one
- * node's 3 x 3 neighbourhood, one force evaluation per colour and component; then symmetrised
- * (K is the Hessian of an energy; the differences are not exactly symmetric), prescribed
- * components as identity rows. Each iteration takes the model's step along the search
+ * The tangent K = -dr/dx of the in-plane components is assembled at a round's start cell by
+ * cell, each cell's block by one-sided differences of its own forces (mem_ncg_local.c), and
+ * kept up to date as the iteration goes: after every iteration whose taut, wrinkled or slack
+ * counts moved, the blocks of the cells whose sub-triangles switched state are taken again
+ * (update_tangent; the rest of K is smooth in x), prescribed components as identity rows. Each
+ * iteration takes the model's step along the search
  * direction p, a0 = (p . r) / (p . K p), corrects it by the secant of the true residual there
  * (a = a0 (p . r) / (p . r - p . r(x + a0 p))), refines it by regula falsi while p . r there is
  * above NCG_LINE_TOL of the start's (refine), and takes the Polak-Ribiere direction from the
@@ -32,13 +32,13 @@
 #include <string.h>
 
 #include "mem_lmg.h"
+#include "mem_ncg_local.h"
 #include "velum/output.h"
 
 #define NCG_EPS 1e-11       /* the difference step, in units of the sheet's diameter: small
                                enough that few sub-triangles switch state inside it */
 #define NCG_MAX_ITER 2000   /* iterations at most per relaxation */
 #define NCG_STALL_WINDOW 40 /* a stall: the residual not halved over this many iterations */
-#define NCG_MAX_COLOURS 5   /* around a periodic index */
 #define NCG_MAX_ROUNDS 8    /* tangents at most per relaxation */
 #define NCG_ROUND_GAIN 0.1  /* a round that stalls gets a new tangent if it gained this */
 #define NCG_LINE_TOL 0.1    /* the line search ends at p . r below this of its start's */
@@ -47,6 +47,9 @@
 #define NCG_STR(x) NCG_STR_(x)
 #define NCG_GAUGE_SHIFT 1e-4 /* a free sheet's preconditioner shift, of K's mean diagonal */
 #define NCG_CHORD_BAND 0.5  /* a secant step within [a0 / 2, 2 a0] takes the chord's residual */
+#define NCG_REBUILD 0.5     /* the whole hierarchy built again once this times the square root of
+                               the sub-triangles of cells were taken again since its last build;
+                               before, its finest level only */
 
 /* The structured grid's index map: node (a, b) of the multigrid's ordering (b na + a) is grid
  * node id[b na + a]. */
@@ -56,7 +59,6 @@ struct ncg {
     size_t n;
     int32_t *id;
     uint8_t *held; /* 2 n: a prescribed in-plane component */
-    int *colour_b, n_colour_b; /* along a the colour is a % 3 */
     double *A;                     /* 36 n: the tangent's stencil */
     double *r, *z, *p, *q, *t, *x0; /* 2 n each (x0: 3 N) */
     struct mem_lmg G;
@@ -66,6 +68,9 @@ struct ncg {
     int chord; /* M->st.x is an iterate whose residual (C->r) is the chord's, not evaluated */
     int chord_before; /* the iteration before took the chord's residual */
     const char *why; /* why the relaxation goes to DR (the log line of mem_ncg_run) */
+    struct ncg_local L; /* the tangent's cell blocks and their states */
+    long tan_counts[3]; /* the state counts where the tangent was last brought up to date */
+    long retaken;       /* cells taken again since the hierarchy was last built */
 };
 
 int mem_ncg_applies(const struct mem *M)
@@ -82,43 +87,18 @@ int mem_ncg_applies(const struct mem *M)
     return 1;
 }
 
-/* A cyclic colouring of n indices in which indices at most two apart differ. */
-static int colour_cycle(int n, int *c)
-{
-    int used = 0;
-    for (int b = 0; b < n; b++)
-        c[b] = -1;
-    for (int b = 0; b < n; b++) {
-        int taken = 0;
-        for (int d = -2; d <= 2; d++) {
-            int o = c[((b + d) % n + n) % n];
-            if (d != 0 && o >= 0)
-                taken |= 1 << o;
-        }
-        int k = 0;
-        while (taken >> k & 1)
-            k++;
-        if (k >= NCG_MAX_COLOURS)
-            return -1;
-        c[b] = k;
-        if (k + 1 > used)
-            used = k + 1;
-    }
-    return used;
-}
-
 static void ncg_free(struct ncg *C)
 {
     free(C->id);
     free(C->held);
-    free(C->colour_b);
     free(C->A);
     free(C->r);
     free(C->x0);
     mem_lmg_free(&C->G);
+    ncg_local_free(&C->L);
 }
 
-/* The index map, the prescribed components, the colouring and the work arrays. */
+/* The index map, the prescribed components and the work arrays. */
 static int ncg_init(struct ncg *C, struct mem *M)
 {
     const struct vl_geometry *g = &M->s->geom;
@@ -135,11 +115,10 @@ static int ncg_init(struct ncg *C, struct mem *M)
     C->why = "set-up failed: out of memory for its arrays";
     C->id = vl_malloc_array(C->n, sizeof *C->id);
     C->held = vl_calloc(2 * C->n, 1);
-    C->colour_b = vl_malloc_array((size_t)C->nb, sizeof *C->colour_b);
     C->A = vl_malloc_array(36 * C->n, sizeof *C->A);
     C->r = vl_malloc_array(10 * C->n, sizeof *C->r);
     C->x0 = vl_malloc_array(3 * C->n, sizeof *C->x0);
-    if (C->id == NULL || C->held == NULL || C->colour_b == NULL || C->A == NULL || C->r == NULL || C->x0 == NULL)
+    if (C->id == NULL || C->held == NULL || C->A == NULL || C->r == NULL || C->x0 == NULL)
         return VL_ENOMEM;
     C->z = C->r + 2 * C->n;
     C->p = C->r + 4 * C->n;
@@ -157,28 +136,8 @@ static int ncg_init(struct ncg *C, struct mem *M)
             }
         }
     }
-    if (C->per) {
-        C->n_colour_b = colour_cycle(C->nb, C->colour_b);
-    } else {
-        for (int b = 0; b < C->nb; b++)
-            C->colour_b[b] = b % 3;
-        C->n_colour_b = 3;
-    }
-    C->why = C->n_colour_b > 0 ? NULL : "set-up failed: no colouring of the periodic index";
-    return C->n_colour_b > 0 ? VL_OK : VL_EINTERNAL;
-}
-
-/* Node index of (a + da, b + db), or -1 outside the grid. */
-static inline long ncg_nbr(const struct ncg *C, size_t k, int s)
-{
-    int a = (int)(k % (size_t)C->na) + s % 3 - 1, b = (int)(k / (size_t)C->na) + s / 3 - 1;
-    if (a < 0 || a >= C->na)
-        return -1;
-    if (C->per)
-        b = (b + C->nb) % C->nb;
-    else if (b < 0 || b >= C->nb)
-        return -1;
-    return (long)b * C->na + a;
+    C->why = NULL;
+    return VL_OK;
 }
 
 /* The in-plane components of M->st.r into r (the multigrid's order). */
@@ -214,11 +173,6 @@ static void move(struct ncg *C, const double *base, double alpha, const double *
     }
 }
 
-static inline int colour_of(const struct ncg *C, size_t k)
-{
-    return (int)(k % (size_t)C->na % 3) * C->n_colour_b + C->colour_b[k / (size_t)C->na];
-}
-
 /* Row e of node k of the stencil A an identity row (a prescribed component). */
 static void identity_row(double *A, size_t k, int e)
 {
@@ -227,54 +181,22 @@ static void identity_row(double *A, size_t k, int e)
     A[36 * k + 16 + 3 * (size_t)e] = 1;
 }
 
-/* The column of component d of the nodes of colour c: K[k][s][e][d] = -(r - r0) / eps. */
-static void difference_column(struct ncg *C, int c, int d, const double *r0, double eps)
+/* K's stencil at M->st.x, cell by cell (mem_ncg_local.c), prescribed components as identity
+ * rows. Its CPU time counts with the preconditioner's. VL_OK or VL_ENOMEM. */
+static int take_tangent(struct ncg *C)
 {
-    double *x = C->M->st.x;
-    memcpy(x, C->x0, 3 * C->n * sizeof *x);
-    for (size_t k = 0; k < C->n; k++)
-        if (colour_of(C, k) == c && !C->held[2 * k + (size_t)d])
-            x[3 * (size_t)C->id[k] + (size_t)d] += eps;
-    evaluate(C, C->t);
-    for (size_t k = 0; k < C->n; k++) {
-        for (int s = 0; s < 9; s++) {
-            long j = ncg_nbr(C, k, s);
-            if (j < 0 || colour_of(C, (size_t)j) != c || C->held[2 * (size_t)j + (size_t)d])
-                continue;
-            for (int e = 0; e < 2; e++)
-                C->A[36 * k + 4 * (size_t)s + 2 * (size_t)e + (size_t)d] = -(C->t[2 * k + (size_t)e] - r0[2 * k + (size_t)e]) / eps;
-        }
-    }
-}
-
-/* K's stencil at M->st.x (whose residual r0 holds), symmetrised, prescribed components as
- * identity rows; M->st.x is restored, M->st.r left at a shifted state. */
-static void assemble(struct ncg *C, const double *r0)
-{
-    memcpy(C->x0, C->M->st.x, 3 * C->n * sizeof *C->x0);
-    memset(C->A, 0, 36 * C->n * sizeof *C->A);
-    const double eps = NCG_EPS * C->M->g.size;
-    for (int c = 0; c < 3 * C->n_colour_b; c++)
-        for (int d = 0; d < 2; d++)
-            difference_column(C, c, d, r0, eps);
-    memcpy(C->M->st.x, C->x0, 3 * C->n * sizeof *C->x0);
-    for (size_t k = 0; k < C->n; k++) { /* the pairs (k, s) and (j, 8 - s) once each */
-        for (int s = 0; s <= 4; s++) {
-            long j = ncg_nbr(C, k, s);
-            if (j < 0)
-                continue;
-            double *B = C->A + 36 * k + 4 * (size_t)s, *T = C->A + 36 * (size_t)j + 4 * (size_t)(8 - s);
-            double m01 = 0.5 * (B[1] + T[2]), m10 = 0.5 * (B[2] + T[1]);
-            double m00 = 0.5 * (B[0] + T[0]), m11 = 0.5 * (B[3] + T[3]);
-            B[0] = T[0] = m00;
-            B[3] = T[3] = m11;
-            B[1] = T[2] = m01;
-            B[2] = T[1] = m10;
-        }
+    struct mem *M = C->M;
+    double t0 = vl_cpu_seconds();
+    int rc = ncg_local_assemble(&C->L, M, M->st.x, C->id, C->na, C->nb, C->per, C->held,
+                                NCG_EPS * M->g.size, C->A);
+    for (size_t k = 0; rc == VL_OK && k < C->n; k++)
         for (int e = 0; e < 2; e++)
             if (C->held[2 * k + (size_t)e])
                 identity_row(C->A, k, e);
-    }
+    memcpy(C->tan_counts, M->st.stats.states, sizeof C->tan_counts);
+    C->retaken = 0;
+    M->nc.prec_cpu += vl_cpu_seconds() - t0;
+    return rc;
 }
 
 /* y = K x over the stencil. */
@@ -283,14 +205,15 @@ static void matvec(const struct ncg *C, const double *x, double *y)
     mem_lmg_stencil_matvec(C->na, C->nb, C->per, C->A, x, y);
 }
 
-/* The preconditioner's hierarchy from K, on a sheet without in-plane supports K + s I with s
- * NCG_GAUGE_SHIFT of K's mean diagonal (a copy: K itself stays the tangent for the step
- * lengths). Such a sheet's tangent is singular along the in-plane translations (the loads
- * balance, so the residuals sum to zero); the shift makes the coarsest level's LU regular, and
- * precondition takes the mean translation out of each cycle's result. (Holding one node
- * instead, as before, leaves that node's residual equal to minus the sum of all the others',
- * which the iteration does not see: it held the tail of the iteration at the finer grids.) */
-static int build_preconditioner(struct ncg *C)
+/* The preconditioner's hierarchy from K (fine: its finest level only, the coarse ones kept),
+ * on a sheet without in-plane supports K + s I with s NCG_GAUGE_SHIFT of K's mean diagonal (a
+ * copy: K itself stays the tangent for the step lengths). Such a sheet's tangent is singular
+ * along the in-plane translations (the loads balance, so the residuals sum to zero); the shift
+ * makes the coarsest level's LU regular, and precondition takes the mean translation out of
+ * each cycle's result. (Holding one node instead, as before, leaves that node's residual equal
+ * to minus the sum of all the others', which the iteration does not see: it held the tail of
+ * the iteration at the finer grids.) */
+static int build_preconditioner(struct ncg *C, int fine)
 {
     double *P = vl_malloc_array(36 * C->n, sizeof *P);
     if (P == NULL)
@@ -306,10 +229,47 @@ static int build_preconditioner(struct ncg *C)
             P[36 * k + 19] += d;
         }
     }
-    mem_lmg_free(&C->G); /* the last round's */
-    int rc = mem_lmg_build(&C->G, C->na, C->nb, C->per, P);
+    int rc;
+    if (fine) {
+        rc = mem_lmg_refresh_fine(&C->G, P);
+    } else {
+        mem_lmg_free(&C->G); /* the last round's */
+        rc = mem_lmg_build(&C->G, C->na, C->nb, C->per, P);
+    }
     free(P);
     return rc;
+}
+
+/* The tangent brought up to date at M->st.x where the last evaluation's state counts moved since
+ * the last time: the blocks of the cells whose sub-triangles switched state taken again, and the
+ * preconditioner's finest level from the new K, the whole hierarchy once NCG_REBUILD sqrt(Q)
+ * cells were taken again since it was built (a coarse level that misses a few switched cells
+ * only slows the cycle a little; refreshing every level on every change cost more than it
+ * gained: docs/dev/membrane-history.md, eighth round). Its CPU time counts with the
+ * preconditioner's. Returns 1 when K changed, 0 when not, -1 when the hierarchy failed. */
+static int update_tangent(struct ncg *C)
+{
+    struct mem *M = C->M;
+    if (memcmp(M->st.stats.states, C->tan_counts, sizeof C->tan_counts) == 0)
+        return 0;
+    double t0 = vl_cpu_seconds();
+    memcpy(C->tan_counts, M->st.stats.states, sizeof C->tan_counts);
+    long n = ncg_local_update(&C->L, M, M->st.x, C->na, C->nb, C->per, C->held, NCG_EPS * M->g.size, C->A);
+    int rc = VL_OK;
+    if (n > 0) {
+        C->retaken += n;
+        const int fine = (double)C->retaken < NCG_REBUILD * sqrt((double)M->Q);
+        if (!fine)
+            C->retaken = 0;
+        rc = build_preconditioner(C, fine);
+    }
+    M->nc.prec_cpu += vl_cpu_seconds() - t0;
+    if (rc != VL_OK) {
+        C->why = rc == VL_ENOMEM ? "set-up failed: out of memory for the multigrid hierarchy"
+                                 : "set-up failed: a zero pivot in the multigrid hierarchy's factorisations";
+        return -1;
+    }
+    return n > 0;
 }
 
 static double dot(const double *a, const double *b, size_t n)
@@ -474,6 +434,8 @@ static int step(struct ncg *C, double *rz)
     M->nc.iterations++;
     if (rc == 1)
         return 1;
+    if (update_tangent(C) < 0)
+        return -1;
     precondition(C, C->t, C->q);
     double beta = (dot(C->q, C->t, n2) - dot(C->q, C->r, n2)) / *rz;
     /* the first chord step after evaluated ones: the state map has settled, and the directions
@@ -539,12 +501,14 @@ static enum dr_status iterate(struct ncg *C, const double *xs, double res_start)
 static enum dr_status round_(struct ncg *C, const double *xs, double res_start)
 {
     struct mem *M = C->M;
-    assemble(C, C->r);
+    if (take_tangent(C) != VL_OK) {
+        C->why = "set-up failed: out of memory for its arrays";
+        return DR_FAILED;
+    }
     double t0 = vl_cpu_seconds();
-    int rc = build_preconditioner(C);
+    int rc = build_preconditioner(C, 0);
     M->nc.prec_cpu += vl_cpu_seconds() - t0;
     M->nc.assemblies++;
-    evaluate(C, C->r); /* back at the round's start */
     if (rc == VL_OK)
         return iterate(C, xs, res_start);
     C->why = rc == VL_ENOMEM     ? "set-up failed: out of memory for the multigrid hierarchy"
