@@ -47,9 +47,9 @@
 #define NCG_STR(x) NCG_STR_(x)
 #define NCG_GAUGE_SHIFT 1e-4 /* a free sheet's preconditioner shift, of K's mean diagonal */
 #define NCG_CHORD_BAND 0.5  /* a secant step within [a0 / 2, 2 a0] takes the chord's residual */
-#define NCG_REBUILD 0.5     /* the whole hierarchy built again once this times the square root of
-                               the sub-triangles of cells were taken again since its last build;
-                               before, its finest level only */
+#define NCG_REBUILD 0.5     /* the whole hierarchy built again once more cells than this times
+                               the square root of the number of sub-triangles were taken again
+                               since its last build; until then its finest level only */
 
 /* The structured grid's index map: node (a, b) of the multigrid's ordering (b na + a) is grid
  * node id[b na + a]. */
