@@ -7,7 +7,11 @@
  *     grow with the grid, for a strong anisotropy along a (eps = 1e-3: the wrinkled annulus'
  *     case, soft across the lines the smoother solves), on a periodic b (an annulus) and on a
  *     bounded one (a rectangle, lines both ways); a wrong Galerkin operator, transfer or line
- *     solve makes the count grow with the grid or the iteration fail. */
+ *     solve makes the count grow with the grid or the iteration fail;
+ *   - mem_lmg_refresh_fine: the fine level taken from a new stencil is the fine level a build
+ *     from that stencil makes (the same stencil and line factors, bit for bit), the coarse
+ *     levels stay the old build's, and a one-level hierarchy is the exact solve of the new
+ *     stencil. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -136,9 +140,74 @@ TEST(iterations_bounded_on_anisotropic_grids)
     }
 }
 
+/* Whether levels l of F and G hold the same stencil and line factors, bit for bit. */
+static int same_level(const struct mem_lmg *F, const struct mem_lmg *G, int l)
+{
+    const struct lmg_level *a = &F->lv[l], *b = &G->lv[l];
+    if (a->n != b->n || (a->lb == NULL) != (b->lb == NULL))
+        return 0;
+    return memcmp(a->A, b->A, 36 * a->n * sizeof *a->A) == 0 &&
+           memcmp(a->la, b->la, 4 * a->n * sizeof *a->la) == 0 &&
+           (a->lb == NULL || memcmp(a->lb, b->lb, 4 * a->n * sizeof *a->lb) == 0);
+}
+
+TEST(refresh_fine_takes_the_new_fine_level_only)
+{
+    for (int per = 1; per >= 0; per--) {
+        const int na = 33, nb = per ? 128 : 33;
+        double *A1 = model(na, nb, per, 1.0), *A2 = model(na, nb, per, 1e-3);
+        struct mem_lmg F, G, H; /* built on A1 then refreshed with A2; built on A2; on A1 */
+        memset(&F, 0, sizeof F);
+        memset(&G, 0, sizeof G);
+        memset(&H, 0, sizeof H);
+        EXPECT(A1 != NULL && A2 != NULL);
+        if (A1 != NULL && A2 != NULL) {
+            EXPECT(mem_lmg_build(&F, na, nb, per, A1) == VL_OK);
+            EXPECT(mem_lmg_refresh_fine(&F, A2) == VL_OK);
+            EXPECT(mem_lmg_build(&G, na, nb, per, A2) == VL_OK);
+            EXPECT(mem_lmg_build(&H, na, nb, per, A1) == VL_OK);
+            EXPECT(F.n_levels >= 2 && F.n_levels == G.n_levels);
+            EXPECT(same_level(&F, &G, 0));  /* the fine level: A2's */
+            EXPECT(!same_level(&F, &H, 0));
+            EXPECT(same_level(&F, &H, 1));  /* the coarse ones: still A1's */
+            EXPECT(!same_level(&F, &G, 1));
+            /* a stale coarse hierarchy still preconditions A2 as a multigrid should (measured:
+             * 3 and 4 iterations, periodic and bounded, against 3 and 3 with G; the bound is
+             * iterations_bounded_on_anisotropic_grids' one) */
+            int itf = pcg_iterations(&F, 2 * (size_t)na * (size_t)nb, 1e-8);
+            EXPECT(itf > 0 && itf <= 12);
+        }
+        mem_lmg_free(&F);
+        mem_lmg_free(&G);
+        mem_lmg_free(&H);
+        free(A1);
+        free(A2);
+    }
+}
+
+TEST(refresh_fine_of_one_level_is_exact)
+{
+    struct mem_lmg G;
+    double *A1 = model(5, 8, 1, 0.1), *A2 = model(5, 8, 1, 1e-3);
+    EXPECT(A1 != NULL && A2 != NULL && mem_lmg_build(&G, 5, 8, 1, A1) == VL_OK);
+    EXPECT(G.n_levels == 1 && mem_lmg_refresh_fine(&G, A2) == VL_OK);
+    double r[80], z[80], y[80];
+    for (int i = 0; i < 80; i++)
+        r[i] = (i % 10 < 2) ? 0 : cos(1.3 * i);
+    mem_lmg_apply(&G, r, z);
+    mem_lmg_stencil_matvec(5, 8, 1, A2, z, y);
+    for (int i = 0; i < 80; i++)
+        EXPECT_NEAR(y[i], r[i], 1e-9);
+    mem_lmg_free(&G);
+    free(A1);
+    free(A2);
+}
+
 int main(void)
 {
     RUN(coarsest_level_is_exact);
     RUN(iterations_bounded_on_anisotropic_grids);
+    RUN(refresh_fine_takes_the_new_fine_level_only);
+    RUN(refresh_fine_of_one_level_is_exact);
     UNIT_END();
 }
