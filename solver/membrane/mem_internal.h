@@ -156,10 +156,11 @@ struct mem_krylov {
 };
 
 /* What the nonlinear preconditioned CG relaxations of a level did (mem_ncg.c), summed over its
- * relaxations: iterations, force evaluations (tangent assemblies included), assemblies, V-cycles,
- * relaxations it finished and those it left to dynamic relaxation, the switches from dynamic
- * relaxation to it (mem_hybrid.c), and the CPU seconds of its force evaluations and of its
- * preconditioner (assembly factorisations and V-cycles). */
+ * relaxations: iterations, force evaluations (the tangent's cell-wise differences are none),
+ * assemblies, V-cycles, relaxations it finished and those it left to dynamic relaxation, the
+ * switches from dynamic relaxation to it (mem_hybrid.c), and the CPU seconds of its force
+ * evaluations and of its preconditioner (the tangent's set-up and updates, factorisations and
+ * V-cycles). */
 struct mem_ncg_stats {
     long iterations, evaluations, assemblies, cycles, finished, handed_over, switches;
     double eval_cpu, prec_cpu;
