@@ -376,8 +376,13 @@ int mem_lmg_refresh_fine(struct mem_lmg *G, const double *A)
 {
     struct lmg_level *L = &G->lv[0];
     memcpy(L->A, A, 36 * L->n * sizeof *A);
-    if (G->n_levels == 1)
+    if (G->n_levels == 1) { /* the dense LU of the new stencil in place of the old */
+        free(G->lu);
+        free(G->piv);
+        G->lu = NULL;
+        G->piv = NULL;
         return coarse_factor(G);
+    }
     int rc = factor_lines(L, 0, L->la);
     if (rc == VL_OK && L->lb != NULL)
         rc = factor_lines(L, 1, L->lb);
