@@ -22,6 +22,7 @@
 
 #include "bond_law.h"
 #include "bondlaw_fast.h" /* VL_BOND_LAWS_FAST */
+#include "fused.h"
 #include "pressure.h"
 #include "velum/peri.h"
 
@@ -795,6 +796,25 @@ static void fill_coef(const struct vl_peri_plan *p, double dt, int law, struct c
  * structure-of-arrays copy of the positions that the blocks read is made first. energy: 0 the
  * forces (returns the dissipation), 1 the stored energy (returns it), 2 the forces and, to *e,
  * the stored energy after them (the value energy = 1 then returns, bitwise), in the same pass. */
+/* The chunk function of a law's kernel for the plan's instruction set (energy as run_chunks). */
+static chunk_fn chunk_select(const struct vl_peri_plan *p, const struct vl_peri_state *st,
+                             int energy, int frac, int law, int therm)
+{
+    const int isa = p->fast != NULL ? p->fast->isa : 0;
+    /* a law's kernels with press make the follower pressure's F e1 x F e2 where the state asks */
+    const int press = st->press_n != NULL && LAW_PROP(press) && !therm && energy != 1;
+    const int pe = energy == 2;
+#ifdef VL_PERI_X86
+    if (isa == 2)
+        return press ? ptable_avx512[law][pe][frac] : table_avx512[energy][therm][law][frac];
+    if (isa == 1)
+        return press ? ptable_avx2[law][pe][frac] : table_avx2[energy][therm][law][frac];
+#else
+    (void)isa;
+#endif
+    return press ? ptable_base[law][pe][frac] : table_base[energy][therm][law][frac];
+}
+
 static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
                          int energy, int frac, int law, int therm, double *e)
 {
@@ -802,21 +822,7 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
     fill_coef(p, dt, law, &cf);
     const size_t n = p->n;
     const size_t nch = (n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK;
-    const int isa = p->fast != NULL ? p->fast->isa : 0;
-    chunk_fn fn;
-    /* a law's kernels with press make the follower pressure's F e1 x F e2 where the state asks */
-    const int press = st->press_n != NULL && LAW_PROP(press) && !therm && energy != 1;
-    const int pe = energy == 2;
-#ifdef VL_PERI_X86
-    if (isa == 2)
-        fn = press ? ptable_avx512[law][pe][frac] : table_avx512[energy][therm][law][frac];
-    else if (isa == 1)
-        fn = press ? ptable_avx2[law][pe][frac] : table_avx2[energy][therm][law][frac];
-    else
-        fn = press ? ptable_base[law][pe][frac] : table_base[energy][therm][law][frac];
-#else
-    fn = press ? ptable_base[law][pe][frac] : table_base[energy][therm][law][frac];
-#endif
+    const chunk_fn fn = chunk_select(p, st, energy, frac, law, therm);
     double *part = st->work + 3 * n; /* chunk results, then (energy 2) the chunks' energies */
     /* the copy: unless vl_peri_step's drift has just written it (force kernels only); a law
      * with prev_positions reads it in the node loop too (it becomes the previous positions) */
@@ -925,6 +931,141 @@ int vl_peri_kernel_pressure(const struct vl_peri_plan *p)
             return 1;
     }
     return 0;
+}
+
+/* ---------------------------------------------------------------- the fused pass (fused.h) */
+
+struct vl_peri_fused {
+    vl_peri_kernel kernel; /* the plan's kernel it was made for */
+    int law, frac, therm;
+    size_t nch;
+    size_t *dep;      /* 2 x nch: the first and last chunk whose positions chunk c's kernel reads */
+    unsigned *ready;  /* nch: the pass (epoch) whose drift of the chunk is done */
+    unsigned epoch;
+};
+
+int vl_peri_fused_new(const struct vl_peri_plan *p, struct vl_peri_fused **out)
+{
+    *out = NULL;
+    int law = -1, frac = 0, therm = 0;
+    for (int t = 0; t < 2; t++)
+        for (int l = 0; l < N_LAWS; l++)
+            for (int f = 0; f < 2; f++)
+                if (p->kernel == kernels[t][l][f].fn) {
+                    law = l;
+                    frac = f;
+                    therm = t;
+                }
+    if (law < 0 || p->fast == NULL || LAW_PROP(prev_positions))
+        return VL_OK;
+    struct vl_peri_fused *fz = calloc(1, sizeof *fz);
+    const size_t n = p->n, nch = (n + VL_PERI_CHUNK - 1) / VL_PERI_CHUNK;
+    if (fz == NULL)
+        return VL_ENOMEM;
+    fz->dep = malloc(2 * nch * sizeof *fz->dep);
+    fz->ready = calloc(nch, sizeof *fz->ready);
+    if (fz->dep == NULL || fz->ready == NULL) {
+        vl_peri_fused_free(fz);
+        return VL_ENOMEM;
+    }
+    fz->kernel = p->kernel;
+    fz->law = law;
+    fz->frac = frac;
+    fz->therm = therm;
+    fz->nch = nch;
+    /* the bonds' reach in node numbers, and a block's worth more (a block's lanes may reach the
+     * neighbours of its nodes past the chunk's end) */
+    size_t reach = 0;
+    for (size_t i = 0; i < n; i++)
+        for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
+            const size_t j = (size_t)p->nbr[k];
+            const size_t d = j > i ? j - i : i - j;
+            reach = d > reach ? d : reach;
+        }
+    reach += 2 * VB;
+    for (size_t c = 0; c < nch; c++) {
+        const size_t lo = c * VL_PERI_CHUNK;
+        const size_t hi = lo + VL_PERI_CHUNK < n ? lo + VL_PERI_CHUNK : n;
+        fz->dep[2 * c] = (lo > reach ? lo - reach : 0) / VL_PERI_CHUNK;
+        fz->dep[2 * c + 1] = (hi - 1 + reach < n ? hi - 1 + reach : n - 1) / VL_PERI_CHUNK;
+    }
+    *out = fz;
+    return VL_OK;
+}
+
+int vl_peri_fused_fits(const struct vl_peri_plan *p, const struct vl_peri_fused *fz)
+{
+    return fz != NULL && p->kernel == fz->kernel && p->fast != NULL;
+}
+
+void vl_peri_fused_free(struct vl_peri_fused *fz)
+{
+    if (fz == NULL)
+        return;
+    free(fz->dep);
+    free(fz->ready);
+    free(fz);
+}
+
+/* The kernel's order within run [b, e): the chunks whose reach is inside the run first, those
+ * that read the previous run's last drifts (done last by its thread) at the end. */
+static size_t run_rotation(const struct vl_peri_fused *fz, size_t b, size_t e)
+{
+    size_t r = 0;
+    while (b + r < e && fz->dep[2 * (b + r)] < b)
+        r++;
+    return r < e - b ? r : 0;
+}
+
+double vl_peri_fused_pass(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                          double *energy, vl_peri_chunk_pre pre, void *ctx,
+                          struct vl_peri_fused *fz)
+{
+    const int law = fz->law;
+    struct coef cf;
+    fill_coef(p, dt, law, &cf);
+    const size_t n = p->n, nch = fz->nch;
+    const chunk_fn fn = chunk_select(p, st, energy != NULL ? 2 : 0, fz->frac, law, fz->therm);
+    double *part = st->work + 3 * n;
+    const unsigned ep = ++fz->epoch;
+    struct vl_peri_claims cd, ck; /* the drifts', then the kernels' (the same runs) */
+    vl_peri_claims_init(p, &cd);
+    vl_peri_claims_init(p, &ck);
+    size_t beg[VL_PERI_CLAIM_RUNS], rot[VL_PERI_CLAIM_RUNS];
+    for (size_t r = 0; r < ck.nr; r++) {
+        beg[r] = ck.run[r].next;
+        rot[r] = run_rotation(fz, beg[r], ck.run[r].end);
+    }
+#pragma omp parallel num_threads(p->threads)
+    {
+        for (size_t k = 0, c; (c = vl_peri_claim(&cd, &k)) != VL_PERI_NO_CHUNK;) {
+            pre(ctx, c);
+            __atomic_store_n(&fz->ready[c], ep, __ATOMIC_RELEASE);
+        }
+        for (size_t k = 0, q; (q = vl_peri_claim(&ck, &k)) != VL_PERI_NO_CHUNK;) {
+            size_t r = ck.nr - 1;
+            while (r > 0 && beg[r] > q)
+                r--;
+            const size_t len = ck.run[r].end - beg[r];
+            const size_t c = beg[r] + (q - beg[r] + rot[r]) % len;
+            for (size_t d = fz->dep[2 * c]; d <= fz->dep[2 * c + 1]; d++)
+                while (__atomic_load_n(&fz->ready[d], __ATOMIC_ACQUIRE) != ep)
+                    ; /* its thread is drifting it (a claimed drift never waits) */
+            const size_t lo = c * VL_PERI_CHUNK;
+            const size_t hi = lo + VL_PERI_CHUNK < n ? lo + VL_PERI_CHUNK : n;
+            part[c] = fn(p, st, &cf, lo, hi, &part[nch + c]);
+        }
+    }
+    double sum = 0.0;
+    for (size_t c = 0; c < nch; c++)
+        sum += part[c];
+    if (energy != NULL) {
+        double es = 0.0;
+        for (size_t c = 0; c < nch; c++)
+            es += part[nch + c];
+        *energy = es;
+    }
+    return sum;
 }
 
 /* The law with kernels of its own that registry entry l is (its name is its file's), or -1. */

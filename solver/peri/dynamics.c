@@ -10,6 +10,7 @@
  * are zero: edges are fixed, displaced or move at a constant velocity). */
 
 #include "bond_law.h"
+#include "fused.h"
 #include "peri_record.h"
 #include "lattice_region.h"
 #include "pressure.h"
@@ -78,6 +79,12 @@ struct vl_peri_state_ext {
      * press_n and v is still the step's dt v there, so no pass of its own) or by the sync */
     double w_step;
     int w_state;
+    /* the drift and the kernel in one region (fused.h), where nothing runs between them that
+     * reads the nodes' forces or the drift's sums before the kernel: no bending, no impactor,
+     * and the step's start work summed by the drift (wlanes) or on the sparse set alone; its
+     * drift's chunk sums in dpart (2 x chunks), the kernel's being in st->work */
+    struct vl_peri_fused *fz;
+    double *dpart;
 };
 /* Chunks of VL_PERI_CHUNK nodes and their sums (st->work after the 3 n position copy): sums
  * over nodes are made per fixed chunk and added in chunk order, so they do not depend on the
@@ -411,8 +418,11 @@ static int pressure_sets(const struct vl_peri_plan *p, const struct vl_peri_stat
 
 /* vl_peri_forces; stored not NULL: also the stored energy after it (bonds and contact, bitwise
  * vl_peri_strain_energy) to *stored, and the bending energy to st->bend_energy. */
-static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
-                     double *stored)
+static void forces_after(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                         double *stored);
+
+/* What the kernel needs of the loads before it runs at st->t. */
+static void forces_before(const struct vl_peri_plan *p, struct vl_peri_state *st)
 {
     struct vl_peri_state_ext *x = ext_of(st);
     if (x->kfe || x->kfh) { /* the pressure's force made by the kernel (vl_peri_pressure_apply) */
@@ -421,7 +431,22 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
         st->press_p = a * l0->pressure;
         st->press_k = l0->pressure != 0.0 && a > 0.0 ? 2 : 1;
     }
+}
+
+static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                     double *stored)
+{
+    forces_before(p, st);
     double diss = p->kernel(p, st, dt, stored);
+    forces_after(p, st, stored);
+    return diss;
+}
+
+/* Everything after the bond kernel: bending, the loads, the contact, the reactions. */
+static void forces_after(const struct vl_peri_plan *p, struct vl_peri_state *st,
+                         double *stored)
+{
+    struct vl_peri_state_ext *x = ext_of(st);
     if (p->bend != NULL) /* bond-pair bending (bending.c), with its energy where stored is asked */
         vl_peri_bend_forces_energy(p, st, stored != NULL ? &st->bend_energy : NULL);
     /* the clear in the pressure's pass, or (kfe) in the kernel */
@@ -475,7 +500,6 @@ static double forces(const struct vl_peri_plan *p, struct vl_peri_state *st, dou
     }
     if (stored != NULL)
         *stored += st->contact_energy; /* vl_peri_strain_energy's order: bonds + contact */
-    return diss;
 }
 
 double vl_peri_forces(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt)
@@ -1126,11 +1150,71 @@ static void work_done(struct vl_peri_state *st)
     x->w_state = 0;
 }
 
+/* step_fused's drift of one chunk (vl_peri_chunk_pre) */
+struct drift_ctx {
+    const struct vl_peri_plan *p;
+    struct vl_peri_state *st;
+    double dt, t_new, h0, pend;
+    double *dy, *soa, *part;
+    size_t nch;
+};
+
+static void drift_chunk(void *ctx, size_t ch)
+{
+    const struct drift_ctx *d = ctx;
+    const size_t n = d->p->n;
+    const size_t hi = (ch + 1) * VL_PERI_CHUNK < n ? (ch + 1) * VL_PERI_CHUNK : n;
+    d->part[ch] = drift(d->p, d->st, d->dt, d->t_new, d->h0, d->pend, ch * VL_PERI_CHUNK, hi,
+                        d->dy, d->soa, &d->part[d->nch + ch]);
+}
+
+/* step_deferred with the drift and the bond kernel in one region (fused.h): the same passes on
+ * every chunk, the same sums in the same order. */
+static int step_fused(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
+                      double *stored)
+{
+    struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
+    const size_t n = p->n;
+    const size_t nch = n_chunks(n);
+    const double t_new = st->t + dt;
+    const double pend = x->pending_dt;
+    struct drift_ctx dc = {p, st, dt, t_new,
+                           p->mass_uniform > 0.0 ? 0.5 * dt / p->mass_uniform : 0.0, pend,
+                           x->fe != NULL && !x->kfe ? x->fe + 3 * n : NULL, st->work, x->dpart,
+                           nch};
+    const double t_old = st->t;
+    st->t = t_new; /* the kernel's loads (forces_before); the drift takes t_new */
+    forces_before(p, st);
+    const double diss = vl_peri_fused_pass(p, st, dt, stored, drift_chunk, &dc, x->fz);
+    st->t = t_old;
+    const double *part = x->dpart;
+    if (pend > 0.0)
+        st->kinetic = sum_chunks(part + nch, nch) + impactor_kinetic(p, st);
+    if (p->damping > 0.0)
+        st->dissipated += sum_chunks(part, nch);
+    if (x->w_state == 2) /* the last step's end half, summed by the drift */
+        x->w_step += 0.5 * sum_chunks(x->wfree + nch, nch);
+    work_done(st);
+    const double none[3] = {0.0, 0.0, 0.0}; /* no impactor */
+    double w = 0.5 * ext_dot(p, st, dt, none, none, 0);
+    st->t = t_new;
+    forces_after(p, st, stored);
+    st->dissipated += diss;
+    x->w_state = x->kfe ? 2 : 1;
+    if (!x->kfe)
+        w += 0.5 * ext_dot(p, st, dt, none, none, 1);
+    x->w_step = w;
+    x->pending_dt = dt;
+    return pend > 0.0;
+}
+
 /* vl_peri_step_deferred; stored not NULL: the stored energy at its end to *stored. */
 static int step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
                          double *stored)
 {
     struct vl_peri_state_ext *x = (struct vl_peri_state_ext *)st;
+    if (x->fz != NULL && vl_peri_fused_fits(p, x->fz))
+        return step_fused(p, st, dt, stored);
     const size_t n = p->n;
     /* the step's displacement per node: dense mode only (else the sparse set keeps it) */
     double *dy = x->kfh ? x->dyk : x->fe != NULL && !x->kfe ? x->fe + 3 * n : NULL;
@@ -1437,6 +1521,13 @@ int vl_peri_state_new(const struct vl_peri_plan *p, const struct vl_scene *s,
         st->work == NULL)
         VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu nodes", p->n);
     VL_CHECK(loads_new(p, x, err));
+    if (p->fast != NULL && p->bend == NULL && !(p->features & VL_PERI_IMPACTOR) &&
+        (x->fe == NULL || x->wlanes)) {
+        if (vl_peri_fused_new(p, &x->fz) != VL_OK ||
+            (x->fz != NULL &&
+             (x->dpart = vl_calloc(2 * n_chunks(p->n), sizeof *x->dpart)) == NULL))
+            VL_FAIL_GOTO(err, VL_ENOMEM, "out of memory for %zu chunk flags", n_chunks(p->n));
+    }
     if (p->features & VL_PERI_FRACTURE) {
         st->alive = vl_malloc_array(p->nb, 1);
         if (st->alive == NULL)
@@ -1537,6 +1628,8 @@ void vl_peri_state_free(struct vl_peri_state *st)
         free(x->fe);
     free(x->dyk);
     free(x->wfree);
+    vl_peri_fused_free(x->fz);
+    free(x->dpart);
     vl_peri_pressure_free(x->pres);
     free(x->s_node);
     free(x->s_chunk);
