@@ -27,6 +27,7 @@
 #include "velum/peri.h"
 
 #include <math.h>
+#include <sched.h>
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
@@ -976,12 +977,15 @@ int vl_peri_fused_new(const struct vl_peri_plan *p, struct vl_peri_fused **out)
     /* the bonds' reach in node numbers, and a block's worth more (a block's lanes may reach the
      * neighbours of its nodes past the chunk's end) */
     size_t reach = 0;
-    for (size_t i = 0; i < n; i++)
+    for (size_t i = 0; i < n; i++) {
+        int32_t lo = (int32_t)i, hi = (int32_t)i; /* a min / max loop the compiler vectorizes */
         for (size_t k = p->off[i]; k < p->off[i + 1]; k++) {
-            const size_t j = (size_t)p->nbr[k];
-            const size_t d = j > i ? j - i : i - j;
-            reach = d > reach ? d : reach;
+            lo = p->nbr[k] < lo ? p->nbr[k] : lo;
+            hi = p->nbr[k] > hi ? p->nbr[k] : hi;
         }
+        const size_t d = (size_t)hi - i > i - (size_t)lo ? (size_t)hi - i : i - (size_t)lo;
+        reach = d > reach ? d : reach;
+    }
     reach += 2 * VB;
     for (size_t c = 0; c < nch; c++) {
         const size_t lo = c * VL_PERI_CHUNK;
@@ -1017,6 +1021,19 @@ static size_t run_rotation(const struct vl_peri_fused *fz, size_t b, size_t e)
     return r < e - b ? r : 0;
 }
 
+/* Until the drift of a chunk in pass ep is done: its thread is drifting it (a claimed drift
+ * never waits). A spin, then, where that thread shares this one's core (a loaded machine, a
+ * velumd worker), a yield to it. */
+static void ready_wait(const unsigned *flag, unsigned ep)
+{
+    for (unsigned spins = 0; __atomic_load_n(flag, __ATOMIC_ACQUIRE) != ep;) {
+        if (++spins >= 4096) {
+            sched_yield();
+            spins = 0;
+        }
+    }
+}
+
 double vl_peri_fused_pass(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
                           double *energy, vl_peri_chunk_pre pre, void *ctx,
                           struct vl_peri_fused *fz)
@@ -1049,8 +1066,7 @@ double vl_peri_fused_pass(const struct vl_peri_plan *p, struct vl_peri_state *st
             const size_t len = ck.run[r].end - beg[r];
             const size_t c = beg[r] + (q - beg[r] + rot[r]) % len;
             for (size_t d = fz->dep[2 * c]; d <= fz->dep[2 * c + 1]; d++)
-                while (__atomic_load_n(&fz->ready[d], __ATOMIC_ACQUIRE) != ep)
-                    ; /* its thread is drifting it (a claimed drift never waits) */
+                ready_wait(&fz->ready[d], ep);
             const size_t lo = c * VL_PERI_CHUNK;
             const size_t hi = lo + VL_PERI_CHUNK < n ? lo + VL_PERI_CHUNK : n;
             part[c] = fn(p, st, &cf, lo, hi, &part[nch + c]);

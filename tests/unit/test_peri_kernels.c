@@ -25,7 +25,12 @@
  *   kernel_pressure_matches_node_sums.
  * - Chunk claims (vl_peri_claim: a thread that finishes its run takes the chunks the others have
  *   not reached): every chunk is taken once, by any team size, and all by thread 0 when thread 1
- *   comes late (claims_take_every_chunk_once). */
+ *   comes late (claims_take_every_chunk_once).
+ * - The fused pass (fused.h: the drift and the kernel in one region, each chunk's kernel waiting
+ *   for the drifts of the chunks it reads): bitwise the kernel after a full copy of the
+ *   positions, with the structure-of-arrays copy poisoned (NaN) before it, so that a kernel that
+ *   read a chunk before its drift gives NaN forces; thread 1's first drift is held back 20 ms,
+ *   so that thread 0 reaches the chunks that read it first (fused_pass_waits_for_drifts). */
 #include "unit.h"
 
 #ifdef _OPENMP
@@ -36,6 +41,10 @@
 #include "velum/peri.h"
 #include "peri_fixture.h"
 #include "../../solver/peri/peri_react.h"
+#include "../../solver/peri/fused.h"
+
+#include <math.h>
+#include <string.h>
 
 static struct vl_scene *scene_plate(double W, double dx, double m)
 {
@@ -780,6 +789,87 @@ TEST(claims_take_every_chunk_once)
     free(s);
 }
 
+/* The fused pass's pre: chunk c's positions into the copy the kernel reads (the drift's last
+ * act), thread 1's first chunk 20 ms late. */
+struct copy_ctx {
+    const struct vl_peri_plan *p;
+    struct vl_peri_state *st;
+    int late, held; /* held: the late chunk was reached */
+    int started;    /* thread 1 has taken a chunk: thread 0 ends its own run's drifts after */
+};
+
+static void copy_chunk(void *ctx, size_t c)
+{
+    struct copy_ctx *x = ctx;
+    const size_t n = x->p->n, lo = c * VL_PERI_CHUNK;
+    const size_t hi = lo + VL_PERI_CHUNK < n ? lo + VL_PERI_CHUNK : n;
+    size_t end, first = vl_peri_thread_chunks(x->p, &end);
+#ifdef _OPENMP
+    if (x->late && omp_get_thread_num() == 1) {
+        __atomic_store_n(&x->started, 1, __ATOMIC_RELEASE);
+        if (c == first) {
+            x->held = 1;
+            for (double t0 = omp_get_wtime(); omp_get_wtime() - t0 < 0.02;)
+                ;
+        }
+    }
+    if (x->late && omp_get_thread_num() == 0 && c + 1 == end) /* before it could steal */
+        while (!__atomic_load_n(&x->started, __ATOMIC_ACQUIRE))
+            ;
+#else
+    (void)first;
+    (void)end;
+#endif
+    for (size_t i = lo; i < hi; i++)
+        for (int q = 0; q < 3; q++)
+            x->st->work[q * n + i] = x->st->y[3 * i + q];
+}
+
+static void fused_case(struct vl_scene *s, int threads, int late, const char *what)
+{
+    struct vl_peri_plan *p = NULL;
+    struct vl_peri_state *sa = NULL, *sb = NULL;
+    struct vl_peri_fused *fz = NULL;
+    struct vl_error err = {0};
+    EXPECT(vl_peri_plan_new(s, threads, &p, &err) == VL_OK);
+    EXPECT(p != NULL && vl_peri_state_new(p, s, &sa, &err) == VL_OK);
+    EXPECT(p != NULL && vl_peri_state_new(p, s, &sb, &err) == VL_OK);
+    EXPECT(p != NULL && vl_peri_fused_new(p, &fz) == VL_OK && fz != NULL);
+    if (sa == NULL || sb == NULL || fz == NULL)
+        goto done;
+    const double dt = 0.8 * vl_peri_dt_stable(p);
+    double ea = 0.0, eb = 0.0;
+    sa->work_current = 0; /* the kernel copies every position first */
+    const double da = p->kernel(p, sa, dt, &ea);
+    for (size_t i = 0; i < 3 * p->n; i++)
+        sb->work[i] = NAN;
+    struct copy_ctx cx = {p, sb, late, 0, 0};
+    const double db = vl_peri_fused_pass(p, sb, dt, &eb, copy_chunk, &cx, fz);
+    int finite = 1;
+    for (size_t i = 0; i < 3 * p->n; i++)
+        finite &= isfinite(sb->f[i]);
+    EXPECT_SAY(finite && memcmp(sa->f, sb->f, 3 * p->n * sizeof *sa->f) == 0,
+               "%s: forces differ (all finite: %d)\n", what, finite);
+    EXPECT_SAY(memcmp(&da, &db, sizeof da) == 0 && memcmp(&ea, &eb, sizeof ea) == 0,
+               "%s: dissipation %.17g / %.17g, energy %.17g / %.17g\n", what, da, db, ea, eb);
+    if (late && threads > 1)
+        EXPECT_SAY(cx.held, "%s: thread 1 never drifted its first chunk\n", what);
+done:
+    vl_peri_fused_free(fz);
+    vl_peri_state_free(sa);
+    vl_peri_state_free(sb);
+    vl_peri_plan_free(p);
+}
+
+TEST(fused_pass_waits_for_drifts)
+{
+    struct vl_scene *s = scene_plate(0.02, 2e-4, 3.015); /* 101 x 101 nodes, 10 chunks */
+    fused_case(s, 1, 0, "1 thread");
+    fused_case(s, 2, 0, "2 threads");
+    fused_case(s, 2, 1, "2 threads, thread 1's first drift late");
+    free(s);
+}
+
 int main(void)
 {
     RUN(fast_kernel_matches_reference_loop);
@@ -789,5 +879,6 @@ int main(void)
     RUN(kernel_pressure_matches_node_sums);
     RUN(kernel_pressure_force_matches_pressure_pass);
     RUN(claims_take_every_chunk_once);
+    RUN(fused_pass_waits_for_drifts);
     UNIT_END();
 }
