@@ -1168,6 +1168,22 @@ static void drift_chunk(void *ctx, size_t ch)
                         d->dy, d->soa, &d->part[d->nch + ch]);
 }
 
+/* After a drift pass: the kinetic energy (with the pending half kick), the damping's work and the
+ * last step's external work from the chunk sums in part (the drift's, nch chunks), in chunk
+ * order. */
+static void drift_sums(const struct vl_peri_plan *p, struct vl_peri_state *st, const double *part,
+                       size_t nch, double pend)
+{
+    struct vl_peri_state_ext *x = ext_of(st);
+    if (pend > 0.0)
+        st->kinetic = sum_chunks(part + nch, nch) + impactor_kinetic(p, st);
+    if (p->damping > 0.0)
+        st->dissipated += sum_chunks(part, nch);
+    if (x->w_state == 2) /* the last step's end half, summed by the drift */
+        x->w_step += 0.5 * sum_chunks(x->wfree + nch, nch);
+    work_done(st);
+}
+
 /* step_deferred with the drift and the bond kernel in one region (fused.h): the same passes on
  * every chunk, the same sums in the same order. */
 static int step_fused(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
@@ -1187,14 +1203,7 @@ static int step_fused(const struct vl_peri_plan *p, struct vl_peri_state *st, do
     forces_before(p, st);
     const double diss = vl_peri_fused_pass(p, st, dt, stored, drift_chunk, &dc, x->fz);
     st->t = t_old;
-    const double *part = x->dpart;
-    if (pend > 0.0)
-        st->kinetic = sum_chunks(part + nch, nch) + impactor_kinetic(p, st);
-    if (p->damping > 0.0)
-        st->dissipated += sum_chunks(part, nch);
-    if (x->w_state == 2) /* the last step's end half, summed by the drift */
-        x->w_step += 0.5 * sum_chunks(x->wfree + nch, nch);
-    work_done(st);
+    drift_sums(p, st, x->dpart, nch, pend);
     const double none[3] = {0.0, 0.0, 0.0}; /* no impactor */
     double w = 0.5 * ext_dot(p, st, dt, none, none, 0);
     st->t = t_new;
@@ -1237,13 +1246,7 @@ static int step_deferred(const struct vl_peri_plan *p, struct vl_peri_state *st,
         part[ch] = drift(p, st, dt, t_new, h0, pend, ch * VL_PERI_CHUNK, hi, dy, soa,
                          &part[nch + ch]);
     }
-    if (pend > 0.0)
-        st->kinetic = sum_chunks(part + nch, nch) + impactor_kinetic(p, st);
-    if (p->damping > 0.0)
-        st->dissipated += sum_chunks(part, nch);
-    if (x->w_state == 2) /* the last step's end half, summed by the drift */
-        x->w_step += 0.5 * sum_chunks(x->wfree + nch, nch);
-    work_done(st);
+    drift_sums(p, st, part, nch, pend);
     st->work_current = soa != NULL;
     double dimp[3] = {0.0, 0.0, 0.0};
     double fi_old[3], fi_new[3];
