@@ -47,15 +47,15 @@ static void cell_force(const struct ncg_local *L, const struct mem *M, size_t c,
     }
 }
 
-/* K (8 x 8) = -df/dx of cell c at x by one-sided differences eps, symmetrised (the cell's
- * energy Hessian; the differences are not exactly symmetric), and its states; x is restored. */
+/* K (8 x 8) = -df/dx of cell c at x by one-sided differences eps from f0, its corner forces at
+ * x, symmetrised (the cell's energy Hessian; the differences are not exactly symmetric); x is
+ * restored. */
 static void cell_tangent(const struct ncg_local *L, const struct mem *M, size_t c, double *x,
-                         double eps, double K[64], uint8_t st[4])
+                         double eps, const double f0[8], double K[64])
 {
     const int32_t *n = M->g.cells + 4 * c;
-    double f0[8], f[8];
+    double f[8];
     uint8_t s[4];
-    cell_force(L, M, c, x, f0, st);
     for (int j = 0; j < 8; j++) {
         double *xj = x + 3 * (size_t)n[j / 2] + (size_t)(j % 2), keep = *xj;
         *xj = keep + eps;
@@ -118,7 +118,9 @@ int ncg_local_assemble(struct ncg_local *L, const struct mem *M, double *x, cons
         L->pos[id[k]] = (int32_t)k;
     memset(A, 0, 36 * n * sizeof *A);
     for (size_t c = 0; c < nc; c++) {
-        cell_tangent(L, M, c, x, eps, L->K + 64 * c, L->state + VL_MEM_QP * c);
+        double f0[8];
+        cell_force(L, M, c, x, f0, L->state + VL_MEM_QP * c);
+        cell_tangent(L, M, c, x, eps, f0, L->K + 64 * c);
         add_block(L, M, c, L->K + 64 * c, 1.0, na, nb, per, held, A);
     }
     return VL_OK;
@@ -135,7 +137,8 @@ long ncg_local_update(struct ncg_local *L, const struct mem *M, double *x, int n
         if (memcmp(st, L->state + VL_MEM_QP * c, VL_MEM_QP) == 0)
             continue;
         add_block(L, M, c, Kc, -1.0, na, nb, per, held, A);
-        cell_tangent(L, M, c, x, eps, Kc, L->state + VL_MEM_QP * c);
+        memcpy(L->state + VL_MEM_QP * c, st, VL_MEM_QP); /* the states at x, f: x's forces */
+        cell_tangent(L, M, c, x, eps, f, Kc);
         add_block(L, M, c, Kc, 1.0, na, nb, per, held, A);
         changed++;
     }

@@ -792,11 +792,6 @@ static void fill_coef(const struct vl_peri_plan *p, double dt, int law, struct c
     SLAW_DO(coef, p, dt, cf); /* the law's own (the SLS step, the plastic limits) */
 }
 
-/* Runs one chunk function over every chunk of VL_PERI_CHUNK nodes (threads take whole chunks)
- * and sums the chunk results in chunk order: the same sum for any number of threads. The
- * structure-of-arrays copy of the positions that the blocks read is made first. energy: 0 the
- * forces (returns the dissipation), 1 the stored energy (returns it), 2 the forces and, to *e,
- * the stored energy after them (the value energy = 1 then returns, bitwise), in the same pass. */
 /* The chunk function of a law's kernel for the plan's instruction set (energy as run_chunks). */
 static chunk_fn chunk_select(const struct vl_peri_plan *p, const struct vl_peri_state *st,
                              int energy, int frac, int law, int therm)
@@ -816,6 +811,27 @@ static chunk_fn chunk_select(const struct vl_peri_plan *p, const struct vl_peri_
     return press ? ptable_base[law][pe][frac] : table_base[energy][therm][law][frac];
 }
 
+/* The chunk results part[0 .. nch) summed in chunk order (returned) and, e not NULL, the
+ * chunks' energies part[nch .. 2 nch) to *e: the same sums for any number of threads. */
+static double chunk_totals(const double *part, size_t nch, double *e)
+{
+    double sum = 0.0;
+    for (size_t c = 0; c < nch; c++)
+        sum += part[c];
+    if (e != NULL) {
+        double es = 0.0;
+        for (size_t c = 0; c < nch; c++)
+            es += part[nch + c];
+        *e = es;
+    }
+    return sum;
+}
+
+/* Runs one chunk function over every chunk of VL_PERI_CHUNK nodes (threads take whole chunks)
+ * and sums the chunk results in chunk order: the same sum for any number of threads. The
+ * structure-of-arrays copy of the positions that the blocks read is made first. energy: 0 the
+ * forces (returns the dissipation), 1 the stored energy (returns it), 2 the forces and, to *e,
+ * the stored energy after them (the value energy = 1 then returns, bitwise), in the same pass. */
 static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st, double dt,
                          int energy, int frac, int law, int therm, double *e)
 {
@@ -854,15 +870,7 @@ static double run_chunks(const struct vl_peri_plan *p, struct vl_peri_state *st,
             part[c] = fn(p, st, &cf, lo, hi, &part[nch + c]);
         }
     }
-    double sum = 0.0;
-    for (size_t c = 0; c < nch; c++)
-        sum += part[c];
-    if (energy == 2) {
-        double es = 0.0;
-        for (size_t c = 0; c < nch; c++)
-            es += part[nch + c];
-        *e = es;
-    }
+    const double sum = chunk_totals(part, nch, energy == 2 ? e : NULL);
     if (prev && energy != 1) {
         /* these positions are the next history step's previous ones: the two buffers trade
          * places, and the next drift (or copy) writes the current positions into the other */
@@ -1072,16 +1080,7 @@ double vl_peri_fused_pass(const struct vl_peri_plan *p, struct vl_peri_state *st
             part[c] = fn(p, st, &cf, lo, hi, &part[nch + c]);
         }
     }
-    double sum = 0.0;
-    for (size_t c = 0; c < nch; c++)
-        sum += part[c];
-    if (energy != NULL) {
-        double es = 0.0;
-        for (size_t c = 0; c < nch; c++)
-            es += part[nch + c];
-        *energy = es;
-    }
-    return sum;
+    return chunk_totals(part, nch, energy);
 }
 
 /* The law with kernels of its own that registry entry l is (its name is its file's), or -1. */
