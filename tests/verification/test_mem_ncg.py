@@ -22,11 +22,13 @@ Per grid, one run with each method (same spec otherwise):
   - the state map is the same cell for cell, except in the ring of cells the wrinkle radius cuts;
   - its fine steps (every fine force evaluation: DR's before the switch, the tangent's and the
     conjugate gradient's) grow at most 1.2 times from [16, 64] to [32, 128], the issue's bound
-    per grid doubling (measured 65 and 72; DR's steps grow 1.7 times), and the conjugate
-    gradient's own force evaluations are fewer than a tenth of DR's fine steps on each grid
-    (measured 34 against 712, 41 against 1203; a method that evaluates both points of every
-    line search, as before the chord step of docs/dev/membrane-history.md's seventh round, took
-    84 and 92, 0.118 and 0.076, so a tenth fails the 16x64 grid if that step stops firing):
+    per grid doubling (measured 40 and 46 with the cell-wise tangent of the eighth round, 65 and
+    72 before it; DR's steps grow 1.7 times), and the conjugate gradient's own force evaluations
+    are fewer than a tenth of DR's fine steps on each grid (measured 9 against 712, 15 against
+    1203 with the cell-wise tangent, whose differences are no force evaluations; 34 and 41
+    before it, when a method that evaluated both points of every line search, as before the
+    chord step of docs/dev/membrane-history.md's seventh round, took 84 and 92, 0.118 and 0.076:
+    the tenth was set to fail that; with the cell-wise tangent it now has more margin):
     counts, not times, so the check is the same on a loaded machine.
 
 The corner-loaded square (1 x 1, SVK, corners stretched 1.002, bench/specs/corner_square.json)
