@@ -67,7 +67,7 @@ all: $(LIB) $(PROGS) $(UNIT_BIN)
 
 # every package of every group (a developer's machine); each target below installs its own
 deps:
-	@sh config/deps.sh service test bench fuzz
+	@sh config/deps.sh service test bench fuzz fresh
 
 # A build without the service packages stops here with what to do, not at a missing header.
 pkg-check:

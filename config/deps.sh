@@ -1,7 +1,7 @@
 #!/bin/sh
 # SPDX-License-Identifier: MIT
 # deps.sh GROUP...: installs the Debian packages of config/packages/GROUP.txt that are missing
-# (groups: service, test, bench, fuzz). As root it runs apt-get; otherwise it prints the exact
+# (groups: service, test, bench, fuzz, fresh). As root it runs apt-get; otherwise it prints the exact
 # command and exits 1.
 #
 # Each line of a list names one package, optionally followed by conditions; `#` starts a comment:

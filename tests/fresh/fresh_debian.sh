@@ -31,6 +31,8 @@ EXAMPLE=config/examples/twisted_annulus.json
 
 die() { echo "fresh: FAIL $*" >&2; exit 1; }
 [ "$(id -u)" = 0 ] || die "needs root (mmdebstrap, chroot and mounts); run: sudo make fresh-test"
+# the host's own packages for this test (mmdebstrap, the archive keyring): config/packages/fresh.txt
+sh "$SRC/config/deps.sh" fresh || die "could not install the fresh group (config/packages/fresh.txt)"
 command -v mmdebstrap >/dev/null 2>&1 || die "mmdebstrap is not installed (apt-get install mmdebstrap)"
 REV=$(git -C "$SRC" rev-parse HEAD) || die "$SRC is not a git checkout"
 git -C "$SRC" diff --quiet HEAD -- 2>/dev/null ||
