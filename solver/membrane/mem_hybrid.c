@@ -16,7 +16,15 @@
  * gaining (the residual not down by HY_SLOW_GAIN over HY_SLOW iterations) goes back to DR, which
  * switches again when the counts have settled anew, by half as much (HY_ROUNDS switches at most,
  * then DR alone). The measurements behind every constant: docs/dev/membrane-history.md,
- * "Wrinkled sheets, the corner square (seventh round)". */
+ * "Wrinkled sheets, the corner square (seventh round)".
+ *
+ * Where the partition is still moving at the first comparison of the counts (they moved by more
+ * than HY_MOVING times the settle threshold), DR would take hundreds of steps to settle it (the
+ * marginal sub-triangles' states follow the solution down to a residual of about 1e-6 on the
+ * corner-loaded square), while the CG's cell-by-cell tangent updates follow a moving partition:
+ * such a relaxation switches there, and a CG round that stops gaining takes a new tangent where
+ * it stands instead of going back to DR (HY_ROUNDS tangents at most, then DR alone).
+ * docs/dev/membrane-history.md, "The corner square (ninth round, branch h-wrinkle11, ...)". */
 #include "mem_hybrid.h"
 
 #include <math.h>
@@ -33,6 +41,8 @@
 #define HY_SLOW 10       /* CG iterations over which ... */
 #define HY_SLOW_GAIN 0.1 /* ... the residual must fall by this factor, or DR takes over again */
 #define HY_ROUNDS 4      /* switches to the CG at most per relaxation */
+#define HY_MOVING 2.0    /* moving: the counts' first comparison moved by more than this times the
+                            settle threshold (the corner square 5-28 times, the Lame annulus 0) */
 
 struct hybrid {
     long counts[3]; /* the state counts at the last look */
@@ -40,6 +50,9 @@ struct hybrid {
     int have;       /* counts hold a look */
     int quiet;      /* looks in a row that found them settled */
     int fired;      /* the settle test ended DR */
+    int moving;     /* the partition moved at the first comparison: the CG follows it */
+    int first;      /* the relaxation's first DR phase (the only one that tests moving) */
+    int tangents;   /* CG rounds of a moving relaxation so far */
     double settle;  /* the counts' largest move that counts as settled */
     long it;        /* CG iterations of this round */
     double hist[HY_SLOW]; /* their residuals, cyclic */
@@ -55,13 +68,16 @@ static int settled(struct mem *M, void *ctx)
     const long *n = M->st.stats.states;
     long moved = labs(n[0] - H->counts[0]) + labs(n[1] - H->counts[1]) + labs(n[2] - H->counts[2]);
     H->quiet = H->have && (double)moved <= H->settle ? H->quiet + 1 : 0;
+    H->moving = H->first && H->have == 1 && (double)moved > HY_MOVING * H->settle;
     memcpy(H->counts, n, sizeof H->counts);
-    H->have = 1;
-    H->fired = H->quiet >= HY_QUIET;
+    H->have++;
+    H->fired = H->moving || H->quiet >= HY_QUIET;
     return H->fired;
 }
 
-/* The progress test after a CG iteration (mem_ncg_opts.after): 1 to go back to DR. */
+/* The progress test after a CG iteration (mem_ncg_opts.after): 1 to go back to DR; on a moving
+ * relaxation MEM_NCG_RETANGENT (a new tangent where it stands, the test's window restarted) while
+ * it has had fewer than HY_ROUNDS tangents. */
 static int slow(struct mem *M, void *ctx)
 {
     struct hybrid *H = ctx;
@@ -69,6 +85,10 @@ static int slow(struct mem *M, void *ctx)
     int stop = H->it >= HY_SLOW && !(M->st.residual < HY_SLOW_GAIN * *h);
     *h = M->st.residual;
     H->it++;
+    if (stop && H->moving && ++H->tangents < HY_ROUNDS) {
+        H->it = 0;
+        return MEM_NCG_RETANGENT;
+    }
     return stop;
 }
 
@@ -81,6 +101,7 @@ enum dr_status mem_hybrid_solve(struct mem *M)
     for (int round = 0;; round++) {
         memset(&H, 0, sizeof H);
         H.last = M->dr.local;
+        H.first = round == 0;
         H.settle = ldexp(HY_SETTLE * sqrt((double)M->Q), -round);
         M->settle = round < HY_ROUNDS ? settled : NULL;
         M->settle_ctx = &H;
@@ -91,6 +112,8 @@ enum dr_status mem_hybrid_solve(struct mem *M)
         M->nc.switches++;
         if (mem_ncg_run(M, &o) == DR_CONVERGED)
             return DR_CONVERGED;
+        if (H.moving) /* its HY_ROUNDS tangents spent: DR alone */
+            round = HY_ROUNDS - 1;
         mem_dr_begin(M); /* at rest from the CG's last iterate */
     }
 }

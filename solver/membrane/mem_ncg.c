@@ -64,6 +64,7 @@ struct ncg {
     struct mem_lmg G;
     struct mem_ncg_opts o; /* the caller's (mem_ncg_run) */
     int ended;             /* o.after ended the relaxation */
+    int retangent;         /* o.after asked for a new tangent where the round stands */
     long states[3]; /* the taut, wrinkled, slack counts before the last evaluation */
     int chord; /* M->st.x is an iterate whose residual (C->r) is the chord's, not evaluated */
     int chord_before; /* the iteration before took the chord's residual */
@@ -478,7 +479,13 @@ static enum dr_status iterate(struct ncg *C, const double *xs, double res_start)
         rc = step(C, &rz);
         if (rc == -1 && C->why == NULL)
             C->why = "a residual not finite";
-        if (rc == 0 && C->o.after != NULL && C->o.after(M, C->o.ctx)) {
+        const int after = rc == 0 && C->o.after != NULL ? C->o.after(M, C->o.ctx) : 0;
+        if (after == MEM_NCG_RETANGENT) {
+            C->why = "slow progress after " NCG_STR(NCG_MAX_ROUNDS) " tangents";
+            C->retangent = 1;
+            break;
+        }
+        if (after) {
             C->why = C->o.why != NULL ? C->o.why : "the caller's progress test";
             C->ended = 1;
             break;
@@ -542,12 +549,16 @@ enum dr_status mem_ncg_run(struct mem *M, const struct mem_ncg_opts *o)
         gather(&C, C.r); /* the caller evaluated the residual at the start */
         if (M->st.residual < M->s->solver.tolerance)
             st = DR_CONVERGED;
-        /* a new tangent where a round stalled but gained a decade: the state moved far enough
-         * from where the last one was taken (a sheet whose wrinkles still form) */
+        /* a new tangent where a round stalled but gained a decade (the state moved far enough
+         * from where the last one was taken: a sheet whose wrinkles still form), or where the
+         * caller's progress test asks for one */
         for (int k = 0; st == DR_NOT_CONVERGED && k < NCG_MAX_ROUNDS; k++) {
             double before = M->st.residual;
+            C.retangent = 0;
             st = round_(&C, xs, res_start);
-            if (!(M->st.residual < NCG_ROUND_GAIN * before) || *M->run->cancel || C.ended)
+            if (*M->run->cancel || C.ended)
+                break;
+            if (!C.retangent && !(M->st.residual < NCG_ROUND_GAIN * before))
                 break;
             gather(&C, C.r);
         }

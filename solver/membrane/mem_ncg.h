@@ -12,9 +12,11 @@
 int mem_ncg_applies(const struct mem *M);
 
 /* What a caller of mem_ncg_run may add (zeroed: nothing): after, called after every iteration
- * that did not converge (NULL: never), ends the relaxation there when it returns nonzero
- * (DR_NOT_CONVERGED, M->st.x at that iterate, its residual evaluated); why, the reason the
- * hand-over's log line then gives. */
+ * that did not converge (NULL: never), ends the relaxation there when it returns 1
+ * (DR_NOT_CONVERGED, M->st.x at that iterate, its residual evaluated) and takes a new tangent
+ * there and goes on when it returns MEM_NCG_RETANGENT (a new round, at most NCG_MAX_ROUNDS per
+ * relaxation); why, the reason the hand-over's log line then gives. */
+#define MEM_NCG_RETANGENT 2
 struct mem_ncg_opts {
     int (*after)(struct mem *M, void *ctx);
     void *ctx;
