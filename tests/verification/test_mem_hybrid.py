@@ -1,9 +1,10 @@
 # SPDX-License-Identifier: MIT
 """test_mem_hybrid.py: solver.method "nonlinear_cg" on the corner-loaded square (1 x 1, SVK,
 corners stretched 1.002, bench/specs/corner_square.json), grids [32, 32] and [64, 64], tolerance
-1e-9: each relaxation runs dynamic relaxation until the taut/wrinkled/slack counts settle and
-then the nonlinear CG from there (solver/membrane/mem_hybrid.c), and that finishes the fine
-relaxation at the answer dynamic relaxation reaches.
+1e-9: each relaxation runs dynamic relaxation until the taut/wrinkled/slack counts settle, or
+until their first comparison finds the partition moving, and then the nonlinear CG from there
+(solver/membrane/mem_hybrid.c), and that finishes the fine relaxation at the answer dynamic
+relaxation reaches.
 
 Per grid, one run with each method (same spec otherwise):
   - the nonlinear CG finishes the fine relaxation itself after a switch from DR
@@ -16,12 +17,16 @@ Per grid, one run with each method (same spec otherwise):
     1.8e-10), which must lie far inside what refining the grid changes; a solver that stopped
     early or at another state would not;
   - the state map is the same cell for cell (measured: every cell on both grids);
-  - it takes fewer fine force evaluations than DR's fine steps (measured 134 against 284 and 196
-    against 457): the switch must save work, not add it. Counts, not times: the same on a loaded
-    machine.
+  - it takes fewer fine force evaluations than DR's fine steps (measured 33 against 284 and 34
+    against 457; 110 and 166 before the moving rule): the switch must save work, not add it;
+  - the fine level's DR phase before the switch is shorter than three looks at the counts (30
+    steps, the earliest a settled partition switches): the square's partition is still moving at
+    the first comparison (measured: by 80 and 160 sub-triangles against settle thresholds of 16
+    and 32), so the switch comes there (measured 21 DR steps on both grids; 104 and 161 when it
+    waited for the counts to settle, docs/dev/membrane-history.md, ninth round).
+Counts, not times: the same on a loaded machine.
 Not checked: the issue's 1.2x growth of the work per grid doubling, which the method misses on
-this sheet (1.46x of the fine force evaluations from [32, 32] to [64, 64]; DR 1.61x;
-docs/dev/membrane-history.md, seventh round).
+this sheet from 64^2 on (docs/dev/membrane-history.md, ninth round).
 """
 
 import json
@@ -35,6 +40,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 GRIDS = (32, 64)
 TOLERANCE = 1e-9
 GRID_SHARE = 0.01  # position difference against the grid change, at most
+SETTLED_SWITCH = 30  # DR steps before the earliest switch of a settled partition (3 looks of 10)
 
 
 def square(n):
@@ -75,6 +81,9 @@ def main():
                 "%d^2: %d cells change state" % (n, int(np.sum(dr.state != ncg.state))))
         c.check(ncg.steps < dr.steps, "%d^2: %d fine force evaluations against DR's %d steps"
                 % (n, ncg.steps, dr.steps))
+        dr_phase = ncg.steps - nc.get("force_evaluations", 0)
+        c.check(dr_phase < SETTLED_SWITCH, "%d^2: %d DR steps before the switch: the moving partition "
+                "did not switch at the first comparison" % (n, dr_phase))
     c.done()
 
 
