@@ -12,17 +12,18 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The in-plane corner forces f (8: corner k, component d at 2 k + d) of cell c at x, and its
- * sub-triangles' states: forces.c's Green's-theorem gradient and material evaluation (the
- * closed form where it takes the sub-triangle, else vl_mat_eval_force), without its curved-edge
- * part (the method excludes curved prescribed edges) and in scalar order. */
+/* The in-plane corner forces f (8: corner k, component d at 2 k + d; NULL: not wanted) of cell
+ * c at x, and its sub-triangles' states: forces.c's Green's-theorem gradient and material
+ * evaluation (the closed form where it takes the sub-triangle, else vl_mat_eval_force), without
+ * its curved-edge part (the method excludes curved prescribed edges) and in scalar order. */
 static void cell_force(const struct ncg_local *L, const struct mem *M, size_t c, const double *x,
                        double f[8], uint8_t st[4])
 {
     const struct vl_mem_grid *g = &M->g;
     const int32_t *n = g->cells + 4 * c;
     const double theta0 = M->plan.m.layers[0].reference_temperature;
-    memset(f, 0, 8 * sizeof *f);
+    if (f != NULL)
+        memset(f, 0, 8 * sizeof *f);
     for (int q = 0; q < VL_MEM_QP; q++) {
         size_t iq = c * VL_MEM_QP + (size_t)q;
         const double *gr = g->grad + iq * 8;
@@ -40,6 +41,8 @@ static void cell_force(const struct ncg_local *L, const struct mem *M, size_t c,
         else
             vl_mat_eval_force(&M->plan, f1, f2, M->ld.theta_q ? M->ld.theta_q[iq] : theta0, NULL, 0, &e);
         st[q] = (uint8_t)e.state;
+        if (f == NULL)
+            continue;
         const double A = g->qp_area[iq];
         for (int k = 0; k < 4; k++)
             for (int d = 0; d < 2; d++)
@@ -133,9 +136,10 @@ long ncg_local_update(struct ncg_local *L, const struct mem *M, double *x, int n
     for (size_t c = 0; c < M->g.n_cells; c++) {
         double f[8], *Kc = L->K + 64 * c;
         uint8_t st[4];
-        cell_force(L, M, c, x, f, st);
+        cell_force(L, M, c, x, NULL, st); /* the states only: most cells keep theirs */
         if (memcmp(st, L->state + VL_MEM_QP * c, VL_MEM_QP) == 0)
             continue;
+        cell_force(L, M, c, x, f, st);
         add_block(L, M, c, Kc, -1.0, na, nb, per, held, A);
         memcpy(L->state + VL_MEM_QP * c, st, VL_MEM_QP); /* the states at x, f: x's forces */
         cell_tangent(L, M, c, x, eps, f, Kc);
