@@ -23,7 +23,8 @@
  * marginal sub-triangles' states follow the solution down to a residual of about 1e-6 on the
  * corner-loaded square), while the CG's cell-by-cell tangent updates follow a moving partition:
  * such a relaxation switches there, and a CG round that stops gaining takes a new tangent where
- * it stands instead of going back to DR (HY_ROUNDS tangents at most, then DR alone).
+ * it stands instead of going back to DR (HY_ROUNDS tangents at most; then back to DR until the
+ * counts settle, as after any slow round: DR alone from there crawled).
  * docs/dev/membrane-history.md, "The corner square (ninth round, branch h-wrinkle11, ...)". */
 #include "mem_hybrid.h"
 
@@ -112,8 +113,6 @@ enum dr_status mem_hybrid_solve(struct mem *M)
         M->nc.switches++;
         if (mem_ncg_run(M, &o) == DR_CONVERGED)
             return DR_CONVERGED;
-        if (H.moving) /* its HY_ROUNDS tangents spent: DR alone */
-            round = HY_ROUNDS - 1;
         mem_dr_begin(M); /* at rest from the CG's last iterate */
     }
 }
