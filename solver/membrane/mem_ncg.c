@@ -35,8 +35,12 @@
 #include "mem_ncg_local.h"
 #include "velum/output.h"
 
-#define NCG_EPS 1e-11       /* the difference step, in units of the sheet's diameter: small
-                               enough that few sub-triangles switch state inside it */
+#define NCG_EPS 1e-12       /* the difference step, in units of the sheet's diameter: small
+                               enough that few sub-triangles switch state inside it (a column
+                               that switches one is taken from the other side: mem_ncg_local.c),
+                               large enough that rounding stays below 1e-3 of a column on a
+                               512-cell side (the strain's increment eps / h against the
+                               deformation gradient's rounding, sums of terms of order 1 / h) */
 #define NCG_MAX_ITER 2000   /* iterations at most per relaxation */
 #define NCG_STALL_WINDOW 40 /* a stall: the residual not halved over this many iterations */
 #define NCG_MAX_ROUNDS 8    /* tangents at most per relaxation */

@@ -50,22 +50,33 @@ static void cell_force(const struct ncg_local *L, const struct mem *M, size_t c,
     }
 }
 
-/* K (8 x 8) = -df/dx of cell c at x by one-sided differences eps from f0, its corner forces at
- * x, symmetrised (the cell's energy Hessian; the differences are not exactly symmetric); x is
- * restored. */
+/* K (8 x 8) = -df/dx of cell c at x by one-sided differences eps from f0 and s0, its corner
+ * forces and sub-triangles' states at x, symmetrised (the cell's energy Hessian; the
+ * differences are not exactly symmetric); x is restored. A column whose step switches one of
+ * the cell's sub-triangles is taken from the other side, -eps: the stiffness jumps at the
+ * taut/wrinkled threshold, and a difference across it blends the two branches' columns (a
+ * secant, not the branch's derivative, and not even positive along every direction), which near
+ * the answer's marginal band left the tangent's curvature along the search direction off by up
+ * to a factor 5 (docs/dev/membrane-history.md, tenth round). Where -eps switches one as well
+ * (two thresholds within eps), the -eps column stays. */
 static void cell_tangent(const struct ncg_local *L, const struct mem *M, size_t c, double *x,
-                         double eps, const double f0[8], double K[64])
+                         double eps, const double f0[8], const uint8_t s0[4], double K[64])
 {
     const int32_t *n = M->g.cells + 4 * c;
     double f[8];
     uint8_t s[4];
     for (int j = 0; j < 8; j++) {
-        double *xj = x + 3 * (size_t)n[j / 2] + (size_t)(j % 2), keep = *xj;
-        *xj = keep + eps;
+        double *xj = x + 3 * (size_t)n[j / 2] + (size_t)(j % 2), keep = *xj, h = eps;
+        *xj = keep + h;
         cell_force(L, M, c, x, f, s);
+        if (memcmp(s, s0, VL_MEM_QP) != 0) {
+            h = -eps;
+            *xj = keep + h;
+            cell_force(L, M, c, x, f, s);
+        }
         *xj = keep;
         for (int i = 0; i < 8; i++)
-            K[8 * i + j] = -(f[i] - f0[i]) / eps;
+            K[8 * i + j] = -(f[i] - f0[i]) / h;
     }
     for (int i = 0; i < 8; i++)
         for (int j = 0; j < i; j++)
@@ -123,7 +134,7 @@ int ncg_local_assemble(struct ncg_local *L, const struct mem *M, double *x, cons
     for (size_t c = 0; c < nc; c++) {
         double f0[8];
         cell_force(L, M, c, x, f0, L->state + VL_MEM_QP * c);
-        cell_tangent(L, M, c, x, eps, f0, L->K + 64 * c);
+        cell_tangent(L, M, c, x, eps, f0, L->state + VL_MEM_QP * c, L->K + 64 * c);
         add_block(L, M, c, L->K + 64 * c, 1.0, na, nb, per, held, A);
     }
     return VL_OK;
@@ -142,7 +153,7 @@ long ncg_local_update(struct ncg_local *L, const struct mem *M, double *x, int n
         cell_force(L, M, c, x, f, st);
         add_block(L, M, c, Kc, -1.0, na, nb, per, held, A);
         memcpy(L->state + VL_MEM_QP * c, st, VL_MEM_QP); /* the states at x, f: x's forces */
-        cell_tangent(L, M, c, x, eps, f, Kc);
+        cell_tangent(L, M, c, x, eps, f, st, Kc);
         add_block(L, M, c, Kc, 1.0, na, nb, per, held, A);
         changed++;
     }
