@@ -24,6 +24,14 @@ Per grid, one run with each method (same spec otherwise):
     the first comparison (measured: by 80 and 160 sub-triangles against settle thresholds of 16
     and 32), so the switch comes there (measured 21 DR steps on both grids; 104 and 161 when it
     waited for the counts to settle, docs/dev/membrane-history.md, ninth round).
+On [128, 128], the nonlinear CG alone (no DR run beside it):
+  - its fine relaxation finishes in at most TANGENT_ITERATIONS CG iterations: the tangent's
+    columns are the sub-triangles' own branch's (a difference step that switches a sub-triangle
+    is taken from the other side, solver/membrane/mem_ncg_local.c); with secant columns across
+    the taut/wrinkled threshold the tangent's curvature along the search directions was off by
+    up to 5x near the answer's marginal band and the relaxation took 21 iterations, with the
+    rule 15 (docs/dev/membrane-history.md, tenth round). The bound is the midpoint: it tells the
+    two apart and fails when the rule is lost.
 Counts, not times: the same on a loaded machine.
 Not checked: the issue's 1.2x growth of the work per grid doubling, which the method misses on
 this sheet from 64^2 on (docs/dev/membrane-history.md, ninth round).
@@ -41,6 +49,8 @@ GRIDS = (32, 64)
 TOLERANCE = 1e-9
 GRID_SHARE = 0.01  # position difference against the grid change, at most
 SETTLED_SWITCH = 30  # DR steps before the earliest switch of a settled partition (3 looks of 10)
+TANGENT_GRID = 128
+TANGENT_ITERATIONS = 18  # CG iterations at most on [128, 128]: 15 with own-branch columns, 21 without
 
 
 def square(n):
@@ -56,6 +66,8 @@ def main():
         for method in ("dynamic_relaxation", "nonlinear_cg"):
             specs.append(variant(square(n), **{"solver.method": method}))
             labels.append("square %d %s" % (n, method))
+    specs.append(variant(square(TANGENT_GRID), **{"solver.method": "nonlinear_cg"}))
+    labels.append("square %d nonlinear_cg" % TANGENT_GRID)
     res = solve_many(specs, labels, workers=1)
     if any(failed(c, r) for r in res):
         c.done()
@@ -84,6 +96,14 @@ def main():
         dr_phase = ncg.steps - nc.get("force_evaluations", 0)
         c.check(dr_phase < SETTLED_SWITCH, "%d^2: %d DR steps before the switch: the moving partition "
                 "did not switch at the first comparison" % (n, dr_phase))
+    big = res[-1]
+    nc = big.report.get("nonlinear_cg", {})
+    print("%d^2: %s CG iterations, residual %.3g" % (TANGENT_GRID, nc.get("iterations"), big.residual))
+    c.check(nc.get("finished") == 1 and big.residual < TOLERANCE,
+            "%d^2: the nonlinear CG did not finish the relaxation (%s)" % (TANGENT_GRID, nc))
+    c.check(nc.get("iterations", TANGENT_ITERATIONS + 1) <= TANGENT_ITERATIONS,
+            "%d^2: %s CG iterations, more than %d: the tangent's columns are not the sub-triangles' own "
+            "branch's" % (TANGENT_GRID, nc.get("iterations"), TANGENT_ITERATIONS))
     c.done()
 
 
